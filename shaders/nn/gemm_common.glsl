@@ -1,0 +1,45 @@
+// Shared by the matmul variants: bindings, push constants, specialisation constants and the
+// epilogue (alpha, bias, accumulate, activation). Element (r, c) of op(A) is A(r, c) etc.
+#extension GL_EXT_control_flow_attributes : require
+
+layout(constant_id = 0) const uint TRANS_A = 0;  // A stored K x M
+layout(constant_id = 1) const uint TRANS_B = 0;  // B stored N x K
+layout(constant_id = 2) const uint ACT = 0;      // nn_act
+layout(constant_id = 3) const uint ACCUM = 0;    // C += result
+layout(constant_id = 4) const uint HAS_BIAS = 0;
+
+layout(std430, set = 0, binding = 0) readonly buffer BufA { float a_data[]; };
+layout(std430, set = 0, binding = 1) readonly buffer BufB { float b_data[]; };
+layout(std430, set = 0, binding = 2) readonly buffer BufBias { float bias_data[]; };
+layout(std430, set = 0, binding = 3) buffer BufC { float c_data[]; };
+
+layout(push_constant) uniform Push {
+    uint m, n, k, batch_inner;
+    uint a_off, a_ld, a_so, a_si;
+    uint b_off, b_ld, b_so, b_si;
+    uint c_off, c_ld, c_so, c_si;
+    uint bias_off;
+    float alpha;
+} p;
+
+#include "act.glsl"
+
+// Base element of batch item z for an operand (z = zo * batch_inner + zi).
+uint gemm_base(uint off, uint so, uint si, uint z)
+{
+    uint zo = z / p.batch_inner, zi = z - zo * p.batch_inner;
+    return off + zo * so + zi * si;
+}
+
+// Index of op(A)(r, kk) / op(B)(kk, c) relative to the operand base.
+uint a_index(uint r, uint kk) { return TRANS_A != 0 ? kk * p.a_ld + r : r * p.a_ld + kk; }
+uint b_index(uint kk, uint c) { return TRANS_B != 0 ? c * p.b_ld + kk : kk * p.b_ld + c; }
+
+void gemm_store(uint c_base, uint r, uint col, float v)
+{
+    v *= p.alpha;
+    if (HAS_BIAS != 0) v += bias_data[p.bias_off + col];
+    uint i = c_base + r * p.c_ld + col;
+    if (ACCUM != 0) v += c_data[i];
+    c_data[i] = act_apply(ACT, v);
+}

@@ -1,0 +1,68 @@
+#include "app/app.h"
+
+#include <stdarg.h>
+#include <string.h>
+
+int app_fail(const char *cmd, t2s_status s)
+{
+    const char *msg = t2s_last_error();
+    fprintf(stderr, "text2scene %s: %s\n", cmd, msg && *msg ? msg : "failed");
+    return s == T2S_E_USAGE ? EXIT_USAGE : EXIT_FAIL;
+}
+
+int app_usage_error(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "text2scene %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, " (see text2scene %s --help)\n", cmd);
+    va_end(ap);
+    return EXIT_USAGE;
+}
+
+int app_is_help(const char *arg) { return !strcmp(arg, "-h") || !strcmp(arg, "--help"); }
+
+int app_parse(const char *cmd, int argc, char **argv, app_opt *opts, int n_opts, const char **pos,
+              int *n_pos, int max_pos, const char *usage)
+{
+    *n_pos = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (app_is_help(a)) { fputs(usage, stdout); return -1; }
+        if (!strcmp(a, "--")) {
+            for (i++; i < argc; i++) {
+                if (*n_pos >= max_pos) return app_usage_error(cmd, "too many arguments");
+                pos[(*n_pos)++] = argv[i];
+            }
+            break;
+        }
+        if (a[0] == '-' && a[1] == '-' && a[2]) {
+            const char *name = a + 2;
+            const char *eq = strchr(name, '=');
+            size_t len = eq ? (size_t)(eq - name) : strlen(name);
+            app_opt *o = NULL;
+            for (int k = 0; k < n_opts; k++)
+                if (strlen(opts[k].name) == len && !strncmp(opts[k].name, name, len)) o = &opts[k];
+            if (!o) return app_usage_error(cmd, "unknown option '--%.*s'", (int)len, name);
+            if (o->takes_value) {
+                const char *v = eq ? eq + 1 : (i + 1 < argc ? argv[++i] : NULL);
+                if (!v) return app_usage_error(cmd, "option '--%s' needs a value", o->name);
+                if (o->value) *o->value = v;
+                if (o->multi) {
+                    if (*o->multi_count >= o->multi_max) return app_usage_error(cmd, "too many '--%s'", o->name);
+                    o->multi[(*o->multi_count)++] = v;
+                }
+            } else {
+                if (eq) return app_usage_error(cmd, "option '--%s' takes no value", o->name);
+                if (o->flag) (*o->flag)++;
+            }
+            continue;
+        }
+        if (a[0] == '-' && a[1] && !(a[1] >= '0' && a[1] <= '9') && a[1] != '.')
+            return app_usage_error(cmd, "unknown option '%s'", a);
+        if (*n_pos >= max_pos) return app_usage_error(cmd, "unexpected argument '%s'", a);
+        pos[(*n_pos)++] = a;
+    }
+    return 0;
+}

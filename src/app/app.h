@@ -1,0 +1,38 @@
+/* Shared helpers for subcommands: argument parsing conventions and error exits. */
+#ifndef T2S_APP_APP_H
+#define T2S_APP_APP_H
+
+#include <stdio.h>
+
+#include "core/status.h"
+
+#define T2S_COMMAND(name, summary) int cmd_##name(int argc, char **argv);
+#include "app/commands.def"
+#undef T2S_COMMAND
+
+enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
+
+/* Print "text2scene <cmd>: <last error>" to stderr and return 1 (or 2 for T2S_E_USAGE). */
+int app_fail(const char *cmd, t2s_status s);
+/* Print "text2scene <cmd>: <message>" and "(see text2scene <cmd> --help)"; return 2. */
+int app_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* True when arg is -h or --help. */
+int app_is_help(const char *arg);
+
+/* A tiny long-option parser: options are "--name value" or "--flag"; every option must be in
+ * the table, unknown ones are a usage error. Positional arguments are collected in order. */
+typedef struct app_opt {
+    const char *name;   /* without the leading "--" */
+    int takes_value;
+    const char **value; /* set for options with values (last wins) */
+    int *flag;          /* incremented for flags */
+    const char **multi; /* optional: array to append repeated values */
+    int *multi_count;
+    int multi_max;
+} app_opt;
+/* Returns 0 on success, or the exit code (2) after printing a usage error. -h/--help prints usage
+ * (the text) to stdout and returns -1: the caller then exits 0. */
+int app_parse(const char *cmd, int argc, char **argv, app_opt *opts, int n_opts, const char **pos,
+              int *n_pos, int max_pos, const char *usage);
+
+#endif

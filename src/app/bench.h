@@ -1,0 +1,41 @@
+/* `text2scene bench`: suites of side-by-side measurements (GPU op vs its C reference, and
+ * OpenBLAS where present), printed as a table or JSON. Suites are rows in bench_suites.def:
+ * `int bench_<name>(bench_ctx *b)` returning 0, or 1 after t2s_fail. */
+#ifndef T2S_APP_BENCH_H
+#define T2S_APP_BENCH_H
+
+#include "gpu/gpu.h"
+
+typedef struct bench_result {
+    char suite[32];
+    char name[64];
+    char shape[96];
+    double gpu_ms;     /* per call on the chosen device */
+    double work;       /* flops or bytes per call (0: none) */
+    char unit[12];     /* "GFLOP/s", "GB/s" or "" */
+    double ref_ms;     /* plain C reference per call, < 0 when not measured */
+    double blas_ms;    /* OpenBLAS per call, < 0 when not measured */
+    char note[96];
+} bench_result;
+
+typedef struct bench_ctx {
+    gpu_ctx *gpu;
+    int quick;         /* fewer repetitions, smaller optional shapes */
+    bench_result *results;
+    int n_results, cap_results;
+    const char *current_suite;
+} bench_ctx;
+
+double bench_now_ms(void);
+/* Append a result (suite name filled in). */
+bench_result *bench_add(bench_ctx *b, const char *name, const char *shape, double gpu_ms, double work,
+                        const char *unit, double ref_ms, double blas_ms);
+/* Repetitions to use for something that takes about est_ms per call: aims at ~0.3 s (quick) or
+ * ~1.5 s per measurement, at least 1. */
+int bench_reps(const bench_ctx *b, double est_ms);
+
+#define BENCH_SUITE(name, summary) int bench_##name(bench_ctx *b);
+#include "app/bench_suites.def"
+#undef BENCH_SUITE
+
+#endif

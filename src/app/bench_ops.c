@@ -1,0 +1,140 @@
+/* `text2scene bench ops`: nn ops at the shapes the pipeline runs them (CLIP ViT-B/32 at batch 8
+ * = 400 tokens; the LNSF MLP over 60000 points), each timed on the device, as the plain C
+ * reference in the same run, and (matmul) as OpenBLAS cblas_sgemm when it is installed. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/bench.h"
+#include "core/rng.h"
+#include "nn/ops.h"
+#ifdef T2S_HAVE_OPENBLAS
+#include <cblas.h>
+#endif
+
+static float *rand_host(size_t n, uint64_t seed)
+{
+    float *x = malloc(n * sizeof *x);
+    t2s_rng r;
+    t2s_rng_init(&r, t2s_rng_key(seed, 77, 0));
+    for (size_t i = 0; i < n; i++) x[i] = t2s_rng_uniform(&r) - 0.5f;
+    return x;
+}
+
+/* Plain C reference, i-k-j order so the inner loop streams rows of B and C (what a careful
+ * programmer writes without BLAS; the compiler vectorises the inner loop). */
+static void ref_matmul(const float *a, const float *b, float *c, int m, int n, int k, int trans_b)
+{
+    if (!trans_b) {
+        for (int i = 0; i < m; i++) {
+            float *ci = c + (size_t)i * n;
+            memset(ci, 0, sizeof(float) * n);
+            for (int p = 0; p < k; p++) {
+                float av = a[(size_t)i * k + p];
+                const float *bp = b + (size_t)p * n;
+                for (int j = 0; j < n; j++) ci[j] += av * bp[j];
+            }
+        }
+    } else {
+        for (int i = 0; i < m; i++)
+            for (int j = 0; j < n; j++) {
+                float s = 0;
+                for (int p = 0; p < k; p++) s += a[(size_t)i * k + p] * b[(size_t)j * k + p];
+                c[(size_t)i * n + j] = s;
+            }
+    }
+}
+
+/* Time a recorded sequence: one warm-up run, then enough repetitions for ~the bench budget. */
+static int time_seq(bench_ctx *b, gpu_seq *s, double *ms)
+{
+    double t0 = bench_now_ms();
+    if (gpu_seq_run(s) != T2S_OK) return 1;
+    double est = bench_now_ms() - t0;
+    int reps = bench_reps(b, est);
+    if (reps > 20 && b->quick) reps = 20;
+    double best = 1e30;
+    /* best of a few batches: other processes on a shared CPU only ever make a run slower */
+    int batches = reps >= 3 ? 3 : 1, per = reps / batches;
+    if (per < 1) per = 1;
+    for (int bt = 0; bt < batches; bt++) {
+        t0 = bench_now_ms();
+        for (int r = 0; r < per; r++)
+            if (gpu_seq_run(s) != T2S_OK) return 1;
+        double t = (bench_now_ms() - t0) / per;
+        if (t < best) best = t;
+    }
+    *ms = best;
+    return 0;
+}
+
+typedef struct mm_shape { const char *what; int m, n, k, trans_b; } mm_shape;
+
+static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
+{
+    gpu_ctx *g = b->gpu;
+    int m = sh->m, n = sh->n, k = sh->k;
+    float *ha = rand_host((size_t)m * k, 1), *hb = rand_host((size_t)k * n, 2), *hc = malloc(sizeof(float) * m * n);
+    nn_tensor ta, tb, tc;
+    if (nn_tensor_from_host(g, 2, (uint32_t[]){m, k}, ha, &ta) ||
+        nn_tensor_from_host(g, 2, sh->trans_b ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, hb, &tb) ||
+        nn_tensor_alloc_2d(g, m, n, &tc))
+        return 1;
+    gpu_seq *s;
+    if (gpu_seq_create(g, &s) != T2S_OK) return 1;
+    nn_matmul(s, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+    double gpu_ms;
+    if (time_seq(b, s, &gpu_ms)) return 1;
+    double flops = 2.0 * m * n * k;
+    /* C reference: one run is enough (it is slow and steady); quick mode skips the biggest */
+    double ref_ms = -1;
+    if (!b->quick || flops < 2e9) {
+        double t0 = bench_now_ms();
+        ref_matmul(ha, hb, hc, m, n, k, sh->trans_b);
+        ref_ms = bench_now_ms() - t0;
+    }
+    double blas_ms = -1;
+#ifdef T2S_HAVE_OPENBLAS
+    {
+        int reps = b->quick ? 3 : 10;
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
+                    sh->trans_b ? k : n, 0.0f, hc, n);
+        blas_ms = 1e30;
+        for (int r = 0; r < reps; r++) {
+            double t0 = bench_now_ms();
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
+                        sh->trans_b ? k : n, 0.0f, hc, n);
+            double t = bench_now_ms() - t0;
+            if (t < blas_ms) blas_ms = t;
+        }
+    }
+#endif
+    char name[64], shape[96];
+    snprintf(name, sizeof name, "matmul%s %s", sh->trans_b ? "_nt" : "", sh->what);
+    snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
+    bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, blas_ms);
+    gpu_seq_destroy(s);
+    nn_tensor_free(g, &ta);
+    nn_tensor_free(g, &tb);
+    nn_tensor_free(g, &tc);
+    free(ha);
+    free(hb);
+    free(hc);
+    return 0;
+}
+
+int bench_ops(bench_ctx *b)
+{
+    static const mm_shape mm[] = {
+        {"clip qkv/out", 400, 768, 768, 0},   {"clip fused qkv", 400, 2304, 768, 0},
+        {"clip mlp up", 400, 3072, 768, 0},   {"clip mlp down", 400, 768, 3072, 0},
+        {"clip x.Wt", 400, 768, 768, 1},      {"lnsf layer", 60000, 256, 256, 0},
+    };
+    const char *only = getenv("T2S_BENCH_ONLY"); /* developer filter: substring of the op name */
+    for (size_t i = 0; i < sizeof mm / sizeof mm[0]; i++) {
+        if (only && !strstr(mm[i].what, only)) continue;
+        if (bench_matmul_shape(b, &mm[i])) return 1;
+    }
+    return 0;
+}

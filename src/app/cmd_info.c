@@ -1,0 +1,87 @@
+/* text2scene info: one line per Vulkan device, one capability line for the chosen one. */
+#include <stdio.h>
+#include <string.h>
+
+#include "app/app.h"
+#include "gpu/gpu.h"
+
+static const char *usage_text =
+    "usage: text2scene info [--json]\n"
+    "  Lists the Vulkan devices and the capabilities of the one text2scene would use\n"
+    "  (choose with T2S_DEVICE=<index|name substring>).\n";
+
+static void json_str(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\') printf("\\%c", *s);
+        else if ((unsigned char)*s < 0x20) printf("\\u%04x", *s);
+        else putchar(*s);
+    }
+    putchar('"');
+}
+
+int cmd_info(int argc, char **argv)
+{
+    int json = 0;
+    app_opt opts[] = {{"json", 0, NULL, &json}};
+    const char *pos[1];
+    int n_pos;
+    int rc = app_parse("info", argc, argv, opts, 1, pos, &n_pos, 0, usage_text);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+
+    gpu_device_desc devs[16];
+    uint32_t n = 0;
+    t2s_status s = gpu_list_devices(devs, 16, &n);
+    if (s != T2S_OK) return app_fail("info", s);
+    gpu_ctx *ctx;
+    s = gpu_create(NULL, &ctx);
+    if (s != T2S_OK) return app_fail("info", s);
+    const gpu_profile *p = gpu_get_profile(ctx);
+    uint64_t local = 0;
+    for (uint32_t i = 0; i < p->heap_count; i++)
+        if (p->heap_device_local[i]) local += p->heap_bytes[i];
+    if (json) {
+        printf("{\"devices\": [");
+        for (uint32_t i = 0; i < n; i++) {
+            printf("%s{\"index\": %u, \"name\": ", i ? ", " : "", i);
+            json_str(devs[i].name);
+            printf(", \"type\": \"%s\", \"api\": \"%u.%u.%u\", \"driver\": ", devs[i].type_name,
+                   devs[i].api_version >> 22, (devs[i].api_version >> 12) & 0x3ff, devs[i].api_version & 0xfff);
+            json_str(devs[i].driver);
+            printf("}");
+        }
+        printf("],\n \"chosen\": {\"index\": %u, \"name\": ", gpu_device_index(ctx));
+        json_str(p->device_name);
+        printf(", \"type\": \"%s\", \"driver\": ", p->device_type_name);
+        json_str(p->driver_name);
+        printf(", \"driver_info\": ");
+        json_str(p->driver_info);
+        printf(", \"is_cpu\": %s, \"subgroup_size\": %u, \"shared_memory_bytes\": %u, \"max_workgroup_invocations\": %u, "
+               "\"fp16\": %s, \"int8\": %s, \"storage16\": %s, \"int64_atomics\": %s, \"max_storage_buffer_range\": %llu, "
+               "\"storage_offset_alignment\": %llu, \"unified_memory\": %s, \"timestamps\": %s, \"kernels\": \"%s\", "
+               "\"heaps\": [",
+               p->is_cpu ? "true" : "false", p->subgroup_size, p->max_shared_bytes, p->max_workgroup_invocations,
+               p->fp16_arith ? "true" : "false", p->int8_arith ? "true" : "false", p->storage16 ? "true" : "false",
+               p->atomic_int64 ? "true" : "false", (unsigned long long)p->max_storage_range,
+               (unsigned long long)p->storage_align, p->unified_memory ? "true" : "false",
+               p->timestamps ? "true" : "false", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
+        for (uint32_t i = 0; i < p->heap_count; i++)
+            printf("%s{\"bytes\": %llu, \"device_local\": %s}", i ? ", " : "", (unsigned long long)p->heap_bytes[i],
+                   p->heap_device_local[i] ? "true" : "false");
+        printf("]}}\n");
+    } else {
+        for (uint32_t i = 0; i < n; i++)
+            printf("%s device %u: %s (%s, Vulkan %u.%u.%u, %s)\n", i == gpu_device_index(ctx) ? "*" : " ", i,
+                   devs[i].name, devs[i].type_name, devs[i].api_version >> 22, (devs[i].api_version >> 12) & 0x3ff,
+                   devs[i].api_version & 0xfff, devs[i].driver);
+        printf("capabilities: %s | %s | subgroup %u | shared %u KiB | fp16 %s | int8 %s | storage16 %s | int64 atomics %s "
+               "| maxStorageBufferRange %llu MiB | device-local %.1f GiB%s | kernels: %s\n",
+               p->device_type_name, p->driver_name, p->subgroup_size, p->max_shared_bytes / 1024,
+               p->fp16_arith ? "yes" : "no", p->int8_arith ? "yes" : "no", p->storage16 ? "yes" : "no",
+               p->atomic_int64 ? "yes" : "no", (unsigned long long)(p->max_storage_range >> 20), local / 1073741824.0,
+               p->unified_memory ? " (host-visible)" : "", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
+    }
+    gpu_destroy(ctx);
+    return EXIT_OK;
+}

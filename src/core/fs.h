@@ -1,0 +1,29 @@
+/* Small filesystem helpers: whole-file reads, atomic writes (temp file + rename, so a crash
+ * never leaves a half-written file under the final name), directories, the cache directory. */
+#ifndef T2S_CORE_FS_H
+#define T2S_CORE_FS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/status.h"
+
+/* Read a whole file; *data is malloc'd and NUL-terminated (size excludes the NUL). */
+t2s_status t2s_read_file(const char *path, char **data, size_t *size);
+/* Write atomically: path.tmp.<pid> then rename. */
+t2s_status t2s_write_file_atomic(const char *path, const void *data, size_t size);
+/* mkdir -p */
+t2s_status t2s_mkdir_p(const char *path);
+/* $XDG_CACHE_HOME/text2scene/<sub> (else ~/.cache/text2scene/<sub>), created; returns 0 on
+ * failure (no usable cache: callers just recompute). */
+int t2s_cache_dir(const char *sub, char *out, size_t out_size);
+/* Join dir and a relative path (an absolute rel is returned as is). */
+void t2s_path_join(char *out, size_t out_size, const char *dir, const char *rel);
+/* Directory part of a path ("." when none). */
+void t2s_path_dirname(char *out, size_t out_size, const char *path);
+/* Lower-case extension without the dot ("" when none), e.g. "glb". */
+const char *t2s_path_ext(const char *path, char *buf, size_t buf_size);
+/* 64-bit FNV-1a, for cache keys. Chain by passing the previous hash as h (start with 0). */
+uint64_t t2s_hash64(uint64_t h, const void *data, size_t size);
+
+#endif

@@ -1,0 +1,24 @@
+/* Status codes and the last-error message.
+ * Nothing below src/app prints to stdout or exits: functions return a t2s_status and record
+ * one human-readable line (naming the file and the problem) with t2s_fail(); the app prints it. */
+#ifndef T2S_CORE_STATUS_H
+#define T2S_CORE_STATUS_H
+
+typedef enum t2s_status {
+    T2S_OK = 0,
+    T2S_E_INPUT,       /* bad input: missing/corrupt file, bad values, wrong shapes */
+    T2S_E_RUNTIME,     /* device, Vulkan, out of memory, I/O failure while writing */
+    T2S_E_USAGE,       /* bad arguments to an API call or command */
+    T2S_E_INTERRUPTED  /* the user asked to stop (Ctrl-C) */
+} t2s_status;
+
+/* Record a one-line error message (printf format) and return s. Thread-local. */
+t2s_status t2s_fail(t2s_status s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* The most recent message recorded on this thread ("" if none). */
+const char *t2s_last_error(void);
+void t2s_clear_error(void);
+
+/* Propagate a failing status. */
+#define T2S_TRY(expr) do { t2s_status t2s_try_s_ = (expr); if (t2s_try_s_ != T2S_OK) return t2s_try_s_; } while (0)
+
+#endif

@@ -1,0 +1,355 @@
+/* Instance, validation messenger, physical-device choice, the device profile, logical device. */
+#define _GNU_SOURCE /* strcasestr */
+#include <ctype.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "core/log.h"
+#include "gpu/gpu_internal.h"
+
+static const char *type_name(VkPhysicalDeviceType t)
+{
+    switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
+    default: return "other";
+    }
+}
+
+static int type_rank(VkPhysicalDeviceType t)
+{
+    switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
+    default: return 0;
+    }
+}
+
+static VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                             VkDebugUtilsMessageTypeFlagsEXT types,
+                                                             const VkDebugUtilsMessengerCallbackDataEXT *data,
+                                                             void *user)
+{
+    gpu_ctx *ctx = user;
+    atomic_fetch_add(&ctx->n_messages, 1);
+    fprintf(stderr, "text2scene: vulkan validation %s: %s\n",
+            severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT ? "error" : "warning",
+            data && data->pMessage ? data->pMessage : "(no message)");
+    return VK_FALSE;
+}
+
+static int env_flag(const char *name)
+{
+    const char *v = getenv(name);
+    return v && *v && strcmp(v, "0") != 0;
+}
+
+static int has_layer(const char *name)
+{
+    uint32_t n = 0;
+    vkEnumerateInstanceLayerProperties(&n, NULL);
+    VkLayerProperties *props = calloc(n ? n : 1, sizeof *props);
+    vkEnumerateInstanceLayerProperties(&n, props);
+    int found = 0;
+    for (uint32_t i = 0; i < n; i++) found |= !strcmp(props[i].layerName, name);
+    free(props);
+    return found;
+}
+
+static t2s_status create_instance(gpu_ctx *ctx)
+{
+    VkApplicationInfo app = {.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO,
+                             .pApplicationName = "text2scene",
+                             .applicationVersion = 1,
+                             .pEngineName = "text2scene",
+                             .apiVersion = VK_API_VERSION_1_2};
+    const char *layers[1] = {"VK_LAYER_KHRONOS_validation"};
+    const char *exts[1] = {VK_EXT_DEBUG_UTILS_EXTENSION_NAME};
+    VkInstanceCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO, .pApplicationInfo = &app};
+    VkDebugUtilsMessengerCreateInfoEXT mci = {
+        .sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT,
+        .messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,
+        .messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                       VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT,
+        .pfnUserCallback = on_validation_message,
+        .pUserData = ctx};
+    if (ctx->validate) {
+        if (!has_layer(layers[0]))
+            return t2s_fail(T2S_E_RUNTIME, "validation requested (T2S_VALIDATE) but %s is not installed "
+                            "(Debian package vulkan-validationlayers)", layers[0]);
+        ci.enabledLayerCount = 1;
+        ci.ppEnabledLayerNames = layers;
+        ci.enabledExtensionCount = 1;
+        ci.ppEnabledExtensionNames = exts;
+        ci.pNext = &mci; /* also report problems in vkCreateInstance itself */
+    }
+    VkResult r = vkCreateInstance(&ci, NULL, &ctx->instance);
+    if (r == VK_ERROR_INCOMPATIBLE_DRIVER || r == VK_ERROR_INITIALIZATION_FAILED)
+        return t2s_fail(T2S_E_RUNTIME, "no Vulkan driver found (%s); install mesa-vulkan-drivers for the "
+                        "lavapipe CPU device", gpu_vk_result_name(r));
+    VK_CHECK(r);
+    if (ctx->validate) {
+        PFN_vkCreateDebugUtilsMessengerEXT create =
+            (PFN_vkCreateDebugUtilsMessengerEXT)vkGetInstanceProcAddr(ctx->instance, "vkCreateDebugUtilsMessengerEXT");
+        if (!create) return t2s_fail(T2S_E_RUNTIME, "VK_EXT_debug_utils is not available");
+        VK_CHECK(create(ctx->instance, &mci, NULL, &ctx->messenger));
+    }
+    return T2S_OK;
+}
+
+/* Pick by T2S_DEVICE (index or case-insensitive name substring), else the best type. */
+static t2s_status choose_device(gpu_ctx *ctx, const char *want)
+{
+    uint32_t n = 0;
+    VK_CHECK(vkEnumeratePhysicalDevices(ctx->instance, &n, NULL));
+    if (n == 0) return t2s_fail(T2S_E_RUNTIME, "no Vulkan devices (install mesa-vulkan-drivers for lavapipe)");
+    VkPhysicalDevice *devs = calloc(n, sizeof *devs);
+    VK_CHECK(vkEnumeratePhysicalDevices(ctx->instance, &n, devs));
+    int best = -1, best_rank = -1;
+    for (uint32_t i = 0; i < n; i++) {
+        VkPhysicalDeviceProperties p;
+        vkGetPhysicalDeviceProperties(devs[i], &p);
+        if (p.apiVersion < VK_API_VERSION_1_2) continue;
+        if (want && *want) {
+            int is_index = 1;
+            for (const char *c = want; *c; c++) is_index &= isdigit((unsigned char)*c) != 0;
+            if ((is_index && (uint32_t)atoi(want) == i) || (!is_index && strcasestr(p.deviceName, want))) {
+                best = (int)i;
+                break;
+            }
+            continue;
+        }
+        int rank = type_rank(p.deviceType);
+        if (rank > best_rank) { best_rank = rank; best = (int)i; }
+    }
+    if (best < 0) {
+        free(devs);
+        if (want && *want) return t2s_fail(T2S_E_USAGE, "T2S_DEVICE=%s matches no Vulkan 1.2 device (see text2scene info)", want);
+        return t2s_fail(T2S_E_RUNTIME, "no Vulkan 1.2 device found");
+    }
+    ctx->phys = devs[best];
+    ctx->device_index = (uint32_t)best;
+    free(devs);
+    return T2S_OK;
+}
+
+static int has_device_ext(VkPhysicalDevice phys, const char *name)
+{
+    uint32_t n = 0;
+    vkEnumerateDeviceExtensionProperties(phys, NULL, &n, NULL);
+    VkExtensionProperties *e = calloc(n ? n : 1, sizeof *e);
+    vkEnumerateDeviceExtensionProperties(phys, NULL, &n, e);
+    int found = 0;
+    for (uint32_t i = 0; i < n; i++) found |= !strcmp(e[i].extensionName, name);
+    free(e);
+    return found;
+}
+
+static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f11,
+                         const VkPhysicalDeviceVulkan12Features *f12, const VkPhysicalDeviceFeatures2 *f)
+{
+    gpu_profile *p = &ctx->prof;
+    VkPhysicalDeviceVulkan11Properties p11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_PROPERTIES};
+    VkPhysicalDeviceVulkan12Properties p12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES, .pNext = &p11};
+    VkPhysicalDeviceProperties2 props = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &p12};
+    vkGetPhysicalDeviceProperties2(ctx->phys, &props);
+    const VkPhysicalDeviceLimits *l = &props.properties.limits;
+    snprintf(p->device_name, sizeof p->device_name, "%s", props.properties.deviceName);
+    snprintf(p->driver_name, sizeof p->driver_name, "%s", p12.driverName);
+    snprintf(p->driver_info, sizeof p->driver_info, "%s", p12.driverInfo);
+    p->vendor_id = props.properties.vendorID;
+    p->device_id = props.properties.deviceID;
+    p->api_version = props.properties.apiVersion;
+    p->driver_version = props.properties.driverVersion;
+    p->device_type = props.properties.deviceType;
+    p->device_type_name = type_name(props.properties.deviceType);
+    p->is_cpu = props.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU || strstr(p->device_name, "llvmpipe") ||
+                strstr(p->device_name, "lavapipe") || strstr(p->device_name, "SwiftShader");
+    p->subgroup_size = p11.subgroupSize;
+    p->max_shared_bytes = l->maxComputeSharedMemorySize;
+    p->max_workgroup_invocations = l->maxComputeWorkGroupInvocations;
+    for (int i = 0; i < 3; i++) {
+        p->max_workgroup_size[i] = l->maxComputeWorkGroupSize[i];
+        p->max_workgroup_count[i] = l->maxComputeWorkGroupCount[i];
+    }
+    p->max_storage_range = l->maxStorageBufferRange;
+    p->storage_align = l->minStorageBufferOffsetAlignment;
+    p->max_push_bytes = l->maxPushConstantsSize;
+    p->fp16_arith = f12->shaderFloat16;
+    p->int8_arith = f12->shaderInt8;
+    p->storage16 = f11->storageBuffer16BitAccess;
+    p->int64 = f->features.shaderInt64;
+    p->atomic_int64 = f12->shaderBufferInt64Atomics;
+    p->float_atomic_add = 0; /* not used: gradient scatters are fixed-point for determinism */
+    p->timestamp_period_ns = l->timestampPeriod;
+    VkPhysicalDeviceMemoryProperties mp;
+    vkGetPhysicalDeviceMemoryProperties(ctx->phys, &mp);
+    p->heap_count = mp.memoryHeapCount < 16 ? mp.memoryHeapCount : 16;
+    for (uint32_t i = 0; i < p->heap_count; i++) {
+        p->heap_bytes[i] = mp.memoryHeaps[i].size;
+        p->heap_device_local[i] = (mp.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) != 0;
+    }
+    p->prefer_shared_tiles = !p->is_cpu;
+}
+
+static t2s_status create_device(gpu_ctx *ctx)
+{
+    uint32_t nq = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(ctx->phys, &nq, NULL);
+    VkQueueFamilyProperties *qf = calloc(nq ? nq : 1, sizeof *qf);
+    vkGetPhysicalDeviceQueueFamilyProperties(ctx->phys, &nq, qf);
+    int fam = -1;
+    /* prefer a compute queue family; any family with compute works */
+    for (uint32_t i = 0; i < nq; i++)
+        if ((qf[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && (fam < 0 || !(qf[i].queueFlags & VK_QUEUE_GRAPHICS_BIT))) {
+            if (fam < 0 || qf[i].timestampValidBits) fam = (int)i;
+        }
+    if (fam < 0) { free(qf); return t2s_fail(T2S_E_RUNTIME, "device '%s' has no compute queue", ctx->prof.device_name); }
+    ctx->queue_family = (uint32_t)fam;
+    ctx->prof.timestamps = qf[fam].timestampValidBits > 0;
+    free(qf);
+
+    if (!has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME))
+        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks %s, which text2scene needs", ctx->prof.device_name,
+                        VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+
+    VkPhysicalDeviceVulkan12Features f12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceVulkan11Features f11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES, .pNext = &f12};
+    VkPhysicalDeviceFeatures2 f = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &f11};
+    vkGetPhysicalDeviceFeatures2(ctx->phys, &f);
+    fill_profile(ctx, &f11, &f12, &f);
+    if (!f.features.shaderInt64 || !f12.shaderBufferInt64Atomics)
+        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks 64-bit integer atomics (shaderBufferInt64Atomics), which "
+                        "the rasterizer and deterministic gradient scatter need", ctx->prof.device_name);
+
+    /* enable only what the kernels use */
+    VkPhysicalDeviceVulkan12Features e12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES,
+                                            .shaderBufferInt64Atomics = VK_TRUE,
+                                            .shaderFloat16 = f12.shaderFloat16,
+                                            .shaderInt8 = f12.shaderInt8,
+                                            .storageBuffer8BitAccess = f12.storageBuffer8BitAccess};
+    VkPhysicalDeviceVulkan11Features e11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES,
+                                            .pNext = &e12,
+                                            .storageBuffer16BitAccess = f11.storageBuffer16BitAccess};
+    VkPhysicalDeviceFeatures2 ef = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &e11};
+    ef.features.shaderInt64 = VK_TRUE;
+    float prio = 1.0f;
+    VkDeviceQueueCreateInfo qci = {.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO,
+                                   .queueFamilyIndex = ctx->queue_family,
+                                   .queueCount = 1,
+                                   .pQueuePriorities = &prio};
+    const char *exts[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    VkDeviceCreateInfo dci = {.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO,
+                              .pNext = &ef,
+                              .queueCreateInfoCount = 1,
+                              .pQueueCreateInfos = &qci,
+                              .enabledExtensionCount = 1,
+                              .ppEnabledExtensionNames = exts};
+    VK_CHECK(vkCreateDevice(ctx->phys, &dci, NULL, &ctx->device));
+    vkGetDeviceQueue(ctx->device, ctx->queue_family, 0, &ctx->queue);
+    ctx->cmd_push_descriptor =
+        (PFN_vkCmdPushDescriptorSetKHR)vkGetDeviceProcAddr(ctx->device, "vkCmdPushDescriptorSetKHR");
+    if (!ctx->cmd_push_descriptor) return t2s_fail(T2S_E_RUNTIME, "vkCmdPushDescriptorSetKHR not found");
+    VkCommandPoolCreateInfo pci = {.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO,
+                                   .flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT,
+                                   .queueFamilyIndex = ctx->queue_family};
+    VK_CHECK(vkCreateCommandPool(ctx->device, &pci, NULL, &ctx->pool));
+    return T2S_OK;
+}
+
+t2s_status gpu_create(const gpu_options *opt, gpu_ctx **out)
+{
+    *out = NULL;
+    gpu_ctx *ctx = calloc(1, sizeof *ctx);
+    if (!ctx) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    ctx->validate = opt && opt->validate >= 0 ? opt->validate : env_flag("T2S_VALIDATE");
+    ctx->profile = opt && opt->profile >= 0 ? opt->profile : env_flag("T2S_PROFILE");
+    atomic_init(&ctx->n_messages, 0);
+    const char *want = opt && opt->device ? opt->device : getenv("T2S_DEVICE");
+    t2s_status s = create_instance(ctx);
+    if (s == T2S_OK) s = choose_device(ctx, want);
+    if (s == T2S_OK) s = create_device(ctx);
+    if (s == T2S_OK) s = gpu_memory_init(ctx);
+    if (s == T2S_OK) s = gpu_pipelines_init(ctx);
+    if (s != T2S_OK) {
+        char msg[1024];
+        snprintf(msg, sizeof msg, "%s", t2s_last_error());
+        gpu_destroy(ctx);
+        return t2s_fail(s, "%s", msg);
+    }
+    if (ctx->profile && !ctx->prof.timestamps) {
+        T2S_WARN("T2S_PROFILE: the compute queue has no timestamps; profiling is off");
+        ctx->profile = 0;
+    }
+    *out = ctx;
+    return T2S_OK;
+}
+
+void gpu_destroy(gpu_ctx *ctx)
+{
+    if (!ctx) return;
+    if (ctx->device) vkDeviceWaitIdle(ctx->device);
+    if (ctx->profile) gpu_print_profile(ctx);
+    gpu_pipelines_destroy(ctx);
+    gpu_memory_destroy(ctx);
+    if (ctx->pool) vkDestroyCommandPool(ctx->device, ctx->pool, NULL);
+    if (ctx->device) vkDestroyDevice(ctx->device, NULL);
+    if (ctx->messenger) {
+        PFN_vkDestroyDebugUtilsMessengerEXT destroy =
+            (PFN_vkDestroyDebugUtilsMessengerEXT)vkGetInstanceProcAddr(ctx->instance, "vkDestroyDebugUtilsMessengerEXT");
+        if (destroy) destroy(ctx->instance, ctx->messenger, NULL);
+    }
+    if (ctx->instance) vkDestroyInstance(ctx->instance, NULL);
+    free(ctx);
+}
+
+const gpu_profile *gpu_get_profile(const gpu_ctx *ctx) { return &ctx->prof; }
+uint32_t gpu_device_index(const gpu_ctx *ctx) { return ctx->device_index; }
+int gpu_validation_enabled(const gpu_ctx *ctx) { return ctx->validate && ctx->messenger != VK_NULL_HANDLE; }
+uint32_t gpu_validation_messages(const gpu_ctx *ctx) { return atomic_load(&((gpu_ctx *)ctx)->n_messages); }
+
+t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count)
+{
+    *count = 0;
+    VkApplicationInfo app = {.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO, .apiVersion = VK_API_VERSION_1_2};
+    VkInstanceCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO, .pApplicationInfo = &app};
+    VkInstance inst;
+    VkResult r = vkCreateInstance(&ci, NULL, &inst);
+    if (r != VK_SUCCESS)
+        return t2s_fail(T2S_E_RUNTIME, "no Vulkan driver found (%s); install mesa-vulkan-drivers", gpu_vk_result_name(r));
+    uint32_t n = 0;
+    vkEnumeratePhysicalDevices(inst, &n, NULL);
+    VkPhysicalDevice *devs = calloc(n ? n : 1, sizeof *devs);
+    vkEnumeratePhysicalDevices(inst, &n, devs);
+    for (uint32_t i = 0; i < n && i < max; i++) {
+        VkPhysicalDeviceVulkan12Properties p12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};
+        VkPhysicalDeviceProperties2 p = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &p12};
+        vkGetPhysicalDeviceProperties2(devs[i], &p);
+        snprintf(out[i].name, sizeof out[i].name, "%s", p.properties.deviceName);
+        out[i].type_name = type_name(p.properties.deviceType);
+        out[i].api_version = p.properties.apiVersion;
+        snprintf(out[i].driver, sizeof out[i].driver, "%s %s", p12.driverName, p12.driverInfo);
+        (*count)++;
+    }
+    free(devs);
+    vkDestroyInstance(inst, NULL);
+    return T2S_OK;
+}
+
+_Noreturn void gpu_assert_fail(const char *file, int line, const char *cond, const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "text2scene: internal error at %s:%d: %s (%s)\n", file, line, msg, cond);
+    abort();
+}

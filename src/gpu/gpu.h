@@ -1,0 +1,144 @@
+/* The Vulkan compute runtime: device + profile, memory arenas, SPIR-V registry, pipelines,
+ * recorded command sequences. Knows nothing about CLIP, meshes or losses: everything above
+ * talks to it through buffer ranges (gpu_buf) and a small set of calls.
+ *
+ * Environment switches:
+ *   T2S_DEVICE=<index|name substring>  pick a physical device (default: discrete > integrated >
+ *                                      virtual > CPU, i.e. lavapipe last)
+ *   T2S_VALIDATE=1                     enable VK_LAYER_KHRONOS_validation; every message is
+ *                                      logged to stderr and counted (gpu_validation_messages)
+ *   T2S_PROFILE=1                      timestamp every dispatch; per-op table on stderr at exit
+ */
+#ifndef T2S_GPU_GPU_H
+#define T2S_GPU_GPU_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/status.h"
+
+typedef struct gpu_ctx gpu_ctx;
+typedef struct gpu_seq gpu_seq;
+
+/* Capabilities of the chosen device; picks kernel variants. */
+typedef struct gpu_profile {
+    char device_name[256];
+    char driver_name[256];
+    char driver_info[256];
+    uint32_t vendor_id, device_id, api_version, driver_version;
+    int device_type;            /* VkPhysicalDeviceType */
+    const char *device_type_name; /* "discrete", "integrated", "virtual", "cpu", "other" */
+    int is_cpu;                 /* lavapipe/llvmpipe/SwiftShader: barrier()+shared memory slow,
+                                   register tiles + vec4 loads win, tiny workgroups slow */
+    uint32_t subgroup_size;
+    uint32_t max_shared_bytes;
+    uint32_t max_workgroup_invocations;
+    uint32_t max_workgroup_size[3];
+    uint32_t max_workgroup_count[3];
+    uint64_t max_storage_range; /* maxStorageBufferRange: never bind more than this */
+    uint64_t storage_align;     /* minStorageBufferOffsetAlignment */
+    uint32_t max_push_bytes;
+    int fp16_arith, int8_arith, storage16, int64, atomic_int64, float_atomic_add;
+    int timestamps;             /* compute queue supports timestamps */
+    float timestamp_period_ns;
+    uint32_t heap_count;
+    uint64_t heap_bytes[16];
+    int heap_device_local[16];
+    int unified_memory;         /* device-local memory is host-visible: buffers are mapped directly */
+    int prefer_shared_tiles;    /* matmul etc.: shared-memory tiled variants (GPUs) vs register tiles */
+} gpu_profile;
+
+typedef struct gpu_options {
+    const char *device;  /* overrides T2S_DEVICE when non-NULL */
+    int validate;        /* -1: from T2S_VALIDATE, 0 off, 1 on */
+    int profile;         /* -1: from T2S_PROFILE, 0 off, 1 on */
+} gpu_options;
+
+/* One line per physical device, for `text2scene info` (no context needed). */
+typedef struct gpu_device_desc {
+    char name[256];
+    const char *type_name;
+    uint32_t api_version;
+    char driver[256];
+} gpu_device_desc;
+t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count);
+
+t2s_status gpu_create(const gpu_options *opt, gpu_ctx **out);
+void gpu_destroy(gpu_ctx *ctx); /* prints the T2S_PROFILE table, saves the pipeline cache */
+const gpu_profile *gpu_get_profile(const gpu_ctx *ctx);
+uint32_t gpu_device_index(const gpu_ctx *ctx);
+/* Whether VK_LAYER_KHRONOS_validation is active on this context. */
+int gpu_validation_enabled(const gpu_ctx *ctx);
+/* Validation messages seen so far (0 when validation is off). */
+uint32_t gpu_validation_messages(const gpu_ctx *ctx);
+
+/* ---- Memory: few large chunks, sub-allocated. A gpu_buf is a range of one chunk. ---- */
+typedef struct gpu_buf {
+    uint32_t chunk;   /* 1-based chunk id; 0 = null buffer */
+    uint64_t offset;  /* bytes from the start of the chunk, multiple of storage_align */
+    uint64_t size;    /* bytes */
+} gpu_buf;
+
+t2s_status gpu_alloc(gpu_ctx *ctx, uint64_t bytes, gpu_buf *out); /* contents undefined */
+void gpu_free(gpu_ctx *ctx, gpu_buf *b);                           /* null-safe; resets *b */
+/* A sub-range [offset, offset+size) of b; offset must keep storage_align if it is bound. */
+gpu_buf gpu_view(gpu_buf b, uint64_t offset, uint64_t size);
+t2s_status gpu_upload(gpu_ctx *ctx, gpu_buf dst, uint64_t offset, const void *src, uint64_t bytes);
+t2s_status gpu_download(gpu_ctx *ctx, gpu_buf src, uint64_t offset, void *dst, uint64_t bytes);
+t2s_status gpu_fill(gpu_ctx *ctx, gpu_buf dst, uint32_t word); /* every 32-bit word = word */
+uint64_t gpu_bytes_in_use(const gpu_ctx *ctx);
+uint64_t gpu_bytes_peak(const gpu_ctx *ctx);   /* high-water mark of sub-allocations */
+uint64_t gpu_bytes_reserved(const gpu_ctx *ctx); /* device memory actually allocated */
+
+/* ---- Ops: one row each in src/gpu/op_table.def ---- */
+typedef enum gpu_op {
+#define GPU_OP(name, spirv, n_bindings, write_mask, push_bytes, den_x, den_y, den_z) GPU_OP_##name,
+#include "gpu/op_table.def"
+#undef GPU_OP
+    GPU_OP_COUNT
+} gpu_op;
+
+typedef struct gpu_op_info {
+    const char *name;
+    const uint32_t *spirv;
+    size_t spirv_words;
+    uint32_t n_bindings;
+    uint32_t write_mask;   /* bit i set: binding i is written (drives barrier placement) */
+    uint32_t push_bytes;
+    uint32_t den[3];       /* elements covered by one workgroup in x, y, z */
+} gpu_op_info;
+const gpu_op_info *gpu_op_get(gpu_op op);
+
+/* ---- Recorded sequences: record once, submit many times ---- */
+t2s_status gpu_seq_create(gpu_ctx *ctx, gpu_seq **out); /* starts recording */
+void gpu_seq_destroy(gpu_seq *s);
+/* Drop what was recorded and start recording again. */
+t2s_status gpu_seq_reset(gpu_seq *s);
+/* Dispatch enough workgroups to cover nx*ny*nz elements (ceil by the op's denominators).
+ * Asserts the binding count, push-constant size, range alignment and size limits. Barriers are
+ * inserted automatically where this dispatch touches a range an earlier one wrote (or writes a
+ * range an earlier one read). spec/n_spec: specialization constants 0..n_spec-1 (uint32). */
+void gpu_cmd_dispatch(gpu_seq *s, gpu_op op, const gpu_buf *bindings, uint32_t n_bindings,
+                      const void *push, uint32_t push_bytes, uint32_t nx, uint32_t ny, uint32_t nz);
+void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec,
+                           const gpu_buf *bindings, uint32_t n_bindings, const void *push,
+                           uint32_t push_bytes, uint32_t nx, uint32_t ny, uint32_t nz);
+void gpu_cmd_fill(gpu_seq *s, gpu_buf dst, uint32_t word);
+void gpu_cmd_copy(gpu_seq *s, gpu_buf src, gpu_buf dst); /* sizes must match */
+void gpu_cmd_barrier(gpu_seq *s); /* explicit full compute/transfer barrier */
+/* Finish recording (idempotent); returns the first recording error. */
+t2s_status gpu_seq_end(gpu_seq *s);
+t2s_status gpu_seq_submit(gpu_seq *s);
+t2s_status gpu_seq_wait(gpu_seq *s);
+t2s_status gpu_seq_run(gpu_seq *s); /* end (if needed) + submit + wait */
+uint32_t gpu_seq_dispatch_count(const gpu_seq *s);
+uint32_t gpu_seq_barrier_count(const gpu_seq *s);
+
+/* Programming errors (wrong binding count, push size...) abort with a message: they are bugs,
+ * not input errors. */
+#define GPU_ASSERT(cond, ...) \
+    do { if (!(cond)) gpu_assert_fail(__FILE__, __LINE__, #cond, __VA_ARGS__); } while (0)
+_Noreturn void gpu_assert_fail(const char *file, int line, const char *cond, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+#endif

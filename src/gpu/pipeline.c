@@ -1,0 +1,187 @@
+/* The op table (src/gpu/op_table.def) and lazily created compute pipelines, one per
+ * (op, specialization constants), with a VkPipelineCache persisted under the cache directory. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/fs.h"
+#include "core/log.h"
+#include "gpu/gpu_internal.h"
+#include "spirv_registry.h"
+
+typedef struct op_row {
+    const char *name;
+    const uint32_t *spirv;
+    const size_t *spirv_words;
+    uint32_t n_bindings, write_mask, push_bytes, den[3];
+} op_row;
+
+static const op_row op_rows[GPU_OP_COUNT] = {
+#define GPU_OP(name, spirv, n_bindings, write_mask, push_bytes, den_x, den_y, den_z) \
+    {#name, t2s_spv_##spirv, &t2s_spv_##spirv##_words, n_bindings, write_mask, push_bytes, {den_x, den_y, den_z}},
+#include "gpu/op_table.def"
+#undef GPU_OP
+};
+
+static gpu_op_info op_infos[GPU_OP_COUNT];
+static int op_infos_ready;
+
+const gpu_op_info *gpu_op_get(gpu_op op)
+{
+    GPU_ASSERT((unsigned)op < GPU_OP_COUNT, "op %d out of range", (int)op);
+    if (!op_infos_ready) {
+        for (int i = 0; i < GPU_OP_COUNT; i++) {
+            const op_row *r = &op_rows[i];
+            op_infos[i] = (gpu_op_info){r->name, r->spirv, *r->spirv_words, r->n_bindings, r->write_mask, r->push_bytes,
+                                        {r->den[0], r->den[1], r->den[2]}};
+            GPU_ASSERT(r->n_bindings <= 16 && r->den[0] && r->den[1] && r->den[2], "bad op table row '%s'", r->name);
+        }
+        op_infos_ready = 1;
+    }
+    return &op_infos[op];
+}
+
+static void cache_path(gpu_ctx *ctx, char *out, size_t size)
+{
+    char dir[900];
+    out[0] = 0;
+    if (!t2s_cache_dir("pipelines", dir, sizeof dir)) return;
+    snprintf(out, size, "%s/%08x-%08x-%08x.bin", dir, ctx->prof.vendor_id, ctx->prof.device_id,
+             ctx->prof.driver_version);
+}
+
+t2s_status gpu_pipelines_init(gpu_ctx *ctx)
+{
+    cache_path(ctx, ctx->pipeline_cache_path, sizeof ctx->pipeline_cache_path);
+    char *data = NULL;
+    size_t size = 0;
+    if (ctx->pipeline_cache_path[0] && t2s_read_file(ctx->pipeline_cache_path, &data, &size) != T2S_OK) {
+        data = NULL;
+        size = 0;
+        t2s_clear_error();
+    }
+    VkPipelineCacheCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO,
+                                    .initialDataSize = size,
+                                    .pInitialData = data};
+    VkResult r = vkCreatePipelineCache(ctx->device, &ci, NULL, &ctx->pipeline_cache);
+    if (r != VK_SUCCESS && data) { /* stale or foreign cache: start empty */
+        ci.initialDataSize = 0;
+        ci.pInitialData = NULL;
+        r = vkCreatePipelineCache(ctx->device, &ci, NULL, &ctx->pipeline_cache);
+    }
+    free(data);
+    VK_CHECK(r);
+    return T2S_OK;
+}
+
+void gpu_pipelines_destroy(gpu_ctx *ctx)
+{
+    if (!ctx->device) return;
+    if (ctx->pipeline_cache) {
+        size_t size = 0;
+        if (ctx->pipeline_cache_path[0] && vkGetPipelineCacheData(ctx->device, ctx->pipeline_cache, &size, NULL) == VK_SUCCESS &&
+            size > 0) {
+            void *data = malloc(size);
+            if (data && vkGetPipelineCacheData(ctx->device, ctx->pipeline_cache, &size, data) == VK_SUCCESS)
+                if (t2s_write_file_atomic(ctx->pipeline_cache_path, data, size) != T2S_OK) t2s_clear_error();
+            free(data);
+        }
+        vkDestroyPipelineCache(ctx->device, ctx->pipeline_cache, NULL);
+    }
+    for (int i = 0; i < GPU_OP_COUNT; i++) {
+        gpu_op_state *st = &ctx->ops[i];
+        for (uint32_t v = 0; v < st->n_variants; v++) vkDestroyPipeline(ctx->device, st->variants[v].pipeline, NULL);
+        free(st->variants);
+        if (st->layout) vkDestroyPipelineLayout(ctx->device, st->layout, NULL);
+        if (st->set_layout) vkDestroyDescriptorSetLayout(ctx->device, st->set_layout, NULL);
+        if (st->module) vkDestroyShaderModule(ctx->device, st->module, NULL);
+    }
+}
+
+static t2s_status create_layout(gpu_ctx *ctx, gpu_op op)
+{
+    const gpu_op_info *info = gpu_op_get(op);
+    gpu_op_state *st = &ctx->ops[op];
+    VkDescriptorSetLayoutBinding b[16];
+    for (uint32_t i = 0; i < info->n_bindings; i++)
+        b[i] = (VkDescriptorSetLayoutBinding){.binding = i,
+                                              .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                              .descriptorCount = 1,
+                                              .stageFlags = VK_SHADER_STAGE_COMPUTE_BIT};
+    VkDescriptorSetLayoutCreateInfo dci = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
+                                           .flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR,
+                                           .bindingCount = info->n_bindings,
+                                           .pBindings = b};
+    VK_CHECK(vkCreateDescriptorSetLayout(ctx->device, &dci, NULL, &st->set_layout));
+    VkPushConstantRange pr = {.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT, .offset = 0, .size = info->push_bytes};
+    VkPipelineLayoutCreateInfo lci = {.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO,
+                                      .setLayoutCount = 1,
+                                      .pSetLayouts = &st->set_layout,
+                                      .pushConstantRangeCount = info->push_bytes ? 1 : 0,
+                                      .pPushConstantRanges = &pr};
+    VK_CHECK(vkCreatePipelineLayout(ctx->device, &lci, NULL, &st->layout));
+    VkShaderModuleCreateInfo sci = {.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO,
+                                    .codeSize = info->spirv_words * sizeof(uint32_t),
+                                    .pCode = info->spirv};
+    VK_CHECK(vkCreateShaderModule(ctx->device, &sci, NULL, &st->module));
+    return T2S_OK;
+}
+
+t2s_status gpu_pipeline_get(gpu_ctx *ctx, gpu_op op, const uint32_t *spec, uint32_t n_spec, VkPipeline *out)
+{
+    GPU_ASSERT(n_spec <= 8, "at most 8 specialization constants");
+    gpu_op_state *st = &ctx->ops[op];
+    for (uint32_t v = 0; v < st->n_variants; v++)
+        if (st->variants[v].n_spec == n_spec && (!n_spec || !memcmp(st->variants[v].spec, spec, n_spec * 4))) {
+            *out = st->variants[v].pipeline;
+            return T2S_OK;
+        }
+    if (!st->layout) T2S_TRY(create_layout(ctx, op));
+    VkSpecializationMapEntry entries[8];
+    for (uint32_t i = 0; i < n_spec; i++) entries[i] = (VkSpecializationMapEntry){i, i * 4, 4};
+    VkSpecializationInfo si = {.mapEntryCount = n_spec, .pMapEntries = entries, .dataSize = n_spec * 4, .pData = spec};
+    VkComputePipelineCreateInfo ci = {
+        .sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO,
+        .stage = {.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO,
+                  .stage = VK_SHADER_STAGE_COMPUTE_BIT,
+                  .module = st->module,
+                  .pName = "main",
+                  .pSpecializationInfo = n_spec ? &si : NULL},
+        .layout = st->layout};
+    VkPipeline p;
+    VK_CHECK(vkCreateComputePipelines(ctx->device, ctx->pipeline_cache, 1, &ci, NULL, &p));
+    st->variants = realloc(st->variants, (st->n_variants + 1) * sizeof *st->variants);
+    gpu_pipeline_variant *v = &st->variants[st->n_variants++];
+    memset(v, 0, sizeof *v);
+    if (n_spec) memcpy(v->spec, spec, n_spec * 4);
+    v->n_spec = n_spec;
+    v->pipeline = p;
+    *out = p;
+    return T2S_OK;
+}
+
+static int by_time(const void *a, const void *b)
+{
+    const gpu_op_state *x = *(const gpu_op_state *const *)a, *y = *(const gpu_op_state *const *)b;
+    return (x->total_ns < y->total_ns) - (x->total_ns > y->total_ns);
+}
+
+void gpu_print_profile(gpu_ctx *ctx)
+{
+    const gpu_op_state *rows[GPU_OP_COUNT];
+    int n = 0;
+    double total = 0;
+    for (int i = 0; i < GPU_OP_COUNT; i++)
+        if (ctx->ops[i].calls) { rows[n++] = &ctx->ops[i]; total += ctx->ops[i].total_ns; }
+    if (!n) return;
+    qsort(rows, (size_t)n, sizeof rows[0], by_time);
+    fprintf(stderr, "text2scene: T2S_PROFILE on %s (%s)\n", ctx->prof.device_name, ctx->prof.driver_name);
+    fprintf(stderr, "  %-28s %10s %12s %10s %6s\n", "op", "calls", "total ms", "us/call", "%");
+    for (int i = 0; i < n; i++) {
+        const gpu_op_state *st = rows[i];
+        fprintf(stderr, "  %-28s %10llu %12.2f %10.1f %6.1f\n", gpu_op_get((gpu_op)(st - ctx->ops))->name,
+                (unsigned long long)st->calls, st->total_ns / 1e6, st->total_ns / 1e3 / st->calls,
+                100.0 * st->total_ns / (total > 0 ? total : 1));
+    }
+    fprintf(stderr, "  %-28s %10s %12.2f\n", "total", "", total / 1e6);
+}

@@ -1,0 +1,285 @@
+/* Recorded command sequences. A sequence is recorded once and can be submitted many times;
+ * barriers are placed automatically: a dispatch that reads a range written since the last
+ * barrier, or writes a range read or written since then, gets one global memory barrier first. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/log.h"
+#include "gpu/gpu_internal.h"
+
+#define PROFILE_QUERY_CAP 8192
+
+static const VkPipelineStageFlags ALL_WORK = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
+static const VkAccessFlags ALL_ACCESS = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT |
+                                        VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+
+static void record_error(gpu_seq *s, t2s_status st)
+{
+    if (s->error == T2S_OK) s->error = st;
+}
+
+static void barrier(gpu_seq *s, VkPipelineStageFlags src, VkAccessFlags src_access, VkPipelineStageFlags dst,
+                    VkAccessFlags dst_access)
+{
+    VkMemoryBarrier mb = {.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER, .srcAccessMask = src_access, .dstAccessMask = dst_access};
+    vkCmdPipelineBarrier(s->cmd, src, dst, 0, 1, &mb, 0, NULL, 0, NULL);
+}
+
+static t2s_status begin(gpu_seq *s)
+{
+    VK_CHECK(vkResetCommandBuffer(s->cmd, 0));
+    VkCommandBufferBeginInfo bi = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    VK_CHECK(vkBeginCommandBuffer(s->cmd, &bi));
+    /* Order after host writes and after whatever was submitted earlier: each submission of a
+     * sequence may consume what an earlier one (or an upload) produced. */
+    barrier(s, VK_PIPELINE_STAGE_HOST_BIT | ALL_WORK, VK_ACCESS_HOST_WRITE_BIT | ALL_ACCESS, ALL_WORK, ALL_ACCESS);
+    s->recording = 1;
+    s->error = T2S_OK;
+    s->n_reads = s->n_writes = 0;
+    s->n_dispatches = s->n_barriers = 0;
+    s->n_queries = 0;
+    if (s->queries) vkCmdResetQueryPool(s->cmd, s->queries, 0, s->query_cap);
+    return T2S_OK;
+}
+
+t2s_status gpu_seq_create(gpu_ctx *ctx, gpu_seq **out)
+{
+    *out = NULL;
+    gpu_seq *s = calloc(1, sizeof *s);
+    if (!s) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    s->ctx = ctx;
+    VkCommandBufferAllocateInfo cai = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO,
+                                       .commandPool = ctx->pool,
+                                       .level = VK_COMMAND_BUFFER_LEVEL_PRIMARY,
+                                       .commandBufferCount = 1};
+    VkFenceCreateInfo fci = {.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    if (vkAllocateCommandBuffers(ctx->device, &cai, &s->cmd) != VK_SUCCESS ||
+        vkCreateFence(ctx->device, &fci, NULL, &s->fence) != VK_SUCCESS) {
+        gpu_seq_destroy(s);
+        return t2s_fail(T2S_E_RUNTIME, "cannot create a command buffer");
+    }
+    if (ctx->profile) {
+        VkQueryPoolCreateInfo qci = {.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO,
+                                     .queryType = VK_QUERY_TYPE_TIMESTAMP,
+                                     .queryCount = PROFILE_QUERY_CAP};
+        if (vkCreateQueryPool(ctx->device, &qci, NULL, &s->queries) == VK_SUCCESS) {
+            s->query_cap = PROFILE_QUERY_CAP;
+            s->query_ops = calloc(PROFILE_QUERY_CAP / 2, sizeof *s->query_ops);
+        }
+    }
+    t2s_status st = begin(s);
+    if (st != T2S_OK) { gpu_seq_destroy(s); return st; }
+    *out = s;
+    return T2S_OK;
+}
+
+void gpu_seq_destroy(gpu_seq *s)
+{
+    if (!s) return;
+    gpu_ctx *ctx = s->ctx;
+    if (s->submitted) vkWaitForFences(ctx->device, 1, &s->fence, VK_TRUE, UINT64_MAX);
+    if (s->recording) vkEndCommandBuffer(s->cmd);
+    if (s->queries) vkDestroyQueryPool(ctx->device, s->queries, NULL);
+    if (s->fence) vkDestroyFence(ctx->device, s->fence, NULL);
+    if (s->cmd) vkFreeCommandBuffers(ctx->device, ctx->pool, 1, &s->cmd);
+    free(s->reads);
+    free(s->writes);
+    free(s->query_ops);
+    free(s);
+}
+
+t2s_status gpu_seq_reset(gpu_seq *s)
+{
+    if (s->submitted) T2S_TRY(gpu_seq_wait(s));
+    if (s->recording) vkEndCommandBuffer(s->cmd);
+    s->recording = 0;
+    return begin(s);
+}
+
+static int overlaps(const gpu_range *list, uint32_t n, gpu_range r)
+{
+    for (uint32_t i = 0; i < n; i++)
+        if (list[i].chunk == r.chunk && list[i].begin < r.end && r.begin < list[i].end) return 1;
+    return 0;
+}
+
+static void push_range(gpu_range **list, uint32_t *n, uint32_t *cap, gpu_range r)
+{
+    for (uint32_t i = 0; i < *n; i++) /* extend an identical or touching range instead of growing */
+        if ((*list)[i].chunk == r.chunk && (*list)[i].begin <= r.end && r.begin <= (*list)[i].end) {
+            if (r.begin < (*list)[i].begin) (*list)[i].begin = r.begin;
+            if (r.end > (*list)[i].end) (*list)[i].end = r.end;
+            return;
+        }
+    if (*n == *cap) {
+        *cap = *cap ? 2 * *cap : 32;
+        *list = realloc(*list, *cap * sizeof **list);
+    }
+    (*list)[(*n)++] = r;
+}
+
+/* Insert a barrier when this access set conflicts with what is pending, then record it. */
+static void track(gpu_seq *s, const gpu_range *r, const int *written, uint32_t n)
+{
+    int conflict = 0;
+    for (uint32_t i = 0; i < n && !conflict; i++)
+        conflict = overlaps(s->writes, s->n_writes, r[i]) || (written[i] && overlaps(s->reads, s->n_reads, r[i]));
+    if (conflict) {
+        barrier(s, ALL_WORK, ALL_ACCESS, ALL_WORK, ALL_ACCESS);
+        s->n_barriers++;
+        s->n_reads = s->n_writes = 0;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        if (written[i]) push_range(&s->writes, &s->n_writes, &s->cap_writes, r[i]);
+        else push_range(&s->reads, &s->n_reads, &s->cap_reads, r[i]);
+    }
+}
+
+static gpu_range range_of(gpu_buf b) { return (gpu_range){b.chunk, b.offset, b.offset + b.size}; }
+
+void gpu_cmd_dispatch(gpu_seq *s, gpu_op op, const gpu_buf *bindings, uint32_t n_bindings, const void *push,
+                      uint32_t push_bytes, uint32_t nx, uint32_t ny, uint32_t nz)
+{
+    gpu_cmd_dispatch_spec(s, op, NULL, 0, bindings, n_bindings, push, push_bytes, nx, ny, nz);
+}
+
+void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bindings,
+                           uint32_t n_bindings, const void *push, uint32_t push_bytes, uint32_t nx, uint32_t ny,
+                           uint32_t nz)
+{
+    gpu_ctx *ctx = s->ctx;
+    const gpu_op_info *info = gpu_op_get(op);
+    GPU_ASSERT(s->recording, "%s: sequence is not recording", info->name);
+    GPU_ASSERT(n_bindings == info->n_bindings, "%s: %u bindings given, the op table says %u", info->name, n_bindings,
+               info->n_bindings);
+    GPU_ASSERT(push_bytes == info->push_bytes, "%s: %u push-constant bytes given, the op table says %u", info->name,
+               push_bytes, info->push_bytes);
+    if (nx == 0 || ny == 0 || nz == 0) return; /* empty problem: nothing to do */
+    uint32_t groups[3] = {(nx + info->den[0] - 1) / info->den[0], (ny + info->den[1] - 1) / info->den[1],
+                          (nz + info->den[2] - 1) / info->den[2]};
+    for (int i = 0; i < 3; i++)
+        GPU_ASSERT(groups[i] <= ctx->prof.max_workgroup_count[i], "%s: %u workgroups in dimension %d exceed the limit %u",
+                   info->name, groups[i], i, ctx->prof.max_workgroup_count[i]);
+    VkDescriptorBufferInfo bi[16];
+    VkWriteDescriptorSet w[16];
+    gpu_range ranges[16];
+    int written[16];
+    for (uint32_t i = 0; i < n_bindings; i++) {
+        gpu_chunk *c = gpu_chunk_of(ctx, bindings[i]);
+        GPU_ASSERT(bindings[i].offset % ctx->prof.storage_align == 0, "%s: binding %u offset %llu not aligned to %llu",
+                   info->name, i, (unsigned long long)bindings[i].offset, (unsigned long long)ctx->prof.storage_align);
+        GPU_ASSERT(bindings[i].size <= ctx->prof.max_storage_range,
+                   "%s: binding %u is %llu bytes, more than maxStorageBufferRange %llu: bind a smaller range",
+                   info->name, i, (unsigned long long)bindings[i].size, (unsigned long long)ctx->prof.max_storage_range);
+        GPU_ASSERT(bindings[i].offset + bindings[i].size <= c->size, "%s: binding %u outside its chunk", info->name, i);
+        bi[i] = (VkDescriptorBufferInfo){c->buffer, bindings[i].offset, bindings[i].size};
+        w[i] = (VkWriteDescriptorSet){.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET,
+                                      .dstBinding = i,
+                                      .descriptorCount = 1,
+                                      .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                      .pBufferInfo = &bi[i]};
+        ranges[i] = range_of(bindings[i]);
+        written[i] = (info->write_mask >> i) & 1;
+    }
+    VkPipeline pipeline;
+    t2s_status st = gpu_pipeline_get(ctx, op, spec, n_spec, &pipeline);
+    if (st != T2S_OK) { record_error(s, st); return; }
+    track(s, ranges, written, n_bindings);
+    int timed = s->queries && s->n_queries + 2 <= s->query_cap;
+    if (timed) vkCmdWriteTimestamp(s->cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, s->queries, s->n_queries);
+    vkCmdBindPipeline(s->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+    ctx->cmd_push_descriptor(s->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, ctx->ops[op].layout, 0, n_bindings, w);
+    if (push_bytes) vkCmdPushConstants(s->cmd, ctx->ops[op].layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes, push);
+    vkCmdDispatch(s->cmd, groups[0], groups[1], groups[2]);
+    if (timed) {
+        vkCmdWriteTimestamp(s->cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, s->queries, s->n_queries + 1);
+        s->query_ops[s->n_queries / 2] = op;
+        s->n_queries += 2;
+    }
+    s->n_dispatches++;
+}
+
+void gpu_cmd_fill(gpu_seq *s, gpu_buf dst, uint32_t word)
+{
+    GPU_ASSERT(s->recording, "fill: sequence is not recording");
+    GPU_ASSERT(dst.size % 4 == 0 && dst.offset % 4 == 0, "fill needs 4-byte multiples");
+    gpu_range r = range_of(dst);
+    int w = 1;
+    track(s, &r, &w, 1);
+    vkCmdFillBuffer(s->cmd, gpu_chunk_of(s->ctx, dst)->buffer, dst.offset, dst.size, word);
+}
+
+void gpu_cmd_copy(gpu_seq *s, gpu_buf src, gpu_buf dst)
+{
+    GPU_ASSERT(s->recording, "copy: sequence is not recording");
+    GPU_ASSERT(src.size == dst.size, "copy: sizes differ (%llu vs %llu)", (unsigned long long)src.size,
+               (unsigned long long)dst.size);
+    gpu_range r[2] = {range_of(src), range_of(dst)};
+    int w[2] = {0, 1};
+    track(s, r, w, 2);
+    VkBufferCopy region = {src.offset, dst.offset, src.size};
+    vkCmdCopyBuffer(s->cmd, gpu_chunk_of(s->ctx, src)->buffer, gpu_chunk_of(s->ctx, dst)->buffer, 1, &region);
+}
+
+void gpu_cmd_barrier(gpu_seq *s)
+{
+    barrier(s, ALL_WORK, ALL_ACCESS, ALL_WORK, ALL_ACCESS);
+    s->n_barriers++;
+    s->n_reads = s->n_writes = 0;
+}
+
+t2s_status gpu_seq_end(gpu_seq *s)
+{
+    if (!s->recording) return s->error;
+    /* make every write visible to the host (downloads read mapped memory directly) */
+    barrier(s, ALL_WORK, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+            VK_ACCESS_HOST_READ_BIT);
+    s->recording = 0;
+    VK_CHECK(vkEndCommandBuffer(s->cmd));
+    return s->error;
+}
+
+t2s_status gpu_seq_submit(gpu_seq *s)
+{
+    T2S_TRY(gpu_seq_end(s));
+    if (s->submitted) T2S_TRY(gpu_seq_wait(s));
+    VK_CHECK(vkResetFences(s->ctx->device, 1, &s->fence));
+    VkSubmitInfo si = {.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO, .commandBufferCount = 1, .pCommandBuffers = &s->cmd};
+    VK_CHECK(vkQueueSubmit(s->ctx->queue, 1, &si, s->fence));
+    s->submitted = 1;
+    return T2S_OK;
+}
+
+static void collect_profile(gpu_seq *s)
+{
+    if (!s->queries || !s->n_queries) return;
+    uint64_t *ts = malloc(s->n_queries * sizeof *ts);
+    if (ts && vkGetQueryPoolResults(s->ctx->device, s->queries, 0, s->n_queries, s->n_queries * sizeof *ts, ts,
+                                    sizeof *ts, VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) == VK_SUCCESS) {
+        for (uint32_t i = 0; i + 1 < s->n_queries; i += 2) {
+            gpu_op_state *st = &s->ctx->ops[s->query_ops[i / 2]];
+            st->total_ns += (double)(ts[i + 1] - ts[i]) * s->ctx->prof.timestamp_period_ns;
+            st->calls++;
+        }
+    }
+    free(ts);
+}
+
+t2s_status gpu_seq_wait(gpu_seq *s)
+{
+    if (!s->submitted) return T2S_OK;
+    VkResult r = vkWaitForFences(s->ctx->device, 1, &s->fence, VK_TRUE, UINT64_MAX);
+    s->submitted = 0;
+    VK_CHECK(r);
+    collect_profile(s);
+    return T2S_OK;
+}
+
+t2s_status gpu_seq_run(gpu_seq *s)
+{
+    T2S_TRY(gpu_seq_submit(s));
+    return gpu_seq_wait(s);
+}
+
+uint32_t gpu_seq_dispatch_count(const gpu_seq *s) { return s->n_dispatches; }
+uint32_t gpu_seq_barrier_count(const gpu_seq *s) { return s->n_barriers; }

@@ -1,0 +1,35 @@
+/* Internal to src/io: the OpenImageIO calls (src/io/image_adapter.cpp). Everything else about
+ * images is C (src/io/image.c). */
+#ifndef T2S_IO_IMAGE_OIIO_H
+#define T2S_IO_IMAGE_OIIO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Decoded pixels as stored: nch interleaved float channels, integer formats scaled to [0,1]. */
+typedef struct t2s_oiio_pixels {
+    uint32_t w, h;
+    int nch;          /* channels in px */
+    int alpha;        /* index of the alpha channel or -1 */
+    int is_float;     /* the file stores float/half samples */
+    int linear;       /* 1: file says linear, 0: sRGB or unspecified */
+    float *px;        /* malloc'd */
+} t2s_oiio_pixels;
+
+/* data == NULL: read the file `what`; else decode `size` bytes (`ext` picks the format, e.g. "png").
+ * Errors name `what`. */
+t2s_status t2s_oiio_read(const char *what, const void *data, size_t size, const char *ext, t2s_oiio_pixels *out);
+/* Encode 8-bit interleaved pixels (nch 3 or 4) as PNG into a malloc'd buffer. */
+t2s_status t2s_oiio_encode_png(const uint8_t *px, uint32_t w, uint32_t h, int nch, void **data, size_t *size);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,76 @@
+/* matmul / batched gemm: picks the register-tiled (CPU device) or shared-memory (GPU) variant from
+ * the device profile; transposes, activation, bias and accumulation are specialisation constants so
+ * each combination is its own branch-free pipeline. */
+#include <math.h>
+
+#include "nn/ops.h"
+#include "nn/ops_internal.h"
+
+typedef struct gemm_push {
+    uint32_t m, n, k, batch_inner;
+    uint32_t a_off, a_ld, a_so, a_si;
+    uint32_t b_off, b_ld, b_so, b_si;
+    uint32_t c_off, c_ld, c_so, c_si;
+    uint32_t bias_off;
+    float alpha;
+} gemm_push;
+
+/* Highest element index + 1 an operand touches (for the bounds assert). */
+static uint64_t operand_extent(const nn_gemm_operand *o, uint32_t rows, uint32_t cols, uint32_t batch,
+                               uint32_t batch_inner)
+{
+    uint32_t zo = (batch - 1) / batch_inner, zi = batch_inner - 1;
+    if (batch <= batch_inner) zi = batch - 1;
+    return (uint64_t)o->t->off + (uint64_t)zo * o->stride_outer + (uint64_t)zi * o->stride_inner +
+           (uint64_t)(rows - 1) * o->ld + cols;
+}
+
+static void check_operand(const char *what, const nn_gemm_operand *o, uint32_t rows, uint32_t cols,
+                          const nn_gemm_desc *d)
+{
+    GPU_ASSERT(o->t, "gemm: operand %s missing", what);
+    GPU_ASSERT(o->ld >= cols, "gemm: %s row stride %u < %u columns", what, o->ld, cols);
+    uint64_t ext = operand_extent(o, rows, cols, d->batch, d->batch_inner);
+    GPU_ASSERT(ext * 4 <= o->t->buf.size, "gemm: %s reaches element %llu, its buffer holds %llu", what,
+               (unsigned long long)ext, (unsigned long long)(o->t->buf.size / 4));
+}
+
+void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
+{
+    const gpu_profile *prof = nn_profile(s);
+    int ta = (d->flags & NN_TRANS_A) != 0, tb = (d->flags & NN_TRANS_B) != 0, acc = (d->flags & NN_ACCUMULATE) != 0;
+    GPU_ASSERT(d->batch >= 1 && d->batch_inner >= 1 && d->batch % d->batch_inner == 0,
+               "gemm: batch %u / batch_inner %u", d->batch, d->batch_inner);
+    GPU_ASSERT(!acc || d->act == NN_ACT_NONE, "gemm: NN_ACCUMULATE with an activation");
+    if (d->m == 0 || d->n == 0) return;
+    if (d->k > 0) {
+        check_operand("A", &d->a, ta ? d->k : d->m, ta ? d->m : d->k, d);
+        check_operand("B", &d->b, tb ? d->n : d->k, tb ? d->k : d->n, d);
+    }
+    check_operand("C", &d->c, d->m, d->n, d);
+    if (d->bias) GPU_ASSERT(nn_numel(d->bias) == d->n, "gemm: bias has %llu elements, N = %u",
+                            (unsigned long long)nn_numel(d->bias), d->n);
+    gemm_push pc = {d->m, d->n, d->k, d->batch_inner,
+                    d->a.t->off, d->a.ld, d->a.stride_outer, d->a.stride_inner,
+                    d->b.t->off, d->b.ld, d->b.stride_outer, d->b.stride_inner,
+                    d->c.t->off, d->c.ld, d->c.stride_outer, d->c.stride_inner,
+                    d->bias ? d->bias->off : 0, d->alpha};
+    uint32_t spec[5] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL};
+    gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
+    gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu : GPU_OP_nn_matmul_cpu;
+    gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
+}
+
+void nn_matmul(gpu_seq *s, const nn_tensor *a, const nn_tensor *b, const nn_tensor *bias_or_null, nn_tensor *c,
+               int flags, nn_act act)
+{
+    int ta = (flags & NN_TRANS_A) != 0, tb = (flags & NN_TRANS_B) != 0;
+    uint32_t m = ta ? nn_cols(a) : nn_rows(a), k = ta ? nn_rows(a) : nn_cols(a);
+    uint32_t kb = tb ? nn_cols(b) : nn_rows(b), n = tb ? nn_rows(b) : nn_cols(b);
+    GPU_ASSERT(k == kb, "matmul: inner dims %u vs %u", k, kb);
+    GPU_ASSERT(nn_rows(c) == m && nn_cols(c) == n, "matmul: C is %u x %u, want %u x %u", nn_rows(c), nn_cols(c), m, n);
+    nn_gemm_desc d = {.m = m, .n = n, .k = k, .batch = 1, .batch_inner = 1,
+                      .a = {a, a->ld, 0, 0}, .b = {b, b->ld, 0, 0}, .c = {c, c->ld, 0, 0},
+                      .bias = bias_or_null, .alpha = 1.0f, .flags = flags, .act = act};
+    nn_gemm(s, &d);
+}

@@ -1,0 +1,22 @@
+/* Shared checks for the op implementations. */
+#include "gpu/gpu_internal.h" /* the sequence's context: gpu.h has no gpu_seq_ctx() yet */
+#include "nn/ops_internal.h"
+
+const gpu_profile *nn_profile(gpu_seq *s) { return gpu_get_profile(s->ctx); }
+
+uint32_t nn_check_contig(const char *what, const nn_tensor *t)
+{
+    GPU_ASSERT(t && t->buf.chunk, "%s: tensor missing", what);
+    GPU_ASSERT(nn_is_contiguous(t), "%s: strided view (ld %u, cols %u) where a contiguous tensor is needed", what,
+               t->ld, nn_cols(t));
+    uint64_t n = nn_numel(t);
+    GPU_ASSERT(((uint64_t)t->off + n) * 4 <= t->buf.size, "%s: %llu elements at offset %u exceed the %llu-byte range",
+               what, (unsigned long long)n, t->off, (unsigned long long)t->buf.size);
+    return (uint32_t)n;
+}
+
+void nn_check_same(const char *what, const nn_tensor *a, const nn_tensor *b)
+{
+    GPU_ASSERT(nn_numel(a) == nn_numel(b), "%s: %llu vs %llu elements", what, (unsigned long long)nn_numel(a),
+               (unsigned long long)nn_numel(b));
+}

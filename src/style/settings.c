@@ -1,0 +1,239 @@
+#include "style/settings.h"
+
+#include <cjson/cJSON.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/fs.h"
+
+t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
+{
+    memset(s, 0, sizeof *s);
+    /* paper settings first; the other presets shrink them */
+    snprintf(s->preset, sizeof s->preset, "%s", name);
+    s->seed = 1;
+    s->structure_candidates = 0;
+    s->structure_poses = 20;
+    s->structure_size = 224;
+    s->structure_clip_weight = 0.2f;
+    s->parts = (t2s_stage_settings){.iterations = 300, .views = 4, .size = 224, .lr = 0.01f};
+    s->merge_delta_e = 3.0f;
+    s->parts_max_rounds = 3;
+    snprintf(s->segment_method, sizeof s->segment_method, "katz");
+    s->segment_levels = 3;
+    s->base = (t2s_stage_settings){.iterations = 500, .views = 4, .size = 224, .lr = 0.01f};
+    s->scene_poses = 20;
+    s->base_object_clip_weight = 0.2f;
+    s->base_scene_clip_weight = 0.2f;
+    s->detail = (t2s_stage_settings){.iterations = 1500, .views = 1, .size = 224, .lr = 5e-4f};
+    s->detail_crops = 4;
+    s->crop_min_area = 0.10f;
+    s->crop_max_area = 0.20f;
+    s->lr_decay = 0.9f;
+    s->lr_decay_every = 100;
+    s->subdivide_faces = 120000;
+    s->eigen_count = 128;
+    s->lnsf_alpha = 0.3f;
+    s->displacement = 0;
+    s->checkpoint_every = 100;
+    s->stages_mask = T2S_STAGE_ALL;
+    if (!strcmp(name, "paper")) return T2S_OK;
+    if (!strcmp(name, "fast")) {
+        s->structure_candidates = 48;
+        s->structure_poses = 4;
+        s->structure_size = 96;
+        s->parts = (t2s_stage_settings){.iterations = 40, .views = 2, .size = 128, .lr = 0.02f};
+        s->parts_max_rounds = 2;
+        s->base = (t2s_stage_settings){.iterations = 60, .views = 2, .size = 128, .lr = 0.02f};
+        s->scene_poses = 6;
+        s->detail = (t2s_stage_settings){.iterations = 60, .views = 1, .size = 128, .lr = 5e-4f};
+        s->detail_crops = 1;
+        s->subdivide_faces = 20000;
+        s->eigen_count = 32;
+        s->checkpoint_every = 20;
+        return T2S_OK;
+    }
+    if (!strcmp(name, "tiny")) {
+        s->structure_candidates = 6;
+        s->structure_poses = 2;
+        s->structure_size = 32;
+        s->parts = (t2s_stage_settings){.iterations = 4, .views = 1, .size = 32, .lr = 0.05f};
+        s->parts_max_rounds = 2;
+        s->segment_levels = 1;
+        s->base = (t2s_stage_settings){.iterations = 6, .views = 1, .size = 32, .lr = 0.05f};
+        s->scene_poses = 2;
+        s->detail = (t2s_stage_settings){.iterations = 4, .views = 1, .size = 32, .lr = 5e-4f};
+        s->detail_crops = 1;
+        s->subdivide_faces = 2000;
+        s->eigen_count = 8;
+        s->checkpoint_every = 2;
+        return T2S_OK;
+    }
+    return t2s_fail(T2S_E_USAGE, "unknown preset '%s' (paper, fast or tiny)", name);
+}
+
+/* One table drives JSON in and out, so the two never disagree. */
+typedef enum { F_INT, F_FLOAT, F_U64, F_STR, F_BOOL } field_type;
+typedef struct field { const char *key; field_type type; size_t offset; size_t size; } field;
+#define FI(k, m) {k, F_INT, offsetof(t2s_settings, m), 0}
+#define FF(k, m) {k, F_FLOAT, offsetof(t2s_settings, m), 0}
+#define FB(k, m) {k, F_BOOL, offsetof(t2s_settings, m), 0}
+#define FS(k, m) {k, F_STR, offsetof(t2s_settings, m), sizeof(((t2s_settings *)0)->m)}
+static const field fields[] = {
+    {"seed", F_U64, offsetof(t2s_settings, seed), 0},
+    FI("structure.candidates", structure_candidates), FI("structure.poses", structure_poses),
+    FI("structure.size", structure_size), FF("structure.clip_weight", structure_clip_weight),
+    FI("parts.iterations", parts.iterations), FI("parts.views", parts.views), FI("parts.size", parts.size),
+    FF("parts.lr", parts.lr), FF("parts.merge_delta_e", merge_delta_e), FI("parts.max_rounds", parts_max_rounds),
+    FS("parts.segment_method", segment_method), FI("parts.segment_levels", segment_levels),
+    FI("base.iterations", base.iterations), FI("base.views", base.views), FI("base.size", base.size),
+    FF("base.lr", base.lr), FI("base.scene_poses", scene_poses), FF("base.object_clip_weight", base_object_clip_weight),
+    FF("base.scene_clip_weight", base_scene_clip_weight),
+    FI("detail.iterations", detail.iterations), FI("detail.views", detail.views), FI("detail.size", detail.size),
+    FF("detail.lr", detail.lr), FI("detail.crops", detail_crops), FF("detail.crop_min_area", crop_min_area),
+    FF("detail.crop_max_area", crop_max_area), FF("detail.lr_decay", lr_decay), FI("detail.lr_decay_every", lr_decay_every),
+    FI("detail.subdivide_faces", subdivide_faces), FI("detail.eigen_count", eigen_count), FF("detail.alpha", lnsf_alpha),
+    FB("detail.displacement", displacement), FI("checkpoint_every", checkpoint_every),
+};
+#define N_FIELDS (sizeof fields / sizeof fields[0])
+
+static const field *find_field(const char *key)
+{
+    for (size_t i = 0; i < N_FIELDS; i++)
+        if (!strcmp(fields[i].key, key)) return &fields[i];
+    return NULL;
+}
+
+static t2s_status apply_item(t2s_settings *s, const char *key, const cJSON *v, const char *what)
+{
+    const field *f = find_field(key);
+    if (!f) return t2s_fail(T2S_E_INPUT, "%s: unknown setting '%s'", what, key);
+    char *p = (char *)s + f->offset;
+    switch (f->type) {
+    case F_INT:
+    case F_U64:
+        if (!cJSON_IsNumber(v) || v->valuedouble != (double)(long long)v->valuedouble || v->valuedouble < 0)
+            return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a non-negative integer", what, key);
+        if (f->type == F_INT) *(int *)p = (int)v->valuedouble;
+        else *(uint64_t *)p = (uint64_t)v->valuedouble;
+        return T2S_OK;
+    case F_FLOAT:
+        if (!cJSON_IsNumber(v)) return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a number", what, key);
+        *(float *)p = (float)v->valuedouble;
+        return T2S_OK;
+    case F_BOOL:
+        if (!cJSON_IsBool(v)) return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be true or false", what, key);
+        *(int *)p = cJSON_IsTrue(v);
+        return T2S_OK;
+    case F_STR:
+        if (!cJSON_IsString(v) || strlen(v->valuestring) >= f->size)
+            return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a short string", what, key);
+        snprintf(p, f->size, "%s", v->valuestring);
+        return T2S_OK;
+    }
+    return T2S_OK;
+}
+
+static t2s_status validate(const t2s_settings *s, const char *what)
+{
+    if (strcmp(s->segment_method, "katz") && strcmp(s->segment_method, "graph"))
+        return t2s_fail(T2S_E_INPUT, "%s: parts.segment_method must be \"katz\" or \"graph\"", what);
+    const t2s_stage_settings *st[3] = {&s->parts, &s->base, &s->detail};
+    for (int i = 0; i < 3; i++)
+        if (st[i]->views < 1 || st[i]->size < 16 || st[i]->size > 2048 || !(st[i]->lr > 0))
+            return t2s_fail(T2S_E_INPUT, "%s: stage settings need views >= 1, 16 <= size <= 2048 and lr > 0", what);
+    if (s->structure_size < 16 || s->structure_poses < 1 || s->scene_poses < 1)
+        return t2s_fail(T2S_E_INPUT, "%s: structure.size >= 16, structure.poses >= 1 and base.scene_poses >= 1", what);
+    if (!(s->crop_min_area > 0 && s->crop_min_area <= s->crop_max_area && s->crop_max_area <= 1))
+        return t2s_fail(T2S_E_INPUT, "%s: need 0 < detail.crop_min_area <= detail.crop_max_area <= 1", what);
+    if (s->eigen_count < 1 || s->eigen_count > 256)
+        return t2s_fail(T2S_E_INPUT, "%s: detail.eigen_count must be in 1..256", what);
+    if (s->lr_decay_every < 1 || s->checkpoint_every < 1)
+        return t2s_fail(T2S_E_INPUT, "%s: detail.lr_decay_every and checkpoint_every must be >= 1", what);
+    return T2S_OK;
+}
+
+/* Accept both flat dotted keys ("detail.iterations": 10) and nested objects ({"detail": {...}}). */
+static t2s_status apply_object(t2s_settings *s, const cJSON *obj, const char *prefix, const char *what)
+{
+    for (const cJSON *it = obj->child; it; it = it->next) {
+        char key[128];
+        snprintf(key, sizeof key, "%s%s%s", prefix, prefix[0] ? "." : "", it->string);
+        if (!strcmp(key, "preset")) continue; /* handled by the caller */
+        if (cJSON_IsObject(it)) T2S_TRY(apply_object(s, it, key, what));
+        else T2S_TRY(apply_item(s, key, it, what));
+    }
+    return T2S_OK;
+}
+
+t2s_status t2s_settings_apply_json(t2s_settings *s, const char *json_text, const char *what)
+{
+    cJSON *root = cJSON_Parse(json_text);
+    if (!root) return t2s_fail(T2S_E_INPUT, "%s: not valid JSON (near '%.20s')", what, cJSON_GetErrorPtr() ? cJSON_GetErrorPtr() : "");
+    if (!cJSON_IsObject(root)) { cJSON_Delete(root); return t2s_fail(T2S_E_INPUT, "%s: settings must be a JSON object", what); }
+    const cJSON *preset = cJSON_GetObjectItemCaseSensitive(root, "preset");
+    t2s_status st = T2S_OK;
+    if (preset) {
+        if (!cJSON_IsString(preset)) st = t2s_fail(T2S_E_INPUT, "%s: 'preset' must be a string", what);
+        else {
+            uint64_t seed = s->seed;
+            int mask = s->stages_mask, disp = s->displacement;
+            st = t2s_settings_preset(s, preset->valuestring);
+            s->seed = seed, s->stages_mask = mask, s->displacement = disp;
+        }
+    }
+    if (st == T2S_OK) st = apply_object(s, root, "", what);
+    cJSON_Delete(root);
+    if (st == T2S_OK) st = validate(s, what);
+    return st;
+}
+
+t2s_status t2s_settings_apply_file(t2s_settings *s, const char *path)
+{
+    char *text;
+    size_t n;
+    T2S_TRY(t2s_read_file(path, &text, &n));
+    t2s_status st = t2s_settings_apply_json(s, text, path);
+    free(text);
+    return st;
+}
+
+t2s_status t2s_settings_parse_stages(const char *list, int *mask)
+{
+    static const char *names[] = {"structure", "parts", "base", "detail"};
+    *mask = 0;
+    const char *p = list;
+    while (*p) {
+        const char *e = strchr(p, ',');
+        size_t len = e ? (size_t)(e - p) : strlen(p);
+        int found = 0;
+        for (int i = 0; i < 4; i++)
+            if (strlen(names[i]) == len && !strncmp(names[i], p, len)) { *mask |= 1 << i; found = 1; }
+        if (!found) return t2s_fail(T2S_E_USAGE, "unknown stage '%.*s' (structure, parts, base, detail)", (int)len, p);
+        p += len + (e ? 1 : 0);
+    }
+    if (!*mask) return t2s_fail(T2S_E_USAGE, "no stages given");
+    return T2S_OK;
+}
+
+char *t2s_settings_to_json(const t2s_settings *s)
+{
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "preset", s->preset);
+    for (size_t i = 0; i < N_FIELDS; i++) {
+        const field *f = &fields[i];
+        const char *p = (const char *)s + f->offset;
+        switch (f->type) {
+        case F_INT: cJSON_AddNumberToObject(root, f->key, *(const int *)p); break;
+        case F_U64: cJSON_AddNumberToObject(root, f->key, (double)*(const uint64_t *)p); break;
+        case F_FLOAT: cJSON_AddNumberToObject(root, f->key, *(const float *)p); break;
+        case F_BOOL: cJSON_AddBoolToObject(root, f->key, *(const int *)p); break;
+        case F_STR: cJSON_AddStringToObject(root, f->key, p); break;
+        }
+    }
+    char *out = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return out;
+}

@@ -1,0 +1,65 @@
+/* Every knob of `text2scene stylize`, with the presets (paper, fast, tiny) and JSON overrides.
+ * The paper preset follows Text2Scene (CVPR 2023) and the issue text; fast is sized so the
+ * built-in demo finishes on a 2-core CPU with lavapipe in minutes; tiny is for tests. */
+#ifndef T2S_STYLE_SETTINGS_H
+#define T2S_STYLE_SETTINGS_H
+
+#include <stdint.h>
+
+#include "core/status.h"
+
+typedef struct t2s_stage_settings {
+    int iterations;      /* optimisation steps */
+    int views;           /* renders per step */
+    int size;            /* render size in pixels (square) */
+    float lr;            /* Adam learning rate */
+} t2s_stage_settings;
+
+typedef struct t2s_settings {
+    char preset[16];
+    uint64_t seed;
+    /* stage 1 */
+    int structure_candidates;  /* 0: the whole library */
+    int structure_poses;       /* scene poses used to score candidates */
+    int structure_size;
+    float structure_clip_weight; /* 0.2 */
+    /* stage 2 */
+    t2s_stage_settings parts;
+    float merge_delta_e;       /* CIE76 ΔE below which neighbouring segments merge (3.0) */
+    int parts_max_rounds;      /* rounds of optimise-from-grey + merge (stops when the count stops falling) */
+    char segment_method[8];    /* "katz" or "graph" */
+    int segment_levels;        /* hierarchy depth of the over-segmentation */
+    /* stage 3 */
+    t2s_stage_settings base;
+    int scene_poses;           /* 20 */
+    float base_object_clip_weight; /* 0.2 */
+    float base_scene_clip_weight;  /* 0.2 */
+    /* stage 4 */
+    t2s_stage_settings detail;
+    int detail_crops;          /* crops per full view (4) */
+    float crop_min_area, crop_max_area; /* 0.10, 0.20 */
+    float lr_decay;            /* 0.9 */
+    int lr_decay_every;        /* 100 */
+    int subdivide_faces;       /* ~120k */
+    int eigen_count;           /* 128 */
+    float lnsf_alpha;          /* 0.3 */
+    int displacement;          /* --displacement */
+    /* bookkeeping */
+    int checkpoint_every;      /* iterations between checkpoints inside long stages */
+    int stages_mask;           /* bit 0 structure, 1 parts, 2 base, 3 detail */
+} t2s_settings;
+
+enum { T2S_STAGE_STRUCTURE = 1, T2S_STAGE_PARTS = 2, T2S_STAGE_BASE = 4, T2S_STAGE_DETAIL = 8, T2S_STAGE_ALL = 15 };
+
+/* Fill s with a preset: "paper", "fast" or "tiny". */
+t2s_status t2s_settings_preset(t2s_settings *s, const char *name);
+/* Apply overrides from a JSON object (same keys as t2s_settings_to_json writes); unknown keys
+ * and wrong types are errors naming the file and key. */
+t2s_status t2s_settings_apply_json(t2s_settings *s, const char *json_text, const char *what);
+t2s_status t2s_settings_apply_file(t2s_settings *s, const char *path);
+/* Parse "structure,parts,base,detail" into a stage mask. */
+t2s_status t2s_settings_parse_stages(const char *list, int *mask);
+/* A malloc'd JSON object with every setting (for log.jsonl, summary.json and the report). */
+char *t2s_settings_to_json(const t2s_settings *s);
+
+#endif

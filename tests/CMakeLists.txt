@@ -1,0 +1,23 @@
+# Every tests/test_*.c is one ctest executable (cmocka). Tests run with the Khronos validation
+# layer on (T2S_VALIDATE=1); the gpu test fixture fails a test on any validation message.
+# Tests label themselves by file name: test_host_* run without a GPU device (also under ASan);
+# all others need a Vulkan device (lavapipe in CI).
+file(GLOB T2S_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+add_library(t2s_testlib STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/testutil.c)
+target_include_directories(t2s_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(t2s_testlib PUBLIC t2s_core PkgConfig::CMOCKA)
+set(T2S_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
+foreach(src ${T2S_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE t2s_testlib)
+  add_test(NAME ${name} COMMAND ${name})
+  set(props "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900)
+  if(name MATCHES "^test_host_")
+    set_tests_properties(${name} PROPERTIES LABELS host)
+  else()
+    set_tests_properties(${name} PROPERTIES LABELS gpu)
+  endif()
+  # cmocka's skip() reports as exit 0; tests that skip print a clear "SKIP:" line.
+endforeach()

@@ -1,0 +1,48 @@
+/* Every GPU test runs under the Khronos validation layer: check that it is really active when
+ * T2S_VALIDATE=1 (so a clean test run means something), that the chosen device has what the
+ * kernels need, and that the profile picks kernel variants by device type. */
+#include <string.h>
+
+#include "testutil.h"
+
+static void test_validation_layer_active(void **state)
+{
+    assert_true(gpu_validation_enabled(tu_gpu));
+    assert_int_equal(gpu_validation_messages(tu_gpu), 0);
+}
+
+static void test_profile_is_consistent(void **state)
+{
+    const gpu_profile *p = gpu_get_profile(tu_gpu);
+    assert_true(strlen(p->device_name) > 0);
+    assert_true(p->max_storage_range >= (1u << 27) || p->max_storage_range >= (1u << 20));
+    assert_true(p->storage_align >= 1 && p->storage_align <= 256);
+    assert_true(p->atomic_int64);
+    assert_true(p->subgroup_size >= 1);
+    /* kernel variant choice follows the device type */
+    assert_int_equal(p->prefer_shared_tiles, !p->is_cpu);
+    if (strstr(p->device_name, "llvmpipe")) assert_true(p->is_cpu && p->unified_memory);
+}
+
+static void test_op_table_rows_are_sane(void **state)
+{
+    for (int i = 0; i < GPU_OP_COUNT; i++) {
+        const gpu_op_info *op = gpu_op_get((gpu_op)i);
+        assert_non_null(op->spirv);
+        assert_true(op->spirv_words > 5);
+        assert_int_equal(op->spirv[0], 0x07230203u); /* SPIR-V magic */
+        assert_true(op->push_bytes % 4 == 0 && op->push_bytes <= 128);
+        assert_true(op->write_mask != 0 && op->write_mask < (1u << op->n_bindings));
+        for (int k = 0; k < i; k++) assert_string_not_equal(op->name, gpu_op_get((gpu_op)k)->name);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_validation_layer_active),
+        cmocka_unit_test(test_profile_is_consistent),
+        cmocka_unit_test(test_op_table_rows_are_sane),
+    };
+    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+}

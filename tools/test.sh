@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Set up (tools/bootstrap.sh), build, and run every test with ctest on the default Vulkan device
+# (lavapipe on a machine without a GPU) with the Khronos validation layer on; then build host
+# code with AddressSanitizer + UBSan in build-asan/ and run the host tests there.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+jobs=${T2S_JOBS:-$(nproc)}
+
+tools/bootstrap.sh
+echo "== tests (build/, validation layer on)"
+ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900
+
+echo "== host tests under AddressSanitizer + UBSan (build-asan/)"
+T2S_BUILD_DIR="$root/build-asan" tools/bootstrap.sh -DT2S_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
+# Leak checking stays on for our code; the Vulkan loader is not loaded by host tests.
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure -j "$jobs" -L host --timeout 900
