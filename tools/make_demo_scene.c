@@ -228,11 +228,6 @@ static void rounded_box(builder *b, double hx, double hy, double hz, double r, i
         }
 }
 
-static void box(builder *b, double hx, double hy, double hz)
-{
-    rounded_box(b, hx, hy, hz, 0, 0, 1e9, 0);
-}
-
 /* Closed frustum along +y from y = 0 (radius r0) to y = hgt (radius r1), `seg` sides. */
 static void frustum(builder *b, double r0, double r1, double hgt, int seg)
 {
@@ -616,10 +611,15 @@ static t2s_status make_target(const char *dir)
             /* floor below the skirting line, walnut planks with grain */
             double horizon = 0.70;
             if (y > horizon) {
-                double plank = floor((x + 0.13 * floor((y - horizon) * 9)) * 7);
-                double grain = vnoise(x * 90, (y - horizon) * 8 + plank * 3.1, 7) * 0.5 + 0.5 * sin((x * 140 + plank) + 6 * vnoise(x * 10, y * 40, 3));
-                for (int k = 0; k < 3; k++) c[k] = walnut[k] * (0.85 + 0.25 * grain) * (0.8 + 0.3 * (y - horizon) / 0.3);
-                if (fmod((x + 0.13 * floor((y - horizon) * 9)) * 7, 1.0) < 0.015) mix3(c, walnut_dark, 0.7);
+                /* plank rows running left-right, staggered joints, grain along the planks */
+                double fy = (y - horizon) / (1 - horizon);
+                double row = floor(fy * 7), in_row = fy * 7 - row;
+                double u = x * 2.2 + 0.37 * row + 0.21 * hash2((int)row, 0, 17);
+                double plank = floor(u);
+                double tone = 0.85 + 0.3 * hash2((int)row, (int)plank, 21);
+                double grain = 0.5 + 0.5 * sin(in_row * 40 + 5 * vnoise(x * 9, row * 3.1 + plank, 7) + plank * 1.7);
+                for (int k = 0; k < 3; k++) c[k] = walnut[k] * tone * (0.88 + 0.2 * grain) * (0.8 + 0.3 * fy);
+                if (in_row < 0.04 || u - plank < 0.006) mix3(c, walnut_dark, 0.7);
             } else if (y > horizon - 0.015) {
                 mix3(c, walnut_dark, 0.6); /* skirting */
             }

@@ -7,6 +7,8 @@
 //   the A element of a row is workgroup-uniform (cheap) and every per-lane B load feeds ROWS
 //   FMAs. No shared memory, no barrier().
 //!variant cpu -DCPU_TILE=1
+//!variant cpu4 -DCPU_VEC4=1
+//!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
 //!variant gpu -DGPU_TILE=1
 #extension GL_GOOGLE_include_directive : require
 #include "gemm_common.glsl"
@@ -57,6 +59,103 @@ void main()
     if (col < p.n)
         [[unroll]] for (uint i = 0; i < ROWS; i++)
             if (row0 + i < p.m) gemm_store(c_base, row0 + i, col, acc[i]);
+}
+#endif
+
+#ifdef CPU_VEC4
+// cpu4: llvmpipe executes every SSBO load as a loop over the 8 lanes (bounds check + branch per
+// lane), whatever the address pattern, so loads dominate: a vec4 load costs little more than a
+// float load. Each subgroup computes an 8 x 32 C tile (lane = 4 columns); per 4 k the lane does
+// one vec4 load of A (its 8 x 4 A block cooperatively, rows or columns by TRANS_A) and four vec4
+// loads of B, then takes the A values from the other lanes with subgroupBroadcast (a register
+// shuffle) and does 128 FMAs. Needs vec4-aligned rows (checked on the host); K tail in scalars.
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_ballot : require
+layout(local_size_x = 64) in;   // 8 subgroups of 8 lanes stacked along M: 64 x 32 per workgroup
+#ifdef LOAD64
+#extension GL_ARB_gpu_shader_int64 : require
+// Loads as 64-bit pairs: llvmpipe's per-lane load loop costs per component, so a vec4 fetched
+// as two 64-bit components costs about half as much as four 32-bit ones.
+layout(std430, set = 0, binding = 0) readonly buffer BufA4 { u64vec2 a4[]; };
+layout(std430, set = 0, binding = 1) readonly buffer BufB4 { u64vec2 b4[]; };
+vec4 unpack4(u64vec2 v)
+{
+    return vec4(uintBitsToFloat(unpackUint2x32(v.x)), uintBitsToFloat(unpackUint2x32(v.y)));
+}
+#else
+layout(std430, set = 0, binding = 0) readonly buffer BufA4 { vec4 a4[]; };
+layout(std430, set = 0, binding = 1) readonly buffer BufB4 { vec4 b4[]; };
+#define unpack4(v) (v)
+#endif
+#define R 8
+#define BCAST(v, l) subgroupBroadcast(v, l)
+
+void main()
+{
+    uint z = gl_WorkGroupID.z;
+    uint a_base = gemm_base(p.a_off, p.a_so, p.a_si, z);
+    uint b_base = gemm_base(p.b_off, p.b_so, p.b_si, z);
+    uint c_base = gemm_base(p.c_off, p.c_so, p.c_si, z);
+    uint lane = gl_SubgroupInvocationID;
+    uint row0 = gl_WorkGroupID.y * 64 + gl_SubgroupID * R;
+    uint col = gl_WorkGroupID.x * 32 + lane * 4;
+    uint colc = min(col, p.n - 1);
+    // this lane's A load: non-trans: row row0+lane, 4 consecutive k; trans: k = 4q + lane/2,
+    // rows row0 + 4*(lane&1) .. +3
+    uint a_vi;
+    if (TRANS_A != 0) a_vi = a_base + (lane >> 1) * p.a_ld + min(row0 + 4 * (lane & 1), p.m - 4);
+    else a_vi = a_base + min(row0 + lane, p.m - 1) * p.a_ld;
+    uint a_vstep = TRANS_A != 0 ? 4 * p.a_ld : 4;
+    uint b_vi;
+    if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // rows colc..colc+3 of Bt, clamped below
+    else b_vi = b_base + min(col, p.n - 4);
+    vec4 acc[R];
+    [[unroll]] for (uint i = 0; i < R; i++) acc[i] = vec4(0.0);
+    uint bt_rows[4];
+    [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * p.b_ld;
+    uint k4 = p.k & ~3u;
+    for (uint kk = 0; kk < k4; kk += 4) {
+        vec4 av = unpack4(a4[a_vi >> 2]);
+        a_vi += a_vstep;
+        vec4 b0, b1, b2, b3;
+        if (TRANS_B != 0) {
+            vec4 t0 = unpack4(b4[(bt_rows[0] + kk) >> 2]), t1 = unpack4(b4[(bt_rows[1] + kk) >> 2]);
+            vec4 t2 = unpack4(b4[(bt_rows[2] + kk) >> 2]), t3 = unpack4(b4[(bt_rows[3] + kk) >> 2]);
+            b0 = vec4(t0.x, t1.x, t2.x, t3.x); b1 = vec4(t0.y, t1.y, t2.y, t3.y);
+            b2 = vec4(t0.z, t1.z, t2.z, t3.z); b3 = vec4(t0.w, t1.w, t2.w, t3.w);
+        } else {
+            uint bi = b_vi + kk * p.b_ld;
+            b0 = unpack4(b4[bi >> 2]); b1 = unpack4(b4[(bi + p.b_ld) >> 2]);
+            b2 = unpack4(b4[(bi + 2 * p.b_ld) >> 2]); b3 = unpack4(b4[(bi + 3 * p.b_ld) >> 2]);
+        }
+        [[unroll]] for (uint i = 0; i < R; i++) {
+            vec4 ai;  // A(row0 + i, kk .. kk+3)
+            if (TRANS_A != 0) {
+                // lane 2q + (i >> 2) holds A rows 4*(i>>2).. at k = kk + q; component i & 3
+                float x0 = BCAST(av, 0 + (i >> 2))[i & 3], x1 = BCAST(av, 2 + (i >> 2))[i & 3];
+                float x2 = BCAST(av, 4 + (i >> 2))[i & 3], x3 = BCAST(av, 6 + (i >> 2))[i & 3];
+                ai = vec4(x0, x1, x2, x3);
+            } else {
+                ai = BCAST(av, i);
+            }
+            acc[i] = fma(vec4(ai.x), b0, acc[i]);
+            acc[i] = fma(vec4(ai.y), b1, acc[i]);
+            acc[i] = fma(vec4(ai.z), b2, acc[i]);
+            acc[i] = fma(vec4(ai.w), b3, acc[i]);
+        }
+    }
+    for (uint kk = k4; kk < p.k; kk++) {   // K tail: scalar loads
+        vec4 bk;
+        [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = b_data[b_base + b_index(kk, min(col + j, p.n - 1))];
+        [[unroll]] for (uint i = 0; i < R; i++)
+            acc[i] = fma(vec4(a_data[a_base + a_index(min(row0 + i, p.m - 1), kk)]), bk, acc[i]);
+    }
+    [[unroll]] for (uint i = 0; i < R; i++) {
+        uint r = row0 + i;
+        if (r < p.m)
+            [[unroll]] for (uint j = 0; j < 4; j++)
+                if (col + j < p.n) gemm_store(c_base, r, col + j, acc[i][j]);
+    }
 }
 #endif
 

@@ -9,6 +9,7 @@
 #include "app/bench.h"
 #include "core/rng.h"
 #include "nn/ops.h"
+#include "nn/ops_internal.h"
 #ifdef T2S_HAVE_OPENBLAS
 #include <cblas.h>
 #endif
@@ -86,6 +87,22 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     nn_matmul(s, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
     double gpu_ms;
     if (time_seq(b, s, &gpu_ms)) return 1;
+    if (getenv("T2S_BENCH_VARIANTS")) { /* developer: every matmul kernel side by side */
+        const char *names[] = {"cpu", "cpu4", "cpu4q", "gpu"};
+        gpu_op ops[] = {GPU_OP_nn_matmul_cpu, GPU_OP_nn_matmul_cpu4, GPU_OP_nn_matmul_cpu4q, GPU_OP_nn_matmul_gpu};
+        for (int v = 0; v < 4; v++) {
+            if (!strstr(getenv("T2S_BENCH_VARIANTS"), names[v])) continue;
+            gpu_seq *sv;
+            if (gpu_seq_create(g, &sv) != T2S_OK) return 1;
+            nn_gemm_force_op = ops[v];
+            nn_matmul(sv, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+            nn_gemm_force_op = -1;
+            double ms;
+            if (time_seq(b, sv, &ms)) return 1;
+            fprintf(stderr, "  variant %-6s %8.3f ms %6.1f GFLOP/s\n", names[v], ms, 2.0 * m * n * k / ms / 1e6);
+            gpu_seq_destroy(sv);
+        }
+    }
     double flops = 2.0 * m * n * k;
     /* C reference: one run is enough (it is slow and steady); quick mode skips the biggest */
     double ref_ms = -1;
@@ -124,6 +141,76 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     return 0;
 }
 
+/* C references for the row ops (what the GPU result is checked against in the tests). */
+static void ref_layernorm(const float *x, float *y, int rows, int cols)
+{
+    for (int r = 0; r < rows; r++) {
+        const float *xr = x + (size_t)r * cols;
+        double mu = 0, v = 0;
+        for (int i = 0; i < cols; i++) mu += xr[i];
+        mu /= cols;
+        for (int i = 0; i < cols; i++) v += (xr[i] - mu) * (xr[i] - mu);
+        float rs = (float)(1 / sqrt(v / cols + 1e-5));
+        for (int i = 0; i < cols; i++) y[(size_t)r * cols + i] = (xr[i] - (float)mu) * rs;
+    }
+}
+static void ref_softmax(const float *x, float *y, int rows, int cols)
+{
+    for (int r = 0; r < rows; r++) {
+        const float *xr = x + (size_t)r * cols;
+        float mx = xr[0], s = 0;
+        for (int i = 1; i < cols; i++) mx = xr[i] > mx ? xr[i] : mx;
+        for (int i = 0; i < cols; i++) s += (y[(size_t)r * cols + i] = expf(xr[i] - mx));
+        for (int i = 0; i < cols; i++) y[(size_t)r * cols + i] /= s;
+    }
+}
+
+/* LayerNorm, softmax and attention at CLIP ViT-B/32 batch-8 shapes. */
+static int bench_rowops(bench_ctx *b)
+{
+    gpu_ctx *g = b->gpu;
+    const int R = 400, C = 768, B = 8, T = 50, H = 12, D = 64;
+    float *hx = rand_host((size_t)B * H * T * T > (size_t)R * 3 * C ? (size_t)B * H * T * T : (size_t)R * 3 * C, 3);
+    float *hy = malloc(sizeof(float) * B * H * T * T * 2);
+    nn_tensor x, y, mean, rstd, qkv, probs, out;
+    if (nn_tensor_from_host(g, 2, (uint32_t[]){R, C}, hx, &x) || nn_tensor_alloc_2d(g, R, C, &y) ||
+        nn_tensor_alloc_2d(g, 1, R, &mean) || nn_tensor_alloc_2d(g, 1, R, &rstd) ||
+        nn_tensor_from_host(g, 2, (uint32_t[]){R, 3 * C}, hx, &qkv) ||
+        nn_tensor_alloc_2d(g, B * H * T, T, &probs) || nn_tensor_alloc_2d(g, R, C, &out))
+        return 1;
+    gpu_seq *s;
+    double ms, t0, ref;
+    if (gpu_seq_create(g, &s) != T2S_OK) return 1;
+    nn_layernorm_fwd(s, &x, NULL, NULL, &y, &mean, &rstd);
+    if (time_seq(b, s, &ms)) return 1;
+    t0 = bench_now_ms();
+    ref_layernorm(hx, hy, R, C);
+    ref = bench_now_ms() - t0;
+    bench_add(b, "layernorm fwd", "400 x 768", ms, 2.0 * R * C * 4, "GB/s", ref, -1);
+
+    gpu_seq_reset(s);
+    nn_tensor sc = nn_reshape_2d(&probs, B * H * T, T);
+    nn_softmax_fwd(s, &sc, 1.0f, 0, &sc);
+    if (time_seq(b, s, &ms)) return 1;
+    t0 = bench_now_ms();
+    ref_softmax(hx, hy, B * H * T, T);
+    ref = bench_now_ms() - t0;
+    bench_add(b, "softmax fwd", "4800 x 50 (8x12 heads)", ms, 2.0 * B * H * T * T * 4, "GB/s", ref, -1);
+
+    gpu_seq_reset(s);
+    nn_tensor q = nn_view_cols(&qkv, 0, C), k = nn_view_cols(&qkv, C, C), v = nn_view_cols(&qkv, 2 * C, C);
+    nn_attn_shape sh = {B, T, H, D, 0};
+    nn_attention_fwd(s, &sh, &q, &k, &v, &probs, &out);
+    if (time_seq(b, s, &ms)) return 1;
+    bench_add(b, "attention fwd", "B=8 T=50 H=12 Dh=64", ms, 4.0 * B * H * T * T * D, "GFLOP/s", -1, -1);
+    gpu_seq_destroy(s);
+    nn_tensor *ts[] = {&x, &y, &mean, &rstd, &qkv, &probs, &out};
+    for (int i = 0; i < 7; i++) nn_tensor_free(g, ts[i]);
+    free(hx);
+    free(hy);
+    return 0;
+}
+
 int bench_ops(bench_ctx *b)
 {
     static const mm_shape mm[] = {
@@ -136,5 +223,6 @@ int bench_ops(bench_ctx *b)
         if (only && !strstr(mm[i].what, only)) continue;
         if (bench_matmul_shape(b, &mm[i])) return 1;
     }
+    if (!only && bench_rowops(b)) return 1;
     return 0;
 }

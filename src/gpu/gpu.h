@@ -131,6 +131,8 @@ t2s_status gpu_seq_end(gpu_seq *s);
 t2s_status gpu_seq_submit(gpu_seq *s);
 t2s_status gpu_seq_wait(gpu_seq *s);
 t2s_status gpu_seq_run(gpu_seq *s); /* end (if needed) + submit + wait */
+/* The context a sequence records for. */
+gpu_ctx *gpu_seq_ctx(const gpu_seq *s);
 uint32_t gpu_seq_dispatch_count(const gpu_seq *s);
 uint32_t gpu_seq_barrier_count(const gpu_seq *s);
 

@@ -281,5 +281,6 @@ t2s_status gpu_seq_run(gpu_seq *s)
     return gpu_seq_wait(s);
 }
 
+gpu_ctx *gpu_seq_ctx(const gpu_seq *s) { return s->ctx; }
 uint32_t gpu_seq_dispatch_count(const gpu_seq *s) { return s->n_dispatches; }
 uint32_t gpu_seq_barrier_count(const gpu_seq *s) { return s->n_barriers; }

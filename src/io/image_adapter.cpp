@@ -38,7 +38,9 @@ extern "C" t2s_status t2s_oiio_read(const char *what, const void *data, size_t s
             FILE *f = fopen(what, "rb");
             if (!f) return t2s_fail(T2S_E_INPUT, "%s: cannot open (%s)", what, strerror(errno));
             fclose(f);
-            in = OIIO::ImageInput::open(what);
+            OIIO::ImageSpec config;
+            config.attribute("oiio:UnassociatedAlpha", 1);  // straight alpha, as stored
+            in = OIIO::ImageInput::open(what, &config);
         } else {
             std::string name = std::string("memory.") + (ext && *ext ? ext : "png");
             // The proxy goes in the open config: an open() without it resets the proxy.
@@ -46,6 +48,7 @@ extern "C" t2s_status t2s_oiio_read(const char *what, const void *data, size_t s
             OIIO::ImageSpec spec, config;
             void *proxy = &mem;
             config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+            config.attribute("oiio:UnassociatedAlpha", 1);  // straight alpha, as stored
             if (in && !in->open(name, spec, config))
                 return t2s_fail(T2S_E_INPUT, "%s: cannot decode image: %s", what, first_line(in->geterror()).c_str());
         }
@@ -92,6 +95,7 @@ extern "C" t2s_status t2s_oiio_encode_png(const uint8_t *px, uint32_t w, uint32_
         if (!out) return t2s_fail(T2S_E_RUNTIME, "PNG encoder unavailable: %s", first_line(OIIO::geterror()).c_str());
         OIIO::ImageSpec spec((int)w, (int)h, nch, OIIO::TypeDesc::UINT8);
         spec.attribute("oiio:ColorSpace", "sRGB");
+        spec.attribute("oiio:UnassociatedAlpha", 1);  // our alpha is straight: write it as is
         if (!out->set_ioproxy(&vec) || !out->open("memory.png", spec) ||
             !out->write_image(OIIO::TypeDesc::UINT8, px) || !out->close())
             return t2s_fail(T2S_E_RUNTIME, "PNG encoding failed: %s", first_line(out->geterror()).c_str());

@@ -1,8 +1,10 @@
-/* Wavefront OBJ through tinyobjloader (src/io/obj_adapter.cpp). Faces are triangulated by
- * tinyobjloader's fan triangulation in file order; every `o`/`g` shape becomes one face_group
+/* Wavefront OBJ through tinyobjloader (src/io/obj_adapter.cpp). Polygons are triangulated by
+ * tinyobjloader (a quad along its 1-3 diagonal), polygons in file order, the triangles of one
+ * polygon consecutive; every `o`/`g` shape becomes one face_group
  * (numbered in file order). Vertices are split per distinct (position, normal, uv) index
  * triple so attributes stay exact; per-vertex colours (the "v x y z r g b" extension) are
- * kept as linear RGBA when present. */
+ * taken as sRGB and stored as linear RGBA when present (as the OFF reader does). A file with
+ * only positions keeps the file's vertex numbering. (tinyobjloader reads "nan" as 0.) */
 #ifndef T2S_IO_OBJ_H
 #define T2S_IO_OBJ_H
 

@@ -137,26 +137,28 @@ void t2s_scene_bounds(const t2s_scene *s, float lo[3], float hi[3])
 /* transforms                                                                                  */
 
 /* Read exactly n finite numbers from a JSON array. Returns NULL or a problem description. */
+static _Thread_local char read_numbers_buf[128];
 static const char *read_numbers(const cJSON *a, int n, float *out)
 {
-    static char buf[128];
+    char *buf = read_numbers_buf;
+    const size_t bufsize = sizeof read_numbers_buf;
     if (!cJSON_IsArray(a)) {
-        snprintf(buf, sizeof buf, "must be an array of %d numbers", n);
+        snprintf(buf, bufsize, "must be an array of %d numbers", n);
         return buf;
     }
     if (cJSON_GetArraySize(a) != n) {
-        snprintf(buf, sizeof buf, "must have %d numbers, not %d", n, cJSON_GetArraySize(a));
+        snprintf(buf, bufsize, "must have %d numbers, not %d", n, cJSON_GetArraySize(a));
         return buf;
     }
     int i = 0;
     const cJSON *e;
     cJSON_ArrayForEach(e, a) {
         if (!cJSON_IsNumber(e)) {
-            snprintf(buf, sizeof buf, "element %d is not a number", i);
+            snprintf(buf, bufsize, "element %d is not a number", i);
             return buf;
         }
         if (!isfinite(e->valuedouble) || !isfinite((float)e->valuedouble)) {
-            snprintf(buf, sizeof buf, "element %d is not a finite number", i);
+            snprintf(buf, bufsize, "element %d is not a finite number", i);
             return buf;
         }
         out[i++] = (float)e->valuedouble;
@@ -167,7 +169,7 @@ static const char *read_numbers(const cJSON *a, int n, float *out)
 #define TFAIL(...) do { char m_[MSG_MAX]; snprintf(m_, sizeof m_, __VA_ARGS__); \
         return t2s_fail(T2S_E_INPUT, "%s: transform: %s", what, m_); } while (0)
 
-t2s_status t2s_scene_parse_transform(const void *json, const char *what, float out[16])
+t2s_status t2s_scene_parse_transform(const struct cJSON *json, const char *what, float out[16])
 {
     const cJSON *t = json;
     mat4 M;
@@ -752,8 +754,11 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
     *n_out = 0;
     *sel_names_out = NULL;
     t2s_status st = source_load(s);
-    if (st != T2S_OK)
-        return t2s_fail(st, "%s: %s: mesh '%s': %s", m->c.mpath, e->what, e->mesh_rel, t2s_last_error());
+    if (st != T2S_OK) {
+        char why[MSG_MAX]; /* t2s_fail must not read the buffer it writes */
+        snprintf(why, sizeof why, "%s", t2s_last_error());
+        return t2s_fail(st, "%s: %s: mesh '%s': %s", m->c.mpath, e->what, e->mesh_rel, why);
+    }
 
     int per_match = !e->is_object && e->node; /* structure globs: one element per match */
     selection *sels = NULL;
@@ -1109,16 +1114,37 @@ static int label_from_name(const char *name, char *out, size_t size)
     return w > 0;
 }
 
+/* "wall", "walls", "wall b", "wall north", "floor 2" are structure; "floor lamp", "wall shelf"
+ * are objects: words after the first must look like an index or a side. */
 static int structure_from_label(const char *label, t2s_structure_class *c)
 {
     static const struct { const char *p; t2s_structure_class c; } pre[] = {
         {"wall", T2S_STRUCT_WALL}, {"floor", T2S_STRUCT_FLOOR}, {"ceiling", T2S_STRUCT_CEILING}};
+    static const char *const sides[] = {"north", "south", "east", "west", "left", "right", "front", "back",
+                                        "top", "bottom", "main", "side", "n", "s", "e", "w", NULL};
     for (int i = 0; i < 3; i++) {
         size_t n = strlen(pre[i].p);
-        if (!strncmp(label, pre[i].p, n) && (label[n] == 0 || label[n] == ' ' || (label[n] == 's' && (label[n + 1] == 0 || label[n + 1] == ' ')))) {
-            *c = pre[i].c;
-            return 1;
+        if (strncmp(label, pre[i].p, n)) continue;
+        const char *r = label + n;
+        if (*r == 's') r++;
+        if (*r && *r != ' ') continue;
+        while (*r == ' ') {
+            r++;
+            const char *w = r;
+            while (*r && *r != ' ') r++;
+            size_t wl = (size_t)(r - w);
+            int ok = wl == 1; /* "wall b" */
+            if (wl > 1) {
+                ok = 0;
+                for (const char *const *sd = sides; *sd; sd++) ok |= strlen(*sd) == wl && !strncmp(*sd, w, wl);
+                int digits = 1;
+                for (size_t k = 0; k < wl; k++) digits &= isdigit((unsigned char)w[k]) != 0;
+                ok |= digits;
+            }
+            if (!ok) return 0;
         }
+        *c = pre[i].c;
+        return 1;
     }
     return 0;
 }

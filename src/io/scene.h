@@ -85,9 +85,10 @@ int t2s_scene_object_part(const t2s_scene_object *o, const char *part_name);
 /* Axis-aligned bounds of everything in the scene. */
 void t2s_scene_bounds(const t2s_scene *s, float lo[3], float hi[3]);
 
-/* Parse a manifest "transform" value (cJSON object) into a column-major 4×4 matrix. On error
- * returns T2S_E_INPUT with the message "<what>: transform: <problem>". Exposed for tests and
- * for other manifest-like files. `json` is a const cJSON *. */
-t2s_status t2s_scene_parse_transform(const void *json, const char *what, float m[16]);
+/* Parse a manifest "transform" value (a cJSON object; NULL or JSON null = identity) into a
+ * column-major 4×4 matrix. On error returns T2S_E_INPUT with the message
+ * "<what>: transform: <problem>". Exposed for tests and for other manifest-like files. */
+struct cJSON;
+t2s_status t2s_scene_parse_transform(const struct cJSON *json, const char *what, float m[16]);
 
 #endif

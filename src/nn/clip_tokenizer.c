@@ -1018,8 +1018,13 @@ t2s_status clip_tokenize_ctx(const clip_tokenizer *t, const char *text, int cont
     int keep = m;
     if (m + 2 > context) {
         keep = context - 2;
-        T2S_WARN("CLIP text longer than %d tokens (%d): cut to \"%.60s%s\"", context, m + 2, text,
-                 strlen(text) > 60 ? "..." : "");
+        int shown = (int)strlen(text);
+        if (shown > 60) {
+            shown = 60;
+            while (shown > 0 && ((unsigned char)text[shown] & 0xC0) == 0x80) shown--; /* whole characters */
+        }
+        T2S_WARN("CLIP text longer than %d tokens (%d): cut to %d tokens (\"%.*s%s\")", context, m + 2, context, shown,
+                 text, text[shown] ? "..." : "");
         if (truncated) *truncated = 1;
     }
     memset(ids, 0, (size_t)context * sizeof *ids);

@@ -17,9 +17,9 @@
  *   text_projection [proj][tw], visual_projection [proj][vw]  ([out][in]; OpenAI's
  *           text_projection and visual.proj are stored [in][out] and are transposed on load)
  *   positional embeddings [positions][width]; class_embedding [vw]
- * All arrays live in one allocation, model->data (n_floats floats), in the order of
- * clip_tensor_list(model, CLIP_NAMING_HF, ...) — so the whole model uploads as one buffer and
- * each array is at (pointer - data) floats. */
+ * All arrays live in one allocation, model->data (n_floats floats), in the order of the fields
+ * of clip_model and clip_layer below (text tower, then image tower, logit_scale last), so the
+ * whole model uploads as one buffer and each array is at (pointer - data) floats. */
 #ifndef T2S_NN_CLIP_WEIGHTS_H
 #define T2S_NN_CLIP_WEIGHTS_H
 

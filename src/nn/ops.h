@@ -89,7 +89,8 @@ void nn_act_bwd(gpu_seq *s, nn_act act, const nn_tensor *saved, const nn_tensor 
  * [rows] are written for the backward pass (may be NULL when no backward is needed). */
 void nn_layernorm_fwd(gpu_seq *s, const nn_tensor *x, const nn_tensor *gamma, const nn_tensor *beta, nn_tensor *y,
                       nn_tensor *mean_or_null, nn_tensor *rstd_or_null);
-/* dx (required), dgamma/dbeta [C] (optional, overwritten, or accumulated with NN_ACCUMULATE),
+/* dx (may be NULL), dgamma/dbeta [C] (optional; dbeta only together with dgamma), overwritten or
+ * accumulated with NN_ACCUMULATE,
  * from x, the saved mean/rstd and gamma. With NN_ACCUMULATE dx is accumulated too. */
 void nn_layernorm_bwd(gpu_seq *s, const nn_tensor *x, const nn_tensor *gamma, const nn_tensor *mean,
                       const nn_tensor *rstd, const nn_tensor *dy, nn_tensor *dx, nn_tensor *dgamma_or_null,
@@ -152,7 +153,7 @@ void nn_embedding_bwd(gpu_seq *s, const nn_tensor *idx, const nn_tensor *dout, n
  * addition is associative, so the sum is bit-identical whatever order the atomics run in.
  * With the default scale 2^32: resolution 2.3e-10, range |sum| < 2^31 (~2.1e9); a single term
  * is clamped to |v| <= 2^30. Pick a smaller scale for larger sums. */
-#define NN_FIXED_SCALE 4294967296.0f
+#define NN_FIXED_SCALE 4294967296.0f /* any scale must be a power of two (exact products) */
 /* acc := 0 */
 void nn_fixed_zero(gpu_seq *s, nn_tensor *acc);
 /* acc[idx[i] * C + c] += round(src[i, c] * scale) for i < n = rows(src), c < C = cols(src); acc is

@@ -35,6 +35,20 @@ static void check_operand(const char *what, const nn_gemm_operand *o, uint32_t r
                (unsigned long long)ext, (unsigned long long)(o->t->buf.size / 4));
 }
 
+int nn_gemm_force_op = -1;
+
+/* The vec4 CPU kernel loads whole vec4s along rows of A, B (or Aᵀ, Bᵀ): every row start must be a
+ * multiple of 4 elements, and the dimension it loads along must be too. */
+static int vec4_ok(const nn_gemm_desc *d, int ta, int tb)
+{
+    const nn_gemm_operand *o[2] = {&d->a, &d->b};
+    for (int i = 0; i < 2; i++)
+        if ((o[i]->t->off | o[i]->ld | o[i]->stride_outer | o[i]->stride_inner) & 3) return 0;
+    if (ta && (d->m & 3)) return 0;
+    if (!tb && (d->n & 3)) return 0;
+    return d->m >= 4 && d->n >= 4;
+}
+
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
 {
     const gpu_profile *prof = nn_profile(s);
@@ -57,7 +71,11 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                     d->bias ? d->bias->off : 0, d->alpha};
     uint32_t spec[5] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL};
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
-    gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu : GPU_OP_nn_matmul_cpu;
+    gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
+                : vec4_ok(d, ta, tb)     ? GPU_OP_nn_matmul_cpu4
+                                         : GPU_OP_nn_matmul_cpu;
+    if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
+    if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !vec4_ok(d, ta, tb)) op = GPU_OP_nn_matmul_cpu;
     gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
 }
 

@@ -1,8 +1,8 @@
 /* Shared checks for the op implementations. */
-#include "gpu/gpu_internal.h" /* the sequence's context: gpu.h has no gpu_seq_ctx() yet */
+
 #include "nn/ops_internal.h"
 
-const gpu_profile *nn_profile(gpu_seq *s) { return gpu_get_profile(s->ctx); }
+const gpu_profile *nn_profile(gpu_seq *s) { return gpu_get_profile(gpu_seq_ctx(s)); }
 
 uint32_t nn_check_contig(const char *what, const nn_tensor *t)
 {
@@ -19,4 +19,16 @@ void nn_check_same(const char *what, const nn_tensor *a, const nn_tensor *b)
 {
     GPU_ASSERT(nn_numel(a) == nn_numel(b), "%s: %llu vs %llu elements", what, (unsigned long long)nn_numel(a),
                (unsigned long long)nn_numel(b));
+}
+
+void nn_dispatch_1d(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bind,
+                    uint32_t n_bind, const void *push, uint32_t push_bytes, uint64_t n)
+{
+    uint64_t row = 65535ull * gpu_op_get(op)->den[0];
+    if (n <= row) {
+        gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, push, push_bytes, (uint32_t)n, 1, 1);
+        return;
+    }
+    gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, push, push_bytes, (uint32_t)row,
+                          (uint32_t)((n + row - 1) / row), 1);
 }

@@ -1,0 +1,146 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_EXT_shader_atomic_int64 : require
+//!variant col
+//!variant disp -DDISP=1
+// Shading pass, backward: one invocation per 4 output pixels of a row. From dL/d(sRGB pixel) through the
+// sRGB encoding (at the resolved value), the box filter, the clamp and the interpolation to
+// dL/d(vertex colour), scattered as fixed-point int64 atomics (gcol[3*v+c] += round(g*scale)):
+// integer addition is associative, so the result does not depend on the order (deterministic).
+// The `disp` variant also scatters dL/d(vertex position) (gpos, same fixed point) through the
+// barycentrics with the visibility held fixed: a pixel keeps its triangle and the screen-space
+// motion of the vertices changes lambda (as nvdiffrast's interpolate backward; no silhouette
+// gradients). Shading normals are the given vertex normals, not recomputed from positions.
+layout(local_size_x = 64) in;
+#include "render_common.glsl"
+
+layout(std430, set = 0, binding = 0) readonly buffer Bary { uvec4 bary[]; };
+layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Col { float col[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Nrm { float nrm[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Pos { float pos[]; };
+layout(std430, set = 0, binding = 5) readonly buffer Views { View views[]; };
+layout(std430, set = 0, binding = 6) readonly buffer BgImg { float bgimg[]; };
+layout(std430, set = 0, binding = 7) readonly buffer GOut { float gout[]; };
+layout(std430, set = 0, binding = 8) buffer GCol { int64_t gcol[]; };
+#ifdef DISP
+layout(std430, set = 0, binding = 9) buffer GPos { int64_t gpos[]; };
+#endif
+
+layout(push_constant) uniform Push {
+    uint w, h, ss, n_view, view_base, gout_base, pad0, pad1;
+    float ka, kd, lx, ly, lz, scale;
+} pc;
+
+#include "shade_common.glsl"
+
+int64_t fixed_of(float g) { return int64_t(round(clamp(g * pc.scale, -4.0e18, 4.0e18))); }
+
+// Samples of neighbouring pixels mostly lie on the same triangle (always on walls and floors),
+// so each invocation walks PIXELS_PER_INVOCATION pixels of a row and merges the fixed-point
+// contributions of consecutive samples on one triangle before issuing atomics: far fewer
+// atomics on the same few addresses. Integer sums stay order-independent (deterministic).
+const uint PIXELS_PER_INVOCATION = 4u;
+uint pend_tri = NO_TRI;
+uvec3 pend_vi;
+int64_t pend_col[9];
+#ifdef DISP
+int64_t pend_pos[9];
+#endif
+
+void flush()
+{
+    if (pend_tri == NO_TRI) return;
+    for (uint k = 0u; k < 3u; k++)
+        for (uint ch = 0u; ch < 3u; ch++) {
+            if (pend_col[3u * k + ch] != 0L) atomicAdd(gcol[3u * pend_vi[k] + ch], pend_col[3u * k + ch]);
+#ifdef DISP
+            if (pend_pos[3u * k + ch] != 0L) atomicAdd(gpos[3u * pend_vi[k] + ch], pend_pos[3u * k + ch]);
+#endif
+        }
+    pend_tri = NO_TRI;
+}
+
+void pend(uint t, uvec3 vi)
+{
+    if (t == pend_tri) return;
+    flush();
+    pend_tri = t;
+    pend_vi = vi;
+    for (uint i = 0u; i < 9u; i++) {
+        pend_col[i] = 0L;
+#ifdef DISP
+        pend_pos[i] = 0L;
+#endif
+    }
+}
+
+void pixel(uint lv, uint x, uint y)
+{
+    uint plane = pc.w * pc.h, o = pc.gout_base + lv * 3u * plane + y * pc.w + x;
+    vec3 g = vec3(gout[o], gout[o + plane], gout[o + 2u * plane]);
+    if (g == vec3(0.0)) return;
+    float cov;
+    vec3 avg = resolve_pixel(lv, x, y, cov);
+    if (cov == 0.0) return;
+    vec3 gs = g * vec3(linear_to_srgb_d(avg.r), linear_to_srgb_d(avg.g), linear_to_srgb_d(avg.b)) /
+              float(pc.ss * pc.ss);
+    View vw = views[pc.view_base + lv];
+    vec3 l = normalize(vec3(pc.lx, pc.ly, pc.lz));
+    uint sw = pc.w * pc.ss, sh = pc.h * pc.ss;
+    for (uint j = 0u; j < pc.ss; j++)
+        for (uint i = 0u; i < pc.ss; i++) {
+            uvec4 rec = bary[sample_index(lv, x, y, i, j)];
+            if (rec.x == NO_TRI) continue;
+            uvec3 vi;
+            vec3 lambda, c;
+            vec3 v = shade_fast(rec, vi, lambda, c);
+            float L = uintBitsToFloat(rec.w);
+            pend(rec.x, vi);
+            vec3 gv = gs * vec3(greaterThan(v, vec3(0.0))) * vec3(lessThan(v, vec3(1.0)));
+            for (uint k = 0u; k < 3u; k++) {
+                vec3 gc = gv * (L * lambda[k]);
+                for (uint ch = 0u; ch < 3u; ch++) pend_col[3u * k + ch] += fixed_of(gc[ch]);
+            }
+#ifdef DISP
+            // dL/dlambda through colour and normal interpolation
+            Light s = light_sample(vw, vi, lambda);
+            mat3 R = mat3(vw.view);
+            float gL = dot(gv, c);
+            float len = length(s.n);
+            vec3 nh = len > 0.0 ? s.n / len : vec3(0.0);
+            vec3 gn = (s.d > 0.0 && len > 0.0) ? (pc.kd * gL) * (l - s.d * nh) / len : vec3(0.0);
+            vec3 glam;
+            for (uint k = 0u; k < 3u; k++)
+                glam[k] = L * dot(gv, vattr3(vi[k])) + s.flip * dot(gn, R * vnrm(vi[k]));
+            // lambda = u / sum(u), u = M^-1 p (see render_common.glsl)
+            vec4 c0 = clip_of(vw.mvp, vpos(vi.x)), c1 = clip_of(vw.mvp, vpos(vi.y)),
+                 c2 = clip_of(vw.mvp, vpos(vi.z));
+            mat3 Mi = inverse(mat3(vec3(c0.x, c0.y, c0.w), vec3(c1.x, c1.y, c1.w), vec3(c2.x, c2.y, c2.w)));
+            vec3 p = vec3(sample_ndc(x * pc.ss + i, y * pc.ss + j, sw, sh), 1.0);
+            vec3 u = Mi * p;
+            float S = u.x + u.y + u.z;
+            vec3 lam = u / S;
+            vec3 gu = (glam - vec3(dot(glam, lam))) / S;
+            vec3 a = transpose(Mi) * gu; // dL/dM = -a u^T: column k of M is vertex k's (x, y, w)
+            for (uint k = 0u; k < 3u; k++) {
+                vec3 gclip = -u[k] * a;
+                // clip.xyw = rows 0, 1, 3 of mvp applied to (pos, 1)
+                vec3 gp = gclip.x * vec3(vw.mvp[0][0], vw.mvp[1][0], vw.mvp[2][0]) +
+                          gclip.y * vec3(vw.mvp[0][1], vw.mvp[1][1], vw.mvp[2][1]) +
+                          gclip.z * vec3(vw.mvp[0][3], vw.mvp[1][3], vw.mvp[2][3]);
+                for (uint ch = 0u; ch < 3u; ch++) pend_pos[3u * k + ch] += fixed_of(gp[ch]);
+            }
+#endif
+        }
+}
+
+void main()
+{
+    uint x0 = gl_GlobalInvocationID.x * PIXELS_PER_INVOCATION, y = gl_GlobalInvocationID.y,
+         lv = gl_GlobalInvocationID.z;
+    if (x0 >= pc.w || y >= pc.h || lv >= pc.n_view) return;
+    for (uint x = x0; x < min(x0 + PIXELS_PER_INVOCATION, pc.w); x++) pixel(lv, x, y);
+    flush();
+}

@@ -1,0 +1,58 @@
+// Text2Mesh-style shading shared by render/shade.comp and render/shade_bwd.comp. The including
+// shader declares the buffers tri, col, nrm, pos, views, bary, bgimg and the push block pc
+// (fields w, h, ss, ka, kd, lx, ly, lz).
+//
+// Per sample: colour c = sum lambda_i col_i (linear RGB), light factor L (light.glsl, stored
+// per sample by vis_bary), shaded value clamp(c * L, 0, 1). Samples are box-filtered in linear RGB; the sRGB
+// transfer function is applied once per output pixel, after the resolve.
+#include "render_common.glsl"
+
+BACKGROUND_FN(bgimg)
+
+#include "light.glsl"
+
+vec3 vattr3(uint i) { return vec3(col[3u * i], col[3u * i + 1u], col[3u * i + 2u]); }
+
+// Per-sample record (render/vis_bary.comp): x triangle, y/z lambda0/lambda1 (float bits),
+// w the light factor L, which is fixed for fixed geometry and so computed once per view set.
+vec3 rec_lambda(uvec4 rec)
+{
+    float l0 = uintBitsToFloat(rec.y), l1 = uintBitsToFloat(rec.z);
+    return vec3(l0, l1, 1.0 - l0 - l1);
+}
+uvec3 tri_vertices(uint t) { return uvec3(tri[3u * t], tri[3u * t + 1u], tri[3u * t + 2u]); }
+
+// Colour path (every optimisation step): only the colours are gathered.
+vec3 shade_fast(uvec4 rec, out uvec3 vi, out vec3 lambda, out vec3 c)
+{
+    vi = tri_vertices(rec.x);
+    lambda = rec_lambda(rec);
+    c = lambda.x * vattr3(vi.x) + lambda.y * vattr3(vi.y) + lambda.z * vattr3(vi.z);
+    return c * uintBitsToFloat(rec.w);
+}
+
+uint sample_index(uint lv, uint x, uint y, uint i, uint j)
+{
+    uint sw = pc.w * pc.ss, sh = pc.h * pc.ss;
+    return (lv * sh + y * pc.ss + j) * sw + x * pc.ss + i;
+}
+
+// Box-filtered linear colour of output pixel (x, y) of local view lv; cov: covered fraction.
+vec3 resolve_pixel(uint lv, uint x, uint y, out float cov)
+{
+    View vw = views[pc.view_base + lv];
+    vec3 acc = vec3(0.0);
+    uint hits = 0u, n = pc.ss * pc.ss;
+    for (uint j = 0u; j < pc.ss; j++)
+        for (uint i = 0u; i < pc.ss; i++) {
+            uvec4 rec = bary[sample_index(lv, x, y, i, j)];
+            if (rec.x == NO_TRI) continue;
+            uvec3 vi;
+            vec3 lambda, c;
+            acc += clamp(shade_fast(rec, vi, lambda, c), 0.0, 1.0);
+            hits++;
+        }
+    if (hits < n) acc += float(n - hits) * background(vw, x, y, pc.w, pc.h);
+    cov = float(hits) / float(n);
+    return acc / float(n);
+}

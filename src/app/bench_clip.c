@@ -1,0 +1,137 @@
+/* CLIP image tower at full ViT-B/32 size (random weights): ms per image for the forward and for
+ * forward + loss + backward to the pixels, at batch 1 and 8, plus the text tower per prompt and
+ * the device memory high-water mark. Reference point (issue 4): PyTorch on the same 2 CPU cores,
+ * about 232 ms per image for forward + backward at batch 8; target <= 500 ms with lavapipe. */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "app/bench.h"
+#include "core/rng.h"
+#include "nn/clip_gpu.h"
+#include "nn/clip_random.h"
+
+/* Multiply-adds x 2 of the image tower forward, per image. */
+static double fwd_flops(const clip_config *c)
+{
+    double T = 1 + clip_config_patches(c), W = c->vision.width, M = c->vision.mlp, K = 3.0 * c->patch_size * c->patch_size;
+    double layer = 2 * T * W * 3 * W + 2 * 2 * T * T * W + 2 * T * W * W + 2 * 2 * T * W * M;
+    return 2 * T * K * W + c->vision.layers * layer + 2 * W * c->proj_dim;
+}
+
+/* Backward to the activations only: one product per linear layer, four per attention (dP, dV,
+ * dQ, dK) against two forward. */
+static double bwd_flops(const clip_config *c)
+{
+    double T = 1 + clip_config_patches(c), W = c->vision.width;
+    return fwd_flops(c) + c->vision.layers * 2 * 2 * T * T * W;
+}
+
+static double time_seq(bench_ctx *b, gpu_seq *s, int min_reps)
+{
+    double t0 = bench_now_ms();
+    if (gpu_seq_run(s) != T2S_OK) return -1; /* warm-up: pipelines, first touch of memory */
+    double est = bench_now_ms() - t0;
+    int reps = bench_reps(b, est);
+    if (reps < min_reps) reps = min_reps;
+    t0 = bench_now_ms();
+    for (int r = 0; r < reps; r++)
+        if (gpu_seq_run(s) != T2S_OK) return -1;
+    return (bench_now_ms() - t0) / reps;
+}
+
+static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch)
+{
+    gpu_ctx *g = b->gpu;
+    const clip_config *cfg = clip_gpu_config(cg);
+    uint32_t S = (uint32_t)cfg->image_size;
+    size_t n = (size_t)batch * 3 * S * S;
+    float *px = malloc(n * sizeof *px);
+    t2s_rng r;
+    t2s_rng_init(&r, t2s_rng_key(3, 0xC11B, batch));
+    for (size_t i = 0; i < n; i++) px[i] = t2s_rng_uniform(&r);
+    char shape[96];
+    snprintf(shape, sizeof shape, "ViT-B/32 %ux3x%ux%u", batch, S, S);
+    int rc = 1;
+    clip_gpu_images *w = NULL;
+    clip_gpu_step *st = NULL;
+    gpu_seq *s = NULL;
+    gpu_buf pix = {0};
+    double ms;
+
+    if (gpu_alloc(g, n * 4, &pix) != T2S_OK || gpu_upload(g, pix, 0, px, n * 4) != T2S_OK) goto done;
+    if (clip_gpu_images_create(cg, batch, 0, &w) != T2S_OK || gpu_seq_create(g, &s) != T2S_OK) goto done;
+    clip_gpu_record_image_fwd(s, w, pix);
+    if ((ms = time_seq(b, s, 2)) < 0) goto done;
+    bench_result *res = bench_add(b, batch == 1 ? "image fwd b1" : "image fwd b8", shape, ms / batch, fwd_flops(cfg),
+                                  "GFLOP/s", -1, -1);
+    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch)", ms);
+    gpu_seq_destroy(s);
+    s = NULL;
+    clip_gpu_images_free(w);
+    w = NULL;
+
+    float *text = calloc((size_t)cfg->proj_dim, sizeof *text);
+    text[0] = 1;
+    int32_t *views = calloc(batch, sizeof *views);
+    t2s_status ok = clip_gpu_step_create(cg, batch, 1, 1.0f, &st);
+    if (ok == T2S_OK) ok = clip_gpu_step_set_texts(st, text, 1);
+    if (ok == T2S_OK) ok = clip_gpu_step_set_views(st, views);
+    if (ok == T2S_OK) ok = gpu_upload(g, clip_gpu_step_pixels(st), 0, px, n * 4);
+    free(text);
+    free(views);
+    if (ok != T2S_OK) goto done;
+    if ((ms = time_seq(b, clip_gpu_step_seq(st), 2)) < 0) goto done;
+    res = bench_add(b, batch == 1 ? "image fwd+bwd b1" : "image fwd+bwd b8", shape, ms / batch,
+                    fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
+    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch); PyTorch CPU b8: ~232", ms);
+    rc = 0;
+done:
+    if (s) gpu_seq_destroy(s);
+    clip_gpu_images_free(w);
+    clip_gpu_step_free(st);
+    gpu_free(g, &pix);
+    free(px);
+    return rc;
+}
+
+static int bench_text(bench_ctx *b, clip_gpu *cg)
+{
+    const clip_config *cfg = clip_gpu_config(cg);
+    float *emb = malloc((size_t)cfg->proj_dim * sizeof *emb);
+    int reps = b->quick ? 2 : 5;
+    /* a different prompt each time: the cache must not answer */
+    int32_t ids[77] = {49406, 320, 1125, 539, 320, 0, 286, 269, 49407};
+    if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) return 1; /* pipelines */
+    double t0 = bench_now_ms();
+    for (int r = 0; r < reps; r++) {
+        ids[5] = 1000 + r;
+        if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) return 1;
+    }
+    bench_result *res = bench_add(b, "text encode", "ViT-B/32 text, 9 tokens", (bench_now_ms() - t0) / reps, 0, "", -1, -1);
+    snprintf(res->note, sizeof res->note, "ms per new prompt (cached prompts: no GPU work)");
+    free(emb);
+    return 0;
+}
+
+int bench_clip(bench_ctx *b)
+{
+    clip_config cfg;
+    clip_config_vit_b32(&cfg);
+    clip_model *m;
+    clip_gpu *cg;
+    if (clip_random_model(&cfg, 42, &m) != T2S_OK) return 1;
+    t2s_status s = clip_gpu_load(b->gpu, m, &cg);
+    clip_model_free(m);
+    if (s != T2S_OK) return 1;
+    uint64_t weights = clip_gpu_weight_bytes(cg);
+    int rc = bench_text(b, cg);
+    if (!rc) rc = bench_batch(b, cg, 1);
+    if (!rc) rc = bench_batch(b, cg, 8);
+    if (!rc) {
+        bench_result *res = bench_add(b, "peak device memory", "weights + batch-8 workspace", 0, 0, "", -1, -1);
+        snprintf(res->note, sizeof res->note, "gpu_bytes_peak %.0f MiB (weights %.0f MiB)",
+                 gpu_bytes_peak(b->gpu) / 1048576.0, weights / 1048576.0);
+    }
+    clip_gpu_free(cg);
+    return rc;
+}

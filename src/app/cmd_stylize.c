@@ -1,0 +1,90 @@
+/* text2scene stylize SCENE --target IMG --style TEXT [...] */
+#define _POSIX_C_SOURCE 200809L
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "app/app.h"
+#include "app/progress.h"
+#include "style/stylize.h"
+
+static const char *usage_text =
+    "usage: text2scene stylize SCENE --target IMG --style TEXT [options]\n"
+    "  SCENE is a scene manifest (.json, see docs/scene-format.md) or a labeled .glb.\n"
+    "  --target IMG          target image whose colours the scene should take\n"
+    "  --style TEXT          style text, e.g. \"mid-century\" (prompts read \"..., <TEXT> style\")\n"
+    "  --out DIR             output directory (default: out/<scene name>)\n"
+    "  --clip DIR            Hugging Face openai/clip-vit-base-patch32 folder (or T2S_CLIP);\n"
+    "                        without it text guidance is off and only the colour terms run\n"
+    "  --preset NAME         paper | fast | tiny (default paper)\n"
+    "  --config FILE         JSON overrides of any setting (see docs/settings.md)\n"
+    "  --seed N              random seed (default 1)\n"
+    "  --stages LIST         comma-separated subset of structure,parts,base,detail\n"
+    "  --resume              continue from the last checkpoint in --out\n"
+    "  --displacement        also learn a displacement along the normal in the detail stage\n"
+    "  --materials DIR       add the texture images of DIR to the structure material library\n"
+    "  --label-from-names    label unlabeled glb nodes from their names\n";
+
+int cmd_stylize(int argc, char **argv)
+{
+    const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
+               *seed = NULL, *stages = NULL, *materials = NULL;
+    int resume = 0, displacement = 0, label_from_names = 0;
+    app_opt opts[] = {
+        {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
+        {"preset", 1, &preset}, {"config", 1, &config}, {"seed", 1, &seed}, {"stages", 1, &stages},
+        {"materials", 1, &materials}, {"resume", 0, NULL, &resume}, {"displacement", 0, NULL, &displacement},
+        {"label-from-names", 0, NULL, &label_from_names},
+    };
+    const char *pos[2];
+    int n_pos;
+    int rc = app_parse("stylize", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), pos, &n_pos, 1, usage_text);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+    if (n_pos != 1) return app_usage_error("stylize", "expected one SCENE argument");
+    if (!target) return app_usage_error("stylize", "--target IMG is required");
+    if (!style) return app_usage_error("stylize", "--style TEXT is required");
+
+    t2s_job job = {.scene = pos[0], .target = target, .style = style, .materials_dir = materials,
+                   .resume = resume, .label_from_names = label_from_names};
+    t2s_status s = t2s_settings_preset(&job.settings, preset);
+    if (s != T2S_OK) return app_fail("stylize", s);
+    if (config && (s = t2s_settings_apply_file(&job.settings, config)) != T2S_OK) return app_fail("stylize", s);
+    if (seed) {
+        char *end;
+        unsigned long long v = strtoull(seed, &end, 10);
+        if (!*seed || *end) return app_usage_error("stylize", "--seed needs a non-negative integer");
+        job.settings.seed = v;
+    }
+    if (stages && (s = t2s_settings_parse_stages(stages, &job.settings.stages_mask)) != T2S_OK)
+        return app_fail("stylize", s);
+    if (displacement) job.settings.displacement = 1;
+    char out_buf[1024];
+    if (!out) {
+        const char *base = strrchr(pos[0], '/');
+        base = base ? base + 1 : pos[0];
+        snprintf(out_buf, sizeof out_buf, "out/%.*s", (int)strcspn(base, "."), base);
+        out = out_buf;
+    }
+    job.out_dir = out;
+
+    app_interrupt_install();
+    app_progress progress;
+    app_progress_init(&progress);
+    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .progress = app_progress_cb,
+                         .progress_user = &progress, .interrupted = app_interrupt_flag()};
+    if ((s = app_open_shared(&shared)) != T2S_OK) return app_fail("stylize", s);
+    t2s_job_result result;
+    s = t2s_stylize(&shared, &job, &result);
+    app_progress_done(&progress);
+    app_close_shared(&shared);
+    if (s != T2S_OK) return app_fail("stylize", s);
+    fprintf(stderr, "text2scene stylize: done in %.1f s (structure %.1f, parts %.1f, base %.1f, detail %.1f, output %.1f); "
+            "L_hist %.4f -> %.4f; peak device memory %.1f MiB\n",
+            result.seconds, result.stage_seconds[0], result.stage_seconds[1], result.stage_seconds[2],
+            result.stage_seconds[3], result.stage_seconds[4], result.hist_before, result.hist_after,
+            result.peak_device_bytes / 1048576.0);
+    printf("%s/report.html\n", out);
+    return EXIT_OK;
+}

@@ -1,0 +1,84 @@
+/* Over-segmentation of a (cleaned, consistently oriented) mesh into super-segments, for the
+ * colour-based merging of part discovery (which merges, never splits).
+ *
+ * katz:  Katz & Tal 2003, "Hierarchical mesh decomposition using fuzzy clustering and cuts".
+ *        Per connected component: dual-graph distances with arc weight
+ *        delta * Geod/avg(Geod) + (1 - delta) * AngDist/avg(AngDist), AngDist = eta (1 - cos a),
+ *        eta = eta_concave or eta_convex; distances computed on a proxy of the patch (faces
+ *        greedily clustered to <= proxy_faces clusters, never across creases when avoidable);
+ *        k-way representatives (first minimises the summed distance, later ones maximise the
+ *        minimum distance), k chosen by the largest drop of G(k); fuzzy memberships; a fuzzy band
+ *        (|P_i - P_j| < 2 eps, plus the proxy clusters along each crisp boundary) refined at full
+ *        resolution by a minimum cut with capacity len/avg(len) / (1 + AngDist/avg(AngDist));
+ *        recursion into every patch up to `levels` deep, stopping early on patches that are
+ *        small, smooth or whose representatives are close (all thresholds relative).
+ * graph: Felzenszwalb & Huttenlocher 2004 on the face dual graph, arc weight 1 - n_a.n_b
+ *        (squared on convex arcs, so convex bends rarely cut), component size measured in area;
+ *        fast for very large or messy meshes.
+ * Both finish by splitting disconnected segments and merging fragments smaller than
+ * min_segment_area (fraction of the component's area) into their longest-bordering neighbour.
+ * Labels are numbered in order of each segment's first face. */
+#ifndef T2S_GEOM_SEGMENT_H
+#define T2S_GEOM_SEGMENT_H
+
+#include <stdint.h>
+
+#include "core/status.h"
+#include "io/mesh.h"
+
+typedef enum t2s_seg_method { T2S_SEG_KATZ = 0, T2S_SEG_GRAPH = 1 } t2s_seg_method;
+
+typedef struct t2s_seg_opts {
+    t2s_seg_method method;
+    uint32_t levels;          /* katz: recursion depth (1 = one k-way split per component);
+                                 graph: scale multiplied by 4 for every level below 3 */
+    /* katz */
+    double delta;             /* 0.8 */
+    double eta_concave;       /* 1.0 */
+    double eta_convex;        /* 0.2 */
+    double eps;               /* fuzzy band half-width, 0.04 .. 0.1; default 0.08 */
+    uint32_t proxy_faces;     /* proxy size for the root patch, default 2000 */
+    uint32_t kmax;            /* most patches per split, default 10 */
+    double stop_area;         /* do not split patches below this fraction of the component area (0.02) */
+    double stop_angle;        /* ... or whose 99th-percentile AngDist is below this (0.02) */
+    double stop_dist;         /* ... or whose two farthest representatives are closer than this
+                                 fraction of the component's bounding-box diagonal (0.05) */
+    double weak_cut;          /* after each cut, merge two patches whose boundary's mean cut
+                                 capacity 1/(1 + AngDist/avg) exceeds this (a cut through smooth
+                                 surface scores ~0.5, a crease ~0.05); default 0.3; 1 = never */
+    double neck_cut;          /* ... unless the boundary is a neck: its length below this times
+                                 the square root of the smaller patch's area (default 0.35) */
+    uint32_t k_attempts;      /* when every boundary of the chosen k was weak, retry with k+1 this
+                                 many times in all (default 4) */
+    /* graph */
+    double graph_scale;       /* FH constant k (area-fraction units), default 2e-5 at levels 3 */
+    /* both */
+    double min_segment_area;  /* default 0.002 */
+    int threads;              /* 0 = 2 */
+} t2s_seg_opts;
+
+typedef struct t2s_seg {
+    uint32_t nf;
+    uint32_t *label;          /* per face */
+    uint32_t nseg;
+    uint32_t ncomp;           /* edge-connected components */
+    double seconds;
+} t2s_seg;
+
+void t2s_seg_opts_default(t2s_seg_opts *o, t2s_seg_method method);
+t2s_status t2s_segment(const t2s_mesh *m, const t2s_seg_opts *o, t2s_seg *out);
+/* Through the on-disk cache (keyed by mesh hash and options). */
+t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *o, t2s_seg *out, int *from_cache);
+void t2s_seg_free(t2s_seg *s);
+
+/* ---- internal, shared by the segmenters (src/geom/seg_*.c) ---- */
+struct t2s_dual;
+/* Connected pieces of each label, fragments below min_area (fraction of their component's
+ * area) merged into the neighbour with the longest shared edge; relabel by first face. */
+t2s_status t2s_seg_finish(const struct t2s_dual *d, const uint32_t *comp, uint32_t *label, double min_area,
+                          uint32_t *nseg);
+t2s_status t2s_seg_graph_run(const struct t2s_dual *d, const t2s_seg_opts *o, uint32_t *label);
+t2s_status t2s_seg_katz_run(const t2s_mesh *m, const struct t2s_dual *d, const uint32_t *comp, uint32_t ncomp,
+                            const t2s_seg_opts *o, uint32_t *label);
+
+#endif

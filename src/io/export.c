@@ -1,0 +1,371 @@
+/* .glb writer: JSON chunk built with cJSON, one BIN chunk, one buffer view per attribute.
+ * Every choice here is made so the Khronos validator reports no errors: 4-byte aligned views,
+ * exact float min/max on POSITION, unit-length normals, u16 indices only below the primitive
+ * restart value, identity matrices omitted, PNG images with their mime type. */
+#include "io/export.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cjson/cJSON.h>
+
+#include "core/fs.h"
+
+typedef struct bin { uint8_t *p; size_t n, cap; int oom; } bin;
+
+static size_t bin_put(bin *b, const void *data, size_t size)
+{
+    size_t need = ((b->n + 3) & ~(size_t)3) + size;
+    if (need > b->cap) {
+        size_t cap = b->cap ? b->cap : 1 << 16;
+        while (cap < need) cap *= 2;
+        uint8_t *p = realloc(b->p, cap);
+        if (!p) { b->oom = 1; return 0; }
+        b->p = p; b->cap = cap;
+    }
+    while (b->n & 3) b->p[b->n++] = 0;
+    size_t at = b->n;
+    memcpy(b->p + at, data, size);
+    b->n += size;
+    return at;
+}
+
+typedef struct doc {
+    bin b;
+    cJSON *root, *views, *accessors;
+} doc;
+
+/* Append data as a new buffer view; returns its index. */
+static int add_view(doc *d, const void *data, size_t size, int target)
+{
+    size_t at = bin_put(&d->b, data, size);
+    cJSON *v = cJSON_CreateObject();
+    cJSON_AddNumberToObject(v, "buffer", 0);
+    cJSON_AddNumberToObject(v, "byteOffset", (double)at);
+    cJSON_AddNumberToObject(v, "byteLength", (double)size);
+    if (target) cJSON_AddNumberToObject(v, "target", target);
+    cJSON_AddItemToArray(d->views, v);
+    return cJSON_GetArraySize(d->views) - 1;
+}
+
+static int add_accessor(doc *d, const void *data, size_t size, int target, int comp, int normalized, size_t count,
+                        const char *type, const float *mn, const float *mx, int ncomp)
+{
+    int view = add_view(d, data, size, target);
+    cJSON *a = cJSON_CreateObject();
+    cJSON_AddNumberToObject(a, "bufferView", view);
+    cJSON_AddNumberToObject(a, "componentType", comp);
+    if (normalized) cJSON_AddBoolToObject(a, "normalized", 1);
+    cJSON_AddNumberToObject(a, "count", (double)count);
+    cJSON_AddStringToObject(a, "type", type);
+    if (mn && mx) {
+        cJSON *jmin = cJSON_AddArrayToObject(a, "min"), *jmax = cJSON_AddArrayToObject(a, "max");
+        for (int k = 0; k < ncomp; k++) {
+            cJSON_AddItemToArray(jmin, cJSON_CreateNumber(mn[k]));
+            cJSON_AddItemToArray(jmax, cJSON_CreateNumber(mx[k]));
+        }
+    }
+    cJSON_AddItemToArray(d->accessors, a);
+    return cJSON_GetArraySize(d->accessors) - 1;
+}
+
+static float clamp01(float v) { return v > 0 ? (v < 1 ? v : 1) : 0; }  /* NaN -> 0 */
+
+/* Unit normals: the mesh's where usable, else the area-weighted face normal, else +z. */
+static float *unit_normals(const t2s_mesh *m)
+{
+    float *n = malloc(sizeof(float) * 3 * m->nv);
+    float *acc = calloc(3 * (size_t)m->nv, sizeof(float));
+    if (!n || !acc) { free(n); free(acc); return NULL; }
+    for (uint32_t f = 0; f < m->nf; f++) {
+        const uint32_t *t = m->tri + 3 * f;
+        const float *a = m->pos + 3 * t[0], *b = m->pos + 3 * t[1], *c = m->pos + 3 * t[2];
+        float e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        float x[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        for (int k = 0; k < 3; k++)
+            for (int j = 0; j < 3; j++) acc[3 * t[k] + j] += x[j];
+    }
+    for (uint32_t i = 0; i < m->nv; i++) {
+        const float *src[2] = {m->nrm ? m->nrm + 3 * (size_t)i : NULL, acc + 3 * (size_t)i};
+        int done = 0;
+        for (int s = 0; s < 2 && !done; s++) {
+            if (!src[s]) continue;
+            double l = sqrt((double)src[s][0] * src[s][0] + (double)src[s][1] * src[s][1] + (double)src[s][2] * src[s][2]);
+            if (!(l > 1e-20) || !isfinite(l)) continue;
+            for (int k = 0; k < 3; k++) n[3 * i + k] = (float)(src[s][k] / l);
+            done = 1;
+        }
+        if (!done) { n[3 * i] = 0; n[3 * i + 1] = 0; n[3 * i + 2] = 1; }
+    }
+    free(acc);
+    return n;
+}
+
+static t2s_status add_mesh(doc *d, const t2s_export_node *nd, const t2s_export_opts *o, int material, cJSON *meshes,
+                           const char *path)
+{
+    const t2s_mesh *m = nd->mesh;
+    cJSON *prim = cJSON_CreateObject(), *attrs = cJSON_AddObjectToObject(prim, "attributes");
+    float mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t i = 0; i < m->nv; i++)
+        for (int k = 0; k < 3; k++) {
+            float v = m->pos[3 * i + k];
+            if (v < mn[k]) mn[k] = v;
+            if (v > mx[k]) mx[k] = v;
+        }
+    cJSON_AddNumberToObject(attrs, "POSITION",
+                            add_accessor(d, m->pos, sizeof(float) * 3 * m->nv, 34962, 5126, 0, m->nv, "VEC3", mn, mx, 3));
+    if (m->nrm && !o->no_normals) {
+        float *n = unit_normals(m);
+        if (!n) { cJSON_Delete(prim); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+        cJSON_AddNumberToObject(attrs, "NORMAL", add_accessor(d, n, sizeof(float) * 3 * m->nv, 34962, 5126, 0, m->nv, "VEC3", NULL, NULL, 0));
+        free(n);
+    }
+    if (m->uv && !o->no_uvs)
+        cJSON_AddNumberToObject(attrs, "TEXCOORD_0", add_accessor(d, m->uv, sizeof(float) * 2 * m->nv, 34962, 5126, 0, m->nv, "VEC2", NULL, NULL, 0));
+    if (m->col) {
+        int alpha = 0;
+        for (uint32_t i = 0; i < m->nv && !alpha; i++) alpha = clamp01(m->col[4 * i + 3]) < 1.0f;
+        size_t n = m->nv;
+        if (o->color == T2S_EXPORT_COLOR_FLOAT) {
+            int nc = alpha ? 4 : 3;
+            float *c = malloc(sizeof(float) * nc * n);
+            if (!c) { cJSON_Delete(prim); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+            for (size_t i = 0; i < n; i++)
+                for (int k = 0; k < nc; k++) c[nc * i + k] = clamp01(m->col[4 * i + k]);
+            cJSON_AddNumberToObject(attrs, "COLOR_0", add_accessor(d, c, sizeof(float) * nc * n, 34962, 5126, 0, n, alpha ? "VEC4" : "VEC3", NULL, NULL, 0));
+            free(c);
+        } else {
+            /* vec4 always: vec3 of u8/u16 would break the 4-byte element alignment */
+            int u16 = o->color == T2S_EXPORT_COLOR_U16;
+            size_t cs = u16 ? 2 : 1;
+            uint8_t *c = malloc(cs * 4 * n);
+            if (!c) { cJSON_Delete(prim); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+            for (size_t i = 0; i < 4 * n; i++) {
+                double v = clamp01(m->col[i]);
+                if (u16) { uint16_t q = (uint16_t)lround(v * 65535.0); memcpy(c + 2 * i, &q, 2); }
+                else c[i] = (uint8_t)lround(v * 255.0);
+            }
+            cJSON_AddNumberToObject(attrs, "COLOR_0", add_accessor(d, c, cs * 4 * n, 34962, u16 ? 5123 : 5121, 1, n, "VEC4", NULL, NULL, 0));
+            free(c);
+        }
+    }
+    size_t ni = 3 * (size_t)m->nf;
+    if (m->nv < 65535) {
+        uint16_t *ix = malloc(2 * ni);
+        if (!ix) { cJSON_Delete(prim); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+        for (size_t i = 0; i < ni; i++) ix[i] = (uint16_t)m->tri[i];
+        cJSON_AddNumberToObject(prim, "indices", add_accessor(d, ix, 2 * ni, 34963, 5123, 0, ni, "SCALAR", NULL, NULL, 0));
+        free(ix);
+    } else {
+        cJSON_AddNumberToObject(prim, "indices", add_accessor(d, m->tri, 4 * ni, 34963, 5125, 0, ni, "SCALAR", NULL, NULL, 0));
+    }
+    if (material >= 0) cJSON_AddNumberToObject(prim, "material", material);
+    cJSON_AddNumberToObject(prim, "mode", 4);
+    cJSON *mesh = cJSON_CreateObject();
+    if (nd->name) cJSON_AddStringToObject(mesh, "name", nd->name);
+    cJSON_AddItemToArray(cJSON_AddArrayToObject(mesh, "primitives"), prim);
+    cJSON_AddItemToArray(meshes, mesh);
+    return T2S_OK;
+}
+
+static int is_identity(const float *m)
+{
+    for (int i = 0; i < 16; i++)
+        if (m[i] != ((i % 5) == 0 ? 1.0f : 0.0f)) return 0;
+    return 1;
+}
+
+static t2s_status check_args(const char *path, const t2s_export_node *nodes, uint32_t n_nodes,
+                             const t2s_export_material *mats, uint32_t n_mats, const t2s_export_opts *o)
+{
+    if (n_nodes == 0) return t2s_fail(T2S_E_USAGE, "%s: nothing to export (no nodes)", path);
+    for (uint32_t i = 0; i < n_nodes; i++) {
+        const t2s_export_node *nd = &nodes[i];
+        if (nd->parent < -1 || nd->parent >= (int)i)
+            return t2s_fail(T2S_E_USAGE, "%s: node %u: parent %d must be -1 or an earlier node", path, i, nd->parent);
+        if (nd->material < -1 || nd->material >= (int)n_mats)
+            return t2s_fail(T2S_E_USAGE, "%s: node %u: material %d out of range (%u materials)", path, i, nd->material, n_mats);
+        if (nd->matrix)
+            for (int k = 0; k < 16; k++)
+                if (!isfinite(nd->matrix[k])) return t2s_fail(T2S_E_USAGE, "%s: node %u: non-finite matrix", path, i);
+        if (!nd->mesh) continue;
+        char what[300];
+        snprintf(what, sizeof what, "%s: node %u (%s)", path, i, nd->name ? nd->name : "unnamed");
+        T2S_TRY(t2s_mesh_validate(nd->mesh, what));
+        if (nd->material >= 0 && mats[nd->material].texture && (!nd->mesh->uv || o->no_uvs))
+            return t2s_fail(T2S_E_USAGE, "%s: textured material %d but the mesh has no texture coordinates", what, nd->material);
+        if (nd->mesh->uv)
+            for (size_t k = 0; k < 2 * (size_t)nd->mesh->nv; k++)
+                if (!isfinite(nd->mesh->uv[k])) return t2s_fail(T2S_E_USAGE, "%s: non-finite texture coordinate", what);
+    }
+    for (uint32_t i = 0; i < n_mats; i++)
+        if (mats[i].texture && (!mats[i].texture->px || !mats[i].texture->w))
+            return t2s_fail(T2S_E_USAGE, "%s: material %u: empty texture image", path, i);
+    return T2S_OK;
+}
+
+static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nodes, uint32_t n_nodes,
+                            const t2s_export_material *mats, uint32_t n_mats, const t2s_export_opts *o)
+{
+    cJSON *root = d->root;
+    cJSON *asset = cJSON_AddObjectToObject(root, "asset");
+    cJSON_AddStringToObject(asset, "version", "2.0");
+    char gen[64];
+    snprintf(gen, sizeof gen, "text2scene %s", T2S_VERSION);
+    cJSON_AddStringToObject(asset, "generator", o->generator ? o->generator : gen);
+    cJSON_AddNumberToObject(root, "scene", 0);
+    cJSON *scene = cJSON_CreateObject(), *roots = cJSON_AddArrayToObject(scene, "nodes");
+    cJSON_AddItemToArray(cJSON_AddArrayToObject(root, "scenes"), scene);
+    cJSON *jnodes = cJSON_AddArrayToObject(root, "nodes");
+    cJSON *meshes = cJSON_CreateArray();
+    d->accessors = cJSON_CreateArray();
+    d->views = cJSON_CreateArray();
+
+    /* materials, with one image/texture per distinct t2s_image */
+    cJSON *jmats = cJSON_CreateArray(), *images = cJSON_CreateArray(), *textures = cJSON_CreateArray();
+    const t2s_image **seen = calloc(n_mats + 1, sizeof *seen);
+    if (!seen) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+    uint32_t n_tex = 0;
+    t2s_status s = T2S_OK;
+    for (uint32_t i = 0; i < n_mats && !s; i++) {
+        const t2s_export_material *mt = &mats[i];
+        cJSON *jm = cJSON_CreateObject();
+        if (mt->name) cJSON_AddStringToObject(jm, "name", mt->name);
+        cJSON *pbr = cJSON_AddObjectToObject(jm, "pbrMetallicRoughness");
+        cJSON *f = cJSON_AddArrayToObject(pbr, "baseColorFactor");
+        for (int k = 0; k < 4; k++) cJSON_AddItemToArray(f, cJSON_CreateNumber(clamp01(mt->base_color[k])));
+        if (mt->texture) {
+            uint32_t t = 0;
+            while (t < n_tex && seen[t] != mt->texture) t++;
+            if (t == n_tex) {
+                void *png; size_t size;
+                s = t2s_image_encode_png(mt->texture, 1, &png, &size);
+                if (s) break;
+                int view = add_view(d, png, size, 0);
+                free(png);
+                cJSON *im = cJSON_CreateObject();
+                cJSON_AddNumberToObject(im, "bufferView", view);
+                cJSON_AddStringToObject(im, "mimeType", "image/png");
+                cJSON_AddItemToArray(images, im);
+                cJSON *tx = cJSON_CreateObject();
+                cJSON_AddNumberToObject(tx, "sampler", 0);
+                cJSON_AddNumberToObject(tx, "source", n_tex);
+                cJSON_AddItemToArray(textures, tx);
+                seen[n_tex++] = mt->texture;
+            }
+            cJSON_AddNumberToObject(cJSON_AddObjectToObject(pbr, "baseColorTexture"), "index", t);
+        }
+        /* vertex-coloured, non-metallic, matte: what the stylised colours mean */
+        cJSON_AddNumberToObject(pbr, "metallicFactor", 0);
+        cJSON_AddNumberToObject(pbr, "roughnessFactor", 1);
+        if (mt->double_sided) cJSON_AddBoolToObject(jm, "doubleSided", 1);
+        cJSON_AddItemToArray(jmats, jm);
+    }
+    free(seen);
+
+    for (uint32_t i = 0; i < n_nodes && !s; i++) {
+        const t2s_export_node *nd = &nodes[i];
+        cJSON *jn = cJSON_CreateObject();
+        cJSON_AddItemToArray(jnodes, jn);
+        if (nd->name) cJSON_AddStringToObject(jn, "name", nd->name);
+        if (nd->matrix && !is_identity(nd->matrix)) {
+            cJSON *mm = cJSON_AddArrayToObject(jn, "matrix");
+            for (int k = 0; k < 16; k++) cJSON_AddItemToArray(mm, cJSON_CreateNumber(nd->matrix[k]));
+        }
+        if (nd->mesh) {
+            cJSON_AddNumberToObject(jn, "mesh", cJSON_GetArraySize(meshes));
+            s = add_mesh(d, nd, o, nd->material, meshes, path);
+        }
+        if (nd->t2s_class || nd->t2s_text || nd->t2s_structure) {
+            cJSON *ex = cJSON_AddObjectToObject(jn, "extras");
+            if (nd->t2s_class) cJSON_AddStringToObject(ex, "t2s_class", nd->t2s_class);
+            if (nd->t2s_text) cJSON_AddStringToObject(ex, "t2s_text", nd->t2s_text);
+            if (nd->t2s_structure) cJSON_AddStringToObject(ex, "t2s_structure", nd->t2s_structure);
+        }
+        if (nd->parent < 0) cJSON_AddItemToArray(roots, cJSON_CreateNumber(i));
+        else {
+            cJSON *pn = cJSON_GetArrayItem(jnodes, nd->parent), *ch = cJSON_GetObjectItem(pn, "children");
+            if (!ch) ch = cJSON_AddArrayToObject(pn, "children");
+            cJSON_AddItemToArray(ch, cJSON_CreateNumber(i));
+        }
+    }
+    /* glTF forbids empty top-level arrays: add only what is used */
+    if (cJSON_GetArraySize(meshes)) cJSON_AddItemToObject(root, "meshes", meshes); else cJSON_Delete(meshes);
+    if (n_mats) cJSON_AddItemToObject(root, "materials", jmats); else cJSON_Delete(jmats);
+    if (n_tex) {
+        cJSON_AddItemToObject(root, "images", images);
+        cJSON_AddItemToObject(root, "textures", textures);
+        cJSON *smp = cJSON_CreateObject();
+        cJSON_AddNumberToObject(smp, "magFilter", 9729);
+        cJSON_AddNumberToObject(smp, "minFilter", 9987);
+        cJSON_AddItemToArray(cJSON_AddArrayToObject(root, "samplers"), smp);
+    } else {
+        cJSON_Delete(images);
+        cJSON_Delete(textures);
+    }
+    if (cJSON_GetArraySize(d->accessors)) cJSON_AddItemToObject(root, "accessors", d->accessors); else cJSON_Delete(d->accessors);
+    if (cJSON_GetArraySize(d->views)) cJSON_AddItemToObject(root, "bufferViews", d->views); else cJSON_Delete(d->views);
+    d->accessors = d->views = NULL;
+    if (d->b.n) {
+        bin_put(&d->b, "", 0);  /* pads the chunk to 4 bytes */
+        cJSON *buf = cJSON_CreateObject();
+        cJSON_AddNumberToObject(buf, "byteLength", (double)d->b.n);
+        cJSON_AddItemToArray(cJSON_AddArrayToObject(root, "buffers"), buf);
+    }
+    if (!s && d->b.oom) s = t2s_fail(T2S_E_RUNTIME, "%s: out of memory building the binary chunk", path);
+    return s;
+}
+
+static void put_u32(uint8_t *p, uint32_t v) { memcpy(p, &v, 4); }
+
+t2s_status t2s_export_glb(const char *path, const t2s_export_node *nodes, uint32_t n_nodes,
+                          const t2s_export_material *materials, uint32_t n_materials, const t2s_export_opts *opts)
+{
+    t2s_export_opts o = {0};
+    if (opts) o = *opts;
+    T2S_TRY(check_args(path, nodes, n_nodes, materials, n_materials, &o));
+    doc d = {{0}, cJSON_CreateObject(), NULL, NULL};
+    if (!d.root) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+    t2s_status s = build_doc(&d, path, nodes, n_nodes, materials, n_materials, &o);
+    cJSON_Delete(d.accessors);
+    cJSON_Delete(d.views);
+    char *json = s ? NULL : cJSON_PrintUnformatted(d.root);
+    cJSON_Delete(d.root);
+    if (!s && !json) s = t2s_fail(T2S_E_RUNTIME, "%s: out of memory printing JSON", path);
+    if (s) { free(d.b.p); return s; }
+    size_t jn = strlen(json), jpad = (jn + 3) & ~(size_t)3, bn = d.b.n;  /* bn is 4-aligned */
+    size_t total = 12 + 8 + jpad + (bn ? 8 + bn : 0);
+    if (total > UINT32_MAX) { free(json); free(d.b.p); return t2s_fail(T2S_E_USAGE, "%s: more than 4 GiB, too large for .glb", path); }
+    uint8_t *out = malloc(total);
+    if (!out) { free(json); free(d.b.p); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+    memcpy(out, "glTF", 4);
+    put_u32(out + 4, 2);
+    put_u32(out + 8, (uint32_t)total);
+    put_u32(out + 12, (uint32_t)jpad);
+    memcpy(out + 16, "JSON", 4);
+    memcpy(out + 20, json, jn);
+    memset(out + 20 + jn, ' ', jpad - jn);
+    if (bn) {
+        put_u32(out + 20 + jpad, (uint32_t)bn);
+        memcpy(out + 24 + jpad, "BIN\0", 4);
+        memcpy(out + 28 + jpad, d.b.p, bn);
+    }
+    free(json);
+    free(d.b.p);
+    s = t2s_write_file_atomic(path, out, total);
+    free(out);
+    return s;
+}
+
+t2s_status t2s_export_mesh_glb(const char *path, const t2s_mesh *mesh, const char *name, const t2s_export_opts *opts)
+{
+    t2s_export_node n = {0};
+    n.name = name;
+    n.parent = -1;
+    n.mesh = mesh;
+    n.material = -1;
+    return t2s_export_glb(path, &n, 1, NULL, 0, opts);
+}

@@ -1,0 +1,160 @@
+/* CLIP on the GPU: uploading the weights (one device range per tensor) and the model hash. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "nn/clip_gpu_internal.h"
+
+/* Upload one host array as a tensor the model owns. */
+static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *shape, const char *what, nn_tensor *out)
+{
+    uint64_t n = 1;
+    for (int i = 0; i < ndim; i++) n *= shape[i];
+    const gpu_profile *prof = gpu_get_profile(c->g);
+    if (n * 4 > prof->max_storage_range)
+        return t2s_fail(T2S_E_RUNTIME, "clip_gpu: weight %s (%.0f MiB) exceeds the device's %.0f MiB storage range", what,
+                        n * 4 / 1048576.0, prof->max_storage_range / 1048576.0);
+    if (c->n_owned == c->cap_owned) {
+        int cap = c->cap_owned ? 2 * c->cap_owned : 64;
+        nn_tensor *o = realloc(c->owned, (size_t)cap * sizeof *o);
+        if (!o) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
+        c->owned = o;
+        c->cap_owned = cap;
+    }
+    t2s_status s = nn_tensor_from_host(c->g, ndim, shape, src, out);
+    if (s != T2S_OK) return t2s_fail(s, "clip_gpu: uploading %s: %s", what, t2s_last_error());
+    c->owned[c->n_owned++] = *out;
+    c->weight_bytes += n * 4;
+    return T2S_OK;
+}
+
+static t2s_status up1(clip_gpu *c, const float *src, uint32_t n, const char *what, nn_tensor *out)
+{
+    return up(c, src, 1, (uint32_t[]){n}, what, out);
+}
+
+static t2s_status up2(clip_gpu *c, const float *src, uint32_t rows, uint32_t cols, const char *what, nn_tensor *out)
+{
+    return up(c, src, 2, (uint32_t[]){rows, cols}, what, out);
+}
+
+static t2s_status up_layer(clip_gpu *c, const clip_layer *l, const clip_tower_config *t, clip_gpu_layer *d)
+{
+    uint32_t w = (uint32_t)t->width, m = (uint32_t)t->mlp;
+    T2S_TRY(up1(c, l->ln1_w, w, "ln1.weight", &d->ln1_w));
+    T2S_TRY(up1(c, l->ln1_b, w, "ln1.bias", &d->ln1_b));
+    T2S_TRY(up2(c, l->qkv_w, 3 * w, w, "qkv.weight", &d->qkv_w));
+    T2S_TRY(up1(c, l->qkv_b, 3 * w, "qkv.bias", &d->qkv_b));
+    T2S_TRY(up2(c, l->out_w, w, w, "out_proj.weight", &d->out_w));
+    T2S_TRY(up1(c, l->out_b, w, "out_proj.bias", &d->out_b));
+    T2S_TRY(up1(c, l->ln2_w, w, "ln2.weight", &d->ln2_w));
+    T2S_TRY(up1(c, l->ln2_b, w, "ln2.bias", &d->ln2_b));
+    T2S_TRY(up2(c, l->fc1_w, m, w, "fc1.weight", &d->fc1_w));
+    T2S_TRY(up1(c, l->fc1_b, m, "fc1.bias", &d->fc1_b));
+    T2S_TRY(up2(c, l->fc2_w, w, m, "fc2.weight", &d->fc2_w));
+    T2S_TRY(up1(c, l->fc2_b, w, "fc2.bias", &d->fc2_b));
+    return T2S_OK;
+}
+
+/* The ops implement exactly OpenAI CLIP's choices; refuse other members of the family rather
+ * than compute something subtly different. */
+static t2s_status check_supported(const clip_config *cfg)
+{
+    const clip_tower_config *t[2] = {&cfg->text, &cfg->vision};
+    const char *name[2] = {"text", "vision"};
+    for (int i = 0; i < 2; i++) {
+        if (t[i]->act != CLIP_ACT_QUICK_GELU)
+            return t2s_fail(T2S_E_INPUT, "clip_gpu: %s tower uses hidden_act gelu; the GPU towers implement quick_gelu "
+                            "(OpenAI CLIP) only", name[i]);
+        if (fabsf(t[i]->ln_eps - NN_LAYERNORM_EPS) > 1e-9f)
+            return t2s_fail(T2S_E_INPUT, "clip_gpu: %s tower layer_norm_eps %g; the GPU layer norm uses %g", name[i],
+                            (double)t[i]->ln_eps, (double)NN_LAYERNORM_EPS);
+    }
+    return T2S_OK;
+}
+
+/* FNV-1a over 64-bit words: the whole ViT-B/32 (600 MB) hashes in a fraction of a second,
+ * where the byte-wise t2s_hash64 would take seconds. */
+static uint64_t hash_words(uint64_t h, const void *data, size_t bytes)
+{
+    const unsigned char *p = data;
+    size_t n = bytes / 8;
+    for (size_t i = 0; i < n; i++) {
+        uint64_t w;
+        memcpy(&w, p + 8 * i, 8);
+        h = (h ^ w) * 0x100000001b3ull;
+    }
+    for (size_t i = n * 8; i < bytes; i++) h = (h ^ p[i]) * 0x100000001b3ull;
+    return h;
+}
+
+static t2s_status load(clip_gpu *c, const clip_model *m)
+{
+    const clip_config *cfg = &m->cfg;
+    T2S_TRY(clip_config_check(cfg, "clip_gpu"));
+    T2S_TRY(check_supported(cfg));
+    c->cfg = *cfg;
+    c->hash = hash_words(0xcbf29ce484222325ull, cfg, sizeof *cfg);
+    c->hash = hash_words(c->hash, m->data, m->n_floats * sizeof(float));
+
+    uint32_t tw = (uint32_t)cfg->text.width, vw = (uint32_t)cfg->vision.width, proj = (uint32_t)cfg->proj_dim;
+    uint32_t p = (uint32_t)cfg->patch_size, tokens = 1 + (uint32_t)clip_config_patches(cfg);
+    c->text_layers = calloc((size_t)cfg->text.layers, sizeof *c->text_layers);
+    c->vis_layers = calloc((size_t)cfg->vision.layers, sizeof *c->vis_layers);
+    if (!c->text_layers || !c->vis_layers) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
+
+    T2S_TRY(up2(c, m->token_embedding, (uint32_t)cfg->vocab_size, tw, "token_embedding", &c->tok_emb));
+    T2S_TRY(up2(c, m->text_pos_embedding, (uint32_t)cfg->context, tw, "text position_embedding", &c->text_pos));
+    for (int l = 0; l < cfg->text.layers; l++) T2S_TRY(up_layer(c, &m->text_layers[l], &cfg->text, &c->text_layers[l]));
+    T2S_TRY(up1(c, m->final_ln_w, tw, "final_layer_norm.weight", &c->final_ln_w));
+    T2S_TRY(up1(c, m->final_ln_b, tw, "final_layer_norm.bias", &c->final_ln_b));
+    T2S_TRY(up2(c, m->text_projection, proj, tw, "text_projection", &c->text_proj));
+
+    T2S_TRY(up2(c, m->patch_embedding, vw, 3 * p * p, "patch_embedding", &c->patch_w));
+    float *clspos = malloc((size_t)tokens * vw * sizeof *clspos);
+    if (!clspos) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
+    memcpy(clspos, m->vision_pos_embedding, (size_t)tokens * vw * sizeof *clspos);
+    for (uint32_t i = 0; i < vw; i++) clspos[i] += m->class_embedding[i];
+    t2s_status s = up2(c, clspos, tokens, vw, "class_embedding + position_embedding", &c->clspos);
+    free(clspos);
+    T2S_TRY(s);
+    T2S_TRY(up1(c, m->pre_ln_w, vw, "pre_layrnorm.weight", &c->pre_ln_w));
+    T2S_TRY(up1(c, m->pre_ln_b, vw, "pre_layrnorm.bias", &c->pre_ln_b));
+    for (int l = 0; l < cfg->vision.layers; l++)
+        T2S_TRY(up_layer(c, &m->vision_layers[l], &cfg->vision, &c->vis_layers[l]));
+    T2S_TRY(up1(c, m->post_ln_w, vw, "post_layernorm.weight", &c->post_ln_w));
+    T2S_TRY(up1(c, m->post_ln_b, vw, "post_layernorm.bias", &c->post_ln_b));
+    T2S_TRY(up2(c, m->visual_projection, proj, vw, "visual_projection", &c->vis_proj));
+    return T2S_OK;
+}
+
+t2s_status clip_gpu_load(gpu_ctx *g, const clip_model *m, clip_gpu **out)
+{
+    *out = NULL;
+    clip_gpu *c = calloc(1, sizeof *c);
+    if (!c) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
+    c->g = g;
+    t2s_status s = load(c, m);
+    if (s != T2S_OK) {
+        clip_gpu_free(c);
+        return s;
+    }
+    *out = c;
+    return T2S_OK;
+}
+
+void clip_gpu_free(clip_gpu *c)
+{
+    if (!c) return;
+    clip_gpu_text_free(c);
+    for (int i = 0; i < c->n_owned; i++) nn_tensor_free(c->g, &c->owned[i]);
+    free(c->owned);
+    free(c->text_layers);
+    free(c->vis_layers);
+    free(c);
+}
+
+const clip_config *clip_gpu_config(const clip_gpu *c) { return &c->cfg; }
+gpu_ctx *clip_gpu_context(const clip_gpu *c) { return c->g; }
+uint64_t clip_gpu_model_hash(const clip_gpu *c) { return c->hash; }
+uint64_t clip_gpu_weight_bytes(const clip_gpu *c) { return c->weight_bytes; }

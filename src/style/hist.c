@@ -1,0 +1,173 @@
+/* Device side of the histogram loss: plan (scratch sizing), recording, one-off helpers. */
+#include "style/hist.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define HIST_CHUNK 1024u          /* pixels per partial histogram (hist_accum.comp CHUNK) */
+#define HIST_ROWS 16u             /* rows per accumulation workgroup (hist_accum.comp ROWS) */
+#define ROW_BYTES (192u * 4u)     /* per pixel: 3 channels x 64 row weights */
+#define SCRATCH_CAP (64u << 20)   /* row-weight scratch per pass: bounded, well under 128 MiB */
+
+struct t2s_hist_plan {
+    gpu_ctx *gpu;
+    t2s_hist_desc d;
+    uint32_t hw, n_hist, nchunk;
+    gpu_op accum_op, bwd_op; /* llvmpipe (SIMD8 subgroups): subgroup-broadcast variants */
+    uint32_t pass_imgs, pass_px; /* a pass covers pass_imgs whole images, or pass_px of one */
+    gpu_buf rows, vcol, part, raw, grad, loss;
+    uint64_t bytes;
+};
+
+uint32_t t2s_hist_count(const t2s_hist_plan *p) { return p->n_hist; }
+uint64_t t2s_hist_plan_bytes(const t2s_hist_plan *p) { return p->bytes; }
+
+void t2s_hist_plan_destroy(t2s_hist_plan *p)
+{
+    if (!p) return;
+    gpu_free(p->gpu, &p->rows);
+    gpu_free(p->gpu, &p->vcol);
+    gpu_free(p->gpu, &p->part);
+    gpu_free(p->gpu, &p->raw);
+    gpu_free(p->gpu, &p->grad);
+    gpu_free(p->gpu, &p->loss);
+    free(p);
+}
+
+t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_plan **out)
+{
+    *out = NULL;
+    if (!d->batch || !d->width || !d->height)
+        return t2s_fail(T2S_E_USAGE, "histogram loss: empty batch (%ux%ux%u)", d->batch, d->width, d->height);
+    const gpu_profile *prof = gpu_get_profile(gpu);
+    uint64_t hw = (uint64_t)d->width * d->height;
+    uint32_t nchunk = (uint32_t)((hw + HIST_CHUNK - 1) / HIST_CHUNK);
+    uint64_t part_bytes = (uint64_t)d->batch * nchunk * T2S_HIST_SIZE * 4;
+    if (hw > 0x7fffffffu || part_bytes > prof->max_storage_range || (uint64_t)d->batch * 3 * hw * 4 > prof->max_storage_range)
+        return t2s_fail(T2S_E_USAGE, "histogram loss: %u images of %ux%u are too large for one device binding",
+                        d->batch, d->width, d->height);
+    t2s_hist_plan *p = calloc(1, sizeof *p);
+    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    p->gpu = gpu;
+    p->d = *d;
+    p->hw = (uint32_t)hw;
+    p->nchunk = nchunk;
+    p->n_hist = d->pooled ? 1 : d->batch;
+    int simd8 = prof->is_cpu && prof->subgroup_size == 8;
+    p->accum_op = simd8 ? GPU_OP_hist_accum_cpu : GPU_OP_hist_accum;
+    p->bwd_op = simd8 ? GPU_OP_hist_bwd_cpu : GPU_OP_hist_bwd;
+    uint32_t cap_px = SCRATCH_CAP / (ROW_BYTES + 16);
+    if (hw <= cap_px) {
+        p->pass_imgs = cap_px / (uint32_t)hw;
+        if (p->pass_imgs > d->batch) p->pass_imgs = d->batch;
+        p->pass_px = (uint32_t)hw;
+    } else {
+        p->pass_imgs = 1;
+        p->pass_px = cap_px / HIST_CHUNK * HIST_CHUNK; /* sub-image passes start on chunk bounds */
+    }
+    uint64_t px = (uint64_t)p->pass_imgs * p->pass_px;
+    t2s_status s;
+    if ((s = gpu_alloc(gpu, px * ROW_BYTES, &p->rows)) != T2S_OK || (s = gpu_alloc(gpu, px * 16, &p->vcol)) != T2S_OK ||
+        (s = gpu_alloc(gpu, part_bytes, &p->part)) != T2S_OK ||
+        (s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &p->raw)) != T2S_OK ||
+        (s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &p->grad)) != T2S_OK ||
+        (s = gpu_alloc(gpu, (uint64_t)p->n_hist * 4, &p->loss)) != T2S_OK) {
+        t2s_hist_plan_destroy(p);
+        return s;
+    }
+    p->bytes = px * (ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
+    *out = p;
+    return T2S_OK;
+}
+
+static gpu_buf mask_or(const t2s_hist_plan *p, gpu_buf mask, gpu_buf images)
+{
+    GPU_ASSERT(p->d.has_mask == (mask.chunk != 0), "histogram loss: mask given %d, plan expects %d", mask.chunk != 0,
+               p->d.has_mask);
+    if (mask.chunk) GPU_ASSERT(mask.size >= (uint64_t)p->d.batch * p->hw * 4, "histogram loss: mask too small");
+    return mask.chunk ? mask : images; /* any valid buffer: the shader does not read it */
+}
+
+void t2s_hist_record_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf mask, gpu_buf target,
+                             gpu_buf hist_out, gpu_buf loss_out, float grad_scale)
+{
+    GPU_ASSERT(images.size >= (uint64_t)p->d.batch * 3 * p->hw * 4, "histogram loss: image buffer too small");
+    GPU_ASSERT(hist_out.size >= (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, "histogram loss: hist_out too small");
+    gpu_buf m = mask_or(p, mask, images);
+    for (uint32_t b0 = 0; b0 < p->d.batch; b0 += p->pass_imgs) {
+        uint32_t nb = p->d.batch - b0 < p->pass_imgs ? p->d.batch - b0 : p->pass_imgs;
+        for (uint32_t p0 = 0; p0 < p->hw; p0 += p->pass_px) {
+            uint32_t np = p->hw - p0 < p->pass_px ? p->hw - p0 : p->pass_px;
+            struct { uint32_t hw, b0, p0, np, nb, extra; } pc = {p->hw, b0, p0, np, nb, (uint32_t)p->d.has_mask};
+            gpu_buf prep_b[4] = {images, m, p->rows, p->vcol};
+            gpu_cmd_dispatch(seq, GPU_OP_hist_prep, prep_b, 4, &pc, sizeof pc, np * nb, 1, 1);
+            pc.extra = p->nchunk;
+            gpu_buf acc_b[3] = {p->rows, p->vcol, p->part};
+            uint32_t chunks = (np + HIST_CHUNK - 1) / HIST_CHUNK;
+            gpu_cmd_dispatch(seq, p->accum_op, acc_b, 3, &pc, sizeof pc, chunks * nb, 64 / HIST_ROWS, 3);
+        }
+    }
+    struct { uint32_t n_hist, per, nchunk; } rp = {p->n_hist, p->d.pooled ? p->d.batch : 1, p->nchunk};
+    gpu_buf red_b[2] = {p->part, p->raw};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_reduce, red_b, 2, &rp, sizeof rp, p->n_hist * T2S_HIST_SIZE, 1, 1);
+    int has_target = target.chunk != 0;
+    if (has_target) GPU_ASSERT(target.size >= T2S_HIST_SIZE * 4, "histogram loss: target too small");
+    struct { uint32_t has_target; float scale; } lp = {(uint32_t)has_target, grad_scale};
+    gpu_buf loss = loss_out.chunk ? loss_out : p->loss;
+    gpu_buf loss_b[5] = {p->raw, has_target ? target : p->raw, hist_out, loss, p->grad};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_loss, loss_b, 5, &lp, sizeof lp, p->n_hist, 1, 1);
+}
+
+void t2s_hist_record_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf mask, gpu_buf dimages,
+                              int accumulate)
+{
+    GPU_ASSERT(dimages.size >= (uint64_t)p->d.batch * 3 * p->hw * 4, "histogram loss: dimages too small");
+    struct { uint32_t hw, has_mask, pooled, accumulate; } pc = {p->hw, (uint32_t)p->d.has_mask, (uint32_t)p->d.pooled,
+                                                                 (uint32_t)(accumulate != 0)};
+    gpu_buf b[4] = {images, mask_or(p, mask, images), p->grad, dimages};
+    gpu_cmd_dispatch(seq, p->bwd_op, b, 4, &pc, sizeof pc, p->hw, p->d.batch, 1);
+}
+
+/* Shared body of the one-off helpers. */
+static t2s_status run_once(gpu_ctx *gpu, const t2s_hist_desc *d, const float *images, const float *mask,
+                           const float *target, float *hist, float *loss)
+{
+    t2s_hist_plan *p;
+    T2S_TRY(t2s_hist_plan_create(gpu, d, &p));
+    uint64_t img_bytes = (uint64_t)d->batch * 3 * p->hw * 4, mask_bytes = (uint64_t)d->batch * p->hw * 4;
+    gpu_buf img = {0}, m = {0}, t = {0}, h = {0};
+    gpu_seq *seq = NULL;
+    t2s_status s;
+    if ((s = gpu_alloc(gpu, img_bytes, &img)) != T2S_OK || (s = gpu_upload(gpu, img, 0, images, img_bytes)) != T2S_OK)
+        goto done;
+    if (d->has_mask && ((s = gpu_alloc(gpu, mask_bytes, &m)) != T2S_OK || (s = gpu_upload(gpu, m, 0, mask, mask_bytes)) != T2S_OK))
+        goto done;
+    if (target && ((s = gpu_alloc(gpu, T2S_HIST_SIZE * 4, &t)) != T2S_OK ||
+                   (s = gpu_upload(gpu, t, 0, target, T2S_HIST_SIZE * 4)) != T2S_OK))
+        goto done;
+    if ((s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &h)) != T2S_OK) goto done;
+    if ((s = gpu_seq_create(gpu, &seq)) != T2S_OK) goto done;
+    t2s_hist_record_forward(p, seq, img, m, t, h, (gpu_buf){0}, 1.0f);
+    if ((s = gpu_seq_run(seq)) != T2S_OK) goto done;
+    if (hist && (s = gpu_download(gpu, h, 0, hist, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4)) != T2S_OK) goto done;
+    if (loss) s = gpu_download(gpu, p->loss, 0, loss, (uint64_t)p->n_hist * 4);
+done:
+    gpu_seq_destroy(seq);
+    gpu_free(gpu, &img);
+    gpu_free(gpu, &m);
+    gpu_free(gpu, &t);
+    gpu_free(gpu, &h);
+    t2s_hist_plan_destroy(p);
+    return s;
+}
+
+t2s_status t2s_hist_compute(gpu_ctx *gpu, const t2s_hist_desc *d, const float *images, const float *mask, float *hist)
+{
+    return run_once(gpu, d, images, mask, NULL, hist, NULL);
+}
+
+t2s_status t2s_hist_loss(gpu_ctx *gpu, const t2s_hist_desc *d, const float *images, const float *mask,
+                         const float *target, float *hist, float *loss)
+{
+    return run_once(gpu, d, images, mask, target, hist, loss);
+}

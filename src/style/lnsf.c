@@ -1,0 +1,197 @@
+/* LNSF on the device: allocation, feature construction, recorded forward/backward/step. */
+#include "style/lnsf.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "nn/ops.h"
+
+#define W T2S_LNSF_WIDTH
+
+void t2s_lnsf_layout_of(uint32_t n_parts, int displacement, t2s_lnsf_layout *L)
+{
+    memset(L, 0, sizeof *L);
+    uint32_t o = 0;
+    L->w[1] = o, o += W * T2S_LNSF_IN, L->b[1] = o, o += W;
+    L->emb = o, o += n_parts * W;
+    for (int k = 2; k <= 5; k++) L->w[k] = o, o += W * W, L->b[k] = o, o += W;
+    L->w[6] = o, o += 3 * W, L->b[6] = o, o += 3;
+    if (displacement) {
+        L->dw5 = o, o += W * W, L->db5 = o, o += W;
+        L->dw6 = o, o += W, L->db6 = o, o += 1;
+    }
+    L->total = o;
+}
+
+static nn_tensor pv(t2s_lnsf *l, uint32_t off, uint32_t rows, uint32_t cols) { return t2s_optim_view(&l->opt.param, off, rows, cols); }
+static nn_tensor gv(t2s_lnsf *l, uint32_t off, uint32_t rows, uint32_t cols) { return t2s_optim_view(&l->opt.grad, off, rows, cols); }
+
+static void dispatch_1d(gpu_seq *s, gpu_op op, const gpu_buf *b, uint32_t nb, const void *pc, uint32_t pcs, uint64_t n)
+{
+    uint64_t row = 65535ull * 256;
+    if (n <= row) gpu_cmd_dispatch(s, op, b, nb, pc, pcs, (uint32_t)n, 1, 1);
+    else gpu_cmd_dispatch(s, op, b, nb, pc, pcs, (uint32_t)row, (uint32_t)((n + row - 1) / row), 1);
+}
+
+void t2s_lnsf_destroy(t2s_lnsf *l)
+{
+    if (!l->gpu) return;
+    t2s_optim_destroy(&l->opt);
+    nn_tensor *all[] = {&l->part, &l->base, &l->x0, &l->h[1], &l->h[2], &l->h[3], &l->h[4], &l->h5c, &l->h5d,
+                        &l->f, &l->d, &l->da, &l->db, &l->dzc, &l->dzd, &l->emb_acc};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+        if (all[i]->buf.chunk) nn_tensor_free(l->gpu, all[i]);
+    l->gpu = NULL;
+}
+
+t2s_status t2s_lnsf_create(gpu_ctx *gpu, const t2s_lnsf_cfg *cfg, t2s_lnsf *l)
+{
+    memset(l, 0, sizeof *l);
+    if (!cfg->n_points || !cfg->n_parts)
+        return t2s_fail(T2S_E_USAGE, "lnsf: %u points, %u parts", cfg->n_points, cfg->n_parts);
+    l->gpu = gpu;
+    l->cfg = *cfg;
+    t2s_lnsf_layout_of(cfg->n_parts, cfg->displacement, &l->lay);
+    t2s_status s = t2s_optim_create(gpu, l->lay.total, &cfg->optim, &l->opt);
+    if (s != T2S_OK) { l->gpu = NULL; return s; }
+    uint32_t n = cfg->n_points;
+#define ALLOC2(t, r, c) if (s == T2S_OK) s = nn_tensor_alloc_2d(gpu, (r), (c), &(t))
+    ALLOC2(l->part, n, 1);
+    ALLOC2(l->base, cfg->n_parts, 3);
+    ALLOC2(l->x0, n, T2S_LNSF_IN);
+    for (int k = 1; k <= 4; k++) ALLOC2(l->h[k], n, W);
+    ALLOC2(l->h5c, n, W);
+    ALLOC2(l->f, n, 3);
+    ALLOC2(l->da, n, W);
+    ALLOC2(l->db, n, W);
+    ALLOC2(l->dzc, n, 3);
+    if (cfg->displacement) {
+        ALLOC2(l->h5d, n, W);
+        ALLOC2(l->d, n, 1);
+        ALLOC2(l->dzd, n, 1);
+    }
+#undef ALLOC2
+    uint32_t es[2] = {cfg->n_parts, W};
+    if (s == T2S_OK) s = nn_tensor_alloc_i64(gpu, 2, es, &l->emb_acc);
+    float *params = s == T2S_OK ? malloc(sizeof(float) * l->lay.total) : NULL;
+    if (s == T2S_OK && !params) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (s == T2S_OK) {
+        t2s_lnsf_init_host(cfg, &l->lay, params, l->bmat);
+        s = nn_tensor_upload(gpu, &l->opt.param, params);
+    }
+    free(params);
+    if (s != T2S_OK) t2s_lnsf_destroy(l);
+    return s;
+}
+
+t2s_status t2s_lnsf_set_inputs(t2s_lnsf *l, const float *pos, const float *eig, const int32_t *part, const float *base)
+{
+    uint32_t n = l->cfg.n_points;
+    for (uint32_t i = 0; i < n; i++)
+        if (part[i] < 0 || (uint32_t)part[i] >= l->cfg.n_parts)
+            return t2s_fail(T2S_E_INPUT, "lnsf: point %u has part id %d, the object has %u parts", i, part[i], l->cfg.n_parts);
+    nn_tensor tp = {0}, tb = {0}, te = {0};
+    uint32_t ps[2] = {n, 3}, bs[2] = {T2S_LNSF_FOURIER, 3}, es[2] = {n, T2S_LNSF_EIG};
+    T2S_TRY(nn_tensor_upload(l->gpu, &l->part, (const float *)part)); /* 32-bit ints, same size */
+    T2S_TRY(nn_tensor_upload(l->gpu, &l->base, base));
+    T2S_TRY(nn_tensor_from_host(l->gpu, 2, ps, pos, &tp));
+    t2s_status s = nn_tensor_from_host(l->gpu, 2, bs, l->bmat, &tb);
+    if (s == T2S_OK) s = nn_tensor_from_host(l->gpu, 2, es, eig, &te);
+    gpu_seq *seq = NULL;
+    if (s == T2S_OK) s = gpu_seq_create(l->gpu, &seq);
+    if (s == T2S_OK) {
+        uint32_t pc = n;
+        gpu_buf b[4] = {tp.buf, tb.buf, te.buf, l->x0.buf};
+        dispatch_1d(seq, GPU_OP_lnsf_features, b, 4, &pc, sizeof pc, (uint64_t)n * T2S_LNSF_IN);
+        s = gpu_seq_run(seq);
+    }
+    gpu_seq_destroy(seq);
+    nn_tensor_free(l->gpu, &tp);
+    if (tb.buf.chunk) nn_tensor_free(l->gpu, &tb);
+    if (te.buf.chunk) nn_tensor_free(l->gpu, &te);
+    if (s == T2S_OK) l->have_inputs = 1;
+    return s;
+}
+
+void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *s, nn_tensor *colour, nn_tensor *offset)
+{
+    GPU_ASSERT(l->have_inputs, "lnsf: forward recorded before t2s_lnsf_set_inputs");
+    GPU_ASSERT(!offset || l->cfg.displacement, "lnsf: offset requested from a model without displacement head");
+    const t2s_lnsf_layout *L = &l->lay;
+    nn_tensor e = pv(l, L->emb, l->cfg.n_parts, W), w1 = pv(l, L->w[1], W, T2S_LNSF_IN), b1 = pv(l, L->b[1], 1, W);
+    b1 = nn_reshape(&b1, 1, (uint32_t[]){W});
+    nn_embedding_fwd(s, &e, &l->part, &l->h[1]);                      /* h1 = E[part] */
+    nn_matmul(s, &l->x0, &w1, &b1, &l->h[1], NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE); /* += W1 x0 + b1 */
+    nn_act_fwd(s, NN_ACT_RELU, &l->h[1], &l->h[1]);
+    for (int k = 2; k <= 4; k++) {
+        nn_tensor wk = pv(l, L->w[k], W, W), bk = pv(l, L->b[k], 1, W);
+        bk = nn_reshape(&bk, 1, (uint32_t[]){W});
+        nn_matmul(s, &l->h[k - 1], &wk, &bk, &l->h[k], NN_TRANS_B, NN_ACT_RELU);
+    }
+    nn_tensor w5 = pv(l, L->w[5], W, W), b5 = pv(l, L->b[5], 1, W), w6 = pv(l, L->w[6], 3, W), b6 = pv(l, L->b[6], 1, 3);
+    b5 = nn_reshape(&b5, 1, (uint32_t[]){W});
+    b6 = nn_reshape(&b6, 1, (uint32_t[]){3});
+    nn_matmul(s, &l->h[4], &w5, &b5, &l->h5c, NN_TRANS_B, NN_ACT_RELU);
+    nn_matmul(s, &l->h5c, &w6, &b6, &l->f, NN_TRANS_B, NN_ACT_TANH);
+    if (l->cfg.displacement) {
+        nn_tensor dw5 = pv(l, L->dw5, W, W), db5 = pv(l, L->db5, 1, W), dw6 = pv(l, L->dw6, 1, W), db6 = pv(l, L->db6, 1, 1);
+        db5 = nn_reshape(&db5, 1, (uint32_t[]){W});
+        db6 = nn_reshape(&db6, 1, (uint32_t[]){1});
+        nn_matmul(s, &l->h[4], &dw5, &db5, &l->h5d, NN_TRANS_B, NN_ACT_RELU);
+        nn_matmul(s, &l->h5d, &dw6, &db6, &l->d, NN_TRANS_B, NN_ACT_TANH);
+    }
+    GPU_ASSERT(nn_numel(colour) == 3ull * l->cfg.n_points, "lnsf: colour must hold N x 3");
+    struct { uint32_t n, has_disp; float alpha, scale; } pc = {l->cfg.n_points, (uint32_t)(offset != NULL),
+                                                              T2S_LNSF_ALPHA, T2S_LNSF_DISP_SCALE};
+    gpu_buf b[6] = {l->f.buf, l->cfg.displacement ? l->d.buf : l->f.buf, l->part.buf, l->base.buf, colour->buf,
+                    offset ? offset->buf : colour->buf};
+    GPU_ASSERT(colour->off == 0 && (!offset || offset->off == 0), "lnsf: outputs must start their buffers");
+    dispatch_1d(s, GPU_OP_lnsf_head_fwd, b, 6, &pc, sizeof pc, l->cfg.n_points);
+}
+
+/* One dense layer backward: dz (gradient w.r.t. the layer's pre-activation, [N x out]) to the
+ * weight and bias gradients, and to dx = dz W ([N x in]) when dx is given. */
+static void dense_bwd(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, const nn_tensor *x, uint32_t w_off, uint32_t b_off,
+                      uint32_t out, uint32_t in, nn_tensor *dx, int dx_flags)
+{
+    nn_tensor dw = gv(l, w_off, out, in), db = gv(l, b_off, 1, out), w = pv(l, w_off, out, in);
+    db = nn_reshape(&db, 1, (uint32_t[]){out});
+    nn_matmul(s, dz, x, NULL, &dw, NN_TRANS_A, NN_ACT_NONE); /* dW = dz^T x */
+    nn_sum_rows(s, dz, &db, 0);
+    if (dx) nn_matmul(s, dz, &w, NULL, dx, dx_flags, NN_ACT_NONE);
+}
+
+void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dcolour, const nn_tensor *doffset)
+{
+    const t2s_lnsf_layout *L = &l->lay;
+    int disp = l->cfg.displacement && doffset;
+    if (l->cfg.displacement && !doffset) gpu_cmd_fill(s, l->opt.grad.buf, 0); /* the unused head's gradients: 0 */
+    struct { uint32_t n, has_disp; float alpha, scale; } pc = {l->cfg.n_points, (uint32_t)disp, T2S_LNSF_ALPHA,
+                                                              T2S_LNSF_DISP_SCALE};
+    gpu_buf b[8] = {l->f.buf, disp ? l->d.buf : l->f.buf, l->part.buf, l->base.buf, dcolour->buf,
+                    disp ? doffset->buf : dcolour->buf, l->dzc.buf, disp ? l->dzd.buf : l->dzc.buf};
+    GPU_ASSERT(dcolour->off == 0 && (!doffset || doffset->off == 0), "lnsf: gradients must start their buffers");
+    dispatch_1d(s, GPU_OP_lnsf_head_bwd, b, 8, &pc, sizeof pc, l->cfg.n_points);
+    /* colour head */
+    dense_bwd(l, s, &l->dzc, &l->h5c, L->w[6], L->b[6], 3, W, &l->da, 0);
+    nn_act_bwd(s, NN_ACT_RELU, &l->h5c, &l->da, &l->da, 0);
+    dense_bwd(l, s, &l->da, &l->h[4], L->w[5], L->b[5], W, W, &l->db, 0);
+    if (disp) {
+        dense_bwd(l, s, &l->dzd, &l->h5d, L->dw6, L->db6, 1, W, &l->da, 0);
+        nn_act_bwd(s, NN_ACT_RELU, &l->h5d, &l->da, &l->da, 0);
+        dense_bwd(l, s, &l->da, &l->h[4], L->dw5, L->db5, W, W, &l->db, NN_ACCUMULATE);
+    }
+    /* trunk: db holds dL/dh_k */
+    nn_tensor *g = &l->db, *o = &l->da;
+    for (int k = 4; k >= 2; k--) {
+        nn_act_bwd(s, NN_ACT_RELU, &l->h[k], g, g, 0);
+        dense_bwd(l, s, g, &l->h[k - 1], L->w[k], L->b[k], W, W, o, 0);
+        nn_tensor *t = g; g = o; o = t;
+    }
+    nn_act_bwd(s, NN_ACT_RELU, &l->h[1], g, g, 0);
+    dense_bwd(l, s, g, &l->x0, L->w[1], L->b[1], W, T2S_LNSF_IN, NULL, 0);
+    nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
+    nn_embedding_bwd(s, &l->part, g, &l->emb_acc, &de, 0);
+}
+
+void t2s_lnsf_record_step(t2s_lnsf *l, gpu_seq *s) { t2s_optim_record_step(&l->opt, s); }

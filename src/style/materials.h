@@ -1,0 +1,100 @@
+/* The structure material library (Text2Scene stage 1): a deterministic list of candidate
+ * textures for walls, floors and ceilings, rendered on the device by shaders/style/material.comp.
+ *
+ * Sources. 13 procedural families (T2S_MAT_FAMILIES, names from t2s_matlib_family_name):
+ *   wood planks, parquet (herringbone / basket weave), tiles (square grid / subway running
+ *   bond / herringbone), marble, plaster/paint (flat paint, venetian, stucco), wallpaper
+ *   stripes, damask wallpaper, brick, concrete (optionally board-formed with tie holes),
+ *   carpet (cut pile / loop / flecked), fabric weave (plain / twill / basket / herringbone),
+ *   stone (flagstone), terrazzo
+ * plus, with a user folder, every texture image in it (png, jpg/jpeg, tif/tiff, bmp, tga, exr;
+ * other files are ignored; sorted by name; centre-cropped to square and resampled to
+ * T2S_MAT_USER_SIZE^2). A user image covers 1 m unless its file name ends in `_<size>m`
+ * (e.g. `oak_1.5m.jpg`: 1.5 m). User images are used as they are: give tileable textures.
+ *
+ * Enumeration. S = 13 + U sources, V = 6 variants, T = 8 tints; count = S * V * T:
+ *   index = (tint * V + variant) * S + source
+ * so the first S*V candidates are the untinted ones and the first S show one of each source.
+ * Procedural variant v of family f draws its parameters (layout, counts, palette colours,
+ * physical size) from Philox with key t2s_rng_key(seed, 'MAT', f * 64 + v). User variant v:
+ * size x {1, 1, 2, 2, 0.5, 0.5}, rotated 90 degrees when v is odd.
+ * Tints (applied to linear RGB as one 3x3 matrix M = value * Sat(s) * Hue(h) * diag(gain),
+ * Sat(s) = s I + (1-s) 1 w^T with Rec.709 luma weights w, Hue(h) the rotation by h about the
+ * grey axis; results clamped to [0,1]):
+ *   0 original   1 warm (gain 1.10 1.00 0.84)   2 cool (gain 0.88 0.97 1.12)
+ *   3 light (value 1.30, s 0.85)   4 dark (value 0.62, s 1.05)   5 muted (s 0.45)
+ *   6 hue +25 degrees   7 hue -25 degrees
+ *
+ * Tiling. Every texture is periodic over its square: noise lattices and cell layouts wrap
+ * modulo integer counts per tile, so texel columns 0 and size-1 (and rows) are neighbours.
+ * Each candidate covers tile_m x tile_m metres (planar UVs in metres / tile_m). Textures are
+ * linear RGB; the same index, seed and user folder give the same pixels on every run on a
+ * device. */
+#ifndef T2S_STYLE_MATERIALS_H
+#define T2S_STYLE_MATERIALS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "gpu/gpu.h"
+#include "io/image.h"
+
+#define T2S_MAT_FAMILIES 13
+#define T2S_MAT_VARIANTS 6
+#define T2S_MAT_TINTS 8
+#define T2S_MAT_FAMILY_USER 255u     /* family word of a user image */
+#define T2S_MAT_PARAM_WORDS 48       /* words per candidate in the device parameter table */
+#define T2S_MAT_USER_SIZE 512        /* user images are resampled to this square */
+#define T2S_MAT_MAX_USER 128         /* 1 MiB each: the whole set stays one storage binding */
+
+/* Families, in the order of the shader's switch. */
+enum {
+    T2S_MAT_PLANKS, T2S_MAT_PARQUET, T2S_MAT_TILES, T2S_MAT_MARBLE, T2S_MAT_PLASTER,
+    T2S_MAT_STRIPES, T2S_MAT_DAMASK, T2S_MAT_BRICK, T2S_MAT_CONCRETE, T2S_MAT_CARPET,
+    T2S_MAT_FABRIC, T2S_MAT_STONE, T2S_MAT_TERRAZZO
+};
+
+typedef struct t2s_matlib t2s_matlib;
+
+/* What candidate i is. */
+typedef struct t2s_mat_info {
+    uint32_t source;  /* < T2S_MAT_FAMILIES: a procedural family; else user image source-13 */
+    uint32_t family;  /* procedural family, or T2S_MAT_FAMILY_USER */
+    uint32_t variant; /* 0..T2S_MAT_VARIANTS-1 */
+    uint32_t tint;    /* 0..T2S_MAT_TINTS-1 */
+    float tile_m;     /* metres covered by the square texture */
+} t2s_mat_info;
+
+/* Build the library: sample every candidate's parameters and upload them, load the user folder
+ * (NULL: procedural only). Errors: the folder cannot be read, has no texture images, has more
+ * than T2S_MAT_MAX_USER, or an image fails to decode ("path: problem", T2S_E_INPUT). */
+t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, t2s_matlib **out);
+void t2s_matlib_destroy(t2s_matlib *lib); /* NULL-safe */
+
+uint32_t t2s_matlib_count(const t2s_matlib *lib);
+uint32_t t2s_matlib_user_count(const t2s_matlib *lib);
+const char *t2s_matlib_family_name(uint32_t family); /* "brick", ...; "user" for user images */
+t2s_status t2s_matlib_info(const t2s_matlib *lib, uint32_t i, t2s_mat_info *out);
+/* Display name, e.g. "brick 3, warm tint" or "oak_1.5m (user) 2, rotated". */
+t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t n);
+/* The 48 parameter words of candidate i (layout in materials_params.c), for C references. */
+const uint32_t *t2s_matlib_params(const t2s_matlib *lib, uint32_t i);
+
+/* Render candidate i at size x size into a fresh linear image (srgb = 0, alpha 1); tile_m
+ * (may be NULL) receives the metres it covers. size: 16..4096. */
+t2s_status t2s_matlib_render(t2s_matlib *lib, uint32_t i, uint32_t size, t2s_image *out, float *tile_m);
+
+/* Batched rendering for scoring many candidates: record candidates first..first+n-1 at
+ * size x size into out (n * 3 * size * size floats, planar per candidate: index
+ * ((k*3 + c)*size + y)*size + x, linear RGB), one dispatch. The library must outlive the
+ * sequence. n may not exceed t2s_matlib_max_batch (out must fit one storage binding). */
+void t2s_matlib_record(t2s_matlib *lib, gpu_seq *seq, uint32_t first, uint32_t n, uint32_t size, gpu_buf out);
+uint32_t t2s_matlib_max_batch(const t2s_matlib *lib, uint32_t size);
+/* Record + run in one submission. */
+t2s_status t2s_matlib_render_batch(t2s_matlib *lib, uint32_t first, uint32_t n, uint32_t size, gpu_buf out);
+
+/* Plain C reference of the shader for the brick family and the tint (materials_ref.c):
+ * out = 3 * size * size planar floats. Other families: T2S_E_USAGE. */
+t2s_status t2s_matlib_ref(const uint32_t *params, uint32_t size, float *out);
+
+#endif

@@ -1,0 +1,45 @@
+/* Internals of the material library shared by materials*.c (Material library: see
+ * src/style/materials.h). */
+#ifndef T2S_STYLE_MATERIALS_INTERNAL_H
+#define T2S_STYLE_MATERIALS_INTERNAL_H
+
+#include "style/materials.h"
+
+/* Parameter words of one candidate (T2S_MAT_PARAM_WORDS = 48), as material.comp reads them:
+ *   0 family, 1 noise seed, 2 user slot, 3 flags (bit 0: rotate / horizontal)
+ *   4..12 tint matrix, row-major 3x3 (linear RGB)
+ *   16..27 colours C0..C3 (linear RGB, 3 floats each)
+ *   28..43 shape parameters P0..P15 (floats; counts are stored as whole floats) */
+enum { MATW_FAMILY = 0, MATW_SEED = 1, MATW_SLOT = 2, MATW_FLAGS = 3, MATW_TINT = 4, MATW_COLOUR = 16,
+       MATW_PARAM = 28 };
+
+struct t2s_matlib {
+    gpu_ctx *gpu;
+    uint64_t seed;
+    uint32_t n_user, count;
+    char (*user_name)[128]; /* file stems */
+    float *user_tile_m;     /* metres per user image (from "_<x>m" or 1) */
+    uint32_t *params;       /* count x T2S_MAT_PARAM_WORDS */
+    float *tile_m;          /* count */
+    gpu_buf dparams, duser;
+};
+
+/* Parameters of procedural family f, variant v: fills words 0..3 and 16..47 and the size. */
+void t2s_mat_sample(uint32_t family, uint32_t variant, uint64_t seed, uint32_t *w, float *tile_m);
+void t2s_mat_tint_matrix(uint32_t tint, float m[9]);
+const char *t2s_mat_tint_name(uint32_t tint);
+/* Load the user folder: names, sizes and RGBA8 sRGB texels (n x T2S_MAT_USER_SIZE^2 words). */
+t2s_status t2s_mat_load_user(const char *dir, uint32_t *n, char (**names)[128], float **tile_m, uint32_t **texels);
+
+static inline uint32_t t2s_mat_f2u(float f)
+{
+    union { float f; uint32_t u; } c = { f };
+    return c.u;
+}
+static inline float t2s_mat_u2f(uint32_t u)
+{
+    union { uint32_t u; float f; } c = { u };
+    return c.f;
+}
+
+#endif

@@ -1,0 +1,161 @@
+#include "style/report.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/fs.h"
+
+typedef struct sbuf { char *p; size_t n, cap; int oom; } sbuf;
+
+static void put(sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void put(sbuf *b, const char *fmt, ...)
+{
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int k = vsnprintf(b->p ? b->p + b->n : NULL, b->p ? b->cap - b->n : 0, fmt, ap);
+        va_end(ap);
+        if (k < 0) { b->oom = 1; return; }
+        if (b->p && b->n + (size_t)k < b->cap) { b->n += (size_t)k; return; }
+        size_t cap = b->cap ? b->cap * 2 : 65536;
+        while (cap < b->n + (size_t)k + 1) cap *= 2;
+        char *np = realloc(b->p, cap);
+        if (!np) { b->oom = 1; return; }
+        b->p = np;
+        b->cap = cap;
+    }
+}
+
+static void put_escaped(sbuf *b, const char *s)
+{
+    for (; s && *s; s++) {
+        switch (*s) {
+        case '<': put(b, "&lt;"); break;
+        case '>': put(b, "&gt;"); break;
+        case '&': put(b, "&amp;"); break;
+        case '"': put(b, "&quot;"); break;
+        default: put(b, "%c", *s);
+        }
+    }
+}
+
+/* One SVG line plot of a curve, y from its own min..max. */
+static void put_plot(sbuf *b, const t2s_curve *c)
+{
+    const int w = 420, h = 160, pad = 34;
+    float lo = INFINITY, hi = -INFINITY;
+    int i0 = c->n ? c->iters[0] : 0, i1 = c->n ? c->iters[c->n - 1] : 1;
+    for (int i = 0; i < c->n; i++) {
+        if (c->values[i] < lo) lo = c->values[i];
+        if (c->values[i] > hi) hi = c->values[i];
+    }
+    if (!(hi > lo)) { hi = lo + 1e-6f; }
+    if (i1 == i0) i1 = i0 + 1;
+    put(b, "<figure class=\"plot\"><svg width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\" role=\"img\">", w, h, w, h);
+    put(b, "<rect x=\"%d\" y=\"6\" width=\"%d\" height=\"%d\" fill=\"#fafafa\" stroke=\"#ccc\"/>", pad, w - pad - 6, h - pad - 6);
+    put(b, "<polyline fill=\"none\" stroke=\"#2a6fb0\" stroke-width=\"1.5\" points=\"");
+    for (int i = 0; i < c->n; i++) {
+        double x = pad + (double)(c->iters[i] - i0) / (i1 - i0) * (w - pad - 6);
+        double y = 6 + (1.0 - (c->values[i] - lo) / (hi - lo)) * (h - pad - 6);
+        put(b, "%.1f,%.1f ", x, y);
+    }
+    put(b, "\"/>");
+    put(b, "<text x=\"2\" y=\"14\" font-size=\"10\">%.4g</text><text x=\"2\" y=\"%d\" font-size=\"10\">%.4g</text>", hi,
+        h - pad, lo);
+    put(b, "<text x=\"%d\" y=\"%d\" font-size=\"10\">%d</text><text x=\"%d\" y=\"%d\" font-size=\"10\" "
+           "text-anchor=\"end\">%d</text>",
+        pad, h - 14, i0, w - 6, h - 14, i1);
+    put(b, "</svg><figcaption>");
+    put_escaped(b, c->name);
+    put(b, "</figcaption></figure>\n");
+}
+
+t2s_status t2s_report_write(const char *path, const t2s_report *r)
+{
+    sbuf b = {0};
+    put(&b, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>text2scene: ");
+    put_escaped(&b, r->scene_name);
+    put(&b, "</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1200px}img{max-width:100%%;"
+            "border:1px solid #ddd}.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(220px,1fr));gap:10px}"
+            "figure{margin:0}figcaption{font-size:12px;color:#555}table{border-collapse:collapse}td,th{border:1px solid "
+            "#ccc;padding:3px 8px;font-size:13px}pre{background:#f4f4f4;padding:1em;white-space:pre-wrap}"
+            ".plot{display:inline-block;margin:4px}</style></head><body>\n");
+    put(&b, "<h1>");
+    put_escaped(&b, r->scene_name);
+    put(&b, "</h1>\n<p>Style: <b>");
+    put_escaped(&b, r->style);
+    put(&b, "</b> &middot; device: ");
+    put_escaped(&b, r->device);
+    put(&b, " &middot; text guidance (CLIP): %s</p>\n", r->clip_enabled ? "on" : "off (colour terms only)");
+
+    put(&b, "<h2>Target image</h2><img id=\"target\" src=\"");
+    put_escaped(&b, r->target_image);
+    put(&b, "\" alt=\"target\" style=\"max-width:360px\">\n");
+
+    put(&b, "<h2>Before and after</h2><table><tr><th>before</th><th>after</th></tr>\n");
+    for (int i = 0; i < r->n_renders; i++) {
+        put(&b, "<tr><td><img src=\"");
+        put_escaped(&b, r->before[i]);
+        put(&b, "\" alt=\"before %d\"></td><td><img src=\"", i);
+        put_escaped(&b, r->after[i]);
+        put(&b, "\" alt=\"after %d\"></td></tr>\n", i);
+    }
+    put(&b, "</table>\n");
+
+    if (r->n_materials) {
+        put(&b, "<h2>Structure materials</h2><div class=\"grid\">\n");
+        for (int i = 0; i < r->n_materials; i++) {
+            const t2s_report_material *m = &r->materials[i];
+            put(&b, "<figure><img src=\"");
+            put_escaped(&b, m->image);
+            put(&b, "\" alt=\"");
+            put_escaped(&b, m->material);
+            put(&b, "\"><figcaption><b>");
+            put_escaped(&b, m->element);
+            put(&b, "</b>: ");
+            put_escaped(&b, m->material);
+            put(&b, " (score %.4f)</figcaption></figure>\n", m->score);
+        }
+        put(&b, "</div>\n");
+    }
+    if (r->n_parts) {
+        put(&b, "<h2>Part discovery</h2><div class=\"grid\">\n");
+        for (int i = 0; i < r->n_parts; i++) {
+            const t2s_report_parts *p = &r->parts[i];
+            put(&b, "<figure><img src=\"");
+            put_escaped(&b, p->image);
+            put(&b, "\" alt=\"parts of ");
+            put_escaped(&b, p->object);
+            put(&b, "\"><figcaption><b>");
+            put_escaped(&b, p->object);
+            put(&b, "</b>: segments per round");
+            for (int k = 0; k < p->rounds && k < 8; k++) put(&b, "%s%d", k ? " &rarr; " : " ", p->counts[k]);
+            put(&b, "</figcaption></figure>\n");
+        }
+        put(&b, "</div>\n");
+    }
+    put(&b, "<h2>Stages</h2><table><tr><th>stage</th><th>seconds</th><th></th></tr>\n");
+    for (int i = 0; i < r->n_stages; i++) {
+        put(&b, "<tr><td>");
+        put_escaped(&b, r->stages[i].name);
+        put(&b, "</td><td>%.1f</td><td>", r->stages[i].seconds);
+        put_escaped(&b, r->stages[i].detail);
+        put(&b, "</td></tr>\n");
+    }
+    put(&b, "</table>\n");
+    if (r->log && r->log->n_curves) {
+        put(&b, "<h2>Loss curves</h2>\n");
+        for (int i = 0; i < r->log->n_curves; i++)
+            if (r->log->curves[i].n > 1) put_plot(&b, &r->log->curves[i]);
+    }
+    put(&b, "<h2>Settings</h2><pre>");
+    put_escaped(&b, r->settings_json);
+    put(&b, "</pre>\n</body></html>\n");
+    if (b.oom) { free(b.p); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+    t2s_status s = t2s_write_file_atomic(path, b.p, b.n);
+    free(b.p);
+    return s;
+}

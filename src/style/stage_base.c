@@ -1,0 +1,263 @@
+/* Stage 3, base colours (Text2Scene §3.3): one colour per discovered part, all objects jointly,
+ * starting from the part colours of stage 2:
+ *   L = L_hist(scene renders, I_t) + 0.2·Σ_i L_clip(renders of object i, T_i) + 0.2·L_clip(scene renders, scene_text)
+ * T_i = the object's text, or "a <class>, <style> style". Scene renders come from scene_poses
+ * poses inside the room, with the structure textures chosen in stage 1 (baked into vertex
+ * colours of a subdivided copy of each element). Without CLIP weights only L_hist remains. */
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/rng.h"
+#include "render/camera.h"
+#include "style/stylize_internal.h"
+#include "style/stz_fit.h"
+#include "style/stz_palette.h"
+#include "style/stz_util.h"
+
+/* Append b to a (positions, triangles; other attributes dropped). */
+static t2s_status append_mesh(t2s_mesh *a, const t2s_mesh *b)
+{
+    float *pos = realloc(a->pos, sizeof(float) * 3 * (a->nv + b->nv));
+    uint32_t *tri = realloc(a->tri, sizeof(uint32_t) * 3 * (a->nf + b->nf));
+    if (!pos || !tri) { if (pos) a->pos = pos; if (tri) a->tri = tri; return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    memcpy(pos + 3 * a->nv, b->pos, sizeof(float) * 3 * b->nv);
+    for (uint32_t i = 0; i < 3 * b->nf; i++) tri[3 * a->nf + i] = b->tri[i] + a->nv;
+    a->pos = pos;
+    a->tri = tri;
+    a->nv += b->nv;
+    a->nf += b->nf;
+    return T2S_OK;
+}
+
+t2s_status stz_scene_views(stz_ctx *c, uint64_t key, uint32_t n, t2s_render_view *views)
+{
+    float lo[3], hi[3];
+    if (c->scene.n_structure) {
+        t2s_mesh_bounds(&c->scene.structure[0].mesh, lo, hi);
+        for (uint32_t i = 1; i < c->scene.n_structure; i++) {
+            float l[3], h[3];
+            t2s_mesh_bounds(&c->scene.structure[i].mesh, l, h);
+            for (int k = 0; k < 3; k++) lo[k] = l[k] < lo[k] ? l[k] : lo[k], hi[k] = h[k] > hi[k] ? h[k] : hi[k];
+        }
+    } else {
+        t2s_scene_bounds(&c->scene, lo, hi);
+    }
+    t2s_camera *cams = malloc(n * sizeof *cams);
+    if (!cams) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = t2s_cameras_scene(key, lo, hi, n, 1.0471976f, cams);
+    float diag = 0;
+    for (int k = 0; k < 3; k++) diag += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    for (uint32_t i = 0; s == T2S_OK && i < n; i++) {
+        t2s_render_view_from_camera(&cams[i], 1.0f, 0.02f, 4.0f * sqrtf(diag) + 1.0f, &views[i]);
+        t2s_render_view_bg_solid(&views[i], 1, 1, 1);
+    }
+    free(cams);
+    return s;
+}
+
+/* The scene as one mesh: objects split by part (rows = global part index), then the baked
+ * structure (rows = fixed colours after the parts). */
+t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene, uint32_t **idx_out,
+                                uint32_t *n_parts_out, float **fixed_out, uint32_t *n_fixed_out)
+{
+    memset(scene, 0, sizeof *scene);
+    uint32_t *idx = NULL, n_idx = 0, part_base = 0;
+    float *fixed = NULL;
+    uint32_t n_fixed = 0;
+    t2s_status s = T2S_OK;
+    for (uint32_t oi = 0; s == T2S_OK && oi < c->scene.n_objects; oi++) {
+        t2s_mesh sm;
+        uint32_t *gov;
+        if ((s = stz_split_by_group(&c->scene.objects[oi].mesh, c->objects[oi].part_of_face, &sm, &gov)) != T2S_OK) break;
+        idx = realloc(idx, sizeof(uint32_t) * (n_idx + sm.nv));
+        for (uint32_t v = 0; v < sm.nv; v++) idx[n_idx + v] = part_base + gov[v];
+        n_idx += sm.nv;
+        part_base += c->objects[oi].n_parts;
+        s = append_mesh(scene, &sm);
+        free(gov);
+        t2s_mesh_free(&sm);
+    }
+    uint32_t fixed_start = n_idx;
+    for (uint32_t j = 0; with_structure && s == T2S_OK && j < c->scene.n_structure; j++) {
+        t2s_mesh bm;
+        float *col;
+        if ((s = stz_structure_baked(c, j, &bm, &col)) != T2S_OK) break;
+        idx = realloc(idx, sizeof(uint32_t) * (n_idx + bm.nv));
+        fixed = realloc(fixed, sizeof(float) * 3 * (n_fixed + bm.nv));
+        memcpy(fixed + 3 * n_fixed, col, sizeof(float) * 3 * bm.nv);
+        for (uint32_t v = 0; v < bm.nv; v++) idx[n_idx + v] = part_base + n_fixed + v;
+        n_idx += bm.nv;
+        n_fixed += bm.nv;
+        s = append_mesh(scene, &bm);
+        free(col);
+        t2s_mesh_free(&bm);
+    }
+    (void)fixed_start;
+    if (s != T2S_OK) { free(idx); free(fixed); t2s_mesh_free(scene); return s; }
+    *idx_out = idx;
+    *n_parts_out = part_base;
+    *fixed_out = fixed;
+    *n_fixed_out = n_fixed;
+    return T2S_OK;
+}
+
+typedef struct object_term {
+    t2s_mesh mesh;
+    t2s_render_geom geom;
+    stz_gather gather;
+    stz_fit fit;
+    float *text;
+    int32_t *view_text;
+    t2s_render_view *views;
+} object_term;
+
+t2s_status stz_stage_base(stz_ctx *c)
+{
+    const t2s_settings *S = c->S;
+    uint32_t n_parts_total = 0;
+    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) n_parts_total += c->objects[oi].n_parts;
+    if (t2s_ckpt_get(&c->ckpt, "base.done")) { /* finished before: restore the colours */
+        float *all = malloc(sizeof(float) * 3 * n_parts_total);
+        t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.colors", all, sizeof(float) * 3 * n_parts_total, c->ckpt_path);
+        for (uint32_t oi = 0, b = 0; s == T2S_OK && oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
+            memcpy(c->objects[oi].part_color, all + 3 * b, sizeof(float) * 3 * c->objects[oi].n_parts);
+        free(all);
+        return s;
+    }
+    if (!(S->stages_mask & T2S_STAGE_BASE)) return T2S_OK; /* keep stage 2's colours */
+
+    t2s_clip_guide *clip = c->clip;
+    const uint32_t size = clip ? (uint32_t)clip->image_size : (uint32_t)S->base.size;
+    const uint32_t per = (uint32_t)S->base.views;
+    const uint32_t n_sets = ((uint32_t)S->scene_poses + per - 1) / per;
+    t2s_mesh scene;
+    uint32_t *idx, n_parts, n_fixed;
+    float *fixed;
+    T2S_TRY(stz_build_scene_mesh(c, 1, &scene, &idx, &n_parts, &fixed, &n_fixed));
+    float *init = malloc(sizeof(float) * 3 * (n_parts ? n_parts : 1));
+    for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
+        memcpy(init + 3 * b, c->objects[oi].part_color, sizeof(float) * 3 * c->objects[oi].n_parts);
+    t2s_render_geom geom = {0};
+    stz_fit fit = {0};
+    stz_palette pal = {0};
+    gpu_seq **seq = calloc(n_sets, sizeof *seq);
+    t2s_render_view *views = calloc((size_t)n_sets * per, sizeof *views);
+    object_term *terms = NULL;
+    uint32_t n_terms = 0;
+    float *scene_text = NULL;
+    int32_t *scene_view_text = NULL;
+    t2s_status s = t2s_render_geom_upload(c->gpu, &scene, &geom);
+    if (s != T2S_OK) goto out;
+    uint64_t key = t2s_rng_key(S->seed, 3, 0);
+    if ((s = stz_scene_views(c, key, n_sets * per, views)) != T2S_OK) goto out;
+    stz_fit_desc fd = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = views, .masked = 0,
+                       .target_hist = c->target_hist, .hist_weight = 1.0f};
+    if (clip) {
+        scene_text = malloc(sizeof(float) * clip->proj_dim);
+        scene_view_text = calloc((size_t)n_sets * per, sizeof(int32_t));
+        if ((s = t2s_clip_guide_text(clip, c->scene.scene_text, scene_text)) != T2S_OK) goto out;
+        fd.clip = clip, fd.clip_weight = S->base_scene_clip_weight, fd.texts = scene_text, fd.n_texts = 1;
+        fd.view_text = scene_view_text;
+    }
+    if ((s = stz_fit_create(c->gpu, &geom, &fd, &fit)) != T2S_OK) goto out;
+    if ((s = stz_palette_create(c->gpu, n_parts, init, n_fixed, fixed, scene.nv, idx, S->base.lr, &pal)) != T2S_OK) goto out;
+    if (clip && S->base_object_clip_weight > 0) {
+        /* 0.2 · L_clip(object i alone, T_i): each object seen by itself, sharing the palette */
+        terms = calloc(c->scene.n_objects, sizeof *terms);
+        for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++, n_terms++) {
+            object_term *t = &terms[oi];
+            const t2s_scene_object *o = &c->scene.objects[oi];
+            uint32_t *gov;
+            if ((s = stz_split_by_group(&o->mesh, c->objects[oi].part_of_face, &t->mesh, &gov)) != T2S_OK) goto out;
+            for (uint32_t v = 0; v < t->mesh.nv; v++) gov[v] += b;
+            s = stz_gather_create(&pal, t->mesh.nv, gov, &t->gather);
+            free(gov);
+            if (s != T2S_OK || (s = t2s_render_geom_upload(c->gpu, &t->mesh, &t->geom)) != T2S_OK) goto out;
+            char prompt[600];
+            if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s, %s style", o->text, c->job->style);
+            else snprintf(prompt, sizeof prompt, "a %s, %s style", o->cls, c->job->style);
+            t->text = malloc(sizeof(float) * clip->proj_dim);
+            t->view_text = calloc((size_t)n_sets * per, sizeof(int32_t));
+            t->views = calloc((size_t)n_sets * per, sizeof *t->views);
+            if ((s = t2s_clip_guide_text(clip, prompt, t->text)) != T2S_OK) goto out;
+            uint64_t k2 = t2s_rng_key(S->seed, 3, 1 + oi);
+            if ((s = stz_object_views(o, k2, n_sets * per, size, 1, t->views, NULL)) != T2S_OK) goto out;
+            stz_fit_desc od = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = t->views, .masked = 1,
+                               .target_hist = c->target_hist, .hist_weight = 0.0f, .clip = clip,
+                               .clip_weight = S->base_object_clip_weight, .texts = t->text, .n_texts = 1,
+                               .view_text = t->view_text};
+            if ((s = stz_fit_create(c->gpu, &t->geom, &od, &t->fit)) != T2S_OK) goto out;
+        }
+    }
+    for (uint32_t k = 0; k < n_sets; k++) {
+        if ((s = gpu_seq_create(c->gpu, &seq[k])) != T2S_OK) goto out;
+        stz_palette_record_forward(&pal, seq[k]);
+        for (uint32_t t = 0; t < n_terms; t++) stz_gather_record_forward(&pal, &terms[t].gather, seq[k]);
+        stz_fit_record(&fit, seq[k], k, pal.main.col.buf, pal.main.gcol.buf);
+        for (uint32_t t = 0; t < n_terms; t++)
+            stz_fit_record(&terms[t].fit, seq[k], k, terms[t].gather.col.buf, terms[t].gather.gcol.buf);
+        stz_gather_record_backward(&pal, &pal.main, seq[k], 0);
+        for (uint32_t t = 0; t < n_terms; t++) stz_gather_record_backward(&pal, &terms[t].gather, seq[k], 1);
+        stz_palette_record_update(&pal, seq[k]);
+        if ((s = gpu_seq_end(seq[k])) != T2S_OK) goto out;
+    }
+    int start = 0;
+    if (t2s_ckpt_get(&c->ckpt, "base.iter")) { /* resume inside the stage */
+        uint64_t it;
+        if ((s = t2s_ckpt_get_u64(&c->ckpt, "base.iter", &it, c->ckpt_path)) != T2S_OK) goto out;
+        if ((s = stz_palette_load(&pal, &c->ckpt, "base.pal", c->ckpt_path)) != T2S_OK) goto out;
+        start = (int)it;
+    }
+    for (int it = start; it < S->base.iterations; it++) {
+        if ((s = gpu_seq_run(seq[(uint32_t)it % n_sets])) != T2S_OK) goto out;
+        float lh, lc, total;
+        if ((s = stz_fit_loss(&fit, &lh, &lc)) != T2S_OK) goto out;
+        total = lh + lc;
+        for (uint32_t t = 0; t < n_terms; t++) {
+            float a, b;
+            if ((s = stz_fit_loss(&terms[t].fit, &a, &b)) != T2S_OK) goto out;
+            total += b;
+        }
+        t2s_runlog_curve(&c->log, "base/hist", it, lh);
+        if (clip) t2s_runlog_curve(&c->log, "base/total", it, total);
+        t2s_runlog_progress(&c->log, "base", "scene", it + 1, S->base.iterations, total);
+        int last = it + 1 == S->base.iterations;
+        if (!last && ((it + 1) % S->checkpoint_every == 0 || stz_interrupted(c))) {
+            if ((s = stz_palette_save(&pal, &c->ckpt, "base.pal")) != T2S_OK) goto out;
+            if ((s = t2s_ckpt_put_u64(&c->ckpt, "base.iter", (uint64_t)it + 1)) != T2S_OK) goto out;
+            if ((s = stz_checkpoint(c)) != T2S_OK) goto out;
+            stz_fault_point("base", it + 1);
+            if (stz_interrupted(c)) { s = t2s_fail(T2S_E_INTERRUPTED, "interrupted in the base stage; resume with --resume"); goto out; }
+        }
+    }
+    {
+        float *colors = malloc(sizeof(float) * 3 * (n_parts ? n_parts : 1));
+        if ((s = stz_palette_colors(&pal, colors)) == T2S_OK) {
+            for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
+                memcpy(c->objects[oi].part_color, colors + 3 * b, sizeof(float) * 3 * c->objects[oi].n_parts);
+            s = t2s_ckpt_put(&c->ckpt, "base.colors", colors, sizeof(float) * 3 * n_parts);
+            if (s == T2S_OK) s = t2s_ckpt_put_u64(&c->ckpt, "base.done", 1);
+        }
+        free(colors);
+    }
+out:
+    for (uint32_t k = 0; seq && k < n_sets; k++) gpu_seq_destroy(seq[k]);
+    free(seq);
+    for (uint32_t t = 0; terms && t < c->scene.n_objects; t++) {
+        stz_fit_destroy(&terms[t].fit);
+        if (terms[t].gather.nv) stz_gather_destroy(&pal, &terms[t].gather);
+        t2s_render_geom_free(c->gpu, &terms[t].geom);
+        t2s_mesh_free(&terms[t].mesh);
+        free(terms[t].text), free(terms[t].view_text), free(terms[t].views);
+    }
+    free(terms);
+    stz_palette_destroy(&pal);
+    stz_fit_destroy(&fit);
+    t2s_render_geom_free(c->gpu, &geom);
+    t2s_mesh_free(&scene);
+    free(views), free(idx), free(fixed), free(init), free(scene_text), free(scene_view_text);
+    return s;
+}

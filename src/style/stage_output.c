@@ -1,0 +1,272 @@
+#define _POSIX_C_SOURCE 200809L
+/* Stage 5, output: scene.glb (stylized objects with COLOR_0, the structure with its chosen
+ * textures), objects/<id>.glb, before/after renders of the scene poses, part images, the
+ * colour-histogram distance before and after, and report.html. */
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/fs.h"
+#include "core/rng.h"
+#include "io/export.h"
+#include "render/camera.h"
+#include "style/hist.h"
+#include "style/stylize_internal.h"
+#include "style/stz_stills.h"
+#include "style/stz_util.h"
+
+/* The object as it is written and rendered: the detail mesh when stage 4 ran, else the mesh
+ * split by part with the part colours (grey: every colour 0.5, the "before" look). */
+static t2s_status object_final(stz_ctx *c, uint32_t oi, int grey, t2s_mesh *out)
+{
+    const stz_object *so = &c->objects[oi];
+    if (!grey && so->detail_done) return t2s_mesh_copy(&so->detail, out);
+    uint32_t *gov;
+    T2S_TRY(stz_split_by_group(&c->scene.objects[oi].mesh, so->part_of_face, out, &gov));
+    free(out->col);
+    out->col = malloc(sizeof(float) * 4 * out->nv);
+    for (uint32_t v = 0; v < out->nv; v++) {
+        for (int k = 0; k < 3; k++) out->col[4 * v + k] = grey || !so->part_color ? 0.5f : so->part_color[3 * gov[v] + k];
+        out->col[4 * v + 3] = 1.0f;
+    }
+    free(gov);
+    return T2S_OK;
+}
+
+static t2s_status append_colored(t2s_mesh *a, float **col, const t2s_mesh *b, const float *bcol3, const float *bcol4)
+{
+    float *pos = realloc(a->pos, sizeof(float) * 3 * (a->nv + b->nv));
+    uint32_t *tri = realloc(a->tri, sizeof(uint32_t) * 3 * (a->nf + b->nf));
+    float *cl = realloc(*col, sizeof(float) * 3 * (a->nv + b->nv));
+    if (pos) a->pos = pos;
+    if (tri) a->tri = tri;
+    if (cl) *col = cl;
+    if (!pos || !tri || !cl) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    memcpy(pos + 3 * a->nv, b->pos, sizeof(float) * 3 * b->nv);
+    for (uint32_t i = 0; i < 3 * b->nf; i++) tri[3 * a->nf + i] = b->tri[i] + a->nv;
+    for (uint32_t v = 0; v < b->nv; v++)
+        for (int k = 0; k < 3; k++) cl[3 * (a->nv + v) + k] = bcol3 ? bcol3[3 * v + k] : bcol4 ? bcol4[4 * v + k] : 0.5f;
+    a->nv += b->nv;
+    a->nf += b->nf;
+    return T2S_OK;
+}
+
+/* The whole scene with vertex colours for still renders. */
+static t2s_status scene_for_render(stz_ctx *c, int grey, t2s_mesh *m, float **col)
+{
+    memset(m, 0, sizeof *m);
+    *col = NULL;
+    t2s_status s = T2S_OK;
+    for (uint32_t oi = 0; s == T2S_OK && oi < c->scene.n_objects; oi++) {
+        t2s_mesh om;
+        if ((s = object_final(c, oi, grey, &om)) != T2S_OK) break;
+        s = append_colored(m, col, &om, NULL, om.col);
+        t2s_mesh_free(&om);
+    }
+    for (uint32_t j = 0; s == T2S_OK && j < c->scene.n_structure; j++) {
+        if (grey) { s = append_colored(m, col, &c->scene.structure[j].mesh, NULL, NULL); continue; }
+        t2s_mesh bm;
+        float *bc;
+        if ((s = stz_structure_baked(c, j, &bm, &bc)) != T2S_OK) break;
+        s = append_colored(m, col, &bm, bc, NULL);
+        free(bc);
+        t2s_mesh_free(&bm);
+    }
+    if (s != T2S_OK) { t2s_mesh_free(m); free(*col); *col = NULL; }
+    return s;
+}
+
+static t2s_status export_scene(stz_ctx *c, const char *path, int only_object)
+{
+    const uint32_t n_obj = c->scene.n_objects, n_st = only_object >= 0 ? 0 : c->scene.n_structure;
+    const uint32_t n_nodes = 1 + n_st + (only_object >= 0 ? 1 : n_obj);
+    t2s_export_node *nodes = calloc(n_nodes, sizeof *nodes);
+    t2s_mesh *meshes = calloc(n_nodes, sizeof *meshes);
+    t2s_image *tex = calloc(n_st ? n_st : 1, sizeof *tex);
+    t2s_export_material *mats = calloc(n_st ? n_st : 1, sizeof *mats);
+    t2s_status s = T2S_OK;
+    nodes[0] = (t2s_export_node){.name = c->scene.name, .parent = -1, .material = -1};
+    uint32_t k = 1;
+    for (uint32_t j = 0; j < n_st && s == T2S_OK; j++, k++) {
+        const t2s_scene_structure *st = &c->scene.structure[j];
+        float tile;
+        if ((s = stz_structure_texture(c, j, &tex[j], &tile)) != T2S_OK) break;
+        if ((s = stz_planar_uv_mesh(&st->mesh, tile, &meshes[k])) != T2S_OK) break;
+        mats[j] = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1}, .texture = &tex[j],
+                                        .double_sided = 1};
+        nodes[k] = (t2s_export_node){.name = st->name, .parent = 0, .mesh = &meshes[k], .material = (int)j,
+                                     .t2s_structure = t2s_structure_class_name(st->cls)};
+    }
+    for (uint32_t oi = 0; oi < n_obj && s == T2S_OK; oi++) {
+        if (only_object >= 0 && (uint32_t)only_object != oi) continue;
+        const t2s_scene_object *o = &c->scene.objects[oi];
+        if ((s = object_final(c, oi, 0, &meshes[k])) != T2S_OK) break;
+        free(meshes[k].uv), meshes[k].uv = NULL;
+        nodes[k] = (t2s_export_node){.name = o->id, .parent = 0, .mesh = &meshes[k], .material = -1,
+                                     .t2s_class = o->cls, .t2s_text = o->text};
+        k++;
+    }
+    if (s == T2S_OK) {
+        t2s_export_opts eo = {.color = T2S_EXPORT_COLOR_FLOAT};
+        s = t2s_export_glb(path, nodes, k, mats, n_st, &eo);
+    }
+    for (uint32_t i = 0; i < n_nodes; i++) t2s_mesh_free(&meshes[i]);
+    for (uint32_t j = 0; j < n_st; j++) t2s_image_free(&tex[j]);
+    free(nodes), free(meshes), free(tex), free(mats);
+    return s;
+}
+
+/* Distinct colours for label images. */
+static void label_color(uint32_t l, float out[3])
+{
+    uint32_t w[4];
+    t2s_philox4x32(0x5eed, l, 7, w);
+    for (int k = 0; k < 3; k++) out[k] = 0.08f + 0.84f * (float)(w[k] >> 8) / 16777216.0f;
+}
+
+/* parts/<id>.png: the object's file groups | the discovered parts, front-ish view each. */
+static t2s_status write_parts_image(stz_ctx *c, uint32_t oi, const char *path)
+{
+    const t2s_scene_object *o = &c->scene.objects[oi];
+    const stz_object *so = &c->objects[oi];
+    const uint32_t size = 256;
+    t2s_render_view views[2];
+    T2S_TRY(stz_object_views(o, t2s_rng_key(c->S->seed, 5, oi), 1, size, 0, views, NULL));
+    views[1] = views[0];
+    const uint32_t *labels[2] = {o->mesh.face_group, so->part_of_face};
+    float *img[2] = {0};
+    t2s_status s = T2S_OK;
+    for (int r = 0; r < 2 && s == T2S_OK; r++) {
+        t2s_mesh sm;
+        uint32_t *gov;
+        if ((s = stz_split_by_group(&o->mesh, labels[r], &sm, &gov)) != T2S_OK) break;
+        float *col = malloc(sizeof(float) * 3 * sm.nv);
+        for (uint32_t v = 0; v < sm.nv; v++) label_color(gov[v], col + 3 * v);
+        s = stz_render_stills(c->gpu, &sm, col, views, 1, size, 2, &img[r], NULL);
+        free(col), free(gov);
+        t2s_mesh_free(&sm);
+    }
+    if (s == T2S_OK) {
+        t2s_image im;
+        if ((s = t2s_image_alloc(&im, 2 * size, size, 1)) == T2S_OK) {
+            for (int r = 0; r < 2; r++)
+                for (uint32_t y = 0; y < size; y++)
+                    for (uint32_t x = 0; x < size; x++) {
+                        float *px = im.px + 4 * (y * 2 * size + r * size + x);
+                        for (int k = 0; k < 3; k++) px[k] = img[r][((size_t)k * size + y) * size + x];
+                        px[3] = 1;
+                    }
+            s = t2s_image_write_png(path, &im, 0);
+            t2s_image_free(&im);
+        }
+    }
+    free(img[0]), free(img[1]);
+    return s;
+}
+
+t2s_status stz_stage_output(stz_ctx *c)
+{
+    const t2s_settings *S = c->S;
+    char path[1400], dir[1200];
+    t2s_status s;
+    snprintf(dir, sizeof dir, "%s/objects", c->out);
+    T2S_TRY(t2s_mkdir_p(dir));
+    snprintf(dir, sizeof dir, "%s/renders", c->out);
+    T2S_TRY(t2s_mkdir_p(dir));
+    snprintf(dir, sizeof dir, "%s/parts", c->out);
+    T2S_TRY(t2s_mkdir_p(dir));
+
+    /* before/after renders of the scene poses, and L_hist of each set against the target */
+    const uint32_t n_poses = (uint32_t)S->scene_poses, size = S->base.size * 2 > 512 ? 512 : (uint32_t)S->base.size * 2;
+    t2s_render_view *views = calloc(n_poses, sizeof *views);
+    T2S_TRY(stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views));
+    char **before = calloc(n_poses, sizeof *before), **after = calloc(n_poses, sizeof *after);
+    float losses[2] = {0, 0};
+    for (int phase = 0; phase < 2; phase++) {
+        t2s_mesh m;
+        float *col, *img;
+        if ((s = scene_for_render(c, phase == 0, &m, &col)) != T2S_OK) goto out;
+        s = stz_render_stills(c->gpu, &m, col, views, n_poses, size, 2, &img, NULL);
+        free(col);
+        t2s_mesh_free(&m);
+        if (s != T2S_OK) goto out;
+        t2s_hist_desc hd = {.batch = n_poses, .width = size, .height = size, .pooled = 1};
+        float hist[T2S_HIST_SIZE];
+        s = t2s_hist_loss(c->gpu, &hd, img, NULL, c->target_hist, hist, &losses[phase]);
+        for (uint32_t i = 0; s == T2S_OK && i < n_poses; i++) {
+            char rel[64];
+            snprintf(rel, sizeof rel, "renders/scene_%02u_%s.png", i, phase ? "after" : "before");
+            snprintf(path, sizeof path, "%s/%s", c->out, rel);
+            s = stz_write_planar_png(path, img, i, size, size);
+            (phase ? after : before)[i] = strdup(rel);
+        }
+        free(img);
+        if (s != T2S_OK) goto out;
+    }
+    c->result->hist_before = losses[0];
+    c->result->hist_after = losses[1];
+
+    /* geometry: the scene, each object alone */
+    snprintf(path, sizeof path, "%s/scene.glb", c->out);
+    if ((s = export_scene(c, path, -1)) != T2S_OK) goto out;
+    t2s_report_parts *parts = calloc(c->scene.n_objects, sizeof *parts);
+    for (uint32_t oi = 0; oi < c->scene.n_objects && s == T2S_OK; oi++) {
+        const t2s_scene_object *o = &c->scene.objects[oi];
+        snprintf(path, sizeof path, "%s/objects/%s.glb", c->out, o->id);
+        if ((s = export_scene(c, path, (int)oi)) != T2S_OK) break;
+        snprintf(parts[oi].object, sizeof parts[oi].object, "%s", o->id);
+        snprintf(parts[oi].image, sizeof parts[oi].image, "parts/%s.png", o->id);
+        parts[oi].rounds = c->objects[oi].rounds + 1;
+        for (int r = 0; r <= c->objects[oi].rounds && r < 8; r++) parts[oi].counts[r] = (int)c->objects[oi].round_counts[r];
+        snprintf(path, sizeof path, "%s/%s", c->out, parts[oi].image);
+        s = write_parts_image(c, oi, path);
+    }
+    /* the target, as the report shows it */
+    if (s == T2S_OK) {
+        snprintf(path, sizeof path, "%s/renders/target.png", c->out);
+        s = t2s_image_write_png(path, &c->target, 0);
+    }
+    t2s_report_material *mats = calloc(c->scene.n_structure ? c->scene.n_structure : 1, sizeof *mats);
+    for (uint32_t j = 0; j < c->scene.n_structure && s == T2S_OK; j++) {
+        t2s_image tex;
+        float tile;
+        if ((s = stz_structure_texture(c, j, &tex, &tile)) != T2S_OK) break;
+        snprintf(mats[j].element, sizeof mats[j].element, "%s", c->scene.structure[j].name);
+        snprintf(mats[j].material, sizeof mats[j].material, "%s", c->structure[j].name);
+        snprintf(mats[j].image, sizeof mats[j].image, "renders/material_%02u.png", j);
+        mats[j].score = c->structure[j].score;
+        snprintf(path, sizeof path, "%s/%s", c->out, mats[j].image);
+        s = t2s_image_write_png(path, &tex, 0);
+        t2s_image_free(&tex);
+    }
+    if (s == T2S_OK) {
+        static const char *names[5] = {"structure", "parts", "base", "detail", "output"};
+        t2s_report_stage stages[5];
+        for (int i = 0; i < 5; i++) {
+            snprintf(stages[i].name, sizeof stages[i].name, "%s", names[i]);
+            stages[i].seconds = c->result->stage_seconds[i];
+            stages[i].detail[0] = 0;
+        }
+        snprintf(stages[4].detail, sizeof stages[4].detail, "L_hist %.4f -> %.4f", losses[0], losses[1]);
+        char *settings = t2s_settings_to_json(S);
+        t2s_report r = {.target_image = "renders/target.png", .before = (const char **)before,
+                        .after = (const char **)after, .n_renders = (int)n_poses, .materials = mats,
+                        .n_materials = (int)c->scene.n_structure, .parts = parts, .n_parts = (int)c->scene.n_objects,
+                        .stages = stages, .n_stages = 4, .settings_json = settings, .clip_enabled = c->clip != NULL,
+                        .log = &c->log};
+        snprintf(r.scene_name, sizeof r.scene_name, "%s", c->scene.name);
+        snprintf(r.style, sizeof r.style, "%s", c->job->style);
+        snprintf(r.device, sizeof r.device, "%s", gpu_get_profile(c->gpu)->device_name);
+        snprintf(path, sizeof path, "%s/report.html", c->out);
+        s = t2s_report_write(path, &r);
+        free(settings);
+    }
+    free(mats);
+    free(parts);
+out:
+    for (uint32_t i = 0; i < n_poses; i++) free(before[i]), free(after[i]);
+    free(before), free(after), free(views);
+    return s;
+}

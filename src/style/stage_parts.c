@@ -1,0 +1,355 @@
+/* Stage 2, part discovery per object (Text2Scene §3.2): over-segment (Katz–Tal or the graph
+ * initialiser), intersected with the parts the file already names (so no super-segment crosses
+ * a designer's part boundary); give every segment one colour optimised from grey against
+ * L_clip(object renders, "a <class>") — or, without CLIP weights, against the colour histogram
+ * of the target over the object's pixels; merge neighbours whose colours are within CIE76 ΔE of
+ * merge_delta_e; repeat from grey until the count stops falling. */
+#include <cjson/cJSON.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/log.h"
+#include "core/rng.h"
+#include "geom/clean.h"
+#include "geom/edges.h"
+#include "geom/segment.h"
+#include "render/camera.h"
+#include "style/stylize_internal.h"
+#include "style/stz_fit.h"
+#include "style/stz_palette.h"
+#include "style/stz_util.h"
+
+enum { PARTS_SETS = 2 };
+
+/* Dense labels 0..n-1 in order of first face. */
+static uint32_t relabel(uint32_t nf, uint32_t *label, uint32_t n_in)
+{
+    uint32_t *map = malloc(sizeof(uint32_t) * (n_in ? n_in : 1));
+    for (uint32_t i = 0; i < n_in; i++) map[i] = UINT32_MAX;
+    uint32_t n = 0;
+    for (uint32_t f = 0; f < nf; f++) {
+        if (map[label[f]] == UINT32_MAX) map[label[f]] = n++;
+        label[f] = map[label[f]];
+    }
+    free(map);
+    return n;
+}
+
+/* Segment ∩ file part: a segment never spans two named parts. */
+static uint32_t intersect_labels(uint32_t nf, uint32_t *label, uint32_t nseg, const uint32_t *group)
+{
+    uint32_t gmax = 0;
+    for (uint32_t f = 0; f < nf; f++) gmax = group[f] > gmax ? group[f] : gmax;
+    uint64_t n_pairs = (uint64_t)nseg * (gmax + 1);
+    if (n_pairs > 50000000ull) return nseg; /* absurd counts: keep the segmentation */
+    for (uint32_t f = 0; f < nf; f++) label[f] = label[f] * (gmax + 1) + group[f];
+    return relabel(nf, label, (uint32_t)n_pairs);
+}
+
+typedef struct adjacency { uint32_t *a, *b; uint32_t n; } adjacency;
+
+/* Label pairs that share an edge of the welded (cleaned) mesh. */
+static t2s_status label_adjacency(const t2s_clean *cl, const uint32_t *label_in, adjacency *adj)
+{
+    t2s_edges e;
+    T2S_TRY(t2s_edges_build(cl->mesh.tri, cl->mesh.nf, &e));
+    adj->a = malloc(sizeof(uint32_t) * (e.n + 1));
+    adj->b = malloc(sizeof(uint32_t) * (e.n + 1));
+    adj->n = 0;
+    for (uint32_t i = 0; i < e.n; i++)
+        for (uint32_t k = e.off[i]; k + 1 < e.off[i + 1]; k++) {
+            uint32_t la = label_in[cl->face_map[e.face[k]]], lb = label_in[cl->face_map[e.face[k + 1]]];
+            if (la != lb) { adj->a[adj->n] = la; adj->b[adj->n] = lb; adj->n++; }
+        }
+    t2s_edges_free(&e);
+    return T2S_OK;
+}
+
+static uint32_t uf_find(uint32_t *p, uint32_t x)
+{
+    while (p[x] != x) x = p[x] = p[p[x]];
+    return x;
+}
+
+/* Random backgrounds per view (white, black, noise, checkerboard) for object renders. */
+static void random_background(t2s_rng *r, t2s_render_view *v)
+{
+    switch (t2s_rng_below(r, 4)) {
+    case 0: t2s_render_view_bg_solid(v, 1, 1, 1); break;
+    case 1: t2s_render_view_bg_solid(v, 0, 0, 0); break;
+    case 2: t2s_render_view_bg_noise(v, 0.5f, 0.25f, t2s_rng_u32(r)); break;
+    default: {
+        float a[3] = {0.9f, 0.9f, 0.9f}, b[3] = {0.1f, 0.1f, 0.1f};
+        t2s_render_view_bg_checker(v, a, b, 8 + t2s_rng_below(r, 16));
+    }
+    }
+}
+
+/* Object views for one round: n_sets × per_set cameras around the object's front. */
+t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, uint32_t size, int random_bg,
+                            t2s_render_view *views, int *labels)
+{
+    float center[3], radius;
+    stz_mesh_frame(&o->mesh, center, &radius);
+    float lo[3], hi[3];
+    t2s_mesh_bounds(&o->mesh, lo, hi);
+    float side = 0;
+    for (int k = 0; k < 3; k++) side = hi[k] - lo[k] > side ? hi[k] - lo[k] : side;
+    t2s_object_view_opts vo;
+    t2s_object_view_opts_default(&vo);
+    vo.radius = 2.0f * side; /* radius 2 for the object in its unit box */
+    memcpy(vo.center, center, sizeof center);
+    memcpy(vo.front, o->front, sizeof vo.front);
+    t2s_camera *cams = malloc(n * sizeof *cams);
+    if (!cams) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_cameras_object(key, n, &vo, cams);
+    t2s_rng r;
+    t2s_rng_init(&r, t2s_rng_key(key, 0xb9, 0));
+    for (uint32_t i = 0; i < n; i++) {
+        t2s_render_view_from_camera(&cams[i], 1.0f, 0.05f * side, 10.0f * side, &views[i]);
+        if (random_bg) random_background(&r, &views[i]);
+        if (labels) labels[i] = (int)cams[i].label;
+    }
+    (void)size;
+    free(cams);
+    return T2S_OK;
+}
+
+/* One round: optimise one colour per label from grey; returns the colours (n×3). */
+static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint32_t *label, uint32_t n, float *colors)
+{
+    const t2s_settings *S = c->S;
+    const t2s_scene_object *o = &c->scene.objects[oi];
+    t2s_clip_guide *clip = c->clip;
+    const uint32_t size = clip ? (uint32_t)clip->image_size : (uint32_t)S->parts.size;
+    const uint32_t per = (uint32_t)S->parts.views;
+    t2s_mesh sm;
+    uint32_t *gov;
+    T2S_TRY(stz_split_by_group(&o->mesh, label, &sm, &gov));
+    t2s_render_geom geom;
+    t2s_status s = t2s_render_geom_upload(c->gpu, &sm, &geom);
+    t2s_render_view *views = calloc(PARTS_SETS * per, sizeof *views);
+    stz_fit fit = {0};
+    stz_palette pal = {0};
+    gpu_seq *seq[PARTS_SETS] = {0};
+    float *text = NULL;
+    int32_t *view_text = NULL;
+    if (s != T2S_OK) goto out;
+    uint64_t key = t2s_rng_key(S->seed, 2, ((uint64_t)oi << 8) | (uint64_t)round);
+    if ((s = stz_object_views(o, key, PARTS_SETS * per, size, 1, views, NULL)) != T2S_OK) goto out;
+    stz_fit_desc fd = {.n_sets = PARTS_SETS, .views_per_set = per, .size = size, .views = views, .masked = 1,
+                       .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
+    if (clip) {
+        char prompt[300];
+        snprintf(prompt, sizeof prompt, "a %s", o->cls);
+        text = malloc(sizeof(float) * clip->proj_dim);
+        view_text = calloc(PARTS_SETS * per, sizeof *view_text);
+        if ((s = t2s_clip_guide_text(clip, prompt, text)) != T2S_OK) goto out;
+        fd.clip = clip, fd.clip_weight = 1.0f, fd.texts = text, fd.n_texts = 1, fd.view_text = view_text;
+    }
+    if ((s = stz_fit_create(c->gpu, &geom, &fd, &fit)) != T2S_OK) goto out;
+    if ((s = stz_palette_create(c->gpu, n, NULL, 0, NULL, sm.nv, gov, S->parts.lr, &pal)) != T2S_OK) goto out;
+    for (int k = 0; k < PARTS_SETS; k++) {
+        if ((s = gpu_seq_create(c->gpu, &seq[k])) != T2S_OK) goto out;
+        stz_palette_record_forward(&pal, seq[k]);
+        stz_fit_record(&fit, seq[k], (uint32_t)k, pal.main.col.buf, pal.main.gcol.buf);
+        stz_palette_record_step(&pal, seq[k]);
+        if ((s = gpu_seq_end(seq[k])) != T2S_OK) goto out;
+    }
+    char item[80], curve[128];
+    snprintf(item, sizeof item, "%s r%d", o->id, round);
+    snprintf(curve, sizeof curve, "parts/%s/round%d", o->id, round);
+    for (int it = 0; it < S->parts.iterations; it++) {
+        if ((s = gpu_seq_run(seq[it % PARTS_SETS])) != T2S_OK) goto out;
+        float lh, lc;
+        if ((s = stz_fit_loss(&fit, &lh, &lc)) != T2S_OK) goto out;
+        float loss = clip ? lc : lh;
+        t2s_runlog_curve(&c->log, curve, it, loss);
+        t2s_runlog_progress(&c->log, "parts", item, it + 1, S->parts.iterations, loss);
+    }
+    s = stz_palette_colors(&pal, colors);
+out:
+    for (int k = 0; k < PARTS_SETS; k++) gpu_seq_destroy(seq[k]);
+    stz_palette_destroy(&pal);
+    stz_fit_destroy(&fit);
+    t2s_render_geom_free(c->gpu, &geom);
+    free(views);
+    free(text);
+    free(view_text);
+    free(gov);
+    t2s_mesh_free(&sm);
+    return s;
+}
+
+static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
+{
+    const t2s_settings *S = c->S;
+    const t2s_scene_object *o = &c->scene.objects[oi];
+    stz_object *so = &c->objects[oi];
+    const uint32_t nf = o->mesh.nf;
+    t2s_clean cl;
+    T2S_TRY(t2s_geom_clean(&o->mesh, NULL, &cl));
+    t2s_seg_opts sopt;
+    t2s_seg_opts_default(&sopt, strcmp(S->segment_method, "graph") ? T2S_SEG_KATZ : T2S_SEG_GRAPH);
+    sopt.levels = (uint32_t)S->segment_levels;
+    t2s_seg seg;
+    int cached = 0;
+    t2s_status s = t2s_segment_cached(&cl.mesh, &sopt, &seg, &cached);
+    if (s != T2S_OK) { t2s_clean_free(&cl); return s; }
+    uint32_t *label = malloc(sizeof(uint32_t) * nf);
+    t2s_clean_labels_to_input(&cl, &o->mesh, seg.label, 0, label);
+    uint32_t n = intersect_labels(nf, label, seg.nseg, o->mesh.face_group);
+    t2s_seg_free(&seg);
+    adjacency adj = {0};
+    s = label_adjacency(&cl, label, &adj);
+    t2s_clean_free(&cl);
+    float *colors = NULL;
+    so->rounds = 0;
+    so->round_counts[0] = n;
+    {
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "object", o->id);
+        cJSON_AddNumberToObject(e, "segments", n);
+        cJSON_AddBoolToObject(e, "from_cache", cached);
+        t2s_runlog_event(&c->log, "segments", e);
+    }
+    for (int round = 1; s == T2S_OK && round <= S->parts_max_rounds && round < STZ_MAX_ROUNDS; round++) {
+        free(colors);
+        colors = malloc(sizeof(float) * 3 * n);
+        if ((s = optimise_round(c, oi, round, label, n, colors)) != T2S_OK) break;
+        /* merge neighbours closer than ΔE (union-find over adjacent label pairs) */
+        uint32_t *parent = malloc(sizeof(uint32_t) * n);
+        for (uint32_t i = 0; i < n; i++) parent[i] = i;
+        for (uint32_t k = 0; k < adj.n; k++) {
+            uint32_t a = adj.a[k], b = adj.b[k];
+            if (stz_delta_e76(colors + 3 * a, colors + 3 * b) < S->merge_delta_e) {
+                uint32_t ra = uf_find(parent, a), rb = uf_find(parent, b);
+                if (ra != rb) parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
+            }
+        }
+        uint32_t *old = malloc(sizeof(uint32_t) * n);
+        for (uint32_t i = 0; i < n; i++) old[i] = uf_find(parent, i);
+        for (uint32_t f = 0; f < nf; f++) label[f] = old[label[f]];
+        for (uint32_t k = 0; k < adj.n; k++) adj.a[k] = old[adj.a[k]], adj.b[k] = old[adj.b[k]];
+        /* relabel densely, remapping the adjacency and averaging merged colours */
+        uint32_t *map = malloc(sizeof(uint32_t) * n);
+        for (uint32_t i = 0; i < n; i++) map[i] = UINT32_MAX;
+        uint32_t m = 0;
+        for (uint32_t f = 0; f < nf; f++) {
+            if (map[label[f]] == UINT32_MAX) map[label[f]] = m++;
+            label[f] = map[label[f]];
+        }
+        for (uint32_t i = 0; i < n; i++)
+            if (map[i] == UINT32_MAX && old[i] == i) map[i] = m++; /* a label with no face (cannot happen) */
+        uint32_t w = 0;
+        for (uint32_t k = 0; k < adj.n; k++) {
+            uint32_t a = map[adj.a[k]], b = map[adj.b[k]];
+            if (a != b) adj.a[w] = a, adj.b[w] = b, w++;
+        }
+        adj.n = w;
+        float *merged = calloc(3 * (size_t)(m ? m : 1), sizeof(float));
+        uint32_t *cnt = calloc(m ? m : 1, sizeof(uint32_t));
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t t = map[old[i]];
+            for (int k = 0; k < 3; k++) merged[3 * t + k] += colors[3 * i + k];
+            cnt[t]++;
+        }
+        for (uint32_t t = 0; t < m; t++)
+            for (int k = 0; k < 3; k++) merged[3 * t + k] /= (float)(cnt[t] ? cnt[t] : 1);
+        free(colors);
+        colors = merged;
+        free(cnt), free(map), free(old), free(parent);
+        so->rounds = round;
+        so->round_counts[round] = m;
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "object", o->id);
+        cJSON_AddNumberToObject(e, "round", round);
+        cJSON_AddNumberToObject(e, "before", n);
+        cJSON_AddNumberToObject(e, "after", m);
+        t2s_runlog_event(&c->log, "merge", e);
+        int stop = m >= n;
+        n = m;
+        if (stop) break; /* the count stopped falling */
+    }
+    free(adj.a);
+    free(adj.b);
+    if (s != T2S_OK) { free(label); free(colors); return s; }
+    so->n_parts = n;
+    so->part_of_face = label;
+    free(so->part_color);
+    so->part_color = colors; /* the starting point of stage 3 */
+    return T2S_OK;
+}
+
+static void key_of(char *k, size_t n, uint32_t oi, const char *what) { snprintf(k, n, "parts.%u.%s", oi, what); }
+
+static t2s_status save_object(stz_ctx *c, uint32_t oi)
+{
+    const stz_object *so = &c->objects[oi];
+    char k[64];
+    key_of(k, sizeof k, oi, "labels");
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, so->part_of_face, sizeof(uint32_t) * c->scene.objects[oi].mesh.nf));
+    key_of(k, sizeof k, oi, "colors");
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, so->part_color, sizeof(float) * 3 * so->n_parts));
+    key_of(k, sizeof k, oi, "rounds");
+    uint32_t r[STZ_MAX_ROUNDS + 2] = {so->n_parts, (uint32_t)so->rounds};
+    memcpy(r + 2, so->round_counts, sizeof so->round_counts);
+    return t2s_ckpt_put(&c->ckpt, k, r, sizeof r);
+}
+
+t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found)
+{
+    stz_object *so = &c->objects[oi];
+    char k[64];
+    key_of(k, sizeof k, oi, "rounds");
+    *found = 0;
+    uint32_t r[STZ_MAX_ROUNDS + 2];
+    if (!t2s_ckpt_get(&c->ckpt, k)) return T2S_OK;
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, r, sizeof r, c->ckpt_path));
+    so->n_parts = r[0];
+    so->rounds = (int)r[1];
+    memcpy(so->round_counts, r + 2, sizeof so->round_counts);
+    uint32_t nf = c->scene.objects[oi].mesh.nf;
+    so->part_of_face = malloc(sizeof(uint32_t) * nf);
+    so->part_color = malloc(sizeof(float) * 3 * so->n_parts);
+    key_of(k, sizeof k, oi, "labels");
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_of_face, sizeof(uint32_t) * nf, c->ckpt_path));
+    key_of(k, sizeof k, oi, "colors");
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_color, sizeof(float) * 3 * so->n_parts, c->ckpt_path));
+    *found = 1;
+    return T2S_OK;
+}
+
+/* Without stage 2 the parts are the file's own groups, from grey. */
+static t2s_status file_parts(stz_ctx *c, uint32_t oi)
+{
+    const t2s_scene_object *o = &c->scene.objects[oi];
+    stz_object *so = &c->objects[oi];
+    so->n_parts = o->n_parts ? o->n_parts : 1;
+    so->part_of_face = malloc(sizeof(uint32_t) * o->mesh.nf);
+    for (uint32_t f = 0; f < o->mesh.nf; f++) so->part_of_face[f] = o->mesh.face_group ? o->mesh.face_group[f] : 0;
+    so->part_color = malloc(sizeof(float) * 3 * so->n_parts);
+    for (uint32_t i = 0; i < 3 * so->n_parts; i++) so->part_color[i] = 0.5f;
+    so->rounds = 0;
+    so->round_counts[0] = so->n_parts;
+    return T2S_OK;
+}
+
+t2s_status stz_stage_parts(stz_ctx *c)
+{
+    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
+        int found;
+        T2S_TRY(stz_restore_parts(c, oi, &found));
+        if (found) continue;
+        if (!(c->S->stages_mask & T2S_STAGE_PARTS)) {
+            T2S_TRY(file_parts(c, oi));
+            continue;
+        }
+        T2S_TRY(parts_for_object(c, oi));
+        T2S_TRY(save_object(c, oi));
+        T2S_TRY(stz_checkpoint(c));
+        if (stz_interrupted(c)) return t2s_fail(T2S_E_INTERRUPTED, "interrupted; resume with --resume");
+    }
+    return T2S_OK;
+}

@@ -1,0 +1,269 @@
+/* The stylize job: validate every input, run the selected stages in order with checkpoints,
+ * write the output directory. The stages themselves live in stage_*.c. */
+#define _POSIX_C_SOURCE 200809L
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include "core/fs.h"
+#include "core/log.h"
+#include "style/hist.h"
+#include "style/stylize_internal.h"
+
+static const char *stage_names[5] = {"structure", "parts", "base", "detail", "output"};
+
+void stz_fault_point(const char *stage, int iter)
+{
+    /* T2S_FAULT=<stage>:<iteration> kills the process right after that checkpoint, as a crash
+     * or kill -9 would: the resume tests use it to stop a run at an exact point. */
+    const char *f = getenv("T2S_FAULT");
+    char want[64];
+    snprintf(want, sizeof want, "%s:%d", stage, iter);
+    if (f && !strcmp(f, want)) raise(SIGKILL);
+}
+
+int stz_interrupted(const stz_ctx *c) { return c->shared->interrupted && *c->shared->interrupted; }
+
+t2s_status stz_checkpoint(stz_ctx *c)
+{
+    T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs_hash", c->inputs_hash));
+    return t2s_ckpt_save(&c->ckpt, c->ckpt_path);
+}
+
+static uint64_t hash_file(uint64_t h, const char *path)
+{
+    char *data;
+    size_t n;
+    if (t2s_read_file(path, &data, &n) != T2S_OK) { t2s_clear_error(); return t2s_hash64(h, path, strlen(path)); }
+    h = t2s_hash64(h, data, n);
+    free(data);
+    return h;
+}
+
+/* Everything the result depends on: a resumed run must be the same job. */
+static uint64_t inputs_hash(const stz_ctx *c)
+{
+    uint64_t h = hash_file(0, c->job->scene);
+    for (uint32_t i = 0; i < c->scene.n_structure; i++) h = hash_file(h, c->scene.structure[i].source);
+    for (uint32_t i = 0; i < c->scene.n_objects; i++) h = hash_file(h, c->scene.objects[i].source);
+    h = hash_file(h, c->job->target);
+    h = t2s_hash64(h, c->job->style, strlen(c->job->style));
+    t2s_settings s = *c->S;
+    s.stages_mask = 0; /* running more stages later is a continuation, not a different job */
+    char *json = t2s_settings_to_json(&s);
+    h = t2s_hash64(h, json, strlen(json));
+    free(json);
+    h = t2s_hash64(h, c->clip ? "clip" : "noclip", c->clip ? 4 : 6);
+    if (c->job->materials_dir) h = t2s_hash64(h, c->job->materials_dir, strlen(c->job->materials_dir));
+    return h;
+}
+
+static t2s_status validate_scene(const stz_ctx *c)
+{
+    const t2s_scene *s = &c->scene;
+    if (s->n_objects == 0) return t2s_fail(T2S_E_INPUT, "%s: the scene has no objects to stylize", c->job->scene);
+    for (uint32_t i = 0; i < s->n_objects; i++) {
+        const t2s_scene_object *o = &s->objects[i];
+        if (!o->cls || !*o->cls)
+            return t2s_fail(T2S_E_INPUT, "%s: object '%s' has no class label", c->job->scene, o->id);
+        T2S_TRY(t2s_mesh_validate(&o->mesh, o->source));
+    }
+    for (uint32_t i = 0; i < s->n_structure; i++) T2S_TRY(t2s_mesh_validate(&s->structure[i].mesh, s->structure[i].source));
+    return T2S_OK;
+}
+
+/* Remove what a previous run left, so a failed run never looks like a finished one. */
+static void clear_outputs(const char *out, int keep_checkpoint)
+{
+    static const char *files[] = {"summary.json", "report.html", "scene.glb", "log.jsonl", "checkpoint.t2s"};
+    char p[1200];
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        if (keep_checkpoint && (!strcmp(files[i], "checkpoint.t2s") || !strcmp(files[i], "log.jsonl"))) continue;
+        snprintf(p, sizeof p, "%s/%s", out, files[i]);
+        unlink(p);
+    }
+}
+
+/* The target's colour histogram, once per job (256² is plenty for a colour distribution). */
+static t2s_status target_histogram(stz_ctx *c)
+{
+    enum { N = 256 };
+    t2s_image small;
+    T2S_TRY(t2s_image_resize(&c->target, N, N, &small));
+    float *planar = malloc(sizeof(float) * 3 * N * N);
+    c->target_hist = malloc(sizeof(float) * T2S_HIST_SIZE);
+    if (!planar || !c->target_hist) { free(planar); t2s_image_free(&small); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    for (int y = 0; y < N; y++)
+        for (int x = 0; x < N; x++)
+            for (int k = 0; k < 3; k++) planar[(k * N + y) * N + x] = small.px[4 * (y * N + x) + k];
+    t2s_hist_desc d = {.batch = 1, .width = N, .height = N, .pooled = 1};
+    t2s_status s = t2s_hist_compute(c->gpu, &d, planar, NULL, c->target_hist);
+    free(planar);
+    t2s_image_free(&small);
+    return s;
+}
+
+static void free_ctx(stz_ctx *c)
+{
+    free(c->target_hist);
+    for (uint32_t i = 0; c->objects && i < c->scene.n_objects; i++) {
+        free(c->objects[i].part_of_face);
+        free(c->objects[i].part_color);
+        t2s_mesh_free(&c->objects[i].detail);
+    }
+    free(c->objects);
+    stz_structure_free(c);
+    stz_materials_free(c);
+    free(c->structure);
+    t2s_scene_free(&c->scene);
+    t2s_image_free(&c->target);
+    t2s_ckpt_free(&c->ckpt);
+    t2s_runlog_close(&c->log);
+}
+
+static t2s_status write_summary(stz_ctx *c)
+{
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "scene", c->scene.name);
+    cJSON_AddStringToObject(root, "style", c->job->style);
+    cJSON_AddStringToObject(root, "device", gpu_get_profile(c->gpu)->device_name);
+    cJSON_AddBoolToObject(root, "clip", c->clip != NULL);
+    cJSON_AddNumberToObject(root, "seed", (double)c->S->seed);
+    cJSON *st = cJSON_AddObjectToObject(root, "seconds");
+    for (int i = 0; i < 5; i++) cJSON_AddNumberToObject(st, stage_names[i], c->result->stage_seconds[i]);
+    cJSON_AddNumberToObject(st, "total", c->result->seconds);
+    cJSON *losses = cJSON_AddObjectToObject(root, "losses");
+    cJSON_AddNumberToObject(losses, "hist_before", c->result->hist_before);
+    cJSON_AddNumberToObject(losses, "hist_after", c->result->hist_after);
+    cJSON *objs = cJSON_AddArrayToObject(losses, "objects");
+    for (uint32_t i = 0; i < c->scene.n_objects; i++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "id", c->scene.objects[i].id);
+        cJSON_AddNumberToObject(o, "parts", c->objects[i].n_parts);
+        cJSON_AddNumberToObject(o, "detail_loss", c->objects[i].detail_loss);
+        cJSON_AddItemToArray(objs, o);
+    }
+    cJSON *structure = cJSON_AddArrayToObject(root, "structure");
+    for (uint32_t i = 0; c->structure && i < c->scene.n_structure; i++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "element", c->scene.structure[i].name);
+        cJSON_AddStringToObject(o, "material", c->structure[i].name);
+        cJSON_AddNumberToObject(o, "score", c->structure[i].score);
+        cJSON_AddItemToArray(structure, o);
+    }
+    cJSON_AddNumberToObject(root, "peak_device_bytes", (double)c->result->peak_device_bytes);
+    char *settings = t2s_settings_to_json(c->S);
+    cJSON_AddItemToObject(root, "settings", cJSON_Parse(settings));
+    free(settings);
+    char *text = cJSON_Print(root);
+    cJSON_Delete(root);
+    char path[1200];
+    snprintf(path, sizeof path, "%s/summary.json", c->out);
+    t2s_status s = t2s_write_file_atomic(path, text, strlen(text));
+    free(text);
+    return s;
+}
+
+t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_result *result)
+{
+    memset(result, 0, sizeof *result);
+    double t0 = t2s_now_ms();
+    stz_ctx c = {.shared = shared, .job = job, .S = &job->settings, .gpu = shared->gpu, .clip = shared->clip,
+                 .result = result};
+    t2s_ckpt_init(&c.ckpt);
+    snprintf(c.out, sizeof c.out, "%s", job->out_dir);
+    t2s_status s;
+
+    /* 1. validate everything before any long work */
+    t2s_scene_opts so = {.label_from_names = job->label_from_names};
+    if ((s = t2s_scene_load(job->scene, &so, &c.scene)) != T2S_OK) goto done;
+    if ((s = validate_scene(&c)) != T2S_OK) goto done;
+    if ((s = t2s_image_load(job->target, &c.target)) != T2S_OK) goto done;
+    t2s_image_to_srgb(&c.target);
+    if ((s = target_histogram(&c)) != T2S_OK) goto done;
+    if ((s = t2s_mkdir_p(c.out)) != T2S_OK) goto done;
+    c.objects = calloc(c.scene.n_objects, sizeof *c.objects);
+    c.structure = calloc(c.scene.n_structure ? c.scene.n_structure : 1, sizeof *c.structure);
+    c.inputs_hash = inputs_hash(&c);
+    snprintf(c.ckpt_path, sizeof c.ckpt_path, "%s/checkpoint.t2s", c.out);
+    if (job->resume) {
+        if (access(c.ckpt_path, F_OK) != 0) {
+            s = t2s_fail(T2S_E_INPUT, "%s: no checkpoint to resume from", c.ckpt_path);
+            goto done;
+        }
+        if ((s = t2s_ckpt_load(&c.ckpt, c.ckpt_path)) != T2S_OK) goto done;
+        uint64_t h;
+        if ((s = t2s_ckpt_get_u64(&c.ckpt, "inputs_hash", &h, c.ckpt_path)) != T2S_OK) goto done;
+        if (h != c.inputs_hash) {
+            s = t2s_fail(T2S_E_INPUT, "%s: made for other inputs or settings; run without --resume to start over",
+                         c.ckpt_path);
+            goto done;
+        }
+        clear_outputs(c.out, 1);
+    } else {
+        clear_outputs(c.out, 0);
+    }
+    char log_path[1200];
+    snprintf(log_path, sizeof log_path, "%s/log.jsonl", c.out);
+    if ((s = t2s_runlog_open(&c.log, log_path)) != T2S_OK) goto done;
+    c.log.progress = shared->progress;
+    c.log.progress_user = shared->progress_user;
+    {
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "scene", job->scene);
+        cJSON_AddStringToObject(e, "target", job->target);
+        cJSON_AddStringToObject(e, "style", job->style);
+        cJSON_AddStringToObject(e, "device", gpu_get_profile(c.gpu)->device_name);
+        cJSON_AddBoolToObject(e, "clip", c.clip != NULL);
+        cJSON_AddBoolToObject(e, "resume", job->resume);
+        char *settings = t2s_settings_to_json(c.S);
+        cJSON_AddItemToObject(e, "settings", cJSON_Parse(settings));
+        free(settings);
+        t2s_runlog_event(&c.log, "start", e);
+    }
+    if (!c.clip)
+        t2s_runlog_event(&c.log, "note", cJSON_CreateString("no CLIP weights: text guidance off, colour terms only"));
+
+    /* 2. stages; each is skipped when not selected, and restores itself from the checkpoint */
+    t2s_status (*stages[5])(stz_ctx *) = {stz_stage_structure, stz_stage_parts, stz_stage_base, stz_stage_detail,
+                                           stz_stage_output};
+    for (int i = 0; i < 5; i++) {
+        double ts = t2s_now_ms();
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "stage", stage_names[i]);
+        t2s_runlog_event(&c.log, "stage_begin", e);
+        if ((s = stages[i](&c)) != T2S_OK) goto done;
+        result->stage_seconds[i] = (t2s_now_ms() - ts) / 1e3;
+        e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "stage", stage_names[i]);
+        cJSON_AddNumberToObject(e, "seconds", result->stage_seconds[i]);
+        t2s_runlog_event(&c.log, "stage_end", e);
+        if (i < 4 && (s = stz_checkpoint(&c)) != T2S_OK) goto done;
+    }
+    result->peak_device_bytes = gpu_bytes_peak(c.gpu);
+    result->seconds = (t2s_now_ms() - t0) / 1e3;
+    s = write_summary(&c); /* last: its presence marks a finished run */
+    {
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddNumberToObject(e, "seconds", result->seconds);
+        cJSON_AddNumberToObject(e, "peak_device_bytes", (double)result->peak_device_bytes);
+        t2s_runlog_event(&c.log, "done", e);
+    }
+done:
+    if (s != T2S_OK) {
+        snprintf(result->error, sizeof result->error, "%s", t2s_last_error());
+        if (c.log.t0_ms > 0) {
+            cJSON *e = cJSON_CreateObject();
+            cJSON_AddStringToObject(e, "error", result->error);
+            t2s_runlog_event(&c.log, s == T2S_E_INTERRUPTED ? "interrupted" : "failed", e);
+        }
+        t2s_fail(s, "%s", result->error);
+    }
+    result->seconds = (t2s_now_ms() - t0) / 1e3;
+    free_ctx(&c);
+    return s;
+}

@@ -1,0 +1,107 @@
+/* State shared by the stages of one stylize job (src/style/stage_*.c). Each stage reads what
+ * the earlier ones produced, writes its own results here, and can save/restore them through
+ * the job checkpoint, so --resume skips finished stages and continues unfinished ones. */
+#ifndef T2S_STYLE_STYLIZE_INTERNAL_H
+#define T2S_STYLE_STYLIZE_INTERNAL_H
+
+#include "io/image.h"
+#include "io/scene.h"
+#include "render/render.h"
+#include "style/checkpoint.h"
+#include "style/report.h"
+#include "style/stylize.h"
+
+#define STZ_MAX_ROUNDS 8
+
+typedef struct stz_structure_choice {
+    int material;        /* index into the material library; -1: the neutral default */
+    float score;         /* L_hist (+ 0.2 L_clip) of the pick */
+    char name[96];
+    /* the element with its texture baked into vertex colours (for renders), made on first use */
+    t2s_mesh baked;
+    float *baked_col;    /* baked.nv*3 linear */
+    t2s_image texture;   /* the chosen texture (linear), made on first use */
+    float tile_m;        /* metres per texture tile */
+} stz_structure_choice;
+
+typedef struct stz_object {
+    /* stage 2: parts, per face of the scene mesh (input face order) */
+    uint32_t n_parts;
+    uint32_t *part_of_face;       /* nf entries */
+    int rounds;
+    uint32_t round_counts[STZ_MAX_ROUNDS]; /* segments after each round (index 0: initial) */
+    /* stage 3: one linear RGB colour per part */
+    float *part_color;            /* n_parts*3 */
+    /* stage 4: the subdivided, stylized mesh (col set; face_group = part) */
+    t2s_mesh detail;
+    int detail_done;
+    float detail_loss;
+} stz_object;
+
+typedef struct stz_ctx {
+    const t2s_shared *shared;
+    const t2s_job *job;
+    const t2s_settings *S;
+    gpu_ctx *gpu;
+    void *clip;                   /* t2s_clip_guide* or NULL */
+    void *matlib;                 /* t2s_matlib*, opened on first use */
+    t2s_scene scene;
+    t2s_image target;             /* sRGB */
+    float *target_hist;           /* T2S_HIST_SIZE floats: normalised histogram of the target */
+    char out[1024];
+    t2s_runlog log;
+    t2s_ckpt ckpt;                /* the state saved so far (stage results + in-progress state) */
+    char ckpt_path[1100];
+    uint64_t inputs_hash;
+    stz_structure_choice *structure; /* n_structure */
+    stz_object *objects;          /* n_objects */
+    t2s_job_result *result;
+} stz_ctx;
+
+/* Save ctx->ckpt atomically (stages put their entries first). */
+t2s_status stz_checkpoint(stz_ctx *c);
+/* True when the user pressed Ctrl-C: the caller saves a checkpoint and returns T2S_E_INTERRUPTED. */
+int stz_interrupted(const stz_ctx *c);
+/* Test hook: T2S_FAULT=<stage>:<iter> kills the process at this point (after its checkpoint). */
+void stz_fault_point(const char *stage, int iter);
+
+/* Object views (n, random backgrounds when random_bg) around the object's front; labels may be NULL. */
+t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, uint32_t size, int random_bg,
+                            t2s_render_view *views, int *labels);
+t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
+
+/* Scene poses inside the room (white background). */
+t2s_status stz_scene_views(stz_ctx *c, uint64_t key, uint32_t n, t2s_render_view *views);
+/* The scene as one mesh: objects split by part (gather rows = global part index), then (when
+ * with_structure) every structure element baked with its chosen material (rows after the parts). */
+t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene, uint32_t **idx,
+                                uint32_t *n_parts, float **fixed, uint32_t *n_fixed);
+/* Structure element j subdivided so its chosen material can be baked into vertex colours
+ * (linear, nv*3, malloc'd) for the renderer. */
+t2s_status stz_structure_baked(stz_ctx *c, uint32_t j, t2s_mesh *mesh, float **colors);
+
+/* The texture chosen for structure element j (linear or sRGB image, malloc'd) and the size of
+ * one tile in metres (planar UVs). */
+t2s_status stz_structure_texture(stz_ctx *c, uint32_t j, t2s_image *img, float *tile_m);
+
+void stz_structure_free(stz_ctx *c);
+/* Element j with planar UVs in metres, subdivided for baking (material independent). */
+t2s_status stz_structure_bake_mesh(stz_ctx *c, uint32_t j, t2s_mesh *out);
+/* Vertex colours (nv*3 linear) of a bake mesh for a linear texture with tiles of tile_m metres. */
+void stz_bake_colors(const t2s_mesh *bm, const t2s_image *tex, float tile_m, float *col);
+/* Forget the cached texture/bake of element j (after its choice changed). */
+void stz_structure_reset(stz_ctx *c, uint32_t j);
+/* The material library (stage_materials.c): texture and tile size of candidate `index`, its
+ * name, and the search that fills c->structure[j].material/score/name for every element. */
+t2s_status stz_material_texture(stz_ctx *c, int index, t2s_image *img, float *tile_m);
+t2s_status stz_material_name(stz_ctx *c, int index, char *name, size_t size);
+t2s_status stz_structure_search(stz_ctx *c);
+void stz_materials_free(stz_ctx *c);
+
+t2s_status stz_stage_structure(stz_ctx *c);
+t2s_status stz_stage_parts(stz_ctx *c);
+t2s_status stz_stage_base(stz_ctx *c);
+t2s_status stz_stage_detail(stz_ctx *c);
+t2s_status stz_stage_output(stz_ctx *c);
+
+#endif

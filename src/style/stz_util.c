@@ -1,0 +1,139 @@
+#include "style/stz_util.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+
+/* key = vertex * n_groups + group would overflow for big meshes; hash (vertex, group) pairs. */
+typedef struct pair_slot { uint32_t v, g, out; } pair_slot;
+
+t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *gof, t2s_mesh *out, uint32_t **gov_out)
+{
+    memset(out, 0, sizeof *out);
+    *gov_out = NULL;
+    uint64_t cap = 1;
+    while (cap < 2ull * 3 * m->nf + 16) cap <<= 1;
+    pair_slot *slots = malloc(cap * sizeof *slots);
+    uint32_t *tri = malloc(sizeof(uint32_t) * 3 * m->nf);
+    uint32_t *src = malloc(sizeof(uint32_t) * 3 * m->nf); /* output vertex -> input vertex */
+    uint32_t *gov = malloc(sizeof(uint32_t) * 3 * m->nf);
+    uint32_t *fg = malloc(sizeof(uint32_t) * (m->nf ? m->nf : 1));
+    if (!slots || !tri || !src || !gov || !fg) {
+        free(slots), free(tri), free(src), free(gov), free(fg);
+        return t2s_fail(T2S_E_RUNTIME, "out of memory splitting a mesh of %u faces", m->nf);
+    }
+    memset(slots, 0xff, cap * sizeof *slots);
+    uint32_t nv = 0;
+    for (uint32_t f = 0; f < m->nf; f++) {
+        uint32_t g = gof[f];
+        fg[f] = g;
+        for (int k = 0; k < 3; k++) {
+            uint32_t v = m->tri[3 * f + k];
+            uint64_t h = ((uint64_t)v * 0x9E3779B97F4A7C15ull ^ (uint64_t)g * 0xC2B2AE3D27D4EB4Full) & (cap - 1);
+            while (slots[h].v != UINT32_MAX && !(slots[h].v == v && slots[h].g == g)) h = (h + 1) & (cap - 1);
+            if (slots[h].v == UINT32_MAX) {
+                slots[h] = (pair_slot){v, g, nv};
+                src[nv] = v;
+                gov[nv] = g;
+                nv++;
+            }
+            tri[3 * f + k] = slots[h].out;
+        }
+    }
+    free(slots);
+    out->nv = nv;
+    out->nf = m->nf;
+    out->tri = tri;
+    out->face_group = fg;
+    out->pos = malloc(sizeof(float) * 3 * nv);
+    if (m->nrm) out->nrm = malloc(sizeof(float) * 3 * nv);
+    if (m->uv) out->uv = malloc(sizeof(float) * 2 * nv);
+    if (m->col) out->col = malloc(sizeof(float) * 4 * nv);
+    for (uint32_t i = 0; i < nv; i++) {
+        memcpy(out->pos + 3 * i, m->pos + 3 * src[i], 12);
+        if (m->nrm) memcpy(out->nrm + 3 * i, m->nrm + 3 * src[i], 12);
+        if (m->uv) memcpy(out->uv + 2 * i, m->uv + 2 * src[i], 8);
+        if (m->col) memcpy(out->col + 4 * i, m->col + 4 * src[i], 16);
+    }
+    free(src);
+    *gov_out = realloc(gov, sizeof(uint32_t) * (nv ? nv : 1));
+    return T2S_OK;
+}
+
+void stz_linear_to_lab(const float rgb[3], float lab[3])
+{
+    /* linear sRGB (D65) -> XYZ -> L*a*b* (D65 white) */
+    double r = rgb[0] < 0 ? 0 : rgb[0], g = rgb[1] < 0 ? 0 : rgb[1], b = rgb[2] < 0 ? 0 : rgb[2];
+    double X = 0.4124564 * r + 0.3575761 * g + 0.1804375 * b;
+    double Y = 0.2126729 * r + 0.7151522 * g + 0.0721750 * b;
+    double Z = 0.0193339 * r + 0.1191920 * g + 0.9503041 * b;
+    double xyz[3] = {X / 0.95047, Y / 1.0, Z / 1.08883};
+    double f[3];
+    for (int i = 0; i < 3; i++) {
+        double t = xyz[i];
+        f[i] = t > 216.0 / 24389.0 ? cbrt(t) : (24389.0 / 27.0 * t + 16.0) / 116.0;
+    }
+    lab[0] = (float)(116.0 * f[1] - 16.0);
+    lab[1] = (float)(500.0 * (f[0] - f[1]));
+    lab[2] = (float)(200.0 * (f[1] - f[2]));
+}
+
+float stz_delta_e76(const float a[3], const float b[3])
+{
+    float la[3], lb[3];
+    stz_linear_to_lab(a, la);
+    stz_linear_to_lab(b, lb);
+    float d0 = la[0] - lb[0], d1 = la[1] - lb[1], d2 = la[2] - lb[2];
+    return sqrtf(d0 * d0 + d1 * d1 + d2 * d2);
+}
+
+void stz_mesh_frame(const t2s_mesh *m, float center[3], float *radius)
+{
+    float lo[3], hi[3];
+    t2s_mesh_bounds(m, lo, hi);
+    float d2 = 0;
+    for (int k = 0; k < 3; k++) {
+        center[k] = 0.5f * (lo[k] + hi[k]);
+        d2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    }
+    *radius = 0.5f * sqrtf(d2);
+    if (!(*radius > 0)) *radius = 1e-3f;
+}
+
+/* Per-face planar UVs (the face's dominant axis), one texture tile per `tile` metres; faces
+ * get their own vertices so neighbouring faces on other planes keep their own UVs. */
+t2s_status stz_planar_uv_mesh(const t2s_mesh *in, float tile, t2s_mesh *out)
+{
+    memset(out, 0, sizeof *out);
+    out->nv = 3 * in->nf;
+    out->nf = in->nf;
+    out->pos = malloc(sizeof(float) * 9 * in->nf);
+    out->nrm = malloc(sizeof(float) * 9 * in->nf);
+    out->uv = malloc(sizeof(float) * 6 * in->nf);
+    out->tri = malloc(sizeof(uint32_t) * 3 * in->nf);
+    if (!out->pos || !out->nrm || !out->uv || !out->tri) { t2s_mesh_free(out); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    for (uint32_t f = 0; f < in->nf; f++) {
+        const float *p[3];
+        for (int k = 0; k < 3; k++) p[k] = in->pos + 3 * in->tri[3 * f + k];
+        float e1[3], e2[3], n[3];
+        for (int k = 0; k < 3; k++) e1[k] = p[1][k] - p[0][k], e2[k] = p[2][k] - p[0][k];
+        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        float len = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        for (int k = 0; k < 3; k++) n[k] = len > 0 ? n[k] / len : (k == 1);
+        int ax = fabsf(n[0]) > fabsf(n[1]) ? (fabsf(n[0]) > fabsf(n[2]) ? 0 : 2) : (fabsf(n[1]) > fabsf(n[2]) ? 1 : 2);
+        int ua = ax == 0 ? 2 : 0, va = ax == 1 ? 2 : 1;
+        for (int k = 0; k < 3; k++) {
+            uint32_t v = 3 * f + (uint32_t)k;
+            memcpy(out->pos + 3 * v, p[k], 12);
+            memcpy(out->nrm + 3 * v, n, 12);
+            out->uv[2 * v] = p[k][ua] / tile;
+            out->uv[2 * v + 1] = -p[k][va] / tile;
+            out->tri[v] = v;
+        }
+    }
+    return T2S_OK;
+}
+

@@ -1,0 +1,178 @@
+/* Segmentation: min-cut against a hand-checked graph, Rand index identities, a small box glued
+ * on a big one splits at the concave crease (katz), and Princeton benchmark chairs score better
+ * than a trivial labeling and within a stated bound. */
+#define _DEFAULT_SOURCE
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#include "geom/clean.h"
+#include "geom/dual.h"
+#include "geom/maxflow.h"
+#include "geom/segeval.h"
+#include "geom/segment.h"
+#include "geom/shapes.h"
+#include "io/off.h"
+
+static void test_min_cut(void **state)
+{
+    (void)state;
+    /* s=0, t=3; two paths 0-1-3 (caps 3, 1) and 0-2-3 (caps 2, 5), bridge 1-2 cap 1: max flow 4 */
+    t2s_flow_edge e[] = { { 0, 1, 3 }, { 1, 3, 1 }, { 0, 2, 2 }, { 2, 3, 5 }, { 1, 2, 1 } };
+    uint8_t side[4];
+    double flow;
+    assert_int_equal(t2s_min_cut(4, e, 5, 0, 3, side, &flow), T2S_OK);
+    assert_float_equal(flow, 4.0, 1e-9);
+    assert_int_equal(side[0], 1);
+    assert_int_equal(side[3], 0);
+}
+
+static void test_rand_index(void **state)
+{
+    (void)state;
+    uint32_t a[6] = { 0, 0, 0, 1, 1, 1 }, b[6] = { 5, 5, 5, 7, 7, 7 }, c[6] = { 0, 0, 0, 0, 0, 0 };
+    double e;
+    assert_int_equal(t2s_rand_index_error(a, b, 6, NULL, &e), T2S_OK);
+    assert_float_equal(e, 0.0, 1e-12); /* relabelled: identical */
+    assert_int_equal(t2s_rand_index_error(a, c, 6, NULL, &e), T2S_OK);
+    assert_float_equal(e, 9.0 / 15.0, 1e-12); /* 9 of 15 pairs split in a, joined in c */
+}
+
+/* Rectangle grid from p0 along u (nu cells) and v (nv cells). */
+static void add_rect(t2s_mesh *acc, const float p0[3], const float u[3], const float v[3], uint32_t nu, uint32_t nv)
+{
+    t2s_mesh g;
+    assert_int_equal(t2s_shape_grid(1, 1.0f, &g), T2S_OK);
+    t2s_mesh_free(&g);
+    memset(&g, 0, sizeof g);
+    g.nv = (nu + 1) * (nv + 1);
+    g.nf = 2 * nu * nv;
+    g.pos = malloc(sizeof(float) * 3 * g.nv);
+    g.tri = malloc(sizeof(uint32_t) * 3 * g.nf);
+    for (uint32_t j = 0; j <= nv; j++)
+        for (uint32_t i = 0; i <= nu; i++)
+            for (int k = 0; k < 3; k++) g.pos[3 * (j * (nu + 1) + i) + k] = p0[k] + u[k] * i / nu + v[k] * j / nv;
+    uint32_t f = 0;
+    for (uint32_t j = 0; j < nv; j++)
+        for (uint32_t i = 0; i < nu; i++) {
+            uint32_t a = j * (nu + 1) + i, b = a + 1, c = a + nu + 1, d = c + 1;
+            uint32_t *t = g.tri + 6 * f++;
+            t[0] = a; t[1] = b; t[2] = d; t[3] = a; t[4] = d; t[5] = c;
+        }
+    if (!acc->nv) *acc = g;
+    else { assert_int_equal(t2s_shape_append(acc, &g), T2S_OK); t2s_mesh_free(&g); }
+}
+
+static void test_boxes_split_at_crease(void **state)
+{
+    (void)state;
+    /* A = [0,3]x[0,3]x[0,1], B = [1,2]x[1,2]x[1,2] glued on top: a concave crease around B */
+    const uint32_t n = 8; /* cells per unit */
+    t2s_mesh acc = { 0 };
+#define R(x, y, z, ux, uy, uz, vx, vy, vz, cu, cv) do { float p_[3] = { x, y, z }, u_[3] = { ux, uy, uz }, v_[3] = { vx, vy, vz }; \
+        add_rect(&acc, p_, u_, v_, (cu) * n, (cv) * n); } while (0)
+    R(0, 0, 0, 3, 0, 0, 0, 3, 0, 3, 3);             /* A bottom */
+    R(0, 0, 0, 3, 0, 0, 0, 0, 1, 3, 1);             /* A walls */
+    R(0, 3, 0, 3, 0, 0, 0, 0, 1, 3, 1);
+    R(0, 0, 0, 0, 3, 0, 0, 0, 1, 3, 1);
+    R(3, 0, 0, 0, 3, 0, 0, 0, 1, 3, 1);
+    R(0, 0, 1, 3, 0, 0, 0, 1, 0, 3, 1);             /* A top around the hole */
+    R(0, 2, 1, 3, 0, 0, 0, 1, 0, 3, 1);
+    R(0, 1, 1, 1, 0, 0, 0, 1, 0, 1, 1);
+    R(2, 1, 1, 1, 0, 0, 0, 1, 0, 1, 1);
+    R(1, 1, 1, 1, 0, 0, 0, 0, 1, 1, 1);             /* B walls */
+    R(1, 2, 1, 1, 0, 0, 0, 0, 1, 1, 1);
+    R(1, 1, 1, 0, 1, 0, 0, 0, 1, 1, 1);
+    R(2, 1, 1, 0, 1, 0, 0, 0, 1, 1, 1);
+    R(1, 1, 2, 1, 0, 0, 0, 1, 0, 1, 1);             /* B top */
+#undef R
+    t2s_clean c;
+    assert_int_equal(t2s_geom_clean(&acc, NULL, &c), T2S_OK);
+    assert_int_equal(c.stats.boundary_edges, 0);
+    assert_int_equal(c.stats.components, 1);
+    t2s_seg_opts o;
+    t2s_seg_opts_default(&o, T2S_SEG_KATZ);
+    o.levels = 2; /* level 1 may split A first (its far corners are the farthest faces) */
+    t2s_seg s;
+    assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
+    /* every concave crease arc (the loop around B's base) separates two segments, and the
+     * segment inside B's walls holds no more than a few A faces */
+    t2s_dual d;
+    assert_int_equal(t2s_dual_build(&c.mesh, &d), T2S_OK);
+    uint32_t crease = 0, cut = 0;
+    for (uint32_t a = 0; a < d.narc; a++) {
+        if (!d.concave[a] || d.omc[a] < 0.5f) continue;
+        crease++;
+        if (s.label[d.arc_f[2 * a]] != s.label[d.arc_f[2 * a + 1]]) cut++;
+    }
+    printf("boxes: %u segments; %u of %u concave crease arcs cut\n", s.nseg, cut, crease);
+    assert_int_equal(crease, 4 * n); /* 4 sides of n edges each */
+    assert_true(cut >= 0.95 * crease);
+    t2s_dual_free(&d);
+    t2s_seg_free(&s);
+    /* the graph initialiser also separates the two at this concave crease */
+    t2s_seg_opts_default(&o, T2S_SEG_GRAPH);
+    assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
+    assert_true(s.nseg >= 2);
+    t2s_seg_free(&s);
+    t2s_clean_free(&c);
+    t2s_mesh_free(&acc);
+}
+
+static void test_segbench_chairs(void **state)
+{
+    (void)state;
+    char buf[1024];
+    if (!tu_shared_data("segbench/off/101.off", buf, sizeof buf)) { skip(); return; }
+    const int ids[] = { 101, 105 };
+    for (int q = 0; q < 2; q++) {
+        char path[1024], dir[1024];
+        snprintf(path, sizeof path, "segbench/off/%d.off", ids[q]);
+        tu_shared_data(path, buf, sizeof buf);
+        t2s_mesh m;
+        assert_int_equal(t2s_off_load(buf, &m), T2S_OK);
+        snprintf(path, sizeof path, "segbench/seg/%d", ids[q]);
+        tu_shared_data(path, dir, sizeof dir);
+        t2s_clean c;
+        assert_int_equal(t2s_geom_clean(&m, NULL, &c), T2S_OK);
+        uint32_t *lab = malloc(sizeof(uint32_t) * m.nf), *one = calloc(m.nf, sizeof(uint32_t));
+        t2s_segeval_result trivial, katz, graph;
+        assert_int_equal(t2s_segeval_dir(one, m.nf, NULL, dir, &trivial), T2S_OK);
+        t2s_seg_opts o;
+        t2s_seg s;
+        t2s_seg_opts_default(&o, T2S_SEG_KATZ);
+        o.levels = 2;
+        assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
+        t2s_clean_labels_to_input(&c, &m, s.label, 0, lab);
+        assert_int_equal(t2s_segeval_dir(lab, m.nf, NULL, dir, &katz), T2S_OK);
+        uint32_t nk = s.nseg;
+        t2s_seg_free(&s);
+        t2s_seg_opts_default(&o, T2S_SEG_GRAPH);
+        assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
+        t2s_clean_labels_to_input(&c, &m, s.label, 0, lab);
+        assert_int_equal(t2s_segeval_dir(lab, m.nf, NULL, dir, &graph), T2S_OK);
+        printf("chair %d: Rand-index error katz(levels 2, %u segs) %.3f, graph (%u segs) %.3f, one segment %.3f\n", ids[q], nk,
+               katz.mean_error, s.nseg, graph.mean_error, trivial.mean_error);
+        /* bounds: both beat the trivial labeling clearly and stay below 0.35 (measured ~0.2-0.3) */
+        assert_true(katz.mean_error < 0.35 && katz.mean_error < 0.7 * trivial.mean_error);
+        assert_true(graph.mean_error < 0.35 && graph.mean_error < 0.7 * trivial.mean_error);
+        t2s_seg_free(&s);
+        free(lab); free(one);
+        t2s_clean_free(&c);
+        t2s_mesh_free(&m);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_min_cut),
+        cmocka_unit_test(test_rand_index),
+        cmocka_unit_test(test_boxes_split_at_crease),
+        cmocka_unit_test(test_segbench_chairs),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,234 @@
+/* .glb export: every file written here goes through the Khronos glTF Validator
+ * (tools/validate-gltf.js; that part skips with a clear SKIP line when node or the npm module
+ * is absent) and is loaded back and compared. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "io/export.h"
+#include "io/gltf.h"
+#include "io/image.h"
+#include "io/mesh.h"
+
+static char g_dir[512];
+
+static int setup(void **state) { tu_tmpdir(g_dir, sizeof g_dir); return 0; }
+static int teardown(void **state)
+{
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
+    if (system(cmd)) {}
+    return 0;
+}
+
+static int exists(const char *p) { struct stat st; return stat(p, &st) == 0; }
+
+/* 1: valid, 0: validator absent (SKIP printed once); fails the test on validation errors. */
+static int validate(const char *file)
+{
+    static int warned;
+    char mod[1024] = "", cmd[3072];
+    const char *np = getenv("NODE_PATH"), *bd = getenv("T2S_BUILD_DIR");
+    if (np && *np) snprintf(mod, sizeof mod, "%s/gltf-validator", np);
+    if (!*mod || !exists(mod)) snprintf(mod, sizeof mod, "%s/node/node_modules/gltf-validator", bd ? bd : "");
+    if (!exists(mod)) snprintf(mod, sizeof mod, "%s/build/node/node_modules/gltf-validator", T2S_SOURCE_DIR);
+    if (system("command -v node >/dev/null 2>&1") != 0 || !exists(mod)) {
+        if (!warned++) printf("SKIP: glTF validation (node or gltf-validator absent; npm install --prefix build/node gltf-validator)\n");
+        return 0;
+    }
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", mod);
+    *strrchr(dir, '/') = 0;
+    snprintf(cmd, sizeof cmd, "NODE_PATH='%s' node '%s/tools/validate-gltf.js' '%s'", dir, T2S_SOURCE_DIR, file);
+    int rc = system(cmd);
+    if (rc != 0) fail_msg("glTF validator reports errors for %s (rc %d)", file, rc);
+    return 1;
+}
+
+/* A unit cube-ish mesh: 8 vertices, 12 triangles, with normals, uvs and colours. */
+static void make_mesh(t2s_mesh *m, int with_alpha)
+{
+    static const float P[24] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1};
+    static const uint32_t T[36] = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
+                                   2, 3, 7, 2, 7, 6, 1, 2, 6, 1, 6, 5, 0, 4, 7, 0, 7, 3};
+    memset(m, 0, sizeof *m);
+    m->nv = 8; m->nf = 12;
+    m->pos = malloc(sizeof P); memcpy(m->pos, P, sizeof P);
+    m->tri = malloc(sizeof T); memcpy(m->tri, T, sizeof T);
+    m->nrm = malloc(sizeof(float) * 24);
+    m->uv = malloc(sizeof(float) * 16);
+    m->col = malloc(sizeof(float) * 32);
+    for (int i = 0; i < 8; i++) {
+        for (int k = 0; k < 3; k++) m->nrm[3 * i + k] = P[3 * i + k] - 0.5f; /* not unit: exporter normalises */
+        m->uv[2 * i] = P[3 * i]; m->uv[2 * i + 1] = P[3 * i + 1];
+        m->col[4 * i] = i / 7.0f; m->col[4 * i + 1] = 1 - i / 7.0f; m->col[4 * i + 2] = 0.25f;
+        m->col[4 * i + 3] = with_alpha ? 0.5f : 1.0f;
+    }
+    m->nrm[0] = m->nrm[1] = m->nrm[2] = 0; /* a zero normal: replaced by the face normal */
+}
+
+static void test_color_formats_roundtrip(void **state)
+{
+    t2s_mesh m;
+    const t2s_export_color fmts[3] = {T2S_EXPORT_COLOR_FLOAT, T2S_EXPORT_COLOR_U8, T2S_EXPORT_COLOR_U16};
+    const double tol[3] = {0, 0.5 / 255, 0.5 / 65535};
+    for (int alpha = 0; alpha < 2; alpha++) {
+        make_mesh(&m, alpha);
+        for (int f = 0; f < 3; f++) {
+            char path[1024];
+            snprintf(path, sizeof path, "%s/cube_%d_%d.glb", g_dir, f, alpha);
+            t2s_export_opts o = {fmts[f]};
+            if (t2s_export_mesh_glb(path, &m, "cube", &o) != T2S_OK) fail_msg("%s", t2s_last_error());
+            validate(path);
+            t2s_gltf_scene s;
+            if (t2s_gltf_load(path, &s) != T2S_OK) fail_msg("%s", t2s_last_error());
+            assert_int_equal(s.n_nodes, 1);
+            assert_string_equal(s.nodes[0].name, "cube");
+            const t2s_mesh *b = &s.nodes[0].prims[0].mesh;
+            assert_int_equal(b->nv, 8);
+            assert_int_equal(b->nf, 12);
+            assert_memory_equal(b->tri, m.tri, sizeof(uint32_t) * 36);
+            assert_memory_equal(b->pos, m.pos, sizeof(float) * 24);
+            assert_non_null(b->col);
+            for (int i = 0; i < 32; i++)
+                if (fabs(b->col[i] - m.col[i]) > tol[f] + 1e-7)
+                    fail_msg("format %d colour %d: %g vs %g", f, i, b->col[i], m.col[i]);
+            for (int i = 0; i < 8; i++) {
+                const float *n = b->nrm + 3 * i;
+                assert_true(fabs(sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1) < 1e-6);
+            }
+            assert_memory_equal(b->uv, m.uv, sizeof(float) * 16);
+            t2s_gltf_free(&s);
+        }
+        t2s_mesh_free(&m);
+    }
+}
+
+static void test_tree_extras_texture(void **state)
+{
+    t2s_mesh a, b;
+    make_mesh(&a, 0);
+    make_mesh(&b, 0);
+    t2s_image tex;
+    assert_int_equal(t2s_image_alloc(&tex, 4, 2, 0), T2S_OK);
+    for (int i = 0; i < 8; i++) { tex.px[4 * i] = i / 7.0f; tex.px[4 * i + 1] = 0.5f; tex.px[4 * i + 2] = 0; tex.px[4 * i + 3] = 1; }
+    const float M[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 2, 0, -1, 1};
+    t2s_export_material mats[2] = {{"painted", {1, 1, 1, 1}, &tex, 0}, {"plain", {0.2f, 0.3f, 0.4f, 1}, NULL, 1}};
+    t2s_export_node nodes[4] = {
+        {"room", -1, NULL, NULL, -1, NULL, NULL, NULL},
+        {"Wall_1", 0, NULL, &a, 1, "wall", NULL, "wall"},
+        {"bed", 0, M, NULL, -1, "bed", "a bed with white pillows", NULL},
+        {"mattress", 2, NULL, &b, 0, "bed", NULL, NULL},
+    };
+    char path[1024];
+    snprintf(path, sizeof path, "%s/scene.glb", g_dir);
+    if (t2s_export_glb(path, nodes, 4, mats, 2, NULL) != T2S_OK) fail_msg("%s", t2s_last_error());
+    validate(path);
+    t2s_gltf_scene s;
+    if (t2s_gltf_load(path, &s) != T2S_OK) fail_msg("%s", t2s_last_error());
+    assert_int_equal(s.n_nodes, 4);
+    for (int i = 0; i < 4; i++) {
+        assert_string_equal(s.nodes[i].name, nodes[i].name);
+        assert_int_equal(s.nodes[i].parent, nodes[i].parent);
+    }
+    assert_string_equal(s.nodes[1].t2s_structure, "wall");
+    assert_string_equal(s.nodes[2].t2s_text, "a bed with white pillows");
+    assert_null(s.nodes[3].t2s_text);
+    /* the mattress sits under bed's matrix: world = translate(2,0,-1) */
+    const t2s_mesh *mm = &s.nodes[3].prims[0].mesh;
+    assert_true(fabs(mm->pos[3 * 6] - 3) < 1e-6 && fabs(mm->pos[3 * 6 + 2] - 0) < 1e-6);
+    assert_true(fabs(s.nodes[1].prims[0].base_color[2] - 0.4f) < 1e-7);
+    int ti = s.nodes[3].prims[0].texture;
+    assert_true(ti >= 0);
+    /* texture went through 8-bit sRGB: back in linear within one sRGB step */
+    for (int i = 0; i < 8; i++) {
+        double want = tex.px[4 * i], got = s.images[ti].px[4 * i];
+        double step = t2s_srgb_to_linear(fminf(1, t2s_linear_to_srgb((float)want) + 1 / 255.0f)) - want;
+        if (fabs(got - want) > fabs(step) + 1e-6) fail_msg("texel %d: %g vs %g", i, got, want);
+    }
+    t2s_gltf_free(&s);
+    t2s_image_free(&tex);
+    t2s_mesh_free(&a);
+    t2s_mesh_free(&b);
+}
+
+static void test_shared_model_roundtrip(void **state)
+{
+    const char *rels[] = {"models/SheenChair/glTF/SheenChair.gltf", "models/GlamVelvetSofa/glTF-Binary/GlamVelvetSofa.glb",
+                          "models/Box/glTF-Embedded/Box.gltf"};
+    int done = 0;
+    for (int r = 0; r < 3; r++) {
+        char buf[1024], path[1024];
+        const char *p = tu_shared_data(rels[r], buf, sizeof buf);
+        if (!p) continue;
+        t2s_mesh m;
+        if (t2s_mesh_load(p, &m) != T2S_OK) fail_msg("%s", t2s_last_error());
+        /* colour every vertex by its part so COLOR_0 carries something */
+        m.col = malloc(sizeof(float) * 4 * m.nv);
+        for (uint32_t f = 0; f < m.nf; f++)
+            for (int k = 0; k < 3; k++) {
+                float *c = m.col + 4 * m.tri[3 * f + k];
+                c[0] = (m.face_group[f] % 3) / 2.0f; c[1] = 0.5f; c[2] = 1 - c[0]; c[3] = 1;
+            }
+        snprintf(path, sizeof path, "%s/roundtrip_%d.glb", g_dir, r);
+        t2s_export_opts o = {T2S_EXPORT_COLOR_U8};
+        if (t2s_export_mesh_glb(path, &m, "object", &o) != T2S_OK) fail_msg("%s", t2s_last_error());
+        validate(path);
+        t2s_mesh b;
+        if (t2s_mesh_load(path, &b) != T2S_OK) fail_msg("%s", t2s_last_error());
+        assert_int_equal(b.nv, m.nv);
+        assert_int_equal(b.nf, m.nf);
+        assert_memory_equal(b.tri, m.tri, sizeof(uint32_t) * 3 * m.nf);
+        assert_memory_equal(b.pos, m.pos, sizeof(float) * 3 * m.nv);
+        for (size_t i = 0; i < 4 * (size_t)m.nv; i++) assert_true(fabs(b.col[i] - m.col[i]) <= 0.5 / 255 + 1e-7);
+        t2s_mesh_free(&b);
+        t2s_mesh_free(&m);
+        done++;
+    }
+    if (!done) skip();
+}
+
+static void test_bad_arguments_leave_nothing(void **state)
+{
+    t2s_mesh m;
+    make_mesh(&m, 0);
+    char path[1024];
+    snprintf(path, sizeof path, "%s/bad.glb", g_dir);
+    t2s_export_node n = {"x", 0, NULL, &m, -1, NULL, NULL, NULL}; /* parent 0 is itself */
+    assert_int_equal(t2s_export_glb(path, &n, 1, NULL, 0, NULL), T2S_E_USAGE);
+    assert_non_null(strstr(t2s_last_error(), path));
+    assert_false(exists(path));
+    n.parent = -1;
+    n.material = 3;
+    assert_int_equal(t2s_export_glb(path, &n, 1, NULL, 0, NULL), T2S_E_USAGE);
+    m.tri[5] = 99;  /* index out of range */
+    n.material = -1;
+    assert_int_equal(t2s_export_glb(path, &n, 1, NULL, 0, NULL), T2S_E_INPUT);
+    assert_false(exists(path));
+    m.tri[5] = 2;
+    free(m.uv); m.uv = NULL;
+    t2s_image tex;
+    assert_int_equal(t2s_image_alloc(&tex, 1, 1, 1), T2S_OK);
+    t2s_export_material mt = {"t", {1, 1, 1, 1}, &tex, 0};
+    n.material = 0;
+    assert_int_equal(t2s_export_glb(path, &n, 1, &mt, 1, NULL), T2S_E_USAGE);
+    assert_false(exists(path));
+    t2s_image_free(&tex);
+    t2s_mesh_free(&m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_color_formats_roundtrip),
+        cmocka_unit_test(test_tree_extras_texture),
+        cmocka_unit_test(test_shared_model_roundtrip),
+        cmocka_unit_test(test_bad_arguments_leave_nothing),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

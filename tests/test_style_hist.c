@@ -1,0 +1,236 @@
+/* Histogram loss on the device against the plain C formula (src/style/hist_ref.c), finite
+ * differences, determinism and edge cases. Tolerances: loss relative error <= 1e-5 (fp32
+ * device vs double reference); histograms normalised MSE <= 1e-7; pixel gradients NMSE <= 1e-6
+ * (the bin gradient is a difference of nearly equal terms, so fp32 loses a little more);
+ * directional finite differences within 1%. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+
+#include "io/image.h"
+
+#include "style/hist.h"
+#include "testutil.h"
+
+typedef struct run_out {
+    float *hist, *loss, *dimg;
+} run_out;
+
+static void free_out(run_out *o)
+{
+    free(o->hist);
+    free(o->loss);
+    free(o->dimg);
+}
+
+/* Forward + backward on the device in one recorded sequence. */
+static run_out run_gpu(const t2s_hist_desc *d, const float *img, const float *mask, const float *target, float scale)
+{
+    size_t hw = (size_t)d->width * d->height, n_img = (size_t)d->batch * 3 * hw;
+    t2s_hist_plan *p;
+    assert_int_equal(t2s_hist_plan_create(tu_gpu, d, &p), T2S_OK);
+    uint32_t nh = t2s_hist_count(p);
+    gpu_buf bi = tu_upload(img, n_img), bm = mask ? tu_upload(mask, d->batch * hw) : (gpu_buf){0};
+    gpu_buf bt = tu_upload(target, T2S_HIST_SIZE), bh = tu_alloc((size_t)nh * T2S_HIST_SIZE), bl = tu_alloc(nh);
+    gpu_buf bd = tu_alloc(n_img);
+    gpu_seq *s;
+    assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+    t2s_hist_record_forward(p, s, bi, bm, bt, bh, bl, scale);
+    t2s_hist_record_backward(p, s, bi, bm, bd, 0);
+    assert_int_equal(gpu_seq_run(s), T2S_OK);
+    run_out o = {tu_download(bh, (size_t)nh * T2S_HIST_SIZE), tu_download(bl, nh), tu_download(bd, n_img)};
+    gpu_seq_destroy(s);
+    gpu_free(tu_gpu, &bi); gpu_free(tu_gpu, &bm); gpu_free(tu_gpu, &bt);
+    gpu_free(tu_gpu, &bh); gpu_free(tu_gpu, &bl); gpu_free(tu_gpu, &bd);
+    t2s_hist_plan_destroy(p);
+    tu_assert_no_validation_messages();
+    return o;
+}
+
+/* A random image with some saturated and out-of-range values, and a target histogram. */
+static float *make_images(const t2s_hist_desc *d, uint64_t seed, float lo, float hi)
+{
+    size_t n = (size_t)d->batch * 3 * d->width * d->height;
+    float *x = malloc(n * sizeof *x);
+    tu_fill_uniform(x, n, lo, hi, seed);
+    return x;
+}
+
+static float *make_target(uint64_t seed)
+{
+    t2s_hist_desc td = {1, 17, 13, 0, 0};
+    float *img = make_images(&td, seed, 0.0f, 1.0f), *t = malloc(T2S_HIST_SIZE * sizeof *t);
+    t2s_hist_ref(&td, img, NULL, NULL, t, NULL, 1, NULL);
+    free(img);
+    return t;
+}
+
+static void check_against_ref(int pooled, int with_mask)
+{
+    t2s_hist_desc d = {3, 37, 29, pooled, with_mask};
+    size_t hw = (size_t)d.width * d.height, n_img = 3 * hw * d.batch;
+    float *img = make_images(&d, 11 + pooled, -0.05f, 1.05f), *t = make_target(5), *mask = NULL;
+    if (with_mask) {
+        mask = malloc(d.batch * hw * sizeof *mask);
+        tu_fill_uniform(mask, d.batch * hw, 0, 1, 9);
+        for (size_t i = 0; i < d.batch * hw; i++) mask[i] = mask[i] < 0.3f ? 0.0f : mask[i] < 0.6f ? 1.0f : mask[i];
+    }
+    uint32_t nh = pooled ? 1 : d.batch;
+    float scale = 1.0f / nh;
+    run_out g = run_gpu(&d, img, mask, t, scale);
+    float *rh = malloc(sizeof(float) * nh * T2S_HIST_SIZE), *rl = malloc(sizeof(float) * nh), *rd = malloc(sizeof(float) * n_img);
+    t2s_hist_ref(&d, img, mask, t, rh, rl, scale, rd);
+    tu_assert_nmse("histogram", g.hist, rh, (size_t)nh * T2S_HIST_SIZE, TU_NMSE_TOL);
+    for (uint32_t h = 0; h < nh; h++) {
+        double rel = fabs(g.loss[h] - rl[h]) / fabs(rl[h]);
+        if (rel > 1e-5) fail_msg("loss[%u]: device %.9g, reference %.9g, relative error %.3g > 1e-5", h, g.loss[h], rl[h], rel);
+    }
+    tu_assert_nmse("dL/dpixels", g.dimg, rd, n_img, 1e-6);
+    free_out(&g);
+    free(img); free(t); free(mask); free(rh); free(rl); free(rd);
+}
+
+static void test_ref_per_image(void **st) { check_against_ref(0, 0); }
+static void test_ref_pooled_masked(void **st) { check_against_ref(1, 1); }
+static void test_ref_per_image_masked(void **st) { check_against_ref(0, 1); }
+
+/* Directional derivative: (L(x + h e) - L(x - h e)) / 2h against <dL/dx, e>, on the device and
+ * on the reference. Pixels stay inside [0.15, 0.9] so that h moves log-chroma by << sigma. */
+static void test_finite_differences(void **st)
+{
+    t2s_hist_desc d = {2, 16, 12, 0, 0};
+    size_t n = (size_t)d.batch * 3 * d.width * d.height;
+    float *img = make_images(&d, 21, 0.15f, 0.9f), *t = make_target(6), *e = malloc(n * sizeof *e);
+    float *xp = malloc(n * sizeof *xp), *xm = malloc(n * sizeof *xm);
+    tu_fill_uniform(e, n, -1, 1, 22);
+    const float h = 2e-4f;
+    for (size_t i = 0; i < n; i++) xp[i] = img[i] + h * e[i], xm[i] = img[i] - h * e[i];
+    run_out g = run_gpu(&d, img, NULL, t, 1.0f), gp = run_gpu(&d, xp, NULL, t, 1.0f), gm = run_gpu(&d, xm, NULL, t, 1.0f);
+    double fd = 0, an = 0;
+    for (uint32_t b = 0; b < d.batch; b++) fd += ((double)gp.loss[b] - gm.loss[b]) / (2 * h);
+    for (size_t i = 0; i < n; i++) an += (double)g.dimg[i] * e[i];
+    if (fabs(fd - an) > 1e-2 * fabs(an)) fail_msg("device: finite difference %.7g vs analytic %.7g", fd, an);
+    /* the reference's own gradient, with its double-precision losses */
+    float lp[2], lm[2], hh[2 * T2S_HIST_SIZE], *rd = malloc(n * sizeof *rd);
+    float l0[2];
+    t2s_hist_ref(&d, xp, NULL, t, hh, lp, 1, NULL);
+    t2s_hist_ref(&d, xm, NULL, t, hh, lm, 1, NULL);
+    t2s_hist_ref(&d, img, NULL, t, hh, l0, 1, rd);
+    double rfd = ((double)lp[0] + lp[1] - lm[0] - lm[1]) / (2 * h), ran = 0;
+    for (size_t i = 0; i < n; i++) ran += (double)rd[i] * e[i];
+    if (fabs(rfd - ran) > 1e-2 * fabs(ran)) fail_msg("reference: finite difference %.7g vs analytic %.7g", rfd, ran);
+    free_out(&g); free_out(&gp); free_out(&gm);
+    free(img); free(t); free(e); free(xp); free(xm); free(rd);
+}
+
+static void test_deterministic(void **st)
+{
+    t2s_hist_desc d = {2, 64, 48, 0, 0};
+    size_t n = (size_t)d.batch * 3 * d.width * d.height;
+    float *img = make_images(&d, 31, 0, 1), *t = make_target(7);
+    run_out a = run_gpu(&d, img, NULL, t, 0.5f), b = run_gpu(&d, img, NULL, t, 0.5f);
+    assert_memory_equal(a.hist, b.hist, 2 * T2S_HIST_SIZE * sizeof(float));
+    assert_memory_equal(a.loss, b.loss, 2 * sizeof(float));
+    assert_memory_equal(a.dimg, b.dimg, n * sizeof(float));
+    free_out(&a); free_out(&b); free(img); free(t);
+}
+
+/* Everything masked out: H = 0, L = ||sqrt T|| / sqrt 2 = 1/sqrt 2, zero gradient, no NaN. */
+static void test_empty_mask(void **st)
+{
+    t2s_hist_desc d = {1, 8, 8, 0, 1};
+    float *img = make_images(&d, 41, 0, 1), *t = make_target(8), mask[64] = {0};
+    run_out g = run_gpu(&d, img, mask, t, 1.0f);
+    assert_true(fabs(g.loss[0] - 0.70710678f) < 1e-5);
+    for (int i = 0; i < 3 * 64; i++) assert_true(g.dimg[i] == 0.0f);
+    free_out(&g); free(img); free(t);
+}
+
+/* An image larger than one scratch pass (about 84k pixels) is split into sub-image passes. */
+static void test_large_image_passes(void **st)
+{
+    t2s_hist_desc d = {1, 310, 300, 0, 0};
+    float *img = make_images(&d, 51, 0, 1), *h = malloc(T2S_HIST_SIZE * sizeof *h), *rh = malloc(T2S_HIST_SIZE * sizeof *rh);
+    assert_int_equal(t2s_hist_compute(tu_gpu, &d, img, NULL, h), T2S_OK);
+    t2s_hist_ref(&d, img, NULL, NULL, rh, NULL, 1, NULL);
+    tu_assert_nmse("large-image histogram", h, rh, T2S_HIST_SIZE, TU_NMSE_TOL);
+    double s = 0;
+    for (int k = 0; k < T2S_HIST_SIZE; k++) s += h[k];
+    assert_true(fabs(s - 1.0) < 1e-5);
+    free(img); free(h); free(rh);
+}
+
+/* `text2scene hist A B --json`: the printed L_hist equals the reference on the decoded PNGs;
+ * a missing file exits 1, a missing argument 2. */
+static float *planar_of(const char *path, t2s_hist_desc *d)
+{
+    t2s_image img;
+    assert_int_equal(t2s_image_load(path, &img), T2S_OK);
+    size_t hw = (size_t)img.w * img.h;
+    float *x = malloc(3 * hw * sizeof *x);
+    for (size_t i = 0; i < hw; i++)
+        for (int c = 0; c < 3; c++) x[c * hw + i] = img.px[4 * i + c];
+    *d = (t2s_hist_desc){1, img.w, img.h, 0, 0};
+    t2s_image_free(&img);
+    return x;
+}
+
+static void test_cli(void **st)
+{
+    const char *tool = getenv("T2S_TOOL");
+    if (!tool) { printf("SKIP: T2S_TOOL not set (run through ctest)\n"); skip(); }
+    char dir[512], pa[600], pb[600], cmd[2048];
+    tu_tmpdir(dir, sizeof dir);
+    snprintf(pa, sizeof pa, "%s/a.png", dir);
+    snprintf(pb, sizeof pb, "%s/b.png", dir);
+    t2s_image ia, ib;
+    assert_int_equal(t2s_image_alloc(&ia, 40, 30, 1), T2S_OK);
+    assert_int_equal(t2s_image_alloc(&ib, 35, 35, 1), T2S_OK);
+    tu_fill_uniform(ia.px, 40 * 30 * 4, 0, 1, 61);
+    tu_fill_uniform(ib.px, 35 * 35 * 4, 0.2f, 0.7f, 62);
+    for (int i = 0; i < 40 * 30; i++) ia.px[4 * i + 3] = 1;
+    for (int i = 0; i < 35 * 35; i++) ib.px[4 * i + 3] = 1;
+    assert_int_equal(t2s_image_write_png(pa, &ia, 0), T2S_OK);
+    assert_int_equal(t2s_image_write_png(pb, &ib, 0), T2S_OK);
+    t2s_image_free(&ia);
+    t2s_image_free(&ib);
+    snprintf(cmd, sizeof cmd, "T2S_VALIDATE=0 '%s' hist '%s' '%s' --json", tool, pa, pb);
+    FILE *f = popen(cmd, "r");
+    assert_non_null(f);
+    char line[1024] = "";
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_int_equal(pclose(f), 0);
+    const char *v = strstr(line, "\"l_hist\": ");
+    assert_non_null(v);
+    double got = atof(v + 10);
+    t2s_hist_desc da, db;
+    float *xa = planar_of(pa, &da), *xb = planar_of(pb, &db), *t = malloc(T2S_HIST_SIZE * sizeof *t), *h = malloc(T2S_HIST_SIZE * sizeof *h), want;
+    t2s_hist_ref(&db, xb, NULL, NULL, t, NULL, 1, NULL);
+    t2s_hist_ref(&da, xa, NULL, t, h, &want, 1, NULL);
+    if (fabs(got - want) > 1e-5 * want) fail_msg("hist CLI printed %.9g, reference %.9g", got, (double)want);
+    free(xa); free(xb); free(t); free(h);
+    snprintf(cmd, sizeof cmd, "T2S_VALIDATE=0 '%s' hist '%s' '%s/missing.png' 2>/dev/null >/dev/null", tool, pa, dir);
+    int rc = system(cmd);
+    assert_int_equal(WEXITSTATUS(rc), 1);
+    snprintf(cmd, sizeof cmd, "T2S_VALIDATE=0 '%s' hist '%s' 2>/dev/null >/dev/null", tool, pa);
+    rc = system(cmd);
+    assert_int_equal(WEXITSTATUS(rc), 2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_ref_per_image),
+        cmocka_unit_test(test_ref_pooled_masked),
+        cmocka_unit_test(test_ref_per_image_masked),
+        cmocka_unit_test(test_finite_differences),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_empty_mask),
+        cmocka_unit_test(test_large_image_passes),
+        cmocka_unit_test(test_cli),
+    };
+    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+}
