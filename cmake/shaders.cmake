@@ -14,6 +14,8 @@ function(t2s_compile_shaders shader_dir out_dir out_sources)
     get_filename_component(area ${rel} DIRECTORY)
     get_filename_component(op ${rel} NAME_WE)
     string(REPLACE "/" "_" area_id "${area}")
+    # variant lines are read at configure time: editing a shader must re-run the configure step
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${comp})
     file(STRINGS ${comp} variant_lines REGEX "^//!variant ")
     set(variants)
     if(variant_lines)

@@ -40,7 +40,7 @@ static int teardown(void **state)
 /* Runs the tool with `args`; stdout and stderr land in g_dir/out.txt and g_dir/err.txt. */
 static int run_tool(const char *args)
 {
-    char cmd[8192];
+    char cmd[16384];
     snprintf(cmd, sizeof cmd, "'%s' %s >'%s/out.txt' 2>'%s/err.txt'", g_tool, args, g_dir, g_dir);
     int rc = system(cmd);
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -107,8 +107,8 @@ static void test_segment_and_segeval(void **state)
     (void)state;
     char mesh[1024], human[1024], args[6144], glb[600], labels[600];
     if (!*g_tool) { printf("SKIP: T2S_TOOL not set (run under ctest)\n"); skip(); return; }
-    if (!tu_shared_data("segbench/off/21.off", mesh, sizeof mesh) ||
-        !tu_shared_data("segbench/seg/21", human, sizeof human)) {
+    if (!tu_shared_data("segbench/off/22.off", mesh, sizeof mesh) ||
+        !tu_shared_data("segbench/seg/22", human, sizeof human)) {
         printf("SKIP: shared data segbench/ absent (T2S_SHARED_DATA)\n");
         skip();
         return;

@@ -2,11 +2,13 @@
  * one; the others are forced so lavapipe also checks the GPU kernel), every transpose mode, odd
  * shapes (1, 7, 33, 50, 257), bias + activations, accumulation, strided batches.
  * Tolerance: normalised MSE <= 1e-7 (TU_NMSE_TOL). */
+#include <stdio.h>
+
 #include "nn/ops_internal.h"
 #include "nn_ops_common.h"
 
-static const gpu_op variants[] = {GPU_OP_nn_matmul_cpu, GPU_OP_nn_matmul_cpu4, GPU_OP_nn_matmul_cpu4q,
-                                  GPU_OP_nn_matmul_gpu};
+static const gpu_op variants[] = {GPU_OP_nn_matmul_cpu,   GPU_OP_nn_matmul_cpu4,  GPU_OP_nn_matmul_cpu4q,
+                                  GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu};
 
 static double act_ref(nn_act a, double x)
 {

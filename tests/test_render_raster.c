@@ -1,6 +1,7 @@
 /* Rasterizer: coverage and depth of a quad, a cube and a floor crossing the eye plane against
  * analytic ray casts; perspective-correct interpolation; GPU shading vs the C reference;
- * large-triangle chunk overflow recovery; batched view groups. */
+ * large-triangle chunk overflow recovery; planar texture sampling; views
+ * split into groups. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -297,6 +298,135 @@ static void test_chunk_overflow_regrows(void **state)
     tu_assert_no_validation_messages();
 }
 
+static float tex_ref(const float *tx, int w, int h, float u, float v, int c)
+{
+    float x = (u - floorf(u)) * w - 0.5f, y = (v - floorf(v)) * h - 0.5f;
+    float fx = floorf(x), fy = floorf(y), ax = x - fx, ay = y - fy;
+    int x0 = (((int)fx % w) + w) % w, y0 = (((int)fy % h) + h) % h, x1 = (x0 + 1) % w, y1 = (y0 + 1) % h;
+#define T(xx, yy) tx[3 * ((yy) * w + (xx)) + c]
+    return (1 - ay) * ((1 - ax) * T(x0, y0) + ax * T(x1, y0)) + ay * ((1 - ax) * T(x0, y1) + ax * T(x1, y1));
+#undef T
+}
+
+static void test_planar_texture(void **state)
+{
+    enum { W = 48, TW = 3, TH = 2 };
+    t2s_mesh m;
+    tm_quad(&m, 0.5f, 0.0f);
+    t2s_render_view v;
+    tm_view(&v, 0, 0, 2, 60, 0.01f);
+    t2s_render_opts o;
+    t2s_render_opts_default(&o);
+    o.ambient = 1.0f;
+    o.diffuse = 0.0f;
+    float *col = const_colours(m.nv, 0.5f);
+    gpu_render r;
+    gr_setup(&r, &m, col, &v, 1, W, W, 1, &o);
+    float texels[TW * TH * 3];
+    tu_fill_uniform(texels, TW * TH * 3, 0.05f, 0.95f, 21);
+    /* u = 2x + 0.25, v = -1.5y + 0.5: the texture repeats twice across the quad */
+    t2s_render_material mat = {0, TW, TH, 0, {2, 0, 0, 0.25f}, {0, -1.5f, 0, 0.5f}};
+    uint32_t tri_mat[2] = {0, 0};
+    gpu_buf tm = tu_upload((const float *)tri_mat, 2), mb = tu_upload((const float *)&mat, 12),
+            tb = tu_upload(texels, TW * TH * 3);
+    assert_int_equal(t2s_viewset_enable_textures(&r.vs), T2S_OK);
+    gpu_seq *s;
+    assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+    t2s_render_record_textures(s, &r.vs, &r.geom, tm, mb, tb);
+    assert_int_equal(gpu_seq_run(s), T2S_OK);
+    gpu_seq_destroy(s);
+    float *img = malloc(3 * W * W * 4);
+    gr_shade(&r, &o, img, NULL);
+    float eye[3] = {0, 0, 2}, tgt[3] = {0, 0, 0};
+    double worst = 0;
+    int checked = 0;
+    for (uint32_t y = 0; y < W; y++)
+        for (uint32_t x = 0; x < W; x++) {
+            float d[3], f[3];
+            tm_ray(eye, 60, tgt, x, y, W, W, d, f);
+            float t = 2.0f / -d[2], hx = t * d[0], hy = t * d[1];
+            if (fabsf(hx) > 0.48f || fabsf(hy) > 0.48f) continue;
+            for (int c = 0; c < 3; c++) {
+                float e = tex_ref(texels, TW, TH, 2 * hx + 0.25f, -1.5f * hy + 0.5f, c);
+                worst = fmax(worst, fabs(t2s_srgb_to_linear(img[c * W * W + y * W + x]) - e));
+            }
+            checked++;
+        }
+    printf("planar texture: %d pixels, worst error %.3g\n", checked, worst);
+    assert_true(checked > 300);
+    assert_true(worst < 1e-4);
+    /* textured triangles have no colour gradient */
+    t2s_render_grad gr;
+    assert_int_equal(t2s_render_grad_alloc(tu_gpu, m.nv, 0, &gr), T2S_OK);
+    gpu_buf gimg = tu_alloc(3 * W * W), gcol = tu_alloc(m.nv * 3);
+    assert_int_equal(gpu_fill(tu_gpu, gimg, 0x3f800000u), T2S_OK);
+    assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+    t2s_render_record_backward(s, &r.vs, &r.geom, r.col, (gpu_buf){0}, gimg, &gr, gcol, (gpu_buf){0}, &o);
+    assert_int_equal(gpu_seq_run(s), T2S_OK);
+    gpu_seq_destroy(s);
+    float g[12];
+    assert_int_equal(gpu_download(tu_gpu, gcol, 0, g, sizeof g), T2S_OK);
+    for (int i = 0; i < 12; i++) assert_true(g[i] == 0.0f);
+    t2s_render_grad_free(tu_gpu, &gr);
+    gpu_free(tu_gpu, &gimg); gpu_free(tu_gpu, &gcol); gpu_free(tu_gpu, &tm); gpu_free(tu_gpu, &mb); gpu_free(tu_gpu, &tb);
+    gr_free(&r);
+    free(img);
+    free(col);
+    t2s_mesh_free(&m);
+    tu_assert_no_validation_messages();
+}
+
+/* Views split into groups (bound at unaligned offsets) give bit-identical images and gradients. */
+static void test_view_groups(void **state)
+{
+    enum { W = 21, SS = 2, NV = 5 };
+    t2s_mesh m;
+    tm_sphere(&m, 0.5f, 9, 16);
+    float *col = malloc((size_t)m.nv * 12);
+    tu_fill_uniform(col, (size_t)m.nv * 3, 0.1f, 0.9f, 31);
+    t2s_render_view v[NV];
+    for (int i = 0; i < NV; i++) tm_view(&v[i], 1.8f * sinf(1.3f * i), 0.4f * i - 0.8f, 1.8f * cosf(1.3f * i), 60, 0.01f);
+    t2s_render_opts o;
+    t2s_render_opts_default(&o);
+    t2s_render_geom geom;
+    assert_int_equal(t2s_render_geom_upload(tu_gpu, &m, &geom), T2S_OK);
+    gpu_buf cb = tu_upload(col, (size_t)m.nv * 3);
+    size_t npx = (size_t)NV * 3 * W * W;
+    float *gw = malloc(npx * 4);
+    tu_fill_uniform(gw, npx, -1, 1, 32);
+    gpu_buf gimg = tu_upload(gw, npx);
+    float *img[2], *gc[2];
+    for (int k = 0; k < 2; k++) {
+        t2s_viewset vs;
+        assert_int_equal(t2s_viewset_create_grouped(tu_gpu, NV, W, W, SS, k ? 2 : 0, &vs), T2S_OK);
+        assert_int_equal(vs.n_groups, k ? 3u : 1u);
+        assert_int_equal(t2s_viewset_set_views(&vs, v), T2S_OK);
+        assert_int_equal(t2s_render_visibility(&vs, &geom, &o), T2S_OK);
+        gpu_buf ib = tu_alloc(npx), mk = tu_alloc(npx / 3), gcb = tu_alloc((size_t)m.nv * 3);
+        t2s_render_grad gr;
+        assert_int_equal(t2s_render_grad_alloc(tu_gpu, m.nv, 0, &gr), T2S_OK);
+        gpu_seq *s;
+        assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+        t2s_render_record_shade(s, &vs, &geom, cb, (gpu_buf){0}, ib, mk, &o);
+        t2s_render_record_backward(s, &vs, &geom, cb, (gpu_buf){0}, gimg, &gr, gcb, (gpu_buf){0}, &o);
+        assert_int_equal(gpu_seq_run(s), T2S_OK);
+        gpu_seq_destroy(s);
+        img[k] = tu_download(ib, npx);
+        gc[k] = tu_download(gcb, (size_t)m.nv * 3);
+        t2s_render_grad_free(tu_gpu, &gr);
+        gpu_free(tu_gpu, &ib); gpu_free(tu_gpu, &mk); gpu_free(tu_gpu, &gcb);
+        t2s_viewset_destroy(&vs);
+    }
+    assert_memory_equal(img[0], img[1], npx * 4);
+    assert_memory_equal(gc[0], gc[1], (size_t)m.nv * 12);
+    for (int k = 0; k < 2; k++) { free(img[k]); free(gc[k]); }
+    gpu_free(tu_gpu, &cb); gpu_free(tu_gpu, &gimg);
+    t2s_render_geom_free(tu_gpu, &geom);
+    free(col); free(gw);
+    t2s_mesh_free(&m);
+    tu_assert_no_validation_messages();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -305,6 +435,8 @@ int main(void)
         cmocka_unit_test(test_floor_crossing_eye_plane),
         cmocka_unit_test(test_shading_matches_reference),
         cmocka_unit_test(test_chunk_overflow_regrows),
+        cmocka_unit_test(test_planar_texture),
+        cmocka_unit_test(test_view_groups),
     };
     return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
 }

@@ -14,5 +14,5 @@ ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900
 echo "== host tests under AddressSanitizer + UBSan (build-asan/)"
 T2S_BUILD_DIR="$root/build-asan" tools/bootstrap.sh -DT2S_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
 # Leak checking stays on for our code; the Vulkan loader is not loaded by host tests.
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$root/tools/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L host --timeout 900

@@ -8,8 +8,24 @@ layout(constant_id = 2) const uint ACT = 0;      // nn_act
 layout(constant_id = 3) const uint ACCUM = 0;    // C += result
 layout(constant_id = 4) const uint HAS_BIAS = 0;
 
+#if TEXEL == 4
+// A and B as uniform texel buffers of vec4 (R32G32B32A32_SFLOAT views, src/gpu/op_texel.def)
+layout(set = 0, binding = 0) uniform samplerBuffer a_tex4;
+layout(set = 0, binding = 1) uniform samplerBuffer b_tex4;
+#define A_AT(i) texelFetch(a_tex4, int(i) >> 2)[(i) & 3]
+#define B_AT(i) texelFetch(b_tex4, int(i) >> 2)[(i) & 3]
+#elif defined(TEXEL)
+// A and B as uniform texel buffers (R32_SFLOAT views, see src/gpu/op_texel.def)
+layout(set = 0, binding = 0) uniform samplerBuffer a_tex;
+layout(set = 0, binding = 1) uniform samplerBuffer b_tex;
+#define A_AT(i) texelFetch(a_tex, int(i)).x
+#define B_AT(i) texelFetch(b_tex, int(i)).x
+#else
 layout(std430, set = 0, binding = 0) readonly buffer BufA { float a_data[]; };
 layout(std430, set = 0, binding = 1) readonly buffer BufB { float b_data[]; };
+#define A_AT(i) a_data[i]
+#define B_AT(i) b_data[i]
+#endif
 layout(std430, set = 0, binding = 2) readonly buffer BufBias { float bias_data[]; };
 layout(std430, set = 0, binding = 3) buffer BufC { float c_data[]; };
 

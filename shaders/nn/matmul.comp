@@ -6,9 +6,17 @@
 //   per-invocation load into 8 scalar loads. So each invocation owns ONE column and ROWS rows:
 //   the A element of a row is workgroup-uniform (cheap) and every per-lane B load feeds ROWS
 //   FMAs. No shared memory, no barrier().
+// cpu4t / cpu4v: the cpu4 tile reading A and B through uniform texel buffers (src/gpu/op_texel.def):
+//   llvmpipe turns a texelFetch into a branch-free gather, while every per-lane SSBO load is a
+//   loop over the lanes with a bounds-check branch per lane and component. cpu4v: vec4 texels
+//   (R32G32B32A32, one fetch per vec4; vec4-aligned rows, as cpu4); cpu4t: R32 texels, every
+//   element clamped on its own, so any ld / offset / M, N >= 4 (the attention gemms, K = T = 50).
+//   Measured on lavapipe: cpu4v ~2x cpu4 at the CLIP shapes, cpu4t ~3x cpu at attention P.V.
 //!variant cpu -DCPU_TILE=1
 //!variant cpu4 -DCPU_VEC4=1
 //!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
+//!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
+//!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4
 //!variant gpu -DGPU_TILE=1
 #extension GL_GOOGLE_include_directive : require
 #include "gemm_common.glsl"
@@ -72,7 +80,15 @@ void main()
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_ballot : require
 layout(local_size_x = 64) in;   // 8 subgroups of 8 lanes stacked along M: 64 x 32 per workgroup
-#ifdef LOAD64
+#if TEXEL == 4
+// vec4 texels: one branch-free fetch per vec4 (indices are element indices, multiples of 4)
+#define A4(i) texelFetch(a_tex4, int((i) >> 2))
+#define B4(i) texelFetch(b_tex4, int((i) >> 2))
+#elif defined(TEXEL)
+// element-indexed, no alignment needed: four branch-free texel fetches per vec4
+#define A4(i) vec4(A_AT(i), A_AT((i) + 1), A_AT((i) + 2), A_AT((i) + 3))
+#define B4(i) vec4(B_AT(i), B_AT((i) + 1), B_AT((i) + 2), B_AT((i) + 3))
+#elif defined(LOAD64)
 #extension GL_ARB_gpu_shader_int64 : require
 // Loads as 64-bit pairs: llvmpipe's per-lane load loop costs per component, so a vec4 fetched
 // as two 64-bit components costs about half as much as four 32-bit ones.
@@ -86,6 +102,10 @@ vec4 unpack4(u64vec2 v)
 layout(std430, set = 0, binding = 0) readonly buffer BufA4 { vec4 a4[]; };
 layout(std430, set = 0, binding = 1) readonly buffer BufB4 { vec4 b4[]; };
 #define unpack4(v) (v)
+#endif
+#ifndef TEXEL
+#define A4(i) unpack4(a4[(i) >> 2])
+#define B4(i) unpack4(b4[(i) >> 2])
 #endif
 #define R 8
 #define BCAST(v, l) subgroupBroadcast(v, l)
@@ -109,24 +129,40 @@ void main()
     uint b_vi;
     if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // rows colc..colc+3 of Bt, clamped below
     else b_vi = b_base + min(col, p.n - 4);
+#if TEXEL == 1
+    // scalar texel fetches: every element is clamped on its own, so no shape needs alignment
+    uvec4 a_e = uvec4(0, 1, 2, 3);   // this lane's 4 A elements relative to a_vi
+    if (TRANS_A != 0) {
+        uint r = row0 + 4 * (lane & 1);
+        a_vi = a_base + (lane >> 1) * p.a_ld;
+        a_e = min(uvec4(r, r + 1, r + 2, r + 3), uvec4(p.m - 1));
+    }
+    uvec4 b_e = min(uvec4(col, col + 1, col + 2, col + 3), uvec4(p.n - 1));   // non-trans B columns
+    if (TRANS_B == 0) b_vi = b_base;
+#define LOAD_A(i) vec4(A_AT((i) + a_e.x), A_AT((i) + a_e.y), A_AT((i) + a_e.z), A_AT((i) + a_e.w))
+#define LOAD_BROW(i) vec4(B_AT((i) + b_e.x), B_AT((i) + b_e.y), B_AT((i) + b_e.z), B_AT((i) + b_e.w))
+#else
+#define LOAD_A(i) A4(i)
+#define LOAD_BROW(i) B4(i)
+#endif
     vec4 acc[R];
     [[unroll]] for (uint i = 0; i < R; i++) acc[i] = vec4(0.0);
     uint bt_rows[4];
     [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * p.b_ld;
     uint k4 = p.k & ~3u;
     for (uint kk = 0; kk < k4; kk += 4) {
-        vec4 av = unpack4(a4[a_vi >> 2]);
+        vec4 av = LOAD_A(a_vi);
         a_vi += a_vstep;
         vec4 b0, b1, b2, b3;
         if (TRANS_B != 0) {
-            vec4 t0 = unpack4(b4[(bt_rows[0] + kk) >> 2]), t1 = unpack4(b4[(bt_rows[1] + kk) >> 2]);
-            vec4 t2 = unpack4(b4[(bt_rows[2] + kk) >> 2]), t3 = unpack4(b4[(bt_rows[3] + kk) >> 2]);
+            vec4 t0 = B4(bt_rows[0] + kk), t1 = B4(bt_rows[1] + kk);
+            vec4 t2 = B4(bt_rows[2] + kk), t3 = B4(bt_rows[3] + kk);
             b0 = vec4(t0.x, t1.x, t2.x, t3.x); b1 = vec4(t0.y, t1.y, t2.y, t3.y);
             b2 = vec4(t0.z, t1.z, t2.z, t3.z); b3 = vec4(t0.w, t1.w, t2.w, t3.w);
         } else {
             uint bi = b_vi + kk * p.b_ld;
-            b0 = unpack4(b4[bi >> 2]); b1 = unpack4(b4[(bi + p.b_ld) >> 2]);
-            b2 = unpack4(b4[(bi + 2 * p.b_ld) >> 2]); b3 = unpack4(b4[(bi + 3 * p.b_ld) >> 2]);
+            b0 = LOAD_BROW(bi); b1 = LOAD_BROW(bi + p.b_ld);
+            b2 = LOAD_BROW(bi + 2 * p.b_ld); b3 = LOAD_BROW(bi + 3 * p.b_ld);
         }
         [[unroll]] for (uint i = 0; i < R; i++) {
             vec4 ai;  // A(row0 + i, kk .. kk+3)
@@ -146,9 +182,9 @@ void main()
     }
     for (uint kk = k4; kk < p.k; kk++) {   // K tail: scalar loads
         vec4 bk;
-        [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = b_data[b_base + b_index(kk, min(col + j, p.n - 1))];
+        [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = B_AT(b_base + b_index(kk, min(col + j, p.n - 1)));
         [[unroll]] for (uint i = 0; i < R; i++)
-            acc[i] = fma(vec4(a_data[a_base + a_index(min(row0 + i, p.m - 1), kk)]), bk, acc[i]);
+            acc[i] = fma(vec4(A_AT(a_base + a_index(min(row0 + i, p.m - 1), kk))), bk, acc[i]);
     }
     [[unroll]] for (uint i = 0; i < R; i++) {
         uint r = row0 + i;

@@ -24,12 +24,13 @@ layout(std430, set = 0, binding = 5) readonly buffer Views { View views[]; };
 layout(std430, set = 0, binding = 6) readonly buffer BgImg { float bgimg[]; };
 layout(std430, set = 0, binding = 7) readonly buffer GOut { float gout[]; };
 layout(std430, set = 0, binding = 8) buffer GCol { int64_t gcol[]; };
+layout(std430, set = 0, binding = 9) readonly buffer Albedo { vec4 albedo[]; }; // texture_samples.comp
 #ifdef DISP
-layout(std430, set = 0, binding = 9) buffer GPos { int64_t gpos[]; };
+layout(std430, set = 0, binding = 10) buffer GPos { int64_t gpos[]; };
 #endif
 
 layout(push_constant) uniform Push {
-    uint w, h, ss, n_view, view_base, gout_base, pad0, pad1;
+    uint w, h, ss, n_view, view_base, gout_base, use_albedo, pad1;
     float ka, kd, lx, ly, lz, scale;
 } pc;
 
@@ -95,12 +96,16 @@ void pixel(uint lv, uint x, uint y)
             if (rec.x == NO_TRI) continue;
             uvec3 vi;
             vec3 lambda, c;
-            vec3 v = shade_fast(rec, vi, lambda, c);
+            uint si = sample_index(lv, x, y, i, j);
+            vec3 v = shade_fast(rec, si, vi, lambda, c);
             float L = uintBitsToFloat(rec.w);
+            // textured samples: the texture is not a parameter (no colour gradient), and its
+            // colour is held constant under vertex motion
+            float vcol = (pc.use_albedo != 0u && albedo[si].w > 0.0) ? 0.0 : 1.0;
             pend(rec.x, vi);
             vec3 gv = gs * vec3(greaterThan(v, vec3(0.0))) * vec3(lessThan(v, vec3(1.0)));
             for (uint k = 0u; k < 3u; k++) {
-                vec3 gc = gv * (L * lambda[k]);
+                vec3 gc = gv * (vcol * L * lambda[k]);
                 for (uint ch = 0u; ch < 3u; ch++) pend_col[3u * k + ch] += fixed_of(gc[ch]);
             }
 #ifdef DISP
@@ -113,7 +118,7 @@ void pixel(uint lv, uint x, uint y)
             vec3 gn = (s.d > 0.0 && len > 0.0) ? (pc.kd * gL) * (l - s.d * nh) / len : vec3(0.0);
             vec3 glam;
             for (uint k = 0u; k < 3u; k++)
-                glam[k] = L * dot(gv, vattr3(vi[k])) + s.flip * dot(gn, R * vnrm(vi[k]));
+                glam[k] = vcol * L * dot(gv, vattr3(vi[k])) + s.flip * dot(gn, R * vnrm(vi[k]));
             // lambda = u / sum(u), u = M^-1 p (see render_common.glsl)
             vec4 c0 = clip_of(vw.mvp, vpos(vi.x)), c1 = clip_of(vw.mvp, vpos(vi.y)),
                  c2 = clip_of(vw.mvp, vpos(vi.z));

@@ -1,6 +1,6 @@
 // Text2Mesh-style shading shared by render/shade.comp and render/shade_bwd.comp. The including
-// shader declares the buffers tri, col, nrm, pos, views, bary, bgimg and the push block pc
-// (fields w, h, ss, ka, kd, lx, ly, lz).
+// shader declares the buffers tri, col, nrm, pos, views, bary, bgimg, albedo and the push block
+// pc (fields w, h, ss, use_albedo, ka, kd, lx, ly, lz).
 //
 // Per sample: colour c = sum lambda_i col_i (linear RGB), light factor L (light.glsl, stored
 // per sample by vis_bary), shaded value clamp(c * L, 0, 1). Samples are box-filtered in linear RGB; the sRGB
@@ -23,11 +23,16 @@ vec3 rec_lambda(uvec4 rec)
 uvec3 tri_vertices(uint t) { return uvec3(tri[3u * t], tri[3u * t + 1u], tri[3u * t + 2u]); }
 
 // Colour path (every optimisation step): only the colours are gathered.
-vec3 shade_fast(uvec4 rec, out uvec3 vi, out vec3 lambda, out vec3 c)
+// Textured samples (pc.use_albedo, albedo.w > 0) take the texture colour instead.
+vec3 shade_fast(uvec4 rec, uint si, out uvec3 vi, out vec3 lambda, out vec3 c)
 {
     vi = tri_vertices(rec.x);
     lambda = rec_lambda(rec);
     c = lambda.x * vattr3(vi.x) + lambda.y * vattr3(vi.y) + lambda.z * vattr3(vi.z);
+    if (pc.use_albedo != 0u) {
+        vec4 a = albedo[si];
+        if (a.w > 0.0) c = a.rgb;
+    }
     return c * uintBitsToFloat(rec.w);
 }
 
@@ -45,11 +50,12 @@ vec3 resolve_pixel(uint lv, uint x, uint y, out float cov)
     uint hits = 0u, n = pc.ss * pc.ss;
     for (uint j = 0u; j < pc.ss; j++)
         for (uint i = 0u; i < pc.ss; i++) {
-            uvec4 rec = bary[sample_index(lv, x, y, i, j)];
+            uint si = sample_index(lv, x, y, i, j);
+            uvec4 rec = bary[si];
             if (rec.x == NO_TRI) continue;
             uvec3 vi;
             vec3 lambda, c;
-            acc += clamp(shade_fast(rec, vi, lambda, c), 0.0, 1.0);
+            acc += clamp(shade_fast(rec, si, vi, lambda, c), 0.0, 1.0);
             hits++;
         }
     if (hits < n) acc += float(n - hits) * background(vw, x, y, pc.w, pc.h);

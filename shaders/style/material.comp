@@ -110,7 +110,7 @@ vec3 fam_tiles(vec2 uv)
     float d = mat_block_edge(b), px = g_px * units_y;
     float g = P(4) * 0.5;
     // glazed edge: a little darker where the tile rounds over into the grout
-    c *= 0.86 + 0.14 * smoothstep(g, g + 0.12, d);
+    c *= 0.88 + 0.12 * smoothstep(g, g + 0.035, d);
     vec3 grout = C(2) * (0.9 + 0.1 * mat_fbm(uv, 128, 2, 0.5, g_seed ^ 0x45u));
     grout *= 0.8 + 0.2 * smoothstep(0.0, g + 0.01, d); // recessed: shadowed next to the tile
     return mix(grout, c, aa_step(g, d, px));

@@ -138,7 +138,7 @@ int cmd_batch(int argc, char **argv)
             failed++;
         }
     }
-    app_close_shared(&shared);
+    if (app_close_shared(&shared) != EXIT_OK) failed++;
     printf("%-4s %-32s %-28s %9s %9s %9s  %s\n", "job", "scene", "out", "seconds", "hist 0", "hist end", "status");
     for (int i = 0; i < n; i++) {
         const batch_job *b = &jobs[i];

@@ -78,8 +78,9 @@ int cmd_stylize(int argc, char **argv)
     t2s_job_result result;
     s = t2s_stylize(&shared, &job, &result);
     app_progress_done(&progress);
-    app_close_shared(&shared);
+    int closed = app_close_shared(&shared);
     if (s != T2S_OK) return app_fail("stylize", s);
+    if (closed != EXIT_OK) return closed;
     fprintf(stderr, "text2scene stylize: done in %.1f s (structure %.1f, parts %.1f, base %.1f, detail %.1f, output %.1f); "
             "L_hist %.4f -> %.4f; peak device memory %.1f MiB\n",
             result.seconds, result.stage_seconds[0], result.stage_seconds[1], result.stage_seconds[2],

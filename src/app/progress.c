@@ -6,6 +6,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "app/app.h"
 #include "style/clip_guide.h"
 
 static double now_ms(void)
@@ -92,10 +93,14 @@ t2s_status app_open_shared(t2s_shared *shared)
     return s;
 }
 
-void app_close_shared(t2s_shared *shared)
+int app_close_shared(t2s_shared *shared)
 {
     t2s_clip_guide_close(shared->clip);
     shared->clip = NULL;
+    /* with T2S_VALIDATE=1 a validation message is a failure, also of an otherwise good run */
+    uint32_t messages = shared->gpu ? gpu_validation_messages(shared->gpu) : 0;
     gpu_destroy(shared->gpu);
     shared->gpu = NULL;
+    if (messages) fprintf(stderr, "text2scene: %u Vulkan validation message(s) (see above)\n", messages);
+    return messages ? EXIT_FAIL : EXIT_OK;
 }

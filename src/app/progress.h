@@ -25,6 +25,7 @@ volatile sig_atomic_t *app_interrupt_flag(void);
 /* Create the device and load CLIP from shared->clip_dir (NULL: colour-guided only, said once on
  * stderr). */
 t2s_status app_open_shared(t2s_shared *shared);
-void app_close_shared(t2s_shared *shared);
+/* Returns EXIT_FAIL when the validation layer reported anything (T2S_VALIDATE=1). */
+int app_close_shared(t2s_shared *shared);
 
 #endif

@@ -302,6 +302,14 @@ static void make_leaf(kctx *k, const uint32_t *F, uint32_t n)
 
 static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth);
 
+/* AngDist that makes a boundary strong: concave arcs only. A convex edge (a table's rim, the
+ * lip of a cup) bounds a face of a part, not a part; with AngDist relative to the patch's
+ * average even a mild convex bend would otherwise pass for a crease. */
+static double strength_ang(const kctx *k, uint32_t a)
+{
+    return k->d->concave[a] ? k->ang[a] : 0.0;
+}
+
 #define OOM() do { st = t2s_fail(T2S_E_RUNTIME, "segment: out of memory"); goto done; } while (0)
 
 static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
@@ -317,6 +325,8 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
     }
     for (uint32_t i = 0; i < n; i++) k->local[F[i]] = i;
 
+    uint32_t *reps0 = NULL;
+    uint32_t *W = NULL; /* refinement scratch: owner, faces by owner, offsets */
     uint32_t *cl = NULL, *poff = NULL, *pnbr = NULL, *lab = NULL, *reps = NULL, *t1 = NULL, *t2 = NULL;
     uint32_t *bandp = NULL, *bidx = NULL, *queue = NULL, *piece = NULL;
     float *pw = NULL, *angs = NULL, *P = NULL, *G = NULL;
@@ -329,7 +339,7 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
 
     /* internal arcs: smoothness test and averages for the cut capacities */
     size_t nia = 0;
-    double sum_len = 0, sum_ang = 0;
+    double sum_len = 0, sum_ang = 0, sum_str = 0;
     angs = malloc(sizeof(float) * ((size_t)3 * n + 1));
     if (!angs) OOM();
     for (uint32_t i = 0; i < n; i++)
@@ -341,12 +351,13 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
             nia++;
             sum_len += d->len[a];
             sum_ang += k->ang[a];
+            sum_str += strength_ang(k, a);
         }
     if (nia > (size_t)3 * n) nia = (size_t)3 * n;
     if (nia == 0) { leaf = 1; goto done; }
     qsort(angs, nia, sizeof(float), float_cmp);
-    if (angs[(size_t)(0.99 * (nia - 1))] < o->stop_angle) { leaf = 1; goto done; }
-    double avg_len = sum_len / nia, avg_ang_full = sum_ang / nia;
+    if (angs[nia - 1] < o->stop_angle) { leaf = 1; goto done; }
+    double avg_len = sum_len / nia, avg_ang_full = sum_ang / nia, avg_str = sum_str / nia;
 
     /* proxy */
     uint32_t Pmax = o->proxy_faces;
@@ -443,7 +454,7 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
     if (!all_pairs(&g)) OOM();
 
     /* representatives: first minimises the summed (area-weighted) distance, then max-min */
-    uint32_t kmax = o->kmax < 2 ? 2 : o->kmax;
+    uint32_t kmax = o->kmax < 2 ? 2 : o->kmax > 62 ? 62 : o->kmax; /* per-split tables hold 64 */
     if (kmax + 1 > np) kmax = np - 1;
     reps = malloc(sizeof(uint32_t) * (kmax + 2));
     G = malloc(sizeof(float) * (kmax + 2));
@@ -487,8 +498,16 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
         if (nr == 2) kk = 2;
         if (kk > kmax) kk = kmax;
         /* fuzzy clustering: P_i(f) ~ 1/d(f, rep_i); reps re-chosen to minimise sum P d */
-        P = malloc(sizeof(float) * (size_t)kk * np);
-        if (!P) OOM();
+        P = malloc(sizeof(float) * (size_t)(nr + 1) * np);
+        W = malloc(sizeof(uint32_t) * (2 * (size_t)np + 66));
+        if (!W) OOM();
+        reps0 = malloc(sizeof(uint32_t) * (nr + 1));
+        if (!P || !reps0) OOM();
+        memcpy(reps0, reps, sizeof(uint32_t) * nr);
+        const uint32_t kk0 = kk;
+        int nomerge = o->weak_cut >= 1.0;
+        for (uint32_t attempt = 0;; attempt++) {
+        memcpy(reps, reps0, sizeof(uint32_t) * nr);
         for (int iter = 0; iter < 10; iter++) {
             for (uint32_t q = 0; q < np; q++) {
                 double s = 0;
@@ -502,15 +521,31 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
                     P[(size_t)i * np + q] = hit >= 0 ? (hit == (int)i) : (float)((1.0 / g.dist[(size_t)reps[i] * np + q]) / s);
             }
             int changed = 0;
+            /* crisp weights: only the faces a representative owns pull it. With the soft
+             * 1/d memberships every far face keeps a sizeable share, and a small part's
+             * representative (a box on a slab, a handle) drifts to the middle of the big one.
+             * The new representative is the medoid of its faces (candidates among them too). */
+            uint32_t *owner = W, *byown = W + np, *ooff = W + 2 * (size_t)np;
+            memset(ooff, 0, sizeof(uint32_t) * (kk + 1));
+            for (uint32_t q = 0; q < np; q++) {
+                uint32_t bi = 0;
+                for (uint32_t i = 1; i < kk; i++) if (P[(size_t)i * np + q] > P[(size_t)bi * np + q]) bi = i;
+                owner[q] = bi;
+                ooff[bi + 1]++;
+            }
+            for (uint32_t i = 0; i < kk; i++) ooff[i + 1] += ooff[i];
+            for (uint32_t q = 0; q < np; q++) byown[ooff[owner[q]]++] = q;
+            for (uint32_t i = kk; i > 0; i--) ooff[i] = ooff[i - 1];
+            ooff[0] = 0;
             for (uint32_t i = 0; i < kk; i++) {
                 double best = INFINITY;
                 uint32_t bi = reps[i];
-                const float *Pi = P + (size_t)i * np;
-                for (uint32_t c = 0; c < np; c++) {
-                    const float *D = g.dist + (size_t)c * np;
+                const uint32_t *M = byown + ooff[i], nm = ooff[i + 1] - ooff[i];
+                for (uint32_t x = 0; x < nm; x++) {
+                    const float *D = g.dist + (size_t)M[x] * np;
                     double s = 0;
-                    for (uint32_t q = 0; q < np; q++) s += parea[q] * Pi[q] * D[q];
-                    if (s < best) { best = s; bi = c; }
+                    for (uint32_t y = 0; y < nm; y++) s += parea[M[y]] * D[M[y]];
+                    if (s < best) { best = s; bi = M[x]; }
                 }
                 int dup = 0;
                 for (uint32_t j = 0; j < kk; j++) if (j != i && reps[j] == bi) dup = 1;
@@ -519,10 +554,11 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
             if (!changed) break;
         }
         /* top two memberships per proxy node; fuzzy band */
-        t1 = malloc(sizeof(uint32_t) * np);
-        t2 = malloc(sizeof(uint32_t) * np);
-        fuzzy = calloc(np, 1);
+        if (!t1) t1 = malloc(sizeof(uint32_t) * np);
+        if (!t2) t2 = malloc(sizeof(uint32_t) * np);
+        if (!fuzzy) fuzzy = malloc(np);
         if (!t1 || !t2 || !fuzzy) OOM();
+        memset(fuzzy, 0, np);
         for (uint32_t q = 0; q < np; q++) {
             uint32_t a = 0, b = 1;
             if (P[(size_t)b * np + q] > P[(size_t)a * np + q]) { a = 1; b = 0; }
@@ -548,8 +584,8 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
             }
         }
         /* full resolution labels and refinement */
-        lab = malloc(sizeof(uint32_t) * n);
-        bandp = malloc(sizeof(uint32_t) * n);
+        if (!lab) lab = malloc(sizeof(uint32_t) * n);
+        if (!bandp) bandp = malloc(sizeof(uint32_t) * n);
         if (!lab || !bandp) OOM();
         for (uint32_t i = 0; i < n; i++) {
             uint32_t c = cl[i];
@@ -559,9 +595,9 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
                 bandp[i] = a < b ? a * kk + b : b * kk + a;
             } else bandp[i] = T2S_NONE;
         }
-        bidx = malloc(sizeof(uint32_t) * n);
-        fe = malloc(sizeof(t2s_flow_edge) * (3 * (size_t)n + 1));
-        side = malloc((size_t)n + 2);
+        if (!bidx) bidx = malloc(sizeof(uint32_t) * n);
+        if (!fe) fe = malloc(sizeof(t2s_flow_edge) * (3 * (size_t)n + 1));
+        if (!side) side = malloc((size_t)n + 2);
         if (!bidx || !fe || !side) OOM();
         for (uint32_t pi = 0; pi < kk; pi++)
             for (uint32_t pj = pi + 1; pj < kk; pj++) {
@@ -590,6 +626,85 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
                 for (uint32_t i = 0; i < n; i++)
                     if (bidx[i] != T2S_NONE) lab[i] = side[bidx[i]] ? pi : pj;
             }
+        /* weak boundaries: a boundary whose mean cut capacity (per unit length, concave
+         * AngDist) is close to that of an arbitrary cut through smooth surface, and which is no
+         * neck either (long against the smaller patch), separates nothing a person would call
+         * a part (a cup's body cut in half); merge its two patches, weakest first. */
+        {
+            double *bl = calloc((size_t)kk * kk, sizeof(double)), *bc = calloc((size_t)kk * kk, sizeof(double));
+            uint32_t ufp[64];
+            if (!bl || !bc) { free(bl); free(bc); OOM(); }
+            for (uint32_t i = 0; i < n; i++)
+                for (uint32_t s = d->off[F[i]]; s < d->off[F[i] + 1]; s++) {
+                    uint32_t j = k->local[d->nbr[s]];
+                    if (j == T2S_NONE || j < i || lab[i] == lab[j]) continue;
+                    uint32_t a = d->arc[s], x = lab[i] < lab[j] ? lab[i] : lab[j], y = lab[i] ^ lab[j] ^ x;
+                    double c1 = 1.0 / (1.0 + (avg_str > 0 ? strength_ang(k, a) / avg_str : 0.0));
+                    bl[x * kk + y] += d->len[a];
+                    bc[x * kk + y] += d->len[a] * c1;
+                }
+            double parr[64] = { 0 };
+            for (uint32_t i = 0; i < n; i++) parr[lab[i]] += d->area[F[i]];
+            /* symmetric; then merge the weakest boundary first and re-measure the merged
+             * patch's boundaries (sums of the two), until every boundary left is strong */
+            for (uint32_t i = 0; i < kk; i++) {
+                ufp[i] = i;
+                for (uint32_t j = i + 1; j < kk; j++) {
+                    bl[j * kk + i] = bl[i * kk + j];
+                    bc[j * kk + i] = bc[i * kk + j];
+                }
+            }
+            while (!nomerge) {
+                double worst = 0;
+                uint32_t wi = T2S_NONE, wj = T2S_NONE;
+                for (uint32_t i = 0; i < kk; i++) {
+                    if (ufp[i] != i) continue;
+                    for (uint32_t j = i + 1; j < kk; j++) {
+                        if (ufp[j] != j || bl[i * kk + j] <= 0) continue;
+                        double mc = bc[i * kk + j] / bl[i * kk + j];
+                        double neck = bl[i * kk + j] / sqrt(parr[i] < parr[j] ? parr[i] : parr[j]);
+                        if (mc <= o->weak_cut || neck <= o->neck_cut) continue; /* a crease or a neck */
+                        double score = mc * neck;
+                        if (score > worst) { worst = score; wi = i; wj = j; }
+                    }
+                }
+                if (wi == T2S_NONE) break;
+                ufp[wj] = wi;
+                parr[wi] += parr[wj];
+                for (uint32_t q = 0; q < kk; q++) {
+                    if (q == wi || q == wj) continue;
+                    bl[wi * kk + q] += bl[wj * kk + q]; bl[q * kk + wi] = bl[wi * kk + q];
+                    bc[wi * kk + q] += bc[wj * kk + q]; bc[q * kk + wi] = bc[wi * kk + q];
+                    bl[wj * kk + q] = bl[q * kk + wj] = 0;
+                }
+                bl[wi * kk + wj] = bl[wj * kk + wi] = 0;
+            }
+            uint32_t nroots = 0;
+            for (uint32_t i = 0; i < kk; i++) {
+                uint32_t r = i;
+                while (ufp[r] != r) r = ufp[r];
+                ufp[i] = r;
+                if (r == i) nroots++;
+            }
+            /* the merge stands only when a clear crease survives it; otherwise the joints are
+             * smooth (remeshed models) and the plain Katz-Tal partition is kept */
+            double strongest = 1.0;
+            for (uint32_t i = 0; i < kk; i++)
+                for (uint32_t j = i + 1; j < kk; j++)
+                    if (ufp[i] == i && ufp[j] == j && bl[i * kk + j] > 0 && bc[i * kk + j] / bl[i * kk + j] < strongest)
+                        strongest = bc[i * kk + j] / bl[i * kk + j];
+            if (nroots >= 2 && strongest >= o->strong_cut) { nroots = kk; for (uint32_t i = 0; i < kk; i++) ufp[i] = i; }
+            for (uint32_t i = 0; i < n; i++) lab[i] = ufp[lab[i]];
+            free(bl); free(bc);
+            if (nroots >= 2 || nomerge) break;
+            if (kk >= nr || kk >= 64 || attempt + 1 >= o->k_attempts) {
+                nomerge = 1; /* nothing but weak boundaries at any k: the plain partition */
+                kk = kk0;
+                continue;
+            }
+            kk++;
+        }
+        }
     }
     /* connected pieces of the new labels, each decomposed further */
     piece = malloc(sizeof(uint32_t) * n);
@@ -630,7 +745,7 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
     /* free this level's scratch before recursing (keeps peak memory at one level) */
     free(g.off); free(g.nbr); free(g.w); free(g.dist); g = (pgraph){ 0 };
     free(cl); free(lab); free(reps); free(t1); free(t2); free(bandp); free(bidx); free(queue); free(piece);
-    free(P); free(G); free(parea); free(pcen); free(pnrm); free(pa); free(fuzzy); free(side); free(fe); free(angs);
+    free(P); free(G); free(reps0); reps0 = NULL; free(W); W = NULL; free(parea); free(pcen); free(pnrm); free(pa); free(fuzzy); free(side); free(fe); free(angs);
     for (uint32_t p = 0; p < npieces && st == T2S_OK; p++)
         st = decompose(k, faces + poffs[p], poffs[p + 1] - poffs[p], depth + 1);
     free(faces);
@@ -642,7 +757,7 @@ done:
     if (st == T2S_OK && leaf) make_leaf(k, F, n);
     free(g.off); free(g.nbr); free(g.w); free(g.dist);
     free(cl); free(lab); free(reps); free(t1); free(t2); free(bandp); free(bidx); free(queue); free(piece);
-    free(P); free(G); free(parea); free(pcen); free(pnrm); free(pa); free(fuzzy); free(side); free(fe); free(angs);
+    free(P); free(G); free(reps0); reps0 = NULL; free(W); W = NULL; free(parea); free(pcen); free(pnrm); free(pa); free(fuzzy); free(side); free(fe); free(angs);
     (void)poff; (void)pnbr; (void)pw;
     return st;
 }

@@ -28,6 +28,7 @@ void t2s_seg_opts_default(t2s_seg_opts *o, t2s_seg_method method)
     o->stop_dist = 0.05;
     o->weak_cut = 0.3;
     o->neck_cut = 0.35;
+    o->strong_cut = 0.2;
     o->k_attempts = 4;
     o->graph_scale = 2e-5;
     o->min_segment_area = 0.002;
@@ -244,7 +245,7 @@ done:
     return st;
 }
 
-#define SEG_MAGIC "T2SSEG01"
+#define SEG_MAGIC "T2SSEG02" /* bump whenever an algorithm changes its output: old caches then miss */
 
 t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out, int *from_cache)
 {
@@ -262,7 +263,7 @@ t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_s
         h = t2s_hash64(h, m->tri, sizeof(uint32_t) * 3 * m->nf);
         /* options field by field (struct padding is not hashed); threads do not change results */
         double dv[] = { o.delta, o.eta_concave, o.eta_convex, o.eps, o.stop_area, o.stop_angle, o.stop_dist,
-                        o.graph_scale, o.min_segment_area, o.weak_cut, o.neck_cut };
+                        o.graph_scale, o.min_segment_area, o.weak_cut, o.neck_cut, o.strong_cut };
         uint32_t uv[] = { (uint32_t)o.method, o.levels, o.proxy_faces, o.kmax, o.k_attempts };
         h = t2s_hash64(h, dv, sizeof dv);
         h = t2s_hash64(h, uv, sizeof uv);

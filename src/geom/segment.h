@@ -7,11 +7,15 @@
  *        eta = eta_concave or eta_convex; distances computed on a proxy of the patch (faces
  *        greedily clustered to <= proxy_faces clusters, never across creases when avoidable);
  *        k-way representatives (first minimises the summed distance, later ones maximise the
- *        minimum distance), k chosen by the largest drop of G(k); fuzzy memberships; a fuzzy band
+ *        minimum distance), k chosen by the largest drop of G(k); fuzzy memberships P ~ 1/d,
+ *        representatives re-chosen as medoids of the faces they own (crisp weights: with the
+ *        soft weights a small part's representative drifts into the big part); a fuzzy band
  *        (|P_i - P_j| < 2 eps, plus the proxy clusters along each crisp boundary) refined at full
  *        resolution by a minimum cut with capacity len/avg(len) / (1 + AngDist/avg(AngDist));
- *        recursion into every patch up to `levels` deep, stopping early on patches that are
- *        small, smooth or whose representatives are close (all thresholds relative).
+ *        optionally (weak_cut < 1) patches whose boundary is neither concave nor a neck are
+ *        merged again, retrying with a larger k when nothing is left; recursion into every
+ *        patch up to `levels` deep, stopping early on patches that are small, have no crease
+ *        at all or whose representatives are close (all thresholds relative).
  * graph: Felzenszwalb & Huttenlocher 2004 on the face dual graph, arc weight 1 - n_a.n_b
  *        (squared on convex arcs, so convex bends rarely cut), component size measured in area;
  *        fast for very large or messy meshes.
@@ -40,7 +44,7 @@ typedef struct t2s_seg_opts {
     uint32_t proxy_faces;     /* proxy size for the root patch, default 2000 */
     uint32_t kmax;            /* most patches per split, default 10 */
     double stop_area;         /* do not split patches below this fraction of the component area (0.02) */
-    double stop_angle;        /* ... or whose 99th-percentile AngDist is below this (0.02) */
+    double stop_angle;        /* ... or whose largest AngDist is below this (0.02) */
     double stop_dist;         /* ... or whose two farthest representatives are closer than this
                                  fraction of the component's bounding-box diagonal (0.05) */
     double weak_cut;          /* after each cut, merge two patches whose boundary's mean cut
@@ -48,6 +52,9 @@ typedef struct t2s_seg_opts {
                                  surface scores ~0.5, a crease ~0.05); default 0.3; 1 = never */
     double neck_cut;          /* ... unless the boundary is a neck: its length below this times
                                  the square root of the smaller patch's area (default 0.35) */
+    double strong_cut;        /* the merge stands only when a boundary with mean capacity below
+                                 this survives it (a clear crease, default 0.2); otherwise the
+                                 joints are smooth and the plain partition is kept */
     uint32_t k_attempts;      /* when every boundary of the chosen k was weak, retry with k+1 this
                                  many times in all (default 4) */
     /* graph */

@@ -181,6 +181,8 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
     }
     p->max_storage_range = l->maxStorageBufferRange;
     p->storage_align = l->minStorageBufferOffsetAlignment;
+    p->texel_align = l->minTexelBufferOffsetAlignment;
+    p->max_texel_elements = l->maxTexelBufferElements;
     p->max_push_bytes = l->maxPushConstantsSize;
     p->fp16_arith = f12->shaderFloat16;
     p->int8_arith = f12->shaderInt8;

@@ -37,6 +37,8 @@ typedef struct gpu_profile {
     uint32_t max_workgroup_count[3];
     uint64_t max_storage_range; /* maxStorageBufferRange: never bind more than this */
     uint64_t storage_align;     /* minStorageBufferOffsetAlignment */
+    uint64_t texel_align;       /* minTexelBufferOffsetAlignment */
+    uint64_t max_texel_elements; /* maxTexelBufferElements */
     uint32_t max_push_bytes;
     int fp16_arith, int8_arith, storage16, int64, atomic_int64, float_atomic_add;
     int timestamps;             /* compute queue supports timestamps */
@@ -106,6 +108,9 @@ typedef struct gpu_op_info {
     uint32_t write_mask;   /* bit i set: binding i is written (drives barrier placement) */
     uint32_t push_bytes;
     uint32_t den[3];       /* elements covered by one workgroup in x, y, z */
+    uint32_t texel_mask;   /* bit i set: binding i is a read-only uniform texel buffer (R32_SFLOAT view
+                              of the range) instead of a storage buffer; from src/gpu/op_texel.def */
+    uint32_t texel_floats; /* floats per texel of those views: 1 (R32_SFLOAT) or 4 (R32G32B32A32_SFLOAT) */
 } gpu_op_info;
 const gpu_op_info *gpu_op_get(gpu_op op);
 

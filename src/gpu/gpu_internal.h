@@ -19,6 +19,9 @@
 
 const char *gpu_vk_result_name(VkResult r);
 
+/* Chunks can also be read through uniform texel buffer views (ops listed in op_texel.def). */
+#define GPU_TEXEL_USAGE VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT
+
 typedef struct gpu_block { uint64_t offset, size; } gpu_block;
 
 typedef struct gpu_chunk {
@@ -94,6 +97,9 @@ struct gpu_seq {
     gpu_range *reads, *writes;
     uint32_t n_reads, n_writes, cap_reads, cap_writes;
     uint32_t n_dispatches, n_barriers;
+    /* texel-buffer views the recorded dispatches use; destroyed when re-recording or destroying */
+    VkBufferView *views;
+    uint32_t n_views, cap_views;
     /* T2S_PROFILE */
     VkQueryPool queries;
     uint32_t query_cap, n_queries;

@@ -56,7 +56,7 @@ static t2s_status create_buffer(gpu_ctx *ctx, uint64_t size, VkBufferUsageFlags 
 
 t2s_status gpu_memory_init(gpu_ctx *ctx)
 {
-    const VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
+    const VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | GPU_TEXEL_USAGE | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                      VK_BUFFER_USAGE_TRANSFER_DST_BIT;
     /* probe memory type bits with a small buffer */
     VkBufferCreateInfo bci = {.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO, .size = 4096, .usage = usage};
@@ -175,8 +175,8 @@ t2s_status gpu_alloc(gpu_ctx *ctx, uint64_t bytes, gpu_buf *out)
         c.size = csize;
         void *mapped = NULL;
         T2S_TRY(create_buffer(ctx, csize,
-                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
-                                  VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | GPU_TEXEL_USAGE |
+                                  VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                               (int)ctx->mem_type_device, &c.buffer, &c.memory, &mapped));
         c.mapped = mapped;
         ctx->chunks = realloc(ctx->chunks, (ctx->n_chunks + 1) * sizeof *ctx->chunks);

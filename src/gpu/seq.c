@@ -38,6 +38,8 @@ static t2s_status begin(gpu_seq *s)
     s->n_reads = s->n_writes = 0;
     s->n_dispatches = s->n_barriers = 0;
     s->n_queries = 0;
+    for (uint32_t i = 0; i < s->n_views; i++) vkDestroyBufferView(s->ctx->device, s->views[i], NULL);
+    s->n_views = 0;
     if (s->queries) vkCmdResetQueryPool(s->cmd, s->queries, 0, s->query_cap);
     return T2S_OK;
 }
@@ -82,6 +84,8 @@ void gpu_seq_destroy(gpu_seq *s)
     if (s->queries) vkDestroyQueryPool(ctx->device, s->queries, NULL);
     if (s->fence) vkDestroyFence(ctx->device, s->fence, NULL);
     if (s->cmd) vkFreeCommandBuffers(ctx->device, ctx->pool, 1, &s->cmd);
+    for (uint32_t i = 0; i < s->n_views; i++) vkDestroyBufferView(ctx->device, s->views[i], NULL);
+    free(s->views);
     free(s->reads);
     free(s->writes);
     free(s->query_ops);
@@ -135,6 +139,32 @@ static void track(gpu_seq *s, const gpu_range *r, const int *written, uint32_t n
     }
 }
 
+/* An R32_SFLOAT (floats = 1) or R32G32B32A32_SFLOAT (4) view of b for a uniform texel buffer binding, owned by the sequence (it must
+ * live as long as the recorded commands). VK_NULL_HANDLE after recording the error. */
+static VkBufferView texel_view(gpu_seq *s, VkBuffer buffer, gpu_buf b, uint32_t floats)
+{
+    if (s->n_views == s->cap_views) {
+        uint32_t cap = s->cap_views ? 2 * s->cap_views : 16;
+        VkBufferView *v = realloc(s->views, cap * sizeof *v);
+        if (!v) { record_error(s, t2s_fail(T2S_E_RUNTIME, "out of memory")); return VK_NULL_HANDLE; }
+        s->views = v;
+        s->cap_views = cap;
+    }
+    VkBufferViewCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO,
+                                 .buffer = buffer,
+                                 .format = floats == 4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT,
+                                 .offset = b.offset,
+                                 .range = b.size};
+    VkBufferView view;
+    VkResult r = vkCreateBufferView(s->ctx->device, &ci, NULL, &view);
+    if (r != VK_SUCCESS) {
+        record_error(s, t2s_fail(T2S_E_RUNTIME, "vkCreateBufferView failed: %s", gpu_vk_result_name(r)));
+        return VK_NULL_HANDLE;
+    }
+    s->views[s->n_views++] = view;
+    return view;
+}
+
 static gpu_range range_of(gpu_buf b) { return (gpu_range){b.chunk, b.offset, b.offset + b.size}; }
 
 void gpu_cmd_dispatch(gpu_seq *s, gpu_op op, const gpu_buf *bindings, uint32_t n_bindings, const void *push,
@@ -161,6 +191,7 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
         GPU_ASSERT(groups[i] <= ctx->prof.max_workgroup_count[i], "%s: %u workgroups in dimension %d exceed the limit %u",
                    info->name, groups[i], i, ctx->prof.max_workgroup_count[i]);
     VkDescriptorBufferInfo bi[16];
+    VkBufferView tv[16];
     VkWriteDescriptorSet w[16];
     gpu_range ranges[16];
     int written[16];
@@ -178,6 +209,17 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
                                       .descriptorCount = 1,
                                       .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                       .pBufferInfo = &bi[i]};
+        if ((info->texel_mask >> i) & 1) {
+            GPU_ASSERT(bindings[i].offset % ctx->prof.texel_align == 0 && bindings[i].size % (4 * info->texel_floats) == 0 &&
+                           bindings[i].size / (4 * info->texel_floats) <= ctx->prof.max_texel_elements,
+                       "%s: binding %u (%llu bytes at %llu) cannot be a texel buffer", info->name, i,
+                       (unsigned long long)bindings[i].size, (unsigned long long)bindings[i].offset);
+            tv[i] = texel_view(s, c->buffer, bindings[i], info->texel_floats);
+            if (tv[i] == VK_NULL_HANDLE) return;
+            w[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+            w[i].pBufferInfo = NULL;
+            w[i].pTexelBufferView = &tv[i];
+        }
         ranges[i] = range_of(bindings[i]);
         written[i] = (info->write_mask >> i) & 1;
     }

@@ -65,7 +65,9 @@ extern "C" t2s_status t2s_oiio_read(const char *what, const void *data, size_t s
         if (!px) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory decoding", what);
         if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, px)) {
             free(px);
-            return t2s_fail(T2S_E_INPUT, "%s: cannot decode image: %s", what, first_line(in->geterror()).c_str());
+            std::string msg = first_line(in->geterror());
+            OIIO::geterror();  // also clear the global message, so no stale error is kept
+            return t2s_fail(T2S_E_INPUT, "%s: cannot decode image: %s", what, msg.c_str());
         }
         out->w = (uint32_t)spec.width;
         out->h = (uint32_t)spec.height;

@@ -49,6 +49,18 @@ static int vec4_ok(const nn_gemm_desc *d, int ta, int tb)
     return d->m >= 4 && d->n >= 4;
 }
 
+/* The texel-buffer kernels bind A and B as texel views: offsets aligned to the texel alignment,
+ * ranges whole texels (4 bytes, or 16 for the vec4 views); their tiles need M, N >= 4. */
+static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_bytes)
+{
+    const gpu_buf *b[2] = {&d->a.t->buf, &d->b.t->buf};
+    for (int i = 0; i < 2; i++)
+        if (b[i]->offset % prof->texel_align || b[i]->size % texel_bytes ||
+            b[i]->size / texel_bytes > prof->max_texel_elements)
+            return 0;
+    return d->m >= 4 && d->n >= 4;
+}
+
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
 {
     const gpu_profile *prof = nn_profile(s);
@@ -71,11 +83,18 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                     d->bias ? d->bias->off : 0, d->alpha};
     uint32_t spec[5] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL};
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
+    /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
+     * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. */
+    int v4 = vec4_ok(d, ta, tb) && texel_ok(prof, d, 16), t1 = texel_ok(prof, d, 4);
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
-                : vec4_ok(d, ta, tb)     ? GPU_OP_nn_matmul_cpu4
+                : v4                     ? GPU_OP_nn_matmul_cpu4v
+                : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
+    /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
     if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !vec4_ok(d, ta, tb)) op = GPU_OP_nn_matmul_cpu;
+    if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
+    if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
     gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
 }
 

@@ -73,8 +73,9 @@ void t2s_viewset_destroy(t2s_viewset *vs)
         if (vs->bary) gpu_free(vs->gpu, &vs->bary[i]);
         if (vs->chunks) gpu_free(vs->gpu, &vs->chunks[i]);
         if (vs->counter) gpu_free(vs->gpu, &vs->counter[i]);
+        if (vs->albedo) gpu_free(vs->gpu, &vs->albedo[i]);
     }
-    free(vs->vis); free(vs->bary); free(vs->chunks); free(vs->counter);
+    free(vs->vis); free(vs->bary); free(vs->chunks); free(vs->counter); free(vs->albedo);
     gpu_free(vs->gpu, &vs->views);
     gpu_free(vs->gpu, &vs->dummy);
     gpu_free(vs->gpu, &vs->mask_scratch);
@@ -95,6 +96,12 @@ static t2s_status alloc_chunks(t2s_viewset *vs, uint32_t cap)
 
 t2s_status t2s_viewset_create(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t h, uint32_t ss, t2s_viewset *out)
 {
+    return t2s_viewset_create_grouped(g, n_view, w, h, ss, 0, out);
+}
+
+t2s_status t2s_viewset_create_grouped(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t h, uint32_t ss,
+                                      uint32_t max_group, t2s_viewset *out)
+{
     memset(out, 0, sizeof *out);
     if (!n_view || !w || !h || !ss || w * ss > 32768 || h * ss > 32768)
         return t2s_fail(T2S_E_USAGE, "render: bad view set %u views of %ux%u, supersampling %u", n_view, w, h, ss);
@@ -108,6 +115,7 @@ t2s_status t2s_viewset_create(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t 
     out->n_view = n_view; out->w = w; out->h = h; out->ss = ss;
     uint64_t gv = p->max_storage_range / per_view;
     out->group_views = gv >= n_view ? n_view : (uint32_t)gv;
+    if (max_group && out->group_views > max_group) out->group_views = max_group;
     out->n_groups = (n_view + out->group_views - 1) / out->group_views;
     out->vis = calloc(out->n_groups, sizeof(gpu_buf));
     out->bary = calloc(out->n_groups, sizeof(gpu_buf));
@@ -221,13 +229,15 @@ void t2s_render_record_shade(gpu_seq *s, const t2s_viewset *vs, const t2s_render
     gpu_buf bg = bgimg.chunk ? bgimg : vs->dummy;
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
         uint32_t v0 = gi * vs->group_views, nv = group_size(vs, v0);
-        shade_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, 0, 0, o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2]};
+        shade_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, 0, (uint32_t)vs->use_albedo,
+                        o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2]};
         gpu_buf out = t2s_render_bind_range(vs->gpu, img, v0 * plane * 12, nv * plane * 12, &p.out_base);
         gpu_buf mk;
         if (mask.chunk) mk = t2s_render_bind_range(vs->gpu, mask, v0 * plane * 4, nv * plane * 4, &p.mask_base);
         else mk = vs->mask_scratch; /* no mask wanted: the op always writes one */
-        gpu_buf b[9] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, out, mk};
-        gpu_cmd_dispatch(s, GPU_OP_render_shade, b, 9, &p, sizeof p, vs->w, vs->h, nv);
+        gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy;
+        gpu_buf b[10] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, out, mk, alb};
+        gpu_cmd_dispatch(s, GPU_OP_render_shade, b, 10, &p, sizeof p, vs->w, vs->h, nv);
     }
 }
 
@@ -263,13 +273,14 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
     if (gr->disp) gpu_cmd_fill(s, gr->gpos_fixed, 0);
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
         uint32_t v0 = gi * vs->group_views, nv = group_size(vs, v0);
-        shade_bwd_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, 0, 0,
+        shade_bwd_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, (uint32_t)vs->use_albedo, 0,
                             o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2], o->grad_scale};
         gpu_buf gv = t2s_render_bind_range(vs->gpu, gimg, v0 * plane * 12, nv * plane * 12, &p.gout_base);
-        gpu_buf b[10] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, gv, gr->gcol_fixed,
-                         gr->gpos_fixed};
-        if (gr->disp) gpu_cmd_dispatch(s, GPU_OP_render_shade_bwd_disp, b, 10, &p, sizeof p, vs->w, vs->h, nv);
-        else gpu_cmd_dispatch(s, GPU_OP_render_shade_bwd, b, 9, &p, sizeof p, vs->w, vs->h, nv);
+        gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy;
+        gpu_buf b[11] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, gv, gr->gcol_fixed,
+                         alb, gr->gpos_fixed};
+        if (gr->disp) gpu_cmd_dispatch(s, GPU_OP_render_shade_bwd_disp, b, 11, &p, sizeof p, vs->w, vs->h, nv);
+        else gpu_cmd_dispatch(s, GPU_OP_render_shade_bwd, b, 10, &p, sizeof p, vs->w, vs->h, nv);
     }
     conv_push cp = {geom->nv * 3, 1.0f / o->grad_scale};
     gpu_buf cb[2] = {gr->gcol_fixed, gcol};
@@ -279,6 +290,36 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
         gpu_buf ob[3] = {gr->gpos_fixed, geom->nrm, goff};
         gpu_cmd_dispatch(s, GPU_OP_render_pos_grad_to_offset, ob, 3, &op, sizeof op, geom->nv, 1, 1);
     }
+}
+
+_Static_assert(sizeof(t2s_render_material) == 48, "t2s_render_material must match Material in texture_samples.comp");
+
+t2s_status t2s_viewset_enable_textures(t2s_viewset *vs)
+{
+    if (vs->albedo) return T2S_OK;
+    vs->albedo = calloc(vs->n_groups, sizeof(gpu_buf));
+    if (!vs->albedo) return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
+    for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
+        uint64_t samples = (uint64_t)group_size(vs, gi * vs->group_views) * vs->w * vs->h * vs->ss * vs->ss;
+        T2S_TRY(gpu_alloc(vs->gpu, samples * 16, &vs->albedo[gi]));
+    }
+    return T2S_OK;
+}
+
+typedef struct tex_push { uint32_t n_samples, pad0, pad1, pad2; } tex_push;
+
+void t2s_render_record_textures(gpu_seq *s, t2s_viewset *vs, const t2s_render_geom *geom, gpu_buf tri_mat,
+                                gpu_buf materials, gpu_buf texels)
+{
+    GPU_ASSERT(vs->albedo, "render: call t2s_viewset_enable_textures first");
+    GPU_ASSERT(tri_mat.size >= (uint64_t)geom->nf * 4, "render: tri_mat needs one entry per triangle");
+    for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
+        uint32_t ns = group_size(vs, gi * vs->group_views) * vs->w * vs->h * vs->ss * vs->ss;
+        tex_push p = {ns, 0, 0, 0};
+        gpu_buf b[8] = {vs->bary[gi], geom->pos, geom->nrm, geom->tri, tri_mat, materials, texels, vs->albedo[gi]};
+        gpu_cmd_dispatch(s, GPU_OP_render_texture_samples, b, 8, &p, sizeof p, ns, 1, 1);
+    }
+    vs->use_albedo = 1;
 }
 
 typedef struct displace_push { uint32_t n; } displace_push;

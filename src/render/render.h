@@ -100,9 +100,14 @@ typedef struct t2s_viewset {
     uint32_t chunk_cap;       /* chunks per group */
     gpu_buf dummy;            /* bound where an optional buffer is absent */
     gpu_buf mask_scratch;     /* coverage written here when the caller wants none */
+    gpu_buf *albedo;          /* per group, per sample texture colour (t2s_viewset_enable_textures) */
+    int use_albedo;           /* set once t2s_render_record_textures has been recorded */
 } t2s_viewset;
 
 t2s_status t2s_viewset_create(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t h, uint32_t ss, t2s_viewset *out);
+/* Same with at most max_group views per group (0: as many as fit; tests use small groups). */
+t2s_status t2s_viewset_create_grouped(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t h, uint32_t ss,
+                                      uint32_t max_group, t2s_viewset *out);
 void t2s_viewset_destroy(t2s_viewset *vs);
 t2s_status t2s_viewset_set_views(t2s_viewset *vs, const t2s_render_view *views);
 
@@ -136,6 +141,24 @@ void t2s_render_grad_free(gpu_ctx *g, t2s_render_grad *gr);
 void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_render_geom *geom, gpu_buf col,
                                 gpu_buf bgimg, gpu_buf gimg, const t2s_render_grad *gr, gpu_buf gcol, gpu_buf goff,
                                 const t2s_render_opts *o);
+
+/* Structure materials: textured triangles take their colour from a texture at planar or
+ * triplanar UVs of the world position (bilinear, repeating) instead of vertex colours; they get
+ * no colour gradient. std430, 48 bytes (Material in shaders/render/texture_samples.comp). */
+typedef struct t2s_render_material {
+    uint32_t tex_off;   /* first float of the texture in the texel buffer (RGB linear, row-major) */
+    uint32_t tex_w, tex_h;
+    uint32_t mode;      /* 0 planar: u = dot(p, axis_u.xyz) + axis_u.w, v likewise;
+                           1 triplanar: axis_u[0] = tiles per world unit, blend by |n|^4 */
+    float axis_u[4], axis_v[4];
+} t2s_render_material;
+/* Allocate the per-sample texture colours of a view set (16 bytes per sample). */
+t2s_status t2s_viewset_enable_textures(t2s_viewset *vs);
+/* Record the texture lookup (after the visibility pass; once per view set and texture choice).
+ * tri_mat: nf uint32 material index per triangle (UINT32_MAX: vertex colour); materials:
+ * t2s_render_material array; texels: float RGB. Shading recorded afterwards uses it. */
+void t2s_render_record_textures(gpu_seq *s, t2s_viewset *vs, const t2s_render_geom *geom, gpu_buf tri_mat,
+                                gpu_buf materials, gpu_buf texels);
 
 /* Displacement forward: pos = p0 + off * dir (all on the device, nv vertices). */
 void t2s_render_record_displace(gpu_seq *s, uint32_t nv, gpu_buf p0, gpu_buf dir, gpu_buf off, gpu_buf pos);

@@ -1,0 +1,213 @@
+/* End to end: `text2scene stylize` on the built-in demo bedroom (tiny preset, CLIP off) and on
+ * a small scene with a tiny random CLIP model; outputs complete and valid; same seed → the same
+ * scene.glb bytes; a run killed in the middle of stage 3 and resumed gives the same scene.glb;
+ * the final scene is closer to the target's colours than the grey scene; bad inputs fail fast. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <cjson/cJSON.h>
+
+#include "core/fs.h"
+#include "nn/clip_random.h"
+#include "testutil.h"
+
+static char tmp[512];
+static const char *tool;
+
+static int run(const char *env, const char *args, char *err, size_t err_size)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s %s %s 2>%s/stderr.txt", env ? env : "", tool, args, tmp);
+    int st = system(cmd);
+    if (err) {
+        char p[600];
+        snprintf(p, sizeof p, "%s/stderr.txt", tmp);
+        char *text;
+        size_t n;
+        err[0] = 0;
+        if (t2s_read_file(p, &text, &n) == T2S_OK) {
+            snprintf(err, err_size, "%s", text);
+            free(text);
+        }
+    }
+    if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static int exists(const char *dir, const char *rel)
+{
+    char p[1024];
+    struct stat st;
+    snprintf(p, sizeof p, "%s/%s", dir, rel);
+    return stat(p, &st) == 0 && st.st_size > 0;
+}
+
+static void assert_same_file(const char *a, const char *b)
+{
+    char *x, *y;
+    size_t nx, ny;
+    assert_int_equal(t2s_read_file(a, &x, &nx), T2S_OK);
+    assert_int_equal(t2s_read_file(b, &y, &ny), T2S_OK);
+    if (nx != ny || memcmp(x, y, nx)) fail_msg("%s and %s differ (%zu vs %zu bytes)", a, b, nx, ny);
+    free(x), free(y);
+}
+
+static cJSON *read_json(const char *dir, const char *rel)
+{
+    char p[1024], *text;
+    size_t n;
+    snprintf(p, sizeof p, "%s/%s", dir, rel);
+    assert_int_equal(t2s_read_file(p, &text, &n), T2S_OK);
+    cJSON *j = cJSON_Parse(text);
+    free(text);
+    assert_non_null(j);
+    return j;
+}
+
+static void validate_gltf(const char *path)
+{
+    char script[1024], cmd[4096];
+    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", T2S_SOURCE_DIR);
+    if (system("command -v node >/dev/null 2>&1") != 0) { printf("SKIP: node absent, glTF not validated\n"); return; }
+    snprintf(cmd, sizeof cmd, "node %s %s >%s/validator.txt 2>&1", script, path, tmp);
+    int st = system(cmd);
+    if (WIFEXITED(st) && WEXITSTATUS(st) == 2) { printf("SKIP: gltf-validator not installed\n"); return; }
+    if (st != 0) {
+        char p[600], *text;
+        size_t n;
+        snprintf(p, sizeof p, "%s/validator.txt", tmp);
+        t2s_read_file(p, &text, &n);
+        fail_msg("glTF validator rejects %s: %s", path, text);
+    }
+}
+
+static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
+static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
+
+static void test_demo_tiny_complete_and_deterministic(void **state)
+{
+    char args[4096], out1[600], out2[600], err[4096];
+    snprintf(out1, sizeof out1, "%s/run1", tmp);
+    snprintf(out2, sizeof out2, "%s/run2", tmp);
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out1);
+    int rc = run(NULL, args, err, sizeof err);
+    if (rc != 0) fail_msg("stylize failed (%d): %s", rc, err);
+    assert_non_null(strstr(err, "text guidance is off"));
+    static const char *files[] = {"scene.glb", "summary.json", "report.html", "log.jsonl", "renders/scene_00_before.png",
+                                  "renders/scene_00_after.png", "renders/target.png", "objects/bed.glb", "parts/bed.png"};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++)
+        if (!exists(out1, files[i])) fail_msg("missing output %s", files[i]);
+    cJSON *sum = read_json(out1, "summary.json");
+    const cJSON *losses = cJSON_GetObjectItem(sum, "losses");
+    double before = cJSON_GetObjectItem(losses, "hist_before")->valuedouble;
+    double after = cJSON_GetObjectItem(losses, "hist_after")->valuedouble;
+    if (!(after < before)) fail_msg("L_hist did not fall: grey %.4f, stylized %.4f", before, after);
+    cJSON_Delete(sum);
+    char glb[700];
+    snprintf(glb, sizeof glb, "%s/scene.glb", out1);
+    validate_gltf(glb);
+    snprintf(glb, sizeof glb, "%s/objects/bed.glb", out1);
+    validate_gltf(glb);
+
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out2);
+    rc = run(NULL, args, err, sizeof err);
+    if (rc != 0) fail_msg("second stylize failed (%d): %s", rc, err);
+    char a[700], b[700];
+    snprintf(a, sizeof a, "%s/scene.glb", out1);
+    snprintf(b, sizeof b, "%s/scene.glb", out2);
+    assert_same_file(a, b);
+}
+
+static void test_resume_after_kill_in_base_stage(void **state)
+{
+    char args[4096], out[600], straight[600], err[4096];
+    snprintf(straight, sizeof straight, "%s/run1", tmp); /* from the previous test */
+    snprintf(out, sizeof out, "%s/killed", tmp);
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out);
+    int rc = run("T2S_FAULT=base:2", args, err, sizeof err);
+    assert_int_equal(rc, 128 + 9); /* SIGKILL, as kill -9 */
+    assert_false(exists(out, "summary.json"));
+    assert_true(exists(out, "checkpoint.t2s"));
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s --resume", demo,
+             target, out);
+    rc = run(NULL, args, err, sizeof err);
+    if (rc != 0) fail_msg("resume failed (%d): %s", rc, err);
+    char a[700], b[700];
+    snprintf(a, sizeof a, "%s/scene.glb", straight);
+    snprintf(b, sizeof b, "%s/scene.glb", out);
+    assert_same_file(a, b);
+}
+
+static void test_bad_inputs_fail_fast(void **state)
+{
+    char args[4096], err[4096], out[600];
+    snprintf(out, sizeof out, "%s/bad", tmp);
+    snprintf(args, sizeof args, "stylize %s --target /nonexistent.png --style x --preset tiny --out %s", demo, out);
+    assert_int_equal(run(NULL, args, err, sizeof err), 1);
+    assert_non_null(strstr(err, "/nonexistent.png"));
+    assert_false(exists(out, "summary.json"));
+    snprintf(args, sizeof args, "stylize %s --style x --out %s", demo, out);
+    assert_int_equal(run(NULL, args, err, sizeof err), 2); /* --target missing: usage */
+    snprintf(args, sizeof args, "stylize %s --target %s --style x --preset tiny --clip %s/noclip --out %s", demo, target, tmp, out);
+    assert_int_equal(run(NULL, args, err, sizeof err), 1);
+    assert_non_null(strstr(err, "noclip"));
+    snprintf(args, sizeof args, "stylize %s --target %s --style x --preset nope --out %s", demo, target, out);
+    assert_int_equal(run(NULL, args, err, sizeof err), 2);
+}
+
+/* A scene of two demo objects with a tiny random CLIP model: every stage with text guidance on. */
+static void test_tiny_random_clip_all_stages(void **state)
+{
+    char shared[600];
+    if (!tu_shared_data("clip_tokenizer/vocab.json", shared, sizeof shared)) return;
+    char model[600], cmd[2048];
+    snprintf(model, sizeof model, "%s/clip", tmp);
+    clip_config cfg;
+    clip_config_small(&cfg, 64, 2, 2, 64, 49408);
+    assert_int_equal(clip_random_write(model, &cfg, 11, CLIP_NAMING_HF, CLIP_DTYPE_F32), T2S_OK);
+    snprintf(cmd, sizeof cmd, "cp %s/../shared/data/clip_tokenizer/vocab.json %s/../shared/data/clip_tokenizer/merges.txt %s/",
+             T2S_SOURCE_DIR, T2S_SOURCE_DIR, model);
+    if (getenv("T2S_SHARED_DATA"))
+        snprintf(cmd, sizeof cmd, "cp %s/clip_tokenizer/vocab.json %s/clip_tokenizer/merges.txt %s/", getenv("T2S_SHARED_DATA"),
+                 getenv("T2S_SHARED_DATA"), model);
+    assert_int_equal(system(cmd), 0);
+    char scene[600];
+    snprintf(scene, sizeof scene, "%s/small.json", tmp);
+    FILE *f = fopen(scene, "w");
+    fprintf(f, "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
+               " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
+               "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
+            T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+    fclose(f);
+    char args[4096], err[4096], out[600];
+    snprintf(out, sizeof out, "%s/clip_run", tmp);
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --clip %s --out %s", scene, target,
+             model, out);
+    int rc = run(NULL, args, err, sizeof err);
+    if (rc != 0) fail_msg("stylize with CLIP failed (%d): %s", rc, err);
+    assert_null(strstr(err, "text guidance is off"));
+    cJSON *sum = read_json(out, "summary.json");
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItem(sum, "clip")));
+    cJSON_Delete(sum);
+    char glb[700];
+    snprintf(glb, sizeof glb, "%s/scene.glb", out);
+    validate_gltf(glb);
+}
+
+int main(void)
+{
+    tool = getenv("T2S_TOOL");
+    if (!tool) { printf("SKIP: T2S_TOOL not set\n"); return 0; }
+    tu_tmpdir(tmp, sizeof tmp);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_demo_tiny_complete_and_deterministic),
+        cmocka_unit_test(test_resume_after_kill_in_base_stage),
+        cmocka_unit_test(test_bad_inputs_fail_fast),
+        cmocka_unit_test(test_tiny_random_clip_all_stages),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
