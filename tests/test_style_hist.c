@@ -68,9 +68,9 @@ static float *make_target(uint64_t seed)
     return t;
 }
 
-static void check_against_ref(int pooled, int with_mask)
+static void check_against_ref(int pooled, int with_mask, int kernels)
 {
-    t2s_hist_desc d = {3, 37, 29, pooled, with_mask};
+    t2s_hist_desc d = {3, 37, 29, pooled, with_mask, kernels};
     size_t hw = (size_t)d.width * d.height, n_img = 3 * hw * d.batch;
     float *img = make_images(&d, 11 + pooled, -0.05f, 1.05f), *t = make_target(5), *mask = NULL;
     if (with_mask) {
@@ -93,9 +93,16 @@ static void check_against_ref(int pooled, int with_mask)
     free(img); free(t); free(mask); free(rh); free(rl); free(rd);
 }
 
-static void test_ref_per_image(void **st) { check_against_ref(0, 0); }
-static void test_ref_pooled_masked(void **st) { check_against_ref(1, 1); }
-static void test_ref_per_image_masked(void **st) { check_against_ref(0, 1); }
+static void test_ref_per_image(void **st) { check_against_ref(0, 0, 0); }
+static void test_ref_pooled_masked(void **st) { check_against_ref(1, 1, 0); }
+static void test_ref_per_image_masked(void **st) { check_against_ref(0, 1, 0); }
+/* both kernel sets, whatever the device would pick (subgroup kernels only where SIMD8) */
+static void test_ref_generic_kernels(void **st) { check_against_ref(0, 1, 1); }
+static void test_ref_subgroup_kernels(void **st)
+{
+    if (gpu_get_profile(tu_gpu)->subgroup_size != 8) { printf("SKIP: subgroup kernels need subgroup size 8\n"); skip(); }
+    check_against_ref(1, 0, 2);
+}
 
 /* Directional derivative: (L(x + h e) - L(x - h e)) / 2h against <dL/dx, e>, on the device and
  * on the reference. Pixels stay inside [0.15, 0.9] so that h moves log-chroma by << sigma. */
@@ -226,6 +233,8 @@ int main(void)
         cmocka_unit_test(test_ref_per_image),
         cmocka_unit_test(test_ref_pooled_masked),
         cmocka_unit_test(test_ref_per_image_masked),
+        cmocka_unit_test(test_ref_generic_kernels),
+        cmocka_unit_test(test_ref_subgroup_kernels),
         cmocka_unit_test(test_finite_differences),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_empty_mask),

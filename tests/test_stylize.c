@@ -85,6 +85,29 @@ static void validate_gltf(const char *path)
     }
 }
 
+/* The report opens in headless Chromium and every image on it decodes (the page records the
+ * count on <body> after its load event). */
+static void check_report_in_browser(const char *dir)
+{
+    if (system("command -v chromium >/dev/null 2>&1") != 0) fail_msg("chromium is not installed (tools/deps.txt)");
+    char cmd[4096], out[700];
+    snprintf(out, sizeof out, "%s/dom.html", tmp);
+    snprintf(cmd, sizeof cmd,
+             "timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-background-networking "
+             "--disable-component-update --disable-sync --no-first-run --user-data-dir=%s/chromium "
+             "--dump-dom file://%s/report.html >%s 2>/dev/null", tmp, dir, out);
+    assert_int_equal(system(cmd), 0);
+    char *dom;
+    size_t n;
+    assert_int_equal(t2s_read_file(out, &dom, &n), T2S_OK);
+    const char *attr = strstr(dom, "data-images-loaded=\"");
+    if (!attr) fail_msg("report.html: no image count after load (page did not run)");
+    int loaded = -1, total = -2;
+    sscanf(attr + strlen("data-images-loaded=\""), "%d/%d", &loaded, &total);
+    if (loaded != total || total < 5) fail_msg("report.html: %d of %d images decoded in Chromium", loaded, total);
+    free(dom);
+}
+
 static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
@@ -112,6 +135,7 @@ static void test_demo_tiny_complete_and_deterministic(void **state)
     validate_gltf(glb);
     snprintf(glb, sizeof glb, "%s/objects/bed.glb", out1);
     validate_gltf(glb);
+    check_report_in_browser(out1);
 
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out2);
     rc = run(NULL, args, err, sizeof err);
@@ -198,6 +222,39 @@ static void test_tiny_random_clip_all_stages(void **state)
     validate_gltf(glb);
 }
 
+/* batch: a failing job is reported, the others still run; one summary table at the end. */
+static void test_batch_continues_after_failure(void **state)
+{
+    char jobs[600], scene[600], args[2048], err[4096];
+    snprintf(scene, sizeof scene, "%s/lamp.json", tmp);
+    FILE *f = fopen(scene, "w");
+    fprintf(f, "{\"name\": \"lamp\", \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", "
+               "\"class\": \"lamp\"}]}\n", T2S_SOURCE_DIR);
+    fclose(f);
+    snprintf(jobs, sizeof jobs, "%s/jobs.json", tmp);
+    f = fopen(jobs, "w");
+    fprintf(f, "[{\"scene\": \"lamp.json\", \"target\": \"/nonexistent.png\", \"style\": \"x\", \"out\": \"b1\"},\n"
+               " {\"scene\": \"lamp.json\", \"target\": \"%s\", \"style\": \"art deco\", \"seed\": 3, \"out\": \"b2\"}]\n",
+            target);
+    fclose(f);
+    char out_txt[700], cmd[4096];
+    snprintf(out_txt, sizeof out_txt, "%s/batch.txt", tmp);
+    snprintf(args, sizeof args, "batch %s --preset tiny >%s", jobs, out_txt);
+    snprintf(cmd, sizeof cmd, "%s", args);
+    int rc = run(NULL, cmd, err, sizeof err);
+    assert_int_equal(rc, 1); /* one job failed */
+    char b2[700];
+    snprintf(b2, sizeof b2, "%s/b2", tmp);
+    assert_true(exists(b2, "summary.json"));
+    assert_true(exists(b2, "scene.glb"));
+    char *text;
+    size_t n;
+    assert_int_equal(t2s_read_file(out_txt, &text, &n), T2S_OK);
+    assert_non_null(strstr(text, "1 of 2 jobs succeeded"));
+    assert_non_null(strstr(text, "nonexistent.png"));
+    free(text);
+}
+
 int main(void)
 {
     tool = getenv("T2S_TOOL");
@@ -208,6 +265,7 @@ int main(void)
         cmocka_unit_test(test_resume_after_kill_in_base_stage),
         cmocka_unit_test(test_bad_inputs_fail_fast),
         cmocka_unit_test(test_tiny_random_clip_all_stages),
+        cmocka_unit_test(test_batch_continues_after_failure),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

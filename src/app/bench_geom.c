@@ -3,7 +3,7 @@
  * ~60k-vertex mesh (targets on the 2-core CI machine: eigenpairs <= 10 s, Katz–Tal <= 15 s,
  * graph <= 1 s). One run each: these take seconds, repetitions would only add minutes.
  * The object is segbench chair 102 from the shared data folder (T2S_SHARED_DATA, else
- * T2S_SOURCE_DIR/../shared/data), else a procedural torus; --quick always uses a smaller torus. */
+ * T2S_SOURCE_DIR/../shared/data), else a procedural torus; --quick skips the subdivision. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <sys/stat.h>

@@ -27,14 +27,14 @@ t2s_status t2s_geom_bench_run(const char *shared, int quick, t2s_geom_bench *b)
     memset(b, 0, sizeof *b);
     t2s_mesh obj = { 0 };
     t2s_status st = T2S_E_INPUT;
-    if (shared && !quick) {
+    if (shared) {
         char path[4096];
         snprintf(path, sizeof path, "%s/segbench/off/102.off", shared); /* a 31k-face chair */
         st = t2s_off_load(path, &obj);
         b->source = "segbench chair 102";
     }
     if (st != T2S_OK) {
-        /* 40k faces (10k when quick: the chair alone already has 31k) */
+        /* 40k faces (10k when quick) */
         T2S_TRY(t2s_shape_torus(quick ? 100 : 200, quick ? 50 : 100, 1.0f, 0.3f, &obj));
         b->source = "procedural torus";
     }

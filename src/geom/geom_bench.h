@@ -25,8 +25,9 @@ typedef struct t2s_geom_bench {
 } t2s_geom_bench;
 
 /* shared_data: the ../shared/data folder, or NULL to use procedural meshes only.
- * quick: smaller sizes (segmentation on 10k faces, eigenpairs of a 15k-vertex mesh), seconds
- * instead of a minute; the figures then do not measure the targets above. */
+ * quick: no subdivision beyond the object's own size (the chair as loaded: 31k faces, 16k
+ * vertices; the torus at 10k / 30k faces), seconds instead of a minute; the figures then do
+ * not measure the targets above. */
 t2s_status t2s_geom_bench_run(const char *shared_data, int quick, t2s_geom_bench *out);
 
 #endif

@@ -1,6 +1,12 @@
 #define _POSIX_C_SOURCE 200809L
 #include "geom/laplace.h"
 
+#ifdef T2S_HAVE_OPENBLAS
+/* OpenBLAS extensions (cblas.h pulls in a second BLAS prototype set; declare just these). */
+void openblas_set_num_threads(int n);
+int openblas_get_num_threads(void);
+#endif
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -179,6 +185,9 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     int *select = NULL;
     uint32_t *comp = NULL;
 
+#ifdef T2S_HAVE_OPENBLAS
+    int blas_threads = 0; /* non-zero while the Lanczos loop runs single-threaded */
+#endif
     if (n < 3) { st = t2s_fail(T2S_E_INPUT, "eigenfunctions: mesh has only %u used vertices", n); goto done; }
     if ((st = t2s_lb_ops_build(&sub, &ops)) != T2S_OK) goto done;
     double total_area = 0;
@@ -271,6 +280,13 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     iparam[6] = 3;
     int solves = 0;
     double t_solve = 0, t_arp0 = now_s();
+#ifdef T2S_HAVE_OPENBLAS
+    /* The Lanczos loop is single-vector triangular solves and ARPACK's reorthogonalisation:
+     * BLAS-2 work where OpenBLAS threads only spin against each other (measured: most of the
+     * time in sched_yield on 2 cores). One thread for the loop; restored afterwards. */
+    blas_threads = openblas_get_num_threads();
+    openblas_set_num_threads(1);
+#endif
     for (;;) {
         dsaupd_c(&ido, "G", (a_int)n, "LM", (a_int)nev, o.tol, resid, (a_int)ncv, V, (a_int)n, iparam, ipntr, workd, workl,
                  lworkl, &info);
@@ -295,6 +311,10 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
             break;
         }
     }
+#ifdef T2S_HAVE_OPENBLAS
+    openblas_set_num_threads(blas_threads);
+    blas_threads = 0;
+#endif
     double t_arp = now_s() - t_arp0;
     out->arpack_iterations = (int)iparam[2];
     out->arpack_solves = solves;
@@ -362,6 +382,9 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     out->ncomp = ncomp;
 
 done:
+#ifdef T2S_HAVE_OPENBLAS
+    if (blas_threads) openblas_set_num_threads(blas_threads);
+#endif
     if (cc_started) {
         cholmod_free_dense(&B, &cc);
         cholmod_free_dense(&X, &cc);

@@ -698,7 +698,10 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
             free(bl); free(bc);
             if (nroots >= 2 || nomerge) break;
             if (kk >= nr || kk >= 64 || attempt + 1 >= o->k_attempts) {
-                nomerge = 1; /* nothing but weak boundaries at any k: the plain partition */
+                /* nothing but weak boundaries at any k. At the root the joints are smooth (a
+                 * remeshed chair): keep the plain partition. Below it the patch is one part. */
+                if (depth > 0) break;
+                nomerge = 1;
                 kk = kk0;
                 continue;
             }

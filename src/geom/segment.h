@@ -12,8 +12,11 @@
  *        soft weights a small part's representative drifts into the big part); a fuzzy band
  *        (|P_i - P_j| < 2 eps, plus the proxy clusters along each crisp boundary) refined at full
  *        resolution by a minimum cut with capacity len/avg(len) / (1 + AngDist/avg(AngDist));
- *        optionally (weak_cut < 1) patches whose boundary is neither concave nor a neck are
- *        merged again, retrying with a larger k when nothing is left; recursion into every
+ *        then (weak_cut < 1) patches whose boundary is neither concave nor a neck are merged
+ *        again, weakest first (the merge stands only when a boundary below strong_cut
+ *        survives it; else the joints are smooth and the plain partition is kept), retrying
+ *        with a larger k when everything merged (when no k leaves a boundary, the root keeps
+ *        the plain partition and a deeper patch becomes a leaf); recursion into every
  *        patch up to `levels` deep, stopping early on patches that are small, have no crease
  *        at all or whose representatives are close (all thresholds relative).
  * graph: Felzenszwalb & Huttenlocher 2004 on the face dual graph, arc weight 1 - n_a.n_b
@@ -47,9 +50,10 @@ typedef struct t2s_seg_opts {
     double stop_angle;        /* ... or whose largest AngDist is below this (0.02) */
     double stop_dist;         /* ... or whose two farthest representatives are closer than this
                                  fraction of the component's bounding-box diagonal (0.05) */
-    double weak_cut;          /* after each cut, merge two patches whose boundary's mean cut
-                                 capacity 1/(1 + AngDist/avg) exceeds this (a cut through smooth
-                                 surface scores ~0.5, a crease ~0.05); default 0.3; 1 = never */
+    double weak_cut;          /* after each cut, merge two patches whose boundary's mean
+                                 capacity 1/(1 + AngDist_concave/avg) (per unit length, concave
+                                 arcs only) exceeds this (a cut through smooth or convex surface
+                                 scores ~1, a concave crease ~0.05); default 0.3; 1 = never */
     double neck_cut;          /* ... unless the boundary is a neck: its length below this times
                                  the square root of the smaller patch's area (default 0.35) */
     double strong_cut;        /* the merge stands only when a boundary with mean capacity below

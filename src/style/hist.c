@@ -53,7 +53,12 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     p->hw = (uint32_t)hw;
     p->nchunk = nchunk;
     p->n_hist = d->pooled ? 1 : d->batch;
-    int simd8 = prof->is_cpu && prof->subgroup_size == 8;
+    int simd8 = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && prof->subgroup_size == 8);
+    if (simd8 && prof->subgroup_size != 8) {
+        t2s_hist_plan_destroy(p);
+        return t2s_fail(T2S_E_USAGE, "histogram loss: subgroup kernels need subgroup size 8, the device has %u",
+                        prof->subgroup_size);
+    }
     p->accum_op = simd8 ? GPU_OP_hist_accum_cpu : GPU_OP_hist_accum;
     p->bwd_op = simd8 ? GPU_OP_hist_bwd_cpu : GPU_OP_hist_bwd;
     uint32_t cap_px = SCRATCH_CAP / (ROW_BYTES + 16);

@@ -32,6 +32,9 @@ typedef struct t2s_hist_desc {
     uint32_t batch, width, height; /* images are batch x 3 x height x width, planar float */
     int pooled;                    /* 1: one histogram over the whole batch; 0: one per image */
     int has_mask;                  /* 1: a batch x height x width weight buffer is given */
+    int kernels;                   /* 0: by device; 1: generic (GPUs: hardware broadcast of
+                                      uniform loads); 2: llvmpipe SIMD8 subgroup variants.
+                                      Tests pin both to check each against the reference. */
 } t2s_hist_desc;
 
 typedef struct t2s_hist_plan t2s_hist_plan;

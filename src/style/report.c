@@ -153,7 +153,12 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
     }
     put(&b, "<h2>Settings</h2><pre>");
     put_escaped(&b, r->settings_json);
-    put(&b, "</pre>\n</body></html>\n");
+    put(&b, "</pre>\n");
+    /* After load, record on <body> how many images decoded: lets a headless browser check the
+     * page (tests/test_stylize.c) without a screenshot diff. */
+    put(&b, "<script>window.addEventListener('load',function(){var i=Array.prototype.slice.call(document.images);"
+            "document.body.setAttribute('data-images-loaded',i.filter(function(x){return x.complete&&x.naturalWidth>0;})"
+            ".length+'/'+i.length);});</script>\n</body></html>\n");
     if (b.oom) { free(b.p); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
     t2s_status s = t2s_write_file_atomic(path, b.p, b.n);
     free(b.p);

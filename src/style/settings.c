@@ -41,16 +41,18 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     s->stages_mask = T2S_STAGE_ALL;
     if (!strcmp(name, "paper")) return T2S_OK;
     if (!strcmp(name, "fast")) {
-        s->structure_candidates = 48;
-        s->structure_poses = 4;
-        s->structure_size = 96;
-        s->parts = (t2s_stage_settings){.iterations = 40, .views = 2, .size = 128, .lr = 0.02f};
+        /* sized for the built-in demo on a 2-core CPU with lavapipe, CLIP off, in minutes */
+        s->structure_candidates = 32;
+        s->structure_poses = 3;
+        s->structure_size = 64;
+        s->parts = (t2s_stage_settings){.iterations = 20, .views = 1, .size = 96, .lr = 0.03f};
         s->parts_max_rounds = 2;
-        s->base = (t2s_stage_settings){.iterations = 60, .views = 2, .size = 128, .lr = 0.02f};
+        s->segment_levels = 2;
+        s->base = (t2s_stage_settings){.iterations = 40, .views = 2, .size = 96, .lr = 0.03f};
         s->scene_poses = 6;
-        s->detail = (t2s_stage_settings){.iterations = 60, .views = 1, .size = 128, .lr = 5e-4f};
+        s->detail = (t2s_stage_settings){.iterations = 24, .views = 1, .size = 96, .lr = 5e-4f};
         s->detail_crops = 1;
-        s->subdivide_faces = 20000;
+        s->subdivide_faces = 6000;
         s->eigen_count = 32;
         s->checkpoint_every = 20;
         return T2S_OK;

@@ -10,8 +10,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/log.h"
 #include "core/rng.h"
 #include "geom/laplace.h"
+#include "nn/ops.h"
 #include "geom/subdivide.h"
 #include "render/camera.h"
 #include "style/lnsf.h"
@@ -64,10 +66,13 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     t2s_render_view *views = NULL;
     t2s_render_geom geom = {0};
     t2s_lnsf net = {0};
-    stz_fit fit = {0};
-    nn_tensor col = {0}, gcol = {0};
+    stz_fit fit = {0}, gfit = {0};
+    nn_tensor col = {0}, gcol = {0}, off = {0}, goff = {0}, goff2 = {0}, grey = {0}, gcol2 = {0};
+    gpu_buf p0 = {0};
     gpu_seq *seq[DETAIL_SETS] = {0};
     t2s_lb lb = {0};
+    int start_at = -1;
+    char key[64], path[1200];
     t2s_status s = detail_mesh(c, oi, &dm, &pov);
     if (s != T2S_OK) goto out;
     {
@@ -92,7 +97,8 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     for (uint32_t v = 0; v < dm.nv; v++)
         for (int k = 0; k < 3; k++) pos_unit[3 * v + k] = (dm.pos[3 * v + k] - center[k]) * scale;
 
-    t2s_lnsf_cfg cfg = {.n_points = dm.nv, .n_parts = so->n_parts, .displacement = 0,
+    const int disp = S->displacement;
+    t2s_lnsf_cfg cfg = {.n_points = dm.nv, .n_parts = so->n_parts, .displacement = disp,
                         .seed = t2s_rng_key(S->seed, 4, oi), .optim = T2S_OPTIM_DEFAULT(S->detail.lr)};
     cfg.optim.decay = S->lr_decay;
     cfg.optim.period = (uint32_t)S->lr_decay_every;
@@ -106,7 +112,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     if ((s = stz_object_views(o, t2s_rng_key(S->seed, 4, 0x100 + oi), n_views, size, 1, views, labels)) != T2S_OK) goto out;
     if ((s = t2s_render_geom_upload(c->gpu, &dm, &geom)) != T2S_OK) goto out;
     stz_fit_desc fd = {.n_sets = DETAIL_SETS, .views_per_set = per, .size = size, .views = views, .masked = 1,
-                       .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
+                       .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f, .dynamic = disp};
     if (clip) {
         static const char *names[3] = {"front", "side", "back"};
         texts = malloc(sizeof(float) * 3 * clip->proj_dim);
@@ -125,20 +131,53 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     if ((s = stz_fit_create(c->gpu, &geom, &fd, &fit)) != T2S_OK) goto out;
     if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 3, &col)) != T2S_OK) goto out;
     if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 3, &gcol)) != T2S_OK) goto out;
+    if (disp) {
+        /* the undisplaced positions stay in p0; geom.pos receives p0 + offset * normal each step */
+        if ((s = gpu_alloc(c->gpu, (uint64_t)dm.nv * 12, &p0)) != T2S_OK) goto out;
+        if ((s = gpu_upload(c->gpu, p0, 0, dm.pos, (uint64_t)dm.nv * 12)) != T2S_OK) goto out;
+        if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 1, &off)) != T2S_OK) goto out;
+        if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 1, &goff)) != T2S_OK) goto out;
+        if (clip) {
+            /* Text2Mesh's geometry term: the displaced shape in plain grey, judged by CLIP alone */
+            stz_fit_desc gd = fd;
+            gd.hist_weight = 0.0f;
+            if ((s = stz_fit_create(c->gpu, &geom, &gd, &gfit)) != T2S_OK) goto out;
+            float *g = malloc(sizeof(float) * 3 * dm.nv);
+            for (uint32_t i = 0; i < 3 * dm.nv; i++) g[i] = 0.5f;
+            s = nn_tensor_from_host(c->gpu, 2, (uint32_t[]){dm.nv, 3}, g, &grey);
+            free(g);
+            if (s != T2S_OK) goto out;
+            if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 3, &gcol2)) != T2S_OK) goto out;
+            if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 1, &goff2)) != T2S_OK) goto out;
+        }
+    }
+record:
     for (int k = 0; k < DETAIL_SETS; k++) {
+        gpu_seq_destroy(seq[k]);
+        seq[k] = NULL;
         if ((s = gpu_seq_create(c->gpu, &seq[k])) != T2S_OK) goto out;
-        t2s_lnsf_record_forward(&net, seq[k], &col, NULL);
-        stz_fit_record(&fit, seq[k], (uint32_t)k, col.buf, gcol.buf);
-        t2s_lnsf_record_backward(&net, seq[k], &gcol, NULL);
+        t2s_lnsf_record_forward(&net, seq[k], &col, disp ? &off : NULL);
+        if (disp) {
+            t2s_render_record_displace(seq[k], dm.nv, p0, geom.nrm, off.buf, geom.pos);
+            stz_fit_record_disp(&fit, seq[k], (uint32_t)k, col.buf, gcol.buf, goff.buf);
+            if (gfit.g) {
+                stz_fit_record_disp(&gfit, seq[k], (uint32_t)k, grey.buf, gcol2.buf, goff2.buf);
+                nn_axpy(seq[k], 1.0f, &goff2, &goff);
+            }
+        } else {
+            stz_fit_record(&fit, seq[k], (uint32_t)k, col.buf, gcol.buf);
+        }
+        t2s_lnsf_record_backward(&net, seq[k], &gcol, disp ? &goff : NULL);
         t2s_lnsf_record_step(&net, seq[k]);
         if ((s = gpu_seq_end(seq[k])) != T2S_OK) goto out;
     }
     /* resume inside this object's training */
-    char key[64], path[1200];
     snprintf(key, sizeof key, "detail.%u.iter", oi);
     lnsf_path(c, oi, path, sizeof path);
     int start = 0;
-    if (t2s_ckpt_get(&c->ckpt, key)) {
+    if (start_at >= 0) {
+        start = start_at; /* re-recorded after a visibility overflow */
+    } else if (t2s_ckpt_get(&c->ckpt, key)) {
         uint64_t it;
         if ((s = t2s_ckpt_get_u64(&c->ckpt, key, &it, c->ckpt_path)) != T2S_OK) goto out;
         if ((s = t2s_lnsf_load(&net, path)) != T2S_OK) goto out;
@@ -151,9 +190,25 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
         /* new crops every step, drawn from (seed, object, step): a resumed run draws the same */
         if ((s = stz_fit_randomize(&fit, t2s_rng_key(S->seed, 4, ((uint64_t)oi << 32) | (uint64_t)it))) != T2S_OK) goto out;
         if ((s = gpu_seq_run(seq[it % DETAIL_SETS])) != T2S_OK) goto out;
+        if (disp && (stz_fit_overflowed(&fit) || (gfit.g && stz_fit_overflowed(&gfit)))) {
+            /* displaced triangles needed more raster chunks than recorded: grow, re-record and
+             * redo this step (the weights were not updated from a complete picture) */
+            T2S_WARN("detail %s: raster chunk list grew at step %d; re-recording", o->id, it);
+            if ((s = t2s_lnsf_save(&net, path)) != T2S_OK) goto out;
+            if ((s = stz_fit_regrow(&fit)) != T2S_OK) goto out;
+            if (gfit.g && (s = stz_fit_regrow(&gfit)) != T2S_OK) goto out;
+            if ((s = t2s_lnsf_load(&net, path)) != T2S_OK) goto out;
+            start_at = it;
+            goto record;
+        }
         float lh, lc;
         if ((s = stz_fit_loss(&fit, &lh, &lc)) != T2S_OK) goto out;
         loss = clip ? lc : lh;
+        if (gfit.g) {
+            float a, b;
+            if ((s = stz_fit_loss(&gfit, &a, &b)) != T2S_OK) goto out;
+            loss += b;
+        }
         t2s_runlog_curve(&c->log, curve, it, loss);
         t2s_runlog_progress(&c->log, "detail", o->id, it + 1, S->detail.iterations, loss);
         int last = it + 1 == S->detail.iterations;
@@ -169,10 +224,25 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     gpu_seq_destroy(seq[0]);
     seq[0] = NULL;
     if ((s = gpu_seq_create(c->gpu, &seq[0])) != T2S_OK) goto out;
-    t2s_lnsf_record_forward(&net, seq[0], &col, NULL);
+    t2s_lnsf_record_forward(&net, seq[0], &col, disp ? &off : NULL);
     if ((s = gpu_seq_run(seq[0])) != T2S_OK) goto out;
     col_host = malloc(sizeof(float) * 3 * dm.nv);
     if ((s = nn_tensor_download(c->gpu, &col, col_host)) != T2S_OK) goto out;
+    if (disp) {
+        /* bake the learned displacement into the exported shape, with fresh vertex normals */
+        float *o_host = malloc(sizeof(float) * dm.nv), *nrm = malloc(sizeof(float) * 3 * dm.nv);
+        s = nn_tensor_download(c->gpu, &off, o_host);
+        if (s == T2S_OK) s = gpu_download(c->gpu, geom.nrm, 0, nrm, (uint64_t)dm.nv * 12);
+        if (s == T2S_OK) {
+            for (uint32_t v = 0; v < dm.nv; v++)
+                for (int k = 0; k < 3; k++) dm.pos[3 * v + k] += o_host[v] * nrm[3 * v + k];
+            free(dm.nrm);
+            dm.nrm = malloc(sizeof(float) * 3 * dm.nv);
+            t2s_mesh_vertex_normals(&dm, dm.nrm);
+        }
+        free(o_host), free(nrm);
+        if (s != T2S_OK) goto out;
+    }
     free(dm.col);
     dm.col = malloc(sizeof(float) * 4 * dm.nv);
     for (uint32_t v = 0; v < dm.nv; v++) {
@@ -187,8 +257,11 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     so->detail_loss = loss;
 out:
     for (int k = 0; k < DETAIL_SETS; k++) gpu_seq_destroy(seq[k]);
-    if (col.buf.chunk) nn_tensor_free(c->gpu, &col);
-    if (gcol.buf.chunk) nn_tensor_free(c->gpu, &gcol);
+    nn_tensor *ts[] = {&col, &gcol, &off, &goff, &goff2, &grey, &gcol2};
+    for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++)
+        if (ts[i]->buf.chunk) nn_tensor_free(c->gpu, ts[i]);
+    gpu_free(c->gpu, &p0);
+    stz_fit_destroy(&gfit);
     stz_fit_destroy(&fit);
     if (net.gpu) t2s_lnsf_destroy(&net);
     t2s_render_geom_free(c->gpu, &geom);

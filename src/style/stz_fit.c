@@ -31,7 +31,7 @@ t2s_status stz_fit_create(gpu_ctx *g, const t2s_render_geom *geom, const stz_fit
     T2S_TRY(gpu_upload(g, f->target_hist, 0, d->target_hist, T2S_HIST_SIZE * 4));
     T2S_TRY(gpu_alloc(g, T2S_HIST_SIZE * 4, &f->hist_out));
     T2S_TRY(gpu_alloc(g, 4, &f->hist_loss));
-    T2S_TRY(t2s_render_grad_alloc(g, geom->nv, 0, &f->rg));
+    T2S_TRY(t2s_render_grad_alloc(g, geom->nv, d->dynamic, &f->rg));
     if (d->clip) {
         f->clip_size = (uint32_t)d->clip->image_size;
         f->n_clip = V * (1 + d->crops);
@@ -86,10 +86,16 @@ void stz_fit_destroy(stz_fit *f)
 
 void stz_fit_record_shade(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col)
 {
+    if (f->d.dynamic) t2s_render_record_visibility(s, &f->sets[set], f->geom, &f->ro);
     t2s_render_record_shade(s, &f->sets[set], f->geom, col, (gpu_buf){0}, f->img, f->mask, &f->ro);
 }
 
 void stz_fit_record(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf gcol)
+{
+    stz_fit_record_disp(f, s, set, col, gcol, (gpu_buf){0});
+}
+
+void stz_fit_record_disp(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf gcol, gpu_buf goff)
 {
     stz_fit_record_shade(f, s, set, col);
     gpu_buf mask = f->d.masked ? f->mask : (gpu_buf){0};
@@ -111,8 +117,7 @@ void stz_fit_record(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf g
         }
     }
     t2s_hist_record_backward(f->hist, s, f->img, mask, f->gimg, f->clip_ws != NULL);
-    t2s_render_record_backward(s, &f->sets[set], f->geom, col, (gpu_buf){0}, f->gimg, &f->rg, gcol, (gpu_buf){0},
-                               &f->ro);
+    t2s_render_record_backward(s, &f->sets[set], f->geom, col, (gpu_buf){0}, f->gimg, &f->rg, gcol, goff, &f->ro);
 }
 
 t2s_status stz_fit_loss(stz_fit *f, float *hist_loss, float *clip_loss)
@@ -142,4 +147,20 @@ t2s_status stz_fit_randomize(stz_fit *f, uint64_t key)
     t2s_status s = gpu_upload(f->g, f->aug_params, 0, p, f->n_clip * sizeof *p);
     free(p);
     return s;
+}
+
+int stz_fit_overflowed(stz_fit *f)
+{
+    for (uint32_t i = 0; f->d.dynamic && i < f->d.n_sets; i++) {
+        uint32_t needed = 0;
+        if (t2s_render_chunk_overflow(&f->sets[i], &needed) != T2S_OK || needed) return 1;
+    }
+    return 0;
+}
+
+t2s_status stz_fit_regrow(stz_fit *f)
+{
+    /* t2s_render_visibility grows the chunk lists until the current positions fit */
+    for (uint32_t i = 0; i < f->d.n_sets; i++) T2S_TRY(t2s_render_visibility(&f->sets[i], f->geom, &f->ro));
+    return T2S_OK;
 }

@@ -30,6 +30,9 @@ typedef struct stz_fit_desc {
      * (then size must equal the model's image size). */
     uint32_t crops;
     float crop_min, crop_max;
+    /* 1: the positions change every step (displacement): the visibility pass is recorded into
+     * every step, and the backward also gives d loss / d offset along the normal. */
+    int dynamic;
 } stz_fit_desc;
 
 typedef struct stz_fit {
@@ -54,6 +57,12 @@ void stz_fit_destroy(stz_fit *f);
 t2s_status stz_fit_randomize(stz_fit *f, uint64_t key);
 /* Record: shade set `set` with colours col (nv×3) → losses → gcol (nv×3, written). */
 void stz_fit_record(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf gcol);
+/* The same with the offset gradient (dynamic fits): goff (nv floats) written. */
+void stz_fit_record_disp(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf gcol, gpu_buf goff);
+/* 1 when the last run's visibility overflowed its chunk list (dynamic fits): call
+ * stz_fit_regrow, then record the sequences again. */
+int stz_fit_overflowed(stz_fit *f);
+t2s_status stz_fit_regrow(stz_fit *f);
 /* Record shading only (previews, before/after renders). */
 void stz_fit_record_shade(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col);
 /* Loss terms of the last run: histogram (unweighted) and CLIP (weighted mean 1 - cos; 0 without). */

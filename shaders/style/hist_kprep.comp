@@ -1,0 +1,54 @@
+#version 450
+//!variant fwd -DFWD=1
+//!variant bwd -DBWD=1
+// Histogram loss as matmuls (the CPU path, src/style/hist.c): per pixel the 64+64 kernel values
+// of each channel into a bin-major scratch K[img][c][half][bin][p] (rows of np4 floats, np4 =
+// pixels of the pass rounded up to 4), which nn_gemm then contracts over the pixels:
+//   fwd: half 0 = w * k(u_c - c_i), half 1 = k(v_c - c_j)   ->  A_c = U · Vᵀ (K = pixels)
+//   bwd: half 0 = k(v_c - c_j),     half 1 = k'(v_c - c_j)   ->  S = G · V, S' = G · V'
+// One invocation per 4 consecutive pixels, so every store is a vec4 (llvmpipe stores each lane
+// in a loop: one vec4 costs about one float). Padding pixels (p >= np) get zeros.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
+#include "hist_common.glsl"
+layout(local_size_x = 64) in;
+layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };   // B x 3 x HW
+layout(std430, set = 0, binding = 1) readonly buffer Mask { float mask[]; }; // B x HW (if has_mask)
+layout(std430, set = 0, binding = 2) writeonly buffer K { vec4 kq[]; };      // nb x 3 x 128 x np4/4
+layout(push_constant) uniform Push { uint hw, b0, p0, np, np4, has_mask; } pc;
+void main()
+{
+    uint t = gl_GlobalInvocationID.x, bl = gl_WorkGroupID.y, nq = pc.np4 / 4u;
+    if (t >= nq) return;
+    uint b = pc.b0 + bl;
+    vec4 uq[3], vq[3], wq = vec4(0.0);
+    [[unroll]] for (int k = 0; k < 4; k++) {
+        uint pl = 4u * t + uint(k);
+        uint p = pc.p0 + min(pl, pc.np - 1u);
+        uint base = b * 3u * pc.hw + p;
+        vec3 rgb = clamp(vec3(img[base], img[base + pc.hw], img[base + 2u * pc.hw]), 0.0, 1.0);
+        float w = sqrt(dot(rgb, rgb) + float(HIST_EPS));
+        if (pc.has_mask != 0u) w *= mask[b * pc.hw + p];
+        wq[k] = pl < pc.np ? w : 0.0;
+        vec2 uv[3];
+        hist_uv(rgb, uv);
+        [[unroll]] for (int c = 0; c < 3; c++) { uq[c][k] = uv[c].x; vq[c][k] = uv[c].y; }
+    }
+    bvec4 valid = lessThan(uvec4(4u * t) + uvec4(0u, 1u, 2u, 3u), uvec4(pc.np));
+    vec4 live = vec4(valid);
+    [[unroll]] for (int c = 0; c < 3; c++) {
+        uint o = (bl * 3u + uint(c)) * 128u * nq + t;
+        for (int i = 0; i < HIST_BINS; i++) {
+            vec4 dv = vq[c] - vec4(hist_centre(i));
+            vec4 kv = 1.0 / (1.0 + dv * dv * float(HIST_INV_SIGMA2));
+#ifdef FWD
+            vec4 du = uq[c] - vec4(hist_centre(i));
+            kq[o + uint(i) * nq] = wq / (1.0 + du * du * float(HIST_INV_SIGMA2));
+            kq[o + uint(64 + i) * nq] = kv * live;
+#else
+            kq[o + uint(i) * nq] = kv * live;
+            kq[o + uint(64 + i) * nq] = (-2.0 * float(HIST_INV_SIGMA2)) * dv * kv * kv * live;
+#endif
+        }
+    }
+}
