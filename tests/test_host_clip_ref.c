@@ -6,28 +6,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <ftw.h>
 #include <sys/stat.h>
 
 #include "testutil.h"
 
 #include "nn/clip_random.h"
 #include "nn/clip_ref.h"
-
-/* Remove a test's temporary folder and what it holds (the folders here are flat or one level
- * deep: model folders of config.json + model.safetensors). */
-static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    (void)ftw;
-    return remove(path);
-}
-
-static void rm_tree(const char *dir)
-{
-    nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
-}
 
 static const int32_t photo_of_a_cat[] = {49406, 320, 1125, 539, 320, 2368, 49407};
 
@@ -42,7 +26,7 @@ static clip_model *make_model(int width, int layers, int heads, int image, clip_
     if (clip_random_write(dir, &c, seed, CLIP_NAMING_OPENAI, CLIP_DTYPE_F32) != T2S_OK) fail_msg("%s", t2s_last_error());
     clip_model *m;
     if (clip_model_load(dir, &m) != T2S_OK) fail_msg("%s", t2s_last_error());
-    rm_tree(dir); /* the model is in memory now */
+    tu_rmtree(dir); /* the model is in memory now */
     return m;
 }
 
@@ -240,7 +224,7 @@ static void test_golden_tiny_model(void **state)
         assert_int_equal(clip_random_write(dir, &c, 3, CLIP_NAMING_HF, CLIP_DTYPE_F32), T2S_OK);
         clip_model *m;
         assert_int_equal(clip_model_load(dir, &m), T2S_OK);
-        rm_tree(dir);
+        tu_rmtree(dir);
         size_t n = 3 * 64 * 64;
         float *px = malloc(n * sizeof *px), e[32], t[32];
         t2s_rng r;

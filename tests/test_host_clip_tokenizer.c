@@ -4,9 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <ftw.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -15,21 +13,6 @@
 #include "core/fs.h"
 #include "core/log.h"
 #include "nn/clip_tokenizer.h"
-
-/* Remove a test's temporary folder and what it holds (the folders here are flat or one level
- * deep: model folders of config.json + model.safetensors). */
-static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    (void)ftw;
-    return remove(path);
-}
-
-static void rm_tree(const char *dir)
-{
-    nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
-}
 
 static clip_tokenizer *tok_hf, *tok_oa;
 static double load_seconds_hf, load_seconds_oa;
@@ -344,7 +327,7 @@ static void test_bpe_rules(void **state)
     expect_pieces(t, "a", "a</w>");
     expect_pieces(t, "a's", "a</w> ' s</w>"); /* pre-split pieces "a" and "'s"; no merge for ' s</w> here */
     clip_tokenizer_free(t);
-    rm_tree(dir);
+    tu_rmtree(dir);
 }
 
 static void test_load_errors(void **state)
@@ -363,18 +346,14 @@ static void test_load_errors(void **state)
     assert_int_equal(clip_tokenizer_load(dir, &t), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "merges.txt:4"));
     snprintf(path, sizeof path, "%s/vocab.json", dir);
-    f = fopen(path, "w");
-    fprintf(f, "{\"a\": 0, ");
-    fclose(f);
+    tu_write_text(path, "{\"a\": 0, ");
     assert_int_equal(clip_tokenizer_load(dir, &t), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "vocab.json"));
     snprintf(path, sizeof path, "%s/broken.txt.gz", dir);
-    f = fopen(path, "w");
-    fprintf(f, "not gzip at all\n");
-    fclose(f);
+    tu_write_text(path, "not gzip at all\n");
     assert_int_equal(clip_tokenizer_load(path, &t), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "broken.txt.gz"));
-    rm_tree(dir);
+    tu_rmtree(dir);
 }
 
 static void test_load_time(void **state)
@@ -394,15 +373,9 @@ static void test_load_time(void **state)
 /* The command: text2scene tokenize (T2S_TOOL is set by ctest). */
 static int run_tool(const char *args, char *out, size_t size)
 {
-    const char *tool = getenv("T2S_TOOL");
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "'%s' tokenize %s 2>/dev/null", tool, args);
-    FILE *p = popen(cmd, "r");
-    assert_non_null(p);
-    size_t n = fread(out, 1, size - 1, p);
-    out[n] = 0;
-    int st = pclose(p);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    char cmd[8300];
+    snprintf(cmd, sizeof cmd, "tokenize %s", args);
+    return tu_run_tool_out(NULL, cmd, out, size, NULL, 0);
 }
 
 static void test_command(void **state)

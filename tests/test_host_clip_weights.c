@@ -8,7 +8,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <ftw.h>
 #include <sys/stat.h>
 
 #include "testutil.h"
@@ -28,21 +27,6 @@ static clip_config small_cfg(void)
 
 static char tmp_root[4096];
 
-/* Remove a test's temporary folder and what it holds (the folders here are flat or one level
- * deep: model folders of config.json + model.safetensors). */
-static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    (void)ftw;
-    return remove(path);
-}
-
-static void rm_tree(const char *dir)
-{
-    nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
-}
-
 static int setup(void **state)
 {
     tu_tmpdir(tmp_root, sizeof tmp_root);
@@ -51,7 +35,7 @@ static int setup(void **state)
 
 static int teardown(void **state)
 {
-    rm_tree(tmp_root);
+    tu_rmtree(tmp_root);
     return 0;
 }
 

@@ -140,21 +140,13 @@ static void test_subdivide(void **state)
     t2s_mesh_free(&box);
 }
 
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    fclose(f);
-}
-
 static void test_off_io(void **state)
 {
     (void)state;
     char dir[512], path[600];
     tu_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/quad.off", dir);
-    write_text(path, "# a comment\nCOFF\n4 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 128\n"
+    tu_write_text(path, "# a comment\nCOFF\n4 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 128\n"
                      "0 1 0 255 255 255 255 # trailing\n4 0 1 2 3\n");
     t2s_mesh m;
     assert_int_equal(t2s_off_load(path, &m), T2S_OK);
@@ -176,17 +168,17 @@ static void test_off_io(void **state)
     t2s_mesh_free(&m);
     /* errors name the file and the line */
     snprintf(path, sizeof path, "%s/bad.off", dir);
-    write_text(path, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+    tu_write_text(path, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
     assert_int_equal(t2s_off_load(path, &m), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "bad.off:6"));
     assert_non_null(strstr(t2s_last_error(), "vertex 7"));
-    write_text(path, "OFF\n3 1 0\n0 0 0\n1 0\n");
+    tu_write_text(path, "OFF\n3 1 0\n0 0 0\n1 0\n");
     assert_int_equal(t2s_off_load(path, &m), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "bad.off:4"));
-    write_text(path, "PLY\n");
+    tu_write_text(path, "PLY\n");
     assert_int_equal(t2s_off_load(path, &m), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "not an OFF file"));
-    write_text(path, "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    tu_write_text(path, "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
     assert_int_equal(t2s_off_load(path, &m), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "ends after 1 of 2 faces"));
 }

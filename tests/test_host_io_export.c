@@ -20,35 +20,11 @@ static char g_dir[512];
 static int setup(void **state) { tu_tmpdir(g_dir, sizeof g_dir); return 0; }
 static int teardown(void **state)
 {
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
-    if (system(cmd)) {}
+    tu_rmtree(g_dir);
     return 0;
 }
 
 static int exists(const char *p) { struct stat st; return stat(p, &st) == 0; }
-
-/* 1: valid, 0: validator absent (SKIP printed once); fails the test on validation errors. */
-static int validate(const char *file)
-{
-    static int warned;
-    char mod[1024] = "", cmd[3072];
-    const char *np = getenv("NODE_PATH"), *bd = getenv("T2S_BUILD_DIR");
-    if (np && *np) snprintf(mod, sizeof mod, "%s/gltf-validator", np);
-    if (!*mod || !exists(mod)) snprintf(mod, sizeof mod, "%s/node/node_modules/gltf-validator", bd ? bd : "");
-    if (!exists(mod)) snprintf(mod, sizeof mod, "%s/build/node/node_modules/gltf-validator", T2S_SOURCE_DIR);
-    if (system("command -v node >/dev/null 2>&1") != 0 || !exists(mod)) {
-        if (!warned++) printf("SKIP: glTF validation (node or gltf-validator absent; npm install --prefix build/node gltf-validator)\n");
-        return 0;
-    }
-    char dir[1024];
-    snprintf(dir, sizeof dir, "%s", mod);
-    *strrchr(dir, '/') = 0;
-    snprintf(cmd, sizeof cmd, "NODE_PATH='%s' node '%s/tools/validate-gltf.js' '%s'", dir, T2S_SOURCE_DIR, file);
-    int rc = system(cmd);
-    if (rc != 0) fail_msg("glTF validator reports errors for %s (rc %d)", file, rc);
-    return 1;
-}
 
 /* A unit cube-ish mesh: 8 vertices, 12 triangles, with normals, uvs and colours. */
 static void make_mesh(t2s_mesh *m, int with_alpha)
@@ -84,7 +60,7 @@ static void test_color_formats_roundtrip(void **state)
             snprintf(path, sizeof path, "%s/cube_%d_%d.glb", g_dir, f, alpha);
             t2s_export_opts o = {fmts[f]};
             if (t2s_export_mesh_glb(path, &m, "cube", &o) != T2S_OK) fail_msg("%s", t2s_last_error());
-            validate(path);
+            tu_validate_gltf(path);
             t2s_gltf_scene s;
             if (t2s_gltf_load(path, &s) != T2S_OK) fail_msg("%s", t2s_last_error());
             assert_int_equal(s.n_nodes, 1);
@@ -128,7 +104,7 @@ static void test_tree_extras_texture(void **state)
     char path[1024];
     snprintf(path, sizeof path, "%s/scene.glb", g_dir);
     if (t2s_export_glb(path, nodes, 4, mats, 2, NULL) != T2S_OK) fail_msg("%s", t2s_last_error());
-    validate(path);
+    tu_validate_gltf(path);
     t2s_gltf_scene s;
     if (t2s_gltf_load(path, &s) != T2S_OK) fail_msg("%s", t2s_last_error());
     assert_int_equal(s.n_nodes, 4);
@@ -178,7 +154,7 @@ static void test_shared_model_roundtrip(void **state)
         snprintf(path, sizeof path, "%s/roundtrip_%d.glb", g_dir, r);
         t2s_export_opts o = {T2S_EXPORT_COLOR_U8};
         if (t2s_export_mesh_glb(path, &m, "object", &o) != T2S_OK) fail_msg("%s", t2s_last_error());
-        validate(path);
+        tu_validate_gltf(path);
         t2s_mesh b;
         if (t2s_mesh_load(path, &b) != T2S_OK) fail_msg("%s", t2s_last_error());
         assert_int_equal(b.nv, m.nv);

@@ -110,9 +110,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     free(g_bin);
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
-    if (system(cmd)) {}
+    tu_rmtree(g_dir);
     return 0;
 }
 

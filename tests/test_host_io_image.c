@@ -16,9 +16,7 @@ static char g_dir[512];
 static int setup(void **state) { tu_tmpdir(g_dir, sizeof g_dir); return 0; }
 static int teardown(void **state)
 {
-    char cmd[600];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
-    if (system(cmd)) {}
+    tu_rmtree(g_dir);
     return 0;
 }
 

@@ -4,19 +4,17 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "testutil.h"
 #include "io/image.h"
 
+/* `text2scene render args`, its output discarded; the exit code. */
 static int run(const char *args)
 {
-    const char *tool = getenv("T2S_TOOL");
-    char cmd[2048];
-    snprintf(cmd, sizeof cmd, "%s render %s >/dev/null 2>&1", tool, args);
-    int rc = system(cmd);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    char cmd[2200];
+    snprintf(cmd, sizeof cmd, "render %s >/dev/null", args);
+    return tu_run_tool(NULL, cmd, NULL, 0);
 }
 
 static int exists(const char *p)
@@ -35,12 +33,9 @@ static void test_render_cli(void **state)
     char dir[512], mesh[600], out[700], png[800];
     tu_tmpdir(dir, sizeof dir);
     snprintf(mesh, sizeof mesh, "%s/tetra.off", dir);
-    FILE *f = fopen(mesh, "w");
-    assert_non_null(f);
     /* a coloured tetrahedron, two face groups via colours */
-    fprintf(f, "COFF\n4 4 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n0 0 1 255 255 0 255\n"
-               "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
-    fclose(f);
+    tu_write_text(mesh, "COFF\n4 4 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n0 0 1 255 255 0 255\n"
+                        "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
     char args[2048];
     snprintf(out, sizeof out, "%s/out", dir);
     snprintf(args, sizeof args, "%s --out %s --views 3 --size 64 --look vertex --bg checker", mesh, out);

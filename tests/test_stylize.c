@@ -7,7 +7,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 
 #include <cjson/cJSON.h>
 
@@ -17,26 +16,6 @@
 
 static char tmp[512];
 static const char *tool;
-
-static int run(const char *env, const char *args, char *err, size_t err_size)
-{
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "%s %s %s 2>%s/stderr.txt", env ? env : "", tool, args, tmp);
-    int st = system(cmd);
-    if (err) {
-        char p[600];
-        snprintf(p, sizeof p, "%s/stderr.txt", tmp);
-        char *text;
-        size_t n;
-        err[0] = 0;
-        if (t2s_read_file(p, &text, &n) == T2S_OK) {
-            snprintf(err, err_size, "%s", text);
-            free(text);
-        }
-    }
-    if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
 
 static int exists(const char *dir, const char *rel)
 {
@@ -66,23 +45,6 @@ static cJSON *read_json(const char *dir, const char *rel)
     free(text);
     assert_non_null(j);
     return j;
-}
-
-static void validate_gltf(const char *path)
-{
-    char script[1024], cmd[4096];
-    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", T2S_SOURCE_DIR);
-    if (system("command -v node >/dev/null 2>&1") != 0) { printf("SKIP: node absent, glTF not validated\n"); return; }
-    snprintf(cmd, sizeof cmd, "node %s %s >%s/validator.txt 2>&1", script, path, tmp);
-    int st = system(cmd);
-    if (WIFEXITED(st) && WEXITSTATUS(st) == 2) { printf("SKIP: gltf-validator not installed\n"); return; }
-    if (st != 0) {
-        char p[600], *text;
-        size_t n;
-        snprintf(p, sizeof p, "%s/validator.txt", tmp);
-        t2s_read_file(p, &text, &n);
-        fail_msg("glTF validator rejects %s: %s", path, text);
-    }
 }
 
 /* The report opens in headless Chromium and every image on it decodes (the page records the
@@ -117,7 +79,7 @@ static void test_demo_tiny_complete_and_deterministic(void **state)
     snprintf(out1, sizeof out1, "%s/run1", tmp);
     snprintf(out2, sizeof out2, "%s/run2", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out1);
-    int rc = run(NULL, args, err, sizeof err);
+    int rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("stylize failed (%d): %s", rc, err);
     assert_non_null(strstr(err, "text guidance is off"));
     static const char *files[] = {"scene.glb", "summary.json", "report.html", "log.jsonl", "renders/scene_00_before.png",
@@ -132,13 +94,13 @@ static void test_demo_tiny_complete_and_deterministic(void **state)
     cJSON_Delete(sum);
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out1);
-    validate_gltf(glb);
+    tu_validate_gltf(glb);
     snprintf(glb, sizeof glb, "%s/objects/bed.glb", out1);
-    validate_gltf(glb);
+    tu_validate_gltf(glb);
     check_report_in_browser(out1);
 
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out2);
-    rc = run(NULL, args, err, sizeof err);
+    rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("second stylize failed (%d): %s", rc, err);
     char a[700], b[700];
     snprintf(a, sizeof a, "%s/scene.glb", out1);
@@ -152,13 +114,13 @@ static void test_resume_after_kill_in_base_stage(void **state)
     snprintf(straight, sizeof straight, "%s/run1", tmp); /* from the previous test */
     snprintf(out, sizeof out, "%s/killed", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out);
-    int rc = run("T2S_FAULT=base:2", args, err, sizeof err);
+    int rc = tu_run_tool("T2S_FAULT=base:2", args, err, sizeof err);
     assert_int_equal(rc, 128 + 9); /* SIGKILL, as kill -9 */
     assert_false(exists(out, "summary.json"));
     assert_true(exists(out, "checkpoint.t2s"));
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s --resume", demo,
              target, out);
-    rc = run(NULL, args, err, sizeof err);
+    rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("resume failed (%d): %s", rc, err);
     char a[700], b[700];
     snprintf(a, sizeof a, "%s/scene.glb", straight);
@@ -171,16 +133,16 @@ static void test_bad_inputs_fail_fast(void **state)
     char args[4096], err[4096], out[600];
     snprintf(out, sizeof out, "%s/bad", tmp);
     snprintf(args, sizeof args, "stylize %s --target /nonexistent.png --style x --preset tiny --out %s", demo, out);
-    assert_int_equal(run(NULL, args, err, sizeof err), 1);
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 1);
     assert_non_null(strstr(err, "/nonexistent.png"));
     assert_false(exists(out, "summary.json"));
     snprintf(args, sizeof args, "stylize %s --style x --out %s", demo, out);
-    assert_int_equal(run(NULL, args, err, sizeof err), 2); /* --target missing: usage */
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2); /* --target missing: usage */
     snprintf(args, sizeof args, "stylize %s --target %s --style x --preset tiny --clip %s/noclip --out %s", demo, target, tmp, out);
-    assert_int_equal(run(NULL, args, err, sizeof err), 1);
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 1);
     assert_non_null(strstr(err, "noclip"));
     snprintf(args, sizeof args, "stylize %s --target %s --style x --preset nope --out %s", demo, target, out);
-    assert_int_equal(run(NULL, args, err, sizeof err), 2);
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2);
 }
 
 /* A scene of two demo objects with a tiny random CLIP model: every stage with text guidance on. */
@@ -201,17 +163,18 @@ static void test_tiny_random_clip_all_stages(void **state)
     assert_int_equal(system(cmd), 0);
     char scene[600];
     snprintf(scene, sizeof scene, "%s/small.json", tmp);
-    FILE *f = fopen(scene, "w");
-    fprintf(f, "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
-               " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
-               "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
-            T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
-    fclose(f);
+    char json[4096];
+    snprintf(json, sizeof json,
+             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
+             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
+             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
+             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+    tu_write_text(scene, json);
     char args[4096], err[4096], out[600];
     snprintf(out, sizeof out, "%s/clip_run", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --clip %s --out %s", scene, target,
              model, out);
-    int rc = run(NULL, args, err, sizeof err);
+    int rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("stylize with CLIP failed (%d): %s", rc, err);
     assert_null(strstr(err, "text guidance is off"));
     cJSON *sum = read_json(out, "summary.json");
@@ -219,7 +182,7 @@ static void test_tiny_random_clip_all_stages(void **state)
     cJSON_Delete(sum);
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out);
-    validate_gltf(glb);
+    tu_validate_gltf(glb);
 }
 
 /* batch: a failing job is reported, the others still run; one summary table at the end. */
@@ -227,21 +190,21 @@ static void test_batch_continues_after_failure(void **state)
 {
     char jobs[600], scene[600], args[2048], err[4096];
     snprintf(scene, sizeof scene, "%s/lamp.json", tmp);
-    FILE *f = fopen(scene, "w");
-    fprintf(f, "{\"name\": \"lamp\", \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", "
-               "\"class\": \"lamp\"}]}\n", T2S_SOURCE_DIR);
-    fclose(f);
+    char json[4096];
+    snprintf(json, sizeof json, "{\"name\": \"lamp\", \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", "
+                                "\"class\": \"lamp\"}]}\n", T2S_SOURCE_DIR);
+    tu_write_text(scene, json);
     snprintf(jobs, sizeof jobs, "%s/jobs.json", tmp);
-    f = fopen(jobs, "w");
-    fprintf(f, "[{\"scene\": \"lamp.json\", \"target\": \"/nonexistent.png\", \"style\": \"x\", \"out\": \"b1\"},\n"
-               " {\"scene\": \"lamp.json\", \"target\": \"%s\", \"style\": \"art deco\", \"seed\": 3, \"out\": \"b2\"}]\n",
-            target);
-    fclose(f);
+    snprintf(json, sizeof json,
+             "[{\"scene\": \"lamp.json\", \"target\": \"/nonexistent.png\", \"style\": \"x\", \"out\": \"b1\"},\n"
+             " {\"scene\": \"lamp.json\", \"target\": \"%s\", \"style\": \"art deco\", \"seed\": 3, \"out\": \"b2\"}]\n",
+             target);
+    tu_write_text(jobs, json);
     char out_txt[700], cmd[4096];
     snprintf(out_txt, sizeof out_txt, "%s/batch.txt", tmp);
     snprintf(args, sizeof args, "batch %s --preset tiny >%s", jobs, out_txt);
     snprintf(cmd, sizeof cmd, "%s", args);
-    int rc = run(NULL, cmd, err, sizeof err);
+    int rc = tu_run_tool(NULL, cmd, err, sizeof err);
     assert_int_equal(rc, 1); /* one job failed */
     char b2[700];
     snprintf(b2, sizeof b2, "%s/b2", tmp);
@@ -267,5 +230,7 @@ int main(void)
         cmocka_unit_test(test_tiny_random_clip_all_stages),
         cmocka_unit_test(test_batch_continues_after_failure),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
+    return failed;
 }

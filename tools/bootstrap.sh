@@ -32,4 +32,5 @@ if [ ! -f "$root/build/node/node_modules/gltf-validator/package.json" ] && comma
 fi
 
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
-ninja -C "$build" ${T2S_JOBS:+-j$T2S_JOBS}
+# T2S_TARGETS: build only these targets (the ASan pass needs only the host tests)
+ninja -C "$build" ${T2S_JOBS:+-j$T2S_JOBS} ${T2S_TARGETS:-}

@@ -12,7 +12,9 @@ echo "== tests (build/, validation layer on)"
 ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900
 
 echo "== host tests under AddressSanitizer + UBSan (build-asan/)"
-T2S_BUILD_DIR="$root/build-asan" tools/bootstrap.sh -DT2S_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
-# Leak checking stays on for our code; the Vulkan loader is not loaded by host tests.
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$root/tools/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+host_tests="text2scene make_demo_scene $(cd tests && ls test_host_*.c | sed 's/\.c$//' | tr '\n' ' ')"
+T2S_BUILD_DIR="$root/build-asan" T2S_TARGETS="$host_tests" tools/bootstrap.sh -DT2S_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
+# Leak checking stays on for our code; the Vulkan loader is not loaded by host tests. Full
+# (slow) unwinding on malloc so suppressions see the library frames behind libstdc++.
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0 LSAN_OPTIONS=suppressions=$root/tools/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L host --timeout 900

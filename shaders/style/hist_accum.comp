@@ -1,20 +1,14 @@
 #version 450
 //!variant gen -DGEN=1
-//!variant cpu -DSG=8
 // Histogram loss, pass 2 of the forward: partial histograms A[i][j] += rows[p][i] * k(v_p - c_j)
 // over one chunk of CHUNK pixels of one image and one channel, for a block of ROWS rows. Lanes
 // are columns j; the row block, channel, image and pixel index are workgroup-uniform, so the
 // row weights are broadcast loads. Every chunk writes its own partial: no atomics, and the
 // reduction in hist_reduce sums them in a fixed order, so results are bit-reproducible.
-// Variant cpu (llvmpipe, subgroup = its SIMD8 vector): llvmpipe does not scalarise uniform
-// loads inside loops, so each lane loads a different row weight and subgroupBroadcast with a
-// constant lane hands it to all lanes: 8 scalar loads feed 8x8 FMAs instead of 8 per FMA.
+// The direct (GPU) path; CPU devices contract the kernel values with nn_gemm instead
+// (hist_kprep.comp, src/style/hist.c).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
-#ifdef SG
-#extension GL_KHR_shader_subgroup_basic : require
-#extension GL_KHR_shader_subgroup_ballot : require
-#endif
 #include "hist_common.glsl"
 #define CHUNK 1024
 #define ROWS 16
@@ -39,15 +33,8 @@ void main()
     for (uint p = first; p < last; p++) {
         uint q = bl * pc.np + p;
         float kv = hist_k(vcol[q][c] - cj);
-#ifdef SG
-        uint o = q * 192u + c * 64u + i0 + gl_SubgroupInvocationID;
-        float x[ROWS / SG];
-        [[unroll]] for (int h = 0; h < ROWS / SG; h++) x[h] = rows[o + uint(h * SG)];
-        [[unroll]] for (int r = 0; r < ROWS; r++) acc[r] = fma(subgroupBroadcast(x[r / SG], uint(r % SG)), kv, acc[r]);
-#else
         uint o = q * 192u + c * 64u + i0;
         [[unroll]] for (int r = 0; r < ROWS; r++) acc[r] = fma(rows[o + uint(r)], kv, acc[r]);
-#endif
     }
     uint gchunk = (pc.p0 + first) / CHUNK;     // p0 is a multiple of CHUNK
     uint out_base = (((pc.b0 + bl) * pc.nchunk + gchunk) * 3u + c) * 4096u + i0 * 64u + j;

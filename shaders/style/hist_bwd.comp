@@ -1,20 +1,13 @@
 #version 450
 //!variant gen -DGEN=1
-//!variant cpu -DSG=8
 // Histogram loss backward: dL/dpixel from G = dL/dA (raw bins). Lanes are pixels; G is read
 // with workgroup-uniform addresses (broadcast loads). Per channel with ku_i = k(u - c_i),
 // kv_j = k(v - c_j) and s_i = sum_j G_ij kv_j, s'_i = sum_j G_ij kv'_j:
 //   dL/dw += sum_i ku_i s_i,  dL/du = w sum_i ku'_i s_i,  dL/dv = w sum_i ku_i s'_i,
 // then through w = I_y * mask, I_y = sqrt(|rgb|^2 + eps), the log-chroma and the [0,1] clamp.
-// Variant cpu (llvmpipe SIMD8 subgroups): lanes load 8 different G values and share them with
-// subgroupBroadcast (llvmpipe turns a uniform load inside a loop into 8 scalar loads). All
-// lanes stay active (no early return) so the broadcasts are defined.
+// The direct (GPU) path; CPU devices use matmuls + hist_bwd_apply.comp (src/style/hist.c).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
-#ifdef SG
-#extension GL_KHR_shader_subgroup_basic : require
-#extension GL_KHR_shader_subgroup_ballot : require
-#endif
 #include "hist_common.glsl"
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };
@@ -53,21 +46,11 @@ void main()
             float kud = -2.0 * float(HIST_INV_SIGMA2) * d * ku * ku;
             float s = 0.0, sd = 0.0;
             uint gi = gc + uint(i) * 64u;
-#ifdef SG
-            float gl[HIST_BINS / SG];
-            [[unroll]] for (int h = 0; h < HIST_BINS / SG; h++) gl[h] = grad[gi + uint(h * SG) + gl_SubgroupInvocationID];
-            [[unroll]] for (int j = 0; j < HIST_BINS; j++) {
-                float g = subgroupBroadcast(gl[j / SG], uint(j % SG));
-                s = fma(g, kv[j], s);
-                sd = fma(g, kvd[j], sd);
-            }
-#else
             [[unroll]] for (int j = 0; j < HIST_BINS; j++) {
                 float g = grad[gi + uint(j)];
                 s = fma(g, kv[j], s);
                 sd = fma(g, kvd[j], sd);
             }
-#endif
             a += ku * s;
             du += kud * s;
             dv += ku * sd;

@@ -6,15 +6,22 @@
 // pixels of the pass rounded up to 4), which nn_gemm then contracts over the pixels:
 //   fwd: half 0 = w * k(u_c - c_i), half 1 = k(v_c - c_j)   ->  A_c = U · Vᵀ (K = pixels)
 //   bwd: half 0 = k(v_c - c_j),     half 1 = k'(v_c - c_j)   ->  S = G · V, S' = G · V'
-// One invocation per 4 consecutive pixels, so every store is a vec4 (llvmpipe stores each lane
-// in a loop: one vec4 costs about one float). Padding pixels (p >= np) get zeros.
+// One invocation per 4 consecutive pixels, so every store is a vec4, stored as two 64-bit words:
+// llvmpipe stores lane by lane and component by component (with a bounds check each), so the
+// stores dominate this shader and two 64-bit components cost about half of four floats. The
+// host requires shaderInt64 for this path. Padding pixels (p >= np) get zeros.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
+#extension GL_ARB_gpu_shader_int64 : require
 #include "hist_common.glsl"
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };   // B x 3 x HW
 layout(std430, set = 0, binding = 1) readonly buffer Mask { float mask[]; }; // B x HW (if has_mask)
-layout(std430, set = 0, binding = 2) writeonly buffer K { vec4 kq[]; };      // nb x 3 x 128 x np4/4
+layout(std430, set = 0, binding = 2) writeonly buffer K { u64vec2 kq[]; };   // vec4s: nb x 3 x 128 x np4/4
+u64vec2 pack4(vec4 v)
+{
+    return u64vec2(packUint2x32(floatBitsToUint(v.xy)), packUint2x32(floatBitsToUint(v.zw)));
+}
 layout(push_constant) uniform Push { uint hw, b0, p0, np, np4, has_mask; } pc;
 void main()
 {
@@ -43,11 +50,11 @@ void main()
             vec4 kv = 1.0 / (1.0 + dv * dv * float(HIST_INV_SIGMA2));
 #ifdef FWD
             vec4 du = uq[c] - vec4(hist_centre(i));
-            kq[o + uint(i) * nq] = wq / (1.0 + du * du * float(HIST_INV_SIGMA2));
-            kq[o + uint(64 + i) * nq] = kv * live;
+            kq[o + uint(i) * nq] = pack4(wq / (1.0 + du * du * float(HIST_INV_SIGMA2)));
+            kq[o + uint(64 + i) * nq] = pack4(kv * live);
 #else
-            kq[o + uint(i) * nq] = kv * live;
-            kq[o + uint(64 + i) * nq] = (-2.0 * float(HIST_INV_SIGMA2)) * dv * kv * kv * live;
+            kq[o + uint(i) * nq] = pack4(kv * live);
+            kq[o + uint(64 + i) * nq] = pack4((-2.0 * float(HIST_INV_SIGMA2)) * dv * kv * kv * live);
 #endif
         }
     }

@@ -111,8 +111,8 @@ int cmd_batch(int argc, char **argv)
     t2s_status s = t2s_settings_preset(&defaults, preset);
     if (s == T2S_OK && config) s = t2s_settings_apply_file(&defaults, config);
     if (s != T2S_OK) return app_fail("batch", s);
-    batch_job *jobs;
-    int n;
+    batch_job *jobs = NULL;
+    int n = 0;
     if ((s = parse_jobs(pos[0], &defaults, &jobs, &n)) != T2S_OK) return app_fail("batch", s);
 
     app_interrupt_install();

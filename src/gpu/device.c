@@ -337,7 +337,7 @@ t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count)
         snprintf(out[i].name, sizeof out[i].name, "%s", p.properties.deviceName);
         out[i].type_name = type_name(p.properties.deviceType);
         out[i].api_version = p.properties.apiVersion;
-        snprintf(out[i].driver, sizeof out[i].driver, "%s %s", p12.driverName, p12.driverInfo);
+        snprintf(out[i].driver, sizeof out[i].driver, "%.120s %.120s", p12.driverName, p12.driverInfo);
         (*count)++;
     }
     free(devs);

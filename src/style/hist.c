@@ -1,5 +1,17 @@
-/* Device side of the histogram loss: plan (scratch sizing), recording, one-off helpers. */
+/* Device side of the histogram loss: plan (scratch sizing), recording, one-off helpers.
+ *
+ * Two formulations of the same sums:
+ *  - direct (GPUs): hist_prep writes the per-pixel row weights, hist_accum accumulates 64x64
+ *    partials per chunk with workgroup-uniform (broadcast) loads; hist_bwd is one lane per pixel.
+ *  - matmul (CPU devices, llvmpipe): hist_kprep writes bin-major kernel values U = w k(u - c_i),
+ *    V = k(v - c_j) and the tuned nn_gemm contracts them over the pixels, A_c = U · Vᵀ per chunk
+ *    of HIST_CHUNK pixels; backward S = G · V, S' = G · V' (two more gemms) and hist_bwd_apply does
+ *    the cheap per-pixel rest. llvmpipe does not turn uniform loads inside loops into broadcasts,
+ *    so the direct kernels spend their time in loads; the gemm's register tiles do not.
+ * Both write per-chunk partials that hist_reduce sums in a fixed order: bit-identical runs. */
 #include "style/hist.h"
+
+#include "nn/ops.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -8,14 +20,17 @@
 #define HIST_ROWS 16u             /* rows per accumulation workgroup (hist_accum.comp ROWS) */
 #define ROW_BYTES (192u * 4u)     /* per pixel: 3 channels x 64 row weights */
 #define SCRATCH_CAP (64u << 20)   /* row-weight scratch per pass: bounded, well under 128 MiB */
+#define MM_PX_BYTES (384u * 4u)   /* matmul path, per pixel: 3 channels x (64 + 64) kernel values */
+#define MM_CAP (8u << 20)         /* matmul path: each of its two scratch buffers, per pass: small enough to stay in cache */
 
 struct t2s_hist_plan {
     gpu_ctx *gpu;
     t2s_hist_desc d;
     uint32_t hw, n_hist, nchunk;
-    gpu_op accum_op, bwd_op; /* llvmpipe (SIMD8 subgroups): subgroup-broadcast variants */
+    int mm;                      /* 1: matmul formulation (CPU devices), 0: direct kernels */
     uint32_t pass_imgs, pass_px; /* a pass covers pass_imgs whole images, or pass_px of one */
     gpu_buf rows, vcol, part, raw, grad, loss;
+    gpu_buf kv, sv;              /* matmul path: kernel values, backward gemm products */
     uint64_t bytes;
 };
 
@@ -31,6 +46,8 @@ void t2s_hist_plan_destroy(t2s_hist_plan *p)
     gpu_free(p->gpu, &p->raw);
     gpu_free(p->gpu, &p->grad);
     gpu_free(p->gpu, &p->loss);
+    gpu_free(p->gpu, &p->kv);
+    gpu_free(p->gpu, &p->sv);
     free(p);
 }
 
@@ -53,34 +70,40 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     p->hw = (uint32_t)hw;
     p->nchunk = nchunk;
     p->n_hist = d->pooled ? 1 : d->batch;
-    int simd8 = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && prof->subgroup_size == 8);
-    if (simd8 && prof->subgroup_size != 8) {
+    p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && prof->int64);
+    if (p->mm && !prof->int64) {
         t2s_hist_plan_destroy(p);
-        return t2s_fail(T2S_E_USAGE, "histogram loss: subgroup kernels need subgroup size 8, the device has %u",
-                        prof->subgroup_size);
+        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need shaderInt64, the device lacks it");
     }
-    p->accum_op = simd8 ? GPU_OP_hist_accum_cpu : GPU_OP_hist_accum;
-    p->bwd_op = simd8 ? GPU_OP_hist_bwd_cpu : GPU_OP_hist_bwd;
-    uint32_t cap_px = SCRATCH_CAP / (ROW_BYTES + 16);
-    if (hw <= cap_px) {
-        p->pass_imgs = cap_px / (uint32_t)hw;
+    uint32_t cap_px = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
+    uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
+    if (hw_pad <= cap_px) {
+        p->pass_imgs = cap_px / hw_pad;
         if (p->pass_imgs > d->batch) p->pass_imgs = d->batch;
         p->pass_px = (uint32_t)hw;
     } else {
         p->pass_imgs = 1;
         p->pass_px = cap_px / HIST_CHUNK * HIST_CHUNK; /* sub-image passes start on chunk bounds */
     }
-    uint64_t px = (uint64_t)p->pass_imgs * p->pass_px;
+    uint64_t px = (uint64_t)p->pass_imgs * ((p->pass_px + 3) & ~3u);
     t2s_status s;
-    if ((s = gpu_alloc(gpu, px * ROW_BYTES, &p->rows)) != T2S_OK || (s = gpu_alloc(gpu, px * 16, &p->vcol)) != T2S_OK ||
-        (s = gpu_alloc(gpu, part_bytes, &p->part)) != T2S_OK ||
+    if (p->mm) {
+        if ((s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->kv)) != T2S_OK || (s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->sv)) != T2S_OK) {
+            t2s_hist_plan_destroy(p);
+            return s;
+        }
+    } else if ((s = gpu_alloc(gpu, px * ROW_BYTES, &p->rows)) != T2S_OK || (s = gpu_alloc(gpu, px * 16, &p->vcol)) != T2S_OK) {
+        t2s_hist_plan_destroy(p);
+        return s;
+    }
+    if ((s = gpu_alloc(gpu, part_bytes, &p->part)) != T2S_OK ||
         (s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &p->raw)) != T2S_OK ||
         (s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &p->grad)) != T2S_OK ||
         (s = gpu_alloc(gpu, (uint64_t)p->n_hist * 4, &p->loss)) != T2S_OK) {
         t2s_hist_plan_destroy(p);
         return s;
     }
-    p->bytes = px * (ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
+    p->bytes = px * (p->mm ? 2 * MM_PX_BYTES : ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
     *out = p;
     return T2S_OK;
 }
@@ -93,6 +116,66 @@ static gpu_buf mask_or(const t2s_hist_plan *p, gpu_buf mask, gpu_buf images)
     return mask.chunk ? mask : images; /* any valid buffer: the shader does not read it */
 }
 
+/* A 2-D operand of nn_gemm at element off of buffer b (shape is not read by nn_gemm). */
+static nn_tensor at(gpu_buf b, uint32_t off)
+{
+    return (nn_tensor){.buf = b, .off = off, .ld = 1, .ndim = 1, .shape = {1, 1, 1, 1}};
+}
+
+/* Matmul path, one pass (images b0.., pixels p0..p0+np of each): kernel values, then per image
+ * A_c += U·Vᵀ over each chunk of HIST_CHUNK pixels into that chunk's partial (fixed order). */
+static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf m, uint32_t b0, uint32_t nb,
+                              uint32_t p0, uint32_t np)
+{
+    uint32_t np4 = (np + 3) & ~3u;
+    struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
+    gpu_buf kb[3] = {images, m, p->kv};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_fwd, kb, 3, &pc, sizeof pc, np4, nb, 1);
+    uint32_t g0 = p0 / HIST_CHUNK, nfull = np / HIST_CHUNK, rem = np % HIST_CHUNK;
+    for (uint32_t bl = 0; bl < nb; bl++) {
+        for (int tail = 0; tail < 2; tail++) {
+            uint32_t k = tail ? rem : HIST_CHUNK, nbat = tail ? 1 : nfull, c0 = tail ? nfull : 0;
+            if (!k || !nbat) continue;
+            uint32_t u_off = bl * 384 * np4 + c0 * HIST_CHUNK;
+            nn_tensor u = at(p->kv, u_off), v = at(p->kv, u_off + 64 * np4);
+            nn_tensor c = at(p->part, (((b0 + bl) * p->nchunk + g0 + c0) * 3) * 4096);
+            nn_gemm_desc d = {.m = 64, .n = 64, .k = k, .batch = nbat * 3, .batch_inner = 3,
+                              .a = {&u, np4, HIST_CHUNK, 128 * np4}, .b = {&v, np4, HIST_CHUNK, 128 * np4},
+                              .c = {&c, 64, 3 * 4096, 4096}, .alpha = 1.0f, .flags = NN_TRANS_B, .act = NN_ACT_NONE};
+            nn_gemm(seq, &d);
+        }
+    }
+}
+
+/* Matmul path backward, one pass: V, V' of each pixel; S = G·V, S' = G·V' per image and
+ * channel (M = 64 bins i, K = 64 bins j, N = pixels); then the per-pixel chain rule. */
+static void record_mm_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf m, gpu_buf dimages,
+                               int accumulate, uint32_t b0, uint32_t nb, uint32_t p0, uint32_t np)
+{
+    uint32_t np4 = (np + 3) & ~3u;
+    struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate; } pc = {p->hw, b0, p0, np, np4,
+                                                                         (uint32_t)p->d.has_mask, (uint32_t)(accumulate != 0)};
+    gpu_buf kb[3] = {images, m, p->kv};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_bwd, kb, 3, &pc, 24, np4, nb, 1);
+    if (getenv("T2S_HIST_BWD_GEMM")) {
+    for (uint32_t bl = 0; bl < nb; bl++) {
+        nn_tensor g = at(p->grad, (p->d.pooled ? 0 : b0 + bl) * T2S_HIST_SIZE);
+        nn_tensor v = at(p->kv, bl * 384 * np4), s = at(p->sv, bl * 384 * np4);
+        nn_gemm_desc d = {.m = 64, .n = np4, .k = 64, .batch = 6, .batch_inner = 2,
+                          .a = {&g, 64, 4096, 0}, .b = {&v, np4, 128 * np4, 64 * np4}, .c = {&s, np4, 128 * np4, 64 * np4},
+                          .alpha = 1.0f, .flags = 0, .act = NN_ACT_NONE};
+        nn_gemm(seq, &d);
+    }
+    gpu_buf ab[4] = {images, m, p->sv, dimages};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_apply, ab, 4, &pc, 28, np4, nb, 1);
+    return;
+    }
+    struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pm = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask,
+        (uint32_t)(accumulate != 0), (uint32_t)p->d.pooled};
+    gpu_buf mb[5] = {images, m, p->grad, p->kv, dimages};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_mm, mb, 5, &pm, sizeof pm, np4, nb, 1);
+}
+
 void t2s_hist_record_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf mask, gpu_buf target,
                              gpu_buf hist_out, gpu_buf loss_out, float grad_scale)
 {
@@ -103,13 +186,17 @@ void t2s_hist_record_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu
         uint32_t nb = p->d.batch - b0 < p->pass_imgs ? p->d.batch - b0 : p->pass_imgs;
         for (uint32_t p0 = 0; p0 < p->hw; p0 += p->pass_px) {
             uint32_t np = p->hw - p0 < p->pass_px ? p->hw - p0 : p->pass_px;
+            if (p->mm) {
+                record_mm_forward(p, seq, images, m, b0, nb, p0, np);
+                continue;
+            }
             struct { uint32_t hw, b0, p0, np, nb, extra; } pc = {p->hw, b0, p0, np, nb, (uint32_t)p->d.has_mask};
             gpu_buf prep_b[4] = {images, m, p->rows, p->vcol};
             gpu_cmd_dispatch(seq, GPU_OP_hist_prep, prep_b, 4, &pc, sizeof pc, np * nb, 1, 1);
             pc.extra = p->nchunk;
             gpu_buf acc_b[3] = {p->rows, p->vcol, p->part};
             uint32_t chunks = (np + HIST_CHUNK - 1) / HIST_CHUNK;
-            gpu_cmd_dispatch(seq, p->accum_op, acc_b, 3, &pc, sizeof pc, chunks * nb, 64 / HIST_ROWS, 3);
+            gpu_cmd_dispatch(seq, GPU_OP_hist_accum, acc_b, 3, &pc, sizeof pc, chunks * nb, 64 / HIST_ROWS, 3);
         }
     }
     struct { uint32_t n_hist, per, nchunk; } rp = {p->n_hist, p->d.pooled ? p->d.batch : 1, p->nchunk};
@@ -129,8 +216,19 @@ void t2s_hist_record_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gp
     GPU_ASSERT(dimages.size >= (uint64_t)p->d.batch * 3 * p->hw * 4, "histogram loss: dimages too small");
     struct { uint32_t hw, has_mask, pooled, accumulate; } pc = {p->hw, (uint32_t)p->d.has_mask, (uint32_t)p->d.pooled,
                                                                  (uint32_t)(accumulate != 0)};
-    gpu_buf b[4] = {images, mask_or(p, mask, images), p->grad, dimages};
-    gpu_cmd_dispatch(seq, p->bwd_op, b, 4, &pc, sizeof pc, p->hw, p->d.batch, 1);
+    gpu_buf m = mask_or(p, mask, images);
+    if (p->mm) {
+        for (uint32_t b0 = 0; b0 < p->d.batch; b0 += p->pass_imgs) {
+            uint32_t nb = p->d.batch - b0 < p->pass_imgs ? p->d.batch - b0 : p->pass_imgs;
+            for (uint32_t p0 = 0; p0 < p->hw; p0 += p->pass_px) {
+                uint32_t np = p->hw - p0 < p->pass_px ? p->hw - p0 : p->pass_px;
+                record_mm_backward(p, seq, images, m, dimages, accumulate, b0, nb, p0, np);
+            }
+        }
+        return;
+    }
+    gpu_buf b[4] = {images, m, p->grad, dimages};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd, b, 4, &pc, sizeof pc, p->hw, p->d.batch, 1);
 }
 
 /* Shared body of the one-off helpers. */

@@ -184,6 +184,10 @@ t2s_status stz_stage_output(stz_ctx *c)
     T2S_TRY(stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views));
     char **before = calloc(n_poses, sizeof *before), **after = calloc(n_poses, sizeof *after);
     float losses[2] = {0, 0};
+    /* renders/overview.png: the first poses side by side, grey before | stylized after */
+    const uint32_t n_over = n_poses < 3 ? n_poses : 3;
+    t2s_image overview = {0};
+    if ((s = t2s_image_alloc(&overview, 2 * size, n_over * size, 1)) != T2S_OK) goto out;
     for (int phase = 0; phase < 2; phase++) {
         t2s_mesh m;
         float *col, *img;
@@ -202,11 +206,20 @@ t2s_status stz_stage_output(stz_ctx *c)
             s = stz_write_planar_png(path, img, i, size, size);
             (phase ? after : before)[i] = strdup(rel);
         }
+        for (uint32_t i = 0; i < n_over; i++)
+            for (uint32_t y = 0; y < size; y++)
+                for (uint32_t x = 0; x < size; x++) {
+                    float *px = overview.px + 4 * ((size_t)(i * size + y) * 2 * size + (uint32_t)phase * size + x);
+                    for (int k = 0; k < 3; k++) px[k] = img[(((size_t)i * 3 + k) * size + y) * size + x];
+                    px[3] = 1;
+                }
         free(img);
         if (s != T2S_OK) goto out;
     }
     c->result->hist_before = losses[0];
     c->result->hist_after = losses[1];
+    snprintf(path, sizeof path, "%s/renders/overview.png", c->out);
+    if ((s = t2s_image_write_png(path, &overview, 0)) != T2S_OK) goto out;
 
     /* geometry: the scene, each object alone */
     snprintf(path, sizeof path, "%s/scene.glb", c->out);
@@ -266,6 +279,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     free(mats);
     free(parts);
 out:
+    t2s_image_free(&overview);
     for (uint32_t i = 0; i < n_poses; i++) free(before[i]), free(after[i]);
     free(before), free(after), free(views);
     return s;

@@ -1,11 +1,14 @@
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* nftw */
 #include "testutil.h"
 
+#include <errno.h>
+#include <ftw.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 gpu_ctx *tu_gpu;
@@ -131,4 +134,123 @@ const char *tu_tmpdir(char *buf, size_t size)
     snprintf(buf, size, "%s/t2s-test-XXXXXX", base && *base ? base : "/tmp");
     if (!mkdtemp(buf)) fail_msg("mkdtemp failed");
     return buf;
+}
+
+static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb, (void)flag, (void)ftw;
+    return remove(path) == 0 ? 0 : -1;
+}
+
+int tu_rmtree(const char *dir)
+{
+    struct stat st;
+    if (lstat(dir, &st) != 0 && errno == ENOENT) return 0;
+    return nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS) == 0 ? 0 : -1;
+}
+
+void tu_write_file(const char *path, const void *data, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) fail_msg("%s: cannot create (%s)", path, strerror(errno));
+    size_t put = n ? fwrite(data, 1, n, f) : 0;
+    int closed = fclose(f);
+    if (put != n || closed != 0) fail_msg("%s: write failed after %zu of %zu bytes", path, put, n);
+}
+
+void tu_write_text(const char *path, const char *text) { tu_write_file(path, text, strlen(text)); }
+
+/* A fresh empty file for captured output; its path goes into buf. */
+static void capture_file(char *buf, size_t size)
+{
+    const char *base = getenv("TMPDIR");
+    snprintf(buf, size, "%s/t2s-capture-XXXXXX", base && *base ? base : "/tmp");
+    int fd = mkstemp(buf);
+    if (fd < 0) fail_msg("mkstemp %s: %s", buf, strerror(errno));
+    close(fd);
+}
+
+/* Copy up to size - 1 bytes of path into buf (NUL-terminated; empty when unreadable), then
+ * delete the file. */
+static void take_capture(const char *path, char *buf, size_t size)
+{
+    if (buf && size) {
+        buf[0] = 0;
+        FILE *f = fopen(path, "rb");
+        if (f) {
+            size_t n = fread(buf, 1, size - 1, f);
+            buf[n] = 0;
+            fclose(f);
+        }
+    }
+    remove(path);
+}
+
+static int exit_code(int st)
+{
+    if (st == -1) return -1;
+    if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+int tu_run_tool_out(const char *env_prefix, const char *args, char *out, size_t out_size, char *err, size_t err_size)
+{
+    const char *tool = getenv("T2S_TOOL");
+    if (!tool || !*tool) fail_msg("T2S_TOOL not set (run through ctest)");
+    char out_path[1024] = "", err_path[1024];
+    if (out) capture_file(out_path, sizeof out_path);
+    capture_file(err_path, sizeof err_path);
+    size_t len = strlen(args) + strlen(tool) + 2 * sizeof out_path + (env_prefix ? strlen(env_prefix) : 0) + 32;
+    char *cmd = malloc(len);
+    if (out)
+        snprintf(cmd, len, "%s '%s' %s >'%s' 2>'%s'", env_prefix ? env_prefix : "", tool, args, out_path, err_path);
+    else
+        snprintf(cmd, len, "%s '%s' %s 2>'%s'", env_prefix ? env_prefix : "", tool, args, err_path);
+    fflush(stdout);
+    int rc = exit_code(system(cmd));
+    free(cmd);
+    if (out) take_capture(out_path, out, out_size);
+    take_capture(err_path, err, err_size);
+    return rc;
+}
+
+int tu_run_tool(const char *env_prefix, const char *args, char *err, size_t err_size)
+{
+    return tu_run_tool_out(env_prefix, args, NULL, 0, err, err_size);
+}
+
+int tu_validate_gltf(const char *path)
+{
+    static int warned;
+    char script[1024];
+    struct stat st;
+    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", T2S_SOURCE_DIR);
+    if (stat(script, &st) != 0 || system("command -v node >/dev/null 2>&1") != 0) {
+        if (!warned++) printf("SKIP: glTF validation of %s (node or tools/validate-gltf.js absent)\n", path);
+        return 0;
+    }
+    /* the script itself also tries <repo>/build/node/node_modules */
+    const char *np = getenv("NODE_PATH"), *bd = getenv("T2S_BUILD_DIR");
+    char node_path[4096];
+    snprintf(node_path, sizeof node_path, "%s%s%s/node/node_modules", np && *np ? np : "", np && *np ? ":" : "",
+             bd && *bd ? bd : T2S_SOURCE_DIR "/build");
+    char log[1024];
+    capture_file(log, sizeof log);
+    size_t len = strlen(node_path) + strlen(script) + strlen(path) + strlen(log) + 64;
+    char *cmd = malloc(len);
+    snprintf(cmd, len, "NODE_PATH='%s' node '%s' '%s' >'%s' 2>&1", node_path, script, path, log);
+    fflush(stdout);
+    int rc = exit_code(system(cmd));
+    free(cmd);
+    char text[8192];
+    take_capture(log, text, sizeof text);
+    if (rc == 2 && strstr(text, "gltf-validator not found")) {
+        if (!warned++)
+            printf("SKIP: glTF validation of %s (npm module gltf-validator absent; npm install --prefix build/node "
+                   "gltf-validator)\n", path);
+        return 0;
+    }
+    if (rc != 0) fail_msg("glTF validator rejects %s (exit %d):\n%s", path, rc, text);
+    printf("%s", text); /* the one-line summary */
+    return 1;
 }

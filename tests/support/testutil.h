@@ -1,5 +1,6 @@
 /* Shared test helpers: cmocka includes, GPU fixture (validation on, any message fails),
- * numeric comparisons with stated tolerances, finite differences, shared-data lookup. */
+ * numeric comparisons with stated tolerances, finite differences, shared-data lookup, temporary
+ * folders and files, running the tool binary, glTF validation. */
 #ifndef T2S_TESTUTIL_H
 #define T2S_TESTUTIL_H
 
@@ -43,5 +44,27 @@ float *tu_download(gpu_buf b, size_t n);
 const char *tu_shared_data(const char *rel, char *buf, size_t size);
 /* A fresh empty temporary directory for this test. */
 const char *tu_tmpdir(char *buf, size_t size);
+/* Remove dir and everything below it (nftw, no shell; symlinks are removed, not followed).
+ * Returns 0 when dir is gone (also when it never existed), -1 when something could not go. */
+int tu_rmtree(const char *dir);
+/* Write n bytes to path (created or truncated); fails the test naming the path on error. */
+void tu_write_file(const char *path, const void *data, size_t n);
+/* tu_write_file of a NUL-terminated string, without the NUL. */
+void tu_write_text(const char *path, const char *text);
+
+/* Run "$T2S_TOOL args" through /bin/sh (args may quote and redirect), with env_prefix
+ * ("NAME=value ...", or NULL) in front. stderr goes to a temporary file whose text, when err is
+ * not NULL, is copied into err (truncated to err_size - 1); stdout is left alone. Returns the
+ * exit code, 128 + the signal when the tool was killed, -1 when it could not be started. Fails
+ * the test when T2S_TOOL is not set (check that first to skip). */
+int tu_run_tool(const char *env_prefix, const char *args, char *err, size_t err_size);
+/* tu_run_tool that also captures stdout into out (truncated to out_size - 1). */
+int tu_run_tool_out(const char *env_prefix, const char *args, char *out, size_t out_size, char *err, size_t err_size);
+
+/* Check a .gltf/.glb with the Khronos glTF Validator (node tools/validate-gltf.js; the npm module
+ * is found through NODE_PATH, $T2S_BUILD_DIR/node/node_modules or <repo>/build/node). Returns 1
+ * when it is valid; 0 when node, the script or the module is absent (one "SKIP: ..." line per
+ * test binary); fails the test with the validator's output when the file has errors. */
+int tu_validate_gltf(const char *path);
 
 #endif
