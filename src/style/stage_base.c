@@ -221,6 +221,7 @@ t2s_status stz_stage_base(stz_ctx *c)
             if ((s = stz_fit_loss(&terms[t].fit, &a, &b)) != T2S_OK) goto out;
             total += b;
         }
+        c->result->base_loss = total;
         t2s_runlog_curve(&c->log, "base/hist", it, lh);
         if (clip) t2s_runlog_curve(&c->log, "base/total", it, total);
         t2s_runlog_progress(&c->log, "base", "scene", it + 1, S->base.iterations, total);

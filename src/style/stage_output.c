@@ -126,6 +126,31 @@ static void label_color(uint32_t l, float out[3])
     for (int k = 0; k < 3; k++) out[k] = 0.08f + 0.84f * (float)(w[k] >> 8) / 16777216.0f;
 }
 
+/* renders/<id>_before.png / _after.png: the object alone from a front-ish view, grey and stylized. */
+static t2s_status write_object_views(stz_ctx *c, uint32_t oi)
+{
+    const uint32_t size = 256;
+    t2s_render_view view;
+    T2S_TRY(stz_object_views(&c->scene.objects[oi], t2s_rng_key(c->S->seed, 5, oi), 1, size, 0, &view, NULL));
+    t2s_status s = T2S_OK;
+    for (int phase = 0; phase < 2 && s == T2S_OK; phase++) {
+        t2s_mesh m;
+        if ((s = object_final(c, oi, phase == 0, &m)) != T2S_OK) break;
+        float *col = malloc(sizeof(float) * 3 * m.nv), *img = NULL;
+        for (uint32_t v = 0; v < m.nv; v++)
+            for (int k = 0; k < 3; k++) col[3 * v + k] = m.col[4 * v + k];
+        s = stz_render_stills(c->gpu, &m, col, &view, 1, size, 2, &img, NULL);
+        if (s == T2S_OK) {
+            char path[1400];
+            snprintf(path, sizeof path, "%s/renders/%s_%s.png", c->out, c->scene.objects[oi].id, phase ? "after" : "before");
+            s = stz_write_planar_png(path, img, 0, size, size);
+        }
+        free(col), free(img);
+        t2s_mesh_free(&m);
+    }
+    return s;
+}
+
 /* parts/<id>.png: the object's file groups | the discovered parts, front-ish view each. */
 static t2s_status write_parts_image(stz_ctx *c, uint32_t oi, const char *path)
 {
@@ -234,7 +259,7 @@ t2s_status stz_stage_output(stz_ctx *c)
         parts[oi].rounds = c->objects[oi].rounds + 1;
         for (int r = 0; r <= c->objects[oi].rounds && r < 8; r++) parts[oi].counts[r] = (int)c->objects[oi].round_counts[r];
         snprintf(path, sizeof path, "%s/%s", c->out, parts[oi].image);
-        s = write_parts_image(c, oi, path);
+        if ((s = write_parts_image(c, oi, path)) == T2S_OK) s = write_object_views(c, oi);
     }
     /* the target, as the report shows it */
     if (s == T2S_OK) {

@@ -139,6 +139,16 @@ static t2s_status write_summary(stz_ctx *c)
     cJSON *losses = cJSON_AddObjectToObject(root, "losses");
     cJSON_AddNumberToObject(losses, "hist_before", c->result->hist_before);
     cJSON_AddNumberToObject(losses, "hist_after", c->result->hist_after);
+    if (c->result->base_loss >= 0) cJSON_AddNumberToObject(losses, "base_final", c->result->base_loss);
+    cJSON *parts = cJSON_AddArrayToObject(losses, "parts_rounds");
+    for (uint32_t i = 0; i < c->scene.n_objects; i++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "id", c->scene.objects[i].id);
+        cJSON *counts = cJSON_AddArrayToObject(o, "segments");
+        for (int r = 0; r <= c->objects[i].rounds && r < STZ_MAX_ROUNDS; r++)
+            cJSON_AddItemToArray(counts, cJSON_CreateNumber(c->objects[i].round_counts[r]));
+        cJSON_AddItemToArray(parts, o);
+    }
     cJSON *objs = cJSON_AddArrayToObject(losses, "objects");
     for (uint32_t i = 0; i < c->scene.n_objects; i++) {
         cJSON *o = cJSON_CreateObject();
@@ -171,6 +181,7 @@ static t2s_status write_summary(stz_ctx *c)
 t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_result *result)
 {
     memset(result, 0, sizeof *result);
+    result->base_loss = -1;
     double t0 = t2s_now_ms();
     stz_ctx c = {.shared = shared, .job = job, .S = &job->settings, .gpu = shared->gpu, .clip = shared->clip,
                  .result = result};

@@ -36,6 +36,7 @@ typedef struct t2s_job_result {
     double seconds;
     double stage_seconds[5];  /* structure, parts, base, detail, output */
     double hist_before, hist_after; /* L_hist of the scene renders vs the target */
+    double base_loss;         /* last stage-3 loss (L_hist, + CLIP terms when on); -1 when not run */
     uint64_t peak_device_bytes;
     char error[512];          /* empty on success */
 } t2s_job_result;
