@@ -66,3 +66,15 @@ int app_parse(const char *cmd, int argc, char **argv, app_opt *opts, int n_opts,
     }
     return 0;
 }
+
+void app_json_str(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') printf("\\%c", c);
+        else if (c < 0x20) printf("\\u%04x", c);
+        else putchar(c);
+    }
+    putchar('"');
+}

@@ -16,6 +16,8 @@ enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2 };
 int app_fail(const char *cmd, t2s_status s);
 /* Print "text2scene <cmd>: <message>" and "(see text2scene <cmd> --help)"; return 2. */
 int app_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* Print s to stdout as a JSON string literal (quotes, escapes). */
+void app_json_str(const char *s);
 /* True when arg is -h or --help. */
 int app_is_help(const char *arg);
 

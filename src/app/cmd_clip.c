@@ -52,18 +52,6 @@ static t2s_status write_npy(const char *path, const float *x, const int *shape, 
     return s;
 }
 
-static void json_str(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') printf("\\%c", c);
-        else if (c < 0x20) printf("\\u%04x", c);
-        else putchar(c);
-    }
-    putchar('"');
-}
-
 static void normalize(float *v, int n)
 {
     double ss = 0;
@@ -157,13 +145,13 @@ static void print_results(const run *r)
     int P = r->m->cfg.proj_dim;
     if (r->json) {
         printf("{\"model\": ");
-        json_str(r->model_dir);
+        app_json_str(r->model_dir);
         printf(", \"device\": ");
-        json_str(gpu_get_profile(r->g)->device_name);
+        app_json_str(gpu_get_profile(r->g)->device_name);
         printf(", \"dim\": %d,\n \"images\": [", P);
         for (int i = 0; i < r->n_images; i++) {
             printf("%s\n  {\"path\": ", i ? "," : "");
-            json_str(r->images[i]);
+            app_json_str(r->images[i]);
             printf(", \"embedding\": [");
             print_vec(r->img_emb + i * P, P, 1);
             printf("]}");
@@ -171,7 +159,7 @@ static void print_results(const run *r)
         printf("],\n \"texts\": [");
         for (int i = 0; i < r->n_texts; i++) {
             printf("%s\n  {\"text\": ", i ? "," : "");
-            json_str(r->texts[i]);
+            app_json_str(r->texts[i]);
             printf(", \"tokens\": %d, \"embedding\": [", (int)r->ids_used[i]);
             print_vec(r->txt_emb + i * P, P, 1);
             printf("]}");
@@ -184,7 +172,7 @@ static void print_results(const run *r)
             printf("]");
         }
         printf("],\n \"grad_out\": ");
-        if (r->grad_out) json_str(r->grad_out);
+        if (r->grad_out) app_json_str(r->grad_out);
         else printf("null");
         printf("}\n");
         return;

@@ -10,17 +10,6 @@ static const char *usage_text =
     "  Lists the Vulkan devices and the capabilities of the one text2scene would use\n"
     "  (choose with T2S_DEVICE=<index|name substring>).\n";
 
-static void json_str(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        if (*s == '"' || *s == '\\') printf("\\%c", *s);
-        else if ((unsigned char)*s < 0x20) printf("\\u%04x", *s);
-        else putchar(*s);
-    }
-    putchar('"');
-}
-
 int cmd_info(int argc, char **argv)
 {
     int json = 0;
@@ -45,18 +34,18 @@ int cmd_info(int argc, char **argv)
         printf("{\"devices\": [");
         for (uint32_t i = 0; i < n; i++) {
             printf("%s{\"index\": %u, \"name\": ", i ? ", " : "", i);
-            json_str(devs[i].name);
+            app_json_str(devs[i].name);
             printf(", \"type\": \"%s\", \"api\": \"%u.%u.%u\", \"driver\": ", devs[i].type_name,
                    devs[i].api_version >> 22, (devs[i].api_version >> 12) & 0x3ff, devs[i].api_version & 0xfff);
-            json_str(devs[i].driver);
+            app_json_str(devs[i].driver);
             printf("}");
         }
         printf("],\n \"chosen\": {\"index\": %u, \"name\": ", gpu_device_index(ctx));
-        json_str(p->device_name);
+        app_json_str(p->device_name);
         printf(", \"type\": \"%s\", \"driver\": ", p->device_type_name);
-        json_str(p->driver_name);
+        app_json_str(p->driver_name);
         printf(", \"driver_info\": ");
-        json_str(p->driver_info);
+        app_json_str(p->driver_info);
         printf(", \"is_cpu\": %s, \"subgroup_size\": %u, \"shared_memory_bytes\": %u, \"max_workgroup_invocations\": %u, "
                "\"fp16\": %s, \"int8\": %s, \"storage16\": %s, \"int64_atomics\": %s, \"max_storage_buffer_range\": %llu, "
                "\"storage_offset_alignment\": %llu, \"unified_memory\": %s, \"timestamps\": %s, \"kernels\": \"%s\", "

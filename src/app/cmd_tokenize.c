@@ -15,18 +15,6 @@ static const char *usage_text =
     "  --tokens      also print the token strings (vocab.json spelling, </w> ends a word)\n"
     "  --json        one JSON object: {\"texts\": [{\"text\", \"ids\", \"tokens\", \"truncated\"}, ...]}\n";
 
-static void json_str(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') printf("\\%c", c);
-        else if (c < 0x20) printf("\\u%04x", c);
-        else putchar(c);
-    }
-    putchar('"');
-}
-
 int cmd_tokenize(int argc, char **argv)
 {
     const char *vocab = NULL;
@@ -64,7 +52,7 @@ int cmd_tokenize(int argc, char **argv)
     for (int i = 0; i < n_texts; i++) {
         if (json) {
             printf("%s\n  {\"text\": ", i ? "," : "");
-            json_str(texts[i]);
+            app_json_str(texts[i]);
             printf(", \"ids\": [");
             for (int k = 0; k < lens[i]; k++) printf("%s%d", k ? ", " : "", (int)ids[i][k]);
             printf("]");
@@ -72,7 +60,7 @@ int cmd_tokenize(int argc, char **argv)
                 printf(", \"tokens\": [");
                 for (int k = 0; k < lens[i]; k++) {
                     if (k) printf(", ");
-                    json_str(clip_tokenizer_token_text(tok, ids[i][k]));
+                    app_json_str(clip_tokenizer_token_text(tok, ids[i][k]));
                 }
                 printf("]");
             }
