@@ -68,9 +68,9 @@ static float *make_target(uint64_t seed)
     return t;
 }
 
-static void check_against_ref(int pooled, int with_mask, int kernels)
+static void check_ref_shape(uint32_t batch, uint32_t w, uint32_t h, int pooled, int with_mask, int kernels)
 {
-    t2s_hist_desc d = {3, 37, 29, pooled, with_mask, kernels};
+    t2s_hist_desc d = {batch, w, h, pooled, with_mask, kernels};
     size_t hw = (size_t)d.width * d.height, n_img = 3 * hw * d.batch;
     float *img = make_images(&d, 11 + pooled, -0.05f, 1.05f), *t = make_target(5), *mask = NULL;
     if (with_mask) {
@@ -93,15 +93,19 @@ static void check_against_ref(int pooled, int with_mask, int kernels)
     free(img); free(t); free(mask); free(rh); free(rl); free(rd);
 }
 
+static void check_against_ref(int pooled, int with_mask, int kernels) { check_ref_shape(3, 37, 29, pooled, with_mask, kernels); }
+
 static void test_ref_per_image(void **st) { check_against_ref(0, 0, 0); }
 static void test_ref_pooled_masked(void **st) { check_against_ref(1, 1, 0); }
 static void test_ref_per_image_masked(void **st) { check_against_ref(0, 1, 0); }
-/* both kernel sets, whatever the device would pick (subgroup kernels only where SIMD8) */
+/* both kernel sets, whatever the device would pick: direct (GPU default), matmul (CPU default) */
 static void test_ref_generic_kernels(void **st) { check_against_ref(0, 1, 1); }
-static void test_ref_subgroup_kernels(void **st)
+static void test_ref_matmul_kernels(void **st)
 {
-    if (gpu_get_profile(tu_gpu)->subgroup_size != 8) { printf("SKIP: subgroup kernels need subgroup size 8\n"); skip(); }
+    const gpu_profile *prof = gpu_get_profile(tu_gpu);
+    if (!prof->int64 || prof->subgroup_size < 8) { printf("SKIP: matmul kernels need shaderInt64 and subgroups >= 8\n"); skip(); }
     check_against_ref(1, 0, 2);
+    check_against_ref(0, 1, 2);
 }
 
 /* Directional derivative: (L(x + h e) - L(x - h e)) / 2h against <dL/dx, e>, on the device and
@@ -170,6 +174,14 @@ static void test_large_image_passes(void **st)
     free(img); free(h); free(rh);
 }
 
+/* Forward and backward where each image takes several scratch passes (the matmul path's pass
+ * holds about 2.7k pixels: 100 x 80 = 8000 is split mid-image), against the reference. */
+static void test_multi_pass_backward(void **st)
+{
+    check_ref_shape(2, 100, 80, 0, 1, 0);
+    check_ref_shape(2, 100, 80, 1, 0, 0);
+}
+
 /* `text2scene hist A B --json`: the printed L_hist equals the reference on the decoded PNGs;
  * a missing file exits 1, a missing argument 2. */
 static float *planar_of(const char *path, t2s_hist_desc *d)
@@ -234,11 +246,12 @@ int main(void)
         cmocka_unit_test(test_ref_pooled_masked),
         cmocka_unit_test(test_ref_per_image_masked),
         cmocka_unit_test(test_ref_generic_kernels),
-        cmocka_unit_test(test_ref_subgroup_kernels),
+        cmocka_unit_test(test_ref_matmul_kernels),
         cmocka_unit_test(test_finite_differences),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_empty_mask),
         cmocka_unit_test(test_large_image_passes),
+        cmocka_unit_test(test_multi_pass_backward),
         cmocka_unit_test(test_cli),
     };
     return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);

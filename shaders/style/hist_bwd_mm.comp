@@ -8,8 +8,9 @@
 // goes to memory (a separate gemm + apply spent as long storing and re-reading S as on FMAs).
 // Tile (as nn matmul cpu4v): a lane owns 4 consecutive pixels; per 8 bins i the 8 lanes of a
 // subgroup each fetch one G row segment (vec4 texel) and subgroupBroadcast shares it, so one
-// G fetch + 8 broadcasts feed 8 x 4 x 4 x 2 FMAs per lane. Needs subgroups of >= 8 lanes; all
-// lanes stay active (no early return) so the broadcasts are defined.
+// G fetch + 8 broadcasts feed 8 x 4 x 4 x 2 FMAs per lane (16-bin tiles measured slower).
+// Needs subgroups of >= 8 lanes; all lanes stay active (no early return) so the broadcasts
+// are defined.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_basic : require

@@ -3,9 +3,9 @@
 //!variant bwd -DBWD=1
 // Histogram loss as matmuls (the CPU path, src/style/hist.c): per pixel the 64+64 kernel values
 // of each channel into a bin-major scratch K[img][c][half][bin][p] (rows of np4 floats, np4 =
-// pixels of the pass rounded up to 4), which nn_gemm then contracts over the pixels:
-//   fwd: half 0 = w * k(u_c - c_i), half 1 = k(v_c - c_j)   ->  A_c = U · Vᵀ (K = pixels)
-//   bwd: half 0 = k(v_c - c_j),     half 1 = k'(v_c - c_j)   ->  S = G · V, S' = G · V'
+// pixels of the pass rounded up to 4), contracted by matmuls:
+//   fwd: half 0 = w * k(u_c - c_i), half 1 = k(v_c - c_j)   ->  nn_gemm: A_c = U · Vᵀ (K = pixels)
+//   bwd: half 0 = k(v_c - c_j),     half 1 = k'(v_c - c_j)   ->  hist_bwd_mm: S = G · V, S' = G · V'
 // One invocation per 4 consecutive pixels, so every store is a vec4, stored as two 64-bit words:
 // llvmpipe stores lane by lane and component by component (with a bounds check each), so the
 // stores dominate this shader and two 64-bit components cost about half of four floats. The

@@ -5,8 +5,8 @@
  *    partials per chunk with workgroup-uniform (broadcast) loads; hist_bwd is one lane per pixel.
  *  - matmul (CPU devices, llvmpipe): hist_kprep writes bin-major kernel values U = w k(u - c_i),
  *    V = k(v - c_j) and the tuned nn_gemm contracts them over the pixels, A_c = U · Vᵀ per chunk
- *    of HIST_CHUNK pixels; backward S = G · V, S' = G · V' (two more gemms) and hist_bwd_apply does
- *    the cheap per-pixel rest. llvmpipe does not turn uniform loads inside loops into broadcasts,
+ *    of HIST_CHUNK pixels; backward S = G · V, S' = G · V' as register tiles in hist_bwd_mm,
+ *    fused with the per-pixel chain rule. llvmpipe does not turn uniform loads inside loops into broadcasts,
  *    so the direct kernels spend their time in loads; the gemm's register tiles do not.
  * Both write per-chunk partials that hist_reduce sums in a fixed order: bit-identical runs. */
 #include "style/hist.h"
@@ -21,7 +21,9 @@
 #define ROW_BYTES (192u * 4u)     /* per pixel: 3 channels x 64 row weights */
 #define SCRATCH_CAP (64u << 20)   /* row-weight scratch per pass: bounded, well under 128 MiB */
 #define MM_PX_BYTES (384u * 4u)   /* matmul path, per pixel: 3 channels x (64 + 64) kernel values */
-#define MM_CAP (8u << 20)         /* matmul path: each of its two scratch buffers, per pass: small enough to stay in cache */
+#define MM_CAP (4u << 20)         /* matmul path: kernel-value scratch per pass (2048 pixels), small
+                                     enough to stay in cache between hist_kprep and its readers
+                                     (measured: 48 MiB passes 1.4x slower, 8-16 MiB a little) */
 
 struct t2s_hist_plan {
     gpu_ctx *gpu;
@@ -30,7 +32,7 @@ struct t2s_hist_plan {
     int mm;                      /* 1: matmul formulation (CPU devices), 0: direct kernels */
     uint32_t pass_imgs, pass_px; /* a pass covers pass_imgs whole images, or pass_px of one */
     gpu_buf rows, vcol, part, raw, grad, loss;
-    gpu_buf kv, sv;              /* matmul path: kernel values, backward gemm products */
+    gpu_buf kv;                  /* matmul path: kernel values of one pass */
     uint64_t bytes;
 };
 
@@ -47,7 +49,6 @@ void t2s_hist_plan_destroy(t2s_hist_plan *p)
     gpu_free(p->gpu, &p->grad);
     gpu_free(p->gpu, &p->loss);
     gpu_free(p->gpu, &p->kv);
-    gpu_free(p->gpu, &p->sv);
     free(p);
 }
 
@@ -70,10 +71,12 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     p->hw = (uint32_t)hw;
     p->nchunk = nchunk;
     p->n_hist = d->pooled ? 1 : d->batch;
-    p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && prof->int64);
-    if (p->mm && !prof->int64) {
+    int mm_ok = prof->int64 && prof->subgroup_size >= 8; /* hist_kprep: 64-bit stores; hist_bwd_mm: 8-lane tiles */
+    p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && mm_ok);
+    if (p->mm && !mm_ok) {
         t2s_hist_plan_destroy(p);
-        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need shaderInt64, the device lacks it");
+        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need shaderInt64 and subgroups of >= 8 lanes (device: int64 %d, subgroup %u)",
+                        prof->int64, prof->subgroup_size);
     }
     uint32_t cap_px = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
     uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
@@ -88,7 +91,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     uint64_t px = (uint64_t)p->pass_imgs * ((p->pass_px + 3) & ~3u);
     t2s_status s;
     if (p->mm) {
-        if ((s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->kv)) != T2S_OK || (s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->sv)) != T2S_OK) {
+        if ((s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->kv)) != T2S_OK) {
             t2s_hist_plan_destroy(p);
             return s;
         }
@@ -103,7 +106,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
         t2s_hist_plan_destroy(p);
         return s;
     }
-    p->bytes = px * (p->mm ? 2 * MM_PX_BYTES : ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
+    p->bytes = px * (p->mm ? MM_PX_BYTES : ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
     *out = p;
     return T2S_OK;
 }
@@ -147,29 +150,17 @@ static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gp
     }
 }
 
-/* Matmul path backward, one pass: V, V' of each pixel; S = G·V, S' = G·V' per image and
- * channel (M = 64 bins i, K = 64 bins j, N = pixels); then the per-pixel chain rule. */
+/* Matmul path backward, one pass: V, V' of each pixel; then hist_bwd_mm forms S = G·V,
+ * S' = G·V' per image and channel as register tiles and applies the per-pixel chain rule (a
+ * separate nn_gemm for S plus an apply pass measured 2x slower: K is only 64, so storing and
+ * re-reading S cost as much as the FMAs). */
 static void record_mm_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf m, gpu_buf dimages,
                                int accumulate, uint32_t b0, uint32_t nb, uint32_t p0, uint32_t np)
 {
     uint32_t np4 = (np + 3) & ~3u;
-    struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate; } pc = {p->hw, b0, p0, np, np4,
-                                                                         (uint32_t)p->d.has_mask, (uint32_t)(accumulate != 0)};
+    struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
     gpu_buf kb[3] = {images, m, p->kv};
-    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_bwd, kb, 3, &pc, 24, np4, nb, 1);
-    if (getenv("T2S_HIST_BWD_GEMM")) {
-    for (uint32_t bl = 0; bl < nb; bl++) {
-        nn_tensor g = at(p->grad, (p->d.pooled ? 0 : b0 + bl) * T2S_HIST_SIZE);
-        nn_tensor v = at(p->kv, bl * 384 * np4), s = at(p->sv, bl * 384 * np4);
-        nn_gemm_desc d = {.m = 64, .n = np4, .k = 64, .batch = 6, .batch_inner = 2,
-                          .a = {&g, 64, 4096, 0}, .b = {&v, np4, 128 * np4, 64 * np4}, .c = {&s, np4, 128 * np4, 64 * np4},
-                          .alpha = 1.0f, .flags = 0, .act = NN_ACT_NONE};
-        nn_gemm(seq, &d);
-    }
-    gpu_buf ab[4] = {images, m, p->sv, dimages};
-    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_apply, ab, 4, &pc, 28, np4, nb, 1);
-    return;
-    }
+    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_bwd, kb, 3, &pc, sizeof pc, np4, nb, 1);
     struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pm = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask,
         (uint32_t)(accumulate != 0), (uint32_t)p->d.pooled};
     gpu_buf mb[5] = {images, m, p->grad, p->kv, dimages};

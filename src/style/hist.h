@@ -32,8 +32,9 @@ typedef struct t2s_hist_desc {
     uint32_t batch, width, height; /* images are batch x 3 x height x width, planar float */
     int pooled;                    /* 1: one histogram over the whole batch; 0: one per image */
     int has_mask;                  /* 1: a batch x height x width weight buffer is given */
-    int kernels;                   /* 0: by device; 1: generic (GPUs: hardware broadcast of
-                                      uniform loads); 2: llvmpipe SIMD8 subgroup variants.
+    int kernels;                   /* 0: by device; 1: direct kernels (GPUs: hardware broadcast
+                                      of uniform loads); 2: matmul formulation (CPU devices such
+                                      as llvmpipe; needs shaderInt64 and subgroups of >= 8).
                                       Tests pin both to check each against the reference. */
 } t2s_hist_desc;
 
