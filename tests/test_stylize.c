@@ -145,7 +145,8 @@ static void test_bad_inputs_fail_fast(void **state)
     assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2);
 }
 
-/* A scene of two demo objects with a tiny random CLIP model: every stage with text guidance on. */
+/* A scene of two demo objects with a tiny random CLIP model: every stage with text guidance on,
+ * including the displacement head and its grey-render geometry term. */
 static void test_tiny_random_clip_all_stages(void **state)
 {
     char shared[600];
@@ -172,7 +173,7 @@ static void test_tiny_random_clip_all_stages(void **state)
     tu_write_text(scene, json);
     char args[4096], err[4096], out[600];
     snprintf(out, sizeof out, "%s/clip_run", tmp);
-    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --clip %s --out %s", scene, target,
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --displacement --clip %s --out %s", scene, target,
              model, out);
     int rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("stylize with CLIP failed (%d): %s", rc, err);
