@@ -15,11 +15,11 @@
 static const char *usage_text =
     "usage: text2scene batch JOBS.json [--clip DIR] [--preset NAME] [--config FILE]\n"
     "  JOBS.json: [{\"scene\": ..., \"target\": ..., \"style\": ..., \"seed\": N, \"out\": DIR,\n"
-    "               \"preset\": NAME (optional), \"config\": {settings} (optional)}, ...]\n"
+    "               \"preset\": NAME, \"config\": {settings}, \"materials\": DIR (all three optional)}, ...]\n"
     "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n";
 
 typedef struct batch_job {
-    char scene[1024], target[1024], out[1024], style[256];
+    char scene[1024], target[1024], out[1024], style[256], materials[1024];
     t2s_job job;
     t2s_job_result result;
     t2s_status status;
@@ -85,6 +85,11 @@ static t2s_status parse_jobs(const char *path, const t2s_settings *defaults, bat
             s = t2s_settings_apply_json(&b->job.settings, cfg_text, what);
             free(cfg_text);
             if (s != T2S_OK) break;
+        }
+        const char *mats = str_field(o, "materials");
+        if (mats) {
+            t2s_path_join(b->materials, sizeof b->materials, dir, mats);
+            b->job.materials_dir = b->materials;
         }
         b->job.scene = b->scene;
         b->job.target = b->target;
