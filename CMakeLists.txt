@@ -38,7 +38,7 @@ find_library(TINYOBJ_LIB tinyobjloader)
 find_path(TINYOBJ_INCLUDE tiny_obj_loader.h)
 
 # ---- Shaders: shaders/<area>/<op>.comp -> SPIR-V -> C arrays behind one generated header ----
-include(cmake/shaders.cmake)
+include(tools/shaders.cmake)
 t2s_compile_shaders(${CMAKE_SOURCE_DIR}/shaders ${CMAKE_BINARY_DIR}/spirv T2S_SPIRV_SOURCES)
 
 # ---- Core library: everything under src/ except the app ----

@@ -41,16 +41,17 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     s->stages_mask = T2S_STAGE_ALL;
     if (!strcmp(name, "paper")) return T2S_OK;
     if (!strcmp(name, "fast")) {
-        /* sized for the built-in demo on a 2-core CPU with lavapipe, CLIP off, in minutes */
-        s->structure_candidates = 32;
-        s->structure_poses = 3;
-        s->structure_size = 64;
-        s->parts = (t2s_stage_settings){.iterations = 20, .views = 1, .size = 96, .lr = 0.03f};
+        /* sized for the built-in demo on a 2-core CPU with lavapipe, CLIP off: about 4 minutes
+         * on an idle machine (the issue's budget is 10) */
+        s->structure_candidates = 64;
+        s->structure_poses = 4;
+        s->structure_size = 80;
+        s->parts = (t2s_stage_settings){.iterations = 40, .views = 1, .size = 96, .lr = 0.03f};
         s->parts_max_rounds = 2;
         s->segment_levels = 2;
-        s->base = (t2s_stage_settings){.iterations = 40, .views = 2, .size = 96, .lr = 0.03f};
+        s->base = (t2s_stage_settings){.iterations = 80, .views = 2, .size = 96, .lr = 0.03f};
         s->scene_poses = 6;
-        s->detail = (t2s_stage_settings){.iterations = 24, .views = 1, .size = 96, .lr = 5e-4f};
+        s->detail = (t2s_stage_settings){.iterations = 32, .views = 1, .size = 96, .lr = 5e-4f};
         s->detail_crops = 1;
         s->subdivide_faces = 6000;
         s->eigen_count = 32;
