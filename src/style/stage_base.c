@@ -80,7 +80,6 @@ t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene,
         free(gov);
         t2s_mesh_free(&sm);
     }
-    uint32_t fixed_start = n_idx;
     for (uint32_t j = 0; with_structure && s == T2S_OK && j < c->scene.n_structure; j++) {
         t2s_mesh bm;
         float *col;
@@ -95,7 +94,6 @@ t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene,
         free(col);
         t2s_mesh_free(&bm);
     }
-    (void)fixed_start;
     if (s != T2S_OK) { free(idx); free(fixed); t2s_mesh_free(scene); return s; }
     *idx_out = idx;
     *n_parts_out = part_base;
@@ -184,7 +182,7 @@ t2s_status stz_stage_base(stz_ctx *c)
             t->views = calloc((size_t)n_sets * per, sizeof *t->views);
             if ((s = t2s_clip_guide_text(clip, prompt, t->text)) != T2S_OK) goto out;
             uint64_t k2 = t2s_rng_key(S->seed, 3, 1 + oi);
-            if ((s = stz_object_views(o, k2, n_sets * per, size, 1, t->views, NULL)) != T2S_OK) goto out;
+            if ((s = stz_object_views(o, k2, n_sets * per, 1, t->views, NULL)) != T2S_OK) goto out;
             stz_fit_desc od = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = t->views, .masked = 1,
                                .target_hist = c->target_hist, .hist_weight = 0.0f, .clip = clip,
                                .clip_weight = S->base_object_clip_weight, .texts = t->text, .n_texts = 1,

@@ -109,7 +109,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     const uint32_t n_views = DETAIL_SETS * per;
     views = calloc(n_views, sizeof *views);
     labels = calloc(n_views, sizeof *labels);
-    if ((s = stz_object_views(o, t2s_rng_key(S->seed, 4, 0x100 + oi), n_views, size, 1, views, labels)) != T2S_OK) goto out;
+    if ((s = stz_object_views(o, t2s_rng_key(S->seed, 4, 0x100 + oi), n_views, 1, views, labels)) != T2S_OK) goto out;
     if ((s = t2s_render_geom_upload(c->gpu, &dm, &geom)) != T2S_OK) goto out;
     stz_fit_desc fd = {.n_sets = DETAIL_SETS, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f, .dynamic = disp};

@@ -131,7 +131,7 @@ static t2s_status write_object_views(stz_ctx *c, uint32_t oi)
 {
     const uint32_t size = 256;
     t2s_render_view view;
-    T2S_TRY(stz_object_views(&c->scene.objects[oi], t2s_rng_key(c->S->seed, 5, oi), 1, size, 0, &view, NULL));
+    T2S_TRY(stz_object_views(&c->scene.objects[oi], t2s_rng_key(c->S->seed, 5, oi), 1, 0, &view, NULL));
     t2s_status s = T2S_OK;
     for (int phase = 0; phase < 2 && s == T2S_OK; phase++) {
         t2s_mesh m;
@@ -158,7 +158,7 @@ static t2s_status write_parts_image(stz_ctx *c, uint32_t oi, const char *path)
     const stz_object *so = &c->objects[oi];
     const uint32_t size = 256;
     t2s_render_view views[2];
-    T2S_TRY(stz_object_views(o, t2s_rng_key(c->S->seed, 5, oi), 1, size, 0, views, NULL));
+    T2S_TRY(stz_object_views(o, t2s_rng_key(c->S->seed, 5, oi), 1, 0, views, NULL));
     views[1] = views[0];
     const uint32_t *labels[2] = {o->mesh.face_group, so->part_of_face};
     float *img[2] = {0};

@@ -87,7 +87,7 @@ static void random_background(t2s_rng *r, t2s_render_view *v)
 }
 
 /* Object views for one round: n_sets × per_set cameras around the object's front. */
-t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, uint32_t size, int random_bg,
+t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, int random_bg,
                             t2s_render_view *views, int *labels)
 {
     float center[3], radius;
@@ -111,7 +111,6 @@ t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n,
         if (random_bg) random_background(&r, &views[i]);
         if (labels) labels[i] = (int)cams[i].label;
     }
-    (void)size;
     free(cams);
     return T2S_OK;
 }
@@ -137,7 +136,7 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
     int32_t *view_text = NULL;
     if (s != T2S_OK) goto out;
     uint64_t key = t2s_rng_key(S->seed, 2, ((uint64_t)oi << 8) | (uint64_t)round);
-    if ((s = stz_object_views(o, key, PARTS_SETS * per, size, 1, views, NULL)) != T2S_OK) goto out;
+    if ((s = stz_object_views(o, key, PARTS_SETS * per, 1, views, NULL)) != T2S_OK) goto out;
     stz_fit_desc fd = {.n_sets = PARTS_SETS, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
     if (clip) {

@@ -75,9 +75,8 @@ static double mesh_area(const t2s_mesh *m)
 }
 
 /* Texture of material `index` (or the default) for element j. */
-static t2s_status make_texture(stz_ctx *c, uint32_t j, int index, t2s_image *img, float *tile)
+static t2s_status make_texture(stz_ctx *c, int index, t2s_image *img, float *tile)
 {
-    (void)c, (void)j;
     if (index < 0) { *tile = 1.0f; return default_texture(img); }
     return stz_material_texture(c, index, img, tile);
 }
@@ -112,7 +111,7 @@ static t2s_status ensure_choice(stz_ctx *c, uint32_t j)
 {
     stz_structure_choice *ch = &c->structure[j];
     if (ch->texture.px) return T2S_OK;
-    T2S_TRY(make_texture(c, j, ch->material, &ch->texture, &ch->tile_m));
+    T2S_TRY(make_texture(c, ch->material, &ch->texture, &ch->tile_m));
     t2s_image_to_linear(&ch->texture);
     T2S_TRY(stz_structure_bake_mesh(c, j, &ch->baked));
     ch->baked_col = malloc(sizeof(float) * 3 * ch->baked.nv);

@@ -66,7 +66,7 @@ int stz_interrupted(const stz_ctx *c);
 void stz_fault_point(const char *stage, int iter);
 
 /* Object views (n, random backgrounds when random_bg) around the object's front; labels may be NULL. */
-t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, uint32_t size, int random_bg,
+t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, int random_bg,
                             t2s_render_view *views, int *labels);
 t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
 

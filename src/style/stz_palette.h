@@ -7,6 +7,7 @@
 #define T2S_STYLE_STZ_PALETTE_H
 
 #include "nn/ops.h"
+#include "style/checkpoint.h"
 
 /* A geometry's view of the table: vertex v takes row idx[v]. Several geometries (the scene and
  * each object alone) can share one palette; their gradients add up in the table gradient. */
@@ -46,9 +47,6 @@ void stz_palette_record_step(stz_palette *pal, gpu_seq *s);
 /* The current optimised colours (n_opt×3 linear). */
 t2s_status stz_palette_colors(stz_palette *pal, float *out);
 
-
-
-#include "style/checkpoint.h"
 /* Save/restore the optimiser state (p, Adam m/v, hyper) under names "<prefix>.*", so a resumed
  * stage continues bit-identically. */
 t2s_status stz_palette_save(stz_palette *pal, t2s_ckpt *c, const char *prefix);
