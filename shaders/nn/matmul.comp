@@ -75,10 +75,10 @@ void main()
 // lane), whatever the address pattern, so loads dominate: a vec4 load costs little more than a
 // float load. Each subgroup computes an 8 x 32 C tile (lane = 4 columns); per 4 k the lane does
 // one vec4 load of A (its 8 x 4 A block cooperatively, rows or columns by TRANS_A) and four vec4
-// loads of B, then takes the A values from the other lanes with subgroupBroadcast (a register
+// loads of B, then takes the A values from the other lanes with subgroupShuffle (a register
 // shuffle) and does 128 FMAs. Needs vec4-aligned rows (checked on the host); K tail in scalars.
 #extension GL_KHR_shader_subgroup_basic : require
-#extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_shuffle : require
 layout(local_size_x = 64) in;   // 8 subgroups of 8 lanes stacked along M: 64 x 32 per workgroup
 #if TEXEL == 4
 // vec4 texels: one branch-free fetch per vec4 (indices are element indices, multiples of 4)
@@ -108,7 +108,10 @@ layout(std430, set = 0, binding = 1) readonly buffer BufB4 { vec4 b4[]; };
 #define B4(i) unpack4(b4[(i) >> 2])
 #endif
 #define R 8
-#define BCAST(v, l) subgroupBroadcast(v, l)
+// A value of lane l for every lane: subgroupShuffle, which llvmpipe compiles to one vpermd per
+// component, not subgroupBroadcast, which inside a loop becomes a scan of the execution mask plus
+// a stack round trip per component (measured: the whole kernel 1.8x faster at the CLIP shapes).
+#define BCAST(v, l) subgroupShuffle(v, l)
 
 void main()
 {

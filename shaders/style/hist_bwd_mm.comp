@@ -7,14 +7,15 @@
 // then through w = I_y * mask, I_y, the log-chroma and the clamp (as hist_bwd.comp). S never
 // goes to memory (a separate gemm + apply spent as long storing and re-reading S as on FMAs).
 // Tile (as nn matmul cpu4v): a lane owns 4 consecutive pixels; per 8 bins i the 8 lanes of a
-// subgroup each fetch one G row segment (vec4 texel) and subgroupBroadcast shares it, so one
-// G fetch + 8 broadcasts feed 8 x 4 x 4 x 2 FMAs per lane (16-bin tiles measured slower).
-// Needs subgroups of >= 8 lanes; all lanes stay active (no early return) so the broadcasts
+// subgroup each fetch one G row segment (vec4 texel) and subgroupShuffle shares it (one vpermd per component
+// on llvmpipe; subgroupBroadcast in a loop costs a scan of the execution mask), so one
+// G fetch + 8 shuffles feed 8 x 4 x 4 x 2 FMAs per lane (16-bin tiles measured slower).
+// Needs subgroups of >= 8 lanes; all lanes stay active (no early return) so the shuffles
 // are defined.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_basic : require
-#extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_shuffle : require
 #include "hist_common.glsl"
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };
@@ -60,7 +61,7 @@ void main()
                 vec4 e0 = texelFetch(v_tex, vd + kk * int(nq)), e1 = texelFetch(v_tex, vd + (kk + 1) * int(nq));
                 vec4 e2 = texelFetch(v_tex, vd + (kk + 2) * int(nq)), e3 = texelFetch(v_tex, vd + (kk + 3) * int(nq));
                 [[unroll]] for (int r = 0; r < 8; r++) {
-                    vec4 g = subgroupBroadcast(gl, uint(r));   // G[i0 + r][kk .. kk+3]
+                    vec4 g = subgroupShuffle(gl, uint(r));   // G[i0 + r][kk .. kk+3]
                     s[r] = fma(vec4(g.x), v0, s[r]); s[r] = fma(vec4(g.y), v1, s[r]);
                     s[r] = fma(vec4(g.z), v2, s[r]); s[r] = fma(vec4(g.w), v3, s[r]);
                     sd[r] = fma(vec4(g.x), e0, sd[r]); sd[r] = fma(vec4(g.y), e1, sd[r]);

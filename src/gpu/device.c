@@ -173,6 +173,8 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
     p->is_cpu = props.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU || strstr(p->device_name, "llvmpipe") ||
                 strstr(p->device_name, "lavapipe") || strstr(p->device_name, "SwiftShader");
     p->subgroup_size = p11.subgroupSize;
+    p->subgroup_shuffle = (p11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                          (p11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
     p->max_shared_bytes = l->maxComputeSharedMemorySize;
     p->max_workgroup_invocations = l->maxComputeWorkGroupInvocations;
     for (int i = 0; i < 3; i++) {

@@ -31,6 +31,7 @@ typedef struct gpu_profile {
     int is_cpu;                 /* lavapipe/llvmpipe/SwiftShader: barrier()+shared memory slow,
                                    register tiles + vec4 loads win, tiny workgroups slow */
     uint32_t subgroup_size;
+    int subgroup_shuffle;       /* compute shaders may use subgroupShuffle (the CPU register-tile kernels) */
     uint32_t max_shared_bytes;
     uint32_t max_workgroup_invocations;
     uint32_t max_workgroup_size[3];

@@ -85,14 +85,16 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
     /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
      * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. */
-    int v4 = vec4_ok(d, ta, tb) && texel_ok(prof, d, 16), t1 = texel_ok(prof, d, 4);
+    /* the cpu4 tiles are 8-lane subgroups exchanging A through subgroupShuffle */
+    int sub8 = prof->subgroup_size == 8 && prof->subgroup_shuffle;
+    int v4 = sub8 && vec4_ok(d, ta, tb) && texel_ok(prof, d, 16), t1 = sub8 && texel_ok(prof, d, 4);
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
-    if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !vec4_ok(d, ta, tb)) op = GPU_OP_nn_matmul_cpu;
+    if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !(sub8 && vec4_ok(d, ta, tb))) op = GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
     gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);

@@ -71,7 +71,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     p->hw = (uint32_t)hw;
     p->nchunk = nchunk;
     p->n_hist = d->pooled ? 1 : d->batch;
-    int mm_ok = prof->int64 && prof->subgroup_size >= 8; /* hist_kprep: 64-bit stores; hist_bwd_mm: 8-lane tiles */
+    int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle; /* hist_kprep: 64-bit stores; hist_bwd_mm: 8-lane tiles */
     p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && mm_ok);
     if (p->mm && !mm_ok) {
         t2s_hist_plan_destroy(p);
