@@ -173,8 +173,8 @@ static void test_load_all_formats(void **state)
         assert_int_equal(m->file_naming, (int)v[k].naming);
         for (size_t i = 0; i < m->n_floats; i++) {
             float want = ref->data[i];
-            if (v[k].dtype == CLIP_DTYPE_F16) want = clip_f16_to_f32(clip_f32_to_f16(want));
-            if (v[k].dtype == CLIP_DTYPE_BF16) want = clip_bf16_to_f32(clip_f32_to_bf16(want));
+            if (v[k].dtype == CLIP_DTYPE_F16) want = t2s_f16_to_f32(t2s_f32_to_f16(want));
+            if (v[k].dtype == CLIP_DTYPE_BF16) want = t2s_bf16_to_f32(t2s_f32_to_bf16(want));
             if (m->data[i] != want) fail_msg("%s: float %zu is %.9g, want %.9g", v[k].name, i, m->data[i], want);
         }
         clip_model_free(m);
@@ -360,28 +360,28 @@ static void test_corrupt_files(void **state)
 
 static void test_half_conversions(void **state)
 {
-    assert_int_equal(clip_f32_to_f16(1.0f), 0x3C00);
-    assert_int_equal(clip_f32_to_f16(-2.0f), 0xC000);
-    assert_int_equal(clip_f32_to_f16(65504.0f), 0x7BFF);
-    assert_int_equal(clip_f32_to_f16(65520.0f), 0x7C00); /* rounds up to infinity */
-    assert_int_equal(clip_f32_to_f16(5.9604645e-8f), 0x0001);
-    assert_int_equal(clip_f32_to_f16(2.0e-8f), 0x0000);
-    assert_int_equal(clip_f32_to_f16(1.0f + 1.0f / 2048), 0x3C00); /* tie to even */
-    assert_int_equal(clip_f32_to_f16(1.0f + 3.0f / 2048), 0x3C02);
-    assert_int_equal(clip_f32_to_bf16(1.0f), 0x3F80);
-    assert_int_equal(clip_f32_to_bf16(1.0f + 1.0f / 256), 0x3F80); /* tie to even */
-    assert_int_equal(clip_f32_to_bf16(1.0f + 3.0f / 256), 0x3F82);
+    assert_int_equal(t2s_f32_to_f16(1.0f), 0x3C00);
+    assert_int_equal(t2s_f32_to_f16(-2.0f), 0xC000);
+    assert_int_equal(t2s_f32_to_f16(65504.0f), 0x7BFF);
+    assert_int_equal(t2s_f32_to_f16(65520.0f), 0x7C00); /* rounds up to infinity */
+    assert_int_equal(t2s_f32_to_f16(5.9604645e-8f), 0x0001);
+    assert_int_equal(t2s_f32_to_f16(2.0e-8f), 0x0000);
+    assert_int_equal(t2s_f32_to_f16(1.0f + 1.0f / 2048), 0x3C00); /* tie to even */
+    assert_int_equal(t2s_f32_to_f16(1.0f + 3.0f / 2048), 0x3C02);
+    assert_int_equal(t2s_f32_to_bf16(1.0f), 0x3F80);
+    assert_int_equal(t2s_f32_to_bf16(1.0f + 1.0f / 256), 0x3F80); /* tie to even */
+    assert_int_equal(t2s_f32_to_bf16(1.0f + 3.0f / 256), 0x3F82);
     for (uint32_t h = 0; h < 0x10000; h++) {
         if ((h & 0x7C00) == 0x7C00 && (h & 0x3FF)) continue; /* NaN payloads */
-        float f = clip_f16_to_f32((uint16_t)h);
-        if (clip_f32_to_f16(f) != h) fail_msg("f16 0x%04x -> %g -> 0x%04x", h, f, clip_f32_to_f16(f));
-        float b = clip_bf16_to_f32((uint16_t)h);
+        float f = t2s_f16_to_f32((uint16_t)h);
+        if (t2s_f32_to_f16(f) != h) fail_msg("f16 0x%04x -> %g -> 0x%04x", h, f, t2s_f32_to_f16(f));
+        float b = t2s_bf16_to_f32((uint16_t)h);
         if ((h & 0x7F80) == 0x7F80 && (h & 0x7F)) continue;
-        if (clip_f32_to_bf16(b) != h) fail_msg("bf16 0x%04x -> %g -> 0x%04x", h, b, clip_f32_to_bf16(b));
+        if (t2s_f32_to_bf16(b) != h) fail_msg("bf16 0x%04x -> %g -> 0x%04x", h, b, t2s_f32_to_bf16(b));
     }
-    assert_true(clip_f16_to_f32(0x0400) == ldexpf(1.0f, -14));
-    assert_true(clip_f16_to_f32(0x0001) == ldexpf(1.0f, -24));
-    assert_true(isinf(clip_f16_to_f32(0xFC00)) && clip_f16_to_f32(0xFC00) < 0);
+    assert_true(t2s_f16_to_f32(0x0400) == ldexpf(1.0f, -14));
+    assert_true(t2s_f16_to_f32(0x0001) == ldexpf(1.0f, -24));
+    assert_true(isinf(t2s_f16_to_f32(0xFC00)) && t2s_f16_to_f32(0xFC00) < 0);
 }
 
 static void test_layout_size(void **state)

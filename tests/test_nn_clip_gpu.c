@@ -14,6 +14,7 @@
 #include "testutil.h"
 
 #include "nn/clip_gpu.h"
+#include "nn/ops.h"
 #include "nn/clip_random.h"
 #include "nn/clip_ref.h"
 
@@ -22,6 +23,7 @@
 
 static clip_model *model;
 static clip_gpu *cg;
+static char model_dir[4096];
 static uint32_t S, P, NPIX; /* image size, projection dim, floats per image */
 
 static int group_setup(void **state)
@@ -29,10 +31,10 @@ static int group_setup(void **state)
     if (tu_gpu_setup(state)) return -1;
     clip_config cfg;
     clip_config_small(&cfg, 64, 2, 4, 96, 1000);
-    char dir[4096];
-    tu_tmpdir(dir, sizeof dir);
+    char *dir = model_dir;
+    tu_tmpdir(dir, sizeof model_dir);
     if (clip_random_write(dir, &cfg, 1234, CLIP_NAMING_HF, CLIP_DTYPE_F32) != T2S_OK ||
-        clip_model_load(dir, &model) != T2S_OK || clip_gpu_load(tu_gpu, model, &cg) != T2S_OK) {
+        clip_model_load(dir, &model) != T2S_OK || clip_gpu_load_ex(tu_gpu, model, 0, &cg) != T2S_OK) {
         fprintf(stderr, "setup: %s\n", t2s_last_error());
         return -1;
     }
@@ -140,6 +142,83 @@ static void test_pixel_gradient_matches_reference(void **state)
 
 /* Central differences of the GPU forward at the 6 pixels with the largest |gradient|: checks
  * the GPU backward against the GPU forward, independently of the reference. */
+/* Round an array to IEEE halves in place (what fp16 weight storage keeps). */
+static void round_half(float *x, size_t n)
+{
+    for (size_t i = 0; i < n; i++) x[i] = t2s_f16_to_f32(t2s_f32_to_f16(x[i]));
+}
+
+static void round_linear_weights(clip_model *m)
+{
+    const clip_config *c = &m->cfg;
+    const clip_tower_config *tw[2] = {&c->text, &c->vision};
+    clip_layer *layers[2] = {m->text_layers, m->vision_layers};
+    for (int t = 0; t < 2; t++)
+        for (int l = 0; l < tw[t]->layers; l++) {
+            size_t w = (size_t)tw[t]->width, h = (size_t)tw[t]->mlp;
+            round_half(layers[t][l].qkv_w, 3 * w * w);
+            round_half(layers[t][l].out_w, w * w);
+            round_half(layers[t][l].fc1_w, h * w);
+            round_half(layers[t][l].fc2_w, w * h);
+        }
+    round_half(m->text_projection, (size_t)c->proj_dim * c->text.width);
+    round_half(m->visual_projection, (size_t)c->proj_dim * c->vision.width);
+    round_half(m->patch_embedding, (size_t)c->vision.width * 3 * c->patch_size * c->patch_size);
+}
+
+/* fp16 weight storage: (1) it computes exactly the model whose linear weights are rounded to
+ * halves (the fp32 tolerances against the C reference of that model), (2) its error against
+ * the fp32 model is small (cosine >= 0.999, gradient relative L2 <= 2e-2 on this random model),
+ * (3) it stores less and keys its caches apart. */
+static void test_fp16_weights(void **state)
+{
+    if (!nn_gemm_f16_supported(gpu_get_profile(tu_gpu))) skip();
+    clip_gpu *h = NULL;
+    clip_model *rounded = NULL;
+    assert_int_equal(clip_gpu_load_ex(tu_gpu, model, 1, &h), T2S_OK);
+    assert_true(clip_gpu_fp16(h) && !clip_gpu_fp16(cg));
+    assert_true(clip_gpu_model_hash(h) != clip_gpu_model_hash(cg));
+    printf("weights: fp32 %llu bytes, fp16 %llu bytes\n", (unsigned long long)clip_gpu_weight_bytes(cg),
+           (unsigned long long)clip_gpu_weight_bytes(h));
+    assert_true(clip_gpu_weight_bytes(h) < 0.75 * clip_gpu_weight_bytes(cg));
+    assert_int_equal(clip_model_load(model_dir, &rounded), T2S_OK);
+    round_linear_weights(rounded);
+
+    int32_t ids[77] = {998, 123, 456, 999};
+    float t16[64], t32[64], tref[64];
+    assert_int_equal(clip_gpu_encode_text(h, ids, 77, t16), T2S_OK);
+    assert_int_equal(clip_gpu_encode_text(cg, ids, 77, t32), T2S_OK);
+    assert_int_equal(clip_ref_text(rounded, ids, 77, tref), T2S_OK);
+    double c_exact = cosine(t16, tref, P), c_err = cosine(t16, t32, P);
+    printf("fp16 text: cosine %.9f with the rounded-weight reference, %.7f with fp32\n", c_exact, c_err);
+    if (!(c_exact >= COS_TOL)) fail_msg("fp16 text vs rounded reference: cosine %.9f", c_exact);
+    if (!(c_err >= 0.999)) fail_msg("fp16 text vs fp32: cosine %.7f < 0.999", c_err);
+
+    float *px = images(1, 23), *g16 = malloc(NPIX * sizeof *g16), *g32 = malloc(NPIX * sizeof *g32);
+    float *gref = malloc(NPIX * sizeof *gref), e16[64], e32[64], eref[64], cs;
+    assert_int_equal(clip_gpu_encode_images(h, px, 1, e16), T2S_OK);
+    assert_int_equal(clip_gpu_encode_images(cg, px, 1, e32), T2S_OK);
+    assert_int_equal(clip_ref_image(rounded, px, eref, NULL), T2S_OK);
+    c_exact = cosine(e16, eref, P), c_err = cosine(e16, e32, P);
+    printf("fp16 image: cosine %.9f with the rounded-weight reference, %.7f with fp32\n", c_exact, c_err);
+    if (!(c_exact >= COS_TOL)) fail_msg("fp16 image vs rounded reference: cosine %.9f", c_exact);
+    if (!(c_err >= 0.999)) fail_msg("fp16 image vs fp32: cosine %.7f < 0.999", c_err);
+
+    assert_int_equal(clip_gpu_image_text_grad(h, px, t32, &cs, NULL, g16), T2S_OK);
+    assert_int_equal(clip_gpu_image_text_grad(cg, px, t32, &cs, NULL, g32), T2S_OK);
+    double loss;
+    assert_int_equal(clip_ref_image_loss_grad(rounded, px, t32, &loss, NULL, gref), T2S_OK);
+    for (uint32_t i = 0; i < NPIX; i++) gref[i] = -gref[i];
+    double ge = tu_rel_l2(g16, gref, NPIX), gerr = tu_rel_l2(g16, g32, NPIX);
+    printf("fp16 pixel gradient: relative L2 %.3g to the rounded-weight reference, %.3g to fp32\n", ge, gerr);
+    if (!(ge <= GRAD_TOL)) fail_msg("fp16 gradient vs rounded reference: relative L2 %.3g", ge);
+    if (!(gerr <= 2e-2)) fail_msg("fp16 gradient vs fp32: relative L2 %.3g > 2e-2", gerr);
+    free(px), free(g16), free(g32), free(gref);
+    clip_model_free(rounded);
+    clip_gpu_free(h);
+    tu_assert_no_validation_messages();
+}
+
 static void test_pixel_gradient_finite_differences(void **state)
 {
     float *px = images(1, 13), *g = malloc(NPIX * sizeof *g);
@@ -252,6 +331,7 @@ int main(void)
         cmocka_unit_test(test_pixel_gradient_matches_reference),
         cmocka_unit_test(test_pixel_gradient_finite_differences),
         cmocka_unit_test(test_batched_step),
+        cmocka_unit_test(test_fp16_weights),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

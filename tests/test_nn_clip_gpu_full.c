@@ -41,7 +41,7 @@ static void test_full_size_forward(void **state)
     assert_int_equal(clip_random_model(&cfg, 99, &m), T2S_OK);
     clip_gpu *cg;
     double t0 = now_ms();
-    if (clip_gpu_load(tu_gpu, m, &cg) != T2S_OK) fail_msg("%s", t2s_last_error());
+    if (clip_gpu_load_ex(tu_gpu, m, 0, &cg) != T2S_OK) fail_msg("%s", t2s_last_error());
     double t_load = now_ms() - t0;
     const int S = cfg.image_size, P = cfg.proj_dim, n = 3 * S * S;
     float *px = malloc((size_t)n * sizeof *px), *got = malloc(P * sizeof *got), *ref = malloc(P * sizeof *ref);

@@ -4,6 +4,7 @@
  * Tolerance: normalised MSE <= 1e-7 (TU_NMSE_TOL). */
 #include <stdio.h>
 
+#include "core/half.h"
 #include "nn/ops_internal.h"
 #include "nn_ops_common.h"
 
@@ -22,10 +23,16 @@ static double act_ref(nn_act a, double x)
 static double aval(const float *a, int ta, int m, int k, int i, int p) { return ta ? a[(size_t)p * m + i] : a[(size_t)i * k + p]; }
 static double bval(const float *b, int tb, int k, int n, int p, int j) { return tb ? b[(size_t)j * k + p] : b[(size_t)p * n + j]; }
 
+/* 1: B is uploaded as fp16 (nn_tensor_from_host_f16) and the reference uses the rounded halves,
+ * so the kernels are held to the fp32 tolerance on what they were given. */
+static int b_f16;
+
 static void check_matmul(int m, int n, int k, int flags, nn_act act, int with_bias, int force)
 {
     int ta = flags & NN_TRANS_A, tb = flags & NN_TRANS_B, acc = flags & NN_ACCUMULATE;
     float *a = nt_rand((size_t)m * k, -1, 1, 11 + m), *b = nt_rand((size_t)k * n, -1, 1, 12 + n);
+    if (b_f16)
+        for (size_t i = 0; i < (size_t)k * n; i++) b[i] = t2s_f16_to_f32(t2s_f32_to_f16(b[i]));
     float *bias = nt_rand(n, -1, 1, 13), *c0 = nt_rand((size_t)m * n, -1, 1, 14), *ref = malloc(sizeof(float) * m * n);
     for (int i = 0; i < m; i++)
         for (int j = 0; j < n; j++) {
@@ -36,7 +43,13 @@ static void check_matmul(int m, int n, int k, int flags, nn_act act, int with_bi
             ref[(size_t)i * n + j] = (float)act_ref(act, s);
         }
     nn_tensor ta_ = ta ? nt_upload2(a, k, m) : nt_upload2(a, m, k);
-    nn_tensor tb_ = tb ? nt_upload2(b, n, k) : nt_upload2(b, k, n);
+    nn_tensor tb_;
+    if (b_f16) {
+        if (nn_tensor_from_host_f16(tu_gpu, 2, tb ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, b, &tb_) != T2S_OK)
+            fail_msg("%s", t2s_last_error());
+    } else {
+        tb_ = tb ? nt_upload2(b, n, k) : nt_upload2(b, k, n);
+    }
     nn_tensor tbias = nt_upload(bias, 1, (uint32_t[]){n}), tc = nt_upload2(c0, m, n);
     gpu_seq *s = nt_seq();
     nn_gemm_force_op = force;
@@ -45,8 +58,8 @@ static void check_matmul(int m, int n, int k, int flags, nn_act act, int with_bi
     nt_run(s);
     float *got = nt_download(&tc);
     char what[128];
-    snprintf(what, sizeof what, "matmul m=%d n=%d k=%d flags=%d act=%d bias=%d variant=%d", m, n, k, flags, act,
-             with_bias, force);
+    snprintf(what, sizeof what, "matmul m=%d n=%d k=%d flags=%d act=%d bias=%d variant=%d%s", m, n, k, flags, act,
+             with_bias, force, b_f16 ? " fp16 B" : "");
     tu_assert_nmse(what, got, ref, (size_t)m * n, TU_NMSE_TOL);
     free(a), free(b), free(bias), free(c0), free(ref), free(got);
     nn_tensor_free(tu_gpu, &ta_), nn_tensor_free(tu_gpu, &tb_), nn_tensor_free(tu_gpu, &tbias), nn_tensor_free(tu_gpu, &tc);
@@ -59,6 +72,22 @@ static void test_shapes_all_variants(void **state)
     for (size_t v = 0; v < sizeof variants / sizeof variants[0]; v++)
         for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++)
             for (int f = 0; f < 4; f++) check_matmul(dims[d][0], dims[d][1], dims[d][2], f, NN_ACT_NONE, 0, (int)variants[v]);
+}
+
+/* fp16 weight storage: every kernel (forced variants map to their fp16 twins), every transpose
+ * mode, odd and aligned shapes, bias + activation. */
+static void test_f16_b(void **state)
+{
+    if (!nn_gemm_f16_supported(gpu_get_profile(tu_gpu))) skip();
+    static const int dims[][3] = {{1, 1, 1}, {7, 7, 7}, {33, 50, 7}, {50, 33, 257}, {64, 64, 64}, {36, 40, 44}, {100, 96, 12}};
+    b_f16 = 1;
+    for (size_t v = 0; v < sizeof variants / sizeof variants[0]; v++) {
+        for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++)
+            for (int f = 0; f < 4; f++) check_matmul(dims[d][0], dims[d][1], dims[d][2], f, NN_ACT_NONE, 0, (int)variants[v]);
+        check_matmul(40, 44, 36, NN_TRANS_B, NN_ACT_QUICKGELU, 1, (int)variants[v]);
+    }
+    for (int f = 0; f < 4; f++) check_matmul(64, 96, 128, f, NN_ACT_NONE, 1, -1);
+    b_f16 = 0;
 }
 
 static void test_profile_choice(void **state)
@@ -142,7 +171,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_shapes_all_variants), cmocka_unit_test(test_profile_choice),
         cmocka_unit_test(test_bias_act_accumulate), cmocka_unit_test(test_batched_strided),
-        cmocka_unit_test(test_strided_views),
+        cmocka_unit_test(test_strided_views), cmocka_unit_test(test_f16_b),
     };
     return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
 }

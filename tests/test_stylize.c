@@ -184,6 +184,31 @@ static void test_tiny_random_clip_all_stages(void **state)
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out);
     tu_validate_gltf(glb);
+
+    /* the same model through `text2scene clip`, fp32 and with fp16 weight storage: the text
+     * embeddings agree closely, and the JSON says which storage ran */
+    static char js[2][65536];
+    for (int h = 0; h < 2; h++) {
+        snprintf(args, sizeof args, "clip --model %s --text \"a wooden chair, mid-century style\" --json%s", model,
+                 h ? " --fp16" : "");
+        rc = tu_run_tool_out(NULL, args, js[h], sizeof js[h], err, sizeof err);
+        if (rc != 0) fail_msg("clip%s failed (%d): %s", h ? " --fp16" : "", rc, err);
+    }
+    cJSON *j32 = cJSON_Parse(js[0]), *j16 = cJSON_Parse(js[1]);
+    assert_non_null(j32);
+    assert_non_null(j16);
+    assert_true(cJSON_IsFalse(cJSON_GetObjectItem(j32, "fp16_weights")));
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItem(j16, "fp16_weights")));
+    cJSON *e32 = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(j32, "texts"), 0), "embedding");
+    cJSON *e16 = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(j16, "texts"), 0), "embedding");
+    assert_int_equal(cJSON_GetArraySize(e32), 64);
+    assert_int_equal(cJSON_GetArraySize(e16), 64);
+    double dot = 0; /* both L2-normalised */
+    for (int i = 0; i < 64; i++) dot += cJSON_GetArrayItem(e32, i)->valuedouble * cJSON_GetArrayItem(e16, i)->valuedouble;
+    printf("clip text embedding, fp16 weights vs fp32: cosine %.7f\n", dot);
+    assert_true(dot >= 0.999);
+    cJSON_Delete(j32);
+    cJSON_Delete(j16);
 }
 
 /* batch: a failing job is reported, the others still run; one summary table at the end. */

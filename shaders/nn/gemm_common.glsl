@@ -20,6 +20,15 @@ layout(set = 0, binding = 0) uniform samplerBuffer a_tex;
 layout(set = 0, binding = 1) uniform samplerBuffer b_tex;
 #define A_AT(i) texelFetch(a_tex, int(i)).x
 #define B_AT(i) texelFetch(b_tex, int(i)).x
+#elif defined(B_F16)
+// fp16 weight storage: B holds IEEE halves, converted to fp32 on load (16-bit storage only; the
+// arithmetic stays fp32)
+#extension GL_EXT_shader_16bit_storage : require
+#extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
+layout(std430, set = 0, binding = 0) readonly buffer BufA { float a_data[]; };
+layout(std430, set = 0, binding = 1) readonly buffer BufB { float16_t b_data[]; };
+#define A_AT(i) a_data[i]
+#define B_AT(i) float(b_data[i])
 #else
 layout(std430, set = 0, binding = 0) readonly buffer BufA { float a_data[]; };
 layout(std430, set = 0, binding = 1) readonly buffer BufB { float b_data[]; };

@@ -18,6 +18,7 @@
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
 //!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4
 //!variant gpu -DGPU_TILE=1
+//!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
 #include "gemm_common.glsl"
 
@@ -230,7 +231,7 @@ void main()
             uint cc;
             if (TRANS_B != 0) { cc = idx / BK; kk = idx % BK; } else { kk = idx / BN; cc = idx % BN; }
             uint gc = col0 + cc; gk = k0 + kk;
-            sb[kk][cc] = (gc < p.n && gk < p.k) ? b_data[b_base + b_index(gk, gc)] : 0.0;
+            sb[kk][cc] = (gc < p.n && gk < p.k) ? B_AT(b_base + b_index(gk, gc)) : 0.0;
         }
         barrier();
         [[unroll]] for (uint kk = 0; kk < BK; kk++) {

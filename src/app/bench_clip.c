@@ -1,7 +1,10 @@
 /* CLIP image tower at full ViT-B/32 size (random weights): ms per image for the forward and for
  * forward + loss + backward to the pixels, at batch 1 and 8, plus the text tower per prompt and
  * the device memory high-water mark. Reference point (issue 4): PyTorch on the same 2 CPU cores,
- * about 232 ms per image for forward + backward at batch 8; target <= 500 ms with lavapipe. */
+ * about 232 ms per image for forward + backward at batch 8; target <= 500 ms with lavapipe.
+ * Then the same batch-8 figures with fp16 weight storage, its device memory, and its error
+ * against fp32 on the same inputs (embedding cosine, pixel-gradient relative L2). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -9,6 +12,7 @@
 #include "core/rng.h"
 #include "nn/clip_gpu.h"
 #include "nn/clip_random.h"
+#include "nn/ops.h"
 
 /* Multiply-adds x 2 of the image tower forward, per image. */
 static double fwd_flops(const clip_config *c)
@@ -39,17 +43,24 @@ static double time_seq(bench_ctx *b, gpu_seq *s, int min_reps)
     return (bench_now_ms() - t0) / reps;
 }
 
-static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch)
+static void random_pixels(float *px, size_t n, uint32_t batch)
+{
+    t2s_rng r;
+    t2s_rng_init(&r, t2s_rng_key(3, 0xC11B, batch));
+    for (size_t i = 0; i < n; i++) px[i] = t2s_rng_uniform(&r);
+}
+
+/* tag: "" or " fp16" (row names); in_use: device bytes in use while the fwd+bwd step exists. */
+static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *tag, uint64_t *in_use)
 {
     gpu_ctx *g = b->gpu;
     const clip_config *cfg = clip_gpu_config(cg);
     uint32_t S = (uint32_t)cfg->image_size;
     size_t n = (size_t)batch * 3 * S * S;
     float *px = malloc(n * sizeof *px);
-    t2s_rng r;
-    t2s_rng_init(&r, t2s_rng_key(3, 0xC11B, batch));
-    for (size_t i = 0; i < n; i++) px[i] = t2s_rng_uniform(&r);
-    char shape[96];
+    if (!px) return 1;
+    random_pixels(px, n, batch);
+    char shape[96], name[64];
     snprintf(shape, sizeof shape, "ViT-B/32 %ux3x%ux%u", batch, S, S);
     int rc = 1;
     clip_gpu_images *w = NULL;
@@ -62,8 +73,8 @@ static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch)
     if (clip_gpu_images_create(cg, batch, 0, &w) != T2S_OK || gpu_seq_create(g, &s) != T2S_OK) goto done;
     clip_gpu_record_image_fwd(s, w, pix);
     if ((ms = time_seq(b, s, 2)) < 0) goto done;
-    bench_result *res = bench_add(b, batch == 1 ? "image fwd b1" : "image fwd b8", shape, ms / batch, fwd_flops(cfg),
-                                  "GFLOP/s", -1, -1);
+    snprintf(name, sizeof name, "image fwd b%u%s", batch, tag);
+    bench_result *res = bench_add(b, name, shape, ms / batch, fwd_flops(cfg), "GFLOP/s", -1, -1);
     snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch)", ms);
     gpu_seq_destroy(s);
     s = NULL;
@@ -81,8 +92,9 @@ static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch)
     free(views);
     if (ok != T2S_OK) goto done;
     if ((ms = time_seq(b, clip_gpu_step_seq(st), 2)) < 0) goto done;
-    res = bench_add(b, batch == 1 ? "image fwd+bwd b1" : "image fwd+bwd b8", shape, ms / batch,
-                    fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
+    if (in_use) *in_use = gpu_bytes_in_use(g);
+    snprintf(name, sizeof name, "image fwd+bwd b%u%s", batch, tag);
+    res = bench_add(b, name, shape, ms / batch, fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
     snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch); PyTorch CPU b8: ~232", ms);
     rc = 0;
 done:
@@ -113,25 +125,83 @@ static int bench_text(bench_ctx *b, clip_gpu *cg)
     return 0;
 }
 
+static double cosine(const float *a, const float *b, uint32_t n)
+{
+    double ab = 0, aa = 0, bb = 0;
+    for (uint32_t i = 0; i < n; i++) ab += (double)a[i] * b[i], aa += (double)a[i] * a[i], bb += (double)b[i] * b[i];
+    return ab / (sqrt(aa * bb) + 1e-30);
+}
+
+/* fp16 weights against fp32 on the same 8 images: worst embedding cosine, and the relative L2
+ * difference of d cos(image 0, a text) / d pixels. */
+static int bench_fp16_error(bench_ctx *b, clip_gpu *c32, clip_gpu *c16)
+{
+    const clip_config *cfg = clip_gpu_config(c32);
+    uint32_t S = (uint32_t)cfg->image_size, P = (uint32_t)cfg->proj_dim, B = 8;
+    size_t npix = (size_t)3 * S * S;
+    float *px = malloc(B * npix * sizeof *px), *e32 = malloc(B * P * sizeof *e32), *e16 = malloc(B * P * sizeof *e16);
+    float *g32 = malloc(npix * sizeof *g32), *g16 = malloc(npix * sizeof *g16), cs;
+    int rc = 1;
+    if (!px || !e32 || !e16 || !g32 || !g16) goto done;
+    random_pixels(px, B * npix, B);
+    if (clip_gpu_encode_images(c32, px, B, e32) != T2S_OK || clip_gpu_encode_images(c16, px, B, e16) != T2S_OK) goto done;
+    double worst = 1;
+    for (uint32_t i = 0; i < B; i++) {
+        double c = cosine(e32 + i * P, e16 + i * P, P);
+        if (c < worst) worst = c;
+    }
+    /* the text: the embedding of image 1, so the cosine (and its gradient) is far from flat */
+    if (clip_gpu_image_text_grad(c32, px, e32 + P, &cs, NULL, g32) != T2S_OK ||
+        clip_gpu_image_text_grad(c16, px, e32 + P, &cs, NULL, g16) != T2S_OK)
+        goto done;
+    double d = 0, n = 0;
+    for (size_t i = 0; i < npix; i++) d += ((double)g16[i] - g32[i]) * ((double)g16[i] - g32[i]), n += (double)g32[i] * g32[i];
+    bench_result *res = bench_add(b, "fp16 weights error", "ViT-B/32, 8 images, vs fp32", 0, 0, "", -1, -1);
+    snprintf(res->note, sizeof res->note, "1 - embedding cosine <= %.1e; pixel gradient relative L2 %.1e", 1 - worst,
+             sqrt(d / (n + 1e-300)));
+    rc = 0;
+done:
+    free(px), free(e32), free(e16), free(g32), free(g16);
+    return rc;
+}
+
 int bench_clip(bench_ctx *b)
 {
     clip_config cfg;
     clip_config_vit_b32(&cfg);
     clip_model *m;
-    clip_gpu *cg;
+    clip_gpu *cg = NULL, *c16 = NULL;
     if (clip_random_model(&cfg, 42, &m) != T2S_OK) return 1;
-    t2s_status s = clip_gpu_load(b->gpu, m, &cg);
-    clip_model_free(m);
-    if (s != T2S_OK) return 1;
+    t2s_status s = clip_gpu_load_ex(b->gpu, m, 0, &cg);
+    if (s != T2S_OK) {
+        clip_model_free(m);
+        return 1;
+    }
     uint64_t weights = clip_gpu_weight_bytes(cg);
     int rc = bench_text(b, cg);
-    if (!rc) rc = bench_batch(b, cg, 1);
-    if (!rc) rc = bench_batch(b, cg, 8);
+    if (!rc) rc = bench_batch(b, cg, 1, "", NULL);
+    if (!rc) rc = bench_batch(b, cg, 8, "", NULL);
     if (!rc) {
         bench_result *res = bench_add(b, "peak device memory", "weights + batch-8 workspace", 0, 0, "", -1, -1);
         snprintf(res->note, sizeof res->note, "gpu_bytes_peak %.0f MiB (weights %.0f MiB)",
                  gpu_bytes_peak(b->gpu) / 1048576.0, weights / 1048576.0);
     }
+    /* fp16 weight storage where the device can read it */
+    if (!rc && nn_gemm_f16_supported(gpu_get_profile(b->gpu))) {
+        rc = clip_gpu_load_ex(b->gpu, m, 1, &c16) != T2S_OK;
+        if (!rc) rc = bench_fp16_error(b, cg, c16);
+        clip_gpu_free(cg);
+        cg = NULL;
+        uint64_t in_use = 0;
+        if (!rc) rc = bench_batch(b, c16, 8, " fp16", &in_use);
+        if (!rc) {
+            bench_result *res = bench_add(b, "device memory fp16", "weights + batch-8 workspace", 0, 0, "", -1, -1);
+            snprintf(res->note, sizeof res->note, "gpu_bytes_in_use %.0f MiB (weights %.0f MiB)", in_use / 1048576.0,
+                     clip_gpu_weight_bytes(c16) / 1048576.0);
+        }
+    }
+    clip_model_free(m);
     clip_gpu_free(cg);
+    clip_gpu_free(c16);
     return rc;
 }

@@ -13,10 +13,11 @@
 #include "style/stylize.h"
 
 static const char *usage_text =
-    "usage: text2scene batch JOBS.json [--clip DIR] [--preset NAME] [--config FILE]\n"
+    "usage: text2scene batch JOBS.json [--clip DIR] [--clip-fp16] [--preset NAME] [--config FILE]\n"
     "  JOBS.json: [{\"scene\": ..., \"target\": ..., \"style\": ..., \"seed\": N, \"out\": DIR,\n"
     "               \"preset\": NAME, \"config\": {settings}, \"materials\": DIR (all three optional)}, ...]\n"
-    "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n";
+    "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n"
+    "  --clip-fp16 keeps CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1).\n";
 
 typedef struct batch_job {
     char scene[1024], target[1024], out[1024], style[256], materials[1024];
@@ -106,10 +107,12 @@ static t2s_status parse_jobs(const char *path, const t2s_settings *defaults, bat
 int cmd_batch(int argc, char **argv)
 {
     const char *clip = NULL, *preset = "paper", *config = NULL;
-    app_opt opts[] = {{"clip", 1, &clip}, {"preset", 1, &preset}, {"config", 1, &config}};
+    int clip_fp16 = 0;
+    app_opt opts[] = {{"clip", 1, &clip}, {"preset", 1, &preset}, {"config", 1, &config},
+                      {"clip-fp16", 0, NULL, &clip_fp16}};
     const char *pos[2];
     int n_pos;
-    int rc = app_parse("batch", argc, argv, opts, 3, pos, &n_pos, 1, usage_text);
+    int rc = app_parse("batch", argc, argv, opts, 4, pos, &n_pos, 1, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
     if (n_pos != 1) return app_usage_error("batch", "expected one JOBS.json argument");
     t2s_settings defaults;
@@ -123,7 +126,7 @@ int cmd_batch(int argc, char **argv)
     app_interrupt_install();
     app_progress progress;
     app_progress_init(&progress);
-    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .progress = app_progress_cb,
+    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
                          .progress_user = &progress, .interrupted = app_interrupt_flag()};
     if ((s = app_open_shared(&shared)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
     int failed = 0;

@@ -13,7 +13,7 @@
 #include "nn/clip_weights.h"
 
 static const char *usage_text =
-    "usage: text2scene clip [--model DIR] [--image IMG]... [--text STR]... [--json] [--grad-out FILE.npy]\n"
+    "usage: text2scene clip [--model DIR] [--image IMG]... [--text STR]... [--fp16] [--json] [--grad-out FILE.npy]\n"
     "  CLIP image and text embeddings (L2-normalised) and their cosine matrix, on the GPU.\n"
     "  --model DIR      Hugging Face CLIP folder (config.json, model.safetensors, vocab.json,\n"
     "                   merges.txt); default: $T2S_CLIP\n"
@@ -21,6 +21,8 @@ static const char *usage_text =
     "  --text STR       a text (tokenized with the model folder's vocabulary)\n"
     "  --grad-out FILE  write d cos(image 0, text 0) / d pixels of the preprocessed image 0 as a\n"
     "                   float32 .npy of shape (3, S, S) (pixel values in [0, 1]; S = 224 for ViT-B/32)\n"
+    "  --fp16           store the linear layers' weights as fp16 on the device (half the weight\n"
+    "                   memory; arithmetic stays fp32; default: $T2S_CLIP_FP16)\n"
     "  --json           one JSON object: {\"images\", \"texts\", \"cosine\", ...}\n";
 
 enum { MAX_ITEMS = 256 };
@@ -82,7 +84,7 @@ static t2s_status load_image(const char *path, int S, float *out)
 typedef struct run {
     const char *model_dir;
     const char **images, **texts;
-    int n_images, n_texts, json;
+    int n_images, n_texts, json, fp16;
     const char *grad_out;
     clip_model *m;
     clip_tokenizer *tok;
@@ -117,7 +119,7 @@ static t2s_status compute(run *r)
         r->ids_used[i] = n;
     }
     if (s == T2S_OK) s = gpu_create(NULL, &r->g);
-    if (s == T2S_OK) s = clip_gpu_load(r->g, r->m, &r->cg);
+    if (s == T2S_OK) s = clip_gpu_load_ex(r->g, r->m, r->fp16 || clip_gpu_fp16_default(), &r->cg);
     for (int i = 0; i < r->n_texts && s == T2S_OK; i++) s = clip_gpu_encode_text(r->cg, ids[i], ctx, r->txt_emb + i * P);
     free(ids);
     T2S_TRY(s);
@@ -148,7 +150,7 @@ static void print_results(const run *r)
         app_json_str(r->model_dir);
         printf(", \"device\": ");
         app_json_str(gpu_get_profile(r->g)->device_name);
-        printf(", \"dim\": %d,\n \"images\": [", P);
+        printf(", \"dim\": %d, \"fp16_weights\": %s,\n \"images\": [", P, clip_gpu_fp16(r->cg) ? "true" : "false");
         for (int i = 0; i < r->n_images; i++) {
             printf("%s\n  {\"path\": ", i ? "," : "");
             app_json_str(r->images[i]);
@@ -210,8 +212,9 @@ int cmd_clip(int argc, char **argv)
         {"text", 1, NULL, NULL, texts, &r.n_texts, MAX_ITEMS},
         {"json", 0, NULL, &r.json},
         {"grad-out", 1, &r.grad_out, NULL},
+        {"fp16", 0, NULL, &r.fp16},
     };
-    int rc = app_parse("clip", argc, argv, opts, 5, pos, &n_pos, 0, usage_text);
+    int rc = app_parse("clip", argc, argv, opts, 6, pos, &n_pos, 0, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
     if (!r.model_dir) r.model_dir = getenv("T2S_CLIP");
     if (!r.model_dir || !*r.model_dir) return app_usage_error("clip", "no model: give --model DIR or set T2S_CLIP");

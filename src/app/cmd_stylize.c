@@ -18,6 +18,7 @@ static const char *usage_text =
     "  --out DIR             output directory (default: out/<scene name>)\n"
     "  --clip DIR            Hugging Face openai/clip-vit-base-patch32 folder (or T2S_CLIP);\n"
     "                        without it text guidance is off and only the colour terms run\n"
+    "  --clip-fp16           keep CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1)\n"
     "  --preset NAME         paper | fast | tiny (default paper)\n"
     "  --config FILE         JSON overrides of any setting (see docs/settings.md)\n"
     "  --seed N              random seed (default 1)\n"
@@ -31,12 +32,12 @@ int cmd_stylize(int argc, char **argv)
 {
     const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
                *seed = NULL, *stages = NULL, *materials = NULL;
-    int resume = 0, displacement = 0, label_from_names = 0;
+    int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0;
     app_opt opts[] = {
         {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
         {"preset", 1, &preset}, {"config", 1, &config}, {"seed", 1, &seed}, {"stages", 1, &stages},
         {"materials", 1, &materials}, {"resume", 0, NULL, &resume}, {"displacement", 0, NULL, &displacement},
-        {"label-from-names", 0, NULL, &label_from_names},
+        {"label-from-names", 0, NULL, &label_from_names}, {"clip-fp16", 0, NULL, &clip_fp16},
     };
     const char *pos[2];
     int n_pos;
@@ -72,7 +73,7 @@ int cmd_stylize(int argc, char **argv)
     app_interrupt_install();
     app_progress progress;
     app_progress_init(&progress);
-    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .progress = app_progress_cb,
+    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
                          .progress_user = &progress, .interrupted = app_interrupt_flag()};
     if ((s = app_open_shared(&shared)) != T2S_OK) return app_fail("stylize", s);
     t2s_job_result result;

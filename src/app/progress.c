@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "app/app.h"
+#include "nn/clip_gpu.h"
 #include "style/clip_guide.h"
 
 static double now_ms(void)
@@ -85,7 +86,8 @@ t2s_status app_open_shared(t2s_shared *shared)
                         "text guidance is off, every stage runs with the colour (histogram) terms only\n");
         return T2S_OK;
     }
-    t2s_status s = t2s_clip_guide_open(shared->gpu, shared->clip_dir, (t2s_clip_guide **)&shared->clip);
+    t2s_status s = t2s_clip_guide_open(shared->gpu, shared->clip_dir, shared->clip_fp16 || clip_gpu_fp16_default(),
+                                        (t2s_clip_guide **)&shared->clip);
     if (s != T2S_OK) {
         gpu_destroy(shared->gpu);
         shared->gpu = NULL;

@@ -173,6 +173,13 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
     p->is_cpu = props.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU || strstr(p->device_name, "llvmpipe") ||
                 strstr(p->device_name, "lavapipe") || strstr(p->device_name, "SwiftShader");
     p->subgroup_size = p11.subgroupSize;
+    p->texel_f16 = 1;
+    VkFormat hf[2] = {VK_FORMAT_R16_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT};
+    for (int i = 0; i < 2; i++) {
+        VkFormatProperties fp;
+        vkGetPhysicalDeviceFormatProperties(ctx->phys, hf[i], &fp);
+        if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT)) p->texel_f16 = 0;
+    }
     p->subgroup_shuffle = (p11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                           (p11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
     p->max_shared_bytes = l->maxComputeSharedMemorySize;

@@ -31,6 +31,7 @@ typedef struct gpu_profile {
     int is_cpu;                 /* lavapipe/llvmpipe/SwiftShader: barrier()+shared memory slow,
                                    register tiles + vec4 loads win, tiny workgroups slow */
     uint32_t subgroup_size;
+    int texel_f16;              /* R16_SFLOAT and R16G16B16A16_SFLOAT uniform texel buffers (fp16 weights) */
     int subgroup_shuffle;       /* compute shaders may use subgroupShuffle (the CPU register-tile kernels) */
     uint32_t max_shared_bytes;
     uint32_t max_workgroup_invocations;
@@ -112,6 +113,7 @@ typedef struct gpu_op_info {
     uint32_t texel_mask;   /* bit i set: binding i is a read-only uniform texel buffer (R32_SFLOAT view
                               of the range) instead of a storage buffer; from src/gpu/op_texel.def */
     uint32_t texel_floats; /* floats per texel of those views: 1 (R32_SFLOAT) or 4 (R32G32B32A32_SFLOAT) */
+    uint32_t half_mask;    /* of the texel bindings, those holding IEEE halves (R16 / R16G16B16A16 views) */
 } gpu_op_info;
 const gpu_op_info *gpu_op_get(gpu_op op);
 

@@ -33,17 +33,19 @@ const gpu_op_info *gpu_op_get(gpu_op op)
         for (int i = 0; i < GPU_OP_COUNT; i++) {
             const op_row *r = &op_rows[i];
             op_infos[i] = (gpu_op_info){r->name, r->spirv, *r->spirv_words, r->n_bindings, r->write_mask, r->push_bytes,
-                                        {r->den[0], r->den[1], r->den[2]}, 0, 1};
+                                        {r->den[0], r->den[1], r->den[2]}, 0, 1, 0};
             GPU_ASSERT(r->n_bindings <= 16 && r->den[0] && r->den[1] && r->den[2], "bad op table row '%s'", r->name);
         }
-#define GPU_OP_TEXEL(name, mask, floats) \
-    op_infos[GPU_OP_##name].texel_mask = (mask), op_infos[GPU_OP_##name].texel_floats = (floats);
+#define GPU_OP_TEXEL(name, mask, floats, halves)                                               \
+    op_infos[GPU_OP_##name].texel_mask = (mask), op_infos[GPU_OP_##name].texel_floats = (floats), \
+    op_infos[GPU_OP_##name].half_mask = (halves);
 #include "gpu/op_texel.def"
 #undef GPU_OP_TEXEL
         for (int i = 0; i < GPU_OP_COUNT; i++)
             GPU_ASSERT(!(op_infos[i].texel_mask & op_infos[i].write_mask) &&
                            (op_infos[i].texel_floats == 1 || op_infos[i].texel_floats == 4) &&
-                           op_infos[i].texel_mask >> op_infos[i].n_bindings == 0,
+                           op_infos[i].texel_mask >> op_infos[i].n_bindings == 0 &&
+                           (op_infos[i].half_mask & ~op_infos[i].texel_mask) == 0,
                        "bad op_texel.def row '%s'", op_infos[i].name);
         op_infos_ready = 1;
     }

@@ -139,9 +139,16 @@ static void track(gpu_seq *s, const gpu_range *r, const int *written, uint32_t n
     }
 }
 
-/* An R32_SFLOAT (floats = 1) or R32G32B32A32_SFLOAT (4) view of b for a uniform texel buffer binding, owned by the sequence (it must
- * live as long as the recorded commands). VK_NULL_HANDLE after recording the error. */
-static VkBufferView texel_view(gpu_seq *s, VkBuffer buffer, gpu_buf b, uint32_t floats)
+/* The format of a uniform texel buffer view: 1 or 4 components of float or half. */
+static VkFormat texel_format(uint32_t floats, int half)
+{
+    if (half) return floats == 4 ? VK_FORMAT_R16G16B16A16_SFLOAT : VK_FORMAT_R16_SFLOAT;
+    return floats == 4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT;
+}
+
+/* A view of b for a uniform texel buffer binding, owned by the sequence (it must live as long
+ * as the recorded commands). VK_NULL_HANDLE after recording the error. */
+static VkBufferView texel_view(gpu_seq *s, VkBuffer buffer, gpu_buf b, VkFormat format)
 {
     if (s->n_views == s->cap_views) {
         uint32_t cap = s->cap_views ? 2 * s->cap_views : 16;
@@ -152,7 +159,7 @@ static VkBufferView texel_view(gpu_seq *s, VkBuffer buffer, gpu_buf b, uint32_t 
     }
     VkBufferViewCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO,
                                  .buffer = buffer,
-                                 .format = floats == 4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT,
+                                 .format = format,
                                  .offset = b.offset,
                                  .range = b.size};
     VkBufferView view;
@@ -210,11 +217,15 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
                                       .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                       .pBufferInfo = &bi[i]};
         if ((info->texel_mask >> i) & 1) {
-            GPU_ASSERT(bindings[i].offset % ctx->prof.texel_align == 0 && bindings[i].size % (4 * info->texel_floats) == 0 &&
-                           bindings[i].size / (4 * info->texel_floats) <= ctx->prof.max_texel_elements,
+            int half = (info->half_mask >> i) & 1;
+            uint64_t texel_bytes = (half ? 2u : 4u) * info->texel_floats;
+            GPU_ASSERT(bindings[i].offset % ctx->prof.texel_align == 0 && bindings[i].size % texel_bytes == 0 &&
+                           bindings[i].size / texel_bytes <= ctx->prof.max_texel_elements,
                        "%s: binding %u (%llu bytes at %llu) cannot be a texel buffer", info->name, i,
                        (unsigned long long)bindings[i].size, (unsigned long long)bindings[i].offset);
-            tv[i] = texel_view(s, c->buffer, bindings[i], info->texel_floats);
+            GPU_ASSERT(!half || ctx->prof.texel_f16, "%s: binding %u: the device cannot read fp16 texel buffers",
+                       info->name, i);
+            tv[i] = texel_view(s, c->buffer, bindings[i], texel_format(info->texel_floats, half));
             if (tv[i] == VK_NULL_HANDLE) return;
             w[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
             w[i].pBufferInfo = NULL;

@@ -5,15 +5,17 @@
 
 #include "nn/clip_gpu_internal.h"
 
-/* Upload one host array as a tensor the model owns. */
-static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *shape, const char *what, nn_tensor *out)
+/* Upload one host array as a tensor the model owns; half: as fp16 (matmul weights only). */
+static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *shape, const char *what, int half,
+                     nn_tensor *out)
 {
     uint64_t n = 1;
     for (int i = 0; i < ndim; i++) n *= shape[i];
+    uint64_t bytes = n * (half ? 2 : 4);
     const gpu_profile *prof = gpu_get_profile(c->g);
-    if (n * 4 > prof->max_storage_range)
+    if (bytes > prof->max_storage_range)
         return t2s_fail(T2S_E_RUNTIME, "clip_gpu: weight %s (%.0f MiB) exceeds the device's %.0f MiB storage range", what,
-                        n * 4 / 1048576.0, prof->max_storage_range / 1048576.0);
+                        bytes / 1048576.0, prof->max_storage_range / 1048576.0);
     if (c->n_owned == c->cap_owned) {
         int cap = c->cap_owned ? 2 * c->cap_owned : 64;
         nn_tensor *o = realloc(c->owned, (size_t)cap * sizeof *o);
@@ -21,21 +23,29 @@ static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *sh
         c->owned = o;
         c->cap_owned = cap;
     }
-    t2s_status s = nn_tensor_from_host(c->g, ndim, shape, src, out);
+    t2s_status s = half ? nn_tensor_from_host_f16(c->g, ndim, shape, src, out)
+                        : nn_tensor_from_host(c->g, ndim, shape, src, out);
     if (s != T2S_OK) return t2s_fail(s, "clip_gpu: uploading %s: %s", what, t2s_last_error());
     c->owned[c->n_owned++] = *out;
-    c->weight_bytes += n * 4;
+    c->weight_bytes += out->buf.size;
     return T2S_OK;
 }
 
 static t2s_status up1(clip_gpu *c, const float *src, uint32_t n, const char *what, nn_tensor *out)
 {
-    return up(c, src, 1, (uint32_t[]){n}, what, out);
+    return up(c, src, 1, (uint32_t[]){n}, what, 0, out);
 }
 
 static t2s_status up2(clip_gpu *c, const float *src, uint32_t rows, uint32_t cols, const char *what, nn_tensor *out)
 {
-    return up(c, src, 2, (uint32_t[]){rows, cols}, what, out);
+    return up(c, src, 2, (uint32_t[]){rows, cols}, what, 0, out);
+}
+
+/* A linear layer's weight: only matmul's B operand reads it, so it may be stored in fp16. The
+ * embeddings, biases and layer norms stay fp32 (they are small or read by fp32-only ops). */
+static t2s_status up_w(clip_gpu *c, const float *src, uint32_t rows, uint32_t cols, const char *what, nn_tensor *out)
+{
+    return up(c, src, 2, (uint32_t[]){rows, cols}, what, c->fp16, out);
 }
 
 static t2s_status up_layer(clip_gpu *c, const clip_layer *l, const clip_tower_config *t, clip_gpu_layer *d)
@@ -43,15 +53,15 @@ static t2s_status up_layer(clip_gpu *c, const clip_layer *l, const clip_tower_co
     uint32_t w = (uint32_t)t->width, m = (uint32_t)t->mlp;
     T2S_TRY(up1(c, l->ln1_w, w, "ln1.weight", &d->ln1_w));
     T2S_TRY(up1(c, l->ln1_b, w, "ln1.bias", &d->ln1_b));
-    T2S_TRY(up2(c, l->qkv_w, 3 * w, w, "qkv.weight", &d->qkv_w));
+    T2S_TRY(up_w(c, l->qkv_w, 3 * w, w, "qkv.weight", &d->qkv_w));
     T2S_TRY(up1(c, l->qkv_b, 3 * w, "qkv.bias", &d->qkv_b));
-    T2S_TRY(up2(c, l->out_w, w, w, "out_proj.weight", &d->out_w));
+    T2S_TRY(up_w(c, l->out_w, w, w, "out_proj.weight", &d->out_w));
     T2S_TRY(up1(c, l->out_b, w, "out_proj.bias", &d->out_b));
     T2S_TRY(up1(c, l->ln2_w, w, "ln2.weight", &d->ln2_w));
     T2S_TRY(up1(c, l->ln2_b, w, "ln2.bias", &d->ln2_b));
-    T2S_TRY(up2(c, l->fc1_w, m, w, "fc1.weight", &d->fc1_w));
+    T2S_TRY(up_w(c, l->fc1_w, m, w, "fc1.weight", &d->fc1_w));
     T2S_TRY(up1(c, l->fc1_b, m, "fc1.bias", &d->fc1_b));
-    T2S_TRY(up2(c, l->fc2_w, w, m, "fc2.weight", &d->fc2_w));
+    T2S_TRY(up_w(c, l->fc2_w, w, m, "fc2.weight", &d->fc2_w));
     T2S_TRY(up1(c, l->fc2_b, w, "fc2.bias", &d->fc2_b));
     return T2S_OK;
 }
@@ -96,6 +106,7 @@ static t2s_status load(clip_gpu *c, const clip_model *m)
     c->cfg = *cfg;
     c->hash = hash_words(0xcbf29ce484222325ull, cfg, sizeof *cfg);
     c->hash = hash_words(c->hash, m->data, m->n_floats * sizeof(float));
+    if (c->fp16) c->hash = hash_words(c->hash, "fp16 weights", 12); /* other numbers: other cache entries */
 
     uint32_t tw = (uint32_t)cfg->text.width, vw = (uint32_t)cfg->vision.width, proj = (uint32_t)cfg->proj_dim;
     uint32_t p = (uint32_t)cfg->patch_size, tokens = 1 + (uint32_t)clip_config_patches(cfg);
@@ -108,9 +119,9 @@ static t2s_status load(clip_gpu *c, const clip_model *m)
     for (int l = 0; l < cfg->text.layers; l++) T2S_TRY(up_layer(c, &m->text_layers[l], &cfg->text, &c->text_layers[l]));
     T2S_TRY(up1(c, m->final_ln_w, tw, "final_layer_norm.weight", &c->final_ln_w));
     T2S_TRY(up1(c, m->final_ln_b, tw, "final_layer_norm.bias", &c->final_ln_b));
-    T2S_TRY(up2(c, m->text_projection, proj, tw, "text_projection", &c->text_proj));
+    T2S_TRY(up_w(c, m->text_projection, proj, tw, "text_projection", &c->text_proj));
 
-    T2S_TRY(up2(c, m->patch_embedding, vw, 3 * p * p, "patch_embedding", &c->patch_w));
+    T2S_TRY(up_w(c, m->patch_embedding, vw, 3 * p * p, "patch_embedding", &c->patch_w));
     float *clspos = malloc((size_t)tokens * vw * sizeof *clspos);
     if (!clspos) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
     memcpy(clspos, m->vision_pos_embedding, (size_t)tokens * vw * sizeof *clspos);
@@ -124,16 +135,31 @@ static t2s_status load(clip_gpu *c, const clip_model *m)
         T2S_TRY(up_layer(c, &m->vision_layers[l], &cfg->vision, &c->vis_layers[l]));
     T2S_TRY(up1(c, m->post_ln_w, vw, "post_layernorm.weight", &c->post_ln_w));
     T2S_TRY(up1(c, m->post_ln_b, vw, "post_layernorm.bias", &c->post_ln_b));
-    T2S_TRY(up2(c, m->visual_projection, proj, vw, "visual_projection", &c->vis_proj));
+    T2S_TRY(up_w(c, m->visual_projection, proj, vw, "visual_projection", &c->vis_proj));
     return T2S_OK;
+}
+
+int clip_gpu_fp16_default(void)
+{
+    const char *e = getenv("T2S_CLIP_FP16");
+    return e && *e && strcmp(e, "0") != 0;
 }
 
 t2s_status clip_gpu_load(gpu_ctx *g, const clip_model *m, clip_gpu **out)
 {
+    return clip_gpu_load_ex(g, m, clip_gpu_fp16_default(), out);
+}
+
+t2s_status clip_gpu_load_ex(gpu_ctx *g, const clip_model *m, int fp16_weights, clip_gpu **out)
+{
     *out = NULL;
+    if (fp16_weights && !nn_gemm_f16_supported(gpu_get_profile(g)))
+        return t2s_fail(T2S_E_INPUT, "clip: fp16 weights need 16-bit storage buffers or fp16 texel buffers, which %s "
+                        "lacks; run without T2S_CLIP_FP16 / --clip-fp16", gpu_get_profile(g)->device_name);
     clip_gpu *c = calloc(1, sizeof *c);
     if (!c) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
     c->g = g;
+    c->fp16 = fp16_weights != 0;
     t2s_status s = load(c, m);
     if (s != T2S_OK) {
         clip_gpu_free(c);
@@ -158,3 +184,4 @@ const clip_config *clip_gpu_config(const clip_gpu *c) { return &c->cfg; }
 gpu_ctx *clip_gpu_context(const clip_gpu *c) { return c->g; }
 uint64_t clip_gpu_model_hash(const clip_gpu *c) { return c->hash; }
 uint64_t clip_gpu_weight_bytes(const clip_gpu *c) { return c->weight_bytes; }
+int clip_gpu_fp16(const clip_gpu *c) { return c->fp16; }

@@ -17,7 +17,11 @@
  * so each view may use its own prompt ("front view of ...", "back view of ..."). Its gradient
  * to the pixels goes through every layer; weights are frozen (no weight gradients).
  *
- * fp32 throughout (fp16 weight storage is not implemented). Supports the quick_gelu
+ * fp32 arithmetic throughout. Weights are fp32 by default; with fp16 weight storage
+ * (clip_gpu_load_ex, or T2S_CLIP_FP16=1 for clip_gpu_load) the linear layers' weights live on the
+ * device as IEEE halves (half the weight memory and the matmul's weight traffic; the
+ * embeddings, biases and norms stay fp32). Its error against fp32 is measured by
+ * `text2scene bench clip` and bounded in tests/test_nn_clip_gpu.c. Supports the quick_gelu
  * activation and layer-norm eps 1e-5 (OpenAI CLIP); other configs fail to load with a clear
  * message. */
 #ifndef T2S_NN_CLIP_GPU_H
@@ -33,8 +37,14 @@
 
 typedef struct clip_gpu clip_gpu;
 
-/* Upload m's weights to g (the model may be freed afterwards). */
+/* Upload m's weights to g (the model may be freed afterwards); fp16 weights when the
+ * environment says T2S_CLIP_FP16=1 (clip_gpu_fp16_default). */
 t2s_status clip_gpu_load(gpu_ctx *g, const clip_model *m, clip_gpu **out);
+/* The same with fp16 weight storage on (1) or off (0); fails with a clear message on a device
+ * that can read neither fp16 texel buffers nor 16-bit storage (nn_gemm_f16_supported). */
+t2s_status clip_gpu_load_ex(gpu_ctx *g, const clip_model *m, int fp16_weights, clip_gpu **out);
+int clip_gpu_fp16_default(void);
+int clip_gpu_fp16(const clip_gpu *c); /* weights stored as fp16 */
 void clip_gpu_free(clip_gpu *c); /* NULL-safe */
 const clip_config *clip_gpu_config(const clip_gpu *c);
 gpu_ctx *clip_gpu_context(const clip_gpu *c);

@@ -27,6 +27,7 @@ struct clip_gpu {
     gpu_ctx *g;
     clip_config cfg;
     uint64_t hash, weight_bytes;
+    int fp16;  /* linear weights stored as fp16 */
     /* text tower */
     nn_tensor tok_emb, text_pos, final_ln_w, final_ln_b, text_proj;
     clip_gpu_layer *text_layers;

@@ -26,6 +26,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/half.h"
 #include "core/status.h"
 
 typedef enum clip_act { CLIP_ACT_QUICK_GELU = 0, CLIP_ACT_GELU = 1 } clip_act;
@@ -123,10 +124,5 @@ typedef struct clip_tensor_ref {
 /* Every tensor of the naming scheme (without ignored buffers), in a fixed order; returns the
  * count (at most max written; call with max 0 to size). */
 int clip_tensor_list(const clip_model *m, clip_naming naming, clip_tensor_ref *out, int max);
-
-float clip_f16_to_f32(uint16_t h);
-uint16_t clip_f32_to_f16(float f);   /* round to nearest even, overflow to inf */
-float clip_bf16_to_f32(uint16_t h);
-uint16_t clip_f32_to_bf16(float f);  /* round to nearest even */
 
 #endif

@@ -60,6 +60,10 @@ typedef struct nn_gemm_desc {
     nn_act act;
 } nn_gemm_desc;
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d);
+/* B may be an NN_F16 tensor (fp16 weight storage; A, C, bias stay fp32, arithmetic is fp32) where
+ * this holds: the CPU kernels read halves through R16 texel views, the GPU kernel through
+ * 16-bit storage. */
+int nn_gemm_f16_supported(const gpu_profile *prof);
 
 /* ---- elementwise (contiguous, any shape; n = numel) ---- */
 /* out = a + b. b may be smaller than a when numel(a) is a multiple of numel(b): b then repeats

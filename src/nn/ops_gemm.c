@@ -30,9 +30,18 @@ static void check_operand(const char *what, const nn_gemm_operand *o, uint32_t r
 {
     GPU_ASSERT(o->t, "gemm: operand %s missing", what);
     GPU_ASSERT(o->ld >= cols, "gemm: %s row stride %u < %u columns", what, o->ld, cols);
-    uint64_t ext = operand_extent(o, rows, cols, d->batch, d->batch_inner);
-    GPU_ASSERT(ext * 4 <= o->t->buf.size, "gemm: %s reaches element %llu, its buffer holds %llu", what,
-               (unsigned long long)ext, (unsigned long long)(o->t->buf.size / 4));
+    GPU_ASSERT(o->t->dtype == NN_F32 || o == &d->b, "gemm: operand %s is fp16; only B (weights) may be", what);
+    uint64_t ext = operand_extent(o, rows, cols, d->batch, d->batch_inner), eb = nn_elem_bytes(o->t);
+    GPU_ASSERT(ext * eb <= o->t->buf.size, "gemm: %s reaches element %llu, its buffer holds %llu", what,
+               (unsigned long long)ext, (unsigned long long)(o->t->buf.size / eb));
+}
+
+/* Devices on which the CPU (texel) kernels run: 8-lane subgroups with shuffles. */
+static int cpu_tiles_ok(const gpu_profile *prof) { return prof->subgroup_size == 8 && prof->subgroup_shuffle; }
+
+int nn_gemm_f16_supported(const gpu_profile *prof)
+{
+    return prof->prefer_shared_tiles ? prof->storage16 : (cpu_tiles_ok(prof) && prof->texel_f16) || prof->storage16;
 }
 
 int nn_gemm_force_op = -1;
@@ -51,14 +60,16 @@ static int vec4_ok(const nn_gemm_desc *d, int ta, int tb)
 
 /* The texel-buffer kernels bind A and B as texel views: offsets aligned to the texel alignment,
  * ranges whole texels (4 bytes, or 16 for the vec4 views); their tiles need M, N >= 4. */
-static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_bytes)
+static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_floats)
 {
-    const gpu_buf *b[2] = {&d->a.t->buf, &d->b.t->buf};
-    for (int i = 0; i < 2; i++)
-        if (b[i]->offset % prof->texel_align || b[i]->size % texel_bytes ||
-            b[i]->size / texel_bytes > prof->max_texel_elements)
+    const nn_tensor *t[2] = {d->a.t, d->b.t};
+    for (int i = 0; i < 2; i++) {
+        uint64_t texel_bytes = (uint64_t)texel_floats * nn_elem_bytes(t[i]);
+        if (t[i]->buf.offset % prof->texel_align || t[i]->buf.size % texel_bytes ||
+            t[i]->buf.size / texel_bytes > prof->max_texel_elements)
             return 0;
-    return d->m >= 4 && d->n >= 4;
+    }
+    return d->m >= 4 && d->n >= 4 && (t[1]->dtype == NN_F32 || prof->texel_f16);
 }
 
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
@@ -86,8 +97,8 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
      * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. */
     /* the cpu4 tiles are 8-lane subgroups exchanging A through subgroupShuffle */
-    int sub8 = prof->subgroup_size == 8 && prof->subgroup_shuffle;
-    int v4 = sub8 && vec4_ok(d, ta, tb) && texel_ok(prof, d, 16), t1 = sub8 && texel_ok(prof, d, 4);
+    int sub8 = cpu_tiles_ok(prof);
+    int v4 = sub8 && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = sub8 && texel_ok(prof, d, 1);
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
@@ -97,6 +108,16 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !(sub8 && vec4_ok(d, ta, tb))) op = GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
+    if (d->b.t->dtype == NN_F16) {
+        /* fp16 weights: the texel kernels read them through R16 views; everything else through
+         * the float16_t storage kernel */
+        GPU_ASSERT(nn_gemm_f16_supported(prof), "gemm: fp16 B, but the device has neither fp16 texel buffers "
+                                                "nor 16-bit storage");
+        op = op == GPU_OP_nn_matmul_cpu4v ? GPU_OP_nn_matmul_cpu4v_h
+             : op == GPU_OP_nn_matmul_cpu4t ? GPU_OP_nn_matmul_cpu4t_h
+                                             : GPU_OP_nn_matmul_gpu_h;
+        GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
+    }
     gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
 }
 

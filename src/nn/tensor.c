@@ -1,7 +1,10 @@
 /* nn tensors: shapes, allocation, host transfers and views over gpu_buf ranges. */
 #include "nn/tensor.h"
 
+#include <stdlib.h>
 #include <string.h>
+
+#include "core/half.h"
 
 static nn_tensor make(gpu_buf b, int ndim, const uint32_t *shape)
 {
@@ -65,6 +68,27 @@ t2s_status nn_tensor_alloc_2d(gpu_ctx *g, uint32_t rows, uint32_t cols, nn_tenso
 t2s_status nn_tensor_alloc_i64(gpu_ctx *g, int ndim, const uint32_t *shape, nn_tensor *out)
 {
     return alloc_elems(g, ndim, shape, 8, out);
+}
+
+uint32_t nn_elem_bytes(const nn_tensor *t) { return t->dtype == NN_F16 ? 2 : 4; }
+
+t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, const float *src, nn_tensor *out)
+{
+    nn_tensor t = make((gpu_buf){0}, ndim, shape);
+    t.dtype = NN_F16;
+    uint64_t n = nn_numel(&t), bytes = (n * 2 + 15) & ~(uint64_t)15;
+    uint16_t *h = calloc(bytes / 2 ? bytes / 2 : 8, 2);
+    if (!h) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory converting %llu weights to fp16", (unsigned long long)n);
+    for (uint64_t i = 0; i < n; i++) h[i] = t2s_f32_to_f16(src[i]);
+    t2s_status s = gpu_alloc(g, bytes ? bytes : 16, &t.buf);
+    if (s == T2S_OK) s = gpu_upload(g, t.buf, 0, h, bytes);
+    free(h);
+    if (s != T2S_OK) {
+        gpu_free(g, &t.buf);
+        return s;
+    }
+    *out = t;
+    return T2S_OK;
 }
 
 void nn_tensor_free(gpu_ctx *g, nn_tensor *t)

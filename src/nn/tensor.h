@@ -10,7 +10,11 @@
  * product of all dims but the last, "cols" = the last dim.
  *
  * Integer tensors (embedding indices) use the same struct with 32-bit elements (int32/uint32).
- * Fixed-point gradient accumulators are 64-bit (see nn_fixed_* in ops.h): nn_tensor_alloc_i64. */
+ * Fixed-point gradient accumulators are 64-bit (see nn_fixed_* in ops.h): nn_tensor_alloc_i64.
+ *
+ * fp16 storage (dtype NN_F16, from nn_tensor_from_host_f16): IEEE half elements, off/ld counted
+ * in halves. Only matmul's B operand reads them (frozen weights: half the memory and bandwidth,
+ * fp32 arithmetic); every other op takes fp32 tensors. */
 #ifndef T2S_NN_TENSOR_H
 #define T2S_NN_TENSOR_H
 
@@ -21,12 +25,15 @@
 
 #define NN_MAX_DIMS 4
 
+typedef enum nn_dtype { NN_F32 = 0, NN_F16 = 1 } nn_dtype;
+
 typedef struct nn_tensor {
     gpu_buf buf;                  /* bound range; the elements live at buf + off*4 ... */
     uint32_t off;                 /* first element inside buf (elements of 4 bytes) */
     uint32_t ld;                  /* row stride in elements (>= cols); == cols when contiguous */
     int ndim;                     /* 1..4 */
     uint32_t shape[NN_MAX_DIMS];  /* unused dims are 1 */
+    nn_dtype dtype;               /* NN_F32 unless made by nn_tensor_from_host_f16 */
 } nn_tensor;
 
 /* Shape helpers. nn_shape(2, (uint32_t[]){M, N}) etc. */
@@ -51,6 +58,10 @@ t2s_status nn_tensor_upload(gpu_ctx *g, const nn_tensor *t, const float *src);
 t2s_status nn_tensor_download(gpu_ctx *g, const nn_tensor *t, float *dst);
 /* Allocate + upload in one call. */
 t2s_status nn_tensor_from_host(gpu_ctx *g, int ndim, const uint32_t *shape, const float *src, nn_tensor *out);
+/* The same as an NN_F16 tensor: src rounded to nearest-even halves (the range is padded to 16
+ * bytes so it can be a vec4 texel view). Free with nn_tensor_free. */
+t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, const float *src, nn_tensor *out);
+uint32_t nn_elem_bytes(const nn_tensor *t); /* 2 for NN_F16, else 4 */
 
 /* Views (no copy; the parent must outlive them). The bound range is shrunk to what the view
  * touches (so views of big buffers respect maxStorageBufferRange), aligned down as needed. */

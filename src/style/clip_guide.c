@@ -6,7 +6,7 @@
 #include <string.h>
 #include <unistd.h>
 
-t2s_status t2s_clip_guide_open(gpu_ctx *g, const char *dir, t2s_clip_guide **out)
+t2s_status t2s_clip_guide_open(gpu_ctx *g, const char *dir, int fp16_weights, t2s_clip_guide **out)
 {
     *out = NULL;
     static const char *needed[] = {"config.json", "model.safetensors", "vocab.json", "merges.txt"};
@@ -21,7 +21,7 @@ t2s_status t2s_clip_guide_open(gpu_ctx *g, const char *dir, t2s_clip_guide **out
     if (!c) return t2s_fail(T2S_E_RUNTIME, "out of memory");
     clip_model *m = NULL;
     t2s_status s = clip_model_load(dir, &m);
-    if (s == T2S_OK) s = clip_gpu_load(g, m, &c->model);
+    if (s == T2S_OK) s = clip_gpu_load_ex(g, m, fp16_weights, &c->model);
     clip_model_free(m);
     if (s == T2S_OK) s = clip_tokenizer_load(dir, &c->tok);
     if (s != T2S_OK) { t2s_clip_guide_close(c); return s; }

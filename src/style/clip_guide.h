@@ -15,7 +15,7 @@ typedef struct t2s_clip_guide {
 
 /* dir: Hugging Face CLIP folder (config.json, model.safetensors, vocab.json, merges.txt).
  * Every problem (missing file, wrong shapes) is reported before any stage runs. */
-t2s_status t2s_clip_guide_open(gpu_ctx *g, const char *dir, t2s_clip_guide **out);
+t2s_status t2s_clip_guide_open(gpu_ctx *g, const char *dir, int fp16_weights, t2s_clip_guide **out);
 void t2s_clip_guide_close(t2s_clip_guide *c); /* NULL-safe */
 /* proj_dim floats, L2-normalised, cached by the model per token ids. */
 t2s_status t2s_clip_guide_text(t2s_clip_guide *c, const char *prompt, float *emb);
