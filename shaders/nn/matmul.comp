@@ -154,35 +154,55 @@ void main()
     uint bt_rows[4];
     [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * p.b_ld;
     uint k4 = p.k & ~3u;
-    for (uint kk = 0; kk < k4; kk += 4) {
-        vec4 av = LOAD_A(a_vi);
-        a_vi += a_vstep;
-        vec4 b0, b1, b2, b3;
-        if (TRANS_B != 0) {
-            vec4 t0 = B4(bt_rows[0] + kk), t1 = B4(bt_rows[1] + kk);
-            vec4 t2 = B4(bt_rows[2] + kk), t3 = B4(bt_rows[3] + kk);
-            b0 = vec4(t0.x, t1.x, t2.x, t3.x); b1 = vec4(t0.y, t1.y, t2.y, t3.y);
-            b2 = vec4(t0.z, t1.z, t2.z, t3.z); b3 = vec4(t0.w, t1.w, t2.w, t3.w);
-        } else {
-            uint bi = b_vi + kk * p.b_ld;
-            b0 = LOAD_BROW(bi); b1 = LOAD_BROW(bi + p.b_ld);
-            b2 = LOAD_BROW(bi + 2 * p.b_ld); b3 = LOAD_BROW(bi + 3 * p.b_ld);
-        }
-        [[unroll]] for (uint i = 0; i < R; i++) {
-            vec4 ai;  // A(row0 + i, kk .. kk+3)
-            if (TRANS_A != 0) {
-                // lane 2q + (i >> 2) holds A rows 4*(i>>2).. at k = kk + q; component i & 3
-                float x0 = BCAST(av, 0 + (i >> 2))[i & 3], x1 = BCAST(av, 2 + (i >> 2))[i & 3];
-                float x2 = BCAST(av, 4 + (i >> 2))[i & 3], x3 = BCAST(av, 6 + (i >> 2))[i & 3];
-                ai = vec4(x0, x1, x2, x3);
-            } else {
-                ai = BCAST(av, i);
-            }
-            acc[i] = fma(vec4(ai.x), b0, acc[i]);
-            acc[i] = fma(vec4(ai.y), b1, acc[i]);
-            acc[i] = fma(vec4(ai.z), b2, acc[i]);
-            acc[i] = fma(vec4(ai.w), b3, acc[i]);
-        }
+    // one k-block: A (this lane's share) and B rows kk .. kk+3 of the lane's 4 columns. The
+    // addresses derive from kk (no pointers carried across iterations: llvmpipe blends every
+    // loop-carried value with the execution mask on each iteration). Measured: issuing the next
+    // block's fetches before this block's FMAs (software pipelining) is 15% slower.
+#define LOAD_BLOCK(kk, av, b0, b1, b2, b3)                                                      \
+    {                                                                                           \
+        av = LOAD_A(a_vi + ((kk) >> 2) * a_vstep);                                              \
+        if (TRANS_B != 0) {                                                                     \
+            vec4 t0 = B4(bt_rows[0] + (kk)), t1 = B4(bt_rows[1] + (kk));                        \
+            vec4 t2 = B4(bt_rows[2] + (kk)), t3 = B4(bt_rows[3] + (kk));                        \
+            b0 = vec4(t0.x, t1.x, t2.x, t3.x); b1 = vec4(t0.y, t1.y, t2.y, t3.y);               \
+            b2 = vec4(t0.z, t1.z, t2.z, t3.z); b3 = vec4(t0.w, t1.w, t2.w, t3.w);               \
+        } else {                                                                                \
+            uint bi = b_vi + (kk) * p.b_ld;                                                     \
+            b0 = LOAD_BROW(bi); b1 = LOAD_BROW(bi + p.b_ld);                                    \
+            b2 = LOAD_BROW(bi + 2 * p.b_ld); b3 = LOAD_BROW(bi + 3 * p.b_ld);                   \
+        }                                                                                       \
+    }
+    // one k-block's 128 FMAs per lane
+#define FMA_BLOCK(av, b0, b1, b2, b3)                                                           \
+    [[unroll]] for (uint i = 0; i < R; i++) {                                                   \
+        vec4 ai; /* A(row0 + i, kk .. kk+3) */                                                  \
+        if (TRANS_A != 0) {                                                                     \
+            /* lane 2q + (i >> 2) holds A rows 4*(i>>2).. at k = kk + q; component i & 3 */     \
+            float x0 = BCAST(av, 0 + (i >> 2))[i & 3], x1 = BCAST(av, 2 + (i >> 2))[i & 3];     \
+            float x2 = BCAST(av, 4 + (i >> 2))[i & 3], x3 = BCAST(av, 6 + (i >> 2))[i & 3];     \
+            ai = vec4(x0, x1, x2, x3);                                                          \
+        } else {                                                                                \
+            ai = BCAST(av, i);                                                                  \
+        }                                                                                       \
+        acc[i] = fma(vec4(ai.x), b0, acc[i]);                                                   \
+        acc[i] = fma(vec4(ai.y), b1, acc[i]);                                                   \
+        acc[i] = fma(vec4(ai.z), b2, acc[i]);                                                   \
+        acc[i] = fma(vec4(ai.w), b3, acc[i]);                                                   \
+    }
+    // two blocks per iteration: llvmpipe blends the 32 accumulators with the loop mask once
+    // per iteration, so fewer iterations mean fewer blends
+    uint k8 = p.k & ~7u;
+    for (uint kk = 0; kk < k8; kk += 8) {
+        vec4 av, b0, b1, b2, b3;
+        LOAD_BLOCK(kk, av, b0, b1, b2, b3);
+        FMA_BLOCK(av, b0, b1, b2, b3);
+        LOAD_BLOCK(kk + 4, av, b0, b1, b2, b3);
+        FMA_BLOCK(av, b0, b1, b2, b3);
+    }
+    if (k8 < k4) {
+        vec4 av, b0, b1, b2, b3;
+        LOAD_BLOCK(k8, av, b0, b1, b2, b3);
+        FMA_BLOCK(av, b0, b1, b2, b3);
     }
     for (uint kk = k4; kk < p.k; kk++) {   // K tail: scalar loads
         vec4 bk;
