@@ -5,7 +5,13 @@
  *   res[l]  residual entering the block (input of LN1)   y[l]  residual after attention (LN2 in)
  *   mean/rstd of both layer norms, qkv[l] (q, k, v for the attention backward), probs[l]
  *   (softmax probabilities), u[l] (fc1 pre-activation, for QuickGELU')
- * The LN outputs and the GELU output feed only weight gradients, so they are scratch. */
+ * The LN outputs and the GELU output feed only weight gradients, so they are scratch.
+ *
+ * The last block only matters through its class-token rows (the embedding is the projection of
+ * post-LN(class token)): its attention runs in full (the class token attends to every token, and
+ * the keys and values need their gradients), but the output projection, LN2 and the MLP run on
+ * the B class rows only (the "cls tail", forward and backward) — about 6% of the tower's work,
+ * the same numbers. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,13 +31,15 @@ struct clip_gpu_images {
     nn_tensor patches;           /* [B*T][3*p*p]; reused for d patches */
     nn_tensor embed, pre_mean, pre_rstd;
     layer_act *act;              /* [layers]; forward-only: every entry aliases entry 0 */
-    nn_tensor res_out;           /* residual after the last layer */
+    /* last block, class rows only: y after attention, LN2 out, fc1 pre-act, GELU out [B][.] */
+    nn_tensor tail_y, tail_mean2, tail_rstd2, tail_h, tail_u, tail_g;
     nn_tensor h, g;              /* LN output [B*T][W], GELU output [B*T][mlp] (scratch) */
     nn_tensor attn;              /* attention output [B*T][W] (scratch) */
     nn_tensor cls, post_mean, post_rstd, pooled, emb;
     /* backward */
     nn_tensor text_rows, cosv, mean_cos, weight_t, dcos, demb, dpooled, dcls;
     nn_tensor dres, dbig, dh, dattn, dprobs, dembed;
+    nn_tensor tail_dff, tail_dh, tail_dy; /* cls tail backward [B][.] */
     /* every allocation, for freeing */
     nn_tensor *owned;
     int n_owned, cap_owned;
@@ -92,8 +100,12 @@ static t2s_status images_init(clip_gpu_images *w)
         if (w->backward || l == 0) T2S_TRY(layer_alloc(w, &w->act[l]));
         else w->act[l] = w->act[0];
     }
-    if (w->backward) T2S_TRY(a2(w, bt, wd, &w->res_out));
-    else w->res_out = w->act[0].res;
+    T2S_TRY(a2(w, B, wd, &w->tail_y));
+    T2S_TRY(a1(w, B, &w->tail_mean2));
+    T2S_TRY(a1(w, B, &w->tail_rstd2));
+    T2S_TRY(a2(w, B, wd, &w->tail_h));
+    T2S_TRY(a2(w, B, mlp, &w->tail_u));
+    T2S_TRY(a2(w, B, mlp, &w->tail_g));
     T2S_TRY(a2(w, bt, wd, &w->h));
     T2S_TRY(a2(w, bt, mlp, &w->g));
     T2S_TRY(a2(w, bt, wd, &w->attn));
@@ -117,6 +129,9 @@ static t2s_status images_init(clip_gpu_images *w)
     T2S_TRY(a2(w, bt, wd, &w->dattn));
     T2S_TRY(ws_alloc(w, 3, (uint32_t[]){B * (uint32_t)v->heads, w->tokens, w->tokens}, &w->dprobs));
     T2S_TRY(a2(w, bt, wd, &w->dembed));
+    T2S_TRY(a2(w, B, mlp, &w->tail_dff));
+    T2S_TRY(a2(w, B, wd, &w->tail_dh));
+    T2S_TRY(a2(w, B, wd, &w->tail_dy));
     return T2S_OK;
 }
 
@@ -174,11 +189,26 @@ static nn_attn_shape attn_shape(const clip_gpu_images *w)
     return (nn_attn_shape){w->batch, w->tokens, (uint32_t)v->heads, (uint32_t)(v->width / v->heads), 0};
 }
 
+/* The last block after its attention, on the class rows only: w->cls = y + fc2(gelu(fc1(LN2(y))))
+ * with y = res + out(attn), all [B][W]. */
+static void tail_fwd(gpu_seq *s, clip_gpu_images *w, const clip_gpu_layer *L, const layer_act *a)
+{
+    nn_tensor res_cls = cls_rows(&a->res, w->batch, w->tokens), attn_cls = cls_rows(&w->attn, w->batch, w->tokens);
+    nn_copy_2d(s, &res_cls, &w->tail_y);
+    nn_matmul(s, &attn_cls, &L->out_w, &L->out_b, &w->tail_y, NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE);
+    nn_layernorm_fwd(s, &w->tail_y, &L->ln2_w, &L->ln2_b, &w->tail_h, &w->tail_mean2, &w->tail_rstd2);
+    nn_matmul(s, &w->tail_h, &L->fc1_w, &L->fc1_b, &w->tail_u, NN_TRANS_B, NN_ACT_NONE);
+    nn_act_fwd(s, NN_ACT_QUICKGELU, &w->tail_u, &w->tail_g);
+    copy_whole(s, &w->tail_y, &w->cls);
+    nn_matmul(s, &w->tail_g, &L->fc2_w, &L->fc2_b, &w->cls, NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE);
+}
+
 static void layer_fwd(gpu_seq *s, clip_gpu_images *w, int l)
 {
     const clip_gpu_layer *L = &w->c->vis_layers[l];
     layer_act *a = &w->act[l];
-    const nn_tensor *next = l + 1 < w->c->cfg.vision.layers ? &w->act[l + 1].res : &w->res_out;
+    int last = l + 1 == w->c->cfg.vision.layers;
+    const nn_tensor *next = last ? NULL : &w->act[l + 1].res;
     uint32_t wd = (uint32_t)w->c->cfg.vision.width;
     nn_attn_shape sh = attn_shape(w);
     nn_tensor q = nn_view_cols(&a->qkv, 0, wd), k = nn_view_cols(&a->qkv, wd, wd), v = nn_view_cols(&a->qkv, 2 * wd, wd);
@@ -186,6 +216,10 @@ static void layer_fwd(gpu_seq *s, clip_gpu_images *w, int l)
     nn_layernorm_fwd(s, &a->res, &L->ln1_w, &L->ln1_b, &w->h, &a->mean1, &a->rstd1);
     nn_matmul(s, &w->h, &L->qkv_w, &L->qkv_b, &a->qkv, NN_TRANS_B, NN_ACT_NONE);
     clip_attn_fwd(s, &sh, &q, &k, &v, &a->probs, &w->attn);
+    if (last) {
+        tail_fwd(s, w, L, a);
+        return;
+    }
     copy_whole(s, &a->res, &a->y);
     nn_matmul(s, &w->attn, &L->out_w, &L->out_b, &a->y, NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE);
     nn_layernorm_fwd(s, &a->y, &L->ln2_w, &L->ln2_b, &w->h, &a->mean2, &a->rstd2);
@@ -217,11 +251,39 @@ void clip_gpu_record_image_fwd(gpu_seq *s, clip_gpu_images *w, gpu_buf pixels)
     nn_matmul(s, &w->patches, &c->patch_w, NULL, &w->embed, NN_TRANS_B, NN_ACT_NONE);
     nn_add(s, &w->embed, &c->clspos, &w->embed); /* class embedding + positions, repeated per image */
     nn_layernorm_fwd(s, &w->embed, &c->pre_ln_w, &c->pre_ln_b, &w->act[0].res, &w->pre_mean, &w->pre_rstd);
-    for (int l = 0; l < cfg->vision.layers; l++) layer_fwd(s, w, l);
-    nn_tensor cls = cls_rows(&w->res_out, w->batch, w->tokens);
-    nn_copy_2d(s, &cls, &w->cls);
+    for (int l = 0; l < cfg->vision.layers; l++) layer_fwd(s, w, l); /* the last one ends in w->cls */
     nn_layernorm_fwd(s, &w->cls, &c->post_ln_w, &c->post_ln_b, &w->pooled, &w->post_mean, &w->post_rstd);
     nn_matmul(s, &w->pooled, &c->vis_proj, NULL, &w->emb, NN_TRANS_B, NN_ACT_NONE);
+}
+
+/* Backward of the cls tail and the last block's attention: from dcls (d loss / d cls) to dres
+ * (d loss / d res of the last block, all rows). */
+static void tail_bwd(gpu_seq *s, clip_gpu_images *w, int l)
+{
+    const clip_gpu_layer *L = &w->c->vis_layers[l];
+    layer_act *a = &w->act[l];
+    uint32_t B = w->batch, bt = B * w->tokens, wd = (uint32_t)w->c->cfg.vision.width;
+    nn_attn_shape sh = attn_shape(w);
+    nn_tensor q = nn_view_cols(&a->qkv, 0, wd), k = nn_view_cols(&a->qkv, wd, wd), v = nn_view_cols(&a->qkv, 2 * wd, wd);
+    nn_tensor dqkv = nn_tensor_of(w->dbig.buf, 2, (uint32_t[]){bt, 3 * wd});
+    nn_tensor dq = nn_view_cols(&dqkv, 0, wd), dk = nn_view_cols(&dqkv, wd, wd), dv = nn_view_cols(&dqkv, 2 * wd, wd);
+    /* MLP on the class rows: cls = y + fc2(gelu(fc1(LN2(y)))) */
+    nn_matmul(s, &w->dcls, &L->fc2_w, NULL, &w->tail_dff, 0, NN_ACT_NONE);
+    nn_act_bwd(s, NN_ACT_QUICKGELU, &w->tail_u, &w->tail_dff, &w->tail_dff, 0);
+    nn_matmul(s, &w->tail_dff, &L->fc1_w, NULL, &w->tail_dh, 0, NN_ACT_NONE);
+    copy_whole(s, &w->dcls, &w->tail_dy);
+    nn_layernorm_bwd(s, &w->tail_y, &L->ln2_w, &w->tail_mean2, &w->tail_rstd2, &w->tail_dh, &w->tail_dy, NULL, NULL,
+                     NN_ACCUMULATE);
+    /* y = res + out(attn): only the class rows of attn get a gradient */
+    gpu_cmd_fill(s, gpu_view(w->dattn.buf, (uint64_t)w->dattn.off * 4, nn_numel(&w->dattn) * 4), 0);
+    nn_tensor dattn_cls = cls_rows(&w->dattn, B, w->tokens);
+    nn_matmul(s, &w->tail_dy, &L->out_w, NULL, &dattn_cls, 0, NN_ACT_NONE);
+    clip_attn_bwd(s, &sh, &q, &k, &v, &a->probs, &w->dattn, &w->dprobs, &dq, &dk, &dv);
+    nn_matmul(s, &dqkv, &L->qkv_w, NULL, &w->dh, 0, NN_ACT_NONE);
+    gpu_cmd_fill(s, gpu_view(w->dres.buf, (uint64_t)w->dres.off * 4, nn_numel(&w->dres) * 4), 0);
+    nn_tensor dres_cls = cls_rows(&w->dres, B, w->tokens);
+    nn_copy_2d(s, &w->tail_dy, &dres_cls);
+    nn_layernorm_bwd(s, &a->res, &L->ln1_w, &a->mean1, &a->rstd1, &w->dh, &w->dres, NULL, NULL, NN_ACCUMULATE);
 }
 
 /* dres holds d loss / d res[l+1] on entry and d loss / d res[l] on return. */
@@ -285,10 +347,8 @@ void clip_gpu_record_loss_bwd(gpu_seq *s, clip_gpu_images *w, const nn_tensor *t
     nn_cosine_bwd(s, &w->emb, &w->text_rows, &w->dcos, &w->demb, NULL);
     nn_matmul(s, &w->demb, &c->vis_proj, NULL, &w->dpooled, 0, NN_ACT_NONE);
     nn_layernorm_bwd(s, &w->cls, &c->post_ln_w, &w->post_mean, &w->post_rstd, &w->dpooled, &w->dcls, NULL, NULL, 0);
-    gpu_cmd_fill(s, whole(&w->dres), 0);
-    nn_tensor dres_cls = cls_rows(&w->dres, B, w->tokens);
-    nn_copy_2d(s, &w->dcls, &dres_cls);
-    for (int l = cfg->vision.layers - 1; l >= 0; l--) layer_bwd(s, w, l);
+    tail_bwd(s, w, cfg->vision.layers - 1);
+    for (int l = cfg->vision.layers - 2; l >= 0; l--) layer_bwd(s, w, l);
     nn_layernorm_bwd(s, &w->embed, &c->pre_ln_w, &w->pre_mean, &w->pre_rstd, &w->dres, &w->dembed, NULL, NULL, 0);
     nn_matmul(s, &w->dembed, &c->patch_w, NULL, &w->patches, 0, NN_ACT_NONE); /* d patches */
     struct {
