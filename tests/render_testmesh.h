@@ -15,7 +15,7 @@
 #include "render/render_ref.h"
 #include "io/image.h"
 
-static void tm_alloc(t2s_mesh *m, uint32_t nv, uint32_t nf)
+static inline void tm_alloc(t2s_mesh *m, uint32_t nv, uint32_t nf)
 {
     memset(m, 0, sizeof *m);
     m->nv = nv;
@@ -26,7 +26,7 @@ static void tm_alloc(t2s_mesh *m, uint32_t nv, uint32_t nf)
 }
 
 /* quad [-s,s]^2 in the plane z = z0, facing +z */
-static void tm_quad(t2s_mesh *m, float s, float z0)
+static inline void tm_quad(t2s_mesh *m, float s, float z0)
 {
     tm_alloc(m, 4, 2);
     float p[12] = {-s, -s, z0, s, -s, z0, s, s, z0, -s, s, z0};
@@ -36,7 +36,7 @@ static void tm_quad(t2s_mesh *m, float s, float z0)
 }
 
 /* axis-aligned cube [-s,s]^3, 8 shared vertices, 12 triangles wound outwards */
-static void tm_cube(t2s_mesh *m, float s)
+static inline void tm_cube(t2s_mesh *m, float s)
 {
     tm_alloc(m, 8, 12);
     for (uint32_t i = 0; i < 8; i++) {
@@ -50,7 +50,7 @@ static void tm_cube(t2s_mesh *m, float s)
 }
 
 /* UV sphere of radius r: (rings-1)*segs+2 vertices */
-static void tm_sphere(t2s_mesh *m, float r, uint32_t rings, uint32_t segs)
+static inline void tm_sphere(t2s_mesh *m, float r, uint32_t rings, uint32_t segs)
 {
     uint32_t nv = (rings - 1) * segs + 2, nf = 2 * segs * (rings - 1);
     tm_alloc(m, nv, nf);
@@ -80,7 +80,7 @@ static void tm_sphere(t2s_mesh *m, float r, uint32_t rings, uint32_t segs)
         }
 }
 
-static void tm_view(t2s_render_view *v, float ex, float ey, float ez, float fov_deg, float near)
+static inline void tm_view(t2s_render_view *v, float ex, float ey, float ez, float fov_deg, float near)
 {
     t2s_camera c;
     memset(&c, 0, sizeof c);
@@ -91,7 +91,7 @@ static void tm_view(t2s_render_view *v, float ex, float ey, float ez, float fov_
 }
 
 /* World-space ray through the centre of sample pixel (sx, sy) of an sw x sh grid. */
-static void tm_ray(const float eye[3], float fov_deg, const float fwd_target[3], uint32_t sx, uint32_t sy, uint32_t sw,
+static inline void tm_ray(const float eye[3], float fov_deg, const float fwd_target[3], uint32_t sx, uint32_t sy, uint32_t sw,
                    uint32_t sh, float dir[3], float fwd_out[3])
 {
     float f[3] = {fwd_target[0] - eye[0], fwd_target[1] - eye[1], fwd_target[2] - eye[2]};
@@ -107,7 +107,7 @@ static void tm_ray(const float eye[3], float fov_deg, const float fwd_target[3],
     memcpy(fwd_out, f, sizeof f);
 }
 
-static t2s_ref_geom tm_ref_geom(const t2s_mesh *m, const float *nrm, const float *col3)
+static inline t2s_ref_geom tm_ref_geom(const t2s_mesh *m, const float *nrm, const float *col3)
 {
     t2s_ref_geom g = {m->nv, m->nf, m->pos, nrm, col3, m->tri};
     return g;

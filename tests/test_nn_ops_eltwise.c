@@ -18,10 +18,16 @@ static void test_binary(void **state)
             case 0: nn_add(s, &ta, &tb, &to); for (uint32_t i = 0; i < n; i++) ref[i] = a[i] + b[i]; break;
             case 1: nn_mul(s, &ta, &tbr, &to); for (uint32_t i = 0; i < n; i++) ref[i] = a[i] * b[i % nb]; break;
             case 2: nn_scale(s, &ta, -0.7f, &to); for (uint32_t i = 0; i < n; i++) ref[i] = -0.7f * a[i]; break;
-            case 3: nn_axpy(s, 0.3f, &tb, &tmp); nn_copy(s, &tmp, &to);
-                    for (uint32_t i = 0; i < n; i++) ref[i] = a[i] + 0.3f * b[i]; break;
-            case 4: nn_add(s, &tmp, &tbr, &tmp); nn_copy(s, &tmp, &to); /* in place, broadcast */
-                    for (uint32_t i = 0; i < n; i++) ref[i] = a[i] + b[i % nb]; break;
+            case 3:
+                nn_axpy(s, 0.3f, &tb, &tmp);
+                nn_copy(s, &tmp, &to);
+                for (uint32_t i = 0; i < n; i++) ref[i] = a[i] + 0.3f * b[i];
+                break;
+            case 4: /* in place, broadcast */
+                nn_add(s, &tmp, &tbr, &tmp);
+                nn_copy(s, &tmp, &to);
+                for (uint32_t i = 0; i < n; i++) ref[i] = a[i] + b[i % nb];
+                break;
             case 5: nn_copy(s, &tb, &to); for (uint32_t i = 0; i < n; i++) ref[i] = b[i]; break;
             }
             nt_run(s);

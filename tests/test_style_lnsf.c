@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/fs.h"
 #include "nn/ops.h"
 #include "style/lnsf.h"
 #include "testutil.h"

@@ -4,6 +4,7 @@
 
 #include "app/app.h"
 #include "gpu/gpu.h"
+#include "nn/ops.h"
 
 static const char *usage_text =
     "usage: text2scene info [--json]\n"
@@ -47,12 +48,15 @@ int cmd_info(int argc, char **argv)
         printf(", \"driver_info\": ");
         app_json_str(p->driver_info);
         printf(", \"is_cpu\": %s, \"subgroup_size\": %u, \"shared_memory_bytes\": %u, \"max_workgroup_invocations\": %u, "
-               "\"fp16\": %s, \"int8\": %s, \"storage16\": %s, \"int64_atomics\": %s, \"max_storage_buffer_range\": %llu, "
+               "\"fp16\": %s, \"int8\": %s, \"storage16\": %s, \"fp16_texels\": %s, \"subgroup_shuffle\": %s, "
+               "\"fp16_weights\": %s, \"int64_atomics\": %s, \"max_storage_buffer_range\": %llu, "
                "\"storage_offset_alignment\": %llu, \"unified_memory\": %s, \"timestamps\": %s, \"kernels\": \"%s\", "
                "\"heaps\": [",
                p->is_cpu ? "true" : "false", p->subgroup_size, p->max_shared_bytes, p->max_workgroup_invocations,
                p->fp16_arith ? "true" : "false", p->int8_arith ? "true" : "false", p->storage16 ? "true" : "false",
-               p->atomic_int64 ? "true" : "false", (unsigned long long)p->max_storage_range,
+               p->texel_f16 ? "true" : "false", p->subgroup_shuffle ? "true" : "false",
+               nn_gemm_f16_supported(p) ? "true" : "false", p->atomic_int64 ? "true" : "false",
+               (unsigned long long)p->max_storage_range,
                (unsigned long long)p->storage_align, p->unified_memory ? "true" : "false",
                p->timestamps ? "true" : "false", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
         for (uint32_t i = 0; i < p->heap_count; i++)
@@ -64,10 +68,11 @@ int cmd_info(int argc, char **argv)
             printf("%s device %u: %s (%s, Vulkan %u.%u.%u, %s)\n", i == gpu_device_index(ctx) ? "*" : " ", i,
                    devs[i].name, devs[i].type_name, devs[i].api_version >> 22, (devs[i].api_version >> 12) & 0x3ff,
                    devs[i].api_version & 0xfff, devs[i].driver);
-        printf("capabilities: %s | %s | subgroup %u | shared %u KiB | fp16 %s | int8 %s | storage16 %s | int64 atomics %s "
-               "| maxStorageBufferRange %llu MiB | device-local %.1f GiB%s | kernels: %s\n",
-               p->device_type_name, p->driver_name, p->subgroup_size, p->max_shared_bytes / 1024,
-               p->fp16_arith ? "yes" : "no", p->int8_arith ? "yes" : "no", p->storage16 ? "yes" : "no",
+        printf("capabilities: %s | %s | subgroup %u%s | shared %u KiB | fp16 %s | int8 %s | storage16 %s | fp16 weights %s "
+               "| int64 atomics %s | maxStorageBufferRange %llu MiB | device-local %.1f GiB%s | kernels: %s\n",
+               p->device_type_name, p->driver_name, p->subgroup_size, p->subgroup_shuffle ? " (shuffle)" : "",
+               p->max_shared_bytes / 1024, p->fp16_arith ? "yes" : "no", p->int8_arith ? "yes" : "no",
+               p->storage16 ? "yes" : "no", nn_gemm_f16_supported(p) ? "yes" : "no",
                p->atomic_int64 ? "yes" : "no", (unsigned long long)(p->max_storage_range >> 20), local / 1073741824.0,
                p->unified_memory ? " (host-visible)" : "", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
     }

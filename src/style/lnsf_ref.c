@@ -143,7 +143,7 @@ void t2s_lnsf_ref_backward(const t2s_lnsf_cfg *cfg, const t2s_lnsf_layout *L, co
     ref_act a;
     forward_all(cfg, L, p, bmat, n, pos, eig, part, &a);
     memset(dp, 0, sizeof(float) * L->total);
-    float *dzc = malloc(sizeof(float) * n * 3), *dzd = malloc(sizeof(float) * n);
+    float *dzc = calloc((size_t)n * 3, sizeof(float)), *dzd = calloc(n ? n : 1, sizeof(float));
     float *g = malloc(sizeof(float) * n * W), *g2 = malloc(sizeof(float) * n * W), *t = malloc(sizeof(float) * n * W);
     for (uint32_t i = 0; i < n; i++) {
         for (int c = 0; c < 3; c++) {
