@@ -9,14 +9,16 @@
 // cpu4t / cpu4v: the cpu4 tile reading A and B through uniform texel buffers (src/gpu/op_texel.def):
 //   llvmpipe turns a texelFetch into a branch-free gather, while every per-lane SSBO load is a
 //   loop over the lanes with a bounds-check branch per lane and component. cpu4v: vec4 texels
-//   (R32G32B32A32, one fetch per vec4; vec4-aligned rows, as cpu4); cpu4t: R32 texels, every
+//   (R32G32B32A32, one fetch per vec4; vec4-aligned rows, as cpu4; each subgroup two 8-row
+//   blocks sharing its B fetches); cpu4t: R32 texels, every
 //   element clamped on its own, so any ld / offset / M, N >= 4 (the attention gemms, K = T = 50).
-//   Measured on lavapipe: cpu4v ~2x cpu4 at the CLIP shapes, cpu4t ~3x cpu at attention P.V.
+//   Measured on lavapipe: cpu4v ~4x cpu4 at the CLIP shapes (shuffles, two row blocks, no
+//   loop-carried pointers: see below), cpu4t ~3x cpu at attention P.V.
 //!variant cpu -DCPU_TILE=1
 //!variant cpu4 -DCPU_VEC4=1
 //!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
-//!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4
+//!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4 -DRB=2
 //!variant gpu -DGPU_TILE=1
 //!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
@@ -74,13 +76,21 @@ void main()
 #ifdef CPU_VEC4
 // cpu4: llvmpipe executes every SSBO load as a loop over the 8 lanes (bounds check + branch per
 // lane), whatever the address pattern, so loads dominate: a vec4 load costs little more than a
-// float load. Each subgroup computes an 8 x 32 C tile (lane = 4 columns); per 4 k the lane does
+// float load. Each subgroup computes an (RB x 8) x 32 C tile (lane = 4 columns); per 4 k the lane does
 // one vec4 load of A (its 8 x 4 A block cooperatively, rows or columns by TRANS_A) and four vec4
 // loads of B, then takes the A values from the other lanes with subgroupShuffle (a register
 // shuffle) and does 128 FMAs. Needs vec4-aligned rows (checked on the host); K tail in scalars.
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
-layout(local_size_x = 64) in;   // 8 subgroups of 8 lanes stacked along M: 64 x 32 per workgroup
+#ifndef RB
+// blocks of 8 rows per subgroup: every B fetch feeds RB x 128 FMAs. cpu4v: 2 (measured 5-27%
+// faster than 1 at the CLIP shapes, the workgroup still 64 x 32)
+#define RB 1
+#endif
+#if RB != 1 && (RB != 2 || TEXEL != 4)
+#error "two row blocks: the vec4 texel variant only"
+#endif
+layout(local_size_x = 64 / RB) in;   // 8 / RB subgroups of 8 lanes stacked along M: 64 x 32 per workgroup
 #if TEXEL == 4
 // vec4 texels: one branch-free fetch per vec4 (indices are element indices, multiples of 4)
 #define A4(i) texelFetch(a_tex4, int((i) >> 2))
@@ -121,7 +131,7 @@ void main()
     uint b_base = gemm_base(p.b_off, p.b_so, p.b_si, z);
     uint c_base = gemm_base(p.c_off, p.c_so, p.c_si, z);
     uint lane = gl_SubgroupInvocationID;
-    uint row0 = gl_WorkGroupID.y * 64 + gl_SubgroupID * R;
+    uint row0 = gl_WorkGroupID.y * 64 + gl_SubgroupID * (R * RB);
     uint col = gl_WorkGroupID.x * 32 + lane * 4;
     uint colc = min(col, p.n - 1);
     // this lane's A load: non-trans: row row0+lane, 4 consecutive k; trans: k = 4q + lane/2,
@@ -130,6 +140,11 @@ void main()
     if (TRANS_A != 0) a_vi = a_base + (lane >> 1) * p.a_ld + min(row0 + 4 * (lane & 1), p.m - 4);
     else a_vi = a_base + min(row0 + lane, p.m - 1) * p.a_ld;
     uint a_vstep = TRANS_A != 0 ? 4 * p.a_ld : 4;
+#if RB == 2
+    uint a_vi2;   // the second block: rows row0 + 8 ..
+    if (TRANS_A != 0) a_vi2 = a_base + (lane >> 1) * p.a_ld + min(row0 + 8 + 4 * (lane & 1), p.m - 4);
+    else a_vi2 = a_base + min(row0 + 8 + lane, p.m - 1) * p.a_ld;
+#endif
     uint b_vi;
     if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // rows colc..colc+3 of Bt, clamped below
     else b_vi = b_base + min(col, p.n - 4);
@@ -151,6 +166,10 @@ void main()
 #endif
     vec4 acc[R];
     [[unroll]] for (uint i = 0; i < R; i++) acc[i] = vec4(0.0);
+#if RB == 2
+    vec4 acc2[R];
+    [[unroll]] for (uint i = 0; i < R; i++) acc2[i] = vec4(0.0);
+#endif
     uint bt_rows[4];
     [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * p.b_ld;
     uint k4 = p.k & ~3u;
@@ -173,7 +192,7 @@ void main()
         }                                                                                       \
     }
     // one k-block's 128 FMAs per lane
-#define FMA_BLOCK(av, b0, b1, b2, b3)                                                           \
+#define FMA_BLOCK(acc, av, b0, b1, b2, b3)                                                           \
     [[unroll]] for (uint i = 0; i < R; i++) {                                                   \
         vec4 ai; /* A(row0 + i, kk .. kk+3) */                                                  \
         if (TRANS_A != 0) {                                                                     \
@@ -192,23 +211,37 @@ void main()
     // two blocks per iteration: llvmpipe blends the 32 accumulators with the loop mask once
     // per iteration, so fewer iterations mean fewer blends
     uint k8 = p.k & ~7u;
+#if RB == 2
+#define BLOCK(kk)                                                                               \
+    {                                                                                           \
+        vec4 av, av2, b0, b1, b2, b3;                                                           \
+        LOAD_BLOCK(kk, av, b0, b1, b2, b3);                                                     \
+        av2 = LOAD_A(a_vi2 + ((kk) >> 2) * a_vstep);                                            \
+        FMA_BLOCK(acc, av, b0, b1, b2, b3);                                                     \
+        FMA_BLOCK(acc2, av2, b0, b1, b2, b3);                                                   \
+    }
+#else
+#define BLOCK(kk)                                                                               \
+    {                                                                                           \
+        vec4 av, b0, b1, b2, b3;                                                                \
+        LOAD_BLOCK(kk, av, b0, b1, b2, b3);                                                     \
+        FMA_BLOCK(acc, av, b0, b1, b2, b3);                                                     \
+    }
+#endif
     for (uint kk = 0; kk < k8; kk += 8) {
-        vec4 av, b0, b1, b2, b3;
-        LOAD_BLOCK(kk, av, b0, b1, b2, b3);
-        FMA_BLOCK(av, b0, b1, b2, b3);
-        LOAD_BLOCK(kk + 4, av, b0, b1, b2, b3);
-        FMA_BLOCK(av, b0, b1, b2, b3);
+        BLOCK(kk);
+        BLOCK(kk + 4);
     }
-    if (k8 < k4) {
-        vec4 av, b0, b1, b2, b3;
-        LOAD_BLOCK(k8, av, b0, b1, b2, b3);
-        FMA_BLOCK(av, b0, b1, b2, b3);
-    }
+    if (k8 < k4) BLOCK(k8);
     for (uint kk = k4; kk < p.k; kk++) {   // K tail: scalar loads
         vec4 bk;
         [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = B_AT(b_base + b_index(kk, min(col + j, p.n - 1)));
         [[unroll]] for (uint i = 0; i < R; i++)
             acc[i] = fma(vec4(A_AT(a_base + a_index(min(row0 + i, p.m - 1), kk))), bk, acc[i]);
+#if RB == 2
+        [[unroll]] for (uint i = 0; i < R; i++)
+            acc2[i] = fma(vec4(A_AT(a_base + a_index(min(row0 + 8 + i, p.m - 1), kk))), bk, acc2[i]);
+#endif
     }
     [[unroll]] for (uint i = 0; i < R; i++) {
         uint r = row0 + i;
@@ -216,6 +249,14 @@ void main()
             [[unroll]] for (uint j = 0; j < 4; j++)
                 if (col + j < p.n) gemm_store(c_base, r, col + j, acc[i][j]);
     }
+#if RB == 2
+    [[unroll]] for (uint i = 0; i < R; i++) {
+        uint r = row0 + 8 + i;
+        if (r < p.m)
+            [[unroll]] for (uint j = 0; j < 4; j++)
+                if (col + j < p.n) gemm_store(c_base, r, col + j, acc2[i][j]);
+    }
+#endif
 }
 #endif
 
