@@ -84,13 +84,21 @@ void main()
 #extension GL_KHR_shader_subgroup_shuffle : require
 #ifndef RB
 // blocks of 8 rows per subgroup: every B fetch feeds RB x 128 FMAs. cpu4v: 2 (measured 5-27%
-// faster than 1 at the CLIP shapes, the workgroup still 64 x 32)
+// faster than 1 at the CLIP shapes, the workgroup still 64 x 32; 3 and 4 were no better)
 #define RB 1
 #endif
-#if RB != 1 && (RB != 2 || TEXEL != 4)
-#error "two row blocks: the vec4 texel variant only"
+#if RB != 1 && TEXEL != 4
+#error "row blocks: the vec4 texel variant only"
 #endif
-layout(local_size_x = 64 / RB) in;   // 8 / RB subgroups of 8 lanes stacked along M: 64 x 32 per workgroup
+#if RB == 1
+#define SGS 8
+#elif RB == 2
+#define SGS 4
+#else
+#define SGS 2
+#endif
+#define WG_ROWS (SGS * 8 * RB)
+layout(local_size_x = 8 * SGS) in;   // SGS subgroups of 8 lanes stacked along M: WG_ROWS x 32 per workgroup
 #if TEXEL == 4
 // vec4 texels: one branch-free fetch per vec4 (indices are element indices, multiples of 4)
 #define A4(i) texelFetch(a_tex4, int((i) >> 2))
@@ -131,7 +139,7 @@ void main()
     uint b_base = gemm_base(p.b_off, p.b_so, p.b_si, z);
     uint c_base = gemm_base(p.c_off, p.c_so, p.c_si, z);
     uint lane = gl_SubgroupInvocationID;
-    uint row0 = gl_WorkGroupID.y * 64 + gl_SubgroupID * (R * RB);
+    uint row0 = gl_WorkGroupID.y * WG_ROWS + gl_SubgroupID * (R * RB);
     uint col = gl_WorkGroupID.x * 32 + lane * 4;
     uint colc = min(col, p.n - 1);
     // this lane's A load: non-trans: row row0+lane, 4 consecutive k; trans: k = 4q + lane/2,
@@ -140,11 +148,11 @@ void main()
     if (TRANS_A != 0) a_vi = a_base + (lane >> 1) * p.a_ld + min(row0 + 4 * (lane & 1), p.m - 4);
     else a_vi = a_base + min(row0 + lane, p.m - 1) * p.a_ld;
     uint a_vstep = TRANS_A != 0 ? 4 * p.a_ld : 4;
-#if RB == 2
-    uint a_vi2;   // the second block: rows row0 + 8 ..
-    if (TRANS_A != 0) a_vi2 = a_base + (lane >> 1) * p.a_ld + min(row0 + 8 + 4 * (lane & 1), p.m - 4);
-    else a_vi2 = a_base + min(row0 + 8 + lane, p.m - 1) * p.a_ld;
-#endif
+    uint a_vib[RB];   // blocks 1..: rows row0 + 8b ..
+    [[unroll]] for (uint b = 1; b < RB; b++) {
+        if (TRANS_A != 0) a_vib[b] = a_base + (lane >> 1) * p.a_ld + min(row0 + 8 * b + 4 * (lane & 1), p.m - 4);
+        else a_vib[b] = a_base + min(row0 + 8 * b + lane, p.m - 1) * p.a_ld;
+    }
     uint b_vi;
     if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // rows colc..colc+3 of Bt, clamped below
     else b_vi = b_base + min(col, p.n - 4);
@@ -164,12 +172,8 @@ void main()
 #define LOAD_A(i) A4(i)
 #define LOAD_BROW(i) B4(i)
 #endif
-    vec4 acc[R];
-    [[unroll]] for (uint i = 0; i < R; i++) acc[i] = vec4(0.0);
-#if RB == 2
-    vec4 acc2[R];
-    [[unroll]] for (uint i = 0; i < R; i++) acc2[i] = vec4(0.0);
-#endif
+    vec4 acc[R * RB];   // row row0 + i
+    [[unroll]] for (uint i = 0; i < R * RB; i++) acc[i] = vec4(0.0);
     uint bt_rows[4];
     [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * p.b_ld;
     uint k4 = p.k & ~3u;
@@ -192,7 +196,7 @@ void main()
         }                                                                                       \
     }
     // one k-block's 128 FMAs per lane
-#define FMA_BLOCK(acc, av, b0, b1, b2, b3)                                                           \
+#define FMA_BLOCK(o, av, b0, b1, b2, b3)                                                           \
     [[unroll]] for (uint i = 0; i < R; i++) {                                                   \
         vec4 ai; /* A(row0 + i, kk .. kk+3) */                                                  \
         if (TRANS_A != 0) {                                                                     \
@@ -203,31 +207,24 @@ void main()
         } else {                                                                                \
             ai = BCAST(av, i);                                                                  \
         }                                                                                       \
-        acc[i] = fma(vec4(ai.x), b0, acc[i]);                                                   \
-        acc[i] = fma(vec4(ai.y), b1, acc[i]);                                                   \
-        acc[i] = fma(vec4(ai.z), b2, acc[i]);                                                   \
-        acc[i] = fma(vec4(ai.w), b3, acc[i]);                                                   \
+        acc[(o) + i] = fma(vec4(ai.x), b0, acc[(o) + i]);                                       \
+        acc[(o) + i] = fma(vec4(ai.y), b1, acc[(o) + i]);                                       \
+        acc[(o) + i] = fma(vec4(ai.z), b2, acc[(o) + i]);                                       \
+        acc[(o) + i] = fma(vec4(ai.w), b3, acc[(o) + i]);                                       \
     }
     // two blocks per iteration: llvmpipe blends the 32 accumulators with the loop mask once
     // per iteration, so fewer iterations mean fewer blends
     uint k8 = p.k & ~7u;
-#if RB == 2
-#define BLOCK(kk)                                                                               \
-    {                                                                                           \
-        vec4 av, av2, b0, b1, b2, b3;                                                           \
-        LOAD_BLOCK(kk, av, b0, b1, b2, b3);                                                     \
-        av2 = LOAD_A(a_vi2 + ((kk) >> 2) * a_vstep);                                            \
-        FMA_BLOCK(acc, av, b0, b1, b2, b3);                                                     \
-        FMA_BLOCK(acc2, av2, b0, b1, b2, b3);                                                   \
-    }
-#else
 #define BLOCK(kk)                                                                               \
     {                                                                                           \
         vec4 av, b0, b1, b2, b3;                                                                \
         LOAD_BLOCK(kk, av, b0, b1, b2, b3);                                                     \
-        FMA_BLOCK(acc, av, b0, b1, b2, b3);                                                     \
+        FMA_BLOCK(0, av, b0, b1, b2, b3);                                                       \
+        [[unroll]] for (uint b = 1; b < RB; b++) {                                              \
+            vec4 avb = LOAD_A(a_vib[b] + ((kk) >> 2) * a_vstep);                                \
+            FMA_BLOCK(8 * b, avb, b0, b1, b2, b3);                                              \
+        }                                                                                       \
     }
-#endif
     for (uint kk = 0; kk < k8; kk += 8) {
         BLOCK(kk);
         BLOCK(kk + 4);
@@ -236,27 +233,15 @@ void main()
     for (uint kk = k4; kk < p.k; kk++) {   // K tail: scalar loads
         vec4 bk;
         [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = B_AT(b_base + b_index(kk, min(col + j, p.n - 1)));
-        [[unroll]] for (uint i = 0; i < R; i++)
+        [[unroll]] for (uint i = 0; i < R * RB; i++)
             acc[i] = fma(vec4(A_AT(a_base + a_index(min(row0 + i, p.m - 1), kk))), bk, acc[i]);
-#if RB == 2
-        [[unroll]] for (uint i = 0; i < R; i++)
-            acc2[i] = fma(vec4(A_AT(a_base + a_index(min(row0 + 8 + i, p.m - 1), kk))), bk, acc2[i]);
-#endif
     }
-    [[unroll]] for (uint i = 0; i < R; i++) {
+    [[unroll]] for (uint i = 0; i < R * RB; i++) {
         uint r = row0 + i;
         if (r < p.m)
             [[unroll]] for (uint j = 0; j < 4; j++)
                 if (col + j < p.n) gemm_store(c_base, r, col + j, acc[i][j]);
     }
-#if RB == 2
-    [[unroll]] for (uint i = 0; i < R; i++) {
-        uint r = row0 + 8 + i;
-        if (r < p.m)
-            [[unroll]] for (uint j = 0; j < 4; j++)
-                if (col + j < p.n) gemm_store(c_base, r, col + j, acc2[i][j]);
-    }
-#endif
 }
 #endif
 
