@@ -11,7 +11,7 @@
 //   loop over the lanes with a bounds-check branch per lane and component. cpu4v: vec4 texels
 //   (R32G32B32A32, one fetch per vec4; vec4-aligned rows, as cpu4; each subgroup two 8-row
 //   blocks sharing its B fetches); cpu4t: R32 texels, every
-//   element clamped on its own, so any ld / offset / M, N >= 4 (the attention gemms, K = T = 50).
+//   element clamped on its own, so any ld / offset / M, N (the attention gemms, K = T = 50).
 //   Measured on lavapipe: cpu4v ~4x cpu4 at the CLIP shapes (shuffles, two row blocks, no
 //   loop-carried pointers: see below), cpu4t ~3x cpu at attention P.V.
 //!variant cpu -DCPU_TILE=1

@@ -55,11 +55,11 @@ static int vec4_ok(const nn_gemm_desc *d, int ta, int tb)
         if ((o[i]->t->off | o[i]->ld | o[i]->stride_outer | o[i]->stride_inner) & 3) return 0;
     if (ta && (d->m & 3)) return 0;
     if (!tb && (d->n & 3)) return 0;
-    return d->m >= 4 && d->n >= 4;
+    return 1; /* rows and columns beyond M, N are clamped in the shader: any M, N >= 1 */
 }
 
 /* The texel-buffer kernels bind A and B as texel views: offsets aligned to the texel alignment,
- * ranges whole texels (4 bytes, or 16 for the vec4 views); their tiles need M, N >= 4. */
+ * ranges whole texels (4 or 16 bytes of floats, 2 or 8 of halves). */
 static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_floats)
 {
     const nn_tensor *t[2] = {d->a.t, d->b.t};
@@ -69,7 +69,7 @@ static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t tex
             t[i]->buf.size / texel_bytes > prof->max_texel_elements)
             return 0;
     }
-    return d->m >= 4 && d->n >= 4 && (t[1]->dtype == NN_F32 || prof->texel_f16);
+    return t[1]->dtype == NN_F32 || prof->texel_f16;
 }
 
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
