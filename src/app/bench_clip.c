@@ -14,12 +14,13 @@
 #include "nn/clip_random.h"
 #include "nn/ops.h"
 
-/* Multiply-adds x 2 of the image tower forward, per image. */
+/* Multiply-adds x 2 of the image tower forward, per image (the last block's output projection
+ * and MLP run on the class row only). */
 static double fwd_flops(const clip_config *c)
 {
     double T = 1 + clip_config_patches(c), W = c->vision.width, M = c->vision.mlp, K = 3.0 * c->patch_size * c->patch_size;
-    double layer = 2 * T * W * 3 * W + 2 * 2 * T * T * W + 2 * T * W * W + 2 * 2 * T * W * M;
-    return 2 * T * K * W + c->vision.layers * layer + 2 * W * c->proj_dim;
+    double attn = 2 * T * W * 3 * W + 2 * 2 * T * T * W, rest = 2 * W * W + 2 * 2 * W * M; /* rest: per row */
+    return 2 * T * K * W + c->vision.layers * attn + (c->vision.layers - 1 + 1 / T) * T * rest + 2 * W * c->proj_dim;
 }
 
 /* Backward to the activations only: one product per linear layer, four per attention (dP, dV,
