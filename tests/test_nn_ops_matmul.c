@@ -88,6 +88,11 @@ static void test_f16_b(void **state)
     }
     for (int f = 0; f < 4; f++) check_matmul(64, 96, 128, f, NN_ACT_NONE, 1, -1);
     b_f16 = 0;
+    /* a value beyond the fp16 range is refused, not silently made infinite */
+    float big[4] = {1.0f, -70000.0f, 0.5f, 2.0f};
+    nn_tensor t;
+    assert_int_equal(nn_tensor_from_host_f16(tu_gpu, 1, (uint32_t[]){4}, big, &t), T2S_E_INPUT);
+    assert_non_null(strstr(t2s_last_error(), "fp16 range"));
 }
 
 static void test_profile_choice(void **state)

@@ -1,6 +1,7 @@
 /* nn tensors: shapes, allocation, host transfers and views over gpu_buf ranges. */
 #include "nn/tensor.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -79,7 +80,14 @@ t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, 
     uint64_t n = nn_numel(&t), bytes = (n * 2 + 15) & ~(uint64_t)15;
     uint16_t *h = calloc(bytes / 2 ? bytes / 2 : 8, 2);
     if (!h) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory converting %llu weights to fp16", (unsigned long long)n);
-    for (uint64_t i = 0; i < n; i++) h[i] = t2s_f32_to_f16(src[i]);
+    for (uint64_t i = 0; i < n; i++) {
+        if (fabsf(src[i]) > 65504.0f && isfinite(src[i])) { /* would become infinity */
+            free(h);
+            return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)",
+                            (unsigned long long)i, (double)src[i]);
+        }
+        h[i] = t2s_f32_to_f16(src[i]);
+    }
     t2s_status s = gpu_alloc(g, bytes ? bytes : 16, &t.buf);
     if (s == T2S_OK) s = gpu_upload(g, t.buf, 0, h, bytes);
     free(h);
