@@ -180,6 +180,7 @@ static void test_tiny_random_clip_all_stages(void **state)
     assert_null(strstr(err, "text guidance is off"));
     cJSON *sum = read_json(out, "summary.json");
     assert_true(cJSON_IsTrue(cJSON_GetObjectItem(sum, "clip")));
+    assert_true(cJSON_IsFalse(cJSON_GetObjectItem(sum, "clip_fp16")));
     cJSON_Delete(sum);
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out);

@@ -11,6 +11,7 @@
 
 #include "core/fs.h"
 #include "core/log.h"
+#include "style/clip_guide.h"
 #include "style/hist.h"
 #include "style/stylize_internal.h"
 
@@ -27,6 +28,9 @@ void stz_fault_point(const char *stage, int iter)
 }
 
 int stz_interrupted(const stz_ctx *c) { return c->shared->interrupted && *c->shared->interrupted; }
+
+/* The CLIP model behind a job's guide (stz_ctx keeps it as void *). */
+static const clip_gpu *clip_model_of(void *clip) { return clip ? ((t2s_clip_guide *)clip)->model : NULL; }
 
 t2s_status stz_checkpoint(stz_ctx *c)
 {
@@ -58,6 +62,10 @@ static uint64_t inputs_hash(const stz_ctx *c)
     h = t2s_hash64(h, json, strlen(json));
     free(json);
     h = t2s_hash64(h, c->clip ? "clip" : "noclip", c->clip ? 4 : 6);
+    if (c->clip) { /* another model, or the same one with fp16 weights, gives other numbers */
+        uint64_t mh = clip_gpu_model_hash(clip_model_of(c->clip));
+        h = t2s_hash64(h, &mh, sizeof mh);
+    }
     if (c->job->materials_dir) h = t2s_hash64(h, c->job->materials_dir, strlen(c->job->materials_dir));
     return h;
 }
@@ -132,6 +140,7 @@ static t2s_status write_summary(stz_ctx *c)
     cJSON_AddStringToObject(root, "style", c->job->style);
     cJSON_AddStringToObject(root, "device", gpu_get_profile(c->gpu)->device_name);
     cJSON_AddBoolToObject(root, "clip", c->clip != NULL);
+    cJSON_AddBoolToObject(root, "clip_fp16", c->clip && clip_gpu_fp16(clip_model_of(c->clip)));
     cJSON_AddNumberToObject(root, "seed", (double)c->S->seed);
     cJSON *st = cJSON_AddObjectToObject(root, "seconds");
     for (int i = 0; i < 5; i++) cJSON_AddNumberToObject(st, stage_names[i], c->result->stage_seconds[i]);
@@ -230,6 +239,7 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON_AddStringToObject(e, "style", job->style);
         cJSON_AddStringToObject(e, "device", gpu_get_profile(c.gpu)->device_name);
         cJSON_AddBoolToObject(e, "clip", c.clip != NULL);
+        cJSON_AddBoolToObject(e, "clip_fp16", c.clip && clip_gpu_fp16(clip_model_of(c.clip)));
         cJSON_AddBoolToObject(e, "resume", job->resume);
         char *settings = t2s_settings_to_json(c.S);
         cJSON_AddItemToObject(e, "settings", cJSON_Parse(settings));
