@@ -20,4 +20,12 @@ foreach(src ${T2S_TEST_SOURCES})
     set_tests_properties(${name} PROPERTIES LABELS gpu)
   endif()
   # cmocka's skip() reports as exit 0; tests that skip print a clear "SKIP:" line.
+  # The CPU matmul tiles are built per subgroup size: llvmpipe runs 8 lanes at 256 bits (its
+  # default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512), so the tests of the kernels that
+  # depend on it run once more at 16 lanes (the fixture checks that they really do).
+  if(name MATCHES "^(test_nn_ops_matmul|test_nn_clip_gpu|test_style_hist)$")
+    add_test(NAME ${name}_lanes16 COMMAND ${name})
+    set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
+                         TIMEOUT 900 LABELS gpu)
+  endif()
 endforeach()

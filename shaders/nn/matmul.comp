@@ -14,11 +14,16 @@
 //   element clamped on its own, so any ld / offset / M, N (the attention gemms, K = T = 50).
 //   Measured on lavapipe: cpu4v ~4x cpu4 at the CLIP shapes (shuffles, two row blocks, no
 //   loop-carried pointers: see below), cpu4t ~3x cpu at attention P.V.
+// cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
+//   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
+//   they replace there, and within 5-15% of the 8-lane tiles at 256 bits (so 256 stays the default).
 //!variant cpu -DCPU_TILE=1
 //!variant cpu4 -DCPU_VEC4=1
 //!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
 //!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4 -DRB=2
+//!variant cpu4t16 -DCPU_VEC4=1 -DTEXEL=1 -DSG_LANES=16
+//!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
 //!variant gpu -DGPU_TILE=1
 //!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
@@ -76,10 +81,10 @@ void main()
 #ifdef CPU_VEC4
 // cpu4: llvmpipe executes every SSBO load as a loop over the 8 lanes (bounds check + branch per
 // lane), whatever the address pattern, so loads dominate: a vec4 load costs little more than a
-// float load. Each subgroup computes an (RB x 8) x 32 C tile (lane = 4 columns); per 4 k the lane does
-// one vec4 load of A (its 8 x 4 A block cooperatively, rows or columns by TRANS_A) and four vec4
-// loads of B, then takes the A values from the other lanes with subgroupShuffle (a register
-// shuffle) and does 128 FMAs. Needs vec4-aligned rows (checked on the host); K tail in scalars.
+// float load. Each subgroup computes an (RB x R) x 4R C tile (R = its lanes, lane = 4 columns);
+// per 4 k the lane does one vec4 load of A (its R x 4 A block cooperatively, rows or columns by
+// TRANS_A) and four vec4 loads of B, then takes the A values from the other lanes with
+// subgroupShuffle (a register shuffle) and does 16 R FMAs per row block. Needs vec4-aligned rows (checked on the host); K tail in scalars.
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
 #ifndef RB
@@ -87,18 +92,26 @@ void main()
 // faster than 1 at the CLIP shapes, the workgroup still 64 x 32; 3 and 4 were no better)
 #define RB 1
 #endif
+#ifndef SG_LANES
+#define SG_LANES 8   // subgroup size the kernel is built for (llvmpipe: 8 at 256 bits, 16 at 512)
+#endif
 #if RB != 1 && TEXEL != 4
 #error "row blocks: the vec4 texel variant only"
 #endif
-#if RB == 1
+#if SG_LANES == 16
+#define SGS 4
+#elif RB == 1
 #define SGS 8
 #elif RB == 2
 #define SGS 4
 #else
 #define SGS 2
 #endif
-#define WG_ROWS (SGS * 8 * RB)
-layout(local_size_x = 8 * SGS) in;   // SGS subgroups of 8 lanes stacked along M: WG_ROWS x 32 per workgroup
+#define R SG_LANES   // rows per block: one A row (or a quarter-row group when transposed) per lane
+#define WG_ROWS (SGS * R * RB)
+#define WG_COLS (4 * SG_LANES)
+#define KQ (SG_LANES / 4)   // transposed A: lanes per k
+layout(local_size_x = SG_LANES * SGS) in;   // SGS subgroups stacked along M: WG_ROWS x WG_COLS per workgroup
 #if TEXEL == 4
 // vec4 texels: one branch-free fetch per vec4 (indices are element indices, multiples of 4)
 #define A4(i) texelFetch(a_tex4, int((i) >> 2))
@@ -126,7 +139,6 @@ layout(std430, set = 0, binding = 1) readonly buffer BufB4 { vec4 b4[]; };
 #define A4(i) unpack4(a4[(i) >> 2])
 #define B4(i) unpack4(b4[(i) >> 2])
 #endif
-#define R 8
 // A value of lane l for every lane: subgroupShuffle, which llvmpipe compiles to one vpermd per
 // component, not subgroupBroadcast, which inside a loop becomes a scan of the execution mask plus
 // a stack round trip per component (measured: the whole kernel 1.8x faster at the CLIP shapes).
@@ -140,18 +152,18 @@ void main()
     uint c_base = gemm_base(p.c_off, p.c_so, p.c_si, z);
     uint lane = gl_SubgroupInvocationID;
     uint row0 = gl_WorkGroupID.y * WG_ROWS + gl_SubgroupID * (R * RB);
-    uint col = gl_WorkGroupID.x * 32 + lane * 4;
+    uint col = gl_WorkGroupID.x * WG_COLS + lane * 4;
     uint colc = min(col, p.n - 1);
-    // this lane's A load: non-trans: row row0+lane, 4 consecutive k; trans: k = 4q + lane/2,
-    // rows row0 + 4*(lane&1) .. +3
+    // this lane's A load: non-trans: row row0+lane, 4 consecutive k; trans: k = 4q + lane/KQ,
+    // rows row0 + 4*(lane%KQ) .. +3
     uint a_vi;
-    if (TRANS_A != 0) a_vi = a_base + (lane >> 1) * p.a_ld + min(row0 + 4 * (lane & 1), p.m - 4);
+    if (TRANS_A != 0) a_vi = a_base + (lane / KQ) * p.a_ld + min(row0 + 4 * (lane % KQ), p.m - 4);
     else a_vi = a_base + min(row0 + lane, p.m - 1) * p.a_ld;
     uint a_vstep = TRANS_A != 0 ? 4 * p.a_ld : 4;
     uint a_vib[RB];   // blocks 1..: rows row0 + 8b ..
     [[unroll]] for (uint b = 1; b < RB; b++) {
-        if (TRANS_A != 0) a_vib[b] = a_base + (lane >> 1) * p.a_ld + min(row0 + 8 * b + 4 * (lane & 1), p.m - 4);
-        else a_vib[b] = a_base + min(row0 + 8 * b + lane, p.m - 1) * p.a_ld;
+        if (TRANS_A != 0) a_vib[b] = a_base + (lane / KQ) * p.a_ld + min(row0 + R * b + 4 * (lane % KQ), p.m - 4);
+        else a_vib[b] = a_base + min(row0 + R * b + lane, p.m - 1) * p.a_ld;
     }
     uint b_vi;
     if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // rows colc..colc+3 of Bt, clamped below
@@ -160,8 +172,8 @@ void main()
     // scalar texel fetches: every element is clamped on its own, so no shape needs alignment
     uvec4 a_e = uvec4(0, 1, 2, 3);   // this lane's 4 A elements relative to a_vi
     if (TRANS_A != 0) {
-        uint r = row0 + 4 * (lane & 1);
-        a_vi = a_base + (lane >> 1) * p.a_ld;
+        uint r = row0 + 4 * (lane % KQ);
+        a_vi = a_base + (lane / KQ) * p.a_ld;
         a_e = min(uvec4(r, r + 1, r + 2, r + 3), uvec4(p.m - 1));
     }
     uvec4 b_e = min(uvec4(col, col + 1, col + 2, col + 3), uvec4(p.n - 1));   // non-trans B columns
@@ -200,9 +212,10 @@ void main()
     [[unroll]] for (uint i = 0; i < R; i++) {                                                   \
         vec4 ai; /* A(row0 + i, kk .. kk+3) */                                                  \
         if (TRANS_A != 0) {                                                                     \
-            /* lane 2q + (i >> 2) holds A rows 4*(i>>2).. at k = kk + q; component i & 3 */     \
-            float x0 = BCAST(av, 0 + (i >> 2))[i & 3], x1 = BCAST(av, 2 + (i >> 2))[i & 3];     \
-            float x2 = BCAST(av, 4 + (i >> 2))[i & 3], x3 = BCAST(av, 6 + (i >> 2))[i & 3];     \
+            /* lane KQ*q + (i >> 2) holds A rows 4*(i>>2).. at k = kk + q; component i & 3 */   \
+            float x0 = BCAST(av, (i >> 2))[i & 3], x1 = BCAST(av, KQ + (i >> 2))[i & 3];        \
+            float x2 = BCAST(av, 2 * KQ + (i >> 2))[i & 3];                                     \
+            float x3 = BCAST(av, 3 * KQ + (i >> 2))[i & 3];                                     \
             ai = vec4(x0, x1, x2, x3);                                                          \
         } else {                                                                                \
             ai = BCAST(av, i);                                                                  \
@@ -222,7 +235,7 @@ void main()
         FMA_BLOCK(0, av, b0, b1, b2, b3);                                                       \
         [[unroll]] for (uint b = 1; b < RB; b++) {                                              \
             vec4 avb = LOAD_A(a_vib[b] + ((kk) >> 2) * a_vstep);                                \
-            FMA_BLOCK(8 * b, avb, b0, b1, b2, b3);                                              \
+            FMA_BLOCK(R * b, avb, b0, b1, b2, b3);                                              \
         }                                                                                       \
     }
     for (uint kk = 0; kk < k8; kk += 8) {

@@ -36,12 +36,18 @@ static void check_operand(const char *what, const nn_gemm_operand *o, uint32_t r
                (unsigned long long)ext, (unsigned long long)(o->t->buf.size / eb));
 }
 
-/* Devices on which the CPU (texel) kernels run: 8-lane subgroups with shuffles. */
-static int cpu_tiles_ok(const gpu_profile *prof) { return prof->subgroup_size == 8 && prof->subgroup_shuffle; }
+/* Subgroup size the CPU (texel) kernels are built for on this device, 0 where they cannot run:
+ * they exchange A through subgroupShuffle in subgroups of 8 lanes (llvmpipe at 256 bits) or 16
+ * (llvmpipe at 512 bits). */
+static uint32_t cpu_tile_lanes(const gpu_profile *prof)
+{
+    if (!prof->subgroup_shuffle) return 0;
+    return prof->subgroup_size == 8 || prof->subgroup_size == 16 ? prof->subgroup_size : 0;
+}
 
 int nn_gemm_f16_supported(const gpu_profile *prof)
 {
-    return prof->prefer_shared_tiles ? prof->storage16 : (cpu_tiles_ok(prof) && prof->texel_f16) || prof->storage16;
+    return prof->prefer_shared_tiles ? prof->storage16 : (cpu_tile_lanes(prof) && prof->texel_f16) || prof->storage16;
 }
 
 int nn_gemm_force_op = -1;
@@ -96,26 +102,34 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
     /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
      * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. */
-    /* the cpu4 tiles are 8-lane subgroups exchanging A through subgroupShuffle */
-    int sub8 = cpu_tiles_ok(prof);
-    int v4 = sub8 && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = sub8 && texel_ok(prof, d, 1);
+    uint32_t lanes = cpu_tile_lanes(prof);
+    int sub8 = lanes == 8;
+    int v4 = lanes && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = lanes && texel_ok(prof, d, 1);
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
+    /* the 16-lane builds are picked below by the device's subgroup size */
+    if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
+    if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
     if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !(sub8 && vec4_ok(d, ta, tb))) op = GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
+    if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v ? GPU_OP_nn_matmul_cpu4v16
+                          : op == GPU_OP_nn_matmul_cpu4t ? GPU_OP_nn_matmul_cpu4t16
+                                                         : op;
     if (d->b.t->dtype == NN_F16) {
         /* fp16 weights: the texel kernels read them through R16 views; everything else through
          * the float16_t storage kernel */
         GPU_ASSERT(nn_gemm_f16_supported(prof), "gemm: fp16 B, but the device has neither fp16 texel buffers "
                                                 "nor 16-bit storage");
-        op = op == GPU_OP_nn_matmul_cpu4v ? GPU_OP_nn_matmul_cpu4v_h
-             : op == GPU_OP_nn_matmul_cpu4t ? GPU_OP_nn_matmul_cpu4t_h
-                                             : GPU_OP_nn_matmul_gpu_h;
+        op = op == GPU_OP_nn_matmul_cpu4v     ? GPU_OP_nn_matmul_cpu4v_h
+             : op == GPU_OP_nn_matmul_cpu4t   ? GPU_OP_nn_matmul_cpu4t_h
+             : op == GPU_OP_nn_matmul_cpu4v16 ? GPU_OP_nn_matmul_cpu4v16_h
+             : op == GPU_OP_nn_matmul_cpu4t16 ? GPU_OP_nn_matmul_cpu4t16_h
+                                               : GPU_OP_nn_matmul_gpu_h;
         GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
     }
     gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);

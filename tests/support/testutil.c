@@ -23,6 +23,21 @@ int tu_gpu_setup(void **state)
         return -1;
     }
     seen_messages = 0;
+    /* The *_lanes16 entries (tests/CMakeLists.txt) run llvmpipe at 512 bits so the 16-lane CPU
+     * kernels are the ones tested: a run that silently fell back to 8 lanes would test nothing new. */
+    const char *want = getenv("T2S_TEST_SUBGROUP");
+    if (want && *want) {
+        const gpu_profile *p = gpu_get_profile(tu_gpu);
+        if (p->subgroup_size != (uint32_t)atoi(want)) {
+            if (strstr(p->device_name, "llvmpipe")) {
+                fprintf(stderr, "T2S_TEST_SUBGROUP=%s but llvmpipe runs %u-lane subgroups (LP_NATIVE_VECTOR_WIDTH ignored?)\n",
+                        want, p->subgroup_size);
+                return -1;
+            }
+            printf("SKIP: %u-lane subgroups wanted, %s has %u; running at %u\n", (unsigned)atoi(want), p->device_name,
+                   p->subgroup_size, p->subgroup_size);
+        }
+    }
     return 0;
 }
 
