@@ -70,7 +70,7 @@ static int time_seq(bench_ctx *b, gpu_seq *s, double *ms)
     return 0;
 }
 
-typedef struct mm_shape { const char *what; int m, n, k, trans_b; } mm_shape;
+typedef struct mm_shape { const char *what; int m, n, k, trans_b, cold; } mm_shape;
 
 static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
 {
@@ -104,6 +104,22 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
             gpu_seq_destroy(sv);
         }
     }
+    double cold_ms = -1;
+    if (sh->cold) {
+        /* as in a network: every product reads other weights, so B comes from memory, not cache */
+        enum { NCOLD = 12 };
+        nn_tensor tbs[NCOLD];
+        gpu_seq *sc;
+        if (gpu_seq_create(g, &sc) != T2S_OK) return 1;
+        for (int i = 0; i < NCOLD; i++) {
+            if (nn_tensor_from_host(g, 2, sh->trans_b ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, hb, &tbs[i])) return 1;
+            nn_matmul(sc, &ta, &tbs[i], NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+        }
+        if (time_seq(b, sc, &cold_ms)) return 1;
+        cold_ms /= NCOLD;
+        gpu_seq_destroy(sc);
+        for (int i = 0; i < NCOLD; i++) nn_tensor_free(g, &tbs[i]);
+    }
     double flops = 2.0 * m * n * k;
     /* C reference: one run is enough (it is slow and steady); quick mode skips the biggest */
     double ref_ms = -1;
@@ -132,6 +148,10 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     snprintf(name, sizeof name, "matmul%s %s", sh->trans_b ? "_nt" : "", sh->what);
     snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
     bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, blas_ms);
+    if (cold_ms > 0) {
+        snprintf(name, sizeof name, "matmul%s %s, cold B", sh->trans_b ? "_nt" : "", sh->what);
+        bench_add(b, name, shape, cold_ms, flops, "GFLOP/s", -1, -1);
+    }
     gpu_seq_destroy(s);
     nn_tensor_free(g, &ta);
     nn_tensor_free(g, &tb);
@@ -216,8 +236,9 @@ int bench_ops(bench_ctx *b)
 {
     static const mm_shape mm[] = {
         {"clip qkv/out", 400, 768, 768, 0},   {"clip fused qkv", 400, 2304, 768, 0},
-        {"clip mlp up", 400, 3072, 768, 0},   {"clip mlp down", 400, 768, 3072, 0},
-        {"clip x.Wt", 400, 768, 768, 1},      {"lnsf layer", 60000, 256, 256, 0},
+        {"clip mlp up", 400, 3072, 768, 0, 1}, {"clip mlp down", 400, 768, 3072, 0, 1},
+        {"clip x.Wt", 400, 768, 768, 1, 1},    {"clip mlp up x.Wt", 400, 3072, 768, 1, 1},
+        {"clip mlp down x.Wt", 400, 768, 3072, 1, 1}, {"lnsf layer", 60000, 256, 256, 0},
     };
     const char *only = getenv("T2S_BENCH_ONLY"); /* developer filter: substring of the op name */
     for (size_t i = 0; i < sizeof mm / sizeof mm[0]; i++) {
