@@ -28,6 +28,8 @@ static double bval(const float *b, int tb, int k, int n, int p, int j) { return 
 /* 1: B is uploaded as fp16 (nn_tensor_from_host_f16) and the reference uses the rounded halves,
  * so the kernels are held to the fp32 tolerance on what they were given. */
 static int b_f16;
+/* 1: B is stored in 32-column slabs (nn_tensor_from_host_slab, as the CLIP weights) */
+static int b_slab;
 
 static void check_matmul(int m, int n, int k, int flags, nn_act act, int with_bias, int force)
 {
@@ -46,7 +48,10 @@ static void check_matmul(int m, int n, int k, int flags, nn_act act, int with_bi
         }
     nn_tensor ta_ = ta ? nt_upload2(a, k, m) : nt_upload2(a, m, k);
     nn_tensor tb_;
-    if (b_f16) {
+    if (b_slab) {
+        if (nn_tensor_from_host_slab(tu_gpu, tb ? n : k, tb ? k : n, b, b_f16, &tb_) != T2S_OK)
+            fail_msg("%s", t2s_last_error());
+    } else if (b_f16) {
         if (nn_tensor_from_host_f16(tu_gpu, 2, tb ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, b, &tb_) != T2S_OK)
             fail_msg("%s", t2s_last_error());
     } else {
@@ -60,8 +65,8 @@ static void check_matmul(int m, int n, int k, int flags, nn_act act, int with_bi
     nt_run(s);
     float *got = nt_download(&tc);
     char what[128];
-    snprintf(what, sizeof what, "matmul m=%d n=%d k=%d flags=%d act=%d bias=%d variant=%d%s", m, n, k, flags, act,
-             with_bias, force, b_f16 ? " fp16 B" : "");
+    snprintf(what, sizeof what, "matmul m=%d n=%d k=%d flags=%d act=%d bias=%d variant=%d%s%s", m, n, k, flags, act,
+             with_bias, force, b_f16 ? " fp16 B" : "", b_slab ? " slab B" : "");
     tu_assert_nmse(what, got, ref, (size_t)m * n, TU_NMSE_TOL);
     free(a), free(b), free(bias), free(c0), free(ref), free(got);
     nn_tensor_free(tu_gpu, &ta_), nn_tensor_free(tu_gpu, &tb_), nn_tensor_free(tu_gpu, &tbias), nn_tensor_free(tu_gpu, &tc);
@@ -95,6 +100,41 @@ static void test_f16_b(void **state)
     nn_tensor t;
     assert_int_equal(nn_tensor_from_host_f16(tu_gpu, 1, (uint32_t[]){4}, big, &t), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "fp16 range"));
+}
+
+/* B in 32-column slabs: every kernel, every transpose mode, fp32 and fp16, shapes whose stored
+ * columns are and are not multiples of 32 (padded last slab) and K tails. */
+static void test_slab_b(void **state)
+{
+    static const int dims[][3] = {{1, 1, 1}, {7, 7, 7}, {33, 50, 7}, {50, 33, 257}, {64, 64, 64},
+                                  {36, 40, 44}, {100, 96, 12}, {40, 96, 130}, {9, 100, 64}};
+    b_slab = 1;
+    for (int half = 0; half < 2; half++) {
+        if (half && !nn_gemm_f16_supported(gpu_get_profile(tu_gpu))) continue;
+        b_f16 = half;
+        for (size_t v = 0; v < sizeof variants / sizeof variants[0]; v++) {
+            for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++)
+                for (int f = 0; f < 4; f++) check_matmul(dims[d][0], dims[d][1], dims[d][2], f, NN_ACT_NONE, 0, (int)variants[v]);
+            check_matmul(40, 44, 36, NN_TRANS_B, NN_ACT_QUICKGELU, 1, (int)variants[v]);
+            check_matmul(40, 44, 36, NN_ACCUMULATE, NN_ACT_NONE, 1, (int)variants[v]);
+        }
+        for (int f = 0; f < 4; f++) check_matmul(64, 96, 128, f, NN_ACT_NONE, 1, -1);
+    }
+    b_slab = b_f16 = 0;
+    /* the layout: element (r, c) at (c / 32) * ld + r * 32 + c % 32 */
+    float w[3 * 40];
+    for (int i = 0; i < 3 * 40; i++) w[i] = (float)i;
+    nn_tensor t;
+    assert_int_equal(nn_tensor_from_host_slab(tu_gpu, 3, 40, w, 0, &t), T2S_OK);
+    assert_int_equal(t.ld, 3 * 32);
+    assert_true(t.slab32);
+    float got[2 * 3 * 32];
+    assert_int_equal(gpu_download(tu_gpu, t.buf, 0, got, sizeof got), T2S_OK);
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 64; c++) assert_true(got[(c / 32) * 96 + r * 32 + c % 32] == (c < 40 ? w[r * 40 + c] : 0.0f));
+    nn_tensor_free(tu_gpu, &t);
+    float big[4] = {1.0f, -70000.0f, 0.5f, 2.0f};
+    assert_int_equal(nn_tensor_from_host_slab(tu_gpu, 2, 2, big, 1, &t), T2S_E_INPUT);
 }
 
 static void test_profile_choice(void **state)
@@ -179,6 +219,7 @@ int main(void)
         cmocka_unit_test(test_shapes_all_variants), cmocka_unit_test(test_profile_choice),
         cmocka_unit_test(test_bias_act_accumulate), cmocka_unit_test(test_batched_strided),
         cmocka_unit_test(test_strided_views), cmocka_unit_test(test_f16_b),
+        cmocka_unit_test(test_slab_b),
     };
     return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
 }

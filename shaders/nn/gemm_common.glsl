@@ -7,6 +7,9 @@ layout(constant_id = 1) const uint TRANS_B = 0;  // B stored N x K
 layout(constant_id = 2) const uint ACT = 0;      // nn_act
 layout(constant_id = 3) const uint ACCUM = 0;    // C += result
 layout(constant_id = 4) const uint HAS_BIAS = 0;
+// B stored in 32-column slabs (nn_tensor_from_host_slab): element (r, c) of the stored matrix
+// (N x K when TRANS_B, else K x N) at (c / 32) * b_ld + r * 32 + c % 32; b_ld is the slab stride
+layout(constant_id = 5) const uint B_SLAB = 0;
 
 #if TEXEL == 4
 // A and B as uniform texel buffers of vec4 (R32G32B32A32_SFLOAT views, src/gpu/op_texel.def)
@@ -58,7 +61,12 @@ uint gemm_base(uint off, uint so, uint si, uint z)
 
 // Index of op(A)(r, kk) / op(B)(kk, c) relative to the operand base.
 uint a_index(uint r, uint kk) { return TRANS_A != 0 ? kk * p.a_ld + r : r * p.a_ld + kk; }
-uint b_index(uint kk, uint c) { return TRANS_B != 0 ? c * p.b_ld + kk : kk * p.b_ld + c; }
+uint slab_index(uint r, uint c) { return (c >> 5) * p.b_ld + r * 32 + (c & 31); }
+uint b_index(uint kk, uint c)
+{
+    if (B_SLAB != 0) return TRANS_B != 0 ? slab_index(c, kk) : slab_index(kk, c);
+    return TRANS_B != 0 ? c * p.b_ld + kk : kk * p.b_ld + c;
+}
 
 void gemm_store(uint c_base, uint r, uint col, float v)
 {

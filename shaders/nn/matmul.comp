@@ -56,6 +56,7 @@ void main()
     uint bi = b_base + b_index(0, colc);
     uint k4 = p.k & ~3u;
     uint kk = 0;
+    if (B_SLAB != 0) k4 = 0;   // slab-stored B: every element through b_index (the tail loop)
     for (; kk < k4; kk += 4) {
         float b0 = b_data[bi], b1 = b_data[bi + bstep], b2 = b_data[bi + 2 * bstep], b3 = b_data[bi + 3 * bstep];
         uint ak = kk * astep;
@@ -68,7 +69,7 @@ void main()
         bi += 4 * bstep;
     }
     for (; kk < p.k; kk++) {
-        float b0 = b_data[bi];
+        float b0 = B_SLAB != 0 ? b_data[b_base + b_index(kk, colc)] : b_data[bi];
         [[unroll]] for (uint i = 0; i < ROWS; i++) acc[i] = fma(a_data[ra[i] + kk * astep], b0, acc[i]);
         bi += bstep;
     }
@@ -165,9 +166,11 @@ void main()
         if (TRANS_A != 0) a_vib[b] = a_base + (lane / KQ) * p.a_ld + min(row0 + R * b + 4 * (lane % KQ), p.m - 4);
         else a_vib[b] = a_base + min(row0 + R * b + lane, p.m - 1) * p.a_ld;
     }
-    uint b_vi;
-    if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // rows colc..colc+3 of Bt, clamped below
+    uint b_vi;   // non-trans B: this lane's 4 columns in row 0 (rows b_rs apart)
+    if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // unused (bt_rows)
+    else if (B_SLAB != 0) b_vi = b_base + slab_index(0, min(col, p.n - 4));
     else b_vi = b_base + min(col, p.n - 4);
+    uint b_rs = B_SLAB != 0 ? 32 : p.b_ld;
 #if TEXEL == 1
     // scalar texel fetches: every element is clamped on its own, so no shape needs alignment
     uvec4 a_e = uvec4(0, 1, 2, 3);   // this lane's 4 A elements relative to a_vi
@@ -177,6 +180,8 @@ void main()
         a_e = min(uvec4(r, r + 1, r + 2, r + 3), uvec4(p.m - 1));
     }
     uvec4 b_e = min(uvec4(col, col + 1, col + 2, col + 3), uvec4(p.n - 1));   // non-trans B columns
+    if (B_SLAB != 0)
+        b_e = uvec4(slab_index(0, b_e.x), slab_index(0, b_e.y), slab_index(0, b_e.z), slab_index(0, b_e.w));
     if (TRANS_B == 0) b_vi = b_base;
 #define LOAD_A(i) vec4(A_AT((i) + a_e.x), A_AT((i) + a_e.y), A_AT((i) + a_e.z), A_AT((i) + a_e.w))
 #define LOAD_BROW(i) vec4(B_AT((i) + b_e.x), B_AT((i) + b_e.y), B_AT((i) + b_e.z), B_AT((i) + b_e.w))
@@ -187,7 +192,9 @@ void main()
     vec4 acc[R * RB];   // row row0 + i
     [[unroll]] for (uint i = 0; i < R * RB; i++) acc[i] = vec4(0.0);
     uint bt_rows[4];
-    [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * p.b_ld;
+    [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[j] = b_base + min(col + j, p.n - 1) * (B_SLAB != 0 ? 32 : p.b_ld);
+    // trans B: offset of k = kk (a multiple of 4) in a row of Bt
+#define BT_K(kk) (B_SLAB != 0 ? ((kk) >> 5) * p.b_ld + ((kk) & 31) : (kk))
     uint k4 = p.k & ~3u;
     // one k-block: A (this lane's share) and B rows kk .. kk+3 of the lane's 4 columns. The
     // addresses derive from kk (no pointers carried across iterations: llvmpipe blends every
@@ -197,14 +204,15 @@ void main()
     {                                                                                           \
         av = LOAD_A(a_vi + ((kk) >> 2) * a_vstep);                                              \
         if (TRANS_B != 0) {                                                                     \
-            vec4 t0 = B4(bt_rows[0] + (kk)), t1 = B4(bt_rows[1] + (kk));                        \
-            vec4 t2 = B4(bt_rows[2] + (kk)), t3 = B4(bt_rows[3] + (kk));                        \
+            uint bk = BT_K(kk);                                                                 \
+            vec4 t0 = B4(bt_rows[0] + bk), t1 = B4(bt_rows[1] + bk);                            \
+            vec4 t2 = B4(bt_rows[2] + bk), t3 = B4(bt_rows[3] + bk);                            \
             b0 = vec4(t0.x, t1.x, t2.x, t3.x); b1 = vec4(t0.y, t1.y, t2.y, t3.y);               \
             b2 = vec4(t0.z, t1.z, t2.z, t3.z); b3 = vec4(t0.w, t1.w, t2.w, t3.w);               \
         } else {                                                                                \
-            uint bi = b_vi + (kk) * p.b_ld;                                                     \
-            b0 = LOAD_BROW(bi); b1 = LOAD_BROW(bi + p.b_ld);                                    \
-            b2 = LOAD_BROW(bi + 2 * p.b_ld); b3 = LOAD_BROW(bi + 3 * p.b_ld);                   \
+            uint bi = b_vi + (kk) * b_rs;                                                       \
+            b0 = LOAD_BROW(bi); b1 = LOAD_BROW(bi + b_rs);                                      \
+            b2 = LOAD_BROW(bi + 2 * b_rs); b3 = LOAD_BROW(bi + 3 * b_rs);                       \
         }                                                                                       \
     }
     // one k-block's 128 FMAs per lane

@@ -3,7 +3,8 @@
  * the device memory high-water mark. Reference point (issue 4): PyTorch on the same 2 CPU cores,
  * about 232 ms per image for forward + backward at batch 8; target <= 500 ms with lavapipe.
  * Then the same batch-8 figures with fp16 weight storage, its device memory, and its error
- * against fp32 on the same inputs (embedding cosine, pixel-gradient relative L2). */
+ * against fp32 on the same inputs (embedding cosine, pixel-gradient relative L2); last, batch 8
+ * with the weights in the other layout (row-major where the device default is 32-column slabs). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -179,6 +180,7 @@ int bench_clip(bench_ctx *b)
         return 1;
     }
     uint64_t weights = clip_gpu_weight_bytes(cg);
+    int slab_default = clip_gpu_slab(cg);
     int rc = bench_text(b, cg);
     if (!rc) rc = bench_batch(b, cg, 1, "", NULL);
     if (!rc) rc = bench_batch(b, cg, 8, "", NULL);
@@ -200,6 +202,14 @@ int bench_clip(bench_ctx *b)
             snprintf(res->note, sizeof res->note, "gpu_bytes_in_use %.0f MiB (weights %.0f MiB)", in_use / 1048576.0,
                      clip_gpu_weight_bytes(c16) / 1048576.0);
         }
+    }
+    clip_gpu_free(c16);
+    c16 = NULL;
+    if (!rc && cg) clip_gpu_free(cg), cg = NULL;
+    /* the other weight layout, side by side with the default */
+    if (!rc) {
+        rc = clip_gpu_load_layout(b->gpu, m, 0, !slab_default, &cg) != T2S_OK;
+        if (!rc) rc = bench_batch(b, cg, 8, slab_default ? " row-major W" : " slab W", NULL);
     }
     clip_model_free(m);
     clip_gpu_free(cg);

@@ -104,19 +104,28 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
             gpu_seq_destroy(sv);
         }
     }
-    double cold_ms = -1;
-    if (sh->cold) {
-        /* as in a network: every product reads other weights, so B comes from memory, not cache */
+    /* weight-like B: cold (as in a network every product reads other weights, so B comes from
+     * memory, not cache), and stored in 32-column slabs (as the CLIP weights) */
+    double cold_ms[2] = {-1, -1}, slab_ms = -1;
+    uint32_t srows = sh->trans_b ? n : k, scols = sh->trans_b ? k : n;
+    for (int slab = 0; sh->cold && slab < 2; slab++) {
         enum { NCOLD = 12 };
         nn_tensor tbs[NCOLD];
         gpu_seq *sc;
         if (gpu_seq_create(g, &sc) != T2S_OK) return 1;
         for (int i = 0; i < NCOLD; i++) {
-            if (nn_tensor_from_host(g, 2, sh->trans_b ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, hb, &tbs[i])) return 1;
+            if (slab ? nn_tensor_from_host_slab(g, srows, scols, hb, 0, &tbs[i])
+                     : nn_tensor_from_host(g, 2, (uint32_t[]){srows, scols}, hb, &tbs[i]))
+                return 1;
             nn_matmul(sc, &ta, &tbs[i], NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
         }
-        if (time_seq(b, sc, &cold_ms)) return 1;
-        cold_ms /= NCOLD;
+        if (time_seq(b, sc, &cold_ms[slab])) return 1;
+        cold_ms[slab] /= NCOLD;
+        if (slab) {
+            gpu_seq_reset(sc);
+            nn_matmul(sc, &ta, &tbs[0], NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+            if (time_seq(b, sc, &slab_ms)) return 1;
+        }
         gpu_seq_destroy(sc);
         for (int i = 0; i < NCOLD; i++) nn_tensor_free(g, &tbs[i]);
     }
@@ -148,9 +157,12 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     snprintf(name, sizeof name, "matmul%s %s", sh->trans_b ? "_nt" : "", sh->what);
     snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
     bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, blas_ms);
-    if (cold_ms > 0) {
-        snprintf(name, sizeof name, "matmul%s %s, cold B", sh->trans_b ? "_nt" : "", sh->what);
-        bench_add(b, name, shape, cold_ms, flops, "GFLOP/s", -1, -1);
+    const char *extra[3] = {"cold B", "slab B", "slab B, cold"};
+    double extra_ms[3] = {cold_ms[0], slab_ms, cold_ms[1]};
+    for (int e = 0; e < 3; e++) {
+        if (extra_ms[e] <= 0) continue;
+        snprintf(name, sizeof name, "matmul%s %s, %s", sh->trans_b ? "_nt" : "", sh->what, extra[e]);
+        bench_add(b, name, shape, extra_ms[e], flops, "GFLOP/s", -1, -1);
     }
     gpu_seq_destroy(s);
     nn_tensor_free(g, &ta);

@@ -5,12 +5,14 @@
 
 #include "nn/clip_gpu_internal.h"
 
-/* Upload one host array as a tensor the model owns; half: as fp16 (matmul weights only). */
+/* Upload one host array as a tensor the model owns; half: as fp16, slab: in 32-column slabs
+ * (both for matmul weights only). */
 static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *shape, const char *what, int half,
-                     nn_tensor *out)
+                     int slab, nn_tensor *out)
 {
     uint64_t n = 1;
     for (int i = 0; i < ndim; i++) n *= shape[i];
+    if (slab) n = (uint64_t)shape[0] * ((shape[1] + 31) / 32 * 32);
     uint64_t bytes = n * (half ? 2 : 4);
     const gpu_profile *prof = gpu_get_profile(c->g);
     if (bytes > prof->max_storage_range)
@@ -23,8 +25,9 @@ static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *sh
         c->owned = o;
         c->cap_owned = cap;
     }
-    t2s_status s = half ? nn_tensor_from_host_f16(c->g, ndim, shape, src, out)
-                        : nn_tensor_from_host(c->g, ndim, shape, src, out);
+    t2s_status s = slab   ? nn_tensor_from_host_slab(c->g, shape[0], shape[1], src, half, out)
+                   : half ? nn_tensor_from_host_f16(c->g, ndim, shape, src, out)
+                          : nn_tensor_from_host(c->g, ndim, shape, src, out);
     if (s != T2S_OK) return t2s_fail(s, "clip_gpu: uploading %s: %s", what, t2s_last_error());
     c->owned[c->n_owned++] = *out;
     c->weight_bytes += out->buf.size;
@@ -33,19 +36,21 @@ static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *sh
 
 static t2s_status up1(clip_gpu *c, const float *src, uint32_t n, const char *what, nn_tensor *out)
 {
-    return up(c, src, 1, (uint32_t[]){n}, what, 0, out);
+    return up(c, src, 1, (uint32_t[]){n}, what, 0, 0, out);
 }
 
 static t2s_status up2(clip_gpu *c, const float *src, uint32_t rows, uint32_t cols, const char *what, nn_tensor *out)
 {
-    return up(c, src, 2, (uint32_t[]){rows, cols}, what, 0, out);
+    return up(c, src, 2, (uint32_t[]){rows, cols}, what, 0, 0, out);
 }
 
-/* A linear layer's weight: only matmul's B operand reads it, so it may be stored in fp16. The
- * embeddings, biases and layer norms stay fp32 (they are small or read by fp32-only ops). */
+/* A linear layer's weight: only matmul's B operand reads it, so it may be stored in fp16, and
+ * in 32-column slabs (on CPU devices: the backward products read W untransposed, one row per
+ * page otherwise; measured ~1.4x faster there). The embeddings, biases and layer norms stay
+ * fp32 (they are small or read by fp32-only ops). */
 static t2s_status up_w(clip_gpu *c, const float *src, uint32_t rows, uint32_t cols, const char *what, nn_tensor *out)
 {
-    return up(c, src, 2, (uint32_t[]){rows, cols}, what, c->fp16, out);
+    return up(c, src, 2, (uint32_t[]){rows, cols}, what, c->fp16, c->slab, out);
 }
 
 static t2s_status up_layer(clip_gpu *c, const clip_layer *l, const clip_tower_config *t, clip_gpu_layer *d)
@@ -152,6 +157,11 @@ t2s_status clip_gpu_load(gpu_ctx *g, const clip_model *m, clip_gpu **out)
 
 t2s_status clip_gpu_load_ex(gpu_ctx *g, const clip_model *m, int fp16_weights, clip_gpu **out)
 {
+    return clip_gpu_load_layout(g, m, fp16_weights, -1, out);
+}
+
+t2s_status clip_gpu_load_layout(gpu_ctx *g, const clip_model *m, int fp16_weights, int slab, clip_gpu **out)
+{
     *out = NULL;
     if (fp16_weights && !nn_gemm_f16_supported(gpu_get_profile(g)))
         return t2s_fail(T2S_E_INPUT, "clip: fp16 weights need 16-bit storage buffers or fp16 texel buffers, which %s "
@@ -160,6 +170,8 @@ t2s_status clip_gpu_load_ex(gpu_ctx *g, const clip_model *m, int fp16_weights, c
     if (!c) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
     c->g = g;
     c->fp16 = fp16_weights != 0;
+    /* slab storage changes no result (same products, same order): a layout choice per device */
+    c->slab = slab >= 0 ? slab != 0 : gpu_get_profile(g)->is_cpu;
     t2s_status s = load(c, m);
     if (s != T2S_OK) {
         clip_gpu_free(c);
@@ -185,3 +197,4 @@ gpu_ctx *clip_gpu_context(const clip_gpu *c) { return c->g; }
 uint64_t clip_gpu_model_hash(const clip_gpu *c) { return c->hash; }
 uint64_t clip_gpu_weight_bytes(const clip_gpu *c) { return c->weight_bytes; }
 int clip_gpu_fp16(const clip_gpu *c) { return c->fp16; }
+int clip_gpu_slab(const clip_gpu *c) { return c->slab; }

@@ -43,8 +43,13 @@ t2s_status clip_gpu_load(gpu_ctx *g, const clip_model *m, clip_gpu **out);
 /* The same with fp16 weight storage on (1) or off (0); fails with a clear message on a device
  * that can read neither fp16 texel buffers nor 16-bit storage (nn_gemm_f16_supported). */
 t2s_status clip_gpu_load_ex(gpu_ctx *g, const clip_model *m, int fp16_weights, clip_gpu **out);
+/* The same choosing the weight layout too: slab 1 stores the linear weights in 32-column slabs
+ * (nn_tensor_from_host_slab), 0 row-major, -1 the device's default (slabs on CPU devices, where
+ * they were measured faster). The layout changes no result, only speed. */
+t2s_status clip_gpu_load_layout(gpu_ctx *g, const clip_model *m, int fp16_weights, int slab, clip_gpu **out);
 int clip_gpu_fp16_default(void);
 int clip_gpu_fp16(const clip_gpu *c); /* weights stored as fp16 */
+int clip_gpu_slab(const clip_gpu *c); /* weights stored in 32-column slabs */
 void clip_gpu_free(clip_gpu *c); /* NULL-safe */
 const clip_config *clip_gpu_config(const clip_gpu *c);
 gpu_ctx *clip_gpu_context(const clip_gpu *c);

@@ -28,6 +28,7 @@ struct clip_gpu {
     clip_config cfg;
     uint64_t hash, weight_bytes;
     int fp16;  /* linear weights stored as fp16 */
+    int slab;  /* linear weights stored in 32-column slabs (nn_tensor_from_host_slab) */
     /* text tower */
     nn_tensor tok_emb, text_pos, final_ln_w, final_ln_b, text_proj;
     clip_gpu_layer *text_layers;

@@ -29,6 +29,16 @@ static void check_operand(const char *what, const nn_gemm_operand *o, uint32_t r
                           const nn_gemm_desc *d)
 {
     GPU_ASSERT(o->t, "gemm: operand %s missing", what);
+    if (o->t->slab32) { /* 32-column slabs of a stored rows x cols matrix: one matrix, ld = slab stride */
+        GPU_ASSERT(o == &d->b, "gemm: operand %s is slab-stored; only B (weights) may be", what);
+        GPU_ASSERT(d->batch == 1 && o->ld == rows * 32 && nn_rows(o->t) == rows && nn_cols(o->t) == cols,
+                   "gemm: slab-stored B (%u x %u, ld %u) used as a %u x %u operand of a %u-batch product", nn_rows(o->t),
+                   nn_cols(o->t), o->ld, rows, cols, d->batch);
+        uint64_t ext = (uint64_t)o->t->off + (uint64_t)((cols + 31) / 32) * o->ld;
+        GPU_ASSERT(ext * nn_elem_bytes(o->t) <= o->t->buf.size, "gemm: slab-stored B reaches element %llu of %llu",
+                   (unsigned long long)ext, (unsigned long long)(o->t->buf.size / nn_elem_bytes(o->t)));
+        return;
+    }
     GPU_ASSERT(o->ld >= cols, "gemm: %s row stride %u < %u columns", what, o->ld, cols);
     GPU_ASSERT(o->t->dtype == NN_F32 || o == &d->b, "gemm: operand %s is fp16; only B (weights) may be", what);
     uint64_t ext = operand_extent(o, rows, cols, d->batch, d->batch_inner), eb = nn_elem_bytes(o->t);
@@ -98,7 +108,8 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                     d->b.t->off, d->b.ld, d->b.stride_outer, d->b.stride_inner,
                     d->c.t->off, d->c.ld, d->c.stride_outer, d->c.stride_inner,
                     d->bias ? d->bias->off : 0, d->alpha};
-    uint32_t spec[5] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL};
+    uint32_t spec[6] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL,
+                        (uint32_t)(d->b.t->slab32 != 0)};
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
     /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
      * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. */
@@ -132,7 +143,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                                                : GPU_OP_nn_matmul_gpu_h;
         GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
     }
-    gpu_cmd_dispatch_spec(s, op, spec, 5, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
+    gpu_cmd_dispatch_spec(s, op, spec, 6, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
 }
 
 void nn_matmul(gpu_seq *s, const nn_tensor *a, const nn_tensor *b, const nn_tensor *bias_or_null, nn_tensor *c,

@@ -8,6 +8,7 @@ uint32_t nn_check_contig(const char *what, const nn_tensor *t)
 {
     GPU_ASSERT(t && t->buf.chunk, "%s: tensor missing", what);
     GPU_ASSERT(t->dtype == NN_F32, "%s: an fp16 tensor where fp32 is needed (fp16 is for matmul weights only)", what);
+    GPU_ASSERT(!t->slab32, "%s: a slab-stored weight where a plain tensor is needed (slabs are for matmul's B only)", what);
     GPU_ASSERT(nn_is_contiguous(t), "%s: strided view (ld %u, cols %u) where a contiguous tensor is needed", what,
                t->ld, nn_cols(t));
     uint64_t n = nn_numel(t);

@@ -73,30 +73,76 @@ t2s_status nn_tensor_alloc_i64(gpu_ctx *g, int ndim, const uint32_t *shape, nn_t
 
 uint32_t nn_elem_bytes(const nn_tensor *t) { return t->dtype == NN_F16 ? 2 : 4; }
 
+/* n floats as halves in a new zero-padded array of *bytes (a multiple of 16); an error when a
+ * value is beyond the fp16 range (it would become infinity) */
+static t2s_status to_halves(const float *src, uint64_t n, uint16_t **out, uint64_t *bytes)
+{
+    *bytes = (n * 2 + 15) & ~(uint64_t)15;
+    uint16_t *h = calloc(*bytes / 2 ? *bytes / 2 : 8, 2);
+    if (!h) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory converting %llu weights to fp16", (unsigned long long)n);
+    for (uint64_t i = 0; i < n; i++) {
+        if (fabsf(src[i]) > 65504.0f && isfinite(src[i])) {
+            free(h);
+            return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)", (unsigned long long)i,
+                            (double)src[i]);
+        }
+        h[i] = t2s_f32_to_f16(src[i]);
+    }
+    *out = h;
+    return T2S_OK;
+}
+
+static t2s_status upload_new(gpu_ctx *g, const void *data, uint64_t bytes, nn_tensor *t)
+{
+    t2s_status s = gpu_alloc(g, bytes ? bytes : 16, &t->buf);
+    if (s == T2S_OK && bytes) s = gpu_upload(g, t->buf, 0, data, bytes);
+    if (s != T2S_OK) gpu_free(g, &t->buf);
+    return s;
+}
+
 t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, const float *src, nn_tensor *out)
 {
     nn_tensor t = make((gpu_buf){0}, ndim, shape);
     t.dtype = NN_F16;
-    uint64_t n = nn_numel(&t), bytes = (n * 2 + 15) & ~(uint64_t)15;
-    uint16_t *h = calloc(bytes / 2 ? bytes / 2 : 8, 2);
-    if (!h) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory converting %llu weights to fp16", (unsigned long long)n);
-    for (uint64_t i = 0; i < n; i++) {
-        if (fabsf(src[i]) > 65504.0f && isfinite(src[i])) { /* would become infinity */
-            free(h);
-            return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)",
-                            (unsigned long long)i, (double)src[i]);
-        }
-        h[i] = t2s_f32_to_f16(src[i]);
-    }
-    t2s_status s = gpu_alloc(g, bytes ? bytes : 16, &t.buf);
-    if (s == T2S_OK) s = gpu_upload(g, t.buf, 0, h, bytes);
+    uint64_t bytes;
+    uint16_t *h;
+    T2S_TRY(to_halves(src, nn_numel(&t), &h, &bytes));
+    t2s_status s = upload_new(g, h, bytes, &t);
     free(h);
-    if (s != T2S_OK) {
-        gpu_free(g, &t.buf);
-        return s;
+    if (s == T2S_OK) *out = t;
+    return s;
+}
+
+t2s_status nn_tensor_from_host_slab(gpu_ctx *g, uint32_t rows, uint32_t cols, const float *src, int half,
+                                    nn_tensor *out)
+{
+    nn_tensor t = make((gpu_buf){0}, 2, (uint32_t[]){rows, cols});
+    t.slab32 = 1;
+    t.ld = rows * 32;
+    t.dtype = half ? NN_F16 : NN_F32;
+    uint64_t slabs = (cols + 31) / 32, n = slabs * t.ld;
+    if (half)
+        for (uint64_t i = 0; i < (uint64_t)rows * cols; i++)
+            if (fabsf(src[i]) > 65504.0f && isfinite(src[i]))
+                return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)",
+                                (unsigned long long)i, (double)src[i]);
+    float *packed = calloc(n ? n : 1, sizeof *packed);
+    if (!packed) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory packing a %u x %u weight", rows, cols);
+    for (uint32_t r = 0; r < rows; r++)
+        for (uint32_t c = 0; c < cols; c++) packed[(uint64_t)(c / 32) * t.ld + (uint64_t)r * 32 + c % 32] = src[(uint64_t)r * cols + c];
+    t2s_status s;
+    if (half) {
+        uint64_t bytes;
+        uint16_t *h = NULL;
+        s = to_halves(packed, n, &h, &bytes);
+        if (s == T2S_OK) s = upload_new(g, h, bytes, &t);
+        free(h);
+    } else {
+        s = upload_new(g, packed, n * 4, &t);
     }
-    *out = t;
-    return T2S_OK;
+    free(packed);
+    if (s == T2S_OK) *out = t;
+    return s;
 }
 
 void nn_tensor_free(gpu_ctx *g, nn_tensor *t)
@@ -136,6 +182,7 @@ t2s_status nn_tensor_from_host(gpu_ctx *g, int ndim, const uint32_t *shape, cons
  * 256): views of big buffers then bind small ranges. */
 static nn_tensor rebase(nn_tensor t)
 {
+    GPU_ASSERT(t.dtype == NN_F32, "view of an fp16 tensor (weights are used whole)");
     const uint64_t align = 256;
     uint64_t first = t.buf.offset + (uint64_t)t.off * 4;
     uint64_t start = first / align * align;
@@ -152,6 +199,7 @@ static nn_tensor rebase(nn_tensor t)
 nn_tensor nn_view_rows(const nn_tensor *t, uint32_t first, uint32_t n)
 {
     uint32_t rows = nn_rows(t), cols = nn_cols(t);
+    GPU_ASSERT(!t->slab32, "view_rows of a slab-stored weight");
     GPU_ASSERT(first + n <= rows, "view_rows: rows [%u, %u) of %u", first, first + n, rows);
     nn_tensor v = *t;
     v.ndim = 2;
@@ -165,6 +213,7 @@ nn_tensor nn_view_rows(const nn_tensor *t, uint32_t first, uint32_t n)
 nn_tensor nn_view_cols(const nn_tensor *t, uint32_t first, uint32_t n)
 {
     uint32_t rows = nn_rows(t), cols = nn_cols(t);
+    GPU_ASSERT(!t->slab32, "view_cols of a slab-stored weight");
     GPU_ASSERT(first + n <= cols, "view_cols: cols [%u, %u) of %u", first, first + n, cols);
     nn_tensor v = *t;
     v.ndim = 2;
@@ -177,9 +226,10 @@ nn_tensor nn_view_cols(const nn_tensor *t, uint32_t first, uint32_t n)
 
 nn_tensor nn_reshape(const nn_tensor *t, int ndim, const uint32_t *shape)
 {
-    GPU_ASSERT(nn_is_contiguous(t), "reshape of a strided view");
+    GPU_ASSERT(nn_is_contiguous(t) && !t->slab32, "reshape of a strided view or a slab-stored weight");
     nn_tensor v = make(t->buf, ndim, shape);
     v.off = t->off;
+    v.dtype = t->dtype;
     GPU_ASSERT(nn_numel(&v) == nn_numel(t), "reshape: %llu elements into %llu", (unsigned long long)nn_numel(t),
                (unsigned long long)nn_numel(&v));
     return v;

@@ -14,7 +14,8 @@
  *
  * fp16 storage (dtype NN_F16, from nn_tensor_from_host_f16): IEEE half elements, off/ld counted
  * in halves. Only matmul's B operand reads them (frozen weights: half the memory and bandwidth,
- * fp32 arithmetic); every other op takes fp32 tensors. */
+ * fp32 arithmetic); every other op takes fp32 tensors. The same holds for weights stored in
+ * 32-column slabs (slab32, from nn_tensor_from_host_slab): matmul's B only, no views. */
 #ifndef T2S_NN_TENSOR_H
 #define T2S_NN_TENSOR_H
 
@@ -34,6 +35,7 @@ typedef struct nn_tensor {
     int ndim;                     /* 1..4 */
     uint32_t shape[NN_MAX_DIMS];  /* unused dims are 1 */
     nn_dtype dtype;               /* NN_F32 unless made by nn_tensor_from_host_f16 */
+    int slab32;                   /* 2-D weights in 32-column slabs (nn_tensor_from_host_slab) */
 } nn_tensor;
 
 /* Shape helpers. nn_shape(2, (uint32_t[]){M, N}) etc. */
@@ -62,6 +64,13 @@ t2s_status nn_tensor_from_host(gpu_ctx *g, int ndim, const uint32_t *shape, cons
  * bytes so it can be a vec4 texel view). Free with nn_tensor_free. */
 t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, const float *src, nn_tensor *out);
 uint32_t nn_elem_bytes(const nn_tensor *t); /* 2 for NN_F16, else 4 */
+/* A 2-D weight matrix (rows x cols, row-major in src) stored in slabs of 32 columns: element
+ * (r, c) at (c / 32) * ld + r * 32 + c % 32, ld = rows * 32 (the slab stride), the last slab
+ * zero-padded. Why: a matmul reading B = W or B = Wᵀ then walks one contiguous 128-byte row per
+ * k (or 32 contiguous rows per 32 k) instead of one row per page, which the CPU's prefetchers and
+ * TLB follow. Only nn_gemm's B operand reads it (slab32 set); fp32 or fp16 (half = 1). */
+t2s_status nn_tensor_from_host_slab(gpu_ctx *g, uint32_t rows, uint32_t cols, const float *src, int half,
+                                    nn_tensor *out);
 
 /* Views (no copy; the parent must outlive them). The bound range is shrunk to what the view
  * touches (so views of big buffers respect maxStorageBufferRange), aligned down as needed. */
