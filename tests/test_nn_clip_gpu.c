@@ -219,6 +219,31 @@ static void test_fp16_weights(void **state)
     tu_assert_no_validation_messages();
 }
 
+/* The weight layout (32-column slabs or row-major) changes no result: the same products in the
+ * same order, so embeddings and pixel gradients are identical to the bit. */
+static void test_weight_layouts_identical(void **state)
+{
+    clip_gpu *other = NULL;
+    assert_int_equal(clip_gpu_load_layout(tu_gpu, model, 0, !clip_gpu_slab(cg), &other), T2S_OK);
+    assert_true(clip_gpu_slab(other) != clip_gpu_slab(cg));
+    int32_t ids[77] = {998, 321, 654, 999};
+    float ta[64], tb[64], ea[64], eb[64], ca, cb;
+    float *px = images(1, 29), *ga = malloc(NPIX * sizeof *ga), *gb = malloc(NPIX * sizeof *gb);
+    assert_int_equal(clip_gpu_encode_text(cg, ids, 77, ta), T2S_OK);
+    assert_int_equal(clip_gpu_encode_text(other, ids, 77, tb), T2S_OK);
+    assert_memory_equal(ta, tb, sizeof ta);
+    assert_int_equal(clip_gpu_encode_images(cg, px, 1, ea), T2S_OK);
+    assert_int_equal(clip_gpu_encode_images(other, px, 1, eb), T2S_OK);
+    assert_memory_equal(ea, eb, sizeof ea);
+    assert_int_equal(clip_gpu_image_text_grad(cg, px, ta, &ca, NULL, ga), T2S_OK);
+    assert_int_equal(clip_gpu_image_text_grad(other, px, ta, &cb, NULL, gb), T2S_OK);
+    assert_memory_equal(ga, gb, NPIX * sizeof *ga);
+    assert_true(ca == cb);
+    free(px), free(ga), free(gb);
+    clip_gpu_free(other);
+    tu_assert_no_validation_messages();
+}
+
 static void test_pixel_gradient_finite_differences(void **state)
 {
     float *px = images(1, 13), *g = malloc(NPIX * sizeof *g);
@@ -332,6 +357,7 @@ int main(void)
         cmocka_unit_test(test_pixel_gradient_finite_differences),
         cmocka_unit_test(test_batched_step),
         cmocka_unit_test(test_fp16_weights),
+        cmocka_unit_test(test_weight_layouts_identical),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }
