@@ -11,7 +11,8 @@
 /* cpu4t / cpu4v stand for their 16-lane builds on a 16-lane device (nn_gemm picks by subgroup size;
  * the *_lanes16 ctest entries run this file at 16 lanes) */
 static const gpu_op variants[] = {GPU_OP_nn_matmul_cpu,   GPU_OP_nn_matmul_cpu4,  GPU_OP_nn_matmul_cpu4q,
-                                  GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu};
+                                  GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_cpu4v5,
+                                  GPU_OP_nn_matmul_gpu};
 
 static double act_ref(nn_act a, double x)
 {

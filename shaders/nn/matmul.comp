@@ -14,6 +14,8 @@
 //   element clamped on its own, so any ld / offset / M, N (the attention gemms, K = T = 50).
 //   Measured on lavapipe: cpu4v ~4x cpu4 at the CLIP shapes (shuffles, two row blocks, no
 //   loop-carried pointers: see below), cpu4t ~3x cpu at attention P.V.
+// cpu4v5: cpu4v with five subgroups (80 x 32 workgroups), for M where 80-row tiles leave fewer
+//   rows idle than 64-row ones (M = 400, CLIP at batch 8: 5 x 80 vs 7 x 64; 10-22% faster).
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
 //   they replace there, and within 5-15% of the 8-lane tiles at 256 bits (so 256 stays the default).
@@ -22,6 +24,7 @@
 //!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
 //!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4 -DRB=2
+//!variant cpu4v5 -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DSGS_ROWS5=1
 //!variant cpu4t16 -DCPU_VEC4=1 -DTEXEL=1 -DSG_LANES=16
 //!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
 //!variant gpu -DGPU_TILE=1
@@ -99,7 +102,9 @@ void main()
 #if RB != 1 && TEXEL != 4
 #error "row blocks: the vec4 texel variant only"
 #endif
-#if SG_LANES == 16
+#if defined(SGS_ROWS5)
+#define SGS 5   // 80-row workgroups: M = 400 (CLIP at batch 8) without a part-empty tile
+#elif SG_LANES == 16
 #define SGS 4
 #elif RB == 1
 #define SGS 8

@@ -116,7 +116,11 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     uint32_t lanes = cpu_tile_lanes(prof);
     int sub8 = lanes == 8;
     int v4 = lanes && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = lanes && texel_ok(prof, d, 1);
+    /* cpu4v's 64-row workgroups or cpu4v5's 80-row ones, whichever leaves fewer empty rows:
+     * M = 400 (CLIP at batch 8) is 5 x 80 but 7 x 64 (12% idle; measured 10-22% faster) */
+    int rows80 = sub8 && (d->m + 79) / 80 * 80 < (d->m + 63) / 64 * 64;
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
+                : v4 && rows80           ? GPU_OP_nn_matmul_cpu4v5
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
@@ -126,6 +130,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
     if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !(sub8 && vec4_ok(d, ta, tb))) op = GPU_OP_nn_matmul_cpu;
+    if (op == GPU_OP_nn_matmul_cpu4v5 && !(v4 && sub8)) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
     if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v ? GPU_OP_nn_matmul_cpu4v16
@@ -137,6 +142,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
         GPU_ASSERT(nn_gemm_f16_supported(prof), "gemm: fp16 B, but the device has neither fp16 texel buffers "
                                                 "nor 16-bit storage");
         op = op == GPU_OP_nn_matmul_cpu4v     ? GPU_OP_nn_matmul_cpu4v_h
+             : op == GPU_OP_nn_matmul_cpu4v5  ? GPU_OP_nn_matmul_cpu4v5_h
              : op == GPU_OP_nn_matmul_cpu4t   ? GPU_OP_nn_matmul_cpu4t_h
              : op == GPU_OP_nn_matmul_cpu4v16 ? GPU_OP_nn_matmul_cpu4v16_h
              : op == GPU_OP_nn_matmul_cpu4t16 ? GPU_OP_nn_matmul_cpu4t16_h
