@@ -116,9 +116,11 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     uint32_t lanes = cpu_tile_lanes(prof);
     int sub8 = lanes == 8;
     int v4 = lanes && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = lanes && texel_ok(prof, d, 1);
-    /* cpu4v's 64-row workgroups or cpu4v5's 80-row ones, whichever leaves fewer empty rows:
-     * M = 400 (CLIP at batch 8) is 5 x 80 but 7 x 64 (12% idle; measured 10-22% faster) */
-    int rows80 = sub8 && (d->m + 79) / 80 * 80 < (d->m + 63) / 64 * 64;
+    /* cpu4v5's 80-row workgroups where cpu4v's 64-row ones leave more than 3% of the rows idle and
+     * 80 leave fewer: M = 400 (CLIP at batch 8) is 5 x 80 but 7 x 64 (12% idle; measured 10-22%
+     * faster). Large M (LNSF's 60000 points) stays on cpu4v: under 0.1% idle, nothing to gain. */
+    uint32_t pad64 = (d->m + 63) / 64 * 64, pad80 = (d->m + 79) / 80 * 80;
+    int rows80 = sub8 && pad80 < pad64 && (uint64_t)(pad64 - d->m) * 32 > d->m;
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
                 : v4 && rows80           ? GPU_OP_nn_matmul_cpu4v5
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
