@@ -18,7 +18,8 @@
 //   rows idle than 64-row ones (M = 400, CLIP at batch 8: 5 x 80 vs 7 x 64; 10-22% faster).
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
-//   they replace there, and within 5-15% of the 8-lane tiles at 256 bits (so 256 stays the default).
+//   they replace there; CLIP fwd+bwd 0-12% faster than the 8-lane tiles at 256 bits side by side,
+//   inside the machine's noise, so 256 stays the default.
 //!variant cpu -DCPU_TILE=1
 //!variant cpu4 -DCPU_VEC4=1
 //!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
@@ -88,7 +89,8 @@ void main()
 // float load. Each subgroup computes an (RB x R) x 4R C tile (R = its lanes, lane = 4 columns);
 // per 4 k the lane does one vec4 load of A (its R x 4 A block cooperatively, rows or columns by
 // TRANS_A) and four vec4 loads of B, then takes the A values from the other lanes with
-// subgroupShuffle (a register shuffle) and does 16 R FMAs per row block. Needs vec4-aligned rows (checked on the host); K tail in scalars.
+// subgroupShuffle (a register shuffle) and does 16 R FMAs per row block. Needs vec4-aligned
+// rows (checked on the host); K tail in scalars.
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
 #ifndef RB
@@ -159,7 +161,6 @@ void main()
     uint lane = gl_SubgroupInvocationID;
     uint row0 = gl_WorkGroupID.y * WG_ROWS + gl_SubgroupID * (R * RB);
     uint col = gl_WorkGroupID.x * WG_COLS + lane * 4;
-    uint colc = min(col, p.n - 1);
     // this lane's A load: non-trans: row row0+lane, 4 consecutive k; trans: k = 4q + lane/KQ,
     // rows row0 + 4*(lane%KQ) .. +3
     uint a_vi;
@@ -171,10 +172,8 @@ void main()
         if (TRANS_A != 0) a_vib[b] = a_base + (lane / KQ) * p.a_ld + min(row0 + R * b + 4 * (lane % KQ), p.m - 4);
         else a_vib[b] = a_base + min(row0 + R * b + lane, p.m - 1) * p.a_ld;
     }
-    uint b_vi;   // non-trans B: this lane's 4 columns in row 0 (rows b_rs apart)
-    if (TRANS_B != 0) b_vi = b_base + colc * p.b_ld;   // unused (bt_rows)
-    else if (B_SLAB != 0) b_vi = b_base + slab_index(0, min(col, p.n - 4));
-    else b_vi = b_base + min(col, p.n - 4);
+    // non-trans B: this lane's 4 columns in row 0 (rows b_rs apart); trans B reads through bt_rows
+    uint b_vi = b_base + (B_SLAB != 0 ? slab_index(0, min(col, p.n - 4)) : min(col, p.n - 4));
     uint b_rs = B_SLAB != 0 ? 32 : p.b_ld;
 #if TEXEL == 1
     // scalar texel fetches: every element is clamped on its own, so no shape needs alignment

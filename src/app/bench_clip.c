@@ -204,8 +204,8 @@ int bench_clip(bench_ctx *b)
         }
     }
     clip_gpu_free(c16);
-    c16 = NULL;
-    if (!rc && cg) clip_gpu_free(cg), cg = NULL;
+    clip_gpu_free(cg);
+    c16 = cg = NULL;
     /* the other weight layout, side by side with the default */
     if (!rc) {
         rc = clip_gpu_load_layout(b->gpu, m, 0, !slab_default, &cg) != T2S_OK;

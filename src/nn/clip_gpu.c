@@ -46,7 +46,8 @@ static t2s_status up2(clip_gpu *c, const float *src, uint32_t rows, uint32_t col
 
 /* A linear layer's weight: only matmul's B operand reads it, so it may be stored in fp16, and
  * in 32-column slabs (on CPU devices: the backward products read W untransposed, one row per
- * page otherwise; measured ~1.4x faster there). The embeddings, biases and layer norms stay
+ * page otherwise; fwd+bwd measured 1.3-1.7x faster on a busy 2-core machine, the same on a
+ * quiet one). The embeddings, biases and layer norms stay
  * fp32 (they are small or read by fp32-only ops). */
 static t2s_status up_w(clip_gpu *c, const float *src, uint32_t rows, uint32_t cols, const char *what, nn_tensor *out)
 {

@@ -73,21 +73,23 @@ t2s_status nn_tensor_alloc_i64(gpu_ctx *g, int ndim, const uint32_t *shape, nn_t
 
 uint32_t nn_elem_bytes(const nn_tensor *t) { return t->dtype == NN_F16 ? 2 : 4; }
 
-/* n floats as halves in a new zero-padded array of *bytes (a multiple of 16); an error when a
- * value is beyond the fp16 range (it would become infinity) */
+/* An error naming the first of n floats beyond the fp16 range (it would become infinity). */
+static t2s_status check_f16_range(const float *src, uint64_t n)
+{
+    for (uint64_t i = 0; i < n; i++)
+        if (fabsf(src[i]) > 65504.0f && isfinite(src[i]))
+            return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)", (unsigned long long)i,
+                            (double)src[i]);
+    return T2S_OK;
+}
+
+/* n floats (range-checked) as halves in a new zero-padded array of *bytes (a multiple of 16). */
 static t2s_status to_halves(const float *src, uint64_t n, uint16_t **out, uint64_t *bytes)
 {
     *bytes = (n * 2 + 15) & ~(uint64_t)15;
     uint16_t *h = calloc(*bytes / 2 ? *bytes / 2 : 8, 2);
     if (!h) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory converting %llu weights to fp16", (unsigned long long)n);
-    for (uint64_t i = 0; i < n; i++) {
-        if (fabsf(src[i]) > 65504.0f && isfinite(src[i])) {
-            free(h);
-            return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)", (unsigned long long)i,
-                            (double)src[i]);
-        }
-        h[i] = t2s_f32_to_f16(src[i]);
-    }
+    for (uint64_t i = 0; i < n; i++) h[i] = t2s_f32_to_f16(src[i]);
     *out = h;
     return T2S_OK;
 }
@@ -106,6 +108,7 @@ t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, 
     t.dtype = NN_F16;
     uint64_t bytes;
     uint16_t *h;
+    T2S_TRY(check_f16_range(src, nn_numel(&t)));
     T2S_TRY(to_halves(src, nn_numel(&t), &h, &bytes));
     t2s_status s = upload_new(g, h, bytes, &t);
     free(h);
@@ -121,11 +124,7 @@ t2s_status nn_tensor_from_host_slab(gpu_ctx *g, uint32_t rows, uint32_t cols, co
     t.ld = rows * 32;
     t.dtype = half ? NN_F16 : NN_F32;
     uint64_t slabs = (cols + 31) / 32, n = slabs * t.ld;
-    if (half)
-        for (uint64_t i = 0; i < (uint64_t)rows * cols; i++)
-            if (fabsf(src[i]) > 65504.0f && isfinite(src[i]))
-                return t2s_fail(T2S_E_INPUT, "element %llu is %g, outside the fp16 range (|x| <= 65504)",
-                                (unsigned long long)i, (double)src[i]);
+    if (half) T2S_TRY(check_f16_range(src, (uint64_t)rows * cols)); /* indices as the caller knows them */
     float *packed = calloc(n ? n : 1, sizeof *packed);
     if (!packed) return t2s_fail(T2S_E_RUNTIME, "tensor: out of memory packing a %u x %u weight", rows, cols);
     for (uint32_t r = 0; r < rows; r++)
