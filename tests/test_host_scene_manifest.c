@@ -1,6 +1,7 @@
 /* Scene manifests: transforms (Euler order, quaternion, matrix, scale, mirroring), up axis,
- * front vectors, node globs over OBJ groups, and every validation error, each with the one
- * line it must produce. Meshes and manifests are written into a temp dir. */
+ * front vectors, node globs over OBJ groups, structure material groups, and every validation
+ * error, each with the one line it must produce. Meshes and manifests are written into a temp
+ * dir. */
 #define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
 
@@ -295,6 +296,26 @@ static void test_structure_globs(void **state)
     t2s_scene_free(&s);
 }
 
+/* "group": elements of an entry carry it (every match of a glob), absent means NULL (the class). */
+static void test_structure_groups(void **state)
+{
+    (void)state;
+    t2s_scene s;
+    load_ok("g.json",
+            "{\"structure\": ["
+            " {\"mesh\": \"room.obj\", \"node\": \"Floor\", \"class\": \"floor\"},"
+            " {\"mesh\": \"room.obj\", \"node\": \"Wall_*\", \"class\": \"wall\", \"group\": \"feature\"},"
+            " {\"mesh\": \"room.obj\", \"node\": \"Trim\", \"class\": \"wall\", \"group\": \"wall\"}"
+            "], \"objects\": []}",
+            &s);
+    assert_int_equal(s.n_structure, 4);
+    assert_null(s.structure[0].group);
+    assert_string_equal(s.structure[1].group, "feature");
+    assert_string_equal(s.structure[2].group, "feature");
+    assert_string_equal(s.structure[3].group, "wall");
+    t2s_scene_free(&s);
+}
+
 /* A manifest that must fail with T2S_E_INPUT and a message containing `want`. */
 static void expect_error(const char *json, const char *want)
 {
@@ -323,6 +344,10 @@ static void test_errors(void **state)
                  ": objects[0] (\"lamp\"): mesh 'lamp.obj': cannot open: No such file or directory");
     expect_error("{\"structure\": [{\"mesh\": \"room.obj\", \"node\": \"Floor\", \"class\": \"door\"}]}",
                  ": structure[0]: unknown class 'door' for structure (expected wall, floor or ceiling)");
+    expect_error("{\"structure\": [{\"mesh\": \"room.obj\", \"node\": \"Floor\", \"class\": \"floor\", \"group\": 3}]}",
+                 ": structure[0]: \"group\" must be a string");
+    expect_error("{\"structure\": [{\"mesh\": \"room.obj\", \"class\": \"floor\", \"name\": \"f\", \"group\": \"\"}]}",
+                 ": structure[0] (\"f\"): \"group\" is empty");
     expect_error("{\"structure\": [{\"mesh\": \"room.obj\", \"node\": \"Window*\", \"class\": \"wall\"}]}",
                  ": structure[0]: node 'Window*' matches no group in 'room.obj' (groups: 'Floor', 'Wall_1', 'Wall_2', 'Trim')");
     expect_error("{\"objects\": [{\"id\": \"a\", \"mesh\": \"tetra.obj\", \"class\": \"x\"},"
@@ -412,7 +437,7 @@ int main(void)
         cmocka_unit_test(test_euler_order),     cmocka_unit_test(test_trs_order),
         cmocka_unit_test(test_quat_and_matrix), cmocka_unit_test(test_bad_transforms),
         cmocka_unit_test(test_load_objects),    cmocka_unit_test(test_up_z),
-        cmocka_unit_test(test_structure_globs), cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_structure_globs), cmocka_unit_test(test_structure_groups), cmocka_unit_test(test_errors),
         cmocka_unit_test(test_obj_names_and_paths), cmocka_unit_test(test_not_a_scene),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

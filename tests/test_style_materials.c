@@ -11,7 +11,12 @@
  *     the criterion has teeth, a non-periodic crop (the left 55%) must fail it for at least a
  *     third of the (texture, axis) cases: textures with fine noise cannot tell a crop apart,
  *     those with structure (boards, joints, chips, veins) do.
- *   - Deterministic: two renders are bit-identical. */
+ *   - Deterministic: two renders are bit-identical.
+ * Surfaces: the family table is checked against the list written out here (what a person would
+ * put on a floor, a wall, a ceiling), every candidate inherits its family's surfaces, the
+ * candidate sets of each class hold only suitable candidates (and all of them without a limit),
+ * user images take their surfaces from the sidecar or the file name, a bad sidecar is one line
+ * naming the file and the key, and the folder hash follows every file the library reads. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -238,12 +243,248 @@ static void test_user_errors(void **state)
     assert_non_null(strstr(t2s_last_error(), "nope"));
 }
 
+enum { F = T2S_SURF_FLOOR, W = T2S_SURF_WALL, C = T2S_SURF_CEILING };
+
+/* Written out again here rather than read from materials.c, so a change of the table fails. */
+static const uint32_t WANT_SURFACES[T2S_MAT_FAMILIES] = {
+    [T2S_MAT_PLANKS] = F | W | C, [T2S_MAT_PARQUET] = F, [T2S_MAT_TILES] = F | W,     [T2S_MAT_MARBLE] = F,
+    [T2S_MAT_PLASTER] = W | C,    [T2S_MAT_STRIPES] = W, [T2S_MAT_DAMASK] = W,        [T2S_MAT_BRICK] = W,
+    [T2S_MAT_CONCRETE] = F | W | C, [T2S_MAT_CARPET] = F, [T2S_MAT_FABRIC] = W,      [T2S_MAT_STONE] = F,
+    [T2S_MAT_TERRAZZO] = F,
+};
+
+static void test_surface_table(void **state)
+{
+    for (uint32_t f = 0; f < T2S_MAT_FAMILIES; f++)
+        if (t2s_mat_family_surfaces(f) != WANT_SURFACES[f])
+            fail_msg("%s suits %#x, want %#x", t2s_matlib_family_name(f), t2s_mat_family_surfaces(f), WANT_SURFACES[f]);
+    assert_int_equal(t2s_mat_family_surfaces(T2S_MAT_FAMILY_USER), T2S_SURF_ALL);
+    assert_string_equal(t2s_mat_surface_name(T2S_SURF_WALL), "wall");
+    assert_null(t2s_mat_surface_name(T2S_SURF_ALL));
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, NULL, 7, &lib), T2S_OK);
+    uint32_t per_class[3] = { 0 };
+    for (uint32_t i = 0; i < t2s_matlib_count(lib); i++) {
+        t2s_mat_info in;
+        assert_int_equal(t2s_matlib_info(lib, i, &in), T2S_OK);
+        assert_int_equal(t2s_matlib_surfaces(lib, i), WANT_SURFACES[in.family]);
+        for (int k = 0; k < 3; k++) per_class[k] += t2s_matlib_suits(lib, i, 1u << k);
+        /* a floor-and-wall group takes only what suits both */
+        assert_int_equal(t2s_matlib_suits(lib, i, F | W), in.family == T2S_MAT_PLANKS || in.family == T2S_MAT_TILES ||
+                                                            in.family == T2S_MAT_CONCRETE);
+    }
+    const uint32_t per_family = T2S_MAT_VARIANTS * T2S_MAT_TINTS;
+    assert_int_equal(per_class[0], 8 * per_family); /* planks parquet tiles marble concrete carpet stone terrazzo */
+    assert_int_equal(per_class[1], 8 * per_family); /* planks tiles plaster stripes damask brick concrete fabric */
+    assert_int_equal(per_class[2], 3 * per_family); /* planks plaster concrete */
+    assert_int_equal(t2s_matlib_surfaces(lib, t2s_matlib_count(lib)), 0);
+    assert_false(t2s_matlib_suits(lib, t2s_matlib_count(lib), F));
+    t2s_matlib_destroy(lib);
+}
+
+/* Every entry of a candidate set suits `surfaces`, and no index repeats. */
+static void check_candidates(const t2s_matlib *lib, const uint32_t *cand, uint32_t n, uint32_t surfaces)
+{
+    uint8_t *seen = calloc(t2s_matlib_count(lib), 1);
+    for (uint32_t k = 0; k < n; k++) {
+        char name[160];
+        t2s_matlib_name(lib, cand[k], name, sizeof name);
+        if (surfaces && !t2s_matlib_suits(lib, cand[k], surfaces)) fail_msg("candidate %s does not suit %#x", name, surfaces);
+        if (seen[cand[k]]++) fail_msg("candidate %s drawn twice", name);
+    }
+    free(seen);
+}
+
+static void test_candidates_by_surface(void **state)
+{
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, NULL, 3, &lib), T2S_OK);
+    const uint32_t total = t2s_matlib_count(lib);
+    uint32_t *a = malloc(sizeof(uint32_t) * total), *b = malloc(sizeof(uint32_t) * total);
+    for (uint32_t surf = F; surf <= C; surf <<= 1) {
+        /* no limit: every suitable index, in order */
+        uint32_t n = t2s_matlib_candidates(lib, surf, 0, 1, a), want = 0;
+        for (uint32_t i = 0; i < total; i++) want += t2s_matlib_suits(lib, i, surf);
+        assert_int_equal(n, want);
+        check_candidates(lib, a, n, surf);
+        for (uint32_t k = 1; k < n; k++) assert_true(a[k] > a[k - 1]);
+        /* the fast preset's 64: a seeded subset of them, the same for the same seed */
+        assert_int_equal(t2s_matlib_candidates(lib, surf, 64, 1, a), 64);
+        check_candidates(lib, a, 64, surf);
+        assert_int_equal(t2s_matlib_candidates(lib, surf, 64, 1, b), 64);
+        assert_memory_equal(a, b, 64 * sizeof(uint32_t));
+        assert_int_equal(t2s_matlib_candidates(lib, surf, 64, 2, b), 64);
+        assert_true(memcmp(a, b, 64 * sizeof(uint32_t)) != 0);
+        /* a limit above the suitable count gives them all */
+        assert_int_equal(t2s_matlib_candidates(lib, surf, (int)want + 5, 1, a), want);
+    }
+    /* the floor and wall subsets are their own draws, not one subset filtered */
+    uint32_t nf = t2s_matlib_candidates(lib, F, 64, 1, a), nw = t2s_matlib_candidates(lib, W, 64, 1, b), both = 0;
+    for (uint32_t i = 0; i < nf; i++)
+        for (uint32_t j = 0; j < nw; j++) both += a[i] == b[j];
+    assert_true(both < 32);
+    /* unrestricted (structure.any_surface): the whole library, every family present */
+    assert_int_equal(t2s_matlib_candidates(lib, 0, 0, 1, a), total);
+    uint32_t n = t2s_matlib_candidates(lib, 0, 200, 1, a), fam_seen = 0;
+    check_candidates(lib, a, n, 0);
+    for (uint32_t k = 0; k < n; k++) {
+        t2s_mat_info in;
+        t2s_matlib_info(lib, a[k], &in);
+        fam_seen |= 1u << in.family;
+    }
+    assert_int_equal(fam_seen, (1u << T2S_MAT_FAMILIES) - 1);
+    free(a), free(b);
+    t2s_matlib_destroy(lib);
+}
+
+/* The surfaces of user image `stem` in lib. */
+static uint32_t user_surfaces(const t2s_matlib *lib, const char *stem)
+{
+    for (uint32_t u = 0; u < t2s_matlib_user_count(lib); u++) {
+        char name[200], want[200];
+        t2s_matlib_name(lib, T2S_MAT_FAMILIES + u, name, sizeof name);
+        snprintf(want, sizeof want, "%s (user) 1", stem);
+        if (!strcmp(name, want)) return t2s_matlib_surfaces(lib, T2S_MAT_FAMILIES + u);
+    }
+    fail_msg("no user image '%s'", stem);
+    return 0;
+}
+
+static void test_user_surfaces(void **state)
+{
+    char dir[256], path[512];
+    tu_tmpdir(dir, sizeof dir);
+    const float grey[3] = { 0.5f, 0.5f, 0.5f };
+    static const char *files[] = { "floor_oak_1.5m.png", "wall-ceiling_lime.png", "Walls.big.png", "wallpaper_roses.png",
+                                   "plain.png", "floor_tile.png" };
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) write_solid(dir, files[i], 8, 8, grey);
+    t2s_path_join(path, sizeof path, dir, "materials.json");
+    tu_write_text(path, "{\"plain.png\": {\"surfaces\": [\"ceiling\"]},\n"
+                        " \"floor_tile.png\": {\"surfaces\": [\"Wall\", \"floor\"]}}\n");
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, dir, 1, &lib), T2S_OK);
+    assert_int_equal(t2s_matlib_user_count(lib), 6);
+    assert_int_equal(user_surfaces(lib, "floor_oak_1.5m"), F);      /* name token; the size still read */
+    assert_int_equal(user_surfaces(lib, "wall-ceiling_lime"), W | C);
+    assert_int_equal(user_surfaces(lib, "Walls.big"), W);           /* plural, any case, '.' splits */
+    assert_int_equal(user_surfaces(lib, "wallpaper_roses"), T2S_SURF_ALL); /* "wallpaper" is no token */
+    assert_int_equal(user_surfaces(lib, "plain"), C);               /* the sidecar */
+    assert_int_equal(user_surfaces(lib, "floor_tile"), F | W);      /* the sidecar wins over the name */
+    t2s_mat_info in;
+    for (uint32_t i = 0; i < t2s_matlib_count(lib); i++) {
+        assert_int_equal(t2s_matlib_info(lib, i, &in), T2S_OK);
+        if (in.source == T2S_MAT_FAMILIES + 1 && in.variant == 0) assert_true(fabsf(in.tile_m - 1.5f) < 1e-6f);
+        /* every variant and tint of an image keeps its surfaces */
+        if (in.source >= T2S_MAT_FAMILIES)
+            assert_int_equal(t2s_matlib_surfaces(lib, i), t2s_matlib_surfaces(lib, in.source));
+    }
+    /* the ceiling set takes the ceiling images and no floor-only one */
+    uint32_t *cand = malloc(sizeof(uint32_t) * t2s_matlib_count(lib)), users = 0;
+    uint32_t n = t2s_matlib_candidates(lib, C, 0, 1, cand);
+    check_candidates(lib, cand, n, C);
+    for (uint32_t k = 0; k < n; k++) users += cand[k] % (T2S_MAT_FAMILIES + 6) >= T2S_MAT_FAMILIES;
+    assert_int_equal(users, 3 * T2S_MAT_VARIANTS * T2S_MAT_TINTS); /* lime, wallpaper_roses, plain */
+    free(cand);
+    t2s_matlib_destroy(lib);
+    tu_assert_no_validation_messages();
+}
+
+/* A sidecar that must fail: T2S_E_INPUT, one line, naming the sidecar and containing `want`. */
+static void expect_sidecar_error(const char *dir, const char *json, const char *want)
+{
+    char path[512];
+    t2s_path_join(path, sizeof path, dir, "materials.json");
+    tu_write_text(path, json);
+    t2s_matlib *lib = NULL;
+    t2s_clear_error();
+    if (t2s_matlib_create(tu_gpu, dir, 1, &lib) != T2S_E_INPUT) fail_msg("accepted: %s", json);
+    assert_null(lib);
+    const char *e = t2s_last_error();
+    if (strncmp(e, path, strlen(path)) || !strstr(e, want) || strchr(e, '\n'))
+        fail_msg("sidecar %s: message '%s' should start with the file, be one line and contain '%s'", json, e, want);
+}
+
+static void test_sidecar_errors(void **state)
+{
+    char dir[256];
+    tu_tmpdir(dir, sizeof dir);
+    const float grey[3] = { 0.5f, 0.5f, 0.5f };
+    write_solid(dir, "a.png", 8, 8, grey);
+    expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": [\"floor\"]},,}", "invalid JSON near line 1");
+    expect_sidecar_error(dir, "[\"a.png\"]", "must be a JSON object keyed by texture file name");
+    expect_sidecar_error(dir, "{\"b.png\": {\"surfaces\": [\"floor\"]}}", "\"b.png\": no such texture image in the folder");
+    expect_sidecar_error(dir, "{\"a.png\": [\"floor\"]}", "\"a.png\": must be an object");
+    expect_sidecar_error(dir, "{\"a.png\": {\"surface\": [\"floor\"]}}", "\"a.png\": unknown key \"surface\"");
+    expect_sidecar_error(dir, "{\"a.png\": {}}", "\"a.png\": missing \"surfaces\"");
+    expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": []}}", "\"a.png\": \"surfaces\" must be a non-empty array");
+    expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": \"floor\"}}", "\"a.png\": \"surfaces\" must be a non-empty array");
+    expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": [\"wall\", \"roof\"]}}",
+                         "\"a.png\": surfaces[1]: must be \"floor\", \"wall\" or \"ceiling\", not \"roof\"");
+    expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": [3]}}", "\"a.png\": surfaces[0]: must be");
+    expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": [\"wall\"]}, \"a.png\": {\"surfaces\": [\"floor\"]}}",
+                         "\"a.png\": given twice");
+    /* and a good one loads */
+    char path[512];
+    t2s_path_join(path, sizeof path, dir, "materials.json");
+    tu_write_text(path, "{\"a.png\": {\"surfaces\": [\"wall\"]}}");
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, dir, 1, &lib), T2S_OK);
+    assert_int_equal(t2s_matlib_surfaces(lib, T2S_MAT_FAMILIES), W);
+    t2s_matlib_destroy(lib);
+}
+
+static uint64_t folder_hash(const char *dir)
+{
+    uint64_t h = 5;
+    assert_int_equal(t2s_mat_user_hash(dir, &h), T2S_OK);
+    return h;
+}
+
+static void test_user_hash(void **state)
+{
+    char dir[256], path[512];
+    tu_tmpdir(dir, sizeof dir);
+    const float grey[3] = { 0.5f, 0.5f, 0.5f }, red[3] = { 0.8f, 0.1f, 0.1f };
+    write_solid(dir, "a.png", 8, 8, grey);
+    uint64_t h0 = folder_hash(dir);
+    assert_true(h0 != 5);
+    assert_true(folder_hash(dir) == h0);
+    t2s_path_join(path, sizeof path, dir, "notes.txt"); /* the library ignores it: so does the hash */
+    tu_write_text(path, "hello");
+    assert_true(folder_hash(dir) == h0);
+    write_solid(dir, "b.png", 8, 8, grey); /* a new texture */
+    uint64_t h1 = folder_hash(dir);
+    assert_true(h1 != h0);
+    write_solid(dir, "b.png", 8, 8, red); /* the same name, other pixels */
+    uint64_t h2 = folder_hash(dir);
+    assert_true(h2 != h1);
+    char to[512];
+    t2s_path_join(path, sizeof path, dir, "b.png");
+    t2s_path_join(to, sizeof to, dir, "c.png"); /* renamed: other indices, other names */
+    assert_int_equal(rename(path, to), 0);
+    uint64_t h3 = folder_hash(dir);
+    assert_true(h3 != h2);
+    t2s_path_join(path, sizeof path, dir, "materials.json");
+    tu_write_text(path, "{\"a.png\": {\"surfaces\": [\"wall\"]}}");
+    uint64_t h4 = folder_hash(dir);
+    assert_true(h4 != h3);
+    tu_write_text(path, "{\"a.png\": {\"surfaces\": [\"floor\"]}}");
+    assert_true(folder_hash(dir) != h4);
+    uint64_t h = 5;
+    t2s_path_join(path, sizeof path, dir, "nope");
+    assert_int_equal(t2s_mat_user_hash(path, &h), T2S_E_INPUT);
+    assert_true(h == 5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_enumeration), cmocka_unit_test(test_tileable),
         cmocka_unit_test(test_deterministic), cmocka_unit_test(test_brick_reference),
         cmocka_unit_test(test_user_folder), cmocka_unit_test(test_user_errors),
+        cmocka_unit_test(test_surface_table), cmocka_unit_test(test_candidates_by_surface),
+        cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
+        cmocka_unit_test(test_user_hash),
     };
     return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
 }

@@ -70,6 +70,27 @@ static void check_report_in_browser(const char *dir)
     free(dom);
 }
 
+/* Colour-only results: every object alone is closer to the target's colours after stage 3
+ * than before it, and takes no hue the target lacks. */
+static void check_objects_toward_target(const cJSON *sum)
+{
+    const cJSON *objs = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "objects");
+    assert_true(cJSON_GetArraySize(objs) > 0);
+    for (int i = 0; i < cJSON_GetArraySize(objs); i++) {
+        const cJSON *o = cJSON_GetArrayItem(objs, i);
+        const char *id = cJSON_GetObjectItem(o, "id")->valuestring;
+        const cJSON *hb = cJSON_GetObjectItem(o, "hist_before"), *ha = cJSON_GetObjectItem(o, "hist_after");
+        const cJSON *hue = cJSON_GetObjectItem(o, "hue_outside_target");
+        if (!hb || !ha || !hue) fail_msg("summary.json: object %s lacks hist_before/hist_after/hue_outside_target", id);
+        printf("object %-12s masked L_hist %.4f -> %.4f, hue outside the target %.3f\n", id, hb->valuedouble,
+               ha->valuedouble, hue->valuedouble);
+        if (!(ha->valuedouble < hb->valuedouble)) fail_msg("object %s did not move toward the target (%.4f -> %.4f)", id,
+                                                           hb->valuedouble, ha->valuedouble);
+        if (hue->valuedouble > 0.05) fail_msg("object %s: %.1f%% of its colourful pixels have hues the target lacks", id,
+                                              100 * hue->valuedouble);
+    }
+}
+
 static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
@@ -91,6 +112,9 @@ static void test_demo_tiny_complete_and_deterministic(void **state)
     double before = cJSON_GetObjectItem(losses, "hist_before")->valuedouble;
     double after = cJSON_GetObjectItem(losses, "hist_after")->valuedouble;
     if (!(after < before)) fail_msg("L_hist did not fall: grey %.4f, stylized %.4f", before, after);
+    check_objects_toward_target(sum);
+    assert_true(cJSON_IsFalse(cJSON_GetObjectItem(sum, "detail_ran"))); /* no CLIP: skipped ... */
+    assert_non_null(strstr(err, "detail stage"));                      /* ... and said so */
     cJSON_Delete(sum);
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out1);
@@ -181,10 +205,38 @@ static void test_tiny_random_clip_all_stages(void **state)
     cJSON *sum = read_json(out, "summary.json");
     assert_true(cJSON_IsTrue(cJSON_GetObjectItem(sum, "clip")));
     assert_true(cJSON_IsFalse(cJSON_GetObjectItem(sum, "clip_fp16")));
+    const cJSON *objs = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "objects");
+    for (int i = 0; i < cJSON_GetArraySize(objs); i++) /* fresh views: train and held-out losses measured */
+        for (int g = 0; g < 2; g++) {
+            const cJSON *v = cJSON_GetObjectItem(cJSON_GetArrayItem(objs, i), g ? "detail_views" : "parts_views");
+            if (!v || !cJSON_GetObjectItem(v, "heldout_after")) fail_msg("summary.json: object %d lacks %s", i, g ? "detail_views" : "parts_views");
+        }
     cJSON_Delete(sum);
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out);
     tu_validate_gltf(glb);
+
+    /* killed in the detail stage, once right after a checkpoint and once while one was being
+     * put together (the field's state complete in memory, not yet on disk): resuming gives the
+     * same bytes as the run that was never interrupted */
+    static const char *faults[2] = {"detail:2", "detail_put:2"};
+    for (int f = 0; f < 2; f++) {
+        char killed[700], env[64], a[800], b[800];
+        snprintf(killed, sizeof killed, "%s/clip_killed%d", tmp, f);
+        snprintf(env, sizeof env, "T2S_FAULT=%s", faults[f]);
+        snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --displacement --clip %s --out %s",
+                 scene, target, model, killed);
+        rc = tu_run_tool(env, args, err, sizeof err);
+        if (rc != 128 + 9) fail_msg("%s: expected the run to be killed, got %d: %s", faults[f], rc, err);
+        assert_false(exists(killed, "summary.json"));
+        snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --displacement --clip %s --out %s --resume",
+                 scene, target, model, killed);
+        rc = tu_run_tool(NULL, args, err, sizeof err);
+        if (rc != 0) fail_msg("resume after %s failed (%d): %s", faults[f], rc, err);
+        snprintf(a, sizeof a, "%s/scene.glb", out);
+        snprintf(b, sizeof b, "%s/scene.glb", killed);
+        assert_same_file(a, b);
+    }
 
     /* the same model through `text2scene clip`, fp32 and with fp16 weight storage: the text
      * embeddings agree closely, and the JSON says which storage ran */
@@ -210,6 +262,42 @@ static void test_tiny_random_clip_all_stages(void **state)
     assert_true(dot >= 0.999);
     cJSON_Delete(j32);
     cJSON_Delete(j16);
+}
+
+/* Fresh views every step: what the detail field learns holds on views it never saw. One object,
+ * the detail stage on the colour terms (detail.without_clip), fresh vs fixed views. */
+static void test_fresh_views_generalise(void **state)
+{
+    char scene[600], cfg[600], json[2048], args[4096], err[4096];
+    snprintf(scene, sizeof scene, "%s/chair.json", tmp);
+    snprintf(json, sizeof json, "{\"name\": \"chair\", \"objects\": [{\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", "
+                                "\"class\": \"chair\"}]}\n", T2S_SOURCE_DIR);
+    tu_write_text(scene, json);
+    double gain[2][2]; /* [fixed, fresh][train, held-out] */
+    for (int fresh = 0; fresh < 2; fresh++) {
+        char out[700];
+        snprintf(cfg, sizeof cfg, "%s/views%d.json", tmp, fresh);
+        snprintf(json, sizeof json, "{\"views\": {\"fresh\": %s, \"heldout\": 8}, \"detail\": {\"without_clip\": true, "
+                                    "\"iterations\": 40, \"lr\": 0.002}}\n", fresh ? "true" : "false");
+        tu_write_text(cfg, json);
+        snprintf(out, sizeof out, "%s/views_run%d", tmp, fresh);
+        snprintf(args, sizeof args, "stylize %s --target %s --style x --preset tiny --config %s --stages parts,base,detail --out %s",
+                 scene, target, cfg, out);
+        int rc = tu_run_tool(NULL, args, err, sizeof err);
+        if (rc != 0) fail_msg("stylize (fresh %d) failed (%d): %s", fresh, rc, err);
+        cJSON *sum = read_json(out, "summary.json");
+        const cJSON *v = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "objects"), 0),
+                                             "detail_views");
+        if (!v) fail_msg("summary.json: no detail_views");
+        gain[fresh][0] = cJSON_GetObjectItem(v, "train_before")->valuedouble - cJSON_GetObjectItem(v, "train_after")->valuedouble;
+        gain[fresh][1] = cJSON_GetObjectItem(v, "heldout_before")->valuedouble - cJSON_GetObjectItem(v, "heldout_after")->valuedouble;
+        printf("%s views: train-view loss fell by %.5f, held-out by %.5f\n", fresh ? "fresh" : "fixed", gain[fresh][0],
+               gain[fresh][1]);
+        cJSON_Delete(sum);
+    }
+    if (!(gain[1][0] > 0)) fail_msg("fresh views: the train-view loss did not fall (%.5f)", gain[1][0]);
+    if (!(gain[1][1] >= 0.5 * gain[1][0]))
+        fail_msg("fresh views: held-out improvement %.5f is less than half the train-view one %.5f", gain[1][1], gain[1][0]);
 }
 
 /* batch: a failing job is reported, the others still run; one summary table at the end. */
@@ -255,6 +343,7 @@ int main(void)
         cmocka_unit_test(test_resume_after_kill_in_base_stage),
         cmocka_unit_test(test_bad_inputs_fail_fast),
         cmocka_unit_test(test_tiny_random_clip_all_stages),
+        cmocka_unit_test(test_fresh_views_generalise),
         cmocka_unit_test(test_batch_continues_after_failure),
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);

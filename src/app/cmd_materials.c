@@ -17,11 +17,12 @@ static const char *usage_text =
     "  6 variants x 8 tints, plus the images of --materials DIR, each x 6 variants x 8 tints).\n"
     "  The order shows one of each family first, then further variants, then the tints.\n"
     "  Writes DIR/mat_<index>.png (sRGB), DIR/contact.png (a grid of thumbnails, row-major in\n"
-    "  index order) and DIR/index.json (index, file, name, family, variant, tint, tile_m).\n"
+    "  index order) and DIR/index.json (index, file, name, family, variant, tint, tile_m, surfaces).\n"
     "  --count N      candidates to render (default: every untinted one; at most the library)\n"
     "  --size PX      texture size, 16..4096 (default 512)\n"
     "  --materials D  add the texture images of folder D (png, jpg, tif, bmp, tga, exr);\n"
-    "                 `name_<x>m.png` covers x metres, others 1 m\n"
+    "                 `name_<x>m.png` covers x metres, others 1 m; `floor_`/`wall_`/`ceiling_` in\n"
+    "                 the name or D/materials.json say which surfaces it suits (materials.h)\n"
     "  --seed N       library seed (default 0): the same seed gives the same textures\n"
     "  --thumb PX     contact-sheet cell size (default 128)\n";
 
@@ -57,6 +58,9 @@ static t2s_status add_entry(cJSON *arr, const t2s_matlib *lib, uint32_t i, const
     cJSON_AddNumberToObject(o, "variant", in.variant);
     cJSON_AddNumberToObject(o, "tint", in.tint);
     cJSON_AddNumberToObject(o, "tile_m", in.tile_m);
+    cJSON *surf = cJSON_AddArrayToObject(o, "surfaces");
+    for (uint32_t b = T2S_SURF_FLOOR; b <= T2S_SURF_CEILING; b <<= 1)
+        if (t2s_matlib_surfaces(lib, i) & b) cJSON_AddItemToArray(surf, cJSON_CreateString(t2s_mat_surface_name(b)));
     cJSON_AddItemToArray(arr, o);
     return T2S_OK;
 }

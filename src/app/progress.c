@@ -83,7 +83,8 @@ t2s_status app_open_shared(t2s_shared *shared)
     T2S_TRY(gpu_create(NULL, &shared->gpu));
     if (!shared->clip_dir || !*shared->clip_dir) {
         fprintf(stderr, "text2scene: no CLIP weights (--clip DIR or T2S_CLIP; tools/get-clip.sh fetches them): "
-                        "text guidance is off, every stage runs with the colour (histogram) terms only\n");
+                        "text guidance is off: the stages run on the colour (histogram) terms, and the detail stage, "
+                        "which learns from text, is skipped (setting detail.without_clip runs it anyway)\n");
         return T2S_OK;
     }
     t2s_status s = t2s_clip_guide_open(shared->gpu, shared->clip_dir, shared->clip_fp16 || clip_gpu_fp16_default(),

@@ -83,6 +83,7 @@ void t2s_scene_free(t2s_scene *s)
     if (!s) return;
     for (uint32_t i = 0; i < s->n_structure; i++) {
         free(s->structure[i].name);
+        free(s->structure[i].group);
         free(s->structure[i].source);
         t2s_mesh_free(&s->structure[i].mesh);
     }
@@ -587,7 +588,7 @@ typedef struct entry {
     int is_object;
     int index;           /* in its array */
     char what[300];      /* "objects[2] (\"lamp\")" */
-    const char *id, *cls, *text, *node, *name;
+    const char *id, *cls, *text, *node, *name, *group;
     t2s_structure_class scls;
     int src;             /* index into sources */
     char *mesh_rel;      /* as written */
@@ -684,8 +685,10 @@ static void check_entry(mstate *m, const cJSON *j, int is_object, int index)
     } else {
         e.name = opt_string(&m->c, j, "name", e.what, 0);
         if (e.name) snprintf(e.what, sizeof e.what, "%s[%d] (\"%s\")", arr, index, e.name);
-        static const char *const known[] = {"name", "mesh", "class", "node", "transform", NULL};
+        static const char *const known[] = {"name", "mesh", "class", "node", "group", "transform", NULL};
         warn_unknown_keys(&m->c, j, e.what, known);
+        e.group = opt_string(&m->c, j, "group", e.what, 0);
+        if (e.group && !e.group[0]) merr(&m->c, "%s: \"group\" is empty", e.what);
     }
     const char *mesh = opt_string(&m->c, j, "mesh", e.what, 1);
     e.cls = opt_string(&m->c, j, "class", e.what, 1);
@@ -985,6 +988,7 @@ static t2s_status manifest_build(mstate *m, const t2s_scene_opts *opts, t2s_scen
                     }
                     el->name = xstrdup(nb);
                     el->cls = e->scls;
+                    el->group = e->group ? xstrdup(e->group) : NULL;
                     el->source = xstrdup(m->srcs[e->src].path);
                     el->mesh = sels[k].mesh;
                     memset(&sels[k].mesh, 0, sizeof sels[k].mesh);

@@ -29,6 +29,8 @@ typedef enum t2s_structure_class {
 typedef struct t2s_scene_structure {
     char *name;                /* node/group name, or the entry's "name", or the file stem */
     t2s_structure_class cls;
+    char *group;               /* manifest "group": elements with the same group share one
+                                  structure material; NULL (absent, labeled glb) = the class */
     char *source;              /* mesh path as resolved (manifest dir joined) */
     t2s_mesh mesh;             /* world space, +y up; face_group as in the file (may be NULL) */
 } t2s_scene_structure;

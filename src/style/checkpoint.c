@@ -122,3 +122,14 @@ out:
     if (s != T2S_OK) t2s_ckpt_free(c);
     return s;
 }
+
+void t2s_ckpt_remove_prefix(t2s_ckpt *c, const char *prefix)
+{
+    size_t n = strlen(prefix);
+    uint32_t w = 0;
+    for (uint32_t i = 0; i < c->count; i++) {
+        if (!strncmp(c->entries[i].name, prefix, n)) free(c->entries[i].data);
+        else c->entries[w++] = c->entries[i];
+    }
+    c->count = w;
+}

@@ -28,6 +28,8 @@ void t2s_ckpt_free(t2s_ckpt *c);
 t2s_status t2s_ckpt_put(t2s_ckpt *c, const char *name, const void *data, uint64_t size);
 t2s_status t2s_ckpt_put_u64(t2s_ckpt *c, const char *name, uint64_t v);
 /* Find an entry; NULL when absent. */
+/* Drop every entry whose name starts with prefix (state that is finished with). */
+void t2s_ckpt_remove_prefix(t2s_ckpt *c, const char *prefix);
 const t2s_ckpt_entry *t2s_ckpt_get(const t2s_ckpt *c, const char *name);
 /* Copy an entry of exactly `size` bytes into out; error naming the file/entry otherwise. */
 t2s_status t2s_ckpt_read_exact(const t2s_ckpt *c, const char *name, void *out, uint64_t size, const char *what);

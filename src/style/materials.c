@@ -4,17 +4,38 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/rng.h"
 #include "style/materials_internal.h"
 
 static const char *FAMILY_NAMES[T2S_MAT_FAMILIES] = { "wood planks", "parquet", "tiles", "marble",
                                                       "plaster", "wallpaper stripes", "damask", "brick",
                                                       "concrete", "carpet", "fabric", "stone", "terrazzo" };
+enum { F_ = T2S_SURF_FLOOR, W_ = T2S_SURF_WALL, C_ = T2S_SURF_CEILING };
+/* The surfaces each family suits (the table in materials.h): what a person furnishing a room
+ * would put there. Fabric is a wall covering (grasscloth, linen), never a floor or ceiling. */
+static const uint32_t FAMILY_SURFACES[T2S_MAT_FAMILIES] = {
+    [T2S_MAT_PLANKS] = F_ | W_ | C_, [T2S_MAT_PARQUET] = F_,       [T2S_MAT_TILES] = F_ | W_,
+    [T2S_MAT_MARBLE] = F_,           [T2S_MAT_PLASTER] = W_ | C_, [T2S_MAT_STRIPES] = W_,
+    [T2S_MAT_DAMASK] = W_,           [T2S_MAT_BRICK] = W_,        [T2S_MAT_CONCRETE] = F_ | W_ | C_,
+    [T2S_MAT_CARPET] = F_,           [T2S_MAT_FABRIC] = W_,       [T2S_MAT_STONE] = F_,
+    [T2S_MAT_TERRAZZO] = F_,
+};
 /* user variants: size factor; odd variants are rotated 90 degrees */
 static const float USER_SCALE[T2S_MAT_VARIANTS] = { 1, 1, 2, 2, 0.5f, 0.5f };
 
 const char *t2s_matlib_family_name(uint32_t family)
 {
     return family < T2S_MAT_FAMILIES ? FAMILY_NAMES[family] : "user";
+}
+
+uint32_t t2s_mat_family_surfaces(uint32_t family)
+{
+    return family < T2S_MAT_FAMILIES ? FAMILY_SURFACES[family] : T2S_SURF_ALL;
+}
+
+const char *t2s_mat_surface_name(uint32_t surface)
+{
+    return surface == T2S_SURF_FLOOR ? "floor" : surface == T2S_SURF_WALL ? "wall" : surface == T2S_SURF_CEILING ? "ceiling" : NULL;
 }
 
 uint32_t t2s_matlib_count(const t2s_matlib *lib) { return lib->count; }
@@ -32,6 +53,37 @@ t2s_status t2s_matlib_info(const t2s_matlib *lib, uint32_t i, t2s_mat_info *out)
     out->tint = rest / T2S_MAT_VARIANTS;
     out->tile_m = lib->tile_m[i];
     return T2S_OK;
+}
+
+uint32_t t2s_matlib_surfaces(const t2s_matlib *lib, uint32_t i)
+{
+    if (i >= lib->count) return 0;
+    uint32_t src = i % n_sources(lib);
+    return src < T2S_MAT_FAMILIES ? FAMILY_SURFACES[src] : lib->user_surfaces[src - T2S_MAT_FAMILIES];
+}
+
+int t2s_matlib_suits(const t2s_matlib *lib, uint32_t i, uint32_t surfaces)
+{
+    uint32_t have = t2s_matlib_surfaces(lib, i);
+    return have && (have & surfaces) == surfaces;
+}
+
+uint32_t t2s_matlib_candidates(const t2s_matlib *lib, uint32_t surfaces, int limit, uint64_t seed, uint32_t *out)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < lib->count; i++)
+        if (!surfaces || t2s_matlib_suits(lib, i, surfaces)) out[n++] = i;
+    uint32_t k = limit > 0 && (uint32_t)limit < n ? (uint32_t)limit : n;
+    /* the stream is keyed by the surfaces, so each class draws its own subset, the same for
+     * every group of that class; surfaces 0 gives the subset the unrestricted search drew */
+    t2s_rng r;
+    t2s_rng_init(&r, t2s_rng_key(seed, 1, surfaces ? 0x53555246u + surfaces : 0));
+    for (uint32_t i = 0; i < k && k < n; i++) { /* partial Fisher-Yates */
+        uint32_t j = i + t2s_rng_below(&r, n - i);
+        uint32_t t = out[i];
+        out[i] = out[j], out[j] = t;
+    }
+    return k;
 }
 
 t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t n)
@@ -92,9 +144,12 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
     if (!lib) return t2s_fail(T2S_E_RUNTIME, "out of memory");
     lib->gpu = gpu;
     lib->seed = seed;
-    uint32_t *texels = NULL;
+    t2s_mat_user u = { 0 };
     t2s_status s = T2S_OK;
-    if (user_dir) s = t2s_mat_load_user(user_dir, &lib->n_user, &lib->user_name, &lib->user_tile_m, &texels);
+    if (user_dir) s = t2s_mat_load_user(user_dir, &u);
+    /* the library keeps names, sizes and surfaces; the texels only go to the device */
+    lib->n_user = u.n, lib->user_name = u.names, lib->user_tile_m = u.tile_m, lib->user_surfaces = u.surfaces;
+    u.names = NULL, u.tile_m = NULL, u.surfaces = NULL;
     if (s == T2S_OK) {
         lib->count = n_sources(lib) * T2S_MAT_VARIANTS * T2S_MAT_TINTS;
         lib->params = malloc(sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * lib->count);
@@ -111,9 +166,9 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
         /* a bound buffer is needed even without user images: one texel */
         uint64_t ubytes = lib->n_user ? sizeof(uint32_t) * T2S_MAT_USER_SIZE * T2S_MAT_USER_SIZE * (uint64_t)lib->n_user : 16;
         s = gpu_alloc(gpu, ubytes, &lib->duser);
-        if (s == T2S_OK) s = lib->n_user ? gpu_upload(gpu, lib->duser, 0, texels, ubytes) : gpu_fill(gpu, lib->duser, 0);
+        if (s == T2S_OK) s = lib->n_user ? gpu_upload(gpu, lib->duser, 0, u.texels, ubytes) : gpu_fill(gpu, lib->duser, 0);
     }
-    free(texels);
+    t2s_mat_user_free(&u);
     if (s != T2S_OK) {
         t2s_matlib_destroy(lib);
         return s;
@@ -129,6 +184,7 @@ void t2s_matlib_destroy(t2s_matlib *lib)
     gpu_free(lib->gpu, &lib->duser);
     free(lib->user_name);
     free(lib->user_tile_m);
+    free(lib->user_surfaces);
     free(lib->params);
     free(lib->tile_m);
     free(lib);

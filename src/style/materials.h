@@ -12,6 +12,30 @@
  * T2S_MAT_USER_SIZE^2). A user image covers 1 m unless its file name ends in `_<size>m`
  * (e.g. `oak_1.5m.jpg`: 1.5 m). User images are used as they are: give tileable textures.
  *
+ * Surfaces. Every candidate says which structure surfaces it suits (T2S_SURF_* bits,
+ * t2s_matlib_surfaces / t2s_matlib_suits), so a floor is not papered with damask:
+ *   family             floor wall ceiling      family             floor wall ceiling
+ *   wood planks          x    x     x          brick                     x
+ *   parquet              x                     concrete             x    x     x
+ *   tiles                x    x                carpet               x
+ *   marble               x                     fabric (grasscloth)       x
+ *   plaster/paint             x     x          stone                x
+ *   wallpaper stripes         x                terrazzo             x
+ *   damask                    x
+ * (wood planks on a wall or ceiling are panelling / boarding; every surface combination has at
+ * least one family, wood planks and concrete suit all three). A user image says it in
+ *  - the sidecar DIR/materials.json, one object keyed by file name (exactly as in the folder):
+ *      {"oak_1.5m.jpg": {"surfaces": ["floor"]}, "linen.png": {"surfaces": ["wall", "ceiling"]}}
+ *    "surfaces" is a non-empty array of "floor", "wall", "ceiling"; the only key of an entry.
+ *    A key naming no texture image of the folder, another key, a wrong type or a wrong word is
+ *    an error, one line naming the file and the key
+ *    ("DIR/materials.json: "oak.jpg": no such texture image in the folder");
+ *  - else its file name: the stem's tokens (split at `_`, `-`, `.`, space; case-insensitive)
+ *    `floor`, `wall`, `ceiling` (or plural) each add that surface: `floor_oak_1.5m.jpg` is a
+ *    floor texture, `wall-ceiling_lime.png` suits walls and ceilings;
+ *  - an image that says nothing suits every surface.
+ * The sidecar wins over the file name.
+ *
  * Enumeration. S = 13 + U sources, V = 6 variants, T = 8 tints; count = S * V * T:
  *   index = (tint * V + variant) * S + source
  * so the first S*V candidates are the untinted ones and the first S show one of each source.
@@ -47,6 +71,10 @@
 #define T2S_MAT_USER_SIZE 512        /* user images are resampled to this square */
 #define T2S_MAT_MAX_USER 128         /* 1 MiB each: the whole set stays one storage binding */
 
+/* Structure surfaces a candidate suits (bit mask). */
+enum { T2S_SURF_FLOOR = 1u << 0, T2S_SURF_WALL = 1u << 1, T2S_SURF_CEILING = 1u << 2, T2S_SURF_ALL = 7u };
+#define T2S_MAT_SIDECAR "materials.json" /* the user folder's surface sidecar */
+
 /* Families, in the order of the shader's switch. */
 enum {
     T2S_MAT_PLANKS, T2S_MAT_PARQUET, T2S_MAT_TILES, T2S_MAT_MARBLE, T2S_MAT_PLASTER,
@@ -67,7 +95,8 @@ typedef struct t2s_mat_info {
 
 /* Build the library: sample every candidate's parameters and upload them, load the user folder
  * (NULL: procedural only). Errors: the folder cannot be read, has no texture images, has more
- * than T2S_MAT_MAX_USER, or an image fails to decode ("path: problem", T2S_E_INPUT). */
+ * than T2S_MAT_MAX_USER, an image fails to decode, or the sidecar is wrong ("path: problem",
+ * T2S_E_INPUT). */
 t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, t2s_matlib **out);
 void t2s_matlib_destroy(t2s_matlib *lib); /* NULL-safe */
 
@@ -75,6 +104,24 @@ uint32_t t2s_matlib_count(const t2s_matlib *lib);
 uint32_t t2s_matlib_user_count(const t2s_matlib *lib);
 const char *t2s_matlib_family_name(uint32_t family); /* "brick", ...; "user" for user images */
 t2s_status t2s_matlib_info(const t2s_matlib *lib, uint32_t i, t2s_mat_info *out);
+/* The surfaces candidate i suits (T2S_SURF_* bits; 0 for an index outside the library). */
+uint32_t t2s_matlib_surfaces(const t2s_matlib *lib, uint32_t i);
+/* 1 when candidate i suits every surface in `surfaces` (T2S_SURF_* bits), else 0. */
+int t2s_matlib_suits(const t2s_matlib *lib, uint32_t i, uint32_t surfaces);
+/* The candidates a structure group tries: every index that suits `surfaces` (0: every index),
+ * in index order; or, when 0 < limit < that count, a seeded subset of `limit` of them (a partial
+ * Fisher-Yates shuffle with Philox key t2s_rng_key(seed, 1, surfaces ? 0x53555246 + surfaces : 0),
+ * so each surface combination draws its own subset). out holds t2s_matlib_count entries;
+ * returns how many were written (0: nothing suits). */
+uint32_t t2s_matlib_candidates(const t2s_matlib *lib, uint32_t surfaces, int limit, uint64_t seed, uint32_t *out);
+/* The surfaces of procedural family f (the table above); T2S_SURF_ALL for anything else. */
+uint32_t t2s_mat_family_surfaces(uint32_t family);
+/* "floor", "wall", "ceiling" for one T2S_SURF_* bit, NULL for anything else. */
+const char *t2s_mat_surface_name(uint32_t surface);
+/* Mix what a user folder gives the library into *h (t2s_hash64): the sorted names of its texture
+ * images, every image's bytes and the sidecar's bytes, so adding, changing or renaming a texture
+ * changes the hash (files the library ignores do not). Errors: the folder cannot be read. */
+t2s_status t2s_mat_user_hash(const char *dir, uint64_t *h);
 /* Display name, e.g. "brick 3, warm tint" or "oak_1.5m (user) 2, rotated". */
 t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t n);
 /* The 48 parameter words of candidate i (layout in materials_params.c), for C references. */

@@ -19,6 +19,7 @@ struct t2s_matlib {
     uint32_t n_user, count;
     char (*user_name)[128]; /* file stems */
     float *user_tile_m;     /* metres per user image (from "_<x>m" or 1) */
+    uint32_t *user_surfaces; /* T2S_SURF_* per user image (sidecar, file name, or all) */
     uint32_t *params;       /* count x T2S_MAT_PARAM_WORDS */
     float *tile_m;          /* count */
     gpu_buf dparams, duser;
@@ -28,8 +29,17 @@ struct t2s_matlib {
 void t2s_mat_sample(uint32_t family, uint32_t variant, uint64_t seed, uint32_t *w, float *tile_m);
 void t2s_mat_tint_matrix(uint32_t tint, float m[9]);
 const char *t2s_mat_tint_name(uint32_t tint);
-/* Load the user folder: names, sizes and RGBA8 sRGB texels (n x T2S_MAT_USER_SIZE^2 words). */
-t2s_status t2s_mat_load_user(const char *dir, uint32_t *n, char (**names)[128], float **tile_m, uint32_t **texels);
+/* What the user folder gives the library. */
+typedef struct t2s_mat_user {
+    uint32_t n;
+    char (*names)[128]; /* file stems */
+    float *tile_m;
+    uint32_t *surfaces; /* T2S_SURF_* */
+    uint32_t *texels;   /* RGBA8 sRGB, n x T2S_MAT_USER_SIZE^2 words */
+} t2s_mat_user;
+/* Load the user folder (materials_user.c); on failure *out is left empty. */
+t2s_status t2s_mat_load_user(const char *dir, t2s_mat_user *out);
+void t2s_mat_user_free(t2s_mat_user *u);
 
 static inline uint32_t t2s_mat_f2u(float f)
 {

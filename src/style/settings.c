@@ -18,6 +18,10 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     s->structure_poses = 20;
     s->structure_size = 224;
     s->structure_clip_weight = 0.2f;
+    s->structure_any_surface = 0;
+    s->structure_per_element = 0;
+    s->fresh_views = 1;
+    s->heldout_views = 16;
     s->parts = (t2s_stage_settings){.iterations = 300, .views = 4, .size = 224, .lr = 0.01f};
     s->merge_delta_e = 3.0f;
     s->parts_max_rounds = 3;
@@ -27,6 +31,8 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     s->scene_poses = 20;
     s->base_object_clip_weight = 0.2f;
     s->base_scene_clip_weight = 0.2f;
+    s->base_object_hist_weight = 1.0f;
+    s->base_object_views = 1;
     s->detail = (t2s_stage_settings){.iterations = 1500, .views = 1, .size = 224, .lr = 5e-4f};
     s->detail_crops = 4;
     s->crop_min_area = 0.10f;
@@ -65,7 +71,7 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
         s->parts = (t2s_stage_settings){.iterations = 4, .views = 1, .size = 32, .lr = 0.05f};
         s->parts_max_rounds = 2;
         s->segment_levels = 1;
-        s->base = (t2s_stage_settings){.iterations = 6, .views = 1, .size = 32, .lr = 0.05f};
+        s->base = (t2s_stage_settings){.iterations = 24, .views = 1, .size = 64, .lr = 0.03f};
         s->scene_poses = 2;
         s->detail = (t2s_stage_settings){.iterations = 4, .views = 1, .size = 32, .lr = 5e-4f};
         s->detail_crops = 1;
@@ -93,7 +99,11 @@ static const field fields[] = {
     FS("parts.segment_method", segment_method), FI("parts.segment_levels", segment_levels),
     FI("base.iterations", base.iterations), FI("base.views", base.views), FI("base.size", base.size),
     FF("base.lr", base.lr), FI("base.scene_poses", scene_poses), FF("base.object_clip_weight", base_object_clip_weight),
-    FF("base.scene_clip_weight", base_scene_clip_weight),
+    FF("base.scene_clip_weight", base_scene_clip_weight), FF("base.object_hist_weight", base_object_hist_weight),
+    FI("base.object_views", base_object_views),
+    FB("structure.any_surface", structure_any_surface), FB("structure.per_element", structure_per_element),
+    FB("views.fresh", fresh_views), FI("views.heldout", heldout_views),
+    FB("detail.without_clip", detail_without_clip),
     FI("detail.iterations", detail.iterations), FI("detail.views", detail.views), FI("detail.size", detail.size),
     FF("detail.lr", detail.lr), FI("detail.crops", detail_crops), FF("detail.crop_min_area", crop_min_area),
     FF("detail.crop_max_area", crop_max_area), FF("detail.lr_decay", lr_decay), FI("detail.lr_decay_every", lr_decay_every),
@@ -147,6 +157,8 @@ static t2s_status validate(const t2s_settings *s, const char *what)
     for (int i = 0; i < 3; i++)
         if (st[i]->views < 1 || st[i]->size < 16 || st[i]->size > 2048 || !(st[i]->lr > 0))
             return t2s_fail(T2S_E_INPUT, "%s: stage settings need views >= 1, 16 <= size <= 2048 and lr > 0", what);
+    if (s->base_object_views < 1)
+        return t2s_fail(T2S_E_INPUT, "%s: base.object_views must be >= 1", what);
     if (s->structure_size < 16 || s->structure_poses < 1 || s->scene_poses < 1)
         return t2s_fail(T2S_E_INPUT, "%s: structure.size >= 16, structure.poses >= 1 and base.scene_poses >= 1", what);
     if (!(s->crop_min_area > 0 && s->crop_min_area <= s->crop_max_area && s->crop_max_area <= 1))

@@ -23,6 +23,14 @@ typedef struct t2s_settings {
     int structure_poses;       /* scene poses used to score candidates */
     int structure_size;
     float structure_clip_weight; /* 0.2 */
+    int structure_any_surface;   /* 1: every material is a candidate for every element (default 0:
+                                    only the families that suit its class: floor, wall, ceiling) */
+    int structure_per_element;   /* 1: every element picks its own material (the paper); default 0:
+                                    elements of one class (or one manifest "group") share one */
+    /* views of the per-object terms (parts, base object terms, detail) */
+    int fresh_views;           /* 1 (default): new cameras, backgrounds and crops every step; 0: the
+                                  views of two fixed sets drawn once (for comparisons only) */
+    int heldout_views;         /* random views that training never sees, to measure generalisation (16) */
     /* stage 2 */
     t2s_stage_settings parts;
     float merge_delta_e;       /* CIE76 ΔE below which neighbouring segments merge (3.0) */
@@ -34,6 +42,8 @@ typedef struct t2s_settings {
     int scene_poses;           /* 20 */
     float base_object_clip_weight; /* 0.2 */
     float base_scene_clip_weight;  /* 0.2 */
+    float base_object_hist_weight; /* masked L_hist(object i alone, I_t) per object (colour terms) */
+    int base_object_views;     /* views of each object alone per step (new every step): 1 */
     /* stage 4 */
     t2s_stage_settings detail;
     int detail_crops;          /* crops per full view (4) */
@@ -44,6 +54,8 @@ typedef struct t2s_settings {
     int eigen_count;           /* 128 */
     float lnsf_alpha;          /* 0.3 */
     int displacement;          /* --displacement */
+    int detail_without_clip;   /* 1: train the detail stage on the colour terms when there is no
+                                  CLIP model; default 0: skipped then (it has nothing to learn) */
     /* bookkeeping */
     int checkpoint_every;      /* iterations between checkpoints inside long stages */
     int stages_mask;           /* bit 0 structure, 1 parts, 2 base, 3 detail */

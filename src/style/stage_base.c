@@ -15,7 +15,9 @@
 #include "style/stylize_internal.h"
 #include "style/stz_fit.h"
 #include "style/stz_palette.h"
+#include "style/stz_target_palette.h"
 #include "style/stz_util.h"
+#include "style/stz_views.h"
 
 /* Append b to a (positions, triangles; other attributes dropped). */
 static t2s_status append_mesh(t2s_mesh *a, const t2s_mesh *b)
@@ -102,6 +104,9 @@ t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene,
     return T2S_OK;
 }
 
+/* One object seen alone, sharing the scene's palette: 0.2·L_clip(object i, T_i) with CLIP, and
+ * w·L_hist(object i's pixels, I_t), which pulls every object toward the target's colours
+ * (the scene histogram alone is dominated by the walls, floor and ceiling). */
 typedef struct object_term {
     t2s_mesh mesh;
     t2s_render_geom geom;
@@ -110,13 +115,112 @@ typedef struct object_term {
     float *text;
     int32_t *view_text;
     t2s_render_view *views;
+    int *labels;
+    stz_view_stream stream;
 } object_term;
+
+/* The evaluation forward of one object term (palette → its gather → its fit). */
+typedef struct term_eval_ctx { stz_palette *pal; object_term *t; } term_eval_ctx;
+
+static void record_term_eval(void *user, gpu_seq *s)
+{
+    term_eval_ctx *e = user;
+    stz_palette_record_table(e->pal, s);
+    stz_gather_record_forward(e->pal, &e->t->gather, s);
+    stz_fit_record_loss(&e->t->fit, s, 0, e->t->gather.col.buf);
+}
+
+/* Masked L_hist of every object alone vs the target, on its held-out views. */
+static t2s_status object_hists(stz_ctx *c, stz_palette *pal, object_term *terms, uint32_t n_terms, float *out)
+{
+    /* a few views suffice for a colour distribution, and ten objects are evaluated twice */
+    const uint32_t n = c->S->heldout_views > 0 && c->S->heldout_views < 8 ? (uint32_t)c->S->heldout_views : 8;
+    for (uint32_t t = 0; t < n_terms; t++) {
+        term_eval_ctx e = {pal, &terms[t]};
+        float h, cl;
+        T2S_TRY(stz_fit_eval_stream(&terms[t].fit, record_term_eval, &e, &terms[t].stream, 1, n, 0, &h, &cl));
+        out[t] = h;
+    }
+    return T2S_OK;
+}
+
+enum { PALETTE_DRAWS = 4, PALETTE_SEARCH_VIEWS = 4 };
+
+/* Without CLIP, stage 2 leaves the parts grey: start them at the target's own colours. Each
+ * object tries PALETTE_DRAWS seeded deals of the target palette to its parts and keeps the one
+ * whose masked L_hist is lowest on the views of its first training steps (never the held-out
+ * views that summary.json reports), so an object whose first deal lands far from the target's
+ * distribution (a histogram gradient does not reach far) starts from a better one. */
+static t2s_status palette_start(stz_ctx *c, stz_palette *pal, object_term *terms, uint32_t n_terms, float *init)
+{
+    stz_target_palette tp;
+    T2S_TRY(stz_target_palette_compute(&c->target, 8, t2s_rng_key(c->S->seed, 3, 0x9a1e77e), &tp));
+    const uint32_t n_obj = c->scene.n_objects;
+    uint32_t total = 0;
+    for (uint32_t oi = 0; oi < n_obj; oi++) total += c->objects[oi].n_parts;
+    float *cand = malloc(sizeof(float) * 3 * (total ? total : 1)), *best = malloc(sizeof(float) * n_obj);
+    t2s_status s = cand && best ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    const int draws = n_terms ? PALETTE_DRAWS : 1;
+    for (int d = 0; s == T2S_OK && d < draws; d++) {
+        for (uint32_t oi = 0, b = 0; s == T2S_OK && oi < n_obj; b += c->objects[oi].n_parts, oi++) {
+            const stz_object *so = &c->objects[oi];
+            float *weight = calloc(so->n_parts ? so->n_parts : 1, sizeof *weight); /* faces per part */
+            if (!weight) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+            for (uint32_t f = 0; f < c->scene.objects[oi].mesh.nf; f++) weight[so->part_of_face[f]] += 1.0f;
+            uint64_t key = t2s_rng_key(c->S->seed, 3, 0x9a1e000 + ((uint64_t)d << 24) + oi);
+            stz_target_palette_assign(&tp, key, so->n_parts, weight, cand + 3 * b);
+            free(weight);
+        }
+        if (s != T2S_OK || draws == 1) break;
+        if ((s = stz_palette_set_colors(pal, cand)) != T2S_OK) break;
+        for (uint32_t t = 0, b = 0; s == T2S_OK && t < n_terms; b += c->objects[t].n_parts, t++) {
+            term_eval_ctx e = {pal, &terms[t]};
+            float h, cl;
+            s = stz_fit_eval_stream(&terms[t].fit, record_term_eval, &e, &terms[t].stream, 0, PALETTE_SEARCH_VIEWS, 0, &h, &cl);
+            if (s == T2S_OK && (d == 0 || h < best[t])) {
+                best[t] = h;
+                memcpy(init + 3 * b, cand + 3 * b, sizeof(float) * 3 * c->objects[t].n_parts);
+            }
+        }
+    }
+    if (s == T2S_OK && draws == 1) memcpy(init, cand, sizeof(float) * 3 * total);
+    if (s == T2S_OK) s = stz_palette_set_colors(pal, init);
+    free(cand), free(best);
+    return s;
+}
+
+static t2s_status save_object_hists(stz_ctx *c)
+{
+    const uint32_t n = c->scene.n_objects;
+    float *h = malloc(sizeof(float) * 2 * n);
+    if (!h) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (uint32_t i = 0; i < n; i++) h[2 * i] = c->objects[i].hist_before, h[2 * i + 1] = c->objects[i].hist_after;
+    t2s_status s = t2s_ckpt_put(&c->ckpt, "base.object_hist", h, sizeof(float) * 2 * n);
+    free(h);
+    return s;
+}
+
+static t2s_status restore_object_hists(stz_ctx *c)
+{
+    const uint32_t n = c->scene.n_objects;
+    if (!t2s_ckpt_get(&c->ckpt, "base.object_hist")) return T2S_OK;
+    float *h = malloc(sizeof(float) * 2 * n);
+    if (!h) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.object_hist", h, sizeof(float) * 2 * n, c->ckpt_path);
+    for (uint32_t i = 0; s == T2S_OK && i < n; i++) c->objects[i].hist_before = h[2 * i], c->objects[i].hist_after = h[2 * i + 1];
+    free(h);
+    return s;
+}
 
 t2s_status stz_stage_base(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
     uint32_t n_parts_total = 0;
-    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) n_parts_total += c->objects[oi].n_parts;
+    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
+        n_parts_total += c->objects[oi].n_parts;
+        c->objects[oi].hist_before = c->objects[oi].hist_after = -1;
+    }
+    T2S_TRY(restore_object_hists(c));
     if (t2s_ckpt_get(&c->ckpt, "base.done")) { /* finished before: restore the colours */
         float *all = malloc(sizeof(float) * 3 * n_parts_total);
         t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.colors", all, sizeof(float) * 3 * n_parts_total, c->ckpt_path);
@@ -145,7 +249,7 @@ t2s_status stz_stage_base(stz_ctx *c)
     t2s_render_view *views = calloc((size_t)n_sets * per, sizeof *views);
     object_term *terms = NULL;
     uint32_t n_terms = 0;
-    float *scene_text = NULL;
+    float *scene_text = NULL, *hist0 = NULL;
     int32_t *scene_view_text = NULL;
     t2s_status s = t2s_render_geom_upload(c->gpu, &scene, &geom);
     if (s != T2S_OK) goto out;
@@ -162,8 +266,9 @@ t2s_status stz_stage_base(stz_ctx *c)
     }
     if ((s = stz_fit_create(c->gpu, &geom, &fd, &fit)) != T2S_OK) goto out;
     if ((s = stz_palette_create(c->gpu, n_parts, init, n_fixed, fixed, scene.nv, idx, S->base.lr, &pal)) != T2S_OK) goto out;
-    if (clip && S->base_object_clip_weight > 0) {
-        /* 0.2 · L_clip(object i alone, T_i): each object seen by itself, sharing the palette */
+    const int object_clip = clip && S->base_object_clip_weight > 0;
+    if (object_clip || S->base_object_hist_weight > 0) {
+        /* each object seen by itself, on new views every step, sharing the palette */
         terms = calloc(c->scene.n_objects, sizeof *terms);
         for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++, n_terms++) {
             object_term *t = &terms[oi];
@@ -174,19 +279,25 @@ t2s_status stz_stage_base(stz_ctx *c)
             s = stz_gather_create(&pal, t->mesh.nv, gov, &t->gather);
             free(gov);
             if (s != T2S_OK || (s = t2s_render_geom_upload(c->gpu, &t->mesh, &t->geom)) != T2S_OK) goto out;
-            char prompt[600];
-            if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s, %s style", o->text, c->job->style);
-            else snprintf(prompt, sizeof prompt, "a %s, %s style", o->cls, c->job->style);
-            t->text = malloc(sizeof(float) * clip->proj_dim);
-            t->view_text = calloc((size_t)n_sets * per, sizeof(int32_t));
-            t->views = calloc((size_t)n_sets * per, sizeof *t->views);
-            if ((s = t2s_clip_guide_text(clip, prompt, t->text)) != T2S_OK) goto out;
-            uint64_t k2 = t2s_rng_key(S->seed, 3, 1 + oi);
-            if ((s = stz_object_views(o, k2, n_sets * per, 1, t->views, NULL)) != T2S_OK) goto out;
-            stz_fit_desc od = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = t->views, .masked = 1,
-                               .target_hist = c->target_hist, .hist_weight = 0.0f, .clip = clip,
-                               .clip_weight = S->base_object_clip_weight, .texts = t->text, .n_texts = 1,
-                               .view_text = t->view_text};
+            /* one fit set, its views rewritten every step (fixed mode: alternating two sets) */
+            const uint32_t oper = (uint32_t)S->base_object_views;
+            t->stream = (stz_view_stream){.o = o, .key = t2s_rng_key(S->seed, 3, 1 + oi), .per = oper, .fresh = S->fresh_views};
+            t->view_text = calloc(oper, sizeof(int32_t));
+            t->views = calloc(STZ_FIXED_SETS * oper, sizeof *t->views);
+            t->labels = calloc(STZ_FIXED_SETS * oper, sizeof *t->labels);
+            if (!t->view_text || !t->views || !t->labels) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+            if ((s = stz_stream_initial(&t->stream, t->views, t->labels)) != T2S_OK) goto out;
+            stz_fit_desc od = {.n_sets = 1, .views_per_set = oper, .size = size, .views = t->views, .masked = 1,
+                               .target_hist = c->target_hist, .hist_weight = S->base_object_hist_weight};
+            if (object_clip) {
+                char prompt[600];
+                if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s, %s style", o->text, c->job->style);
+                else snprintf(prompt, sizeof prompt, "a %s, %s style", o->cls, c->job->style);
+                t->text = malloc(sizeof(float) * clip->proj_dim);
+                if ((s = t2s_clip_guide_text(clip, prompt, t->text)) != T2S_OK) goto out;
+                od.clip = clip, od.clip_weight = S->base_object_clip_weight, od.texts = t->text, od.n_texts = 1;
+                od.view_text = t->view_text, od.warp = 1;
+            }
             if ((s = stz_fit_create(c->gpu, &t->geom, &od, &t->fit)) != T2S_OK) goto out;
         }
     }
@@ -196,7 +307,7 @@ t2s_status stz_stage_base(stz_ctx *c)
         for (uint32_t t = 0; t < n_terms; t++) stz_gather_record_forward(&pal, &terms[t].gather, seq[k]);
         stz_fit_record(&fit, seq[k], k, pal.main.col.buf, pal.main.gcol.buf);
         for (uint32_t t = 0; t < n_terms; t++)
-            stz_fit_record(&terms[t].fit, seq[k], k, terms[t].gather.col.buf, terms[t].gather.gcol.buf);
+            stz_fit_record(&terms[t].fit, seq[k], 0, terms[t].gather.col.buf, terms[t].gather.gcol.buf);
         stz_gather_record_backward(&pal, &pal.main, seq[k], 0);
         for (uint32_t t = 0; t < n_terms; t++) stz_gather_record_backward(&pal, &terms[t].gather, seq[k], 1);
         stz_palette_record_update(&pal, seq[k]);
@@ -208,8 +319,24 @@ t2s_status stz_stage_base(stz_ctx *c)
         if ((s = t2s_ckpt_get_u64(&c->ckpt, "base.iter", &it, c->ckpt_path)) != T2S_OK) goto out;
         if ((s = stz_palette_load(&pal, &c->ckpt, "base.pal", c->ckpt_path)) != T2S_OK) goto out;
         start = (int)it;
+    } else {
+        if (n_terms) { /* each object as stage 2 left it (grey without CLIP) */
+            hist0 = malloc(sizeof(float) * n_terms);
+            if ((s = object_hists(c, &pal, terms, n_terms, hist0)) != T2S_OK) goto out;
+            for (uint32_t t = 0; t < n_terms; t++) c->objects[t].hist_before = hist0[t];
+            if ((s = save_object_hists(c)) != T2S_OK) goto out;
+        }
+        if (!clip && (s = palette_start(c, &pal, terms, n_terms, init)) != T2S_OK) goto out;
     }
     for (int it = start; it < S->base.iterations; it++) {
+        for (uint32_t t = 0; t < n_terms; t++) { /* this step's object views, from (seed, object, step) */
+            uint32_t set;
+            uint64_t aug;
+            object_term *ot = &terms[t];
+            if ((s = stz_stream_step(&ot->stream, (uint64_t)it, ot->views, ot->labels, &set, &aug)) != T2S_OK) goto out;
+            if ((s = stz_fit_set_views(&ot->fit, 0, ot->views, NULL)) != T2S_OK) goto out;
+            if ((s = stz_fit_randomize(&ot->fit, aug)) != T2S_OK) goto out;
+        }
         if ((s = gpu_seq_run(seq[(uint32_t)it % n_sets])) != T2S_OK) goto out;
         float lh, lc, total;
         if ((s = stz_fit_loss(&fit, &lh, &lc)) != T2S_OK) goto out;
@@ -217,11 +344,11 @@ t2s_status stz_stage_base(stz_ctx *c)
         for (uint32_t t = 0; t < n_terms; t++) {
             float a, b;
             if ((s = stz_fit_loss(&terms[t].fit, &a, &b)) != T2S_OK) goto out;
-            total += b;
+            total += S->base_object_hist_weight * a + b;
         }
         c->result->base_loss = total;
         t2s_runlog_curve(&c->log, "base/hist", it, lh);
-        if (clip) t2s_runlog_curve(&c->log, "base/total", it, total);
+        t2s_runlog_curve(&c->log, "base/total", it, total);
         t2s_runlog_progress(&c->log, "base", "scene", it + 1, S->base.iterations, total);
         int last = it + 1 == S->base.iterations;
         if (!last && ((it + 1) % S->checkpoint_every == 0 || stz_interrupted(c))) {
@@ -231,6 +358,13 @@ t2s_status stz_stage_base(stz_ctx *c)
             stz_fault_point("base", it + 1);
             if (stz_interrupted(c)) { s = t2s_fail(T2S_E_INTERRUPTED, "interrupted in the base stage; resume with --resume"); goto out; }
         }
+    }
+    if (n_terms) {
+        free(hist0);
+        hist0 = malloc(sizeof(float) * n_terms);
+        if ((s = object_hists(c, &pal, terms, n_terms, hist0)) != T2S_OK) goto out;
+        for (uint32_t t = 0; t < n_terms; t++) c->objects[t].hist_after = hist0[t];
+        if ((s = save_object_hists(c)) != T2S_OK) goto out;
     }
     {
         float *colors = malloc(sizeof(float) * 3 * (n_parts ? n_parts : 1));
@@ -250,13 +384,13 @@ out:
         if (terms[t].gather.nv) stz_gather_destroy(&pal, &terms[t].gather);
         t2s_render_geom_free(c->gpu, &terms[t].geom);
         t2s_mesh_free(&terms[t].mesh);
-        free(terms[t].text), free(terms[t].view_text), free(terms[t].views);
+        free(terms[t].text), free(terms[t].view_text), free(terms[t].views), free(terms[t].labels);
     }
     free(terms);
     stz_palette_destroy(&pal);
     stz_fit_destroy(&fit);
     t2s_render_geom_free(c->gpu, &geom);
     t2s_mesh_free(&scene);
-    free(views), free(idx), free(fixed), free(init), free(scene_text), free(scene_view_text);
+    free(views), free(idx), free(fixed), free(init), free(scene_text), free(scene_view_text), free(hist0);
     return s;
 }

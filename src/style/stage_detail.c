@@ -20,8 +20,7 @@
 #include "style/stylize_internal.h"
 #include "style/stz_fit.h"
 #include "style/stz_util.h"
-
-enum { DETAIL_SETS = 2 };
+#include "style/stz_views.h"
 
 /* The object split by part and subdivided; part per vertex. */
 static t2s_status detail_mesh(stz_ctx *c, uint32_t oi, t2s_mesh *out, int32_t **part_of_vertex)
@@ -46,7 +45,76 @@ static t2s_status detail_mesh(stz_ctx *c, uint32_t oi, t2s_mesh *out, int32_t **
     return T2S_OK;
 }
 
-static void lnsf_path(stz_ctx *c, uint32_t oi, char *p, size_t n) { snprintf(p, n, "%s/detail_%u.lnsf", c->out, oi); }
+/* The evaluation forward of the detail fit: field → colours (→ displaced positions) → losses. */
+typedef struct detail_eval_ctx {
+    t2s_lnsf *net;
+    stz_fit *fit;
+    nn_tensor *col, *gcol, *off, *goff;
+    gpu_buf p0, nrm, pos;
+    uint32_t nv;
+} detail_eval_ctx;
+
+static void record_detail_eval(void *user, gpu_seq *s)
+{
+    detail_eval_ctx *e = user;
+    t2s_lnsf_record_forward(e->net, s, e->col, e->off);
+    if (e->off) {
+        t2s_render_record_displace(s, e->nv, e->p0, e->nrm, e->off->buf, e->pos);
+    }
+    stz_fit_record_loss(e->fit, s, 0, e->col->buf);
+}
+
+/* Train-view and held-out loss of the field as it is now (before or after training). */
+static t2s_status detail_evaluate(stz_ctx *c, detail_eval_ctx *e, const stz_view_stream *vs, float *train, float *held)
+{
+    const uint32_t n = (uint32_t)c->S->heldout_views;
+    const uint32_t n_train = n < (uint32_t)c->S->detail.iterations * vs->per ? n : (uint32_t)c->S->detail.iterations * vs->per;
+    float h, cl;
+    T2S_TRY(stz_fit_eval_stream(e->fit, record_detail_eval, e, vs, 0, n_train, c->clip != NULL, &h, &cl));
+    *train = stz_fit_term_loss(e->fit, h, cl);
+    T2S_TRY(stz_fit_eval_stream(e->fit, record_detail_eval, e, vs, 1, n, c->clip != NULL, &h, &cl));
+    *held = stz_fit_term_loss(e->fit, h, cl);
+    return T2S_OK;
+}
+
+static void detail_key(char *k, size_t n, uint32_t oi, const char *what) { snprintf(k, n, "detail.%u.%s", oi, what); }
+
+/* In-progress training lives in the one job checkpoint (field weights, Adam state, step count and
+ * the before-training evaluation), written atomically, so a kill at any instant resumes from a
+ * consistent state. */
+static t2s_status detail_save_progress(stz_ctx *c, uint32_t oi, t2s_lnsf *net, uint64_t next, const stz_generalisation *g)
+{
+    char k[64];
+    detail_key(k, sizeof k, oi, "");
+    T2S_TRY(t2s_lnsf_to_ckpt(net, &c->ckpt, k));
+    detail_key(k, sizeof k, oi, "gen_before");
+    float gb[2] = {g->train_before, g->heldout_before};
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, gb, sizeof gb));
+    detail_key(k, sizeof k, oi, "iter");
+    T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, k, next));
+    stz_fault_point("detail_put", (int)next); /* the state is complete in memory, not yet on disk */
+    T2S_TRY(stz_checkpoint(c));
+    stz_fault_point("detail", (int)next);
+    return T2S_OK;
+}
+
+static t2s_status detail_restore_progress(stz_ctx *c, uint32_t oi, t2s_lnsf *net, int *start, stz_generalisation *g)
+{
+    char k[64];
+    detail_key(k, sizeof k, oi, "iter");
+    *start = -1;
+    if (!t2s_ckpt_get(&c->ckpt, k)) return T2S_OK;
+    uint64_t it;
+    T2S_TRY(t2s_ckpt_get_u64(&c->ckpt, k, &it, c->ckpt_path));
+    detail_key(k, sizeof k, oi, "");
+    T2S_TRY(t2s_lnsf_from_ckpt(net, &c->ckpt, k, c->ckpt_path));
+    float gb[2];
+    detail_key(k, sizeof k, oi, "gen_before");
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, gb, sizeof gb, c->ckpt_path));
+    g->train_before = gb[0], g->heldout_before = gb[1];
+    *start = (int)it;
+    return T2S_OK;
+}
 
 static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
 {
@@ -58,6 +126,8 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     const uint32_t crops = clip ? (uint32_t)S->detail_crops : 0;
     const uint32_t size = clip && !crops ? (uint32_t)clip->image_size : (uint32_t)S->detail.size;
     const uint32_t per = (uint32_t)S->detail.views;
+    const stz_view_stream stream = {.o = o, .key = t2s_rng_key(S->seed, 4, 0x100 + oi), .per = per, .fresh = S->fresh_views};
+    const uint32_t n_sets = stz_stream_sets(&stream);
     t2s_mesh dm = {0};
     int32_t *pov = NULL;
     float *eig = NULL, *pos_unit = NULL, *texts = NULL, *col_host = NULL;
@@ -69,10 +139,10 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     stz_fit fit = {0}, gfit = {0};
     nn_tensor col = {0}, gcol = {0}, off = {0}, goff = {0}, goff2 = {0}, grey = {0}, gcol2 = {0};
     gpu_buf p0 = {0};
-    gpu_seq *seq[DETAIL_SETS] = {0};
+    gpu_seq *seq[STZ_FIXED_SETS] = {0};
     t2s_lb lb = {0};
-    int start_at = -1;
-    char key[64], path[1200];
+    stz_generalisation gen = {0};
+    int redo_at = -1;
     t2s_status s = detail_mesh(c, oi, &dm, &pov);
     if (s != T2S_OK) goto out;
     {
@@ -105,18 +175,19 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     if ((s = t2s_lnsf_create(c->gpu, &cfg, &net)) != T2S_OK) goto out;
     if ((s = t2s_lnsf_set_inputs(&net, pos_unit, eig, pov, so->part_color)) != T2S_OK) goto out;
 
-    /* views and prompts: "<front|side|back> view of <T_i>, <style> style" */
-    const uint32_t n_views = DETAIL_SETS * per;
-    views = calloc(n_views, sizeof *views);
-    labels = calloc(n_views, sizeof *labels);
-    if ((s = stz_object_views(o, t2s_rng_key(S->seed, 4, 0x100 + oi), n_views, 1, views, labels)) != T2S_OK) goto out;
+    /* views and prompts: "<front|side|back> view of <T_i>, <style> style", new every step */
+    views = calloc((size_t)n_sets * per, sizeof *views);
+    labels = calloc((size_t)n_sets * per, sizeof *labels);
+    view_text = calloc((size_t)n_sets * per, sizeof *view_text);
+    if (!views || !labels || !view_text) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+    if ((s = stz_stream_initial(&stream, views, labels)) != T2S_OK) goto out;
+    for (uint32_t i = 0; i < n_sets * per; i++) view_text[i] = labels[i] >= 0 && labels[i] < 3 ? labels[i] : 1;
     if ((s = t2s_render_geom_upload(c->gpu, &dm, &geom)) != T2S_OK) goto out;
-    stz_fit_desc fd = {.n_sets = DETAIL_SETS, .views_per_set = per, .size = size, .views = views, .masked = 1,
+    stz_fit_desc fd = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f, .dynamic = disp};
     if (clip) {
         static const char *names[3] = {"front", "side", "back"};
         texts = malloc(sizeof(float) * 3 * clip->proj_dim);
-        view_text = malloc(sizeof(int32_t) * n_views);
         for (int k = 0; k < 3 && s == T2S_OK; k++) {
             char prompt[700];
             if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s view of %s, %s style", names[k], o->text, c->job->style);
@@ -124,9 +195,8 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
             s = t2s_clip_guide_text(clip, prompt, texts + k * clip->proj_dim);
         }
         if (s != T2S_OK) goto out;
-        for (uint32_t i = 0; i < n_views; i++) view_text[i] = labels[i] >= 0 && labels[i] < 3 ? labels[i] : 1;
         fd.clip = clip, fd.clip_weight = 1.0f, fd.texts = texts, fd.n_texts = 3, fd.view_text = view_text;
-        fd.crops = crops, fd.crop_min = S->crop_min_area, fd.crop_max = S->crop_max_area;
+        fd.crops = crops, fd.crop_min = S->crop_min_area, fd.crop_max = S->crop_max_area, fd.warp = 1;
     }
     if ((s = stz_fit_create(c->gpu, &geom, &fd, &fit)) != T2S_OK) goto out;
     if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 3, &col)) != T2S_OK) goto out;
@@ -151,54 +221,60 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
             if ((s = nn_tensor_alloc_2d(c->gpu, dm.nv, 1, &goff2)) != T2S_OK) goto out;
         }
     }
+    detail_eval_ctx ev = {.net = &net, .fit = &fit, .col = &col, .gcol = &gcol, .off = disp ? &off : NULL,
+                          .goff = &goff, .p0 = p0, .nrm = geom.nrm, .pos = geom.pos, .nv = dm.nv};
+    int start;
+    if ((s = detail_restore_progress(c, oi, &net, &start, &gen)) != T2S_OK) goto out;
+    if (start < 0) { /* a fresh start: the untrained field's losses first */
+        start = 0;
+        if (S->heldout_views > 0 && (s = detail_evaluate(c, &ev, &stream, &gen.train_before, &gen.heldout_before)) != T2S_OK)
+            goto out;
+    }
 record:
-    for (int k = 0; k < DETAIL_SETS; k++) {
+    for (uint32_t k = 0; k < n_sets; k++) {
         gpu_seq_destroy(seq[k]);
         seq[k] = NULL;
         if ((s = gpu_seq_create(c->gpu, &seq[k])) != T2S_OK) goto out;
         t2s_lnsf_record_forward(&net, seq[k], &col, disp ? &off : NULL);
         if (disp) {
             t2s_render_record_displace(seq[k], dm.nv, p0, geom.nrm, off.buf, geom.pos);
-            stz_fit_record_disp(&fit, seq[k], (uint32_t)k, col.buf, gcol.buf, goff.buf);
+            stz_fit_record_disp(&fit, seq[k], k, col.buf, gcol.buf, goff.buf);
             if (gfit.g) {
-                stz_fit_record_disp(&gfit, seq[k], (uint32_t)k, grey.buf, gcol2.buf, goff2.buf);
+                stz_fit_record_disp(&gfit, seq[k], k, grey.buf, gcol2.buf, goff2.buf);
                 nn_axpy(seq[k], 1.0f, &goff2, &goff);
             }
         } else {
-            stz_fit_record(&fit, seq[k], (uint32_t)k, col.buf, gcol.buf);
+            stz_fit_record(&fit, seq[k], k, col.buf, gcol.buf);
         }
         t2s_lnsf_record_backward(&net, seq[k], &gcol, disp ? &goff : NULL);
         t2s_lnsf_record_step(&net, seq[k]);
         if ((s = gpu_seq_end(seq[k])) != T2S_OK) goto out;
     }
-    /* resume inside this object's training */
-    snprintf(key, sizeof key, "detail.%u.iter", oi);
-    lnsf_path(c, oi, path, sizeof path);
-    int start = 0;
-    if (start_at >= 0) {
-        start = start_at; /* re-recorded after a visibility overflow */
-    } else if (t2s_ckpt_get(&c->ckpt, key)) {
-        uint64_t it;
-        if ((s = t2s_ckpt_get_u64(&c->ckpt, key, &it, c->ckpt_path)) != T2S_OK) goto out;
-        if ((s = t2s_lnsf_load(&net, path)) != T2S_OK) goto out;
-        start = (int)it;
-    }
+    if (redo_at >= 0) start = redo_at;
     char curve[128];
     snprintf(curve, sizeof curve, "detail/%s", o->id);
     float loss = 0;
     for (int it = start; it < S->detail.iterations; it++) {
-        /* new crops every step, drawn from (seed, object, step): a resumed run draws the same */
-        if ((s = stz_fit_randomize(&fit, t2s_rng_key(S->seed, 4, ((uint64_t)oi << 32) | (uint64_t)it))) != T2S_OK) goto out;
-        if ((s = gpu_seq_run(seq[it % DETAIL_SETS])) != T2S_OK) goto out;
+        /* this step's views, backgrounds, prompts and crops, drawn from (seed, object, step):
+         * written into the buffers the recorded sequence reads, so a resumed run draws the same */
+        uint32_t set;
+        uint64_t aug;
+        if ((s = stz_stream_step(&stream, (uint64_t)it, views, labels, &set, &aug)) != T2S_OK) goto out;
+        for (uint32_t i = 0; i < per; i++) view_text[i] = labels[i] >= 0 && labels[i] < 3 ? labels[i] : 1;
+        if ((s = stz_fit_set_views(&fit, set, views, view_text)) != T2S_OK) goto out;
+        if ((s = stz_fit_randomize(&fit, aug)) != T2S_OK) goto out;
+        if (gfit.g) {
+            if ((s = stz_fit_set_views(&gfit, set, views, view_text)) != T2S_OK) goto out;
+            if ((s = stz_fit_randomize(&gfit, aug)) != T2S_OK) goto out;
+        }
+        if ((s = gpu_seq_run(seq[set])) != T2S_OK) goto out;
         if (disp && (stz_fit_overflowed(&fit) || (gfit.g && stz_fit_overflowed(&gfit)))) {
             /* displaced triangles needed more raster chunks than recorded: grow, re-record and
-             * redo this step (the weights were not updated from a complete picture) */
+             * carry on from the next step */
             T2S_WARN("detail %s: raster chunk list grew at step %d; re-recording", o->id, it);
-            if ((s = t2s_lnsf_save(&net, path)) != T2S_OK) goto out;
             if ((s = stz_fit_regrow(&fit)) != T2S_OK) goto out;
             if (gfit.g && (s = stz_fit_regrow(&gfit)) != T2S_OK) goto out;
-            if ((s = t2s_lnsf_load(&net, path)) != T2S_OK) goto out;
-            start_at = it;
+            redo_at = it + 1;
             goto record;
         }
         float lh, lc;
@@ -213,13 +289,24 @@ record:
         t2s_runlog_progress(&c->log, "detail", o->id, it + 1, S->detail.iterations, loss);
         int last = it + 1 == S->detail.iterations;
         if (!last && ((it + 1) % S->checkpoint_every == 0 || stz_interrupted(c))) {
-            if ((s = t2s_lnsf_save(&net, path)) != T2S_OK) goto out;
-            if ((s = t2s_ckpt_put_u64(&c->ckpt, key, (uint64_t)it + 1)) != T2S_OK) goto out;
-            if ((s = stz_checkpoint(c)) != T2S_OK) goto out;
-            stz_fault_point("detail", it + 1);
+            if ((s = detail_save_progress(c, oi, &net, (uint64_t)it + 1, &gen)) != T2S_OK) goto out;
             if (stz_interrupted(c)) { s = t2s_fail(T2S_E_INTERRUPTED, "interrupted in the detail stage; resume with --resume"); goto out; }
         }
     }
+    if (S->heldout_views > 0) {
+        if ((s = detail_evaluate(c, &ev, &stream, &gen.train_after, &gen.heldout_after)) != T2S_OK) goto out;
+        gen.done = 1;
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "object", o->id);
+        cJSON_AddStringToObject(e, "stage", "detail");
+        cJSON_AddBoolToObject(e, "fresh_views", S->fresh_views);
+        cJSON_AddNumberToObject(e, "train_before", gen.train_before);
+        cJSON_AddNumberToObject(e, "train_after", gen.train_after);
+        cJSON_AddNumberToObject(e, "heldout_before", gen.heldout_before);
+        cJSON_AddNumberToObject(e, "heldout_after", gen.heldout_after);
+        t2s_runlog_event(&c->log, "generalisation", e);
+    }
+    so->detail_gen = gen;
     /* the trained field's colours at every vertex */
     gpu_seq_destroy(seq[0]);
     seq[0] = NULL;
@@ -256,7 +343,7 @@ record:
     so->detail_done = 1;
     so->detail_loss = loss;
 out:
-    for (int k = 0; k < DETAIL_SETS; k++) gpu_seq_destroy(seq[k]);
+    for (int k = 0; k < STZ_FIXED_SETS; k++) gpu_seq_destroy(seq[k]);
     nn_tensor *ts[] = {&col, &gcol, &off, &goff, &goff2, &grey, &gcol2};
     for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++)
         if (ts[i]->buf.chunk) nn_tensor_free(c->gpu, ts[i]);
@@ -287,6 +374,10 @@ static t2s_status save_detail(stz_ctx *c, uint32_t oi)
     T2S_TRY(t2s_ckpt_put(&c->ckpt, k, m->tri, sizeof(uint32_t) * 3 * m->nf));
     snprintf(k, sizeof k, "detail.%u.group", oi);
     T2S_TRY(t2s_ckpt_put(&c->ckpt, k, m->face_group, sizeof(uint32_t) * m->nf));
+    snprintf(k, sizeof k, "detail.%u.gen", oi);
+    const stz_generalisation *g = &c->objects[oi].detail_gen;
+    float gen[5] = {(float)g->done, g->train_before, g->train_after, g->heldout_before, g->heldout_after};
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, gen, sizeof gen));
     snprintf(k, sizeof k, "detail.%u.loss", oi);
     return t2s_ckpt_put(&c->ckpt, k, &c->objects[oi].detail_loss, sizeof(float));
 }
@@ -317,6 +408,11 @@ static t2s_status restore_detail(stz_ctx *c, uint32_t oi, int *found)
     T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, m->face_group, sizeof(uint32_t) * m->nf, c->ckpt_path));
     snprintf(k, sizeof k, "detail.%u.loss", oi);
     T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, &c->objects[oi].detail_loss, sizeof(float), c->ckpt_path));
+    float gen[5];
+    snprintf(k, sizeof k, "detail.%u.gen", oi);
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, gen, sizeof gen, c->ckpt_path));
+    stz_generalisation *g = &c->objects[oi].detail_gen;
+    *g = (stz_generalisation){(int)gen[0], gen[1], gen[2], gen[3], gen[4]};
     c->objects[oi].detail_done = 1;
     *found = 1;
     return T2S_OK;
@@ -324,16 +420,20 @@ static t2s_status restore_detail(stz_ctx *c, uint32_t oi, int *found)
 
 t2s_status stz_stage_detail(stz_ctx *c)
 {
+    const int run = (c->S->stages_mask & T2S_STAGE_DETAIL) && (c->clip || c->S->detail_without_clip);
+    if ((c->S->stages_mask & T2S_STAGE_DETAIL) && !run)
+        t2s_runlog_event(&c->log, "note", cJSON_CreateString("no CLIP weights: detail stage skipped (it learns from text; "
+                                                             "setting detail.without_clip runs it on the colour terms)"));
     for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
         int found;
         T2S_TRY(restore_detail(c, oi, &found));
-        if (found || !(c->S->stages_mask & T2S_STAGE_DETAIL)) continue;
+        if (found || !run) continue;
         T2S_TRY(detail_for_object(c, oi));
+        char prefix[32];
+        snprintf(prefix, sizeof prefix, "detail.%u.lnsf.", oi);
+        t2s_ckpt_remove_prefix(&c->ckpt, prefix); /* finished: its mesh replaces the training state */
         T2S_TRY(save_detail(c, oi));
         T2S_TRY(stz_checkpoint(c));
-        char path[1200];
-        lnsf_path(c, oi, path, sizeof path);
-        remove(path); /* the object's finished mesh is in the checkpoint now */
         if (stz_interrupted(c)) return t2s_fail(T2S_E_INTERRUPTED, "interrupted; resume with --resume");
     }
     return T2S_OK;

@@ -14,6 +14,8 @@
 #include "render/camera.h"
 #include "style/hist.h"
 #include "style/stylize_internal.h"
+#include "style/stz_hue.h"
+#include "style/stz_views.h"
 #include "style/stz_stills.h"
 #include "style/stz_util.h"
 
@@ -139,7 +141,15 @@ static t2s_status write_object_views(stz_ctx *c, uint32_t oi)
         float *col = malloc(sizeof(float) * 3 * m.nv), *img = NULL;
         for (uint32_t v = 0; v < m.nv; v++)
             for (int k = 0; k < 3; k++) col[3 * v + k] = m.col[4 * v + k];
-        s = stz_render_stills(c->gpu, &m, col, &view, 1, size, 2, &img, NULL);
+        float *mask = NULL;
+        s = stz_render_stills(c->gpu, &m, col, &view, 1, size, 2, &img, phase ? &mask : NULL);
+        if (s == T2S_OK && phase) { /* the stylized object's hues against the target's */
+            float oh[STZ_HUE_BINS], th[STZ_HUE_BINS];
+            stz_hue_hist_image(&c->target, th);
+            c->objects[oi].chromatic = stz_hue_hist_planar(img, mask, size, size, oh);
+            c->objects[oi].hue_outside = stz_hue_outside(oh, th);
+        }
+        free(mask);
         if (s == T2S_OK) {
             char path[1400];
             snprintf(path, sizeof path, "%s/renders/%s_%s.png", c->out, c->scene.objects[oi].id, phase ? "after" : "before");

@@ -15,37 +15,12 @@
 #include "geom/edges.h"
 #include "geom/segment.h"
 #include "render/camera.h"
+#include "style/parts_geometry.h"
 #include "style/stylize_internal.h"
 #include "style/stz_fit.h"
 #include "style/stz_palette.h"
 #include "style/stz_util.h"
-
-enum { PARTS_SETS = 2 };
-
-/* Dense labels 0..n-1 in order of first face. */
-static uint32_t relabel(uint32_t nf, uint32_t *label, uint32_t n_in)
-{
-    uint32_t *map = malloc(sizeof(uint32_t) * (n_in ? n_in : 1));
-    for (uint32_t i = 0; i < n_in; i++) map[i] = UINT32_MAX;
-    uint32_t n = 0;
-    for (uint32_t f = 0; f < nf; f++) {
-        if (map[label[f]] == UINT32_MAX) map[label[f]] = n++;
-        label[f] = map[label[f]];
-    }
-    free(map);
-    return n;
-}
-
-/* Segment ∩ file part: a segment never spans two named parts. */
-static uint32_t intersect_labels(uint32_t nf, uint32_t *label, uint32_t nseg, const uint32_t *group)
-{
-    uint32_t gmax = 0;
-    for (uint32_t f = 0; f < nf; f++) gmax = group[f] > gmax ? group[f] : gmax;
-    uint64_t n_pairs = (uint64_t)nseg * (gmax + 1);
-    if (n_pairs > 50000000ull) return nseg; /* absurd counts: keep the segmentation */
-    for (uint32_t f = 0; f < nf; f++) label[f] = label[f] * (gmax + 1) + group[f];
-    return relabel(nf, label, (uint32_t)n_pairs);
-}
+#include "style/stz_views.h"
 
 typedef struct adjacency { uint32_t *a, *b; uint32_t n; } adjacency;
 
@@ -72,50 +47,26 @@ static uint32_t uf_find(uint32_t *p, uint32_t x)
     return x;
 }
 
-/* Random backgrounds per view (white, black, noise, checkerboard) for object renders. */
-static void random_background(t2s_rng *r, t2s_render_view *v)
+/* The evaluation forward of a round: palette → colours → the fit's losses (no update). */
+typedef struct parts_eval_ctx { stz_palette *pal; stz_fit *fit; } parts_eval_ctx;
+
+static void record_parts_eval(void *user, gpu_seq *s)
 {
-    switch (t2s_rng_below(r, 4)) {
-    case 0: t2s_render_view_bg_solid(v, 1, 1, 1); break;
-    case 1: t2s_render_view_bg_solid(v, 0, 0, 0); break;
-    case 2: t2s_render_view_bg_noise(v, 0.5f, 0.25f, t2s_rng_u32(r)); break;
-    default: {
-        float a[3] = {0.9f, 0.9f, 0.9f}, b[3] = {0.1f, 0.1f, 0.1f};
-        t2s_render_view_bg_checker(v, a, b, 8 + t2s_rng_below(r, 16));
-    }
-    }
+    parts_eval_ctx *e = user;
+    stz_palette_record_forward(e->pal, s);
+    stz_fit_record_loss(e->fit, s, 0, e->pal->main.col.buf);
 }
 
-/* Object views for one round: n_sets × per_set cameras around the object's front. */
-t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, int random_bg,
-                            t2s_render_view *views, int *labels)
+static t2s_status parts_eval(stz_fit *f, parts_eval_ctx *ev, const stz_view_stream *vs, int heldout, uint32_t n, float *loss)
 {
-    float center[3], radius;
-    stz_mesh_frame(&o->mesh, center, &radius);
-    float lo[3], hi[3];
-    t2s_mesh_bounds(&o->mesh, lo, hi);
-    float side = 0;
-    for (int k = 0; k < 3; k++) side = hi[k] - lo[k] > side ? hi[k] - lo[k] : side;
-    t2s_object_view_opts vo;
-    t2s_object_view_opts_default(&vo);
-    vo.radius = 2.0f * side; /* radius 2 for the object in its unit box */
-    memcpy(vo.center, center, sizeof center);
-    memcpy(vo.front, o->front, sizeof vo.front);
-    t2s_camera *cams = malloc(n * sizeof *cams);
-    if (!cams) return t2s_fail(T2S_E_RUNTIME, "out of memory");
-    t2s_cameras_object(key, n, &vo, cams);
-    t2s_rng r;
-    t2s_rng_init(&r, t2s_rng_key(key, 0xb9, 0));
-    for (uint32_t i = 0; i < n; i++) {
-        t2s_render_view_from_camera(&cams[i], 1.0f, 0.05f * side, 10.0f * side, &views[i]);
-        if (random_bg) random_background(&r, &views[i]);
-        if (labels) labels[i] = (int)cams[i].label;
-    }
-    free(cams);
+    float h, cl;
+    T2S_TRY(stz_fit_eval_stream(f, record_parts_eval, ev, vs, heldout, n, 0, &h, &cl));
+    *loss = stz_fit_term_loss(f, h, cl);
     return T2S_OK;
 }
 
-/* One round: optimise one colour per label from grey; returns the colours (n×3). */
+/* One round: optimise one colour per label from grey, on new views every step; returns the
+ * colours (n×3) and leaves the round's train/held-out losses in the object's parts_gen. */
 static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint32_t *label, uint32_t n, float *colors)
 {
     const t2s_settings *S = c->S;
@@ -123,57 +74,91 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
     t2s_clip_guide *clip = c->clip;
     const uint32_t size = clip ? (uint32_t)clip->image_size : (uint32_t)S->parts.size;
     const uint32_t per = (uint32_t)S->parts.views;
+    const stz_view_stream stream = {.o = o, .key = t2s_rng_key(S->seed, 2, ((uint64_t)oi << 8) | (uint64_t)round),
+                                    .per = per, .fresh = S->fresh_views};
+    const uint32_t n_sets = stz_stream_sets(&stream);
     t2s_mesh sm;
     uint32_t *gov;
     T2S_TRY(stz_split_by_group(&o->mesh, label, &sm, &gov));
     t2s_render_geom geom;
     t2s_status s = t2s_render_geom_upload(c->gpu, &sm, &geom);
-    t2s_render_view *views = calloc(PARTS_SETS * per, sizeof *views);
+    t2s_render_view *views = calloc((size_t)n_sets * per, sizeof *views);
+    int *labels = calloc((size_t)n_sets * per, sizeof *labels);
     stz_fit fit = {0};
     stz_palette pal = {0};
-    gpu_seq *seq[PARTS_SETS] = {0};
+    gpu_seq *seq[STZ_FIXED_SETS] = {0};
     float *text = NULL;
-    int32_t *view_text = NULL;
+    int32_t *view_text = calloc((size_t)n_sets * per, sizeof *view_text); /* one prompt: "a <class>" */
+    stz_generalisation gen = {0};
     if (s != T2S_OK) goto out;
-    uint64_t key = t2s_rng_key(S->seed, 2, ((uint64_t)oi << 8) | (uint64_t)round);
-    if ((s = stz_object_views(o, key, PARTS_SETS * per, 1, views, NULL)) != T2S_OK) goto out;
-    stz_fit_desc fd = {.n_sets = PARTS_SETS, .views_per_set = per, .size = size, .views = views, .masked = 1,
+    if (!views || !labels || !view_text) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+    if ((s = stz_stream_initial(&stream, views, labels)) != T2S_OK) goto out;
+    stz_fit_desc fd = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
     if (clip) {
         char prompt[300];
         snprintf(prompt, sizeof prompt, "a %s", o->cls);
         text = malloc(sizeof(float) * clip->proj_dim);
-        view_text = calloc(PARTS_SETS * per, sizeof *view_text);
         if ((s = t2s_clip_guide_text(clip, prompt, text)) != T2S_OK) goto out;
-        fd.clip = clip, fd.clip_weight = 1.0f, fd.texts = text, fd.n_texts = 1, fd.view_text = view_text;
+        fd.clip = clip, fd.clip_weight = 1.0f, fd.texts = text, fd.n_texts = 1, fd.view_text = view_text, fd.warp = 1;
     }
     if ((s = stz_fit_create(c->gpu, &geom, &fd, &fit)) != T2S_OK) goto out;
     if ((s = stz_palette_create(c->gpu, n, NULL, 0, NULL, sm.nv, gov, S->parts.lr, &pal)) != T2S_OK) goto out;
-    for (int k = 0; k < PARTS_SETS; k++) {
+    for (uint32_t k = 0; k < n_sets; k++) {
         if ((s = gpu_seq_create(c->gpu, &seq[k])) != T2S_OK) goto out;
         stz_palette_record_forward(&pal, seq[k]);
-        stz_fit_record(&fit, seq[k], (uint32_t)k, pal.main.col.buf, pal.main.gcol.buf);
+        stz_fit_record(&fit, seq[k], k, pal.main.col.buf, pal.main.gcol.buf);
         stz_palette_record_step(&pal, seq[k]);
         if ((s = gpu_seq_end(seq[k])) != T2S_OK) goto out;
+    }
+    parts_eval_ctx ev = {&pal, &fit};
+    const uint32_t n_held = (uint32_t)S->heldout_views;
+    const uint32_t n_train = n_held < (uint32_t)S->parts.iterations * per ? n_held : (uint32_t)S->parts.iterations * per;
+    if (n_held) {
+        if ((s = parts_eval(&fit, &ev, &stream, 0, n_train, &gen.train_before)) != T2S_OK) goto out;
+        if ((s = parts_eval(&fit, &ev, &stream, 1, n_held, &gen.heldout_before)) != T2S_OK) goto out;
     }
     char item[80], curve[128];
     snprintf(item, sizeof item, "%s r%d", o->id, round);
     snprintf(curve, sizeof curve, "parts/%s/round%d", o->id, round);
     for (int it = 0; it < S->parts.iterations; it++) {
-        if ((s = gpu_seq_run(seq[it % PARTS_SETS])) != T2S_OK) goto out;
+        /* new cameras, backgrounds and warps every step, from (seed, object, round, step) */
+        uint32_t set;
+        uint64_t aug;
+        if ((s = stz_stream_step(&stream, (uint64_t)it, views, labels, &set, &aug)) != T2S_OK) goto out;
+        if ((s = stz_fit_set_views(&fit, set, views, view_text)) != T2S_OK) goto out;
+        if ((s = stz_fit_randomize(&fit, aug)) != T2S_OK) goto out;
+        if ((s = gpu_seq_run(seq[set])) != T2S_OK) goto out;
         float lh, lc;
         if ((s = stz_fit_loss(&fit, &lh, &lc)) != T2S_OK) goto out;
         float loss = clip ? lc : lh;
         t2s_runlog_curve(&c->log, curve, it, loss);
         t2s_runlog_progress(&c->log, "parts", item, it + 1, S->parts.iterations, loss);
     }
+    if (n_held) {
+        if ((s = parts_eval(&fit, &ev, &stream, 0, n_train, &gen.train_after)) != T2S_OK) goto out;
+        if ((s = parts_eval(&fit, &ev, &stream, 1, n_held, &gen.heldout_after)) != T2S_OK) goto out;
+        gen.done = 1;
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "object", o->id);
+        cJSON_AddStringToObject(e, "stage", "parts");
+        cJSON_AddNumberToObject(e, "round", round);
+        cJSON_AddBoolToObject(e, "fresh_views", S->fresh_views);
+        cJSON_AddNumberToObject(e, "train_before", gen.train_before);
+        cJSON_AddNumberToObject(e, "train_after", gen.train_after);
+        cJSON_AddNumberToObject(e, "heldout_before", gen.heldout_before);
+        cJSON_AddNumberToObject(e, "heldout_after", gen.heldout_after);
+        t2s_runlog_event(&c->log, "generalisation", e);
+        c->objects[oi].parts_gen = gen;
+    }
     s = stz_palette_colors(&pal, colors);
 out:
-    for (int k = 0; k < PARTS_SETS; k++) gpu_seq_destroy(seq[k]);
+    for (int k = 0; k < STZ_FIXED_SETS; k++) gpu_seq_destroy(seq[k]);
     stz_palette_destroy(&pal);
     stz_fit_destroy(&fit);
     t2s_render_geom_free(c->gpu, &geom);
     free(views);
+    free(labels);
     free(text);
     free(view_text);
     free(gov);
@@ -198,11 +183,8 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
     if (s != T2S_OK) { t2s_clean_free(&cl); return s; }
     uint32_t *label = malloc(sizeof(uint32_t) * nf);
     t2s_clean_labels_to_input(&cl, &o->mesh, seg.label, 0, label);
-    uint32_t n = intersect_labels(nf, label, seg.nseg, o->mesh.face_group);
+    uint32_t n = t2s_parts_intersect_groups(nf, label, seg.nseg, o->mesh.face_group);
     t2s_seg_free(&seg);
-    adjacency adj = {0};
-    s = label_adjacency(&cl, label, &adj);
-    t2s_clean_free(&cl);
     float *colors = NULL;
     so->rounds = 0;
     so->round_counts[0] = n;
@@ -213,6 +195,42 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
         cJSON_AddBoolToObject(e, "from_cache", cached);
         t2s_runlog_event(&c->log, "segments", e);
     }
+    if (!c->clip) {
+        /* Without CLIP the colours come from the histogram term, which does not separate parts
+         * (ΔE merging left hundreds of fragments), so skip the colour rounds and merge by
+         * geometry and by the file's named groups; stage 3 colours the parts from grey. */
+        t2s_parts_geo_stats st;
+        s = t2s_parts_merge_geometry(&o->mesh, &cl, NULL, label, &n, &st);
+        t2s_clean_free(&cl);
+        colors = s == T2S_OK ? malloc(sizeof(float) * 3 * (n ? n : 1)) : NULL;
+        if (s == T2S_OK && !colors) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (s != T2S_OK) { free(label); return s; }
+        for (uint32_t i = 0; i < 3 * n; i++) colors[i] = 0.5f;
+        so->rounds = 1;
+        so->round_counts[1] = n;
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "object", o->id);
+        cJSON_AddNumberToObject(e, "round", 1);
+        cJSON_AddNumberToObject(e, "before", st.before);
+        cJSON_AddNumberToObject(e, "after", n);
+        cJSON_AddStringToObject(e, "by", "geometry");
+        cJSON_AddNumberToObject(e, "budget", st.budget);
+        cJSON_AddNumberToObject(e, "groups", st.groups);
+        cJSON_AddNumberToObject(e, "merged_tiny", st.merged_tiny);
+        cJSON_AddNumberToObject(e, "merged_weak", st.merged_weak);
+        cJSON_AddNumberToObject(e, "merged_budget", st.merged_budget);
+        cJSON_AddNumberToObject(e, "ms", 1e3 * st.seconds);
+        t2s_runlog_event(&c->log, "merge", e);
+        so->n_parts = n;
+        free(so->part_of_face);
+        so->part_of_face = label;
+        free(so->part_color);
+        so->part_color = colors;
+        return T2S_OK;
+    }
+    adjacency adj = {0};
+    s = label_adjacency(&cl, label, &adj);
+    t2s_clean_free(&cl);
     for (int round = 1; s == T2S_OK && round <= S->parts_max_rounds && round < STZ_MAX_ROUNDS; round++) {
         free(colors);
         colors = malloc(sizeof(float) * 3 * n);
@@ -294,7 +312,11 @@ static t2s_status save_object(stz_ctx *c, uint32_t oi)
     key_of(k, sizeof k, oi, "rounds");
     uint32_t r[STZ_MAX_ROUNDS + 2] = {so->n_parts, (uint32_t)so->rounds};
     memcpy(r + 2, so->round_counts, sizeof so->round_counts);
-    return t2s_ckpt_put(&c->ckpt, k, r, sizeof r);
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, r, sizeof r));
+    key_of(k, sizeof k, oi, "gen");
+    const stz_generalisation *g = &so->parts_gen;
+    float gen[5] = {(float)g->done, g->train_before, g->train_after, g->heldout_before, g->heldout_after};
+    return t2s_ckpt_put(&c->ckpt, k, gen, sizeof gen);
 }
 
 t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found)
@@ -316,6 +338,10 @@ t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found)
     T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_of_face, sizeof(uint32_t) * nf, c->ckpt_path));
     key_of(k, sizeof k, oi, "colors");
     T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_color, sizeof(float) * 3 * so->n_parts, c->ckpt_path));
+    float gen[5];
+    key_of(k, sizeof k, oi, "gen");
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, gen, sizeof gen, c->ckpt_path));
+    so->parts_gen = (stz_generalisation){(int)gen[0], gen[1], gen[2], gen[3], gen[4]};
     *found = 1;
     return T2S_OK;
 }

@@ -1,9 +1,13 @@
 /* Stage 1, structure materials (Text2Scene §3.1), and the structure's look everywhere else.
- * For each wall, floor and ceiling element, every candidate texture of the material library is
- * rendered on the bare room from the scene poses and scored L_hist(I_s, I_t) +
- * 0.2·L_clip(I_s, "a structure of a room"); the best is kept. Renders see the texture baked
- * into the vertex colours of a subdivided copy of the element (planar UVs); the exported
- * scene carries the real texture. Without stage 1 every element keeps a neutral plaster. */
+ * The walls, floors and ceilings are grouped (one group per class unless the manifest's "group"
+ * or structure.per_element says otherwise) and each group gets one texture of the material
+ * library: every candidate that suits its surfaces is rendered on all of the group's elements
+ * of the bare room from the scene poses and scored L_hist(I_s, I_t) +
+ * 0.2·L_clip(I_s, "a structure of a room"); the best is kept (stage_materials.c). Renders see
+ * the texture baked into the vertex colours of a subdivided copy of the element (planar UVs);
+ * the exported scene carries the real texture. Without stage 1, and for a group no scoring pose
+ * sees, every element keeps a neutral plaster. The choices (one index per element, -1 for the
+ * plaster) are checkpointed, so --resume restores them without searching again. */
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
@@ -165,7 +169,7 @@ static t2s_status restore_or_default(stz_ctx *c, int *restored)
     for (uint32_t j = 0; j < n; j++) {
         c->structure[j].material = -1;
         c->structure[j].score = 0;
-        snprintf(c->structure[j].name, sizeof c->structure[j].name, "plaster (default)");
+        snprintf(c->structure[j].name, sizeof c->structure[j].name, "%s", STZ_DEFAULT_MATERIAL);
     }
     if (!t2s_ckpt_get(&c->ckpt, "structure.choice") || n == 0) return T2S_OK;
     int32_t *idx = malloc(sizeof(int32_t) * n);
@@ -175,7 +179,7 @@ static t2s_status restore_or_default(stz_ctx *c, int *restored)
     for (uint32_t j = 0; s == T2S_OK && j < n; j++) {
         c->structure[j].material = idx[j];
         c->structure[j].score = score[j];
-        s = stz_material_name(c, idx[j], c->structure[j].name, sizeof c->structure[j].name);
+        if (idx[j] >= 0) s = stz_material_name(c, idx[j], c->structure[j].name, sizeof c->structure[j].name);
     }
     free(idx), free(score);
     if (s == T2S_OK) *restored = 1;

@@ -66,7 +66,8 @@ static uint64_t inputs_hash(const stz_ctx *c)
         uint64_t mh = clip_gpu_model_hash(clip_model_of(c->clip));
         h = t2s_hash64(h, &mh, sizeof mh);
     }
-    if (c->job->materials_dir) h = t2s_hash64(h, c->job->materials_dir, strlen(c->job->materials_dir));
+    if (c->job->materials_dir && t2s_mat_user_hash(c->job->materials_dir, &h) != T2S_OK) /* the library reports why */
+        t2s_clear_error(), h = t2s_hash64(h, c->job->materials_dir, strlen(c->job->materials_dir));
     return h;
 }
 
@@ -140,6 +141,7 @@ static t2s_status write_summary(stz_ctx *c)
     cJSON_AddStringToObject(root, "style", c->job->style);
     cJSON_AddStringToObject(root, "device", gpu_get_profile(c->gpu)->device_name);
     cJSON_AddBoolToObject(root, "clip", c->clip != NULL);
+    cJSON_AddBoolToObject(root, "detail_ran", (c->S->stages_mask & T2S_STAGE_DETAIL) && (c->clip || c->S->detail_without_clip));
     cJSON_AddBoolToObject(root, "clip_fp16", c->clip && clip_gpu_fp16(clip_model_of(c->clip)));
     cJSON_AddNumberToObject(root, "seed", (double)c->S->seed);
     cJSON *st = cJSON_AddObjectToObject(root, "seconds");
@@ -163,14 +165,36 @@ static t2s_status write_summary(stz_ctx *c)
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "id", c->scene.objects[i].id);
         cJSON_AddNumberToObject(o, "parts", c->objects[i].n_parts);
-        cJSON_AddNumberToObject(o, "detail_loss", c->objects[i].detail_loss);
+        const stz_object *so = &c->objects[i];
+        if (so->detail_done) cJSON_AddNumberToObject(o, "detail_loss", so->detail_loss);
+        if (so->hist_before >= 0) { /* the object alone against the target: its pull toward the palette */
+            cJSON_AddNumberToObject(o, "hist_before", so->hist_before);
+            cJSON_AddNumberToObject(o, "hist_after", so->hist_after);
+        }
+        if (so->hue_outside >= 0) {
+            cJSON_AddNumberToObject(o, "hue_outside_target", so->hue_outside);
+            cJSON_AddNumberToObject(o, "chromatic_share", so->chromatic);
+        }
+        const stz_generalisation *gens[2] = {&so->parts_gen, &so->detail_gen};
+        static const char *gen_names[2] = {"parts_views", "detail_views"};
+        for (int g = 0; g < 2; g++) {
+            if (!gens[g]->done) continue;
+            cJSON *v = cJSON_AddObjectToObject(o, gen_names[g]);
+            cJSON_AddNumberToObject(v, "train_before", gens[g]->train_before);
+            cJSON_AddNumberToObject(v, "train_after", gens[g]->train_after);
+            cJSON_AddNumberToObject(v, "heldout_before", gens[g]->heldout_before);
+            cJSON_AddNumberToObject(v, "heldout_after", gens[g]->heldout_after);
+        }
         cJSON_AddItemToArray(objs, o);
     }
     cJSON *structure = cJSON_AddArrayToObject(root, "structure");
     for (uint32_t i = 0; c->structure && i < c->scene.n_structure; i++) {
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "element", c->scene.structure[i].name);
+        cJSON_AddStringToObject(o, "class", t2s_structure_class_name(c->scene.structure[i].cls));
+        cJSON_AddStringToObject(o, "group", stz_structure_group(c, i));
         cJSON_AddStringToObject(o, "material", c->structure[i].name);
+        cJSON_AddStringToObject(o, "family", stz_material_family(c, c->structure[i].material));
         cJSON_AddNumberToObject(o, "score", c->structure[i].score);
         cJSON_AddItemToArray(structure, o);
     }
@@ -207,6 +231,8 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     if ((s = target_histogram(&c)) != T2S_OK) goto done;
     if ((s = t2s_mkdir_p(c.out)) != T2S_OK) goto done;
     c.objects = calloc(c.scene.n_objects, sizeof *c.objects);
+    for (uint32_t i = 0; c.objects && i < c.scene.n_objects; i++)
+        c.objects[i].hist_before = c.objects[i].hist_after = c.objects[i].hue_outside = c.objects[i].chromatic = -1;
     c.structure = calloc(c.scene.n_structure ? c.scene.n_structure : 1, sizeof *c.structure);
     c.inputs_hash = inputs_hash(&c);
     snprintf(c.ckpt_path, sizeof c.ckpt_path, "%s/checkpoint.t2s", c.out);

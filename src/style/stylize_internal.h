@@ -8,10 +8,14 @@
 #include "io/scene.h"
 #include "render/render.h"
 #include "style/checkpoint.h"
+#include "style/materials.h"
 #include "style/report.h"
 #include "style/stylize.h"
 
 #define STZ_MAX_ROUNDS 8
+
+/* The name of the neutral off-white plaster an element keeps without a stage-1 pick. */
+#define STZ_DEFAULT_MATERIAL "plaster (default)"
 
 typedef struct stz_structure_choice {
     int material;        /* index into the material library; -1: the neutral default */
@@ -24,6 +28,13 @@ typedef struct stz_structure_choice {
     float tile_m;        /* metres per texture tile */
 } stz_structure_choice;
 
+/* A term's loss on the views of its first training steps and on held-out views, before and
+ * after training: how much of what it learned holds for views it never saw. */
+typedef struct stz_generalisation {
+    int done;
+    float train_before, train_after, heldout_before, heldout_after;
+} stz_generalisation;
+
 typedef struct stz_object {
     /* stage 2: parts, per face of the scene mesh (input face order) */
     uint32_t n_parts;
@@ -32,6 +43,11 @@ typedef struct stz_object {
     uint32_t round_counts[STZ_MAX_ROUNDS]; /* segments after each round (index 0: initial) */
     /* stage 3: one linear RGB colour per part */
     float *part_color;            /* n_parts*3 */
+    float hist_before, hist_after; /* masked L_hist of the object alone vs the target, stage 3 (-1: not run) */
+    stz_generalisation parts_gen, detail_gen;
+    /* output: the stylized object's render, share of its chromatic pixels in hues the target lacks
+     * (stz_hue.h), and its chromatic share of covered pixels; -1 until measured */
+    float hue_outside, chromatic;
     /* stage 4: the subdivided, stylized mesh (col set; face_group = part) */
     t2s_mesh detail;
     int detail_done;
@@ -65,9 +81,6 @@ int stz_interrupted(const stz_ctx *c);
 /* Test hook: T2S_FAULT=<stage>:<iter> kills the process at this point (after its checkpoint). */
 void stz_fault_point(const char *stage, int iter);
 
-/* Object views (n, random backgrounds when random_bg) around the object's front; labels may be NULL. */
-t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n, int random_bg,
-                            t2s_render_view *views, int *labels);
 t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
 
 /* Scene poses inside the room (white background). */
@@ -96,6 +109,11 @@ void stz_structure_reset(stz_ctx *c, uint32_t j);
 t2s_status stz_material_texture(stz_ctx *c, int index, t2s_image *img, float *tile_m);
 t2s_status stz_material_name(stz_ctx *c, int index, char *name, size_t size);
 t2s_status stz_structure_search(stz_ctx *c);
+/* The name of the group structure element j belongs to (its elements share one material): the
+ * element's own name with structure.per_element, else its manifest "group", else its class. */
+const char *stz_structure_group(const stz_ctx *c, uint32_t j);
+/* The family of material `index`: t2s_matlib_family_name ("brick", "user"); "default" for -1. */
+const char *stz_material_family(const stz_ctx *c, int index);
 void stz_materials_free(stz_ctx *c);
 
 t2s_status stz_stage_structure(stz_ctx *c);

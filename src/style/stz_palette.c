@@ -88,7 +88,16 @@ void stz_gather_record_forward(stz_palette *pal, stz_gather *gt, gpu_seq *s)
 
 void stz_gather_record_backward(stz_palette *pal, stz_gather *gt, gpu_seq *s, int accumulate)
 {
-    nn_embedding_bwd(s, &gt->idx, &gt->gcol, &pal->acc, &pal->dtable, accumulate ? NN_ACCUMULATE : 0);
+    /* Only the optimised rows' gradient is ever used: the fixed rows (the structure's baked
+     * texels, most of the scene table) are scattered into but not converted, which made the
+     * conversion the costliest op of a base step once every object had its own gather. */
+    if (!pal->n_opt) return;
+    nn_tensor acc_opt = pal->acc; /* the first n_opt rows of the int64 accumulator */
+    acc_opt.shape[0] = pal->n_opt;
+    nn_tensor d_opt = nn_view_rows(&pal->dtable, 0, pal->n_opt);
+    nn_fixed_zero(s, &pal->acc);
+    nn_fixed_scatter_add(s, &gt->idx, &gt->gcol, &pal->acc, NN_FIXED_SCALE);
+    nn_fixed_to_float(s, &acc_opt, NN_FIXED_SCALE, &d_opt, accumulate ? NN_ACCUMULATE : 0);
 }
 
 void stz_palette_record_forward(stz_palette *pal, gpu_seq *s)
@@ -111,6 +120,22 @@ void stz_palette_record_update(stz_palette *pal, gpu_seq *s)
     nn_adam_cfg cfg = NN_ADAM_DEFAULT;
     nn_adam_step(s, &cfg, &pal->hyper, &pal->p, &pal->dth, &pal->m, &pal->v);
     nn_adam_advance(s, &pal->hyper);
+}
+
+t2s_status stz_palette_set_colors(stz_palette *pal, const float *colors)
+{
+    if (!pal->n_opt) return T2S_OK;
+    float *p = malloc(sizeof(float) * 3 * pal->n_opt);
+    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (uint32_t i = 0; i < 3 * pal->n_opt; i++) {
+        float c = colors[i] < 0.002f ? 0.002f : colors[i] > 0.998f ? 0.998f : colors[i]; /* atanh stays finite */
+        p[i] = atanhf(2.0f * c - 1.0f);
+    }
+    t2s_status s = nn_tensor_upload(pal->g, &pal->p, p);
+    free(p);
+    if (s == T2S_OK) s = gpu_fill(pal->g, pal->m.buf, 0);
+    if (s == T2S_OK) s = gpu_fill(pal->g, pal->v.buf, 0);
+    return s;
 }
 
 t2s_status stz_palette_colors(stz_palette *pal, float *out)

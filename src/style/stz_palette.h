@@ -44,6 +44,8 @@ void stz_palette_destroy(stz_palette *pal);
 void stz_palette_record_forward(stz_palette *pal, gpu_seq *s);
 /* Record pal->main.gcol (d loss / d vertex colour, filled by the renderer) → d p → one Adam step. */
 void stz_palette_record_step(stz_palette *pal, gpu_seq *s);
+/* Restart the optimised rows at these colours (n_opt×3 linear in [0,1]); Adam state cleared. */
+t2s_status stz_palette_set_colors(stz_palette *pal, const float *colors);
 /* The current optimised colours (n_opt×3 linear). */
 t2s_status stz_palette_colors(stz_palette *pal, float *out);
 
