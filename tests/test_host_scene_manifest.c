@@ -420,6 +420,20 @@ static void test_obj_names_and_paths(void **state)
     t2s_scene_free(&s);
 }
 
+/* An OFF object names no parts: its polygons (a quad and a triangle here) are not groups. */
+static void test_off_object_is_one_part(void **state)
+{
+    (void)state;
+    put("poly.off", "OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n4 0 1 2 3\n3 0 1 4\n");
+    t2s_scene s;
+    load_ok("off.json", "{\"name\": \"t\", \"objects\": [{\"id\": \"p\", \"mesh\": \"poly.off\", \"class\": \"box\"}]}", &s);
+    assert_int_equal(s.n_objects, 1);
+    assert_int_equal(s.objects[0].mesh.nf, 3);
+    assert_int_equal(s.objects[0].n_parts, 1);
+    for (uint32_t f = 0; f < s.objects[0].mesh.nf; f++) assert_int_equal(s.objects[0].mesh.face_group[f], 0);
+    t2s_scene_free(&s);
+}
+
 static void test_not_a_scene(void **state)
 {
     (void)state;
@@ -439,6 +453,7 @@ int main(void)
         cmocka_unit_test(test_load_objects),    cmocka_unit_test(test_up_z),
         cmocka_unit_test(test_structure_globs), cmocka_unit_test(test_structure_groups), cmocka_unit_test(test_errors),
         cmocka_unit_test(test_obj_names_and_paths), cmocka_unit_test(test_not_a_scene),
+        cmocka_unit_test(test_off_object_is_one_part),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

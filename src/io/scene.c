@@ -435,6 +435,10 @@ static t2s_status source_load(source *s)
         }
     } else {
         T2S_TRY(t2s_mesh_load(s->path, &s->mesh));
+        /* OFF and other plain formats name no parts: the loader's face_group maps triangles to
+         * their source polygons, which would make every polygon a part of its own */
+        free(s->mesh.face_group);
+        s->mesh.face_group = NULL;
     }
     s->loaded = 1;
     return T2S_OK;

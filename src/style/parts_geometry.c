@@ -596,7 +596,7 @@ static int find_contacts(rg *g, const t2s_clean *cl, const uint32_t *label, cons
         }
     }
 #undef CELL_RANGE
-    qsort(rec, nrec, sizeof *rec, contact_cmp);
+    if (nrec) qsort(rec, nrec, sizeof *rec, contact_cmp);
     for (size_t i = 0, j; i < nrec; i = j) {
         double a = 0;
         for (j = i; j < nrec && rec[j].a == rec[i].a && rec[j].b == rec[i].b; j++) a += rec[j].area;
