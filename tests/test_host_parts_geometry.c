@@ -34,22 +34,9 @@ static double now_s(void)
 static void add_rect(t2s_mesh *acc, const float p0[3], const float u[3], const float v[3], uint32_t nu, uint32_t nv)
 {
     t2s_mesh g = {0};
-    g.nv = (nu + 1) * (nv + 1);
-    g.nf = 2 * nu * nv;
-    g.pos = malloc(sizeof(float) * 3 * g.nv);
-    g.tri = malloc(sizeof(uint32_t) * 3 * g.nf);
-    for (uint32_t j = 0; j <= nv; j++)
-        for (uint32_t i = 0; i <= nu; i++)
-            for (int k = 0; k < 3; k++) g.pos[3 * (j * (nu + 1) + i) + k] = p0[k] + u[k] * i / nu + v[k] * j / nv;
-    uint32_t f = 0;
-    for (uint32_t j = 0; j < nv; j++)
-        for (uint32_t i = 0; i < nu; i++) {
-            uint32_t a = j * (nu + 1) + i, b = a + 1, c = a + nu + 1, d = c + 1;
-            uint32_t *t = g.tri + 6 * f++;
-            t[0] = a; t[1] = b; t[2] = d; t[3] = a; t[4] = d; t[5] = c;
-        }
-    if (!acc->nv) *acc = g;
-    else { assert_int_equal(t2s_shape_append(acc, &g), T2S_OK); t2s_mesh_free(&g); }
+    assert_int_equal(t2s_shape_rect(p0, u, v, nu, nv, &g), T2S_OK);
+    assert_int_equal(t2s_shape_append(acc, &g), T2S_OK); /* an empty acc grows from nothing */
+    t2s_mesh_free(&g);
 }
 
 static void face_centroid(const t2s_mesh *m, uint32_t f, float c[3])

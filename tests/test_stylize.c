@@ -35,17 +35,6 @@ static void assert_same_file(const char *a, const char *b)
     free(x), free(y);
 }
 
-static cJSON *read_json(const char *dir, const char *rel)
-{
-    char p[1024], *text;
-    size_t n;
-    snprintf(p, sizeof p, "%s/%s", dir, rel);
-    assert_int_equal(t2s_read_file(p, &text, &n), T2S_OK);
-    cJSON *j = cJSON_Parse(text);
-    free(text);
-    assert_non_null(j);
-    return j;
-}
 
 /* The report opens in headless Chromium and every image on it decodes (the page records the
  * count on <body> after its load event). */
@@ -107,7 +96,7 @@ static void test_demo_tiny_complete_and_deterministic(void **state)
                                   "renders/scene_00_after.png", "renders/target.png", "objects/bed.glb", "parts/bed.png"};
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++)
         if (!exists(out1, files[i])) fail_msg("missing output %s", files[i]);
-    cJSON *sum = read_json(out1, "summary.json");
+    cJSON *sum = tu_read_json(out1, "summary.json");
     const cJSON *losses = cJSON_GetObjectItem(sum, "losses");
     double before = cJSON_GetObjectItem(losses, "hist_before")->valuedouble;
     double after = cJSON_GetObjectItem(losses, "hist_after")->valuedouble;
@@ -202,7 +191,7 @@ static void test_tiny_random_clip_all_stages(void **state)
     int rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("stylize with CLIP failed (%d): %s", rc, err);
     assert_null(strstr(err, "text guidance is off"));
-    cJSON *sum = read_json(out, "summary.json");
+    cJSON *sum = tu_read_json(out, "summary.json");
     assert_true(cJSON_IsTrue(cJSON_GetObjectItem(sum, "clip")));
     assert_true(cJSON_IsFalse(cJSON_GetObjectItem(sum, "clip_fp16")));
     const cJSON *objs = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "objects");
@@ -285,7 +274,7 @@ static void test_fresh_views_generalise(void **state)
                  scene, target, cfg, out);
         int rc = tu_run_tool(NULL, args, err, sizeof err);
         if (rc != 0) fail_msg("stylize (fresh %d) failed (%d): %s", fresh, rc, err);
-        cJSON *sum = read_json(out, "summary.json");
+        cJSON *sum = tu_read_json(out, "summary.json");
         const cJSON *v = cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "objects"), 0),
                                              "detail_views");
         if (!v) fail_msg("summary.json: no detail_views");

@@ -27,6 +27,9 @@ typedef struct bench_ctx {
 } bench_ctx;
 
 double bench_now_ms(void);
+/* The shared data folder (T2S_SHARED_DATA, else T2S_SOURCE_DIR/../shared/data) into buf, or NULL
+ * when there is none. */
+const char *bench_shared_dir(char *buf, size_t size);
 /* Append a result (suite name filled in). */
 bench_result *bench_add(bench_ctx *b, const char *name, const char *shape, double gpu_ms, double work,
                         const char *unit, double ref_ms, double blas_ms);

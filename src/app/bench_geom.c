@@ -11,20 +11,11 @@
 #include "app/bench.h"
 #include "geom/geom_bench.h"
 
-static const char *shared_dir(char *buf, size_t size)
-{
-    const char *env = getenv("T2S_SHARED_DATA");
-    if (env && *env) snprintf(buf, size, "%s", env);
-    else snprintf(buf, size, "%s/../shared/data", T2S_SOURCE_DIR);
-    struct stat st;
-    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
-}
-
 int bench_geom(bench_ctx *b)
 {
     char buf[4096], shape[96];
     t2s_geom_bench g;
-    if (t2s_geom_bench_run(shared_dir(buf, sizeof buf), b->quick, &g) != T2S_OK) return 1;
+    if (t2s_geom_bench_run(bench_shared_dir(buf, sizeof buf), b->quick, &g) != T2S_OK) return 1;
     bench_result *r;
     snprintf(shape, sizeof shape, "%s", g.source);
     r = bench_add(b, "clean", shape, 1e3 * g.clean_seconds, 0, "", -1, -1);

@@ -17,15 +17,6 @@
 #include "style/clip_guide.h"
 #include "style/stylize.h"
 
-static const char *shared_dir(char *buf, size_t size)
-{
-    const char *env = getenv("T2S_SHARED_DATA");
-    if (env && *env) snprintf(buf, size, "%s", env);
-    else snprintf(buf, size, "%s/../shared/data", T2S_SOURCE_DIR);
-    struct stat st;
-    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
-}
-
 static t2s_status run_case(bench_ctx *b, const char *tmp, const char *object, const char *mesh, t2s_clip_guide *clip,
                            int fresh)
 {
@@ -71,7 +62,7 @@ int bench_views(bench_ctx *b)
 {
     char tmp[] = "/tmp/t2s-bench-views-XXXXXX", shared[4096], sheen[4600], model[64], cmd[9000];
     if (!mkdtemp(tmp)) return t2s_fail(T2S_E_RUNTIME, "bench views: cannot make a temporary folder"), 1;
-    const char *sd = shared_dir(shared, sizeof shared);
+    const char *sd = bench_shared_dir(shared, sizeof shared);
     const char *objects[2][2] = {{"demo_chair", T2S_SOURCE_DIR "/assets/demo/chair.obj"}, {"sheen_chair", NULL}};
     if (sd) {
         snprintf(sheen, sizeof sheen, "%s/models/SheenChair/glTF/SheenChair.gltf", sd);

@@ -1,6 +1,7 @@
 /* text2scene bench [--quick] [--json] [SUITE...] */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -20,6 +21,15 @@ static const suite suites[] = {
 #undef BENCH_SUITE
 };
 #define N_SUITES ((int)(sizeof suites / sizeof suites[0]))
+
+const char *bench_shared_dir(char *buf, size_t size)
+{
+    const char *env = getenv("T2S_SHARED_DATA");
+    if (env && *env) snprintf(buf, size, "%s", env);
+    else snprintf(buf, size, "%s/../shared/data", T2S_SOURCE_DIR);
+    struct stat st;
+    return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
+}
 
 double bench_now_ms(void)
 {

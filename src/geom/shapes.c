@@ -104,6 +104,22 @@ t2s_status t2s_shape_grid(uint32_t n, float w, t2s_mesh *out)
     return T2S_OK;
 }
 
+t2s_status t2s_shape_rect(const float p0[3], const float u[3], const float v[3], uint32_t nu, uint32_t nv, t2s_mesh *out)
+{
+    T2S_TRY(alloc_mesh(out, (nu + 1) * (nv + 1), 2 * nu * nv));
+    for (uint32_t j = 0; j <= nv; j++)
+        for (uint32_t i = 0; i <= nu; i++)
+            for (int k = 0; k < 3; k++) out->pos[3 * (j * (nu + 1) + i) + k] = p0[k] + u[k] * i / nu + v[k] * j / nv;
+    uint32_t f = 0;
+    for (uint32_t j = 0; j < nv; j++)
+        for (uint32_t i = 0; i < nu; i++) {
+            uint32_t a = j * (nu + 1) + i, b = a + 1, c = a + nu + 1, d = c + 1;
+            uint32_t *t = out->tri + 6 * f++;
+            t[0] = a; t[1] = b; t[2] = d; t[3] = a; t[4] = d; t[5] = c;
+        }
+    return T2S_OK;
+}
+
 t2s_status t2s_shape_torus(uint32_t nu, uint32_t nv, float R, float r, t2s_mesh *out)
 {
     T2S_TRY(alloc_mesh(out, nu * nv, 2 * nu * nv));

@@ -296,15 +296,7 @@ record:
     if (S->heldout_views > 0) {
         if ((s = detail_evaluate(c, &ev, &stream, &gen.train_after, &gen.heldout_after)) != T2S_OK) goto out;
         gen.done = 1;
-        cJSON *e = cJSON_CreateObject();
-        cJSON_AddStringToObject(e, "object", o->id);
-        cJSON_AddStringToObject(e, "stage", "detail");
-        cJSON_AddBoolToObject(e, "fresh_views", S->fresh_views);
-        cJSON_AddNumberToObject(e, "train_before", gen.train_before);
-        cJSON_AddNumberToObject(e, "train_after", gen.train_after);
-        cJSON_AddNumberToObject(e, "heldout_before", gen.heldout_before);
-        cJSON_AddNumberToObject(e, "heldout_after", gen.heldout_after);
-        t2s_runlog_event(&c->log, "generalisation", e);
+        stz_log_generalisation(c, "detail", oi, -1, &gen);
     }
     so->detail_gen = gen;
     /* the trained field's colours at every vertex */

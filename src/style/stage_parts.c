@@ -139,16 +139,7 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
         if ((s = parts_eval(&fit, &ev, &stream, 0, n_train, &gen.train_after)) != T2S_OK) goto out;
         if ((s = parts_eval(&fit, &ev, &stream, 1, n_held, &gen.heldout_after)) != T2S_OK) goto out;
         gen.done = 1;
-        cJSON *e = cJSON_CreateObject();
-        cJSON_AddStringToObject(e, "object", o->id);
-        cJSON_AddStringToObject(e, "stage", "parts");
-        cJSON_AddNumberToObject(e, "round", round);
-        cJSON_AddBoolToObject(e, "fresh_views", S->fresh_views);
-        cJSON_AddNumberToObject(e, "train_before", gen.train_before);
-        cJSON_AddNumberToObject(e, "train_after", gen.train_after);
-        cJSON_AddNumberToObject(e, "heldout_before", gen.heldout_before);
-        cJSON_AddNumberToObject(e, "heldout_after", gen.heldout_after);
-        t2s_runlog_event(&c->log, "generalisation", e);
+        stz_log_generalisation(c, "parts", oi, round, &gen);
         c->objects[oi].parts_gen = gen;
     }
     s = stz_palette_colors(&pal, colors);

@@ -1,6 +1,8 @@
 #define _XOPEN_SOURCE 700 /* nftw */
 #include "testutil.h"
 
+#include <cjson/cJSON.h>
+
 #include <errno.h>
 #include <ftw.h>
 #include <math.h>
@@ -10,6 +12,8 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include "core/fs.h"
 
 gpu_ctx *tu_gpu;
 static uint32_t seen_messages;
@@ -268,4 +272,16 @@ int tu_validate_gltf(const char *path)
     if (rc != 0) fail_msg("glTF validator rejects %s (exit %d):\n%s", path, rc, text);
     printf("%s", text); /* the one-line summary */
     return 1;
+}
+
+struct cJSON *tu_read_json(const char *dir, const char *rel)
+{
+    char p[1024], *text;
+    size_t n;
+    snprintf(p, sizeof p, "%s/%s", dir, rel);
+    if (t2s_read_file(p, &text, &n) != T2S_OK) fail_msg("%s: %s", p, t2s_last_error());
+    cJSON *j = cJSON_Parse(text);
+    free(text);
+    if (!j) fail_msg("%s: not valid JSON", p);
+    return j;
 }

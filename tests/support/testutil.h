@@ -51,6 +51,8 @@ int tu_rmtree(const char *dir);
 void tu_write_file(const char *path, const void *data, size_t n);
 /* tu_write_file of a NUL-terminated string, without the NUL. */
 void tu_write_text(const char *path, const char *text);
+/* dir/rel parsed as JSON (fails the test when unreadable or invalid); free with cJSON_Delete. */
+struct cJSON *tu_read_json(const char *dir, const char *rel);
 
 /* Run "$T2S_TOOL args" through /bin/sh (args may quote and redirect), with env_prefix
  * ("NAME=value ...", or NULL) in front. stderr goes to a temporary file whose text, when err is
