@@ -3,10 +3,14 @@
  * lists below are written out here, as a person furnishing a room would give them), the
  * manifest's "group" splits a class, structure.per_element gives the paper's choice per element,
  * and --resume refuses a checkpoint once a texture was added to the --materials folder.
+ * The region term (structure.region_weight, on by default) records a finite region_loss per
+ * seen element, is deterministic, and with weight 0 the search is the paper's global L_hist
+ * one again: the same picks and scores as before the term existed.
  * The ceiling is above every view of the tiny preset's 2 scoring poses (they look 5-25 degrees
  * down), and a group no pose sees keeps the neutral plaster; the tests score on 8 poses so that
  * the ceiling is seen and really chooses. */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,18 +24,6 @@
 static char tmp[512];
 static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
-
-static cJSON *read_json(const char *dir, const char *rel)
-{
-    char p[1024], *text;
-    size_t n;
-    snprintf(p, sizeof p, "%s/%s", dir, rel);
-    assert_int_equal(t2s_read_file(p, &text, &n), T2S_OK);
-    cJSON *j = cJSON_Parse(text);
-    free(text);
-    assert_non_null(j);
-    return j;
-}
 
 static const char *str(const cJSON *o, const char *key)
 {
@@ -91,11 +83,30 @@ static const cJSON *element(const cJSON *st, const char *name)
 
 static const char *walls[4] = { "Wall_North", "Wall_East", "Wall_South", "Wall_West" };
 
+static double num(const cJSON *o, const char *key)
+{
+    const cJSON *v = cJSON_GetObjectItem(o, key);
+    if (!cJSON_IsNumber(v)) fail_msg("summary structure entry without a number \"%s\"", key);
+    return v->valuedouble;
+}
+
+/* Every element was seen, so each has its region term: a Hellinger distance, finite, in [0, 1]. */
+static void check_region(const cJSON *st)
+{
+    const cJSON *e;
+    cJSON_ArrayForEach(e, st) {
+        if (!cJSON_GetObjectItem(e, "region_loss")) fail_msg("%s: no \"region_loss\" in summary.json", str(e, "element"));
+        double r = num(e, "region_loss");
+        if (!isfinite(r) || r < 0 || r > 1) fail_msg("%s: region_loss %g", str(e, "element"), r);
+        if (!(num(e, "score") >= r)) fail_msg("%s: score %g below its region term %g", str(e, "element"), num(e, "score"), r);
+    }
+}
+
 static void test_demo_one_material_per_class(void **state)
 {
     char out[700];
     run_structure(demo, "{\"structure\": {\"poses\": 8}}", "shared", NULL, out, sizeof out);
-    cJSON *sum = read_json(out, "summary.json");
+    cJSON *sum = tu_read_json(out, "summary.json");
     const cJSON *st = check_structure(sum, 6);
     const cJSON *e;
     cJSON_ArrayForEach(e, st) assert_string_equal(str(e, "group"), str(e, "class")); /* the default group */
@@ -103,14 +114,66 @@ static void test_demo_one_material_per_class(void **state)
         assert_string_equal(str(element(st, walls[w]), "material"), str(element(st, walls[0]), "material"));
     assert_string_equal(str(element(st, "Floor"), "class"), "floor");
     assert_string_not_equal(str(element(st, "Ceiling"), "family"), "default"); /* seen, so chosen */
+    check_region(st);
     cJSON_Delete(sum);
 }
 
+/* The same job again gives the same picks and the same numbers (the region term included). */
+static void test_region_term_deterministic(void **state)
+{
+    char out_a[700], out_b[700];
+    run_structure(demo, "{\"structure\": {\"poses\": 8}}", "region_a", NULL, out_a, sizeof out_a);
+    run_structure(demo, "{\"structure\": {\"poses\": 8}}", "region_b", NULL, out_b, sizeof out_b);
+    cJSON *a = tu_read_json(out_a, "summary.json"), *b = tu_read_json(out_b, "summary.json");
+    const cJSON *sa = check_structure(a, 6), *sb = check_structure(b, 6);
+    check_region(sa);
+    for (int i = 0; i < 6; i++) {
+        const cJSON *ea = cJSON_GetArrayItem(sa, i), *eb = cJSON_GetArrayItem(sb, i);
+        assert_string_equal(str(ea, "material"), str(eb, "material"));
+        assert_true(num(ea, "score") == num(eb, "score"));
+        assert_true(num(ea, "region_loss") == num(eb, "region_loss"));
+    }
+    cJSON_Delete(a), cJSON_Delete(b);
+}
+
+/* structure.region_weight 0 is the search as it was before the region term: the paper's
+ * L_hist of the whole renders alone. The picks and scores below are what that search gave
+ * for this job (tiny preset, seed 1, 8 poses, the built-in library) before the term was
+ * added; region_loss is null (not measured). When the library or the renderer changes on
+ * purpose, re-record them from a run with region_weight 0. */
+static void test_region_weight_zero_is_the_old_search(void **state)
+{
+    static const struct { const char *element, *material; double score; } old[] = {
+        { "Floor", "terrazzo 4, warm tint", 0.7623936533927917 },
+        { "Ceiling", "plaster 1, warm tint", 0.681932806968689 },
+        { "Wall_North", "damask 1, light tint", 0.6880913972854614 },
+        { "Wall_East", "damask 1, light tint", 0.6880913972854614 },
+        { "Wall_South", "damask 1, light tint", 0.6880913972854614 },
+        { "Wall_West", "damask 1, light tint", 0.6880913972854614 },
+    };
+    char out[700];
+    run_structure(demo, "{\"structure\": {\"poses\": 8, \"region_weight\": 0}}", "region_off", NULL, out, sizeof out);
+    cJSON *sum = tu_read_json(out, "summary.json");
+    const cJSON *st = check_structure(sum, 6);
+    for (size_t i = 0; i < sizeof old / sizeof old[0]; i++) {
+        const cJSON *e = element(st, old[i].element);
+        assert_string_equal(str(e, "material"), old[i].material);
+        if (fabs(num(e, "score") - old[i].score) > 1e-6)
+            fail_msg("%s: score %.9g, the old search gave %.9g", old[i].element, num(e, "score"), old[i].score);
+        assert_true(cJSON_IsNull(cJSON_GetObjectItem(e, "region_loss")));
+    }
+    cJSON_Delete(sum);
+}
+
+/* Each element its own group. The walls' independence is shown with the paper's score
+ * (region_weight 0): with the region term every wall is compared with the same wall band of
+ * the target, and on this demo all four then pick the same material, which shows nothing. */
 static void test_demo_per_element(void **state)
 {
     char out[700];
-    run_structure(demo, "{\"structure\": {\"poses\": 8, \"per_element\": true}}", "per_element", NULL, out, sizeof out);
-    cJSON *sum = read_json(out, "summary.json");
+    run_structure(demo, "{\"structure\": {\"poses\": 8, \"per_element\": true, \"region_weight\": 0}}", "per_element", NULL,
+                  out, sizeof out);
+    cJSON *sum = tu_read_json(out, "summary.json");
     const cJSON *st = check_structure(sum, 6);
     const cJSON *e;
     cJSON_ArrayForEach(e, st) assert_string_equal(str(e, "group"), str(e, "element")); /* each its own */
@@ -123,6 +186,13 @@ static void test_demo_per_element(void **state)
         distinct += !same;
     }
     if (distinct < 2) fail_msg("per_element: all four walls got %s", str(element(st, walls[0]), "material"));
+    cJSON_Delete(sum);
+    /* with the region term each element still picks on its own and records its own term */
+    run_structure(demo, "{\"structure\": {\"poses\": 8, \"per_element\": true}}", "per_element_region", NULL, out, sizeof out);
+    sum = tu_read_json(out, "summary.json");
+    st = check_structure(sum, 6);
+    cJSON_ArrayForEach(e, st) assert_string_equal(str(e, "group"), str(e, "element"));
+    check_region(st);
     cJSON_Delete(sum);
 }
 
@@ -147,7 +217,7 @@ static void test_manifest_group_splits_a_class(void **state)
     snprintf(scene, sizeof scene, "%s/small.json", tmp);
     write_small_scene(scene);
     run_structure(scene, "{\"structure\": {\"poses\": 8}}", "groups", NULL, out, sizeof out);
-    cJSON *sum = read_json(out, "summary.json");
+    cJSON *sum = tu_read_json(out, "summary.json");
     const cJSON *st = check_structure(sum, 6);
     assert_string_equal(str(element(st, "Wall_North"), "group"), "feature");
     for (int w = 1; w < 4; w++) {
@@ -180,14 +250,14 @@ static void test_resume_refuses_changed_materials(void **state)
     write_texture(mats, "wall_teal.png", 0.1f, 0.45f, 0.45f);
     snprintf(extra, sizeof extra, "--materials %s", mats);
     run_structure(scene, "{}", "mats", extra, out, sizeof out);
-    cJSON *first = read_json(out, "summary.json");
+    cJSON *first = tu_read_json(out, "summary.json");
     char cfg[700];
     snprintf(cfg, sizeof cfg, "%s/mats.config.json", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --stages structure --config %s --out %s %s --resume",
              scene, target, cfg, out, extra);
     int rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("resume with the same folder failed (%d): %s", rc, err);
-    cJSON *again = read_json(out, "summary.json"); /* restored, not searched again: the same picks */
+    cJSON *again = tu_read_json(out, "summary.json"); /* restored, not searched again: the same picks */
     const cJSON *a = cJSON_GetObjectItem(first, "structure"), *b = cJSON_GetObjectItem(again, "structure");
     for (int i = 0; i < cJSON_GetArraySize(a); i++)
         assert_string_equal(str(cJSON_GetArrayItem(a, i), "material"), str(cJSON_GetArrayItem(b, i), "material"));
@@ -205,6 +275,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_one_material_per_class),
         cmocka_unit_test(test_demo_per_element),
+        cmocka_unit_test(test_region_term_deterministic),
+        cmocka_unit_test(test_region_weight_zero_is_the_old_search),
         cmocka_unit_test(test_manifest_group_splits_a_class),
         cmocka_unit_test(test_resume_refuses_changed_materials),
     };

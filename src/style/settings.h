@@ -23,6 +23,8 @@ typedef struct t2s_settings {
     int structure_poses;       /* scene poses used to score candidates */
     int structure_size;
     float structure_clip_weight; /* 0.2 */
+    float structure_region_weight; /* 1.0: w of L_hist(the group's own pixels, the target's region
+                                      where that surface appears); 0: the paper's global L_hist only */
     int structure_any_surface;   /* 1: every material is a candidate for every element (default 0:
                                     only the families that suit its class: floor, wall, ceiling) */
     int structure_per_element;   /* 1: every element picks its own material (the paper); default 0:

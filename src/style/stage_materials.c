@@ -5,9 +5,17 @@
  * each candidate that suits the group's surfaces (materials.h; structure.any_surface lifts
  * this) is applied to every element of the group at once and scored on the bare room from the
  * scene poses with the other elements at their current choice:
- *   score = L_hist(renders, I_t) + 0.2·L_clip(renders, "a structure of a room")
+ *   score = L_hist(renders, I_t) + w·L_region + 0.2·L_clip(renders, "a structure of a room")
+ *   L_region = L_hist(the group's own pixels of the renders, the target's region for its class)
+ * (w = structure.region_weight, 1; 0 gives the paper's score). The global histogram cannot say
+ * which surface carries which of the target's colours (a terrazzo's cream and orange chips
+ * match "cream walls + orange wood floor"); the region term compares the floor with the bottom
+ * of the target, the walls with its middle band and the ceiling with its top (target_regions).
  * The room geometry and the visibility of every pose are computed once; a candidate only
- * re-uploads the baked vertex colours of the group's elements and re-shades. */
+ * re-uploads the baked vertex colours of the group's elements and re-shades. The group's pixels
+ * (a coverage mask, with the rest of the room occluding it as it does in the renders) come from
+ * one render per group with the group white and the rest black; a group with no pixels in any
+ * pose keeps the neutral default without trying its candidates (they would all tie). */
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
@@ -18,6 +26,7 @@
 #include "style/clip_guide.h"
 #include "style/hist.h"
 #include "style/stylize_internal.h"
+#include "style/stz_util.h"
 
 enum { BAKE_TEX = 128, FINAL_TEX = 512 };
 
@@ -157,6 +166,16 @@ typedef struct search {
     t2s_hist_plan *hist;
     gpu_seq *seq;
     float *text, *img, *emb; /* CLIP: prompt embedding, downloaded renders, image embeddings */
+    /* the group's pixels and the region term */
+    float region_w;          /* structure.region_weight; 0: the paper's score, recorded as before */
+    float *region_hist;      /* 3 x T2S_HIST_SIZE: the target's floor, wall and ceiling regions */
+    double region_share[3];  /* the part of each band taken as the surface (surface_mask) */
+    float *ind, *himg, *cov, *mask; /* host: indicator colours, a downloaded render, coverage, mask */
+    gpu_buf gind, gcov, gmask, gregion, grhist, grloss;
+    t2s_hist_plan *rhist;    /* the masked histogram (instead of the global one) when w > 0 */
+    gpu_seq *mseq;           /* shade the indicator colours: the group's coverage */
+    float *h_rest, *h_grp;   /* normalised histograms of the rest of the renders and of the group */
+    double m_rest;           /* the rest's histogram mass (its sum before normalising) */
     /* the small texture of every candidate of any group, once: slot[index] or -1 */
     int32_t *slot;
     t2s_image *tex;
@@ -168,7 +187,12 @@ static void search_free(search *q)
 {
     stz_ctx *c = q->c;
     gpu_seq_destroy(q->seq);
+    gpu_seq_destroy(q->mseq);
     t2s_hist_plan_destroy(q->hist);
+    t2s_hist_plan_destroy(q->rhist);
+    gpu_free(c->gpu, &q->gind), gpu_free(c->gpu, &q->gcov), gpu_free(c->gpu, &q->gmask);
+    gpu_free(c->gpu, &q->gregion), gpu_free(c->gpu, &q->grhist), gpu_free(c->gpu, &q->grloss);
+    free(q->region_hist), free(q->ind), free(q->himg), free(q->cov), free(q->mask), free(q->h_rest), free(q->h_grp);
     gpu_free(c->gpu, &q->gcol), gpu_free(c->gpu, &q->gimg), gpu_free(c->gpu, &q->ghist), gpu_free(c->gpu, &q->gloss);
     gpu_free(c->gpu, &q->gtarget);
     if (q->vs.gpu) t2s_viewset_destroy(&q->vs);
@@ -230,6 +254,107 @@ static t2s_status build_room(search *q, t2s_mesh *room, float **col)
     return T2S_OK;
 }
 
+/* The surface inside a band: its dominant colour family. A band is not all floor (or wall): a
+ * rug, a sofa, a window or a door stand in front of it, and a histogram of the whole band
+ * would reward the multicoloured candidates (a terrazzo whose chips match the rug and the
+ * pouf). The surface is taken to be the band's most common colour, with the colours near it:
+ * the mode of the band's pixels in CIE L*a*b* (the sample with the most others within
+ * SURF_MODE_DE, on a grid of about 64 x 64; the first in scan order on ties, so it is
+ * deterministic), refined to the mean of those neighbours, and then every pixel within
+ * SURF_KEEP_DE of it. Lightness counts half (SURF_L_WEIGHT): across one wall or floor the
+ * light changes the lightness far more than the hue. mask: n pixels, 1 on the surface;
+ * returns the share kept. */
+enum { SURF_GRID = 64 };
+#define SURF_MODE_DE 10.0f
+#define SURF_KEEP_DE 15.0f
+#define SURF_L_WEIGHT 0.5f
+
+static float lab_d2(const float *a, const float *b)
+{
+    return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
+}
+
+static t2s_status surface_mask(const t2s_image *band, float *mask, double *share)
+{
+    const uint32_t w = band->w, h = band->h, n = w * h;
+    const uint32_t sx = w / SURF_GRID ? w / SURF_GRID : 1, sy = h / SURF_GRID ? h / SURF_GRID : 1;
+    float *lab = malloc(sizeof(float) * 3 * n);
+    if (!lab) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (uint32_t p = 0; p < n; p++) {
+        float lin[3];
+        for (int k = 0; k < 3; k++) lin[k] = t2s_srgb_to_linear(band->px[4 * p + k]);
+        stz_linear_to_lab(lin, lab + 3 * p);
+        lab[3 * p] *= SURF_L_WEIGHT;
+    }
+    const float mode_d2 = SURF_MODE_DE * SURF_MODE_DE, keep_d2 = SURF_KEEP_DE * SURF_KEEP_DE;
+    uint32_t best = 0, best_n = 0;
+    for (uint32_t y = 0; y < h; y += sy)
+        for (uint32_t x = 0; x < w; x += sx) {
+            uint32_t cnt = 0;
+            for (uint32_t y2 = 0; y2 < h; y2 += sy)
+                for (uint32_t x2 = 0; x2 < w; x2 += sx) cnt += lab_d2(lab + 3 * (y * w + x), lab + 3 * (y2 * w + x2)) <= mode_d2;
+            if (cnt > best_n) best_n = cnt, best = y * w + x;
+        }
+    double sum[3] = { 0, 0, 0 }, cnt = 0, kept = 0;
+    for (uint32_t p = 0; p < n; p++)
+        if (lab_d2(lab + 3 * best, lab + 3 * p) <= mode_d2) {
+            for (int k = 0; k < 3; k++) sum[k] += lab[3 * p + k];
+            cnt++;
+        }
+    const float mode[3] = { (float)(sum[0] / cnt), (float)(sum[1] / cnt), (float)(sum[2] / cnt) }; /* cnt >= 1: best itself */
+    for (uint32_t p = 0; p < n; p++) {
+        mask[p] = lab_d2(mode, lab + 3 * p) <= keep_d2 ? 1.0f : 0.0f;
+        kept += mask[p];
+    }
+    free(lab);
+    *share = kept / n;
+    return T2S_OK;
+}
+
+/* Where each class appears in the target, as fractions of its height from the top: the floor
+ * is its bottom 30 %, the walls the band from 25 % to 60 %, the ceiling its top 20 %.
+ * A photograph taken at eye height with a level camera puts the horizon near the middle: the
+ * floor fills the bottom third and the walls the middle, and the ceiling, when it shows at all,
+ * only the top edge (above it is more wall, a harmless stand-in for a light ceiling). An
+ * equirectangular panorama has the horizon exactly at 50 %, the ceiling above about 25-30 % and
+ * the floor below about 62-70 % for a camera at 1.2-1.6 m in an ordinary room. The fractions
+ * keep inside both: the gaps between them (20-25 %, 60-70 %) are where a ceiling line, the
+ * furniture standing on the floor or a skirting board would mix two surfaces. */
+static const float region_band[3][2] = {
+    { 0.70f, 1.00f }, /* floor */
+    { 0.25f, 0.60f }, /* walls */
+    { 0.00f, 0.20f }, /* ceiling */
+};
+
+/* The normalised histogram of the surface in each class's band of the target (as
+ * target_histogram in stylize.c makes the whole image's: resized to 256², the band's shape
+ * does not matter to a colour distribution; masked to the band's dominant colour family,
+ * surface_mask). share: the part of each band kept. */
+static t2s_status target_regions(search *q, double share[3])
+{
+    enum { N = 256 };
+    const t2s_image *t = &q->c->target; /* sRGB */
+    q->region_hist = malloc(sizeof(float) * 3 * T2S_HIST_SIZE);
+    float *planar = malloc(sizeof(float) * 3 * N * N), *mask = malloc(sizeof(float) * N * N);
+    t2s_status s = q->region_hist && planar && mask ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (int r = 0; r < 3 && s == T2S_OK; r++) {
+        uint32_t y0 = (uint32_t)floorf(region_band[r][0] * (float)t->h), y1 = (uint32_t)ceilf(region_band[r][1] * (float)t->h);
+        if (y1 > t->h) y1 = t->h;
+        if (y1 <= y0) y0 = y1 > 0 ? y1 - 1 : 0, y1 = y0 + 1; /* a target a few pixels high */
+        t2s_image band = { .w = t->w, .h = y1 - y0, .px = t->px + 4 * (size_t)y0 * t->w, .srgb = t->srgb }, small;
+        if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++)
+                for (int k = 0; k < 3; k++) planar[(k * N + y) * N + x] = small.px[4 * (y * N + x) + k];
+        s = surface_mask(&small, mask, &share[r]);
+        t2s_image_free(&small);
+        t2s_hist_desc d = { .batch = 1, .width = N, .height = N, .pooled = 1, .has_mask = 1 };
+        if (s == T2S_OK) s = t2s_hist_compute(q->c->gpu, &d, planar, mask, q->region_hist + (size_t)r * T2S_HIST_SIZE);
+    }
+    free(planar), free(mask);
+    return s;
+}
+
 /* Geometry, views, visibility, buffers and the recorded shade + L_hist sequence. */
 static t2s_status search_setup(search *q)
 {
@@ -256,11 +381,40 @@ static t2s_status search_setup(search *q)
     if (s == T2S_OK) s = gpu_upload(c->gpu, q->gtarget, 0, c->target_hist, T2S_HIST_SIZE * 4);
     if (s == T2S_OK) s = gpu_alloc(c->gpu, 4, &q->gloss);
     t2s_hist_desc hd = { .batch = q->n_poses, .width = q->size, .height = q->size, .pooled = 1 };
-    if (s == T2S_OK) s = t2s_hist_plan_create(c->gpu, &hd, &q->hist);
+    if (s == T2S_OK && !(q->region_w > 0)) s = t2s_hist_plan_create(c->gpu, &hd, &q->hist);
+    /* the group's coverage: the indicator colours (1 on the group, 0 elsewhere) shaded */
+    q->ind = malloc(sizeof(float) * 3 * (room.nv ? room.nv : 1));
+    q->himg = malloc(px * 12);
+    q->cov = malloc(px * 4);
+    q->mask = malloc(px * 4);
+    q->h_rest = malloc(sizeof(float) * T2S_HIST_SIZE);
+    q->h_grp = malloc(sizeof(float) * T2S_HIST_SIZE);
+    if (s == T2S_OK && !(q->ind && q->himg && q->cov && q->mask && q->h_rest && q->h_grp))
+        s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)room.nv * 12, &q->gind);
+    if (s == T2S_OK) s = gpu_alloc(c->gpu, px * 4, &q->gcov);
+    if (s == T2S_OK) s = gpu_seq_create(c->gpu, &q->mseq);
+    if (s == T2S_OK) {
+        t2s_render_record_shade(q->mseq, &q->vs, &q->geom, q->gind, (gpu_buf){ 0 }, q->gimg, q->gcov, &ro);
+        s = gpu_seq_end(q->mseq);
+    }
+    if (s == T2S_OK && q->region_w > 0) {
+        t2s_hist_desc rd = hd;
+        rd.has_mask = 1;
+        s = target_regions(q, q->region_share);
+        if (s == T2S_OK) s = gpu_alloc(c->gpu, px * 4, &q->gmask);
+        if (s == T2S_OK) s = gpu_alloc(c->gpu, T2S_HIST_SIZE * 4, &q->gregion);
+        if (s == T2S_OK) s = gpu_alloc(c->gpu, T2S_HIST_SIZE * 4, &q->grhist);
+        if (s == T2S_OK) s = gpu_alloc(c->gpu, 4, &q->grloss);
+        if (s == T2S_OK) s = t2s_hist_plan_create(c->gpu, &rd, &q->rhist);
+    }
     if (s == T2S_OK) s = gpu_seq_create(c->gpu, &q->seq);
     if (s == T2S_OK) {
+        /* with the region term only the group's pixels are histogrammed on the device: the rest
+         * of the room does not change while the group tries its candidates (score_room) */
         t2s_render_record_shade(q->seq, &q->vs, &q->geom, q->gcol, (gpu_buf){ 0 }, q->gimg, (gpu_buf){ 0 }, &ro);
-        t2s_hist_record_forward(q->hist, q->seq, q->gimg, (gpu_buf){ 0 }, q->gtarget, q->ghist, q->gloss, 1.0f);
+        if (q->rhist) t2s_hist_record_forward(q->rhist, q->seq, q->gimg, q->gmask, q->gregion, q->grhist, q->grloss, 1.0f);
+        else t2s_hist_record_forward(q->hist, q->seq, q->gimg, (gpu_buf){ 0 }, q->gtarget, q->ghist, q->gloss, 1.0f);
         s = gpu_seq_end(q->seq);
     }
     if (s == T2S_OK && q->clip) {
@@ -295,6 +449,83 @@ static t2s_status paint_group(search *q, const group *g, int index)
     return T2S_OK;
 }
 
+/* K(x) = sum_i k(x - c_i): the kernel summed over the 64 bin centres (hist.h). */
+static double kernel_sum(double x)
+{
+    const double inv_s2 = 1.0 / (T2S_HIST_SIGMA * T2S_HIST_SIGMA);
+    double k = 0;
+    for (int i = 0; i < T2S_HIST_BINS; i++) {
+        double d = x - (-3.0 + 6.0 * i / (T2S_HIST_BINS - 1));
+        k += 1.0 / (1.0 + d * d * inv_s2);
+    }
+    return k;
+}
+
+/* The mass of the histogram of the masked pixels of n renders (planar sRGB): what its three
+ * channels sum to before normalising, sum_pixels w·sum_c K(u_c)·K(v_c) (hist.h). The bin
+ * centres are symmetric about 0, so K(-x) = K(x) and the six log-chroma pairs take three
+ * values: a = lR-lG, b = lR-lB, c = lG-lB give K(a)K(b) + K(a)K(c) + K(b)K(c). */
+static double hist_mass(const float *img, const float *mask, uint32_t n, uint32_t hw)
+{
+    double mass = 0;
+    for (uint32_t v = 0; v < n; v++)
+        for (uint32_t p = 0; p < hw; p++) {
+            float m = mask[(size_t)v * hw + p];
+            if (m == 0) continue;
+            double rgb[3], l[3];
+            for (int k = 0; k < 3; k++) {
+                double x = img[((size_t)v * 3 + k) * hw + p];
+                rgb[k] = x < 0 ? 0 : x > 1 ? 1 : x;
+                l[k] = log(rgb[k] + T2S_HIST_EPS);
+            }
+            double w = m * sqrt(rgb[0] * rgb[0] + rgb[1] * rgb[1] + rgb[2] * rgb[2] + T2S_HIST_EPS);
+            double ka = kernel_sum(l[0] - l[1]), kb = kernel_sum(l[0] - l[2]), kc = kernel_sum(l[1] - l[2]);
+            mass += w * (ka * kb + ka * kc + kb * kc);
+        }
+    return mass;
+}
+
+/* The group's pixels in the renders (the rest of the room occludes it as in the scoring
+ * renders: same geometry, views and visibility): the indicator colours, 1 on the group's
+ * vertices and 0 elsewhere, shaded. A group pixel comes out at least sRGB(ambient 0.45) = 0.70,
+ * any other pixel of the room at 0, the background is left out by the coverage (one sample
+ * per pixel: coverage is 0 or 1). Uploads the mask and the group's region of the target for
+ * the region term; *share: the group's share of all pixels (0: no pose sees it). */
+static t2s_status group_mask(search *q, const group *g, double *share)
+{
+    stz_ctx *c = q->c;
+    const uint32_t nv = q->first[q->n_el], hw = q->size * q->size;
+    const uint64_t px = (uint64_t)q->n_poses * hw;
+    memset(q->ind, 0, sizeof(float) * 3 * nv);
+    for (uint32_t e = 0; e < g->n_el; e++) {
+        uint32_t j = g->el[e];
+        for (uint32_t v = q->first[j]; v < q->first[j + 1]; v++) q->ind[3 * v] = q->ind[3 * v + 1] = q->ind[3 * v + 2] = 1.0f;
+    }
+    T2S_TRY(gpu_upload(c->gpu, q->gind, 0, q->ind, (uint64_t)nv * 12));
+    T2S_TRY(gpu_seq_run(q->mseq));
+    T2S_TRY(gpu_download(c->gpu, q->gimg, 0, q->himg, px * 12));
+    T2S_TRY(gpu_download(c->gpu, q->gcov, 0, q->cov, px * 4));
+    double sum = 0;
+    for (uint32_t b = 0; b < q->n_poses; b++)
+        for (uint32_t p = 0; p < hw; p++) {
+            float m = q->himg[(size_t)b * 3 * hw + p] > 0.35f ? q->cov[(size_t)b * hw + p] : 0.0f;
+            q->mask[(size_t)b * hw + p] = m;
+            sum += m;
+        }
+    *share = sum / (double)px;
+    if (!q->rhist) return T2S_OK;
+    /* a group spanning classes is compared with the region of its first class (its rank) */
+    T2S_TRY(gpu_upload(c->gpu, q->gregion, 0, q->region_hist + (size_t)g->rank * T2S_HIST_SIZE, T2S_HIST_SIZE * 4));
+    /* the rest of the renders (the other elements, the background) once: mask 1 - m */
+    for (uint64_t p = 0; p < px; p++) q->cov[p] = 1.0f - q->mask[p];
+    T2S_TRY(gpu_upload(c->gpu, q->gmask, 0, q->cov, px * 4));
+    T2S_TRY(gpu_seq_run(q->seq));
+    T2S_TRY(gpu_download(c->gpu, q->grhist, 0, q->h_rest, T2S_HIST_SIZE * 4));
+    T2S_TRY(gpu_download(c->gpu, q->gimg, 0, q->himg, px * 12));
+    q->m_rest = hist_mass(q->himg, q->cov, q->n_poses, hw);
+    return gpu_upload(c->gpu, q->gmask, 0, q->mask, px * 4);
+}
+
 /* Mean CLIP distance of the current renders to the prompt. */
 static t2s_status clip_term(search *q, double *out)
 {
@@ -314,23 +545,42 @@ static t2s_status clip_term(search *q, double *out)
     return T2S_OK;
 }
 
-/* The score of the room as it is painted now. */
-static t2s_status score_room(search *q, float *score)
+/* The score of the room as it is painted now without the region term (L_hist + 0.2 L_clip, the
+ * paper's), and the group's L_region (NAN when the term is off). With the region term the
+ * device histograms the group's pixels only, and the histogram of the whole renders is put
+ * together here: the histogram is a sum over pixels, so the whole one is the rest's (fixed
+ * while the group tries candidates, group_mask) plus the group's, each its normalised
+ * histogram times its mass: H = (m_r·H_r + m_g·H_g) / (m_r + m_g). */
+static t2s_status score_room(search *q, float *global, float *region)
 {
     float lh;
     T2S_TRY(gpu_seq_run(q->seq));
-    T2S_TRY(gpu_download(q->c->gpu, q->gloss, 0, &lh, 4));
-    *score = lh;
+    *region = NAN;
+    if (q->rhist) {
+        const uint32_t hw = q->size * q->size;
+        T2S_TRY(gpu_download(q->c->gpu, q->grloss, 0, region, 4));
+        T2S_TRY(gpu_download(q->c->gpu, q->grhist, 0, q->h_grp, T2S_HIST_SIZE * 4));
+        T2S_TRY(gpu_download(q->c->gpu, q->gimg, 0, q->himg, (uint64_t)q->n_poses * hw * 12));
+        double m_g = hist_mass(q->himg, q->mask, q->n_poses, hw), m = q->m_rest + m_g + T2S_HIST_EPS, d = 0;
+        for (int k = 0; k < T2S_HIST_SIZE; k++) {
+            double h = (q->m_rest * q->h_rest[k] + m_g * q->h_grp[k]) / m, e = sqrt(h) - sqrt((double)q->c->target_hist[k]);
+            d += e * e;
+        }
+        lh = (float)(sqrt(d) / sqrt(2.0));
+    } else {
+        T2S_TRY(gpu_download(q->c->gpu, q->gloss, 0, &lh, 4));
+    }
+    *global = lh;
     if (q->clip) {
         double lc;
         T2S_TRY(clip_term(q, &lc));
-        *score += q->c->S->structure_clip_weight * (float)lc;
+        *global += q->c->S->structure_clip_weight * (float)lc;
     }
     return T2S_OK;
 }
 
 /* Record the group's pick (-1: the neutral default) on every element of it, and in the log. */
-static t2s_status record_choice(search *q, const group *g, int index, float score)
+static t2s_status record_choice(search *q, const group *g, int index, float score, float region, double share)
 {
     stz_ctx *c = q->c;
     for (uint32_t e = 0; e < g->n_el; e++) {
@@ -338,6 +588,7 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
         stz_structure_choice *ch = &c->structure[j];
         ch->material = index;
         ch->score = score;
+        ch->region_loss = region;
         if (index < 0) snprintf(ch->name, sizeof ch->name, "%s", STZ_DEFAULT_MATERIAL);
         else T2S_TRY(t2s_matlib_name(q->lib, (uint32_t)index, ch->name, sizeof ch->name));
         stz_structure_reset(c, j); /* re-made from the full-size texture when next needed */
@@ -349,6 +600,11 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
         cJSON_AddStringToObject(ev, "family", stz_material_family(c, ch->material));
         cJSON_AddNumberToObject(ev, "index", ch->material);
         cJSON_AddNumberToObject(ev, "score", score);
+        if (isfinite(region)) cJSON_AddNumberToObject(ev, "region_loss", region);
+        else cJSON_AddNullToObject(ev, "region_loss");
+        cJSON_AddNumberToObject(ev, "region_weight", q->rhist ? q->region_w : 0.0);
+        cJSON_AddNumberToObject(ev, "pixel_share", share); /* the group's share of the scoring renders */
+        if (q->rhist) cJSON_AddNumberToObject(ev, "target_share", q->region_share[g->rank]); /* of its band */
         cJSON_AddNumberToObject(ev, "candidates", g->n_cand);
         cJSON_AddBoolToObject(ev, "seen", index >= 0);
         t2s_runlog_event(&c->log, "structure_choice", ev);
@@ -356,34 +612,49 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
     return T2S_OK;
 }
 
-/* Try every candidate of the group on all its elements at once; keep the best there. When every
- * candidate scores the same, no scoring pose sees the group (a ceiling above every view of a
- * few low poses): the pick would be an arbitrary first candidate, so it keeps the neutral
- * default instead, which is what a ceiling nobody looked at should be. */
+/* Try every candidate of the group on all its elements at once; keep the best there. A group
+ * no scoring pose sees (a ceiling above every view of a few low poses) would score the same
+ * for every candidate and the pick would be an arbitrary first one, so it keeps the neutral
+ * default instead, which is what a ceiling nobody looked at should be; its candidates are not
+ * tried (the room is scored once, with the default, for the record: the score every candidate
+ * would have had). When every candidate still scores the same, the same holds. A group with a
+ * single candidate takes it, seen or not, as before. */
 static t2s_status choose_group(search *q, const group *g)
 {
     char item[120];
     if (g->n_el > 1) snprintf(item, sizeof item, "%s x%u", g->name, g->n_el); /* the progress column is narrow */
     else snprintf(item, sizeof item, "%s", g->name);
-    float best = INFINITY, worst = -INFINITY;
+    double share;
+    T2S_TRY(group_mask(q, g, &share));
+    float best = INFINITY, worst = -INFINITY, best_region = NAN;
     int best_i = (int)g->cand[0];
+    if (share == 0 && g->n_cand > 1) {
+        float region; /* of no pixels: meaningless, left out */
+        T2S_TRY(paint_group(q, g, -1));
+        T2S_TRY(score_room(q, &best, &region)); /* the same for every candidate: the group is not in it */
+        t2s_runlog_progress(&q->c->log, "structure", item, (int)g->n_cand, (int)g->n_cand, best);
+        return record_choice(q, g, -1, best, NAN, share);
+    }
     for (uint32_t k = 0; k < g->n_cand; k++) {
-        float score;
+        float score, region;
         T2S_TRY(paint_group(q, g, (int)g->cand[k]));
-        T2S_TRY(score_room(q, &score));
-        if (score < best) best = score, best_i = (int)g->cand[k];
+        T2S_TRY(score_room(q, &score, &region));
+        if (share == 0) region = NAN; /* of no pixels (a lone candidate nobody sees) */
+        if (isfinite(region)) score += q->region_w * region;
+        if (score < best) best = score, best_i = (int)g->cand[k], best_region = region;
         worst = fmaxf(worst, score);
         t2s_runlog_progress(&q->c->log, "structure", item, (int)k + 1, (int)g->n_cand, best);
     }
-    if (g->n_cand > 1 && worst == best) best_i = -1;
+    if (g->n_cand > 1 && worst == best) best_i = -1, best_region = NAN;
     T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
-    return record_choice(q, g, best_i, best);
+    return record_choice(q, g, best_i, best, best_region, share);
 }
 
 t2s_status stz_structure_search(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
-    search q = { .c = c, .clip = c->clip, .n_el = c->scene.n_structure, .n_poses = (uint32_t)S->structure_poses };
+    search q = { .c = c, .clip = c->clip, .n_el = c->scene.n_structure, .n_poses = (uint32_t)S->structure_poses,
+                 .region_w = S->structure_region_weight };
     q.size = q.clip ? (uint32_t)q.clip->image_size : (uint32_t)S->structure_size;
     T2S_TRY(library(c, &q.lib));
     group *g = NULL;

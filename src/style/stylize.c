@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <cjson/cJSON.h>
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -25,6 +26,20 @@ void stz_fault_point(const char *stage, int iter)
     char want[64];
     snprintf(want, sizeof want, "%s:%d", stage, iter);
     if (f && !strcmp(f, want)) raise(SIGKILL);
+}
+
+void stz_log_generalisation(stz_ctx *c, const char *stage, uint32_t oi, int round, const stz_generalisation *g)
+{
+    cJSON *e = cJSON_CreateObject();
+    cJSON_AddStringToObject(e, "object", c->scene.objects[oi].id);
+    cJSON_AddStringToObject(e, "stage", stage);
+    if (round >= 0) cJSON_AddNumberToObject(e, "round", round);
+    cJSON_AddBoolToObject(e, "fresh_views", c->S->fresh_views);
+    cJSON_AddNumberToObject(e, "train_before", g->train_before);
+    cJSON_AddNumberToObject(e, "train_after", g->train_after);
+    cJSON_AddNumberToObject(e, "heldout_before", g->heldout_before);
+    cJSON_AddNumberToObject(e, "heldout_after", g->heldout_after);
+    t2s_runlog_event(&c->log, "generalisation", e);
 }
 
 int stz_interrupted(const stz_ctx *c) { return c->shared->interrupted && *c->shared->interrupted; }
@@ -196,6 +211,10 @@ static t2s_status write_summary(stz_ctx *c)
         cJSON_AddStringToObject(o, "material", c->structure[i].name);
         cJSON_AddStringToObject(o, "family", stz_material_family(c, c->structure[i].material));
         cJSON_AddNumberToObject(o, "score", c->structure[i].score);
+        /* the region term of the pick; null when not measured (structure.region_weight 0, or no
+         * scoring pose saw the group, or stage 1 did not run) */
+        if (isfinite(c->structure[i].region_loss)) cJSON_AddNumberToObject(o, "region_loss", c->structure[i].region_loss);
+        else cJSON_AddNullToObject(o, "region_loss");
         cJSON_AddItemToArray(structure, o);
     }
     cJSON_AddNumberToObject(root, "peak_device_bytes", (double)c->result->peak_device_bytes);

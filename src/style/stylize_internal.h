@@ -19,7 +19,10 @@
 
 typedef struct stz_structure_choice {
     int material;        /* index into the material library; -1: the neutral default */
-    float score;         /* L_hist (+ 0.2 L_clip) of the pick */
+    float score;         /* L_hist (+ w·L_region) (+ 0.2 L_clip) of the pick */
+    float region_loss;   /* L_region of the pick: masked L_hist of the group's own pixels against
+                            its class's region of the target; NAN when not measured (term off,
+                            or no scoring pose sees the group) */
     char name[96];
     /* the element with its texture baked into vertex colours (for renders), made on first use */
     t2s_mesh baked;
@@ -78,6 +81,9 @@ typedef struct stz_ctx {
 t2s_status stz_checkpoint(stz_ctx *c);
 /* True when the user pressed Ctrl-C: the caller saves a checkpoint and returns T2S_E_INTERRUPTED. */
 int stz_interrupted(const stz_ctx *c);
+/* One "generalisation" event in log.jsonl: a term's train-view and held-out losses (round: the
+ * part-discovery round, or -1). */
+void stz_log_generalisation(stz_ctx *c, const char *stage, uint32_t oi, int round, const stz_generalisation *g);
 /* Test hook: T2S_FAULT=<stage>:<iter> kills the process at this point (after its checkpoint). */
 void stz_fault_point(const char *stage, int iter);
 
