@@ -103,7 +103,7 @@ void stz_fit_record(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf g
 }
 
 /* Shading, the histogram forward and CLIP's loss with its pixel gradient (one fused op). */
-static void record_losses(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col)
+void stz_fit_record_loss(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col)
 {
     stz_fit_record_shade(f, s, set, col);
     gpu_buf mask = f->d.masked ? f->mask : (gpu_buf){0};
@@ -126,11 +126,9 @@ static void record_losses(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col)
     }
 }
 
-void stz_fit_record_loss(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col) { record_losses(f, s, set, col); }
-
 void stz_fit_record_disp(stz_fit *f, gpu_seq *s, uint32_t set, gpu_buf col, gpu_buf gcol, gpu_buf goff)
 {
-    record_losses(f, s, set, col);
+    stz_fit_record_loss(f, s, set, col);
     gpu_buf mask = f->d.masked ? f->mask : (gpu_buf){0};
     t2s_hist_record_backward(f->hist, s, f->img, mask, f->gimg, f->clip_ws != NULL);
     t2s_render_record_backward(s, &f->sets[set], f->geom, col, (gpu_buf){0}, f->gimg, &f->rg, gcol, goff, &f->ro);
@@ -245,6 +243,7 @@ t2s_status stz_fit_eval_stream(stz_fit *f, stz_eval_record_fn record, void *user
         }
         float lh, lc;
         if (s == T2S_OK) s = stz_fit_loss(f, &lh, &lc);
+        if (s != T2S_OK) break;
         sum_h += lh, sum_c += lc;
         runs++;
     }
