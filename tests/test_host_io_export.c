@@ -94,7 +94,8 @@ static void test_tree_extras_texture(void **state)
     assert_int_equal(t2s_image_alloc(&tex, 4, 2, 0), T2S_OK);
     for (int i = 0; i < 8; i++) { tex.px[4 * i] = i / 7.0f; tex.px[4 * i + 1] = 0.5f; tex.px[4 * i + 2] = 0; tex.px[4 * i + 3] = 1; }
     const float M[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 2, 0, -1, 1};
-    t2s_export_material mats[2] = {{"painted", {1, 1, 1, 1}, &tex, 0}, {"plain", {0.2f, 0.3f, 0.4f, 1}, NULL, 1}};
+    t2s_export_material mats[2] = {{.name = "painted", .base_color = {1, 1, 1, 1}, .texture = &tex},
+                                   {.name = "plain", .base_color = {0.2f, 0.3f, 0.4f, 1}, .double_sided = 1}};
     t2s_export_node nodes[4] = {
         {"room", -1, NULL, NULL, -1, NULL, NULL, NULL},
         {"Wall_1", 0, NULL, &a, 1, "wall", NULL, "wall"},
@@ -206,5 +207,5 @@ int main(void)
         cmocka_unit_test(test_shared_model_roundtrip),
         cmocka_unit_test(test_bad_arguments_leave_nothing),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
 }

@@ -9,11 +9,13 @@
 #include "core/fs.h"
 #include "core/rng.h"
 #include "gpu/gpu.h"
+#include "io/gltf.h"
 #include "io/image.h"
 #include "io/mesh.h"
 #include "io/scene.h"
 #include "render/camera.h"
 #include "render/render.h"
+#include "render/render_simple.h"
 
 static const char *usage_text =
     "usage: text2scene render SCENE|MESH --out DIR [--views N] [--size PX] [--look original|vertex|segments]\n"
@@ -23,7 +25,8 @@ static const char *usage_text =
     "  with --scene; views inside the room looking inwards) and writes DIR/view_NN[_label].png.\n"
     "  --views N   number of views (default 8 for a mesh, 20 for a scene)\n"
     "  --size PX   image side in pixels (default 512)\n"
-    "  --look      original: the file's vertex colours (grey where it has none); vertex: the\n"
+    "  --look      original: the file's base-colour textures (glTF) or vertex colours, grey where\n"
+    "              it has neither; vertex: the\n"
     "              same, but it is an error when the file has none; segments: one colour per\n"
     "              face group (part) (default original)\n"
     "  --ss K      supersampling factor per axis (default 2)\n"
@@ -80,6 +83,80 @@ static t2s_status append_mesh(t2s_mesh *dst, float **col, const t2s_mesh *src, l
     return T2S_OK;
 }
 
+/* A glTF file with what it looks like: every primitive in one mesh (world space), its base-colour
+ * texture per face (-1: vertex colours, or the base colour factor), the structure's bounds (nodes
+ * with t2s_structure extras) for scene cameras. */
+typedef struct gltf_look {
+    t2s_gltf_scene sc;
+    t2s_mesh all;
+    float *col;
+    int32_t *face_tex;
+    const t2s_image **textures;
+    uint32_t n_textures;
+    float room_lo[3], room_hi[3];
+    int has_room;
+} gltf_look;
+
+static t2s_status load_gltf_look(const char *path, gltf_look *L)
+{
+    memset(L, 0, sizeof *L);
+    T2S_TRY(t2s_gltf_load(path, &L->sc));
+    uint32_t nv = 0, nf = 0;
+    int any_tex = 0;
+    for (uint32_t i = 0; i < L->sc.n_nodes; i++)
+        for (uint32_t k = 0; k < L->sc.nodes[i].n_prims; k++) {
+            const t2s_gltf_prim *p = &L->sc.nodes[i].prims[k];
+            nv += p->mesh.nv, nf += p->mesh.nf;
+            any_tex |= p->texture >= 0 && p->mesh.uv;
+        }
+    L->all.pos = malloc(sizeof(float) * 3 * (nv ? nv : 1));
+    L->all.uv = any_tex ? calloc((size_t)2 * (nv ? nv : 1), sizeof(float)) : NULL;
+    L->all.tri = malloc(sizeof(uint32_t) * 3 * (nf ? nf : 1));
+    L->col = malloc(sizeof(float) * 3 * (nv ? nv : 1));
+    L->face_tex = malloc(sizeof(int32_t) * (nf ? nf : 1));
+    L->textures = calloc(L->sc.n_images ? L->sc.n_images : 1, sizeof *L->textures);
+    if (!L->all.pos || (any_tex && !L->all.uv) || !L->all.tri || !L->col || !L->face_tex || !L->textures)
+        return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
+    for (uint32_t i = 0; i < L->sc.n_images; i++) L->textures[i] = &L->sc.images[i];
+    L->n_textures = any_tex ? L->sc.n_images : 0;
+    for (int a = 0; a < 3; a++) L->room_lo[a] = INFINITY, L->room_hi[a] = -INFINITY;
+    for (uint32_t i = 0; i < L->sc.n_nodes; i++) {
+        const t2s_gltf_node *nd = &L->sc.nodes[i];
+        for (uint32_t k = 0; k < nd->n_prims; k++) {
+            const t2s_gltf_prim *p = &nd->prims[k];
+            const int tex = p->texture >= 0 && p->mesh.uv && L->sc.images[p->texture].w ? p->texture : -1;
+            const uint32_t v0 = L->all.nv;
+            memcpy(L->all.pos + 3 * (size_t)v0, p->mesh.pos, sizeof(float) * 3 * p->mesh.nv);
+            if (L->all.uv && p->mesh.uv) memcpy(L->all.uv + 2 * (size_t)v0, p->mesh.uv, sizeof(float) * 2 * p->mesh.nv);
+            for (uint32_t v = 0; v < p->mesh.nv; v++)
+                for (int c = 0; c < 3; c++)
+                    L->col[3 * ((size_t)v0 + v) + c] = p->mesh.col ? p->mesh.col[4 * (size_t)v + c] * p->base_color[c]
+                                                       : p->material >= 0 ? p->base_color[c] : 0.7f;
+            for (uint32_t f = 0; f < p->mesh.nf; f++) {
+                for (int c = 0; c < 3; c++) L->all.tri[3 * ((size_t)L->all.nf + f) + c] = v0 + p->mesh.tri[3 * (size_t)f + c];
+                L->face_tex[L->all.nf + f] = tex;
+            }
+            if (nd->t2s_structure) {
+                float l[3], h[3];
+                t2s_mesh_bounds(&p->mesh, l, h);
+                for (int a = 0; a < 3; a++) L->room_lo[a] = fminf(L->room_lo[a], l[a]), L->room_hi[a] = fmaxf(L->room_hi[a], h[a]);
+                L->has_room = 1;
+            }
+            L->all.nv += p->mesh.nv, L->all.nf += p->mesh.nf;
+        }
+    }
+    if (!L->all.nf) return t2s_fail(T2S_E_INPUT, "%s: no triangles to render", path);
+    if (!L->has_room) t2s_mesh_bounds(&L->all, L->room_lo, L->room_hi);
+    return T2S_OK;
+}
+
+static void gltf_look_free(gltf_look *L)
+{
+    t2s_gltf_free(&L->sc);
+    t2s_mesh_free(&L->all);
+    free(L->col), free(L->face_tex), free(L->textures);
+}
+
 static void remove_written(char paths[][1100], int n)
 {
     for (int i = 0; i < n; i++) unlink(paths[i]);
@@ -108,8 +185,9 @@ int cmd_render(int argc, char **argv)
     if (size_s && (*end || size < 16 || size > 4096)) return app_usage_error("render", "--size must be 16..4096");
     long ss = strtol(ss_s, &end, 10);
     if (*end || ss < 1 || ss > 4) return app_usage_error("render", "--ss must be 1..4");
-    unsigned long long seed = strtoull(seed_s, &end, 10);
-    if (*end) return app_usage_error("render", "--seed must be a number");
+    uint64_t seed;
+    if (!app_parse_u64(seed_s, UINT64_MAX, &seed))
+        return app_usage_error("render", "--seed needs a non-negative whole number, not '%s'", seed_s);
     int bg = !strcmp(bg_s, "white") ? 0 : !strcmp(bg_s, "black") ? 1 : !strcmp(bg_s, "noise") ? 2 : !strcmp(bg_s, "checker") ? 3 : -1;
     if (bg < 0) return app_usage_error("render", "--bg must be white, black, noise or checker");
 
@@ -117,6 +195,8 @@ int cmd_render(int argc, char **argv)
     char ext[16];
     t2s_path_ext(path, ext, sizeof ext);
     int is_scene = scene_flag || !strcmp(ext, "json");
+    /* glTF with the original look goes through the glTF reader, which keeps the textures */
+    const int gltf_path = look == LOOK_ORIGINAL && (!strcmp(ext, "glb") || !strcmp(ext, "gltf"));
     long n_views = views_s ? strtol(views_s, &end, 10) : (is_scene ? 20 : 8);
     if (views_s && (*end || n_views < 1 || n_views > 1000)) return app_usage_error("render", "--views must be 1..1000");
 
@@ -129,7 +209,30 @@ int cmd_render(int argc, char **argv)
     t2s_camera *cams = calloc((size_t)n_views, sizeof *cams);
     float near = 0.01f;
     if (!cams) return app_fail("render", t2s_fail(T2S_E_RUNTIME, "out of memory"));
-    if (is_scene) {
+    gltf_look gl;
+    memset(&gl, 0, sizeof gl);
+    if (gltf_path) {
+        s = load_gltf_look(path, &gl);
+        if (!s) {
+            all = gl.all, gl.all = (t2s_mesh){0};
+            col = gl.col, gl.col = NULL;
+        }
+        if (!s && is_scene) {
+            memcpy(lo, gl.room_lo, sizeof lo), memcpy(hi, gl.room_hi, sizeof hi);
+            s = t2s_cameras_scene(t2s_rng_key(seed, 0x52454e44, 0), lo, hi, (uint32_t)n_views, 60.0f * 3.14159265f / 180,
+                                  cams);
+            near = 0.05f;
+        } else if (!s) {
+            float c[3], sc;
+            t2s_mesh_bounds(&all, lo, hi);
+            t2s_unit_box_transform(lo, hi, c, &sc);
+            for (uint32_t v = 0; v < all.nv; v++)
+                for (int a = 0; a < 3; a++) all.pos[3 * (size_t)v + a] = (all.pos[3 * (size_t)v + a] - c[a]) * sc;
+            t2s_object_view_opts vo;
+            t2s_object_view_opts_default(&vo);
+            t2s_cameras_object_ring((uint32_t)n_views, 30.0f * 3.14159265f / 180, &vo, cams);
+        }
+    } else if (is_scene) {
         t2s_scene sc;
         s = t2s_scene_load(path, NULL, &sc);
         if (s) { free(cams); return app_fail("render", s); }
@@ -184,23 +287,13 @@ int cmd_render(int argc, char **argv)
 
     /* ---- render in batches of views (bounded memory), write PNGs ---- */
     gpu_ctx *g = NULL;
-    t2s_render_geom geom;
-    memset(&geom, 0, sizeof geom);
     if (!s) s = gpu_create(NULL, &g);
-    if (!s) s = t2s_render_geom_upload(g, &all, &geom);
-    gpu_buf colb = {0}, img = {0}, mask = {0};
     uint32_t W = (uint32_t)size, batch = (uint32_t)(n_views < 4 ? n_views : 4);
-    if (!s) s = gpu_alloc(g, (uint64_t)all.nv * 12, &colb);
-    if (!s) s = gpu_upload(g, colb, 0, col, (uint64_t)all.nv * 12);
-    if (!s) s = gpu_alloc(g, (uint64_t)batch * 3 * W * W * 4, &img);
-    if (!s) s = gpu_alloc(g, (uint64_t)batch * W * W * 4, &mask);
     float *host = malloc((size_t)batch * 3 * W * W * 4);
     char (*written)[1100] = calloc((size_t)n_views, sizeof *written);
     int n_written = 0;
     if (!s && (!host || !written)) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
-    t2s_render_opts ro;
-    t2s_render_opts_default(&ro);
-    ro.near = near;
+    t2s_render_look rl = {.col3 = col, .textures = gl.textures, .n_textures = gl.n_textures, .face_texture = gl.face_tex};
     for (uint32_t v0 = 0; v0 < (uint32_t)n_views && !s; v0 += batch) {
         uint32_t nb = (uint32_t)n_views - v0 < batch ? (uint32_t)n_views - v0 : batch;
         t2s_render_view rv[4];
@@ -211,20 +304,7 @@ int cmd_render(int argc, char **argv)
             if (bg == 2) t2s_render_view_bg_noise(&rv[i], 0.5f, 0.25f, (uint32_t)(seed * 977 + v0 + i));
             if (bg == 3) t2s_render_view_bg_checker(&rv[i], white, grey, W / 16 ? W / 16 : 1);
         }
-        t2s_viewset vs;
-        s = t2s_viewset_create(g, nb, W, W, (uint32_t)ss, &vs);
-        if (s) break;
-        s = t2s_viewset_set_views(&vs, rv);
-        if (!s) s = t2s_render_visibility(&vs, &geom, &ro);
-        gpu_seq *q = NULL;
-        if (!s) s = gpu_seq_create(g, &q);
-        if (!s) {
-            t2s_render_record_shade(q, &vs, &geom, colb, (gpu_buf){0}, img, mask, &ro);
-            s = gpu_seq_run(q);
-        }
-        gpu_seq_destroy(q);
-        t2s_viewset_destroy(&vs);
-        if (!s) s = gpu_download(g, img, 0, host, (uint64_t)nb * 3 * W * W * 4);
+        s = t2s_render_mesh_images(g, &all, &rl, rv, nb, W, (uint32_t)ss, host, NULL);
         for (uint32_t i = 0; i < nb && !s; i++) {
             t2s_image im;
             s = t2s_image_alloc(&im, W, W, 1);
@@ -248,10 +328,7 @@ int cmd_render(int argc, char **argv)
     free(cams);
     free(col);
     t2s_mesh_free(&all);
-    if (g) {
-        gpu_free(g, &colb); gpu_free(g, &img); gpu_free(g, &mask);
-        t2s_render_geom_free(g, &geom);
-        gpu_destroy(g);
-    }
+    gltf_look_free(&gl);
+    if (g) gpu_destroy(g);
     return s ? app_fail("render", s) : EXIT_OK;
 }

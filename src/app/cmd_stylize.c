@@ -25,19 +25,24 @@ static const char *usage_text =
     "  --stages LIST         comma-separated subset of structure,parts,base,detail\n"
     "  --resume              continue from the last checkpoint in --out\n"
     "  --displacement        also learn a displacement along the normal in the detail stage\n"
+"  --export MODE         texture (default): every object at its own topology with a baked\n"
+    "                        base-colour texture; vertex: the subdivided mesh with vertex colours\n"
+    "  --texture-size N      texels per side of each object's texture, 512..4096 (default 1024)\n"
     "  --materials DIR       add the texture images of DIR to the structure material library\n"
     "  --label-from-names    label unlabeled glb nodes from their names\n";
 
 int cmd_stylize(int argc, char **argv)
 {
     const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
-               *seed = NULL, *stages = NULL, *materials = NULL;
+               *seed = NULL, *stages = NULL, *materials = NULL,
+               *export_mode = NULL, *texture_size = NULL;
     int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0;
     app_opt opts[] = {
         {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
         {"preset", 1, &preset}, {"config", 1, &config}, {"seed", 1, &seed}, {"stages", 1, &stages},
         {"materials", 1, &materials}, {"resume", 0, NULL, &resume}, {"displacement", 0, NULL, &displacement},
         {"label-from-names", 0, NULL, &label_from_names}, {"clip-fp16", 0, NULL, &clip_fp16},
+        {"export", 1, &export_mode}, {"texture-size", 1, &texture_size},
     };
     const char *pos[2];
     int n_pos;
@@ -53,14 +58,24 @@ int cmd_stylize(int argc, char **argv)
     if (s != T2S_OK) return app_fail("stylize", s);
     if (config && (s = t2s_settings_apply_file(&job.settings, config)) != T2S_OK) return app_fail("stylize", s);
     if (seed) {
-        char *end;
-        unsigned long long v = strtoull(seed, &end, 10);
-        if (!*seed || *end) return app_usage_error("stylize", "--seed needs a non-negative integer");
-        job.settings.seed = v;
+        if (!app_parse_u64(seed, UINT64_MAX, &job.settings.seed))
+            return app_usage_error("stylize", "--seed needs a non-negative whole number, not '%s'", seed);
     }
     if (stages && (s = t2s_settings_parse_stages(stages, &job.settings.stages_mask)) != T2S_OK)
         return app_fail("stylize", s);
     if (displacement) job.settings.displacement = 1;
+    if (export_mode) {
+        if (strcmp(export_mode, "texture") && strcmp(export_mode, "vertex"))
+            return app_usage_error("stylize", "--export must be texture or vertex, not '%s'", export_mode);
+        snprintf(job.settings.export_mode, sizeof job.settings.export_mode, "%s", export_mode);
+    }
+    if (texture_size) {
+        char *end;
+        long v = strtol(texture_size, &end, 10);
+        if (!*texture_size || *end || v < 512 || v > 4096)
+            return app_usage_error("stylize", "--texture-size needs a whole number in 512..4096, not '%s'", texture_size);
+        job.settings.texture_size = (int)v;
+    }
     char out_buf[1024];
     if (!out) {
         const char *base = strrchr(pos[0], '/');

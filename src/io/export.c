@@ -195,15 +195,18 @@ static t2s_status check_args(const char *path, const t2s_export_node *nodes, uin
         char what[300];
         snprintf(what, sizeof what, "%s: node %u (%s)", path, i, nd->name ? nd->name : "unnamed");
         T2S_TRY(t2s_mesh_validate(nd->mesh, what));
-        if (nd->material >= 0 && mats[nd->material].texture && (!nd->mesh->uv || o->no_uvs))
+        if (nd->material >= 0 && (mats[nd->material].texture || mats[nd->material].png) && (!nd->mesh->uv || o->no_uvs))
             return t2s_fail(T2S_E_USAGE, "%s: textured material %d but the mesh has no texture coordinates", what, nd->material);
         if (nd->mesh->uv)
             for (size_t k = 0; k < 2 * (size_t)nd->mesh->nv; k++)
                 if (!isfinite(nd->mesh->uv[k])) return t2s_fail(T2S_E_USAGE, "%s: non-finite texture coordinate", what);
     }
-    for (uint32_t i = 0; i < n_mats; i++)
+    for (uint32_t i = 0; i < n_mats; i++) {
         if (mats[i].texture && (!mats[i].texture->px || !mats[i].texture->w))
             return t2s_fail(T2S_E_USAGE, "%s: material %u: empty texture image", path, i);
+        if (mats[i].png && (mats[i].texture || mats[i].png_size < 8 || memcmp(mats[i].png, "\x89PNG\r\n\x1a\n", 8)))
+            return t2s_fail(T2S_E_USAGE, "%s: material %u: png must be an encoded PNG, given instead of texture", path, i);
+    }
     return T2S_OK;
 }
 
@@ -226,7 +229,7 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
 
     /* materials, with one image/texture per distinct t2s_image */
     cJSON *jmats = cJSON_CreateArray(), *images = cJSON_CreateArray(), *textures = cJSON_CreateArray();
-    const t2s_image **seen = calloc(n_mats + 1, sizeof *seen);
+    const void **seen = calloc(n_mats + 1, sizeof *seen);
     if (!seen) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
     uint32_t n_tex = 0;
     t2s_status s = T2S_OK;
@@ -237,15 +240,16 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
         cJSON *pbr = cJSON_AddObjectToObject(jm, "pbrMetallicRoughness");
         cJSON *f = cJSON_AddArrayToObject(pbr, "baseColorFactor");
         for (int k = 0; k < 4; k++) cJSON_AddItemToArray(f, cJSON_CreateNumber(clamp01(mt->base_color[k])));
-        if (mt->texture) {
+        const void *key = mt->texture ? (const void *)mt->texture : mt->png;
+        if (key) {
             uint32_t t = 0;
-            while (t < n_tex && seen[t] != mt->texture) t++;
+            while (t < n_tex && seen[t] != key) t++;
             if (t == n_tex) {
-                void *png; size_t size;
-                s = t2s_image_encode_png(mt->texture, 1, &png, &size);
-                if (s) break;
+                void *png = (void *)mt->png;
+                size_t size = mt->png_size;
+                if (mt->texture && (s = t2s_image_encode_png(mt->texture, 1, &png, &size)) != T2S_OK) break;
                 int view = add_view(d, png, size, 0);
-                free(png);
+                if (mt->texture) free(png);
                 cJSON *im = cJSON_CreateObject();
                 cJSON_AddNumberToObject(im, "bufferView", view);
                 cJSON_AddStringToObject(im, "mimeType", "image/png");
@@ -254,7 +258,7 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
                 cJSON_AddNumberToObject(tx, "sampler", 0);
                 cJSON_AddNumberToObject(tx, "source", n_tex);
                 cJSON_AddItemToArray(textures, tx);
-                seen[n_tex++] = mt->texture;
+                seen[n_tex++] = key;
             }
             cJSON_AddNumberToObject(cJSON_AddObjectToObject(pbr, "baseColorTexture"), "index", t);
         }

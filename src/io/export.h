@@ -23,6 +23,9 @@ typedef struct t2s_export_material {
     const t2s_image *texture;    /* NULL, or a base-colour image embedded as 8-bit sRGB PNG
                                     (linear images are encoded, sRGB ones written as they are);
                                     meshes using it need uv */
+    const void *png;             /* or NULL: an encoded PNG embedded as it is, in place of texture
+                                    (encode once, write into several files) */
+    size_t png_size;
     int double_sided;
 } t2s_export_material;
 

@@ -27,6 +27,8 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     s->merge_delta_e = 3.0f;
     s->parts_max_rounds = 3;
     snprintf(s->segment_method, sizeof s->segment_method, "katz");
+    snprintf(s->export_mode, sizeof s->export_mode, "texture");
+    s->texture_size = 1024;
     s->segment_levels = 3;
     s->base = (t2s_stage_settings){.iterations = 500, .views = 4, .size = 224, .lr = 0.01f};
     s->scene_poses = 20;
@@ -66,6 +68,7 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
         return T2S_OK;
     }
     if (!strcmp(name, "tiny")) {
+        s->texture_size = 512;
         s->structure_candidates = 6;
         s->structure_poses = 2;
         s->structure_size = 32;
@@ -111,6 +114,7 @@ static const field fields[] = {
     FF("detail.crop_max_area", crop_max_area), FF("detail.lr_decay", lr_decay), FI("detail.lr_decay_every", lr_decay_every),
     FI("detail.subdivide_faces", subdivide_faces), FI("detail.eigen_count", eigen_count), FF("detail.alpha", lnsf_alpha),
     FB("detail.displacement", displacement), FI("checkpoint_every", checkpoint_every),
+    FS("output.export", export_mode), FI("output.texture_size", texture_size),
 };
 #define N_FIELDS (sizeof fields / sizeof fields[0])
 
@@ -155,6 +159,10 @@ static t2s_status validate(const t2s_settings *s, const char *what)
 {
     if (strcmp(s->segment_method, "katz") && strcmp(s->segment_method, "graph"))
         return t2s_fail(T2S_E_INPUT, "%s: parts.segment_method must be \"katz\" or \"graph\"", what);
+    if (strcmp(s->export_mode, "texture") && strcmp(s->export_mode, "vertex"))
+        return t2s_fail(T2S_E_INPUT, "%s: output.export must be \"texture\" or \"vertex\"", what);
+    if (s->texture_size < 512 || s->texture_size > 4096)
+        return t2s_fail(T2S_E_INPUT, "%s: output.texture_size must be in 512..4096", what);
     const t2s_stage_settings *st[3] = {&s->parts, &s->base, &s->detail};
     for (int i = 0; i < 3; i++)
         if (st[i]->views < 1 || st[i]->size < 16 || st[i]->size > 2048 || !(st[i]->lr > 0))

@@ -58,6 +58,10 @@ typedef struct t2s_settings {
     int displacement;          /* --displacement */
     int detail_without_clip;   /* 1: train the detail stage on the colour terms when there is no
                                   CLIP model; default 0: skipped then (it has nothing to learn) */
+    /* output (not part of the resume key: a resumed run may export differently) */
+    char export_mode[8];       /* "texture": own topology + baked base-colour texture (default);
+                                  "vertex": the subdivided detail mesh with vertex colours */
+    int texture_size;          /* texels per side of each object's texture, 512..4096 (1024) */
     /* bookkeeping */
     int checkpoint_every;      /* iterations between checkpoints inside long stages */
     int stages_mask;           /* bit 0 structure, 1 parts, 2 base, 3 detail */

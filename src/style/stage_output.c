@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "core/fs.h"
 #include "core/rng.h"
@@ -17,6 +18,7 @@
 #include "style/stz_hue.h"
 #include "style/stz_views.h"
 #include "style/stz_stills.h"
+#include "style/stz_texture.h"
 #include "style/stz_util.h"
 
 /* The object as it is written and rendered: the detail mesh when stage 4 ran, else the mesh
@@ -80,42 +82,87 @@ static t2s_status scene_for_render(stz_ctx *c, int grey, t2s_mesh *m, float **co
     return s;
 }
 
-static t2s_status export_scene(stz_ctx *c, const char *path, int only_object)
+/* An object ready for the textured export: its mesh with uv and its texture, encoded once for
+ * scene.glb and objects/<id>.glb. */
+typedef struct baked_object {
+    t2s_mesh mesh;
+    void *png;
+    size_t png_size;
+    char material[160];
+} baked_object;
+
+static t2s_status bake_objects(stz_ctx *c, baked_object *b)
+{
+    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
+        t2s_image tex;
+        T2S_TRY(stz_object_textured(c, oi, &b[oi].mesh, &tex));
+        t2s_status s = t2s_image_encode_png(&tex, 0, &b[oi].png, &b[oi].png_size);
+        t2s_image_free(&tex);
+        T2S_TRY(s);
+        snprintf(b[oi].material, sizeof b[oi].material, "%s (stylized)", c->scene.objects[oi].id);
+    }
+    return T2S_OK;
+}
+
+static void baked_free(baked_object *b, uint32_t n)
+{
+    for (uint32_t i = 0; b && i < n; i++) t2s_mesh_free(&b[i].mesh), free(b[i].png);
+    free(b);
+}
+
+/* baked: the objects' textured export (NULL: vertex colours, the detail mesh as trained). */
+static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, const baked_object *baked)
 {
     const uint32_t n_obj = c->scene.n_objects, n_st = only_object >= 0 ? 0 : c->scene.n_structure;
     const uint32_t n_nodes = 1 + n_st + (only_object >= 0 ? 1 : n_obj);
+    const uint32_t n_tex = n_st + (baked ? n_obj : 0);
     t2s_export_node *nodes = calloc(n_nodes, sizeof *nodes);
     t2s_mesh *meshes = calloc(n_nodes, sizeof *meshes);
-    t2s_image *tex = calloc(n_st ? n_st : 1, sizeof *tex);
-    t2s_export_material *mats = calloc(n_st ? n_st : 1, sizeof *mats);
+    t2s_image *tex = calloc(n_tex ? n_tex : 1, sizeof *tex);
+    t2s_export_material *mats = calloc(n_tex ? n_tex : 1, sizeof *mats);
+    if (!nodes || !meshes || !tex || !mats) {
+        free(nodes), free(meshes), free(tex), free(mats);
+        return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+    }
     t2s_status s = T2S_OK;
+    uint32_t n_mat = 0;
     nodes[0] = (t2s_export_node){.name = c->scene.name, .parent = -1, .material = -1};
     uint32_t k = 1;
     for (uint32_t j = 0; j < n_st && s == T2S_OK; j++, k++) {
         const t2s_scene_structure *st = &c->scene.structure[j];
         float tile;
-        if ((s = stz_structure_texture(c, j, &tex[j], &tile)) != T2S_OK) break;
+        if ((s = stz_structure_texture(c, j, &tex[n_mat], &tile)) != T2S_OK) break;
         if ((s = stz_planar_uv_mesh(&st->mesh, tile, &meshes[k])) != T2S_OK) break;
-        mats[j] = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1}, .texture = &tex[j],
-                                        .double_sided = 1};
-        nodes[k] = (t2s_export_node){.name = st->name, .parent = 0, .mesh = &meshes[k], .material = (int)j,
+        mats[n_mat] = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1},
+                                            .texture = &tex[n_mat], .double_sided = 1};
+        nodes[k] = (t2s_export_node){.name = st->name, .parent = 0, .mesh = &meshes[k], .material = (int)n_mat,
                                      .t2s_structure = t2s_structure_class_name(st->cls)};
+        n_mat++;
     }
     for (uint32_t oi = 0; oi < n_obj && s == T2S_OK; oi++) {
         if (only_object >= 0 && (uint32_t)only_object != oi) continue;
         const t2s_scene_object *o = &c->scene.objects[oi];
-        if ((s = object_final(c, oi, 0, &meshes[k])) != T2S_OK) break;
-        free(meshes[k].uv), meshes[k].uv = NULL;
-        nodes[k] = (t2s_export_node){.name = o->id, .parent = 0, .mesh = &meshes[k], .material = -1,
+        int mat = -1;
+        const t2s_mesh *mesh = &meshes[k];
+        if (baked) {
+            mesh = &baked[oi].mesh;
+            mats[n_mat] = (t2s_export_material){.name = baked[oi].material, .base_color = {1, 1, 1, 1},
+                                                .png = baked[oi].png, .png_size = baked[oi].png_size};
+            mat = (int)n_mat++;
+        } else {
+            if ((s = object_final(c, oi, 0, &meshes[k])) != T2S_OK) break;
+            free(meshes[k].uv), meshes[k].uv = NULL;
+        }
+        nodes[k] = (t2s_export_node){.name = o->id, .parent = 0, .mesh = mesh, .material = mat,
                                      .t2s_class = o->cls, .t2s_text = o->text};
         k++;
     }
     if (s == T2S_OK) {
         t2s_export_opts eo = {.color = T2S_EXPORT_COLOR_FLOAT};
-        s = t2s_export_glb(path, nodes, k, mats, n_st, &eo);
+        s = t2s_export_glb(path, nodes, k, mats, n_mat, &eo);
     }
     for (uint32_t i = 0; i < n_nodes; i++) t2s_mesh_free(&meshes[i]);
-    for (uint32_t j = 0; j < n_st; j++) t2s_image_free(&tex[j]);
+    for (uint32_t j = 0; j < n_tex; j++) t2s_image_free(&tex[j]);
     free(nodes), free(meshes), free(tex), free(mats);
     return s;
 }
@@ -257,13 +304,24 @@ t2s_status stz_stage_output(stz_ctx *c)
     if ((s = t2s_image_write_png(path, &overview, 0)) != T2S_OK) goto out;
 
     /* geometry: the scene, each object alone */
+    const double t_export = t2s_now_ms();
+    const int textured = !strcmp(c->S->export_mode, "texture");
+    baked_object *baked = textured ? calloc(c->scene.n_objects, sizeof *baked) : NULL;
+    if (textured && !baked) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (s == T2S_OK && baked) s = bake_objects(c, baked);
     snprintf(path, sizeof path, "%s/scene.glb", c->out);
-    if ((s = export_scene(c, path, -1)) != T2S_OK) goto out;
+    if (s == T2S_OK) s = export_scene(c, path, -1, baked);
+    if (s == T2S_OK) {
+        struct stat sb;
+        c->scene_bytes = stat(path, &sb) == 0 ? (uint64_t)sb.st_size : 0;
+        c->export_seconds = (t2s_now_ms() - t_export) / 1e3;
+    }
+    if (s != T2S_OK) { baked_free(baked, c->scene.n_objects); goto out; }
     t2s_report_parts *parts = calloc(c->scene.n_objects, sizeof *parts);
     for (uint32_t oi = 0; oi < c->scene.n_objects && s == T2S_OK; oi++) {
         const t2s_scene_object *o = &c->scene.objects[oi];
         snprintf(path, sizeof path, "%s/objects/%s.glb", c->out, o->id);
-        if ((s = export_scene(c, path, (int)oi)) != T2S_OK) break;
+        if ((s = export_scene(c, path, (int)oi, baked)) != T2S_OK) break;
         snprintf(parts[oi].object, sizeof parts[oi].object, "%s", o->id);
         snprintf(parts[oi].image, sizeof parts[oi].image, "parts/%s.png", o->id);
         parts[oi].rounds = c->objects[oi].rounds + 1;
@@ -313,6 +371,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     }
     free(mats);
     free(parts);
+    baked_free(baked, c->scene.n_objects);
 out:
     t2s_image_free(&overview);
     for (uint32_t i = 0; i < n_poses; i++) free(before[i]), free(after[i]);

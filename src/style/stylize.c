@@ -73,6 +73,9 @@ static uint64_t inputs_hash(const stz_ctx *c)
     h = t2s_hash64(h, c->job->style, strlen(c->job->style));
     t2s_settings s = *c->S;
     s.stages_mask = 0; /* running more stages later is a continuation, not a different job */
+    /* the output stage runs again on every resume, so how it exports is not part of the job */
+    memset(s.export_mode, 0, sizeof s.export_mode);
+    s.texture_size = 0;
     char *json = t2s_settings_to_json(&s);
     h = t2s_hash64(h, json, strlen(json));
     free(json);
@@ -200,7 +203,24 @@ static t2s_status write_summary(stz_ctx *c)
             cJSON_AddNumberToObject(v, "heldout_before", gens[g]->heldout_before);
             cJSON_AddNumberToObject(v, "heldout_after", gens[g]->heldout_after);
         }
+        if (so->tex.done) { /* how the textured export wrote it (stz_texture.h) */
+            cJSON *x = cJSON_AddObjectToObject(o, "export");
+            cJSON_AddStringToObject(x, "topology", so->tex.subdivided ? "subdivided (displaced)" : "original");
+            cJSON_AddNumberToObject(x, "faces", so->tex.faces);
+            cJSON_AddStringToObject(x, "uv", so->tex.from_file ? "file" : "atlas");
+            cJSON_AddNumberToObject(x, "charts", so->tex.charts);
+            cJSON_AddNumberToObject(x, "texel_density_spread", so->tex.density_spread);
+            cJSON_AddNumberToObject(x, "wasted_texture_share", so->tex.wasted_share);
+            cJSON_AddNumberToObject(x, "seconds", so->tex.seconds);
+        }
         cJSON_AddItemToArray(objs, o);
+    }
+    {
+        cJSON *x = cJSON_AddObjectToObject(root, "export");
+        cJSON_AddStringToObject(x, "mode", c->S->export_mode);
+        if (!strcmp(c->S->export_mode, "texture")) cJSON_AddNumberToObject(x, "texture_size", c->S->texture_size);
+        cJSON_AddNumberToObject(x, "scene_mb", (double)c->scene_bytes / 1e6);
+        cJSON_AddNumberToObject(x, "seconds", c->export_seconds);
     }
     cJSON *structure = cJSON_AddArrayToObject(root, "structure");
     for (uint32_t i = 0; c->structure && i < c->scene.n_structure; i++) {

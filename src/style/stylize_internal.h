@@ -38,6 +38,18 @@ typedef struct stz_generalisation {
     float train_before, train_after, heldout_before, heldout_after;
 } stz_generalisation;
 
+/* How an object was written by the textured export (stz_texture.h). */
+typedef struct stz_texture_stats {
+    int done;
+    int subdivided;        /* 1: exported as the displaced detail mesh (the original topology
+                              cannot carry the learned displacement), atlas made on that mesh */
+    int from_file;         /* the file's own UVs were kept */
+    uint32_t charts, faces;
+    float density_spread;  /* texel density, 95th / 5th percentile over the charts */
+    float wasted_share;    /* texture area no chart covers */
+    float seconds;
+} stz_texture_stats;
+
 typedef struct stz_object {
     /* stage 2: parts, per face of the scene mesh (input face order) */
     uint32_t n_parts;
@@ -55,6 +67,7 @@ typedef struct stz_object {
     t2s_mesh detail;
     int detail_done;
     float detail_loss;
+    stz_texture_stats tex;        /* output, texture export */
 } stz_object;
 
 typedef struct stz_ctx {
@@ -75,6 +88,8 @@ typedef struct stz_ctx {
     stz_structure_choice *structure; /* n_structure */
     stz_object *objects;          /* n_objects */
     t2s_job_result *result;
+    double export_seconds;        /* writing scene.glb (atlases, bakes, encoding) */
+    uint64_t scene_bytes;         /* size of scene.glb */
 } stz_ctx;
 
 /* Save ctx->ckpt atomically (stages put their entries first). */
