@@ -4,6 +4,8 @@
 #ifndef T2S_APP_BENCH_H
 #define T2S_APP_BENCH_H
 
+#include <stddef.h>
+
 #include "gpu/gpu.h"
 
 typedef struct bench_result {
@@ -15,7 +17,7 @@ typedef struct bench_result {
     char unit[12];     /* "GFLOP/s", "GB/s" or "" */
     double ref_ms;     /* plain C reference per call, < 0 when not measured */
     double blas_ms;    /* OpenBLAS per call, < 0 when not measured */
-    char note[96];
+    char note[160];
 } bench_result;
 
 typedef struct bench_ctx {
@@ -36,6 +38,18 @@ bench_result *bench_add(bench_ctx *b, const char *name, const char *shape, doubl
 /* Repetitions to use for something that takes about est_ms per call: aims at ~0.3 s (quick) or
  * ~1.5 s per measurement, at least 1. */
 int bench_reps(const bench_ctx *b, double est_ms);
+
+/* The last result called name, or NULL. */
+const bench_result *bench_find(const bench_ctx *b, const char *name);
+/* PyTorch peers (bench_torch.c): 1 when python3 can import torch (version into buf). */
+int bench_torch_available(char *version, size_t size);
+/* ms of tools/torch_baseline.py MODEL (clip: per image at batch `size`; lnsf: per step over
+ * `size` points) with `threads` threads, best of reps; < 0 on failure. */
+double bench_torch_ms(const char *model, int size, int threads, int reps);
+/* One row `name` with PyTorch's best of 1 and nproc threads, measured now, and the ratio of
+ * the row `tool_row` to it; a single "pytorch" row saying why when torch is absent. */
+void bench_torch_rows(bench_ctx *b, const char *model, int size, const char *name, const char *shape,
+                      const char *tool_row);
 
 #define BENCH_SUITE(name, summary) int bench_##name(bench_ctx *b);
 #include "app/bench_suites.def"

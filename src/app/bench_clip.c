@@ -1,7 +1,7 @@
 /* CLIP image tower at full ViT-B/32 size (random weights): ms per image for the forward and for
  * forward + loss + backward to the pixels, at batch 1 and 8, plus the text tower per prompt and
- * the device memory high-water mark. Reference point (issue 4): PyTorch on the same 2 CPU cores,
- * about 232 ms per image for forward + backward at batch 8; target <= 500 ms with lavapipe.
+ * the device memory high-water mark, and PyTorch's figures for the same tower on the same CPU in
+ * the same run (tools/torch_baseline.py, when python3-torch is importable).
  * Then the same batch-8 figures with fp16 weight storage, its device memory, and its error
  * against fp32 on the same inputs (embedding cosine, pixel-gradient relative L2); last, batch 8
  * with the weights in the other layout (row-major where the device default is 32-column slabs). */
@@ -97,7 +97,7 @@ static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *t
     if (in_use) *in_use = gpu_bytes_in_use(g);
     snprintf(name, sizeof name, "image fwd+bwd b%u%s", batch, tag);
     res = bench_add(b, name, shape, ms / batch, fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
-    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch); PyTorch CPU b8: ~232", ms);
+    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch)", ms);
     rc = 0;
 done:
     if (s) gpu_seq_destroy(s);
@@ -183,7 +183,12 @@ int bench_clip(bench_ctx *b)
     int slab_default = clip_gpu_slab(cg);
     int rc = bench_text(b, cg);
     if (!rc) rc = bench_batch(b, cg, 1, "", NULL);
+    if (!rc) rc = bench_batch(b, cg, 5, "", NULL); /* the detail stage: one view + four crops */
     if (!rc) rc = bench_batch(b, cg, 8, "", NULL);
+    if (!rc) { /* the peer, in the same run */
+        bench_torch_rows(b, "clip", 8, "pytorch fwd+bwd b8", "ViT-B/32 8x3x224x224", "image fwd+bwd b8");
+        bench_torch_rows(b, "clip", 5, "pytorch fwd+bwd b5", "ViT-B/32 5x3x224x224", "image fwd+bwd b5");
+    }
     if (!rc) {
         bench_result *res = bench_add(b, "peak device memory", "weights + batch-8 workspace", 0, 0, "", -1, -1);
         snprintf(res->note, sizeof res->note, "gpu_bytes_peak %.0f MiB (weights %.0f MiB)",

@@ -134,6 +134,7 @@ static int bench_lnsf(bench_ctx *b)
     double fwd = 384.0 * 256 + 4.0 * 65536 + 768, flops = 2.0 * n * (fwd + 2 * fwd - 384.0 * 256);
     bench_result *r = bench_add(b, "lnsf fwd+bwd", "60000 pts, 5 x 256, colour head", gpu_ms, flops, "GFLOP/s", ref_ms, -1);
     snprintf(r->note, sizeof r->note, "C ref: double acc., 1 thread, timed on %u points", ref_n);
+    bench_torch_rows(b, "lnsf", (int)n, "pytorch lnsf fwd+bwd", "60000 pts, 384 in, 5 x 256", "lnsf fwd+bwd");
     rc = 0;
 done:
     gpu_seq_destroy(s);
