@@ -41,6 +41,18 @@ find_path(TINYOBJ_INCLUDE tiny_obj_loader.h)
 include(tools/shaders.cmake)
 t2s_compile_shaders(${CMAKE_SOURCE_DIR}/shaders ${CMAKE_BINARY_DIR}/spirv T2S_SPIRV_SOURCES)
 
+# ---- HTML5 entity table for the CLIP tokenizer, from Python's standard library ----
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(T2S_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
+add_custom_command(OUTPUT ${T2S_GENERATED_DIR}/html_entities.inc
+                   COMMAND ${CMAKE_COMMAND} -E make_directory ${T2S_GENERATED_DIR}
+                   COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/gen_html_entities.py
+                           ${T2S_GENERATED_DIR}/html_entities.inc
+                   DEPENDS ${CMAKE_SOURCE_DIR}/tools/gen_html_entities.py
+                   COMMENT "HTML5 entities from Python's html.entities")
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer.c PROPERTIES
+                            OBJECT_DEPENDS ${T2S_GENERATED_DIR}/html_entities.inc)
+
 # ---- Core library: everything under src/ except the app ----
 file(GLOB_RECURSE T2S_LIB_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_SOURCE_DIR}/src/*.c ${CMAKE_SOURCE_DIR}/src/*.cpp)
@@ -48,7 +60,7 @@ list(FILTER T2S_LIB_SOURCES EXCLUDE REGEX "/src/app/")
 add_library(t2s_core STATIC ${T2S_LIB_SOURCES} ${T2S_SPIRV_SOURCES})
 target_include_directories(t2s_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/spirv
                            ${CHOLMOD_INCLUDE})
-target_include_directories(t2s_core PRIVATE ${TINYGLTF_INCLUDE})
+target_include_directories(t2s_core PRIVATE ${TINYGLTF_INCLUDE} ${T2S_GENERATED_DIR})
 if(TINYOBJ_INCLUDE)
   target_include_directories(t2s_core PRIVATE ${TINYOBJ_INCLUDE})
 endif()

@@ -13,19 +13,19 @@ foreach(src ${T2S_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE t2s_testlib)
   add_test(NAME ${name} COMMAND ${name})
   set(props "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900)
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900 SKIP_RETURN_CODE 77)
   if(name MATCHES "^test_host_")
     set_tests_properties(${name} PROPERTIES LABELS host)
   else()
     set_tests_properties(${name} PROPERTIES LABELS gpu)
   endif()
-  # cmocka's skip() reports as exit 0; tests that skip print a clear "SKIP:" line.
+  # A binary with any skipped check exits 77 (tu_exit), which ctest shows as skipped.
   # The CPU matmul tiles are built per subgroup size: llvmpipe runs 8 lanes at 256 bits (its
   # default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512), so the tests of the kernels that
   # depend on it run once more at 16 lanes (the fixture checks that they really do).
   if(name MATCHES "^(test_nn_ops_matmul|test_nn_clip_gpu|test_style_hist)$")
     add_test(NAME ${name}_lanes16 COMMAND ${name})
     set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
-                         TIMEOUT 900 LABELS gpu)
+                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
   endif()
 endforeach()

@@ -3,6 +3,8 @@
  * kernels need, and that the profile picks kernel variants by device type. */
 #include <string.h>
 
+#include <vulkan/vulkan.h>
+
 #include "testutil.h"
 
 static void test_validation_layer_active(void **state)
@@ -15,8 +17,26 @@ static void test_profile_is_consistent(void **state)
 {
     const gpu_profile *p = gpu_get_profile(tu_gpu);
     assert_true(strlen(p->device_name) > 0);
-    assert_true(p->max_storage_range >= (1u << 27) || p->max_storage_range >= (1u << 20));
-    assert_true(p->storage_align >= 1 && p->storage_align <= 256);
+    /* the limits the profile keeps are the device's own, as Vulkan reports them to anyone */
+    VkInstanceCreateInfo ici = {.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+    VkInstance inst;
+    assert_int_equal(vkCreateInstance(&ici, NULL, &inst), VK_SUCCESS);
+    uint32_t n = 0;
+    vkEnumeratePhysicalDevices(inst, &n, NULL);
+    VkPhysicalDevice devs[16];
+    if (n > 16) n = 16;
+    vkEnumeratePhysicalDevices(inst, &n, devs);
+    int found = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        VkPhysicalDeviceProperties dp;
+        vkGetPhysicalDeviceProperties(devs[i], &dp);
+        if (strcmp(dp.deviceName, p->device_name)) continue;
+        found = 1;
+        assert_int_equal(p->max_storage_range, dp.limits.maxStorageBufferRange);
+        assert_int_equal(p->storage_align, dp.limits.minStorageBufferOffsetAlignment);
+    }
+    vkDestroyInstance(inst, NULL);
+    assert_true(found);
     assert_true(p->atomic_int64);
     assert_true(p->subgroup_size >= 1);
     /* kernel variant choice follows the device type */
@@ -44,5 +64,5 @@ int main(void)
         cmocka_unit_test(test_profile_is_consistent),
         cmocka_unit_test(test_op_table_rows_are_sane),
     };
-    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

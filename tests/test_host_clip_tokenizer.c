@@ -51,7 +51,7 @@ static int teardown(void **state)
     return 0;
 }
 
-#define NEED_VOCAB() do { if (!tok_hf || !tok_oa) { printf("SKIP: CLIP vocabulary (shared data) absent\n"); skip(); } } while (0)
+#define NEED_VOCAB() do { if (!tok_hf || !tok_oa) { tu_skip_note(1, "CLIP vocabulary (shared data) absent"); skip(); } } while (0)
 
 static void expect_ids(const clip_tokenizer *t, const char *text, const int32_t *want, int n_want)
 {
@@ -147,6 +147,13 @@ static void test_normalisation(void **state)
     expect_norm("Tom &amp; Jerry &lt;3", "tom & jerry <3");
     expect_norm("&amp;amp;", "&");                            /* unescaped repeatedly (ftfy + html twice) */
     expect_norm("<b>&amp;amp;amp;</b>", "<b>&amp;</b>");      /* with '<' ftfy leaves HTML alone: only twice */
+    /* HTML5 names beyond HTML 4's (the full table from Python's html.entities): one, two and
+     * three code points; the ftfy rule for an all-capitals spelling (str.upper: "SZLIG" is "SS") */
+    expect_norm("&check; &bigstar; &hookrightarrow;", "\xE2\x9C\x93 \xE2\x98\x85 \xE2\x86\xAA");
+    expect_norm("&NotEqualTilde;", "\xE2\x89\x82\xCC\xB8");
+    expect_norm("&fjlig;", "fj");
+    expect_norm("&SZLIG; &EACUTE;", "ss \xC3\xA9");
+    expect_norm("&checkmark &check", "&checkmark &check"); /* not legacy names: no ';', no match */
     expect_norm("&copy 2023 &notanentity; &eacute;", "\xC2\xA9 2023 \xC2\xAC" "anentity; \xC3\xA9"); /* legacy prefix rule */
     expect_norm("&#65;&#x42;&#0;", "ab\xEF\xBF\xBD");
     expect_norm("&#128;", "\xE2\x82\xAC");                    /* cp1252 for C1 references */
@@ -383,7 +390,7 @@ static void test_command(void **state)
     NEED_VOCAB();
     const char *tool = getenv("T2S_TOOL");
     if (!tool || access(tool, X_OK) != 0) {
-        printf("SKIP: T2S_TOOL not set or not executable (run through ctest)\n");
+        tu_skip_note(0, "T2S_TOOL not set or not executable (run through ctest)");
         skip();
     }
     char dir[4096], args[8192], out[8192];
@@ -414,5 +421,5 @@ int main(void)
         cmocka_unit_test(test_bpe_rules), cmocka_unit_test(test_load_errors),
         cmocka_unit_test(test_load_time), cmocka_unit_test(test_command),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
 }

@@ -10,6 +10,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include <cjson/cJSON.h>
+
 #include "geom/segeval.h"
 #include "io/off.h"
 
@@ -56,10 +58,10 @@ static void test_segment_and_segeval(void **state)
 {
     (void)state;
     char mesh[1024], human[1024], args[6144], glb[600], labels[600];
-    if (!*g_tool) { printf("SKIP: T2S_TOOL not set (run under ctest)\n"); skip(); return; }
+    if (!*g_tool) { tu_skip_note(0, "T2S_TOOL not set (run under ctest)"); skip(); return; }
     if (!tu_shared_data("segbench/off/22.off", mesh, sizeof mesh) ||
         !tu_shared_data("segbench/seg/22", human, sizeof human)) {
-        printf("SKIP: shared data segbench/ absent (T2S_SHARED_DATA)\n");
+        tu_skip_note(0, "shared data segbench/ absent (T2S_SHARED_DATA)");
         skip();
         return;
     }
@@ -72,8 +74,12 @@ static void test_segment_and_segeval(void **state)
         assert_int_equal(run_tool(args), 0);
         const char *out = g_out;
         printf("segment: %s", out);
-        assert_non_null(strstr(out, "\"segments\": "));
-        assert_non_null(strstr(out, pass ? "\"cached\": true" : "\"faces\": "));
+        cJSON *j = cJSON_Parse(out);
+        assert_non_null(j);
+        assert_true(cJSON_GetNumberValue(cJSON_GetObjectItem(j, "segments")) >= 1);
+        assert_int_equal((int)cJSON_GetNumberValue(cJSON_GetObjectItem(j, "faces")), (int)m.nf);
+        if (pass) assert_true(cJSON_IsTrue(cJSON_GetObjectItem(j, "cached")));
+        cJSON_Delete(j);
     }
     /* one label per input face */
     uint32_t *l = NULL;
@@ -133,5 +139,5 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_segment_and_segeval),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
 }

@@ -158,5 +158,5 @@ int main(void)
         cmocka_unit_test(test_boxes_split_at_crease),
         cmocka_unit_test(test_segbench_chairs),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
 }

@@ -222,5 +222,5 @@ int main(void)
         cmocka_unit_test(test_strided_views), cmocka_unit_test(test_f16_b),
         cmocka_unit_test(test_slab_b),
     };
-    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

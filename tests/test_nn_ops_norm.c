@@ -120,5 +120,5 @@ static void test_softmax(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_layernorm), cmocka_unit_test(test_softmax)};
-    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -27,7 +27,7 @@ static void test_render_cli(void **state)
 {
     const char *tool = getenv("T2S_TOOL");
     if (!tool || access(tool, X_OK)) {
-        printf("SKIP: T2S_TOOL not set or not executable (run through ctest)\n");
+        tu_skip_note(0, "T2S_TOOL not set or not executable (run through ctest)");
         skip();
     }
     char dir[512], mesh[600], out[700], png[800];
@@ -67,5 +67,5 @@ static void test_render_cli(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_render_cli)};
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
 }

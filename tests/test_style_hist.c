@@ -6,6 +6,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
+
+#include <cjson/cJSON.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
@@ -103,7 +105,7 @@ static void test_ref_generic_kernels(void **st) { check_against_ref(0, 1, 1); }
 static void test_ref_matmul_kernels(void **st)
 {
     const gpu_profile *prof = gpu_get_profile(tu_gpu);
-    if (!prof->int64 || prof->subgroup_size < 8) { printf("SKIP: matmul kernels need shaderInt64 and subgroups >= 8\n"); skip(); }
+    if (!prof->int64 || prof->subgroup_size < 8) { tu_skip_note(0, "matmul kernels need shaderInt64 and subgroups >= 8"); skip(); }
     check_against_ref(1, 0, 2);
     check_against_ref(0, 1, 2);
 }
@@ -200,7 +202,7 @@ static float *planar_of(const char *path, t2s_hist_desc *d)
 static void test_cli(void **st)
 {
     const char *tool = getenv("T2S_TOOL");
-    if (!tool) { printf("SKIP: T2S_TOOL not set (run through ctest)\n"); skip(); }
+    if (!tool) { tu_skip_note(0, "T2S_TOOL not set (run through ctest)"); skip(); }
     char dir[512], pa[600], pb[600], cmd[2048];
     tu_tmpdir(dir, sizeof dir);
     snprintf(pa, sizeof pa, "%s/a.png", dir);
@@ -222,9 +224,11 @@ static void test_cli(void **st)
     char line[1024] = "";
     assert_non_null(fgets(line, sizeof line, f));
     assert_int_equal(pclose(f), 0);
-    const char *v = strstr(line, "\"l_hist\": ");
-    assert_non_null(v);
-    double got = atof(v + 10);
+    cJSON *j = cJSON_Parse(line);
+    assert_non_null(j);
+    assert_true(cJSON_IsNumber(cJSON_GetObjectItem(j, "l_hist")));
+    double got = cJSON_GetNumberValue(cJSON_GetObjectItem(j, "l_hist"));
+    cJSON_Delete(j);
     t2s_hist_desc da, db;
     float *xa = planar_of(pa, &da), *xb = planar_of(pb, &db), *t = malloc(T2S_HIST_SIZE * sizeof *t), *h = malloc(T2S_HIST_SIZE * sizeof *h), want;
     t2s_hist_ref(&db, xb, NULL, NULL, t, NULL, 1, NULL);
@@ -254,5 +258,5 @@ int main(void)
         cmocka_unit_test(test_multi_pass_backward),
         cmocka_unit_test(test_cli),
     };
-    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

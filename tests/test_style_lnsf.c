@@ -316,5 +316,5 @@ int main(void)
         cmocka_unit_test(test_checkpoint),
         cmocka_unit_test(test_adam_steplr),
     };
-    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -486,5 +486,5 @@ int main(void)
         cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
         cmocka_unit_test(test_user_hash),
     };
-    return cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -156,6 +156,19 @@ static void test_bad_inputs_fail_fast(void **state)
     assert_non_null(strstr(err, "noclip"));
     snprintf(args, sizeof args, "stylize %s --target %s --style x --preset nope --out %s", demo, target, out);
     assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2);
+    /* seeds: negative, signed, past 2^64 - 1 or not a number are refused, not wrapped */
+    static const char *bad_seeds[] = {"-1", "+3", "18446744073709551616", "1e3", "0x10", ""};
+    for (size_t i = 0; i < sizeof bad_seeds / sizeof bad_seeds[0]; i++) {
+        snprintf(args, sizeof args, "stylize %s --target %s --style x --preset tiny --seed '%s' --out %s", demo, target,
+                 bad_seeds[i], out);
+        assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2);
+        assert_non_null(strstr(err, "--seed"));
+    }
+    snprintf(args, sizeof args, "stylize %s --target %s --style x --export png --out %s", demo, target, out);
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2);
+    snprintf(args, sizeof args, "stylize %s --target %s --style x --texture-size 100 --out %s", demo, target, out);
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 2);
+    assert_false(exists(out, "summary.json"));
 }
 
 /* A scene of two demo objects with a tiny random CLIP model: every stage with text guidance on,
@@ -325,7 +338,7 @@ static void test_batch_continues_after_failure(void **state)
 int main(void)
 {
     tool = getenv("T2S_TOOL");
-    if (!tool) { printf("SKIP: T2S_TOOL not set\n"); return 0; }
+    if (!tool) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_tiny_complete_and_deterministic),
@@ -337,5 +350,5 @@ int main(void)
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
-    return failed;
+    return tu_exit(failed);
 }

@@ -270,7 +270,7 @@ static void test_resume_refuses_changed_materials(void **state)
 
 int main(void)
 {
-    if (!getenv("T2S_TOOL")) { printf("SKIP: T2S_TOOL not set\n"); return 0; }
+    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_one_material_per_class),
@@ -282,5 +282,5 @@ int main(void)
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
-    return failed;
+    return tu_exit(failed);
 }

@@ -1,6 +1,10 @@
 #include "app/app.h"
 
+#include <math.h>
 #include <stdarg.h>
+#include <stdlib.h>
+
+#include <cjson/cJSON.h>
 #include <string.h>
 
 int app_fail(const char *cmd, t2s_status s)
@@ -77,4 +81,37 @@ void app_json_str(const char *s)
         else putchar(c);
     }
     putchar('"');
+}
+
+int app_parse_u64(const char *s, uint64_t max, uint64_t *out)
+{
+    if (!s || !*s) return 0;
+    uint64_t v = 0;
+    for (const char *p = s; *p; p++) {
+        if (*p < '0' || *p > '9') return 0;
+        const uint64_t d = (uint64_t)(*p - '0');
+        if (v > (UINT64_MAX - d) / 10) return 0;
+        v = v * 10 + d;
+    }
+    if (v > max) return 0;
+    *out = v;
+    return 1;
+}
+
+struct cJSON *app_json_floats(const float *v, int n, int *non_finite)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (int i = 0; i < n; i++) {
+        if (isfinite(v[i])) cJSON_AddItemToArray(a, cJSON_CreateNumber((double)v[i]));
+        else cJSON_AddItemToArray(a, cJSON_CreateNull()), ++*non_finite;
+    }
+    return a;
+}
+
+void app_json_print(struct cJSON *value)
+{
+    char *text = cJSON_PrintUnformatted(value);
+    if (text) printf("%s\n", text);
+    free(text);
+    cJSON_Delete(value);
 }

@@ -2,6 +2,7 @@
 #ifndef T2S_APP_APP_H
 #define T2S_APP_APP_H
 
+#include <stdint.h>
 #include <stdio.h>
 
 #include "core/status.h"
@@ -20,6 +21,17 @@ int app_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format
 void app_json_str(const char *s);
 /* True when arg is -h or --help. */
 int app_is_help(const char *arg);
+
+/* A whole number in [0, max] written in decimal digits only ("-1", "+3", "1e3", " 7", a value
+ * past max or past 2^64-1 are refused: strtoull would quietly wrap a minus sign). 1 on success. */
+int app_parse_u64(const char *s, uint64_t max, uint64_t *out);
+
+/* JSON output is built with cJSON, never printf: a NaN or infinite value becomes null (JSON has
+ * no such numbers); app_json_floats counts them in *non_finite so the command can warn. */
+struct cJSON;
+struct cJSON *app_json_floats(const float *v, int n, int *non_finite);
+/* Print the value as one line of JSON to stdout, then delete it. */
+void app_json_print(struct cJSON *value);
 
 /* A tiny long-option parser: options are "--name value" or "--flag"; every option must be in
  * the table, unknown ones are a usage error. Positional arguments are collected in order. */

@@ -1,6 +1,9 @@
 /* text2scene bench [--quick] [--json] [SUITE...] */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <stdio.h>
+
+#include <cjson/cJSON.h>
 #include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,28 +78,46 @@ static double rate(double work, double ms, const char *unit)
     return work / (ms * 1e-3) / 1e9; /* GFLOP/s or GB/s */
 }
 
+/* A number, or null (with a warning) when a measurement came out NaN or infinite. */
+static void add_number(cJSON *o, const char *key, double v)
+{
+    if (isfinite(v)) cJSON_AddNumberToObject(o, key, v);
+    else cJSON_AddNullToObject(o, key), fprintf(stderr, "text2scene bench: warning: %s is not finite\n", key);
+}
+
 static void print_json(const bench_ctx *b)
 {
     const gpu_profile *p = gpu_get_profile(b->gpu);
-    printf("{\"device\": \"%s\", \"driver\": \"%s\", \"quick\": %s, \"results\": [\n", p->device_name, p->driver_name,
-           b->quick ? "true" : "false");
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "device", p->device_name);
+    cJSON_AddStringToObject(root, "driver", p->driver_name);
+    cJSON_AddBoolToObject(root, "quick", b->quick);
+    cJSON *results = cJSON_AddArrayToObject(root, "results");
     for (int i = 0; i < b->n_results; i++) {
         const bench_result *r = &b->results[i];
-        printf("  {\"suite\": \"%s\", \"name\": \"%s\", \"shape\": \"%s\", \"gpu_ms\": %.6g", r->suite, r->name, r->shape,
-               r->gpu_ms);
-        if (r->unit[0]) printf(", \"unit\": \"%s\", \"gpu_rate\": %.6g", r->unit, rate(r->work, r->gpu_ms, r->unit));
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "suite", r->suite);
+        cJSON_AddStringToObject(o, "name", r->name);
+        cJSON_AddStringToObject(o, "shape", r->shape);
+        add_number(o, "gpu_ms", r->gpu_ms);
+        if (r->unit[0]) {
+            cJSON_AddStringToObject(o, "unit", r->unit);
+            add_number(o, "gpu_rate", rate(r->work, r->gpu_ms, r->unit));
+        }
         if (r->ref_ms >= 0) {
-            printf(", \"ref_ms\": %.6g, \"speedup_vs_ref\": %.4g", r->ref_ms, r->ref_ms / r->gpu_ms);
-            if (r->unit[0]) printf(", \"ref_rate\": %.6g", rate(r->work, r->ref_ms, r->unit));
+            add_number(o, "ref_ms", r->ref_ms);
+            add_number(o, "speedup_vs_ref", r->ref_ms / r->gpu_ms);
+            if (r->unit[0]) add_number(o, "ref_rate", rate(r->work, r->ref_ms, r->unit));
         }
         if (r->blas_ms >= 0) {
-            printf(", \"blas_ms\": %.6g, \"ratio_to_blas\": %.4g", r->blas_ms, r->blas_ms / r->gpu_ms);
-            if (r->unit[0]) printf(", \"blas_rate\": %.6g", rate(r->work, r->blas_ms, r->unit));
+            add_number(o, "blas_ms", r->blas_ms);
+            add_number(o, "ratio_to_blas", r->blas_ms / r->gpu_ms);
+            if (r->unit[0]) add_number(o, "blas_rate", rate(r->work, r->blas_ms, r->unit));
         }
-        if (r->note[0]) printf(", \"note\": \"%s\"", r->note);
-        printf("}%s\n", i + 1 < b->n_results ? "," : "");
+        if (r->note[0]) cJSON_AddStringToObject(o, "note", r->note);
+        cJSON_AddItemToArray(results, o);
     }
-    printf("]}\n");
+    app_json_print(root);
 }
 
 static void print_table(const bench_ctx *b)

@@ -2,6 +2,8 @@
  * optionally d cos(image 0, text 0) / d pixels as a .npy (what the stages optimise against). */
 #include <math.h>
 #include <stdio.h>
+
+#include <cjson/cJSON.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -62,9 +64,9 @@ static void normalize(float *v, int n)
     for (int i = 0; i < n; i++) v[i] = (float)(v[i] * inv);
 }
 
-static void print_vec(const float *v, int n, int json)
+static void print_vec(const float *v, int n)
 {
-    for (int i = 0; i < n; i++) printf(json ? "%s%.7g" : "%s%.6f", i ? (json ? ", " : " ") : "", (double)v[i]);
+    for (int i = 0; i < n; i++) printf("%s%.6f", i ? " " : "", (double)v[i]);
 }
 
 /* Decode + CLIP-preprocess an image file into planar 3 x S x S floats. */
@@ -146,47 +148,51 @@ static void print_results(const run *r)
 {
     int P = r->m->cfg.proj_dim;
     if (r->json) {
-        printf("{\"model\": ");
-        app_json_str(r->model_dir);
-        printf(", \"device\": ");
-        app_json_str(gpu_get_profile(r->g)->device_name);
-        printf(", \"dim\": %d, \"fp16_weights\": %s,\n \"images\": [", P, clip_gpu_fp16(r->cg) ? "true" : "false");
+        cJSON *root = cJSON_CreateObject();
+        cJSON_AddStringToObject(root, "model", r->model_dir);
+        cJSON_AddStringToObject(root, "device", gpu_get_profile(r->g)->device_name);
+        cJSON_AddNumberToObject(root, "dim", P);
+        cJSON_AddBoolToObject(root, "fp16_weights", clip_gpu_fp16(r->cg));
+        int non_finite = 0;
+        cJSON *images = cJSON_AddArrayToObject(root, "images");
         for (int i = 0; i < r->n_images; i++) {
-            printf("%s\n  {\"path\": ", i ? "," : "");
-            app_json_str(r->images[i]);
-            printf(", \"embedding\": [");
-            print_vec(r->img_emb + i * P, P, 1);
-            printf("]}");
+            cJSON *o = cJSON_CreateObject();
+            cJSON_AddStringToObject(o, "path", r->images[i]);
+            cJSON_AddItemToObject(o, "embedding", app_json_floats(r->img_emb + i * P, P, &non_finite));
+            cJSON_AddItemToArray(images, o);
         }
-        printf("],\n \"texts\": [");
+        cJSON *texts = cJSON_AddArrayToObject(root, "texts");
         for (int i = 0; i < r->n_texts; i++) {
-            printf("%s\n  {\"text\": ", i ? "," : "");
-            app_json_str(r->texts[i]);
-            printf(", \"tokens\": %d, \"embedding\": [", (int)r->ids_used[i]);
-            print_vec(r->txt_emb + i * P, P, 1);
-            printf("]}");
+            cJSON *o = cJSON_CreateObject();
+            cJSON_AddStringToObject(o, "text", r->texts[i]);
+            cJSON_AddNumberToObject(o, "tokens", (int)r->ids_used[i]);
+            cJSON_AddItemToObject(o, "embedding", app_json_floats(r->txt_emb + i * P, P, &non_finite));
+            cJSON_AddItemToArray(texts, o);
         }
-        printf("],\n \"cosine\": [");
+        cJSON *cos = cJSON_AddArrayToObject(root, "cosine");
         for (int i = 0; i < r->n_images; i++) {
-            printf("%s[", i ? ", " : "");
-            for (int t = 0; t < r->n_texts; t++)
-                printf("%s%.7f", t ? ", " : "", dot(r->img_emb + i * P, r->txt_emb + t * P, P));
-            printf("]");
+            cJSON *row = cJSON_CreateArray();
+            for (int t = 0; t < r->n_texts; t++) {
+                const double d = dot(r->img_emb + i * P, r->txt_emb + t * P, P);
+                if (isfinite(d)) cJSON_AddItemToArray(row, cJSON_CreateNumber(d));
+                else cJSON_AddItemToArray(row, cJSON_CreateNull()), non_finite++;
+            }
+            cJSON_AddItemToArray(cos, row);
         }
-        printf("],\n \"grad_out\": ");
-        if (r->grad_out) app_json_str(r->grad_out);
-        else printf("null");
-        printf("}\n");
+        if (r->grad_out) cJSON_AddStringToObject(root, "grad_out", r->grad_out);
+        else cJSON_AddNullToObject(root, "grad_out");
+        if (non_finite) fprintf(stderr, "text2scene clip: warning: %d values are not finite (NaN or infinite), written as null\n", non_finite);
+        app_json_print(root);
         return;
     }
     for (int i = 0; i < r->n_images; i++) {
         printf("image %d: %s\n  ", i, r->images[i]);
-        print_vec(r->img_emb + i * P, P, 0);
+        print_vec(r->img_emb + i * P, P);
         printf("\n");
     }
     for (int t = 0; t < r->n_texts; t++) {
         printf("text %d: %s\n  ", t, r->texts[t]);
-        print_vec(r->txt_emb + t * P, P, 0);
+        print_vec(r->txt_emb + t * P, P);
         printf("\n");
     }
     if (r->n_images && r->n_texts) {

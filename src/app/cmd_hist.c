@@ -2,6 +2,8 @@
  * histograms, Hellinger distance; src/style/hist.h), and optionally pictures of the histograms. */
 #include <math.h>
 #include <stdio.h>
+
+#include <cjson/cJSON.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -129,12 +131,20 @@ int cmd_hist(int argc, char **argv)
         if (s == T2S_OK) s = write_hist_png(pb, hb);
     }
     if (s == T2S_OK) {
-        if (json)
-            printf("{\"l_hist\": %.9g, \"a\": {\"width\": %u, \"height\": %u, \"masked\": %s}, "
-                   "\"b\": {\"width\": %u, \"height\": %u, \"masked\": %s}}\n",
-                   loss, a.d.width, a.d.height, a.mask ? "true" : "false", b.d.width, b.d.height,
-                   b.mask ? "true" : "false");
-        else
+        if (json) {
+            cJSON *root = cJSON_CreateObject();
+            if (isfinite(loss)) cJSON_AddNumberToObject(root, "l_hist", loss);
+            else cJSON_AddNullToObject(root, "l_hist"), fprintf(stderr, "text2scene hist: warning: L_hist is not finite\n");
+            const struct { const char *name; uint32_t w, h; int masked; } im[2] = {
+                {"a", a.d.width, a.d.height, a.mask != NULL}, {"b", b.d.width, b.d.height, b.mask != NULL}};
+            for (int i = 0; i < 2; i++) {
+                cJSON *o = cJSON_AddObjectToObject(root, im[i].name);
+                cJSON_AddNumberToObject(o, "width", im[i].w);
+                cJSON_AddNumberToObject(o, "height", im[i].h);
+                cJSON_AddBoolToObject(o, "masked", im[i].masked);
+            }
+            app_json_print(root);
+        } else
             printf("L_hist = %.6f   (A %ux%u%s, B %ux%u%s)\n", loss, a.d.width, a.d.height, a.mask ? ", alpha mask" : "",
                    b.d.width, b.d.height, b.mask ? ", alpha mask" : "");
     }

@@ -28,9 +28,8 @@ static const char *usage_text =
 
 static int parse_u32(const char *s, uint32_t lo, uint32_t hi, uint32_t *out)
 {
-    char *end;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (!*s || *end || v < lo || v > hi) return 0;
+    uint64_t v;
+    if (!app_parse_u64(s, hi, &v) || v < lo) return 0;
     *out = (uint32_t)v;
     return 1;
 }
@@ -158,9 +157,7 @@ int cmd_materials(int argc, char **argv)
         return app_usage_error("materials", "--thumb must be 16..1024, got '%s'", thumb_s);
     uint64_t seed = 0;
     if (seed_s) {
-        char *end;
-        seed = strtoull(seed_s, &end, 10);
-        if (!*seed_s || *end) return app_usage_error("materials", "--seed must be a non-negative integer, got '%s'", seed_s);
+        if (!app_parse_u64(seed_s, UINT64_MAX, &seed)) return app_usage_error("materials", "--seed must be a non-negative integer, got '%s'", seed_s);
     }
     gpu_ctx *g = NULL;
     uint32_t written = 0;

@@ -1,6 +1,8 @@
 /* text2scene segment: super-segments of a mesh (Katz–Tal or graph), labels per input face. */
 #include <math.h>
 #include <stdio.h>
+
+#include <cjson/cJSON.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -120,16 +122,27 @@ int cmd_segment(int argc, char **argv)
     if (s == T2S_OK && out) s = write_glb(out, &m, labels);
     if (s == T2S_OK) {
         const t2s_clean_stats *S = &c.stats;
-        if (json)
-            printf("{\"mesh\": \"%s\", \"method\": \"%s\", \"levels\": %u, \"faces\": %u, \"vertices\": %u, "
-                   "\"segments\": %u, \"components\": %u, \"seconds\": %.3f, \"cached\": %s, "
-                   "\"cleanup\": {\"welded_vertices\": %u, \"degenerate_faces\": %u, \"duplicate_faces\": %u, "
-                   "\"unreferenced_vertices\": %u, \"flipped_faces\": %u, \"boundary_edges\": %u, "
-                   "\"nonmanifold_edges\": %u}}\n",
-                   pos[0], method, so.levels, m.nf, m.nv, seg.nseg, seg.ncomp, seg.seconds, cached ? "true" : "false",
-                   S->welded_vertices, S->degenerate_faces, S->duplicate_faces, S->unreferenced_vertices,
-                   S->flipped_faces, S->boundary_edges, S->nonmanifold_edges);
-        else
+        if (json) {
+            cJSON *root = cJSON_CreateObject();
+            cJSON_AddStringToObject(root, "mesh", pos[0]);
+            cJSON_AddStringToObject(root, "method", method);
+            cJSON_AddNumberToObject(root, "levels", so.levels);
+            cJSON_AddNumberToObject(root, "faces", m.nf);
+            cJSON_AddNumberToObject(root, "vertices", m.nv);
+            cJSON_AddNumberToObject(root, "segments", seg.nseg);
+            cJSON_AddNumberToObject(root, "components", seg.ncomp);
+            cJSON_AddNumberToObject(root, "seconds", seg.seconds);
+            cJSON_AddBoolToObject(root, "cached", cached);
+            cJSON *cl = cJSON_AddObjectToObject(root, "cleanup");
+            cJSON_AddNumberToObject(cl, "welded_vertices", S->welded_vertices);
+            cJSON_AddNumberToObject(cl, "degenerate_faces", S->degenerate_faces);
+            cJSON_AddNumberToObject(cl, "duplicate_faces", S->duplicate_faces);
+            cJSON_AddNumberToObject(cl, "unreferenced_vertices", S->unreferenced_vertices);
+            cJSON_AddNumberToObject(cl, "flipped_faces", S->flipped_faces);
+            cJSON_AddNumberToObject(cl, "boundary_edges", S->boundary_edges);
+            cJSON_AddNumberToObject(cl, "nonmanifold_edges", S->nonmanifold_edges);
+            app_json_print(root);
+        } else
             printf("%s: %u faces -> %u segments (%s, levels %u, %u components)%s in %.2f s\n", pos[0], m.nf, seg.nseg,
                    method, so.levels, seg.ncomp, cached ? " from cache" : "", seg.seconds);
     }

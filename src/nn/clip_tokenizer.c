@@ -75,63 +75,27 @@ static char *cp_to_utf8(const cpbuf *b)
 /* ------------------------------------------------------------------------------------------ */
 /* HTML entities (Python's html.unescape and ftfy's stricter variant)                         */
 
-/* ISO-8859-1 entities, code points 160..255 in order: in HTML5 these also work without ';'. */
-static const char *const latin1_entities[96] = {
-    "nbsp", "iexcl", "cent", "pound", "curren", "yen", "brvbar", "sect", "uml", "copy", "ordf",
-    "laquo", "not", "shy", "reg", "macr", "deg", "plusmn", "sup2", "sup3", "acute", "micro", "para",
-    "middot", "cedil", "sup1", "ordm", "raquo", "frac14", "frac12", "frac34", "iquest", "Agrave",
-    "Aacute", "Acirc", "Atilde", "Auml", "Aring", "AElig", "Ccedil", "Egrave", "Eacute", "Ecirc",
-    "Euml", "Igrave", "Iacute", "Icirc", "Iuml", "ETH", "Ntilde", "Ograve", "Oacute", "Ocirc",
-    "Otilde", "Ouml", "times", "Oslash", "Ugrave", "Uacute", "Ucirc", "Uuml", "Yacute", "THORN",
-    "szlig", "agrave", "aacute", "acirc", "atilde", "auml", "aring", "aelig", "ccedil", "egrave",
-    "eacute", "ecirc", "euml", "igrave", "iacute", "icirc", "iuml", "eth", "ntilde", "ograve",
-    "oacute", "ocirc", "otilde", "ouml", "divide", "oslash", "ugrave", "uacute", "ucirc", "uuml",
-    "yacute", "thorn", "yuml"};
-
-typedef struct entity {
+/* The HTML5 named character references, generated at build time from Python's html.entities
+ * (tools/gen_html_entities.py): names as html.unescape looks them up, "amp;" and the legacy
+ * "amp" separately; values of one to three code points. Sorted by name (strcmp). */
+typedef struct html_entity {
     const char *name;
-    int32_t cp;
-    int legacy; /* also recognised without the ';' (HTML5 legacy names) */
-} entity;
+    int32_t cp[3];
+} html_entity;
+#include "html_entities.inc"
 
-/* The rest of HTML 4's entities (values as in HTML5: lang/rang are U+27E8/U+27E9) and &apos;. */
-static const entity other_entities[] = {
-    {"quot", 34, 1}, {"amp", 38, 1}, {"lt", 60, 1}, {"gt", 62, 1}, {"QUOT", 34, 1}, {"AMP", 38, 1},
-    {"LT", 60, 1}, {"GT", 62, 1}, {"COPY", 169, 1}, {"REG", 174, 1}, {"apos", 39, 0},
-    {"OElig", 338, 0}, {"oelig", 339, 0}, {"Scaron", 352, 0}, {"scaron", 353, 0}, {"Yuml", 376, 0},
-    {"fnof", 402, 0}, {"circ", 710, 0}, {"tilde", 732, 0}, {"Alpha", 913, 0}, {"Beta", 914, 0},
-    {"Gamma", 915, 0}, {"Delta", 916, 0}, {"Epsilon", 917, 0}, {"Zeta", 918, 0}, {"Eta", 919, 0},
-    {"Theta", 920, 0}, {"Iota", 921, 0}, {"Kappa", 922, 0}, {"Lambda", 923, 0}, {"Mu", 924, 0},
-    {"Nu", 925, 0}, {"Xi", 926, 0}, {"Omicron", 927, 0}, {"Pi", 928, 0}, {"Rho", 929, 0},
-    {"Sigma", 931, 0}, {"Tau", 932, 0}, {"Upsilon", 933, 0}, {"Phi", 934, 0}, {"Chi", 935, 0},
-    {"Psi", 936, 0}, {"Omega", 937, 0}, {"alpha", 945, 0}, {"beta", 946, 0}, {"gamma", 947, 0},
-    {"delta", 948, 0}, {"epsilon", 949, 0}, {"zeta", 950, 0}, {"eta", 951, 0}, {"theta", 952, 0},
-    {"iota", 953, 0}, {"kappa", 954, 0}, {"lambda", 955, 0}, {"mu", 956, 0}, {"nu", 957, 0},
-    {"xi", 958, 0}, {"omicron", 959, 0}, {"pi", 960, 0}, {"rho", 961, 0}, {"sigmaf", 962, 0},
-    {"sigma", 963, 0}, {"tau", 964, 0}, {"upsilon", 965, 0}, {"phi", 966, 0}, {"chi", 967, 0},
-    {"psi", 968, 0}, {"omega", 969, 0}, {"thetasym", 977, 0}, {"upsih", 978, 0}, {"piv", 982, 0},
-    {"ensp", 8194, 0}, {"emsp", 8195, 0}, {"thinsp", 8201, 0}, {"zwnj", 8204, 0}, {"zwj", 8205, 0},
-    {"lrm", 8206, 0}, {"rlm", 8207, 0}, {"ndash", 8211, 0}, {"mdash", 8212, 0}, {"lsquo", 8216, 0},
-    {"rsquo", 8217, 0}, {"sbquo", 8218, 0}, {"ldquo", 8220, 0}, {"rdquo", 8221, 0},
-    {"bdquo", 8222, 0}, {"dagger", 8224, 0}, {"Dagger", 8225, 0}, {"bull", 8226, 0},
-    {"hellip", 8230, 0}, {"permil", 8240, 0}, {"prime", 8242, 0}, {"Prime", 8243, 0},
-    {"lsaquo", 8249, 0}, {"rsaquo", 8250, 0}, {"oline", 8254, 0}, {"frasl", 8260, 0},
-    {"euro", 8364, 0}, {"image", 8465, 0}, {"weierp", 8472, 0}, {"real", 8476, 0},
-    {"trade", 8482, 0}, {"alefsym", 8501, 0}, {"larr", 8592, 0}, {"uarr", 8593, 0},
-    {"rarr", 8594, 0}, {"darr", 8595, 0}, {"harr", 8596, 0}, {"crarr", 8629, 0}, {"lArr", 8656, 0},
-    {"uArr", 8657, 0}, {"rArr", 8658, 0}, {"dArr", 8659, 0}, {"hArr", 8660, 0},
-    {"forall", 8704, 0}, {"part", 8706, 0}, {"exist", 8707, 0}, {"empty", 8709, 0},
-    {"nabla", 8711, 0}, {"isin", 8712, 0}, {"notin", 8713, 0}, {"ni", 8715, 0}, {"prod", 8719, 0},
-    {"sum", 8721, 0}, {"minus", 8722, 0}, {"lowast", 8727, 0}, {"radic", 8730, 0},
-    {"prop", 8733, 0}, {"infin", 8734, 0}, {"ang", 8736, 0}, {"and", 8743, 0}, {"or", 8744, 0},
-    {"cap", 8745, 0}, {"cup", 8746, 0}, {"int", 8747, 0}, {"there4", 8756, 0}, {"sim", 8764, 0},
-    {"cong", 8773, 0}, {"asymp", 8776, 0}, {"ne", 8800, 0}, {"equiv", 8801, 0}, {"le", 8804, 0},
-    {"ge", 8805, 0}, {"sub", 8834, 0}, {"sup", 8835, 0}, {"nsub", 8836, 0}, {"sube", 8838, 0},
-    {"supe", 8839, 0}, {"oplus", 8853, 0}, {"otimes", 8855, 0}, {"perp", 8869, 0},
-    {"sdot", 8901, 0}, {"lceil", 8968, 0}, {"rceil", 8969, 0}, {"lfloor", 8970, 0},
-    {"rfloor", 8971, 0}, {"lang", 0x27E8, 0}, {"rang", 0x27E9, 0}, {"loz", 9674, 0},
-    {"spades", 9824, 0}, {"clubs", 9827, 0}, {"hearts", 9829, 0}, {"diams", 9830, 0},
-};
+static const html_entity *entity_find(const html_entity *t, size_t n, const char *key)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        const size_t mid = (lo + hi) / 2;
+        const int c = strcmp(t[mid].name, key);
+        if (!c) return &t[mid];
+        if (c < 0) lo = mid + 1;
+        else hi = mid;
+    }
+    return NULL;
+}
 
 /* Windows-1252 for 0x80..0x9F (undefined bytes map to themselves, as Python's html module and
  * ftfy's "sloppy" codec do). */
@@ -140,23 +104,27 @@ static const uint16_t cp1252_c1[32] = {
     0x2039, 0x0152, 0x8D, 0x017D, 0x8F, 0x90, 0x2018, 0x2019, 0x201C, 0x201D, 0x2022,
     0x2013, 0x2014, 0x02DC, 0x2122, 0x0161, 0x203A, 0x0153, 0x9D, 0x017E, 0x0178};
 
-/* Code point of entity name (n code points, no ';'); needs_legacy: only names valid without ';'.
- * Returns -1 when unknown. */
-static int32_t entity_lookup(const int32_t *name, size_t n, int needs_legacy)
+/* The entity `name` (n code points, without ';') followed by ';' when semi (html5 table), or
+ * its upper-case spelling that ftfy decodes (upper). NULL when unknown. */
+static const html_entity *entity_lookup(const int32_t *name, size_t n, int semi, int upper)
 {
     char buf[40];
-    if (n == 0 || n >= sizeof buf) return -1;
+    if (n == 0 || n + 2 >= sizeof buf) return NULL;
     for (size_t i = 0; i < n; i++) {
-        if (name[i] <= 0 || name[i] > 127) return -1;
+        if (name[i] <= 0 || name[i] > 127) return NULL;
         buf[i] = (char)name[i];
     }
-    buf[n] = 0;
-    for (int i = 0; i < 96; i++)
-        if (!strcmp(buf, latin1_entities[i])) return 160 + i;
-    for (size_t i = 0; i < sizeof other_entities / sizeof other_entities[0]; i++)
-        if (!strcmp(buf, other_entities[i].name) && (!needs_legacy || other_entities[i].legacy))
-            return other_entities[i].cp;
-    return -1;
+    buf[n] = ';';
+    buf[n + (size_t)semi] = 0;
+    return upper ? entity_find(ftfy_upper_entities, sizeof ftfy_upper_entities / sizeof ftfy_upper_entities[0], buf)
+                 : entity_find(html5_entities, sizeof html5_entities / sizeof html5_entities[0], buf);
+}
+
+static int push_entity(cpbuf *out, const html_entity *e)
+{
+    for (int k = 0; k < 3 && e->cp[k]; k++)
+        if (!cp_push(out, e->cp[k])) return 0;
+    return 1;
 }
 
 /* Python html._replace_charref for a numeric reference: appends the replacement. */
@@ -227,21 +195,20 @@ static int html_unescape(const cpbuf *in, cpbuf *out)
         }
         int semi = k < n && s[k] == ';';
         size_t end = k + (size_t)semi; /* the match is s[j..end) */
-        int32_t v = semi ? entity_lookup(s + j, k - j, 0) : entity_lookup(s + j, k - j, 1);
-        if (v >= 0) {
-            if (!cp_push(out, v)) return 0;
+        const html_entity *e = entity_lookup(s + j, k - j, semi, 0);
+        if (e) {
+            if (!push_entity(out, e)) return 0;
             i = end;
             continue;
         }
-        /* the longest legacy name that is a prefix (at least 2 characters), rest kept */
+        /* the longest name without ';' that is a prefix (at least 2 characters), rest kept */
         size_t len = end - j, x;
         for (x = len - 1; x >= 2; x--) {
             if (x > k - j) continue;
-            v = entity_lookup(s + j, x, 1);
-            if (v >= 0) break;
+            if ((e = entity_lookup(s + j, x, 0, 0)) != NULL) break;
         }
-        if (x >= 2 && v >= 0) {
-            if (!cp_push(out, v)) return 0;
+        if (x >= 2 && e) {
+            if (!push_entity(out, e)) return 0;
             i = j + x;
             continue;
         }
@@ -267,7 +234,6 @@ static int ftfy_unescape(const cpbuf *in, cpbuf *out)
             if (k > j + numeric && k < n && s[k] == ';') {
                 const int32_t *name = s + j + numeric;
                 size_t len = k - j - numeric;
-                int32_t v = -1;
                 if (numeric) {
                     int hex = name[0] == 'x' || name[0] == 'X';
                     int ok = len > (size_t)hex;
@@ -278,21 +244,11 @@ static int ftfy_unescape(const cpbuf *in, cpbuf *out)
                         continue;
                     }
                 } else {
-                    v = entity_lookup(name, len, 0);
-                    if (v < 0) {
-                        int upper = 1;
-                        int32_t low[32];
-                        for (size_t t = 0; t < len && t < 32; t++) {
-                            if (name[t] >= 'a' && name[t] <= 'z') upper = 0;
-                            low[t] = (name[t] >= 'A' && name[t] <= 'Z') ? name[t] + 32 : name[t];
-                        }
-                        if (upper && len < 32) {
-                            int32_t w = entity_lookup(low, len, 0);
-                            if (w >= 0) v = utf8proc_toupper(w);
-                        }
-                    }
-                    if (v >= 0) {
-                        if (!cp_push(out, v)) return 0;
+                    /* the names that end in ';', or an all-capitals spelling of a lower-case one */
+                    const html_entity *e = entity_lookup(name, len, 1, 0);
+                    if (!e) e = entity_lookup(name, len, 1, 1);
+                    if (e) {
+                        if (!push_entity(out, e)) return 0;
                         i = k + 1;
                         continue;
                     }

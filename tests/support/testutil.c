@@ -6,6 +6,7 @@
 #include <errno.h>
 #include <ftw.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,8 +39,8 @@ int tu_gpu_setup(void **state)
                         want, p->subgroup_size);
                 return -1;
             }
-            printf("SKIP: %u-lane subgroups wanted, %s has %u; running at %u\n", (unsigned)atoi(want), p->device_name,
-                   p->subgroup_size, p->subgroup_size);
+            tu_skip_note(0, "%u-lane subgroups wanted, %s has %u; running at %u", (unsigned)atoi(want), p->device_name,
+                         p->subgroup_size, p->subgroup_size);
         }
     }
     return 0;
@@ -134,6 +135,34 @@ float *tu_download(gpu_buf b, size_t n)
     return x;
 }
 
+int tu_skipped;
+
+static int under_ci(void)
+{
+    const char *ci = getenv("CI");
+    return ci && (!strcmp(ci, "true") || !strcmp(ci, "1"));
+}
+
+void tu_skip_note(int required_in_ci, const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (required_in_ci && under_ci()) fail_msg("CI=true, but %s", msg);
+    printf("SKIP: %s\n", msg);
+    fflush(stdout);
+    tu_skipped++;
+}
+
+int tu_exit(int failed)
+{
+    if (failed) return failed > 76 ? 1 : failed;
+    if (tu_skipped) printf("SKIP: %d check(s) of this test binary did not run (see the SKIP lines); exit 77\n", tu_skipped);
+    return tu_skipped ? 77 : 0;
+}
+
 const char *tu_shared_data(const char *rel, char *buf, size_t size)
 {
     const char *root = getenv("T2S_SHARED_DATA");
@@ -141,7 +170,7 @@ const char *tu_shared_data(const char *rel, char *buf, size_t size)
     snprintf(buf, size, "%s/%s", root, rel);
     struct stat st;
     if (stat(buf, &st) != 0) {
-        printf("SKIP: %s not found (shared data absent)\n", buf);
+        tu_skip_note(1, "%s not found (shared data absent)", buf);
         return NULL;
     }
     return buf;
@@ -245,7 +274,7 @@ int tu_validate_gltf(const char *path)
     struct stat st;
     snprintf(script, sizeof script, "%s/tools/validate-gltf.js", T2S_SOURCE_DIR);
     if (stat(script, &st) != 0 || system("command -v node >/dev/null 2>&1") != 0) {
-        if (!warned++) printf("SKIP: glTF validation of %s (node or tools/validate-gltf.js absent)\n", path);
+        if (!warned++) tu_skip_note(1, "glTF validation of %s (node or tools/validate-gltf.js absent)", path);
         return 0;
     }
     /* the script itself also tries <repo>/build/node/node_modules */
@@ -265,8 +294,8 @@ int tu_validate_gltf(const char *path)
     take_capture(log, text, sizeof text);
     if (rc == 2 && strstr(text, "gltf-validator not found")) {
         if (!warned++)
-            printf("SKIP: glTF validation of %s (npm module gltf-validator absent; npm install --prefix build/node "
-                   "gltf-validator)\n", path);
+            tu_skip_note(1, "glTF validation of %s (npm module gltf-validator absent; npm install --prefix build/node "
+                         "gltf-validator)", path);
         return 0;
     }
     if (rc != 0) fail_msg("glTF validator rejects %s (exit %d):\n%s", path, rc, text);

@@ -42,6 +42,14 @@ float *tu_download(gpu_buf b, size_t n);
 /* Path of a file under ../shared/data (T2S_SHARED_DATA), or NULL (and a printed
  * "SKIP: ... (shared data absent)") when the folder or file is missing. */
 const char *tu_shared_data(const char *rel, char *buf, size_t size);
+
+/* Skips that show: every check that cannot run prints "SKIP: <why>" through tu_skip_note and is
+ * counted; main returns tu_exit(cmocka_run_group_tests(...)), which turns a run with skips into
+ * exit 77, ctest's SKIP_RETURN_CODE, so the binary shows as skipped, not passed. What CI must
+ * have (the shared data, the glTF validator: required_in_ci) fails instead under CI=true. */
+extern int tu_skipped;
+void tu_skip_note(int required_in_ci, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+int tu_exit(int failed);
 /* A fresh empty temporary directory for this test. */
 const char *tu_tmpdir(char *buf, size_t size);
 /* Remove dir and everything below it (nftw, no shell; symlinks are removed, not followed).
