@@ -36,6 +36,9 @@ find_path(CHOLMOD_INCLUDE cholmod.h PATHS /usr/include/suitesparse REQUIRED)
 find_path(TINYGLTF_INCLUDE tiny_gltf.h REQUIRED)
 find_library(TINYOBJ_LIB tinyobjloader)
 find_path(TINYOBJ_INCLUDE tiny_obj_loader.h)
+# CGAL (header-only) for the UV atlas's chart parameterisation; its LSCM solver needs Eigen
+find_path(CGAL_INCLUDE CGAL/Surface_mesh_parameterization/LSCM_parameterizer_3.h REQUIRED)
+find_path(EIGEN3_INCLUDE Eigen/SparseCore PATH_SUFFIXES eigen3 REQUIRED)
 
 # ---- Shaders: shaders/<area>/<op>.comp -> SPIR-V -> C arrays behind one generated header ----
 include(tools/shaders.cmake)
@@ -52,6 +55,14 @@ target_include_directories(t2s_core PRIVATE ${TINYGLTF_INCLUDE})
 if(TINYOBJ_INCLUDE)
   target_include_directories(t2s_core PRIVATE ${TINYOBJ_INCLUDE})
 endif()
+# Only the CGAL adapter sees CGAL and Eigen (a system include folder is never added again: that
+# would break the C++ headers' #include_next)
+set(T2S_CGAL_INCLUDES ${EIGEN3_INCLUDE})
+if(NOT CGAL_INCLUDE STREQUAL "/usr/include")
+  list(APPEND T2S_CGAL_INCLUDES ${CGAL_INCLUDE})
+endif()
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/geom/uv_param_adapter.cpp PROPERTIES
+  INCLUDE_DIRECTORIES "${T2S_CGAL_INCLUDES}" COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)
 target_compile_definitions(t2s_core PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            T2S_VERSION="${PROJECT_VERSION}")
 target_link_libraries(t2s_core PUBLIC Vulkan::Vulkan PkgConfig::CJSON PkgConfig::PCRE2
