@@ -21,7 +21,7 @@
 #include "io/scene.h"
 
 /* Bounds the generated atlases must keep (measured 2026-12, with margin; see docs/stylize.md). */
-#define MAX_SPREAD 2.0
+#define MAX_SPREAD 1.35
 #define MAX_WASTED 0.55
 
 static double now_s(void)

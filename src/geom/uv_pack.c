@@ -267,17 +267,16 @@ t2s_status t2s_uv_pack(const t2s_uv_charts *cs, uint32_t size, uint32_t gutter, 
     if (!trial) return t2s_fail(T2S_E_RUNTIME, "uv atlas: out of memory");
     double lo = rect_scale, hi = area > 0 ? size / sqrt(area) : rect_scale;
     if (hi > lo && t2s_uv_pack_shapes(cs, size, gutter, lo, trial)) {
-        for (int it = 0; it < 10 && hi > lo * 1.003; it++) {
-            double mid = 0.5 * (lo + hi);
-            if (t2s_uv_pack_shapes(cs, size, gutter, mid, trial)) lo = mid;
-            else hi = mid;
-        }
-        if (!t2s_uv_pack_shapes(cs, size, gutter, lo, trial)) {
-            free(trial);
-            return t2s_fail(T2S_E_RUNTIME, "uv atlas: packing is not repeatable");
-        }
         memcpy(place, trial, sizeof(t2s_uv_place) * cs->n);
         *scale = lo;
+        for (int it = 0; it < 8 && hi > lo * 1.005; it++) {
+            double mid = 0.5 * (lo + hi);
+            if (t2s_uv_pack_shapes(cs, size, gutter, mid, trial)) {
+                lo = mid;
+                memcpy(place, trial, sizeof(t2s_uv_place) * cs->n);
+                *scale = lo;
+            } else hi = mid;
+        }
     }
     free(trial);
     return T2S_OK;
