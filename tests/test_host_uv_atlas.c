@@ -293,6 +293,53 @@ static void test_file_uvs(void **state)
     t2s_mesh_free(&m);
 }
 
+/* ---- meshes with trouble ---- */
+
+/* A double-sided sheet (every face also reversed on the same vertices: non-manifold edges),
+ * zero-area faces (a repeated vertex; three collinear vertices), and confetti: 400 separate tiny
+ * triangles beside it, each its own chart. */
+static void test_messy_meshes(void **state)
+{
+    (void)state;
+    t2s_mesh m;
+    assert_int_equal(t2s_shape_grid(10, 1.0f, &m), T2S_OK);
+    uint32_t nf = m.nf;
+    m.tri = realloc(m.tri, sizeof(uint32_t) * 3 * (2 * nf + 2));
+    assert_non_null(m.tri);
+    for (uint32_t f = 0; f < nf; f++) {
+        uint32_t *t = m.tri + 3 * (nf + f);
+        t[0] = m.tri[3 * f], t[1] = m.tri[3 * f + 2], t[2] = m.tri[3 * f + 1];
+    }
+    uint32_t *d = m.tri + 6 * nf;
+    d[0] = 0, d[1] = 0, d[2] = 12; /* repeated vertex */
+    d[3] = 0, d[4] = 1, d[5] = 2;  /* collinear: the grid's first row */
+    m.nf = 2 * nf + 2;
+    figures f = check_atlas("double-sided + degenerate", &m, NULL, NULL, MAX_SPREAD, MAX_WASTED);
+    assert_true(f.charts >= 3); /* front, back, the zero-area faces */
+    t2s_mesh_free(&m);
+
+    const float lo[3] = {0, 0, 0}, hi[3] = {1, 0.02f, 1}; /* a thin slab */
+    assert_int_equal(t2s_shape_box(lo, hi, 8, &m), T2S_OK);
+    uint32_t base = m.nv, n = 400;
+    m.pos = realloc(m.pos, sizeof(float) * 3 * (m.nv + 3 * n));
+    m.tri = realloc(m.tri, sizeof(uint32_t) * 3 * (m.nf + n));
+    assert_non_null(m.pos);
+    assert_non_null(m.tri);
+    t2s_rng r;
+    t2s_rng_init(&r, t2s_rng_key(7, 0, 0));
+    for (uint32_t i = 0; i < n; i++) {
+        float c[3] = {2 + t2s_rng_uniform(&r), t2s_rng_uniform(&r), t2s_rng_uniform(&r)};
+        for (int k = 0; k < 3; k++)
+            for (int a = 0; a < 3; a++) m.pos[3 * (base + 3 * i + k) + a] = c[a] + 0.01f * t2s_rng_uniform(&r);
+        for (int k = 0; k < 3; k++) m.tri[3 * (m.nf + i) + k] = base + 3 * i + k;
+    }
+    m.nv += 3 * n;
+    m.nf += n;
+    f = check_atlas("thin slab + confetti", &m, NULL, NULL, MAX_SPREAD, 0.9);
+    assert_true(f.charts >= n + 6);
+    t2s_mesh_free(&m);
+}
+
 /* ---- scenes and real meshes ---- */
 
 static void check_scene(const char *path, const char *label)
@@ -405,7 +452,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_layout_check),   cmocka_unit_test(test_closed_shapes),
-        cmocka_unit_test(test_file_uvs),       cmocka_unit_test(test_demo_objects),
+        cmocka_unit_test(test_file_uvs),       cmocka_unit_test(test_messy_meshes),
+        cmocka_unit_test(test_demo_objects),
         cmocka_unit_test(test_lounge_objects), cmocka_unit_test(test_segbench_chairs),
         cmocka_unit_test(test_deterministic),  cmocka_unit_test(test_bad_options),
     };
