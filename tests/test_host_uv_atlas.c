@@ -337,6 +337,12 @@ static void test_messy_meshes(void **state)
     m.nf += n;
     f = check_atlas("thin slab + confetti", &m, NULL, NULL, MAX_SPREAD, 0.9);
     assert_true(f.charts >= n + 6);
+    /* parts interleaved face by face, with ids far apart: charts still never cross one */
+    uint32_t *part = malloc(sizeof(uint32_t) * m.nf);
+    assert_non_null(part);
+    for (uint32_t i = 0; i < m.nf; i++) part[i] = i % 2 ? 4000000000u : 7u;
+    f = check_atlas("checkerboard parts", &m, part, NULL, MAX_SPREAD, 0.9);
+    free(part);
     t2s_mesh_free(&m);
 }
 

@@ -693,7 +693,7 @@ static t2s_status split_in_halves(cut_ctx *x, const uint32_t *faces, uint32_t n,
         uint32_t a = h ? half : 0, b = h ? n : half, k = 0;
         for (uint32_t i = a; i < b; i++) sub[k++] = kf[i].face;
         qsort(sub, k, sizeof(uint32_t), cmp_u32);
-        st = push_components(x, sub, k, 1, s);
+        if (k) st = push_components(x, sub, k, 1, s);
     }
     free(kf);
     free(sub);
@@ -721,38 +721,44 @@ static t2s_status add_degenerate_chart(cut_ctx *x, const uint32_t *faces, uint32
 
 /* ---- driver ---- */
 
+typedef struct part_face { uint32_t part, face; } part_face;
+
+static int cmp_part_face(const void *pa, const void *pb)
+{
+    const part_face *a = pa, *b = pb;
+    if (a->part != b->part) return a->part < b->part ? -1 : 1;
+    return a->face < b->face ? -1 : a->face > b->face;
+}
+
 static t2s_status cut_all(cut_ctx *x)
 {
     const t2s_mesh *m = x->m;
-    uint32_t n_parts = 0;
-    for (uint32_t f = 0; f < m->nf; f++) n_parts = part_of(x, f) + 1 > n_parts ? part_of(x, f) + 1 : n_parts;
+    part_face *pf = malloc(sizeof(part_face) * m->nf);
     uint32_t *faces = malloc(sizeof(uint32_t) * m->nf);
     uint32_t *deg = malloc(sizeof(uint32_t) * m->nf);
-    /* faces of each part in order: counting sort by part */
-    uint32_t *first = calloc((size_t)n_parts + 1, sizeof(uint32_t));
     cand_stack s = {0};
     t2s_status st = T2S_OK;
-    if (!faces || !deg || !first) st = t2s_fail(T2S_E_RUNTIME, "uv atlas: out of memory");
-    if (st == T2S_OK) {
-        for (uint32_t f = 0; f < m->nf; f++) first[part_of(x, f) + 1]++;
-        for (uint32_t p = 0; p < n_parts; p++) first[p + 1] += first[p];
-        uint32_t *fill = deg; /* reused as cursor before it holds degenerate faces */
-        for (uint32_t p = 0; p < n_parts; p++) fill[p] = first[p];
-        for (uint32_t f = 0; f < m->nf; f++) faces[fill[part_of(x, f)]++] = f;
+    if (!pf || !faces || !deg) st = t2s_fail(T2S_E_RUNTIME, "uv atlas: out of memory");
+    if (st == T2S_OK) { /* faces grouped by part, in face order within each */
+        for (uint32_t f = 0; f < m->nf; f++) pf[f] = (part_face){part_of(x, f), f};
+        qsort(pf, m->nf, sizeof *pf, cmp_part_face);
     }
-    for (uint32_t p = 0; st == T2S_OK && p < n_parts; p++) {
-        uint32_t *pf = faces + first[p], np = first[p + 1] - first[p], nk = 0, nd = 0;
-        for (uint32_t i = 0; i < np; i++) {
-            if (x->degenerate[pf[i]]) deg[nd++] = pf[i];
-            else pf[nk++] = pf[i];
+    for (uint32_t i = 0; st == T2S_OK && i < m->nf;) {
+        uint32_t j = i, nk = 0, nd = 0;
+        for (; j < m->nf && pf[j].part == pf[i].part; j++) {
+            if (x->degenerate[pf[j].face]) deg[nd++] = pf[j].face;
+            else faces[nk++] = pf[j].face;
         }
+        i = j;
         if (nd) st = add_degenerate_chart(x, deg, nd);
-        if (st == T2S_OK && nk) st = push_components(x, pf, nk, 0, &s);
+        if (st == T2S_OK && nk) st = push_components(x, faces, nk, 0, &s);
         while (st == T2S_OK && s.n) {
             cand c = s.c[--s.n];
             mark(x, c.faces, c.n);
             int done = 0, split = 0;
             st = try_chart(x, c.faces, c.n, &done);
+            if (st == T2S_OK && !done && c.n == 1) /* cannot happen for a face with area; never loop */
+                st = t2s_fail(T2S_E_RUNTIME, "uv atlas: face %u cannot be laid flat", c.faces[0]);
             if (st == T2S_OK && !done && !c.axis_split) st = split_by_axis(x, c.faces, c.n, &s, &split);
             if (st == T2S_OK && !done && !split) st = split_in_halves(x, c.faces, c.n, &s);
             free(c.faces);
@@ -760,9 +766,9 @@ static t2s_status cut_all(cut_ctx *x)
     }
     while (s.n) free(s.c[--s.n].faces);
     free(s.c);
+    free(pf);
     free(faces);
     free(deg);
-    free(first);
     return st;
 }
 

@@ -15,14 +15,15 @@ typedef struct spans {
     uint32_t rows, width;
 } spans;
 
-/* Texel (i, j)'s square meets the counter-clockwise triangle p (texel units). */
+/* Texel (i, j)'s square (grown a little) meets the counter-clockwise triangle p (texel units). */
 static int square_meets(const double p[3][2], int i, int j)
 {
     for (int k = 0; k < 3; k++) {
         const double *a = p[k], *b = p[(k + 1) % 3];
         double ex = b[0] - a[0], ey = b[1] - a[1];
-        /* the corner where the edge function is largest */
-        double x = i + (ey < 0 ? 1 : 0), y = j + (ex > 0 ? 1 : 0);
+        /* the corner where the edge function is largest, of the square grown by a hundredth of
+         * a texel: the float texture coordinates written later may round across a texel edge */
+        double x = i + (ey < 0 ? 1.01 : -0.01), y = j + (ex > 0 ? 1.01 : -0.01);
         if (ex * (y - a[1]) - ey * (x - a[0]) < 0) return 0;
     }
     return 1;
@@ -33,8 +34,8 @@ static int square_meets(const double p[3][2], int i, int j)
 static int chart_spans(const t2s_uv_chart *c, double scale, spans *s)
 {
     double k = c->fixed_texels ? 1.0 : scale, off = c->fixed_texels ? 0.0 : 0.5;
-    s->rows = (uint32_t)floor(c->h * k + off) + 1;
-    s->width = (uint32_t)floor(c->w * k + off) + 1;
+    s->rows = (uint32_t)floor(c->h * k + off + 0.02) + 1; /* room for the grown squares */
+    s->width = (uint32_t)floor(c->w * k + off + 0.02) + 1;
     uint32_t words = (s->width + 63) / 64;
     uint64_t *mask = calloc((size_t)words * s->rows, sizeof(uint64_t));
     s->first = malloc(sizeof(uint32_t) * (s->rows + 1));
