@@ -356,8 +356,8 @@ static void check_scene(const char *path, const char *label)
         char name[128];
         snprintf(name, sizeof name, "%s %s", label, s.objects[i].id);
         const t2s_mesh *m = &s.objects[i].mesh;
-        check_atlas(name, m, m->face_group, NULL, MAX_SPREAD, MAX_WASTED);
-        if (m->uv) { /* the generated atlas too, when the file's own layout was kept */
+        figures f = check_atlas(name, m, m->face_group, NULL, MAX_SPREAD, MAX_WASTED);
+        if (f.from_file) { /* the generated atlas too, when the file's own layout was kept */
             snprintf(name, sizeof name, "%s %s (gen)", label, s.objects[i].id);
             t2s_uv_atlas_opts o = {.ignore_file_uvs = 1};
             check_atlas(name, m, m->face_group, &o, MAX_SPREAD, MAX_WASTED);
@@ -393,7 +393,14 @@ static void test_segbench_chairs(void **state)
         skip();
         return;
     }
-    for (int id = 101; id <= 110; id++) {
+    /* AddressSanitizer's build runs about 15 times slower: three of the ten chairs there */
+#ifdef __SANITIZE_ADDRESS__
+    const int step = 4;
+    printf("segbench: chairs 101, 105, 109 only (sanitizer build)\n");
+#else
+    const int step = 1;
+#endif
+    for (int id = 101; id <= 110; id += step) {
         snprintf(rel, sizeof rel, "segbench/off/%d.off", id);
         assert_non_null(tu_shared_data(rel, buf, sizeof buf));
         t2s_mesh m;
