@@ -70,6 +70,9 @@ file(GLOB T2S_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.c)
 add_executable(text2scene ${T2S_APP_SOURCES})
 target_link_libraries(text2scene PRIVATE t2s_core)
 
+# ---- The report's 3D viewer (three.js bundle) ----
+add_subdirectory(web)
+
 # ---- Tests ----
 enable_testing()
 add_subdirectory(tests)

@@ -12,8 +12,10 @@ foreach(src ${T2S_TEST_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE t2s_testlib)
   add_test(NAME ${name} COMMAND ${name})
-  set(props "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900)
+  set(props "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
+  # XDG_DATA_HOME: the user's own CLIP weights (the default folder) do not leak into tests.
+  # Exit code 77: a test binary that skips as a whole (e.g. test_stylize_viewer without Chromium).
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900 SKIP_RETURN_CODE 77)
   if(name MATCHES "^test_host_")
     set_tests_properties(${name} PROPERTIES LABELS host)
   else()

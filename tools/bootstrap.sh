@@ -24,11 +24,20 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# Khronos glTF Validator (npm gltf-validator), used by the tests on every exported file.
-if [ ! -f "$root/build/node/node_modules/gltf-validator/package.json" ] && command -v npm >/dev/null 2>&1; then
+# npm packages, pinned, into build/node: the Khronos glTF Validator (the tests check every
+# exported file with it), and three.js + esbuild, which the build bundles into the report's 3D
+# viewer (web/CMakeLists.txt). Installed again only when a pinned version is missing.
+npm_pkgs=(gltf-validator@2.0.0-dev.3.10 three@0.187.0 esbuild@0.28.2)
+npm_missing=0
+for p in "${npm_pkgs[@]}"; do
+  name=${p%@*} version=${p##*@}
+  grep -qs "\"version\": \"$version\"" "$root/build/node/node_modules/$name/package.json" || npm_missing=1
+done
+if [ $npm_missing = 1 ] && command -v npm >/dev/null 2>&1; then
   mkdir -p "$root/build/node"
-  npm install --silent --no-audit --no-fund --prefix "$root/build/node" gltf-validator@2.0.0-dev.3.10 >/dev/null 2>&1 ||
-    echo "bootstrap: warning: could not install npm gltf-validator (offline?); glTF validation tests will skip" >&2
+  echo "bootstrap: npm install ${npm_pkgs[*]}"
+  npm install --silent --no-audit --no-fund --save-exact --prefix "$root/build/node" "${npm_pkgs[@]}" >/dev/null 2>&1 ||
+    echo "bootstrap: warning: could not install the npm packages (offline?); glTF validation tests will skip and reports will have no 3D view" >&2
 fi
 
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "core/fs.h"
+#include "style/report_viewer.h"
 
 typedef struct sbuf { char *p; size_t n, cap; int oom; } sbuf;
 
@@ -73,8 +74,41 @@ static void put_plot(sbuf *b, const t2s_curve *c)
     put(b, "</figcaption></figure>\n");
 }
 
+/* Chromium logs every console level as INFO, so errors are marked for a headless test that
+ * reads the log (tests/test_stylize_viewer.c): console.error, uncaught exceptions, failed
+ * script or image loads and unhandled rejections each log one "T2S-ERROR ..." line. Installed
+ * first, before any other script. */
+static const char error_hook[] =
+    "<script>(function(){function rec(m){console.log('T2S-ERROR '+m);}var ce=console.error;"
+    "console.error=function(){rec(Array.prototype.map.call(arguments,String).join(' '));return ce.apply(console,arguments);};"
+    "addEventListener('error',function(e){var t=e.target;rec(e.message||('failed to load '+(t&&(t.src||t.href)||'a resource')));},true);"
+    "addEventListener('unhandledrejection',function(e){rec('unhandled rejection: '+(e.reason&&e.reason.message||e.reason));});"
+    "})();</script>\n";
+
+static void put_viewer(sbuf *b, const t2s_report_viewer *v)
+{
+    put(b, "<h2>3D view</h2>\n");
+    if (!v->available) {
+        put(b, "<p class=\"note\">");
+        put_escaped(b, v->note);
+        put(b, "</p>\n");
+        return;
+    }
+    /* web/viewer.js starts every [data-t2s-viewer] element; report.html#before opens in the grey look */
+    put(b, "<div class=\"viewer\" id=\"viewer\" data-t2s-viewer data-state=\"loading\"><canvas></canvas>"
+           "<div class=\"bar\"><button type=\"button\" disabled>show before (grey)</button> "
+           "<span class=\"t2s-status\">loading the scene&hellip;</span></div></div>\n"
+           "<script src=\"viewer/scene.glb.js\"></script><script src=\"viewer/t2s-viewer.js\"></script>\n");
+}
+
 t2s_status t2s_report_write(const char *path, const t2s_report *r)
 {
+    t2s_report_viewer viewer = {0};
+    if (r->scene_glb) {
+        char dir[1024];
+        t2s_path_dirname(dir, sizeof dir, path);
+        T2S_TRY(t2s_report_viewer_install(dir, r->scene_glb, &viewer));
+    }
     sbuf b = {0};
     put(&b, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>text2scene: ");
     put_escaped(&b, r->scene_name);
@@ -82,7 +116,9 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
             "border:1px solid #ddd}.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(220px,1fr));gap:10px}"
             "figure{margin:0}figcaption{font-size:12px;color:#555}table{border-collapse:collapse}td,th{border:1px solid "
             "#ccc;padding:3px 8px;font-size:13px}pre{background:#f4f4f4;padding:1em;white-space:pre-wrap}"
-            ".plot{display:inline-block;margin:4px}</style></head><body>\n");
+            ".plot{display:inline-block;margin:4px}.viewer canvas{display:block;width:100%%;height:560px;background:#eee;"
+            "touch-action:none}.viewer .bar{font-size:13px;color:#555;margin:4px 0}.note{color:#555}</style></head><body>\n");
+    put(&b, "%s", error_hook);
     put(&b, "<h1>");
     put_escaped(&b, r->scene_name);
     put(&b, "</h1>\n<p>Style: <b>");
@@ -90,6 +126,8 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
     put(&b, "</b> &middot; device: ");
     put_escaped(&b, r->device);
     put(&b, " &middot; text guidance (CLIP): %s</p>\n", r->clip_enabled ? "on" : "off (colour terms only)");
+
+    if (r->scene_glb) put_viewer(&b, &viewer);
 
     put(&b, "<h2>Target image</h2><img id=\"target\" src=\"");
     put_escaped(&b, r->target_image);

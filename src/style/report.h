@@ -1,6 +1,8 @@
 /* report.html: one self-contained page per run (images by relative path inside the output
- * directory, loss curves as inline SVG) with before/after renders, the target, the chosen
- * structure materials, part discovery per object, loss curves and the settings. */
+ * directory, loss curves as inline SVG) with an interactive 3D view of the scene (three.js,
+ * style/report_viewer.h; a one-line note instead when the bundle is not installed),
+ * before/after renders, the target, the chosen structure materials, part discovery per
+ * object, loss curves and the settings. Works from file:// and from a web server, offline. */
 #ifndef T2S_STYLE_REPORT_H
 #define T2S_STYLE_REPORT_H
 
@@ -27,6 +29,7 @@ typedef struct t2s_report {
     const char *settings_json;
     int clip_enabled;
     const t2s_runlog *log;       /* loss curves */
+    const char *scene_glb;       /* relative to the report: the 3D view's scene; NULL: no 3D view */
 } t2s_report;
 
 t2s_status t2s_report_write(const char *path, const t2s_report *r);
