@@ -69,6 +69,23 @@ function initialView(structure, objects, whole, fovDeg, aspect) {
   return { eye: best ? best.eye : new THREE.Vector3(lo.x, hi.y, lo.z), target: focus };
 }
 
+// A primitive without a material gets glTF's default one, which is fully metallic and so
+// nearly black without an environment; text2scene's vertex-coloured objects mean matte colour.
+function usesDefaultMaterial(gltf, mesh) {
+  const a = gltf.parser.associations.get(mesh);
+  if (!a || a.meshes === undefined) return false;
+  const prims = gltf.parser.json.meshes[a.meshes].primitives;
+  const prim = prims[a.primitives === undefined ? 0 : a.primitives];
+  return prim && prim.material === undefined;
+}
+
+function matte(material) {
+  const m = material.clone();
+  m.metalness = 0;
+  m.roughness = 1;
+  return m;
+}
+
 function greyMaterial(original) {
   // The "before" look: what the tool renders before stylization, every surface linear grey 0.5.
   return new THREE.MeshStandardMaterial({ color: new THREE.Color(0.5, 0.5, 0.5), roughness: 0.9, metalness: 0,
@@ -148,7 +165,10 @@ function start(root) {
       const x = o.userData || {};
       if (x.t2s_structure) structure.push(o);
       else if (x.t2s_class) objects.push(o);
-      if (o.isMesh) meshes.push({ mesh: o, after: o.material, before: greyMaterial(o.material) });
+      if (o.isMesh) {
+        if (usesDefaultMaterial(gltf, o)) o.material = matte(o.material);
+        meshes.push({ mesh: o, after: o.material, before: greyMaterial(o.material) });
+      }
     });
     const whole = boxOf([model]);
     const diag = whole.getSize(new THREE.Vector3()).length() || 1;
