@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "app/clip_locate.h"
 #include "app/progress.h"
 #include "core/fs.h"
 #include "style/stylize.h"
@@ -17,6 +18,8 @@ static const char *usage_text =
     "  JOBS.json: [{\"scene\": ..., \"target\": ..., \"style\": ..., \"seed\": N, \"out\": DIR,\n"
     "               \"preset\": NAME, \"config\": {settings}, \"materials\": DIR (all three optional)}, ...]\n"
     "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n"
+    "  --clip DIR: CLIP weights folder (else T2S_CLIP, else the folder tools/get-clip.sh fills,\n"
+    "  ~/.local/share/text2scene/clip-vit-base-patch32); none: colour-only.\n"
     "  --clip-fp16 keeps CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1).\n";
 
 typedef struct batch_job {
@@ -126,7 +129,8 @@ int cmd_batch(int argc, char **argv)
     app_interrupt_install();
     app_progress progress;
     app_progress_init(&progress);
-    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
+    app_clip_location clip_loc;
+    t2s_shared shared = {.clip_dir = app_clip_for_run(clip, &clip_loc), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
                          .progress_user = &progress, .interrupted = app_interrupt_flag()};
     if ((s = app_open_shared(&shared)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
     int failed = 0;

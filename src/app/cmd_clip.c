@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "app/clip_locate.h"
 #include "core/fs.h"
 #include "io/image.h"
 #include "nn/clip_gpu.h"
@@ -16,7 +17,8 @@ static const char *usage_text =
     "usage: text2scene clip [--model DIR] [--image IMG]... [--text STR]... [--fp16] [--json] [--grad-out FILE.npy]\n"
     "  CLIP image and text embeddings (L2-normalised) and their cosine matrix, on the GPU.\n"
     "  --model DIR      Hugging Face CLIP folder (config.json, model.safetensors, vocab.json,\n"
-    "                   merges.txt); default: $T2S_CLIP\n"
+    "                   merges.txt); default: $T2S_CLIP, else the folder tools/get-clip.sh fills\n"
+    "                   (${XDG_DATA_HOME:-~/.local/share}/text2scene/clip-vit-base-patch32)\n"
     "  --image IMG      an image file: short side resized to the model's size (bicubic), centre crop\n"
     "  --text STR       a text (tokenized with the model folder's vocabulary)\n"
     "  --grad-out FILE  write d cos(image 0, text 0) / d pixels of the preprocessed image 0 as a\n"
@@ -216,8 +218,12 @@ int cmd_clip(int argc, char **argv)
     };
     int rc = app_parse("clip", argc, argv, opts, 6, pos, &n_pos, 0, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if (!r.model_dir) r.model_dir = getenv("T2S_CLIP");
-    if (!r.model_dir || !*r.model_dir) return app_usage_error("clip", "no model: give --model DIR or set T2S_CLIP");
+    app_clip_location loc;
+    app_clip_locate(r.model_dir, &loc);
+    if (loc.source == APP_CLIP_NONE)
+        return app_usage_error("clip", "no model: give --model DIR, set T2S_CLIP or run tools/get-clip.sh (it fills %s)",
+                               loc.default_dir[0] ? loc.default_dir : "~/.local/share/text2scene/clip-vit-base-patch32");
+    r.model_dir = loc.dir;
     if (!r.n_images && !r.n_texts) return app_usage_error("clip", "nothing to embed: give --image IMG and/or --text STR");
     if (r.grad_out && (!r.n_images || !r.n_texts))
         return app_usage_error("clip", "--grad-out needs at least one --image and one --text");

@@ -1,24 +1,33 @@
 /* text2scene info: one line per Vulkan device, one capability line for the chosen one. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "app/app.h"
+#include "app/clip_locate.h"
 #include "gpu/gpu.h"
 #include "nn/ops.h"
 
 static const char *usage_text =
-    "usage: text2scene info [--json]\n"
+    "usage: text2scene info [--clip DIR] [--json]\n"
     "  Lists the Vulkan devices and the capabilities of the one text2scene would use\n"
-    "  (choose with T2S_DEVICE=<index|name substring>).\n";
+    "  (choose with T2S_DEVICE=<index|name substring>), and which CLIP weights stylize would\n"
+    "  load: --clip DIR, else T2S_CLIP, else ${XDG_DATA_HOME:-~/.local/share}/text2scene/\n"
+    "  clip-vit-base-patch32 (tools/get-clip.sh downloads there), and whether they are usable.\n";
 
 int cmd_info(int argc, char **argv)
 {
     int json = 0;
-    app_opt opts[] = {{"json", 0, NULL, &json}};
+    const char *clip = NULL;
+    app_opt opts[] = {{"json", 0, NULL, &json}, {"clip", 1, &clip}};
     const char *pos[1];
     int n_pos;
-    int rc = app_parse("info", argc, argv, opts, 1, pos, &n_pos, 0, usage_text);
+    int rc = app_parse("info", argc, argv, opts, 2, pos, &n_pos, 0, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
+    app_clip_location loc;
+    app_clip_locate(clip, &loc);
+    char clip_why[600] = "";
+    int clip_usable = loc.source != APP_CLIP_NONE && app_clip_usable(loc.dir, clip_why, sizeof clip_why);
 
     gpu_device_desc devs[16];
     uint32_t n = 0;
@@ -62,7 +71,17 @@ int cmd_info(int argc, char **argv)
         for (uint32_t i = 0; i < p->heap_count; i++)
             printf("%s{\"bytes\": %llu, \"device_local\": %s}", i ? ", " : "", (unsigned long long)p->heap_bytes[i],
                    p->heap_device_local[i] ? "true" : "false");
-        printf("]}}\n");
+        printf("]},\n \"clip\": {\"found\": %s, \"usable\": %s, \"source\": \"%s\", \"dir\": ",
+               loc.source != APP_CLIP_NONE ? "true" : "false", clip_usable ? "true" : "false",
+               app_clip_source_name(loc.source));
+        if (loc.source != APP_CLIP_NONE) app_json_str(loc.dir);
+        else printf("null");
+        printf(", \"problem\": ");
+        if (clip_why[0]) app_json_str(clip_why);
+        else printf("null");
+        printf(", \"default_dir\": ");
+        app_json_str(loc.default_dir);
+        printf("}}\n");
     } else {
         for (uint32_t i = 0; i < n; i++)
             printf("%s device %u: %s (%s, Vulkan %u.%u.%u, %s)\n", i == gpu_device_index(ctx) ? "*" : " ", i,
@@ -75,6 +94,14 @@ int cmd_info(int argc, char **argv)
                p->storage16 ? "yes" : "no", nn_gemm_f16_supported(p) ? "yes" : "no",
                p->atomic_int64 ? "yes" : "no", (unsigned long long)(p->max_storage_range >> 20), local / 1073741824.0,
                p->unified_memory ? " (host-visible)" : "", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
+        if (loc.source == APP_CLIP_NONE)
+            printf("CLIP weights: none (no --clip, %s, %s absent): text guidance off; tools/get-clip.sh downloads them "
+                   "there\n", getenv("T2S_CLIP") ? "T2S_CLIP set and empty" : "T2S_CLIP unset",
+                   loc.default_dir[0] ? loc.default_dir : "no HOME, so no default folder,");
+        else if (clip_usable)
+            printf("CLIP weights: %s (from %s)\n", loc.dir, app_clip_source_text(loc.source));
+        else
+            printf("CLIP weights: %s (from %s) is unusable: %s\n", loc.dir, app_clip_source_text(loc.source), clip_why);
     }
     gpu_destroy(ctx);
     return EXIT_OK;

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "app/app.h"
+#include "app/clip_locate.h"
 #include "app/progress.h"
 #include "style/stylize.h"
 
@@ -16,8 +17,10 @@ static const char *usage_text =
     "  --target IMG          target image whose colours the scene should take\n"
     "  --style TEXT          style text, e.g. \"mid-century\" (prompts read \"..., <TEXT> style\")\n"
     "  --out DIR             output directory (default: out/<scene name>)\n"
-    "  --clip DIR            Hugging Face openai/clip-vit-base-patch32 folder (or T2S_CLIP);\n"
-    "                        without it text guidance is off: a colour-only mode (docs/stylize.md)\n"
+    "  --clip DIR            Hugging Face openai/clip-vit-base-patch32 folder (else T2S_CLIP, else\n"
+    "                        ~/.local/share/text2scene/clip-vit-base-patch32, where tools/get-clip.sh\n"
+    "                        puts it); without weights text guidance is off: a colour-only mode\n"
+    "                        (docs/stylize.md)\n"
     "  --clip-fp16           keep CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1)\n"
     "  --preset NAME         paper | fast | tiny (default paper)\n"
     "  --config FILE         JSON overrides of any setting (keys and presets: docs/stylize.md)\n"
@@ -73,7 +76,8 @@ int cmd_stylize(int argc, char **argv)
     app_interrupt_install();
     app_progress progress;
     app_progress_init(&progress);
-    t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
+    app_clip_location clip_loc;
+    t2s_shared shared = {.clip_dir = app_clip_for_run(clip, &clip_loc), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
                          .progress_user = &progress, .interrupted = app_interrupt_flag()};
     if ((s = app_open_shared(&shared)) != T2S_OK) return app_fail("stylize", s);
     t2s_job_result result;

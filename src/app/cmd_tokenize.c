@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "app/clip_locate.h"
 #include "nn/clip_tokenizer.h"
 
 static const char *usage_text =
@@ -11,7 +12,8 @@ static const char *usage_text =
     "  Prints the CLIP token ids of each TEXT (one line each): <|startoftext|> ... <|endoftext|>,\n"
     "  at most 77 ids (longer texts are cut, keeping the end token, with a warning).\n"
     "  --vocab PATH  a folder with vocab.json + merges.txt (e.g. the CLIP model folder), a folder\n"
-    "                with bpe_simple_vocab_16e6.txt.gz, or that .txt.gz file; default: $T2S_CLIP\n"
+    "                with bpe_simple_vocab_16e6.txt.gz, or that .txt.gz file; default: $T2S_CLIP, else the\n"
+    "                CLIP folder tools/get-clip.sh fills (~/.local/share/text2scene/clip-vit-base-patch32)\n"
     "  --tokens      also print the token strings (vocab.json spelling, </w> ends a word)\n"
     "  --json        one JSON object: {\"texts\": [{\"text\", \"ids\", \"tokens\", \"truncated\"}, ...]}\n";
 
@@ -25,8 +27,11 @@ int cmd_tokenize(int argc, char **argv)
     int n_texts;
     int rc = app_parse("tokenize", argc, argv, opts, 3, texts, &n_texts, MAX_TEXTS, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if (!vocab) vocab = getenv("T2S_CLIP");
-    if (!vocab || !*vocab) return app_usage_error("tokenize", "no vocabulary: give --vocab PATH or set T2S_CLIP");
+    app_clip_location loc;
+    app_clip_locate(vocab, &loc);
+    if (loc.source == APP_CLIP_NONE)
+        return app_usage_error("tokenize", "no vocabulary: give --vocab PATH, set T2S_CLIP or run tools/get-clip.sh");
+    vocab = loc.dir;
     if (n_texts == 0) return app_usage_error("tokenize", "no TEXT given");
 
     clip_tokenizer *tok;

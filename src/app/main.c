@@ -24,7 +24,10 @@ static void usage(FILE *f)
     fprintf(f, "usage: text2scene <command> [options]   (text2scene <command> --help for details)\n\ncommands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
-    fprintf(f, "\nenvironment: T2S_DEVICE=<index|name>  T2S_VALIDATE=1  T2S_PROFILE=1  T2S_CLIP=<dir>  T2S_LOG=info|debug\n");
+    fprintf(f, "\nenvironment: T2S_DEVICE=<index|name>  T2S_VALIDATE=1  T2S_PROFILE=1  T2S_CLIP=<dir>  T2S_LOG=info|debug\n"
+               "             T2S_VIEWER_DIR=<dir>\n"
+               "CLIP weights: --clip DIR, else T2S_CLIP, else ${XDG_DATA_HOME:-~/.local/share}/text2scene/"
+               "clip-vit-base-patch32\n");
 }
 
 int main(int argc, char **argv)

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "app/app.h"
+#include "app/clip_locate.h"
 #include "nn/clip_gpu.h"
 #include "style/clip_guide.h"
 
@@ -82,9 +83,12 @@ t2s_status app_open_shared(t2s_shared *shared)
 {
     T2S_TRY(gpu_create(NULL, &shared->gpu));
     if (!shared->clip_dir || !*shared->clip_dir) {
-        fprintf(stderr, "text2scene: no CLIP weights (--clip DIR or T2S_CLIP; tools/get-clip.sh fetches them): "
+        app_clip_location loc;
+        app_clip_locate(NULL, &loc);
+        fprintf(stderr, "text2scene: no CLIP weights (--clip DIR, T2S_CLIP, or %s, where tools/get-clip.sh puts them): "
                         "text guidance is off: the stages run on the colour (histogram) terms, and the detail stage, "
-                        "which learns from text, is skipped (setting detail.without_clip runs it anyway)\n");
+                        "which learns from text, is skipped (setting detail.without_clip runs it anyway)\n",
+                loc.default_dir[0] ? loc.default_dir : "~/.local/share/text2scene/clip-vit-base-patch32");
         return T2S_OK;
     }
     t2s_status s = t2s_clip_guide_open(shared->gpu, shared->clip_dir, shared->clip_fp16 || clip_gpu_fp16_default(),
