@@ -5,7 +5,8 @@
 # for users who have internet access. Without them text2scene runs colour-guided only.
 #
 # usage: tools/get-clip.sh [--force] [DIR]
-#   DIR      where to put the files (default: ${XDG_DATA_HOME:-~/.local/share}/text2scene/clip-vit-base-patch32)
+#   DIR      where to put the files (default: ${XDG_DATA_HOME:-~/.local/share}/text2scene/clip-vit-base-patch32,
+#            where text2scene looks when neither --clip nor T2S_CLIP is given)
 #   --force  download again even when a complete copy is there
 # environment: HF_ENDPOINT (default https://huggingface.co, e.g. a mirror), CLIP_REVISION (default main)
 set -eu
@@ -123,6 +124,11 @@ head -c 1 "$dir/merges.txt" | grep -q '#' || die "$dir/merges.txt: not a BPE mer
 
 echo
 echo "CLIP ViT-B/32 is in $dir"
-echo "use it with:   text2scene <command> --clip $dir ..."
-echo "or for all:    export T2S_CLIP=$dir"
+default_dir="${XDG_DATA_HOME:-$HOME/.local/share}/text2scene/clip-vit-base-patch32"
+if [ "$dir" = "$default_dir" ]; then
+    echo "text2scene finds it there by itself (text2scene info shows it)"
+else
+    echo "use it with:   text2scene <command> --clip $dir ..."
+    echo "or for all:    export T2S_CLIP=$dir"
+fi
 echo "check:         text2scene tokenize --vocab $dir \"a photo of a cat\"   (49406 320 1125 539 320 2368 49407)"
