@@ -1,163 +1,208 @@
 /* text2scene batch JOBS.json: many stylize jobs sharing one device, one loaded CLIP model and
- * its text-embedding cache, and the on-disk geometry caches; a failing job is reported and the
- * rest continue; one summary table at the end. */
+ * its text-embedding cache, and the on-disk geometry caches. On a cluster every worker runs
+ * its shard of the list (batch_shard.c); the jobs' output folders on the shared file system
+ * are the only coordination: a finished job (summary.json with the same resume key) is
+ * skipped, an unfinished one resumes from its checkpoint, and a job another live worker holds
+ * (run.lock) is waited for instead of run twice. A failing job is reported and the rest
+ * continue; exit 1 when any job of the shard did not finish, so a scheduler's retry re-runs
+ * exactly the missing work. */
 #define _POSIX_C_SOURCE 200809L
-#include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "app/app.h"
+#include "app/batch.h"
 #include "app/progress.h"
 #include "core/fs.h"
-#include "style/stylize.h"
+#include "core/runlock.h"
 
 static const char *usage_text =
     "usage: text2scene batch JOBS.json [--clip DIR] [--clip-fp16] [--preset NAME] [--config FILE]\n"
+    "                        [--shard i/n | --shards n] [--resume | --fresh] [--lock-stale SECONDS]\n"
+    "       text2scene batch JOBS.json --collect [--summary FILE]\n"
+    "       text2scene batch [JOBS.json] --print-shard [--shard i/n | --shards n]\n"
     "  JOBS.json: [{\"scene\": ..., \"target\": ..., \"style\": ..., \"seed\": N, \"out\": DIR,\n"
     "               \"preset\": NAME, \"config\": {settings}, \"materials\": DIR (all three optional)}, ...]\n"
     "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n"
-    "  --clip-fp16 keeps CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1).\n";
+    "  --clip-fp16 keeps CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1).\n"
+    "  --shard i/n     run the jobs k with k mod n = i (k: 0-based position in JOBS.json). Without it\n"
+    "                  the shard comes from SLURM_ARRAY_TASK_ID/_MIN/_COUNT (Slurm arrays) or from\n"
+    "                  JOB_COMPLETION_INDEX (Kubernetes Indexed Jobs) with --shards n or T2S_SHARDS;\n"
+    "                  otherwise every job. --print-shard says what it inferred and exits.\n"
+    "  --resume        (the default) skip jobs finished with the same inputs, settings and CLIP\n"
+    "                  weights; continue unfinished ones from their checkpoints; run the rest\n"
+    "  --fresh         start every job of the shard from scratch\n"
+    "  --lock-stale S  a job folder's lock whose holder is gone is taken over: at once on the same\n"
+    "                  host (dead pid), after S seconds without a heartbeat from another host\n"
+    "                  (default 600, or T2S_LOCK_STALE); a live holder's job is waited for\n"
+    "  --collect       no running: one table and batch_summary.json (beside JOBS.json, or --summary)\n"
+    "                  over every job of every shard: done / failed / running / unfinished / missing\n"
+    "  Exit: 0 when every job of the shard finished, 1 when any did not (the others still ran).\n";
 
-typedef struct batch_job {
-    char scene[1024], target[1024], out[1024], style[256], materials[1024];
-    t2s_job job;
-    t2s_job_result result;
-    t2s_status status;
-} batch_job;
-
-static const char *str_field(const cJSON *o, const char *key)
+static double parse_seconds(const char *v, int *ok)
 {
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, key);
-    return cJSON_IsString(v) ? v->valuestring : NULL;
+    char *end;
+    double s = v ? strtod(v, &end) : 0;
+    *ok = !v || (*v && !*end && s > 0);
+    return v ? s : 0;
 }
 
-/* Parse and validate every job before running any, so a typo in job 9 fails at once. */
-static t2s_status parse_jobs(const char *path, const t2s_settings *defaults, batch_job **out, int *n_out)
+static void print_shard(const batch_shard *sh, const batch_job *jobs, int n)
 {
-    char *text;
-    size_t size;
-    T2S_TRY(t2s_read_file(path, &text, &size));
-    cJSON *root = cJSON_Parse(text);
-    free(text);
-    if (!root) return t2s_fail(T2S_E_INPUT, "%s: not valid JSON", path);
-    const cJSON *list = cJSON_IsArray(root) ? root : cJSON_GetObjectItemCaseSensitive(root, "jobs");
-    if (!cJSON_IsArray(list) || cJSON_GetArraySize(list) == 0) {
-        cJSON_Delete(root);
-        return t2s_fail(T2S_E_INPUT, "%s: expected a non-empty array of jobs (or {\"jobs\": [...]})", path);
+    printf("shard %d/%d (%s)\n", sh->index, sh->count, sh->source);
+    if (!jobs) return;
+    int mine = 0;
+    printf("jobs:");
+    for (int k = 0; k < n; k++)
+        if (k % sh->count == sh->index) printf(" %d", k), mine++;
+    printf("%s (%d of %d)\n", mine ? "" : " none", mine, n);
+}
+
+static void sleep_s(double s)
+{
+    struct timespec t = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+    nanosleep(&t, NULL);
+}
+
+static void run_one(t2s_shared *shared, app_progress *progress, batch_job *b, int k)
+{
+    b->status = t2s_stylize(shared, &b->job, &b->result);
+    app_progress_done(progress);
+    if (b->result.note[0]) fprintf(stderr, "text2scene batch: job %d: %s\n", k, b->result.note);
+    if (b->status == T2S_E_BUSY) return; /* the caller waits for the holder */
+    b->ran = 1;
+    if (b->status != T2S_OK) {
+        snprintf(b->result.error, sizeof b->result.error, "%s", t2s_last_error());
+        fprintf(stderr, "text2scene batch: job %d failed: %s\n", k, b->result.error);
+    } else if (b->result.skipped) {
+        fprintf(stderr, "text2scene batch: job %d: already finished with the same inputs and settings (%s/summary.json)\n",
+                k, b->out);
     }
-    char dir[1024];
-    t2s_path_dirname(dir, sizeof dir, path);
-    int n = cJSON_GetArraySize(list);
-    batch_job *jobs = calloc((size_t)n, sizeof *jobs);
-    t2s_status s = T2S_OK;
-    for (int i = 0; i < n && s == T2S_OK; i++) {
-        const cJSON *o = cJSON_GetArrayItem(list, i);
-        batch_job *b = &jobs[i];
-        const char *scene = str_field(o, "scene"), *target = str_field(o, "target"), *style = str_field(o, "style"),
-                   *outd = str_field(o, "out"), *preset = str_field(o, "preset");
-        if (!cJSON_IsObject(o) || !scene || !target || !style) {
-            s = t2s_fail(T2S_E_INPUT, "%s: jobs[%d]: needs string fields scene, target and style", path, i);
-            break;
+}
+
+/* A job another live worker holds: wait until its lock is released or goes stale, then take it
+ * like any other (usually skipped: the holder finished it). */
+static void wait_and_run(t2s_shared *shared, app_progress *progress, batch_job *b, int k, double stale_s)
+{
+    fprintf(stderr, "text2scene batch: job %d is held by another worker; waiting for it (%s)\n", k, b->result.error);
+    while (!*shared->interrupted) {
+        t2s_lock_holder h;
+        if (!t2s_runlock_read(b->out, &h) || t2s_runlock_is_stale(&h, stale_s)) {
+            run_one(shared, progress, b, k);
+            if (b->ran) return;
         }
-        t2s_path_join(b->scene, sizeof b->scene, dir, scene);
-        t2s_path_join(b->target, sizeof b->target, dir, target);
-        if (outd) t2s_path_join(b->out, sizeof b->out, dir, outd);
-        else snprintf(b->out, sizeof b->out, "out/job%03d", i);
-        snprintf(b->style, sizeof b->style, "%s", style);
-        b->job.settings = *defaults;
-        if (preset && (s = t2s_settings_preset(&b->job.settings, preset)) != T2S_OK) {
-            s = t2s_fail(s, "%s: jobs[%d]: %s", path, i, t2s_last_error());
-            break;
-        }
-        const cJSON *seed = cJSON_GetObjectItemCaseSensitive(o, "seed");
-        if (seed) {
-            if (!cJSON_IsNumber(seed) || seed->valuedouble < 0) {
-                s = t2s_fail(T2S_E_INPUT, "%s: jobs[%d]: seed must be a non-negative integer", path, i);
-                break;
-            }
-            b->job.settings.seed = (uint64_t)seed->valuedouble;
-        }
-        const cJSON *cfg = cJSON_GetObjectItemCaseSensitive(o, "config");
-        if (cfg) {
-            char *cfg_text = cJSON_PrintUnformatted(cfg);
-            char what[1100];
-            snprintf(what, sizeof what, "%s: jobs[%d].config", path, i);
-            s = t2s_settings_apply_json(&b->job.settings, cfg_text, what);
-            free(cfg_text);
-            if (s != T2S_OK) break;
-        }
-        const char *mats = str_field(o, "materials");
-        if (mats) {
-            t2s_path_join(b->materials, sizeof b->materials, dir, mats);
-            b->job.materials_dir = b->materials;
-        }
-        b->job.scene = b->scene;
-        b->job.target = b->target;
-        b->job.style = b->style;
-        b->job.out_dir = b->out;
+        sleep_s(2.0);
     }
-    cJSON_Delete(root);
-    if (s != T2S_OK) { free(jobs); return s; }
-    *out = jobs;
-    *n_out = n;
-    return T2S_OK;
+    b->status = T2S_E_INTERRUPTED;
+    snprintf(b->result.error, sizeof b->result.error, "interrupted while waiting for another worker's run");
+}
+
+static void print_table(const batch_job *jobs, int n, const batch_shard *sh)
+{
+    printf("%-4s %-32s %-28s %9s %9s %9s  %s\n", "job", "scene", "out", "seconds", "hist 0", "hist end", "status");
+    int mine = 0, ok = 0;
+    for (int k = 0; k < n; k++) {
+        const batch_job *b = &jobs[k];
+        if (!b->mine) continue;
+        mine++;
+        if (b->status == T2S_OK) {
+            ok++;
+            printf("%-4d %-32.32s %-28.28s %9.1f %9.4f %9.4f  %s\n", k, b->scene, b->out, b->result.seconds,
+                   b->result.hist_before, b->result.hist_after,
+                   b->result.skipped ? "ok (finished before)" : b->result.resumed ? "ok (resumed)" : "ok");
+        } else {
+            printf("%-4d %-32.32s %-28.28s %9s %9s %9s  FAILED: %s\n", k, b->scene, b->out, "-", "-", "-", b->result.error);
+        }
+    }
+    printf("%d of %d jobs succeeded (shard %d/%d of %d jobs)\n", ok, mine, sh->index, sh->count, n);
 }
 
 int cmd_batch(int argc, char **argv)
 {
-    const char *clip = NULL, *preset = "paper", *config = NULL;
-    int clip_fp16 = 0;
+    const char *clip = NULL, *preset = "paper", *config = NULL, *shard_opt = NULL, *shards_opt = NULL,
+               *stale_opt = NULL, *summary = NULL;
+    int clip_fp16 = 0, print = 0, collect = 0, resume = 0, fresh = 0;
     app_opt opts[] = {{"clip", 1, &clip}, {"preset", 1, &preset}, {"config", 1, &config},
-                      {"clip-fp16", 0, NULL, &clip_fp16}};
+                      {"clip-fp16", 0, NULL, &clip_fp16}, {"shard", 1, &shard_opt}, {"shards", 1, &shards_opt},
+                      {"print-shard", 0, NULL, &print}, {"collect", 0, NULL, &collect}, {"summary", 1, &summary},
+                      {"resume", 0, NULL, &resume}, {"fresh", 0, NULL, &fresh}, {"lock-stale", 1, &stale_opt}};
     const char *pos[2];
     int n_pos;
-    int rc = app_parse("batch", argc, argv, opts, 4, pos, &n_pos, 1, usage_text);
+    int rc = app_parse("batch", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), pos, &n_pos, 1, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if (n_pos != 1) return app_usage_error("batch", "expected one JOBS.json argument");
+    if (n_pos != 1 && !(print && n_pos == 0)) return app_usage_error("batch", "expected one JOBS.json argument");
+    if (resume && fresh) return app_usage_error("batch", "--resume and --fresh contradict each other");
+    if (collect && print) return app_usage_error("batch", "--collect and --print-shard are separate actions");
+    int ok;
+    double stale_s = parse_seconds(stale_opt, &ok);
+    if (!ok) return app_usage_error("batch", "--lock-stale needs a positive number of seconds, not '%s'", stale_opt);
+    if (stale_s <= 0) stale_s = t2s_runlock_default_stale();
+
+    batch_shard shard;
+    t2s_status s = collect ? T2S_OK : batch_shard_infer(shard_opt, shards_opt, &shard);
+    if (s != T2S_OK) return app_fail("batch", s);
     t2s_settings defaults;
-    t2s_status s = t2s_settings_preset(&defaults, preset);
-    if (s == T2S_OK && config) s = t2s_settings_apply_file(&defaults, config);
+    if ((s = t2s_settings_preset(&defaults, preset)) == T2S_OK && config) s = t2s_settings_apply_file(&defaults, config);
     if (s != T2S_OK) return app_fail("batch", s);
     batch_job *jobs = NULL;
     int n = 0;
-    if ((s = parse_jobs(pos[0], &defaults, &jobs, &n)) != T2S_OK) return app_fail("batch", s);
+    if (n_pos == 1 && (s = batch_parse_jobs(pos[0], &defaults, &jobs, &n)) != T2S_OK) return app_fail("batch", s);
+    if (print) {
+        print_shard(&shard, jobs, n);
+        free(jobs);
+        return EXIT_OK;
+    }
+    if (collect) {
+        char path[1100];
+        if (!summary) {
+            char dir[1024];
+            t2s_path_dirname(dir, sizeof dir, pos[0]);
+            snprintf(path, sizeof path, "%s/batch_summary.json", dir);
+            summary = path;
+        }
+        rc = batch_collect(pos[0], jobs, n, summary, stale_s);
+        free(jobs);
+        return rc;
+    }
 
     app_interrupt_install();
     app_progress progress;
     app_progress_init(&progress);
     t2s_shared shared = {.clip_dir = clip ? clip : getenv("T2S_CLIP"), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
                          .progress_user = &progress, .interrupted = app_interrupt_flag()};
-    if ((s = app_open_shared(&shared)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
+    int mine = 0;
+    for (int k = 0; k < n; k++) {
+        jobs[k].mine = k % shard.count == shard.index;
+        jobs[k].job.resume = fresh ? T2S_RESUME_NO : T2S_RESUME_AUTO;
+        jobs[k].job.lock_stale_s = stale_s;
+        mine += jobs[k].mine;
+    }
+    fprintf(stderr, "text2scene batch: shard %d/%d (%s): %d of %d jobs\n", shard.index, shard.count, shard.source, mine, n);
+    if (mine && (s = app_open_shared(&shared)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
+    /* first pass: everything this worker can claim; second: what other workers held */
+    for (int pass = 0; pass < 2; pass++)
+        for (int k = 0; k < n; k++) {
+            batch_job *b = &jobs[k];
+            if (!b->mine || b->ran) continue;
+            if (*shared.interrupted) {
+                b->status = T2S_E_INTERRUPTED;
+                snprintf(b->result.error, sizeof b->result.error, "not started (interrupted)");
+                continue;
+            }
+            if (pass == 0) {
+                fprintf(stderr, "text2scene batch: job %d: %s -> %s\n", k, b->scene, b->out);
+                run_one(&shared, &progress, b, k);
+            } else {
+                b->job.resume = T2S_RESUME_AUTO; /* the other worker's result counts, even under --fresh */
+                wait_and_run(&shared, &progress, b, k, stale_s);
+            }
+        }
     int failed = 0;
-    for (int i = 0; i < n; i++) {
-        if (*shared.interrupted) {
-            jobs[i].status = T2S_E_INTERRUPTED;
-            snprintf(jobs[i].result.error, sizeof jobs[i].result.error, "not started (interrupted)");
-            failed++;
-            continue;
-        }
-        fprintf(stderr, "text2scene batch: job %d/%d: %s -> %s\n", i + 1, n, jobs[i].scene, jobs[i].out);
-        jobs[i].status = t2s_stylize(&shared, &jobs[i].job, &jobs[i].result);
-        app_progress_done(&progress);
-        if (jobs[i].status != T2S_OK) {
-            snprintf(jobs[i].result.error, sizeof jobs[i].result.error, "%s", t2s_last_error());
-            fprintf(stderr, "text2scene batch: job %d failed: %s\n", i + 1, jobs[i].result.error);
-            failed++;
-        }
-    }
-    if (app_close_shared(&shared) != EXIT_OK) failed++;
-    printf("%-4s %-32s %-28s %9s %9s %9s  %s\n", "job", "scene", "out", "seconds", "hist 0", "hist end", "status");
-    for (int i = 0; i < n; i++) {
-        const batch_job *b = &jobs[i];
-        if (b->status == T2S_OK)
-            printf("%-4d %-32.32s %-28.28s %9.1f %9.4f %9.4f  ok\n", i + 1, b->scene, b->out, b->result.seconds,
-                   b->result.hist_before, b->result.hist_after);
-        else
-            printf("%-4d %-32.32s %-28.28s %9s %9s %9s  FAILED: %s\n", i + 1, b->scene, b->out, "-", "-", "-",
-                   b->result.error);
-    }
-    printf("%d of %d jobs succeeded\n", n - failed, n);
+    for (int k = 0; k < n; k++) failed += jobs[k].mine && jobs[k].status != T2S_OK;
+    if (mine && app_close_shared(&shared) != EXIT_OK) failed++;
+    print_table(jobs, n, &shard);
     free(jobs);
     return failed ? EXIT_FAIL : EXIT_OK;
 }

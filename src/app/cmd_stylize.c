@@ -24,6 +24,9 @@ static const char *usage_text =
     "  --seed N              random seed (default 1)\n"
     "  --stages LIST         comma-separated subset of structure,parts,base,detail\n"
     "  --resume              continue from the last checkpoint in --out\n"
+    "  --lock-stale S        --out is locked while a run uses it (run.lock): a second run refuses;\n"
+    "                        a lock whose holder is gone is taken over (same host: dead pid; another\n"
+    "                        host: no heartbeat for S seconds, default 600 or T2S_LOCK_STALE)\n"
     "  --displacement        also learn a displacement along the normal in the detail stage\n"
     "  --materials DIR       add the texture images of DIR to the structure material library\n"
     "  --label-from-names    label unlabeled glb nodes from their names\n";
@@ -31,13 +34,14 @@ static const char *usage_text =
 int cmd_stylize(int argc, char **argv)
 {
     const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
-               *seed = NULL, *stages = NULL, *materials = NULL;
+               *seed = NULL, *stages = NULL, *materials = NULL, *lock_stale = NULL;
     int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0;
     app_opt opts[] = {
         {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
         {"preset", 1, &preset}, {"config", 1, &config}, {"seed", 1, &seed}, {"stages", 1, &stages},
         {"materials", 1, &materials}, {"resume", 0, NULL, &resume}, {"displacement", 0, NULL, &displacement},
         {"label-from-names", 0, NULL, &label_from_names}, {"clip-fp16", 0, NULL, &clip_fp16},
+        {"lock-stale", 1, &lock_stale},
     };
     const char *pos[2];
     int n_pos;
@@ -61,6 +65,12 @@ int cmd_stylize(int argc, char **argv)
     if (stages && (s = t2s_settings_parse_stages(stages, &job.settings.stages_mask)) != T2S_OK)
         return app_fail("stylize", s);
     if (displacement) job.settings.displacement = 1;
+    if (lock_stale) {
+        char *end;
+        job.lock_stale_s = strtod(lock_stale, &end);
+        if (!*lock_stale || *end || !(job.lock_stale_s > 0))
+            return app_usage_error("stylize", "--lock-stale needs a positive number of seconds");
+    }
     char out_buf[1024];
     if (!out) {
         const char *base = strrchr(pos[0], '/');
@@ -79,6 +89,7 @@ int cmd_stylize(int argc, char **argv)
     t2s_job_result result;
     s = t2s_stylize(&shared, &job, &result);
     app_progress_done(&progress);
+    if (result.note[0]) fprintf(stderr, "text2scene stylize: %s\n", result.note);
     int closed = app_close_shared(&shared);
     if (s != T2S_OK) return app_fail("stylize", s);
     if (closed != EXIT_OK) return closed;

@@ -9,7 +9,8 @@ typedef enum t2s_status {
     T2S_E_INPUT,       /* bad input: missing/corrupt file, bad values, wrong shapes */
     T2S_E_RUNTIME,     /* device, Vulkan, out of memory, I/O failure while writing */
     T2S_E_USAGE,       /* bad arguments to an API call or command */
-    T2S_E_INTERRUPTED  /* the user asked to stop (Ctrl-C) */
+    T2S_E_INTERRUPTED, /* the user asked to stop (Ctrl-C) */
+    T2S_E_BUSY         /* the output folder is held by another live run (core/runlock.h) */
 } t2s_status;
 
 /* Record a one-line error message (printf format) and return s. Thread-local. */

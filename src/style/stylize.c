@@ -8,10 +8,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <unistd.h>
 
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/runlock.h"
 #include "style/clip_guide.h"
 #include "style/hist.h"
 #include "style/stylize_internal.h"
@@ -112,6 +114,56 @@ static void clear_outputs(const char *out, int keep_checkpoint)
     }
 }
 
+static void append_note(t2s_job_result *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void append_note(t2s_job_result *r, const char *fmt, ...)
+{
+    size_t n = strlen(r->note);
+    if (n && n + 2 < sizeof r->note) memcpy(r->note + n, "; ", 3), n += 2;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(r->note + n, sizeof r->note - n, fmt, ap);
+    va_end(ap);
+}
+
+/* 1: out/summary.json is a finished run with this resume key (its figures go into r); 0: no
+ * summary; -1: a summary for another key (or one without a key, from an older version). */
+static int finished_with_key(const char *out, uint64_t key, t2s_job_result *r)
+{
+    char path[1200], *text;
+    size_t n;
+    snprintf(path, sizeof path, "%s/summary.json", out);
+    if (access(path, F_OK) != 0) return 0;
+    if (t2s_read_file(path, &text, &n) != T2S_OK) { t2s_clear_error(); return -1; }
+    cJSON *root = cJSON_Parse(text);
+    free(text);
+    const cJSON *k = cJSON_GetObjectItemCaseSensitive(root, "resume_key");
+    char want[17];
+    snprintf(want, sizeof want, "%016llx", (unsigned long long)key);
+    int same = cJSON_IsString(k) && !strcmp(k->valuestring, want);
+    if (same) {
+        const cJSON *sec = cJSON_GetObjectItemCaseSensitive(root, "seconds");
+        const cJSON *losses = cJSON_GetObjectItemCaseSensitive(root, "losses");
+        const cJSON *v;
+        if ((v = cJSON_GetObjectItemCaseSensitive(sec, "total")) && cJSON_IsNumber(v)) r->seconds = v->valuedouble;
+        if ((v = cJSON_GetObjectItemCaseSensitive(losses, "hist_before")) && cJSON_IsNumber(v)) r->hist_before = v->valuedouble;
+        if ((v = cJSON_GetObjectItemCaseSensitive(losses, "hist_after")) && cJSON_IsNumber(v)) r->hist_after = v->valuedouble;
+    }
+    cJSON_Delete(root);
+    return same ? 1 : -1;
+}
+
+/* The checkpoint of an earlier run of this very job (same resume key). */
+static t2s_status load_checkpoint(stz_ctx *c)
+{
+    if (access(c->ckpt_path, F_OK) != 0) return t2s_fail(T2S_E_INPUT, "%s: no checkpoint to resume from", c->ckpt_path);
+    T2S_TRY(t2s_ckpt_load(&c->ckpt, c->ckpt_path));
+    uint64_t h;
+    T2S_TRY(t2s_ckpt_get_u64(&c->ckpt, "inputs_hash", &h, c->ckpt_path));
+    if (h != c->inputs_hash)
+        return t2s_fail(T2S_E_INPUT, "%s: made for other inputs or settings; run without --resume to start over", c->ckpt_path);
+    return T2S_OK;
+}
+
 /* The target's colour histogram, once per job (256² is plenty for a colour distribution). */
 static t2s_status target_histogram(stz_ctx *c)
 {
@@ -159,6 +211,9 @@ static t2s_status write_summary(stz_ctx *c)
     cJSON_AddBoolToObject(root, "detail_ran", (c->S->stages_mask & T2S_STAGE_DETAIL) && (c->clip || c->S->detail_without_clip));
     cJSON_AddBoolToObject(root, "clip_fp16", c->clip && clip_gpu_fp16(clip_model_of(c->clip)));
     cJSON_AddNumberToObject(root, "seed", (double)c->S->seed);
+    char key[17];
+    snprintf(key, sizeof key, "%016llx", (unsigned long long)c->inputs_hash);
+    cJSON_AddStringToObject(root, "resume_key", key); /* batch skips a finished job only when it matches */
     cJSON *st = cJSON_AddObjectToObject(root, "seconds");
     for (int i = 0; i < 5; i++) cJSON_AddNumberToObject(st, stage_names[i], c->result->stage_seconds[i]);
     cJSON_AddNumberToObject(st, "total", c->result->seconds);
@@ -239,6 +294,7 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
                  .result = result};
     t2s_ckpt_init(&c.ckpt);
     snprintf(c.out, sizeof c.out, "%s", job->out_dir);
+    t2s_runlock lock = {0};
     t2s_status s;
 
     /* 1. validate everything before any long work */
@@ -255,23 +311,32 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     c.structure = calloc(c.scene.n_structure ? c.scene.n_structure : 1, sizeof *c.structure);
     c.inputs_hash = inputs_hash(&c);
     snprintf(c.ckpt_path, sizeof c.ckpt_path, "%s/checkpoint.t2s", c.out);
-    if (job->resume) {
-        if (access(c.ckpt_path, F_OK) != 0) {
-            s = t2s_fail(T2S_E_INPUT, "%s: no checkpoint to resume from", c.ckpt_path);
-            goto done;
-        }
-        if ((s = t2s_ckpt_load(&c.ckpt, c.ckpt_path)) != T2S_OK) goto done;
-        uint64_t h;
-        if ((s = t2s_ckpt_get_u64(&c.ckpt, "inputs_hash", &h, c.ckpt_path)) != T2S_OK) goto done;
-        if (h != c.inputs_hash) {
-            s = t2s_fail(T2S_E_INPUT, "%s: made for other inputs or settings; run without --resume to start over",
-                         c.ckpt_path);
-            goto done;
-        }
-        clear_outputs(c.out, 1);
-    } else {
-        clear_outputs(c.out, 0);
+    /* one folder, one run: everything below reads or replaces what is in it */
+    int took_over = 0;
+    t2s_lock_holder was;
+    if ((s = t2s_runlock_acquire(&lock, c.out, job->lock_stale_s, &took_over, &was)) != T2S_OK) goto done;
+    if (took_over)
+        append_note(result, "took over a stale lock (host %s, pid %ld, refreshed %.0f s ago: holder gone)",
+                    was.parsed ? was.host : "?", was.parsed ? was.pid : -1L, was.heartbeat_age_s);
+    if (job->resume == T2S_RESUME_AUTO) {
+        int f = finished_with_key(c.out, c.inputs_hash, result);
+        if (f == 1) { result->skipped = 1; goto done; }
+        if (f == -1) append_note(result, "summary.json was made for other inputs, settings or CLIP weights; running from scratch");
     }
+    if (job->resume == T2S_RESUME_YES || (job->resume == T2S_RESUME_AUTO && access(c.ckpt_path, F_OK) == 0)) {
+        if ((s = load_checkpoint(&c)) == T2S_OK) {
+            result->resumed = 1;
+        } else if (job->resume == T2S_RESUME_AUTO) {
+            append_note(result, "%s; running from scratch", t2s_last_error());
+            t2s_clear_error();
+            t2s_ckpt_free(&c.ckpt);
+            t2s_ckpt_init(&c.ckpt);
+            s = T2S_OK;
+        } else {
+            goto done;
+        }
+    }
+    clear_outputs(c.out, result->resumed);
     char log_path[1200];
     snprintf(log_path, sizeof log_path, "%s/log.jsonl", c.out);
     if ((s = t2s_runlog_open(&c.log, log_path)) != T2S_OK) goto done;
@@ -285,7 +350,8 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON_AddStringToObject(e, "device", gpu_get_profile(c.gpu)->device_name);
         cJSON_AddBoolToObject(e, "clip", c.clip != NULL);
         cJSON_AddBoolToObject(e, "clip_fp16", c.clip && clip_gpu_fp16(clip_model_of(c.clip)));
-        cJSON_AddBoolToObject(e, "resume", job->resume);
+        cJSON_AddBoolToObject(e, "resume", result->resumed);
+        if (result->note[0]) cJSON_AddStringToObject(e, "note", result->note);
         char *settings = t2s_settings_to_json(c.S);
         cJSON_AddItemToObject(e, "settings", cJSON_Parse(settings));
         free(settings);
@@ -329,7 +395,8 @@ done:
         }
         t2s_fail(s, "%s", result->error);
     }
-    result->seconds = (t2s_now_ms() - t0) / 1e3;
+    if (!result->skipped) result->seconds = (t2s_now_ms() - t0) / 1e3;
     free_ctx(&c);
+    t2s_runlock_release(&lock); /* after the last write into the folder */
     return s;
 }

@@ -11,13 +11,25 @@
 #include "style/runlog.h"
 #include "style/settings.h"
 
+/* How a job treats what an earlier run left in its output folder. The resume key is the
+ * inputs hash: the scene and mesh files, the target, the style text, the settings (but not the
+ * stage selection), the CLIP weights (and fp16) and the user materials. */
+typedef enum t2s_resume_mode {
+    T2S_RESUME_NO = 0,  /* start over (stylize without --resume) */
+    T2S_RESUME_YES = 1, /* continue the checkpoint; an error when there is none or its key differs */
+    T2S_RESUME_AUTO = 2 /* batch: skip a finished run with the same key, continue a checkpoint with the
+                         * same key, otherwise start over (result.note says which and why) */
+} t2s_resume_mode;
+
 typedef struct t2s_job {
     const char *scene;        /* manifest .json or labeled .glb */
     const char *target;       /* target image */
     const char *style;        /* "mid-century" (prompts say "<style> style") */
     const char *out_dir;
     const char *materials_dir; /* extra texture images for the structure library, or NULL */
-    int resume;               /* continue from out_dir/checkpoint.t2s */
+    int resume;               /* t2s_resume_mode: fresh, continue out_dir/checkpoint.t2s, or auto (batch) */
+    double lock_stale_s;      /* a lock on out_dir older than this whose holder is gone is taken over
+                               * (core/runlock.h); 0: T2S_LOCK_STALE or the default */
     int label_from_names;
     t2s_settings settings;
 } t2s_job;
@@ -39,6 +51,10 @@ typedef struct t2s_job_result {
     double hist_before, hist_after; /* L_hist of the scene renders vs the target */
     double base_loss;         /* last stage-3 loss (L_hist, + CLIP terms when on); -1 when not run */
     uint64_t peak_device_bytes;
+    int skipped;              /* T2S_RESUME_AUTO: already finished with the same key; nothing ran (the
+                               * figures above are read back from its summary.json) */
+    int resumed;              /* continued from a checkpoint */
+    char note[512];           /* what happened to an earlier run's files or lock, or "" */
     char error[512];          /* empty on success */
 } t2s_job_result;
 
