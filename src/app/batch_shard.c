@@ -30,6 +30,13 @@ static t2s_status check_range(batch_shard *out, long i, long n)
     return T2S_OK;
 }
 
+/* An empty variable counts as unset (a wrapper script may pass them through blank). */
+static const char *env(const char *name)
+{
+    const char *v = getenv(name);
+    return v && *v ? v : NULL;
+}
+
 t2s_status batch_shard_infer(const char *shard_opt, const char *shards_opt, batch_shard *out)
 {
     memset(out, 0, sizeof *out);
@@ -46,10 +53,10 @@ t2s_status batch_shard_infer(const char *shard_opt, const char *shards_opt, batc
             return t2s_fail(T2S_E_USAGE, "--shard needs i/n with non-negative integers, not '%s'", shard_opt);
         return check_range(out, i, n);
     }
-    const char *id = getenv("SLURM_ARRAY_TASK_ID");
-    if (id && *id) {
-        const char *min = getenv("SLURM_ARRAY_TASK_MIN"), *count = getenv("SLURM_ARRAY_TASK_COUNT"),
-                   *step = getenv("SLURM_ARRAY_TASK_STEP");
+    const char *id = env("SLURM_ARRAY_TASK_ID");
+    if (id) {
+        const char *min = env("SLURM_ARRAY_TASK_MIN"), *count = env("SLURM_ARRAY_TASK_COUNT"),
+                   *step = env("SLURM_ARRAY_TASK_STEP");
         long lo = 0, st = 1;
         snprintf(out->source, sizeof out->source, "SLURM_ARRAY_TASK_ID=%s, SLURM_ARRAY_TASK_MIN=%s, "
                  "SLURM_ARRAY_TASK_COUNT=%s%s%s", id, min ? min : "(unset)", count ? count : "(unset)",
@@ -59,9 +66,9 @@ t2s_status batch_shard_infer(const char *shard_opt, const char *shards_opt, batc
             return t2s_fail(T2S_E_USAGE, "cannot tell the shard from the Slurm array (%s); pass --shard i/n", out->source);
         return check_range(out, (i - lo) / st, n);
     }
-    const char *k8s = getenv("JOB_COMPLETION_INDEX");
-    if (k8s && *k8s) {
-        const char *shards = shards_opt ? shards_opt : getenv("T2S_SHARDS");
+    const char *k8s = env("JOB_COMPLETION_INDEX");
+    if (k8s) {
+        const char *shards = shards_opt ? shards_opt : env("T2S_SHARDS");
         snprintf(out->source, sizeof out->source, "JOB_COMPLETION_INDEX=%s, %s%s", k8s,
                  shards_opt ? "--shards " : "T2S_SHARDS=", shards ? shards : "(unset)");
         if (!parse_int(k8s, &i)) return t2s_fail(T2S_E_USAGE, "JOB_COMPLETION_INDEX='%s' is not an index", k8s);
