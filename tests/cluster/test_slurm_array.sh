@@ -39,7 +39,7 @@ chmod 700 "$t/munge"
 # munge: its own key and socket
 mungekey --create --keyfile="$t/munge/munge.key"
 munged --foreground --force --socket="$t/munge/sock" --key-file="$t/munge/munge.key" --pid-file="$t/munge/pid" \
-  --seed-file="$t/munge/seed" --log-file="$t/log/munged.log" &
+  --seed-file="$t/munge/seed" --log-file="$t/log/munged.log" 2>"$t/log/munged.out" &
 pids+=($!)
 for _ in $(seq 50); do [ -S "$t/munge/sock" ] && break; sleep 0.2; done
 munge -n -S "$t/munge/sock" | unmunge -S "$t/munge/sock" >/dev/null || fail "munge does not answer on its socket"
