@@ -130,6 +130,18 @@ static void test_collect_reports_every_state(void **state)
     assert_int_equal(access(summary, F_OK), 0);
 }
 
+static void test_duplicate_output_folders_are_refused(void **state)
+{
+    char jf[600], args[1200], out[1024], err[2048];
+    snprintf(jf, sizeof jf, "%s/dup.json", tmp);
+    tu_write_text(jf, "[{\"scene\": \"s.json\", \"target\": \"t.png\", \"style\": \"a\", \"out\": \"same\"},"
+                      " {\"scene\": \"s.json\", \"target\": \"t.png\", \"style\": \"b\", \"out\": \"other\"},"
+                      " {\"scene\": \"s.json\", \"target\": \"t.png\", \"style\": \"c\", \"out\": \"same\"}]");
+    snprintf(args, sizeof args, "batch %s --print-shard", jf);
+    assert_int_equal(tu_run_tool_out(NULL, args, out, sizeof out, err, sizeof err), 1);
+    assert_non_null(strstr(err, "jobs[0] and jobs[2] have the same output folder"));
+}
+
 int main(void)
 {
     if (!getenv("T2S_TOOL")) { printf("SKIP: T2S_TOOL not set (run under ctest)\n"); return 77; }
@@ -147,6 +159,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_shard_inference),
         cmocka_unit_test(test_collect_reports_every_state),
+        cmocka_unit_test(test_duplicate_output_folders_are_refused),
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp);

@@ -78,6 +78,11 @@ t2s_status batch_parse_jobs(const char *path, const t2s_settings *defaults, batc
         b->job.target = b->target;
         b->job.style = b->style;
         b->job.out_dir = b->out;
+        /* one folder per job: two jobs writing one folder would take each other's results for
+         * their own (or wait on each other's lock) */
+        for (int j = 0; j < i && s == T2S_OK; j++)
+            if (!strcmp(jobs[j].out, b->out))
+                s = t2s_fail(T2S_E_INPUT, "%s: jobs[%d] and jobs[%d] have the same output folder %s", path, j, i, b->out);
     }
     cJSON_Delete(root);
     if (s != T2S_OK) { free(jobs); return s; }
