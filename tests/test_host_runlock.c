@@ -1,6 +1,7 @@
 /* core/runlock: the run-folder lock. A live holder (this process, or a fresh heartbeat from
  * another host) refuses a second claim; a dead holder on this host, an expired heartbeat from
- * another host and a half-written file are taken over, and the takeover names the holder;
+ * another host, an expired heartbeat with a reused pid on this host and a half-written file are
+ * taken over, and the takeover names the holder;
  * the heartbeat refreshes the file; release leaves a lock that is no longer ours alone; and
  * many workers racing for one stale lock give exactly one winner. */
 #define _POSIX_C_SOURCE 200809L
@@ -89,6 +90,20 @@ static void test_dead_holder_on_this_host_is_taken_over(void **state)
     t2s_lock_holder h;
     assert_int_equal(t2s_runlock_read(dir, &h), 1);
     assert_int_equal(h.pid, (long)getpid());
+    t2s_runlock_release(&l);
+}
+
+/* our own pid (alive) but a heartbeat long gone: the pid was reused after the holder died */
+static void test_old_heartbeat_on_this_host_is_taken_over(void **state)
+{
+    char dir[600], host[256];
+    fresh_dir("reused", dir, sizeof dir);
+    gethostname(host, sizeof host);
+    write_lock(dir, host, (long)getpid(), 1000);
+    t2s_runlock l;
+    int took = 0;
+    assert_int_equal(t2s_runlock_acquire(&l, dir, 60, &took, NULL), T2S_OK);
+    assert_true(took);
     t2s_runlock_release(&l);
 }
 
@@ -196,6 +211,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_live_holder_refuses_and_release_frees),
         cmocka_unit_test(test_dead_holder_on_this_host_is_taken_over),
+        cmocka_unit_test(test_old_heartbeat_on_this_host_is_taken_over),
         cmocka_unit_test(test_other_host_needs_an_expired_heartbeat),
         cmocka_unit_test(test_half_written_lock),
         cmocka_unit_test(test_heartbeat_refreshes_and_release_keeps_a_foreign_lock),

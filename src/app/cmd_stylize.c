@@ -25,8 +25,8 @@ static const char *usage_text =
     "  --stages LIST         comma-separated subset of structure,parts,base,detail\n"
     "  --resume              continue from the last checkpoint in --out\n"
     "  --lock-stale S        --out is locked while a run uses it (run.lock): a second run refuses;\n"
-    "                        a lock whose holder is gone is taken over (same host: dead pid; another\n"
-    "                        host: no heartbeat for S seconds, default 600 or T2S_LOCK_STALE)\n"
+    "                        a lock whose holder is gone is taken over (dead pid on this host, or no\n"
+    "                        heartbeat for S seconds on any host; default 600 or T2S_LOCK_STALE)\n"
     "  --displacement        also learn a displacement along the normal in the detail stage\n"
     "  --materials DIR       add the texture images of DIR to the structure material library\n"
     "  --label-from-names    label unlabeled glb nodes from their names\n";

@@ -71,14 +71,16 @@ int t2s_runlock_read(const char *dir, t2s_lock_holder *h)
 int t2s_runlock_is_stale(const t2s_lock_holder *h, double stale_after_s)
 {
     if (stale_after_s <= 0) stale_after_s = t2s_runlock_default_stale();
+    /* a live holder refreshes the file: an old heartbeat means it is gone (on this host too,
+     * where the pid may since have been reused by an unrelated process) */
+    if (h->heartbeat_age_s > stale_after_s) return 1;
     if (h->parsed) {
         char host[256];
         this_host(host, sizeof host);
         if (!strcmp(host, h->host)) /* the pid can be asked: EPERM means it exists (another user) */
             return kill((pid_t)h->pid, 0) != 0 && errno == ESRCH;
     }
-    /* another host, or a file half-written by a writer that died: only the heartbeat tells */
-    return h->heartbeat_age_s > stale_after_s;
+    return 0; /* another host, or a half-written file, with a recent heartbeat */
 }
 
 static void *heartbeat_main(void *arg)

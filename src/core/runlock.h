@@ -5,8 +5,9 @@
  * holder from a dead one without seeing its processes.
  *
  * A lock is stale, and is taken over, when its holder is gone:
- *  - same host: the holder's pid no longer exists (checked with kill(pid, 0));
- *  - other host (the pid cannot be checked): the heartbeat is older than stale_after_s.
+ *  - its heartbeat is older than stale_after_s (any host; on this one the pid may have been
+ *    reused since), or
+ *  - same host: the holder's pid no longer exists (checked with kill(pid, 0)), at once.
  * Takeover is serialised by a second O_EXCL file (run.lock.takeover), so two workers that both
  * found the lock stale never both win. */
 #ifndef T2S_CORE_RUNLOCK_H
