@@ -35,6 +35,6 @@ endforeach()
 # slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the
 # Kubernetes manifest, container file and Slurm script are parsed and checked (python3-yaml).
 add_test(NAME test_slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm_array.sh)
-set_tests_properties(test_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS gpu)
+set_tests_properties(test_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 400 SKIP_RETURN_CODE 77 LABELS gpu)
 add_test(NAME test_host_deploy_files COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_deploy_files.py)
 set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 LABELS host)

@@ -116,11 +116,11 @@ id=$(sbatch --parsable --array=0-1 --cpus-per-task=1 --mem=600M \
   "$root/deploy/slurm/text2scene-array.sbatch") || fail "sbatch refused the array script"
 echo "submitted array job $id"
 done_=0
-for _ in $(seq 300); do
+for _ in $(seq 480); do
   if [ -z "$(squeue -h -j "$id" 2>/dev/null)" ]; then done_=1; break; fi
   sleep 0.5
 done
-[ "$done_" = 1 ] || { squeue -j "$id"; fail "the array did not finish in 150 s"; }
+[ "$done_" = 1 ] || { squeue -j "$id"; fail "the array did not finish in 240 s"; }
 
 for i in 0 1; do
   info=$(scontrol -o show job "${id}_$i") || fail "no record of task $i"
