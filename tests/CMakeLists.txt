@@ -7,14 +7,14 @@ add_library(t2s_testlib STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/testutil.c)
 target_include_directories(t2s_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(t2s_testlib PUBLIC t2s_core PkgConfig::CMOCKA)
 set(T2S_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
+set(T2S_TEST_ENV "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
 foreach(src ${T2S_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE t2s_testlib)
   add_test(NAME ${name} COMMAND ${name})
-  set(props "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
+  set(props "${T2S_TEST_ENV}")
   # XDG_DATA_HOME: the user's own CLIP weights (the default folder) do not leak into tests.
-  # Exit code 77: a test binary that skips as a whole (e.g. test_stylize_viewer without Chromium).
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900 SKIP_RETURN_CODE 77)
   if(name MATCHES "^test_host_")
     set_tests_properties(${name} PROPERTIES LABELS host)
@@ -31,3 +31,11 @@ foreach(src ${T2S_TEST_SOURCES})
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
   endif()
 endforeach()
+
+# The cluster deployment (deploy/): a real one-node Slurm cluster runs the array script (needs
+# slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the
+# Kubernetes manifest, container file and Slurm script are parsed and checked (python3-yaml).
+add_test(NAME test_slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm_array.sh)
+set_tests_properties(test_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 400 SKIP_RETURN_CODE 77 LABELS gpu)
+add_test(NAME test_host_deploy_files COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_deploy_files.py)
+set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 LABELS host)

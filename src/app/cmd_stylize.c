@@ -27,8 +27,11 @@ static const char *usage_text =
     "  --seed N              random seed (default 1)\n"
     "  --stages LIST         comma-separated subset of structure,parts,base,detail\n"
     "  --resume              continue from the last checkpoint in --out\n"
+    "  --lock-stale S        --out is locked while a run uses it (run.lock): a second run refuses;\n"
+    "                        a lock whose holder is gone is taken over (dead pid on this host, or no\n"
+    "                        heartbeat for S seconds on any host; default 600 or T2S_LOCK_STALE)\n"
     "  --displacement        also learn a displacement along the normal in the detail stage\n"
-"  --export MODE         texture (default): every object at its own topology with a baked\n"
+    "  --export MODE         texture (default): every object at its own topology with a baked\n"
     "                        base-colour texture; vertex: the subdivided mesh with vertex colours\n"
     "  --texture-size N      texels per side of each object's texture, 512..4096 (default 1024)\n"
     "  --materials DIR       add the texture images of DIR to the structure material library\n"
@@ -38,7 +41,7 @@ int cmd_stylize(int argc, char **argv)
 {
     const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
                *seed = NULL, *stages = NULL, *materials = NULL,
-               *export_mode = NULL, *texture_size = NULL;
+               *export_mode = NULL, *texture_size = NULL, *lock_stale = NULL;
     int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0;
     app_opt opts[] = {
         {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
@@ -46,6 +49,7 @@ int cmd_stylize(int argc, char **argv)
         {"materials", 1, &materials}, {"resume", 0, NULL, &resume}, {"displacement", 0, NULL, &displacement},
         {"label-from-names", 0, NULL, &label_from_names}, {"clip-fp16", 0, NULL, &clip_fp16},
         {"export", 1, &export_mode}, {"texture-size", 1, &texture_size},
+        {"lock-stale", 1, &lock_stale},
     };
     const char *pos[2];
     int n_pos;
@@ -79,6 +83,12 @@ int cmd_stylize(int argc, char **argv)
             return app_usage_error("stylize", "--texture-size needs a whole number in 512..4096, not '%s'", texture_size);
         job.settings.texture_size = (int)v;
     }
+    if (lock_stale) {
+        char *end;
+        job.lock_stale_s = strtod(lock_stale, &end);
+        if (!*lock_stale || *end || !(job.lock_stale_s > 0))
+            return app_usage_error("stylize", "--lock-stale needs a positive number of seconds");
+    }
     char out_buf[1024];
     if (!out) {
         const char *base = strrchr(pos[0], '/');
@@ -98,6 +108,7 @@ int cmd_stylize(int argc, char **argv)
     t2s_job_result result;
     s = t2s_stylize(&shared, &job, &result);
     app_progress_done(&progress);
+    if (result.note[0]) fprintf(stderr, "text2scene stylize: %s\n", result.note);
     int closed = app_close_shared(&shared);
     if (s != T2S_OK) return app_fail("stylize", s);
     if (closed != EXIT_OK) return closed;
