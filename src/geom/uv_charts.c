@@ -375,69 +375,67 @@ static int segments_cross(const double *a, const double *b, const double *c, con
     return 0;
 }
 
+typedef struct seg_grid {
+    double lo[2], cw, ch;
+    uint32_t g;
+} seg_grid;
+
+/* Cells [x0, x1] x [y0, y1] that segment s's bounding box covers. */
+static void seg_cells(const seg_grid *G, const double *uv, const uint32_t *seg, uint32_t s, uint32_t c[4])
+{
+    const double *a = uv + 2 * seg[2 * s], *b = uv + 2 * seg[2 * s + 1];
+    c[0] = (uint32_t)fmin(G->g - 1, (fmin(a[0], b[0]) - G->lo[0]) / G->cw);
+    c[1] = (uint32_t)fmin(G->g - 1, (fmax(a[0], b[0]) - G->lo[0]) / G->cw);
+    c[2] = (uint32_t)fmin(G->g - 1, (fmin(a[1], b[1]) - G->lo[1]) / G->ch);
+    c[3] = (uint32_t)fmin(G->g - 1, (fmax(a[1], b[1]) - G->lo[1]) / G->ch);
+}
+
 /* 1 when the boundary edges (pairs of local vertices) of the flattened chart do not cross or
- * touch each other except where they share an endpoint. A uniform grid keeps it near-linear. */
+ * touch each other except where they share an endpoint. A uniform grid of about one segment per
+ * cell keeps it near-linear. */
 static int boundary_simple(const double *uv, const uint32_t *seg, uint32_t ns)
 {
-    double lo[2] = {DBL_MAX, DBL_MAX}, hi[2] = {-DBL_MAX, -DBL_MAX};
+    seg_grid G = {{DBL_MAX, DBL_MAX}, 0, 0, (uint32_t)ceil(sqrt((double)ns)) + 1};
+    double hi[2] = {-DBL_MAX, -DBL_MAX};
     for (uint32_t s = 0; s < 2 * ns; s++)
         for (int k = 0; k < 2; k++) {
-            lo[k] = fmin(lo[k], uv[2 * seg[s] + k]);
+            G.lo[k] = fmin(G.lo[k], uv[2 * seg[s] + k]);
             hi[k] = fmax(hi[k], uv[2 * seg[s] + k]);
         }
-    uint32_t g = (uint32_t)ceil(sqrt((double)ns)) + 1;
-    double cw = fmax(hi[0] - lo[0], 1e-300) / g, ch = fmax(hi[1] - lo[1], 1e-300) / g;
-    /* cell lists: count, prefix, fill */
-    uint32_t *start = calloc((size_t)g * g + 1, sizeof(uint32_t));
-    if (!start) return 0;
-    size_t total = 0;
-    for (int pass = 0; pass < 2; pass++) {
-        uint32_t *items = NULL;
-        if (pass == 1) {
-            for (size_t c = 0; c < (size_t)g * g; c++) start[c + 1] += start[c];
-            total = start[(size_t)g * g];
-            items = malloc(sizeof(uint32_t) * (total ? total : 1));
-            uint32_t *fill = calloc((size_t)g * g, sizeof(uint32_t));
-            if (!items || !fill) {
-                free(items);
-                free(fill);
-                free(start);
-                return 0;
-            }
-            for (uint32_t s = 0; s < ns; s++) {
-                const double *a = uv + 2 * seg[2 * s], *b = uv + 2 * seg[2 * s + 1];
-                uint32_t x0 = (uint32_t)fmin(g - 1, (fmin(a[0], b[0]) - lo[0]) / cw), x1 = (uint32_t)fmin(g - 1, (fmax(a[0], b[0]) - lo[0]) / cw);
-                uint32_t y0 = (uint32_t)fmin(g - 1, (fmin(a[1], b[1]) - lo[1]) / ch), y1 = (uint32_t)fmin(g - 1, (fmax(a[1], b[1]) - lo[1]) / ch);
-                for (uint32_t y = y0; y <= y1; y++)
-                    for (uint32_t xx = x0; xx <= x1; xx++) {
-                        size_t c = (size_t)y * g + xx;
-                        items[start[c] + fill[c]++] = s;
-                    }
-            }
-            free(fill);
-            int ok = 1;
-            for (size_t c = 0; c < (size_t)g * g && ok; c++)
-                for (uint32_t i = start[c]; i < start[c + 1] && ok; i++)
-                    for (uint32_t j = i + 1; j < start[c + 1] && ok; j++) {
-                        uint32_t s = items[i], t = items[j];
-                        uint32_t a = seg[2 * s], b = seg[2 * s + 1], cc = seg[2 * t], d = seg[2 * t + 1];
-                        if (a == cc || a == d || b == cc || b == d) continue;
-                        if (segments_cross(uv + 2 * a, uv + 2 * b, uv + 2 * cc, uv + 2 * d)) ok = 0;
-                    }
-            free(items);
-            free(start);
-            return ok;
-        }
-        for (uint32_t s = 0; s < ns; s++) {
-            const double *a = uv + 2 * seg[2 * s], *b = uv + 2 * seg[2 * s + 1];
-            uint32_t x0 = (uint32_t)fmin(g - 1, (fmin(a[0], b[0]) - lo[0]) / cw), x1 = (uint32_t)fmin(g - 1, (fmax(a[0], b[0]) - lo[0]) / cw);
-            uint32_t y0 = (uint32_t)fmin(g - 1, (fmin(a[1], b[1]) - lo[1]) / ch), y1 = (uint32_t)fmin(g - 1, (fmax(a[1], b[1]) - lo[1]) / ch);
-            for (uint32_t y = y0; y <= y1; y++)
-                for (uint32_t xx = x0; xx <= x1; xx++) start[(size_t)y * g + xx + 1]++;
-        }
+    G.cw = fmax(hi[0] - G.lo[0], 1e-300) / G.g;
+    G.ch = fmax(hi[1] - G.lo[1], 1e-300) / G.g;
+    size_t cells = (size_t)G.g * G.g;
+    uint32_t *start = calloc(cells + 1, sizeof(uint32_t)), *fill = calloc(cells, sizeof(uint32_t)), c[4];
+    uint32_t *items = NULL;
+    int ok = start && fill;
+    for (uint32_t s = 0; ok && s < ns; s++) { /* count per cell */
+        seg_cells(&G, uv, seg, s, c);
+        for (uint32_t y = c[2]; y <= c[3]; y++)
+            for (uint32_t x = c[0]; x <= c[1]; x++) start[(size_t)y * G.g + x + 1]++;
     }
+    if (ok) {
+        for (size_t i = 0; i < cells; i++) start[i + 1] += start[i];
+        ok = (items = malloc(sizeof(uint32_t) * (start[cells] ? start[cells] : 1))) != NULL;
+    }
+    for (uint32_t s = 0; ok && s < ns; s++) { /* fill */
+        seg_cells(&G, uv, seg, s, c);
+        for (uint32_t y = c[2]; y <= c[3]; y++)
+            for (uint32_t x = c[0]; x <= c[1]; x++) {
+                size_t i = (size_t)y * G.g + x;
+                items[start[i] + fill[i]++] = s;
+            }
+    }
+    for (size_t i = 0; ok && i < cells; i++) /* every pair sharing a cell */
+        for (uint32_t p = start[i]; p < start[i + 1] && ok; p++)
+            for (uint32_t q = p + 1; q < start[i + 1] && ok; q++) {
+                uint32_t a = seg[2 * items[p]], b = seg[2 * items[p] + 1], d0 = seg[2 * items[q]], d1 = seg[2 * items[q] + 1];
+                if (a == d0 || a == d1 || b == d0 || b == d1) continue;
+                if (segments_cross(uv + 2 * a, uv + 2 * b, uv + 2 * d0, uv + 2 * d1)) ok = 0;
+            }
     free(start);
-    return 0;
+    free(fill);
+    free(items);
+    return ok;
 }
 
 typedef struct weighted { double v, w; } weighted;
