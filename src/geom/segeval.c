@@ -104,11 +104,16 @@ t2s_status t2s_write_labels(const char *path, const uint32_t *labels, uint32_t n
 
 static int str_cmp(const void *x, const void *y) { return strcmp(*(char *const *)x, *(char *const *)y); }
 
-t2s_status t2s_segeval_dir(const uint32_t *labels, uint32_t n, const double *w, const char *dir,
-                           t2s_segeval_result *out)
+void t2s_seg_list_free(char **names, size_t count)
 {
-    (void)u32_cmp;
-    memset(out, 0, sizeof *out);
+    for (size_t i = 0; i < count; i++) free(names[i]);
+    free(names);
+}
+
+t2s_status t2s_seg_list_dir(const char *dir, char ***names_out, size_t *count)
+{
+    *names_out = NULL;
+    *count = 0;
     DIR *dp = opendir(dir);
     if (!dp) return t2s_fail(T2S_E_INPUT, "%s: cannot open the human segmentation folder", dir);
     char **names = NULL;
@@ -120,14 +125,30 @@ t2s_status t2s_segeval_dir(const uint32_t *labels, uint32_t n, const double *w, 
         if (nn == cap) {
             cap = cap ? 2 * cap : 16;
             char **nn2 = realloc(names, sizeof(char *) * cap);
-            if (!nn2) break;
+            if (!nn2) { closedir(dp); t2s_seg_list_free(names, nn); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
             names = nn2;
         }
-        names[nn++] = strdup(de->d_name);
+        if (!(names[nn] = strdup(de->d_name))) {
+            closedir(dp); t2s_seg_list_free(names, nn);
+            return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        }
+        nn++;
     }
     closedir(dp);
     if (!nn) { free(names); return t2s_fail(T2S_E_INPUT, "%s: no .seg files", dir); }
     qsort(names, nn, sizeof(char *), str_cmp);
+    *names_out = names;
+    *count = nn;
+    return T2S_OK;
+}
+
+t2s_status t2s_segeval_dir(const uint32_t *labels, uint32_t n, const double *w, const char *dir,
+                           t2s_segeval_result *out)
+{
+    memset(out, 0, sizeof *out);
+    char **names;
+    size_t nn;
+    T2S_TRY(t2s_seg_list_dir(dir, &names, &nn));
     t2s_status st = T2S_OK;
     double sum = 0;
     out->min_error = 1e300;
@@ -144,9 +165,122 @@ t2s_status t2s_segeval_dir(const uint32_t *labels, uint32_t n, const double *w, 
         }
         free(h);
     }
-    for (size_t i = 0; i < nn; i++) free(names[i]);
-    free(names);
+    t2s_seg_list_free(names, nn);
     if (st != T2S_OK) return st;
     out->mean_error = sum / out->n_human;
     return T2S_OK;
+}
+
+static uint32_t count_labels(const uint32_t *labels, uint32_t n, int *ok)
+{
+    uint32_t *copy = malloc(sizeof(uint32_t) * (n ? n : 1)), c = 0;
+    *ok = copy != NULL;
+    if (!copy) return 0;
+    memcpy(copy, labels, sizeof(uint32_t) * n);
+    qsort(copy, n, sizeof(uint32_t), u32_cmp);
+    for (uint32_t i = 0; i < n; i++) if (!i || copy[i] != copy[i - 1]) c++;
+    free(copy);
+    return c;
+}
+
+/* Adds the scores of labels against human h to out (sums; the caller divides). */
+static t2s_status score_one(const t2s_mesh *in, const t2s_clean *cl, const uint32_t *labels, const double *w,
+                            const uint32_t *h, const t2s_oracle_opts *o, t2s_seg_scores *out)
+{
+    const uint32_t n = in->nf;
+    uint32_t np = 0;
+    double e, asa, br, rec;
+    T2S_TRY(t2s_rand_index_error(labels, h, n, w, &e));
+    T2S_TRY(t2s_seg_asa(labels, h, n, w, &asa));
+    T2S_TRY(t2s_seg_boundary_recall(cl, labels, h, &br));
+    T2S_TRY(t2s_oracle_merge(in, cl, labels, h, o, NULL, &np, &rec));
+    out->rand_error += e;
+    if (e < out->rand_min) out->rand_min = e;
+    if (e > out->rand_max) out->rand_max = e;
+    out->asa += asa;
+    out->boundary_recall += br;
+    out->oracle_recovery += rec;
+    out->oracle_parts += np;
+    out->n_human++;
+    return T2S_OK;
+}
+
+static void scores_mean(t2s_seg_scores *out)
+{
+    double k = out->n_human ? out->n_human : 1;
+    out->rand_error /= k; out->asa /= k; out->boundary_recall /= k; out->oracle_recovery /= k; out->oracle_parts /= k;
+}
+
+/* every human labelling of dir, read for n faces */
+static t2s_status read_humans(const char *dir, uint32_t n, uint32_t ***humans, size_t *count)
+{
+    char **names;
+    size_t nn;
+    *humans = NULL;
+    *count = 0;
+    T2S_TRY(t2s_seg_list_dir(dir, &names, &nn));
+    uint32_t **h = calloc(nn, sizeof(uint32_t *));
+    t2s_status st = h ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (size_t i = 0; i < nn && st == T2S_OK; i++) {
+        char path[4096];
+        t2s_path_join(path, sizeof path, dir, names[i]);
+        st = t2s_read_labels(path, n, &h[i]);
+    }
+    t2s_seg_list_free(names, nn);
+    if (st != T2S_OK) {
+        for (size_t i = 0; h && i < nn; i++) free(h[i]);
+        free(h);
+        return st;
+    }
+    *humans = h;
+    *count = nn;
+    return T2S_OK;
+}
+
+static void free_humans(uint32_t **h, size_t count)
+{
+    for (size_t i = 0; i < count; i++) free(h[i]);
+    free(h);
+}
+
+t2s_status t2s_seg_score_dir(const t2s_mesh *in, const t2s_clean *cl, const uint32_t *labels, const double *w,
+                             const char *dir, const t2s_oracle_opts *o, t2s_seg_scores *out)
+{
+    memset(out, 0, sizeof *out);
+    int ok;
+    out->segments = count_labels(labels, in->nf, &ok);
+    if (!ok) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    uint32_t **h;
+    size_t nh;
+    T2S_TRY(read_humans(dir, in->nf, &h, &nh));
+    t2s_status st = T2S_OK;
+    out->rand_min = 1e300;
+    for (size_t i = 0; i < nh && st == T2S_OK; i++) st = score_one(in, cl, labels, w, h[i], o, out);
+    free_humans(h, nh);
+    scores_mean(out);
+    return st;
+}
+
+t2s_status t2s_seg_score_humans(const t2s_mesh *in, const t2s_clean *cl, const char *dir, const t2s_oracle_opts *o,
+                                t2s_seg_scores *out)
+{
+    memset(out, 0, sizeof *out);
+    uint32_t **h;
+    size_t nh;
+    T2S_TRY(read_humans(dir, in->nf, &h, &nh));
+    if (nh < 2) { free_humans(h, nh); return t2s_fail(T2S_E_INPUT, "%s: fewer than two human segmentations", dir); }
+    t2s_status st = T2S_OK;
+    double segs = 0;
+    out->rand_min = 1e300;
+    for (size_t i = 0; i < nh && st == T2S_OK; i++) {
+        int ok;
+        segs += count_labels(h[i], in->nf, &ok);
+        if (!ok) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        for (size_t j = 0; j < nh && st == T2S_OK; j++)
+            if (j != i) st = score_one(in, cl, h[i], NULL, h[j], o, out);
+    }
+    free_humans(h, nh);
+    scores_mean(out);
+    out->segments = (uint32_t)(segs / nh + 0.5);
+    return st;
 }

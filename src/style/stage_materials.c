@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/colour.h"
 #include "core/rng.h"
 #include "style/clip_guide.h"
 #include "style/hist.h"
@@ -283,7 +284,7 @@ static t2s_status surface_mask(const t2s_image *band, float *mask, double *share
     for (uint32_t p = 0; p < n; p++) {
         float lin[3];
         for (int k = 0; k < 3; k++) lin[k] = t2s_srgb_to_linear(band->px[4 * p + k]);
-        stz_linear_to_lab(lin, lab + 3 * p);
+        t2s_linear_to_lab(lin, lab + 3 * p);
         lab[3 * p] *= SURF_L_WEIGHT;
     }
     const float mode_d2 = SURF_MODE_DE * SURF_MODE_DE, keep_d2 = SURF_KEEP_DE * SURF_KEEP_DE;

@@ -12,7 +12,7 @@
 #include "core/log.h"
 #include "core/rng.h"
 #include "geom/clean.h"
-#include "geom/edges.h"
+#include "geom/part_merge.h"
 #include "geom/segment.h"
 #include "render/camera.h"
 #include "style/parts_geometry.h"
@@ -21,31 +21,6 @@
 #include "style/stz_palette.h"
 #include "style/stz_util.h"
 #include "style/stz_views.h"
-
-typedef struct adjacency { uint32_t *a, *b; uint32_t n; } adjacency;
-
-/* Label pairs that share an edge of the welded (cleaned) mesh. */
-static t2s_status label_adjacency(const t2s_clean *cl, const uint32_t *label_in, adjacency *adj)
-{
-    t2s_edges e;
-    T2S_TRY(t2s_edges_build(cl->mesh.tri, cl->mesh.nf, &e));
-    adj->a = malloc(sizeof(uint32_t) * (e.n + 1));
-    adj->b = malloc(sizeof(uint32_t) * (e.n + 1));
-    adj->n = 0;
-    for (uint32_t i = 0; i < e.n; i++)
-        for (uint32_t k = e.off[i]; k + 1 < e.off[i + 1]; k++) {
-            uint32_t la = label_in[cl->face_map[e.face[k]]], lb = label_in[cl->face_map[e.face[k + 1]]];
-            if (la != lb) { adj->a[adj->n] = la; adj->b[adj->n] = lb; adj->n++; }
-        }
-    t2s_edges_free(&e);
-    return T2S_OK;
-}
-
-static uint32_t uf_find(uint32_t *p, uint32_t x)
-{
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
-}
 
 /* The evaluation forward of a round: palette → colours → the fit's losses (no update). */
 typedef struct parts_eval_ctx { stz_palette *pal; stz_fit *fit; } parts_eval_ctx;
@@ -219,55 +194,15 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
         so->part_color = colors;
         return T2S_OK;
     }
-    adjacency adj = {0};
-    s = label_adjacency(&cl, label, &adj);
+    t2s_label_adj adj = {0};
+    s = t2s_label_adjacency(&cl, label, &adj);
     t2s_clean_free(&cl);
     for (int round = 1; s == T2S_OK && round <= S->parts_max_rounds && round < STZ_MAX_ROUNDS; round++) {
         free(colors);
         colors = malloc(sizeof(float) * 3 * n);
         if ((s = optimise_round(c, oi, round, label, n, colors)) != T2S_OK) break;
-        /* merge neighbours closer than ΔE (union-find over adjacent label pairs) */
-        uint32_t *parent = malloc(sizeof(uint32_t) * n);
-        for (uint32_t i = 0; i < n; i++) parent[i] = i;
-        for (uint32_t k = 0; k < adj.n; k++) {
-            uint32_t a = adj.a[k], b = adj.b[k];
-            if (stz_delta_e76(colors + 3 * a, colors + 3 * b) < S->merge_delta_e) {
-                uint32_t ra = uf_find(parent, a), rb = uf_find(parent, b);
-                if (ra != rb) parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
-            }
-        }
-        uint32_t *old = malloc(sizeof(uint32_t) * n);
-        for (uint32_t i = 0; i < n; i++) old[i] = uf_find(parent, i);
-        for (uint32_t f = 0; f < nf; f++) label[f] = old[label[f]];
-        for (uint32_t k = 0; k < adj.n; k++) adj.a[k] = old[adj.a[k]], adj.b[k] = old[adj.b[k]];
-        /* relabel densely, remapping the adjacency and averaging merged colours */
-        uint32_t *map = malloc(sizeof(uint32_t) * n);
-        for (uint32_t i = 0; i < n; i++) map[i] = UINT32_MAX;
-        uint32_t m = 0;
-        for (uint32_t f = 0; f < nf; f++) {
-            if (map[label[f]] == UINT32_MAX) map[label[f]] = m++;
-            label[f] = map[label[f]];
-        }
-        for (uint32_t i = 0; i < n; i++)
-            if (map[i] == UINT32_MAX && old[i] == i) map[i] = m++; /* a label with no face (cannot happen) */
-        uint32_t w = 0;
-        for (uint32_t k = 0; k < adj.n; k++) {
-            uint32_t a = map[adj.a[k]], b = map[adj.b[k]];
-            if (a != b) adj.a[w] = a, adj.b[w] = b, w++;
-        }
-        adj.n = w;
-        float *merged = calloc(3 * (size_t)(m ? m : 1), sizeof(float));
-        uint32_t *cnt = calloc(m ? m : 1, sizeof(uint32_t));
-        for (uint32_t i = 0; i < n; i++) {
-            uint32_t t = map[old[i]];
-            for (int k = 0; k < 3; k++) merged[3 * t + k] += colors[3 * i + k];
-            cnt[t]++;
-        }
-        for (uint32_t t = 0; t < m; t++)
-            for (int k = 0; k < 3; k++) merged[3 * t + k] /= (float)(cnt[t] ? cnt[t] : 1);
-        free(colors);
-        colors = merged;
-        free(cnt), free(map), free(old), free(parent);
+        uint32_t m = n;
+        if ((s = t2s_merge_round(nf, label, &m, &adj, &colors, S->merge_delta_e)) != T2S_OK) break;
         so->rounds = round;
         so->round_counts[round] = m;
         cJSON *e = cJSON_CreateObject();
@@ -280,8 +215,7 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
         n = m;
         if (stop) break; /* the count stopped falling */
     }
-    free(adj.a);
-    free(adj.b);
+    t2s_label_adj_free(&adj);
     if (s != T2S_OK) { free(label); free(colors); return s; }
     so->n_parts = n;
     so->part_of_face = label;

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/colour.h"
 #include "core/rng.h"
 #include "style/stz_util.h"
 
@@ -33,7 +34,7 @@ t2s_status stz_target_palette_compute(const t2s_image *target, uint32_t k, uint6
             float v = small.px[4 * i + c];
             lin[3 * i + c] = small.srgb ? t2s_srgb_to_linear(v < 0 ? 0 : v > 1 ? 1 : v) : v;
         }
-        stz_linear_to_lab(lin + 3 * i, lab + 3 * i);
+        t2s_linear_to_lab(lin + 3 * i, lab + 3 * i);
     }
     t2s_image_free(&small);
     /* k-means++ seeding: each new centre drawn with probability ∝ squared distance */

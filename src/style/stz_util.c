@@ -61,33 +61,6 @@ t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *gof, t2s_mesh *
     return T2S_OK;
 }
 
-void stz_linear_to_lab(const float rgb[3], float lab[3])
-{
-    /* linear sRGB (D65) -> XYZ -> L*a*b* (D65 white) */
-    double r = rgb[0] < 0 ? 0 : rgb[0], g = rgb[1] < 0 ? 0 : rgb[1], b = rgb[2] < 0 ? 0 : rgb[2];
-    double X = 0.4124564 * r + 0.3575761 * g + 0.1804375 * b;
-    double Y = 0.2126729 * r + 0.7151522 * g + 0.0721750 * b;
-    double Z = 0.0193339 * r + 0.1191920 * g + 0.9503041 * b;
-    double xyz[3] = {X / 0.95047, Y / 1.0, Z / 1.08883};
-    double f[3];
-    for (int i = 0; i < 3; i++) {
-        double t = xyz[i];
-        f[i] = t > 216.0 / 24389.0 ? cbrt(t) : (24389.0 / 27.0 * t + 16.0) / 116.0;
-    }
-    lab[0] = (float)(116.0 * f[1] - 16.0);
-    lab[1] = (float)(500.0 * (f[0] - f[1]));
-    lab[2] = (float)(200.0 * (f[1] - f[2]));
-}
-
-float stz_delta_e76(const float a[3], const float b[3])
-{
-    float la[3], lb[3];
-    stz_linear_to_lab(a, la);
-    stz_linear_to_lab(b, lb);
-    float d0 = la[0] - lb[0], d1 = la[1] - lb[1], d2 = la[2] - lb[2];
-    return sqrtf(d0 * d0 + d1 * d1 + d2 * d2);
-}
-
 void stz_mesh_frame(const t2s_mesh *m, float center[3], float *radius)
 {
     float lo[3], hi[3];

@@ -1,5 +1,5 @@
 /* Small pieces the stages share: meshes split by group (so a per-group colour is a per-vertex
- * colour), CIE76 colour distance, scene and object framing. */
+ * colour), scene and object framing. */
 #ifndef T2S_STYLE_STZ_UTIL_H
 #define T2S_STYLE_STZ_UTIL_H
 
@@ -13,9 +13,6 @@
  * count are kept; out->face_group = group_of_face. */
 t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *group_of_face, t2s_mesh *out,
                               uint32_t **group_of_vertex);
-/* CIE76 ΔE between two linear-RGB colours (via sRGB D65 → XYZ → L*a*b*). */
-float stz_delta_e76(const float a[3], const float b[3]);
-void stz_linear_to_lab(const float rgb[3], float lab[3]);
 /* Centre and radius (half the bounding-box diagonal) of a mesh. */
 void stz_mesh_frame(const t2s_mesh *m, float center[3], float *radius);
 
