@@ -1,6 +1,7 @@
 /* Segmentation: min-cut against a hand-checked graph, Rand index identities, a small box glued
- * on a big one splits at the concave crease (katz), and Princeton benchmark chairs score better
- * than a trivial labeling and within a stated bound. */
+ * on a big one splits at the concave crease (katz), and on Princeton benchmark chairs the Katz–Tal
+ * over-segmentation reaches a stated accuracy, boundary recall and oracle part recovery, well
+ * above one segment, and the graph initialiser beats a trivial labelling. */
 #define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdio.h>
@@ -123,25 +124,34 @@ static void test_segbench_chairs(void **state)
         t2s_clean c;
         assert_int_equal(t2s_geom_clean(&m, NULL, &c), T2S_OK);
         uint32_t *lab = malloc(sizeof(uint32_t) * m.nf), *one = calloc(m.nf, sizeof(uint32_t));
-        t2s_segeval_result trivial, katz, graph;
+        t2s_segeval_result trivial, graph;
+        t2s_seg_scores katz, single;
         assert_int_equal(t2s_segeval_dir(one, m.nf, NULL, dir, &trivial), T2S_OK);
+        assert_int_equal(t2s_seg_score_dir(&m, &c, one, NULL, dir, NULL, &single), T2S_OK);
         t2s_seg_opts o;
         t2s_seg s;
         t2s_seg_opts_default(&o, T2S_SEG_KATZ);
-        o.levels = 2;
         assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
         t2s_clean_labels_to_input(&c, &m, s.label, 0, lab);
-        assert_int_equal(t2s_segeval_dir(lab, m.nf, NULL, dir, &katz), T2S_OK);
-        uint32_t nk = s.nseg;
+        assert_int_equal(t2s_seg_score_dir(&m, &c, lab, NULL, dir, NULL, &katz), T2S_OK);
         t2s_seg_free(&s);
         t2s_seg_opts_default(&o, T2S_SEG_GRAPH);
         assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
         t2s_clean_labels_to_input(&c, &m, s.label, 0, lab);
         assert_int_equal(t2s_segeval_dir(lab, m.nf, NULL, dir, &graph), T2S_OK);
-        printf("chair %d: Rand-index error katz(levels 2, %u segs) %.3f, graph (%u segs) %.3f, one segment %.3f\n", ids[q], nk,
-               katz.mean_error, s.nseg, graph.mean_error, trivial.mean_error);
-        /* bounds: both beat the trivial labeling clearly and stay below 0.35 (measured ~0.2-0.3) */
-        assert_true(katz.mean_error < 0.35 && katz.mean_error < 0.7 * trivial.mean_error);
+        printf("chair %d: katz %u segments, accuracy %.3f, boundary recall %.3f, oracle part recovery %.3f "
+               "(one segment: %.3f, %.3f, %.3f); graph (%u segs) Rand-index error %.3f, one segment %.3f\n",
+               ids[q], katz.segments, katz.asa, katz.boundary_recall, katz.oracle_recovery, single.asa,
+               single.boundary_recall, single.oracle_recovery, s.nseg, graph.mean_error, trivial.mean_error);
+        /* the over-segmentation crosses few human boundaries at a moderate count (measured: 101
+         * 34 segments, 0.933 / 0.43 / 0.785; 105 69, 0.963 / 0.73 / 0.98); one segment reaches
+         * the boundary of nothing */
+        assert_true(katz.segments >= 10 && katz.segments <= 96);
+        assert_true(katz.asa >= 0.9 && katz.asa > single.asa + 0.2);
+        assert_true(katz.boundary_recall >= 0.35 && single.boundary_recall == 0.0);
+        assert_true(katz.oracle_recovery >= 0.7 && katz.oracle_recovery > single.oracle_recovery + 0.4);
+        assert_int_equal(katz.n_human, trivial.n_human);
+        /* the graph initialiser beats the trivial labelling clearly in Rand-index error */
         assert_true(graph.mean_error < 0.35 && graph.mean_error < 0.7 * trivial.mean_error);
         t2s_seg_free(&s);
         free(lab); free(one);

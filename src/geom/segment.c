@@ -20,13 +20,13 @@ void t2s_seg_opts_default(t2s_seg_opts *o, t2s_seg_method method)
     o->delta = 0.8;
     o->eta_concave = 1.0;
     o->eta_convex = 0.2;
-    o->eps = 0.08;
+    o->eps = 0.15;
     o->proxy_faces = 2000;
     o->kmax = 10;
     o->stop_area = 0.02;
     o->stop_angle = 0.02;
     o->stop_dist = 0.05;
-    o->weak_cut = 0.3;
+    o->weak_cut = 1.0;
     o->neck_cut = 0.35;
     o->strong_cut = 0.2;
     o->k_attempts = 4;

@@ -43,7 +43,8 @@ typedef struct t2s_seg_opts {
     double delta;             /* 0.8 */
     double eta_concave;       /* 1.0 */
     double eta_convex;        /* 0.2 */
-    double eps;               /* fuzzy band half-width, 0.04 .. 0.1; default 0.08 */
+    double eps;               /* fuzzy band half-width; default 0.15 (0.08 left a fifth less of the
+                                 human boundary within reach of the cut on the Princeton subset) */
     uint32_t proxy_faces;     /* proxy size for the root patch, default 2000 */
     uint32_t kmax;            /* most patches per split, default 10 */
     double stop_area;         /* do not split patches below this fraction of the component area (0.02) */
@@ -53,7 +54,10 @@ typedef struct t2s_seg_opts {
     double weak_cut;          /* after each cut, merge two patches whose boundary's mean
                                  capacity 1/(1 + AngDist_concave/avg) (per unit length, concave
                                  arcs only) exceeds this (a cut through smooth or convex surface
-                                 scores ~1, a concave crease ~0.05); default 0.3; 1 = never */
+                                 scores ~1, a concave crease ~0.05); 1 = never, the default: part
+                                 discovery only merges, so a missing cut is lost for good while an
+                                 extra one costs a merge (0.3 gave 10 segments per Princeton mesh
+                                 with achievable accuracy 0.92, 1 gives 37 with 0.955) */
     double neck_cut;          /* ... unless the boundary is a neck: its length below this times
                                  the square root of the smaller patch's area (default 0.35) */
     double strong_cut;        /* the merge stands only when a boundary with mean capacity below
