@@ -505,7 +505,9 @@ static t2s_status decompose(kctx *k, uint32_t *F, uint32_t n, uint32_t depth)
         if (!P || !reps0) OOM();
         memcpy(reps0, reps, sizeof(uint32_t) * nr);
         const uint32_t kk0 = kk;
-        int nomerge = o->weak_cut >= 1.0;
+        /* weak merges only in the top weak_levels: there they find the parts (a cup's handle,
+         * not its body cut in half); below, every cut stays, as part discovery only merges */
+        int nomerge = o->weak_cut >= 1.0 || depth >= o->weak_levels;
         for (uint32_t attempt = 0;; attempt++) {
         memcpy(reps, reps0, sizeof(uint32_t) * nr);
         for (int iter = 0; iter < 10; iter++) {

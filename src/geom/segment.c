@@ -26,7 +26,8 @@ void t2s_seg_opts_default(t2s_seg_opts *o, t2s_seg_method method)
     o->stop_area = 0.02;
     o->stop_angle = 0.02;
     o->stop_dist = 0.05;
-    o->weak_cut = 1.0;
+    o->weak_cut = 0.3;
+    o->weak_levels = 1;
     o->neck_cut = 0.35;
     o->strong_cut = 0.2;
     o->k_attempts = 4;
@@ -245,7 +246,7 @@ done:
     return st;
 }
 
-#define SEG_MAGIC "T2SSEG02" /* bump whenever an algorithm changes its output: old caches then miss */
+#define SEG_MAGIC "T2SSEG03" /* bump whenever an algorithm changes its output: old caches then miss */
 
 t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out, int *from_cache)
 {
@@ -264,7 +265,7 @@ t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_s
         /* options field by field (struct padding is not hashed); threads do not change results */
         double dv[] = { o.delta, o.eta_concave, o.eta_convex, o.eps, o.stop_area, o.stop_angle, o.stop_dist,
                         o.graph_scale, o.min_segment_area, o.weak_cut, o.neck_cut, o.strong_cut };
-        uint32_t uv[] = { (uint32_t)o.method, o.levels, o.proxy_faces, o.kmax, o.k_attempts };
+        uint32_t uv[] = { (uint32_t)o.method, o.levels, o.proxy_faces, o.kmax, o.k_attempts, o.weak_levels };
         h = t2s_hash64(h, dv, sizeof dv);
         h = t2s_hash64(h, uv, sizeof uv);
         snprintf(path, sizeof path, "%s/seg-%016llx.bin", dir, (unsigned long long)h);

@@ -12,7 +12,7 @@
  *        soft weights a small part's representative drifts into the big part); a fuzzy band
  *        (|P_i - P_j| < 2 eps, plus the proxy clusters along each crisp boundary) refined at full
  *        resolution by a minimum cut with capacity len/avg(len) / (1 + AngDist/avg(AngDist));
- *        then (weak_cut < 1) patches whose boundary is neither concave nor a neck are merged
+ *        then (weak_cut < 1, top weak_levels only) patches whose boundary is neither concave nor a neck are merged
  *        again, weakest first (the merge stands only when a boundary below strong_cut
  *        survives it; else the joints are smooth and the plain partition is kept), retrying
  *        with a larger k when everything merged (when no k leaves a boundary, the root keeps
@@ -54,10 +54,12 @@ typedef struct t2s_seg_opts {
     double weak_cut;          /* after each cut, merge two patches whose boundary's mean
                                  capacity 1/(1 + AngDist_concave/avg) (per unit length, concave
                                  arcs only) exceeds this (a cut through smooth or convex surface
-                                 scores ~1, a concave crease ~0.05); 1 = never, the default: part
-                                 discovery only merges, so a missing cut is lost for good while an
-                                 extra one costs a merge (0.3 gave 10 segments per Princeton mesh
-                                 with achievable accuracy 0.92, 1 gives 37 with 0.955) */
+                                 scores ~1, a concave crease ~0.05); default 0.3; 1 = never */
+    uint32_t weak_levels;     /* ... only in the top weak_levels of the hierarchy (default 1, the
+                                 root split): there the merges find the parts, a cup's handle
+                                 rather than its body cut in half; below, every cut stays, as
+                                 part discovery only merges (merging at every level gave 10
+                                 segments per Princeton mesh with achievable accuracy 0.92) */
     double neck_cut;          /* ... unless the boundary is a neck: its length below this times
                                  the square root of the smaller patch's area (default 0.35) */
     double strong_cut;        /* the merge stands only when a boundary with mean capacity below
