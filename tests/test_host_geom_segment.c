@@ -144,7 +144,7 @@ static void test_segbench_chairs(void **state)
                ids[q], katz.segments, katz.asa, katz.boundary_recall, katz.oracle_recovery, single.asa,
                single.boundary_recall, single.oracle_recovery, s.nseg, graph.mean_error, trivial.mean_error);
         /* the over-segmentation crosses few human boundaries at a moderate count (measured: 101
-         * 34 segments, 0.933 / 0.43 / 0.785; 105 69, 0.963 / 0.73 / 0.98); one segment reaches
+         * 34 segments, 0.933 / 0.43 / 0.785; 105 72, 0.968 / 0.73 / 0.99); one segment reaches
          * the boundary of nothing */
         assert_true(katz.segments >= 10 && katz.segments <= 96);
         assert_true(katz.asa >= 0.9 && katz.asa > single.asa + 0.2);
