@@ -1,6 +1,6 @@
 /* Geometry preprocessing on the host: cleanup, subdivision to the detail-stylization size,
  * Katz–Tal and graph super-segments of a 40k-face object, 128 Laplace–Beltrami eigenpairs of a
- * ~60k-vertex mesh (targets on the 2-core CI machine: eigenpairs <= 10 s, Katz–Tal <= 15 s,
+ * ~60k-vertex mesh (targets on the 2-core CI machine: eigenpairs <= 10 s, Katz–Tal <= 5 s,
  * graph <= 1 s). One run each: these take seconds, repetitions would only add minutes.
  * The object is segbench chair 102 from the shared data folder (T2S_SHARED_DATA, else
  * T2S_SOURCE_DIR/../shared/data), else a procedural torus; --quick skips the subdivision. */
@@ -23,7 +23,7 @@ int bench_geom(bench_ctx *b)
     r = bench_add(b, "subdivide", shape, 1e3 * g.subdiv_seconds, 0, "", -1, -1);
     snprintf(shape, sizeof shape, "%u faces -> %u segments", g.katz_faces, g.katz_segments);
     r = bench_add(b, "katz-tal", shape, 1e3 * g.katz_seconds, 0, "", -1, -1);
-    if (r) snprintf(r->note, sizeof r->note, "target <= 15 s at 40k faces");
+    if (r) snprintf(r->note, sizeof r->note, "target <= 5 s at 40k faces");
     snprintf(shape, sizeof shape, "%u faces -> %u segments", g.katz_faces, g.graph_segments);
     r = bench_add(b, "graph", shape, 1e3 * g.graph_seconds, 0, "", -1, -1);
     if (r) snprintf(r->note, sizeof r->note, "target <= 1 s at 40k faces");

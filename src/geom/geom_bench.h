@@ -12,7 +12,7 @@ typedef struct t2s_geom_bench {
     double lb_seconds, lb_factor_seconds;
     int lb_solves;
     double lb_max_residual;      /* max_j ||L phi - lambda M phi|| / (|lambda| ||M phi|| + ||L phi||) */
-    /* Katz–Tal on a ~40k-face object (target <= 15 s) */
+    /* Katz–Tal on a ~40k-face object (target <= 5 s) */
     uint32_t katz_faces, katz_segments;
     double katz_seconds;
     /* graph initialiser on the same object (target <= 1 s) */
