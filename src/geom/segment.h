@@ -12,7 +12,7 @@
  *        soft weights a small part's representative drifts into the big part); a fuzzy band
  *        (|P_i - P_j| < 2 eps, plus the proxy clusters along each crisp boundary) refined at full
  *        resolution by a minimum cut with capacity len/avg(len) / (1 + AngDist/avg(AngDist));
- *        then (weak_cut < 1) patches whose boundary is neither concave nor a neck are merged
+ *        then (weak_cut < 1, top weak_levels only) patches whose boundary is neither concave nor a neck are merged
  *        again, weakest first (the merge stands only when a boundary below strong_cut
  *        survives it; else the joints are smooth and the plain partition is kept), retrying
  *        with a larger k when everything merged (when no k leaves a boundary, the root keeps
@@ -43,7 +43,8 @@ typedef struct t2s_seg_opts {
     double delta;             /* 0.8 */
     double eta_concave;       /* 1.0 */
     double eta_convex;        /* 0.2 */
-    double eps;               /* fuzzy band half-width, 0.04 .. 0.1; default 0.08 */
+    double eps;               /* fuzzy band half-width; default 0.15 (0.08 left a fifth less of the
+                                 human boundary within reach of the cut on the Princeton subset) */
     uint32_t proxy_faces;     /* proxy size for the root patch, default 2000 */
     uint32_t kmax;            /* most patches per split, default 10 */
     double stop_area;         /* do not split patches below this fraction of the component area (0.02) */
@@ -54,6 +55,11 @@ typedef struct t2s_seg_opts {
                                  capacity 1/(1 + AngDist_concave/avg) (per unit length, concave
                                  arcs only) exceeds this (a cut through smooth or convex surface
                                  scores ~1, a concave crease ~0.05); default 0.3; 1 = never */
+    uint32_t weak_levels;     /* ... only in the top weak_levels of the hierarchy (default 1, the
+                                 root split): there the merges find the parts, a cup's handle
+                                 rather than its body cut in half; below, every cut stays, as
+                                 part discovery only merges (merging at every level gave 10
+                                 segments per Princeton mesh with achievable accuracy 0.92) */
     double neck_cut;          /* ... unless the boundary is a neck: its length below this times
                                  the square root of the smaller patch's area (default 0.35) */
     double strong_cut;        /* the merge stands only when a boundary with mean capacity below
