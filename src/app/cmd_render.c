@@ -157,6 +157,19 @@ static void gltf_look_free(gltf_look *L)
     free(L->col), free(L->face_tex), free(L->textures);
 }
 
+/* A mesh alone: moved into the unit box, cameras on a ring around its front at 30 degrees. */
+static void object_ring(t2s_mesh *all, uint32_t n_views, t2s_camera *cams)
+{
+    float lo[3], hi[3], c[3], sc;
+    t2s_mesh_bounds(all, lo, hi);
+    t2s_unit_box_transform(lo, hi, c, &sc);
+    for (uint32_t v = 0; v < all->nv; v++)
+        for (int a = 0; a < 3; a++) all->pos[3 * (size_t)v + a] = (all->pos[3 * (size_t)v + a] - c[a]) * sc;
+    t2s_object_view_opts vo;
+    t2s_object_view_opts_default(&vo);
+    t2s_cameras_object_ring(n_views, 30.0f * 3.14159265f / 180, &vo, cams);
+}
+
 static void remove_written(char paths[][1100], int n)
 {
     for (int i = 0; i < n; i++) unlink(paths[i]);
@@ -223,14 +236,7 @@ int cmd_render(int argc, char **argv)
                                   cams);
             near = 0.05f;
         } else if (!s) {
-            float c[3], sc;
-            t2s_mesh_bounds(&all, lo, hi);
-            t2s_unit_box_transform(lo, hi, c, &sc);
-            for (uint32_t v = 0; v < all.nv; v++)
-                for (int a = 0; a < 3; a++) all.pos[3 * (size_t)v + a] = (all.pos[3 * (size_t)v + a] - c[a]) * sc;
-            t2s_object_view_opts vo;
-            t2s_object_view_opts_default(&vo);
-            t2s_cameras_object_ring((uint32_t)n_views, 30.0f * 3.14159265f / 180, &vo, cams);
+            object_ring(&all, (uint32_t)n_views, cams);
         }
     } else if (is_scene) {
         t2s_scene sc;
@@ -273,14 +279,7 @@ int cmd_render(int argc, char **argv)
         s = append_mesh(&all, &col, &m, look, 0, grey, path);
         t2s_mesh_free(&m);
         if (!s) {
-            float c[3], sc;
-            t2s_mesh_bounds(&all, lo, hi);
-            t2s_unit_box_transform(lo, hi, c, &sc);
-            for (uint32_t v = 0; v < all.nv; v++)
-                for (int a = 0; a < 3; a++) all.pos[3 * (size_t)v + a] = (all.pos[3 * (size_t)v + a] - c[a]) * sc;
-            t2s_object_view_opts vo;
-            t2s_object_view_opts_default(&vo);
-            t2s_cameras_object_ring((uint32_t)n_views, 30.0f * 3.14159265f / 180, &vo, cams);
+            object_ring(&all, (uint32_t)n_views, cams);
         }
     }
     if (!s) s = t2s_mkdir_p(out);

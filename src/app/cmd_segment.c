@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "core/colour.h"
 #include "core/log.h"
 #include "geom/clean.h"
 #include "geom/edges.h"
@@ -28,26 +29,6 @@ static const char *usage_text =
     "  --no-cache      recompute even when a cached result exists\n"
     "  --json          print {\"faces\", \"segments\", \"components\", \"seconds\", ...} on stdout\n";
 
-/* distinct colours: golden-ratio hue steps, alternating value, converted to linear */
-static void seg_colour(uint32_t i, float rgb[3])
-{
-    double h = fmod(0.13 + i * 0.618033988749895, 1.0) * 6.0, s = 0.65, v = (i & 1) ? 0.95 : 0.75;
-    int k = (int)h;
-    double f = h - k, p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
-    double r, g, b;
-    switch (k % 6) {
-    case 0: r = v; g = t; b = p; break;
-    case 1: r = q; g = v; b = p; break;
-    case 2: r = p; g = v; b = t; break;
-    case 3: r = p; g = q; b = v; break;
-    case 4: r = t; g = p; b = v; break;
-    default: r = v; g = p; b = q; break;
-    }
-    double c[3] = { r, g, b };
-    for (int j = 0; j < 3; j++)
-        rgb[j] = (float)(c[j] <= 0.04045 ? c[j] / 12.92 : pow((c[j] + 0.055) / 1.055, 2.4));
-}
-
 static t2s_status write_glb(const char *path, const t2s_mesh *in, const uint32_t *labels)
 {
     /* faces unshared so every face carries its segment's colour */
@@ -60,7 +41,7 @@ static t2s_status write_glb(const char *path, const t2s_mesh *in, const uint32_t
     if (!v.pos || !v.col || !v.tri) { t2s_mesh_free(&v); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
     for (uint32_t f = 0; f < in->nf; f++) {
         float rgb[3];
-        seg_colour(labels[f], rgb);
+        t2s_distinct_colour(labels[f], rgb);
         for (int k = 0; k < 3; k++) {
             uint32_t o = 3 * f + k;
             memcpy(v.pos + 3 * o, in->pos + 3 * in->tri[3 * f + k], sizeof(float) * 3);
