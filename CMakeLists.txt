@@ -16,6 +16,16 @@ if(T2S_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# libFuzzer build of the parser harnesses (tests/fuzz; tools/fuzz.sh configures it with clang):
+# everything compiled with coverage instrumentation + ASan + UBSan; only the fuzz targets are built.
+option(T2S_FUZZ "Build the libFuzzer harnesses (clang only)" OFF)
+if(T2S_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "T2S_FUZZ needs clang and clang++ (CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 find_package(PkgConfig REQUIRED)

@@ -29,3 +29,6 @@ foreach(src ${T2S_TEST_SOURCES})
                          TIMEOUT 900 LABELS gpu)
   endif()
 endforeach()
+# Fuzz harnesses of the parsers: libFuzzer targets with T2S_FUZZ, else replay executables that
+# run the regression inputs and the seed corpus once in every test run.
+add_subdirectory(fuzz)

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Set up (tools/bootstrap.sh), build, and run every test with ctest on the default Vulkan device
 # (lavapipe on a machine without a GPU) with the Khronos validation layer on; then build host
-# code with AddressSanitizer + UBSan in build-asan/ and run the host tests there.
+# code with AddressSanitizer + UBSan in build-asan/ and run the host tests there (with the fuzz
+# regression inputs); last, fuzz every parser harness with libFuzzer for $T2S_FUZZ_SECONDS
+# (default 15) each in build-fuzz/ (tools/fuzz.sh; T2S_FUZZ_SECONDS=0 skips that step).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -13,8 +15,19 @@ ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900
 
 echo "== host tests under AddressSanitizer + UBSan (build-asan/)"
 host_tests="text2scene make_demo_scene $(cd tests && ls test_host_*.c | sed 's/\.c$//' | tr '\n' ' ')"
+host_tests+=" make_fuzz_seeds $(cd tests/fuzz && ls fuzz_*.c | sed 's/^fuzz_/fuzz_replay_/; s/\.c$//' | tr '\n' ' ')"
 T2S_BUILD_DIR="$root/build-asan" T2S_TARGETS="$host_tests" tools/bootstrap.sh -DT2S_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
 # Leak checking stays on for our code; the Vulkan loader is not loaded by host tests. Full
 # (slow) unwinding on malloc so suppressions see the library frames behind libstdc++.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0 LSAN_OPTIONS=suppressions=$root/tools/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L host --timeout 900
+
+fuzz_seconds=${T2S_FUZZ_SECONDS:-15}
+if [ "$fuzz_seconds" -gt 0 ]; then
+  echo "== fuzzing the parsers with libFuzzer, ${fuzz_seconds} s per harness (build-fuzz/)"
+  start=$SECONDS
+  T2S_JOBS=$jobs tools/fuzz.sh all "$fuzz_seconds"
+  echo "fuzzing: $((SECONDS - start)) s including the build"
+else
+  echo "== fuzzing: SKIPPED (T2S_FUZZ_SECONDS=0)"
+fi

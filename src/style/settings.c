@@ -1,6 +1,8 @@
 #include "style/settings.h"
 
 #include <cjson/cJSON.h>
+#include <limits.h>
+#include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -128,12 +130,15 @@ static t2s_status apply_item(t2s_settings *s, const char *key, const cJSON *v, c
     char *p = (char *)s + f->offset;
     switch (f->type) {
     case F_INT:
-    case F_U64:
-        if (!cJSON_IsNumber(v) || v->valuedouble != (double)(long long)v->valuedouble || v->valuedouble < 0)
-            return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a non-negative integer", what, key);
-        if (f->type == F_INT) *(int *)p = (int)v->valuedouble;
-        else *(uint64_t *)p = (uint64_t)v->valuedouble;
+    case F_U64: {
+        /* range first: converting an out-of-range double to an integer is undefined */
+        double d = cJSON_IsNumber(v) ? v->valuedouble : -1, top = f->type == F_INT ? (double)INT_MAX + 1 : 0x1p64;
+        if (!(d >= 0 && d < top && d == floor(d)))
+            return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a non-negative integer below %.0f", what, key, top);
+        if (f->type == F_INT) *(int *)p = (int)d;
+        else *(uint64_t *)p = (uint64_t)d;
         return T2S_OK;
+    }
     case F_FLOAT:
         if (!cJSON_IsNumber(v)) return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a number", what, key);
         *(float *)p = (float)v->valuedouble;

@@ -1,0 +1,12 @@
+/* OFF meshes through t2s_mesh_load (src/io/off.c, then validation). */
+#include "harness_util.h"
+#include "io/mesh.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    char path[4200];
+    fuzz_write("in.off", data, size, path, sizeof path);
+    t2s_mesh m;
+    if (t2s_mesh_load(path, &m) == T2S_OK) t2s_mesh_free(&m);
+    return 0;
+}

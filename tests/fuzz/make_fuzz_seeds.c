@@ -1,0 +1,299 @@
+/* Writes the seed corpus of every fuzz harness into OUT/<harness>/ (usage: make_fuzz_seeds OUT).
+ * Seeds are valid files made with the project's own writers (OFF, GLB export, CLIP config and
+ * safetensors, checkpoints, settings JSON, PNG) and from its assets (demo OBJs, the demo
+ * manifest, the target image scaled down), plus a few small hand-written files in formats the
+ * project reads but does not write. Nothing comes from ../shared/data. */
+#include <cjson/cJSON.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+
+#include "core/fs.h"
+#include "harness_fixtures.h"
+#include "io/export.h"
+#include "io/image.h"
+#include "style/checkpoint.h"
+#include "style/settings.h"
+
+static const char *out_root;
+
+static void die(const char *what)
+{
+    fprintf(stderr, "make_fuzz_seeds: %s: %s\n", what, t2s_last_error());
+    exit(1);
+}
+
+static void put(const char *harness, const char *name, const void *data, size_t size)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/%s", out_root, harness);
+    if (t2s_mkdir_p(path)) die(path);
+    snprintf(path, sizeof path, "%s/%s/%s", out_root, harness, name);
+    if (t2s_write_file_atomic(path, data, size)) die(path);
+}
+
+static void put_text(const char *harness, const char *name, const char *text) { put(harness, name, text, strlen(text)); }
+
+/* Copy a file (a project asset or one written into the scratch folder) as a seed. */
+static void put_file(const char *harness, const char *name, const char *src)
+{
+    char *data;
+    size_t size;
+    if (t2s_read_file(src, &data, &size)) die(src);
+    put(harness, name, data, size);
+    free(data);
+}
+
+/* The tokenizer-files harness reads a mode byte, then the file(s). */
+static void put_tokenizer_files(const char *name, char mode, const char *a, size_t na, const char *b, size_t nb)
+{
+    size_t n = 1 + na + (b ? 1 + nb : 0);
+    char *buf = malloc(n);
+    if (!buf) die("out of memory");
+    buf[0] = mode;
+    memcpy(buf + 1, a, na);
+    if (b) { buf[1 + na] = 0; memcpy(buf + 2 + na, b, nb); }
+    put("tokenizer_files", name, buf, n);
+    free(buf);
+}
+
+static void mesh_seeds(const char *scratch)
+{
+    char path[4200];
+    if (fuzz_write_meshes(scratch)) die("meshes");
+    snprintf(path, sizeof path, "%s/cube.obj", scratch);
+    put_file("obj", "cube.obj", path);
+    put_file("obj", "chair.obj", T2S_SOURCE_DIR "/assets/demo/chair.obj");
+    put_file("obj", "painting.obj", T2S_SOURCE_DIR "/assets/demo/painting.obj");
+    put_text("obj", "quads_uv_normals.obj",
+             "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+             "usemtl red\ng quad\nf 1/1/1 2/2/1 3/3/1 4/4/1\nf -4//1 -3//1 -2//1\n");
+    snprintf(path, sizeof path, "%s/cube.off", scratch);
+    put_file("off", "cube.off", path);
+    put_text("off", "colors_comments.off", "OFF # a comment\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2 255 0 0\n4 0 1 2 3\n");
+    put_text("off", "coff.off", "COFF\n3 1 3\n0 0 0 1 0 0 1\n1 0 0 0 1 0 1\n0 1 0 0 0 1 1\n3 0 1 2\n");
+    snprintf(path, sizeof path, "%s/cube.glb", scratch);
+    put_file("gltf", "cube.glb", path);
+    put_file("scene_glb", "cube_unlabeled.glb", path);
+}
+
+static void gltf_seeds(const char *scratch)
+{
+    /* a labeled scene: structure and objects with extras, a material with a texture, a group node */
+    float tri_pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    float tri_uv[] = {0, 0, 1, 0, 0, 1};
+    float tri_col[] = {1, 0, 0, 1, 0, 1, 0, 1, 0, 0, 1, 0.5f};
+    uint32_t tri_idx[] = {0, 1, 2};
+    t2s_mesh tri = {.nv = 3, .nf = 1, .pos = tri_pos, .uv = tri_uv, .col = tri_col, .tri = tri_idx};
+    t2s_image tex;
+    if (t2s_image_alloc(&tex, 2, 2, 1)) die("image");
+    for (int i = 0; i < 16; i++) tex.px[i] = (float)(i % 5) / 4.0f;
+    float shift[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 2, 0, 1, 1};
+    t2s_export_material mats[] = {{.name = "paint", .base_color = {0.8f, 0.7f, 0.6f, 1}, .texture = &tex}};
+    t2s_export_node nodes[] = {
+        {.name = "room", .parent = -1, .material = -1},
+        {.name = "Floor", .parent = 0, .mesh = &tri, .material = 0, .t2s_structure = "floor"},
+        {.name = "Wall_1", .parent = 0, .mesh = &tri, .material = -1},
+        {.name = "bed", .parent = -1, .matrix = shift, .mesh = &tri, .material = 0, .t2s_class = "bed", .t2s_text = "a bed"},
+        {.name = "Nightstand.001", .parent = 3, .mesh = &tri, .material = -1},
+    };
+    char path[4200];
+    snprintf(path, sizeof path, "%s/labeled.glb", scratch);
+    t2s_export_opts u8 = {.color = T2S_EXPORT_COLOR_U8};
+    if (t2s_export_glb(path, nodes, 5, mats, 1, &u8)) die(path);
+    put_file("gltf", "labeled.glb", path);
+    put_file("scene_glb", "labeled.glb", path);
+    t2s_image_free(&tex);
+    /* .gltf text with a data-URI buffer: one triangle, KHR_texture_transform on a sampler */
+    static const char gltf[] =
+        "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],"
+        "\"nodes\":[{\"name\":\"chair\",\"mesh\":0,\"translation\":[1,0,0],\"rotation\":[0,0,0,1],\"scale\":[1,2,1],"
+        "\"extras\":{\"t2s_class\":\"chair\",\"t2s_text\":\"a chair\"},\"children\":[1]},{\"name\":\"Wall_2\",\"mesh\":0}],"
+        "\"meshes\":[{\"name\":\"tri\",\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1,\"material\":0,\"mode\":4}]}],"
+        "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[1,0.5,0.5,1]}}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":6}],"
+        "\"buffers\":[{\"byteLength\":42,\"uri\":\"data:application/octet-stream;base64,"
+        "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIA\"}]}";
+    put_text("gltf", "triangle.gltf", gltf);
+    put_text("scene_glb", "triangle.gltf", gltf);
+}
+
+/* The demo manifest with every mesh replaced by the scratch cubes (the harness's folder has
+ * them), so mutations keep the structure but load in microseconds. */
+static void manifest_seeds(void)
+{
+    char *text;
+    size_t size;
+    if (t2s_read_file(T2S_SOURCE_DIR "/assets/demo/scene.json", &text, &size)) die("scene.json");
+    cJSON *j = cJSON_Parse(text);
+    free(text);
+    if (!j) die("demo scene.json does not parse");
+    static const char *const meshes[] = {"cube.obj", "cube.off", "cube.glb"};
+    int k = 0;
+    const char *lists[] = {"structure", "objects"};
+    for (int l = 0; l < 2; l++) {
+        cJSON *e;
+        cJSON_ArrayForEach(e, cJSON_GetObjectItem(j, lists[l])) {
+            const char *mesh = l == 0 ? "cube.obj" : meshes[k++ % 3];
+            cJSON_ReplaceItemInObject(e, "mesh", cJSON_CreateString(mesh));
+        }
+    }
+    char *demo = cJSON_Print(j);
+    cJSON_Delete(j);
+    if (!demo) die("out of memory");
+    put_text("scene_manifest", "demo_cubes.json", demo);
+    free(demo);
+    put_text("scene_manifest", "up_z_front_matrix.json",
+             "{\"name\":\"z\",\"up\":\"+z\",\"structure\":[{\"mesh\":\"cube.off\",\"class\":\"floor\",\"group\":\"g\"}],"
+             "\"objects\":[{\"id\":\"a\",\"class\":\"box\",\"mesh\":\"cube.glb\",\"front\":[0,-1,0],"
+             "\"transform\":{\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]}},"
+             "{\"id\":\"b\",\"class\":\"box\",\"mesh\":\"cube.obj\",\"transform\":{\"scale\":[1,2,3],\"rotation_quat\":[0,0,0,1]}}]}");
+}
+
+static void clip_seeds(const char *scratch)
+{
+    clip_config c;
+    fuzz_tiny_clip_config(&c);
+    char *json = clip_config_to_json(&c);
+    if (!json) die("out of memory");
+    put_text("clip_config", "tiny.json", json);
+    free(json);
+    put_text("clip_config", "legacy_dict.json",
+             "{\"projection_dim\":512,\"text_config\":{\"hidden_act\":\"gelu\"},\"text_config_dict\":{\"hidden_size\":512,"
+             "\"num_attention_heads\":8},\"vision_config_dict\":{\"patch_size\":16,\"image_size\":224,\"layer_norm_eps\":1e-6}}");
+    put_text("clip_config", "empty.json", "{}");
+    clip_model *m;
+    if (clip_model_alloc(&c, &m)) die("clip model");
+    for (size_t i = 0; i < m->n_floats; i++) m->data[i] = (float)(i % 7) * 0.25f - 0.5f;
+    static const struct { clip_naming naming; clip_dtype dtype; const char *name; } kinds[] = {
+        {CLIP_NAMING_HF, CLIP_DTYPE_F32, "hf_f32.safetensors"},
+        {CLIP_NAMING_OPENAI, CLIP_DTYPE_F16, "openai_f16.safetensors"},
+        {CLIP_NAMING_HF, CLIP_DTYPE_BF16, "hf_bf16.safetensors"},
+    };
+    for (int i = 0; i < 3; i++) {
+        char dir[4200], path[4300];
+        snprintf(dir, sizeof dir, "%s/clip%d", scratch, i);
+        if (clip_model_save(m, dir, kinds[i].naming, kinds[i].dtype)) die(dir);
+        snprintf(path, sizeof path, "%s/model.safetensors", dir);
+        put_file("safetensors", kinds[i].name, path);
+    }
+    clip_model_free(m);
+}
+
+static void tokenizer_seeds(const char *scratch)
+{
+    char dir[4200], path[4300];
+    snprintf(dir, sizeof dir, "%s/vocab", scratch);
+    if (fuzz_write_tiny_vocab(dir)) die(dir);
+    char *vocab, *merges;
+    size_t nv, nm;
+    snprintf(path, sizeof path, "%s/vocab.json", dir);
+    if (t2s_read_file(path, &vocab, &nv)) die(path);
+    snprintf(path, sizeof path, "%s/merges.txt", dir);
+    if (t2s_read_file(path, &merges, &nm)) die(path);
+    put_tokenizer_files("hf_tiny", 0, vocab, nv, merges, nm);
+    put_tokenizer_files("openai_short", 1, merges, nm, NULL, 0); /* too few merges: the error path */
+    /* the gzip layer itself */
+    snprintf(path, sizeof path, "%s/merges.txt.gz", scratch);
+    gzFile gz = gzopen(path, "wb9");
+    if (!gz || gzwrite(gz, merges, (unsigned)nm) != (int)nm || gzclose(gz) != Z_OK) die(path);
+    char *gzdata;
+    size_t ngz;
+    if (t2s_read_file(path, &gzdata, &ngz)) die(path);
+    put_tokenizer_files("gzip_raw", 2, gzdata, ngz, NULL, 0);
+    free(gzdata);
+    free(vocab);
+    free(merges);
+
+    static const char *const texts[] = {
+        "a photo of a cat", "A Bed with WHITE pillows, and 3 lamps!", "&amp; &lt;b&gt; &#x41;&#65; &nbsp;&apos;&copy",
+        "\xEF\xAC\x81ne \xEF\xBC\xA1\xEF\xBC\xA2 \xE2\x80\x9Cquoted\xE2\x80\x9D \xE2\x80\x98it\xE2\x80\x99s\xE2\x80\x99",
+        "\xC4\xB0stanbul \xCE\x9F\xCE\x94\xCE\x9F\xCE\xA3 caf\x65\xCC\x81", "<|startoftext|>a cat<|endoftext|>",
+        "\x1b[31mred\x1b[0m \xC2\x85\xC2\x93x\xC2\x94 tab\there", "they're we've I'm you'll he'd it's",
+        "\xF0\x9F\x90\x88 \xE7\x8C\xAB 1234567890", "a a a a a a a a a a a a a a a a a a a a a a a a a",
+    };
+    for (size_t i = 0; i < sizeof texts / sizeof *texts; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "text%02zu.txt", i);
+        put_text("tokenizer_text", name, texts[i]);
+    }
+}
+
+static void checkpoint_seeds(const char *scratch)
+{
+    t2s_ckpt c;
+    t2s_ckpt_init(&c);
+    float params[4] = {0.5f, -1, 2, 0};
+    if (t2s_ckpt_put_u64(&c, "stage", 2) || t2s_ckpt_put(&c, "params", params, sizeof params) ||
+        t2s_ckpt_put(&c, "odd_size", "abcde", 5) || t2s_ckpt_put(&c, "empty", "", 0))
+        die("checkpoint");
+    char path[4200];
+    snprintf(path, sizeof path, "%s/run.ckpt", scratch);
+    if (t2s_ckpt_save(&c, path)) die(path);
+    t2s_ckpt_free(&c);
+    put_file("checkpoint", "four_entries.ckpt", path);
+}
+
+static void settings_seeds(void)
+{
+    static const char *const presets[] = {"paper", "fast", "tiny"};
+    for (int i = 0; i < 3; i++) {
+        t2s_settings s;
+        if (t2s_settings_preset(&s, presets[i])) die(presets[i]);
+        char *json = t2s_settings_to_json(&s), name[32];
+        if (!json) die("out of memory");
+        snprintf(name, sizeof name, "%s.json", presets[i]);
+        put_text("settings", name, json);
+        free(json);
+    }
+    put_text("settings", "overrides.json",
+             "{\"preset\":\"fast\",\"seed\":7,\"parts\":{\"iterations\":3,\"lr\":0.01},\"parts.segment_method\":\"graph\",\"displacement\":true}");
+}
+
+static void image_seeds(void)
+{
+    t2s_image target, small;
+    if (t2s_image_load(T2S_SOURCE_DIR "/assets/demo/target.png", &target) || t2s_image_resize(&target, 16, 12, &small))
+        die("target.png");
+    t2s_image_free(&target);
+    for (int alpha = 0; alpha < 2; alpha++) {
+        void *png;
+        size_t n;
+        if (t2s_image_encode_png(&small, alpha, &png, &n)) die("png");
+        put("image", alpha ? "target_small_rgba.png" : "target_small.png", png, n);
+        free(png);
+    }
+    t2s_image_free(&small);
+    static const unsigned char ppm[] = "P6\n2 2\n255\n\xff\x00\x00\x00\xff\x00\x00\x00\xff\xff\xff\xff";
+    put("image", "rgb.ppm", ppm, sizeof ppm - 1);
+    put_text("image", "gray.pgm", "P2\n3 1\n15\n0 7 15\n");
+    /* 2x1 24-bit BMP */
+    static const unsigned char bmp[] = {'B', 'M', 62, 0, 0, 0, 0, 0, 0, 0, 54, 0, 0, 0, 40, 0, 0, 0, 2, 0, 0, 0,
+                                        1, 0, 0, 0, 1, 0, 24, 0, 0, 0, 0, 0, 8, 0, 0, 0, 0x13, 0x0b, 0, 0, 0x13, 0x0b,
+                                        0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 255, 0, 0, 255, 0, 0};
+    put("image", "two.bmp", bmp, sizeof bmp);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) {
+        fprintf(stderr, "usage: make_fuzz_seeds OUT_DIR\n");
+        return 2;
+    }
+    out_root = argv[1];
+    char scratch[4200];
+    snprintf(scratch, sizeof scratch, "%s/.scratch", out_root);
+    if (t2s_mkdir_p(scratch)) die(scratch);
+    mesh_seeds(scratch);
+    gltf_seeds(scratch);
+    manifest_seeds();
+    clip_seeds(scratch);
+    tokenizer_seeds(scratch);
+    checkpoint_seeds(scratch);
+    settings_seeds();
+    image_seeds();
+    return 0;
+}
