@@ -36,8 +36,6 @@ rm -rf "$build/seeds"
 "$build/tests/fuzz/make_fuzz_seeds" "$build/seeds"
 
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
-# OpenImageIO frames (no frame pointers) need the slow unwinder for tools/lsan.supp to match
-image_asan=$ASAN_OPTIONS:fast_unwind_on_malloc=0
 export LSAN_OPTIONS=suppressions=$root/tools/lsan.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
@@ -56,9 +54,9 @@ run_one() {
   [ -d "tests/fuzz/regressions/$n" ] && inputs+=("tests/fuzz/regressions/$n")
   dict=$(dict_of "$n")
   local rc=0
-  local asan=$ASAN_OPTIONS
-  [ "$n" = image ] && asan=$image_asan
-  ASAN_OPTIONS=$asan "$build/tests/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 \
+  local lsan=$LSAN_OPTIONS
+  [ "$n" = image ] && lsan=suppressions=$root/tests/fuzz/lsan-image.supp
+  LSAN_OPTIONS=$lsan "$build/tests/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 \
     ${dict:+-dict="$dict"} -artifact_prefix="$art" "${inputs[@]}" >"$log" 2>&1 || rc=$?
   local execs cov
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

@@ -253,6 +253,22 @@ static void settings_seeds(void)
              "{\"preset\":\"fast\",\"seed\":7,\"parts\":{\"iterations\":3,\"lr\":0.01},\"parts.segment_method\":\"graph\",\"displacement\":true}");
 }
 
+/* A 1x1 8-bit RGB uncompressed little-endian TIFF: header, 9 IFD entries, BitsPerSample, pixel. */
+static const unsigned char tiff[] = {
+    'I', 'I', 42, 0, 8, 0, 0, 0, 9, 0,
+    0x00, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0,   /* 256 ImageWidth 1 */
+    0x01, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0,   /* 257 ImageLength 1 */
+    0x02, 0x01, 3, 0, 3, 0, 0, 0, 122, 0, 0, 0, /* 258 BitsPerSample at 122 */
+    0x03, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0,   /* 259 Compression none */
+    0x06, 0x01, 3, 0, 1, 0, 0, 0, 2, 0, 0, 0,   /* 262 Photometric RGB */
+    0x11, 0x01, 4, 0, 1, 0, 0, 0, 128, 0, 0, 0, /* 273 StripOffsets 128 */
+    0x15, 0x01, 3, 0, 1, 0, 0, 0, 3, 0, 0, 0,   /* 277 SamplesPerPixel 3 */
+    0x16, 0x01, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0,   /* 278 RowsPerStrip 1 */
+    0x17, 0x01, 4, 0, 1, 0, 0, 0, 3, 0, 0, 0,   /* 279 StripByteCounts 3 */
+    0, 0, 0, 0,                                 /* no next IFD */
+    8, 0, 8, 0, 8, 0,                           /* 122: 8, 8, 8 */
+    200, 100, 50};                              /* 128: the pixel */
+
 static void image_seeds(void)
 {
     t2s_image target, small;
@@ -267,9 +283,10 @@ static void image_seeds(void)
         free(png);
     }
     t2s_image_free(&small);
-    static const unsigned char ppm[] = "P6\n2 2\n255\n\xff\x00\x00\x00\xff\x00\x00\x00\xff\xff\xff\xff";
-    put("image", "rgb.ppm", ppm, sizeof ppm - 1);
-    put_text("image", "gray.pgm", "P2\n3 1\n15\n0 7 15\n");
+    /* Radiance HDR, 2x1, flat (unencoded) RGBE pixels */
+    static const unsigned char hdr[] = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 2\n\x80\x40\x20\x81\x10\x20\x30\x7f";
+    put("image", "two.hdr", hdr, sizeof hdr - 1);
+    put("image", "one_rgb.tif", tiff, sizeof tiff);
     /* 2x1 24-bit BMP */
     static const unsigned char bmp[] = {'B', 'M', 62, 0, 0, 0, 0, 0, 0, 0, 54, 0, 0, 0, 40, 0, 0, 0, 2, 0, 0, 0,
                                         1, 0, 0, 0, 1, 0, 24, 0, 0, 0, 0, 0, 8, 0, 0, 0, 0x13, 0x0b, 0, 0, 0x13, 0x0b,
