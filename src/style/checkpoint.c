@@ -38,8 +38,14 @@ t2s_status t2s_ckpt_put(t2s_ckpt *c, const char *name, const void *data, uint64_
             return T2S_OK;
         }
     if (c->count == c->cap) {
-        c->cap = c->cap ? 2 * c->cap : 16;
-        c->entries = realloc(c->entries, c->cap * sizeof *c->entries);
+        uint32_t cap = c->cap ? 2 * c->cap : 16;
+        t2s_ckpt_entry *grown = realloc(c->entries, cap * sizeof *grown);
+        if (!grown) {
+            free(copy);
+            return t2s_fail(T2S_E_RUNTIME, "out of memory for checkpoint entry %s", name);
+        }
+        c->entries = grown;
+        c->cap = cap;
     }
     t2s_ckpt_entry *e = &c->entries[c->count++];
     memset(e, 0, sizeof *e);
@@ -108,6 +114,7 @@ t2s_status t2s_ckpt_load(t2s_ckpt *c, const char *path)
         if ((uint64_t)(end - p) < 80) { s = t2s_fail(T2S_E_INPUT, "%s: truncated at entry %u", path, i); goto out; }
         char name[65] = {0};
         uint64_t n, h;
+        if (!memchr(p, 0, 64)) { s = t2s_fail(T2S_E_INPUT, "%s: entry %u has no name (64 bytes without a NUL)", path, i); goto out; }
         memcpy(name, p, 64);
         memcpy(&n, p + 64, 8);
         memcpy(&h, p + 72, 8);

@@ -140,7 +140,8 @@ static t2s_status apply_item(t2s_settings *s, const char *key, const cJSON *v, c
         return T2S_OK;
     }
     case F_FLOAT:
-        if (!cJSON_IsNumber(v)) return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a number", what, key);
+        if (!cJSON_IsNumber(v) || !isfinite((float)v->valuedouble)) /* 1e39 would be an infinite float */
+            return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a number (finite as a float)", what, key);
         *(float *)p = (float)v->valuedouble;
         return T2S_OK;
     case F_BOOL:
