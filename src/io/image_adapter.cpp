@@ -57,8 +57,11 @@ extern "C" t2s_status t2s_oiio_read(const char *what, const void *data, size_t s
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1)
             return t2s_fail(T2S_E_INPUT, "%s: unsupported image shape %dx%d, %d channels", what, spec.width, spec.height,
                             spec.nchannels);
-        if ((uint64_t)spec.width * spec.height > (1ull << 28))
-            return t2s_fail(T2S_E_INPUT, "%s: image of %dx%d is too large", what, spec.width, spec.height);
+        // Per side too: OpenImageIO reads in chunks of 64 scanlines as float, so a 62-byte BMP
+        // claiming 33M x 1 pixels would make it allocate 26 GB before finding the data missing.
+        if ((uint64_t)spec.width * spec.height > (1ull << 28) || spec.width > 32768 || spec.height > 32768)
+            return t2s_fail(T2S_E_INPUT, "%s: image of %dx%d is too large (at most 32768 per side, 2^28 pixels)", what,
+                            spec.width, spec.height);
         int nch = spec.nchannels > 4 ? 4 : spec.nchannels;
         size_t n = (size_t)spec.width * spec.height * nch;
         float *px = (float *)malloc(n * sizeof(float));
