@@ -36,7 +36,7 @@ rm -rf "$build/seeds"
 "$build/tests/fuzz/make_fuzz_seeds" "$build/seeds"
 
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
-export LSAN_OPTIONS=suppressions=$root/tools/lsan.supp
+export LSAN_OPTIONS=suppressions=$root/tests/fuzz/lsan-fuzz.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 dict_of() {
@@ -54,9 +54,7 @@ run_one() {
   [ -d "tests/fuzz/regressions/$n" ] && inputs+=("tests/fuzz/regressions/$n")
   dict=$(dict_of "$n")
   local rc=0
-  local lsan=$LSAN_OPTIONS
-  [ "$n" = image ] && lsan=suppressions=$root/tests/fuzz/lsan-image.supp
-  LSAN_OPTIONS=$lsan "$build/tests/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 \
+  "$build/tests/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 \
     ${dict:+-dict="$dict"} -artifact_prefix="$art" "${inputs[@]}" >"$log" 2>&1 || rc=$?
   local execs cov
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

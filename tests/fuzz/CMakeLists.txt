@@ -4,6 +4,8 @@
 #  otherwise: fuzz_replay_<name> runs regressions/<name>/* and the generated seed corpus once
 #    (ctest fuzz_regress_<name>, label host, so also under ASan + UBSan in build-asan/).
 file(GLOB T2S_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.c)
+# Globbed only so that a new regression input (maybe a new folder) re-runs cmake at build time.
+file(GLOB T2S_FUZZ_REGRESSION_INPUTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/*/*)
 set(T2S_FUZZ_SEEDS ${CMAKE_BINARY_DIR}/fuzz-seeds)
 
 if(T2S_FUZZ)
