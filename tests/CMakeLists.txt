@@ -39,3 +39,6 @@ add_test(NAME test_slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/
 set_tests_properties(test_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 400 SKIP_RETURN_CODE 77 LABELS gpu)
 add_test(NAME test_host_deploy_files COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_deploy_files.py)
 set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 LABELS host)
+# Fuzz harnesses of the parsers: libFuzzer targets with T2S_FUZZ, else replay executables that
+# run the regression inputs and the seed corpus once in every test run.
+add_subdirectory(fuzz)
