@@ -11,6 +11,9 @@ jobs=${T2S_JOBS:-$(nproc)}
 
 tools/bootstrap.sh
 echo "== tests (build/, validation layer on)"
+# every run starts from empty caches (pipelines, segmentations, eigenfunctions), so no test
+# passes on what an earlier run or an older build left there
+rm -rf build/test-cache build-asan/test-cache
 ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900
 
 echo "== host tests under AddressSanitizer + UBSan (build-asan/)"
