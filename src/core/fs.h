@@ -14,6 +14,9 @@ t2s_status t2s_read_file(const char *path, char **data, size_t *size);
 t2s_status t2s_write_file_atomic(const char *path, const void *data, size_t size);
 /* mkdir -p */
 t2s_status t2s_mkdir_p(const char *path);
+/* Remove dir and everything below it (symlinks removed, not followed). 0 when dir is gone (also
+ * when it never existed), -1 when something could not be removed. */
+int t2s_remove_tree(const char *dir);
 /* $XDG_CACHE_HOME/text2scene/<sub> (else ~/.cache/text2scene/<sub>), created; returns 0 on
  * failure (no usable cache: callers just recompute). */
 int t2s_cache_dir(const char *sub, char *out, size_t out_size);

@@ -212,6 +212,21 @@ static t2s_status restore_object_hists(stz_ctx *c)
     return s;
 }
 
+t2s_status stz_save_base(stz_ctx *c)
+{
+    uint32_t n = 0;
+    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) n += c->objects[oi].n_parts;
+    float *colors = malloc(sizeof(float) * 3 * (n ? n : 1));
+    if (!colors) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
+        memcpy(colors + 3 * b, c->objects[oi].part_color, sizeof(float) * 3 * c->objects[oi].n_parts);
+    t2s_status s = t2s_ckpt_put(&c->ckpt, "base.colors", colors, sizeof(float) * 3 * n);
+    free(colors);
+    if (s == T2S_OK) s = save_object_hists(c);
+    if (s == T2S_OK) s = t2s_ckpt_put_u64(&c->ckpt, "base.done", 1);
+    return s;
+}
+
 t2s_status stz_stage_base(stz_ctx *c)
 {
     const t2s_settings *S = c->S;

@@ -351,7 +351,7 @@ out:
 }
 
 /* A finished object is kept in the checkpoint as its subdivided mesh with colours. */
-static t2s_status save_detail(stz_ctx *c, uint32_t oi)
+t2s_status stz_save_detail(stz_ctx *c, uint32_t oi)
 {
     const t2s_mesh *m = &c->objects[oi].detail;
     char k[64];
@@ -410,6 +410,17 @@ static t2s_status restore_detail(stz_ctx *c, uint32_t oi, int *found)
     return T2S_OK;
 }
 
+t2s_status stz_detail_object(stz_ctx *c, uint32_t oi)
+{
+    T2S_TRY(detail_for_object(c, oi));
+    char prefix[32];
+    snprintf(prefix, sizeof prefix, "detail.%u.lnsf.", oi);
+    t2s_ckpt_remove_prefix(&c->ckpt, prefix); /* finished: its mesh replaces the training state */
+    T2S_TRY(stz_save_detail(c, oi));
+    c->objects[oi].detail_done = 1;
+    return stz_checkpoint(c);
+}
+
 t2s_status stz_stage_detail(stz_ctx *c)
 {
     const int run = (c->S->stages_mask & T2S_STAGE_DETAIL) && (c->clip || c->S->detail_without_clip);
@@ -420,12 +431,7 @@ t2s_status stz_stage_detail(stz_ctx *c)
         int found;
         T2S_TRY(restore_detail(c, oi, &found));
         if (found || !run) continue;
-        T2S_TRY(detail_for_object(c, oi));
-        char prefix[32];
-        snprintf(prefix, sizeof prefix, "detail.%u.lnsf.", oi);
-        t2s_ckpt_remove_prefix(&c->ckpt, prefix); /* finished: its mesh replaces the training state */
-        T2S_TRY(save_detail(c, oi));
-        T2S_TRY(stz_checkpoint(c));
+        T2S_TRY(stz_detail_object(c, oi));
         if (stz_interrupted(c)) return t2s_fail(T2S_E_INTERRUPTED, "interrupted; resume with --resume");
     }
     return T2S_OK;

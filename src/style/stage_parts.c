@@ -292,7 +292,7 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
 
 static void key_of(char *k, size_t n, uint32_t oi, const char *what) { snprintf(k, n, "parts.%u.%s", oi, what); }
 
-static t2s_status save_object(stz_ctx *c, uint32_t oi)
+t2s_status stz_save_parts(stz_ctx *c, uint32_t oi)
 {
     const stz_object *so = &c->objects[oi];
     char k[64];
@@ -363,7 +363,7 @@ t2s_status stz_stage_parts(stz_ctx *c)
             continue;
         }
         T2S_TRY(parts_for_object(c, oi));
-        T2S_TRY(save_object(c, oi));
+        T2S_TRY(stz_save_parts(c, oi));
         T2S_TRY(stz_checkpoint(c));
         if (stz_interrupted(c)) return t2s_fail(T2S_E_INTERRUPTED, "interrupted; resume with --resume");
     }

@@ -50,6 +50,8 @@ static const clip_gpu *clip_model_of(void *clip) { return clip ? ((t2s_clip_guid
 t2s_status stz_checkpoint(stz_ctx *c)
 {
     T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs_hash", c->inputs_hash));
+    /* the model apart, so that `edit` can check a run's checkpoint without loading CLIP */
+    if (c->clip_model_hash) T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs.clip_model", c->clip_model_hash));
     return t2s_ckpt_save(&c->ckpt, c->ckpt_path);
 }
 
@@ -63,8 +65,9 @@ static uint64_t hash_file(uint64_t h, const char *path)
     return h;
 }
 
-/* Everything the result depends on: a resumed run must be the same job. */
-static uint64_t inputs_hash(const stz_ctx *c)
+uint64_t stz_clip_model_hash(void *clip) { return clip ? clip_gpu_model_hash(clip_model_of(clip)) : 0; }
+
+uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char *edits_json)
 {
     uint64_t h = hash_file(0, c->job->scene);
     for (uint32_t i = 0; i < c->scene.n_structure; i++) h = hash_file(h, c->scene.structure[i].source);
@@ -76,17 +79,16 @@ static uint64_t inputs_hash(const stz_ctx *c)
     char *json = t2s_settings_to_json(&s);
     h = t2s_hash64(h, json, strlen(json));
     free(json);
-    h = t2s_hash64(h, c->clip ? "clip" : "noclip", c->clip ? 4 : 6);
-    if (c->clip) { /* another model, or the same one with fp16 weights, gives other numbers */
-        uint64_t mh = clip_gpu_model_hash(clip_model_of(c->clip));
-        h = t2s_hash64(h, &mh, sizeof mh);
-    }
+    h = t2s_hash64(h, clip_model_hash ? "clip" : "noclip", clip_model_hash ? 4 : 6);
+    /* another model, or the same one with fp16 weights, gives other numbers */
+    if (clip_model_hash) h = t2s_hash64(h, &clip_model_hash, sizeof clip_model_hash);
     if (c->job->materials_dir && t2s_mat_user_hash(c->job->materials_dir, &h) != T2S_OK) /* the library reports why */
         t2s_clear_error(), h = t2s_hash64(h, c->job->materials_dir, strlen(c->job->materials_dir));
+    if (edits_json) h = t2s_hash64(h, edits_json, strlen(edits_json)); /* an edited scene is another job */
     return h;
 }
 
-static t2s_status validate_scene(const stz_ctx *c)
+t2s_status stz_validate_scene(const stz_ctx *c)
 {
     const t2s_scene *s = &c->scene;
     if (s->n_objects == 0) return t2s_fail(T2S_E_INPUT, "%s: the scene has no objects to stylize", c->job->scene);
@@ -101,6 +103,16 @@ static t2s_status validate_scene(const stz_ctx *c)
 }
 
 /* Remove what a previous run left, so a failed run never looks like a finished one. */
+t2s_status stz_alloc_state(stz_ctx *c)
+{
+    c->objects = calloc(c->scene.n_objects ? c->scene.n_objects : 1, sizeof *c->objects);
+    c->structure = calloc(c->scene.n_structure ? c->scene.n_structure : 1, sizeof *c->structure);
+    if (!c->objects || !c->structure) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (uint32_t i = 0; i < c->scene.n_objects; i++)
+        c->objects[i].hist_before = c->objects[i].hist_after = c->objects[i].hue_outside = c->objects[i].chromatic = -1;
+    return T2S_OK;
+}
+
 static void clear_outputs(const char *out, int keep_checkpoint)
 {
     static const char *files[] = {"summary.json", "report.html", "scene.glb", "log.jsonl", "checkpoint.t2s"};
@@ -113,7 +125,7 @@ static void clear_outputs(const char *out, int keep_checkpoint)
 }
 
 /* The target's colour histogram, once per job (256² is plenty for a colour distribution). */
-static t2s_status target_histogram(stz_ctx *c)
+t2s_status stz_target_histogram(stz_ctx *c)
 {
     enum { N = 256 };
     t2s_image small;
@@ -131,7 +143,7 @@ static t2s_status target_histogram(stz_ctx *c)
     return s;
 }
 
-static void free_ctx(stz_ctx *c)
+void stz_ctx_free(stz_ctx *c)
 {
     free(c->target_hist);
     for (uint32_t i = 0; c->objects && i < c->scene.n_objects; i++) {
@@ -149,14 +161,15 @@ static void free_ctx(stz_ctx *c)
     t2s_runlog_close(&c->log);
 }
 
-static t2s_status write_summary(stz_ctx *c)
+t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
 {
     cJSON *root = cJSON_CreateObject();
     cJSON_AddStringToObject(root, "scene", c->scene.name);
     cJSON_AddStringToObject(root, "style", c->job->style);
     cJSON_AddStringToObject(root, "device", gpu_get_profile(c->gpu)->device_name);
-    cJSON_AddBoolToObject(root, "clip", c->clip != NULL);
-    cJSON_AddBoolToObject(root, "detail_ran", (c->S->stages_mask & T2S_STAGE_DETAIL) && (c->clip || c->S->detail_without_clip));
+    /* the model the results were made with (an edit restores them without loading it) */
+    cJSON_AddBoolToObject(root, "clip", c->clip_model_hash != 0);
+    cJSON_AddBoolToObject(root, "detail_ran", (c->S->stages_mask & T2S_STAGE_DETAIL) && (c->clip_model_hash || c->S->detail_without_clip));
     cJSON_AddBoolToObject(root, "clip_fp16", c->clip && clip_gpu_fp16(clip_model_of(c->clip)));
     cJSON_AddNumberToObject(root, "seed", (double)c->S->seed);
     cJSON *st = cJSON_AddObjectToObject(root, "seconds");
@@ -221,6 +234,7 @@ static t2s_status write_summary(stz_ctx *c)
     char *settings = t2s_settings_to_json(c->S);
     cJSON_AddItemToObject(root, "settings", cJSON_Parse(settings));
     free(settings);
+    if (extra) cJSON_AddItemToObject(root, "edit", extra);
     char *text = cJSON_Print(root);
     cJSON_Delete(root);
     char path[1200];
@@ -244,16 +258,14 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     /* 1. validate everything before any long work */
     t2s_scene_opts so = {.label_from_names = job->label_from_names};
     if ((s = t2s_scene_load(job->scene, &so, &c.scene)) != T2S_OK) goto done;
-    if ((s = validate_scene(&c)) != T2S_OK) goto done;
+    if ((s = stz_validate_scene(&c)) != T2S_OK) goto done;
     if ((s = t2s_image_load(job->target, &c.target)) != T2S_OK) goto done;
     t2s_image_to_srgb(&c.target);
-    if ((s = target_histogram(&c)) != T2S_OK) goto done;
+    if ((s = stz_target_histogram(&c)) != T2S_OK) goto done;
     if ((s = t2s_mkdir_p(c.out)) != T2S_OK) goto done;
-    c.objects = calloc(c.scene.n_objects, sizeof *c.objects);
-    for (uint32_t i = 0; c.objects && i < c.scene.n_objects; i++)
-        c.objects[i].hist_before = c.objects[i].hist_after = c.objects[i].hue_outside = c.objects[i].chromatic = -1;
-    c.structure = calloc(c.scene.n_structure ? c.scene.n_structure : 1, sizeof *c.structure);
-    c.inputs_hash = inputs_hash(&c);
+    if ((s = stz_alloc_state(&c)) != T2S_OK) goto done;
+    c.clip_model_hash = stz_clip_model_hash(c.clip);
+    c.inputs_hash = stz_inputs_hash(&c, c.clip_model_hash, NULL);
     snprintf(c.ckpt_path, sizeof c.ckpt_path, "%s/checkpoint.t2s", c.out);
     if (job->resume) {
         if (access(c.ckpt_path, F_OK) != 0) {
@@ -286,6 +298,11 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON_AddBoolToObject(e, "clip", c.clip != NULL);
         cJSON_AddBoolToObject(e, "clip_fp16", c.clip && clip_gpu_fp16(clip_model_of(c.clip)));
         cJSON_AddBoolToObject(e, "resume", job->resume);
+        /* what `edit` needs to rebuild the job: relative paths are relative to cwd */
+        char cwd[1024];
+        if (getcwd(cwd, sizeof cwd)) cJSON_AddStringToObject(e, "cwd", cwd);
+        if (job->materials_dir) cJSON_AddStringToObject(e, "materials", job->materials_dir);
+        cJSON_AddBoolToObject(e, "label_from_names", job->label_from_names);
         char *settings = t2s_settings_to_json(c.S);
         cJSON_AddItemToObject(e, "settings", cJSON_Parse(settings));
         free(settings);
@@ -312,7 +329,7 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     }
     result->peak_device_bytes = gpu_bytes_peak(c.gpu);
     result->seconds = (t2s_now_ms() - t0) / 1e3;
-    s = write_summary(&c); /* last: its presence marks a finished run */
+    s = stz_write_summary(&c, NULL); /* last: its presence marks a finished run */
     {
         cJSON *e = cJSON_CreateObject();
         cJSON_AddNumberToObject(e, "seconds", result->seconds);
@@ -330,6 +347,6 @@ done:
         t2s_fail(s, "%s", result->error);
     }
     result->seconds = (t2s_now_ms() - t0) / 1e3;
-    free_ctx(&c);
+    stz_ctx_free(&c);
     return s;
 }

@@ -72,6 +72,7 @@ typedef struct stz_ctx {
     t2s_ckpt ckpt;                /* the state saved so far (stage results + in-progress state) */
     char ckpt_path[1100];
     uint64_t inputs_hash;
+    uint64_t clip_model_hash;     /* of the CLIP model the results were made with; 0: none */
     stz_structure_choice *structure; /* n_structure */
     stz_object *objects;          /* n_objects */
     t2s_job_result *result;
@@ -88,6 +89,28 @@ void stz_log_generalisation(stz_ctx *c, const char *stage, uint32_t oi, int roun
 void stz_fault_point(const char *stage, int iter);
 
 t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
+
+/* The job's pieces, shared by t2s_stylize and t2s_edit_run (edit.c). */
+/* Everything the result depends on (scene and mesh files, target, style, settings but the stage
+ * mask, the CLIP model (0: none), user materials, and the edits made to the scene (compact JSON;
+ * NULL: none)): a resumed or edited run must be the same job. */
+uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char *edits_json);
+uint64_t stz_clip_model_hash(void *clip); /* 0 for NULL */
+t2s_status stz_validate_scene(const stz_ctx *c);
+t2s_status stz_target_histogram(stz_ctx *c);      /* c->target (sRGB) loaded */
+t2s_status stz_alloc_state(stz_ctx *c);           /* objects and structure arrays for c->scene */
+/* summary.json in c->out; extra (consumed, may be NULL) goes in as "edit". */
+t2s_status stz_write_summary(stz_ctx *c, cJSON *extra);
+void stz_ctx_free(stz_ctx *c);
+/* Checkpoint entries of one object's stage-2 results (part_of_face, part_color, rounds), of its
+ * stage-4 mesh (when detail_done), and of every object's stage-3 colours (the part colours in
+ * object order) with the object terms. */
+t2s_status stz_save_parts(stz_ctx *c, uint32_t oi);
+t2s_status stz_save_detail(stz_ctx *c, uint32_t oi);
+t2s_status stz_save_base(stz_ctx *c);
+/* Train object oi's detail stage (restoring its unfinished training from the checkpoint, if
+ * any), keep the result in the checkpoint and save it. */
+t2s_status stz_detail_object(stz_ctx *c, uint32_t oi);
 
 /* Scene poses inside the room (white background). */
 t2s_status stz_scene_views(stz_ctx *c, uint64_t key, uint32_t n, t2s_render_view *views);
