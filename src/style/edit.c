@@ -284,6 +284,15 @@ static t2s_status load_run_job(edit_state *E, const char *run)
     t2s_status s = t2s_settings_apply_json(&E->job.settings, text, what);
     free(text);
     T2S_TRY(s);
+    /* the stage selection is not in the settings: the run's summary says whether detail ran */
+    cJSON *sum = NULL;
+    char sum_path[1200], *sum_text;
+    size_t sum_n;
+    snprintf(sum_path, sizeof sum_path, "%s/summary.json", run);
+    if (t2s_read_file(sum_path, &sum_text, &sum_n) == T2S_OK) sum = cJSON_Parse(sum_text), free(sum_text);
+    else t2s_clear_error();
+    if (cJSON_IsFalse(cJSON_GetObjectItemCaseSensitive(sum, "detail_ran"))) E->job.settings.stages_mask &= ~T2S_STAGE_DETAIL;
+    cJSON_Delete(sum);
     const cJSON *edits = cJSON_GetObjectItemCaseSensitive(E->start, "edits");
     E->n_prev = cJSON_IsArray(edits) ? (uint32_t)cJSON_GetArraySize(edits) : 0;
     E->prev = calloc(E->n_prev ? E->n_prev : 1, sizeof *E->prev);
@@ -430,10 +439,14 @@ static t2s_status choose_out(const t2s_edit_job *ej, char *out, size_t size)
         snprintf(out, size, "%s", ej->out_dir);
         return T2S_OK;
     }
-    size_t len = strlen(ej->run_dir);
-    while (len > 1 && ej->run_dir[len - 1] == '/') len--;
+    /* "." or "..": name the new folder after the run folder's own name */
+    char abs[1024];
+    const char *base = strrchr(ej->run_dir, '/') ? strrchr(ej->run_dir, '/') + 1 : ej->run_dir;
+    const char *dir = (!strcmp(base, ".") || !strcmp(base, "..")) && realpath(ej->run_dir, abs) ? abs : ej->run_dir;
+    size_t len = strlen(dir);
+    while (len > 1 && dir[len - 1] == '/') len--;
     for (int k = 1; k < 10000; k++) {
-        snprintf(out, size, "%.*s-edit%d", (int)len, ej->run_dir, k);
+        snprintf(out, size, "%.*s-edit%d", (int)len, dir, k);
         if (stat(out, &st) != 0) return T2S_OK;
     }
     return t2s_fail(T2S_E_INPUT, "%s: no free <run>-edit<N> folder name; give --out", ej->run_dir);
@@ -595,6 +608,7 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
         result->stage_seconds[3] = (t2s_now_ms() - ts) / 1e3;
         log_stage(c, "stage_end", "detail", result->stage_seconds[3]);
     }
+    if (retrains) E->job.settings.stages_mask |= T2S_STAGE_DETAIL; /* for summary.json's detail_ran */
     c->S = &E->job.settings;
     double ts = t2s_now_ms();
     log_stage(c, "stage_begin", "output", -1);
