@@ -208,6 +208,12 @@ static void test_move_and_rotate_keep_the_look(void **state)
     assert_same_file(run, out, "renders/lamp_after.png");
     assert_similar_render(run, out, "renders/chair_after.png");
     assert_int_equal(count_events(out, "edit"), 1);
+    char report[900], *html;
+    size_t n_html;
+    snprintf(report, sizeof report, "%s/report.html", out);
+    assert_int_equal(t2s_read_file(report, &html, &n_html), T2S_OK);
+    if (!strstr(html, "move chair to (0.25, 0, 0.5). Trained again: nothing.")) fail_msg("report.html does not say what the edit did");
+    free(html);
     cJSON *e = summary_edit(out);
     assert_string_equal(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(e, "edits"), 0), "op")->valuestring, "move");
     assert_non_null(strstr(cJSON_GetObjectItem(e, "of")->valuestring, "/run"));
@@ -299,7 +305,7 @@ static void assert_no_output(const char *out)
 static void test_bad_edits_change_nothing(void **state)
 {
     (void)state;
-    char unfinished[800], cmd[2400], other[800], out[800];
+    char unfinished[800], cmd[4096], other[800], out[800];
     snprintf(unfinished, sizeof unfinished, "%s/unfinished", tmp);
     snprintf(cmd, sizeof cmd, "mkdir -p %s && cp %s/log.jsonl %s/checkpoint.t2s %s/", unfinished, run, run, unfinished);
     assert_int_equal(system(cmd), 0);
@@ -379,13 +385,13 @@ static void test_restyle_with_tiny_clip(void **state)
     int rc = tu_run_tool(NULL, args, err, sizeof err);
     if (rc != 0) fail_msg("stylize with CLIP failed (%d): %s", rc, err);
 
-    /* moving needs no CLIP, even on a run made with it */
+    /* turning and moving need no CLIP, even on a run made with it; the detail mesh travels */
     char out[800];
     snprintf(out, sizeof out, "%s/clip_moved", tmp);
-    snprintf(args, sizeof args, "%s --move lamp 1.5 0 -1 --out %s", crun, out);
+    snprintf(args, sizeof args, "%s --rotate lamp 90 --move lamp 1.5 0 -1 --out %s", crun, out);
     edit_ok("T2S_CLIP=", args);
     const float to[3] = {1.5f, 0, -1};
-    assert_placed(crun, "lamp", out, "lamp", to, 0);
+    assert_placed(crun, "lamp", out, "lamp", to, 90);
 
     /* a new text: the chair's detail changes, the others keep their bytes */
     snprintf(out, sizeof out, "%s/restyled", tmp);

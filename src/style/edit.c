@@ -12,6 +12,7 @@
 #include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -236,6 +237,7 @@ typedef struct edit_state {
     uint8_t *retrain;        /* per object: restyled, its detail stage runs again */
     char tmp[1000];
     int tmp_made;
+    char note[2048];         /* what the report says of this edit */
 } edit_state;
 
 static void edit_free(edit_state *E)
@@ -530,6 +532,41 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
     return T2S_OK;
 }
 
+/* Append to a fixed buffer, cut short when full. */
+static void add(char *buf, size_t size, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void add(char *buf, size_t size, const char *fmt, ...)
+{
+    size_t n = strlen(buf);
+    if (n + 1 >= size) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf + n, size - n, fmt, ap);
+    va_end(ap);
+}
+
+/* "Edited from RUN: move chair to (0.5, 0, 0.5); remove rug. Trained again: nothing." */
+static void describe(edit_state *E, const t2s_edit_job *ej, const char *run_abs, int retrains)
+{
+    const size_t n = sizeof E->note;
+    E->note[0] = 0;
+    add(E->note, n, "Edited from %s: ", run_abs);
+    for (uint32_t i = 0; i < ej->n_edits; i++) {
+        const t2s_edit *e = &ej->edits[i];
+        const char *sep = i + 1 < ej->n_edits ? "; " : ".";
+        switch (e->op) {
+        case T2S_EDIT_MOVE: add(E->note, n, "move %s to (%g, %g, %g)%s", e->id, e->xyz[0], e->xyz[1], e->xyz[2], sep); break;
+        case T2S_EDIT_ROTATE: add(E->note, n, "turn %s by %g degrees%s", e->id, e->yaw_deg, sep); break;
+        case T2S_EDIT_REMOVE: add(E->note, n, "remove %s%s", e->id, sep); break;
+        case T2S_EDIT_DUPLICATE:
+            add(E->note, n, "copy %s as %s at (%g, %g, %g)%s", e->id, e->new_id, e->xyz[0], e->xyz[1], e->xyz[2], sep);
+            break;
+        case T2S_EDIT_RESTYLE: add(E->note, n, "restyle %s as \"%s\"%s", e->id, e->text, sep); break;
+        }
+    }
+    add(E->note, n, " Trained again: %s%s%s.", retrains ? "the restyled objects' detail stage" : "",
+        retrains && ej->refit_base ? " and " : "", ej->refit_base ? "the base colours (stage 3)" : retrains ? "" : "nothing");
+}
+
 static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_clip_hash, int had_base, const char *out)
 {
     stz_ctx *c = &E->c;
@@ -610,6 +647,8 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
     }
     if (retrains) E->job.settings.stages_mask |= T2S_STAGE_DETAIL; /* for summary.json's detail_ran */
     c->S = &E->job.settings;
+    describe(E, ej, run_abs, retrains);
+    c->report_note = E->note;
     double ts = t2s_now_ms();
     log_stage(c, "stage_begin", "output", -1);
     T2S_TRY(stz_stage_output(c));

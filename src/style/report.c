@@ -90,6 +90,11 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
     put(&b, "</b> &middot; device: ");
     put_escaped(&b, r->device);
     put(&b, " &middot; text guidance (CLIP): %s</p>\n", r->clip_enabled ? "on" : "off (colour terms only)");
+    if (r->note) {
+        put(&b, "<p id=\"note\">");
+        put_escaped(&b, r->note);
+        put(&b, "</p>\n");
+    }
 
     put(&b, "<h2>Target image</h2><img id=\"target\" src=\"");
     put_escaped(&b, r->target_image);

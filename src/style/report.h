@@ -26,6 +26,7 @@ typedef struct t2s_report {
     int n_stages;
     const char *settings_json;
     int clip_enabled;
+    const char *note;            /* a paragraph under the title (plain text; an edit's summary), or NULL */
     const t2s_runlog *log;       /* loss curves */
 } t2s_report;
 

@@ -302,8 +302,8 @@ t2s_status stz_stage_output(stz_ctx *c)
         t2s_report r = {.target_image = "renders/target.png", .before = (const char **)before,
                         .after = (const char **)after, .n_renders = (int)n_poses, .materials = mats,
                         .n_materials = (int)c->scene.n_structure, .parts = parts, .n_parts = (int)c->scene.n_objects,
-                        .stages = stages, .n_stages = 4, .settings_json = settings, .clip_enabled = c->clip != NULL,
-                        .log = &c->log};
+                        .stages = stages, .n_stages = 4, .settings_json = settings, .clip_enabled = c->clip_model_hash != 0,
+                        .note = c->report_note, .log = &c->log};
         snprintf(r.scene_name, sizeof r.scene_name, "%s", c->scene.name);
         snprintf(r.style, sizeof r.style, "%s", c->job->style);
         snprintf(r.device, sizeof r.device, "%s", gpu_get_profile(c->gpu)->device_name);

@@ -73,6 +73,7 @@ typedef struct stz_ctx {
     char ckpt_path[1100];
     uint64_t inputs_hash;
     uint64_t clip_model_hash;     /* of the CLIP model the results were made with; 0: none */
+    const char *report_note;      /* a line for report.html (an edit says what it changed), or NULL */
     stz_structure_choice *structure; /* n_structure */
     stz_object *objects;          /* n_objects */
     t2s_job_result *result;
