@@ -342,6 +342,14 @@ static t2s_status copy_object(const stz_object *a, const float *a_stage2, uint32
     b->part_color = malloc(sizeof(float) * 3 * (a->n_parts ? a->n_parts : 1));
     *b_stage2 = malloc(sizeof(float) * 3 * (a->n_parts ? a->n_parts : 1));
     memset(&b->detail, 0, sizeof b->detail);
+    memset(&b->rest, 0, sizeof b->rest);
+    b->placements = NULL;
+    if (a->n_placements) {
+        b->placements = malloc(sizeof *b->placements * a->n_placements);
+        if (!b->placements) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        memcpy(b->placements, a->placements, sizeof *b->placements * a->n_placements);
+    }
+    if (a->rest.nv) T2S_TRY(t2s_mesh_copy(&a->rest, &b->rest));
     if (!b->part_of_face || !b->part_color || !*b_stage2) return t2s_fail(T2S_E_RUNTIME, "out of memory");
     memcpy(b->part_of_face, a->part_of_face, sizeof(uint32_t) * nf);
     memcpy(b->part_color, a->part_color, sizeof(float) * 3 * a->n_parts);
@@ -350,23 +358,43 @@ static t2s_status copy_object(const stz_object *a, const float *a_stage2, uint32
 }
 
 /* One edit on the scene and on the results of its object. */
+/* Remember the placement for the textured export (stylize_internal.h, stz_object.rest). */
+static t2s_status record_placement(stz_object *o, const t2s_mesh *before, const t2s_placement *p)
+{
+    if (!o->rest.nv) T2S_TRY(t2s_mesh_copy(before, &o->rest));
+    t2s_placement *pl = realloc(o->placements, sizeof *pl * (o->n_placements + 1));
+    if (!pl) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    o->placements = pl;
+    pl[o->n_placements++] = *p;
+    return T2S_OK;
+}
+
 static t2s_status apply(edit_state *E, const t2s_edit *e)
 {
     stz_ctx *c = &E->c;
     int i = t2s_scene_find_object(&c->scene, e->id);
     t2s_placement p;
+    t2s_mesh before = {0};
+    if ((e->op == T2S_EDIT_MOVE || e->op == T2S_EDIT_ROTATE) && i >= 0 && !c->objects[i].rest.nv)
+        T2S_TRY(t2s_mesh_copy(&c->scene.objects[i].mesh, &before));
     if (e->op == T2S_EDIT_DUPLICATE) T2S_TRY(grow_objects(E, c->scene.n_objects + 1));
-    T2S_TRY(t2s_scene_apply_edit(&c->scene, e, &p));
+    t2s_status st = t2s_scene_apply_edit(&c->scene, e, &p);
+    if (st) { t2s_mesh_free(&before); return st; }
     const uint32_t n = c->scene.n_objects;
     switch (e->op) {
     case T2S_EDIT_MOVE:
     case T2S_EDIT_ROTATE:
         if (c->objects[i].detail_done) t2s_mesh_place(&c->objects[i].detail, &p);
+        st = record_placement(&c->objects[i], &before, &p);
+        t2s_mesh_free(&before);
+        T2S_TRY(st);
         break;
     case T2S_EDIT_REMOVE: {
         stz_object *o = &c->objects[i];
         free(o->part_of_face), free(o->part_color), free(E->stage2[i]);
         t2s_mesh_free(&o->detail);
+        t2s_mesh_free(&o->rest);
+        free(o->placements);
         memmove(o, o + 1, sizeof *o * (n - (uint32_t)i));
         memmove(E->stage2 + i, E->stage2 + i + 1, sizeof *E->stage2 * (n - (uint32_t)i));
         memmove(E->retrain + i, E->retrain + i + 1, n - (uint32_t)i);
@@ -377,6 +405,8 @@ static t2s_status apply(edit_state *E, const t2s_edit *e)
         E->retrain[n - 1] = E->retrain[i];
         T2S_TRY(copy_object(&c->objects[i], E->stage2[i], c->scene.objects[i].mesh.nf, &c->objects[n - 1], &E->stage2[n - 1]));
         if (c->objects[n - 1].detail_done) t2s_mesh_place(&c->objects[n - 1].detail, &p);
+        /* the copy stood where its source stands (the source's mesh) before this placement */
+        T2S_TRY(record_placement(&c->objects[n - 1], &c->scene.objects[i].mesh, &p));
         break;
     }
     case T2S_EDIT_RESTYLE: E->retrain[i] = 1; break;
@@ -637,6 +667,9 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
             t2s_mesh_free(&so->detail);
             so->detail_done = 0;
             so->detail_gen = (stz_generalisation){0};
+            /* trained again where it stands now: that is the mesh its texture is laid out on */
+            t2s_mesh_free(&so->rest);
+            free(so->placements), so->placements = NULL, so->n_placements = 0;
             char prefix[32];
             snprintf(prefix, sizeof prefix, "detail.%u.", oi);
             t2s_ckpt_remove_prefix(&c->ckpt, prefix);

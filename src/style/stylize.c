@@ -205,6 +205,8 @@ void stz_ctx_free(stz_ctx *c)
         free(c->objects[i].part_of_face);
         free(c->objects[i].part_color);
         t2s_mesh_free(&c->objects[i].detail);
+        t2s_mesh_free(&c->objects[i].rest);
+        free(c->objects[i].placements);
     }
     free(c->objects);
     stz_structure_free(c);

@@ -6,6 +6,7 @@
 
 #include "io/image.h"
 #include "io/scene.h"
+#include "io/scene_edit.h"
 #include "render/render.h"
 #include "style/checkpoint.h"
 #include "style/materials.h"
@@ -68,6 +69,12 @@ typedef struct stz_object {
     int detail_done;
     float detail_loss;
     stz_texture_stats tex;        /* output, texture export */
+    /* edits (edit.c): the object's mesh as loaded and the placements applied to it since, in
+     * order; the textured export lays out and bakes the mesh as loaded and then places the
+     * result, so a moved or turned object keeps its exact uvs and texture */
+    t2s_mesh rest;                /* nv == 0: never placed */
+    t2s_placement *placements;
+    uint32_t n_placements;
 } stz_object;
 
 typedef struct stz_ctx {

@@ -34,7 +34,7 @@ static void barycentric(const float *a, const float *b, const float *c, const fl
 static t2s_status detail_soup(stz_ctx *c, uint32_t oi, const t2s_uv_atlas *at, t2s_mesh *soup)
 {
     const stz_object *so = &c->objects[oi];
-    const t2s_mesh *om = &c->scene.objects[oi].mesh;
+    const t2s_mesh *om = so->rest.nv ? &so->rest : &c->scene.objects[oi].mesh;
     memset(soup, 0, sizeof *soup);
     t2s_mesh sm;
     uint32_t *gov;
@@ -110,7 +110,9 @@ t2s_status stz_object_textured(stz_ctx *c, uint32_t oi, t2s_mesh *mesh, t2s_imag
     memset(&so->tex, 0, sizeof so->tex);
     /* a learned displacement lives only on the subdivided mesh: export that shape, textured */
     const int displaced = so->detail_done && c->S->displacement;
-    const t2s_mesh *base = displaced ? &so->detail : &c->scene.objects[oi].mesh;
+    /* laid out and baked where the object was loaded, placed afterwards (edits keep the bytes) */
+    const int placed = !displaced && so->rest.nv;
+    const t2s_mesh *base = displaced ? &so->detail : placed ? &so->rest : &c->scene.objects[oi].mesh;
     uint32_t *part = displaced ? so->detail.face_group : so->part_of_face;
     t2s_uv_atlas_opts ao = {.texture_size = size};
     t2s_uv_atlas at;
@@ -142,6 +144,7 @@ t2s_status stz_object_textured(stz_ctx *c, uint32_t oi, t2s_mesh *mesh, t2s_imag
             }
             free(bn);
         }
+        for (uint32_t k = 0; !s && placed && k < so->n_placements; k++) t2s_mesh_place(mesh, &so->placements[k]);
         so->tex = (stz_texture_stats){.done = 1, .subdivided = displaced, .from_file = at.from_file,
                                       .charts = at.n_charts, .faces = mesh->nf, .density_spread = at.density_spread,
                                       .wasted_share = at.wasted_share, .seconds = (float)((t2s_now_ms() - t0) / 1e3)};
