@@ -484,6 +484,66 @@ static t2s_status choose_out(const t2s_edit_job *ej, char *out, size_t size)
     return t2s_fail(T2S_E_INPUT, "%s: no free <run>-edit<N> folder name; give --out", ej->run_dir);
 }
 
+static void track_free(stz_object *t, uint32_t n)
+{
+    for (uint32_t i = 0; t && i < n; i++) t2s_mesh_free(&t[i].rest), free(t[i].placements);
+    free(t);
+}
+
+/* The run's recorded edits replayed on the scene as loaded, keeping each object's mesh as loaded
+ * and its placements (stz_object.rest) for the textured export, as apply() does for new edits. */
+static t2s_status replay_edits(edit_state *E, const t2s_edit_job *ej, stz_object **track_out)
+{
+    stz_ctx *c = &E->c;
+    const uint32_t cap = c->scene.n_objects + E->n_prev + 1;
+    stz_object *t = calloc(cap, sizeof *t);
+    if (!t) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = T2S_OK;
+    for (uint32_t k = 0; s == T2S_OK && k < E->n_prev; k++) {
+        const t2s_edit *e = &E->prev[k];
+        const int i = t2s_scene_find_object(&c->scene, e->id);
+        t2s_mesh before = {0};
+        if ((e->op == T2S_EDIT_MOVE || e->op == T2S_EDIT_ROTATE) && i >= 0 && !t[i].rest.nv)
+            s = t2s_mesh_copy(&c->scene.objects[i].mesh, &before);
+        t2s_placement p;
+        if (s == T2S_OK && (s = t2s_scene_apply_edit(&c->scene, e, &p)) != T2S_OK) {
+            char why[512];
+            snprintf(why, sizeof why, "%s", t2s_last_error());
+            s = t2s_fail(s, "%s/log.jsonl: recorded edit %u no longer applies to %s: %s", ej->run_dir, k + 1, E->job.scene, why);
+        }
+        const uint32_t n = c->scene.n_objects;
+        if (s == T2S_OK) switch (e->op) {
+            case T2S_EDIT_MOVE:
+            case T2S_EDIT_ROTATE: s = record_placement(&t[i], &before, &p); break;
+            case T2S_EDIT_DUPLICATE:
+                if (t[i].rest.nv) s = t2s_mesh_copy(&t[i].rest, &t[n - 1].rest);
+                if (s == T2S_OK && t[i].n_placements) {
+                    t[n - 1].placements = malloc(sizeof *t[i].placements * t[i].n_placements);
+                    if (!t[n - 1].placements) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                    else {
+                        memcpy(t[n - 1].placements, t[i].placements, sizeof *t[i].placements * t[i].n_placements);
+                        t[n - 1].n_placements = t[i].n_placements;
+                    }
+                }
+                if (s == T2S_OK) s = record_placement(&t[n - 1], &c->scene.objects[i].mesh, &p);
+                break;
+            case T2S_EDIT_REMOVE:
+                t2s_mesh_free(&t[i].rest), free(t[i].placements);
+                memmove(t + i, t + i + 1, sizeof *t * (n - (uint32_t)i));
+                memset(t + n, 0, sizeof *t);
+                break;
+            case T2S_EDIT_RESTYLE: /* trained again where it stood */
+                t2s_mesh_free(&t[i].rest), free(t[i].placements);
+                t[i].placements = NULL, t[i].n_placements = 0;
+                break;
+            }
+        t2s_mesh_free(&before);
+    }
+    if (s != T2S_OK) { track_free(t, cap); return s; }
+    *track_out = t;
+    return T2S_OK;
+}
+
 /* Restore, check, edit: everything that can fail for a reason of the input, before any output. */
 static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edit_job *ej, uint64_t *run_clip_hash,
                           int *had_base)
@@ -509,19 +569,22 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
     /* the run's scene as the run saw it: the file, then the edits it already carries */
     t2s_scene_opts so = {.label_from_names = E->job.label_from_names};
     T2S_TRY(t2s_scene_load(E->job.scene, &so, &c->scene));
-    for (uint32_t i = 0; i < E->n_prev; i++) {
-        t2s_status s = t2s_scene_apply_edit(&c->scene, &E->prev[i], NULL);
-        if (s != T2S_OK) {
-            char why[512];
-            snprintf(why, sizeof why, "%s", t2s_last_error());
-            return t2s_fail(s, "%s/log.jsonl: recorded edit %u no longer applies to %s: %s", ej->run_dir, i + 1, E->job.scene, why);
-        }
+    stz_object *track = NULL;
+    t2s_status rs = replay_edits(E, ej, &track);
+    if (rs != T2S_OK) return rs;
+    if (rs == T2S_OK) rs = stz_validate_scene(c);
+    if (rs == T2S_OK) rs = t2s_image_load(E->job.target, &c->target);
+    if (rs == T2S_OK) t2s_image_to_srgb(&c->target);
+    if (rs == T2S_OK) rs = stz_target_histogram(c);
+    if (rs == T2S_OK) rs = stz_alloc_state(c);
+    for (uint32_t i = 0; i < c->scene.n_objects; i++) { /* the placements travel with the objects */
+        if (rs == T2S_OK) {
+            c->objects[i].rest = track[i].rest, c->objects[i].placements = track[i].placements;
+            c->objects[i].n_placements = track[i].n_placements;
+        } else t2s_mesh_free(&track[i].rest), free(track[i].placements);
     }
-    T2S_TRY(stz_validate_scene(c));
-    T2S_TRY(t2s_image_load(E->job.target, &c->target));
-    t2s_image_to_srgb(&c->target);
-    T2S_TRY(stz_target_histogram(c));
-    T2S_TRY(stz_alloc_state(c));
+    free(track); /* entries past n_objects were emptied by removals */
+    T2S_TRY(rs);
     T2S_TRY(t2s_ckpt_load(&c->ckpt, c->ckpt_path));
 
     /* the checkpoint belongs to these inputs (the model apart from the run's own record when CLIP
