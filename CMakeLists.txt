@@ -63,8 +63,9 @@ add_custom_command(OUTPUT ${T2S_GENERATED_DIR}/html_entities.inc
                            ${T2S_GENERATED_DIR}/html_entities.inc
                    DEPENDS ${CMAKE_SOURCE_DIR}/tools/gen_html_entities.py
                    COMMENT "HTML5 entities from Python's html.entities")
-set_source_files_properties(${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer.c PROPERTIES
-                            OBJECT_DEPENDS ${T2S_GENERATED_DIR}/html_entities.inc)
+# a target, so that every library compiling the tokenizer (t2s_core, the fuzz build's parser
+# library in tests/fuzz) can wait for the table
+add_custom_target(t2s_html_entities DEPENDS ${T2S_GENERATED_DIR}/html_entities.inc)
 
 # ---- Core library: everything under src/ except the app ----
 file(GLOB_RECURSE T2S_LIB_SOURCES CONFIGURE_DEPENDS
@@ -74,6 +75,7 @@ add_library(t2s_core STATIC ${T2S_LIB_SOURCES} ${T2S_SPIRV_SOURCES})
 target_include_directories(t2s_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/spirv
                            ${CHOLMOD_INCLUDE})
 target_include_directories(t2s_core PRIVATE ${TINYGLTF_INCLUDE} ${T2S_GENERATED_DIR})
+add_dependencies(t2s_core t2s_html_entities)
 if(TINYOBJ_INCLUDE)
   target_include_directories(t2s_core PRIVATE ${TINYOBJ_INCLUDE})
 endif()
