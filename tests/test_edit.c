@@ -17,7 +17,6 @@
 #include "core/fs.h"
 #include "io/gltf.h"
 #include "io/image.h"
-#include "nn/clip_random.h"
 #include "testutil.h"
 
 static char tmp[512], run[700], scene[700];
@@ -367,17 +366,8 @@ static void test_bad_edits_change_nothing(void **state)
 static void test_restyle_with_tiny_clip(void **state)
 {
     (void)state;
-    char vocab[600];
-    if (!tu_shared_data("clip_tokenizer/vocab.json", vocab, sizeof vocab)) skip();
-    char model[700], cmd[2400];
-    snprintf(model, sizeof model, "%s/clip", tmp);
-    clip_config cfg;
-    clip_config_small(&cfg, 64, 2, 2, 64, 49408);
-    assert_int_equal(clip_random_write(model, &cfg, 11, CLIP_NAMING_HF, CLIP_DTYPE_F32), T2S_OK);
-    char dir[600];
-    t2s_path_dirname(dir, sizeof dir, vocab);
-    snprintf(cmd, sizeof cmd, "cp %s/vocab.json %s/merges.txt %s/", dir, dir, model);
-    assert_int_equal(system(cmd), 0);
+    char model[700];
+    if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
     char crun[800], args[2400], err[4096];
     snprintf(crun, sizeof crun, "%s/clip_run", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --clip %s --out %s", scene, target, model,

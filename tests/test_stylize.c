@@ -11,7 +11,6 @@
 #include <cjson/cJSON.h>
 
 #include "core/fs.h"
-#include "nn/clip_random.h"
 #include "testutil.h"
 
 static char tmp[512];
@@ -175,19 +174,8 @@ static void test_bad_inputs_fail_fast(void **state)
  * including the displacement head and its grey-render geometry term. */
 static void test_tiny_random_clip_all_stages(void **state)
 {
-    char shared[600];
-    if (!tu_shared_data("clip_tokenizer/vocab.json", shared, sizeof shared)) return;
-    char model[600], cmd[2048];
-    snprintf(model, sizeof model, "%s/clip", tmp);
-    clip_config cfg;
-    clip_config_small(&cfg, 64, 2, 2, 64, 49408);
-    assert_int_equal(clip_random_write(model, &cfg, 11, CLIP_NAMING_HF, CLIP_DTYPE_F32), T2S_OK);
-    snprintf(cmd, sizeof cmd, "cp %s/../shared/data/clip_tokenizer/vocab.json %s/../shared/data/clip_tokenizer/merges.txt %s/",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, model);
-    if (getenv("T2S_SHARED_DATA"))
-        snprintf(cmd, sizeof cmd, "cp %s/clip_tokenizer/vocab.json %s/clip_tokenizer/merges.txt %s/", getenv("T2S_SHARED_DATA"),
-                 getenv("T2S_SHARED_DATA"), model);
-    assert_int_equal(system(cmd), 0);
+    char model[700];
+    if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
     char scene[600];
     snprintf(scene, sizeof scene, "%s/small.json", tmp);
     char json[4096];

@@ -14,7 +14,6 @@
 #include "io/gltf.h"
 #include "io/image.h"
 #include "io/scene.h"
-#include "nn/clip_random.h"
 #include "render/camera.h"
 #include "render/render_simple.h"
 #include "testutil.h"
@@ -167,18 +166,8 @@ static void test_colour_only_texture_matches_vertex_colours(void **state)
 static void test_detail_texture_matches_vertex_colours(void **state)
 {
     (void)state;
-    char shared[600];
-    if (!tu_shared_data("clip_tokenizer/vocab.json", shared, sizeof shared)) skip();
-    char model[600], cmd[2048];
-    snprintf(model, sizeof model, "%s/clip", tmp);
-    clip_config cfg;
-    clip_config_small(&cfg, 64, 2, 2, 64, 49408);
-    assert_int_equal(clip_random_write(model, &cfg, 11, CLIP_NAMING_HF, CLIP_DTYPE_F32), T2S_OK);
-    char dir[600];
-    snprintf(dir, sizeof dir, "%s", shared);
-    *strrchr(dir, '/') = 0;
-    snprintf(cmd, sizeof cmd, "cp %s/vocab.json %s/merges.txt %s/", dir, dir, model);
-    assert_int_equal(system(cmd), 0);
+    char model[700];
+    if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
     char scene[600], extra[800];
     small_scene(scene, sizeof scene);
     snprintf(extra, sizeof extra, "--clip %s", model);

@@ -1,6 +1,8 @@
 #define _XOPEN_SOURCE 700 /* nftw */
 #include "testutil.h"
 
+#include "nn/clip_random.h"
+
 #include <cjson/cJSON.h>
 
 #include <errno.h>
@@ -174,6 +176,21 @@ const char *tu_shared_data(const char *rel, char *buf, size_t size)
         return NULL;
     }
     return buf;
+}
+
+const char *tu_tiny_clip(const char *dir, char *model, size_t size)
+{
+    char vocab[1024];
+    if (!tu_shared_data("clip_tokenizer/vocab.json", vocab, sizeof vocab)) return NULL;
+    snprintf(model, size, "%s/clip", dir);
+    clip_config cfg;
+    clip_config_small(&cfg, 64, 2, 2, 64, 49408);
+    if (clip_random_write(model, &cfg, 11, CLIP_NAMING_HF, CLIP_DTYPE_F32) != T2S_OK) fail_msg("%s", t2s_last_error());
+    *strrchr(vocab, '/') = 0;
+    char cmd[3200];
+    snprintf(cmd, sizeof cmd, "cp '%s/vocab.json' '%s/merges.txt' '%s/'", vocab, vocab, model);
+    if (system(cmd) != 0) fail_msg("%s failed", cmd);
+    return model;
 }
 
 const char *tu_tmpdir(char *buf, size_t size)

@@ -48,6 +48,11 @@ const char *tu_shared_data(const char *rel, char *buf, size_t size);
  * exit 77, ctest's SKIP_RETURN_CODE, so the binary shows as skipped, not passed. What CI must
  * have (the shared data, the glTF validator: required_in_ci) fails instead under CI=true. */
 extern int tu_skipped;
+
+/* A small random CLIP model of the ViT-B/32 architecture (width 64, 2 layers, 2 heads) in the
+ * Hugging Face layout at dir/clip, with the real vocabulary and merges from the shared data;
+ * its path in model. NULL (and a SKIP line) when the shared vocabulary is absent. */
+const char *tu_tiny_clip(const char *dir, char *model, size_t size);
 void tu_skip_note(int required_in_ci, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int tu_exit(int failed);
 /* A fresh empty temporary directory for this test. */
