@@ -17,7 +17,7 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
     t2s_viewset vs = {0};
     gpu_buf colb = {0}, img = {0}, mb = {0}, trim = {0}, matb = {0}, texb = {0};
     gpu_seq *q = NULL;
-    float *zeros = NULL, *texels = NULL;
+    float *grey = NULL, *texels = NULL;
     uint32_t *tri_mat = NULL;
     t2s_render_material *mats = NULL;
     t2s_render_opts ro;
@@ -27,10 +27,10 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
     if (!s) s = gpu_alloc(g, (uint64_t)m->nv * 12, &colb);
     if (!s && col3) s = gpu_upload(g, colb, 0, col3, (uint64_t)m->nv * 12);
     if (!s && !col3) {
-        zeros = malloc(sizeof(float) * 3 * (m->nv ? m->nv : 1));
-        if (zeros)
-            for (uint32_t i = 0; i < 3 * m->nv; i++) zeros[i] = 0.7f;
-        s = zeros ? gpu_upload(g, colb, 0, zeros, (uint64_t)m->nv * 12) : t2s_fail(T2S_E_RUNTIME, "render: out of memory");
+        grey = malloc(sizeof(float) * 3 * (m->nv ? m->nv : 1));
+        if (grey)
+            for (uint32_t i = 0; i < 3 * m->nv; i++) grey[i] = 0.7f;
+        s = grey ? gpu_upload(g, colb, 0, grey, (uint64_t)m->nv * 12) : t2s_fail(T2S_E_RUNTIME, "render: out of memory");
     }
     if (!s) s = gpu_alloc(g, px * 12, &img);
     if (!s) s = gpu_alloc(g, px * 4, &mb);
@@ -81,6 +81,6 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
     t2s_viewset_destroy(&vs);
     gpu_free(g, &colb), gpu_free(g, &img), gpu_free(g, &mb), gpu_free(g, &trim), gpu_free(g, &matb), gpu_free(g, &texb);
     t2s_render_geom_free(g, &geom);
-    free(zeros), free(texels), free(tri_mat), free(mats);
+    free(grey), free(texels), free(tri_mat), free(mats);
     return s;
 }

@@ -25,15 +25,9 @@
 /* The object split by part and subdivided; part per vertex. */
 static t2s_status detail_mesh(stz_ctx *c, uint32_t oi, t2s_mesh *out, int32_t **part_of_vertex)
 {
-    const stz_object *so = &c->objects[oi];
-    t2s_mesh sm;
-    uint32_t *gov;
-    T2S_TRY(stz_split_by_group(&c->scene.objects[oi].mesh, so->part_of_face, &sm, &gov));
-    free(gov);
     t2s_subdiv sd;
-    t2s_status s = t2s_geom_subdivide(&sm, (uint32_t)c->S->subdivide_faces, &sd);
-    t2s_mesh_free(&sm);
-    T2S_TRY(s);
+    T2S_TRY(stz_subdivide_by_part(&c->scene.objects[oi].mesh, c->objects[oi].part_of_face,
+                                  (uint32_t)c->S->subdivide_faces, &sd));
     *out = sd.mesh;
     sd.mesh = (t2s_mesh){0};
     t2s_subdiv_free(&sd);

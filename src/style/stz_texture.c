@@ -36,14 +36,8 @@ static t2s_status detail_soup(stz_ctx *c, uint32_t oi, const t2s_uv_atlas *at, t
     const stz_object *so = &c->objects[oi];
     const t2s_mesh *om = so->rest.nv ? &so->rest : &c->scene.objects[oi].mesh;
     memset(soup, 0, sizeof *soup);
-    t2s_mesh sm;
-    uint32_t *gov;
-    T2S_TRY(stz_split_by_group(om, so->part_of_face, &sm, &gov));
-    free(gov);
     t2s_subdiv sd;
-    t2s_status s = t2s_geom_subdivide(&sm, (uint32_t)c->S->subdivide_faces, &sd);
-    t2s_mesh_free(&sm);
-    T2S_TRY(s);
+    T2S_TRY(stz_subdivide_by_part(om, so->part_of_face, (uint32_t)c->S->subdivide_faces, &sd));
     if (sd.mesh.nv != so->detail.nv || sd.mesh.nf != so->detail.nf) {
         t2s_subdiv_free(&sd);
         return t2s_fail(T2S_E_RUNTIME, "texture export: object '%s': the detail mesh (%u vertices) does not match its "

@@ -110,3 +110,14 @@ t2s_status stz_planar_uv_mesh(const t2s_mesh *in, float tile, t2s_mesh *out)
     return T2S_OK;
 }
 
+
+t2s_status stz_subdivide_by_part(const t2s_mesh *m, const uint32_t *part_of_face, uint32_t faces, t2s_subdiv *out)
+{
+    t2s_mesh sm;
+    uint32_t *gov;
+    T2S_TRY(stz_split_by_group(m, part_of_face, &sm, &gov));
+    free(gov);
+    t2s_status s = t2s_geom_subdivide(&sm, faces, out);
+    t2s_mesh_free(&sm);
+    return s;
+}

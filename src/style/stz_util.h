@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 #include "core/status.h"
+#include "geom/subdivide.h"
 #include "io/mesh.h"
 
 /* Copy of m whose vertices are duplicated wherever faces of different groups meet: every
@@ -13,6 +14,9 @@
  * count are kept; out->face_group = group_of_face. */
 t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *group_of_face, t2s_mesh *out,
                               uint32_t **group_of_vertex);
+/* The detail stage's mesh of an object: split by part, then subdivided to at least `faces`
+ * faces (face_map: small face -> face of m). Deterministic, so the export can make it again. */
+t2s_status stz_subdivide_by_part(const t2s_mesh *m, const uint32_t *part_of_face, uint32_t faces, t2s_subdiv *out);
 /* Centre and radius (half the bounding-box diagonal) of a mesh. */
 void stz_mesh_frame(const t2s_mesh *m, float center[3], float *radius);
 
