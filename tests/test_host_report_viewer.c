@@ -138,12 +138,39 @@ static void test_install_with_and_without_bundle(void **state)
     assert_int_equal(tu_rmtree(tmp), 0);
 }
 
+/* The settings show as a table, one row per key, escaped; text that is not a JSON object stays readable. */
+static void test_settings_table(void **state)
+{
+    (void)state;
+    char tmp[512];
+    tu_tmpdir(tmp, sizeof tmp);
+    char p[1024], *text;
+    size_t n;
+    snprintf(p, sizeof p, "%s/report.html", tmp);
+    t2s_report r = {.scene_name = "s",
+                    .settings_json = "{\"preset\":\"fast\",\"seed\":7,\"style.prompt\":\"<b>&\",\"stages\":[1,2]}"};
+    assert_int_equal(t2s_report_write(p, &r), T2S_OK);
+    assert_int_equal(t2s_read_file(p, &text, &n), T2S_OK);
+    assert_non_null(strstr(text, "<tr><td>preset</td><td>fast</td></tr>"));
+    assert_non_null(strstr(text, "<tr><td>seed</td><td>7</td></tr>"));
+    assert_non_null(strstr(text, "<tr><td>style.prompt</td><td>&lt;b&gt;&amp;</td></tr>"));
+    assert_non_null(strstr(text, "<tr><td>stages</td><td>[1,2]</td></tr>"));
+    free(text);
+    r.settings_json = "not json <x>";
+    assert_int_equal(t2s_report_write(p, &r), T2S_OK);
+    assert_int_equal(t2s_read_file(p, &text, &n), T2S_OK);
+    assert_non_null(strstr(text, "<pre>not json &lt;x&gt;</pre>"));
+    free(text);
+    assert_int_equal(tu_rmtree(tmp), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_base64_vectors),
         cmocka_unit_test(test_base64_every_byte),
         cmocka_unit_test(test_install_with_and_without_bundle),
+        cmocka_unit_test(test_settings_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

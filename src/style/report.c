@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cjson/cJSON.h>
+
 #include "core/fs.h"
 #include "style/report_viewer.h"
 
@@ -44,6 +46,31 @@ static void put_escaped(sbuf *b, const char *s)
 }
 
 /* One SVG line plot of a curve, y from its own min..max. */
+/* The settings as a two-column table: the JSON is one unbroken line, which a <pre> cannot wrap. */
+static void put_settings(sbuf *b, const char *json)
+{
+    cJSON *root = json ? cJSON_Parse(json) : NULL;
+    if (!cJSON_IsObject(root)) {
+        put(b, "<pre>");
+        put_escaped(b, json ? json : "");
+        put(b, "</pre>\n");
+        cJSON_Delete(root);
+        return;
+    }
+    put(b, "<table class=\"settings\"><tr><th>setting</th><th>value</th></tr>\n");
+    for (const cJSON *it = root->child; it; it = it->next) {
+        put(b, "<tr><td>");
+        put_escaped(b, it->string ? it->string : "");
+        put(b, "</td><td>");
+        char *value = cJSON_IsString(it) ? NULL : cJSON_PrintUnformatted(it);
+        put_escaped(b, cJSON_IsString(it) ? it->valuestring : value ? value : "?");
+        free(value);
+        put(b, "</td></tr>\n");
+    }
+    put(b, "</table>\n");
+    cJSON_Delete(root);
+}
+
 static void put_plot(sbuf *b, const t2s_curve *c)
 {
     const int w = 420, h = 160, pad = 34;
@@ -115,7 +142,8 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
     put(&b, "</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1200px}img{max-width:100%%;"
             "border:1px solid #ddd}.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(220px,1fr));gap:10px}"
             "figure{margin:0}figcaption{font-size:12px;color:#555}table{border-collapse:collapse}td,th{border:1px solid "
-            "#ccc;padding:3px 8px;font-size:13px}pre{background:#f4f4f4;padding:1em;white-space:pre-wrap}"
+            "#ccc;padding:3px 8px;font-size:13px}pre{background:#f4f4f4;padding:1em;white-space:pre-wrap;overflow-wrap:anywhere}"
+            ".settings td{overflow-wrap:anywhere;font-family:monospace}"
             ".plot{display:inline-block;margin:4px}.viewer canvas{display:block;width:100%%;height:560px;background:#eee;"
             "touch-action:none}.viewer .bar{font-size:13px;color:#555;margin:4px 0}.note{color:#555}</style></head><body>\n");
     put(&b, "%s", error_hook);
@@ -194,9 +222,8 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
         for (int i = 0; i < r->log->n_curves; i++)
             if (r->log->curves[i].n > 1) put_plot(&b, &r->log->curves[i]);
     }
-    put(&b, "<h2>Settings</h2><pre>");
-    put_escaped(&b, r->settings_json);
-    put(&b, "</pre>\n");
+    put(&b, "<h2>Settings</h2>\n");
+    put_settings(&b, r->settings_json);
     /* After load, record on <body> how many images decoded: lets a headless browser check the
      * page (tests/test_stylize.c) without a screenshot diff. */
     put(&b, "<script>window.addEventListener('load',function(){var i=Array.prototype.slice.call(document.images);"
