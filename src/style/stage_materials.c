@@ -33,7 +33,7 @@ enum { BAKE_TEX = 128, FINAL_TEX = 512 };
 
 static t2s_status library(stz_ctx *c, t2s_matlib **out)
 {
-    if (!c->matlib) T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, (t2s_matlib **)&c->matlib));
+    if (!c->matlib) T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
     *out = c->matlib;
     return T2S_OK;
 }

@@ -47,7 +47,7 @@ void stz_log_generalisation(stz_ctx *c, const char *stage, uint32_t oi, int roun
 int stz_interrupted(const stz_ctx *c) { return c->shared->interrupted && *c->shared->interrupted; }
 
 /* The CLIP model behind a job's guide (stz_ctx keeps it as void *). */
-static const clip_gpu *clip_model_of(void *clip) { return clip ? ((t2s_clip_guide *)clip)->model : NULL; }
+static const clip_gpu *clip_model_of(const t2s_clip_guide *clip) { return clip ? clip->model : NULL; }
 
 t2s_status stz_checkpoint(stz_ctx *c)
 {
@@ -67,7 +67,7 @@ static uint64_t hash_file(uint64_t h, const char *path)
     return h;
 }
 
-uint64_t stz_clip_model_hash(void *clip) { return clip ? clip_gpu_model_hash(clip_model_of(clip)) : 0; }
+uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip) { return clip ? clip_gpu_model_hash(clip_model_of(clip)) : 0; }
 
 uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char *edits_json)
 {

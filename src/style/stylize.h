@@ -37,7 +37,7 @@ typedef struct t2s_job {
 /* What a job shares with the other jobs of a batch. */
 typedef struct t2s_shared {
     gpu_ctx *gpu;
-    void *clip;               /* CLIP model on the device, or NULL: colour-guided only */
+    struct t2s_clip_guide *clip; /* CLIP model on the device, or NULL: colour-guided only */
     const char *clip_dir;
     int clip_fp16;            /* CLIP linear weights stored as fp16 (--clip-fp16 / T2S_CLIP_FP16) */
     t2s_progress_fn progress; /* may be NULL */

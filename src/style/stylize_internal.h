@@ -82,8 +82,8 @@ typedef struct stz_ctx {
     const t2s_job *job;
     const t2s_settings *S;
     gpu_ctx *gpu;
-    void *clip;                   /* t2s_clip_guide* or NULL */
-    void *matlib;                 /* t2s_matlib*, opened on first use */
+    struct t2s_clip_guide *clip;  /* NULL without CLIP */
+    t2s_matlib *matlib;           /* opened on first use */
     t2s_scene scene;
     t2s_image target;             /* sRGB */
     float *target_hist;           /* T2S_HIST_SIZE floats: normalised histogram of the target */
@@ -118,7 +118,7 @@ t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
  * mask, the CLIP model (0: none), user materials, and the edits made to the scene (compact JSON;
  * NULL: none)): a resumed or edited run must be the same job. */
 uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char *edits_json);
-uint64_t stz_clip_model_hash(void *clip); /* 0 for NULL */
+uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
 t2s_status stz_validate_scene(const stz_ctx *c);
 t2s_status stz_target_histogram(stz_ctx *c);      /* c->target (sRGB) loaded */
 t2s_status stz_alloc_state(stz_ctx *c);           /* objects and structure arrays for c->scene */
