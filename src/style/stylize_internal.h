@@ -1,6 +1,8 @@
 /* State shared by the stages of one stylize job (src/style/stage_*.c). Each stage reads what
  * the earlier ones produced, writes its own results here, and can save/restore them through
- * the job checkpoint, so --resume skips finished stages and continues unfinished ones. */
+ * the job checkpoint, so --resume skips finished stages and continues unfinished ones.
+ * The prefix stz_ ("stylize") marks what the stages share and nothing outside src/style/ sees:
+ * stz_ctx, the job's state, and the stz_*.c services (views, fit, palette, texture, …). */
 #ifndef T2S_STYLE_STYLIZE_INTERNAL_H
 #define T2S_STYLE_STYLIZE_INTERNAL_H
 
