@@ -10,9 +10,8 @@
 
 /* cpu4t / cpu4v stand for their 16-lane builds on a 16-lane device (nn_gemm picks by subgroup size;
  * the *_lanes16 ctest entries run this file at 16 lanes) */
-static const gpu_op variants[] = {GPU_OP_nn_matmul_cpu,   GPU_OP_nn_matmul_cpu4,  GPU_OP_nn_matmul_cpu4q,
-                                  GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_cpu4v5,
-                                  GPU_OP_nn_matmul_gpu};
+static const gpu_op variants[] = {GPU_OP_nn_matmul_cpu, GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v,
+                                  GPU_OP_nn_matmul_cpu4v5, GPU_OP_nn_matmul_gpu};
 
 static double act_ref(nn_act a, double x)
 {
@@ -82,7 +81,8 @@ static void test_shapes_all_variants(void **state)
             for (int f = 0; f < 4; f++) check_matmul(dims[d][0], dims[d][1], dims[d][2], f, NN_ACT_NONE, 0, (int)variants[v]);
 }
 
-/* fp16 weight storage: every kernel (forced variants map to their fp16 twins), every transpose
+/* fp16 weight storage: every kernel (the texel ones read R16 views, the others give way to
+ * the float16_t storage kernel), every transpose
  * mode, odd and aligned shapes, bias + activation. */
 static void test_f16_b(void **state)
 {

@@ -2,13 +2,25 @@
 # A shader may declare variants with lines `//!variant <suffix> -DNAME=VALUE ...`; each becomes
 # module <area>_<op>_<suffix>; a shader without such lines becomes module <area>_<op>.
 # Each module is embedded as `const uint32_t t2s_spv_<module>[]`; spirv_registry.h declares them.
-# Includes (.glsl) are tracked through glslangValidator's depfile.
+# tools/spv_reflect reads each module's interface (bindings, which of them the code writes,
+# texel buffers, push-constant size) into <module>.facts.h, all included by spirv_facts.h, which
+# the op table (src/gpu/pipeline.c) reads; it fails the build where a shader leaves the contract
+# the runtime assumes. Includes (.glsl) are tracked through glslangValidator's depfile.
+add_executable(spv_reflect ${CMAKE_CURRENT_LIST_DIR}/spv_reflect/spv_reflect.c)
+pkg_check_modules(SPIRV_CROSS_C REQUIRED IMPORTED_TARGET spirv-cross-c-shared)
+target_link_libraries(spv_reflect PRIVATE PkgConfig::SPIRV_CROSS_C)
+# a build tool, not code under test: no sanitizer or fuzzer instrumentation (their runtimes
+# would run inside the build)
+target_compile_options(spv_reflect PRIVATE -fno-sanitize=all)
+target_link_options(spv_reflect PRIVATE -fno-sanitize=all)
+
 function(t2s_compile_shaders shader_dir out_dir out_sources)
   file(GLOB_RECURSE comps CONFIGURE_DEPENDS ${shader_dir}/*.comp)
   file(MAKE_DIRECTORY ${out_dir})
   set(headers)
   set(decls "")
   set(defs "")
+  set(facts "")
   foreach(comp ${comps})
     file(RELATIVE_PATH rel ${shader_dir} ${comp})
     get_filename_component(area ${rel} DIRECTORY)
@@ -37,17 +49,21 @@ function(t2s_compile_shaders shader_dir out_dir out_sources)
         list(GET vparts 1 defines)
       endif()
       separate_arguments(define_args UNIX_COMMAND "${defines}")
+      set(spv ${out_dir}/${module}.spv)
       set(hdr ${out_dir}/${module}.h)
+      set(fact ${out_dir}/${module}.facts.h)
       add_custom_command(
-        OUTPUT ${hdr}
+        OUTPUT ${spv} ${hdr} ${fact}
         COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir}
-                -I${shader_dir}/${area} ${define_args} --vn t2s_spv_${module}
-                --depfile ${hdr}.d -o ${hdr} ${comp}
-        DEPENDS ${comp}
+                -I${shader_dir}/${area} ${define_args}
+                --depfile ${hdr}.d -o ${spv} ${comp}
+        COMMAND spv_reflect ${spv} ${module} ${hdr} ${fact}
+        DEPENDS ${comp} spv_reflect
         DEPFILE ${hdr}.d
         COMMENT "glslang ${rel} -> ${module}"
         VERBATIM)
-      list(APPEND headers ${hdr})
+      list(APPEND headers ${hdr} ${fact})
+      string(APPEND facts "#include \"${module}.facts.h\"\n")
       string(APPEND decls "extern const uint32_t t2s_spv_${module}[];\nextern const size_t t2s_spv_${module}_words;\n")
       string(APPEND defs "#include \"${module}.h\"\nconst size_t t2s_spv_${module}_words = sizeof(t2s_spv_${module}) / sizeof(uint32_t);\n")
     endforeach()
@@ -58,7 +74,11 @@ function(t2s_compile_shaders shader_dir out_dir out_sources)
        "/* Generated: embeds every SPIR-V module. */\n#include \"spirv_registry.h\"\n${defs}")
   # copy_if_different keeps timestamps stable so unchanged shader sets do not rebuild everything
   execute_process(COMMAND ${CMAKE_COMMAND} -E copy_if_different ${out_dir}/spirv_registry.h.in ${out_dir}/spirv_registry.h)
+  file(CONFIGURE OUTPUT ${out_dir}/spirv_facts.h.in CONTENT
+       "/* Generated: what tools/spv_reflect read from every module (t2s_spv_<module>_bindings etc.). */\n#ifndef T2S_SPIRV_FACTS_H\n#define T2S_SPIRV_FACTS_H\n${facts}#endif\n")
   execute_process(COMMAND ${CMAKE_COMMAND} -E copy_if_different ${out_dir}/spirv_registry.c.in ${out_dir}/spirv_registry.c)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E copy_if_different ${out_dir}/spirv_facts.h.in ${out_dir}/spirv_facts.h)
   set_source_files_properties(${out_dir}/spirv_registry.c PROPERTIES OBJECT_DEPENDS "${headers}")
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/gpu/pipeline.c PROPERTIES OBJECT_DEPENDS "${headers}")
   set(${out_sources} ${out_dir}/spirv_registry.c ${headers} PARENT_SCOPE)
 endfunction()

@@ -6,7 +6,8 @@
 //   per-invocation load into 8 scalar loads. So each invocation owns ONE column and ROWS rows:
 //   the A element of a row is workgroup-uniform (cheap) and every per-lane B load feeds ROWS
 //   FMAs. No shared memory, no barrier().
-// cpu4t / cpu4v: the cpu4 tile reading A and B through uniform texel buffers (src/gpu/op_texel.def):
+// cpu4t / cpu4v: a vec4 register tile (CPU_VEC4 below) reading A and B through uniform texel
+//   buffers (samplerBuffer; texel sizes in src/gpu/op_texel.def):
 //   llvmpipe turns a texelFetch into a branch-free gather, while every per-lane SSBO load is a
 //   loop over the lanes with a bounds-check branch per lane and component. cpu4v: vec4 texels
 //   (R32G32B32A32, one fetch per vec4; vec4-aligned rows, as cpu4; each subgroup two 8-row
@@ -21,8 +22,6 @@
 //   they replace there; CLIP fwd+bwd 0-12% faster than the 8-lane tiles at 256 bits side by side,
 //   inside the machine's noise, so 256 stays the default.
 //!variant cpu -DCPU_TILE=1
-//!variant cpu4 -DCPU_VEC4=1
-//!variant cpu4q -DCPU_VEC4=1 -DLOAD64=1
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
 //!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4 -DRB=2
 //!variant cpu4v5 -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DSGS_ROWS5=1
@@ -84,7 +83,7 @@ void main()
 #endif
 
 #ifdef CPU_VEC4
-// cpu4: llvmpipe executes every SSBO load as a loop over the 8 lanes (bounds check + branch per
+// The tile: llvmpipe executes every SSBO load as a loop over the 8 lanes (bounds check + branch per
 // lane), whatever the address pattern, so loads dominate: a vec4 load costs little more than a
 // float load. Each subgroup computes an (RB x R) x 4R C tile (R = its lanes, lane = 4 columns);
 // per 4 k the lane does one vec4 load of A (its R x 4 A block cooperatively, rows or columns by
@@ -128,24 +127,10 @@ layout(local_size_x = SG_LANES * SGS) in;   // SGS subgroups stacked along M: WG
 // element-indexed, no alignment needed: four branch-free texel fetches per vec4
 #define A4(i) vec4(A_AT(i), A_AT((i) + 1), A_AT((i) + 2), A_AT((i) + 3))
 #define B4(i) vec4(B_AT(i), B_AT((i) + 1), B_AT((i) + 2), B_AT((i) + 3))
-#elif defined(LOAD64)
-#extension GL_ARB_gpu_shader_int64 : require
-// Loads as 64-bit pairs: llvmpipe's per-lane load loop costs per component, so a vec4 fetched
-// as two 64-bit components costs about half as much as four 32-bit ones.
-layout(std430, set = 0, binding = 0) readonly buffer BufA4 { u64vec2 a4[]; };
-layout(std430, set = 0, binding = 1) readonly buffer BufB4 { u64vec2 b4[]; };
-vec4 unpack4(u64vec2 v)
-{
-    return vec4(uintBitsToFloat(unpackUint2x32(v.x)), uintBitsToFloat(unpackUint2x32(v.y)));
-}
 #else
-layout(std430, set = 0, binding = 0) readonly buffer BufA4 { vec4 a4[]; };
-layout(std430, set = 0, binding = 1) readonly buffer BufB4 { vec4 b4[]; };
-#define unpack4(v) (v)
-#endif
-#ifndef TEXEL
-#define A4(i) unpack4(a4[(i) >> 2])
-#define B4(i) unpack4(b4[(i) >> 2])
+// storage-buffer vec4 loads (plain, or as 64-bit pairs) measured 3-4x slower than the texel
+// reads at the CLIP shapes, so the tile has no storage-buffer build
+#error "the vec4 register tile reads A and B through texel buffers (TEXEL = 1 or 4)"
 #endif
 // A value of lane l for every lane: subgroupShuffle, which llvmpipe compiles to one vpermd per
 // component, not subgroupBroadcast, which inside a loop becomes a scan of the execution mask plus

@@ -88,12 +88,12 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     double gpu_ms;
     if (time_seq(b, s, &gpu_ms)) return 1;
     if (getenv("T2S_BENCH_VARIANTS")) { /* developer: every matmul kernel side by side */
-        const char *names[] = {"cpu", "cpu4", "cpu4q", "cpu4t", "cpu4v", "gpu", "cpu4v5"};
-        gpu_op ops[] = {GPU_OP_nn_matmul_cpu,   GPU_OP_nn_matmul_cpu4,  GPU_OP_nn_matmul_cpu4q, GPU_OP_nn_matmul_cpu4t,
-                        GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu,   GPU_OP_nn_matmul_cpu4v5};
+        const char *names[] = {"cpu", "cpu4t", "cpu4v", "gpu", "cpu4v5"};
+        gpu_op ops[] = {GPU_OP_nn_matmul_cpu, GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu,
+                        GPU_OP_nn_matmul_cpu4v5};
         char list[128]; /* a comma-separated list of whole names */
         snprintf(list, sizeof list, ",%s,", getenv("T2S_BENCH_VARIANTS"));
-        for (int v = 0; v < 7; v++) {
+        for (int v = 0; v < (int)(sizeof ops / sizeof ops[0]); v++) {
             char key[16];
             snprintf(key, sizeof key, ",%s,", names[v]);
             if (!strstr(list, key)) continue;

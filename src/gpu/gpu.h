@@ -77,15 +77,21 @@ int gpu_validation_enabled(const gpu_ctx *ctx);
 uint32_t gpu_validation_messages(const gpu_ctx *ctx);
 
 /* ---- Memory: few large chunks, sub-allocated. A gpu_buf is a range of one chunk. ---- */
+/* What the elements of a range are, where an op reads it through a uniform texel buffer: the
+ * view's format follows the range (R32 / R16 texels), so one op serves fp32 and fp16 operands.
+ * Storage-buffer bindings ignore it (their element type is the shader's). */
+typedef enum gpu_elem { GPU_ELEM_F32 = 0, GPU_ELEM_F16 = 1 } gpu_elem;
+
 typedef struct gpu_buf {
     uint32_t chunk;   /* 1-based chunk id; 0 = null buffer */
     uint64_t offset;  /* bytes from the start of the chunk, multiple of storage_align */
     uint64_t size;    /* bytes */
+    gpu_elem elem;    /* GPU_ELEM_F32 unless set by the owner (nn's fp16 weights); views keep it */
 } gpu_buf;
 
 t2s_status gpu_alloc(gpu_ctx *ctx, uint64_t bytes, gpu_buf *out); /* contents undefined */
 void gpu_free(gpu_ctx *ctx, gpu_buf *b);                           /* null-safe; resets *b */
-/* A sub-range [offset, offset+size) of b; offset must keep storage_align if it is bound. */
+/* A sub-range [offset, offset+size) of b (same elem); offset must keep storage_align if it is bound. */
 gpu_buf gpu_view(gpu_buf b, uint64_t offset, uint64_t size);
 t2s_status gpu_upload(gpu_ctx *ctx, gpu_buf dst, uint64_t offset, const void *src, uint64_t bytes);
 t2s_status gpu_download(gpu_ctx *ctx, gpu_buf src, uint64_t offset, void *dst, uint64_t bytes);
@@ -96,7 +102,7 @@ uint64_t gpu_bytes_reserved(const gpu_ctx *ctx); /* device memory actually alloc
 
 /* ---- Ops: one row each in src/gpu/op_table.def ---- */
 typedef enum gpu_op {
-#define GPU_OP(name, spirv, n_bindings, write_mask, push_bytes, den_x, den_y, den_z) GPU_OP_##name,
+#define GPU_OP(name, spirv, den_x, den_y, den_z) GPU_OP_##name,
 #include "gpu/op_table.def"
 #undef GPU_OP
     GPU_OP_COUNT
@@ -106,14 +112,15 @@ typedef struct gpu_op_info {
     const char *name;
     const uint32_t *spirv;
     size_t spirv_words;
-    uint32_t n_bindings;
-    uint32_t write_mask;   /* bit i set: binding i is written (drives barrier placement) */
+    /* read from the SPIR-V at build time (tools/spv_reflect) */
+    uint32_t n_bindings;   /* set 0, bindings 0..n_bindings-1 */
+    uint32_t write_mask;   /* bit i set: the shader can write binding i (drives barrier placement) */
     uint32_t push_bytes;
+    uint32_t texel_mask;   /* bit i set: binding i is a uniform texel buffer (read-only) instead of a
+                              storage buffer */
+    /* from src/gpu/op_table.def and op_texel.def */
     uint32_t den[3];       /* elements covered by one workgroup in x, y, z */
-    uint32_t texel_mask;   /* bit i set: binding i is a read-only uniform texel buffer (R32_SFLOAT view
-                              of the range) instead of a storage buffer; from src/gpu/op_texel.def */
-    uint32_t texel_floats; /* floats per texel of those views: 1 (R32_SFLOAT) or 4 (R32G32B32A32_SFLOAT) */
-    uint32_t half_mask;    /* of the texel bindings, those holding IEEE halves (R16 / R16G16B16A16 views) */
+    uint32_t texel_floats; /* elements per texel of the texel views: 1 (R32 / R16) or 4 (RGBA) */
 } gpu_op_info;
 const gpu_op_info *gpu_op_get(gpu_op op);
 

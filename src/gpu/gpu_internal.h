@@ -19,7 +19,7 @@
 
 const char *gpu_vk_result_name(VkResult r);
 
-/* Chunks can also be read through uniform texel buffer views (ops listed in op_texel.def). */
+/* Chunks can also be read through uniform texel buffer views (bindings the SPIR-V declares as samplerBuffer). */
 #define GPU_TEXEL_USAGE VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT
 
 typedef struct gpu_block { uint64_t offset, size; } gpu_block;

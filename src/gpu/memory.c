@@ -208,7 +208,7 @@ gpu_buf gpu_view(gpu_buf b, uint64_t offset, uint64_t size)
 {
     GPU_ASSERT(offset + size <= b.size, "view [%llu, +%llu) outside a buffer of %llu bytes",
                (unsigned long long)offset, (unsigned long long)size, (unsigned long long)b.size);
-    return (gpu_buf){b.chunk, b.offset + offset, size};
+    return (gpu_buf){b.chunk, b.offset + offset, size, b.elem};
 }
 
 uint64_t gpu_bytes_in_use(const gpu_ctx *ctx) { return ctx->bytes_in_use; }

@@ -7,21 +7,53 @@
 #include "core/fs.h"
 #include "core/log.h"
 #include "gpu/gpu_internal.h"
+#include "spirv_facts.h"
 #include "spirv_registry.h"
 
-typedef struct op_row {
-    const char *name;
-    const uint32_t *spirv;
-    const size_t *spirv_words;
-    uint32_t n_bindings, write_mask, push_bytes, den[3];
-} op_row;
-
-static const op_row op_rows[GPU_OP_COUNT] = {
-#define GPU_OP(name, spirv, n_bindings, write_mask, push_bytes, den_x, den_y, den_z) \
-    {#name, t2s_spv_##spirv, &t2s_spv_##spirv##_words, n_bindings, write_mask, push_bytes, {den_x, den_y, den_z}},
+/* Rows of op_table.def joined with what tools/spv_reflect read from each row's module. */
+static const gpu_op_info op_rows[GPU_OP_COUNT] = {
+#define GPU_OP(name, spirv, den_x, den_y, den_z)                                                       \
+    [GPU_OP_##name] = {#name, t2s_spv_##spirv, 0, t2s_spv_##spirv##_bindings, t2s_spv_##spirv##_write_mask, \
+                       t2s_spv_##spirv##_push_bytes, t2s_spv_##spirv##_texel_mask, {den_x, den_y, den_z}, 1},
 #include "gpu/op_table.def"
 #undef GPU_OP
 };
+static const size_t *const op_words[GPU_OP_COUNT] = {
+#define GPU_OP(name, spirv, den_x, den_y, den_z) [GPU_OP_##name] = &t2s_spv_##spirv##_words,
+#include "gpu/op_table.def"
+#undef GPU_OP
+};
+
+/* Build-time checks of the hand-written facts against the reflected ones: every denominator
+ * non-zero; op_texel.def names distinct ops, each with texel bindings, floats 1 or 4; and as many
+ * rows as ops with texel bindings, so none is missing. */
+enum {
+#define GPU_OP(name, spirv, den_x, den_y, den_z) op_texel_mask_##name = t2s_spv_##spirv##_texel_mask,
+#include "gpu/op_table.def"
+#undef GPU_OP
+};
+#define GPU_OP(name, spirv, den_x, den_y, den_z) \
+    _Static_assert((den_x) > 0 && (den_y) > 0 && (den_z) > 0, "op_table.def row " #name ": a zero denominator");
+#include "gpu/op_table.def"
+#undef GPU_OP
+#define GPU_OP_TEXEL(name, floats)                                                                          \
+    enum { op_texel_row_##name = 1 }; /* a second row for one op is a redefinition */                       \
+    _Static_assert(op_texel_mask_##name != 0, "op_texel.def row " #name ": its shader has no texel bindings"); \
+    _Static_assert((floats) == 1 || (floats) == 4, "op_texel.def row " #name ": texel_floats is 1 or 4");
+#include "gpu/op_texel.def"
+#undef GPU_OP_TEXEL
+enum {
+    n_texel_rows = 0
+#define GPU_OP_TEXEL(name, floats) +1
+#include "gpu/op_texel.def"
+#undef GPU_OP_TEXEL
+    ,
+    n_texel_ops = 0
+#define GPU_OP(name, spirv, den_x, den_y, den_z) +(t2s_spv_##spirv##_texel_mask != 0)
+#include "gpu/op_table.def"
+#undef GPU_OP
+};
+_Static_assert(n_texel_rows == n_texel_ops, "an op with texel bindings has no op_texel.def row");
 
 static gpu_op_info op_infos[GPU_OP_COUNT];
 static int op_infos_ready;
@@ -31,22 +63,12 @@ const gpu_op_info *gpu_op_get(gpu_op op)
     GPU_ASSERT((unsigned)op < GPU_OP_COUNT, "op %d out of range", (int)op);
     if (!op_infos_ready) {
         for (int i = 0; i < GPU_OP_COUNT; i++) {
-            const op_row *r = &op_rows[i];
-            op_infos[i] = (gpu_op_info){r->name, r->spirv, *r->spirv_words, r->n_bindings, r->write_mask, r->push_bytes,
-                                        {r->den[0], r->den[1], r->den[2]}, 0, 1, 0};
-            GPU_ASSERT(r->n_bindings <= 16 && r->den[0] && r->den[1] && r->den[2], "bad op table row '%s'", r->name);
+            op_infos[i] = op_rows[i];
+            op_infos[i].spirv_words = *op_words[i];
         }
-#define GPU_OP_TEXEL(name, mask, floats, halves)                                               \
-    op_infos[GPU_OP_##name].texel_mask = (mask), op_infos[GPU_OP_##name].texel_floats = (floats), \
-    op_infos[GPU_OP_##name].half_mask = (halves);
+#define GPU_OP_TEXEL(name, floats) op_infos[GPU_OP_##name].texel_floats = (floats);
 #include "gpu/op_texel.def"
 #undef GPU_OP_TEXEL
-        for (int i = 0; i < GPU_OP_COUNT; i++)
-            GPU_ASSERT(!(op_infos[i].texel_mask & op_infos[i].write_mask) &&
-                           (op_infos[i].texel_floats == 1 || op_infos[i].texel_floats == 4) &&
-                           op_infos[i].texel_mask >> op_infos[i].n_bindings == 0 &&
-                           (op_infos[i].half_mask & ~op_infos[i].texel_mask) == 0,
-                       "bad op_texel.def row '%s'", op_infos[i].name);
         op_infos_ready = 1;
     }
     return &op_infos[op];

@@ -139,7 +139,8 @@ static void track(gpu_seq *s, const gpu_range *r, const int *written, uint32_t n
     }
 }
 
-/* The format of a uniform texel buffer view: 1 or 4 components of float or half. */
+/* The format of a uniform texel buffer view: 1 or 4 components (the op's texel_floats) of float
+ * or half (the bound range's elem). */
 static VkFormat texel_format(uint32_t floats, int half)
 {
     if (half) return floats == 4 ? VK_FORMAT_R16G16B16A16_SFLOAT : VK_FORMAT_R16_SFLOAT;
@@ -187,9 +188,9 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
     gpu_ctx *ctx = s->ctx;
     const gpu_op_info *info = gpu_op_get(op);
     GPU_ASSERT(s->recording, "%s: sequence is not recording", info->name);
-    GPU_ASSERT(n_bindings == info->n_bindings, "%s: %u bindings given, the op table says %u", info->name, n_bindings,
+    GPU_ASSERT(n_bindings == info->n_bindings, "%s: %u bindings given, its shader declares %u", info->name, n_bindings,
                info->n_bindings);
-    GPU_ASSERT(push_bytes == info->push_bytes, "%s: %u push-constant bytes given, the op table says %u", info->name,
+    GPU_ASSERT(push_bytes == info->push_bytes, "%s: %u push-constant bytes given, its shader declares %u", info->name,
                push_bytes, info->push_bytes);
     if (nx == 0 || ny == 0 || nz == 0) return; /* empty problem: nothing to do */
     uint32_t groups[3] = {(nx + info->den[0] - 1) / info->den[0], (ny + info->den[1] - 1) / info->den[1],
@@ -217,7 +218,8 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
                                       .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                       .pBufferInfo = &bi[i]};
         if ((info->texel_mask >> i) & 1) {
-            int half = (info->half_mask >> i) & 1;
+            /* the range's own element format picks the view: fp16 weights read as R16 texels */
+            int half = bindings[i].elem == GPU_ELEM_F16;
             uint64_t texel_bytes = (half ? 2u : 4u) * info->texel_floats;
             GPU_ASSERT(bindings[i].offset % ctx->prof.texel_align == 0 && bindings[i].size % texel_bytes == 0 &&
                            bindings[i].size / texel_bytes <= ctx->prof.max_texel_elements,

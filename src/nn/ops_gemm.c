@@ -131,7 +131,6 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
-    if ((op == GPU_OP_nn_matmul_cpu4 || op == GPU_OP_nn_matmul_cpu4q) && !(sub8 && vec4_ok(d, ta, tb))) op = GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4v5 && !(v4 && sub8)) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
@@ -139,16 +138,13 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                           : op == GPU_OP_nn_matmul_cpu4t ? GPU_OP_nn_matmul_cpu4t16
                                                          : op;
     if (d->b.t->dtype == NN_F16) {
-        /* fp16 weights: the texel kernels read them through R16 views; everything else through
-         * the float16_t storage kernel */
+        /* fp16 weights: the texel kernels read them as they are (the range is tagged
+         * GPU_ELEM_F16, so its view has R16 texels); every other kernel gives way to the
+         * float16_t storage one */
         GPU_ASSERT(nn_gemm_f16_supported(prof), "gemm: fp16 B, but the device has neither fp16 texel buffers "
                                                 "nor 16-bit storage");
-        op = op == GPU_OP_nn_matmul_cpu4v     ? GPU_OP_nn_matmul_cpu4v_h
-             : op == GPU_OP_nn_matmul_cpu4v5  ? GPU_OP_nn_matmul_cpu4v5_h
-             : op == GPU_OP_nn_matmul_cpu4t   ? GPU_OP_nn_matmul_cpu4t_h
-             : op == GPU_OP_nn_matmul_cpu4v16 ? GPU_OP_nn_matmul_cpu4v16_h
-             : op == GPU_OP_nn_matmul_cpu4t16 ? GPU_OP_nn_matmul_cpu4t16_h
-                                               : GPU_OP_nn_matmul_gpu_h;
+        GPU_ASSERT(d->b.t->buf.elem == GPU_ELEM_F16, "gemm: fp16 B whose range is not tagged GPU_ELEM_F16");
+        if (!gpu_op_get(op)->texel_mask) op = GPU_OP_nn_matmul_gpu_h;
         GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
     }
     gpu_cmd_dispatch_spec(s, op, spec, 6, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);

@@ -112,6 +112,7 @@ t2s_status nn_tensor_from_host_f16(gpu_ctx *g, int ndim, const uint32_t *shape, 
     T2S_TRY(to_halves(src, nn_numel(&t), &h, &bytes));
     t2s_status s = upload_new(g, h, bytes, &t);
     free(h);
+    t.buf.elem = GPU_ELEM_F16; /* texel views of it read halves */
     if (s == T2S_OK) *out = t;
     return s;
 }
@@ -140,6 +141,7 @@ t2s_status nn_tensor_from_host_slab(gpu_ctx *g, uint32_t rows, uint32_t cols, co
         s = upload_new(g, packed, n * 4, &t);
     }
     free(packed);
+    if (half) t.buf.elem = GPU_ELEM_F16;
     if (s == T2S_OK) *out = t;
     return s;
 }
