@@ -42,6 +42,11 @@ set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CO
 # Fuzz harnesses of the parsers: libFuzzer targets with T2S_FUZZ, else replay executables that
 # run the regression inputs and the seed corpus once in every test run.
 add_subdirectory(fuzz)
+# The generic op harness (tests/op_harness) belongs to test_nn_ops only.
+file(GLOB T2S_OP_HARNESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/op_harness/*.c)
+target_sources(test_nn_ops PRIVATE ${T2S_OP_HARNESS_SOURCES})
+target_include_directories(test_nn_ops PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The build-time reflection of the shaders (tools/spv_reflect) on shaders made to test it.
 add_test(NAME test_host_spv_reflect COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/spv_reflect/test_spv_reflect.sh
          ${GLSLANG_VALIDATOR} $<TARGET_FILE:spv_reflect>)
