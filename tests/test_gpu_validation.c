@@ -53,6 +53,11 @@ static void test_op_table_rows_are_sane(void **state)
         assert_int_equal(op->spirv[0], 0x07230203u); /* SPIR-V magic */
         assert_true(op->push_bytes % 4 == 0 && op->push_bytes <= 128);
         assert_true(op->write_mask != 0 && op->write_mask < (1u << op->n_bindings));
+        /* reflected: texel buffers are read-only; their texel size comes from op_texel.def */
+        assert_int_equal(op->texel_mask & op->write_mask, 0);
+        assert_true(op->texel_mask < (1u << op->n_bindings));
+        assert_true(op->texel_floats == 1 || op->texel_floats == 4);
+        assert_true(op->den[0] >= 1 && op->den[1] >= 1 && op->den[2] >= 1);
         for (int k = 0; k < i; k++) assert_string_not_equal(op->name, gpu_op_get((gpu_op)k)->name);
     }
 }
