@@ -6,6 +6,7 @@ layout(std430, set = 0, binding = 1) buffer Out { float y[]; };          // writ
 layout(std430, set = 0, binding = 2) buffer Count { uint count[]; };     // written by an atomic only
 layout(std430, set = 0, binding = 3) buffer Plain { float plain[]; };    // not readonly, never written
 layout(set = 0, binding = 4) uniform samplerBuffer tex;
+layout(std430, set = 0, binding = 5) buffer Whole { float whole[]; };  // written by modf's out argument
 layout(push_constant) uniform Push { uint n; float scale; } pc;
 
 void produce(uint i, out float v) { v = x[i] * pc.scale + plain[i] + texelFetch(tex, int(i)).x; }
@@ -16,4 +17,6 @@ void main()
     if (i >= pc.n) return;
     produce(i, y[i]);
     atomicAdd(count[0], 1u);
+    float frac = modf(x[i], whole[i]);
+    if (frac > 2.0) return; // never; keeps frac used
 }

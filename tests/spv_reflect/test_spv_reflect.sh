@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # tools/spv_reflect on small shaders: the facts of one that writes its bindings every way a
-# shader can (plain store, out argument, atomic) and reads the others, and a refusal with a
+# shader can (plain store, out argument, atomic, an extended instruction's out operand) and reads the others, and a refusal with a
 # message for each interface the runtime cannot bind.
 # usage: test_spv_reflect.sh GLSLANG SPV_REFLECT
 set -euo pipefail
@@ -13,7 +13,7 @@ compile() { "$glslang" -V --target-env vulkan1.2 -o "$tmp/$1.spv" "$here/$1.comp
 compile interface
 "$tool" "$tmp/interface.spv" t "$tmp/interface.h" "$tmp/interface.facts.h"
 grep -q 'const uint32_t t2s_spv_t\[\] = {' "$tmp/interface.h"
-want='t2s_spv_t_bindings = 5, t2s_spv_t_write_mask = 0x6, t2s_spv_t_texel_mask = 0x10, t2s_spv_t_push_bytes = 8'
+want='t2s_spv_t_bindings = 6, t2s_spv_t_write_mask = 0x26, t2s_spv_t_texel_mask = 0x10, t2s_spv_t_push_bytes = 8'
 got=$(grep -o 't2s_spv_t_[a-z_]* = [0-9a-fx]*' "$tmp/interface.facts.h" | paste -sd, | sed 's/,/, /g')
 if [ "$got" != "$want" ]; then
   echo "interface.comp: facts '$got', want '$want'"

@@ -6,8 +6,8 @@
  * OUT_ARRAY.h: the module embedded as `const uint32_t t2s_spv_MODULE[]`.
  * OUT_FACTS.h: enum constants t2s_spv_MODULE_{bindings, write_mask, texel_mask, push_bytes}:
  *   bindings    descriptors at set 0, bindings 0..n-1 (the highest declared binding + 1)
- *   write_mask  bit i: some OpStore / OpAtomic* / OpCopyMemory reaches binding i (through access
- *               chains). This decides where gpu_seq puts barriers, so it is decided from the
+ *   write_mask  bit i: some OpStore / OpAtomic* / OpCopyMemory (or a pointer operand of an
+ *               extended instruction: modf, frexp) reaches binding i through access chains. This decides where gpu_seq puts barriers, so it is decided from the
  *               instructions, not from declarations: a binding without `readonly` that the code
  *               never writes is read-only here.
  *   texel_mask  bit i: binding i is a uniform texel buffer (samplerBuffer / textureBuffer)
@@ -104,9 +104,10 @@ static int find_written_variables(const uint32_t *w, size_t n, uint8_t **written
      * storage class of every pointer type */
     uint32_t *type_of = calloc(bound, sizeof *type_of), *pointer_class = calloc(bound, sizeof *pointer_class);
     uint8_t *is_var = calloc(bound, 1), *written = calloc(bound, 1);
-    uint32_t *stores = malloc(n * sizeof *stores);
-    size_t n_stores = 0;
-    if (!base || !type_of || !pointer_class || !is_var || !written || !stores) return fail("out of memory", NULL);
+    uint32_t *stores = malloc(n * sizeof *stores), *ext_operands = malloc(n * sizeof *ext_operands);
+    size_t n_stores = 0, n_ext = 0;
+    if (!base || !type_of || !pointer_class || !is_var || !written || !stores || !ext_operands)
+        return fail("out of memory", NULL);
     for (size_t i = 5; i < n;) {
         uint32_t len = w[i] >> 16;
         SpvOp op = (SpvOp)(w[i] & 0xffff);
@@ -140,7 +141,16 @@ static int find_written_variables(const uint32_t *w, size_t n, uint8_t **written
         }
         uint32_t p = written_pointer(ins, len);
         if (p) stores[n_stores++] = p;
+        if (op == SpvOpExtInst) /* pointer operands (GLSL.std.450 Modf, Frexp) are written */
+            for (uint32_t k = 5; k < len && n_ext < n; k++) ext_operands[n_ext++] = ins[k];
         i += len;
+    }
+    /* an extended instruction's operand that is (derived from) a variable is a pointer it may
+     * write; the other operands are values */
+    for (size_t e = 0; e < n_ext; e++) {
+        uint32_t id = ext_operands[e];
+        for (uint32_t hops = 0; id < bound && !is_var[id] && base[id] && hops < bound; hops++) id = base[id];
+        if (id < bound && is_var[id]) written[id] = 1;
     }
     int rc = 0;
     for (size_t s = 0; s < n_stores && !rc; s++) {
@@ -161,7 +171,7 @@ static int find_written_variables(const uint32_t *w, size_t n, uint8_t **written
         snprintf(what, sizeof what, "id %u", stores[s]);
         rc = fail("a store whose target cannot be traced to a bound variable", what);
     }
-    free(base), free(type_of), free(pointer_class), free(is_var), free(stores);
+    free(base), free(type_of), free(pointer_class), free(is_var), free(stores), free(ext_operands);
     *written_out = written;
     *bound_out = bound;
     return rc;
