@@ -106,12 +106,16 @@ static int find_written_variables(const uint32_t *w, size_t n, uint8_t **written
     uint8_t *is_var = calloc(bound, 1), *written = calloc(bound, 1);
     uint32_t *stores = malloc(n * sizeof *stores), *ext_operands = malloc(n * sizeof *ext_operands);
     size_t n_stores = 0, n_ext = 0;
-    if (!base || !type_of || !pointer_class || !is_var || !written || !stores || !ext_operands)
-        return fail("out of memory", NULL);
-    for (size_t i = 5; i < n;) {
+    int rc = !base || !type_of || !pointer_class || !is_var || !written || !stores || !ext_operands
+                 ? fail("out of memory", NULL)
+                 : 0;
+    for (size_t i = 5; i < n && !rc;) {
         uint32_t len = w[i] >> 16;
         SpvOp op = (SpvOp)(w[i] & 0xffff);
-        if (len == 0 || i + len > n) return fail("malformed instruction stream", NULL);
+        if (len == 0 || i + len > n) {
+            rc = fail("malformed instruction stream", NULL);
+            break;
+        }
         const uint32_t *ins = w + i;
         switch (op) {
         case SpvOpVariable:
@@ -147,12 +151,11 @@ static int find_written_variables(const uint32_t *w, size_t n, uint8_t **written
     }
     /* an extended instruction's operand that is (derived from) a variable is a pointer it may
      * write; the other operands are values */
-    for (size_t e = 0; e < n_ext; e++) {
+    for (size_t e = 0; e < n_ext && !rc; e++) {
         uint32_t id = ext_operands[e];
         for (uint32_t hops = 0; id < bound && !is_var[id] && base[id] && hops < bound; hops++) id = base[id];
         if (id < bound && is_var[id]) written[id] = 1;
     }
-    int rc = 0;
     for (size_t s = 0; s < n_stores && !rc; s++) {
         uint32_t id = stores[s];
         for (uint32_t hops = 0; id < bound && !is_var[id] && base[id] && hops < bound; hops++) id = base[id];
