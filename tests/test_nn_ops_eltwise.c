@@ -1,6 +1,7 @@
 /* Elementwise ops, copies and activations against C references (nmse <= 1e-7), activation
  * backward passes against 4-point finite differences (nmse <= NN_FD_TOL = 1e-6). */
 #include "nn_ops_common.h"
+#include "nn/ops_internal.h" /* nn_texel_reads */
 
 static const uint32_t sizes[] = {1, 7, 33, 50, 257};
 
@@ -73,27 +74,32 @@ static void act_fwd_ref(void *c, const double *x, double *y)
 
 static void test_activations(void **state)
 {
-    for (size_t si = 0; si < 5; si++) {
-        uint32_t n = sizes[si];
-        float *x = nt_rand(n, -3, 3, 40 + si), *w = nt_rand(n, -1, 1, 50 + si), *ref = malloc(4 * n), *fd = malloc(4 * n);
-        for (uint32_t i = 0; i < n; i++) if (fabsf(x[i]) < 0.01f) x[i] = 0.5f; /* keep relu's kink out of FD reach */
-        nn_tensor tx = nt_upload(x, 1, &n), tw = nt_upload(w, 1, &n), ty = nt_upload(x, 1, &n), tdx = nt_upload(x, 1, &n);
-        for (int a = 1; a <= 3; a++) {
-            act_ctx c = {a, n};
-            gpu_seq *s = nt_seq();
-            nn_act_fwd(s, (nn_act)a, &tx, &ty);
-            nn_act_bwd(s, (nn_act)a, a == NN_ACT_QUICKGELU ? &tx : &ty, &tw, &tdx, 0);
-            nt_run(s);
-            float *y = nt_download(&ty), *dx = nt_download(&tdx);
-            nt_ref(act_fwd_ref, &c, x, n, ref, n);
-            tu_assert_nmse("act fwd", y, ref, n, TU_NMSE_TOL);
-            nt_fd_grad(act_fwd_ref, &c, x, n, w, n, 1e-3, fd);
-            tu_assert_nmse("act bwd vs finite differences", dx, fd, n, NN_FD_TOL);
-            free(y), free(dx);
+    /* both read paths: texel views where the device allows them (llvmpipe), storage buffers */
+    for (int texel = 1; texel >= 0; texel--) {
+        nn_texel_reads = texel;
+        for (size_t si = 0; si < 5; si++) {
+            uint32_t n = sizes[si];
+            float *x = nt_rand(n, -3, 3, 40 + si), *w = nt_rand(n, -1, 1, 50 + si), *ref = malloc(4 * n), *fd = malloc(4 * n);
+            for (uint32_t i = 0; i < n; i++) if (fabsf(x[i]) < 0.01f) x[i] = 0.5f; /* keep relu's kink out of FD reach */
+            nn_tensor tx = nt_upload(x, 1, &n), tw = nt_upload(w, 1, &n), ty = nt_upload(x, 1, &n), tdx = nt_upload(x, 1, &n);
+            for (int a = 1; a <= 3; a++) {
+                act_ctx c = {a, n};
+                gpu_seq *s = nt_seq();
+                nn_act_fwd(s, (nn_act)a, &tx, &ty);
+                nn_act_bwd(s, (nn_act)a, a == NN_ACT_QUICKGELU ? &tx : &ty, &tw, &tdx, 0);
+                nt_run(s);
+                float *y = nt_download(&ty), *dx = nt_download(&tdx);
+                nt_ref(act_fwd_ref, &c, x, n, ref, n);
+                tu_assert_nmse("act fwd", y, ref, n, TU_NMSE_TOL);
+                nt_fd_grad(act_fwd_ref, &c, x, n, w, n, 1e-3, fd);
+                tu_assert_nmse("act bwd vs finite differences", dx, fd, n, NN_FD_TOL);
+                free(y), free(dx);
+            }
+            free(x), free(w), free(ref), free(fd);
+            nn_tensor_free(tu_gpu, &tx), nn_tensor_free(tu_gpu, &tw), nn_tensor_free(tu_gpu, &ty), nn_tensor_free(tu_gpu, &tdx);
         }
-        free(x), free(w), free(ref), free(fd);
-        nn_tensor_free(tu_gpu, &tx), nn_tensor_free(tu_gpu, &tw), nn_tensor_free(tu_gpu, &ty), nn_tensor_free(tu_gpu, &tdx);
     }
+    nn_texel_reads = 1;
 }
 
 int main(void)

@@ -1,6 +1,7 @@
 /* LayerNorm and row softmax: forward vs C reference (nmse <= 1e-7), backward vs 4-point finite
  * differences (nmse <= NN_FD_TOL = 1e-6), odd shapes. */
 #include "nn_ops_common.h"
+#include "nn/ops_internal.h" /* nn_texel_reads */
 
 typedef struct { uint32_t rows, cols; const float *g, *b; } ln_ctx;
 static void ln_ref(void *c_, const double *x, double *y)
@@ -45,37 +46,42 @@ static void ln_ref_w(void *c_, const double *p, double *y)
 static void test_layernorm(void **state)
 {
     static const uint32_t shapes[][2] = {{1, 7}, {7, 33}, {33, 50}, {3, 257}, {50, 1}};
-    for (size_t k = 0; k < 5; k++) {
-        uint32_t R = shapes[k][0], C = shapes[k][1], n = R * C;
-        float *x = nt_rand(n, -2, 3, 60 + k), *g = nt_rand(C, 0.5f, 1.5f, 61), *b = nt_rand(C, -1, 1, 62);
-        float *w = nt_rand(n, -1, 1, 63), *ref = malloc(4 * n), *fd = malloc(4 * n);
-        ln_ctx c = {R, C, g, b};
-        nn_tensor tx = nt_upload2(x, R, C), tg = nt_upload(g, 1, &C), tb = nt_upload(b, 1, &C), tw = nt_upload2(w, R, C);
-        nn_tensor ty = nt_alloc2(R, C), tdx = nt_alloc2(R, C), tm = nt_alloc2(1, R), trs = nt_alloc2(1, R);
-        nn_tensor tdg = nt_alloc2(1, C), tdb = nt_alloc2(1, C);
-        gpu_seq *s = nt_seq();
-        nn_layernorm_fwd(s, &tx, &tg, &tb, &ty, &tm, &trs);
-        nn_layernorm_bwd(s, &tx, &tg, &tm, &trs, &tw, &tdx, &tdg, &tdb, 0);
-        nt_run(s);
-        float *y = nt_download(&ty), *dx = nt_download(&tdx), *dg = nt_download(&tdg), *db = nt_download(&tdb);
-        nt_ref(ln_ref, &c, x, n, ref, n);
-        tu_assert_nmse("layernorm fwd", y, ref, n, TU_NMSE_TOL);
-        if (C > 1) { /* C = 1: y = beta whatever x, dx = 0 exactly: FD is 0 too (nmse of zeros skipped) */
-            nt_fd_grad(ln_ref, &c, x, n, w, n, 1e-3, fd);
-            tu_assert_nmse("layernorm dx vs finite differences", dx, fd, n, NN_FD_TOL);
-            lnw_ctx cw = {&c, x, 0};
-            float *fdg = malloc(4 * C);
-            nt_fd_grad(ln_ref_w, &cw, g, C, w, n, 1e-3, fdg);
-            tu_assert_nmse("layernorm dgamma vs finite differences", dg, fdg, C, NN_FD_TOL);
-            cw.which = 1;
-            nt_fd_grad(ln_ref_w, &cw, b, C, w, n, 1e-3, fdg);
-            tu_assert_nmse("layernorm dbeta vs finite differences", db, fdg, C, NN_FD_TOL);
-            free(fdg);
+    /* both read paths: texel views where the device allows them (llvmpipe), storage buffers */
+    for (int texel = 1; texel >= 0; texel--) {
+        nn_texel_reads = texel;
+        for (size_t k = 0; k < 5; k++) {
+            uint32_t R = shapes[k][0], C = shapes[k][1], n = R * C;
+            float *x = nt_rand(n, -2, 3, 60 + k), *g = nt_rand(C, 0.5f, 1.5f, 61), *b = nt_rand(C, -1, 1, 62);
+            float *w = nt_rand(n, -1, 1, 63), *ref = malloc(4 * n), *fd = malloc(4 * n);
+            ln_ctx c = {R, C, g, b};
+            nn_tensor tx = nt_upload2(x, R, C), tg = nt_upload(g, 1, &C), tb = nt_upload(b, 1, &C), tw = nt_upload2(w, R, C);
+            nn_tensor ty = nt_alloc2(R, C), tdx = nt_alloc2(R, C), tm = nt_alloc2(1, R), trs = nt_alloc2(1, R);
+            nn_tensor tdg = nt_alloc2(1, C), tdb = nt_alloc2(1, C);
+            gpu_seq *s = nt_seq();
+            nn_layernorm_fwd(s, &tx, &tg, &tb, &ty, &tm, &trs);
+            nn_layernorm_bwd(s, &tx, &tg, &tm, &trs, &tw, &tdx, &tdg, &tdb, 0);
+            nt_run(s);
+            float *y = nt_download(&ty), *dx = nt_download(&tdx), *dg = nt_download(&tdg), *db = nt_download(&tdb);
+            nt_ref(ln_ref, &c, x, n, ref, n);
+            tu_assert_nmse("layernorm fwd", y, ref, n, TU_NMSE_TOL);
+            if (C > 1) { /* C = 1: y = beta whatever x, dx = 0 exactly: FD is 0 too (nmse of zeros skipped) */
+                nt_fd_grad(ln_ref, &c, x, n, w, n, 1e-3, fd);
+                tu_assert_nmse("layernorm dx vs finite differences", dx, fd, n, NN_FD_TOL);
+                lnw_ctx cw = {&c, x, 0};
+                float *fdg = malloc(4 * C);
+                nt_fd_grad(ln_ref_w, &cw, g, C, w, n, 1e-3, fdg);
+                tu_assert_nmse("layernorm dgamma vs finite differences", dg, fdg, C, NN_FD_TOL);
+                cw.which = 1;
+                nt_fd_grad(ln_ref_w, &cw, b, C, w, n, 1e-3, fdg);
+                tu_assert_nmse("layernorm dbeta vs finite differences", db, fdg, C, NN_FD_TOL);
+                free(fdg);
+            }
+            free(x), free(g), free(b), free(w), free(ref), free(fd), free(y), free(dx), free(dg), free(db);
+            nn_tensor *ts[] = {&tx, &tg, &tb, &tw, &ty, &tdx, &tm, &trs, &tdg, &tdb};
+            for (int i = 0; i < 10; i++) nn_tensor_free(tu_gpu, ts[i]);
         }
-        free(x), free(g), free(b), free(w), free(ref), free(fd), free(y), free(dx), free(dg), free(db);
-        nn_tensor *ts[] = {&tx, &tg, &tb, &tw, &ty, &tdx, &tm, &trs, &tdg, &tdb};
-        for (int i = 0; i < 10; i++) nn_tensor_free(tu_gpu, ts[i]);
     }
+    nn_texel_reads = 1;
 }
 
 typedef struct { uint32_t rows, cols, causal; float scale; } sm_ctx;

@@ -47,7 +47,8 @@ void nn_act_fwd(gpu_seq *s, nn_act act, const nn_tensor *x, nn_tensor *y)
     act_push pc = {n, x->off, 0, y->off};
     uint32_t spec[2] = {(uint32_t)act, 0};
     gpu_buf bind[3] = {x->buf, x->buf, y->buf};
-    nn_dispatch_1d(s, GPU_OP_nn_act_fwd, spec, 2, bind, 3, &pc, sizeof pc, n);
+    gpu_op op = nn_texel_bindable(nn_profile(s), bind, 2, 1) ? GPU_OP_nn_act_fwd_t : GPU_OP_nn_act_fwd;
+    nn_dispatch_1d(s, op, spec, 2, bind, 3, &pc, sizeof pc, n);
 }
 
 void nn_act_bwd(gpu_seq *s, nn_act act, const nn_tensor *saved, const nn_tensor *dy, nn_tensor *dx, int flags)
@@ -57,5 +58,6 @@ void nn_act_bwd(gpu_seq *s, nn_act act, const nn_tensor *saved, const nn_tensor 
     act_push pc = {n, saved->off, dy->off, dx->off};
     uint32_t spec[2] = {(uint32_t)act, (flags & NN_ACCUMULATE) != 0};
     gpu_buf bind[3] = {saved->buf, dy->buf, dx->buf};
-    nn_dispatch_1d(s, GPU_OP_nn_act_bwd, spec, 2, bind, 3, &pc, sizeof pc, n);
+    gpu_op op = nn_texel_bindable(nn_profile(s), bind, 2, 1) ? GPU_OP_nn_act_bwd_t : GPU_OP_nn_act_bwd;
+    nn_dispatch_1d(s, op, spec, 2, bind, 3, &pc, sizeof pc, n);
 }

@@ -16,6 +16,13 @@ void nn_check_same(const char *what, const nn_tensor *a, const nn_tensor *b);
  * (more than 65535 workgroups spill into y). */
 void nn_dispatch_1d(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bind,
                     uint32_t n_bind, const void *push, uint32_t push_bytes, uint64_t n);
+/* Whether every range in bind[0..n) can be bound as a uniform texel buffer of texel_floats
+ * (1 or 4) floats per texel on this device (offset alignment, whole texels, element limit), and
+ * nn_texel_reads allows it. */
+int nn_texel_bindable(const gpu_profile *prof, const gpu_buf *bind, uint32_t n, uint32_t texel_floats);
+/* Tests and benchmarks: 0 makes the row ops (layernorm, activations, fused attention) read
+ * through storage buffers (attention: its gemm path) even where texel views would do; default 1. */
+extern int nn_texel_reads;
 /* Benchmarks only: force a matmul kernel (a gpu_op), -1 = let the profile choose. */
 extern int nn_gemm_force_op;
 

@@ -26,7 +26,10 @@ void nn_layernorm_fwd(gpu_seq *s, const nn_tensor *x, const nn_tensor *gamma, co
     gpu_buf bind[8] = {x->buf, gamma ? gamma->buf : x->buf, beta ? beta->buf : x->buf,
                        mean_or_null ? mean_or_null->buf : y->buf, rstd_or_null ? rstd_or_null->buf : y->buf,
                        x->buf, y->buf, y->buf};
-    gpu_cmd_dispatch_spec(s, GPU_OP_nn_layernorm_fwd, spec, 3, bind, 8, &pc, sizeof pc, rows, 1, 1);
+    /* the texel variant reads bindings 0, 1, 2, 5 through texel views (op_texel.def) */
+    gpu_buf texel[4] = {bind[0], bind[1], bind[2], bind[5]};
+    gpu_op op = nn_texel_bindable(nn_profile(s), texel, 4, 1) ? GPU_OP_nn_layernorm_fwd_t : GPU_OP_nn_layernorm_fwd;
+    gpu_cmd_dispatch_spec(s, op, spec, 3, bind, 8, &pc, sizeof pc, rows, 1, 1);
 }
 
 void nn_layernorm_bwd(gpu_seq *s, const nn_tensor *x, const nn_tensor *gamma, const nn_tensor *mean,
@@ -44,7 +47,9 @@ void nn_layernorm_bwd(gpu_seq *s, const nn_tensor *x, const nn_tensor *gamma, co
         ln_push pc = {rows, cols, x->off, gamma ? gamma->off : 0, 0, mean->off, rstd->off, dy->off, dx->off, 0, 0, 0};
         uint32_t spec[3] = {gamma != NULL, 1, acc};
         gpu_buf bind[8] = {x->buf, g, x->buf, mean->buf, rstd->buf, dy->buf, dx->buf, dx->buf};
-        gpu_cmd_dispatch_spec(s, GPU_OP_nn_layernorm_bwd, spec, 3, bind, 8, &pc, sizeof pc, rows, 1, 1);
+        gpu_buf texel[4] = {bind[0], bind[1], bind[2], bind[5]};
+        gpu_op op = nn_texel_bindable(nn_profile(s), texel, 4, 1) ? GPU_OP_nn_layernorm_bwd_t : GPU_OP_nn_layernorm_bwd;
+        gpu_cmd_dispatch_spec(s, op, spec, 3, bind, 8, &pc, sizeof pc, rows, 1, 1);
     }
     if (dgamma_or_null || dbeta_or_null) {
         nn_tensor *o = dgamma_or_null ? dgamma_or_null : dbeta_or_null;

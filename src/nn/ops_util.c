@@ -34,3 +34,16 @@ void nn_dispatch_1d(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec
     gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, push, push_bytes, (uint32_t)row,
                           (uint32_t)((n + row - 1) / row), 1);
 }
+
+int nn_texel_reads = 1;
+
+int nn_texel_bindable(const gpu_profile *prof, const gpu_buf *bind, uint32_t n, uint32_t texel_floats)
+{
+    if (!nn_texel_reads) return 0;
+    uint64_t texel_bytes = 4ull * texel_floats;
+    for (uint32_t i = 0; i < n; i++)
+        if (bind[i].offset % prof->texel_align || bind[i].size % texel_bytes ||
+            bind[i].size / texel_bytes > prof->max_texel_elements)
+            return 0;
+    return 1;
+}
