@@ -1,7 +1,12 @@
-/* Multi-head attention on a fused QKV activation (strided column views), causal and not:
+/* Multi-head attention on a fused QKV activation (strided column views), causal and not,
+ * through both implementations (the fused kernels for head dim 64, the gemm + softmax path):
  * forward vs C reference (nmse <= 1e-7), dq/dk/dv vs 4-point finite differences
- * (nmse <= NN_FD_TOL = 1e-6). */
+ * (nmse <= NN_FD_TOL = 1e-6); on an 8-lane shuffle device (llvmpipe) the fused kernels must
+ * take the head-dim-64 shapes. */
+#include <stdio.h>
+
 #include "nn_ops_common.h"
+#include "nn/ops_internal.h" /* nn_profile */
 
 typedef struct { uint32_t B, T, H, D; int causal; const float *qkv; int wrt; } at_ctx;
 /* y = attention output [B*T, H*D] as a function of q (wrt 0), k (1) or v (2), given as x [B*T, H*D] */
@@ -33,8 +38,9 @@ static void at_ref(void *c_, const double *x, double *y)
     free(p);
 }
 
-static void check(uint32_t B, uint32_t T, uint32_t H, uint32_t D, int causal)
+static void check(uint32_t B, uint32_t T, uint32_t H, uint32_t D, int causal, int fused)
 {
+    nn_attention_impl = fused ? NN_ATTN_AUTO : NN_ATTN_GEMM;
     uint32_t W = H * D, N = B * T;
     float *qkv = nt_rand(N * 3 * W, -1, 1, 100 + T), *w = nt_rand(N * W, -1, 1, 101);
     nn_tensor tqkv = nt_upload2(qkv, N, 3 * W), tdo = nt_upload2(w, N, W), tout = nt_alloc2(N, W);
@@ -43,6 +49,15 @@ static void check(uint32_t B, uint32_t T, uint32_t H, uint32_t D, int causal)
     nn_tensor dq = nn_view_cols(&tdqkv, 0, W), dk = nn_view_cols(&tdqkv, W, W), dv = nn_view_cols(&tdqkv, 2 * W, W);
     nn_attn_shape sh = {B, T, H, D, causal};
     gpu_seq *s = nt_seq();
+    if (fused) { /* the fused kernels must take this shape on an 8-lane shuffle device (llvmpipe) */
+        const gpu_profile *prof = nn_profile(s);
+        int expect = D == 64 && prof->subgroup_shuffle && prof->subgroup_size == 8;
+        gpu_seq *probe = nt_seq();
+        assert_int_equal(nn_attention_fused_fwd(probe, &sh, &q, &k, &v, &tp, &tout), expect);
+        gpu_seq_destroy(probe);
+        if (D == 64 && !expect) fprintf(stderr, "note: fused attention does not run here (head dim %u, subgroup %u)\n", D,
+                             prof->subgroup_size);
+    }
     nn_attention_fwd(s, &sh, &q, &k, &v, &tp, &tout);
     nn_attention_bwd(s, &sh, &q, &k, &v, &tp, &tdo, &tdp, &dq, &dk, &dv);
     nt_run(s);
@@ -65,14 +80,19 @@ static void check(uint32_t B, uint32_t T, uint32_t H, uint32_t D, int causal)
     free(qkv), free(w), free(out), free(ref), free(x), free(fd);
     nn_tensor *ts[] = {&tqkv, &tdo, &tout, &tdqkv, &tp, &tdp};
     for (int i = 0; i < 6; i++) nn_tensor_free(tu_gpu, ts[i]);
+    nn_attention_impl = NN_ATTN_AUTO;
 }
 
 static void test_attention(void **state)
 {
-    check(1, 1, 1, 4, 0);
-    check(2, 7, 2, 8, 1);   /* text-tower style causal */
-    check(1, 50, 2, 4, 0);  /* image tower sequence length */
-    check(2, 9, 3, 5, 0);   /* odd head dim */
+    for (int fused = 1; fused >= 0; fused--) {
+        check(1, 1, 1, 4, 0, fused);
+        check(2, 7, 2, 8, 1, fused);   /* text-tower style causal */
+        check(1, 50, 2, 4, 0, fused);  /* image tower sequence length */
+        check(2, 9, 3, 5, 0, fused);   /* odd head dim */
+        check(1, 20, 2, 64, 0, fused); /* CLIP's head dim: the fused kernels, 3 row blocks, edge lanes */
+        check(2, 9, 1, 64, 1, fused);  /* fused, causal */
+    }
 }
 
 int main(void)

@@ -1,5 +1,6 @@
-/* Multi-head attention for the CLIP towers, composed of the op library's strided batched gemm
- * and row softmax (same contract as nn_attention_fwd/bwd in ops.h: q, k, v, out are [B*T][H*Dh]
+/* Multi-head attention for the CLIP towers: the op library's fused kernels where they fit the
+ * shape and device (nn_attention_fused_fwd/bwd), else composed of the strided batched gemm and
+ * row softmax (same contract as nn_attention_fwd/bwd in ops.h: q, k, v, out are [B*T][H*Dh]
  * possibly strided column views, probs [B*H][T][T]). One gemm covers every (image, head) pair:
  * batch item z = b*H + h, so the head offset is the inner stride and the image the outer one. */
 #include <math.h>
@@ -33,6 +34,7 @@ void clip_attn_fwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, cons
     uint32_t T = sh->seq, D = sh->head_dim;
     float scale = 1.0f / sqrtf((float)D);
     GPU_ASSERT(nn_numel(probs) >= (uint64_t)sh->batch * sh->heads * T * T, "attention: probs too small");
+    if (nn_attention_fused_fwd(s, sh, q, k, v, probs, out)) return;
     /* S = Q Kᵀ / sqrt(Dh), P = softmax(S) (causal: row r sees columns <= r) */
     gemm(s, T, T, D, sh, head_op(q, sh), head_op(k, sh), score_op(probs, sh), scale, NN_TRANS_B);
     nn_tensor p = nn_reshape_2d(probs, sh->batch * sh->heads * T, T);
@@ -45,6 +47,7 @@ void clip_attn_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, cons
                    const nn_tensor *probs, const nn_tensor *dout, nn_tensor *dprobs, nn_tensor *dq, nn_tensor *dk,
                    nn_tensor *dv)
 {
+    if (nn_attention_fused_bwd(s, sh, q, k, v, probs, dout, dprobs, dq, dk, dv)) return;
     uint32_t T = sh->seq, D = sh->head_dim;
     float scale = 1.0f / sqrtf((float)D);
     /* dV = Pᵀ dO; dP = dO Vᵀ; dS = P * (dP - rowsum(dP * P)) (masked entries have P = 0, so dS = 0

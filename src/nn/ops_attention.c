@@ -1,6 +1,7 @@
-/* Multi-head scaled dot-product attention from batched gemms and the row softmax. Heads are
- * strided batches (z = b * H + h): Q_bh starts at row b*T, column h*Dh of q, so the fused QKV
- * activation is used in place, without head split/merge copies. */
+/* Multi-head scaled dot-product attention: the fused kernels (shaders/nn/attention.comp, head
+ * dim 64 on 8-lane subgroups: one dispatch forward, two backward) or else batched gemms and the
+ * row softmax. Heads are strided batches (z = b * H + h): Q_bh starts at row b*T, column h*Dh of q,
+ * so the fused QKV activation is used in place, without head split/merge copies. */
 #include <math.h>
 
 #include "nn/ops.h"
@@ -34,6 +35,71 @@ static void gemm(gpu_seq *s, const nn_attn_shape *sh, uint32_t m, uint32_t n, ui
     nn_gemm(s, &d);
 }
 
+int nn_attention_impl = NN_ATTN_AUTO;
+
+typedef struct attn_push {
+    uint32_t t, heads, causal;
+    uint32_t in0_off, in0_ld, in1_off, in1_ld, in2_off, in2_ld;
+    uint32_t p_off, s_off;
+    uint32_t out0_off, out0_ld, out1_off, out1_ld;
+    float scale;
+} attn_push;
+
+/* The fused kernels need head dim 64, 8-lane subgroups with shuffles (llvmpipe at 256 bits),
+ * and the [B*T][H*64] operands (the first n_tex of ops) readable as vec4 texels. */
+static int fused_ok(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *const *ops, uint32_t n, uint32_t n_tex)
+{
+    const gpu_profile *prof = nn_profile(s);
+    if (nn_attention_impl == NN_ATTN_GEMM || sh->head_dim != 64 || !prof->subgroup_shuffle || prof->subgroup_size != 8)
+        return 0;
+    gpu_buf tex[4];
+    for (uint32_t i = 0; i < n; i++) {
+        if (ops[i]->dtype != NN_F32 || ops[i]->slab32 || ((ops[i]->off | ops[i]->ld) & 3)) return 0;
+        if (i < n_tex) tex[i] = ops[i]->buf;
+    }
+    return nn_texel_bindable(prof, tex, n_tex, 4);
+}
+
+static void check_stack(const nn_attn_shape *sh, const char *what, const nn_tensor *t)
+{
+    GPU_ASSERT(nn_is_contiguous(t) && nn_numel(t) >= (uint64_t)sh->batch * sh->heads * sh->seq * sh->seq,
+               "attention: %s needs %u x %u x %u contiguous elements", what, sh->batch * sh->heads, sh->seq, sh->seq);
+}
+
+int nn_attention_fused_fwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,
+                           const nn_tensor *v, nn_tensor *probs, nn_tensor *out)
+{
+    const nn_tensor *ops[4] = {q, k, v, out};
+    if (!fused_ok(s, sh, ops, 4, 3)) return 0;
+    check_stack(sh, "probs", probs);
+    attn_push pc = {sh->seq, sh->heads, sh->causal != 0, q->off, q->ld, k->off, k->ld, v->off, v->ld,
+                    probs->off, 0, out->off, out->ld, 0, 0, 1.0f / sqrtf((float)sh->head_dim)};
+    gpu_buf bind[5] = {q->buf, k->buf, v->buf, probs->buf, out->buf};
+    gpu_cmd_dispatch(s, GPU_OP_nn_attention_fwd, bind, 5, &pc, sizeof pc, sh->seq, sh->batch * sh->heads, 1);
+    return 1;
+}
+
+int nn_attention_fused_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,
+                           const nn_tensor *v, const nn_tensor *probs, const nn_tensor *dout, nn_tensor *dprobs,
+                           nn_tensor *dq, nn_tensor *dk, nn_tensor *dv)
+{
+    const nn_tensor *rows_ops[7] = {dout, v, k, q, dq, dk, dv}, *cols_ops[2] = {dout, q};
+    if (!fused_ok(s, sh, rows_ops, 7, 3) || !fused_ok(s, sh, cols_ops, 2, 2)) return 0;
+    check_stack(sh, "probs", probs);
+    check_stack(sh, "dprobs", dprobs);
+    float scale = 1.0f / sqrtf((float)sh->head_dim);
+    /* rows: dS (over dprobs) and dQ; then columns: dK, dV from P and dS */
+    attn_push rows = {sh->seq, sh->heads, sh->causal != 0, dout->off, dout->ld, v->off, v->ld, k->off, k->ld,
+                      probs->off, dprobs->off, dq->off, dq->ld, 0, 0, scale};
+    gpu_buf rb[6] = {dout->buf, v->buf, k->buf, probs->buf, dprobs->buf, dq->buf};
+    gpu_cmd_dispatch(s, GPU_OP_nn_attention_bwd_rows, rb, 6, &rows, sizeof rows, sh->seq, sh->batch * sh->heads, 1);
+    attn_push cols = {sh->seq, sh->heads, sh->causal != 0, dout->off, dout->ld, q->off, q->ld, 0, 0,
+                      probs->off, dprobs->off, dk->off, dk->ld, dv->off, dv->ld, scale};
+    gpu_buf cb[6] = {dout->buf, q->buf, probs->buf, dprobs->buf, dk->buf, dv->buf};
+    gpu_cmd_dispatch(s, GPU_OP_nn_attention_bwd_cols, cb, 6, &cols, sizeof cols, sh->seq, sh->batch * sh->heads, 1);
+    return 1;
+}
+
 void nn_attention_fwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,
                       const nn_tensor *v, nn_tensor *probs, nn_tensor *out)
 {
@@ -44,6 +110,7 @@ void nn_attention_fwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, c
     uint32_t T = sh->seq, D = sh->head_dim;
     GPU_ASSERT(nn_numel(probs) == (uint64_t)sh->batch * sh->heads * T * T && nn_is_contiguous(probs),
                "attention: probs needs %u x %u x %u contiguous", sh->batch * sh->heads, T, T);
+    if (nn_attention_fused_fwd(s, sh, q, k, v, probs, out)) return;
     float scale = 1.0f / sqrtf((float)D);
     gemm(s, sh, T, T, D, heads(sh, q), heads(sh, k), scores(sh, probs), scale, NN_TRANS_B);
     nn_softmax_fwd(s, probs, 1.0f, sh->causal ? T : 0, probs);
@@ -60,6 +127,7 @@ void nn_attention_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, c
     check(sh, "dv", dv);
     uint32_t T = sh->seq, D = sh->head_dim;
     GPU_ASSERT(nn_numel(dprobs) == nn_numel(probs) && nn_is_contiguous(dprobs), "attention_bwd: dprobs shape");
+    if (nn_attention_fused_bwd(s, sh, q, k, v, probs, dout, dprobs, dq, dk, dv)) return;
     float scale = 1.0f / sqrtf((float)D);
     /* dP = dO · Vᵀ; dV = Pᵀ · dO */
     gemm(s, sh, T, T, D, heads(sh, dout), heads(sh, v), scores(sh, dprobs), 1.0f, NN_TRANS_B);
