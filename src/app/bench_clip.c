@@ -4,7 +4,10 @@
  * the same run (tools/torch_baseline.py, when python3-torch is importable).
  * Then the same batch-8 figures with fp16 weight storage, its device memory, and its error
  * against fp32 on the same inputs (embedding cosine, pixel-gradient relative L2); last, batch 8
- * with the weights in the other layout (row-major where the device default is 32-column slabs). */
+ * with the weights in the other layout (row-major where the device default is 32-column slabs).
+ * The speed levers are also timed against the kernels they replaced, interleaved in one loop:
+ * fwd+bwd at batch 5 and 8 with the texel-read row ops and the fused attention turned off one
+ * after the other (nn_texel_reads, nn_attention_impl). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +17,7 @@
 #include "nn/clip_gpu.h"
 #include "nn/clip_random.h"
 #include "nn/ops.h"
+#include "nn/ops_internal.h" /* nn_texel_reads */
 
 /* Multiply-adds x 2 of the image tower forward, per image (the last block's output projection
  * and MLP run on the class row only). */
@@ -167,6 +171,61 @@ done:
     return rc;
 }
 
+/* One recorded fwd+bwd step per lever setting, timed round-robin (best of the rounds), so a
+ * loaded machine slows every setting alike. */
+enum { LEVER_SETTINGS = 3 };
+static const char *const lever_names[LEVER_SETTINGS] = {"storage-read row ops, gemm attention",
+                                                        "texel row ops, gemm attention",
+                                                        "texel row ops, fused attention (default)"};
+
+static int bench_levers(bench_ctx *b, clip_gpu *cg, uint32_t batch)
+{
+    gpu_ctx *g = b->gpu;
+    const clip_config *cfg = clip_gpu_config(cg);
+    uint32_t S = (uint32_t)cfg->image_size;
+    size_t n = (size_t)batch * 3 * S * S;
+    float *px = malloc(n * sizeof *px), *text = calloc((size_t)cfg->proj_dim, sizeof *text);
+    int32_t *views = calloc(batch, sizeof *views);
+    clip_gpu_step *st[LEVER_SETTINGS] = {0};
+    int rc = 1;
+    if (!px || !text || !views) goto done;
+    random_pixels(px, n, batch);
+    text[0] = 1;
+    for (int v = 0; v < LEVER_SETTINGS; v++) {
+        nn_texel_reads = v >= 1;
+        nn_attention_impl = v >= 2 ? NN_ATTN_AUTO : NN_ATTN_GEMM;
+        t2s_status ok = clip_gpu_step_create(cg, batch, 1, 1.0f, &st[v]);
+        if (ok == T2S_OK) ok = clip_gpu_step_set_texts(st[v], text, 1);
+        if (ok == T2S_OK) ok = clip_gpu_step_set_views(st[v], views);
+        if (ok == T2S_OK) ok = gpu_upload(g, clip_gpu_step_pixels(st[v]), 0, px, n * 4);
+        if (ok == T2S_OK) ok = clip_gpu_step_run(st[v], NULL); /* warm-up */
+        if (ok != T2S_OK) goto done;
+    }
+    double best[LEVER_SETTINGS];
+    for (int v = 0; v < LEVER_SETTINGS; v++) best[v] = 1e300;
+    for (int r = 0; r < (b->quick ? 2 : 4); r++)
+        for (int v = 0; v < LEVER_SETTINGS; v++) {
+            double t0 = bench_now_ms();
+            if (clip_gpu_step_run(st[v], NULL) != T2S_OK) goto done;
+            double ms = bench_now_ms() - t0;
+            if (ms < best[v]) best[v] = ms;
+        }
+    char name[64], shape[96];
+    snprintf(shape, sizeof shape, "ViT-B/32 %ux3x%ux%u", batch, S, S);
+    for (int v = 0; v < LEVER_SETTINGS; v++) {
+        snprintf(name, sizeof name, "levers b%u: %d of 2 on", batch, v);
+        bench_result *res = bench_add(b, name, shape, best[v] / batch, fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
+        snprintf(res->note, sizeof res->note, "ms per image fwd+bwd, interleaved: %s", lever_names[v]);
+    }
+    rc = 0;
+done:
+    nn_texel_reads = 1;
+    nn_attention_impl = NN_ATTN_AUTO;
+    for (int v = 0; v < LEVER_SETTINGS; v++) clip_gpu_step_free(st[v]);
+    free(px), free(text), free(views);
+    return rc;
+}
+
 int bench_clip(bench_ctx *b)
 {
     clip_config cfg;
@@ -185,6 +244,8 @@ int bench_clip(bench_ctx *b)
     if (!rc) rc = bench_batch(b, cg, 1, "", NULL);
     if (!rc) rc = bench_batch(b, cg, 5, "", NULL); /* the detail stage: one view + four crops */
     if (!rc) rc = bench_batch(b, cg, 8, "", NULL);
+    if (!rc) rc = bench_levers(b, cg, 5);
+    if (!rc) rc = bench_levers(b, cg, 8);
     if (!rc) { /* the peer, in the same run */
         bench_torch_rows(b, "clip", 8, "pytorch fwd+bwd b8", "ViT-B/32 8x3x224x224", "image fwd+bwd b8");
         bench_torch_rows(b, "clip", 5, "pytorch fwd+bwd b5", "ViT-B/32 5x3x224x224", "image fwd+bwd b5");
