@@ -6,7 +6,7 @@
 #include <stdio.h>
 
 #include "nn_ops_common.h"
-#include "nn/ops_internal.h" /* nn_profile */
+#include "nn/ops_internal.h" /* nn_profile, nn_attention_impl */
 
 typedef struct { uint32_t B, T, H, D; int causal; const float *qkv; int wrt; } at_ctx;
 /* y = attention output [B*T, H*D] as a function of q (wrt 0), k (1) or v (2), given as x [B*T, H*D] */

@@ -17,7 +17,7 @@
 #include "nn/clip_gpu.h"
 #include "nn/clip_random.h"
 #include "nn/ops.h"
-#include "nn/ops_internal.h" /* nn_texel_reads */
+#include "nn/ops_internal.h" /* nn_texel_reads, nn_attention_impl */
 
 /* Multiply-adds x 2 of the image tower forward, per image (the last block's output projection
  * and MLP run on the class row only). */

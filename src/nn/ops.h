@@ -126,16 +126,12 @@ void nn_attention_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, c
  * 8-lane subgroups (llvmpipe at 256 bits), any T, causal or not, operands readable as vec4
  * texels. probs / dprobs may be larger than B*H*T*T (the first B*H*T*T elements are used).
  * Record and return 1, or record nothing and return 0 where the shape or device does not fit
- * (or nn_attention_impl is NN_ATTN_GEMM). */
+ * (or nn_attention_impl in ops_internal.h says NN_ATTN_GEMM). */
 int nn_attention_fused_fwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,
                            const nn_tensor *v, nn_tensor *probs, nn_tensor *out);
 int nn_attention_fused_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,
                            const nn_tensor *v, const nn_tensor *probs, const nn_tensor *dout, nn_tensor *dprobs,
                            nn_tensor *dq, nn_tensor *dk, nn_tensor *dv);
-/* Tests and benchmarks compare the two side by side: NN_ATTN_AUTO (default) the fused kernels
- * wherever they fit, NN_ATTN_GEMM always the batched gemms + row softmax. */
-enum { NN_ATTN_AUTO = 0, NN_ATTN_GEMM = 1 };
-extern int nn_attention_impl;
 
 /* ---- reductions (fixed-order trees: deterministic) ---- */
 /* out[0] = sum(x) (NN_SUM) or mean(x) (NN_MEAN) over all elements. */

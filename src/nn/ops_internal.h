@@ -23,6 +23,11 @@ int nn_texel_bindable(const gpu_profile *prof, const gpu_buf *bind, uint32_t n, 
 /* Tests and benchmarks: 0 makes the row ops (layernorm, activations, fused attention) read
  * through storage buffers (attention: its gemm path) even where texel views would do; default 1. */
 extern int nn_texel_reads;
+/* Tests and benchmarks: which attention nn_attention_fwd/bwd and the CLIP towers record, to
+ * compare the two side by side: NN_ATTN_AUTO (default) the fused kernels wherever they fit,
+ * NN_ATTN_GEMM always the batched gemms + row softmax. */
+enum { NN_ATTN_AUTO = 0, NN_ATTN_GEMM = 1 };
+extern int nn_attention_impl;
 /* Benchmarks only: force a matmul kernel (a gpu_op), -1 = let the profile choose. */
 extern int nn_gemm_force_op;
 
