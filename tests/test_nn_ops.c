@@ -3,10 +3,20 @@
  * differences (nmse <= 1e-6), validation layer on. */
 #include <stdio.h>
 
+#include "nn/ops_internal.h" /* nn_texel_reads */
 #include "op_harness/op_harness.h"
 #include "testutil.h"
 
-static void run_desc(void **state) { oh_run(*state); }
+/* Both read paths of the row ops: texel views where the device takes them (llvmpipe) and
+ * storage buffers (GPUs, and ranges a texel view cannot cover). */
+static void run_desc(void **state)
+{
+    for (int texel = 1; texel >= 0; texel--) {
+        nn_texel_reads = texel;
+        oh_run(*state);
+    }
+    nn_texel_reads = 1;
+}
 
 int main(void)
 {
