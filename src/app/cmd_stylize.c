@@ -99,6 +99,8 @@ int cmd_stylize(int argc, char **argv)
     job.out_dir = out;
 
     app_interrupt_install();
+    /* argv is main's argv + 1 (commands.def): argv[-1] is the program as it was run */
+    app_interrupt_set_resume(argv[-1], argc, argv);
     app_progress progress;
     app_progress_init(&progress);
     app_clip_location clip_loc;
@@ -110,6 +112,11 @@ int cmd_stylize(int argc, char **argv)
     app_progress_done(&progress);
     if (result.note[0]) fprintf(stderr, "text2scene stylize: %s\n", result.note);
     int closed = app_close_shared(&shared);
+    if (s == T2S_E_INTERRUPTED) {
+        app_fail("stylize", s);
+        app_interrupt_print_resume();
+        return app_interrupt_exit_code();
+    }
     if (s != T2S_OK) return app_fail("stylize", s);
     if (closed != EXIT_OK) return closed;
     fprintf(stderr, "text2scene stylize: done in %.1f s (structure %.1f, parts %.1f, base %.1f, detail %.1f, output %.1f); "

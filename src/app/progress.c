@@ -5,6 +5,10 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <pthread.h>
+#include <semaphore.h>
+#include <signal.h>
+#include <stdlib.h>
 
 #include "app/app.h"
 #include "app/clip_locate.h"
@@ -56,28 +60,121 @@ void app_progress_done(app_progress *p)
     p->drawn = 0;
 }
 
-static volatile sig_atomic_t interrupted;
+/* Stopping. The first SIGTERM or SIGINT sets the flag the job polls after every unit of work
+ * (it then writes a checkpoint and returns T2S_E_INTERRUPTED), and wakes the deadline thread:
+ * when the job has not returned STOP_GRACE_S later (one unit of work can take longer, e.g. a
+ * structure candidate with CLIP at the paper preset), that thread waits for a checkpoint being
+ * written, removes the job's temporaries and lock (t2s_stylize_abandon) and exits, so a
+ * preempted job (Slurm, Kubernetes: SIGKILL 30 s after SIGTERM) is always gone within 10 s with
+ * its last checkpoint whole. A second signal exits at once. */
+#define STOP_GRACE_S 8.0
 
-static void on_sigint(int sig)
+static volatile sig_atomic_t interrupted; /* the first stop signal, 0 before */
+static sem_t stop_wakeup;
+static char resume_line[8192]; /* "text2scene: to resume, run: ...\n", or "" */
+static size_t resume_len;
+
+static void say(const char *msg, size_t n)
 {
-    if (interrupted) _exit(130); /* second Ctrl-C: stop now */
-    interrupted = 1;
-    static const char msg[] = "\ntext2scene: stopping after the next checkpoint (Ctrl-C again to quit now)\n";
-    ssize_t r = write(STDERR_FILENO, msg, sizeof msg - 1);
+    ssize_t r = write(STDERR_FILENO, msg, n);
     (void)r;
+}
+
+static void on_stop(int sig)
+{
+    if (interrupted) _exit(128 + sig); /* the second signal: stop now */
+    interrupted = sig;
+    static const char term[] = "\ntext2scene: SIGTERM: writing a checkpoint and stopping (a second signal stops at once)\n";
+    static const char intr[] = "\ntext2scene: SIGINT: writing a checkpoint and stopping (Ctrl-C again stops at once)\n";
+    if (sig == SIGTERM) say(term, sizeof term - 1);
+    else say(intr, sizeof intr - 1);
+    sem_post(&stop_wakeup); /* async-signal-safe */
+}
+
+static double grace_seconds(void)
+{
+    const char *e = getenv("T2S_STOP_GRACE_S"); /* tests make the deadline path quick to reach */
+    char *end;
+    double v = e && *e ? strtod(e, &end) : STOP_GRACE_S;
+    return e && *e && (*end || !(v >= 0 && v <= STOP_GRACE_S)) ? STOP_GRACE_S : v;
+}
+
+static void *stop_deadline(void *unused)
+{
+    (void)unused;
+    while (sem_wait(&stop_wakeup) != 0) {}
+    double g = grace_seconds();
+    struct timespec ts = {(time_t)g, (long)((g - (double)(time_t)g) * 1e9)};
+    while (nanosleep(&ts, &ts) != 0) {}
+    t2s_stylize_abandon();
+    static const char msg[] = "text2scene: no checkpoint point reached in time; stopping with the last checkpoint\n";
+    say(msg, sizeof msg - 1);
+    if (resume_len) say(resume_line, resume_len);
+    _exit(128 + interrupted);
 }
 
 void app_interrupt_install(void)
 {
+    static int installed;
+    if (installed) return;
+    installed = 1;
+    sem_init(&stop_wakeup, 0, 0);
+    pthread_t t;
+    pthread_attr_t at;
+    pthread_attr_init(&at);
+    pthread_attr_setdetachstate(&at, PTHREAD_CREATE_DETACHED);
+    int started = pthread_create(&t, &at, stop_deadline, NULL) == 0;
+    pthread_attr_destroy(&at);
+    if (!started) fprintf(stderr, "text2scene: warning: no stop deadline thread; a stop waits for the next checkpoint\n");
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_sigint;
+    sa.sa_handler = on_stop;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    /* a file-size limit (RLIMIT_FSIZE) is then a write error naming the file, not a silent kill */
+    signal(SIGXFSZ, SIG_IGN);
 }
 
 volatile sig_atomic_t *app_interrupt_flag(void) { return &interrupted; }
+
+int app_interrupt_exit_code(void) { return interrupted ? 128 + interrupted : EXIT_FAIL; }
+
+/* An argument as the shell reads it back: bare when it is made of safe characters only. */
+static size_t put_quoted(char *out, size_t cap, size_t n, const char *a)
+{
+    int safe = *a != 0;
+    for (const char *p = a; *p; p++)
+        if (!strchr("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+@%", *p)) safe = 0;
+    if (safe) return n + (size_t)snprintf(out + n, n < cap ? cap - n : 0, "%s", a);
+    n += (size_t)snprintf(out + n, n < cap ? cap - n : 0, "'");
+    for (const char *p = a; *p; p++)
+        n += (size_t)snprintf(out + n, n < cap ? cap - n : 0, *p == '\'' ? "'\\''" : "%c", *p);
+    return n + (size_t)snprintf(out + n, n < cap ? cap - n : 0, "'");
+}
+
+void app_interrupt_set_resume(const char *program, int argc, char **argv)
+{
+    size_t n = (size_t)snprintf(resume_line, sizeof resume_line, "text2scene: to resume, run: ");
+    n = put_quoted(resume_line, sizeof resume_line, n, program);
+    int has_resume = 0;
+    for (int i = 0; i < argc; i++) {
+        n += (size_t)snprintf(resume_line + n, n < sizeof resume_line ? sizeof resume_line - n : 0, " ");
+        n = put_quoted(resume_line, sizeof resume_line, n, argv[i]);
+        has_resume |= !strcmp(argv[i], "--resume");
+    }
+    if (!has_resume) n += (size_t)snprintf(resume_line + n, n < sizeof resume_line ? sizeof resume_line - n : 0, " --resume");
+    n += (size_t)snprintf(resume_line + n, n < sizeof resume_line ? sizeof resume_line - n : 0, "\n");
+    if (n >= sizeof resume_line) { /* too long to print whole: say what to add instead */
+        n = (size_t)snprintf(resume_line, sizeof resume_line, "text2scene: to resume, run the same command with --resume\n");
+    }
+    resume_len = n;
+}
+
+void app_interrupt_print_resume(void)
+{
+    if (resume_len) say(resume_line, resume_len);
+}
 
 t2s_status app_open_shared(t2s_shared *shared)
 {

@@ -18,9 +18,18 @@ void app_progress_init(app_progress *p);
 void app_progress_cb(void *user, const char *stage, const char *item, int iter, int total, double loss);
 void app_progress_done(app_progress *p);
 
-/* SIGINT sets the flag (the pipeline stops after writing a checkpoint); a second SIGINT exits. */
+/* SIGTERM and SIGINT set the flag to the signal (the job writes a checkpoint at its next unit
+ * of work and returns T2S_E_INTERRUPTED); a job that has not stopped 8 s later is stopped with
+ * its last checkpoint (t2s_stylize_abandon), the resume line printed, exit 128 + signal; a
+ * second signal exits at once. SIGXFSZ is ignored (a file-size limit is a write error). */
 void app_interrupt_install(void);
 volatile sig_atomic_t *app_interrupt_flag(void);
+/* 128 + the stop signal (143 SIGTERM, 130 SIGINT); EXIT_FAIL when none came. */
+int app_interrupt_exit_code(void);
+/* The command that continues this run: program and args as given, with --resume. */
+void app_interrupt_set_resume(const char *program, int argc, char **argv);
+/* "text2scene: to resume, run: ..." on stderr (nothing when no command was set). */
+void app_interrupt_print_resume(void);
 
 /* Create the device and load CLIP from shared->clip_dir (NULL: colour-guided only, said once on
  * stderr). */

@@ -1,10 +1,14 @@
+#define _POSIX_C_SOURCE 200809L
 #include "style/checkpoint.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "core/fs.h"
+#include "style/job.h"
 
 static const char MAGIC[8] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '1'};
 
@@ -28,7 +32,7 @@ t2s_status t2s_ckpt_put(t2s_ckpt *c, const char *name, const void *data, uint64_
 {
     if (strlen(name) >= 64) return t2s_fail(T2S_E_USAGE, "checkpoint entry name too long: %s", name);
     unsigned char *copy = malloc(size ? size : 1);
-    if (!copy) return t2s_fail(T2S_E_RUNTIME, "out of memory for checkpoint entry %s", name);
+    if (!copy) return t2s_fail(T2S_E_RUNTIME, "out of memory: checkpoint entry %s (%s:%d)", name, __FILE__, __LINE__);
     if (size) memcpy(copy, data, size);
     for (uint32_t i = 0; i < c->count; i++)
         if (!strcmp(c->entries[i].name, name)) {
@@ -42,7 +46,7 @@ t2s_status t2s_ckpt_put(t2s_ckpt *c, const char *name, const void *data, uint64_
         t2s_ckpt_entry *grown = realloc(c->entries, cap * sizeof *grown);
         if (!grown) {
             free(copy);
-            return t2s_fail(T2S_E_RUNTIME, "out of memory for checkpoint entry %s", name);
+            return t2s_fail(T2S_E_RUNTIME, "out of memory: checkpoint entry %s (%s:%d)", name, __FILE__, __LINE__);
         }
         c->entries = grown;
         c->cap = cap;
@@ -73,12 +77,39 @@ t2s_status t2s_ckpt_get_u64(const t2s_ckpt *c, const char *name, uint64_t *v, co
     return t2s_ckpt_read_exact(c, name, v, sizeof *v, what);
 }
 
+/* Temp file + fsync + rename, as t2s_write_file_atomic, written in two halves with the fault
+ * point "ckpt_write" between them: the tests kill a run in the middle of writing a checkpoint.
+ * On any failure the temporary goes and the previous checkpoint stays as it was. */
+static t2s_status write_atomic(const char *path, const unsigned char *data, uint64_t size)
+{
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "wb");
+    if (!f) return t2s_fail(T2S_E_RUNTIME, "%s: cannot write the checkpoint: %s", tmp, strerror(errno));
+    const size_t half = (size_t)(size / 2);
+    int ok = fwrite(data, 1, half, f) == half;
+    if (ok) fflush(f);
+    stz_fault_count("ckpt_write");
+    ok = ok && fwrite(data + half, 1, (size_t)size - half, f) == (size_t)size - half;
+    int e = ok ? 0 : errno;
+    if (fflush(f) != 0 && ok) ok = 0, e = errno;
+    if (ok && fsync(fileno(f)) != 0) ok = 0, e = errno;
+    if (fclose(f) != 0 && ok) ok = 0, e = errno;
+    if (ok && rename(tmp, path) != 0) ok = 0, e = errno;
+    if (!ok) {
+        unlink(tmp);
+        return t2s_fail(T2S_E_RUNTIME, "%s: writing the checkpoint failed: %s (the previous checkpoint is kept)", path,
+                        strerror(e ? e : EIO));
+    }
+    return T2S_OK;
+}
+
 t2s_status t2s_ckpt_save(const t2s_ckpt *c, const char *path)
 {
     uint64_t total = 8 + 4;
     for (uint32_t i = 0; i < c->count; i++) total += 64 + 16 + (c->entries[i].size + 7) / 8 * 8;
     unsigned char *buf = calloc(1, total);
-    if (!buf) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory writing checkpoint", path);
+    if (!buf) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory writing the checkpoint (%s:%d)", path, __FILE__, __LINE__);
     unsigned char *p = buf;
     memcpy(p, MAGIC, 8), p += 8;
     memcpy(p, &c->count, 4), p += 4;
@@ -90,7 +121,7 @@ t2s_status t2s_ckpt_save(const t2s_ckpt *c, const char *path)
         memcpy(p, &h, 8), p += 8;
         memcpy(p, e->data, e->size), p += (e->size + 7) / 8 * 8;
     }
-    t2s_status s = t2s_write_file_atomic(path, buf, total);
+    t2s_status s = write_atomic(path, buf, total);
     free(buf);
     return s;
 }

@@ -227,6 +227,17 @@ t2s_status stz_save_base(stz_ctx *c)
     return s;
 }
 
+/* The state of the stage after `next` steps: the palette with its optimiser moments and the
+ * step count; the views of every step come from (seed, step), so nothing else is carried. */
+typedef struct base_progress { stz_palette *pal; uint64_t next; } base_progress;
+
+static t2s_status save_base_progress(stz_ctx *c, void *user)
+{
+    base_progress *bp = user;
+    T2S_TRY(stz_palette_save(bp->pal, &c->ckpt, "base.pal"));
+    return t2s_ckpt_put_u64(&c->ckpt, "base.iter", bp->next);
+}
+
 t2s_status stz_stage_base(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
@@ -366,12 +377,9 @@ t2s_status stz_stage_base(stz_ctx *c)
         t2s_runlog_curve(&c->log, "base/total", it, total);
         t2s_runlog_progress(&c->log, "base", "scene", it + 1, S->base.iterations, total);
         int last = it + 1 == S->base.iterations;
-        if (!last && ((it + 1) % S->checkpoint_every == 0 || stz_interrupted(c))) {
-            if ((s = stz_palette_save(&pal, &c->ckpt, "base.pal")) != T2S_OK) goto out;
-            if ((s = t2s_ckpt_put_u64(&c->ckpt, "base.iter", (uint64_t)it + 1)) != T2S_OK) goto out;
-            if ((s = stz_checkpoint(c)) != T2S_OK) goto out;
-            stz_fault_point("base", it + 1);
-            if (stz_interrupted(c)) { s = t2s_fail(T2S_E_INTERRUPTED, "interrupted in the base stage; resume with --resume"); goto out; }
+        if (!last) {
+            base_progress bp = {&pal, (uint64_t)it + 1};
+            if ((s = stz_maybe_checkpoint(c, "base", it + 1, S->checkpoint_every, save_base_progress, &bp)) != T2S_OK) goto out;
         }
     }
     if (n_terms) {

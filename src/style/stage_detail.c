@@ -76,20 +76,24 @@ static void detail_key(char *k, size_t n, uint32_t oi, const char *what) { snpri
 /* In-progress training lives in the one job checkpoint (field weights, Adam state, step count and
  * the before-training evaluation), written atomically, so a kill at any instant resumes from a
  * consistent state. */
-static t2s_status detail_save_progress(stz_ctx *c, uint32_t oi, t2s_lnsf *net, uint64_t next, const stz_generalisation *g)
+typedef struct detail_progress {
+    uint32_t oi;
+    t2s_lnsf *net;
+    uint64_t next;
+    const stz_generalisation *gen;
+} detail_progress;
+
+static t2s_status detail_save_progress(stz_ctx *c, void *user)
 {
+    const detail_progress *p = user;
     char k[64];
-    detail_key(k, sizeof k, oi, "");
-    T2S_TRY(t2s_lnsf_to_ckpt(net, &c->ckpt, k));
-    detail_key(k, sizeof k, oi, "gen_before");
-    float gb[2] = {g->train_before, g->heldout_before};
+    detail_key(k, sizeof k, p->oi, "");
+    T2S_TRY(t2s_lnsf_to_ckpt(p->net, &c->ckpt, k));
+    detail_key(k, sizeof k, p->oi, "gen_before");
+    float gb[2] = {p->gen->train_before, p->gen->heldout_before};
     T2S_TRY(t2s_ckpt_put(&c->ckpt, k, gb, sizeof gb));
-    detail_key(k, sizeof k, oi, "iter");
-    T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, k, next));
-    stz_fault_point("detail_put", (int)next); /* the state is complete in memory, not yet on disk */
-    T2S_TRY(stz_checkpoint(c));
-    stz_fault_point("detail", (int)next);
-    return T2S_OK;
+    detail_key(k, sizeof k, p->oi, "iter");
+    return t2s_ckpt_put_u64(&c->ckpt, k, p->next);
 }
 
 static t2s_status detail_restore_progress(stz_ctx *c, uint32_t oi, t2s_lnsf *net, int *start, stz_generalisation *g)
@@ -282,9 +286,9 @@ record:
         t2s_runlog_curve(&c->log, curve, it, loss);
         t2s_runlog_progress(&c->log, "detail", o->id, it + 1, S->detail.iterations, loss);
         int last = it + 1 == S->detail.iterations;
-        if (!last && ((it + 1) % S->checkpoint_every == 0 || stz_interrupted(c))) {
-            if ((s = detail_save_progress(c, oi, &net, (uint64_t)it + 1, &gen)) != T2S_OK) goto out;
-            if (stz_interrupted(c)) { s = t2s_fail(T2S_E_INTERRUPTED, "interrupted in the detail stage; resume with --resume"); goto out; }
+        if (!last) {
+            detail_progress dp = {oi, &net, (uint64_t)it + 1, &gen};
+            if ((s = stz_maybe_checkpoint(c, "detail", it + 1, S->checkpoint_every, detail_save_progress, &dp)) != T2S_OK) goto out;
         }
     }
     if (S->heldout_views > 0) {
@@ -426,7 +430,7 @@ t2s_status stz_stage_detail(stz_ctx *c)
         T2S_TRY(restore_detail(c, oi, &found));
         if (found || !run) continue;
         T2S_TRY(stz_detail_object(c, oi));
-        if (stz_interrupted(c)) return t2s_fail(T2S_E_INTERRUPTED, "interrupted; resume with --resume");
+        T2S_TRY(stz_check_stop(c, "detail"));
     }
     return T2S_OK;
 }

@@ -217,6 +217,7 @@ static t2s_status cache_textures(search *q, const group *g, uint32_t n_groups)
         for (uint32_t k = 0; k < g[gi].n_cand; k++) {
             uint32_t i = g[gi].cand[k];
             if (q->slot[i] >= 0) continue;
+            T2S_TRY(stz_check_stop(q->c, "structure"));
             T2S_TRY(t2s_matlib_render(q->lib, i, BAKE_TEX, &q->tex[q->n_tex], &q->tile[q->n_tex]));
             t2s_image_to_linear(&q->tex[q->n_tex]);
             q->slot[i] = (int32_t)q->n_tex++;
@@ -620,7 +621,75 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
  * tried (the room is scored once, with the default, for the record: the score every candidate
  * would have had). When every candidate still scores the same, the same holds. A group with a
  * single candidate takes it, seen or not, as before. */
-static t2s_status choose_group(search *q, const group *g)
+/* The scan in progress, checkpointed after every scored candidate (entries structure.scan*):
+ * the group being scanned, how many of its candidates are scored, the best and worst score so
+ * far with the best's index and region loss, and every element's pick so far (the groups
+ * before it are finished). A candidate's score depends only on the room as painted (the
+ * groups before with their picks, the rest with their look before the search), so a resumed
+ * scan repaints the finished groups and continues with the next candidate. */
+typedef struct scan_state {
+    uint32_t group, next;
+    float best, worst, best_region;
+    int32_t best_i;
+} scan_state;
+
+enum { SCAN_WORDS = 6 };
+
+static t2s_status save_scan(stz_ctx *c, void *user)
+{
+    const scan_state *st = user;
+    const uint32_t n = c->scene.n_structure;
+    uint32_t w[SCAN_WORDS] = {st->group, st->next, 0, 0, 0, (uint32_t)st->best_i};
+    memcpy(&w[2], &st->best, 4), memcpy(&w[3], &st->worst, 4), memcpy(&w[4], &st->best_region, 4);
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, "structure.scan", w, sizeof w));
+    int32_t *idx = malloc(sizeof(int32_t) * n);
+    float *sr = malloc(sizeof(float) * 2 * n);
+    t2s_status s = idx && sr ? T2S_OK : T2S_NOMEM("malloc(scan picks)");
+    for (uint32_t j = 0; s == T2S_OK && j < n; j++)
+        idx[j] = c->structure[j].material, sr[j] = c->structure[j].score, sr[n + j] = c->structure[j].region_loss;
+    if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.scan.picks", idx, sizeof(int32_t) * n);
+    if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.scan.scores", sr, sizeof(float) * 2 * n);
+    free(idx), free(sr);
+    return s;
+}
+
+/* The checkpointed scan, when there is one: the picks of the finished groups back on their
+ * elements and painted, and *st where the scan goes on (group 0, candidate 0: none saved). */
+static t2s_status restore_scan(search *q, const group *g, uint32_t n_groups, scan_state *st)
+{
+    stz_ctx *c = q->c;
+    const uint32_t n = c->scene.n_structure;
+    st->group = 0, st->next = 0;
+    const t2s_ckpt_entry *e = t2s_ckpt_get(&c->ckpt, "structure.scan");
+    if (!e) return T2S_OK;
+    uint32_t w[SCAN_WORDS];
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, "structure.scan", w, sizeof w, c->ckpt_path));
+    int32_t *idx = malloc(sizeof(int32_t) * (n ? n : 1));
+    float *sr = malloc(sizeof(float) * 2 * (n ? n : 1));
+    t2s_status s = idx && sr ? T2S_OK : T2S_NOMEM("malloc(scan picks)");
+    if (s == T2S_OK) s = t2s_ckpt_read_exact(&c->ckpt, "structure.scan.picks", idx, sizeof(int32_t) * n, c->ckpt_path);
+    if (s == T2S_OK) s = t2s_ckpt_read_exact(&c->ckpt, "structure.scan.scores", sr, sizeof(float) * 2 * n, c->ckpt_path);
+    if (s == T2S_OK && (w[0] >= n_groups || w[1] > g[w[0]].n_cand))
+        s = t2s_fail(T2S_E_INPUT, "%s: structure scan state does not fit this scene", c->ckpt_path);
+    for (uint32_t gi = 0; s == T2S_OK && gi < w[0]; gi++) {
+        for (uint32_t e2 = 0; s == T2S_OK && e2 < g[gi].n_el; e2++) {
+            uint32_t j = g[gi].el[e2];
+            stz_structure_choice *ch = &c->structure[j];
+            ch->material = idx[j], ch->score = sr[j], ch->region_loss = sr[n + j];
+            if (idx[j] < 0) snprintf(ch->name, sizeof ch->name, "%s", STZ_DEFAULT_MATERIAL);
+            else s = t2s_matlib_name(q->lib, (uint32_t)idx[j], ch->name, sizeof ch->name);
+            stz_structure_reset(c, j);
+        }
+        if (s == T2S_OK) s = paint_group(q, &g[gi], idx[g[gi].el[0]]); /* the elements that follow see the pick */
+    }
+    free(idx), free(sr);
+    T2S_TRY(s);
+    st->group = w[0], st->next = w[1], st->best_i = (int32_t)w[5];
+    memcpy(&st->best, &w[2], 4), memcpy(&st->worst, &w[3], 4), memcpy(&st->best_region, &w[4], 4);
+    return T2S_OK;
+}
+
+static t2s_status choose_group(search *q, const group *g, uint32_t gi, const scan_state *resume, uint32_t *scored)
 {
     char item[120];
     if (g->n_el > 1) snprintf(item, sizeof item, "%s x%u", g->name, g->n_el); /* the progress column is narrow */
@@ -629,6 +698,8 @@ static t2s_status choose_group(search *q, const group *g)
     T2S_TRY(group_mask(q, g, &share));
     float best = INFINITY, worst = -INFINITY, best_region = NAN;
     int best_i = (int)g->cand[0];
+    uint32_t k0 = 0;
+    if (resume) best = resume->best, worst = resume->worst, best_region = resume->best_region, best_i = resume->best_i, k0 = resume->next;
     if (share == 0 && g->n_cand > 1) {
         float region; /* of no pixels: meaningless, left out */
         T2S_TRY(paint_group(q, g, -1));
@@ -636,7 +707,7 @@ static t2s_status choose_group(search *q, const group *g)
         t2s_runlog_progress(&q->c->log, "structure", item, (int)g->n_cand, (int)g->n_cand, best);
         return record_choice(q, g, -1, best, NAN, share);
     }
-    for (uint32_t k = 0; k < g->n_cand; k++) {
+    for (uint32_t k = k0; k < g->n_cand; k++) {
         float score, region;
         T2S_TRY(paint_group(q, g, (int)g->cand[k]));
         T2S_TRY(score_room(q, &score, &region));
@@ -645,6 +716,11 @@ static t2s_status choose_group(search *q, const group *g)
         if (score < best) best = score, best_i = (int)g->cand[k], best_region = region;
         worst = fmaxf(worst, score);
         t2s_runlog_progress(&q->c->log, "structure", item, (int)k + 1, (int)g->n_cand, best);
+        if (k + 1 < g->n_cand) {
+            scan_state st = {gi, k + 1, best, worst, best_region, best_i};
+            ++*scored;
+            T2S_TRY(stz_maybe_checkpoint(q->c, "structure", (int)*scored, q->c->S->checkpoint_every, save_scan, &st));
+        }
     }
     if (g->n_cand > 1 && worst == best) best_i = -1, best_region = NAN;
     T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
@@ -664,8 +740,20 @@ t2s_status stz_structure_search(stz_ctx *c)
     t2s_status s = T2S_OK;
     for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = pick_candidates(q.lib, S, &g[gi]);
     if (s == T2S_OK) s = cache_textures(&q, g, n_groups);
+    if (s == T2S_OK) s = stz_check_stop(c, "structure");
     if (s == T2S_OK) s = search_setup(&q);
-    for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = choose_group(&q, &g[gi]);
+    if (s == T2S_OK) s = stz_check_stop(c, "structure");
+    scan_state resume = {0};
+    if (s == T2S_OK) s = restore_scan(&q, g, n_groups, &resume);
+    uint32_t scored = 0;
+    for (uint32_t gi = resume.group; gi < n_groups && s == T2S_OK; gi++) {
+        const int inside = gi == resume.group && resume.next > 0;
+        s = choose_group(&q, &g[gi], gi, inside ? &resume : NULL, &scored);
+        /* a finished group is a unit of work too: time-based and stop checkpoints between groups */
+        scan_state st = {gi + 1, 0, INFINITY, -INFINITY, NAN, 0};
+        if (s == T2S_OK && gi + 1 < n_groups)
+            s = stz_maybe_checkpoint(c, "structure", (int)++scored, S->checkpoint_every, save_scan, &st);
+    }
     search_free(&q);
     groups_free(g, n_groups);
     return s;

@@ -198,9 +198,10 @@ static t2s_status write_object_views(stz_ctx *c, uint32_t oi)
         }
         free(mask);
         if (s == T2S_OK) {
-            char path[1400];
+            char path[1400], tmp[1500];
             snprintf(path, sizeof path, "%s/renders/%s_%s.png", c->out, c->scene.objects[oi].id, phase ? "after" : "before");
-            s = stz_write_planar_png(path, img, 0, size, size);
+            s = stz_output_begin(c, path, tmp, sizeof tmp);
+            if (s == T2S_OK) s = stz_write_planar_png(tmp, img, 0, size, size);
         }
         free(col), free(img);
         t2s_mesh_free(&m);
@@ -240,7 +241,9 @@ static t2s_status write_parts_image(stz_ctx *c, uint32_t oi, const char *path)
                         for (int k = 0; k < 3; k++) px[k] = img[r][((size_t)k * size + y) * size + x];
                         px[3] = 1;
                     }
-            s = t2s_image_write_png(path, &im, 0);
+            char tmp[1500];
+            s = stz_output_begin(c, path, tmp, sizeof tmp);
+            if (s == T2S_OK) s = t2s_image_write_png(tmp, &im, 0);
             t2s_image_free(&im);
         }
     }
@@ -251,7 +254,7 @@ static t2s_status write_parts_image(stz_ctx *c, uint32_t oi, const char *path)
 t2s_status stz_stage_output(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
-    char path[1400], dir[1200];
+    char path[1400], tmp[1500], dir[1200];
     t2s_status s;
     snprintf(dir, sizeof dir, "%s/objects", c->out);
     T2S_TRY(t2s_mkdir_p(dir));
@@ -285,8 +288,9 @@ t2s_status stz_stage_output(stz_ctx *c)
             char rel[64];
             snprintf(rel, sizeof rel, "renders/scene_%02u_%s.png", i, phase ? "after" : "before");
             snprintf(path, sizeof path, "%s/%s", c->out, rel);
-            s = stz_write_planar_png(path, img, i, size, size);
-            (phase ? after : before)[i] = strdup(rel);
+            s = stz_output_begin(c, path, tmp, sizeof tmp);
+            if (s == T2S_OK) s = stz_write_planar_png(tmp, img, i, size, size);
+            if (s == T2S_OK && !((phase ? after : before)[i] = strdup(rel))) s = T2S_NOMEM("strdup(render name)");
         }
         for (uint32_t i = 0; i < n_over; i++)
             for (uint32_t y = 0; y < size; y++)
@@ -301,7 +305,9 @@ t2s_status stz_stage_output(stz_ctx *c)
     c->result->hist_before = losses[0];
     c->result->hist_after = losses[1];
     snprintf(path, sizeof path, "%s/renders/overview.png", c->out);
-    if ((s = t2s_image_write_png(path, &overview, 0)) != T2S_OK) goto out;
+    if ((s = stz_output_begin(c, path, tmp, sizeof tmp)) != T2S_OK) goto out;
+    if ((s = t2s_image_write_png(tmp, &overview, 0)) != T2S_OK) goto out;
+    if ((s = stz_check_stop(c, "output")) != T2S_OK) goto out;
 
     /* geometry: the scene, each object alone */
     const double t_export = t2s_now_ms();
@@ -310,18 +316,21 @@ t2s_status stz_stage_output(stz_ctx *c)
     if (textured && !baked) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
     if (s == T2S_OK && baked) s = bake_objects(c, baked);
     snprintf(path, sizeof path, "%s/scene.glb", c->out);
-    if (s == T2S_OK) s = export_scene(c, path, -1, baked);
+    if (s == T2S_OK) s = stz_output_begin(c, path, tmp, sizeof tmp);
+    if (s == T2S_OK) s = export_scene(c, tmp, -1, baked);
     if (s == T2S_OK) {
         struct stat sb;
-        c->scene_bytes = stat(path, &sb) == 0 ? (uint64_t)sb.st_size : 0;
+        c->scene_bytes = stat(tmp, &sb) == 0 ? (uint64_t)sb.st_size : 0;
         c->export_seconds = (t2s_now_ms() - t_export) / 1e3;
     }
     if (s != T2S_OK) { baked_free(baked, c->scene.n_objects); goto out; }
     t2s_report_parts *parts = calloc(c->scene.n_objects, sizeof *parts);
     for (uint32_t oi = 0; oi < c->scene.n_objects && s == T2S_OK; oi++) {
         const t2s_scene_object *o = &c->scene.objects[oi];
+        if ((s = stz_check_stop(c, "output")) != T2S_OK) break;
         snprintf(path, sizeof path, "%s/objects/%s.glb", c->out, o->id);
-        if ((s = export_scene(c, path, (int)oi, baked)) != T2S_OK) break;
+        if ((s = stz_output_begin(c, path, tmp, sizeof tmp)) != T2S_OK) break;
+        if ((s = export_scene(c, tmp, (int)oi, baked)) != T2S_OK) break;
         snprintf(parts[oi].object, sizeof parts[oi].object, "%s", o->id);
         snprintf(parts[oi].image, sizeof parts[oi].image, "parts/%s.png", o->id);
         parts[oi].rounds = c->objects[oi].rounds + 1;
@@ -332,7 +341,8 @@ t2s_status stz_stage_output(stz_ctx *c)
     /* the target, as the report shows it */
     if (s == T2S_OK) {
         snprintf(path, sizeof path, "%s/renders/target.png", c->out);
-        s = t2s_image_write_png(path, &c->target, 0);
+        s = stz_output_begin(c, path, tmp, sizeof tmp);
+        if (s == T2S_OK) s = t2s_image_write_png(tmp, &c->target, 0);
     }
     t2s_report_material *mats = calloc(c->scene.n_structure ? c->scene.n_structure : 1, sizeof *mats);
     for (uint32_t j = 0; j < c->scene.n_structure && s == T2S_OK; j++) {
@@ -344,7 +354,8 @@ t2s_status stz_stage_output(stz_ctx *c)
         snprintf(mats[j].image, sizeof mats[j].image, "renders/material_%02u.png", j);
         mats[j].score = c->structure[j].score;
         snprintf(path, sizeof path, "%s/%s", c->out, mats[j].image);
-        s = t2s_image_write_png(path, &tex, 0);
+        s = stz_output_begin(c, path, tmp, sizeof tmp);
+        if (s == T2S_OK) s = t2s_image_write_png(tmp, &tex, 0);
         t2s_image_free(&tex);
     }
     if (s == T2S_OK) {
@@ -361,12 +372,15 @@ t2s_status stz_stage_output(stz_ctx *c)
                         .after = (const char **)after, .n_renders = (int)n_poses, .materials = mats,
                         .n_materials = (int)c->scene.n_structure, .parts = parts, .n_parts = (int)c->scene.n_objects,
                         .stages = stages, .n_stages = 4, .settings_json = settings, .clip_enabled = c->clip_model_hash != 0,
-                        .note = c->report_note, .log = &c->log, .scene_glb = "scene.glb"};
+                        .note = c->report_note, .log = &c->log,
+                        /* read for the 3D view from its temporary: every output is renamed into place at the end */
+                        .scene_glb = "scene.glb.tmp"};
         snprintf(r.scene_name, sizeof r.scene_name, "%s", c->scene.name);
         snprintf(r.style, sizeof r.style, "%s", c->job->style);
         snprintf(r.device, sizeof r.device, "%s", gpu_get_profile(c->gpu)->device_name);
         snprintf(path, sizeof path, "%s/report.html", c->out);
-        s = t2s_report_write(path, &r);
+        s = stz_output_begin(c, path, tmp, sizeof tmp);
+        if (s == T2S_OK) s = t2s_report_write(tmp, &r);
         free(settings);
     }
     free(mats);

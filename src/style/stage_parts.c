@@ -40,9 +40,99 @@ static t2s_status parts_eval(stz_fit *f, parts_eval_ctx *ev, const stz_view_stre
     return T2S_OK;
 }
 
+static void key_of(char *k, size_t n, uint32_t oi, const char *what) { snprintf(k, n, "parts.%u.%s", oi, what); }
+
+/* The object's discovery in progress, checkpointed inside a round (entries parts.<oi>.cur.*):
+ * the labels and their adjacency as the round started, the round and how many of its steps
+ * are done, the counts of the rounds before, the losses of the last finished round and this
+ * round's before-training losses, and the round's palette with its optimiser moments. The
+ * round's views come from (seed, object, round, step), so nothing else is carried. */
+typedef struct parts_progress {
+    uint32_t oi;
+    int round;
+    uint32_t n;
+    const uint32_t *label;
+    const t2s_label_adj *adj;
+    stz_palette *pal;
+    uint64_t next;
+    const stz_generalisation *gen; /* this round's (before-training losses) */
+} parts_progress;
+
+enum { CUR_ROUND, CUR_N, CUR_NEXT, CUR_ROUNDS, CUR_COUNTS, CUR_WORDS = CUR_COUNTS + STZ_MAX_ROUNDS };
+
+static t2s_status save_parts_progress(stz_ctx *c, void *user)
+{
+    const parts_progress *p = user;
+    const stz_object *so = &c->objects[p->oi];
+    char k[64];
+    uint32_t st[CUR_WORDS] = {[CUR_ROUND] = (uint32_t)p->round, [CUR_N] = p->n, [CUR_NEXT] = (uint32_t)p->next,
+                              [CUR_ROUNDS] = (uint32_t)so->rounds};
+    memcpy(st + CUR_COUNTS, so->round_counts, sizeof so->round_counts);
+    key_of(k, sizeof k, p->oi, "cur.state");
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, st, sizeof st));
+    key_of(k, sizeof k, p->oi, "cur.labels");
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, p->label, sizeof(uint32_t) * c->scene.objects[p->oi].mesh.nf));
+    uint32_t *ab = malloc(sizeof(uint32_t) * 2 * (p->adj->n ? p->adj->n : 1));
+    if (!ab) return T2S_NOMEM("malloc(adjacency)");
+    memcpy(ab, p->adj->a, sizeof(uint32_t) * p->adj->n);
+    memcpy(ab + p->adj->n, p->adj->b, sizeof(uint32_t) * p->adj->n);
+    key_of(k, sizeof k, p->oi, "cur.adj");
+    t2s_status s = t2s_ckpt_put(&c->ckpt, k, ab, sizeof(uint32_t) * 2 * p->adj->n);
+    free(ab);
+    T2S_TRY(s);
+    const stz_generalisation *g = &so->parts_gen;
+    float gen[7] = {(float)g->done, g->train_before, g->train_after, g->heldout_before, g->heldout_after,
+                    p->gen->train_before, p->gen->heldout_before};
+    key_of(k, sizeof k, p->oi, "cur.gen");
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, gen, sizeof gen));
+    key_of(k, sizeof k, p->oi, "cur.pal");
+    return stz_palette_save(p->pal, &c->ckpt, k);
+}
+
+/* The discovery state of object oi saved inside a round, when there is one: *round >= 1 then,
+ * with the labels (malloc'd), their count and adjacency, the object's round counts and last
+ * losses restored, and *next the steps of the round already done. */
+static t2s_status restore_parts_progress(stz_ctx *c, uint32_t oi, int *round, uint64_t *next, uint32_t **label,
+                                         uint32_t *n, t2s_label_adj *adj)
+{
+    stz_object *so = &c->objects[oi];
+    const uint32_t nf = c->scene.objects[oi].mesh.nf;
+    char k[64];
+    *round = 0;
+    key_of(k, sizeof k, oi, "cur.state");
+    if (!t2s_ckpt_get(&c->ckpt, k)) return T2S_OK;
+    uint32_t st[CUR_WORDS];
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, st, sizeof st, c->ckpt_path));
+    key_of(k, sizeof k, oi, "cur.adj");
+    const t2s_ckpt_entry *e = t2s_ckpt_get(&c->ckpt, k);
+    if (!e || e->size % (2 * sizeof(uint32_t)))
+        return t2s_fail(T2S_E_INPUT, "%s: checkpoint entry '%s' is missing or malformed", c->ckpt_path, k);
+    adj->n = (uint32_t)(e->size / (2 * sizeof(uint32_t)));
+    adj->a = malloc(sizeof(uint32_t) * (adj->n ? adj->n : 1));
+    adj->b = malloc(sizeof(uint32_t) * (adj->n ? adj->n : 1));
+    *label = malloc(sizeof(uint32_t) * (nf ? nf : 1));
+    if (!adj->a || !adj->b || !*label) return T2S_NOMEM("malloc(parts progress)");
+    memcpy(adj->a, e->data, sizeof(uint32_t) * adj->n);
+    memcpy(adj->b, e->data + sizeof(uint32_t) * adj->n, sizeof(uint32_t) * adj->n);
+    key_of(k, sizeof k, oi, "cur.labels");
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, *label, sizeof(uint32_t) * nf, c->ckpt_path));
+    float gen[7];
+    key_of(k, sizeof k, oi, "cur.gen");
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, gen, sizeof gen, c->ckpt_path));
+    so->parts_gen = (stz_generalisation){(int)gen[0], gen[1], gen[2], gen[3], gen[4]};
+    so->rounds = (int)st[CUR_ROUNDS];
+    memcpy(so->round_counts, st + CUR_COUNTS, sizeof so->round_counts);
+    *round = (int)st[CUR_ROUND];
+    *n = st[CUR_N];
+    *next = st[CUR_NEXT];
+    return T2S_OK;
+}
+
 /* One round: optimise one colour per label from grey, on new views every step; returns the
- * colours (n×3) and leaves the round's train/held-out losses in the object's parts_gen. */
-static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint32_t *label, uint32_t n, float *colors)
+ * colours (n×3) and leaves the round's train/held-out losses in the object's parts_gen. With
+ * start > 0 the round continues from its checkpointed state after `start` steps. */
+static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint32_t *label, uint32_t n,
+                                 const t2s_label_adj *adj, uint64_t start, float *colors)
 {
     const t2s_settings *S = c->S;
     const t2s_scene_object *o = &c->scene.objects[oi];
@@ -89,14 +179,23 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
     parts_eval_ctx ev = {&pal, &fit};
     const uint32_t n_held = (uint32_t)S->heldout_views;
     const uint32_t n_train = n_held < (uint32_t)S->parts.iterations * per ? n_held : (uint32_t)S->parts.iterations * per;
-    if (n_held) {
+    char pk[64];
+    key_of(pk, sizeof pk, oi, "cur.pal");
+    if (start > 0) { /* the round's palette and before-training losses as checkpointed */
+        float g[7];
+        char gk[64];
+        key_of(gk, sizeof gk, oi, "cur.gen");
+        if ((s = t2s_ckpt_read_exact(&c->ckpt, gk, g, sizeof g, c->ckpt_path)) != T2S_OK) goto out;
+        gen.train_before = g[5], gen.heldout_before = g[6];
+        if ((s = stz_palette_load(&pal, &c->ckpt, pk, c->ckpt_path)) != T2S_OK) goto out;
+    } else if (n_held) {
         if ((s = parts_eval(&fit, &ev, &stream, 0, n_train, &gen.train_before)) != T2S_OK) goto out;
         if ((s = parts_eval(&fit, &ev, &stream, 1, n_held, &gen.heldout_before)) != T2S_OK) goto out;
     }
     char item[80], curve[128];
     snprintf(item, sizeof item, "%s r%d", o->id, round);
     snprintf(curve, sizeof curve, "parts/%s/round%d", o->id, round);
-    for (int it = 0; it < S->parts.iterations; it++) {
+    for (int it = (int)start; it < S->parts.iterations; it++) {
         /* new cameras, backgrounds and warps every step, from (seed, object, round, step) */
         uint32_t set;
         uint64_t aug;
@@ -109,6 +208,10 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
         float loss = clip ? lc : lh;
         t2s_runlog_curve(&c->log, curve, it, loss);
         t2s_runlog_progress(&c->log, "parts", item, it + 1, S->parts.iterations, loss);
+        if (it + 1 < S->parts.iterations) {
+            parts_progress pp = {oi, round, n, label, adj, &pal, (uint64_t)it + 1, &gen};
+            if ((s = stz_maybe_checkpoint(c, "parts", it + 1, S->checkpoint_every, save_parts_progress, &pp)) != T2S_OK) goto out;
+        }
     }
     if (n_held) {
         if ((s = parts_eval(&fit, &ev, &stream, 0, n_train, &gen.train_after)) != T2S_OK) goto out;
@@ -138,6 +241,18 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
     const t2s_scene_object *o = &c->scene.objects[oi];
     stz_object *so = &c->objects[oi];
     const uint32_t nf = o->mesh.nf;
+    uint32_t *label = NULL, n = 0;
+    float *colors = NULL;
+    t2s_label_adj adj = {0};
+    int round = 1;
+    uint64_t start = 0;
+    t2s_status s;
+    if (c->clip) { /* inside the colour rounds before: continue there */
+        int saved_round;
+        s = restore_parts_progress(c, oi, &saved_round, &start, &label, &n, &adj);
+        if (s != T2S_OK) { free(label); t2s_label_adj_free(&adj); return s; }
+        if (saved_round > 0) { round = saved_round; goto rounds; }
+    }
     t2s_clean cl;
     T2S_TRY(t2s_geom_clean(&o->mesh, NULL, &cl));
     t2s_seg_opts sopt;
@@ -145,13 +260,13 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
     sopt.levels = (uint32_t)S->segment_levels;
     t2s_seg seg;
     int cached = 0;
-    t2s_status s = t2s_segment_cached(&cl.mesh, &sopt, &seg, &cached);
+    s = t2s_segment_cached(&cl.mesh, &sopt, &seg, &cached);
     if (s != T2S_OK) { t2s_clean_free(&cl); return s; }
-    uint32_t *label = malloc(sizeof(uint32_t) * nf);
+    label = malloc(sizeof(uint32_t) * (nf ? nf : 1));
+    if (!label) { t2s_seg_free(&seg); t2s_clean_free(&cl); return T2S_NOMEM("malloc(labels)"); }
     t2s_clean_labels_to_input(&cl, &o->mesh, seg.label, 0, label);
-    uint32_t n = t2s_parts_intersect_groups(nf, label, seg.nseg, o->mesh.face_group);
+    n = t2s_parts_intersect_groups(nf, label, seg.nseg, o->mesh.face_group);
     t2s_seg_free(&seg);
-    float *colors = NULL;
     so->rounds = 0;
     so->round_counts[0] = n;
     {
@@ -194,13 +309,14 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
         so->part_color = colors;
         return T2S_OK;
     }
-    t2s_label_adj adj = {0};
     s = t2s_label_adjacency(&cl, label, &adj);
     t2s_clean_free(&cl);
-    for (int round = 1; s == T2S_OK && round <= S->parts_max_rounds && round < STZ_MAX_ROUNDS; round++) {
+rounds:
+    for (; s == T2S_OK && round <= S->parts_max_rounds && round < STZ_MAX_ROUNDS; round++, start = 0) {
         free(colors);
-        colors = malloc(sizeof(float) * 3 * n);
-        if ((s = optimise_round(c, oi, round, label, n, colors)) != T2S_OK) break;
+        colors = malloc(sizeof(float) * 3 * (n ? n : 1));
+        if (!colors) { s = T2S_NOMEM("malloc(colors)"); break; }
+        if ((s = optimise_round(c, oi, round, label, n, &adj, start, colors)) != T2S_OK) break;
         uint32_t m = n;
         if ((s = t2s_merge_round(nf, label, &m, &adj, &colors, S->merge_delta_e)) != T2S_OK) break;
         so->rounds = round;
@@ -223,8 +339,6 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
     so->part_color = colors; /* the starting point of stage 3 */
     return T2S_OK;
 }
-
-static void key_of(char *k, size_t n, uint32_t oi, const char *what) { snprintf(k, n, "parts.%u.%s", oi, what); }
 
 t2s_status stz_save_parts(stz_ctx *c, uint32_t oi)
 {
@@ -297,9 +411,12 @@ t2s_status stz_stage_parts(stz_ctx *c)
             continue;
         }
         T2S_TRY(parts_for_object(c, oi));
+        char prefix[32];
+        snprintf(prefix, sizeof prefix, "parts.%u.cur.", oi);
+        t2s_ckpt_remove_prefix(&c->ckpt, prefix); /* finished: its parts replace the state in progress */
         T2S_TRY(stz_save_parts(c, oi));
         T2S_TRY(stz_checkpoint(c));
-        if (stz_interrupted(c)) return t2s_fail(T2S_E_INTERRUPTED, "interrupted; resume with --resume");
+        T2S_TRY(stz_check_stop(c, "parts"));
     }
     return T2S_OK;
 }

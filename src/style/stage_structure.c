@@ -207,6 +207,7 @@ t2s_status stz_stage_structure(stz_ctx *c)
     if (!idx || !score || !region) { free(idx), free(score), free(region); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
     for (uint32_t j = 0; j < n; j++)
         idx[j] = c->structure[j].material, score[j] = c->structure[j].score, region[j] = c->structure[j].region_loss;
+    t2s_ckpt_remove_prefix(&c->ckpt, "structure.scan"); /* finished: the choices replace the scan state */
     t2s_status s = t2s_ckpt_put(&c->ckpt, "structure.choice", idx, sizeof(int32_t) * n);
     if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.score", score, sizeof(float) * n);
     if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.region", region, sizeof(float) * n);

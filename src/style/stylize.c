@@ -10,6 +10,7 @@
 #include <signal.h>
 #include <stdarg.h>
 #include <unistd.h>
+#include <dirent.h>
 
 #include "core/fs.h"
 #include "core/log.h"
@@ -20,42 +21,8 @@
 
 static const char *stage_names[5] = {"structure", "parts", "base", "detail", "output"};
 
-void stz_fault_point(const char *stage, int iter)
-{
-    /* T2S_FAULT=<stage>:<iteration> kills the process right after that checkpoint, as a crash
-     * or kill -9 would: the resume tests use it to stop a run at an exact point. */
-    const char *f = getenv("T2S_FAULT");
-    char want[64];
-    snprintf(want, sizeof want, "%s:%d", stage, iter);
-    if (f && !strcmp(f, want)) raise(SIGKILL);
-}
-
-void stz_log_generalisation(stz_ctx *c, const char *stage, uint32_t oi, int round, const stz_generalisation *g)
-{
-    cJSON *e = cJSON_CreateObject();
-    cJSON_AddStringToObject(e, "object", c->scene.objects[oi].id);
-    cJSON_AddStringToObject(e, "stage", stage);
-    if (round >= 0) cJSON_AddNumberToObject(e, "round", round);
-    cJSON_AddBoolToObject(e, "fresh_views", c->S->fresh_views);
-    cJSON_AddNumberToObject(e, "train_before", g->train_before);
-    cJSON_AddNumberToObject(e, "train_after", g->train_after);
-    cJSON_AddNumberToObject(e, "heldout_before", g->heldout_before);
-    cJSON_AddNumberToObject(e, "heldout_after", g->heldout_after);
-    t2s_runlog_event(&c->log, "generalisation", e);
-}
-
-int stz_interrupted(const stz_ctx *c) { return c->shared->interrupted && *c->shared->interrupted; }
-
 /* The CLIP model behind a job's guide (stz_ctx keeps it as void *). */
 static const clip_gpu *clip_model_of(void *clip) { return clip ? ((t2s_clip_guide *)clip)->model : NULL; }
-
-t2s_status stz_checkpoint(stz_ctx *c)
-{
-    T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs_hash", c->inputs_hash));
-    /* the model apart, so that `edit` can check a run's checkpoint without loading CLIP */
-    if (c->clip_model_hash) T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs.clip_model", c->clip_model_hash));
-    return t2s_ckpt_save(&c->ckpt, c->ckpt_path);
-}
 
 static uint64_t hash_file(uint64_t h, const char *path)
 {
@@ -118,6 +85,10 @@ t2s_status stz_alloc_state(stz_ctx *c)
     return T2S_OK;
 }
 
+/* Remove what a previous run left that looks finished (summary.json marks a finished run,
+ * scene.glb and report.html are what a user opens), and the temporaries of a run that was
+ * killed while writing (this run holds the folder's lock, so no live writer owns them). The
+ * renders, objects/ and parts/ of an earlier run stay until this run replaces them. */
 static void clear_outputs(const char *out, int keep_checkpoint)
 {
     static const char *files[] = {"summary.json", "report.html", "scene.glb", "log.jsonl", "checkpoint.t2s"};
@@ -126,6 +97,22 @@ static void clear_outputs(const char *out, int keep_checkpoint)
         if (keep_checkpoint && (!strcmp(files[i], "checkpoint.t2s") || !strcmp(files[i], "log.jsonl"))) continue;
         snprintf(p, sizeof p, "%s/%s", out, files[i]);
         unlink(p);
+    }
+    static const char *dirs[] = {"", "/renders", "/objects", "/parts"};
+    for (size_t i = 0; i < sizeof dirs / sizeof dirs[0]; i++) {
+        snprintf(p, sizeof p, "%s%s", out, dirs[i]);
+        DIR *d = opendir(p);
+        if (!d) continue;
+        struct dirent *e;
+        while ((e = readdir(d)) != NULL) {
+            /* stz_output_begin's NAME.tmp and t2s_write_file_atomic's NAME.tmp.PID */
+            const char *t = strstr(e->d_name, ".tmp");
+            if (!t || (t[4] != 0 && t[4] != '.')) continue;
+            char f[1500];
+            snprintf(f, sizeof f, "%s/%s", p, e->d_name);
+            unlink(f);
+        }
+        closedir(d);
     }
 }
 
@@ -216,6 +203,8 @@ void stz_ctx_free(stz_ctx *c)
     t2s_image_free(&c->target);
     t2s_ckpt_free(&c->ckpt);
     t2s_runlog_close(&c->log);
+    stz_outputs_discard(c); /* a job that did not finish leaves no finished-looking file */
+    stz_job_detach(c);
 }
 
 t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
@@ -314,10 +303,13 @@ t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
     if (extra) cJSON_AddItemToObject(root, "edit", extra);
     char *text = cJSON_Print(root);
     cJSON_Delete(root);
-    char path[1200];
+    if (!text) return T2S_NOMEM("cJSON_Print");
+    char path[1200], tmp[1300];
     snprintf(path, sizeof path, "%s/summary.json", c->out);
-    t2s_status s = t2s_write_file_atomic(path, text, strlen(text));
+    t2s_status s = stz_output_begin(c, path, tmp, sizeof tmp);
+    if (s == T2S_OK) s = t2s_write_file_atomic(tmp, text, strlen(text));
     free(text);
+    if (s == T2S_OK) s = stz_outputs_publish(c); /* the outputs in the order they were made, this one last */
     return s;
 }
 
@@ -349,6 +341,7 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     int took_over = 0;
     t2s_lock_holder was;
     if ((s = t2s_runlock_acquire(&lock, c.out, job->lock_stale_s, &took_over, &was)) != T2S_OK) goto done;
+    stz_job_attach(&c, lock.path);
     if (took_over)
         append_note(result, "took over a stale lock (host %s, pid %ld, refreshed %.0f s ago: holder gone)",
                     was.parsed ? was.host : "?", was.parsed ? was.pid : -1L, was.heartbeat_age_s);
@@ -414,6 +407,10 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON_AddNumberToObject(e, "seconds", result->stage_seconds[i]);
         t2s_runlog_event(&c.log, "stage_end", e);
         if (i < 4 && (s = stz_checkpoint(&c)) != T2S_OK) goto done;
+        if (i < 4 && stz_interrupted(&c)) {
+            s = t2s_fail(T2S_E_INTERRUPTED, "stopped after the %s stage; checkpoint written to %s", stage_names[i], c.ckpt_path);
+            goto done;
+        }
     }
     result->peak_device_bytes = gpu_bytes_peak(c.gpu);
     result->seconds = (t2s_now_ms() - t0) / 1e3;

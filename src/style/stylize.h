@@ -42,7 +42,8 @@ typedef struct t2s_shared {
     int clip_fp16;            /* CLIP linear weights stored as fp16 (--clip-fp16 / T2S_CLIP_FP16) */
     t2s_progress_fn progress; /* may be NULL */
     void *progress_user;
-    volatile sig_atomic_t *interrupted; /* set by SIGINT: stop after the next checkpoint */
+    volatile sig_atomic_t *interrupted; /* the signal asking to stop (SIGTERM, SIGINT), or 0: a job
+                               * seeing it writes a checkpoint at once and returns T2S_E_INTERRUPTED */
 } t2s_shared;
 
 typedef struct t2s_job_result {
@@ -61,5 +62,11 @@ typedef struct t2s_job_result {
 /* Validate every input first (scene, meshes, labels, target image, settings), then run the
  * selected stages with checkpoints, then write the output directory. */
 t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_result *result);
+
+/* For a stop that cannot wait any longer (another thread; the caller exits right after): waits
+ * for a checkpoint being written to finish, removes the running job's output temporaries and
+ * its run lock, and blocks every later checkpoint and output write. The last checkpoint on
+ * disk stays whole. */
+void t2s_stylize_abandon(void);
 
 #endif

@@ -9,11 +9,18 @@
 #include "io/scene_edit.h"
 #include "render/render.h"
 #include "style/checkpoint.h"
+#include "style/job.h"
 #include "style/materials.h"
 #include "style/report.h"
 #include "style/stylize.h"
 
 #define STZ_MAX_ROUNDS 8
+
+/* Out of memory, one policy: a failed allocation returns T2S_E_RUNTIME through t2s_fail with
+ * the call and its file:line. core/status.h's T2S_NOMEM, where it has one, is the same. */
+#ifndef T2S_NOMEM
+#define T2S_NOMEM(call) t2s_fail(T2S_E_RUNTIME, "out of memory: %s (%s:%d)", (call), __FILE__, __LINE__)
+#endif
 
 /* The name of the neutral off-white plaster an element keeps without a stage-1 pick. */
 #define STZ_DEFAULT_MATERIAL "plaster (default)"
@@ -99,17 +106,10 @@ typedef struct stz_ctx {
     t2s_job_result *result;
     double export_seconds;        /* writing scene.glb (atlases, bakes, encoding) */
     uint64_t scene_bytes;         /* size of scene.glb */
+    stz_run run;                  /* the job service's bookkeeping (job.h) */
 } stz_ctx;
 
-/* Save ctx->ckpt atomically (stages put their entries first). */
-t2s_status stz_checkpoint(stz_ctx *c);
-/* True when the user pressed Ctrl-C: the caller saves a checkpoint and returns T2S_E_INTERRUPTED. */
-int stz_interrupted(const stz_ctx *c);
-/* One "generalisation" event in log.jsonl: a term's train-view and held-out losses (round: the
- * part-discovery round, or -1). */
-void stz_log_generalisation(stz_ctx *c, const char *stage, uint32_t oi, int round, const stz_generalisation *g);
-/* Test hook: T2S_FAULT=<stage>:<iter> kills the process at this point (after its checkpoint). */
-void stz_fault_point(const char *stage, int iter);
+/* The job service (checkpoints, stop requests, fault points, outputs) is job.h. */
 
 t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
 
@@ -122,7 +122,8 @@ uint64_t stz_clip_model_hash(void *clip); /* 0 for NULL */
 t2s_status stz_validate_scene(const stz_ctx *c);
 t2s_status stz_target_histogram(stz_ctx *c);      /* c->target (sRGB) loaded */
 t2s_status stz_alloc_state(stz_ctx *c);           /* objects and structure arrays for c->scene */
-/* summary.json in c->out; extra (consumed, may be NULL) goes in as "edit". */
+/* summary.json in c->out; extra (consumed, may be NULL) goes in as "edit". Written last: it
+ * publishes the outputs begun before it (job.h) and then itself. */
 t2s_status stz_write_summary(stz_ctx *c, cJSON *extra);
 void stz_ctx_free(stz_ctx *c);
 /* Checkpoint entries of one object's stage-2 results (part_of_face, part_color, rounds), of its
