@@ -4,6 +4,7 @@
 #include "style/job.h"
 
 #include <cjson/cJSON.h>
+#include <errno.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -62,7 +63,8 @@ void t2s_stylize_abandon(void)
     pthread_mutex_lock(&writes); /* waits for a checkpoint being written; never released */
     stz_ctx *c = current;
     if (!c) return;
-    for (uint32_t i = 0; i < c->run.n_outputs; i++) unlink(c->run.outputs[i].tmp);
+    for (uint32_t i = 0; i < c->run.n_outputs; i++)
+        if (c->run.outputs[i].tmp[0]) unlink(c->run.outputs[i].tmp);
     if (c->run.lock_path[0]) unlink(c->run.lock_path);
 }
 
@@ -139,7 +141,7 @@ t2s_status stz_output_begin(stz_ctx *c, const char *path, char *tmp, size_t tmp_
         stz_output *grown = realloc(r->outputs, cap * sizeof *grown);
         if (!grown) {
             pthread_mutex_unlock(&writes);
-            return t2s_fail(T2S_E_RUNTIME, "%s: out of memory (%s:%d)", path, __FILE__, __LINE__);
+            return T2S_NOMEM("realloc(outputs)");
         }
         r->outputs = grown, r->cap_outputs = cap;
     }
@@ -152,22 +154,29 @@ t2s_status stz_output_begin(stz_ctx *c, const char *path, char *tmp, size_t tmp_
     return T2S_OK;
 }
 
+/* scene.glb, report.html and summary.json are what makes a folder look finished: renamed last,
+ * in the order begun (summary.json is begun last), after every other output. */
+static int marks_finished(const char *path)
+{
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    return !strcmp(b, "scene.glb") || !strcmp(b, "report.html") || !strcmp(b, "summary.json");
+}
+
 t2s_status stz_outputs_publish(stz_ctx *c)
 {
     stz_run *r = &c->run;
     t2s_status s = T2S_OK;
     pthread_mutex_lock(&writes);
-    uint32_t i = 0;
-    for (; i < r->n_outputs; i++) {
-        if (rename(r->outputs[i].tmp, r->outputs[i].path) != 0) {
-            s = t2s_fail(T2S_E_RUNTIME, "%s: cannot rename its temporary into place", r->outputs[i].path);
-            break;
+    for (int pass = 0; pass < 2 && s == T2S_OK; pass++)
+        for (uint32_t i = 0; i < r->n_outputs && s == T2S_OK; i++) {
+            stz_output *o = &r->outputs[i];
+            if (!o->tmp[0] || marks_finished(o->path) != pass) continue;
+            if (rename(o->tmp, o->path) != 0)
+                s = t2s_fail(T2S_E_RUNTIME, "%s: cannot rename %s into place: %s", o->path, o->tmp, strerror(errno));
+            else o->tmp[0] = 0; /* published: no longer a temporary */
+            stz_fault_count("publish");
         }
-        stz_fault_count("publish");
-    }
-    /* what is published is no longer a temporary; the rest stays for stz_outputs_discard */
-    memmove(r->outputs, r->outputs + i, (r->n_outputs - i) * sizeof *r->outputs);
-    r->n_outputs -= i;
     pthread_mutex_unlock(&writes);
     return s;
 }
@@ -175,7 +184,8 @@ t2s_status stz_outputs_publish(stz_ctx *c)
 void stz_outputs_discard(stz_ctx *c)
 {
     pthread_mutex_lock(&writes);
-    for (uint32_t i = 0; i < c->run.n_outputs; i++) unlink(c->run.outputs[i].tmp);
+    for (uint32_t i = 0; i < c->run.n_outputs; i++)
+        if (c->run.outputs[i].tmp[0]) unlink(c->run.outputs[i].tmp);
     c->run.n_outputs = 0;
     pthread_mutex_unlock(&writes);
 }

@@ -24,7 +24,7 @@ static t2s_status append_mesh(t2s_mesh *a, const t2s_mesh *b)
 {
     float *pos = realloc(a->pos, sizeof(float) * 3 * (a->nv + b->nv));
     uint32_t *tri = realloc(a->tri, sizeof(uint32_t) * 3 * (a->nf + b->nf));
-    if (!pos || !tri) { if (pos) a->pos = pos; if (tri) a->tri = tri; return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!pos || !tri) { if (pos) a->pos = pos; if (tri) a->tri = tri; return T2S_NOMEM("allocation"); }
     memcpy(pos + 3 * a->nv, b->pos, sizeof(float) * 3 * b->nv);
     for (uint32_t i = 0; i < 3 * b->nf; i++) tri[3 * a->nf + i] = b->tri[i] + a->nv;
     a->pos = pos;
@@ -48,7 +48,7 @@ t2s_status stz_scene_views(stz_ctx *c, uint64_t key, uint32_t n, t2s_render_view
         t2s_scene_bounds(&c->scene, lo, hi);
     }
     t2s_camera *cams = malloc(n * sizeof *cams);
-    if (!cams) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!cams) return T2S_NOMEM("allocation");
     t2s_status s = t2s_cameras_scene(key, lo, hi, n, 1.0471976f, cams);
     float diag = 0;
     for (int k = 0; k < 3; k++) diag += (hi[k] - lo[k]) * (hi[k] - lo[k]);
@@ -74,7 +74,9 @@ t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene,
         t2s_mesh sm;
         uint32_t *gov;
         if ((s = stz_split_by_group(&c->scene.objects[oi].mesh, c->objects[oi].part_of_face, &sm, &gov)) != T2S_OK) break;
-        idx = realloc(idx, sizeof(uint32_t) * (n_idx + sm.nv));
+        uint32_t *grown = realloc(idx, sizeof(uint32_t) * (n_idx + sm.nv ? n_idx + sm.nv : 1));
+        if (!grown) { free(gov), t2s_mesh_free(&sm); s = T2S_NOMEM("realloc(idx)"); break; }
+        idx = grown;
         for (uint32_t v = 0; v < sm.nv; v++) idx[n_idx + v] = part_base + gov[v];
         n_idx += sm.nv;
         part_base += c->objects[oi].n_parts;
@@ -86,8 +88,11 @@ t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene,
         t2s_mesh bm;
         float *col;
         if ((s = stz_structure_baked(c, j, &bm, &col)) != T2S_OK) break;
-        idx = realloc(idx, sizeof(uint32_t) * (n_idx + bm.nv));
-        fixed = realloc(fixed, sizeof(float) * 3 * (n_fixed + bm.nv));
+        uint32_t *grown = realloc(idx, sizeof(uint32_t) * (n_idx + bm.nv ? n_idx + bm.nv : 1));
+        if (grown) idx = grown;
+        float *more = grown ? realloc(fixed, sizeof(float) * 3 * (n_fixed + bm.nv ? n_fixed + bm.nv : 1)) : NULL;
+        if (more) fixed = more;
+        if (!grown || !more) { free(col), t2s_mesh_free(&bm); s = T2S_NOMEM("realloc(structure rows)"); break; }
         memcpy(fixed + 3 * n_fixed, col, sizeof(float) * 3 * bm.nv);
         for (uint32_t v = 0; v < bm.nv; v++) idx[n_idx + v] = part_base + n_fixed + v;
         n_idx += bm.nv;
@@ -159,13 +164,13 @@ static t2s_status palette_start(stz_ctx *c, stz_palette *pal, object_term *terms
     uint32_t total = 0;
     for (uint32_t oi = 0; oi < n_obj; oi++) total += c->objects[oi].n_parts;
     float *cand = malloc(sizeof(float) * 3 * (total ? total : 1)), *best = malloc(sizeof(float) * n_obj);
-    t2s_status s = cand && best ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = cand && best ? T2S_OK : T2S_NOMEM("allocation");
     const int draws = n_terms ? PALETTE_DRAWS : 1;
     for (int d = 0; s == T2S_OK && d < draws; d++) {
         for (uint32_t oi = 0, b = 0; s == T2S_OK && oi < n_obj; b += c->objects[oi].n_parts, oi++) {
             const stz_object *so = &c->objects[oi];
             float *weight = calloc(so->n_parts ? so->n_parts : 1, sizeof *weight); /* faces per part */
-            if (!weight) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+            if (!weight) { s = T2S_NOMEM("allocation"); break; }
             for (uint32_t f = 0; f < c->scene.objects[oi].mesh.nf; f++) weight[so->part_of_face[f]] += 1.0f;
             uint64_t key = t2s_rng_key(c->S->seed, 3, 0x9a1e000 + ((uint64_t)d << 24) + oi);
             stz_target_palette_assign(&tp, key, so->n_parts, weight, cand + 3 * b);
@@ -193,7 +198,7 @@ static t2s_status save_object_hists(stz_ctx *c)
 {
     const uint32_t n = c->scene.n_objects;
     float *h = malloc(sizeof(float) * 2 * n);
-    if (!h) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!h) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < n; i++) h[2 * i] = c->objects[i].hist_before, h[2 * i + 1] = c->objects[i].hist_after;
     t2s_status s = t2s_ckpt_put(&c->ckpt, "base.object_hist", h, sizeof(float) * 2 * n);
     free(h);
@@ -205,7 +210,7 @@ static t2s_status restore_object_hists(stz_ctx *c)
     const uint32_t n = c->scene.n_objects;
     if (!t2s_ckpt_get(&c->ckpt, "base.object_hist")) return T2S_OK;
     float *h = malloc(sizeof(float) * 2 * n);
-    if (!h) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!h) return T2S_NOMEM("allocation");
     t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.object_hist", h, sizeof(float) * 2 * n, c->ckpt_path);
     for (uint32_t i = 0; s == T2S_OK && i < n; i++) c->objects[i].hist_before = h[2 * i], c->objects[i].hist_after = h[2 * i + 1];
     free(h);
@@ -217,7 +222,7 @@ t2s_status stz_save_base(stz_ctx *c)
     uint32_t n = 0;
     for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) n += c->objects[oi].n_parts;
     float *colors = malloc(sizeof(float) * 3 * (n ? n : 1));
-    if (!colors) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!colors) return T2S_NOMEM("allocation");
     for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
         memcpy(colors + 3 * b, c->objects[oi].part_color, sizeof(float) * 3 * c->objects[oi].n_parts);
     t2s_status s = t2s_ckpt_put(&c->ckpt, "base.colors", colors, sizeof(float) * 3 * n);
@@ -248,7 +253,8 @@ t2s_status stz_stage_base(stz_ctx *c)
     }
     T2S_TRY(restore_object_hists(c));
     if (t2s_ckpt_get(&c->ckpt, "base.done")) { /* finished before: restore the colours */
-        float *all = malloc(sizeof(float) * 3 * n_parts_total);
+        float *all = malloc(sizeof(float) * 3 * (n_parts_total ? n_parts_total : 1));
+        if (!all) return T2S_NOMEM("malloc(base colours)");
         t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.colors", all, sizeof(float) * 3 * n_parts_total, c->ckpt_path);
         for (uint32_t oi = 0, b = 0; s == T2S_OK && oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
             memcpy(c->objects[oi].part_color, all + 3 * b, sizeof(float) * 3 * c->objects[oi].n_parts);
@@ -266,6 +272,7 @@ t2s_status stz_stage_base(stz_ctx *c)
     float *fixed;
     T2S_TRY(stz_build_scene_mesh(c, 1, &scene, &idx, &n_parts, &fixed, &n_fixed));
     float *init = malloc(sizeof(float) * 3 * (n_parts ? n_parts : 1));
+    if (!init) { free(idx), free(fixed), t2s_mesh_free(&scene); return T2S_NOMEM("malloc(init colours)"); }
     for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
         memcpy(init + 3 * b, c->objects[oi].part_color, sizeof(float) * 3 * c->objects[oi].n_parts);
     t2s_render_geom geom = {0};
@@ -277,7 +284,7 @@ t2s_status stz_stage_base(stz_ctx *c)
     uint32_t n_terms = 0;
     float *scene_text = NULL, *hist0 = NULL;
     int32_t *scene_view_text = NULL;
-    t2s_status s = t2s_render_geom_upload(c->gpu, &scene, &geom);
+    t2s_status s = seq && views ? t2s_render_geom_upload(c->gpu, &scene, &geom) : T2S_NOMEM("calloc(base views)");
     if (s != T2S_OK) goto out;
     uint64_t key = t2s_rng_key(S->seed, 3, 0);
     if ((s = stz_scene_views(c, key, n_sets * per, views)) != T2S_OK) goto out;
@@ -286,6 +293,7 @@ t2s_status stz_stage_base(stz_ctx *c)
     if (clip) {
         scene_text = malloc(sizeof(float) * clip->proj_dim);
         scene_view_text = calloc((size_t)n_sets * per, sizeof(int32_t));
+        if (!scene_text || !scene_view_text) { s = T2S_NOMEM("malloc(scene text)"); goto out; }
         if ((s = t2s_clip_guide_text(clip, c->scene.scene_text, scene_text)) != T2S_OK) goto out;
         fd.clip = clip, fd.clip_weight = S->base_scene_clip_weight, fd.texts = scene_text, fd.n_texts = 1;
         fd.view_text = scene_view_text;
@@ -296,6 +304,7 @@ t2s_status stz_stage_base(stz_ctx *c)
     if (object_clip || S->base_object_hist_weight > 0) {
         /* each object seen by itself, on new views every step, sharing the palette */
         terms = calloc(c->scene.n_objects, sizeof *terms);
+        if (!terms) { s = T2S_NOMEM("calloc(object terms)"); goto out; }
         for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++, n_terms++) {
             object_term *t = &terms[oi];
             const t2s_scene_object *o = &c->scene.objects[oi];
@@ -311,7 +320,7 @@ t2s_status stz_stage_base(stz_ctx *c)
             t->view_text = calloc(oper, sizeof(int32_t));
             t->views = calloc(STZ_FIXED_SETS * oper, sizeof *t->views);
             t->labels = calloc(STZ_FIXED_SETS * oper, sizeof *t->labels);
-            if (!t->view_text || !t->views || !t->labels) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+            if (!t->view_text || !t->views || !t->labels) { s = T2S_NOMEM("allocation"); goto out; }
             if ((s = stz_stream_initial(&t->stream, t->views, t->labels)) != T2S_OK) goto out;
             stz_fit_desc od = {.n_sets = 1, .views_per_set = oper, .size = size, .views = t->views, .masked = 1,
                                .target_hist = c->target_hist, .hist_weight = S->base_object_hist_weight};
@@ -320,6 +329,7 @@ t2s_status stz_stage_base(stz_ctx *c)
                 if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s, %s style", o->text, c->job->style);
                 else snprintf(prompt, sizeof prompt, "a %s, %s style", o->cls, c->job->style);
                 t->text = malloc(sizeof(float) * clip->proj_dim);
+                if (!t->text) { s = T2S_NOMEM("malloc(object text)"); goto out; }
                 if ((s = t2s_clip_guide_text(clip, prompt, t->text)) != T2S_OK) goto out;
                 od.clip = clip, od.clip_weight = S->base_object_clip_weight, od.texts = t->text, od.n_texts = 1;
                 od.view_text = t->view_text, od.warp = 1;
@@ -348,6 +358,7 @@ t2s_status stz_stage_base(stz_ctx *c)
     } else {
         if (n_terms) { /* each object as stage 2 left it (grey without CLIP) */
             hist0 = malloc(sizeof(float) * n_terms);
+            if (!hist0) { s = T2S_NOMEM("malloc(object hists)"); goto out; }
             if ((s = object_hists(c, &pal, terms, n_terms, hist0)) != T2S_OK) goto out;
             for (uint32_t t = 0; t < n_terms; t++) c->objects[t].hist_before = hist0[t];
             if ((s = save_object_hists(c)) != T2S_OK) goto out;
@@ -385,13 +396,15 @@ t2s_status stz_stage_base(stz_ctx *c)
     if (n_terms) {
         free(hist0);
         hist0 = malloc(sizeof(float) * n_terms);
+        if (!hist0) { s = T2S_NOMEM("malloc(object hists)"); goto out; }
         if ((s = object_hists(c, &pal, terms, n_terms, hist0)) != T2S_OK) goto out;
         for (uint32_t t = 0; t < n_terms; t++) c->objects[t].hist_after = hist0[t];
         if ((s = save_object_hists(c)) != T2S_OK) goto out;
     }
     {
         float *colors = malloc(sizeof(float) * 3 * (n_parts ? n_parts : 1));
-        if ((s = stz_palette_colors(&pal, colors)) == T2S_OK) {
+        if (!colors) s = T2S_NOMEM("malloc(colours)");
+        else if ((s = stz_palette_colors(&pal, colors)) == T2S_OK) {
             for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
                 memcpy(c->objects[oi].part_color, colors + 3 * b, sizeof(float) * 3 * c->objects[oi].n_parts);
             s = t2s_ckpt_put(&c->ckpt, "base.colors", colors, sizeof(float) * 3 * n_parts);

@@ -33,7 +33,7 @@ static t2s_status detail_mesh(stz_ctx *c, uint32_t oi, t2s_mesh *out, int32_t **
     t2s_subdiv_free(&sd);
     /* every vertex lies in one part (the mesh was split), so any incident face tells which */
     *part_of_vertex = calloc(out->nv, sizeof(int32_t));
-    if (!*part_of_vertex) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!*part_of_vertex) return T2S_NOMEM("allocation");
     for (uint32_t f = 0; f < out->nf; f++)
         for (int k = 0; k < 3; k++) (*part_of_vertex)[out->tri[3 * f + k]] = (int32_t)out->face_group[f];
     return T2S_OK;
@@ -157,7 +157,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     if ((s = t2s_lb_compute_cached(&dm, &lo, &lb)) != T2S_OK) goto out;
     eig = malloc(sizeof(float) * T2S_LNSF_EIG * dm.nv);
     pos_unit = malloc(sizeof(float) * 3 * dm.nv);
-    if (!eig || !pos_unit) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+    if (!eig || !pos_unit) { s = T2S_NOMEM("allocation"); goto out; }
     t2s_lb_features(&lb, T2S_LNSF_EIG, eig);
     float lo3[3], hi3[3], center[3], scale;
     t2s_mesh_bounds(&dm, lo3, hi3);
@@ -177,7 +177,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     views = calloc((size_t)n_sets * per, sizeof *views);
     labels = calloc((size_t)n_sets * per, sizeof *labels);
     view_text = calloc((size_t)n_sets * per, sizeof *view_text);
-    if (!views || !labels || !view_text) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+    if (!views || !labels || !view_text) { s = T2S_NOMEM("allocation"); goto out; }
     if ((s = stz_stream_initial(&stream, views, labels)) != T2S_OK) goto out;
     for (uint32_t i = 0; i < n_sets * per; i++) view_text[i] = labels[i] >= 0 && labels[i] < 3 ? labels[i] : 1;
     if ((s = t2s_render_geom_upload(c->gpu, &dm, &geom)) != T2S_OK) goto out;
@@ -186,6 +186,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     if (clip) {
         static const char *names[3] = {"front", "side", "back"};
         texts = malloc(sizeof(float) * 3 * clip->proj_dim);
+        if (!texts) { s = T2S_NOMEM("malloc(texts)"); goto out; }
         for (int k = 0; k < 3 && s == T2S_OK; k++) {
             char prompt[700];
             if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s view of %s, %s style", names[k], o->text, c->job->style);
@@ -211,6 +212,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
             gd.hist_weight = 0.0f;
             if ((s = stz_fit_create(c->gpu, &geom, &gd, &gfit)) != T2S_OK) goto out;
             float *g = malloc(sizeof(float) * 3 * dm.nv);
+            if (!g) { s = T2S_NOMEM("malloc(grey)"); goto out; }
             for (uint32_t i = 0; i < 3 * dm.nv; i++) g[i] = 0.5f;
             s = nn_tensor_from_host(c->gpu, 2, (uint32_t[]){dm.nv, 3}, g, &grey);
             free(g);
@@ -304,24 +306,27 @@ record:
     t2s_lnsf_record_forward(&net, seq[0], &col, disp ? &off : NULL);
     if ((s = gpu_seq_run(seq[0])) != T2S_OK) goto out;
     col_host = malloc(sizeof(float) * 3 * dm.nv);
+    if (!col_host) { s = T2S_NOMEM("malloc(colours)"); goto out; }
     if ((s = nn_tensor_download(c->gpu, &col, col_host)) != T2S_OK) goto out;
     if (disp) {
         /* bake the learned displacement into the exported shape, with fresh vertex normals */
         float *o_host = malloc(sizeof(float) * dm.nv), *nrm = malloc(sizeof(float) * 3 * dm.nv);
-        s = nn_tensor_download(c->gpu, &off, o_host);
+        s = o_host && nrm ? nn_tensor_download(c->gpu, &off, o_host) : T2S_NOMEM("malloc(displacement)");
         if (s == T2S_OK) s = gpu_download(c->gpu, geom.nrm, 0, nrm, (uint64_t)dm.nv * 12);
         if (s == T2S_OK) {
             for (uint32_t v = 0; v < dm.nv; v++)
                 for (int k = 0; k < 3; k++) dm.pos[3 * v + k] += o_host[v] * nrm[3 * v + k];
             free(dm.nrm);
             dm.nrm = malloc(sizeof(float) * 3 * dm.nv);
-            t2s_mesh_vertex_normals(&dm, dm.nrm);
+            if (dm.nrm) t2s_mesh_vertex_normals(&dm, dm.nrm);
+            else s = T2S_NOMEM("malloc(normals)");
         }
         free(o_host), free(nrm);
         if (s != T2S_OK) goto out;
     }
     free(dm.col);
     dm.col = malloc(sizeof(float) * 4 * dm.nv);
+    if (!dm.col) { s = T2S_NOMEM("malloc(vertex colours)"); goto out; }
     for (uint32_t v = 0; v < dm.nv; v++) {
         for (int k = 0; k < 3; k++) dm.col[4 * v + k] = col_host[3 * v + k];
         dm.col[4 * v + 3] = 1.0f;
@@ -387,7 +392,7 @@ static t2s_status restore_detail(stz_ctx *c, uint32_t oi, int *found)
     m->col = malloc(sizeof(float) * 4 * m->nv);
     m->tri = malloc(sizeof(uint32_t) * 3 * m->nf);
     m->face_group = malloc(sizeof(uint32_t) * m->nf);
-    if (!m->pos || !m->col || !m->tri || !m->face_group) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!m->pos || !m->col || !m->tri || !m->face_group) return T2S_NOMEM("allocation");
     snprintf(k, sizeof k, "detail.%u.pos", oi);
     T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, m->pos, sizeof(float) * 3 * m->nv, c->ckpt_path));
     snprintf(k, sizeof k, "detail.%u.col", oi);

@@ -114,13 +114,13 @@ static t2s_status build_groups(const stz_ctx *c, group **out, uint32_t *n_out)
     const uint32_t n_el = c->scene.n_structure;
     group *g = calloc(n_el ? n_el : 1, sizeof *g);
     uint32_t n = 0;
-    if (!g) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!g) return T2S_NOMEM("allocation");
     for (uint32_t j = 0; j < n_el; j++) {
         uint32_t k = 0;
         while (k < n && !same_group(c, g[k].el[0], j)) k++;
         if (k == n) {
             g[n] = (group){ .name = stz_structure_group(c, j), .el = malloc(sizeof(uint32_t) * n_el), .rank = 3 };
-            if (!g[n++].el) { groups_free(g, n); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+            if (!g[n++].el) { groups_free(g, n); return T2S_NOMEM("allocation"); }
         }
         t2s_structure_class cls = c->scene.structure[j].cls;
         g[k].el[g[k].n_el++] = j;
@@ -142,7 +142,7 @@ static t2s_status pick_candidates(const t2s_matlib *lib, const t2s_settings *S, 
 {
     uint32_t surfaces = S->structure_any_surface ? 0 : g->surfaces;
     g->cand = malloc(sizeof(uint32_t) * t2s_matlib_count(lib));
-    if (!g->cand) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!g->cand) return T2S_NOMEM("allocation");
     g->n_cand = t2s_matlib_candidates(lib, surfaces, S->structure_candidates, S->seed, g->cand);
     /* cannot happen with the procedural families (planks and concrete suit every surface) */
     if (g->n_cand == 0) return t2s_fail(T2S_E_INPUT, "structure group '%s': no material suits its surfaces", g->name);
@@ -211,7 +211,7 @@ static t2s_status cache_textures(search *q, const group *g, uint32_t n_groups)
     q->slot = malloc(sizeof(int32_t) * total);
     q->tex = calloc(total, sizeof *q->tex);
     q->tile = calloc(total, sizeof *q->tile);
-    if (!q->slot || !q->tex || !q->tile) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!q->slot || !q->tex || !q->tile) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < total; i++) q->slot[i] = -1;
     for (uint32_t gi = 0; gi < n_groups; gi++)
         for (uint32_t k = 0; k < g[gi].n_cand; k++) {
@@ -241,7 +241,7 @@ static t2s_status build_room(search *q, t2s_mesh *room, float **col)
     room->tri = malloc(sizeof(uint32_t) * 3 * (room->nf ? room->nf : 1));
     *col = malloc(sizeof(float) * 3 * (room->nv ? room->nv : 1));
     q->trial = malloc(sizeof(float) * 3 * max_nv);
-    if (!room->pos || !room->tri || !*col || !q->trial) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!room->pos || !room->tri || !*col || !q->trial) return T2S_NOMEM("allocation");
     for (uint32_t j = 0, f0 = 0; j < q->n_el; f0 += q->bake[j].nf, j++) {
         const t2s_mesh *b = &q->bake[j];
         memcpy(room->pos + 3 * q->first[j], b->pos, sizeof(float) * 3 * b->nv);
@@ -281,7 +281,7 @@ static t2s_status surface_mask(const t2s_image *band, float *mask, double *share
     const uint32_t w = band->w, h = band->h, n = w * h;
     const uint32_t sx = w / SURF_GRID ? w / SURF_GRID : 1, sy = h / SURF_GRID ? h / SURF_GRID : 1;
     float *lab = malloc(sizeof(float) * 3 * n);
-    if (!lab) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!lab) return T2S_NOMEM("allocation");
     for (uint32_t p = 0; p < n; p++) {
         float lin[3];
         for (int k = 0; k < 3; k++) lin[k] = t2s_srgb_to_linear(band->px[4 * p + k]);
@@ -338,7 +338,7 @@ static t2s_status target_regions(search *q, double share[3])
     const t2s_image *t = &q->c->target; /* sRGB */
     q->region_hist = malloc(sizeof(float) * 3 * T2S_HIST_SIZE);
     float *planar = malloc(sizeof(float) * 3 * N * N), *mask = malloc(sizeof(float) * N * N);
-    t2s_status s = q->region_hist && planar && mask ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = q->region_hist && planar && mask ? T2S_OK : T2S_NOMEM("allocation");
     for (int r = 0; r < 3 && s == T2S_OK; r++) {
         uint32_t y0 = (uint32_t)floorf(region_band[r][0] * (float)t->h), y1 = (uint32_t)ceilf(region_band[r][1] * (float)t->h);
         if (y1 > t->h) y1 = t->h;
@@ -368,7 +368,7 @@ static t2s_status search_setup(search *q)
     t2s_mesh room = { 0 };
     t2s_render_opts ro;
     t2s_render_opts_default(&ro);
-    t2s_status s = q->bake && q->first && views ? build_room(q, &room, &q->col0) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = q->bake && q->first && views ? build_room(q, &room, &q->col0) : T2S_NOMEM("allocation");
     if (s == T2S_OK) s = t2s_render_geom_upload(c->gpu, &room, &q->geom);
     if (s == T2S_OK) s = stz_scene_views(c, t2s_rng_key(S->seed, 1, 1), q->n_poses, views);
     if (s == T2S_OK) s = t2s_viewset_create(c->gpu, q->n_poses, q->size, q->size, 1, &q->vs);
@@ -392,7 +392,7 @@ static t2s_status search_setup(search *q)
     q->h_rest = malloc(sizeof(float) * T2S_HIST_SIZE);
     q->h_grp = malloc(sizeof(float) * T2S_HIST_SIZE);
     if (s == T2S_OK && !(q->ind && q->himg && q->cov && q->mask && q->h_rest && q->h_grp))
-        s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        s = T2S_NOMEM("allocation");
     if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)room.nv * 12, &q->gind);
     if (s == T2S_OK) s = gpu_alloc(c->gpu, px * 4, &q->gcov);
     if (s == T2S_OK) s = gpu_seq_create(c->gpu, &q->mseq);
@@ -424,7 +424,7 @@ static t2s_status search_setup(search *q)
         q->img = malloc(px * 12);
         q->emb = malloc(sizeof(float) * q->clip->proj_dim * q->n_poses);
         s = q->text && q->img && q->emb ? t2s_clip_guide_text(q->clip, "a structure of a room", q->text)
-                                        : t2s_fail(T2S_E_RUNTIME, "out of memory");
+                                        : T2S_NOMEM("allocation");
     }
     t2s_mesh_free(&room);
     free(views);

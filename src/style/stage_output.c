@@ -30,7 +30,8 @@ static t2s_status object_final(stz_ctx *c, uint32_t oi, int grey, t2s_mesh *out)
     uint32_t *gov;
     T2S_TRY(stz_split_by_group(&c->scene.objects[oi].mesh, so->part_of_face, out, &gov));
     free(out->col);
-    out->col = malloc(sizeof(float) * 4 * out->nv);
+    out->col = malloc(sizeof(float) * 4 * (out->nv ? out->nv : 1));
+    if (!out->col) { free(gov), t2s_mesh_free(out); return T2S_NOMEM("malloc(vertex colours)"); }
     for (uint32_t v = 0; v < out->nv; v++) {
         for (int k = 0; k < 3; k++) out->col[4 * v + k] = grey || !so->part_color ? 0.5f : so->part_color[3 * gov[v] + k];
         out->col[4 * v + 3] = 1.0f;
@@ -47,7 +48,7 @@ static t2s_status append_colored(t2s_mesh *a, float **col, const t2s_mesh *b, co
     if (pos) a->pos = pos;
     if (tri) a->tri = tri;
     if (cl) *col = cl;
-    if (!pos || !tri || !cl) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!pos || !tri || !cl) return T2S_NOMEM("allocation");
     memcpy(pos + 3 * a->nv, b->pos, sizeof(float) * 3 * b->nv);
     for (uint32_t i = 0; i < 3 * b->nf; i++) tri[3 * a->nf + i] = b->tri[i] + a->nv;
     for (uint32_t v = 0; v < b->nv; v++)
@@ -185,7 +186,8 @@ static t2s_status write_object_views(stz_ctx *c, uint32_t oi)
     for (int phase = 0; phase < 2 && s == T2S_OK; phase++) {
         t2s_mesh m;
         if ((s = object_final(c, oi, phase == 0, &m)) != T2S_OK) break;
-        float *col = malloc(sizeof(float) * 3 * m.nv), *img = NULL;
+        float *col = malloc(sizeof(float) * 3 * (m.nv ? m.nv : 1)), *img = NULL;
+        if (!col) { t2s_mesh_free(&m); s = T2S_NOMEM("malloc(colours)"); break; }
         for (uint32_t v = 0; v < m.nv; v++)
             for (int k = 0; k < 3; k++) col[3 * v + k] = m.col[4 * v + k];
         float *mask = NULL;
@@ -225,7 +227,8 @@ static t2s_status write_parts_image(stz_ctx *c, uint32_t oi, const char *path)
         t2s_mesh sm;
         uint32_t *gov;
         if ((s = stz_split_by_group(&o->mesh, labels[r], &sm, &gov)) != T2S_OK) break;
-        float *col = malloc(sizeof(float) * 3 * sm.nv);
+        float *col = malloc(sizeof(float) * 3 * (sm.nv ? sm.nv : 1));
+        if (!col) { free(gov), t2s_mesh_free(&sm); s = T2S_NOMEM("malloc(colours)"); break; }
         for (uint32_t v = 0; v < sm.nv; v++) label_color(gov[v], col + 3 * v);
         s = stz_render_stills(c->gpu, &sm, col, views, 1, size, 2, &img[r], NULL);
         free(col), free(gov);
@@ -265,10 +268,12 @@ t2s_status stz_stage_output(stz_ctx *c)
 
     /* before/after renders of the scene poses, and L_hist of each set against the target */
     const uint32_t n_poses = (uint32_t)S->scene_poses, size = S->base.size * 2 > 512 ? 512 : (uint32_t)S->base.size * 2;
-    t2s_render_view *views = calloc(n_poses, sizeof *views);
+    t2s_render_view *views = calloc(n_poses ? n_poses : 1, sizeof *views);
+    if (!views) return T2S_NOMEM("calloc(views)");
     T2S_TRY(stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views));
     char **before = calloc(n_poses, sizeof *before), **after = calloc(n_poses, sizeof *after);
     float losses[2] = {0, 0};
+    if (!before || !after) { s = T2S_NOMEM("calloc(render names)"); goto out; }
     /* renders/overview.png: the first poses side by side, grey before | stylized after */
     const uint32_t n_over = n_poses < 3 ? n_poses : 3;
     t2s_image overview = {0};
@@ -313,7 +318,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     const double t_export = t2s_now_ms();
     const int textured = !strcmp(c->S->export_mode, "texture");
     baked_object *baked = textured ? calloc(c->scene.n_objects, sizeof *baked) : NULL;
-    if (textured && !baked) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (textured && !baked) s = T2S_NOMEM("allocation");
     if (s == T2S_OK && baked) s = bake_objects(c, baked);
     snprintf(path, sizeof path, "%s/scene.glb", c->out);
     if (s == T2S_OK) s = stz_output_begin(c, path, tmp, sizeof tmp);
@@ -325,6 +330,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     }
     if (s != T2S_OK) { baked_free(baked, c->scene.n_objects); goto out; }
     t2s_report_parts *parts = calloc(c->scene.n_objects, sizeof *parts);
+    if (!parts) { baked_free(baked, c->scene.n_objects); s = T2S_NOMEM("calloc(report parts)"); goto out; }
     for (uint32_t oi = 0; oi < c->scene.n_objects && s == T2S_OK; oi++) {
         const t2s_scene_object *o = &c->scene.objects[oi];
         if ((s = stz_check_stop(c, "output")) != T2S_OK) break;
@@ -345,6 +351,7 @@ t2s_status stz_stage_output(stz_ctx *c)
         if (s == T2S_OK) s = t2s_image_write_png(tmp, &c->target, 0);
     }
     t2s_report_material *mats = calloc(c->scene.n_structure ? c->scene.n_structure : 1, sizeof *mats);
+    if (!mats) s = T2S_NOMEM("calloc(report materials)");
     for (uint32_t j = 0; j < c->scene.n_structure && s == T2S_OK; j++) {
         t2s_image tex;
         float tile;
@@ -388,7 +395,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     baked_free(baked, c->scene.n_objects);
 out:
     t2s_image_free(&overview);
-    for (uint32_t i = 0; i < n_poses; i++) free(before[i]), free(after[i]);
+    for (uint32_t i = 0; i < n_poses; i++) free(before ? before[i] : NULL), free(after ? after[i] : NULL);
     free(before), free(after), free(views);
     return s;
 }

@@ -156,7 +156,7 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
     int32_t *view_text = calloc((size_t)n_sets * per, sizeof *view_text); /* one prompt: "a <class>" */
     stz_generalisation gen = {0};
     if (s != T2S_OK) goto out;
-    if (!views || !labels || !view_text) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto out; }
+    if (!views || !labels || !view_text) { s = T2S_NOMEM("allocation"); goto out; }
     if ((s = stz_stream_initial(&stream, views, labels)) != T2S_OK) goto out;
     stz_fit_desc fd = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
@@ -164,6 +164,7 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
         char prompt[300];
         snprintf(prompt, sizeof prompt, "a %s", o->cls);
         text = malloc(sizeof(float) * clip->proj_dim);
+        if (!text) { s = T2S_NOMEM("malloc(text)"); goto out; }
         if ((s = t2s_clip_guide_text(clip, prompt, text)) != T2S_OK) goto out;
         fd.clip = clip, fd.clip_weight = 1.0f, fd.texts = text, fd.n_texts = 1, fd.view_text = view_text, fd.warp = 1;
     }
@@ -284,7 +285,7 @@ static t2s_status parts_for_object(stz_ctx *c, uint32_t oi)
         s = t2s_parts_merge_geometry(&o->mesh, &cl, NULL, label, &n, &st);
         t2s_clean_free(&cl);
         colors = s == T2S_OK ? malloc(sizeof(float) * 3 * (n ? n : 1)) : NULL;
-        if (s == T2S_OK && !colors) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (s == T2S_OK && !colors) s = T2S_NOMEM("allocation");
         if (s != T2S_OK) { free(label); return s; }
         for (uint32_t i = 0; i < 3 * n; i++) colors[i] = 0.5f;
         so->rounds = 1;
@@ -371,8 +372,9 @@ t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found)
     so->rounds = (int)r[1];
     memcpy(so->round_counts, r + 2, sizeof so->round_counts);
     uint32_t nf = c->scene.objects[oi].mesh.nf;
-    so->part_of_face = malloc(sizeof(uint32_t) * nf);
-    so->part_color = malloc(sizeof(float) * 3 * so->n_parts);
+    so->part_of_face = malloc(sizeof(uint32_t) * (nf ? nf : 1));
+    so->part_color = malloc(sizeof(float) * 3 * (so->n_parts ? so->n_parts : 1));
+    if (!so->part_of_face || !so->part_color) return T2S_NOMEM("malloc(parts)");
     key_of(k, sizeof k, oi, "labels");
     T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_of_face, sizeof(uint32_t) * nf, c->ckpt_path));
     key_of(k, sizeof k, oi, "colors");
@@ -391,9 +393,10 @@ static t2s_status file_parts(stz_ctx *c, uint32_t oi)
     const t2s_scene_object *o = &c->scene.objects[oi];
     stz_object *so = &c->objects[oi];
     so->n_parts = o->n_parts ? o->n_parts : 1;
-    so->part_of_face = malloc(sizeof(uint32_t) * o->mesh.nf);
-    for (uint32_t f = 0; f < o->mesh.nf; f++) so->part_of_face[f] = o->mesh.face_group ? o->mesh.face_group[f] : 0;
+    so->part_of_face = malloc(sizeof(uint32_t) * (o->mesh.nf ? o->mesh.nf : 1));
     so->part_color = malloc(sizeof(float) * 3 * so->n_parts);
+    if (!so->part_of_face || !so->part_color) return T2S_NOMEM("malloc(file parts)");
+    for (uint32_t f = 0; f < o->mesh.nf; f++) so->part_of_face[f] = o->mesh.face_group ? o->mesh.face_group[f] : 0;
     for (uint32_t i = 0; i < 3 * so->n_parts; i++) so->part_color[i] = 0.5f;
     so->rounds = 0;
     so->round_counts[0] = so->n_parts;

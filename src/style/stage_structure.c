@@ -122,7 +122,7 @@ static t2s_status ensure_choice(stz_ctx *c, uint32_t j)
     t2s_image_to_linear(&ch->texture);
     T2S_TRY(stz_structure_bake_mesh(c, j, &ch->baked));
     ch->baked_col = malloc(sizeof(float) * 3 * ch->baked.nv);
-    if (!ch->baked_col) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!ch->baked_col) return T2S_NOMEM("allocation");
     stz_bake_colors(&ch->baked, &ch->texture, ch->tile_m, ch->baked_col);
     return T2S_OK;
 }
@@ -132,8 +132,8 @@ t2s_status stz_structure_baked(stz_ctx *c, uint32_t j, t2s_mesh *mesh, float **c
     T2S_TRY(ensure_choice(c, j));
     const stz_structure_choice *ch = &c->structure[j];
     T2S_TRY(t2s_mesh_copy(&ch->baked, mesh));
-    *colors = malloc(sizeof(float) * 3 * ch->baked.nv);
-    if (!*colors) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    *colors = malloc(sizeof(float) * 3 * (ch->baked.nv ? ch->baked.nv : 1));
+    if (!*colors) { t2s_mesh_free(mesh); return T2S_NOMEM("malloc(baked colours)"); }
     memcpy(*colors, ch->baked_col, sizeof(float) * 3 * ch->baked.nv);
     return T2S_OK;
 }
@@ -178,7 +178,7 @@ static t2s_status restore_or_default(stz_ctx *c, int *restored)
     if (!t2s_ckpt_get(&c->ckpt, "structure.choice") || n == 0) return T2S_OK;
     int32_t *idx = malloc(sizeof(int32_t) * n);
     float *score = malloc(sizeof(float) * n), *region = malloc(sizeof(float) * n);
-    t2s_status s = idx && score && region ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = idx && score && region ? T2S_OK : T2S_NOMEM("allocation");
     if (s == T2S_OK) s = t2s_ckpt_read_exact(&c->ckpt, "structure.choice", idx, sizeof(int32_t) * n, c->ckpt_path);
     if (s == T2S_OK) s = t2s_ckpt_read_exact(&c->ckpt, "structure.score", score, sizeof(float) * n, c->ckpt_path);
     for (uint32_t j = 0; region && j < n; j++) region[j] = NAN;
@@ -204,7 +204,7 @@ t2s_status stz_stage_structure(stz_ctx *c)
     const uint32_t n = c->scene.n_structure;
     int32_t *idx = malloc(sizeof(int32_t) * n);
     float *score = malloc(sizeof(float) * n), *region = malloc(sizeof(float) * n);
-    if (!idx || !score || !region) { free(idx), free(score), free(region); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!idx || !score || !region) { free(idx), free(score), free(region); return T2S_NOMEM("allocation"); }
     for (uint32_t j = 0; j < n; j++)
         idx[j] = c->structure[j].material, score[j] = c->structure[j].score, region[j] = c->structure[j].region_loss;
     t2s_ckpt_remove_prefix(&c->ckpt, "structure.scan"); /* finished: the choices replace the scan state */

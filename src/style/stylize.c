@@ -79,7 +79,7 @@ t2s_status stz_alloc_state(stz_ctx *c)
 {
     c->objects = calloc(c->scene.n_objects ? c->scene.n_objects : 1, sizeof *c->objects);
     c->structure = calloc(c->scene.n_structure ? c->scene.n_structure : 1, sizeof *c->structure);
-    if (!c->objects || !c->structure) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!c->objects || !c->structure) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < c->scene.n_objects; i++)
         c->objects[i].hist_before = c->objects[i].hist_after = c->objects[i].hue_outside = c->objects[i].chromatic = -1;
     return T2S_OK;
@@ -174,7 +174,7 @@ t2s_status stz_target_histogram(stz_ctx *c)
     T2S_TRY(t2s_image_resize(&c->target, N, N, &small));
     float *planar = malloc(sizeof(float) * 3 * N * N);
     c->target_hist = malloc(sizeof(float) * T2S_HIST_SIZE);
-    if (!planar || !c->target_hist) { free(planar); t2s_image_free(&small); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!planar || !c->target_hist) { free(planar); t2s_image_free(&small); return T2S_NOMEM("allocation"); }
     for (int y = 0; y < N; y++)
         for (int x = 0; x < N; x++)
             for (int k = 0; k < 3; k++) planar[(k * N + y) * N + x] = small.px[4 * (y * N + x) + k];
@@ -391,6 +391,9 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     }
     if (!c.clip)
         t2s_runlog_event(&c.log, "note", cJSON_CreateString("no CLIP weights: text guidance off, colour terms only"));
+
+    /* a checkpoint before any stage: a run killed at any instant from here on can be resumed */
+    if (!result->resumed && (s = stz_checkpoint(&c)) != T2S_OK) goto done;
 
     /* 2. stages; each is skipped when not selected, and restores itself from the checkpoint */
     t2s_status (*stages[5])(stz_ctx *) = {stz_stage_structure, stz_stage_parts, stz_stage_base, stz_stage_detail,
