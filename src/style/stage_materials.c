@@ -177,7 +177,7 @@ typedef struct search {
     gpu_seq *mseq;           /* shade the indicator colours: the group's coverage */
     float *h_rest, *h_grp;   /* normalised histograms of the rest of the renders and of the group */
     double m_rest;           /* the rest's histogram mass (its sum before normalising) */
-    /* the small texture of every candidate of any group, once: slot[index] or -1 */
+    /* the small texture of every candidate tried, once: slot[index] or -1 (not rendered yet) */
     int32_t *slot;
     t2s_image *tex;
     float *tile;
@@ -204,24 +204,27 @@ static void search_free(search *q)
     free(q->slot), free(q->tex), free(q->tile);
 }
 
-/* Render the small texture of every candidate any group will try. */
-static t2s_status cache_textures(search *q, const group *g, uint32_t n_groups)
+/* The small textures of the candidates, rendered when a candidate is first painted (a resumed
+ * scan renders only what it still tries, and the set-up before the first candidate is short). */
+static t2s_status alloc_textures(search *q)
 {
     const uint32_t total = t2s_matlib_count(q->lib);
-    q->slot = malloc(sizeof(int32_t) * total);
-    q->tex = calloc(total, sizeof *q->tex);
-    q->tile = calloc(total, sizeof *q->tile);
+    q->slot = malloc(sizeof(int32_t) * (total ? total : 1));
+    q->tex = calloc(total ? total : 1, sizeof *q->tex);
+    q->tile = calloc(total ? total : 1, sizeof *q->tile);
     if (!q->slot || !q->tex || !q->tile) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < total; i++) q->slot[i] = -1;
-    for (uint32_t gi = 0; gi < n_groups; gi++)
-        for (uint32_t k = 0; k < g[gi].n_cand; k++) {
-            uint32_t i = g[gi].cand[k];
-            if (q->slot[i] >= 0) continue;
-            T2S_TRY(stz_check_stop(q->c, "structure"));
-            T2S_TRY(t2s_matlib_render(q->lib, i, BAKE_TEX, &q->tex[q->n_tex], &q->tile[q->n_tex]));
-            t2s_image_to_linear(&q->tex[q->n_tex]);
-            q->slot[i] = (int32_t)q->n_tex++;
-        }
+    return T2S_OK;
+}
+
+static t2s_status candidate_texture(search *q, int index, int32_t *slot)
+{
+    if (q->slot[index] < 0) {
+        T2S_TRY(t2s_matlib_render(q->lib, (uint32_t)index, BAKE_TEX, &q->tex[q->n_tex], &q->tile[q->n_tex]));
+        t2s_image_to_linear(&q->tex[q->n_tex]);
+        q->slot[index] = (int32_t)q->n_tex++;
+    }
+    *slot = q->slot[index];
     return T2S_OK;
 }
 
@@ -442,7 +445,8 @@ static t2s_status paint_group(search *q, const group *g, int index)
         uint32_t j = g->el[e];
         const float *col = q->col0 + 3 * (size_t)q->first[j];
         if (index >= 0) {
-            int32_t k = q->slot[index];
+            int32_t k;
+            T2S_TRY(candidate_texture(q, index, &k));
             stz_bake_colors(&q->bake[j], &q->tex[k], q->tile[k], q->trial);
             col = q->trial;
         }
@@ -739,8 +743,7 @@ t2s_status stz_structure_search(stz_ctx *c)
     T2S_TRY(build_groups(c, &g, &n_groups));
     t2s_status s = T2S_OK;
     for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = pick_candidates(q.lib, S, &g[gi]);
-    if (s == T2S_OK) s = cache_textures(&q, g, n_groups);
-    if (s == T2S_OK) s = stz_check_stop(c, "structure");
+    if (s == T2S_OK) s = alloc_textures(&q);
     if (s == T2S_OK) s = search_setup(&q);
     if (s == T2S_OK) s = stz_check_stop(c, "structure");
     scan_state resume = {0};
