@@ -403,6 +403,7 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON *e = cJSON_CreateObject();
         cJSON_AddStringToObject(e, "stage", stage_names[i]);
         t2s_runlog_event(&c.log, "stage_begin", e);
+        if ((s = stz_check_stop(&c, stage_names[i])) != T2S_OK) goto done; /* a stop asked for while setting up */
         if ((s = stages[i](&c)) != T2S_OK) goto done;
         result->stage_seconds[i] = (t2s_now_ms() - ts) / 1e3;
         e = cJSON_CreateObject();
