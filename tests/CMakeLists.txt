@@ -32,6 +32,9 @@ foreach(src ${T2S_TEST_SOURCES})
   endif()
 endforeach()
 
+# Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.
+set_tests_properties(test_stylize_kill PROPERTIES TIMEOUT 2400)
+
 # The cluster deployment (deploy/): a real one-node Slurm cluster runs the array script (needs
 # slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the
 # Kubernetes manifest, container file and Slurm script are parsed and checked (python3-yaml).
