@@ -82,25 +82,25 @@ static void check_objects_toward_target(const cJSON *sum)
 static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
-/* The uninterrupted demo run the first two tests compare with, made by the group fixture (a
- * test never reads another test's folder). */
+/* The uninterrupted demo run the first two tests compare with, made once by whichever of them
+ * runs first (a test never depends on another test having run, or on its folder). */
 static char straight_run[600], straight_err[4096];
 static int straight_rc = -1;
 
-static int make_straight_run(void **state)
+static void make_straight_run(void)
 {
-    (void)state;
+    if (straight_rc != -1) return;
     char args[4096];
     snprintf(straight_run, sizeof straight_run, "%s/run1", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target,
              straight_run);
     straight_rc = tu_run_tool(NULL, args, straight_err, sizeof straight_err);
-    return 0;
 }
 
 static void test_demo_tiny_complete_and_deterministic(void **state)
 {
     char args[4096], out1[600], out2[600], err[4096];
+    make_straight_run();
     snprintf(out1, sizeof out1, "%s", straight_run);
     snprintf(out2, sizeof out2, "%s/run2", tmp);
     int rc = straight_rc;
@@ -139,8 +139,9 @@ static void test_demo_tiny_complete_and_deterministic(void **state)
 static void test_resume_after_kill_in_base_stage(void **state)
 {
     char args[4096], out[600], straight[600], err[4096];
+    make_straight_run();
     if (straight_rc != 0) fail_msg("the uninterrupted run failed (%d): %s", straight_rc, straight_err);
-    snprintf(straight, sizeof straight, "%s", straight_run); /* the fixture's */
+    snprintf(straight, sizeof straight, "%s", straight_run);
     snprintf(out, sizeof out, "%s/killed", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 --out %s", demo, target, out);
     int rc = tu_run_tool("T2S_FAULT=base:2", args, err, sizeof err);
@@ -353,7 +354,9 @@ int main(void)
         cmocka_unit_test(test_fresh_views_generalise),
         cmocka_unit_test(test_batch_continues_after_failure),
     };
-    int failed = cmocka_run_group_tests(tests, make_straight_run, NULL);
+    const char *only = getenv("T2S_TEST_FILTER"); /* one test while working on it: a cmocka name pattern */
+    if (only && *only) cmocka_set_test_filter(only);
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
     return tu_exit(failed);
 }

@@ -67,7 +67,7 @@ void app_progress_done(app_progress *p)
  * written, removes the job's temporaries and lock (t2s_stylize_abandon) and exits, so a
  * preempted job (Slurm, Kubernetes: SIGKILL 30 s after SIGTERM) is always gone within 10 s with
  * its last checkpoint whole. A second signal exits at once. */
-#define STOP_GRACE_S 8.0
+#define STOP_GRACE_S 7.0
 
 static volatile sig_atomic_t interrupted; /* the first stop signal, 0 before */
 static sem_t stop_wakeup;

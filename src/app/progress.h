@@ -19,7 +19,7 @@ void app_progress_cb(void *user, const char *stage, const char *item, int iter, 
 void app_progress_done(app_progress *p);
 
 /* SIGTERM and SIGINT set the flag to the signal (the job writes a checkpoint at its next unit
- * of work and returns T2S_E_INTERRUPTED); a job that has not stopped 8 s later is stopped with
+ * of work and returns T2S_E_INTERRUPTED); a job that has not stopped 7 s later is stopped with
  * its last checkpoint (t2s_stylize_abandon), the resume line printed, exit 128 + signal; a
  * second signal exits at once. SIGXFSZ is ignored (a file-size limit is a write error). */
 void app_interrupt_install(void);
