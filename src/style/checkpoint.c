@@ -8,7 +8,7 @@
 #include <unistd.h>
 
 #include "core/fs.h"
-#include "style/job.h"
+#include "style/fault.h"
 
 static const char MAGIC[8] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '1'};
 

@@ -109,29 +109,6 @@ t2s_status stz_check_stop(stz_ctx *c, const char *stage)
     return stopped(c, stage);
 }
 
-void stz_fault_point(const char *point, int n)
-{
-    const char *f = getenv("T2S_FAULT");
-    if (!f) return;
-    char want[96];
-    snprintf(want, sizeof want, "%s:%d", point, n);
-    if (!strcmp(f, want)) raise(SIGKILL);
-}
-
-void stz_fault_count(const char *point)
-{
-    enum { MAX_POINTS = 8 };
-    static struct { char name[32]; int passes; } seen[MAX_POINTS];
-    const char *f = getenv("T2S_FAULT");
-    const char *hash = f ? strchr(f, '#') : NULL;
-    if (!hash || (size_t)(hash - f) != strlen(point) || strncmp(f, point, strlen(point))) return;
-    int i = 0;
-    while (i < MAX_POINTS && seen[i].name[0] && strcmp(seen[i].name, point)) i++;
-    if (i == MAX_POINTS) return;
-    snprintf(seen[i].name, sizeof seen[i].name, "%s", point);
-    if (++seen[i].passes == atoi(hash + 1)) raise(SIGKILL);
-}
-
 t2s_status stz_output_begin(stz_ctx *c, const char *path, char *tmp, size_t tmp_size)
 {
     stz_run *r = &c->run;

@@ -22,6 +22,7 @@
 #include <stdint.h>
 
 #include "core/status.h"
+#include "style/fault.h"
 
 struct stz_ctx;
 
@@ -63,14 +64,6 @@ t2s_status stz_maybe_checkpoint(struct stz_ctx *c, const char *stage, int step, 
 /* The stop check of work that has nothing new to save (setting up, between units whose state
  * is already in the checkpoint): T2S_E_INTERRUPTED after writing the checkpoint. */
 t2s_status stz_check_stop(struct stz_ctx *c, const char *stage);
-
-/* Test hook: T2S_FAULT=<point>:<n> kills the process with SIGKILL at this point, as a crash or
- * kill -9 would. */
-void stz_fault_point(const char *point, int n);
-/* Counted fault points: T2S_FAULT=<point>#<k> kills the process the k-th time it passes here
- * ("ckpt_write#3": in the middle of writing the third checkpoint; "output#2": while the second
- * output file is written; "publish#1": after the first output was renamed). */
-void stz_fault_count(const char *point);
 
 /* Begin output `path`: tmp receives the temporary name to write instead (path + ".tmp"). */
 t2s_status stz_output_begin(struct stz_ctx *c, const char *path, char *tmp, size_t tmp_size);
