@@ -114,13 +114,13 @@ static t2s_status build_groups(const stz_ctx *c, group **out, uint32_t *n_out)
     const uint32_t n_el = c->scene.n_structure;
     group *g = calloc(n_el ? n_el : 1, sizeof *g);
     uint32_t n = 0;
-    if (!g) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!g) return T2S_NOMEM("allocation");
     for (uint32_t j = 0; j < n_el; j++) {
         uint32_t k = 0;
         while (k < n && !same_group(c, g[k].el[0], j)) k++;
         if (k == n) {
             g[n] = (group){ .name = stz_structure_group(c, j), .el = malloc(sizeof(uint32_t) * n_el), .rank = 3 };
-            if (!g[n++].el) { groups_free(g, n); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+            if (!g[n++].el) { groups_free(g, n); return T2S_NOMEM("allocation"); }
         }
         t2s_structure_class cls = c->scene.structure[j].cls;
         g[k].el[g[k].n_el++] = j;
@@ -142,7 +142,7 @@ static t2s_status pick_candidates(const t2s_matlib *lib, const t2s_settings *S, 
 {
     uint32_t surfaces = S->structure_any_surface ? 0 : g->surfaces;
     g->cand = malloc(sizeof(uint32_t) * t2s_matlib_count(lib));
-    if (!g->cand) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!g->cand) return T2S_NOMEM("allocation");
     g->n_cand = t2s_matlib_candidates(lib, surfaces, S->structure_candidates, S->seed, g->cand);
     /* cannot happen with the procedural families (planks and concrete suit every surface) */
     if (g->n_cand == 0) return t2s_fail(T2S_E_INPUT, "structure group '%s': no material suits its surfaces", g->name);
@@ -177,7 +177,7 @@ typedef struct search {
     gpu_seq *mseq;           /* shade the indicator colours: the group's coverage */
     float *h_rest, *h_grp;   /* normalised histograms of the rest of the renders and of the group */
     double m_rest;           /* the rest's histogram mass (its sum before normalising) */
-    /* the small texture of every candidate of any group, once: slot[index] or -1 */
+    /* the small texture of every candidate tried, once: slot[index] or -1 (not rendered yet) */
     int32_t *slot;
     t2s_image *tex;
     float *tile;
@@ -204,23 +204,27 @@ static void search_free(search *q)
     free(q->slot), free(q->tex), free(q->tile);
 }
 
-/* Render the small texture of every candidate any group will try. */
-static t2s_status cache_textures(search *q, const group *g, uint32_t n_groups)
+/* The small textures of the candidates, rendered when a candidate is first painted (a resumed
+ * scan renders only what it still tries, and the set-up before the first candidate is short). */
+static t2s_status alloc_textures(search *q)
 {
     const uint32_t total = t2s_matlib_count(q->lib);
-    q->slot = malloc(sizeof(int32_t) * total);
-    q->tex = calloc(total, sizeof *q->tex);
-    q->tile = calloc(total, sizeof *q->tile);
-    if (!q->slot || !q->tex || !q->tile) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    q->slot = malloc(sizeof(int32_t) * (total ? total : 1));
+    q->tex = calloc(total ? total : 1, sizeof *q->tex);
+    q->tile = calloc(total ? total : 1, sizeof *q->tile);
+    if (!q->slot || !q->tex || !q->tile) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < total; i++) q->slot[i] = -1;
-    for (uint32_t gi = 0; gi < n_groups; gi++)
-        for (uint32_t k = 0; k < g[gi].n_cand; k++) {
-            uint32_t i = g[gi].cand[k];
-            if (q->slot[i] >= 0) continue;
-            T2S_TRY(t2s_matlib_render(q->lib, i, BAKE_TEX, &q->tex[q->n_tex], &q->tile[q->n_tex]));
-            t2s_image_to_linear(&q->tex[q->n_tex]);
-            q->slot[i] = (int32_t)q->n_tex++;
-        }
+    return T2S_OK;
+}
+
+static t2s_status candidate_texture(search *q, int index, int32_t *slot)
+{
+    if (q->slot[index] < 0) {
+        T2S_TRY(t2s_matlib_render(q->lib, (uint32_t)index, BAKE_TEX, &q->tex[q->n_tex], &q->tile[q->n_tex]));
+        t2s_image_to_linear(&q->tex[q->n_tex]);
+        q->slot[index] = (int32_t)q->n_tex++;
+    }
+    *slot = q->slot[index];
     return T2S_OK;
 }
 
@@ -240,7 +244,7 @@ static t2s_status build_room(search *q, t2s_mesh *room, float **col)
     room->tri = malloc(sizeof(uint32_t) * 3 * (room->nf ? room->nf : 1));
     *col = malloc(sizeof(float) * 3 * (room->nv ? room->nv : 1));
     q->trial = malloc(sizeof(float) * 3 * max_nv);
-    if (!room->pos || !room->tri || !*col || !q->trial) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!room->pos || !room->tri || !*col || !q->trial) return T2S_NOMEM("allocation");
     for (uint32_t j = 0, f0 = 0; j < q->n_el; f0 += q->bake[j].nf, j++) {
         const t2s_mesh *b = &q->bake[j];
         memcpy(room->pos + 3 * q->first[j], b->pos, sizeof(float) * 3 * b->nv);
@@ -280,7 +284,7 @@ static t2s_status surface_mask(const t2s_image *band, float *mask, double *share
     const uint32_t w = band->w, h = band->h, n = w * h;
     const uint32_t sx = w / SURF_GRID ? w / SURF_GRID : 1, sy = h / SURF_GRID ? h / SURF_GRID : 1;
     float *lab = malloc(sizeof(float) * 3 * n);
-    if (!lab) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!lab) return T2S_NOMEM("allocation");
     for (uint32_t p = 0; p < n; p++) {
         float lin[3];
         for (int k = 0; k < 3; k++) lin[k] = t2s_srgb_to_linear(band->px[4 * p + k]);
@@ -337,7 +341,7 @@ static t2s_status target_regions(search *q, double share[3])
     const t2s_image *t = &q->c->target; /* sRGB */
     q->region_hist = malloc(sizeof(float) * 3 * T2S_HIST_SIZE);
     float *planar = malloc(sizeof(float) * 3 * N * N), *mask = malloc(sizeof(float) * N * N);
-    t2s_status s = q->region_hist && planar && mask ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = q->region_hist && planar && mask ? T2S_OK : T2S_NOMEM("allocation");
     for (int r = 0; r < 3 && s == T2S_OK; r++) {
         uint32_t y0 = (uint32_t)floorf(region_band[r][0] * (float)t->h), y1 = (uint32_t)ceilf(region_band[r][1] * (float)t->h);
         if (y1 > t->h) y1 = t->h;
@@ -367,7 +371,7 @@ static t2s_status search_setup(search *q)
     t2s_mesh room = { 0 };
     t2s_render_opts ro;
     t2s_render_opts_default(&ro);
-    t2s_status s = q->bake && q->first && views ? build_room(q, &room, &q->col0) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = q->bake && q->first && views ? build_room(q, &room, &q->col0) : T2S_NOMEM("allocation");
     if (s == T2S_OK) s = t2s_render_geom_upload(c->gpu, &room, &q->geom);
     if (s == T2S_OK) s = stz_scene_views(c, t2s_rng_key(S->seed, 1, 1), q->n_poses, views);
     if (s == T2S_OK) s = t2s_viewset_create(c->gpu, q->n_poses, q->size, q->size, 1, &q->vs);
@@ -391,7 +395,7 @@ static t2s_status search_setup(search *q)
     q->h_rest = malloc(sizeof(float) * T2S_HIST_SIZE);
     q->h_grp = malloc(sizeof(float) * T2S_HIST_SIZE);
     if (s == T2S_OK && !(q->ind && q->himg && q->cov && q->mask && q->h_rest && q->h_grp))
-        s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        s = T2S_NOMEM("allocation");
     if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)room.nv * 12, &q->gind);
     if (s == T2S_OK) s = gpu_alloc(c->gpu, px * 4, &q->gcov);
     if (s == T2S_OK) s = gpu_seq_create(c->gpu, &q->mseq);
@@ -423,7 +427,7 @@ static t2s_status search_setup(search *q)
         q->img = malloc(px * 12);
         q->emb = malloc(sizeof(float) * q->clip->proj_dim * q->n_poses);
         s = q->text && q->img && q->emb ? t2s_clip_guide_text(q->clip, "a structure of a room", q->text)
-                                        : t2s_fail(T2S_E_RUNTIME, "out of memory");
+                                        : T2S_NOMEM("allocation");
     }
     t2s_mesh_free(&room);
     free(views);
@@ -441,7 +445,8 @@ static t2s_status paint_group(search *q, const group *g, int index)
         uint32_t j = g->el[e];
         const float *col = q->col0 + 3 * (size_t)q->first[j];
         if (index >= 0) {
-            int32_t k = q->slot[index];
+            int32_t k;
+            T2S_TRY(candidate_texture(q, index, &k));
             stz_bake_colors(&q->bake[j], &q->tex[k], q->tile[k], q->trial);
             col = q->trial;
         }
@@ -620,7 +625,75 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
  * tried (the room is scored once, with the default, for the record: the score every candidate
  * would have had). When every candidate still scores the same, the same holds. A group with a
  * single candidate takes it, seen or not, as before. */
-static t2s_status choose_group(search *q, const group *g)
+/* The scan in progress, checkpointed after every scored candidate (entries structure.scan*):
+ * the group being scanned, how many of its candidates are scored, the best and worst score so
+ * far with the best's index and region loss, and every element's pick so far (the groups
+ * before it are finished). A candidate's score depends only on the room as painted (the
+ * groups before with their picks, the rest with their look before the search), so a resumed
+ * scan repaints the finished groups and continues with the next candidate. */
+typedef struct scan_state {
+    uint32_t group, next;
+    float best, worst, best_region;
+    int32_t best_i;
+} scan_state;
+
+enum { SCAN_WORDS = 6 };
+
+static t2s_status save_scan(stz_ctx *c, void *user)
+{
+    const scan_state *st = user;
+    const uint32_t n = c->scene.n_structure;
+    uint32_t w[SCAN_WORDS] = {st->group, st->next, 0, 0, 0, (uint32_t)st->best_i};
+    memcpy(&w[2], &st->best, 4), memcpy(&w[3], &st->worst, 4), memcpy(&w[4], &st->best_region, 4);
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, "structure.scan", w, sizeof w));
+    int32_t *idx = malloc(sizeof(int32_t) * n);
+    float *sr = malloc(sizeof(float) * 2 * n);
+    t2s_status s = idx && sr ? T2S_OK : T2S_NOMEM("malloc(scan picks)");
+    for (uint32_t j = 0; s == T2S_OK && j < n; j++)
+        idx[j] = c->structure[j].material, sr[j] = c->structure[j].score, sr[n + j] = c->structure[j].region_loss;
+    if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.scan.picks", idx, sizeof(int32_t) * n);
+    if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.scan.scores", sr, sizeof(float) * 2 * n);
+    free(idx), free(sr);
+    return s;
+}
+
+/* The checkpointed scan, when there is one: the picks of the finished groups back on their
+ * elements and painted, and *st where the scan goes on (group 0, candidate 0: none saved). */
+static t2s_status restore_scan(search *q, const group *g, uint32_t n_groups, scan_state *st)
+{
+    stz_ctx *c = q->c;
+    const uint32_t n = c->scene.n_structure;
+    st->group = 0, st->next = 0;
+    const t2s_ckpt_entry *e = t2s_ckpt_get(&c->ckpt, "structure.scan");
+    if (!e) return T2S_OK;
+    uint32_t w[SCAN_WORDS];
+    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, "structure.scan", w, sizeof w, c->ckpt_path));
+    int32_t *idx = malloc(sizeof(int32_t) * (n ? n : 1));
+    float *sr = malloc(sizeof(float) * 2 * (n ? n : 1));
+    t2s_status s = idx && sr ? T2S_OK : T2S_NOMEM("malloc(scan picks)");
+    if (s == T2S_OK) s = t2s_ckpt_read_exact(&c->ckpt, "structure.scan.picks", idx, sizeof(int32_t) * n, c->ckpt_path);
+    if (s == T2S_OK) s = t2s_ckpt_read_exact(&c->ckpt, "structure.scan.scores", sr, sizeof(float) * 2 * n, c->ckpt_path);
+    if (s == T2S_OK && (w[0] >= n_groups || w[1] > g[w[0]].n_cand))
+        s = t2s_fail(T2S_E_INPUT, "%s: structure scan state does not fit this scene", c->ckpt_path);
+    for (uint32_t gi = 0; s == T2S_OK && gi < w[0]; gi++) {
+        for (uint32_t e2 = 0; s == T2S_OK && e2 < g[gi].n_el; e2++) {
+            uint32_t j = g[gi].el[e2];
+            stz_structure_choice *ch = &c->structure[j];
+            ch->material = idx[j], ch->score = sr[j], ch->region_loss = sr[n + j];
+            if (idx[j] < 0) snprintf(ch->name, sizeof ch->name, "%s", STZ_DEFAULT_MATERIAL);
+            else s = t2s_matlib_name(q->lib, (uint32_t)idx[j], ch->name, sizeof ch->name);
+            stz_structure_reset(c, j);
+        }
+        if (s == T2S_OK) s = paint_group(q, &g[gi], idx[g[gi].el[0]]); /* the elements that follow see the pick */
+    }
+    free(idx), free(sr);
+    T2S_TRY(s);
+    st->group = w[0], st->next = w[1], st->best_i = (int32_t)w[5];
+    memcpy(&st->best, &w[2], 4), memcpy(&st->worst, &w[3], 4), memcpy(&st->best_region, &w[4], 4);
+    return T2S_OK;
+}
+
+static t2s_status choose_group(search *q, const group *g, uint32_t gi, const scan_state *resume, uint32_t *scored)
 {
     char item[120];
     if (g->n_el > 1) snprintf(item, sizeof item, "%s x%u", g->name, g->n_el); /* the progress column is narrow */
@@ -629,6 +702,8 @@ static t2s_status choose_group(search *q, const group *g)
     T2S_TRY(group_mask(q, g, &share));
     float best = INFINITY, worst = -INFINITY, best_region = NAN;
     int best_i = (int)g->cand[0];
+    uint32_t k0 = 0;
+    if (resume) best = resume->best, worst = resume->worst, best_region = resume->best_region, best_i = resume->best_i, k0 = resume->next;
     if (share == 0 && g->n_cand > 1) {
         float region; /* of no pixels: meaningless, left out */
         T2S_TRY(paint_group(q, g, -1));
@@ -636,7 +711,7 @@ static t2s_status choose_group(search *q, const group *g)
         t2s_runlog_progress(&q->c->log, "structure", item, (int)g->n_cand, (int)g->n_cand, best);
         return record_choice(q, g, -1, best, NAN, share);
     }
-    for (uint32_t k = 0; k < g->n_cand; k++) {
+    for (uint32_t k = k0; k < g->n_cand; k++) {
         float score, region;
         T2S_TRY(paint_group(q, g, (int)g->cand[k]));
         T2S_TRY(score_room(q, &score, &region));
@@ -645,6 +720,11 @@ static t2s_status choose_group(search *q, const group *g)
         if (score < best) best = score, best_i = (int)g->cand[k], best_region = region;
         worst = fmaxf(worst, score);
         t2s_runlog_progress(&q->c->log, "structure", item, (int)k + 1, (int)g->n_cand, best);
+        if (k + 1 < g->n_cand) {
+            scan_state st = {gi, k + 1, best, worst, best_region, best_i};
+            ++*scored;
+            T2S_TRY(stz_maybe_checkpoint(q->c, "structure", (int)*scored, q->c->S->checkpoint_every, save_scan, &st));
+        }
     }
     if (g->n_cand > 1 && worst == best) best_i = -1, best_region = NAN;
     T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
@@ -663,9 +743,20 @@ t2s_status stz_structure_search(stz_ctx *c)
     T2S_TRY(build_groups(c, &g, &n_groups));
     t2s_status s = T2S_OK;
     for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = pick_candidates(q.lib, S, &g[gi]);
-    if (s == T2S_OK) s = cache_textures(&q, g, n_groups);
+    if (s == T2S_OK) s = alloc_textures(&q);
     if (s == T2S_OK) s = search_setup(&q);
-    for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = choose_group(&q, &g[gi]);
+    if (s == T2S_OK) s = stz_check_stop(c, "structure");
+    scan_state resume = {0};
+    if (s == T2S_OK) s = restore_scan(&q, g, n_groups, &resume);
+    uint32_t scored = 0;
+    for (uint32_t gi = resume.group; gi < n_groups && s == T2S_OK; gi++) {
+        const int inside = gi == resume.group && resume.next > 0;
+        s = choose_group(&q, &g[gi], gi, inside ? &resume : NULL, &scored);
+        /* a finished group is a unit of work too: time-based and stop checkpoints between groups */
+        scan_state st = {gi + 1, 0, INFINITY, -INFINITY, NAN, 0};
+        if (s == T2S_OK && gi + 1 < n_groups)
+            s = stz_maybe_checkpoint(c, "structure", (int)++scored, S->checkpoint_every, save_scan, &st);
+    }
     search_free(&q);
     groups_free(g, n_groups);
     return s;
