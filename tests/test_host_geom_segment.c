@@ -1,5 +1,6 @@
 /* Segmentation: min-cut against a hand-checked graph, Rand index identities, a small box glued
- * on a big one splits at the concave crease (katz), and on Princeton benchmark chairs the Katz–Tal
+ * on a big one splits at the concave crease (katz), named groups bound the segments (both
+ * methods, and through the cache), and on Princeton benchmark chairs the Katz–Tal
  * over-segmentation reaches a stated accuracy, boundary recall and oracle part recovery, well
  * above one segment, and the graph initialiser beats a trivial labelling. */
 #define _DEFAULT_SOURCE
@@ -51,11 +52,10 @@ static void add_rect(t2s_mesh *acc, const float p0[3], const float u[3], const f
     t2s_mesh_free(&g);
 }
 
-static void test_boxes_split_at_crease(void **state)
+/* A = [0,3]x[0,3]x[0,1], B = [1,2]x[1,2]x[1,2] glued on top (n cells per unit): a concave
+ * crease around B */
+static void make_boxes(t2s_mesh *out, uint32_t n)
 {
-    (void)state;
-    /* A = [0,3]x[0,3]x[0,1], B = [1,2]x[1,2]x[1,2] glued on top: a concave crease around B */
-    const uint32_t n = 8; /* cells per unit */
     t2s_mesh acc = { 0 };
 #define R(x, y, z, ux, uy, uz, vx, vy, vz, cu, cv) do { float p_[3] = { x, y, z }, u_[3] = { ux, uy, uz }, v_[3] = { vx, vy, vz }; \
         add_rect(&acc, p_, u_, v_, (cu) * n, (cv) * n); } while (0)
@@ -74,6 +74,15 @@ static void test_boxes_split_at_crease(void **state)
     R(2, 1, 1, 0, 1, 0, 0, 0, 1, 1, 1);
     R(1, 1, 2, 1, 0, 0, 0, 1, 0, 1, 1);             /* B top */
 #undef R
+    *out = acc;
+}
+
+static void test_boxes_split_at_crease(void **state)
+{
+    (void)state;
+    const uint32_t n = 8; /* cells per unit */
+    t2s_mesh acc;
+    make_boxes(&acc, n);
     t2s_clean c;
     assert_int_equal(t2s_geom_clean(&acc, NULL, &c), T2S_OK);
     assert_int_equal(c.stats.boundary_edges, 0);
@@ -103,6 +112,104 @@ static void test_boxes_split_at_crease(void **state)
     assert_int_equal(t2s_segment(&c.mesh, &o, &s), T2S_OK);
     assert_true(s.nseg >= 2);
     t2s_seg_free(&s);
+    t2s_clean_free(&c);
+    t2s_mesh_free(&acc);
+}
+
+/* labels[f] per face; 1 when some segment holds faces of two groups */
+static int crosses_groups(const uint32_t *label, const uint32_t *group, uint32_t nf, uint32_t nseg)
+{
+    uint32_t *g = malloc(sizeof(uint32_t) * nseg);
+    assert_non_null(g);
+    for (uint32_t i = 0; i < nseg; i++) g[i] = UINT32_MAX;
+    int crosses = 0;
+    for (uint32_t f = 0; f < nf; f++) {
+        assert_true(label[f] < nseg);
+        if (g[label[f]] == UINT32_MAX) g[label[f]] = group[f];
+        else if (g[label[f]] != group[f]) crosses = 1;
+    }
+    free(g);
+    return crosses;
+}
+
+/* Named groups (materials, primitives, OBJ groups) bound the segments with respect_groups: the boxes split by a
+ * slanted plane that follows no crease, as two groups. Without the groups some segment crosses
+ * the plane (so the check can fail); with them none does, for both methods and through the
+ * cache, whose key changes with the grouping. */
+static void test_named_groups_bound_segments(void **state)
+{
+    (void)state;
+    t2s_mesh acc;
+    make_boxes(&acc, 6);
+    t2s_clean c;
+    assert_int_equal(t2s_geom_clean(&acc, NULL, &c), T2S_OK);
+    t2s_mesh *m = &c.mesh;
+    uint32_t *group = malloc(sizeof(uint32_t) * m->nf), *other = malloc(sizeof(uint32_t) * m->nf);
+    assert_non_null(group);
+    assert_non_null(other);
+    for (uint32_t f = 0; f < m->nf; f++) {
+        float x = 0, y = 0, z = 0;
+        for (int q = 0; q < 3; q++) {
+            const float *p = m->pos + 3 * m->tri[3 * f + q];
+            x += p[0] / 3; y += p[1] / 3; z += p[2] / 3;
+        }
+        group[f] = x + 0.6f * y + 0.3f * z > 1.9f;
+        other[f] = 2 + (x - 0.4f * y < 1.3f); /* another slanted plane */
+    }
+    const t2s_seg_method methods[2] = { T2S_SEG_KATZ, T2S_SEG_GRAPH };
+    for (int q = 0; q < 2; q++) {
+        t2s_seg_opts o;
+        t2s_seg_opts_default(&o, methods[q]);
+        o.respect_groups = 1;
+        t2s_seg s;
+        assert_null(m->face_group);
+        assert_int_equal(t2s_segment(m, &o, &s), T2S_OK);
+        int before = crosses_groups(s.label, group, m->nf, s.nseg);
+        uint32_t ncomp = s.ncomp;
+        t2s_seg_free(&s);
+        m->face_group = group;
+        assert_int_equal(t2s_segment(m, &o, &s), T2S_OK);
+        printf("%s: ungrouped %s the plane; grouped %u segments, %u components (ungrouped %u)\n",
+               q ? "graph" : "katz", before ? "crosses" : "keeps", s.nseg, s.ncomp, ncomp);
+        assert_true(before);
+        assert_false(crosses_groups(s.label, group, m->nf, s.nseg));
+        assert_true(s.ncomp >= 2 && ncomp == 1);
+        t2s_seg_free(&s);
+        m->face_group = NULL;
+    }
+    /* through the cache: a regrouped mesh is a miss, and its labels keep the new groups */
+    char dir[1024];
+    assert_non_null(tu_tmpdir(dir, sizeof dir));
+    assert_int_equal(setenv("XDG_CACHE_HOME", dir, 1), 0);
+    t2s_seg_opts o;
+    t2s_seg_opts_default(&o, T2S_SEG_KATZ);
+    o.respect_groups = 1;
+    t2s_seg s;
+    int hit = -1;
+    m->face_group = group;
+    assert_int_equal(t2s_segment_cached(m, &o, &s, &hit), T2S_OK);
+    assert_int_equal(hit, 0);
+    t2s_seg_free(&s);
+    assert_int_equal(t2s_segment_cached(m, &o, &s, &hit), T2S_OK);
+    assert_int_equal(hit, 1);
+    assert_false(crosses_groups(s.label, group, m->nf, s.nseg));
+    t2s_seg_free(&s);
+    m->face_group = other;
+    assert_int_equal(t2s_segment_cached(m, &o, &s, &hit), T2S_OK);
+    assert_int_equal(hit, 0);
+    assert_false(crosses_groups(s.label, other, m->nf, s.nseg));
+    t2s_seg_free(&s);
+    /* groups not respected: the option is part of the key, and the plane is crossed again */
+    o.respect_groups = 0;
+    assert_int_equal(t2s_segment_cached(m, &o, &s, &hit), T2S_OK);
+    assert_int_equal(hit, 0);
+    assert_true(crosses_groups(s.label, other, m->nf, s.nseg));
+    t2s_seg_free(&s);
+    m->face_group = NULL;
+    unsetenv("XDG_CACHE_HOME");
+    tu_rmtree(dir);
+    free(group);
+    free(other);
     t2s_clean_free(&c);
     t2s_mesh_free(&acc);
 }
@@ -166,6 +273,7 @@ int main(void)
         cmocka_unit_test(test_min_cut),
         cmocka_unit_test(test_rand_index),
         cmocka_unit_test(test_boxes_split_at_crease),
+        cmocka_unit_test(test_named_groups_bound_segments),
         cmocka_unit_test(test_segbench_chairs),
     };
     return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));

@@ -34,6 +34,7 @@ void t2s_seg_opts_default(t2s_seg_opts *o, t2s_seg_method method)
     o->graph_scale = 2e-5;
     o->min_segment_area = 0.002;
     o->threads = 0;
+    o->respect_groups = 0;
 }
 
 void t2s_seg_free(t2s_seg *s)
@@ -105,7 +106,7 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
                 uint32_t f = members[i];
                 for (uint32_t s = d->off[f]; s < d->off[f + 1]; s++) {
                     uint32_t g = d->nbr[s], rg = p[g];
-                    if (rg == r) continue;
+                    if (rg == r || comp[g] != comp[f]) continue; /* never across a named group */
                     if (scratch_len[rg] == 0) touched[nt++] = rg;
                     scratch_len[rg] += d->len[d->arc[s]] + 1e-30;
                 }
@@ -158,7 +159,7 @@ static int warc_cmp(const void *x, const void *y)
     return p->a < q->a ? -1 : p->a > q->a;
 }
 
-t2s_status t2s_seg_graph_run(const t2s_dual *d, const t2s_seg_opts *o, uint32_t *label)
+t2s_status t2s_seg_graph_run(const t2s_dual *d, const uint32_t *comp, const t2s_seg_opts *o, uint32_t *label)
 {
     uint32_t nf = d->nf;
     warc *w = malloc(sizeof(warc) * (d->narc + 1));
@@ -182,7 +183,9 @@ t2s_status t2s_seg_graph_run(const t2s_dual *d, const t2s_seg_opts *o, uint32_t 
     for (int l = lv; l < 3; l++) k *= 4;
     for (int l = 3; l < lv; l++) k /= 4;
     for (uint32_t i = 0; i < d->narc; i++) {
-        uint32_t a = uf_find(p, d->arc_f[2 * w[i].a]), b = uf_find(p, d->arc_f[2 * w[i].a + 1]);
+        uint32_t fa = d->arc_f[2 * w[i].a], fb = d->arc_f[2 * w[i].a + 1];
+        if (comp[fa] != comp[fb]) continue;
+        uint32_t a = uf_find(p, fa), b = uf_find(p, fb);
         if (a == b) continue;
         double ta = inner[a] + k / (size[a] + 1e-12), tb = inner[b] + k / (size[b] + 1e-12);
         if (w[i].w <= (ta < tb ? ta : tb)) {
@@ -221,9 +224,13 @@ t2s_status t2s_segment(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out
     out->label = malloc(sizeof(uint32_t) * nf);
     t2s_status st = T2S_OK;
     if (!comp || !p || !out->label) { st = t2s_fail(T2S_E_RUNTIME, "segment: out of memory"); goto done; }
+    /* components: edge-connected faces (of one named group with respect_groups), so no segment
+     * crosses a part boundary that the file itself states */
     for (uint32_t f = 0; f < nf; f++) p[f] = f;
     for (uint32_t a = 0; a < d.narc; a++) {
-        uint32_t x = uf_find(p, d.arc_f[2 * a]), y = uf_find(p, d.arc_f[2 * a + 1]);
+        uint32_t fa = d.arc_f[2 * a], fb = d.arc_f[2 * a + 1];
+        if (o.respect_groups && m->face_group && m->face_group[fa] != m->face_group[fb]) continue;
+        uint32_t x = uf_find(p, fa), y = uf_find(p, fb);
         if (x != y) { if (x < y) p[y] = x; else p[x] = y; }
     }
     uint32_t nc = 0;
@@ -232,7 +239,7 @@ t2s_status t2s_segment(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out
         comp[f] = r == f ? nc++ : comp[r];
     }
     out->ncomp = nc;
-    if (o.method == T2S_SEG_GRAPH) st = t2s_seg_graph_run(&d, &o, out->label);
+    if (o.method == T2S_SEG_GRAPH) st = t2s_seg_graph_run(&d, comp, &o, out->label);
     else st = t2s_seg_katz_run(m, &d, comp, nc, &o, out->label);
     if (st != T2S_OK) goto done;
     st = t2s_seg_finish(&d, comp, out->label, o.min_segment_area, &out->nseg);
@@ -246,7 +253,7 @@ done:
     return st;
 }
 
-#define SEG_MAGIC "T2SSEG03" /* bump whenever an algorithm changes its output: old caches then miss */
+#define SEG_MAGIC "T2SSEG04" /* bump whenever an algorithm changes its output: old caches then miss */
 
 t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out, int *from_cache)
 {
@@ -262,10 +269,15 @@ t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_s
         h = t2s_hash64(h, &m->nf, sizeof m->nf);
         h = t2s_hash64(h, m->pos, sizeof(float) * 3 * m->nv);
         h = t2s_hash64(h, m->tri, sizeof(uint32_t) * 3 * m->nf);
+        /* the named groups bound the segments: the same geometry grouped otherwise is another key */
+        uint8_t grouped = o.respect_groups && m->face_group;
+        h = t2s_hash64(h, &grouped, 1);
+        if (grouped) h = t2s_hash64(h, m->face_group, sizeof(uint32_t) * m->nf);
         /* options field by field (struct padding is not hashed); threads do not change results */
         double dv[] = { o.delta, o.eta_concave, o.eta_convex, o.eps, o.stop_area, o.stop_angle, o.stop_dist,
                         o.graph_scale, o.min_segment_area, o.weak_cut, o.neck_cut, o.strong_cut };
-        uint32_t uv[] = { (uint32_t)o.method, o.levels, o.proxy_faces, o.kmax, o.k_attempts, o.weak_levels };
+        uint32_t uv[] = { (uint32_t)o.method, o.levels, o.proxy_faces, o.kmax, o.k_attempts, o.weak_levels,
+                          (uint32_t)o.respect_groups };
         h = t2s_hash64(h, dv, sizeof dv);
         h = t2s_hash64(h, uv, sizeof uv);
         snprintf(path, sizeof path, "%s/seg-%016llx.bin", dir, (unsigned long long)h);

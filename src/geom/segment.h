@@ -22,8 +22,10 @@
  * graph: Felzenszwalb & Huttenlocher 2004 on the face dual graph, arc weight 1 - n_a.n_b
  *        (squared on convex arcs, so convex bends rarely cut), component size measured in area;
  *        fast for very large or messy meshes.
- * Both finish by splitting disconnected segments and merging fragments smaller than
- * min_segment_area (fraction of the component's area) into their longest-bordering neighbour.
+ * Both work per component (edge-connected faces; with respect_groups, of one named group,
+ * m->face_group, so no segment crosses a part boundary the file states) and finish by splitting disconnected segments and
+ * merging fragments smaller than min_segment_area (fraction of the component's area) into their
+ * longest-bordering neighbour of the same component.
  * Labels are numbered in order of each segment's first face. */
 #ifndef T2S_GEOM_SEGMENT_H
 #define T2S_GEOM_SEGMENT_H
@@ -72,13 +74,17 @@ typedef struct t2s_seg_opts {
     /* both */
     double min_segment_area;  /* default 0.002 */
     int threads;              /* 0 = 2 */
+    int respect_groups;       /* 1: m->face_group bounds the components (set it where the groups are
+                                 named parts: glTF primitives, materials, OBJ groups; an OFF file's
+                                 groups are its polygons). Default 0 */
 } t2s_seg_opts;
 
 typedef struct t2s_seg {
     uint32_t nf;
     uint32_t *label;          /* per face */
     uint32_t nseg;
-    uint32_t ncomp;           /* edge-connected components */
+    uint32_t ncomp;           /* components segmented apart: edge-connected faces (of one named
+                                 group with respect_groups) */
     double seconds;
 } t2s_seg;
 
@@ -94,7 +100,7 @@ struct t2s_dual;
  * area) merged into the neighbour with the longest shared edge; relabel by first face. */
 t2s_status t2s_seg_finish(const struct t2s_dual *d, const uint32_t *comp, uint32_t *label, double min_area,
                           uint32_t *nseg);
-t2s_status t2s_seg_graph_run(const struct t2s_dual *d, const t2s_seg_opts *o, uint32_t *label);
+t2s_status t2s_seg_graph_run(const struct t2s_dual *d, const uint32_t *comp, const t2s_seg_opts *o, uint32_t *label);
 t2s_status t2s_seg_katz_run(const t2s_mesh *m, const struct t2s_dual *d, const uint32_t *comp, uint32_t ncomp,
                             const t2s_seg_opts *o, uint32_t *label);
 
