@@ -250,9 +250,9 @@ static void test_segbench_chairs(void **state)
                "(one segment: %.3f, %.3f, %.3f); graph (%u segs) Rand-index error %.3f, one segment %.3f\n",
                ids[q], katz.segments, katz.asa, katz.boundary_recall, katz.oracle_recovery, single.asa,
                single.boundary_recall, single.oracle_recovery, s.nseg, graph.mean_error, trivial.mean_error);
-        /* the over-segmentation crosses few human boundaries at a moderate count (measured: 101
-         * 34 segments, 0.933 / 0.43 / 0.785; 105 72, 0.968 / 0.73 / 0.99); one segment reaches
-         * the boundary of nothing */
+        /* the over-segmentation crosses few human boundaries at a moderate count (measured at
+         * eps 0.25: 101 33 segments, 0.939 / 0.46 / 0.874; 105 70, 0.970 / 0.73 / 0.882); one
+         * segment reaches the boundary of nothing */
         assert_true(katz.segments >= 10 && katz.segments <= 96);
         assert_true(katz.asa >= 0.9 && katz.asa > single.asa + 0.2);
         assert_true(katz.boundary_recall >= 0.35 && single.boundary_recall == 0.0);

@@ -121,7 +121,10 @@ static t2s_status decompose(katz_ctx *k, const uint32_t *F, uint32_t n, uint32_t
     const t2s_seg_opts *o = k->o;
     double areaF = 0;
     for (uint32_t i = 0; i < n; i++) areaF += d->area[F[i]];
-    if (depth >= o->levels || n < 8 || (depth > 0 && areaF < o->stop_area * k->comp_area)) {
+    /* small against its component, or a small component (a screw, a label) of a larger mesh:
+     * its parts are too small for part discovery to tell apart */
+    if (depth >= o->levels || n < 8 || (depth > 0 && areaF < o->stop_area * k->comp_area) ||
+        areaF < o->stop_area * k->mesh_area) {
         make_leaf(k, F, n);
         return T2S_OK;
     }
@@ -190,6 +193,7 @@ t2s_status t2s_seg_katz_run(const t2s_mesh *m, const t2s_dual *d, const uint32_t
         for (uint32_t f = 0; f < nf; f++) cf[fill[comp[f]]++] = f;
         free(fill);
     }
+    for (uint32_t f = 0; f < nf; f++) k.mesh_area += d->area[f];
     for (uint32_t c = 0; c < ncomp && st == T2S_OK; c++) {
         uint32_t *F = cf + coff[c], n = coff[c + 1] - coff[c];
         double lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY };

@@ -32,7 +32,8 @@ typedef struct katz_ctx {
     uint32_t next_label;
     uint32_t *local;     /* face -> index in the current patch, or T2S_NONE */
     uint32_t root_nf;
-    double comp_area, comp_diag;
+    double comp_area, comp_diag;  /* of the component being decomposed */
+    double mesh_area;
     int threads;
 } katz_ctx;
 

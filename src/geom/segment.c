@@ -20,7 +20,7 @@ void t2s_seg_opts_default(t2s_seg_opts *o, t2s_seg_method method)
     o->delta = 0.8;
     o->eta_concave = 1.0;
     o->eta_convex = 0.2;
-    o->eps = 0.15;
+    o->eps = 0.25;
     o->proxy_faces = 2000;
     o->kmax = 10;
     o->stop_area = 0.02;

@@ -18,7 +18,8 @@
  *        with a larger k when everything merged (when no k leaves a boundary, the root keeps
  *        the plain partition and a deeper patch becomes a leaf); recursion into every
  *        patch up to `levels` deep, stopping early on patches that are small, have no crease
- *        at all or whose representatives are close (all thresholds relative).
+ *        at all or whose representatives are close (all thresholds relative); components below
+ *        stop_area of the mesh stay whole. The phases live in seg_katz_*.c (see seg_katz.h).
  * graph: Felzenszwalb & Huttenlocher 2004 on the face dual graph, arc weight 1 - n_a.n_b
  *        (squared on convex arcs, so convex bends rarely cut), component size measured in area;
  *        fast for very large or messy meshes.
@@ -45,11 +46,15 @@ typedef struct t2s_seg_opts {
     double delta;             /* 0.8 */
     double eta_concave;       /* 1.0 */
     double eta_convex;        /* 0.2 */
-    double eps;               /* fuzzy band half-width; default 0.15 (0.08 left a fifth less of the
-                                 human boundary within reach of the cut on the Princeton subset) */
+    double eps;               /* fuzzy band half-width; default 0.25 (on the Princeton subset at
+                                 levels 3: 0.15 gave 28.8 segments, accuracy 0.956, boundary recall
+                                 0.558, oracle recovery 0.864; 0.25 31.2 / 0.963 / 0.616 / 0.900;
+                                 0.35 28.0 / 0.963 / 0.630 / 0.884: a wider band lets the cut find
+                                 the crease or neck the representatives' split missed) */
     uint32_t proxy_faces;     /* proxy size for the root patch, default 2000 */
     uint32_t kmax;            /* most patches per split, default 10 */
-    double stop_area;         /* do not split patches below this fraction of the component area (0.02) */
+    double stop_area;         /* do not split patches below this fraction of the component area,
+                                 nor components below this fraction of the mesh area (0.02) */
     double stop_angle;        /* ... or whose largest AngDist is below this (0.02) */
     double stop_dist;         /* ... or whose two farthest representatives are closer than this
                                  fraction of the component's bounding-box diagonal (0.05) */
