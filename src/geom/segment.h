@@ -18,12 +18,15 @@
  *        with a larger k when everything merged (when no k leaves a boundary, the root keeps
  *        the plain partition and a deeper patch becomes a leaf); recursion into every
  *        patch up to `levels` deep, stopping early on patches that are small, have no crease
- *        at all or whose representatives are close (all thresholds relative).
+ *        at all or whose representatives are close (all thresholds relative); components below
+ *        stop_area of the mesh stay whole. The phases live in seg_katz_*.c (see seg_katz.h).
  * graph: Felzenszwalb & Huttenlocher 2004 on the face dual graph, arc weight 1 - n_a.n_b
  *        (squared on convex arcs, so convex bends rarely cut), component size measured in area;
  *        fast for very large or messy meshes.
- * Both finish by splitting disconnected segments and merging fragments smaller than
- * min_segment_area (fraction of the component's area) into their longest-bordering neighbour.
+ * Both work per component (edge-connected faces; with respect_groups, of one named group,
+ * m->face_group, so no segment crosses a part boundary the file states) and finish by splitting disconnected segments and
+ * merging fragments smaller than min_segment_area (fraction of the component's area) into their
+ * longest-bordering neighbour of the same component.
  * Labels are numbered in order of each segment's first face. */
 #ifndef T2S_GEOM_SEGMENT_H
 #define T2S_GEOM_SEGMENT_H
@@ -43,11 +46,15 @@ typedef struct t2s_seg_opts {
     double delta;             /* 0.8 */
     double eta_concave;       /* 1.0 */
     double eta_convex;        /* 0.2 */
-    double eps;               /* fuzzy band half-width; default 0.15 (0.08 left a fifth less of the
-                                 human boundary within reach of the cut on the Princeton subset) */
+    double eps;               /* fuzzy band half-width; default 0.25 (on the Princeton subset at
+                                 levels 3: 0.15 gave 28.8 segments, accuracy 0.956, boundary recall
+                                 0.558, oracle recovery 0.864; 0.25 31.2 / 0.963 / 0.616 / 0.900;
+                                 0.35 28.0 / 0.963 / 0.630 / 0.884: a wider band lets the cut find
+                                 the crease or neck the representatives' split missed) */
     uint32_t proxy_faces;     /* proxy size for the root patch, default 2000 */
     uint32_t kmax;            /* most patches per split, default 10 */
-    double stop_area;         /* do not split patches below this fraction of the component area (0.02) */
+    double stop_area;         /* do not split patches below this fraction of the component area,
+                                 nor components below this fraction of the mesh area (0.02) */
     double stop_angle;        /* ... or whose largest AngDist is below this (0.02) */
     double stop_dist;         /* ... or whose two farthest representatives are closer than this
                                  fraction of the component's bounding-box diagonal (0.05) */
@@ -72,13 +79,17 @@ typedef struct t2s_seg_opts {
     /* both */
     double min_segment_area;  /* default 0.002 */
     int threads;              /* 0 = 2 */
+    int respect_groups;       /* 1: m->face_group bounds the components (set it where the groups are
+                                 named parts: glTF primitives, materials, OBJ groups; an OFF file's
+                                 groups are its polygons). Default 0 */
 } t2s_seg_opts;
 
 typedef struct t2s_seg {
     uint32_t nf;
     uint32_t *label;          /* per face */
     uint32_t nseg;
-    uint32_t ncomp;           /* edge-connected components */
+    uint32_t ncomp;           /* components segmented apart: edge-connected faces (of one named
+                                 group with respect_groups) */
     double seconds;
 } t2s_seg;
 
@@ -94,7 +105,7 @@ struct t2s_dual;
  * area) merged into the neighbour with the longest shared edge; relabel by first face. */
 t2s_status t2s_seg_finish(const struct t2s_dual *d, const uint32_t *comp, uint32_t *label, double min_area,
                           uint32_t *nseg);
-t2s_status t2s_seg_graph_run(const struct t2s_dual *d, const t2s_seg_opts *o, uint32_t *label);
+t2s_status t2s_seg_graph_run(const struct t2s_dual *d, const uint32_t *comp, const t2s_seg_opts *o, uint32_t *label);
 t2s_status t2s_seg_katz_run(const t2s_mesh *m, const struct t2s_dual *d, const uint32_t *comp, uint32_t ncomp,
                             const t2s_seg_opts *o, uint32_t *label);
 

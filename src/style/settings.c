@@ -59,7 +59,8 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
         s->structure_size = 80;
         s->parts = (t2s_stage_settings){.iterations = 40, .views = 1, .size = 96, .lr = 0.03f};
         s->parts_max_rounds = 2;
-        s->segment_levels = 2;
+        s->segment_levels = 3; /* levels 2 leaves chairs coarse (segbench: accuracy 0.928, part
+                                  recovery 0.771); 3 meets 0.95 / 0.8 for +30 % of a small cost */
         s->base = (t2s_stage_settings){.iterations = 80, .views = 2, .size = 96, .lr = 0.03f};
         s->scene_poses = 6;
         s->detail = (t2s_stage_settings){.iterations = 32, .views = 1, .size = 96, .lr = 5e-4f};
