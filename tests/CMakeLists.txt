@@ -13,6 +13,11 @@ foreach(src ${T2S_TEST_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE t2s_testlib)
   add_test(NAME ${name} COMMAND ${name})
+  if(name MATCHES "^test_host_alloc_failures")
+    # every allocation of the project's code goes through the failure-injecting wrappers
+    target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/alloc_fail.c)
+    target_link_options(${name} PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=free)
+  endif()
   set(props "${T2S_TEST_ENV}")
   # XDG_DATA_HOME: the user's own CLIP weights (the default folder) do not leak into tests.
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900 SKIP_RETURN_CODE 77)

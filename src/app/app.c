@@ -7,6 +7,8 @@
 #include <cjson/cJSON.h>
 #include <string.h>
 
+#include "core/json_alloc.h"
+
 int app_fail(const char *cmd, t2s_status s)
 {
     const char *msg = t2s_last_error();
@@ -98,20 +100,50 @@ int app_parse_u64(const char *s, uint64_t max, uint64_t *out)
     return 1;
 }
 
+int app_parse_u32_range(const char *s, uint32_t lo, uint32_t hi, uint32_t *out)
+{
+    uint64_t v;
+    if (!app_parse_u64(s, hi, &v) || v < lo) return 0;
+    *out = (uint32_t)v;
+    return 1;
+}
+
+int app_parse_seconds(const char *s, double *out)
+{
+    /* digits and at most one point: strtod alone would take "inf", "0x1p3" and leading blanks */
+    if (!s || !*s || strspn(s, "0123456789.") != strlen(s) || strchr(s, '.') != strrchr(s, '.') || !strcmp(s, "."))
+        return 0;
+    char *end;
+    const double v = strtod(s, &end);
+    if (*end || !isfinite(v) || !(v > 0)) return 0;
+    *out = v;
+    return 1;
+}
+
 struct cJSON *app_json_floats(const float *v, int n, int *non_finite)
 {
     cJSON *a = cJSON_CreateArray();
     for (int i = 0; i < n; i++) {
-        if (isfinite(v[i])) cJSON_AddItemToArray(a, cJSON_CreateNumber((double)v[i]));
-        else cJSON_AddItemToArray(a, cJSON_CreateNull()), ++*non_finite;
+        if (isfinite(v[i])) t2s_json_append(a, cJSON_CreateNumber((double)v[i]));
+        else t2s_json_append(a, cJSON_CreateNull()), ++*non_finite;
     }
     return a;
 }
 
-void app_json_print(struct cJSON *value)
+void app_json_number(struct cJSON *object, const char *key, double v, int *non_finite)
 {
-    char *text = cJSON_PrintUnformatted(value);
+    if (isfinite(v)) cJSON_AddNumberToObject(object, key, v);
+    else cJSON_AddNullToObject(object, key), ++*non_finite;
+}
+
+t2s_status app_json_print(struct cJSON *value)
+{
+    /* main took the first mark: no cJSON allocation of this process may have failed */
+    t2s_status s = t2s_json_check(0, "cJSON (the command's JSON output)");
+    char *text = s == T2S_OK ? cJSON_PrintUnformatted(value) : NULL;
+    if (s == T2S_OK && !text) s = T2S_NOMEM("cJSON_PrintUnformatted(the command's JSON output)");
     if (text) printf("%s\n", text);
     free(text);
     cJSON_Delete(value);
+    return s;
 }

@@ -18,6 +18,7 @@
 #include "app/app.h"
 #include "app/batch.h"
 #include "core/fs.h"
+#include "core/json_alloc.h"
 #include "core/runlock.h"
 
 typedef struct job_state {
@@ -136,7 +137,7 @@ int batch_collect(const char *jobs_path, const batch_job *jobs, int n, const cha
         add_num(o, "hist_after", st.hist_after);
         add_num(o, "base_final", st.base_final);
         if (st.detail[0]) cJSON_AddStringToObject(o, "detail", st.detail);
-        cJSON_AddItemToArray(list, o);
+        t2s_json_append(list, o);
     }
     printf("%d jobs: %d done, %d failed, %d running, %d unfinished, %d missing; %.1f s of work in the done jobs\n", n,
            counts[0], counts[1], counts[2], counts[3], counts[4], work_s);
@@ -145,11 +146,12 @@ int batch_collect(const char *jobs_path, const batch_job *jobs, int n, const cha
     cJSON *c = cJSON_AddObjectToObject(root, "counts");
     for (int i = 0; i < 5; i++) cJSON_AddNumberToObject(c, states[i], counts[i]);
     cJSON_AddNumberToObject(root, "seconds_done_jobs", work_s);
-    cJSON_AddItemToObject(root, "jobs", list);
-    char *text = cJSON_Print(root);
+    t2s_json_set(root, "jobs", list);
+    /* main took the first mark (app_json_print): a dropped member is out of memory too */
+    char *text = t2s_json_check(0, "cJSON (batch_summary.json)") == T2S_OK ? cJSON_Print(root) : NULL;
     cJSON_Delete(root);
     t2s_status s = text ? t2s_write_file_atomic(summary_path, text, strlen(text))
-                        : t2s_fail(T2S_E_RUNTIME, "%s: out of memory", summary_path);
+                        : T2S_NOMEM("cJSON_Print(batch_summary.json)");
     free(text);
     if (s != T2S_OK) return app_fail("batch", s);
     fprintf(stderr, "text2scene batch: %s\n", summary_path);

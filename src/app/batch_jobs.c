@@ -63,6 +63,7 @@ t2s_status batch_parse_jobs(const char *path, const t2s_settings *defaults, batc
         const cJSON *cfg = cJSON_GetObjectItemCaseSensitive(o, "config");
         if (cfg) {
             char *cfg_text = cJSON_PrintUnformatted(cfg);
+            if (!cfg_text) { s = T2S_NOMEM("cJSON_PrintUnformatted(jobs[].config)"); break; }
             char what[1100];
             snprintf(what, sizeof what, "%s: jobs[%d].config", path, i);
             s = t2s_settings_apply_json(&b->job.settings, cfg_text, what);

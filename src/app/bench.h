@@ -25,6 +25,7 @@ typedef struct bench_ctx {
     int quick;         /* fewer repetitions, smaller optional shapes */
     bench_result *results;
     int n_results, cap_results;
+    int rows_lost;     /* bench_add ran out of memory: the command fails */
     const char *current_suite;
 } bench_ctx;
 

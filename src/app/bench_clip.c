@@ -84,9 +84,10 @@ static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *t
     w = NULL;
 
     float *text = calloc((size_t)cfg->proj_dim, sizeof *text);
-    text[0] = 1;
     int32_t *views = calloc(batch, sizeof *views);
-    t2s_status ok = clip_gpu_step_create(cg, batch, 1, 1.0f, &st);
+    t2s_status ok = text && views ? T2S_OK : T2S_NOMEM("calloc(bench texts and views)");
+    if (text) text[0] = 1;
+    if (ok == T2S_OK) ok = clip_gpu_step_create(cg, batch, 1, 1.0f, &st);
     if (ok == T2S_OK) ok = clip_gpu_step_set_texts(st, text, 1);
     if (ok == T2S_OK) ok = clip_gpu_step_set_views(st, views);
     if (ok == T2S_OK) ok = gpu_upload(g, clip_gpu_step_pixels(st), 0, px, n * 4);
@@ -112,19 +113,23 @@ static int bench_text(bench_ctx *b, clip_gpu *cg)
 {
     const clip_config *cfg = clip_gpu_config(cg);
     float *emb = malloc((size_t)cfg->proj_dim * sizeof *emb);
+    if (!emb) return T2S_NOMEM("malloc(bench text embedding)"), 1;
+    int failed = 1;
     int reps = b->quick ? 2 : 5;
     /* a different prompt each time: the cache must not answer */
     int32_t ids[77] = {49406, 320, 1125, 539, 320, 0, 286, 269, 49407};
-    if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) return 1; /* pipelines */
+    if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) goto done; /* pipelines */
     double t0 = bench_now_ms();
     for (int r = 0; r < reps; r++) {
         ids[5] = 1000 + r;
-        if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) return 1;
+        if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) goto done;
     }
     bench_result *res = bench_add(b, "text encode", "ViT-B/32 text, 9 tokens", (bench_now_ms() - t0) / reps, 0, "", -1, -1);
     snprintf(res->note, sizeof res->note, "ms per new prompt (cached prompts: no GPU work)");
+    failed = 0;
+done:
     free(emb);
-    return 0;
+    return failed;
 }
 
 static double cosine(const float *a, const float *b, uint32_t n)

@@ -17,6 +17,7 @@
 static float *rand_host(size_t n, uint64_t seed)
 {
     float *x = malloc(n * sizeof *x);
+    if (!x) return NULL;
     t2s_rng r;
     t2s_rng_init(&r, t2s_rng_key(seed, 77, 0));
     for (size_t i = 0; i < n; i++) x[i] = t2s_rng_uniform(&r) - 0.5f;
@@ -77,6 +78,10 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     gpu_ctx *g = b->gpu;
     int m = sh->m, n = sh->n, k = sh->k;
     float *ha = rand_host((size_t)m * k, 1), *hb = rand_host((size_t)k * n, 2), *hc = malloc(sizeof(float) * m * n);
+    if (!ha || !hb || !hc) {
+        free(ha), free(hb), free(hc);
+        return T2S_NOMEM("malloc(bench matrices)"), 1;
+    }
     nn_tensor ta, tb, tc;
     if (nn_tensor_from_host(g, 2, (uint32_t[]){m, k}, ha, &ta) ||
         nn_tensor_from_host(g, 2, sh->trans_b ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, hb, &tb) ||
@@ -209,6 +214,10 @@ static int bench_rowops(bench_ctx *b)
     const int R = 400, C = 768, B = 8, T = 50, H = 12, D = 64;
     float *hx = rand_host((size_t)B * H * T * T > (size_t)R * 3 * C ? (size_t)B * H * T * T : (size_t)R * 3 * C, 3);
     float *hy = malloc(sizeof(float) * B * H * T * T * 2);
+    if (!hx || !hy) {
+        free(hx), free(hy);
+        return T2S_NOMEM("malloc(bench tensors)"), 1;
+    }
     nn_tensor x, y, mean, rstd, qkv, probs, out;
     if (nn_tensor_from_host(g, 2, (uint32_t[]){R, C}, hx, &x) || nn_tensor_alloc_2d(g, R, C, &y) ||
         nn_tensor_alloc_2d(g, 1, R, &mean) || nn_tensor_alloc_2d(g, 1, R, &rstd) ||

@@ -23,6 +23,10 @@ static int bench_hist(bench_ctx *b)
     t2s_hist_desc d = {8, 224, 224, 0, 0};
     size_t hw = (size_t)d.width * d.height, n = d.batch * 3 * hw;
     float *img = malloc(n * sizeof *img), *target = malloc(T2S_HIST_SIZE * sizeof *target);
+    if (!img || !target) {
+        free(img), free(target);
+        return T2S_NOMEM("malloc(bench images)"), 1;
+    }
     fill_uniform(img, n, 1);
     t2s_hist_desc td = {1, 224, 224, 0, 0};
     t2s_hist_plan *p = NULL;
@@ -62,13 +66,15 @@ static int bench_hist(bench_ctx *b)
     t2s_hist_desc rd = {ref_imgs, 224, 224, 0, 0};
     float *rh = malloc(ref_imgs * T2S_HIST_SIZE * sizeof *rh), *rl = malloc(ref_imgs * sizeof *rl);
     float *rdi = malloc(ref_imgs * 3 * hw * sizeof *rdi);
+    t2s_status st = rh && rl && rdi ? T2S_OK : T2S_NOMEM("malloc(bench reference histograms)");
     t0 = bench_now_ms();
-    t2s_hist_ref(&rd, img, NULL, target, rh, rl, 1.0f, NULL);
+    if (st == T2S_OK) st = t2s_hist_ref(&rd, img, NULL, target, rh, rl, 1.0f, NULL);
     double ref_fwd = (bench_now_ms() - t0) * d.batch / ref_imgs;
     t0 = bench_now_ms();
-    t2s_hist_ref(&rd, img, NULL, target, rh, rl, 1.0f, rdi);
+    if (st == T2S_OK) st = t2s_hist_ref(&rd, img, NULL, target, rh, rl, 1.0f, rdi);
     double ref_both = (bench_now_ms() - t0) * d.batch / ref_imgs;
     free(rh); free(rl); free(rdi);
+    if (st != T2S_OK) goto done;
     double px = (double)d.batch * hw;
     /* work: 3 channels x 64x64 multiply-adds per pixel forward, twice that backward */
     bench_result *r = bench_add(b, "hist fwd", "8 x 3 x 224 x 224", fwd_ms, px * 3 * 4096 * 2, "GFLOP/s", ref_fwd, -1);
@@ -95,6 +101,10 @@ static int bench_lnsf(bench_ctx *b)
     float *pos = malloc(sizeof(float) * n * 3), *eig = malloc(sizeof(float) * n * T2S_LNSF_EIG);
     float *dcol = malloc(sizeof(float) * n * 3), base[8 * 3];
     int32_t *part = malloc(sizeof(int32_t) * n);
+    if (!pos || !eig || !dcol || !part) {
+        free(pos); free(eig); free(dcol); free(part);
+        return T2S_NOMEM("malloc(bench points)"), 1;
+    }
     fill_uniform(pos, (size_t)n * 3, 2);
     fill_uniform(eig, (size_t)n * T2S_LNSF_EIG, 3);
     fill_uniform(dcol, (size_t)n * 3, 4);
@@ -121,6 +131,11 @@ static int bench_lnsf(bench_ctx *b)
     uint32_t ref_n = b->quick ? 300 : 1200;
     float *p = malloc(sizeof(float) * l.lay.total), *dp = malloc(sizeof(float) * l.lay.total);
     float *rc3 = malloc(sizeof(float) * ref_n * 3);
+    if (!p || !dp || !rc3) {
+        free(p); free(dp); free(rc3);
+        T2S_NOMEM("malloc(bench reference)");
+        goto done;
+    }
     nn_tensor_download(g, &l.opt.param, p);
     t2s_lnsf_cfg rcfg = cfg;
     rcfg.n_points = ref_n;

@@ -11,6 +11,7 @@
 
 #include "app/app.h"
 #include "app/bench.h"
+#include "core/json_alloc.h"
 
 typedef struct suite {
     const char *name;
@@ -54,8 +55,16 @@ bench_result *bench_add(bench_ctx *b, const char *name, const char *shape, doubl
                         const char *unit, double ref_ms, double blas_ms)
 {
     if (b->n_results == b->cap_results) {
-        b->cap_results = b->cap_results ? 2 * b->cap_results : 32;
-        b->results = realloc(b->results, b->cap_results * sizeof *b->results);
+        const int cap = b->cap_results ? 2 * b->cap_results : 32;
+        bench_result *grown = realloc(b->results, cap * sizeof *grown);
+        if (!grown) { /* the caller writes its note into a row that is not kept */
+            static bench_result lost;
+            b->rows_lost++;
+            memset(&lost, 0, sizeof lost);
+            return &lost;
+        }
+        b->results = grown;
+        b->cap_results = cap;
     }
     bench_result *r = &b->results[b->n_results++];
     memset(r, 0, sizeof *r);
@@ -85,7 +94,7 @@ static void add_number(cJSON *o, const char *key, double v)
     else cJSON_AddNullToObject(o, key), fprintf(stderr, "text2scene bench: warning: %s is not finite\n", key);
 }
 
-static void print_json(const bench_ctx *b)
+static t2s_status print_json(const bench_ctx *b)
 {
     const gpu_profile *p = gpu_get_profile(b->gpu);
     cJSON *root = cJSON_CreateObject();
@@ -115,9 +124,9 @@ static void print_json(const bench_ctx *b)
             if (r->unit[0]) add_number(o, "blas_rate", rate(r->work, r->blas_ms, r->unit));
         }
         if (r->note[0]) cJSON_AddStringToObject(o, "note", r->note);
-        cJSON_AddItemToArray(results, o);
+        t2s_json_append(results, o);
     }
-    app_json_print(root);
+    return app_json_print(root);
 }
 
 static void print_table(const bench_ctx *b)
@@ -177,8 +186,14 @@ int cmd_bench(int argc, char **argv)
             failed = 1;
         }
     }
-    if (json) print_json(&b);
-    else print_table(&b);
+    if (b.rows_lost) {
+        fprintf(stderr, "text2scene bench: out of memory: %d result rows lost (bench_add)\n", b.rows_lost);
+        failed = 1;
+    }
+    if (json) {
+        if ((s = print_json(&b)) != T2S_OK) failed = app_fail("bench", s);
+    } else
+        print_table(&b);
     gpu_destroy(b.gpu);
     free(b.results);
     return failed ? EXIT_FAIL : EXIT_OK;

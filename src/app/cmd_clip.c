@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "core/json_alloc.h"
 #include "app/clip_locate.h"
 #include "core/fs.h"
 #include "io/image.h"
@@ -146,7 +147,7 @@ static double dot(const float *a, const float *b, int n)
     return d;
 }
 
-static void print_results(const run *r)
+static t2s_status print_results(const run *r)
 {
     int P = r->m->cfg.proj_dim;
     if (r->json) {
@@ -160,32 +161,31 @@ static void print_results(const run *r)
         for (int i = 0; i < r->n_images; i++) {
             cJSON *o = cJSON_CreateObject();
             cJSON_AddStringToObject(o, "path", r->images[i]);
-            cJSON_AddItemToObject(o, "embedding", app_json_floats(r->img_emb + i * P, P, &non_finite));
-            cJSON_AddItemToArray(images, o);
+            t2s_json_set(o, "embedding", app_json_floats(r->img_emb + i * P, P, &non_finite));
+            t2s_json_append(images, o);
         }
         cJSON *texts = cJSON_AddArrayToObject(root, "texts");
         for (int i = 0; i < r->n_texts; i++) {
             cJSON *o = cJSON_CreateObject();
             cJSON_AddStringToObject(o, "text", r->texts[i]);
             cJSON_AddNumberToObject(o, "tokens", (int)r->ids_used[i]);
-            cJSON_AddItemToObject(o, "embedding", app_json_floats(r->txt_emb + i * P, P, &non_finite));
-            cJSON_AddItemToArray(texts, o);
+            t2s_json_set(o, "embedding", app_json_floats(r->txt_emb + i * P, P, &non_finite));
+            t2s_json_append(texts, o);
         }
         cJSON *cos = cJSON_AddArrayToObject(root, "cosine");
         for (int i = 0; i < r->n_images; i++) {
             cJSON *row = cJSON_CreateArray();
             for (int t = 0; t < r->n_texts; t++) {
                 const double d = dot(r->img_emb + i * P, r->txt_emb + t * P, P);
-                if (isfinite(d)) cJSON_AddItemToArray(row, cJSON_CreateNumber(d));
-                else cJSON_AddItemToArray(row, cJSON_CreateNull()), non_finite++;
+                if (isfinite(d)) t2s_json_append(row, cJSON_CreateNumber(d));
+                else t2s_json_append(row, cJSON_CreateNull()), non_finite++;
             }
-            cJSON_AddItemToArray(cos, row);
+            t2s_json_append(cos, row);
         }
         if (r->grad_out) cJSON_AddStringToObject(root, "grad_out", r->grad_out);
         else cJSON_AddNullToObject(root, "grad_out");
         if (non_finite) fprintf(stderr, "text2scene clip: warning: %d values are not finite (NaN or infinite), written as null\n", non_finite);
-        app_json_print(root);
-        return;
+        return app_json_print(root);
     }
     for (int i = 0; i < r->n_images; i++) {
         printf("image %d: %s\n  ", i, r->images[i]);
@@ -206,6 +206,7 @@ static void print_results(const run *r)
         }
     }
     if (r->grad_out) printf("d cos(image 0, text 0) / d pixels written to %s\n", r->grad_out);
+    return T2S_OK;
 }
 
 int cmd_clip(int argc, char **argv)
@@ -235,8 +236,8 @@ int cmd_clip(int argc, char **argv)
         return app_usage_error("clip", "--grad-out needs at least one --image and one --text");
 
     t2s_status s = compute(&r);
+    if (s == T2S_OK) s = print_results(&r);
     if (s == T2S_OK) {
-        print_results(&r);
         rc = fflush(stdout) == 0 ? EXIT_OK : EXIT_FAIL;
     } else {
         rc = app_fail("clip", s);

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "core/json_alloc.h"
 #include "core/fs.h"
 #include "gpu/gpu.h"
 #include "io/image.h"
@@ -103,10 +104,8 @@ int cmd_hist(int argc, char **argv)
     if (n_pos != 2) return app_usage_error("hist", "needs two images, IMG_A and IMG_B");
     uint32_t max_size = 512;
     if (max_s) {
-        char *end;
-        long v = strtol(max_s, &end, 10);
-        if (*end || v < 0 || v > 65536) return app_usage_error("hist", "--max-size wants a pixel count, got '%s'", max_s);
-        max_size = (uint32_t)v;
+        if (!app_parse_u32_range(max_s, 0, 65536, &max_size))
+            return app_usage_error("hist", "--max-size wants a pixel count in 0..65536, got '%s'", max_s);
     }
     planar a, b;
     t2s_status s = load_planar(pos[0], max_size, &a);
@@ -143,7 +142,7 @@ int cmd_hist(int argc, char **argv)
                 cJSON_AddNumberToObject(o, "height", im[i].h);
                 cJSON_AddBoolToObject(o, "masked", im[i].masked);
             }
-            app_json_print(root);
+            s = app_json_print(root);
         } else
             printf("L_hist = %.6f   (A %ux%u%s, B %ux%u%s)\n", loss, a.d.width, a.d.height, a.mask ? ", alpha mask" : "",
                    b.d.width, b.d.height, b.mask ? ", alpha mask" : "");

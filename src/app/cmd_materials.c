@@ -7,6 +7,7 @@
 
 #include "app/app.h"
 #include "core/fs.h"
+#include "core/json_alloc.h"
 #include "io/image.h"
 #include "style/materials.h"
 
@@ -59,8 +60,8 @@ static t2s_status add_entry(cJSON *arr, const t2s_matlib *lib, uint32_t i, const
     cJSON_AddNumberToObject(o, "tile_m", in.tile_m);
     cJSON *surf = cJSON_AddArrayToObject(o, "surfaces");
     for (uint32_t b = T2S_SURF_FLOOR; b <= T2S_SURF_CEILING; b <<= 1)
-        if (t2s_matlib_surfaces(lib, i) & b) cJSON_AddItemToArray(surf, cJSON_CreateString(t2s_mat_surface_name(b)));
-    cJSON_AddItemToArray(arr, o);
+        if (t2s_matlib_surfaces(lib, i) & b) t2s_json_append(surf, cJSON_CreateString(t2s_mat_surface_name(b)));
+    t2s_json_append(arr, o);
     return T2S_OK;
 }
 
@@ -123,9 +124,9 @@ static t2s_status run(gpu_ctx *g, const char *out, const char *user, uint64_t se
         s = t2s_image_write_png(path, &sheet, 0);
     }
     if (s == T2S_OK) {
-        char *txt = cJSON_Print(arr);
+        char *txt = t2s_json_check(0, "cJSON (index.json)") == T2S_OK ? cJSON_Print(arr) : NULL;
         t2s_path_join(path, sizeof path, out, "index.json");
-        s = txt ? t2s_write_file_atomic(path, txt, strlen(txt)) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+        s = txt ? t2s_write_file_atomic(path, txt, strlen(txt)) : T2S_NOMEM("cJSON_Print(index.json)");
         free(txt);
     }
     cJSON_Delete(arr);

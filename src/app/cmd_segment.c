@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "core/json_alloc.h"
 #include "core/colour.h"
 #include "core/log.h"
 #include "geom/clean.h"
@@ -75,10 +76,8 @@ int cmd_segment(int argc, char **argv)
     else if (!strcmp(method, "graph")) t2s_seg_opts_default(&so, T2S_SEG_GRAPH);
     else return app_usage_error("segment", "unknown --method '%s' (katz or graph)", method);
     if (levels_s) {
-        char *end;
-        long l = strtol(levels_s, &end, 10);
-        if (*end || l < 1 || l > 8) return app_usage_error("segment", "--levels must be 1..8, got '%s'", levels_s);
-        so.levels = (uint32_t)l;
+        if (!app_parse_u32_range(levels_s, 1, 8, &so.levels))
+            return app_usage_error("segment", "--levels must be 1..8, got '%s'", levels_s);
     }
     if (out) {
         size_t l = strlen(out);
@@ -122,7 +121,7 @@ int cmd_segment(int argc, char **argv)
             cJSON_AddNumberToObject(cl, "flipped_faces", S->flipped_faces);
             cJSON_AddNumberToObject(cl, "boundary_edges", S->boundary_edges);
             cJSON_AddNumberToObject(cl, "nonmanifold_edges", S->nonmanifold_edges);
-            app_json_print(root);
+            s = app_json_print(root);
         } else
             printf("%s: %u faces -> %u segments (%s, levels %u, %u components)%s in %.2f s\n", pos[0], m.nf, seg.nseg,
                    method, so.levels, seg.ncomp, cached ? " from cache" : "", seg.seconds);

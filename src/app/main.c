@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "app/app.h"
+#include "core/json_alloc.h"
 
 typedef struct command {
     const char *name;
@@ -32,6 +33,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    t2s_json_mark(); /* from here on cJSON allocates through the counting hook (app_json_print) */
     if (argc < 2) { usage(stderr); return EXIT_USAGE; }
     if (app_is_help(argv[1])) { usage(stdout); return EXIT_OK; }
     if (!strcmp(argv[1], "--version")) { printf("text2scene %s\n", T2S_VERSION); return EXIT_OK; }

@@ -51,11 +51,13 @@ static int env_flag(const char *name)
     return v && *v && strcmp(v, "0") != 0;
 }
 
+/* 1 when the instance layer is installed, 0 when not, -1 out of memory */
 static int has_layer(const char *name)
 {
     uint32_t n = 0;
     vkEnumerateInstanceLayerProperties(&n, NULL);
     VkLayerProperties *props = calloc(n ? n : 1, sizeof *props);
+    if (!props) return -1;
     vkEnumerateInstanceLayerProperties(&n, props);
     int found = 0;
     for (uint32_t i = 0; i < n; i++) found |= !strcmp(props[i].layerName, name);
@@ -81,7 +83,9 @@ static t2s_status create_instance(gpu_ctx *ctx)
         .pfnUserCallback = on_validation_message,
         .pUserData = ctx};
     if (ctx->validate) {
-        if (!has_layer(layers[0]))
+        const int have = has_layer(layers[0]);
+        if (have < 0) return T2S_NOMEM("calloc(VkLayerProperties)");
+        if (!have)
             return t2s_fail(T2S_E_RUNTIME, "validation requested (T2S_VALIDATE) but %s is not installed "
                             "(Debian package vulkan-validationlayers)", layers[0]);
         ci.enabledLayerCount = 1;
@@ -110,7 +114,8 @@ static t2s_status choose_device(gpu_ctx *ctx, const char *want)
     uint32_t n = 0;
     VK_CHECK(vkEnumeratePhysicalDevices(ctx->instance, &n, NULL));
     if (n == 0) return t2s_fail(T2S_E_RUNTIME, "no Vulkan devices (install mesa-vulkan-drivers for lavapipe)");
-    VkPhysicalDevice *devs = calloc(n, sizeof *devs);
+    VkPhysicalDevice *devs;
+    T2S_ALLOC_OR_FAIL(devs, calloc(n, sizeof *devs));
     VK_CHECK(vkEnumeratePhysicalDevices(ctx->instance, &n, devs));
     int best = -1, best_rank = -1;
     for (uint32_t i = 0; i < n; i++) {
@@ -140,11 +145,13 @@ static t2s_status choose_device(gpu_ctx *ctx, const char *want)
     return T2S_OK;
 }
 
+/* 1 when the device has the extension, 0 when not, -1 out of memory */
 static int has_device_ext(VkPhysicalDevice phys, const char *name)
 {
     uint32_t n = 0;
     vkEnumerateDeviceExtensionProperties(phys, NULL, &n, NULL);
     VkExtensionProperties *e = calloc(n ? n : 1, sizeof *e);
+    if (!e) return -1;
     vkEnumerateDeviceExtensionProperties(phys, NULL, &n, e);
     int found = 0;
     for (uint32_t i = 0; i < n; i++) found |= !strcmp(e[i].extensionName, name);
@@ -227,7 +234,9 @@ static t2s_status create_device(gpu_ctx *ctx)
     ctx->prof.timestamps = qf[fam].timestampValidBits > 0;
     free(qf);
 
-    if (!has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME))
+    const int push_descriptors = has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+    if (push_descriptors < 0) return T2S_NOMEM("calloc(VkExtensionProperties)");
+    if (!push_descriptors)
         return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks %s, which text2scene needs", ctx->prof.device_name,
                         VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
 
@@ -338,6 +347,10 @@ t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count)
     uint32_t n = 0;
     vkEnumeratePhysicalDevices(inst, &n, NULL);
     VkPhysicalDevice *devs = calloc(n ? n : 1, sizeof *devs);
+    if (!devs) {
+        vkDestroyInstance(inst, NULL);
+        return T2S_NOMEM("calloc(VkPhysicalDevice)");
+    }
     vkEnumeratePhysicalDevices(inst, &n, devs);
     for (uint32_t i = 0; i < n && i < max; i++) {
         VkPhysicalDeviceVulkan12Properties p12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};

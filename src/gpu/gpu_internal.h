@@ -31,6 +31,7 @@ typedef struct gpu_chunk {
     unsigned char *mapped;  /* non-NULL when host-visible */
     gpu_block *free_list;   /* sorted by offset, coalesced */
     uint32_t n_free, cap_free;
+    uint32_t n_live;        /* blocks handed out: the free list never needs more than n_live + 1 */
 } gpu_chunk;
 
 typedef struct gpu_pipeline_variant {

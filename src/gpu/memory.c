@@ -115,8 +115,23 @@ gpu_chunk *gpu_chunk_of(gpu_ctx *ctx, gpu_buf b)
     return &ctx->chunks[b.chunk - 1];
 }
 
+/* Room for n free blocks; gpu_alloc reserves it so that gpu_free (which cannot fail) never
+ * allocates. 0 when out of memory. */
+static int chunk_reserve(gpu_chunk *c, uint32_t n)
+{
+    if (c->cap_free >= n) return 1;
+    uint32_t cap = c->cap_free ? 2 * c->cap_free : 16;
+    if (cap < n) cap = n;
+    gpu_block *grown = realloc(c->free_list, cap * sizeof *grown);
+    if (!grown) return 0;
+    c->free_list = grown;
+    c->cap_free = cap;
+    return 1;
+}
+
 static int chunk_take(gpu_chunk *c, uint64_t size, uint64_t *offset)
 {
+    if (!chunk_reserve(c, c->n_live + 2)) return 0;
     for (uint32_t i = 0; i < c->n_free; i++) {
         gpu_block *f = &c->free_list[i];
         if (f->size >= size) {
@@ -127,6 +142,7 @@ static int chunk_take(gpu_chunk *c, uint64_t size, uint64_t *offset)
                 memmove(f, f + 1, (c->n_free - i - 1) * sizeof *f);
                 c->n_free--;
             }
+            c->n_live++;
             return 1;
         }
     }
@@ -137,10 +153,7 @@ static void chunk_give(gpu_chunk *c, uint64_t offset, uint64_t size)
 {
     uint32_t i = 0;
     while (i < c->n_free && c->free_list[i].offset < offset) i++;
-    if (c->n_free == c->cap_free) {
-        c->cap_free = c->cap_free ? 2 * c->cap_free : 16;
-        c->free_list = realloc(c->free_list, c->cap_free * sizeof *c->free_list);
-    }
+    GPU_ASSERT(c->n_free < c->cap_free, "gpu memory: free list not reserved (%u blocks)", c->n_free);
     memmove(c->free_list + i + 1, c->free_list + i, (c->n_free - i) * sizeof *c->free_list);
     c->free_list[i] = (gpu_block){offset, size};
     c->n_free++;
@@ -179,12 +192,19 @@ t2s_status gpu_alloc(gpu_ctx *ctx, uint64_t bytes, gpu_buf *out)
                                   VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                               (int)ctx->mem_type_device, &c.buffer, &c.memory, &mapped));
         c.mapped = mapped;
-        ctx->chunks = realloc(ctx->chunks, (ctx->n_chunks + 1) * sizeof *ctx->chunks);
+        gpu_chunk *grown = chunk_reserve(&c, 2) ? realloc(ctx->chunks, (ctx->n_chunks + 1) * sizeof *grown) : NULL;
+        if (!grown) {
+            vkDestroyBuffer(ctx->device, c.buffer, NULL);
+            vkFreeMemory(ctx->device, c.memory, NULL);
+            free(c.free_list);
+            return T2S_NOMEM("realloc(gpu chunks)");
+        }
+        ctx->chunks = grown;
         ctx->chunks[ctx->n_chunks++] = c;
         ctx->bytes_reserved += csize;
         gpu_chunk *nc = &ctx->chunks[ctx->n_chunks - 1];
         chunk_give(nc, 0, csize);
-        chunk_take(nc, size, &offset);
+        if (!chunk_take(nc, size, &offset)) return T2S_NOMEM("realloc(gpu free list)");
         *out = (gpu_buf){ctx->n_chunks, offset, bytes};
         T2S_DEBUG("gpu: new memory chunk of %.0f MiB (%.0f MiB reserved)", csize / 1048576.0,
                   ctx->bytes_reserved / 1048576.0);
@@ -199,7 +219,9 @@ void gpu_free(gpu_ctx *ctx, gpu_buf *b)
 {
     if (!b || b->chunk == 0) return;
     uint64_t size = (b->size + ctx->align - 1) / ctx->align * ctx->align;
-    chunk_give(gpu_chunk_of(ctx, *b), b->offset, size);
+    gpu_chunk *c = gpu_chunk_of(ctx, *b);
+    c->n_live--;
+    chunk_give(c, b->offset, size);
     ctx->bytes_in_use -= size;
     *b = (gpu_buf){0};
 }

@@ -161,9 +161,11 @@ t2s_status gpu_pipeline_get(gpu_ctx *ctx, gpu_op op, const uint32_t *spec, uint3
                   .pName = "main",
                   .pSpecializationInfo = n_spec ? &si : NULL},
         .layout = st->layout};
+    gpu_pipeline_variant *grown = realloc(st->variants, (st->n_variants + 1) * sizeof *grown);
+    if (!grown) return T2S_NOMEM("realloc(pipeline variants)");
+    st->variants = grown;
     VkPipeline p;
     VK_CHECK(vkCreateComputePipelines(ctx->device, ctx->pipeline_cache, 1, &ci, NULL, &p));
-    st->variants = realloc(st->variants, (st->n_variants + 1) * sizeof *st->variants);
     gpu_pipeline_variant *v = &st->variants[st->n_variants++];
     memset(v, 0, sizeof *v);
     if (n_spec) memcpy(v->spec, spec, n_spec * 4);

@@ -67,6 +67,10 @@ t2s_status gpu_seq_create(gpu_ctx *ctx, gpu_seq **out)
         if (vkCreateQueryPool(ctx->device, &qci, NULL, &s->queries) == VK_SUCCESS) {
             s->query_cap = PROFILE_QUERY_CAP;
             s->query_ops = calloc(PROFILE_QUERY_CAP / 2, sizeof *s->query_ops);
+            if (!s->query_ops) {
+                gpu_seq_destroy(s);
+                return T2S_NOMEM("calloc(profile query ops)");
+            }
         }
     }
     t2s_status st = begin(s);

@@ -12,6 +12,7 @@
 #include <cjson/cJSON.h>
 
 #include "core/fs.h"
+#include "core/json_alloc.h"
 
 typedef struct bin { uint8_t *p; size_t n, cap; int oom; } bin;
 
@@ -46,7 +47,7 @@ static int add_view(doc *d, const void *data, size_t size, int target)
     cJSON_AddNumberToObject(v, "byteOffset", (double)at);
     cJSON_AddNumberToObject(v, "byteLength", (double)size);
     if (target) cJSON_AddNumberToObject(v, "target", target);
-    cJSON_AddItemToArray(d->views, v);
+    t2s_json_append(d->views, v);
     return cJSON_GetArraySize(d->views) - 1;
 }
 
@@ -63,11 +64,11 @@ static int add_accessor(doc *d, const void *data, size_t size, int target, int c
     if (mn && mx) {
         cJSON *jmin = cJSON_AddArrayToObject(a, "min"), *jmax = cJSON_AddArrayToObject(a, "max");
         for (int k = 0; k < ncomp; k++) {
-            cJSON_AddItemToArray(jmin, cJSON_CreateNumber(mn[k]));
-            cJSON_AddItemToArray(jmax, cJSON_CreateNumber(mx[k]));
+            t2s_json_append(jmin, cJSON_CreateNumber(mn[k]));
+            t2s_json_append(jmax, cJSON_CreateNumber(mx[k]));
         }
     }
-    cJSON_AddItemToArray(d->accessors, a);
+    t2s_json_append(d->accessors, a);
     return cJSON_GetArraySize(d->accessors) - 1;
 }
 
@@ -166,8 +167,8 @@ static t2s_status add_mesh(doc *d, const t2s_export_node *nd, const t2s_export_o
     cJSON_AddNumberToObject(prim, "mode", 4);
     cJSON *mesh = cJSON_CreateObject();
     if (nd->name) cJSON_AddStringToObject(mesh, "name", nd->name);
-    cJSON_AddItemToArray(cJSON_AddArrayToObject(mesh, "primitives"), prim);
-    cJSON_AddItemToArray(meshes, mesh);
+    t2s_json_append(cJSON_AddArrayToObject(mesh, "primitives"), prim);
+    t2s_json_append(meshes, mesh);
     return T2S_OK;
 }
 
@@ -220,8 +221,8 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
     snprintf(gen, sizeof gen, "text2scene %s", T2S_VERSION);
     cJSON_AddStringToObject(asset, "generator", o->generator ? o->generator : gen);
     cJSON_AddNumberToObject(root, "scene", 0);
-    cJSON *scene = cJSON_CreateObject(), *roots = cJSON_AddArrayToObject(scene, "nodes");
-    cJSON_AddItemToArray(cJSON_AddArrayToObject(root, "scenes"), scene);
+    cJSON *scene = t2s_json_append(cJSON_AddArrayToObject(root, "scenes"), cJSON_CreateObject());
+    cJSON *roots = cJSON_AddArrayToObject(scene, "nodes");
     cJSON *jnodes = cJSON_AddArrayToObject(root, "nodes");
     cJSON *meshes = cJSON_CreateArray();
     d->accessors = cJSON_CreateArray();
@@ -230,7 +231,10 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
     /* materials, with one image/texture per distinct t2s_image */
     cJSON *jmats = cJSON_CreateArray(), *images = cJSON_CreateArray(), *textures = cJSON_CreateArray();
     const void **seen = calloc(n_mats + 1, sizeof *seen);
-    if (!seen) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+    if (!seen) {
+        cJSON_Delete(meshes), cJSON_Delete(jmats), cJSON_Delete(images), cJSON_Delete(textures);
+        return T2S_NOMEM("calloc(exported materials)");
+    }
     uint32_t n_tex = 0;
     t2s_status s = T2S_OK;
     for (uint32_t i = 0; i < n_mats && !s; i++) {
@@ -239,7 +243,7 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
         if (mt->name) cJSON_AddStringToObject(jm, "name", mt->name);
         cJSON *pbr = cJSON_AddObjectToObject(jm, "pbrMetallicRoughness");
         cJSON *f = cJSON_AddArrayToObject(pbr, "baseColorFactor");
-        for (int k = 0; k < 4; k++) cJSON_AddItemToArray(f, cJSON_CreateNumber(clamp01(mt->base_color[k])));
+        for (int k = 0; k < 4; k++) t2s_json_append(f, cJSON_CreateNumber(clamp01(mt->base_color[k])));
         const void *key = mt->texture ? (const void *)mt->texture : mt->png;
         if (key) {
             uint32_t t = 0;
@@ -253,11 +257,11 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
                 cJSON *im = cJSON_CreateObject();
                 cJSON_AddNumberToObject(im, "bufferView", view);
                 cJSON_AddStringToObject(im, "mimeType", "image/png");
-                cJSON_AddItemToArray(images, im);
+                t2s_json_append(images, im);
                 cJSON *tx = cJSON_CreateObject();
                 cJSON_AddNumberToObject(tx, "sampler", 0);
                 cJSON_AddNumberToObject(tx, "source", n_tex);
-                cJSON_AddItemToArray(textures, tx);
+                t2s_json_append(textures, tx);
                 seen[n_tex++] = key;
             }
             cJSON_AddNumberToObject(cJSON_AddObjectToObject(pbr, "baseColorTexture"), "index", t);
@@ -266,18 +270,18 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
         cJSON_AddNumberToObject(pbr, "metallicFactor", 0);
         cJSON_AddNumberToObject(pbr, "roughnessFactor", 1);
         if (mt->double_sided) cJSON_AddBoolToObject(jm, "doubleSided", 1);
-        cJSON_AddItemToArray(jmats, jm);
+        t2s_json_append(jmats, jm);
     }
     free(seen);
 
     for (uint32_t i = 0; i < n_nodes && !s; i++) {
         const t2s_export_node *nd = &nodes[i];
         cJSON *jn = cJSON_CreateObject();
-        cJSON_AddItemToArray(jnodes, jn);
+        jn = t2s_json_append(jnodes, jn); /* filled below; NULL when out of memory */
         if (nd->name) cJSON_AddStringToObject(jn, "name", nd->name);
         if (nd->matrix && !is_identity(nd->matrix)) {
             cJSON *mm = cJSON_AddArrayToObject(jn, "matrix");
-            for (int k = 0; k < 16; k++) cJSON_AddItemToArray(mm, cJSON_CreateNumber(nd->matrix[k]));
+            for (int k = 0; k < 16; k++) t2s_json_append(mm, cJSON_CreateNumber(nd->matrix[k]));
         }
         if (nd->mesh) {
             cJSON_AddNumberToObject(jn, "mesh", cJSON_GetArraySize(meshes));
@@ -289,35 +293,35 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
             if (nd->t2s_text) cJSON_AddStringToObject(ex, "t2s_text", nd->t2s_text);
             if (nd->t2s_structure) cJSON_AddStringToObject(ex, "t2s_structure", nd->t2s_structure);
         }
-        if (nd->parent < 0) cJSON_AddItemToArray(roots, cJSON_CreateNumber(i));
+        if (nd->parent < 0) t2s_json_append(roots, cJSON_CreateNumber(i));
         else {
             cJSON *pn = cJSON_GetArrayItem(jnodes, nd->parent), *ch = cJSON_GetObjectItem(pn, "children");
             if (!ch) ch = cJSON_AddArrayToObject(pn, "children");
-            cJSON_AddItemToArray(ch, cJSON_CreateNumber(i));
+            t2s_json_append(ch, cJSON_CreateNumber(i));
         }
     }
     /* glTF forbids empty top-level arrays: add only what is used */
-    if (cJSON_GetArraySize(meshes)) cJSON_AddItemToObject(root, "meshes", meshes); else cJSON_Delete(meshes);
-    if (n_mats) cJSON_AddItemToObject(root, "materials", jmats); else cJSON_Delete(jmats);
+    if (cJSON_GetArraySize(meshes)) t2s_json_set(root, "meshes", meshes); else cJSON_Delete(meshes);
+    if (n_mats) t2s_json_set(root, "materials", jmats); else cJSON_Delete(jmats);
     if (n_tex) {
-        cJSON_AddItemToObject(root, "images", images);
-        cJSON_AddItemToObject(root, "textures", textures);
+        t2s_json_set(root, "images", images);
+        t2s_json_set(root, "textures", textures);
         cJSON *smp = cJSON_CreateObject();
         cJSON_AddNumberToObject(smp, "magFilter", 9729);
         cJSON_AddNumberToObject(smp, "minFilter", 9987);
-        cJSON_AddItemToArray(cJSON_AddArrayToObject(root, "samplers"), smp);
+        t2s_json_append(cJSON_AddArrayToObject(root, "samplers"), smp);
     } else {
         cJSON_Delete(images);
         cJSON_Delete(textures);
     }
-    if (cJSON_GetArraySize(d->accessors)) cJSON_AddItemToObject(root, "accessors", d->accessors); else cJSON_Delete(d->accessors);
-    if (cJSON_GetArraySize(d->views)) cJSON_AddItemToObject(root, "bufferViews", d->views); else cJSON_Delete(d->views);
+    if (cJSON_GetArraySize(d->accessors)) t2s_json_set(root, "accessors", d->accessors); else cJSON_Delete(d->accessors);
+    if (cJSON_GetArraySize(d->views)) t2s_json_set(root, "bufferViews", d->views); else cJSON_Delete(d->views);
     d->accessors = d->views = NULL;
     if (d->b.n) {
         bin_put(&d->b, "", 0);  /* pads the chunk to 4 bytes */
         cJSON *buf = cJSON_CreateObject();
         cJSON_AddNumberToObject(buf, "byteLength", (double)d->b.n);
-        cJSON_AddItemToArray(cJSON_AddArrayToObject(root, "buffers"), buf);
+        t2s_json_append(cJSON_AddArrayToObject(root, "buffers"), buf);
     }
     if (!s && d->b.oom) s = t2s_fail(T2S_E_RUNTIME, "%s: out of memory building the binary chunk", path);
     return s;
@@ -331,14 +335,16 @@ t2s_status t2s_export_glb(const char *path, const t2s_export_node *nodes, uint32
     t2s_export_opts o = {0};
     if (opts) o = *opts;
     T2S_TRY(check_args(path, nodes, n_nodes, materials, n_materials, &o));
+    const unsigned long mark = t2s_json_mark();
     doc d = {{0}, cJSON_CreateObject(), NULL, NULL};
-    if (!d.root) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+    if (!d.root) return T2S_NOMEM("cJSON_CreateObject(glTF root)");
     t2s_status s = build_doc(&d, path, nodes, n_nodes, materials, n_materials, &o);
     cJSON_Delete(d.accessors);
     cJSON_Delete(d.views);
+    if (!s) s = t2s_json_check(mark, "cJSON (glTF JSON of an export)"); /* a builder dropped a node */
     char *json = s ? NULL : cJSON_PrintUnformatted(d.root);
     cJSON_Delete(d.root);
-    if (!s && !json) s = t2s_fail(T2S_E_RUNTIME, "%s: out of memory printing JSON", path);
+    if (!s && !json) s = T2S_NOMEM("cJSON_PrintUnformatted(glTF JSON)");
     if (s) { free(d.b.p); return s; }
     size_t jn = strlen(json), jpad = (jn + 3) & ~(size_t)3, bn = d.b.n;  /* bn is 4-aligned */
     size_t total = 12 + 8 + jpad + (bn ? 8 + bn : 0);

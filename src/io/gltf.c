@@ -9,6 +9,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "core/json_alloc.h"
 #include "core/log.h"
 #include "io/gltf_raw.h"
 
@@ -419,22 +420,25 @@ static t2s_status build_prim(ctx *c, const t2s_graw_prim *p, uint32_t mesh_i, ui
 static t2s_status parse_extras(const ctx *c, const char *json, t2s_gltf_node *n)
 {
     if (!json) return T2S_OK;
+    const unsigned long mark = t2s_json_mark();
     cJSON *root = cJSON_Parse(json);
-    if (!root) return T2S_OK;
+    if (!root) return t2s_json_check(mark, "cJSON_Parse(node extras)"); /* unparsable extras are ignored */
     char *compact = cJSON_PrintUnformatted(root);
     n->extras_json = compact ? dup_str(compact) : NULL;
     cJSON_free(compact);
-    if (cJSON_IsObject(root)) {
+    t2s_status s = n->extras_json ? T2S_OK : T2S_NOMEM("cJSON_PrintUnformatted(node extras)");
+    if (s == T2S_OK && cJSON_IsObject(root)) {
         const char *keys[3] = {"t2s_class", "t2s_text", "t2s_structure"};
         char **dst[3] = {&n->t2s_class, &n->t2s_text, &n->t2s_structure};
-        for (int k = 0; k < 3; k++) {
+        for (int k = 0; k < 3 && s == T2S_OK; k++) {
             cJSON *v = cJSON_GetObjectItemCaseSensitive(root, keys[k]);
-            if (cJSON_IsString(v)) *dst[k] = dup_str(v->valuestring);
-            else if (v) T2S_WARN("%s: node '%s': extras.%s is not a string; ignored", c->path, n->name, keys[k]);
+            if (cJSON_IsString(v)) {
+                if (!(*dst[k] = dup_str(v->valuestring))) s = T2S_NOMEM("dup_str(node extras)");
+            } else if (v) T2S_WARN("%s: node '%s': extras.%s is not a string; ignored", c->path, n->name, keys[k]);
         }
     }
     cJSON_Delete(root);
-    return T2S_OK;
+    return s;
 }
 
 typedef struct stack_item { int node, parent; double parent_world[16]; } stack_item;

@@ -99,6 +99,7 @@ t2s_status t2s_scene_object_duplicate(t2s_scene *s, uint32_t index, const char *
     memcpy(d->front, o->front, sizeof d->front);
     memcpy(d->transform, o->transform, sizeof d->transform);
     d->part_names = calloc(o->n_parts ? o->n_parts : 1, sizeof *d->part_names);
+    if (!d->part_names) d->n_parts = 0; /* t2s_scene_free walks part_names[0..n_parts) */
     int ok = d->id && (!o->cls || d->cls) && (!o->text || d->text) && (!o->source || d->source) && d->part_names;
     for (uint32_t k = 0; ok && k < o->n_parts; k++) ok = (d->part_names[k] = strdup(o->part_names[k])) != NULL;
     t2s_status st = ok ? t2s_mesh_copy(&o->mesh, &d->mesh) : t2s_fail(T2S_E_RUNTIME, "out of memory");

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "core/fs.h"
+#include "core/json_alloc.h"
 #include "core/log.h"
 
 /* ------------------------------------------------------------------------------------------ */
@@ -159,9 +160,10 @@ static void tower_json(cJSON *o, const clip_tower_config *t)
 
 char *clip_config_to_json(const clip_config *c)
 {
+    const unsigned long mark = t2s_json_mark();
     cJSON *root = cJSON_CreateObject();
     cJSON *arch = cJSON_AddArrayToObject(root, "architectures");
-    cJSON_AddItemToArray(arch, cJSON_CreateString("CLIPModel"));
+    t2s_json_append(arch, cJSON_CreateString("CLIPModel"));
     cJSON_AddStringToObject(root, "model_type", "clip");
     cJSON_AddNumberToObject(root, "projection_dim", c->proj_dim);
     cJSON_AddNumberToObject(root, "logit_scale_init_value", 2.6592);
@@ -176,7 +178,7 @@ char *clip_config_to_json(const clip_config *c)
     cJSON_AddNumberToObject(v, "patch_size", c->patch_size);
     cJSON_AddNumberToObject(v, "num_channels", 3);
     cJSON_AddNumberToObject(v, "projection_dim", c->proj_dim);
-    char *s = cJSON_Print(root);
+    char *s = t2s_json_check(mark, "cJSON (config.json)") == T2S_OK ? cJSON_Print(root) : NULL;
     cJSON_Delete(root);
     return s;
 }
@@ -662,6 +664,7 @@ static t2s_status write_safetensors(const clip_model *m, const char *path, clip_
     clip_tensor_list(m, naming, refs, n);
     const char *dname = dtype == CLIP_DTYPE_F32 ? "F32" : dtype == CLIP_DTYPE_F16 ? "F16" : "BF16";
     size_t es = dtype == CLIP_DTYPE_F32 ? 4 : 2;
+    const unsigned long mark = t2s_json_mark();
     cJSON *h = cJSON_CreateObject();
     cJSON *meta = cJSON_AddObjectToObject(h, "__metadata__");
     cJSON_AddStringToObject(meta, "format", "pt");
@@ -677,26 +680,26 @@ static t2s_status write_safetensors(const clip_model *m, const char *path, clip_
             size_t numel = 1;
             for (int d = 0; d < refs[i].ndim; d++) {
                 numel *= (size_t)refs[i].shape[d];
-                cJSON_AddItemToArray(shape, cJSON_CreateNumber((double)refs[i].shape[d]));
+                t2s_json_append(shape, cJSON_CreateNumber((double)refs[i].shape[d]));
             }
             bytes = numel * es;
             cJSON_AddStringToObject(e, "dtype", dname);
         } else {
-            cJSON_AddItemToArray(shape, cJSON_CreateNumber(1));
-            cJSON_AddItemToArray(shape, cJSON_CreateNumber((double)pos_len[i - n]));
+            t2s_json_append(shape, cJSON_CreateNumber(1));
+            t2s_json_append(shape, cJSON_CreateNumber((double)pos_len[i - n]));
             bytes = (size_t)pos_len[i - n] * 8;
             cJSON_AddStringToObject(e, "dtype", "I64");
         }
-        cJSON_AddItemToObject(e, "shape", shape);
+        t2s_json_set(e, "shape", shape);
         cJSON *o = cJSON_AddArrayToObject(e, "data_offsets");
-        cJSON_AddItemToArray(o, cJSON_CreateNumber((double)off));
-        cJSON_AddItemToArray(o, cJSON_CreateNumber((double)(off + bytes)));
+        t2s_json_append(o, cJSON_CreateNumber((double)off));
+        t2s_json_append(o, cJSON_CreateNumber((double)(off + bytes)));
         off += bytes;
-        cJSON_AddItemToObject(h, i < n ? refs[i].name : pos_name[i - n], e);
+        t2s_json_set(h, i < n ? refs[i].name : pos_name[i - n], e);
     }
-    char *hs = cJSON_PrintUnformatted(h);
+    char *hs = t2s_json_check(mark, "cJSON (safetensors header)") == T2S_OK ? cJSON_PrintUnformatted(h) : NULL;
     cJSON_Delete(h);
-    if (!hs) { free(refs); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+    if (!hs) { free(refs); return T2S_NOMEM("cJSON_PrintUnformatted(safetensors header)"); }
     size_t hn = strlen(hs), padded = (hn + 7) & ~(size_t)7; /* data starts 8-aligned, padded with spaces */
 
     char tmp[4200];
@@ -760,7 +763,7 @@ t2s_status clip_model_save(const clip_model *m, const char *dir, clip_naming nam
     T2S_TRY(t2s_mkdir_p(dir));
     char path[4096];
     char *cfg = clip_config_to_json(&m->cfg);
-    if (!cfg) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", dir);
+    if (!cfg) return T2S_NOMEM("clip_config_to_json");
     t2s_path_join(path, sizeof path, dir, "config.json");
     t2s_status st = t2s_write_file_atomic(path, cfg, strlen(cfg));
     free(cfg);

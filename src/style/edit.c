@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "core/fs.h"
+#include "core/json_alloc.h"
 #include "io/scene_edit.h"
 #include "style/stylize_internal.h"
 
@@ -30,7 +31,7 @@ const char *t2s_edit_op_name(t2s_edit_op op) { return op_names[op]; }
 static cJSON *xyz_json(const float v[3])
 {
     cJSON *a = cJSON_CreateArray();
-    for (int k = 0; k < 3; k++) cJSON_AddItemToArray(a, cJSON_CreateNumber(v[k]));
+    for (int k = 0; k < 3; k++) t2s_json_append(a, cJSON_CreateNumber(v[k]));
     return a;
 }
 
@@ -40,12 +41,12 @@ cJSON *t2s_edit_to_json(const t2s_edit *e)
     cJSON_AddStringToObject(o, "op", op_names[e->op]);
     cJSON_AddStringToObject(o, "id", e->id);
     switch (e->op) {
-    case T2S_EDIT_MOVE: cJSON_AddItemToObject(o, "to", xyz_json(e->xyz)); break;
+    case T2S_EDIT_MOVE: t2s_json_set(o, "to", xyz_json(e->xyz)); break;
     case T2S_EDIT_ROTATE: cJSON_AddNumberToObject(o, "yaw_deg", e->yaw_deg); break;
     case T2S_EDIT_REMOVE: break;
     case T2S_EDIT_DUPLICATE:
         cJSON_AddStringToObject(o, "new_id", e->new_id);
-        cJSON_AddItemToObject(o, "at", xyz_json(e->xyz));
+        t2s_json_set(o, "at", xyz_json(e->xyz));
         break;
     case T2S_EDIT_RESTYLE: cJSON_AddStringToObject(o, "text", e->text); break;
     }
@@ -182,6 +183,7 @@ static t2s_status read_start(const char *run, cJSON **start)
     size_t n;
     *start = NULL;
     T2S_TRY(t2s_read_file(path, &text, &n));
+    const unsigned long mark = t2s_json_mark();
     for (char *line = text, *next; line && *line; line = next) {
         next = strchr(line, '\n');
         if (next) *next++ = 0;
@@ -195,6 +197,11 @@ static t2s_status read_start(const char *run, cJSON **start)
         }
     }
     free(text);
+    if (t2s_json_check(mark, "cJSON_Parse(log.jsonl)") != T2S_OK) {
+        cJSON_Delete(*start);
+        *start = NULL;
+        return T2S_E_NOMEM;
+    }
     if (!*start) return t2s_fail(T2S_E_INPUT, "%s: no \"start\" event: not a stylize run's log", path);
     return T2S_OK;
 }
@@ -283,6 +290,7 @@ static t2s_status load_run_job(edit_state *E, const char *run)
                        .label_from_names = cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(E->start, "label_from_names"))};
     T2S_TRY(t2s_settings_preset(&E->job.settings, "paper"));
     char *text = cJSON_PrintUnformatted(settings);
+    if (!text) return T2S_NOMEM("cJSON_PrintUnformatted(the run's settings)");
     t2s_status s = t2s_settings_apply_json(&E->job.settings, text, what);
     free(text);
     T2S_TRY(s);
@@ -307,21 +315,26 @@ static t2s_status load_run_job(edit_state *E, const char *run)
 static cJSON *edits_json(const t2s_edit *a, uint32_t na, const t2s_edit *b, uint32_t nb)
 {
     cJSON *arr = cJSON_CreateArray();
-    for (uint32_t i = 0; i < na; i++) cJSON_AddItemToArray(arr, t2s_edit_to_json(&a[i]));
-    for (uint32_t i = 0; i < nb; i++) cJSON_AddItemToArray(arr, t2s_edit_to_json(&b[i]));
+    for (uint32_t i = 0; i < na; i++) t2s_json_append(arr, t2s_edit_to_json(&a[i]));
+    for (uint32_t i = 0; i < nb; i++) t2s_json_append(arr, t2s_edit_to_json(&b[i]));
     return arr;
 }
 
-static uint64_t hash_with_edits(const stz_ctx *c, uint64_t clip_hash, const t2s_edit *a, uint32_t na, const t2s_edit *b,
-                                uint32_t nb)
+static t2s_status hash_with_edits(const stz_ctx *c, uint64_t clip_hash, const t2s_edit *a, uint32_t na,
+                                  const t2s_edit *b, uint32_t nb, uint64_t *hash)
 {
-    if (na + nb == 0) return stz_inputs_hash(c, clip_hash, NULL);
+    if (na + nb == 0) {
+        *hash = stz_inputs_hash(c, clip_hash, NULL);
+        return T2S_OK;
+    }
+    const unsigned long mark = t2s_json_mark();
     cJSON *arr = edits_json(a, na, b, nb);
-    char *text = cJSON_PrintUnformatted(arr);
-    uint64_t h = stz_inputs_hash(c, clip_hash, text);
-    free(text);
+    char *text = t2s_json_check(mark, "cJSON (edits)") == T2S_OK ? cJSON_PrintUnformatted(arr) : NULL;
     cJSON_Delete(arr);
-    return h;
+    if (!text) return T2S_NOMEM("cJSON_PrintUnformatted(edits)");
+    *hash = stz_inputs_hash(c, clip_hash, text);
+    free(text);
+    return T2S_OK;
 }
 
 static t2s_status grow_objects(edit_state *E, uint32_t n)
@@ -597,7 +610,9 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
         else checkable = 0;
     }
     T2S_TRY(t2s_ckpt_get_u64(&c->ckpt, "inputs_hash", &want, c->ckpt_path));
-    if (checkable && hash_with_edits(c, mh, E->prev, E->n_prev, NULL, 0) != want)
+    uint64_t have = want;
+    if (checkable) T2S_TRY(hash_with_edits(c, mh, E->prev, E->n_prev, NULL, 0, &have));
+    if (have != want)
         return t2s_fail(T2S_E_INPUT, "%s: made for other inputs than the run's log names (the scene, its meshes, the target, "
                                      "the materials or the CLIP model changed since the run)", c->ckpt_path);
     if (info.clip && c->clip && mh && stz_clip_model_hash(c->clip) != mh && (restyles || ej->refit_base))
@@ -683,6 +698,7 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
     char run_abs[1024];
     if (!realpath(ej->run_dir, run_abs)) snprintf(run_abs, sizeof run_abs, "%s", ej->run_dir);
     {
+        const unsigned long mark = t2s_json_mark();
         cJSON *e = cJSON_Duplicate(E->start, 1);
         cJSON_DeleteItemFromObjectCaseSensitive(e, "t");
         cJSON_DeleteItemFromObjectCaseSensitive(e, "event");
@@ -695,14 +711,16 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
         cJSON_AddBoolToObject(e, "clip", c->clip_model_hash != 0);
         cJSON_AddStringToObject(e, "device", gpu_get_profile(c->gpu)->device_name);
         cJSON_AddStringToObject(e, "edit_of", run_abs);
-        cJSON_AddItemToObject(e, "edits", edits_json(E->prev, E->n_prev, ej->edits, ej->n_edits));
+        t2s_json_set(e, "edits", edits_json(E->prev, E->n_prev, ej->edits, ej->n_edits));
+        /* a later edit restores the run from this event: never a partial one */
+        if (t2s_json_check(mark, "cJSON (the start event)") != T2S_OK) { cJSON_Delete(e); return T2S_E_NOMEM; }
         t2s_runlog_event(&c->log, "start", e);
     }
     for (uint32_t i = 0; i < ej->n_edits; i++) t2s_runlog_event(&c->log, "edit", t2s_edit_to_json(&ej->edits[i]));
 
     T2S_TRY(rebuild_checkpoint(E, had_base));
     snprintf(c->ckpt_path, sizeof c->ckpt_path, "%s/checkpoint.t2s", E->tmp);
-    c->inputs_hash = hash_with_edits(c, c->clip_model_hash, E->prev, E->n_prev, ej->edits, ej->n_edits);
+    T2S_TRY(hash_with_edits(c, c->clip_model_hash, E->prev, E->n_prev, ej->edits, ej->n_edits, &c->inputs_hash));
     T2S_TRY(stz_checkpoint(c));
 
     E->run = E->job.settings;
@@ -753,14 +771,16 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
     T2S_TRY(stz_checkpoint(c));
 
     result->peak_device_bytes = gpu_bytes_peak(c->gpu);
+    const unsigned long mark = t2s_json_mark();
     cJSON *extra = cJSON_CreateObject();
     cJSON_AddStringToObject(extra, "of", run_abs);
-    cJSON_AddItemToObject(extra, "edits", edits_json(ej->edits, ej->n_edits, NULL, 0));
-    cJSON_AddItemToObject(extra, "all_edits", edits_json(E->prev, E->n_prev, ej->edits, ej->n_edits));
+    t2s_json_set(extra, "edits", edits_json(ej->edits, ej->n_edits, NULL, 0));
+    t2s_json_set(extra, "all_edits", edits_json(E->prev, E->n_prev, ej->edits, ej->n_edits));
     cJSON *re = cJSON_AddArrayToObject(extra, "retrained_detail");
     for (uint32_t oi = 0; oi < c->scene.n_objects; oi++)
-        if (E->retrain[oi]) cJSON_AddItemToArray(re, cJSON_CreateString(c->scene.objects[oi].id));
+        if (E->retrain[oi]) t2s_json_append(re, cJSON_CreateString(c->scene.objects[oi].id));
     cJSON_AddBoolToObject(extra, "refit_base", ej->refit_base);
+    if (t2s_json_check(mark, "cJSON (summary.json's edit record)") != T2S_OK) { cJSON_Delete(extra); return T2S_E_NOMEM; }
     return stz_write_summary(c, extra); /* last: its presence marks a finished run */
 }
 

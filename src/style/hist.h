@@ -71,8 +71,8 @@ t2s_status t2s_hist_loss(gpu_ctx *gpu, const t2s_hist_desc *desc, const float *i
 
 /* Plain C reference of the same formula in double precision (tests, bench). hist: count x
  * T2S_HIST_SIZE; loss: count (may be NULL without target); dimages (may be NULL): gradient of
- * grad_scale * sum of the losses. mask may be NULL. */
-void t2s_hist_ref(const t2s_hist_desc *desc, const float *images, const float *mask, const float *target,
+ * grad_scale * sum of the losses. mask may be NULL. T2S_E_NOMEM when its scratch cannot be had. */
+t2s_status t2s_hist_ref(const t2s_hist_desc *desc, const float *images, const float *mask, const float *target,
                   float *hist, float *loss, float grad_scale, float *dimages);
 
 #endif

@@ -32,12 +32,16 @@ static void features(const t2s_hist_desc *d, const float *images, const float *m
     f->u[2] = l[2] - l[0]; f->v[2] = l[2] - l[1];
 }
 
-void t2s_hist_ref(const t2s_hist_desc *d, const float *images, const float *mask, const float *target, float *hist,
-                  float *loss, float grad_scale, float *dimages)
+t2s_status t2s_hist_ref(const t2s_hist_desc *d, const float *images, const float *mask, const float *target,
+                        float *hist, float *loss, float grad_scale, float *dimages)
 {
     uint64_t hw = (uint64_t)d->width * d->height;
     uint32_t n_hist = d->pooled ? 1 : d->batch, per = d->pooled ? d->batch : 1;
     double *A = malloc(sizeof(double) * T2S_HIST_SIZE), *G = malloc(sizeof(double) * T2S_HIST_SIZE);
+    if (!A || !G) {
+        free(A), free(G);
+        return T2S_NOMEM("malloc(histogram scratch)");
+    }
     double ku[NB], kv[NB], kud[NB], kvd[NB];
     if (dimages) memset(dimages, 0, sizeof(float) * d->batch * 3 * hw);
     for (uint32_t h = 0; h < n_hist; h++) {
@@ -104,4 +108,5 @@ void t2s_hist_ref(const t2s_hist_desc *d, const float *images, const float *mask
     }
     free(A);
     free(G);
+    return T2S_OK;
 }

@@ -58,8 +58,11 @@ static t2s_curve *curve(t2s_runlog *log, const char *name)
     for (int i = 0; i < log->n_curves; i++)
         if (!strcmp(log->curves[i].name, name)) return &log->curves[i];
     if (log->n_curves == log->cap_curves) {
-        log->cap_curves = log->cap_curves ? 2 * log->cap_curves : 16;
-        log->curves = realloc(log->curves, log->cap_curves * sizeof *log->curves);
+        const int cap = log->cap_curves ? 2 * log->cap_curves : 16;
+        t2s_curve *grown = realloc(log->curves, cap * sizeof *grown);
+        if (!grown) return NULL;
+        log->curves = grown;
+        log->cap_curves = cap;
     }
     t2s_curve *c = &log->curves[log->n_curves++];
     memset(c, 0, sizeof *c);
@@ -69,11 +72,18 @@ static t2s_curve *curve(t2s_runlog *log, const char *name)
 
 void t2s_runlog_curve(t2s_runlog *log, const char *name, int iter, float value)
 {
+    /* The record is diagnostics and its calls cannot fail a run: out of memory, the point is
+     * dropped (the curve has a gap), never written through NULL. */
     t2s_curve *c = curve(log, name);
+    if (!c) return;
     if (c->n == c->cap) {
-        c->cap = c->cap ? 2 * c->cap : 64;
-        c->values = realloc(c->values, c->cap * sizeof *c->values);
-        c->iters = realloc(c->iters, c->cap * sizeof *c->iters);
+        const int cap = c->cap ? 2 * c->cap : 64;
+        float *values = realloc(c->values, cap * sizeof *values);
+        if (values) c->values = values;
+        int *iters = values ? realloc(c->iters, cap * sizeof *iters) : NULL;
+        if (iters) c->iters = iters;
+        if (!values || !iters) return;
+        c->cap = cap;
     }
     c->values[c->n] = value;
     c->iters[c->n] = iter;

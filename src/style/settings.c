@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "core/fs.h"
+#include "core/json_alloc.h"
 
 t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
 {
@@ -203,7 +204,9 @@ static t2s_status apply_object(t2s_settings *s, const cJSON *obj, const char *pr
 
 t2s_status t2s_settings_apply_json(t2s_settings *s, const char *json_text, const char *what)
 {
+    const unsigned long mark = t2s_json_mark();
     cJSON *root = cJSON_Parse(json_text);
+    if (!root && t2s_json_check(mark, "cJSON_Parse(settings)") != T2S_OK) return T2S_E_NOMEM;
     if (!root) return t2s_fail(T2S_E_INPUT, "%s: not valid JSON (near '%.20s')", what, cJSON_GetErrorPtr() ? cJSON_GetErrorPtr() : "");
     if (!cJSON_IsObject(root)) { cJSON_Delete(root); return t2s_fail(T2S_E_INPUT, "%s: settings must be a JSON object", what); }
     const cJSON *preset = cJSON_GetObjectItemCaseSensitive(root, "preset");
@@ -253,6 +256,7 @@ t2s_status t2s_settings_parse_stages(const char *list, int *mask)
 
 char *t2s_settings_to_json(const t2s_settings *s)
 {
+    const unsigned long mark = t2s_json_mark();
     cJSON *root = cJSON_CreateObject();
     cJSON_AddStringToObject(root, "preset", s->preset);
     for (size_t i = 0; i < N_FIELDS; i++) {
@@ -266,7 +270,8 @@ char *t2s_settings_to_json(const t2s_settings *s)
         case F_STR: cJSON_AddStringToObject(root, f->key, p); break;
         }
     }
-    char *out = cJSON_PrintUnformatted(root);
+    /* NULL (out of memory) also when a field was dropped: never a partial record */
+    char *out = t2s_json_check(mark, "cJSON (settings)") == T2S_OK ? cJSON_PrintUnformatted(root) : NULL;
     cJSON_Delete(root);
     return out;
 }

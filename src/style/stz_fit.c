@@ -43,7 +43,8 @@ t2s_status stz_fit_create(gpu_ctx *g, const t2s_render_geom *geom, const stz_fit
         T2S_TRY(clip_gpu_images_create(d->clip->model, f->n_clip, 1, &f->clip_ws));
         T2S_TRY(nn_tensor_from_host(g, 2, (uint32_t[]){d->n_texts, (uint32_t)d->clip->proj_dim}, d->texts, &f->texts));
         /* the prompt of every CLIP image: that of the view it was cut from */
-        int32_t *vt = malloc(sizeof(int32_t) * d->n_sets * f->n_clip);
+        int32_t *vt;
+        T2S_ALLOC_OR_FAIL(vt, malloc(sizeof(int32_t) * d->n_sets * f->n_clip));
         for (uint32_t k = 0; k < d->n_sets; k++)
             for (uint32_t i = 0; i < f->n_clip; i++) vt[k * f->n_clip + i] = d->view_text[k * V + i / (1 + d->crops)];
         t2s_status st = nn_tensor_alloc_2d(g, d->n_sets, f->n_clip, &f->view_text);

@@ -50,6 +50,11 @@ t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *gof, t2s_mesh *
     if (m->nrm) out->nrm = malloc(sizeof(float) * 3 * nv);
     if (m->uv) out->uv = malloc(sizeof(float) * 2 * nv);
     if (m->col) out->col = malloc(sizeof(float) * 4 * nv);
+    if (!out->pos || (m->nrm && !out->nrm) || (m->uv && !out->uv) || (m->col && !out->col)) {
+        free(src), free(gov);
+        t2s_mesh_free(out); /* also tri and face_group, which it owns now */
+        return T2S_NOMEM("malloc(split mesh attributes)");
+    }
     for (uint32_t i = 0; i < nv; i++) {
         memcpy(out->pos + 3 * i, m->pos + 3 * src[i], 12);
         if (m->nrm) memcpy(out->nrm + 3 * i, m->nrm + 3 * src[i], 12);
@@ -57,7 +62,9 @@ t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *gof, t2s_mesh *
         if (m->col) memcpy(out->col + 4 * i, m->col + 4 * src[i], 16);
     }
     free(src);
-    *gov_out = realloc(gov, sizeof(uint32_t) * (nv ? nv : 1));
+    /* shrinking: when realloc cannot, the larger block serves as well */
+    uint32_t *shrunk = realloc(gov, sizeof(uint32_t) * (nv ? nv : 1));
+    *gov_out = shrunk ? shrunk : gov;
     return T2S_OK;
 }
 
