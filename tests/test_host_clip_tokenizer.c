@@ -10,6 +10,8 @@
 
 #include "testutil.h"
 
+#include <cjson/cJSON.h>
+
 #include "core/fs.h"
 #include "core/log.h"
 #include "nn/clip_tokenizer.h"
@@ -398,10 +400,26 @@ static void test_command(void **state)
     snprintf(args, sizeof args, "--vocab '%s' 'a photo of a cat' 'a photo of a dog' ''", dir);
     assert_int_equal(run_tool(args, out, sizeof out), 0);
     assert_string_equal(out, "49406 320 1125 539 320 2368 49407\n49406 320 1125 539 320 1929 49407\n49406 49407\n");
-    snprintf(args, sizeof args, "--vocab '%s/bpe_simple_vocab_16e6.txt.gz' --json 'a photo of a cat'", dir);
+    /* --json is JSON (cJSON builds it): a text with quotes and a backslash comes back intact */
+    snprintf(args, sizeof args,
+             "--vocab '%s/bpe_simple_vocab_16e6.txt.gz' --json --tokens 'a photo of a cat' 'say \"hi\" \\ back'",
+             dir);
     assert_int_equal(run_tool(args, out, sizeof out), 0);
-    assert_non_null(strstr(out, "\"ids\": [49406, 320, 1125, 539, 320, 2368, 49407]"));
-    assert_non_null(strstr(out, "\"truncated\": false"));
+    cJSON *j = cJSON_Parse(out);
+    if (!j) fail_msg("tokenize --json is not JSON: %s", out);
+    const cJSON *texts = cJSON_GetObjectItemCaseSensitive(j, "texts");
+    assert_int_equal(cJSON_GetArraySize(texts), 2);
+    const cJSON *t0 = cJSON_GetArrayItem(texts, 0), *t1 = cJSON_GetArrayItem(texts, 1);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(t0, "text")), "a photo of a cat");
+    const int want[7] = {49406, 320, 1125, 539, 320, 2368, 49407};
+    const cJSON *ids = cJSON_GetObjectItemCaseSensitive(t0, "ids"), *toks = cJSON_GetObjectItemCaseSensitive(t0, "tokens");
+    assert_int_equal(cJSON_GetArraySize(ids), 7);
+    assert_int_equal(cJSON_GetArraySize(toks), 7);
+    for (int k = 0; k < 7; k++) assert_int_equal((int)cJSON_GetNumberValue(cJSON_GetArrayItem(ids, k)), want[k]);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetArrayItem(toks, 1)), "a</w>");
+    assert_true(cJSON_IsFalse(cJSON_GetObjectItemCaseSensitive(t0, "truncated")));
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(t1, "text")), "say \"hi\" \\ back");
+    cJSON_Delete(j);
     assert_int_equal(run_tool("--vocab /nonexistent/vocab 'x'", out, sizeof out), 1);
     assert_string_equal(out, "");
     assert_int_equal(run_tool("'x'", out, sizeof out) != 0, 1);

@@ -3,6 +3,7 @@
  * labels per input face, a seg.glb that the Khronos glTF Validator accepts (when node and the
  * validator are installed), a cached second run, a Rand-index error against the humans, and the
  * error paths: one line on stderr and exit 1 for bad input, exit 2 for bad usage, --help. */
+#define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
 
 #include <stdio.h>
@@ -11,7 +12,10 @@
 #include <sys/stat.h>
 
 #include <cjson/cJSON.h>
+#include <math.h>
+#include <unistd.h>
 
+#include "core/fs.h"
 #include "geom/segeval.h"
 #include "io/off.h"
 
@@ -94,11 +98,51 @@ static void test_segment_and_segeval(void **state)
     assert_int_equal(run_tool(args), 0);
     const char *out = g_out;
     printf("segeval: %s", out);
-    const char *p = strstr(out, "\"rand_index_error\": ");
-    assert_non_null(p);
-    double e = atof(p + strlen("\"rand_index_error\": "));
+    cJSON *j = cJSON_Parse(out);
+    if (!j) fail_msg("segeval --json is not JSON: %s", out);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(j, "mesh")), mesh);
+    assert_true(cJSON_GetNumberValue(cJSON_GetObjectItem(j, "humans")) >= 2);
+    assert_true(cJSON_GetNumberValue(cJSON_GetObjectItem(j, "segments")) >= 2);
+    double e = cJSON_GetNumberValue(cJSON_GetObjectItem(j, "rand_index_error"));
     /* the coarse level on a cup: close to the humans (mean human-vs-human error about 0.11) */
     assert_true(e >= 0 && e < 0.3);
+    assert_true(cJSON_GetNumberValue(cJSON_GetObjectItem(j, "min")) <= e && e <= cJSON_GetNumberValue(cJSON_GetObjectItem(j, "max")));
+    const char *unit_keys[] = {"asa", "boundary_recall", "oracle_part_recovery"};
+    for (int k = 0; k < 3; k++) {
+        const double v = cJSON_GetNumberValue(cJSON_GetObjectItem(j, unit_keys[k]));
+        if (!(v >= 0 && v <= 1)) fail_msg("segeval --json: %s = %g, not in [0, 1]", unit_keys[k], v);
+    }
+    cJSON_Delete(j);
+
+    /* --benchmark --json over a one-mesh benchmark folder (links into the shared data) */
+    char bench[600], link[700];
+    snprintf(bench, sizeof bench, "%s/bench", g_dir);
+    snprintf(link, sizeof link, "%s/off", bench);
+    assert_int_equal(t2s_mkdir_p(link), T2S_OK);
+    snprintf(link, sizeof link, "%s/seg", bench);
+    assert_int_equal(t2s_mkdir_p(link), T2S_OK);
+    snprintf(link, sizeof link, "%s/off/22.off", bench);
+    assert_int_equal(symlink(mesh, link), 0);
+    snprintf(link, sizeof link, "%s/seg/22", bench);
+    assert_int_equal(symlink(human, link), 0);
+    snprintf(args, sizeof args, "segeval --benchmark '%s' --levels 1 --humans --json", bench);
+    assert_int_equal(run_tool(args), 0);
+    printf("segeval --benchmark: %s", g_out);
+    j = cJSON_Parse(g_out);
+    if (!j) fail_msg("segeval --benchmark --json is not JSON: %s", g_out);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(j, "method")), "katz");
+    assert_int_equal((int)cJSON_GetNumberValue(cJSON_GetObjectItem(j, "levels")), 1);
+    const cJSON *rows = cJSON_GetObjectItem(j, "meshes");
+    assert_int_equal(cJSON_GetArraySize(rows), 2); /* the segmenter's row and the humans' */
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetArrayItem(rows, 0), "mesh")), "22");
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetArrayItem(rows, 1), "mesh")), "22 humans");
+    assert_int_equal((int)cJSON_GetNumberValue(cJSON_GetObjectItem(cJSON_GetArrayItem(rows, 0), "faces")), (int)m.nf);
+    /* one mesh: the mean is that mesh's row, and the same scores as the single-mesh command */
+    const cJSON *mean = cJSON_GetObjectItem(j, "mean");
+    assert_true(fabs(cJSON_GetNumberValue(cJSON_GetObjectItem(mean, "rand_index_error")) - e) < 1e-9);
+    assert_true(fabs(cJSON_GetNumberValue(cJSON_GetObjectItem(mean, "rand_index_error")) -
+                     cJSON_GetNumberValue(cJSON_GetObjectItem(cJSON_GetArrayItem(rows, 0), "rand_index_error"))) < 1e-12);
+    cJSON_Delete(j);
 
     /* bad input: exit 1, one line naming the file; no output left behind */
     char missing[600], bad[600], outf[600];

@@ -11,14 +11,15 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/app.h"
 #include "app/batch.h"
 
 static int parse_int(const char *s, long *v)
 {
-    char *end;
-    if (!s || !*s) return 0;
-    *v = strtol(s, &end, 10);
-    return !*end && *v >= 0 && *v < 1000000000L;
+    uint64_t u;
+    if (!app_parse_u64(s, 999999999, &u)) return 0; /* digits only: no sign, blank or exponent */
+    *v = (long)u;
+    return 1;
 }
 
 static t2s_status check_range(batch_shard *out, long i, long n)

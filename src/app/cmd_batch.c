@@ -46,10 +46,9 @@ static const char *usage_text =
 
 static double parse_seconds(const char *v, int *ok)
 {
-    char *end;
-    double s = v ? strtod(v, &end) : 0;
-    *ok = !v || (*v && !*end && s > 0);
-    return v ? s : 0;
+    double s = 0;
+    *ok = !v || app_parse_seconds(v, &s);
+    return s;
 }
 
 static void print_shard(const batch_shard *sh, const batch_job *jobs, int n)

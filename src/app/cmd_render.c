@@ -193,11 +193,10 @@ int cmd_render(int argc, char **argv)
     else if (!strcmp(look_s, "vertex")) look = LOOK_VERTEX;
     else if (!strcmp(look_s, "segments")) look = LOOK_SEGMENTS;
     else return app_usage_error("render", "--look must be original, vertex or segments, not '%s'", look_s);
-    char *end;
-    long size = size_s ? strtol(size_s, &end, 10) : 512;
-    if (size_s && (*end || size < 16 || size > 4096)) return app_usage_error("render", "--size must be 16..4096");
-    long ss = strtol(ss_s, &end, 10);
-    if (*end || ss < 1 || ss > 4) return app_usage_error("render", "--ss must be 1..4");
+    uint32_t size = 512, ss;
+    if (size_s && !app_parse_u32_range(size_s, 16, 4096, &size))
+        return app_usage_error("render", "--size must be 16..4096, got '%s'", size_s);
+    if (!app_parse_u32_range(ss_s, 1, 4, &ss)) return app_usage_error("render", "--ss must be 1..4, got '%s'", ss_s);
     uint64_t seed;
     if (!app_parse_u64(seed_s, UINT64_MAX, &seed))
         return app_usage_error("render", "--seed needs a non-negative whole number, not '%s'", seed_s);
@@ -210,8 +209,9 @@ int cmd_render(int argc, char **argv)
     int is_scene = scene_flag || !strcmp(ext, "json");
     /* glTF with the original look goes through the glTF reader, which keeps the textures */
     const int gltf_path = look == LOOK_ORIGINAL && (!strcmp(ext, "glb") || !strcmp(ext, "gltf"));
-    long n_views = views_s ? strtol(views_s, &end, 10) : (is_scene ? 20 : 8);
-    if (views_s && (*end || n_views < 1 || n_views > 1000)) return app_usage_error("render", "--views must be 1..1000");
+    uint32_t n_views = is_scene ? 20 : 8;
+    if (views_s && !app_parse_u32_range(views_s, 1, 1000, &n_views))
+        return app_usage_error("render", "--views must be 1..1000, got '%s'", views_s);
 
     /* ---- load into one world-space mesh with linear vertex colours ---- */
     t2s_mesh all;

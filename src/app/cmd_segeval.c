@@ -5,7 +5,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cjson/cJSON.h>
+
 #include "app/app.h"
+#include "core/json_alloc.h"
 #include "geom/clean.h"
 #include "geom/segbench.h"
 #include "geom/segeval.h"
@@ -30,16 +33,33 @@ static const char *usage_text =
     "  --area  weight faces by area for rand and asa instead of counting each face once\n"
     "  --json  print the scores as JSON on stdout\n";
 
-static void print_scores_json(const char *mesh, const t2s_seg_scores *r, int comma_seconds, double seconds,
-                              uint32_t faces)
+/* One mesh's scores as a JSON object (NaN or infinite scores: null, counted in *non_finite). */
+static cJSON *scores_json(const char *mesh, const t2s_seg_scores *r, int with_seconds, double seconds, uint32_t faces,
+                          int *non_finite)
 {
-    printf("{\"mesh\": \"%s\", \"humans\": %u, \"segments\": %u, \"rand_index_error\": %.6f, \"min\": %.6f, "
-           "\"max\": %.6f, \"asa\": %.6f, \"boundary_recall\": %.6f, \"oracle_part_recovery\": %.6f, "
-           "\"oracle_parts\": %.3f",
-           mesh, r->n_human, r->segments, r->rand_error, r->rand_min, r->rand_max, r->asa, r->boundary_recall,
-           r->oracle_recovery, r->oracle_parts);
-    if (comma_seconds) printf(", \"faces\": %u, \"seconds\": %.3f", faces, seconds);
-    printf("}");
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "mesh", mesh);
+    cJSON_AddNumberToObject(o, "humans", r->n_human);
+    cJSON_AddNumberToObject(o, "segments", r->segments);
+    app_json_number(o, "rand_index_error", r->rand_error, non_finite);
+    app_json_number(o, "min", r->rand_min, non_finite);
+    app_json_number(o, "max", r->rand_max, non_finite);
+    app_json_number(o, "asa", r->asa, non_finite);
+    app_json_number(o, "boundary_recall", r->boundary_recall, non_finite);
+    app_json_number(o, "oracle_part_recovery", r->oracle_recovery, non_finite);
+    app_json_number(o, "oracle_parts", r->oracle_parts, non_finite);
+    if (with_seconds) {
+        cJSON_AddNumberToObject(o, "faces", faces);
+        app_json_number(o, "seconds", seconds, non_finite);
+    }
+    return o;
+}
+
+static void warn_non_finite(int non_finite)
+{
+    if (non_finite)
+        fprintf(stderr, "text2scene segeval: warning: %d scores are not finite (NaN or infinite), written as null\n",
+                non_finite);
 }
 
 /* one table (rows of which = 0: the segmenter, 1: the humans' reference) with its mean row */
@@ -65,28 +85,34 @@ static void print_table(const t2s_segbench_row *rows, uint32_t n, int which)
     printf("\n");
 }
 
-static void print_json(const char *dir, const char *method, uint32_t levels, const t2s_segbench_row *rows, uint32_t n,
-                       int with_humans)
+static t2s_status print_json(const char *dir, const char *method, uint32_t levels, const t2s_segbench_row *rows,
+                             uint32_t n, int with_humans)
 {
     double mean[7] = { 0 };
-    printf("{\"benchmark\": \"%s\", \"method\": \"%s\", \"levels\": %u, \"meshes\": [", dir, method, levels);
+    int non_finite = 0;
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "benchmark", dir);
+    cJSON_AddStringToObject(root, "method", method);
+    cJSON_AddNumberToObject(root, "levels", levels);
+    cJSON *meshes = cJSON_AddArrayToObject(root, "meshes");
     for (uint32_t i = 0; i < n; i++) {
         const t2s_segbench_row *r = &rows[i];
-        if (i) printf(", ");
-        print_scores_json(r->id, &r->s, 1, r->seconds, r->faces);
+        t2s_json_append(meshes, scores_json(r->id, &r->s, 1, r->seconds, r->faces, &non_finite));
         if (with_humans) {
-            printf(", ");
             char id[80];
             snprintf(id, sizeof id, "%s humans", r->id);
-            print_scores_json(id, &r->humans, 0, 0, 0);
+            t2s_json_append(meshes, scores_json(id, &r->humans, 0, 0, 0, &non_finite));
         }
         mean[0] += r->s.segments; mean[1] += r->s.rand_error; mean[2] += r->s.asa; mean[3] += r->s.boundary_recall;
         mean[4] += r->s.oracle_recovery; mean[5] += r->s.oracle_parts; mean[6] += r->seconds;
     }
     for (int k = 0; k < 7; k++) mean[k] /= n ? n : 1;
-    printf("], \"mean\": {\"segments\": %.2f, \"rand_index_error\": %.6f, \"asa\": %.6f, \"boundary_recall\": %.6f, "
-           "\"oracle_part_recovery\": %.6f, \"oracle_parts\": %.3f, \"seconds\": %.3f}}\n",
-           mean[0], mean[1], mean[2], mean[3], mean[4], mean[5], mean[6]);
+    cJSON *m = cJSON_AddObjectToObject(root, "mean");
+    static const char *keys[7] = {"segments", "rand_index_error", "asa", "boundary_recall", "oracle_part_recovery",
+                                  "oracle_parts", "seconds"};
+    for (int k = 0; k < 7; k++) app_json_number(m, keys[k], mean[k], &non_finite);
+    warn_non_finite(non_finite);
+    return app_json_print(root);
 }
 
 static int run_benchmark(const char *dir, const char *method, const char *levels_s, int with_humans, int json)
@@ -96,10 +122,8 @@ static int run_benchmark(const char *dir, const char *method, const char *levels
     else if (!strcmp(method, "graph")) t2s_seg_opts_default(&so, T2S_SEG_GRAPH);
     else return app_usage_error("segeval", "unknown --method '%s' (katz or graph)", method);
     if (levels_s) {
-        char *end;
-        long l = strtol(levels_s, &end, 10);
-        if (*end || l < 1 || l > 8) return app_usage_error("segeval", "--levels must be 1..8, got '%s'", levels_s);
-        so.levels = (uint32_t)l;
+        if (!app_parse_u32_range(levels_s, 1, 8, &so.levels))
+            return app_usage_error("segeval", "--levels must be 1..8, got '%s'", levels_s);
     }
     t2s_oracle_opts oo;
     t2s_oracle_opts_default(&oo);
@@ -107,7 +131,7 @@ static int run_benchmark(const char *dir, const char *method, const char *levels
     uint32_t n;
     t2s_status s = t2s_segbench_run(dir, &so, &oo, with_humans, &rows, &n);
     if (s != T2S_OK) return app_fail("segeval", s);
-    if (json) print_json(dir, method, so.levels, rows, n, with_humans);
+    if (json) s = print_json(dir, method, so.levels, rows, n, with_humans);
     else {
         printf("%s, %s levels %u\n", dir, method, so.levels);
         print_table(rows, n, 0);
@@ -117,7 +141,7 @@ static int run_benchmark(const char *dir, const char *method, const char *levels
         }
     }
     free(rows);
-    return EXIT_OK;
+    return s == T2S_OK ? EXIT_OK : app_fail("segeval", s);
 }
 
 int cmd_segeval(int argc, char **argv)
@@ -162,8 +186,10 @@ int cmd_segeval(int argc, char **argv)
     if (s == T2S_OK) s = t2s_seg_score_dir(&m, &c, l, w, human, NULL, &r);
     if (s == T2S_OK) {
         if (json) {
-            print_scores_json(mesh, &r, 0, 0, 0);
-            printf("\n");
+            int non_finite = 0;
+            cJSON *o = scores_json(mesh, &r, 0, 0, 0, &non_finite);
+            warn_non_finite(non_finite);
+            s = app_json_print(o);
         } else
             printf("%s: %u segments; Rand-index error %.4f (mean over %u human segmentations; min %.4f, max %.4f); "
                    "accuracy %.4f; boundary recall %.4f; oracle part recovery %.4f (%.1f parts)\n",

@@ -77,17 +77,14 @@ int cmd_stylize(int argc, char **argv)
         snprintf(job.settings.export_mode, sizeof job.settings.export_mode, "%s", export_mode);
     }
     if (texture_size) {
-        char *end;
-        long v = strtol(texture_size, &end, 10);
-        if (!*texture_size || *end || v < 512 || v > 4096)
+        uint32_t v;
+        if (!app_parse_u32_range(texture_size, 512, 4096, &v))
             return app_usage_error("stylize", "--texture-size needs a whole number in 512..4096, not '%s'", texture_size);
         job.settings.texture_size = (int)v;
     }
     if (lock_stale) {
-        char *end;
-        job.lock_stale_s = strtod(lock_stale, &end);
-        if (!*lock_stale || *end || !(job.lock_stale_s > 0))
-            return app_usage_error("stylize", "--lock-stale needs a positive number of seconds");
+        if (!app_parse_seconds(lock_stale, &job.lock_stale_s))
+            return app_usage_error("stylize", "--lock-stale needs a positive number of seconds, not '%s'", lock_stale);
     }
     char out_buf[1024];
     if (!out) {

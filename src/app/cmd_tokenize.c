@@ -3,8 +3,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cjson/cJSON.h>
+
 #include "app/app.h"
 #include "app/clip_locate.h"
+#include "core/json_alloc.h"
 #include "nn/clip_tokenizer.h"
 
 static const char *usage_text =
@@ -53,33 +56,34 @@ int cmd_tokenize(int argc, char **argv)
             goto done;
         }
     }
-    if (json) printf("{\"texts\": [");
-    for (int i = 0; i < n_texts; i++) {
-        if (json) {
-            printf("%s\n  {\"text\": ", i ? "," : "");
-            app_json_str(texts[i]);
-            printf(", \"ids\": [");
-            for (int k = 0; k < lens[i]; k++) printf("%s%d", k ? ", " : "", (int)ids[i][k]);
-            printf("]");
+    if (json) {
+        cJSON *root = cJSON_CreateObject(), *list = cJSON_AddArrayToObject(root, "texts");
+        for (int i = 0; i < n_texts; i++) {
+            cJSON *t = t2s_json_append(list, cJSON_CreateObject());
+            cJSON_AddStringToObject(t, "text", texts[i]);
+            cJSON *jids = cJSON_AddArrayToObject(t, "ids");
+            for (int k = 0; k < lens[i]; k++) t2s_json_append(jids, cJSON_CreateNumber(ids[i][k]));
             if (tokens) {
-                printf(", \"tokens\": [");
-                for (int k = 0; k < lens[i]; k++) {
-                    if (k) printf(", ");
-                    app_json_str(clip_tokenizer_token_text(tok, ids[i][k]));
-                }
-                printf("]");
+                cJSON *jt = cJSON_AddArrayToObject(t, "tokens");
+                for (int k = 0; k < lens[i]; k++)
+                    t2s_json_append(jt, cJSON_CreateString(clip_tokenizer_token_text(tok, ids[i][k])));
             }
-            printf(", \"truncated\": %s}", cut[i] ? "true" : "false");
-        } else {
-            for (int k = 0; k < lens[i]; k++) printf("%s%d", k ? " " : "", (int)ids[i][k]);
-            printf("\n");
-            if (tokens) {
-                for (int k = 0; k < lens[i]; k++) printf("%s%s", k ? " " : "", clip_tokenizer_token_text(tok, ids[i][k]));
-                printf("\n");
-            }
+            cJSON_AddBoolToObject(t, "truncated", cut[i]);
+        }
+        s = app_json_print(root);
+        if (s != T2S_OK) {
+            rc = app_fail("tokenize", s);
+            goto done;
         }
     }
-    if (json) printf("\n]}\n");
+    for (int i = 0; i < n_texts && !json; i++) {
+        for (int k = 0; k < lens[i]; k++) printf("%s%d", k ? " " : "", (int)ids[i][k]);
+        printf("\n");
+        if (tokens) {
+            for (int k = 0; k < lens[i]; k++) printf("%s%s", k ? " " : "", clip_tokenizer_token_text(tok, ids[i][k]));
+            printf("\n");
+        }
+    }
     rc = fflush(stdout) == 0 ? EXIT_OK : EXIT_FAIL;
 done:
     free(ids);

@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,7 +38,7 @@ double t2s_runlock_default_stale(void)
     const char *v = getenv("T2S_LOCK_STALE");
     char *end;
     double s = v ? strtod(v, &end) : 0;
-    return v && *v && !*end && s > 0 ? s : T2S_LOCK_STALE_DEFAULT_S;
+    return v && *v && !*end && s > 0 && isfinite(s) ? s : T2S_LOCK_STALE_DEFAULT_S;
 }
 
 static int read_holder(const char *path, t2s_lock_holder *h)
