@@ -43,6 +43,7 @@ dict_of() {
   case $1 in
     gltf|scene_glb) echo "$root/tests/fuzz/dict/gltf.dict" ;;
     scene_manifest|clip_config|settings|safetensors|tokenizer_files) echo "$root/tests/fuzz/dict/json.dict" ;;
+    checkpoint|image) echo "$root/tests/fuzz/dict/$1.dict" ;;
   esac
 }
 

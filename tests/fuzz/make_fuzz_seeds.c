@@ -1,8 +1,9 @@
 /* Writes the seed corpus of every fuzz harness into OUT/<harness>/ (usage: make_fuzz_seeds OUT).
  * Seeds are valid files made with the project's own writers (OFF, GLB export, CLIP config and
  * safetensors, checkpoints, settings JSON, PNG) and from its assets (demo OBJs, the demo
- * manifest, the target image scaled down), plus a few small hand-written files in formats the
- * project reads but does not write. Nothing comes from ../shared/data. */
+ * manifest, the target image scaled down, and that image in the other formats the image reader
+ * takes, written by OpenImageIO: seed_images.cpp), plus a few small hand-written files in formats
+ * the project reads but does not write (checkpoints no writer makes, refused settings). Nothing comes from ../shared/data. */
 #include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +14,7 @@
 #include "harness_fixtures.h"
 #include "io/export.h"
 #include "io/image.h"
+#include "seed_images.h"
 #include "style/checkpoint.h"
 #include "style/settings.h"
 
@@ -235,6 +237,42 @@ static void checkpoint_seeds(const char *scratch)
     if (t2s_ckpt_save(&c, path)) die(path);
     t2s_ckpt_free(&c);
     put_file("checkpoint", "four_entries.ckpt", path);
+    /* more than the first 16 slots, so that loading grows the entry table */
+    t2s_ckpt_init(&c);
+    for (int i = 0; i < 20; i++) {
+        char name[16];
+        snprintf(name, sizeof name, "e%02d", i);
+        if (t2s_ckpt_put_u64(&c, name, (uint64_t)i * 977)) die("checkpoint");
+    }
+    if (t2s_ckpt_save(&c, path)) die(path);
+    t2s_ckpt_free(&c);
+    put_file("checkpoint", "twenty_entries.ckpt", path);
+    /* written by hand: what t2s_ckpt_save never writes but a reader must take or refuse */
+    static const struct { const char *file; int n; const char *names[3]; uint32_t sizes[3]; int pad_last, bad_hash; } raw[] = {
+        {"duplicate_name.ckpt", 2, {"stage", "stage"}, {8, 8}, 1, 0},
+        {"wrong_sizes.ckpt", 2, {"stage", "params"}, {4, 8}, 1, 0},
+        {"unpadded_last.ckpt", 2, {"params", "odd"}, {16, 5}, 0, 0},
+        {"bad_hash.ckpt", 1, {"stage"}, {8}, 1, 1},
+        {"no_entries.ckpt", 0, {NULL}, {0}, 1, 0},
+    };
+    for (size_t r = 0; r < sizeof raw / sizeof raw[0]; r++) {
+        unsigned char buf[512] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '1'};
+        size_t n = 8;
+        memcpy(buf + n, &raw[r].n, 4), n += 4;
+        for (int e = 0; e < raw[r].n; e++) {
+            unsigned char data[16];
+            for (uint32_t k = 0; k < raw[r].sizes[e]; k++) data[k] = (unsigned char)(k * 37 + e);
+            const uint64_t size = raw[r].sizes[e], h = t2s_hash64(0, data, size) ^ (uint64_t)raw[r].bad_hash;
+            memset(buf + n, 0, 64);
+            memcpy(buf + n, raw[r].names[e], strlen(raw[r].names[e]));
+            memcpy(buf + n + 64, &size, 8);
+            memcpy(buf + n + 72, &h, 8);
+            n += 80;
+            memcpy(buf + n, data, size);
+            n += e + 1 < raw[r].n || raw[r].pad_last ? (size + 7) / 8 * 8 : size;
+        }
+        put("checkpoint", raw[r].file, buf, n);
+    }
 }
 
 static void settings_seeds(void)
@@ -251,6 +289,27 @@ static void settings_seeds(void)
     }
     put_text("settings", "overrides.json",
              "{\"preset\":\"fast\",\"seed\":7,\"parts\":{\"iterations\":3,\"lr\":0.01},\"parts.segment_method\":\"graph\",\"displacement\":true}");
+    /* every section nested, every field type, and each kind of refusal */
+    put_text("settings", "nested_all.json",
+             "{\"structure\":{\"candidates\":3,\"poses\":2,\"size\":64,\"clip_weight\":0.5,\"region_weight\":1,"
+             "\"any_surface\":true,\"per_element\":false},\"parts\":{\"views\":2,\"size\":32,\"merge_delta_e\":3,"
+             "\"max_rounds\":2,\"segment_method\":\"katz\",\"segment_levels\":2},\"base\":{\"views\":2,\"size\":32,"
+             "\"scene_poses\":1,\"object_views\":1,\"object_clip_weight\":0.1,\"scene_clip_weight\":0.2,"
+             "\"object_hist_weight\":0.3},\"views\":{\"fresh\":true,\"heldout\":2},\"detail\":{\"without_clip\":true,"
+             "\"iterations\":2,\"views\":2,\"size\":32,\"lr\":0.001,\"crops\":1,\"crop_min_area\":0.1,"
+             "\"crop_max_area\":0.5,\"lr_decay\":0.9,\"lr_decay_every\":10,\"subdivide_faces\":1000,"
+             "\"eigen_count\":8,\"alpha\":2,\"displacement\":false},\"output\":{\"export\":\"texture\","
+             "\"texture_size\":1024},\"checkpoint_every\":5}");
+    static const char *const refusals[] = {
+        "{\"nope\":1}", "{\"seed\":-1}", "{\"seed\":\"7\"}", "{\"seed\":1.5}", "{\"base.lr\":\"fast\"}",
+        "{\"base.lr\":-1e39}", "{\"parts.segment_method\":3}", "{\"output.export\":\"a-very-long-export-mode-name\"}",
+        "{\"views.fresh\":1}", "{\"structure\":[1]}", "{\"base\":{\"nope\":2}}", "{\"preset\":\"nope\"}",
+        "{\"preset\":\"tiny\",\"preset\":\"paper\"}", "[]", "{\"detail\":{\"crops\":{\"x\":1}}}", "{\"base.iterations\":null}"};
+    for (size_t i = 0; i < sizeof refusals / sizeof refusals[0]; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "refused%02zu.json", i);
+        put_text("settings", name, refusals[i]);
+    }
 }
 
 /* A 1x1 8-bit RGB uncompressed little-endian TIFF: header, 9 IFD entries, BitsPerSample, pixel. */
@@ -281,6 +340,28 @@ static void image_seeds(void)
         if (t2s_image_encode_png(&small, alpha, &png, &n)) die("png");
         put("image", alpha ? "target_small_rgba.png" : "target_small.png", png, n);
         free(png);
+    }
+    /* the other formats the sniffer lets through, written by OpenImageIO */
+    uint8_t rgba[16 * 12 * 4];
+    for (size_t i = 0; i < 16 * 12; i++)
+        for (int c = 0; c < 4; c++) rgba[4 * i + c] = (uint8_t)(c < 3 ? 255.f * small.px[4 * i + c] + 0.5f : 200);
+    static const struct { const char *file, *format, *type, *compression; int nch; } kinds[] = {
+        {"target.jpg", "jpeg", "uint8", NULL, 3},      {"target_gray.jpg", "jpeg", "uint8", NULL, 1},
+        {"target.exr", "openexr", "half", NULL, 4},    {"target_zip.exr", "openexr", "float", "zip", 3},
+        {"target.webp", "webp", "uint8", NULL, 4},     {"target_lzw.tif", "tiff", "uint16", "lzw", 4},
+        {"target16.png", "png", "uint16", NULL, 3},    {"target_gray.png", "png", "uint8", NULL, 2},
+        {"target_rle.hdr", "hdr", "float", NULL, 3},   {"target32.bmp", "bmp", "uint8", NULL, 4},
+    };
+    for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
+        uint8_t px[16 * 12 * 4];
+        for (size_t i = 0; i < 16 * 12; i++)
+            for (int c = 0; c < kinds[k].nch; c++) px[kinds[k].nch * i + c] = rgba[4 * i + c];
+        void *data;
+        size_t n;
+        if (seed_encode_image(px, 16, 12, kinds[k].nch, kinds[k].format, kinds[k].type, kinds[k].compression, &data, &n))
+            continue; /* a format this OpenImageIO lacks: no seed, nothing to fuzz through it either */
+        put("image", kinds[k].file, data, n);
+        free(data);
     }
     t2s_image_free(&small);
     /* Radiance HDR, 2x1, flat (unencoded) RGBE pixels */
