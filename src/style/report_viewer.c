@@ -38,7 +38,7 @@ t2s_status t2s_report_viewer_install(const char *out_dir, const char *glb_rel, t
     snprintf(src, sizeof src, "%s/t2s-viewer.js", dir);
     if (!*dir || stat(src, &st) != 0 || !S_ISREG(st.st_mode)) {
         snprintf(v->note, sizeof v->note,
-                 "3D view not available: no three.js viewer bundle at %s (tools/bootstrap.sh installs three.js and "
+                 "3D view not available: no three.js viewer bundle at %.300s (tools/bootstrap.sh installs three.js and "
                  "builds it; T2S_VIEWER_DIR names another folder); the still images below show the scene.",
                  *dir ? src : "t2s-viewer.js");
         remove_stale(out_dir);

@@ -18,12 +18,6 @@
 
 #define STZ_MAX_ROUNDS 8
 
-/* Out of memory, one policy: a failed allocation returns T2S_E_RUNTIME through t2s_fail with
- * the call and its file:line. core/status.h's T2S_NOMEM, where it has one, is the same. */
-#ifndef T2S_NOMEM
-#define T2S_NOMEM(call) t2s_fail(T2S_E_RUNTIME, "out of memory: %s (%s:%d)", (call), __FILE__, __LINE__)
-#endif
-
 /* The name of the neutral off-white plaster an element keeps without a stage-1 pick. */
 #define STZ_DEFAULT_MATERIAL "plaster (default)"
 

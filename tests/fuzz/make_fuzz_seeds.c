@@ -382,7 +382,7 @@ int main(int argc, char **argv)
         return 2;
     }
     out_root = argv[1];
-    char scratch[4200];
+    char scratch[4000];
     snprintf(scratch, sizeof scratch, "%s/.scratch", out_root);
     if (t2s_mkdir_p(scratch)) die(scratch);
     mesh_seeds(scratch);
