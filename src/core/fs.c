@@ -106,14 +106,3 @@ const char *t2s_path_ext(const char *path, char *buf, size_t buf_size)
     buf[i] = 0;
     return buf;
 }
-
-uint64_t t2s_hash64(uint64_t h, const void *data, size_t size)
-{
-    const unsigned char *p = data;
-    if (h == 0) h = 0xcbf29ce484222325ull;
-    for (size_t i = 0; i < size; i++) {
-        h ^= p[i];
-        h *= 0x100000001b3ull;
-    }
-    return h;
-}

@@ -26,7 +26,4 @@ void t2s_path_join(char *out, size_t out_size, const char *dir, const char *rel)
 void t2s_path_dirname(char *out, size_t out_size, const char *path);
 /* Lower-case extension without the dot ("" when none), e.g. "glb". */
 const char *t2s_path_ext(const char *path, char *buf, size_t buf_size);
-/* 64-bit FNV-1a, for cache keys. Chain by passing the previous hash as h (start with 0). */
-uint64_t t2s_hash64(uint64_t h, const void *data, size_t size);
-
 #endif

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "nn/clip_gpu_internal.h"
+#include "core/hash.h"
 
 /* Upload one host array as a tensor the model owns; half: as fp16, slab: in 32-column slabs
  * (both for matmul weights only). */
@@ -89,30 +90,15 @@ static t2s_status check_supported(const clip_config *cfg)
     return T2S_OK;
 }
 
-/* FNV-1a over 64-bit words: the whole ViT-B/32 (600 MB) hashes in a fraction of a second,
- * where the byte-wise t2s_hash64 would take seconds. */
-static uint64_t hash_words(uint64_t h, const void *data, size_t bytes)
-{
-    const unsigned char *p = data;
-    size_t n = bytes / 8;
-    for (size_t i = 0; i < n; i++) {
-        uint64_t w;
-        memcpy(&w, p + 8 * i, 8);
-        h = (h ^ w) * 0x100000001b3ull;
-    }
-    for (size_t i = n * 8; i < bytes; i++) h = (h ^ p[i]) * 0x100000001b3ull;
-    return h;
-}
-
 static t2s_status load(clip_gpu *c, const clip_model *m)
 {
     const clip_config *cfg = &m->cfg;
     T2S_TRY(clip_config_check(cfg, "clip_gpu"));
     T2S_TRY(check_supported(cfg));
     c->cfg = *cfg;
-    c->hash = hash_words(0xcbf29ce484222325ull, cfg, sizeof *cfg);
-    c->hash = hash_words(c->hash, m->data, m->n_floats * sizeof(float));
-    if (c->fp16) c->hash = hash_words(c->hash, "fp16 weights", 12); /* other numbers: other cache entries */
+    c->hash = t2s_hash64(0, cfg, sizeof *cfg);
+    c->hash = t2s_hash64(c->hash, m->data, m->n_floats * sizeof(float));
+    if (c->fp16) c->hash = t2s_hash64(c->hash, "fp16 weights", 12); /* other numbers: other cache entries */
 
     uint32_t tw = (uint32_t)cfg->text.width, vw = (uint32_t)cfg->vision.width, proj = (uint32_t)cfg->proj_dim;
     uint32_t p = (uint32_t)cfg->patch_size, tokens = 1 + (uint32_t)clip_config_patches(cfg);

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/fs.h"
+#include "core/hash.h"
 
 static const char MAGIC[8] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '1'};
 

@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 
 #include "core/fs.h"
+#include "core/hash.h"
 #include "io/image.h"
 #include "style/materials_internal.h"
 

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "core/fs.h"
+#include "core/hash.h"
 #include "core/log.h"
 #include "core/runlock.h"
 #include "style/clip_guide.h"
