@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hmap.h"
 #include "geom/edges.h"
 
 void t2s_clean_opts_default(t2s_clean_opts *o)
@@ -23,75 +24,46 @@ void t2s_clean_free(t2s_clean *c)
     memset(c, 0, sizeof *c);
 }
 
-static uint64_t mix64(uint64_t x)
-{
-    x ^= x >> 33; x *= 0xff51afd7ed558ccdull;
-    x ^= x >> 33; x *= 0xc4ceb9fe1a85ec53ull;
-    x ^= x >> 33;
-    return x;
-}
-
 /* Weld: uniform grid with cell = tolerance; every vertex looks in the 27 cells around it for an
  * earlier representative within the tolerance (so the lowest input index wins, deterministic). */
 static t2s_status weld(const t2s_mesh *m, double tol, uint32_t *rep)
 {
     uint32_t nv = m->nv;
-    size_t cap = 1;
-    while (cap < 2 * (size_t)nv) cap <<= 1;
-    int64_t *cell_key = malloc(sizeof(int64_t) * 3 * cap);
-    uint32_t *head = malloc(sizeof(uint32_t) * cap);
-    uint32_t *next = malloc(sizeof(uint32_t) * nv);
-    if (!cell_key || !head || !next) {
-        free(cell_key); free(head); free(next);
+    t2s_hmap head; /* grid cell -> its latest vertex; next[] chains a cell's earlier ones */
+    uint32_t *next = malloc(sizeof(uint32_t) * (nv ? nv : 1));
+    if (!next || t2s_hmap_init(&head, 3 * sizeof(int64_t), nv) != T2S_OK) {
+        free(next);
+        t2s_clear_error();
         return t2s_fail(T2S_E_RUNTIME, "out of memory welding %u vertices", nv);
     }
-    for (size_t i = 0; i < cap; i++) head[i] = T2S_NONE;
     double h = tol > 0 ? tol : 1.0;
     double tol2 = tol * tol;
-    for (uint32_t i = 0; i < nv; i++) {
+    t2s_status st = T2S_OK;
+    for (uint32_t i = 0; i < nv && st == T2S_OK; i++) {
         const float *p = m->pos + 3 * i;
         int64_t c[3];
         for (int k = 0; k < 3; k++) c[k] = (int64_t)floor(p[k] / h);
         uint32_t found = T2S_NONE;
-        {
-            int r = tol > 0 ? 1 : 0;
-            for (int dx = -r; dx <= r && found == T2S_NONE; dx++)
-                for (int dy = -r; dy <= r && found == T2S_NONE; dy++)
-                    for (int dz = -r; dz <= r && found == T2S_NONE; dz++) {
-                        int64_t q[3] = { c[0] + dx, c[1] + dy, c[2] + dz };
-                        size_t s = mix64((uint64_t)q[0] * 73856093u ^ (uint64_t)q[1] * 19349663u ^
-                                         (uint64_t)q[2] * 83492791u) & (cap - 1);
-                        while (head[s] != T2S_NONE) {
-                            if (cell_key[3 * s] == q[0] && cell_key[3 * s + 1] == q[1] && cell_key[3 * s + 2] == q[2]) {
-                                for (uint32_t j = head[s]; j != T2S_NONE; j = next[j]) {
-                                    const float *pj = m->pos + 3 * j;
-                                    double d2 = 0;
-                                    for (int k = 0; k < 3; k++) d2 += ((double)p[k] - pj[k]) * ((double)p[k] - pj[k]);
-                                    if (d2 <= tol2 && (found == T2S_NONE || j < found)) found = j;
-                                }
-                                break;
-                            }
-                            s = (s + 1) & (cap - 1);
-                        }
+        int r = tol > 0 ? 1 : 0;
+        for (int dx = -r; dx <= r && found == T2S_NONE; dx++)
+            for (int dy = -r; dy <= r && found == T2S_NONE; dy++)
+                for (int dz = -r; dz <= r && found == T2S_NONE; dz++) {
+                    int64_t q[3] = { c[0] + dx, c[1] + dy, c[2] + dz };
+                    for (uint32_t j = t2s_hmap_get(&head, q, 0); j != T2S_NONE; j = next[j]) {
+                        const float *pj = m->pos + 3 * j;
+                        double d2 = 0;
+                        for (int k = 0; k < 3; k++) d2 += ((double)p[k] - pj[k]) * ((double)p[k] - pj[k]);
+                        if (d2 <= tol2 && (found == T2S_NONE || j < found)) found = j;
                     }
-        }
+                }
         if (found != T2S_NONE) { rep[i] = found; continue; }
         rep[i] = i;
-        size_t s = mix64((uint64_t)c[0] * 73856093u ^ (uint64_t)c[1] * 19349663u ^ (uint64_t)c[2] * 83492791u) &
-                   (cap - 1);
-        while (head[s] != T2S_NONE &&
-               !(cell_key[3 * s] == c[0] && cell_key[3 * s + 1] == c[1] && cell_key[3 * s + 2] == c[2]))
-            s = (s + 1) & (cap - 1);
-        if (head[s] == T2S_NONE) {
-            cell_key[3 * s] = c[0]; cell_key[3 * s + 1] = c[1]; cell_key[3 * s + 2] = c[2];
-            next[i] = T2S_NONE;
-        } else {
-            next[i] = head[s];
-        }
-        head[s] = i;
+        next[i] = t2s_hmap_get(&head, c, 0);
+        st = t2s_hmap_put(&head, c, 0, i);
     }
-    free(cell_key); free(head); free(next);
-    return T2S_OK;
+    t2s_hmap_free(&head);
+    free(next);
+    return st;
 }
 
 typedef struct fkey { uint32_t a, b, c, face; } fkey;

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hmap.h"
 #include "geom/clean.h"
 
 static t2s_status alloc_mesh(t2s_mesh *m, uint32_t nv, uint32_t nf)
@@ -32,16 +33,11 @@ t2s_status t2s_shape_icosphere(uint32_t level, t2s_mesh *out)
     T2S_TRY(alloc_mesh(out, nv, nf));
     double *p = malloc(sizeof(double) * 3 * nv);
     uint32_t *tri = malloc(sizeof(uint32_t) * 3 * nf), *tmp = malloc(sizeof(uint32_t) * 3 * nf);
-    /* edge midpoint lookup: per vertex a small list, fine for the sizes used */
-    uint64_t *ekey = malloc(sizeof(uint64_t) * 2 * nf);
-    uint32_t *eval = malloc(sizeof(uint32_t) * 2 * nf);
-    size_t cap = 1;
-    while (cap < 4 * (size_t)nf) cap <<= 1;
-    uint64_t *hk = malloc(sizeof(uint64_t) * cap);
-    uint32_t *hv = malloc(sizeof(uint32_t) * cap);
-    if (!p || !tri || !tmp || !ekey || !eval || !hk || !hv) {
-        free(p); free(tri); free(tmp); free(ekey); free(eval); free(hk); free(hv);
+    t2s_hmap mids = {0}; /* edge (low << 32 | high vertex) -> its midpoint vertex, per level */
+    if (!p || !tri || !tmp || t2s_hmap_init(&mids, sizeof(uint64_t), 2 * (size_t)nf) != T2S_OK) {
+        free(p); free(tri); free(tmp); t2s_hmap_free(&mids);
         t2s_mesh_free(out);
+        t2s_clear_error();
         return t2s_fail(T2S_E_RUNTIME, "out of memory");
     }
     for (int i = 0; i < 12; i++) {
@@ -51,24 +47,31 @@ t2s_status t2s_shape_icosphere(uint32_t level, t2s_mesh *out)
     memcpy(tri, f0, sizeof f0);
     uint32_t cv = 12, cf = 20;
     for (uint32_t L = 0; L < level; L++) {
-        for (size_t i = 0; i < cap; i++) hk[i] = UINT64_MAX;
+        t2s_hmap_free(&mids);
+        if (t2s_hmap_init(&mids, sizeof(uint64_t), 3 * (size_t)cf / 2) != T2S_OK) {
+            free(p); free(tri); free(tmp);
+            t2s_mesh_free(out);
+            return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        }
         uint32_t nf2 = 0;
         for (uint32_t f = 0; f < cf; f++) {
             uint32_t v[3] = { tri[3 * f], tri[3 * f + 1], tri[3 * f + 2] }, mid[3];
             for (int k = 0; k < 3; k++) {
                 uint32_t a = v[k], b = v[(k + 1) % 3];
                 uint64_t key = a < b ? ((uint64_t)a << 32 | b) : ((uint64_t)b << 32 | a);
-                size_t s = (key * 0x9E3779B97F4A7C15ull) >> 20 & (cap - 1);
-                while (hk[s] != UINT64_MAX && hk[s] != key) s = (s + 1) & (cap - 1);
-                if (hk[s] == UINT64_MAX) {
-                    hk[s] = key;
+                int added;
+                if (t2s_hmap_get_or_put(&mids, &key, 0, cv, &mid[k], &added) != T2S_OK) {
+                    free(p); free(tri); free(tmp); t2s_hmap_free(&mids);
+                    t2s_mesh_free(out);
+                    return t2s_fail(T2S_E_RUNTIME, "out of memory");
+                }
+                if (added) {
                     double q[3], l = 0;
                     for (int d = 0; d < 3; d++) { q[d] = 0.5 * (p[3 * a + d] + p[3 * b + d]); l += q[d] * q[d]; }
                     l = sqrt(l);
                     for (int d = 0; d < 3; d++) p[3 * cv + d] = q[d] / l;
-                    hv[s] = cv++;
+                    cv++;
                 }
-                mid[k] = hv[s];
             }
             uint32_t nt[4][3] = { { v[0], mid[0], mid[2] }, { v[1], mid[1], mid[0] }, { v[2], mid[2], mid[1] },
                                   { mid[0], mid[1], mid[2] } };
@@ -81,7 +84,7 @@ t2s_status t2s_shape_icosphere(uint32_t level, t2s_mesh *out)
     for (uint32_t i = 0; i < nv; i++)
         for (int k = 0; k < 3; k++) out->pos[3 * i + k] = (float)p[3 * i + k];
     memcpy(out->tri, tri, sizeof(uint32_t) * 3 * nf);
-    free(p); free(tri); free(tmp); free(ekey); free(eval); free(hk); free(hv);
+    free(p); free(tri); free(tmp); t2s_hmap_free(&mids);
     return T2S_OK;
 }
 

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/heap.h"
 #include "geom/edges.h"
 
 void t2s_subdiv_free(t2s_subdiv *s)
@@ -14,7 +15,6 @@ void t2s_subdiv_free(t2s_subdiv *s)
 }
 
 typedef struct hent { double len2; uint32_t a, b; } hent;
-typedef struct heap { hent *e; size_t n, cap; } heap;
 
 /* Ties broken by vertex indices so the result never depends on heap internals. */
 static int hgt(const hent *x, const hent *y)
@@ -24,41 +24,7 @@ static int hgt(const hent *x, const hent *y)
     return x->b < y->b;
 }
 
-static int heap_push(heap *h, hent v)
-{
-    if (h->n == h->cap) {
-        size_t nc = h->cap ? 2 * h->cap : 1024;
-        hent *e = realloc(h->e, sizeof(hent) * nc);
-        if (!e) return 0;
-        h->e = e;
-        h->cap = nc;
-    }
-    size_t i = h->n++;
-    while (i > 0) {
-        size_t p = (i - 1) / 2;
-        if (!hgt(&v, &h->e[p])) break;
-        h->e[i] = h->e[p];
-        i = p;
-    }
-    h->e[i] = v;
-    return 1;
-}
-
-static hent heap_pop(heap *h)
-{
-    hent top = h->e[0], last = h->e[--h->n];
-    size_t i = 0;
-    for (;;) {
-        size_t c = 2 * i + 1;
-        if (c >= h->n) break;
-        if (c + 1 < h->n && hgt(&h->e[c + 1], &h->e[c])) c++;
-        if (!hgt(&h->e[c], &last)) break;
-        h->e[i] = h->e[c];
-        i = c;
-    }
-    if (h->n) h->e[i] = last;
-    return top;
-}
+T2S_HEAP_DEFINE(len_heap, hent, hgt)
 
 static double len2(const float *pos, uint32_t a, uint32_t b)
 {
@@ -105,7 +71,7 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
     if (in->col) m->col = malloc(sizeof(float) * 4 * vcap);
     if (in->face_group) m->face_group = malloc(sizeof(uint32_t) * fcap);
     ilist *inc = calloc(vcap, sizeof(ilist));
-    heap h = { 0 };
+    len_heap h = { 0 };
     t2s_edges E = { 0 };
     t2s_status st = T2S_OK;
     if (!m->pos || !m->tri || !out->face_map || (in->nrm && !m->nrm) || (in->uv && !m->uv) || (in->col && !m->col) ||
@@ -129,7 +95,7 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
     for (uint32_t e = 0; e < E.n; e++) {
         double l2 = LEN2(E.v[2 * e], E.v[2 * e + 1]);
         if (l2 > maxl) maxl = l2;
-        if (!heap_push(&h, (hent){ l2, E.v[2 * e], E.v[2 * e + 1] })) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+        if (len_heap_push(&h, (hent){ l2, E.v[2 * e], E.v[2 * e + 1] })) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
     }
     out->max_edge_before = out->max_edge_after = (float)sqrt(maxl);
     t2s_edges_free(&E);
@@ -139,7 +105,7 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
 
     uint32_t around[64];
     while (m->nf < target && h.n) {
-        hent top = heap_pop(&h);
+        hent top = len_heap_pop(&h);
         uint32_t a = top.a, b = top.b;
         /* faces that still have edge a-b (none: stale entry) */
         uint32_t na = 0;
@@ -174,14 +140,14 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
             if (m->face_group) m->face_group[g] = m->face_group[f];
             il_replace(&inc[y], f, g);
             if (!il_add(&inc[mv], f) || !il_add(&inc[mv], g) || !il_add(&inc[c], g) ||
-                !heap_push(&h, (hent){ LEN2(mv, c), mv < c ? mv : c, mv < c ? c : mv })) {
+                len_heap_push(&h, (hent){ LEN2(mv, c), mv < c ? mv : c, mv < c ? c : mv })) {
                 st = t2s_fail(T2S_E_RUNTIME, "out of memory");
                 goto done;
             }
         }
         double half = LEN2(a, mv);
-        if (!heap_push(&h, (hent){ half, a < mv ? a : mv, a < mv ? mv : a }) ||
-            !heap_push(&h, (hent){ LEN2(mv, b), b < mv ? b : mv, b < mv ? mv : b })) {
+        if (len_heap_push(&h, (hent){ half, a < mv ? a : mv, a < mv ? mv : a }) ||
+            len_heap_push(&h, (hent){ LEN2(mv, b), b < mv ? b : mv, b < mv ? mv : b })) {
             st = t2s_fail(T2S_E_RUNTIME, "out of memory");
             goto done;
         }
@@ -189,7 +155,7 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
     }
     /* longest remaining edge */
     while (h.n) {
-        hent top = heap_pop(&h);
+        hent top = len_heap_pop(&h);
         int live = 0;
         ilist *la = &inc[top.a];
         for (uint32_t i = 0; i < la->n && !live; i++) {
@@ -204,7 +170,7 @@ done:
     if (inc)
         for (uint32_t v = 0; v < vcap; v++) free(inc[v].f);
     free(inc);
-    free(h.e);
+    len_heap_free(&h);
     t2s_edges_free(&E);
     if (st != T2S_OK) t2s_subdiv_free(out);
     return st;

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hmap.h"
 #include "geom/uv_atlas.h"
 #include "geom/uv_atlas_internal.h"
 
@@ -113,27 +114,6 @@ static t2s_status keep_file_uvs(const t2s_mesh *in, const uint32_t *part, t2s_uv
     return T2S_OK;
 }
 
-/* Open-addressed map from (global chart vertex, input vertex) to atlas vertex. */
-typedef struct vmap { uint64_t *key; uint32_t *val; size_t cap; } vmap;
-
-static uint32_t vmap_get(vmap *m, uint64_t key, uint32_t fresh, int *added)
-{
-    size_t h = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 17) & (m->cap - 1);
-    for (;;) {
-        if (m->val[h] == UINT32_MAX) {
-            m->key[h] = key;
-            m->val[h] = fresh;
-            *added = 1;
-            return fresh;
-        }
-        if (m->key[h] == key) {
-            *added = 0;
-            return m->val[h];
-        }
-        h = (h + 1) & (m->cap - 1);
-    }
-}
-
 static t2s_status write_generated(const t2s_mesh *in, const t2s_uv_charts *cs, const t2s_uv_place *place,
                                   double scale, t2s_uv_atlas *a)
 {
@@ -141,22 +121,19 @@ static t2s_status write_generated(const t2s_mesh *in, const t2s_uv_charts *cs, c
     t2s_mesh *m = &a->mesh;
     uint32_t *chart_vert_base = malloc(sizeof(uint32_t) * (cs->n + 1));
     uint32_t *face_slot = malloc(sizeof(uint32_t) * nf); /* index of the face inside its chart */
-    vmap map = {0};
-    map.cap = 16;
-    while (map.cap < 6 * (size_t)nf) map.cap <<= 1;
-    map.key = malloc(sizeof(uint64_t) * map.cap);
-    map.val = malloc(sizeof(uint32_t) * map.cap);
+    t2s_hmap map = {0}; /* (global chart vertex, input vertex) -> atlas vertex */
+    int map_ok = t2s_hmap_init(&map, sizeof(uint64_t), 3 * (size_t)nf) == T2S_OK;
+    if (!map_ok) t2s_clear_error();
     uint32_t *src_vertex = malloc(sizeof(uint32_t) * 3 * (size_t)nf); /* per atlas vertex */
     uint32_t *src_chart_vert = malloc(sizeof(uint32_t) * 3 * (size_t)nf);
     a->chart_of_face = malloc(sizeof(uint32_t) * nf);
     m->tri = malloc(sizeof(uint32_t) * 3 * (size_t)nf);
     t2s_status st = T2S_OK;
-    if (!chart_vert_base || !face_slot || !map.key || !map.val || !src_vertex || !src_chart_vert || !a->chart_of_face ||
+    if (!chart_vert_base || !face_slot || !map_ok || !src_vertex || !src_chart_vert || !a->chart_of_face ||
         !m->tri) {
         st = t2s_fail(T2S_E_RUNTIME, "uv atlas: out of memory");
         goto out;
     }
-    memset(map.val, 0xff, sizeof(uint32_t) * map.cap);
     chart_vert_base[0] = 0;
     for (uint32_t c = 0; c < cs->n; c++) {
         chart_vert_base[c + 1] = chart_vert_base[c] + cs->c[c].nv;
@@ -173,7 +150,8 @@ static t2s_status write_generated(const t2s_mesh *in, const t2s_uv_charts *cs, c
             uint32_t local = cs->c[c].corner_vert[3 * face_slot[f] + k], input = in->tri[3 * f + k];
             uint64_t key = (uint64_t)(chart_vert_base[c] + local) << 32 | input;
             int added;
-            uint32_t v = vmap_get(&map, key, nv, &added);
+            uint32_t v;
+            if ((st = t2s_hmap_get_or_put(&map, &key, 0, nv, &v, &added)) != T2S_OK) goto out;
             if (added) {
                 src_vertex[nv] = input;
                 src_chart_vert[nv] = chart_vert_base[c] + local;
@@ -229,8 +207,7 @@ static t2s_status write_generated(const t2s_mesh *in, const t2s_uv_charts *cs, c
 out:
     free(chart_vert_base);
     free(face_slot);
-    free(map.key);
-    free(map.val);
+    t2s_hmap_free(&map);
     free(src_vertex);
     free(src_chart_vert);
     return st;

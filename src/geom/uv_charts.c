@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hmap.h"
 #include "geom/uv_atlas_internal.h"
 #include "geom/uv_param.h"
 
@@ -79,46 +80,18 @@ static void uf_union(uint32_t *p, uint32_t a, uint32_t b)
 
 /* ---- welding and edge pairing ---- */
 
-static uint64_t hash_pos(const float *p)
-{
-    uint64_t h = 1469598103934665603ull;
-    for (int k = 0; k < 3; k++) {
-        float v = p[k] + 0.0f; /* -0 welds with +0 */
-        uint32_t b;
-        memcpy(&b, &v, 4);
-        h = (h ^ b) * 1099511628211ull;
-        h ^= h >> 29;
-    }
-    return h;
-}
-
 static t2s_status weld_positions(cut_ctx *x)
 {
     const t2s_mesh *m = x->m;
-    size_t cap = 16;
-    while (cap < 2 * (size_t)m->nv) cap <<= 1;
-    uint32_t *table = malloc(sizeof(uint32_t) * cap);
-    if (!table) return t2s_fail(T2S_E_RUNTIME, "uv atlas: out of memory");
-    memset(table, 0xff, sizeof(uint32_t) * cap);
+    t2s_hmap first; /* position -> first vertex there */
+    T2S_TRY(t2s_hmap_init(&first, 3 * sizeof(float), m->nv));
     for (uint32_t v = 0; v < m->nv; v++) {
-        const float *p = m->pos + 3 * v;
-        size_t h = hash_pos(p) & (cap - 1);
-        for (;;) {
-            uint32_t e = table[h];
-            if (e == NONE) {
-                table[h] = v;
-                x->weld[v] = v;
-                break;
-            }
-            const float *q = m->pos + 3 * e;
-            if (p[0] == q[0] && p[1] == q[1] && p[2] == q[2]) {
-                x->weld[v] = e;
-                break;
-            }
-            h = (h + 1) & (cap - 1);
-        }
+        float key[3];
+        for (int k = 0; k < 3; k++) key[k] = m->pos[3 * v + k] + 0.0f; /* -0 welds with +0 */
+        t2s_status s = t2s_hmap_get_or_put(&first, key, 0, v, &x->weld[v], NULL);
+        if (s != T2S_OK) { t2s_hmap_free(&first); return s; }
     }
-    free(table);
+    t2s_hmap_free(&first);
     return T2S_OK;
 }
 

@@ -54,6 +54,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/heap.h"
 #include "geom/dual.h"
 #include "geom/edges.h"
 
@@ -140,7 +141,16 @@ typedef struct rg_entry {
     uint32_t a, b, va, vb;
 } rg_entry;
 
-typedef struct rg_heap { rg_entry *e; size_t n, cap; } rg_heap;
+static int ent_lt(const rg_entry *x, const rg_entry *y)
+{
+    if (x->tier != y->tier) return x->tier < y->tier;
+    if (x->k1 != y->k1) return x->k1 < y->k1;
+    if (x->k2 != y->k2) return x->k2 < y->k2;
+    if (x->a != y->a) return x->a < y->a;
+    return x->b < y->b;
+}
+
+T2S_HEAP_DEFINE(rg_heap, rg_entry, ent_lt)
 
 enum { MOM = 9, DESC = 4 };
 
@@ -160,50 +170,6 @@ typedef struct rg {
     rg_heap heap;
 } rg;
 
-static int ent_lt(const rg_entry *x, const rg_entry *y)
-{
-    if (x->tier != y->tier) return x->tier < y->tier;
-    if (x->k1 != y->k1) return x->k1 < y->k1;
-    if (x->k2 != y->k2) return x->k2 < y->k2;
-    if (x->a != y->a) return x->a < y->a;
-    return x->b < y->b;
-}
-
-static int heap_push(rg_heap *h, rg_entry v)
-{
-    if (h->n == h->cap) {
-        size_t cap = h->cap ? 2 * h->cap : 256;
-        rg_entry *e = realloc(h->e, sizeof *e * cap);
-        if (!e) return -1;
-        h->e = e, h->cap = cap;
-    }
-    size_t i = h->n++;
-    while (i) {
-        size_t p = (i - 1) / 2;
-        if (!ent_lt(&v, &h->e[p])) break;
-        h->e[i] = h->e[p];
-        i = p;
-    }
-    h->e[i] = v;
-    return 0;
-}
-
-static rg_entry heap_pop(rg_heap *h)
-{
-    rg_entry top = h->e[0], v = h->e[--h->n];
-    size_t i = 0;
-    for (;;) {
-        size_t l = 2 * i + 1, r = l + 1, m = i;
-        const rg_entry *best = &v;
-        if (l < h->n && ent_lt(&h->e[l], best)) m = l, best = &h->e[l];
-        if (r < h->n && ent_lt(&h->e[r], best)) m = r;
-        if (m == i) break;
-        h->e[i] = h->e[m];
-        i = m;
-    }
-    if (h->n) h->e[i] = v;
-    return top;
-}
 
 static rg_nbr *list_find(rg_list *l, uint32_t r)
 {
@@ -351,7 +317,7 @@ static rg_entry edge_key(const rg *g, uint32_t a, uint32_t b, const rg_nbr *e)
 static int push_edges(rg *g, uint32_t a)
 {
     for (uint32_t i = 0; i < g->nb[a].n; i++)
-        if (heap_push(&g->heap, edge_key(g, a, g->nb[a].e[i].r, &g->nb[a].e[i]))) return -1;
+        if (rg_heap_push(&g->heap, edge_key(g, a, g->nb[a].e[i].r, &g->nb[a].e[i]))) return -1;
     return 0;
 }
 
@@ -689,7 +655,7 @@ static void rg_free(rg *g)
         for (uint32_t i = 0; i < g->n; i++) free(g->nb[i].e);
     free(g->nb), free(g->area), free(g->mom), free(g->ext), free(g->desc), free(g->lo), free(g->hi);
     free(g->grp), free(g->ver), free(g->parent), free(g->alive);
-    free(g->heap.e);
+    rg_heap_free(&g->heap);
 }
 
 static double now_s(void)
@@ -802,7 +768,7 @@ t2s_status t2s_parts_merge_geometry(const t2s_mesh *in, const t2s_clean *cl, con
     for (int phase = -1;;) {
         rg_entry e = {.tier = 3};
         while (g.heap.n) {
-            e = heap_pop(&g.heap);
+            e = rg_heap_pop(&g.heap);
             if (g.alive[e.a] && g.alive[e.b] && g.ver[e.a] == e.va && g.ver[e.b] == e.vb) break;
             e.tier = 3;
         }
@@ -812,7 +778,7 @@ t2s_status t2s_parts_merge_geometry(const t2s_mesh *in, const t2s_clean *cl, con
             g.heap.n = 0;
             for (uint32_t a = 0; a < n; a++)
                 for (uint32_t i = 0; g.alive[a] && i < g.nb[a].n; i++)
-                    if (g.nb[a].e[i].r > a && heap_push(&g.heap, edge_key(&g, a, g.nb[a].e[i].r, &g.nb[a].e[i]))) goto oom;
+                    if (g.nb[a].e[i].r > a && rg_heap_push(&g.heap, edge_key(&g, a, g.nb[a].e[i].r, &g.nb[a].e[i]))) goto oom;
             continue;
         }
         if (e.tier == 3) break; /* nothing left to merge */

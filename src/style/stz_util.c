@@ -4,44 +4,44 @@
 #include <stdlib.h>
 #include <string.h>
 
-
-/* key = vertex * n_groups + group would overflow for big meshes; hash (vertex, group) pairs. */
-typedef struct pair_slot { uint32_t v, g, out; } pair_slot;
+#include "core/hmap.h"
 
 t2s_status stz_split_by_group(const t2s_mesh *m, const uint32_t *gof, t2s_mesh *out, uint32_t **gov_out)
 {
     memset(out, 0, sizeof *out);
     *gov_out = NULL;
-    uint64_t cap = 1;
-    while (cap < 2ull * 3 * m->nf + 16) cap <<= 1;
-    pair_slot *slots = malloc(cap * sizeof *slots);
+    t2s_hmap split; /* (input vertex, group) -> output vertex */
+    int split_ok = t2s_hmap_init(&split, 2 * sizeof(uint32_t), 3 * (size_t)m->nf) == T2S_OK;
+    if (!split_ok) t2s_clear_error();
     uint32_t *tri = malloc(sizeof(uint32_t) * 3 * m->nf);
     uint32_t *src = malloc(sizeof(uint32_t) * 3 * m->nf); /* output vertex -> input vertex */
     uint32_t *gov = malloc(sizeof(uint32_t) * 3 * m->nf);
     uint32_t *fg = malloc(sizeof(uint32_t) * (m->nf ? m->nf : 1));
-    if (!slots || !tri || !src || !gov || !fg) {
-        free(slots), free(tri), free(src), free(gov), free(fg);
+    if (!split_ok || !tri || !src || !gov || !fg) {
+        t2s_hmap_free(&split), free(tri), free(src), free(gov), free(fg);
         return t2s_fail(T2S_E_RUNTIME, "out of memory splitting a mesh of %u faces", m->nf);
     }
-    memset(slots, 0xff, cap * sizeof *slots);
     uint32_t nv = 0;
     for (uint32_t f = 0; f < m->nf; f++) {
         uint32_t g = gof[f];
         fg[f] = g;
         for (int k = 0; k < 3; k++) {
             uint32_t v = m->tri[3 * f + k];
-            uint64_t h = ((uint64_t)v * 0x9E3779B97F4A7C15ull ^ (uint64_t)g * 0xC2B2AE3D27D4EB4Full) & (cap - 1);
-            while (slots[h].v != UINT32_MAX && !(slots[h].v == v && slots[h].g == g)) h = (h + 1) & (cap - 1);
-            if (slots[h].v == UINT32_MAX) {
-                slots[h] = (pair_slot){v, g, nv};
+            uint32_t key[2] = {v, g};
+            int added;
+            t2s_status s = t2s_hmap_get_or_put(&split, key, 0, nv, &tri[3 * f + k], &added);
+            if (s != T2S_OK) {
+                t2s_hmap_free(&split), free(tri), free(src), free(gov), free(fg);
+                return s;
+            }
+            if (added) {
                 src[nv] = v;
                 gov[nv] = g;
                 nv++;
             }
-            tri[3 * f + k] = slots[h].out;
         }
     }
-    free(slots);
+    t2s_hmap_free(&split);
     out->nv = nv;
     out->nf = m->nf;
     out->tri = tri;
