@@ -1,23 +1,16 @@
 /* OBJ: tinyobjloader parses (io/obj_adapter.cpp); this turns its separate position / normal /
  * texcoord index streams into one vertex list and checks every index. */
+#define _POSIX_C_SOURCE 200809L
 #include "io/obj.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/hmap.h"
 #include "core/log.h"
 #include "io/image.h"
 #include "io/obj_raw.h"
-
-/* open-addressing map from a (v, n, t) triple to an output vertex */
-typedef struct vmap { int64_t *keys; uint32_t *vals; size_t cap; } vmap;
-
-static uint64_t mix(uint64_t x)
-{
-    x ^= x >> 33; x *= 0xff51afd7ed558ccdULL; x ^= x >> 33; x *= 0xc4ceb9fe1a85ec53ULL; x ^= x >> 33;
-    return x;
-}
 
 static t2s_status build(const char *path, const t2s_objraw *r, t2s_mesh *m)
 {
@@ -45,7 +38,7 @@ static t2s_status build(const char *path, const t2s_objraw *r, t2s_mesh *m)
     for (size_t f = 0; f < r->ntri; f++) m->face_group[f] = r->shape[f];
 
     /* which source corner each output vertex comes from */
-    size_t nout = 0, cap;
+    size_t nout = 0;
     int *src;  /* nout × (v, n, t) */
     if (!any_n && !any_t) {
         /* positions only: keep the file's vertex numbering (unreferenced vertices too) */
@@ -55,28 +48,26 @@ static t2s_status build(const char *path, const t2s_objraw *r, t2s_mesh *m)
         for (size_t i = 0; i < nout; i++) { src[3 * i] = (int)i; src[3 * i + 1] = src[3 * i + 2] = -1; }
         for (size_t i = 0; i < 3 * r->ntri; i++) m->tri[i] = (uint32_t)r->corner[3 * i];
     } else {
-        cap = 16;
-        while (cap < 6 * r->ntri) cap *= 2;
-        vmap h = {malloc(sizeof(int64_t) * cap * 2), malloc(sizeof(uint32_t) * cap), cap};
+        /* (v, n, t) corner triple -> output vertex */
+        t2s_hmap h;
         src = malloc(sizeof(int) * 9 * r->ntri);
-        if (!h.keys || !h.vals || !src) {
-            free(h.keys); free(h.vals); free(src);
+        if (!src || t2s_hmap_init(&h, 3 * sizeof(int), 3 * r->ntri) != T2S_OK) {
+            free(src);
+            t2s_clear_error();
             return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
         }
-        memset(h.keys, 0xff, sizeof(int64_t) * cap * 2);  /* -1: empty */
         for (size_t i = 0; i < 3 * r->ntri; i++) {
             const int *c = r->corner + 3 * i;
-            int64_t k0 = c[0], k1 = ((int64_t)(c[1] + 1) << 32) | (uint32_t)(c[2] + 1);
-            size_t slot = mix((uint64_t)k0 * 0x9E3779B97F4A7C15ULL ^ (uint64_t)k1) & (cap - 1);
-            while (h.keys[2 * slot] != -1 && (h.keys[2 * slot] != k0 || h.keys[2 * slot + 1] != k1)) slot = (slot + 1) & (cap - 1);
-            if (h.keys[2 * slot] == -1) {
-                h.keys[2 * slot] = k0; h.keys[2 * slot + 1] = k1; h.vals[slot] = (uint32_t)nout;
-                memcpy(src + 3 * nout, c, 3 * sizeof(int));
-                nout++;
+            int added;
+            if (t2s_hmap_get_or_put(&h, c, 0, (uint32_t)nout, &m->tri[i], &added) != T2S_OK) {
+                t2s_hmap_free(&h);
+                free(src);
+                t2s_clear_error();
+                return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
             }
-            m->tri[i] = h.vals[slot];
+            if (added) memcpy(src + 3 * nout++, c, 3 * sizeof(int));
         }
-        free(h.keys); free(h.vals);
+        t2s_hmap_free(&h);
     }
     m->nv = (uint32_t)nout;
     m->pos = malloc(sizeof(float) * 3 * (nout + 1));
@@ -101,9 +92,33 @@ static t2s_status build(const char *path, const t2s_objraw *r, t2s_mesh *m)
     return T2S_OK;
 }
 
-t2s_status t2s_obj_load(const char *path, t2s_mesh *out)
+static t2s_status copy_group_names(const char *path, const t2s_objraw *r, const t2s_mesh *m, char ***names_out,
+                                   uint32_t *n_out)
+{
+    uint32_t ng = 0;
+    for (uint32_t f = 0; f < m->nf; f++)
+        if (m->face_group[f] + 1 > ng) ng = m->face_group[f] + 1;
+    char **names = calloc(ng ? ng : 1, sizeof *names);
+    if (!names) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+    for (uint32_t i = 0; i < ng; i++) {
+        const char *n = i < r->nshapes && r->shape_names[i] ? r->shape_names[i] : "";
+        names[i] = strdup(n);
+        if (!names[i]) {
+            for (uint32_t k = 0; k < i; k++) free(names[k]);
+            free(names);
+            return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
+        }
+    }
+    *names_out = names;
+    *n_out = ng;
+    return T2S_OK;
+}
+
+t2s_status t2s_obj_load_groups(const char *path, t2s_mesh *out, char ***group_names, uint32_t *n_groups)
 {
     memset(out, 0, sizeof *out);
+    if (group_names) *group_names = NULL;
+    if (n_groups) *n_groups = 0;
     t2s_objraw *r;
     T2S_TRY(t2s_objraw_parse(path, &r));
     if (r->warnings) {
@@ -111,8 +126,11 @@ t2s_status t2s_obj_load(const char *path, t2s_mesh *out)
         T2S_WARN("%s: %.*s", path, nl ? (int)(nl - r->warnings) : (int)strlen(r->warnings), r->warnings);
     }
     t2s_status s = build(path, r, out);
-    t2s_objraw_free(r);
     if (!s) s = t2s_mesh_validate(out, path);
+    if (!s && group_names) s = copy_group_names(path, r, out, group_names, n_groups);
+    t2s_objraw_free(r);
     if (s) t2s_mesh_free(out);
     return s;
 }
+
+t2s_status t2s_obj_load(const char *path, t2s_mesh *out) { return t2s_obj_load_groups(path, out, NULL, NULL); }

@@ -12,5 +12,9 @@
 #include "io/mesh.h"
 
 t2s_status t2s_obj_load(const char *path, t2s_mesh *out);
+/* The same, and the name of each face group (*n_groups = 1 + the largest face_group; names as
+ * tinyobjloader gives them: the latest `o` name, or the `g` names joined by one space, "" when
+ * the file names none). *group_names: malloc'd array of malloc'd strings. */
+t2s_status t2s_obj_load_groups(const char *path, t2s_mesh *out, char ***group_names, uint32_t *n_groups);
 
 #endif

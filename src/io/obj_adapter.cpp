@@ -21,6 +21,7 @@ struct Impl {
     tinyobj::ObjReader reader;
     std::vector<int> corner;
     std::vector<uint32_t> shape;
+    std::vector<const char *> shape_names;
     std::string warnings;
     t2s_objraw raw{};
 };
@@ -51,6 +52,7 @@ extern "C" t2s_status t2s_objraw_parse(const char *path, t2s_objraw **out)
         const tinyobj::attrib_t &a = I->reader.GetAttrib();
         const auto &shapes = I->reader.GetShapes();
         for (uint32_t s = 0; s < shapes.size(); s++) {
+            I->shape_names.push_back(shapes[s].name.c_str());
             const tinyobj::mesh_t &m = shapes[s].mesh;
             size_t k = 0;
             for (size_t f = 0; f < m.num_face_vertices.size(); f++) {
@@ -83,6 +85,7 @@ extern "C" t2s_status t2s_objraw_parse(const char *path, t2s_objraw **out)
         r.corner = I->corner.data();
         r.shape = I->shape.data();
         r.nshapes = uint32_t(shapes.size());
+        r.shape_names = I->shape_names.data();
         r.warnings = I->warnings.empty() ? nullptr : I->warnings.c_str();
         r.impl = I.get();
         *out = &r;

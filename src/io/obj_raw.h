@@ -22,6 +22,8 @@ typedef struct t2s_objraw {
     const int *corner;       /* ntri*3 corners × (v, n, t) indices, -1 when absent */
     const uint32_t *shape;   /* ntri: index of the o/g shape, in file order */
     uint32_t nshapes;
+    const char *const *shape_names; /* nshapes: as tinyobjloader names them (the latest `o`
+                                       name, or the `g` names joined by one space; "" if none) */
     const char *warnings;    /* tinyobjloader's warnings or NULL */
     void *impl;
 } t2s_objraw;
