@@ -28,6 +28,7 @@
 #include <stdint.h>
 
 #include "core/status.h"
+#include "nn/clip_normalize.h" /* steps 1-3 */
 
 #define CLIP_CONTEXT_LENGTH 77
 #define CLIP_SOT_TOKEN 49406 /* <|startoftext|> in the CLIP vocabulary */
@@ -54,10 +55,6 @@ const char *clip_tokenizer_token_text(const clip_tokenizer *tok, int id);
 int clip_tokenizer_token_id(const clip_tokenizer *tok, const char *text);
 /* Rank (line index, 0-based) of the merge "a b", or -1. */
 int clip_tokenizer_merge_rank(const clip_tokenizer *tok, const char *a, const char *b);
-
-/* The normalised text (steps 1-3 above) the pre-split sees; malloc'd, NUL-terminated.
- * T2S_E_INPUT when text is not valid UTF-8. */
-t2s_status clip_normalize_text(const char *text, char **out);
 
 /* BPE ids of text without start/end tokens and without truncation. *ids is malloc'd (may be
  * NULL when *n is 0). */
