@@ -67,17 +67,98 @@ add_custom_command(OUTPUT ${T2S_GENERATED_DIR}/html_entities.inc
 # library in tests/fuzz) can wait for the table
 add_custom_target(t2s_html_entities DEPENDS ${T2S_GENERATED_DIR}/html_entities.inc)
 
-# ---- Core library: everything under src/ except the app ----
-file(GLOB_RECURSE T2S_LIB_SOURCES CONFIGURE_DEPENDS
-     ${CMAKE_SOURCE_DIR}/src/*.c ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(FILTER T2S_LIB_SOURCES EXCLUDE REGEX "/src/app/")
-add_library(t2s_core STATIC ${T2S_LIB_SOURCES} ${T2S_SPIRV_SOURCES})
-target_include_directories(t2s_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/spirv
-                           ${CHOLMOD_INCLUDE})
-target_include_directories(t2s_core PRIVATE ${TINYGLTF_INCLUDE} ${T2S_GENERATED_DIR})
-add_dependencies(t2s_core t2s_html_entities)
+# ---- Libraries: one per layer; a layer links only the layers below it ----
+# core <- gpu <- nn;  core <- io <- geom;  core, gpu, io <- render;  all of them <- style <- app.
+# Each layer's sources are globbed from its folder (new files are picked up); the C reference
+# implementations and test-only shapes go to t2s_ref instead, which only the tests and the
+# tool's `bench` command link. tools/check_layers.cmake (test_host_layers) checks the includes
+# against the same graph, and the link_check_<layer> targets link each layer's whole archive
+# against only what it declares, so a call that runs up the layers fails the build.
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+set(T2S_LAYERS core gpu nn io geom render style)
+set(T2S_LAYER_DEPS_core "")
+set(T2S_LAYER_DEPS_gpu core)
+set(T2S_LAYER_DEPS_nn gpu core)
+set(T2S_LAYER_DEPS_io core)
+set(T2S_LAYER_DEPS_geom io core)
+set(T2S_LAYER_DEPS_render gpu io core)
+set(T2S_LAYER_DEPS_style render geom nn gpu io core)
+set(T2S_LAYER_DEPS_app style render geom nn gpu io core)
+# reference implementations and test shapes (t2s_ref)
+set(T2S_REF_REGEX "(_ref\\.c|/geom/shapes\\.c|/geom/geom_bench\\.c)$")
+
+# Algorithm versions of the on-disk caches (core/algo_versions.h, regenerated at build time):
+# each a hash of the sources that compute what that cache stores.
+set(T2S_ALGO_INPUTS ${CMAKE_BINARY_DIR}/algo_inputs.txt)
+set(T2S_ALGO_HEADER ${T2S_GENERATED_DIR}/core/algo_versions.h)
+file(GLOB T2S_ALGO_SEGMENT CONFIGURE_DEPENDS
+     ${CMAKE_SOURCE_DIR}/src/geom/segment.* ${CMAKE_SOURCE_DIR}/src/geom/seg_*.[ch]
+     ${CMAKE_SOURCE_DIR}/src/geom/dual.* ${CMAKE_SOURCE_DIR}/src/geom/edges.*
+     ${CMAKE_SOURCE_DIR}/src/geom/clean.* ${CMAKE_SOURCE_DIR}/src/geom/laplace.*
+     ${CMAKE_SOURCE_DIR}/src/geom/maxflow.* ${CMAKE_SOURCE_DIR}/src/geom/part_merge.*
+     ${CMAKE_SOURCE_DIR}/src/core/hmap.* ${CMAKE_SOURCE_DIR}/src/core/heap.*)
+list(FILTER T2S_ALGO_SEGMENT EXCLUDE REGEX "/seg_metrics\\.")
+file(GLOB T2S_ALGO_EIGEN CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/geom/laplace.*
+     ${CMAKE_SOURCE_DIR}/src/geom/edges.*)
+file(GLOB_RECURSE T2S_ALGO_PIPELINES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp
+     ${CMAKE_SOURCE_DIR}/shaders/*.glsl ${CMAKE_SOURCE_DIR}/src/gpu/*)
+set(algo_lines "")
+foreach(kind SEGMENT EIGEN PIPELINES)
+  foreach(f ${T2S_ALGO_${kind}})
+    string(APPEND algo_lines "${kind} ${f}\n")
+  endforeach()
+endforeach()
+file(WRITE ${T2S_ALGO_INPUTS}.new "${algo_lines}")
+configure_file(${T2S_ALGO_INPUTS}.new ${T2S_ALGO_INPUTS} COPYONLY)
+add_custom_command(OUTPUT ${T2S_ALGO_HEADER}
+                   COMMAND ${CMAKE_COMMAND} -DINPUTS=${T2S_ALGO_INPUTS} -DROOT=${CMAKE_SOURCE_DIR}
+                           -DOUT=${T2S_ALGO_HEADER} -P ${CMAKE_SOURCE_DIR}/tools/algo_versions.cmake
+                   DEPENDS ${T2S_ALGO_INPUTS} ${CMAKE_SOURCE_DIR}/tools/algo_versions.cmake
+                           ${T2S_ALGO_SEGMENT} ${T2S_ALGO_EIGEN} ${T2S_ALGO_PIPELINES}
+                   COMMENT "Cache algorithm versions (hashes of their sources)")
+add_custom_target(t2s_algo_versions DEPENDS ${T2S_ALGO_HEADER})
+
+file(GLOB_RECURSE T2S_ALL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c ${CMAKE_SOURCE_DIR}/src/*.cpp)
+set(T2S_REF_SOURCES ${T2S_ALL_SOURCES})
+list(FILTER T2S_REF_SOURCES INCLUDE REGEX "${T2S_REF_REGEX}")
+foreach(layer ${T2S_LAYERS})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${layer}/*.c ${CMAKE_SOURCE_DIR}/src/${layer}/*.cpp)
+  list(FILTER srcs EXCLUDE REGEX "${T2S_REF_REGEX}")
+  if(layer STREQUAL "gpu")
+    list(APPEND srcs ${T2S_SPIRV_SOURCES})
+  endif()
+  add_library(t2s_${layer} STATIC ${srcs})
+  add_dependencies(t2s_${layer} t2s_algo_versions)
+  foreach(dep ${T2S_LAYER_DEPS_${layer}})
+    target_link_libraries(t2s_${layer} PUBLIC t2s_${dep})
+  endforeach()
+endforeach()
+
+# generated/: core/algo_versions.h and the tokenizer's html_entities.inc
+target_include_directories(t2s_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${T2S_GENERATED_DIR})
+target_compile_definitions(t2s_core PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           T2S_VERSION="${PROJECT_VERSION}")
+target_link_libraries(t2s_core PUBLIC PkgConfig::XXHASH PkgConfig::CJSON m pthread dl)
+target_include_directories(t2s_gpu PUBLIC ${CMAKE_BINARY_DIR}/spirv)
+target_link_libraries(t2s_gpu PUBLIC Vulkan::Vulkan)
+add_dependencies(t2s_nn t2s_html_entities)
+target_link_libraries(t2s_nn PUBLIC PkgConfig::PCRE2 PkgConfig::ZLIB PkgConfig::UTF8PROC)
+if(OPENBLAS_LIB)
+  target_link_libraries(t2s_nn PUBLIC ${OPENBLAS_LIB})
+  target_compile_definitions(t2s_nn PUBLIC T2S_HAVE_OPENBLAS=1)
+endif()
+target_include_directories(t2s_io PRIVATE ${TINYGLTF_INCLUDE})
 if(TINYOBJ_INCLUDE)
-  target_include_directories(t2s_core PRIVATE ${TINYOBJ_INCLUDE})
+  target_include_directories(t2s_io PRIVATE ${TINYOBJ_INCLUDE})
+endif()
+target_link_libraries(t2s_io PUBLIC PkgConfig::OIIO PkgConfig::ZLIB PkgConfig::CGLM)
+if(TINYOBJ_LIB)
+  target_link_libraries(t2s_io PUBLIC ${TINYOBJ_LIB})
+endif()
+target_include_directories(t2s_geom PUBLIC ${CHOLMOD_INCLUDE})
+target_link_libraries(t2s_geom PUBLIC ${CHOLMOD_LIB} ${SUITESPARSECONFIG_LIB} ${ARPACK_LIB})
+if(OPENBLAS_LIB)
+  target_link_libraries(t2s_geom PUBLIC ${OPENBLAS_LIB})
 endif()
 # Only the CGAL adapter sees CGAL and Eigen (a system include folder is never added again: that
 # would break the C++ headers' #include_next)
@@ -87,23 +168,31 @@ if(NOT CGAL_INCLUDE STREQUAL "/usr/include")
 endif()
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/geom/uv_param_adapter.cpp PROPERTIES
   INCLUDE_DIRECTORIES "${T2S_CGAL_INCLUDES}" COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)
-target_compile_definitions(t2s_core PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                           T2S_VERSION="${PROJECT_VERSION}")
-target_link_libraries(t2s_core PUBLIC Vulkan::Vulkan PkgConfig::CJSON PkgConfig::PCRE2
-                      PkgConfig::ZLIB PkgConfig::UTF8PROC PkgConfig::OIIO PkgConfig::CGLM
-                      ${CHOLMOD_LIB} ${SUITESPARSECONFIG_LIB} ${ARPACK_LIB} m pthread dl)
-if(TINYOBJ_LIB)
-  target_link_libraries(t2s_core PUBLIC ${TINYOBJ_LIB})
-endif()
-if(OPENBLAS_LIB)
-  target_link_libraries(t2s_core PUBLIC ${OPENBLAS_LIB})
-  target_compile_definitions(t2s_core PUBLIC T2S_HAVE_OPENBLAS=1)
-endif()
 
-# ---- The tool ----
+# Reference implementations and test shapes: the tests and `bench` only
+add_library(t2s_ref STATIC ${T2S_REF_SOURCES})
+target_link_libraries(t2s_ref PUBLIC t2s_style)
+
+# ---- The tool: the app library (commands), `bench` apart (it links t2s_ref), and main ----
 file(GLOB T2S_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.c)
-add_executable(text2scene ${T2S_APP_SOURCES})
-target_link_libraries(text2scene PRIVATE t2s_core)
+set(T2S_BENCH_SOURCES ${T2S_APP_SOURCES})
+list(FILTER T2S_BENCH_SOURCES INCLUDE REGEX "/(bench_[a-z_]+|cmd_bench)\\.c$")
+list(FILTER T2S_APP_SOURCES EXCLUDE REGEX "/(bench_[a-z_]+|cmd_bench|main)\\.c$")
+add_library(t2s_app STATIC ${T2S_APP_SOURCES})
+target_link_libraries(t2s_app PUBLIC t2s_style)
+add_library(t2s_bench STATIC ${T2S_BENCH_SOURCES})
+target_link_libraries(t2s_bench PUBLIC t2s_app t2s_ref)
+add_executable(text2scene ${CMAKE_SOURCE_DIR}/src/app/main.c)
+target_link_libraries(text2scene PRIVATE t2s_app t2s_bench)
+
+# Every library's whole archive linked against only the libraries it declares: an object that
+# calls into a layer above (or into t2s_ref) leaves an undefined symbol and fails this link.
+file(WRITE ${CMAKE_BINARY_DIR}/link_check_main.c "int main(void) { return 0; }\n")
+foreach(lib ${T2S_LAYERS} ref app bench)
+  add_executable(link_check_${lib} ${CMAKE_BINARY_DIR}/link_check_main.c)
+  target_link_libraries(link_check_${lib} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,t2s_${lib}>")
+  set_target_properties(link_check_${lib} PROPERTIES LINKER_LANGUAGE CXX)
+endforeach()
 
 # ---- The report's 3D viewer (three.js bundle) ----
 add_subdirectory(web)

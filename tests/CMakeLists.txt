@@ -5,7 +5,7 @@
 file(GLOB T2S_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 add_library(t2s_testlib STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/testutil.c)
 target_include_directories(t2s_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(t2s_testlib PUBLIC t2s_core PkgConfig::CMOCKA)
+target_link_libraries(t2s_testlib PUBLIC t2s_app t2s_ref PkgConfig::CMOCKA)
 set(T2S_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
 set(T2S_TEST_ENV "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
 foreach(src ${T2S_TEST_SOURCES})
@@ -42,3 +42,26 @@ set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CO
 # Fuzz harnesses of the parsers: libFuzzer targets with T2S_FUZZ, else replay executables that
 # run the regression inputs and the seed corpus once in every test run.
 add_subdirectory(fuzz)
+
+# Includes against the layer graph that the libraries link by (CMakeLists.txt T2S_LAYER_DEPS_*)
+set(layer_args "")
+foreach(layer ${T2S_LAYERS} app)
+  string(REPLACE ";" "," d "${T2S_LAYER_DEPS_${layer}}")
+  list(APPEND layer_args "${layer}=${d}")
+endforeach()
+add_test(NAME test_host_layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py
+         ${CMAKE_SOURCE_DIR}/src ${layer_args}
+         --ref-headers "nn/clip_ref.h,render/render_ref.h,geom/shapes.h,geom/geom_bench.h"
+         --ref-users "(_ref\\.c|geom/shapes\\.c|geom/geom_bench\\.c|app/bench_[a-z_]+\\.c|app/cmd_bench\\.c)$")
+set_tests_properties(test_host_layers PROPERTIES TIMEOUT 60 LABELS host)
+# The cache algorithm versions (tools/algo_versions.cmake) follow their sources
+add_test(NAME test_host_algo_versions COMMAND ${CMAKE_COMMAND} -DSCRIPT=${CMAKE_SOURCE_DIR}/tools/algo_versions.cmake
+         -DWORK=${CMAKE_BINARY_DIR}/test-algo-versions -P ${CMAKE_CURRENT_SOURCE_DIR}/test_algo_versions.cmake)
+set_tests_properties(test_host_algo_versions PROPERTIES TIMEOUT 60 LABELS host)
+# Every ctest run starts from an empty cache folder (pipelines, segmentations, eigenfunctions):
+# no test passes on what an earlier run or an older build left there.
+add_test(NAME test_cache_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_BINARY_DIR}/test-cache)
+set_tests_properties(test_cache_clean PROPERTIES FIXTURES_SETUP t2s_test_cache LABELS "host;gpu")
+get_property(t2s_all_tests DIRECTORY PROPERTY TESTS)
+list(REMOVE_ITEM t2s_all_tests test_cache_clean)
+set_tests_properties(${t2s_all_tests} PROPERTIES FIXTURES_REQUIRED t2s_test_cache)

@@ -31,5 +31,5 @@ else()
   message(STATUS "3D viewer: three.js / esbuild not found (tools/bootstrap.sh installs them): reports show stills only")
 endif()
 # Where the tool looks for the bundle when T2S_VIEWER_DIR is not set.
-set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/style/report_viewer.c TARGET_DIRECTORY t2s_core APPEND PROPERTY
+set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/style/report_viewer.c TARGET_DIRECTORY t2s_style APPEND PROPERTY
              COMPILE_DEFINITIONS T2S_VIEWER_BUILD_DIR="${T2S_VIEWER_DIR}")

@@ -16,7 +16,9 @@ int openblas_get_num_threads(void);
 #include <arpack/arpack.h>
 #include <cholmod.h>
 
+#include "core/algo_versions.h"
 #include "core/fs.h"
+#include "core/hash.h"
 #include "core/log.h"
 
 void t2s_lb_opts_default(t2s_lb_opts *o)
@@ -424,7 +426,7 @@ void t2s_lb_features(const t2s_lb *lb, uint32_t width, float *out)
 
 static uint64_t lb_key(const t2s_mesh *m, const t2s_lb_opts *o)
 {
-    uint64_t h = t2s_hash64(0, LB_MAGIC, 8);
+    uint64_t h = t2s_hash64(t2s_cache_key("eigen", T2S_ALGO_EIGEN), LB_MAGIC, 8);
     h = t2s_hash64(h, &m->nv, sizeof m->nv);
     h = t2s_hash64(h, &m->nf, sizeof m->nf);
     h = t2s_hash64(h, m->pos, sizeof(float) * 3 * m->nv);

@@ -7,7 +7,9 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/algo_versions.h"
 #include "core/fs.h"
+#include "core/hash.h"
 #include "core/log.h"
 #include "geom/dual.h"
 #include "geom/edges.h"
@@ -246,7 +248,9 @@ done:
     return st;
 }
 
-#define SEG_MAGIC "T2SSEG03" /* bump whenever an algorithm changes its output: old caches then miss */
+/* the file layout; the key carries the algorithm version (T2S_ALGO_SEGMENT, a hash of the
+ * sources that segment), so a changed algorithm misses every older entry */
+#define SEG_MAGIC "T2SSEG03"
 
 t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out, int *from_cache)
 {
@@ -257,7 +261,7 @@ t2s_status t2s_segment_cached(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_s
     char dir[1024], path[1200];
     int have = t2s_cache_dir("geom", dir, sizeof dir);
     if (have) {
-        uint64_t h = t2s_hash64(0, SEG_MAGIC, 8);
+        uint64_t h = t2s_hash64(t2s_cache_key("segment", T2S_ALGO_SEGMENT), SEG_MAGIC, 8);
         h = t2s_hash64(h, &m->nv, sizeof m->nv);
         h = t2s_hash64(h, &m->nf, sizeof m->nf);
         h = t2s_hash64(h, m->pos, sizeof(float) * 3 * m->nv);

@@ -4,7 +4,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/algo_versions.h"
 #include "core/fs.h"
+#include "core/hash.h"
 #include "core/log.h"
 #include "gpu/gpu_internal.h"
 #include "spirv_registry.h"
@@ -57,8 +59,10 @@ static void cache_path(gpu_ctx *ctx, char *out, size_t size)
     char dir[900];
     out[0] = 0;
     if (!t2s_cache_dir("pipelines", dir, sizeof dir)) return;
-    snprintf(out, size, "%s/%08x-%08x-%08x.bin", dir, ctx->prof.vendor_id, ctx->prof.device_id,
-             ctx->prof.driver_version);
+    /* the driver checks its own cache header; the key adds the shaders and the pipeline code */
+    uint64_t key = t2s_cache_key("pipelines", T2S_ALGO_PIPELINES);
+    snprintf(out, size, "%s/%08x-%08x-%08x-%016llx.bin", dir, ctx->prof.vendor_id, ctx->prof.device_id,
+             ctx->prof.driver_version, (unsigned long long)key);
 }
 
 t2s_status gpu_pipelines_init(gpu_ctx *ctx)

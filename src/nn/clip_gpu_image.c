@@ -16,7 +16,6 @@
 #include <string.h>
 
 #include "nn/clip_gpu_internal.h"
-#include "nn/clip_ref.h" /* CLIP_PIXEL_MEAN / CLIP_PIXEL_STD */
 
 typedef struct layer_act {
     nn_tensor res, y, mean1, rstd1, mean2, rstd2, qkv, probs, u;

@@ -22,10 +22,6 @@
 #include "core/status.h"
 #include "nn/clip_weights.h"
 
-/* CLIP's image normalisation (OpenAI / Hugging Face CLIPImageProcessor). */
-extern const float CLIP_PIXEL_MEAN[3];
-extern const float CLIP_PIXEL_STD[3];
-
 /* ids: n ids (n <= cfg.context; 0-padded sequences from clip_tokenize work with n = 77), each in
  * [0, vocab_size). emb: proj_dim floats. */
 t2s_status clip_ref_text(const clip_model *m, const int32_t *ids, int n, float *emb);

@@ -125,4 +125,8 @@ typedef struct clip_tensor_ref {
  * count (at most max written; call with max 0 to size). */
 int clip_tensor_list(const clip_model *m, clip_naming naming, clip_tensor_ref *out, int max);
 
+/* CLIP's image normalisation (OpenAI / Hugging Face CLIPImageProcessor). */
+extern const float CLIP_PIXEL_MEAN[3];
+extern const float CLIP_PIXEL_STD[3];
+
 #endif

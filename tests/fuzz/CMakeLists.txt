@@ -12,7 +12,8 @@ if(T2S_FUZZ)
   file(GLOB parser_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/*.c
        ${CMAKE_SOURCE_DIR}/src/io/*.c ${CMAKE_SOURCE_DIR}/src/io/*.cpp)
   list(APPEND parser_sources ${CMAKE_SOURCE_DIR}/src/nn/clip_weights.c
-       ${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer.c ${CMAKE_SOURCE_DIR}/src/style/checkpoint.c
+       ${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer.c ${CMAKE_SOURCE_DIR}/src/nn/clip_normalize.c
+       ${CMAKE_SOURCE_DIR}/src/style/checkpoint.c
        ${CMAKE_SOURCE_DIR}/src/style/settings.c)
   add_library(t2s_fuzz_lib STATIC ${parser_sources} harness_util.c harness_fixtures.c)
   target_include_directories(t2s_fuzz_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
@@ -23,7 +24,7 @@ if(T2S_FUZZ)
   endif()
   target_compile_definitions(t2s_fuzz_lib PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                              T2S_VERSION="${PROJECT_VERSION}")
-  target_link_libraries(t2s_fuzz_lib PUBLIC PkgConfig::CJSON PkgConfig::PCRE2 PkgConfig::ZLIB
+  target_link_libraries(t2s_fuzz_lib PUBLIC PkgConfig::XXHASH PkgConfig::CJSON PkgConfig::PCRE2 PkgConfig::ZLIB
                         PkgConfig::UTF8PROC PkgConfig::OIIO PkgConfig::CGLM m pthread)
   if(TINYOBJ_LIB)
     target_link_libraries(t2s_fuzz_lib PUBLIC ${TINYOBJ_LIB})
@@ -44,7 +45,7 @@ endif()
 
 add_library(t2s_fuzz_support STATIC harness_util.c harness_fixtures.c)
 target_include_directories(t2s_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(t2s_fuzz_support PUBLIC t2s_core)
+target_link_libraries(t2s_fuzz_support PUBLIC t2s_style)
 add_executable(make_fuzz_seeds make_fuzz_seeds.c)
 target_link_libraries(make_fuzz_seeds PRIVATE t2s_fuzz_support)
 add_test(NAME fuzz_seeds_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${T2S_FUZZ_SEEDS})
