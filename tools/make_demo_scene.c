@@ -7,6 +7,8 @@
  * its front facing +z; scene.json places it. Closed parts are wound counter-clockwise seen from
  * outside (positive signed volume); the test checks that and that the output is byte-identical
  * from run to run (no clocks, no unseeded randomness; numbers printed with fixed precision).
+ * The structure grids are the project's t2s_shape_rect; the books and the target's noise draw
+ * from the project's counter-based RNG (core/rng: Philox) with one fixed seed.
  *
  * usage: make_demo_scene [OUTDIR]   (default: <source>/assets/demo) */
 #define _POSIX_C_SOURCE 200809L
@@ -18,7 +20,9 @@
 #include <string.h>
 
 #include "core/fs.h"
+#include "core/rng.h"
 #include "core/status.h"
+#include "geom/shapes.h"
 #include "io/image.h"
 
 #ifndef M_PI
@@ -334,20 +338,23 @@ static t2s_status write_obj(const char *dir, const char *file, const builder *b,
 
 /* ---------------------------------------------------------------- the room */
 
-/* A grid on a rectangle: origin o, edge vectors u and v (u × v is the facing direction). */
+/* A grid on a rectangle (the project's t2s_shape_rect): origin o, edge vectors u and v (u × v is
+ * the facing direction), added to the current group as one primitive. */
 static void grid(builder *b, const double o[3], const double u[3], const double v[3], int nu, int nv)
 {
-    uint32_t idx[64][64];
+    float of[3], uf[3], vf[3];
+    for (int k = 0; k < 3; k++) of[k] = (float)o[k], uf[k] = (float)u[k], vf[k] = (float)v[k];
+    t2s_mesh m;
+    if (t2s_shape_rect(of, uf, vf, (uint32_t)nu, (uint32_t)nv, &m) != T2S_OK) {
+        fprintf(stderr, "make_demo_scene: %s\n", t2s_last_error());
+        exit(1);
+    }
     b->prim0 = b->nv;
     b_place(b, 0, 0, 0, 0, 0);
-    for (int i = 0; i <= nu; i++)
-        for (int j = 0; j <= nv; j++) {
-            double p[3];
-            for (int k = 0; k < 3; k++) p[k] = o[k] + u[k] * i / nu + v[k] * j / nv;
-            idx[i][j] = b_vertex(b, p[0], p[1], p[2]);
-        }
-    for (int i = 0; i < nu; i++)
-        for (int j = 0; j < nv; j++) b_quad(b, idx[i][j], idx[i + 1][j], idx[i + 1][j + 1], idx[i][j + 1]);
+    uint32_t base = b->nv;
+    for (uint32_t i = 0; i < m.nv; i++) b_vertex(b, m.pos[3 * i], m.pos[3 * i + 1], m.pos[3 * i + 2]);
+    for (uint32_t f = 0; f < m.nf; f++) b_tri(b, base + m.tri[3 * f], base + m.tri[3 * f + 1], base + m.tri[3 * f + 2]);
+    t2s_mesh_free(&m);
 }
 
 #define ROOM_W 4.0   /* x */
@@ -479,13 +486,10 @@ static void build_chair(builder *b)
     box_mm(b, -0.20, 0.58, -0.215, 0.20, 0.84, -0.185, 0.012, 2);
 }
 
-/* deterministic LCG for the books */
-static uint32_t lcg_state = 20230618u;
-static double rnd(void)
-{
-    lcg_state = lcg_state * 1664525u + 1013904223u;
-    return (double)(lcg_state >> 8) / 16777216.0;
-}
+/* the books' sizes and gaps: the project's counter-based RNG, one fixed stream */
+#define DEMO_SEED 20230618u
+static t2s_rng book_rng;
+static double rnd(void) { return t2s_rng_uniform(&book_rng); }
 
 static void build_bookshelf(builder *b)
 {
@@ -554,12 +558,12 @@ static void build_painting(builder *b)
 
 /* ---------------------------------------------------------------- target image */
 
+/* a random number in [0, 1) for lattice point (x, y) of noise layer seed: Philox at counter (x, y) */
 static double hash2(int x, int y, uint32_t seed)
 {
-    uint32_t h = (uint32_t)x * 374761393u + (uint32_t)y * 668265263u + seed * 2246822519u;
-    h = (h ^ (h >> 13)) * 1274126177u;
-    h ^= h >> 16;
-    return (double)(h & 0xffffff) / 16777216.0;
+    uint32_t w[4];
+    t2s_philox4x32(t2s_rng_key(DEMO_SEED, seed, 0), (uint64_t)(uint32_t)x | (uint64_t)(uint32_t)y << 32, 0, w);
+    return (double)(w[0] >> 8) / 16777216.0;
 }
 
 /* smooth value noise in [0,1] */
@@ -772,7 +776,7 @@ int main(int argc, char **argv)
         {"rug.obj", "rug", build_rug},
         {"painting.obj", "framed painting", build_painting},
     };
-    lcg_state = 20230618u;
+    t2s_rng_init(&book_rng, t2s_rng_key(DEMO_SEED, 0x424f4f4bu /* "BOOK" */, 0));
     for (size_t i = 0; i < sizeof jobs / sizeof jobs[0]; i++) {
         builder b;
         memset(&b, 0, sizeof b);
