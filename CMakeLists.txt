@@ -159,6 +159,7 @@ target_include_directories(t2s_geom PUBLIC ${CHOLMOD_INCLUDE})
 target_link_libraries(t2s_geom PUBLIC ${CHOLMOD_LIB} ${SUITESPARSECONFIG_LIB} ${ARPACK_LIB})
 if(OPENBLAS_LIB)
   target_link_libraries(t2s_geom PUBLIC ${OPENBLAS_LIB})
+  target_compile_definitions(t2s_geom PUBLIC T2S_HAVE_OPENBLAS=1) # laplace.c's dense products
 endif()
 # Only the CGAL adapter sees CGAL and Eigen (a system include folder is never added again: that
 # would break the C++ headers' #include_next)
