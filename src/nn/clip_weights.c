@@ -18,6 +18,9 @@
 #include "core/json_alloc.h"
 #include "core/log.h"
 
+const float CLIP_PIXEL_MEAN[3] = {0.48145466f, 0.4578275f, 0.40821073f};
+const float CLIP_PIXEL_STD[3] = {0.26862954f, 0.26130258f, 0.27577711f};
+
 /* ------------------------------------------------------------------------------------------ */
 /* Config                                                                                      */
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "core/fs.h"
+#include "core/hash.h"
 #include "style/fault.h"
 
 static const char MAGIC[8] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '1'};

@@ -13,6 +13,7 @@
 #include <dirent.h>
 
 #include "core/fs.h"
+#include "core/hash.h"
 #include "core/log.h"
 #include "core/runlock.h"
 #include "style/clip_guide.h"
