@@ -1,13 +1,8 @@
 /* The out-of-memory policy (core/status.h) on the scene manifest reader: t2s_scene_load of a
  * manifest with a structure entry (an OBJ) and two objects (an OFF and a glb, one transformed),
  * with its k-th allocation failing, for every k (support/alloc_fail.h says how and what counts as
- * passing).
- *
- * Known defect, not fixed here (src/io/scene.c belongs to another change): when
- * find_or_add_source's realloc fails it returns -1, which check_entry keeps as the entry's
- * source (scene.c:728, e.src), and entry_select then reads m->srcs[-1] (AddressSanitizer: heap-use-after-free in
- * source_load). Until that is fixed the sweep is a visible skip, a failure under CI=true, and
- * runs with T2S_OOM_SCENE=1. */
+ * passing). A failed realloc of the manifest's source list once left an entry pointing at
+ * source -1 (read as m->srcs[-1]); the sweep keeps it fixed. */
 #define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
 
@@ -52,12 +47,6 @@ static t2s_status scene_manifest(uint64_t *digest)
 static void test_scene_manifest(void **state)
 {
     (void)state;
-    const char *run = getenv("T2S_OOM_SCENE");
-    if (!run || strcmp(run, "1")) {
-        tu_skip_note(1, "scene manifest out-of-memory sweep: src/io/scene.c reads m->srcs[-1] after a failed "
-                        "realloc in find_or_add_source (T2S_OOM_SCENE=1 runs it)");
-        skip();
-    }
     ta_sweep("scene manifest", scene_manifest);
 }
 

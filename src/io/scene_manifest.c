@@ -100,11 +100,12 @@ static int find_or_add_source(mstate *m, const char *resolved)
 {
     for (uint32_t i = 0; i < m->n_srcs; i++)
         if (!strcmp(m->srcs[i].path, resolved)) return (int)i;
-    source *ns = realloc(m->srcs, (m->n_srcs + 1) * sizeof *ns);
-    if (!ns) return -1;
+    char *path = scene_strdup(resolved);
+    source *ns = path ? realloc(m->srcs, (m->n_srcs + 1) * sizeof *ns) : NULL;
+    if (!ns) { free(path); return -1; }
     m->srcs = ns;
     memset(&ns[m->n_srcs], 0, sizeof *ns);
-    ns[m->n_srcs].path = scene_strdup(resolved);
+    ns[m->n_srcs].path = path;
     ns[m->n_srcs].kind = scene_source_kind(resolved);
     return (int)m->n_srcs++;
 }
@@ -167,6 +168,7 @@ static void check_entry(mstate *m, const cJSON *j, int is_object, int index)
             fclose(f);
             e.src = find_or_add_source(m, resolved);
             e.mesh_rel = scene_strdup(mesh);
+            if (e.src < 0 || !e.mesh_rel) merr(&m->c, "%s: out of memory", e.what);
             if (e.node && scene_source_kind(resolved) == SRC_PLAIN)
                 merr(&m->c, "%s: mesh '%s' has no named nodes or groups to select \"node\": \"%s\" from "
                      "(only glTF nodes and OBJ g/o groups can be selected)", e.what, mesh, e.node);

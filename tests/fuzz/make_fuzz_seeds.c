@@ -11,6 +11,7 @@
 #include <zlib.h>
 
 #include "core/fs.h"
+#include "core/hash.h"
 #include "harness_fixtures.h"
 #include "io/export.h"
 #include "io/image.h"
