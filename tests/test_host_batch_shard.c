@@ -90,7 +90,7 @@ static void test_collect_reports_every_state(void **state)
     put("j2", "log.jsonl", "{\"t\": 0, \"event\": \"start\"}\n");
     snprintf(lock, sizeof lock, "host=%s\npid=999999999\nstarted=%ld\n", host, (long)time(NULL)); /* no such pid */
     put("j3", "run.lock", lock);
-    put("j3", "checkpoint.t2s", "T2SCKPT1");
+    put("j3", "checkpoint.t2s", "T2SCKPT2");
     char jf[600], summary[700];
     snprintf(jf, sizeof jf, "%s/collect.json", tmp);
     tu_write_text(jf, "[{\"scene\": \"s.json\", \"target\": \"t.png\", \"style\": \"a\", \"out\": \"j0\"},"

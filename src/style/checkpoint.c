@@ -11,7 +11,8 @@
 #include "core/hash.h"
 #include "style/fault.h"
 
-static const char MAGIC[8] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '1'};
+/* The last byte is the format version: 2 since entries are hashed with XXH3 (1: FNV-1a). */
+static const char MAGIC[8] = {'T', '2', 'S', 'C', 'K', 'P', 'T', '2'};
 
 void t2s_ckpt_init(t2s_ckpt *c) { memset(c, 0, sizeof *c); }
 
@@ -136,6 +137,11 @@ t2s_status t2s_ckpt_load(t2s_ckpt *c, const char *path)
     const unsigned char *p = (const unsigned char *)data, *end = p + size;
     t2s_status s = T2S_OK;
     uint32_t count;
+    if (size >= 12 && memcmp(p, MAGIC, 7) == 0 && p[7] != (unsigned char)MAGIC[7]) {
+        s = t2s_fail(T2S_E_INPUT, "%s: a checkpoint of another text2scene version (format %c, this one reads %c): "
+                     "start the run again without --resume, in a new folder", path, p[7], MAGIC[7]);
+        goto out;
+    }
     if (size < 12 || memcmp(p, MAGIC, 8) != 0) {
         s = t2s_fail(T2S_E_INPUT, "%s: not a text2scene checkpoint", path);
         goto out;

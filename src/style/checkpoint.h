@@ -1,6 +1,6 @@
 /* Checkpoint files: a small tagged container of named binary blobs, written atomically
  * (temp file + rename) so a crash or kill -9 leaves either the old or the new checkpoint.
- * Layout (little-endian): "T2SCKPT1", u32 count, then per entry: char name[64], u64 size,
+ * Layout (little-endian): "T2SCKPT2", u32 count, then per entry: char name[64], u64 size,
  * u64 XXH3-64 hash of the data (core/hash.h), data bytes (padded to 8). A file that fails any check is
  * rejected with a message naming the file and entry. Documented in docs/checkpoint-format.md. */
 #ifndef T2S_STYLE_CHECKPOINT_H
