@@ -4,6 +4,9 @@
 // fwd reads F = tanh(.) (N x 3) and D = tanh(.) (N); bwd writes the gradients with respect to
 // the pre-tanh values, dZc = alpha * dcolour * [inside the clamp] * (1 - F^2) and
 // dZd = disp_scale * doffset * (1 - D^2), so no separate tanh-backward pass is needed.
+// indexed: row i is vertex idx[i] (the visible-set evaluation, style/lnsf_visible.c): F, D and
+// part are the compact rows, colour / offset / their gradients are per vertex; a row with
+// idx < 0 (padding) writes nothing forward and a zero gradient backward.
 //!variant fwd -DFWD=1
 //!variant bwd -DBWD=1
 layout(local_size_x = 256) in;
@@ -14,32 +17,44 @@ layout(std430, set = 0, binding = 3) readonly buffer Base { float base[]; };
 #ifdef FWD
 layout(std430, set = 0, binding = 4) writeonly buffer Col { float col[]; };
 layout(std430, set = 0, binding = 5) writeonly buffer Off { float off[]; };
+layout(std430, set = 0, binding = 6) readonly buffer Idx { int idx[]; };
 #else
 layout(std430, set = 0, binding = 4) readonly buffer DCol { float dcol[]; };
 layout(std430, set = 0, binding = 5) readonly buffer DOff { float doff[]; };
 layout(std430, set = 0, binding = 6) writeonly buffer DZc { float dzc[]; };
 layout(std430, set = 0, binding = 7) writeonly buffer DZd { float dzd[]; };
+layout(std430, set = 0, binding = 8) readonly buffer Idx { int idx[]; };
 #endif
-layout(push_constant) uniform Push { uint n, has_disp; float alpha, disp_scale; } pc;
+layout(push_constant) uniform Push { uint n, has_disp; float alpha, disp_scale; uint indexed; } pc;
 void main()
 {
     uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
     if (i >= pc.n) return;
-    uint pt = uint(part[i]);
+    int vi = pc.indexed != 0u ? idx[i] : int(i);
+#ifdef FWD
+    if (vi < 0) return;
+#else
+    if (vi < 0) {
+        for (uint c = 0u; c < 3u; c++) dzc[3u * i + c] = 0.0;
+        if (pc.has_disp != 0u) dzd[i] = 0.0;
+        return;
+    }
+#endif
+    uint v = uint(vi), pt = uint(part[i]);
     for (uint c = 0u; c < 3u; c++) {
         float fv = f[3u * i + c];
         float x = base[3u * pt + c] + pc.alpha * fv;
 #ifdef FWD
-        col[3u * i + c] = clamp(x, 0.0, 1.0);
+        col[3u * v + c] = clamp(x, 0.0, 1.0);
 #else
         float inside = (x >= 0.0 && x <= 1.0) ? 1.0 : 0.0;
-        dzc[3u * i + c] = pc.alpha * dcol[3u * i + c] * inside * (1.0 - fv * fv);
+        dzc[3u * i + c] = pc.alpha * dcol[3u * v + c] * inside * (1.0 - fv * fv);
 #endif
     }
     if (pc.has_disp == 0u) return;
 #ifdef FWD
-    off[i] = pc.disp_scale * dsp[i];
+    off[v] = pc.disp_scale * dsp[i];
 #else
-    dzd[i] = pc.disp_scale * doff[i] * (1.0 - dsp[i] * dsp[i]);
+    dzd[i] = pc.disp_scale * doff[v] * (1.0 - dsp[i] * dsp[i]);
 #endif
 }

@@ -15,10 +15,13 @@ void t2s_lnsf_layout_of(uint32_t n_parts, int displacement, t2s_lnsf_layout *L)
     L->w[1] = o, o += W * T2S_LNSF_IN, L->b[1] = o, o += W;
     L->emb = o, o += n_parts * W;
     for (int k = 2; k <= 5; k++) L->w[k] = o, o += W * W, L->b[k] = o, o += W;
-    L->w[6] = o, o += 3 * W, L->b[6] = o, o += 3;
+    /* every block starts at a multiple of 4 floats and the total is one too: the matmul's vec4
+     * texel kernels need vec4-aligned operands and whole vec4 texels in the buffer (else the
+     * products that read the weights fall back to the scalar kernel, measured ~10x slower) */
+    L->w[6] = o, o += 3 * W, L->b[6] = o, o += 4;
     if (displacement) {
         L->dw5 = o, o += W * W, L->db5 = o, o += W;
-        L->dw6 = o, o += W, L->db6 = o, o += 1;
+        L->dw6 = o, o += W, L->db6 = o, o += 4;
     }
     L->total = o;
 }
@@ -38,7 +41,8 @@ void t2s_lnsf_destroy(t2s_lnsf *l)
     if (!l->gpu) return;
     t2s_optim_destroy(&l->opt);
     nn_tensor *all[] = {&l->part, &l->base, &l->x0, &l->h[1], &l->h[2], &l->h[3], &l->h[4], &l->h5c, &l->h5d,
-                        &l->f, &l->d, &l->da, &l->db, &l->dzc, &l->dzd, &l->emb_acc};
+                        &l->f, &l->d, &l->da, &l->db, &l->dzc, &l->dzd, &l->emb_acc, &l->x0c, &l->vis_flag,
+                        &l->vis_idx, &l->vis_part, &l->vis_count};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
         if (all[i]->buf.chunk) nn_tensor_free(l->gpu, all[i]);
     l->gpu = NULL;
@@ -113,44 +117,65 @@ t2s_status t2s_lnsf_set_inputs(t2s_lnsf *l, const float *pos, const float *eig, 
     return s;
 }
 
-void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *s, nn_tensor *colour, nn_tensor *offset)
+/* The rows one recorded pass works on: every vertex (idx NULL: row i is vertex i), or the first
+ * `rows` compact rows of the visible-set evaluation (row i is vertex idx[i], -1 for padding). */
+typedef struct lnsf_rows {
+    uint32_t n;
+    const nn_tensor *x0, *part, *idx;
+} lnsf_rows;
+
+static lnsf_rows all_rows(t2s_lnsf *l) { return (lnsf_rows){l->cfg.n_points, &l->x0, &l->part, NULL}; }
+
+static nn_tensor rows_of(const nn_tensor *t, uint32_t n) { return nn_view_rows(t, 0, n); }
+
+static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_tensor *colour, nn_tensor *offset)
 {
     GPU_ASSERT(l->have_inputs, "lnsf: forward recorded before t2s_lnsf_set_inputs");
     GPU_ASSERT(!offset || l->cfg.displacement, "lnsf: offset requested from a model without displacement head");
     const t2s_lnsf_layout *L = &l->lay;
+    const uint32_t n = R->n;
+    nn_tensor h[5], h5c = rows_of(&l->h5c, n), f = rows_of(&l->f, n), h5d = {0}, d = {0};
+    for (int k = 1; k <= 4; k++) h[k] = rows_of(&l->h[k], n);
     nn_tensor e = pv(l, L->emb, l->cfg.n_parts, W), w1 = pv(l, L->w[1], W, T2S_LNSF_IN), b1 = pv(l, L->b[1], 1, W);
     b1 = nn_reshape(&b1, 1, (uint32_t[]){W});
-    nn_embedding_fwd(s, &e, &l->part, &l->h[1]);                      /* h1 = E[part] */
-    nn_matmul(s, &l->x0, &w1, &b1, &l->h[1], NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE); /* += W1 x0 + b1 */
-    nn_act_fwd(s, NN_ACT_RELU, &l->h[1], &l->h[1]);
+    nn_embedding_fwd(s, &e, R->part, &h[1]);                        /* h1 = E[part] */
+    nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE); /* += W1 x0 + b1 */
+    nn_act_fwd(s, NN_ACT_RELU, &h[1], &h[1]);
     for (int k = 2; k <= 4; k++) {
         nn_tensor wk = pv(l, L->w[k], W, W), bk = pv(l, L->b[k], 1, W);
         bk = nn_reshape(&bk, 1, (uint32_t[]){W});
-        nn_matmul(s, &l->h[k - 1], &wk, &bk, &l->h[k], NN_TRANS_B, NN_ACT_RELU);
+        nn_matmul(s, &h[k - 1], &wk, &bk, &h[k], NN_TRANS_B, NN_ACT_RELU);
     }
     nn_tensor w5 = pv(l, L->w[5], W, W), b5 = pv(l, L->b[5], 1, W), w6 = pv(l, L->w[6], 3, W), b6 = pv(l, L->b[6], 1, 3);
     b5 = nn_reshape(&b5, 1, (uint32_t[]){W});
     b6 = nn_reshape(&b6, 1, (uint32_t[]){3});
-    nn_matmul(s, &l->h[4], &w5, &b5, &l->h5c, NN_TRANS_B, NN_ACT_RELU);
-    nn_matmul(s, &l->h5c, &w6, &b6, &l->f, NN_TRANS_B, NN_ACT_TANH);
+    nn_matmul(s, &h[4], &w5, &b5, &h5c, NN_TRANS_B, NN_ACT_RELU);
+    nn_matmul(s, &h5c, &w6, &b6, &f, NN_TRANS_B, NN_ACT_TANH);
     if (l->cfg.displacement) {
         nn_tensor dw5 = pv(l, L->dw5, W, W), db5 = pv(l, L->db5, 1, W), dw6 = pv(l, L->dw6, 1, W), db6 = pv(l, L->db6, 1, 1);
         db5 = nn_reshape(&db5, 1, (uint32_t[]){W});
         db6 = nn_reshape(&db6, 1, (uint32_t[]){1});
-        nn_matmul(s, &l->h[4], &dw5, &db5, &l->h5d, NN_TRANS_B, NN_ACT_RELU);
-        nn_matmul(s, &l->h5d, &dw6, &db6, &l->d, NN_TRANS_B, NN_ACT_TANH);
+        h5d = rows_of(&l->h5d, n), d = rows_of(&l->d, n);
+        nn_matmul(s, &h[4], &dw5, &db5, &h5d, NN_TRANS_B, NN_ACT_RELU);
+        nn_matmul(s, &h5d, &dw6, &db6, &d, NN_TRANS_B, NN_ACT_TANH);
     }
     GPU_ASSERT(nn_numel(colour) == 3ull * l->cfg.n_points, "lnsf: colour must hold N x 3");
-    struct { uint32_t n, has_disp; float alpha, scale; } pc = {l->cfg.n_points, (uint32_t)(offset != NULL),
-                                                              T2S_LNSF_ALPHA, T2S_LNSF_DISP_SCALE};
-    gpu_buf b[6] = {l->f.buf, l->cfg.displacement ? l->d.buf : l->f.buf, l->part.buf, l->base.buf, colour->buf,
-                    offset ? offset->buf : colour->buf};
+    struct { uint32_t n, has_disp; float alpha, scale; uint32_t indexed; } pc = {
+        n, (uint32_t)(offset != NULL), T2S_LNSF_ALPHA, T2S_LNSF_DISP_SCALE, (uint32_t)(R->idx != NULL)};
+    gpu_buf b[7] = {l->f.buf, l->cfg.displacement ? l->d.buf : l->f.buf, R->part->buf, l->base.buf, colour->buf,
+                    offset ? offset->buf : colour->buf, R->idx ? R->idx->buf : l->part.buf};
     GPU_ASSERT(colour->off == 0 && (!offset || offset->off == 0), "lnsf: outputs must start their buffers");
-    dispatch_1d(s, GPU_OP_lnsf_head_fwd, b, 6, &pc, sizeof pc, l->cfg.n_points);
+    dispatch_1d(s, GPU_OP_lnsf_head_fwd, b, 7, &pc, sizeof pc, n);
 }
 
-/* One dense layer backward: dz (gradient w.r.t. the layer's pre-activation, [N x out]) to the
- * weight and bias gradients, and to dx = dz W ([N x in]) when dx is given. */
+void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *s, nn_tensor *colour, nn_tensor *offset)
+{
+    lnsf_rows R = all_rows(l);
+    record_forward_rows(l, s, &R, colour, offset);
+}
+
+/* One dense layer backward: dz (gradient w.r.t. the layer's pre-activation, [rows x out]) to the
+ * weight and bias gradients, and to dx = dz W ([rows x in]) when dx is given. */
 static void dense_bwd(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, const nn_tensor *x, uint32_t w_off, uint32_t b_off,
                       uint32_t out, uint32_t in, nn_tensor *dx, int dx_flags)
 {
@@ -161,37 +186,68 @@ static void dense_bwd(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, const nn_ten
     if (dx) nn_matmul(s, dz, &w, NULL, dx, dx_flags, NN_ACT_NONE);
 }
 
-void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dcolour, const nn_tensor *doffset)
+static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *dcolour,
+                                 const nn_tensor *doffset)
 {
     const t2s_lnsf_layout *L = &l->lay;
+    const uint32_t n = R->n;
     int disp = l->cfg.displacement && doffset;
     if (l->cfg.displacement && !doffset) gpu_cmd_fill(s, l->opt.grad.buf, 0); /* the unused head's gradients: 0 */
-    struct { uint32_t n, has_disp; float alpha, scale; } pc = {l->cfg.n_points, (uint32_t)disp, T2S_LNSF_ALPHA,
-                                                              T2S_LNSF_DISP_SCALE};
-    gpu_buf b[8] = {l->f.buf, disp ? l->d.buf : l->f.buf, l->part.buf, l->base.buf, dcolour->buf,
-                    disp ? doffset->buf : dcolour->buf, l->dzc.buf, disp ? l->dzd.buf : l->dzc.buf};
+    struct { uint32_t n, has_disp; float alpha, scale; uint32_t indexed; } pc = {
+        n, (uint32_t)disp, T2S_LNSF_ALPHA, T2S_LNSF_DISP_SCALE, (uint32_t)(R->idx != NULL)};
+    gpu_buf b[9] = {l->f.buf, disp ? l->d.buf : l->f.buf, R->part->buf, l->base.buf, dcolour->buf,
+                    disp ? doffset->buf : dcolour->buf, l->dzc.buf, disp ? l->dzd.buf : l->dzc.buf,
+                    R->idx ? R->idx->buf : l->part.buf};
     GPU_ASSERT(dcolour->off == 0 && (!doffset || doffset->off == 0), "lnsf: gradients must start their buffers");
-    dispatch_1d(s, GPU_OP_lnsf_head_bwd, b, 8, &pc, sizeof pc, l->cfg.n_points);
+    dispatch_1d(s, GPU_OP_lnsf_head_bwd, b, 9, &pc, sizeof pc, n);
+    nn_tensor h[5], h5c = rows_of(&l->h5c, n), da = rows_of(&l->da, n), dbuf = rows_of(&l->db, n);
+    nn_tensor dzc = rows_of(&l->dzc, n);
+    for (int k = 1; k <= 4; k++) h[k] = rows_of(&l->h[k], n);
     /* colour head */
-    dense_bwd(l, s, &l->dzc, &l->h5c, L->w[6], L->b[6], 3, W, &l->da, 0);
-    nn_act_bwd(s, NN_ACT_RELU, &l->h5c, &l->da, &l->da, 0);
-    dense_bwd(l, s, &l->da, &l->h[4], L->w[5], L->b[5], W, W, &l->db, 0);
+    dense_bwd(l, s, &dzc, &h5c, L->w[6], L->b[6], 3, W, &da, 0);
+    nn_act_bwd(s, NN_ACT_RELU, &h5c, &da, &da, 0);
+    dense_bwd(l, s, &da, &h[4], L->w[5], L->b[5], W, W, &dbuf, 0);
     if (disp) {
-        dense_bwd(l, s, &l->dzd, &l->h5d, L->dw6, L->db6, 1, W, &l->da, 0);
-        nn_act_bwd(s, NN_ACT_RELU, &l->h5d, &l->da, &l->da, 0);
-        dense_bwd(l, s, &l->da, &l->h[4], L->dw5, L->db5, W, W, &l->db, NN_ACCUMULATE);
+        nn_tensor h5d = rows_of(&l->h5d, n), dzd = rows_of(&l->dzd, n);
+        dense_bwd(l, s, &dzd, &h5d, L->dw6, L->db6, 1, W, &da, 0);
+        nn_act_bwd(s, NN_ACT_RELU, &h5d, &da, &da, 0);
+        dense_bwd(l, s, &da, &h[4], L->dw5, L->db5, W, W, &dbuf, NN_ACCUMULATE);
     }
-    /* trunk: db holds dL/dh_k */
-    nn_tensor *g = &l->db, *o = &l->da;
+    /* trunk: g holds dL/dh_k */
+    nn_tensor *g = &dbuf, *o = &da;
     for (int k = 4; k >= 2; k--) {
-        nn_act_bwd(s, NN_ACT_RELU, &l->h[k], g, g, 0);
-        dense_bwd(l, s, g, &l->h[k - 1], L->w[k], L->b[k], W, W, o, 0);
+        nn_act_bwd(s, NN_ACT_RELU, &h[k], g, g, 0);
+        dense_bwd(l, s, g, &h[k - 1], L->w[k], L->b[k], W, W, o, 0);
         nn_tensor *t = g; g = o; o = t;
     }
-    nn_act_bwd(s, NN_ACT_RELU, &l->h[1], g, g, 0);
-    dense_bwd(l, s, g, &l->x0, L->w[1], L->b[1], W, T2S_LNSF_IN, NULL, 0);
+    nn_act_bwd(s, NN_ACT_RELU, &h[1], g, g, 0);
+    dense_bwd(l, s, g, R->x0, L->w[1], L->b[1], W, T2S_LNSF_IN, NULL, 0);
     nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
-    nn_embedding_bwd(s, &l->part, g, &l->emb_acc, &de, 0);
+    nn_embedding_bwd(s, R->part, g, &l->emb_acc, &de, 0);
+}
+
+void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dcolour, const nn_tensor *doffset)
+{
+    lnsf_rows R = all_rows(l);
+    record_backward_rows(l, s, &R, dcolour, doffset);
+}
+
+void t2s_lnsf_record_forward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, nn_tensor *colour)
+{
+    GPU_ASSERT(l->vis_idx.buf.chunk, "lnsf: visible-set forward before t2s_lnsf_visible_alloc");
+    GPU_ASSERT(rows >= 1 && rows <= l->cfg.n_points, "lnsf: %u visible rows of %u", rows, l->cfg.n_points);
+    nn_tensor idx = rows_of(&l->vis_idx, rows), part = rows_of(&l->vis_part, rows), x0 = rows_of(&l->x0c, rows);
+    nn_embedding_fwd(s, &l->x0, &idx, &x0); /* gather the features; padding rows (-1) get zeros */
+    lnsf_rows R = {rows, &x0, &part, &idx};
+    record_forward_rows(l, s, &R, colour, NULL);
+}
+
+void t2s_lnsf_record_backward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, const nn_tensor *dcolour)
+{
+    GPU_ASSERT(l->vis_idx.buf.chunk, "lnsf: visible-set backward before t2s_lnsf_visible_alloc");
+    nn_tensor idx = rows_of(&l->vis_idx, rows), part = rows_of(&l->vis_part, rows), x0 = rows_of(&l->x0c, rows);
+    lnsf_rows R = {rows, &x0, &part, &idx};
+    record_backward_rows(l, s, &R, dcolour, NULL);
 }
 
 void t2s_lnsf_record_step(t2s_lnsf *l, gpu_seq *s) { t2s_optim_record_step(&l->opt, s); }

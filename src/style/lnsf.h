@@ -65,6 +65,11 @@ typedef struct t2s_lnsf {
     nn_tensor h5c, h5d, f, d;   /* head activations, tanh outputs [N x 3], [N x 1] */
     nn_tensor da, db, dzc, dzd; /* backward scratch */
     nn_tensor emb_acc;          /* int64 [n_parts x 256]: deterministic embedding gradient */
+    /* visible-set evaluation (t2s_lnsf_visible_alloc; style/lnsf_visible.c) */
+    nn_tensor x0c;              /* [N x 384] the compact rows' features */
+    nn_tensor vis_flag;         /* [N] uint32: seen by the view set */
+    nn_tensor vis_idx, vis_part;/* [N] int32: compact row -> vertex, its part; -1 past the count */
+    nn_tensor vis_count;        /* [1] uint32 */
     int have_inputs;
 } t2s_lnsf;
 
@@ -79,6 +84,46 @@ void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *seq, nn_tensor *colour, nn_te
 /* From dL/dcolour [N x 3] and dL/doffset [N] (NULL: no displacement loss) to l->opt.grad.
  * Uses the activations of the forward recorded before it in the same sequence. */
 void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *seq, const nn_tensor *dcolour, const nn_tensor *doffset);
+
+/* Visible-set evaluation (fixed geometry; the detail stage without displacement). A step's
+ * views see only part of the object: vertices no sample's triangle touches get exactly zero
+ * colour gradient, so their rows add exactly zero to every weight gradient, and their colours
+ * are never read. The field is evaluated on the compact rows of the visible vertices (ascending,
+ * so every sum over rows meets the nonzero terms in the full evaluation's order) and the result
+ * scattered back; the gradients equal the full evaluation's. Padding rows (index -1, up to the
+ * recorded row count) contribute exact zeros. */
+t2s_status t2s_lnsf_visible_alloc(t2s_lnsf *l);
+struct t2s_viewset;
+struct t2s_render_geom;
+/* Mark the vertices the samples of view set vs (its visibility pass run) cover and compact them
+ * into vis_idx / vis_part / vis_count. */
+void t2s_lnsf_record_visible(t2s_lnsf *l, gpu_seq *s, const struct t2s_viewset *vs, const struct t2s_render_geom *geom);
+t2s_status t2s_lnsf_visible_count(t2s_lnsf *l, uint32_t *count);
+/* Forward on compact rows 0..rows-1 (rows >= the count), colours scattered into colour [N x 3]
+ * (the other vertices' entries are left as they were). */
+void t2s_lnsf_record_forward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, nn_tensor *colour);
+/* Backward from dcolour [N x 3] (read at the compact rows' vertices) to l->opt.grad (overwritten). */
+void t2s_lnsf_record_backward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, const nn_tensor *dcolour);
+
+/* One training step on the visible set, as the detail stage runs it: the caller's fit sequence
+ * (render, losses, dL/dcolour into gcol) runs between t2s_lnsf_vstep_forward and _backward. The
+ * forward/backward+Adam sequences are recorded for a row count rounded up to row_step
+ * (T2S_LNSF_ROW_STEP after init) and re-recorded only when the rounded count changes. */
+#define T2S_LNSF_ROW_STEP 1024u
+typedef struct t2s_lnsf_vstep {
+    t2s_lnsf *net;
+    nn_tensor *col, *gcol;
+    gpu_seq *mark, *fwd, *bwd;
+    uint32_t row_step;
+    uint32_t rows;    /* rows fwd/bwd are recorded for (0: none yet) */
+    uint32_t visible; /* the last step's visible vertices */
+} t2s_lnsf_vstep;
+t2s_status t2s_lnsf_vstep_init(t2s_lnsf_vstep *st, t2s_lnsf *net, nn_tensor *col, nn_tensor *gcol);
+/* vs: the step's view set, its visibility pass already run (stz_fit_set_views). */
+t2s_status t2s_lnsf_vstep_forward(t2s_lnsf_vstep *st, const struct t2s_viewset *vs, const struct t2s_render_geom *geom);
+t2s_status t2s_lnsf_vstep_backward(t2s_lnsf_vstep *st);
+void t2s_lnsf_vstep_destroy(t2s_lnsf_vstep *st);
+
 /* Adam + StepLR on every weight. */
 void t2s_lnsf_record_step(t2s_lnsf *l, gpu_seq *seq);
 

@@ -15,7 +15,7 @@
 #include "style/checkpoint.h"
 #include "style/lnsf.h"
 
-#define LNSF_CKPT_VERSION 1u
+#define LNSF_CKPT_VERSION 2u /* 2: weight blocks padded to multiples of 4 floats */
 
 static const char *key(char *buf, const char *prefix, const char *name)
 {

@@ -134,6 +134,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     nn_tensor col = {0}, gcol = {0}, off = {0}, goff = {0}, goff2 = {0}, grey = {0}, gcol2 = {0};
     gpu_buf p0 = {0};
     gpu_seq *seq[STZ_FIXED_SETS] = {0};
+    t2s_lnsf_vstep vstep = {0};
     t2s_lb lb = {0};
     stz_generalisation gen = {0};
     int redo_at = -1;
@@ -217,6 +218,10 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     }
     detail_eval_ctx ev = {.net = &net, .fit = &fit, .col = &col, .gcol = &gcol, .off = disp ? &off : NULL,
                           .goff = &goff, .p0 = p0, .nrm = geom.nrm, .pos = geom.pos, .nv = dm.nv};
+    /* Fixed geometry: each step evaluates the field on the vertices its views see (the
+     * gradient is exactly the full evaluation's: style/lnsf.h); displaced geometry is only
+     * known after the forward, so that evaluates every vertex. */
+    if (!disp && (s = t2s_lnsf_vstep_init(&vstep, &net, &col, &gcol)) != T2S_OK) goto out;
     int start;
     if ((s = detail_restore_progress(c, oi, &net, &start, &gen)) != T2S_OK) goto out;
     if (start < 0) { /* a fresh start: the untrained field's losses first */
@@ -229,19 +234,19 @@ record:
         gpu_seq_destroy(seq[k]);
         seq[k] = NULL;
         if ((s = gpu_seq_create(c->gpu, &seq[k])) != T2S_OK) goto out;
-        t2s_lnsf_record_forward(&net, seq[k], &col, disp ? &off : NULL);
         if (disp) {
+            t2s_lnsf_record_forward(&net, seq[k], &col, &off);
             t2s_render_record_displace(seq[k], dm.nv, p0, geom.nrm, off.buf, geom.pos);
             stz_fit_record_disp(&fit, seq[k], k, col.buf, gcol.buf, goff.buf);
             if (gfit.g) {
                 stz_fit_record_disp(&gfit, seq[k], k, grey.buf, gcol2.buf, goff2.buf);
                 nn_axpy(seq[k], 1.0f, &goff2, &goff);
             }
+            t2s_lnsf_record_backward(&net, seq[k], &gcol, &goff);
+            t2s_lnsf_record_step(&net, seq[k]);
         } else {
-            stz_fit_record(&fit, seq[k], k, col.buf, gcol.buf);
+            stz_fit_record(&fit, seq[k], k, col.buf, gcol.buf); /* the field's passes: vstep */
         }
-        t2s_lnsf_record_backward(&net, seq[k], &gcol, disp ? &goff : NULL);
-        t2s_lnsf_record_step(&net, seq[k]);
         if ((s = gpu_seq_end(seq[k])) != T2S_OK) goto out;
     }
     if (redo_at >= 0) start = redo_at;
@@ -261,7 +266,9 @@ record:
             if ((s = stz_fit_set_views(&gfit, set, views, view_text)) != T2S_OK) goto out;
             if ((s = stz_fit_randomize(&gfit, aug)) != T2S_OK) goto out;
         }
+        if (!disp && (s = t2s_lnsf_vstep_forward(&vstep, &fit.sets[set], &geom)) != T2S_OK) goto out;
         if ((s = gpu_seq_run(seq[set])) != T2S_OK) goto out;
+        if (!disp && (s = t2s_lnsf_vstep_backward(&vstep)) != T2S_OK) goto out;
         if (disp && (stz_fit_overflowed(&fit) || (gfit.g && stz_fit_overflowed(&gfit)))) {
             /* displaced triangles needed more raster chunks than recorded: grow, re-record and
              * carry on from the next step */
@@ -329,6 +336,7 @@ record:
     so->detail_done = 1;
     so->detail_loss = loss;
 out:
+    t2s_lnsf_vstep_destroy(&vstep);
     for (int k = 0; k < STZ_FIXED_SETS; k++) gpu_seq_destroy(seq[k]);
     nn_tensor *ts[] = {&col, &gcol, &off, &goff, &goff2, &grey, &gcol2};
     for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++)

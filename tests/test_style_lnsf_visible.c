@@ -1,0 +1,161 @@
+/* The LNSF's visible-set evaluation (style/lnsf_visible.c) against the full evaluation: the same
+ * field trained side by side for several steps through the real render -> histogram loss ->
+ * colour-gradient path (stz_fit), views changing every step, one copy evaluated at every vertex,
+ * the other only at the vertices its views see. Expected bit-identical weights, gradients and
+ * visible colours after every step: invisible vertices get exactly zero colour gradient, so
+ * their rows add exact zeros to every sum over rows; the compact rows keep the vertex order, so
+ * the nonzero terms of each sum meet in the same order; the embedding gradient is a fixed-point
+ * scatter. A small row step makes the padding rows and the re-recording on a new count part of
+ * the test. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "nn/ops.h"
+#include "render_testmesh.h"
+#include "style/lnsf.h"
+#include "style/stz_fit.h"
+#include "testutil.h"
+
+#define NPARTS 3
+#define STEPS 5
+#define SIZE 32
+
+static void test_visible_equals_full(void **state)
+{
+    (void)state;
+    t2s_mesh m;
+    tm_sphere(&m, 0.5f, 24, 32);
+    const uint32_t n = m.nv;
+    float *pos = malloc(sizeof(float) * 3 * n), *eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
+    int32_t *part = malloc(sizeof(int32_t) * n);
+    float base[NPARTS * 3];
+    for (uint32_t v = 0; v < n; v++) {
+        for (int k = 0; k < 3; k++) pos[3 * v + k] = m.pos[3 * v + k] + 0.5f; /* the unit box */
+        part[v] = (int32_t)(v % NPARTS);
+    }
+    tu_fill_uniform(eig, (size_t)T2S_LNSF_EIG * n, -1, 1, 11);
+    tu_fill_uniform(base, NPARTS * 3, 0.2f, 0.8f, 12);
+    t2s_lnsf_cfg cfg = {n, NPARTS, 0, 7, T2S_OPTIM_DEFAULT(5e-3f)};
+    t2s_lnsf full, vis;
+    assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &full), T2S_OK);
+    assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &vis), T2S_OK);
+    assert_int_equal(t2s_lnsf_set_inputs(&full, pos, eig, part, base), T2S_OK);
+    assert_int_equal(t2s_lnsf_set_inputs(&vis, pos, eig, part, base), T2S_OK);
+
+    t2s_render_geom geom;
+    assert_int_equal(t2s_render_geom_upload(tu_gpu, &m, &geom), T2S_OK);
+    t2s_render_view view;
+    tm_view(&view, 0.3f, 0.4f, 1.4f, 50, 0.01f);
+    float *target = malloc(sizeof(float) * T2S_HIST_SIZE);
+    for (int i = 0; i < T2S_HIST_SIZE; i++) target[i] = (i % 7 == 0 ? 3.0f : 1.0f);
+    double sum = 0;
+    for (int i = 0; i < T2S_HIST_SIZE; i++) sum += target[i];
+    for (int i = 0; i < T2S_HIST_SIZE; i++) target[i] = (float)(target[i] / sum);
+    stz_fit_desc fd = {.n_sets = 1, .views_per_set = 1, .size = SIZE, .views = &view, .masked = 1,
+                       .target_hist = target, .hist_weight = 1.0f};
+    stz_fit fit;
+    assert_int_equal(stz_fit_create(tu_gpu, &geom, &fd, &fit), T2S_OK);
+    nn_tensor col_f, gcol_f, col_v, gcol_v;
+    assert_int_equal(nn_tensor_alloc_2d(tu_gpu, n, 3, &col_f), T2S_OK);
+    assert_int_equal(nn_tensor_alloc_2d(tu_gpu, n, 3, &gcol_f), T2S_OK);
+    assert_int_equal(nn_tensor_alloc_2d(tu_gpu, n, 3, &col_v), T2S_OK);
+    assert_int_equal(nn_tensor_alloc_2d(tu_gpu, n, 3, &gcol_v), T2S_OK);
+    /* the full evaluation, as the detail stage recorded it before */
+    gpu_seq *sf, *sv;
+    assert_int_equal(gpu_seq_create(tu_gpu, &sf), T2S_OK);
+    t2s_lnsf_record_forward(&full, sf, &col_f, NULL);
+    stz_fit_record(&fit, sf, 0, col_f.buf, gcol_f.buf);
+    t2s_lnsf_record_backward(&full, sf, &gcol_f, NULL);
+    t2s_lnsf_record_step(&full, sf);
+    assert_int_equal(gpu_seq_end(sf), T2S_OK);
+    /* the visible-set step: the fit alone between vstep's forward and backward */
+    assert_int_equal(gpu_seq_create(tu_gpu, &sv), T2S_OK);
+    stz_fit_record(&fit, sv, 0, col_v.buf, gcol_v.buf);
+    assert_int_equal(gpu_seq_end(sv), T2S_OK);
+    t2s_lnsf_vstep st;
+    assert_int_equal(t2s_lnsf_vstep_init(&st, &vis, &col_v, &gcol_v), T2S_OK);
+    st.row_step = 64;
+
+    const uint32_t np = full.lay.total;
+    float *pf = malloc(sizeof(float) * np), *pv = malloc(sizeof(float) * np);
+    float *gf = malloc(sizeof(float) * np), *gvv = malloc(sizeof(float) * np);
+    float *cf = malloc(sizeof(float) * 3 * n), *cv = malloc(sizeof(float) * 3 * n), *dg = malloc(sizeof(float) * 3 * n);
+    int32_t *idx = malloc(sizeof(int32_t) * n);
+    uint32_t rows_seen[STEPS];
+    for (int it = 0; it < STEPS; it++) {
+        /* a camera going round the sphere and closer: the visible set changes every step */
+        float a = 0.9f * (float)it, r = 2.0f - 0.25f * (float)it;
+        tm_view(&view, r * sinf(a), 0.3f - 0.2f * (float)it, r * cosf(a), 50, 0.01f);
+        assert_int_equal(stz_fit_set_views(&fit, 0, &view, NULL), T2S_OK);
+        assert_int_equal(gpu_seq_run(sf), T2S_OK);
+        assert_int_equal(t2s_lnsf_vstep_forward(&st, &fit.sets[0], &geom), T2S_OK);
+        assert_int_equal(gpu_seq_run(sv), T2S_OK);
+        assert_int_equal(t2s_lnsf_vstep_backward(&st), T2S_OK);
+        rows_seen[it] = st.rows;
+        printf("step %d: %u of %u vertices visible, %u rows\n", it, st.visible, n, st.rows);
+        /* not a vacuous test: part of the sphere is hidden, part seen, and the gradient lives */
+        assert_true(st.visible > 0 && st.visible < n / 2 + n / 4);
+        assert_true(st.rows >= st.visible && st.rows < n);
+        assert_int_equal(nn_tensor_download(tu_gpu, &gcol_f, dg), T2S_OK);
+        assert_int_equal(gpu_download(tu_gpu, vis.vis_idx.buf, 0, idx, sizeof(int32_t) * n), T2S_OK);
+        char *seen = calloc(n, 1);
+        for (uint32_t i = 0; i < st.visible; i++) {
+            assert_true(idx[i] >= 0 && (uint32_t)idx[i] < n && (i == 0 || idx[i] > idx[i - 1]));
+            seen[idx[i]] = 1;
+        }
+        for (uint32_t i = st.visible; i < n; i++) assert_int_equal(idx[i], -1);
+        uint32_t live = 0;
+        for (uint32_t v = 0; v < n; v++) {
+            int nz = dg[3 * v] != 0 || dg[3 * v + 1] != 0 || dg[3 * v + 2] != 0;
+            live += nz;
+            if (nz && !seen[v]) fail_msg("step %d: vertex %u has a colour gradient but is not in the visible set", it, v);
+        }
+        free(seen);
+        assert_true(live > 0);
+        /* weights after the step, their gradients, and the colours the views saw */
+        assert_int_equal(nn_tensor_download(tu_gpu, &full.opt.param, pf), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &vis.opt.param, pv), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &full.opt.grad, gf), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &vis.opt.grad, gvv), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &col_f, cf), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &col_v, cv), T2S_OK);
+        double gnorm = 0;
+        for (uint32_t i = 0; i < np; i++) {
+            gnorm += (double)gf[i] * gf[i];
+            if (gf[i] != gvv[i]) fail_msg("step %d: gradient %u: full %.9g, visible set %.9g", it, i, gf[i], gvv[i]);
+        }
+        assert_true(gnorm > 0);
+        if (memcmp(pf, pv, sizeof(float) * np)) {
+            for (uint32_t i = 0; i < np; i++)
+                if (memcmp(&pf[i], &pv[i], 4)) fail_msg("step %d: weight %u: full %.9g, visible set %.9g", it, i, pf[i], pv[i]);
+        }
+        for (uint32_t i = 0; i < st.visible; i++)
+            for (int c = 0; c < 3; c++)
+                if (memcmp(&cf[3 * idx[i] + c], &cv[3 * idx[i] + c], 4))
+                    fail_msg("step %d: colour of visible vertex %d differs", it, idx[i]);
+    }
+    int rerecorded = 0;
+    for (int it = 1; it < STEPS; it++) rerecorded |= rows_seen[it] != rows_seen[0];
+    assert_true(rerecorded); /* the row count changed at least once: new sequences were recorded */
+
+    free(pf), free(pv), free(gf), free(gvv), free(cf), free(cv), free(dg), free(idx), free(target);
+    t2s_lnsf_vstep_destroy(&st);
+    gpu_seq_destroy(sf), gpu_seq_destroy(sv);
+    nn_tensor_free(tu_gpu, &col_f), nn_tensor_free(tu_gpu, &gcol_f);
+    nn_tensor_free(tu_gpu, &col_v), nn_tensor_free(tu_gpu, &gcol_v);
+    stz_fit_destroy(&fit);
+    t2s_render_geom_free(tu_gpu, &geom);
+    t2s_lnsf_destroy(&full), t2s_lnsf_destroy(&vis);
+    t2s_mesh_free(&m);
+    free(pos), free(eig), free(part);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_visible_equals_full),
+    };
+    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+}
