@@ -6,7 +6,7 @@
  * their rows add exact zeros to every sum over rows; the compact rows keep the vertex order, so
  * the nonzero terms of each sum meet in the same order; the embedding gradient is a fixed-point
  * scatter. A small row step makes the padding rows and the re-recording on a new count part of
- * the test. */
+ * the test. Also: the CPU devices' fused row passes give the bits of the generic ops. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -152,10 +152,67 @@ static void test_visible_equals_full(void **state)
     free(pos), free(eig), free(part);
 }
 
+/* The fused row passes of CPU devices (shaders/style/lnsf_rows.comp) against the generic
+ * element-wise ops they replace (the GPU path): the same bits forward and backward. */
+static void test_fused_rows_equal_generic(void **state)
+{
+    (void)state;
+    const uint32_t n = 300;
+    float *pos = malloc(sizeof(float) * 3 * n), *eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
+    float *dcol = malloc(sizeof(float) * 3 * n), base[NPARTS * 3];
+    int32_t *part = malloc(sizeof(int32_t) * n);
+    tu_fill_uniform(pos, 3 * n, 0, 1, 1);
+    tu_fill_uniform(eig, (size_t)T2S_LNSF_EIG * n, -1, 1, 2);
+    tu_fill_uniform(dcol, 3 * n, -1, 1, 3);
+    tu_fill_uniform(base, NPARTS * 3, 0.2f, 0.8f, 4);
+    for (uint32_t i = 0; i < n; i++) part[i] = (int32_t)((i * 5) % NPARTS);
+    t2s_lnsf_cfg cfg = {n, NPARTS, 0, 3, T2S_OPTIM_DEFAULT(5e-3f)};
+    float *out[2][3];
+    uint32_t np = 0;
+    for (int generic = 0; generic < 2; generic++) {
+        t2s_lnsf_force_generic = generic;
+        t2s_lnsf l;
+        assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &l), T2S_OK);
+        assert_int_equal(t2s_lnsf_set_inputs(&l, pos, eig, part, base), T2S_OK);
+        np = l.lay.total;
+        nn_tensor col, dc;
+        assert_int_equal(nn_tensor_alloc_2d(tu_gpu, n, 3, &col), T2S_OK);
+        assert_int_equal(nn_tensor_from_host(tu_gpu, 2, (uint32_t[]){n, 3}, dcol, &dc), T2S_OK);
+        gpu_seq *s;
+        assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+        /* three steps, so the zero-initialised head has learned something the trunk sees */
+        t2s_lnsf_record_forward(&l, s, &col, NULL);
+        t2s_lnsf_record_backward(&l, s, &dc, NULL);
+        t2s_lnsf_record_step(&l, s);
+        for (int it = 0; it < 3; it++) assert_int_equal(gpu_seq_run(s), T2S_OK);
+        out[generic][0] = malloc(sizeof(float) * np), out[generic][1] = malloc(sizeof(float) * np);
+        out[generic][2] = malloc(sizeof(float) * 3 * n);
+        assert_int_equal(nn_tensor_download(tu_gpu, &l.opt.param, out[generic][0]), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &l.opt.grad, out[generic][1]), T2S_OK);
+        assert_int_equal(nn_tensor_download(tu_gpu, &col, out[generic][2]), T2S_OK);
+        gpu_seq_destroy(s);
+        nn_tensor_free(tu_gpu, &col), nn_tensor_free(tu_gpu, &dc);
+        t2s_lnsf_destroy(&l);
+    }
+    t2s_lnsf_force_generic = 0;
+    double gnorm = 0;
+    for (uint32_t i = 0; i < np; i++) {
+        gnorm += (double)out[0][1][i] * out[0][1][i];
+        if (out[0][1][i] != out[1][1][i]) fail_msg("gradient %u: fused %.9g, generic %.9g", i, out[0][1][i], out[1][1][i]);
+        if (memcmp(&out[0][0][i], &out[1][0][i], 4)) fail_msg("weight %u: fused %.9g, generic %.9g", i, out[0][0][i], out[1][0][i]);
+    }
+    assert_true(gnorm > 0);
+    assert_memory_equal(out[0][2], out[1][2], sizeof(float) * 3 * n);
+    for (int g = 0; g < 2; g++)
+        for (int k = 0; k < 3; k++) free(out[g][k]);
+    free(pos), free(eig), free(dcol), free(part);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_visible_equals_full),
+        cmocka_unit_test(test_fused_rows_equal_generic),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

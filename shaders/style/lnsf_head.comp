@@ -3,7 +3,8 @@
 //   colour = clamp(base[part] + alpha * F, 0, 1)   offset = disp_scale * D
 // fwd reads F = tanh(.) (N x 3) and D = tanh(.) (N); bwd writes the gradients with respect to
 // the pre-tanh values, dZc = alpha * dcolour * [inside the clamp] * (1 - F^2) and
-// dZd = disp_scale * doffset * (1 - D^2), so no separate tanh-backward pass is needed.
+// dZd = disp_scale * doffset * (1 - D^2), so no separate tanh-backward pass is needed. dZc rows
+// are 4 wide, the 4th 0.
 // indexed: row i is vertex idx[i] (the visible-set evaluation, style/lnsf_visible.c): F, D and
 // part are the compact rows, colour / offset / their gradients are per vertex; a row with
 // idx < 0 (padding) writes nothing forward and a zero gradient backward.
@@ -35,7 +36,7 @@ void main()
     if (vi < 0) return;
 #else
     if (vi < 0) {
-        for (uint c = 0u; c < 3u; c++) dzc[3u * i + c] = 0.0;
+        for (uint c = 0u; c < 4u; c++) dzc[4u * i + c] = 0.0;
         if (pc.has_disp != 0u) dzd[i] = 0.0;
         return;
     }
@@ -48,9 +49,12 @@ void main()
         col[3u * v + c] = clamp(x, 0.0, 1.0);
 #else
         float inside = (x >= 0.0 && x <= 1.0) ? 1.0 : 0.0;
-        dzc[3u * i + c] = pc.alpha * dcol[3u * v + c] * inside * (1.0 - fv * fv);
+        dzc[4u * i + c] = pc.alpha * dcol[3u * v + c] * inside * (1.0 - fv * fv);
 #endif
     }
+#ifndef FWD
+    dzc[4u * i + 3u] = 0.0; // rows of 4: the products of the colour head take vec4 kernels
+#endif
     if (pc.has_disp == 0u) return;
 #ifdef FWD
     off[v] = pc.disp_scale * dsp[i];

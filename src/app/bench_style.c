@@ -1,13 +1,22 @@
 /* Stylization building blocks: histogram loss fwd+bwd on a batch of renders and LNSF fwd+bwd
  * over an object's vertices, each with its plain C reference measured side by side. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "app/bench.h"
 #include "core/rng.h"
+#include "nn/clip_gpu.h"
+#include "nn/clip_random.h"
 #include "nn/ops.h"
+#include "render/augment.h"
+#include "render/camera.h"
+#include "render/render.h"
+#include "style/clip_guide.h"
 #include "style/hist.h"
 #include "style/lnsf.h"
+#include "style/stz_fit.h"
 
 
 static void fill_uniform(float *x, size_t n, uint64_t seed)
@@ -145,9 +154,232 @@ done:
     return rc;
 }
 
+/* A bumpy UV sphere of (rings + 1) x segs vertices, part = latitude band. */
+static t2s_status bumpy_sphere(uint32_t rings, uint32_t segs, uint32_t parts, t2s_mesh *m, int32_t **part)
+{
+    memset(m, 0, sizeof *m);
+    m->nv = (rings + 1) * segs, m->nf = 2 * rings * segs;
+    m->pos = malloc((size_t)m->nv * 12);
+    m->tri = malloc((size_t)m->nf * 12);
+    *part = malloc((size_t)m->nv * 4);
+    if (!m->pos || !m->tri || !*part) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (uint32_t i = 0; i <= rings; i++)
+        for (uint32_t j = 0; j < segs; j++) {
+            float th = 3.14159265f * (0.001f + 0.998f * i / rings), ph = 6.2831853f * j / segs;
+            float rr = 0.5f * (1.0f + 0.05f * sinf(7 * th) * cosf(5 * ph));
+            float *p = m->pos + 3 * ((size_t)i * segs + j);
+            p[0] = rr * sinf(th) * sinf(ph), p[1] = rr * cosf(th), p[2] = rr * sinf(th) * cosf(ph);
+            (*part)[i * segs + j] = (int32_t)(i * parts / (rings + 1));
+        }
+    uint32_t f = 0;
+    for (uint32_t i = 0; i < rings; i++)
+        for (uint32_t j = 0; j < segs; j++, f += 2) {
+            uint32_t a = i * segs + j, bb = i * segs + (j + 1) % segs, c = a + segs, d = bb + segs;
+            uint32_t t[6] = {a, c, bb, bb, c, d};
+            memcpy(m->tri + 3 * (size_t)f, t, 24);
+        }
+    return T2S_OK;
+}
+
+/* ms per run of a recorded sequence (best of the repetitions bench_reps picks, after one run). */
+static t2s_status time_seq(bench_ctx *b, gpu_seq *s, double *ms)
+{
+    double t0 = bench_now_ms();
+    T2S_TRY(gpu_seq_run(s));
+    int reps = bench_reps(b, bench_now_ms() - t0);
+    *ms = 1e300;
+    for (int r = 0; r < reps; r++) {
+        t0 = bench_now_ms();
+        T2S_TRY(gpu_seq_run(s));
+        double t = bench_now_ms() - t0;
+        if (t < *ms) *ms = t;
+    }
+    return T2S_OK;
+}
+
+/* One detail step at the paper preset, as stage_detail.c runs it: a ~60k-vertex object, one
+ * 224² view + four crops (10-20 % of the view, random perspective) through CLIP ViT-B/32 (random
+ * weights), the LNSF on the visible vertices; the whole step, its stages one by one, and the
+ * same step with the field evaluated at every vertex (the detail stage before). */
+typedef struct detail_bench {
+    t2s_mesh m;
+    int32_t *part;
+    float *pos, *eig, base[8 * 3], *texts;
+    clip_model *cm;
+    t2s_clip_guide guide;
+    t2s_render_geom geom;
+    t2s_lnsf net;
+    stz_fit fit;
+    nn_tensor col, gcol;
+    t2s_lnsf_vstep st;
+    gpu_seq *fit_seq, *loss_seq, *shade_seq, *clipf_seq, *clipfb_seq, *adam_seq, *full_seq;
+} detail_bench;
+
+static void detail_bench_free(gpu_ctx *g, detail_bench *d)
+{
+    gpu_seq *seqs[] = {d->fit_seq, d->loss_seq, d->shade_seq, d->clipf_seq, d->clipfb_seq, d->adam_seq, d->full_seq};
+    for (size_t i = 0; i < sizeof seqs / sizeof seqs[0]; i++) gpu_seq_destroy(seqs[i]);
+    t2s_lnsf_vstep_destroy(&d->st);
+    if (d->col.buf.chunk) nn_tensor_free(g, &d->col);
+    if (d->gcol.buf.chunk) nn_tensor_free(g, &d->gcol);
+    stz_fit_destroy(&d->fit);
+    t2s_lnsf_destroy(&d->net);
+    t2s_render_geom_free(g, &d->geom);
+    clip_gpu_free(d->guide.model);
+    clip_model_free(d->cm);
+    t2s_mesh_free(&d->m);
+    free(d->part), free(d->pos), free(d->eig), free(d->texts);
+}
+
+static t2s_status detail_bench_setup(gpu_ctx *g, detail_bench *d)
+{
+    const uint32_t parts = 8;
+    T2S_TRY(bumpy_sphere(199, 300, parts, &d->m, &d->part)); /* 60000 vertices, 119400 triangles */
+    const uint32_t n = d->m.nv;
+    d->pos = malloc(sizeof(float) * 3 * n);
+    d->eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
+    if (!d->pos || !d->eig) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    for (size_t i = 0; i < 3 * (size_t)n; i++) d->pos[i] = d->m.pos[i] + 0.5f;
+    fill_uniform(d->eig, (size_t)T2S_LNSF_EIG * n, 3);
+    fill_uniform(d->base, 24, 5);
+    clip_config cfg;
+    clip_config_vit_b32(&cfg);
+    T2S_TRY(clip_random_model(&cfg, 42, &d->cm));
+    T2S_TRY(clip_gpu_load_ex(g, d->cm, 0, &d->guide.model));
+    d->guide.image_size = cfg.image_size, d->guide.proj_dim = cfg.proj_dim;
+    d->texts = malloc(sizeof(float) * 3 * cfg.proj_dim);
+    if (!d->texts) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    fill_uniform(d->texts, 3 * (size_t)cfg.proj_dim, 6);
+    for (int k = 0; k < 3; k++) {
+        double nn = 0;
+        for (int i = 0; i < cfg.proj_dim; i++) nn += (double)d->texts[k * cfg.proj_dim + i] * d->texts[k * cfg.proj_dim + i];
+        for (int i = 0; i < cfg.proj_dim; i++) d->texts[k * cfg.proj_dim + i] /= (float)sqrt(nn);
+    }
+    T2S_TRY(t2s_render_geom_upload(g, &d->m, &d->geom));
+    t2s_lnsf_cfg lc = {n, parts, 0, 1, T2S_OPTIM_DEFAULT(5e-4f)};
+    T2S_TRY(t2s_lnsf_create(g, &lc, &d->net));
+    T2S_TRY(t2s_lnsf_set_inputs(&d->net, d->pos, d->eig, d->part, d->base));
+    t2s_camera cam = {.eye = {0.4f, 0.5f, 1.6f}, .up = {0, 1, 0}, .fov_y = 0.8f};
+    t2s_render_view view;
+    t2s_render_view_from_camera(&cam, 1.0f, 0.01f, 100.0f, &view);
+    t2s_render_view_bg_noise(&view, 0.5f, 0.2f, 7);
+    static float hist_target[T2S_HIST_SIZE];
+    for (int i = 0; i < T2S_HIST_SIZE; i++) hist_target[i] = 1.0f / T2S_HIST_SIZE;
+    int32_t view_text = 0;
+    stz_fit_desc fd = {.n_sets = 1, .views_per_set = 1, .size = 224, .views = &view, .masked = 1,
+                       .target_hist = hist_target, .hist_weight = 0.0f, .clip = &d->guide, .clip_weight = 1.0f,
+                       .texts = d->texts, .n_texts = 3, .view_text = &view_text, .crops = 4, .crop_min = 0.10f,
+                       .crop_max = 0.20f, .warp = 1};
+    T2S_TRY(stz_fit_create(g, &d->geom, &fd, &d->fit));
+    T2S_TRY(stz_fit_set_views(&d->fit, 0, &view, &view_text));
+    T2S_TRY(nn_tensor_alloc_2d(g, n, 3, &d->col));
+    T2S_TRY(nn_tensor_alloc_2d(g, n, 3, &d->gcol));
+    T2S_TRY(t2s_lnsf_vstep_init(&d->st, &d->net, &d->col, &d->gcol));
+    stz_fit *f = &d->fit;
+    T2S_TRY(gpu_seq_create(g, &d->fit_seq));
+    stz_fit_record(f, d->fit_seq, 0, d->col.buf, d->gcol.buf);
+    T2S_TRY(gpu_seq_create(g, &d->loss_seq));
+    stz_fit_record_loss(f, d->loss_seq, 0, d->col.buf);
+    T2S_TRY(gpu_seq_create(g, &d->shade_seq));
+    stz_fit_record_shade(f, d->shade_seq, 0, d->col.buf);
+    t2s_augment_record(d->shade_seq, f->img, f->aug_params, f->n_clip, 224, 224, f->clip_size, f->aug_out);
+    nn_tensor vt = nn_view_rows(&f->view_text, 0, 1);
+    T2S_TRY(gpu_seq_create(g, &d->clipf_seq));
+    clip_gpu_record_image_fwd(d->clipf_seq, f->clip_ws, f->aug_out);
+    T2S_TRY(gpu_seq_create(g, &d->clipfb_seq));
+    clip_gpu_record_image_fwd(d->clipfb_seq, f->clip_ws, f->aug_out);
+    clip_gpu_record_loss_bwd(d->clipfb_seq, f->clip_ws, &f->texts, &vt, 1.0f, &f->clip_loss, f->aug_grad);
+    T2S_TRY(gpu_seq_create(g, &d->adam_seq));
+    t2s_lnsf_record_step(&d->net, d->adam_seq);
+    T2S_TRY(gpu_seq_create(g, &d->full_seq)); /* every vertex, one sequence: the stage before */
+    t2s_lnsf_record_forward(&d->net, d->full_seq, &d->col, NULL);
+    stz_fit_record(f, d->full_seq, 0, d->col.buf, d->gcol.buf);
+    t2s_lnsf_record_backward(&d->net, d->full_seq, &d->gcol, NULL);
+    t2s_lnsf_record_step(&d->net, d->full_seq);
+    return T2S_OK;
+}
+
+/* The visible-set step exactly as the stage runs it (views and crops new every step). */
+static t2s_status detail_step(detail_bench *d, const t2s_render_view *view, uint64_t key)
+{
+    int32_t vt = 0;
+    T2S_TRY(stz_fit_set_views(&d->fit, 0, view, &vt));
+    T2S_TRY(stz_fit_randomize(&d->fit, key));
+    T2S_TRY(t2s_lnsf_vstep_forward(&d->st, &d->fit.sets[0], &d->geom));
+    T2S_TRY(gpu_seq_run(d->fit_seq));
+    return t2s_lnsf_vstep_backward(&d->st);
+}
+
+static int bench_detail(bench_ctx *b)
+{
+    gpu_ctx *g = b->gpu;
+    detail_bench d;
+    memset(&d, 0, sizeof d);
+    int rc = 1;
+    t2s_render_view view;
+    t2s_camera cam = {.eye = {0.4f, 0.5f, 1.6f}, .up = {0, 1, 0}, .fov_y = 0.8f};
+    t2s_render_view_from_camera(&cam, 1.0f, 0.01f, 100.0f, &view);
+    t2s_render_view_bg_noise(&view, 0.5f, 0.2f, 7);
+    if (detail_bench_setup(g, &d) != T2S_OK) goto done;
+    /* the whole step, twice untimed (records the row-count sequences), then timed */
+    if (detail_step(&d, &view, 1) != T2S_OK || detail_step(&d, &view, 2) != T2S_OK) goto done;
+    double t0 = bench_now_ms();
+    if (detail_step(&d, &view, 3) != T2S_OK) goto done;
+    int reps = bench_reps(b, bench_now_ms() - t0);
+    double step_ms = 1e300;
+    for (int r = 0; r < reps; r++) {
+        t0 = bench_now_ms();
+        if (detail_step(&d, &view, 4 + (uint64_t)r) != T2S_OK) goto done;
+        double t = bench_now_ms() - t0;
+        if (t < step_ms) step_ms = t;
+    }
+    /* the stages one by one (same views; crops of the last step) */
+    int32_t vt = 0;
+    double raster = 1e300;
+    for (int r = 0; r < 2; r++) {
+        t0 = bench_now_ms();
+        if (stz_fit_set_views(&d.fit, 0, &view, &vt) != T2S_OK) goto done;
+        double t = bench_now_ms() - t0;
+        if (t < raster) raster = t;
+    }
+    double mark, lfwd, lbwd, adam, shade, loss, fit, clipf, clipfb, full;
+    uint32_t count;
+    t0 = bench_now_ms();
+    if (gpu_seq_run(d.st.mark) != T2S_OK || t2s_lnsf_visible_count(&d.net, &count) != T2S_OK) goto done;
+    mark = bench_now_ms() - t0;
+    if (time_seq(b, d.st.fwd, &lfwd) != T2S_OK || time_seq(b, d.shade_seq, &shade) != T2S_OK ||
+        time_seq(b, d.clipf_seq, &clipf) != T2S_OK || time_seq(b, d.clipfb_seq, &clipfb) != T2S_OK ||
+        time_seq(b, d.loss_seq, &loss) != T2S_OK || time_seq(b, d.fit_seq, &fit) != T2S_OK ||
+        time_seq(b, d.st.bwd, &lbwd) != T2S_OK || time_seq(b, d.adam_seq, &adam) != T2S_OK ||
+        time_seq(b, d.full_seq, &full) != T2S_OK)
+        goto done;
+    const uint32_t n = d.m.nv;
+    char shape[96];
+    snprintf(shape, sizeof shape, "%u verts (%u seen), 224^2 + 4 crops", n, d.st.visible);
+    bench_result *r = bench_add(b, "detail step", shape, step_ms, 0, "", -1, -1);
+    snprintf(r->note, sizeof r->note, "paper preset, LNSF on the %u visible vertices (%u rows); every vertex: %.0f ms "
+             "(%.2fx)", d.st.visible, d.st.rows, full + raster, (full + raster) / step_ms);
+    r = bench_add(b, "detail: raster", "visibility pass, 1 view 224^2", raster, 0, "", -1, -1);
+    r = bench_add(b, "detail: visible set", "mark + compact + count", mark, 0, "", -1, -1);
+    r = bench_add(b, "detail: lnsf fwd", "visible rows", lfwd, 0, "", -1, -1);
+    snprintf(r->note, sizeof r->note, "%u rows (gather, 5 x 256 MLP, colour scatter)", d.st.rows);
+    r = bench_add(b, "detail: shade + crops", "1 view, 5 CLIP inputs", shade, 0, "", -1, -1);
+    r = bench_add(b, "detail: clip fwd", "ViT-B/32, 5 x 224^2", clipf, 0, "", -1, -1);
+    r = bench_add(b, "detail: clip bwd", "loss + backward to the pixels", clipfb - clipf, 0, "", -1, -1);
+    r = bench_add(b, "detail: scatter", "crop + render backward to vertex colours", fit - loss, 0, "", -1, -1);
+    snprintf(r->note, sizeof r->note, "fit with backward %.0f ms minus its forward %.0f ms", fit, loss);
+    r = bench_add(b, "detail: lnsf bwd", "visible rows", lbwd - adam, 0, "", -1, -1);
+    r = bench_add(b, "detail: adam", "every LNSF weight", adam, 0, "", -1, -1);
+    rc = 0;
+done:
+    detail_bench_free(g, &d);
+    return rc;
+}
+
 int bench_style(bench_ctx *b)
 {
     if (bench_hist(b)) return 1;
     if (bench_lnsf(b)) return 1;
+    if (bench_detail(b)) return 1;
     return 0;
 }

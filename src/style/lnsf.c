@@ -42,7 +42,7 @@ void t2s_lnsf_destroy(t2s_lnsf *l)
     t2s_optim_destroy(&l->opt);
     nn_tensor *all[] = {&l->part, &l->base, &l->x0, &l->h[1], &l->h[2], &l->h[3], &l->h[4], &l->h5c, &l->h5d,
                         &l->f, &l->d, &l->da, &l->db, &l->dzc, &l->dzd, &l->emb_acc, &l->x0c, &l->vis_flag,
-                        &l->vis_idx, &l->vis_part, &l->vis_count};
+                        &l->vis_idx, &l->vis_part, &l->vis_count, &l->w6s};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
         if (all[i]->buf.chunk) nn_tensor_free(l->gpu, all[i]);
     l->gpu = NULL;
@@ -68,7 +68,8 @@ t2s_status t2s_lnsf_create(gpu_ctx *gpu, const t2s_lnsf_cfg *cfg, t2s_lnsf *l)
     ALLOC2(l->f, n, 3);
     ALLOC2(l->da, n, W);
     ALLOC2(l->db, n, W);
-    ALLOC2(l->dzc, n, 3);
+    ALLOC2(l->dzc, n, 4);     /* 4 wide (4th column 0): the colour head's products take vec4 kernels */
+    ALLOC2(l->w6s, 4, W);
     if (cfg->displacement) {
         ALLOC2(l->h5d, n, W);
         ALLOC2(l->d, n, 1);
@@ -128,6 +129,33 @@ static lnsf_rows all_rows(t2s_lnsf *l) { return (lnsf_rows){l->cfg.n_points, &l-
 
 static nn_tensor rows_of(const nn_tensor *t, uint32_t n) { return nn_view_rows(t, 0, n); }
 
+/* CPU devices: the fused row passes of shaders/style/lnsf_rows.comp (one invocation per 4
+ * columns of a row, or per 4 columns of all rows); GPUs keep the generic element-wise ops, whose
+ * results are the same. */
+int t2s_lnsf_force_generic = 0;
+static int fused_rows(const t2s_lnsf *l)
+{
+    return !t2s_lnsf_force_generic && !gpu_get_profile(l->gpu)->prefer_shared_tiles;
+}
+
+/* g = dL/dh (rows x 256) of h = relu(z): g becomes dL/dz in place, and the bias gradient at
+ * b_off their column sums. */
+static void relu_bwd_bias(t2s_lnsf *l, gpu_seq *s, const nn_tensor *h, nn_tensor *g, uint32_t b_off)
+{
+    if (!fused_rows(l)) {
+        nn_tensor db = gv(l, b_off, 1, W);
+        db = nn_reshape(&db, 1, (uint32_t[]){W});
+        nn_act_bwd(s, NN_ACT_RELU, h, g, g, 0);
+        nn_sum_rows(s, g, &db, 0);
+        return;
+    }
+    GPU_ASSERT(h->off == 0 && g->off == 0 && nn_cols(h) == W && nn_cols(g) == W && nn_rows(h) == nn_rows(g),
+               "lnsf: relu backward on unaligned rows");
+    struct { uint32_t rows, cols4, db_off; } pc = {nn_rows(g), W / 4, l->opt.grad.off + b_off};
+    gpu_buf b[3] = {h->buf, g->buf, l->opt.grad.buf};
+    gpu_cmd_dispatch(s, GPU_OP_lnsf_relu_bwd, b, 3, &pc, sizeof pc, W / 4, 1, 1);
+}
+
 static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_tensor *colour, nn_tensor *offset)
 {
     GPU_ASSERT(l->have_inputs, "lnsf: forward recorded before t2s_lnsf_set_inputs");
@@ -138,9 +166,17 @@ static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_
     for (int k = 1; k <= 4; k++) h[k] = rows_of(&l->h[k], n);
     nn_tensor e = pv(l, L->emb, l->cfg.n_parts, W), w1 = pv(l, L->w[1], W, T2S_LNSF_IN), b1 = pv(l, L->b[1], 1, W);
     b1 = nn_reshape(&b1, 1, (uint32_t[]){W});
-    nn_embedding_fwd(s, &e, R->part, &h[1]);                        /* h1 = E[part] */
-    nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE); /* += W1 x0 + b1 */
-    nn_act_fwd(s, NN_ACT_RELU, &h[1], &h[1]);
+    if (fused_rows(l)) { /* h1 = relu((W1 x0 + b1) + E[part]): one row pass after the product */
+        nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B, NN_ACT_NONE);
+        GPU_ASSERT(h[1].off == 0 && l->opt.param.off % 4 == 0 && L->emb % 4 == 0, "lnsf: unaligned rows");
+        struct { uint32_t rows, cols4, e_off4; } pc = {n, W / 4, (l->opt.param.off + L->emb) / 4};
+        gpu_buf b[3] = {h[1].buf, l->opt.param.buf, R->part->buf};
+        dispatch_1d(s, GPU_OP_lnsf_emb_relu, b, 3, &pc, sizeof pc, (uint64_t)n * (W / 4));
+    } else {
+        nn_embedding_fwd(s, &e, R->part, &h[1]);                        /* h1 = E[part] */
+        nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE); /* += W1 x0 + b1 */
+        nn_act_fwd(s, NN_ACT_RELU, &h[1], &h[1]);
+    }
     for (int k = 2; k <= 4; k++) {
         nn_tensor wk = pv(l, L->w[k], W, W), bk = pv(l, L->b[k], 1, W);
         bk = nn_reshape(&bk, 1, (uint32_t[]){W});
@@ -174,16 +210,22 @@ void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *s, nn_tensor *colour, nn_tens
     record_forward_rows(l, s, &R, colour, offset);
 }
 
-/* One dense layer backward: dz (gradient w.r.t. the layer's pre-activation, [rows x out]) to the
- * weight and bias gradients, and to dx = dz W ([rows x in]) when dx is given. */
-static void dense_bwd(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, const nn_tensor *x, uint32_t w_off, uint32_t b_off,
-                      uint32_t out, uint32_t in, nn_tensor *dx, int dx_flags)
+/* One dense layer backward from dz (gradient w.r.t. the layer's pre-activation, [rows x out]):
+ * the weight gradient dW = dz^T x, and dx = dz W ([rows x in]) when dx is given. The bias
+ * gradient comes from relu_bwd_bias (or the head's own sum). */
+static void dense_bwd(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, const nn_tensor *x, uint32_t w_off, uint32_t out,
+                      uint32_t in, nn_tensor *dx, int dx_flags)
 {
-    nn_tensor dw = gv(l, w_off, out, in), db = gv(l, b_off, 1, out), w = pv(l, w_off, out, in);
-    db = nn_reshape(&db, 1, (uint32_t[]){out});
-    nn_matmul(s, dz, x, NULL, &dw, NN_TRANS_A, NN_ACT_NONE); /* dW = dz^T x */
-    nn_sum_rows(s, dz, &db, 0);
+    nn_tensor dw = gv(l, w_off, out, in), w = pv(l, w_off, out, in);
+    nn_matmul(s, dz, x, NULL, &dw, NN_TRANS_A, NN_ACT_NONE);
     if (dx) nn_matmul(s, dz, &w, NULL, dx, dx_flags, NN_ACT_NONE);
+}
+
+static void sum_rows_into(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, uint32_t b_off, uint32_t cols)
+{
+    nn_tensor db = gv(l, b_off, 1, cols);
+    db = nn_reshape(&db, 1, (uint32_t[]){cols});
+    nn_sum_rows(s, dz, &db, 0);
 }
 
 static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *dcolour,
@@ -201,27 +243,34 @@ static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, co
     GPU_ASSERT(dcolour->off == 0 && (!doffset || doffset->off == 0), "lnsf: gradients must start their buffers");
     dispatch_1d(s, GPU_OP_lnsf_head_bwd, b, 9, &pc, sizeof pc, n);
     nn_tensor h[5], h5c = rows_of(&l->h5c, n), da = rows_of(&l->da, n), dbuf = rows_of(&l->db, n);
-    nn_tensor dzc = rows_of(&l->dzc, n);
     for (int k = 1; k <= 4; k++) h[k] = rows_of(&l->h[k], n);
-    /* colour head */
-    dense_bwd(l, s, &dzc, &h5c, L->w[6], L->b[6], 3, W, &da, 0);
-    nn_act_bwd(s, NN_ACT_RELU, &h5c, &da, &da, 0);
-    dense_bwd(l, s, &da, &h[4], L->w[5], L->b[5], W, W, &dbuf, 0);
+    /* colour head, dZc 4 wide with a zero 4th column: dW6 through a 4-row scratch (its first
+     * three rows copied), db6 over 4 columns (b6 is padded to 4), dx from the first three */
+    nn_tensor dzc4 = rows_of(&l->dzc, n), dzc3 = dzc4, gw6 = gv(l, L->w[6], 3, W), w6 = pv(l, L->w[6], 3, W);
+    dzc3.shape[dzc3.ndim - 1] = 3;
+    nn_tensor w6s3 = nn_view_rows(&l->w6s, 0, 3);
+    nn_matmul(s, &dzc4, &h5c, NULL, &l->w6s, NN_TRANS_A, NN_ACT_NONE);
+    nn_copy(s, &w6s3, &gw6);
+    sum_rows_into(l, s, &dzc4, L->b[6], 4);
+    nn_matmul(s, &dzc3, &w6, NULL, &da, 0, NN_ACT_NONE);
+    relu_bwd_bias(l, s, &h5c, &da, L->b[5]);
+    dense_bwd(l, s, &da, &h[4], L->w[5], W, W, &dbuf, 0);
     if (disp) {
         nn_tensor h5d = rows_of(&l->h5d, n), dzd = rows_of(&l->dzd, n);
-        dense_bwd(l, s, &dzd, &h5d, L->dw6, L->db6, 1, W, &da, 0);
-        nn_act_bwd(s, NN_ACT_RELU, &h5d, &da, &da, 0);
-        dense_bwd(l, s, &da, &h[4], L->dw5, L->db5, W, W, &dbuf, NN_ACCUMULATE);
+        dense_bwd(l, s, &dzd, &h5d, L->dw6, 1, W, &da, 0);
+        sum_rows_into(l, s, &dzd, L->db6, 1);
+        relu_bwd_bias(l, s, &h5d, &da, L->db5);
+        dense_bwd(l, s, &da, &h[4], L->dw5, W, W, &dbuf, NN_ACCUMULATE);
     }
     /* trunk: g holds dL/dh_k */
     nn_tensor *g = &dbuf, *o = &da;
     for (int k = 4; k >= 2; k--) {
-        nn_act_bwd(s, NN_ACT_RELU, &h[k], g, g, 0);
-        dense_bwd(l, s, g, &h[k - 1], L->w[k], L->b[k], W, W, o, 0);
+        relu_bwd_bias(l, s, &h[k], g, L->b[k]);
+        dense_bwd(l, s, g, &h[k - 1], L->w[k], W, W, o, 0);
         nn_tensor *t = g; g = o; o = t;
     }
-    nn_act_bwd(s, NN_ACT_RELU, &h[1], g, g, 0);
-    dense_bwd(l, s, g, R->x0, L->w[1], L->b[1], W, T2S_LNSF_IN, NULL, 0);
+    relu_bwd_bias(l, s, &h[1], g, L->b[1]);
+    dense_bwd(l, s, g, R->x0, L->w[1], W, T2S_LNSF_IN, NULL, 0);
     nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
     nn_embedding_bwd(s, R->part, g, &l->emb_acc, &de, 0);
 }
@@ -237,7 +286,11 @@ void t2s_lnsf_record_forward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, nn_
     GPU_ASSERT(l->vis_idx.buf.chunk, "lnsf: visible-set forward before t2s_lnsf_visible_alloc");
     GPU_ASSERT(rows >= 1 && rows <= l->cfg.n_points, "lnsf: %u visible rows of %u", rows, l->cfg.n_points);
     nn_tensor idx = rows_of(&l->vis_idx, rows), part = rows_of(&l->vis_part, rows), x0 = rows_of(&l->x0c, rows);
-    nn_embedding_fwd(s, &l->x0, &idx, &x0); /* gather the features; padding rows (-1) get zeros */
+    /* gather the features; padding rows (-1) get zeros */
+    struct { uint32_t rows, cols4, unused; } pc = {rows, T2S_LNSF_IN / 4, 0};
+    gpu_buf b[3] = {l->x0.buf, l->vis_idx.buf, l->x0c.buf};
+    GPU_ASSERT(l->x0.off == 0 && l->x0c.off == 0, "lnsf: feature rows must start their buffers");
+    dispatch_1d(s, GPU_OP_lnsf_gather, b, 3, &pc, sizeof pc, (uint64_t)rows * (T2S_LNSF_IN / 4));
     lnsf_rows R = {rows, &x0, &part, &idx};
     record_forward_rows(l, s, &R, colour, NULL);
 }

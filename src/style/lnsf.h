@@ -63,7 +63,8 @@ typedef struct t2s_lnsf {
     nn_tensor x0;               /* [N x 384] */
     nn_tensor h[5];             /* h[1..4] trunk activations */
     nn_tensor h5c, h5d, f, d;   /* head activations, tanh outputs [N x 3], [N x 1] */
-    nn_tensor da, db, dzc, dzd; /* backward scratch */
+    nn_tensor da, db, dzc, dzd; /* backward scratch (dzc [N x 4], 4th column 0) */
+    nn_tensor w6s;              /* [4 x 256] the colour head's weight gradient, 4 rows */
     nn_tensor emb_acc;          /* int64 [n_parts x 256]: deterministic embedding gradient */
     /* visible-set evaluation (t2s_lnsf_visible_alloc; style/lnsf_visible.c) */
     nn_tensor x0c;              /* [N x 384] the compact rows' features */
@@ -123,6 +124,10 @@ t2s_status t2s_lnsf_vstep_init(t2s_lnsf_vstep *st, t2s_lnsf *net, nn_tensor *col
 t2s_status t2s_lnsf_vstep_forward(t2s_lnsf_vstep *st, const struct t2s_viewset *vs, const struct t2s_render_geom *geom);
 t2s_status t2s_lnsf_vstep_backward(t2s_lnsf_vstep *st);
 void t2s_lnsf_vstep_destroy(t2s_lnsf_vstep *st);
+
+/* Tests: 1 records the generic element-wise ops (the GPU path) instead of the CPU devices'
+ * fused row passes, which give the same bits. */
+extern int t2s_lnsf_force_generic;
 
 /* Adam + StepLR on every weight. */
 void t2s_lnsf_record_step(t2s_lnsf *l, gpu_seq *seq);
