@@ -10,6 +10,7 @@
 
 #include "core/fs.h"
 #include "nn/ops.h"
+#include "style/checkpoint.h"
 #include "style/lnsf.h"
 #include "testutil.h"
 
@@ -305,6 +306,46 @@ static void test_adam_steplr(void **st)
     t2s_optim_destroy(&o);
 }
 
+/* A version-1 checkpoint (before the weight blocks were padded to multiples of 4 floats: no
+ * float after b6, none after db6) loads into the padded layout with every weight in place. */
+static void test_checkpoint_v1(void **st)
+{
+    (void)st;
+    for (int disp = 0; disp < 2; disp++) {
+        t2s_lnsf_cfg c = cfg_of(disp, 23);
+        t2s_lnsf a, b;
+        assert_int_equal(t2s_lnsf_create(tu_gpu, &c, &a), T2S_OK);
+        assert_int_equal(t2s_lnsf_create(tu_gpu, &c, &b), T2S_OK);
+        const t2s_lnsf_layout *L = &a.lay;
+        uint32_t n = L->total, n1 = n - 1 - (disp ? 3 : 0), head = L->b[6] + 3;
+        float *p = malloc(4 * n), *p1 = malloc(4 * n1), *got = malloc(4 * n);
+        tu_fill_uniform(p, n, -1, 1, 31 + disp);
+        for (uint32_t i = L->b[6] + 3; i < L->b[6] + 4; i++) p[i] = 0; /* the padding */
+        if (disp) p[L->db6 + 1] = p[L->db6 + 2] = p[L->db6 + 3] = 0;
+        memcpy(p1, p, 4 * head);
+        if (disp) memcpy(p1 + head, p + L->dw5, 4 * (n1 - head));
+        t2s_ckpt ck;
+        t2s_ckpt_init(&ck);
+        assert_int_equal(t2s_lnsf_to_ckpt(&a, &ck, ""), T2S_OK);
+        uint32_t shape[8] = {1, NPARTS, (uint32_t)disp, T2S_LNSF_FOURIER, T2S_LNSF_EIG, T2S_LNSF_WIDTH, n1, 0};
+        assert_int_equal(t2s_ckpt_put(&ck, "lnsf.shape", shape, sizeof shape), T2S_OK);
+        const char *names[3] = {"lnsf.params", "lnsf.adam_m", "lnsf.adam_v"};
+        for (int i = 0; i < 3; i++) assert_int_equal(t2s_ckpt_put(&ck, names[i], p1, 4 * (size_t)n1), T2S_OK);
+        assert_int_equal(t2s_lnsf_from_ckpt(&b, &ck, "", "v1"), T2S_OK);
+        const nn_tensor *t[3] = {&b.opt.param, &b.opt.m, &b.opt.v};
+        for (int i = 0; i < 3; i++) {
+            assert_int_equal(nn_tensor_download(tu_gpu, t[i], got), T2S_OK);
+            assert_memory_equal(got, p, 4 * (size_t)n);
+        }
+        shape[6] = n1 + 1; /* a wrong parameter count is still refused */
+        assert_int_equal(t2s_ckpt_put(&ck, "lnsf.shape", shape, sizeof shape), T2S_OK);
+        assert_int_equal(t2s_lnsf_from_ckpt(&b, &ck, "", "v1"), T2S_E_INPUT);
+        t2s_ckpt_free(&ck);
+        free(p), free(p1), free(got);
+        t2s_lnsf_destroy(&a), t2s_lnsf_destroy(&b);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -314,6 +355,7 @@ int main(void)
         cmocka_unit_test(test_ref_finite_differences),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_checkpoint),
+        cmocka_unit_test(test_checkpoint_v1),
         cmocka_unit_test(test_adam_steplr),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));

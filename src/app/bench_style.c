@@ -212,12 +212,12 @@ typedef struct detail_bench {
     stz_fit fit;
     nn_tensor col, gcol;
     t2s_lnsf_vstep st;
-    gpu_seq *fit_seq, *loss_seq, *shade_seq, *clipf_seq, *clipfb_seq, *adam_seq, *full_seq;
+    gpu_seq *fit_seq, *scatter_seq, *shade_seq, *clipf_seq, *clipfb_seq, *adam_seq, *full_seq;
 } detail_bench;
 
 static void detail_bench_free(gpu_ctx *g, detail_bench *d)
 {
-    gpu_seq *seqs[] = {d->fit_seq, d->loss_seq, d->shade_seq, d->clipf_seq, d->clipfb_seq, d->adam_seq, d->full_seq};
+    gpu_seq *seqs[] = {d->fit_seq, d->scatter_seq, d->shade_seq, d->clipf_seq, d->clipfb_seq, d->adam_seq, d->full_seq};
     for (size_t i = 0; i < sizeof seqs / sizeof seqs[0]; i++) gpu_seq_destroy(seqs[i]);
     t2s_lnsf_vstep_destroy(&d->st);
     if (d->col.buf.chunk) nn_tensor_free(g, &d->col);
@@ -278,8 +278,14 @@ static t2s_status detail_bench_setup(gpu_ctx *g, detail_bench *d)
     stz_fit *f = &d->fit;
     T2S_TRY(gpu_seq_create(g, &d->fit_seq));
     stz_fit_record(f, d->fit_seq, 0, d->col.buf, d->gcol.buf);
-    T2S_TRY(gpu_seq_create(g, &d->loss_seq));
-    stz_fit_record_loss(f, d->loss_seq, 0, d->col.buf);
+    /* the backward after CLIP's: crops to the render, histogram (weight 0 here, as in the stage),
+     * render to the vertex colours (deterministic fixed-point scatters) */
+    T2S_TRY(gpu_seq_create(g, &d->scatter_seq));
+    t2s_augment_record_bwd(d->scatter_seq, f->aug_grad, f->aug_params, f->n_clip, 1, 224, 224, f->clip_size, f->aug_fixed,
+                           f->gimg, 4294967296.0f);
+    t2s_hist_record_backward(f->hist, d->scatter_seq, f->img, f->mask, f->gimg, 1);
+    t2s_render_record_backward(d->scatter_seq, &f->sets[0], f->geom, d->col.buf, (gpu_buf){0}, f->gimg, &f->rg,
+                               d->gcol.buf, (gpu_buf){0}, &f->ro);
     T2S_TRY(gpu_seq_create(g, &d->shade_seq));
     stz_fit_record_shade(f, d->shade_seq, 0, d->col.buf);
     t2s_augment_record(d->shade_seq, f->img, f->aug_params, f->n_clip, 224, 224, f->clip_size, f->aug_out);
@@ -342,14 +348,14 @@ static int bench_detail(bench_ctx *b)
         double t = bench_now_ms() - t0;
         if (t < raster) raster = t;
     }
-    double mark, lfwd, lbwd, adam, shade, loss, fit, clipf, clipfb, full;
+    double mark, lfwd, lbwd, adam, shade, scatter, clipf, clipfb, full;
     uint32_t count;
     t0 = bench_now_ms();
     if (gpu_seq_run(d.st.mark) != T2S_OK || t2s_lnsf_visible_count(&d.net, &count) != T2S_OK) goto done;
     mark = bench_now_ms() - t0;
     if (time_seq(b, d.st.fwd, &lfwd) != T2S_OK || time_seq(b, d.shade_seq, &shade) != T2S_OK ||
         time_seq(b, d.clipf_seq, &clipf) != T2S_OK || time_seq(b, d.clipfb_seq, &clipfb) != T2S_OK ||
-        time_seq(b, d.loss_seq, &loss) != T2S_OK || time_seq(b, d.fit_seq, &fit) != T2S_OK ||
+        time_seq(b, d.scatter_seq, &scatter) != T2S_OK ||
         time_seq(b, d.st.bwd, &lbwd) != T2S_OK || time_seq(b, d.adam_seq, &adam) != T2S_OK ||
         time_seq(b, d.full_seq, &full) != T2S_OK)
         goto done;
@@ -366,8 +372,8 @@ static int bench_detail(bench_ctx *b)
     r = bench_add(b, "detail: shade + crops", "1 view, 5 CLIP inputs", shade, 0, "", -1, -1);
     r = bench_add(b, "detail: clip fwd", "ViT-B/32, 5 x 224^2", clipf, 0, "", -1, -1);
     r = bench_add(b, "detail: clip bwd", "loss + backward to the pixels", clipfb - clipf, 0, "", -1, -1);
-    r = bench_add(b, "detail: scatter", "crop + render backward to vertex colours", fit - loss, 0, "", -1, -1);
-    snprintf(r->note, sizeof r->note, "fit with backward %.0f ms minus its forward %.0f ms", fit, loss);
+    snprintf(r->note, sizeof r->note, "CLIP fwd+bwd %.0f ms minus its forward", clipfb);
+    r = bench_add(b, "detail: scatter", "crop + render backward to vertex colours", scatter, 0, "", -1, -1);
     r = bench_add(b, "detail: lnsf bwd", "visible rows", lbwd - adam, 0, "", -1, -1);
     r = bench_add(b, "detail: adam", "every LNSF weight", adam, 0, "", -1, -1);
     rc = 0;

@@ -49,31 +49,44 @@ t2s_status t2s_lnsf_to_ckpt(t2s_lnsf *l, t2s_ckpt *c, const char *prefix)
 
 t2s_status t2s_lnsf_from_ckpt(t2s_lnsf *l, const t2s_ckpt *c, const char *prefix, const char *what)
 {
-    uint32_t n = l->lay.total, shape[8];
+    const t2s_lnsf_layout *L = &l->lay;
+    uint32_t n = L->total, shape[8];
     char k[64];
     T2S_TRY(t2s_ckpt_read_exact(c, key(k, prefix, "shape"), shape, sizeof shape, what));
-    if (shape[0] != LNSF_CKPT_VERSION)
+    if (shape[0] != LNSF_CKPT_VERSION && shape[0] != 1)
         return t2s_fail(T2S_E_INPUT, "%s: LNSF checkpoint version %u, expected %u", what, shape[0], LNSF_CKPT_VERSION);
+    /* version 1: the same blocks without the padding after b6 (1 float) and db6 (3) */
+    const int v1 = shape[0] == 1;
+    const uint32_t stored = v1 ? n - 1 - (l->cfg.displacement ? 3 : 0) : n;
     if (shape[1] != l->cfg.n_parts || shape[2] != (uint32_t)l->cfg.displacement || shape[3] != T2S_LNSF_FOURIER ||
-        shape[4] != T2S_LNSF_EIG || shape[5] != T2S_LNSF_WIDTH || shape[6] != n)
+        shape[4] != T2S_LNSF_EIG || shape[5] != T2S_LNSF_WIDTH || shape[6] != stored)
         return t2s_fail(T2S_E_INPUT, "%s: LNSF checkpoint is for %u parts%s (%u parameters), the model has %u parts%s (%u)",
                         what, shape[1], shape[2] ? " + displacement" : "", shape[6], l->cfg.n_parts,
-                        l->cfg.displacement ? " + displacement" : "", n);
+                        l->cfg.displacement ? " + displacement" : "", stored);
     uint64_t seed;
     float bmat[T2S_LNSF_FOURIER * 3], hyper[4];
     T2S_TRY(t2s_ckpt_get_u64(c, key(k, prefix, "seed"), &seed, what));
     T2S_TRY(t2s_ckpt_read_exact(c, key(k, prefix, "B"), bmat, sizeof bmat, what));
     T2S_TRY(t2s_ckpt_read_exact(c, key(k, prefix, "hyper"), hyper, sizeof hyper, what));
-    float *buf = malloc(sizeof(float) * n);
-    if (!buf) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    float *buf = calloc(n, sizeof(float)), *old = v1 ? malloc(sizeof(float) * stored) : NULL;
+    if (!buf || (v1 && !old)) {
+        free(buf), free(old);
+        return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    }
     const nn_tensor *t[3] = {&l->opt.param, &l->opt.m, &l->opt.v};
     const char *names[3] = {"params", "adam_m", "adam_v"};
     t2s_status s = T2S_OK;
     for (int i = 0; i < 3 && s == T2S_OK; i++) {
-        s = t2s_ckpt_read_exact(c, key(k, prefix, names[i]), buf, sizeof(float) * n, what);
+        s = t2s_ckpt_read_exact(c, key(k, prefix, names[i]), v1 ? old : buf, sizeof(float) * stored, what);
+        if (s == T2S_OK && v1) {
+            const uint32_t head = L->b[6] + 3; /* everything up to b6 keeps its place */
+            memcpy(buf, old, sizeof(float) * head);
+            if (l->cfg.displacement) /* dw5, db5, dw6, db6: one block, moved past b6's padding */
+                memcpy(buf + L->dw5, old + head, sizeof(float) * (stored - head));
+        }
         if (s == T2S_OK) s = nn_tensor_upload(l->gpu, t[i], buf);
     }
-    free(buf);
+    free(buf), free(old);
     T2S_TRY(s);
     T2S_TRY(t2s_optim_set_hyper(&l->opt, hyper));
     l->cfg.seed = seed;
