@@ -1,5 +1,6 @@
 /* Stylization building blocks: histogram loss fwd+bwd on a batch of renders and LNSF fwd+bwd
- * over an object's vertices, each with its plain C reference measured side by side. */
+ * over an object's vertices, each with its plain C reference (and PyTorch's LNSF) measured side by
+ * side, and one detail-stage step at the paper preset with its stage breakdown. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -18,7 +18,9 @@
  * would either cap the part count or waste 1st-layer columns on every point.
  *
  * Training: forward and backward over all N points are recorded into one gpu_seq (features are
- * built once by t2s_lnsf_set_inputs), then the Adam step (style/optim.h) on every weight.
+ * built once by t2s_lnsf_set_inputs), then the Adam step (style/optim.h) on every weight; or, for
+ * fixed geometry, over the vertices the step's views see only (t2s_lnsf_vstep, below), with the
+ * same gradients.
  * Gradients: t2s_lnsf_record_backward OVERWRITES lnsf->opt.grad. Weights, Adam moments, the
  * schedule and B are saved/loaded through the project's checkpoint container. */
 #ifndef T2S_STYLE_LNSF_H
