@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "alloc_fail.h"
+#include "core/hash.h"
 #include "core/fs.h"
 #include "core/status.h"
 #include "geom/clean.h"
@@ -19,31 +20,21 @@
 #include "io/mesh.h"
 #include "style/settings.h"
 
-static char g_dir[512];
-
-static const char *at(const char *name)
-{
-    static char p[4][700];
-    static int k;
-    k = (k + 1) % 4;
-    snprintf(p[k], sizeof p[k], "%s/%s", g_dir, name);
-    return p[k];
-}
 
 static uint64_t mesh_digest(uint64_t h, const t2s_mesh *m)
 {
-    h = ta_fnv(h, &m->nv, sizeof m->nv);
-    h = ta_fnv(h, &m->nf, sizeof m->nf);
-    h = ta_fnv(h, m->pos, sizeof(float) * 3 * m->nv);
-    h = ta_fnv(h, m->tri, sizeof(uint32_t) * 3 * m->nf);
+    h = t2s_hash64(h, &m->nv, sizeof m->nv);
+    h = t2s_hash64(h, &m->nf, sizeof m->nf);
+    h = t2s_hash64(h, m->pos, sizeof(float) * 3 * m->nv);
+    h = t2s_hash64(h, m->tri, sizeof(uint32_t) * 3 * m->nf);
     return h;
 }
 
 static t2s_status load_mesh(const char *name, uint64_t *digest)
 {
     t2s_mesh m;
-    T2S_TRY(t2s_mesh_load(at(name), &m));
-    *digest = mesh_digest(TA_FNV_START, &m);
+    T2S_TRY(t2s_mesh_load(ta_path(name), &m));
+    *digest = mesh_digest(0, &m);
     t2s_mesh_free(&m);
     return T2S_OK;
 }
@@ -54,7 +45,7 @@ static t2s_status load_glb(uint64_t *digest) { return load_mesh("box.glb", diges
 static t2s_status segment(uint64_t *digest)
 {
     t2s_mesh m;
-    T2S_TRY(t2s_mesh_load(at("box.off"), &m));
+    T2S_TRY(t2s_mesh_load(ta_path("box.off"), &m));
     t2s_clean c;
     t2s_status s = t2s_geom_clean(&m, NULL, &c);
     if (s == T2S_OK) {
@@ -63,7 +54,7 @@ static t2s_status segment(uint64_t *digest)
         o.levels = 2;
         t2s_seg seg = {0};
         s = t2s_segment(&c.mesh, &o, &seg);
-        if (s == T2S_OK) *digest = ta_fnv(ta_fnv(TA_FNV_START, &seg.nseg, 4), seg.label, sizeof(uint32_t) * seg.nf);
+        if (s == T2S_OK) *digest = t2s_hash64(t2s_hash64(0, &seg.nseg, 4), seg.label, sizeof(uint32_t) * seg.nf);
         if (seg.label) t2s_seg_free(&seg);
         t2s_clean_free(&c);
     }
@@ -75,10 +66,10 @@ static t2s_status settings(uint64_t *digest)
 {
     t2s_settings st;
     T2S_TRY(t2s_settings_preset(&st, "fast"));
-    T2S_TRY(t2s_settings_apply_file(&st, at("config.json")));
+    T2S_TRY(t2s_settings_apply_file(&st, ta_path("config.json")));
     char *json = t2s_settings_to_json(&st);
     if (!json) return T2S_NOMEM("t2s_settings_to_json");
-    *digest = ta_fnv(TA_FNV_START, json, strlen(json));
+    *digest = t2s_hash64(0, json, strlen(json));
     free(json);
     return T2S_OK;
 }
@@ -87,11 +78,11 @@ static t2s_mesh g_box; /* made in setup, outside the armed runs */
 
 static t2s_status export_glb(uint64_t *digest)
 {
-    T2S_TRY(t2s_export_mesh_glb(at("export.glb"), &g_box, "box", NULL));
+    T2S_TRY(t2s_export_mesh_glb(ta_path("export.glb"), &g_box, "box", NULL));
     char *bytes;
     size_t n;
-    T2S_TRY(t2s_read_file(at("export.glb"), &bytes, &n));
-    *digest = ta_fnv(TA_FNV_START, bytes, n);
+    T2S_TRY(t2s_read_file(ta_path("export.glb"), &bytes, &n));
+    *digest = t2s_hash64(0, bytes, n);
     free(bytes);
     return T2S_OK;
 }
@@ -110,7 +101,7 @@ static void test_export(void **state) { (void)state; ta_sweep("export glb", expo
 static int setup(void **state)
 {
     (void)state;
-    tu_tmpdir(g_dir, sizeof g_dir);
+    tu_tmpdir(ta_dir, sizeof ta_dir);
     const float lo[3] = {0, 0, 0}, hi[3] = {1, 0.5f, 2};
     if (t2s_shape_box(lo, hi, 3, &g_box) != T2S_OK) return -1;
     /* a handle: a second, smaller box on top, so that the segmentation has parts to find */
@@ -126,7 +117,7 @@ static int setup(void **state)
     for (uint32_t f = 0; f < g_box.nf; f++)
         n += (size_t)snprintf(text + n, sizeof text - n, "3 %u %u %u\n", g_box.tri[3 * f], g_box.tri[3 * f + 1], g_box.tri[3 * f + 2]);
     assert_true(n < sizeof text);
-    tu_write_text(at("box.off"), text);
+    tu_write_text(ta_path("box.off"), text);
     n = 0;
     for (uint32_t i = 0; i < g_box.nv; i++)
         n += (size_t)snprintf(text + n, sizeof text - n, "v %g %g %g\n", g_box.pos[3 * i], g_box.pos[3 * i + 1], g_box.pos[3 * i + 2]);
@@ -135,9 +126,9 @@ static int setup(void **state)
         n += (size_t)snprintf(text + n, sizeof text - n, "f %u %u %u\n", g_box.tri[3 * f] + 1, g_box.tri[3 * f + 1] + 1,
                               g_box.tri[3 * f + 2] + 1);
     assert_true(n < sizeof text);
-    tu_write_text(at("box.obj"), text);
-    if (t2s_export_mesh_glb(at("box.glb"), &g_box, "box", NULL) != T2S_OK) return -1;
-    tu_write_text(at("config.json"), "{\"seed\": 7, \"base\": {\"iterations\": 3, \"lr\": 0.01}, \"output.export\": \"vertex\"}");
+    tu_write_text(ta_path("box.obj"), text);
+    if (t2s_export_mesh_glb(ta_path("box.glb"), &g_box, "box", NULL) != T2S_OK) return -1;
+    tu_write_text(ta_path("config.json"), "{\"seed\": 7, \"base\": {\"iterations\": 3, \"lr\": 0.01}, \"output.export\": \"vertex\"}");
     return 0;
 }
 
@@ -145,7 +136,7 @@ static int teardown(void **state)
 {
     (void)state;
     t2s_mesh_free(&g_box);
-    return tu_rmtree(g_dir);
+    return tu_rmtree(ta_dir);
 }
 
 int main(void)

@@ -11,33 +11,24 @@
 #include <string.h>
 
 #include "alloc_fail.h"
+#include "core/hash.h"
 #include "core/status.h"
 #include "geom/shapes.h"
 #include "io/export.h"
 #include "io/scene.h"
 
-static char g_dir[512];
-
-static const char *at(const char *name)
-{
-    static char p[4][700];
-    static int k;
-    k = (k + 1) % 4;
-    snprintf(p[k], sizeof p[k], "%s/%s", g_dir, name);
-    return p[k];
-}
 
 static t2s_status scene_manifest(uint64_t *digest)
 {
     t2s_scene sc;
-    T2S_TRY(t2s_scene_load(at("scene.json"), NULL, &sc));
-    uint64_t h = ta_fnv(TA_FNV_START, &sc.n_objects, sizeof sc.n_objects);
-    h = ta_fnv(h, &sc.n_structure, sizeof sc.n_structure);
+    T2S_TRY(t2s_scene_load(ta_path("scene.json"), NULL, &sc));
+    uint64_t h = t2s_hash64(0, &sc.n_objects, sizeof sc.n_objects);
+    h = t2s_hash64(h, &sc.n_structure, sizeof sc.n_structure);
     for (uint32_t i = 0; i < sc.n_objects; i++) {
         const t2s_mesh *m = &sc.objects[i].mesh;
-        h = ta_fnv(h, sc.objects[i].id, strlen(sc.objects[i].id));
-        h = ta_fnv(h, m->pos, sizeof(float) * 3 * m->nv);
-        h = ta_fnv(h, m->tri, sizeof(uint32_t) * 3 * m->nf);
+        h = t2s_hash64(h, sc.objects[i].id, strlen(sc.objects[i].id));
+        h = t2s_hash64(h, m->pos, sizeof(float) * 3 * m->nv);
+        h = t2s_hash64(h, m->tri, sizeof(uint32_t) * 3 * m->nf);
     }
     *digest = h;
     t2s_scene_free(&sc);
@@ -53,17 +44,17 @@ static void test_scene_manifest(void **state)
 static int setup(void **state)
 {
     (void)state;
-    tu_tmpdir(g_dir, sizeof g_dir);
-    tu_write_text(at("tetra.off"), "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
-    tu_write_text(at("room.obj"), "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv -1 2 -1\nv 1 2 -1\n"
+    tu_tmpdir(ta_dir, sizeof ta_dir);
+    tu_write_text(ta_path("tetra.off"), "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+    tu_write_text(ta_path("room.obj"), "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv -1 2 -1\nv 1 2 -1\n"
                                   "g Floor\nf 1 4 3\nf 1 3 2\ng Wall_1\nf 1 2 6\nf 1 6 5\n");
     t2s_mesh box;
     const float lo[3] = {0, 0, 0}, hi[3] = {1, 0.5f, 2};
     if (t2s_shape_box(lo, hi, 2, &box) != T2S_OK) return -1;
-    t2s_status s = t2s_export_mesh_glb(at("box.glb"), &box, "box", NULL);
+    t2s_status s = t2s_export_mesh_glb(ta_path("box.glb"), &box, "box", NULL);
     t2s_mesh_free(&box);
     if (s != T2S_OK) return -1;
-    tu_write_text(at("scene.json"),
+    tu_write_text(ta_path("scene.json"),
                   "{\"name\": \"oom\", \"structure\": [{\"mesh\": \"room.obj\", \"node\": \"Floor\", \"class\": \"floor\"},"
                   " {\"mesh\": \"room.obj\", \"node\": \"Wall_*\", \"class\": \"wall\"}],"
                   " \"objects\": [{\"id\": \"a\", \"mesh\": \"tetra.off\", \"class\": \"box\", \"text\": \"a red box\"},"
@@ -75,7 +66,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     (void)state;
-    return tu_rmtree(g_dir);
+    return tu_rmtree(ta_dir);
 }
 
 int main(void)

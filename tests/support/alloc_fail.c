@@ -127,11 +127,15 @@ static void disarm(void)
     pthread_mutex_unlock(&lock);
 }
 
-uint64_t ta_fnv(uint64_t h, const void *data, size_t n)
+char ta_dir[512];
+
+const char *ta_path(const char *name)
 {
-    const unsigned char *b = data;
-    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * 0x100000001b3ull;
-    return h;
+    static char p[4][700];
+    static int k;
+    k = (k + 1) % 4;
+    snprintf(p[k], sizeof p[k], "%s/%s", ta_dir, name);
+    return p[k];
 }
 
 void ta_sweep(const char *name, ta_entry_fn run)

@@ -21,8 +21,9 @@
 typedef t2s_status (*ta_entry_fn)(uint64_t *digest);
 void ta_sweep(const char *name, ta_entry_fn run);
 
-/* FNV-1a of n bytes folded into h (start with TA_FNV_START), for the digests. */
-#define TA_FNV_START 0xcbf29ce484222325ull
-uint64_t ta_fnv(uint64_t h, const void *data, size_t n);
+/* The test's scratch folder (ta_dir, filled by its setup) and a path in it; the last four
+ * results stay valid, so a call can take a few of them at once. */
+extern char ta_dir[512];
+const char *ta_path(const char *name);
 
 #endif
