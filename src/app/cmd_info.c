@@ -3,8 +3,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cjson/cJSON.h>
+
 #include "app/app.h"
 #include "app/clip_locate.h"
+#include "core/json_alloc.h"
 #include "gpu/gpu.h"
 #include "nn/ops.h"
 
@@ -14,6 +17,62 @@ static const char *usage_text =
     "  (choose with T2S_DEVICE=<index|name substring>), and which CLIP weights stylize would\n"
     "  load: --clip DIR, else T2S_CLIP, else ${XDG_DATA_HOME:-~/.local/share}/text2scene/\n"
     "  clip-vit-base-patch32 (tools/get-clip.sh downloads there), and whether they are usable.\n";
+
+static cJSON *info_json(const gpu_device_desc *devs, uint32_t n, gpu_ctx *ctx, const app_clip_location *loc,
+                        int clip_usable, const char *clip_why)
+{
+    const gpu_profile *p = gpu_get_profile(ctx);
+    cJSON *root = cJSON_CreateObject(), *list = cJSON_AddArrayToObject(root, "devices");
+    char api[32];
+    for (uint32_t i = 0; i < n; i++) {
+        cJSON *d = t2s_json_append(list, cJSON_CreateObject());
+        cJSON_AddNumberToObject(d, "index", i);
+        cJSON_AddStringToObject(d, "name", devs[i].name);
+        cJSON_AddStringToObject(d, "type", devs[i].type_name);
+        snprintf(api, sizeof api, "%u.%u.%u", devs[i].api_version >> 22, (devs[i].api_version >> 12) & 0x3ff,
+                 devs[i].api_version & 0xfff);
+        cJSON_AddStringToObject(d, "api", api);
+        cJSON_AddStringToObject(d, "driver", devs[i].driver);
+    }
+    cJSON *c = cJSON_AddObjectToObject(root, "chosen");
+    cJSON_AddNumberToObject(c, "index", gpu_device_index(ctx));
+    cJSON_AddStringToObject(c, "name", p->device_name);
+    cJSON_AddStringToObject(c, "type", p->device_type_name);
+    cJSON_AddStringToObject(c, "driver", p->driver_name);
+    cJSON_AddStringToObject(c, "driver_info", p->driver_info);
+    cJSON_AddBoolToObject(c, "is_cpu", p->is_cpu);
+    cJSON_AddNumberToObject(c, "subgroup_size", p->subgroup_size);
+    cJSON_AddNumberToObject(c, "shared_memory_bytes", p->max_shared_bytes);
+    cJSON_AddNumberToObject(c, "max_workgroup_invocations", p->max_workgroup_invocations);
+    cJSON_AddBoolToObject(c, "fp16", p->fp16_arith);
+    cJSON_AddBoolToObject(c, "int8", p->int8_arith);
+    cJSON_AddBoolToObject(c, "storage16", p->storage16);
+    cJSON_AddBoolToObject(c, "fp16_texels", p->texel_f16);
+    cJSON_AddBoolToObject(c, "subgroup_shuffle", p->subgroup_shuffle);
+    cJSON_AddBoolToObject(c, "fp16_weights", nn_gemm_f16_supported(p));
+    cJSON_AddBoolToObject(c, "int64_atomics", p->atomic_int64);
+    cJSON_AddNumberToObject(c, "max_storage_buffer_range", (double)p->max_storage_range);
+    cJSON_AddNumberToObject(c, "storage_offset_alignment", (double)p->storage_align);
+    cJSON_AddBoolToObject(c, "unified_memory", p->unified_memory);
+    cJSON_AddBoolToObject(c, "timestamps", p->timestamps);
+    cJSON_AddStringToObject(c, "kernels", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
+    cJSON *heaps = cJSON_AddArrayToObject(c, "heaps");
+    for (uint32_t i = 0; i < p->heap_count; i++) {
+        cJSON *h = t2s_json_append(heaps, cJSON_CreateObject());
+        cJSON_AddNumberToObject(h, "bytes", (double)p->heap_bytes[i]);
+        cJSON_AddBoolToObject(h, "device_local", p->heap_device_local[i]);
+    }
+    cJSON *w = cJSON_AddObjectToObject(root, "clip");
+    cJSON_AddBoolToObject(w, "found", loc->source != APP_CLIP_NONE);
+    cJSON_AddBoolToObject(w, "usable", clip_usable);
+    cJSON_AddStringToObject(w, "source", app_clip_source_name(loc->source));
+    if (loc->source != APP_CLIP_NONE) cJSON_AddStringToObject(w, "dir", loc->dir);
+    else cJSON_AddNullToObject(w, "dir");
+    if (clip_why[0]) cJSON_AddStringToObject(w, "problem", clip_why);
+    else cJSON_AddNullToObject(w, "problem");
+    cJSON_AddStringToObject(w, "default_dir", loc->default_dir);
+    return root;
+}
 
 int cmd_info(int argc, char **argv)
 {
@@ -41,47 +100,9 @@ int cmd_info(int argc, char **argv)
     for (uint32_t i = 0; i < p->heap_count; i++)
         if (p->heap_device_local[i]) local += p->heap_bytes[i];
     if (json) {
-        printf("{\"devices\": [");
-        for (uint32_t i = 0; i < n; i++) {
-            printf("%s{\"index\": %u, \"name\": ", i ? ", " : "", i);
-            app_json_str(devs[i].name);
-            printf(", \"type\": \"%s\", \"api\": \"%u.%u.%u\", \"driver\": ", devs[i].type_name,
-                   devs[i].api_version >> 22, (devs[i].api_version >> 12) & 0x3ff, devs[i].api_version & 0xfff);
-            app_json_str(devs[i].driver);
-            printf("}");
-        }
-        printf("],\n \"chosen\": {\"index\": %u, \"name\": ", gpu_device_index(ctx));
-        app_json_str(p->device_name);
-        printf(", \"type\": \"%s\", \"driver\": ", p->device_type_name);
-        app_json_str(p->driver_name);
-        printf(", \"driver_info\": ");
-        app_json_str(p->driver_info);
-        printf(", \"is_cpu\": %s, \"subgroup_size\": %u, \"shared_memory_bytes\": %u, \"max_workgroup_invocations\": %u, "
-               "\"fp16\": %s, \"int8\": %s, \"storage16\": %s, \"fp16_texels\": %s, \"subgroup_shuffle\": %s, "
-               "\"fp16_weights\": %s, \"int64_atomics\": %s, \"max_storage_buffer_range\": %llu, "
-               "\"storage_offset_alignment\": %llu, \"unified_memory\": %s, \"timestamps\": %s, \"kernels\": \"%s\", "
-               "\"heaps\": [",
-               p->is_cpu ? "true" : "false", p->subgroup_size, p->max_shared_bytes, p->max_workgroup_invocations,
-               p->fp16_arith ? "true" : "false", p->int8_arith ? "true" : "false", p->storage16 ? "true" : "false",
-               p->texel_f16 ? "true" : "false", p->subgroup_shuffle ? "true" : "false",
-               nn_gemm_f16_supported(p) ? "true" : "false", p->atomic_int64 ? "true" : "false",
-               (unsigned long long)p->max_storage_range,
-               (unsigned long long)p->storage_align, p->unified_memory ? "true" : "false",
-               p->timestamps ? "true" : "false", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
-        for (uint32_t i = 0; i < p->heap_count; i++)
-            printf("%s{\"bytes\": %llu, \"device_local\": %s}", i ? ", " : "", (unsigned long long)p->heap_bytes[i],
-                   p->heap_device_local[i] ? "true" : "false");
-        printf("]},\n \"clip\": {\"found\": %s, \"usable\": %s, \"source\": \"%s\", \"dir\": ",
-               loc.source != APP_CLIP_NONE ? "true" : "false", clip_usable ? "true" : "false",
-               app_clip_source_name(loc.source));
-        if (loc.source != APP_CLIP_NONE) app_json_str(loc.dir);
-        else printf("null");
-        printf(", \"problem\": ");
-        if (clip_why[0]) app_json_str(clip_why);
-        else printf("null");
-        printf(", \"default_dir\": ");
-        app_json_str(loc.default_dir);
-        printf("}}\n");
+        s = app_json_print(info_json(devs, n, ctx, &loc, clip_usable, clip_why));
+        gpu_destroy(ctx);
+        return s == T2S_OK ? EXIT_OK : app_fail("info", s);
     } else {
         for (uint32_t i = 0; i < n; i++)
             printf("%s device %u: %s (%s, Vulkan %u.%u.%u, %s)\n", i == gpu_device_index(ctx) ? "*" : " ", i,
