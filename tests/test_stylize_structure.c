@@ -140,16 +140,17 @@ static void test_region_term_deterministic(void **state)
  * L_hist of the whole renders alone. The picks and scores below are what that search gave
  * for this job (tiny preset, seed 1, 8 poses, the built-in library) before the term was
  * added; region_loss is null (not measured). When the library or the renderer changes on
- * purpose, re-record them from a run with region_weight 0. */
+ * purpose, re-record them from a run with region_weight 0 (last: the demo assets made with the
+ * project's shapes and RNG, the same picks with scores within 5e-5). */
 static void test_region_weight_zero_is_the_old_search(void **state)
 {
     static const struct { const char *element, *material; double score; } old[] = {
-        { "Floor", "terrazzo 4, warm tint", 0.7623936533927917 },
-        { "Ceiling", "plaster 1, warm tint", 0.681932806968689 },
-        { "Wall_North", "damask 1, light tint", 0.6880913972854614 },
-        { "Wall_East", "damask 1, light tint", 0.6880913972854614 },
-        { "Wall_South", "damask 1, light tint", 0.6880913972854614 },
-        { "Wall_West", "damask 1, light tint", 0.6880913972854614 },
+        { "Floor", "terrazzo 4, warm tint", 0.7624366283416748 },
+        { "Ceiling", "plaster 1, warm tint", 0.6819767355918884 },
+        { "Wall_North", "damask 1, light tint", 0.6881346702575684 },
+        { "Wall_East", "damask 1, light tint", 0.6881346702575684 },
+        { "Wall_South", "damask 1, light tint", 0.6881346702575684 },
+        { "Wall_West", "damask 1, light tint", 0.6881346702575684 },
     };
     char out[700];
     run_structure(demo, "{\"structure\": {\"poses\": 8, \"region_weight\": 0}}", "region_off", NULL, out, sizeof out);
