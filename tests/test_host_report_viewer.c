@@ -148,11 +148,12 @@ static void test_settings_table(void **state)
     size_t n;
     snprintf(p, sizeof p, "%s/report.html", tmp);
     t2s_report r = {.scene_name = "s",
-                    .settings_json = "{\"preset\":\"fast\",\"seed\":7,\"style.prompt\":\"<b>&\",\"stages\":[1,2]}"};
+                    .settings_json = "{\"preset\":\"fast\",\"seed\":12345678901,\"lr\":0.20000000298023224,\"style.prompt\":\"<b>&\",\"stages\":[1,2]}"};
     assert_int_equal(t2s_report_write(p, &r), T2S_OK);
     assert_int_equal(t2s_read_file(p, &text, &n), T2S_OK);
     assert_non_null(strstr(text, "<tr><td>preset</td><td>fast</td></tr>"));
-    assert_non_null(strstr(text, "<tr><td>seed</td><td>7</td></tr>"));
+    assert_non_null(strstr(text, "<tr><td>seed</td><td>12345678901</td></tr>"));
+    assert_non_null(strstr(text, "<tr><td>lr</td><td>0.2</td></tr>"));
     assert_non_null(strstr(text, "<tr><td>style.prompt</td><td>&lt;b&gt;&amp;</td></tr>"));
     assert_non_null(strstr(text, "<tr><td>stages</td><td>[1,2]</td></tr>"));
     free(text);

@@ -62,9 +62,18 @@ static void put_settings(sbuf *b, const char *json)
         put(b, "<tr><td>");
         put_escaped(b, it->string ? it->string : "");
         put(b, "</td><td>");
-        char *value = cJSON_IsString(it) ? NULL : cJSON_PrintUnformatted(it);
-        put_escaped(b, cJSON_IsString(it) ? it->valuestring : value ? value : "?");
-        free(value);
+        if (cJSON_IsString(it)) {
+            put_escaped(b, it->valuestring);
+        } else if (cJSON_IsNumber(it)) {
+            const double v = it->valuedouble; /* integers as they are (a seed), floats at float precision:
+                                                 0.2, not 0.200000000298023224 */
+            if (v == floor(v) && fabs(v) < 9007199254740992.0) put(b, "%.0f", v);
+            else put(b, "%.7g", v);
+        } else {
+            char *value = cJSON_PrintUnformatted(it);
+            put_escaped(b, value ? value : "?");
+            free(value);
+        }
         put(b, "</td></tr>\n");
     }
     put(b, "</table>\n");
