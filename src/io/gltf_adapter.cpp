@@ -42,11 +42,30 @@ struct Impl {
     t2s_graw raw{};
 };
 
-// Keep the encoded bytes (decoded later in C); never fails.
-bool keep_bytes(tinygltf::Image *image, const int, std::string *, std::string *, int, int,
-                const unsigned char *bytes, int size, void *)
+// Keep the encoded bytes (decoded later in C). tinygltf hands an image stored in a bufferView
+// over as that view's offset and length without checking them against its buffer, so a view
+// reaching past its buffer is refused here (user: the model being loaded, whose buffers and
+// views are read before its images).
+bool keep_bytes(tinygltf::Image *image, const int, std::string *err, std::string *, int, int,
+                const unsigned char *bytes, int size, void *user)
 {
-    image->image.assign(bytes, bytes + (size > 0 ? size : 0));
+    const tinygltf::Model *model = static_cast<const tinygltf::Model *>(user);
+    const size_t n = size > 0 ? (size_t)size : 0;
+    if (image->bufferView >= 0) {
+        const size_t v = (size_t)image->bufferView;
+        bool inside = v < model->bufferViews.size();
+        if (inside) {
+            const tinygltf::BufferView &view = model->bufferViews[v];
+            inside = view.buffer >= 0 && (size_t)view.buffer < model->buffers.size() &&
+                     view.byteOffset <= model->buffers[(size_t)view.buffer].data.size() &&
+                     n <= model->buffers[(size_t)view.buffer].data.size() - view.byteOffset;
+        }
+        if (!inside) {
+            if (err) *err += "an image's bufferView (" + std::to_string(v) + ") reaches past the end of its buffer\n";
+            return false;
+        }
+    }
+    image->image.assign(bytes, bytes + n);
     image->as_is = true;
     return true;
 }
@@ -190,7 +209,7 @@ extern "C" t2s_status t2s_graw_parse(const char *path, t2s_graw **out)
 
         std::unique_ptr<Impl> I(new Impl);
         tinygltf::TinyGLTF loader;
-        loader.SetImageLoader(keep_bytes, nullptr);
+        loader.SetImageLoader(keep_bytes, &I->model);
         loader.SetStoreOriginalJSONForExtrasAndExtensions(true);
         std::string err, warn;
         bool ok = binary ? loader.LoadBinaryFromFile(&I->model, &err, &warn, path)
