@@ -8,57 +8,51 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/heap.h"
 #include "geom/seg_katz.h"
 
 typedef struct dj_job { katz_graph *g; int tid, nth; int ok; } dj_job;
-typedef struct hq { float d; uint32_t v; } hq;
+typedef struct dj_entry { float d; uint32_t v; } dj_entry;
+
+/* Ties on the vertex: a total order (core/heap.h); the distances do not depend on it, as
+ * every settled vertex has its final distance whichever equal entry comes out first. */
+static int dj_before(const dj_entry *x, const dj_entry *y)
+{
+    if (x->d != y->d) return x->d < y->d;
+    return x->v < y->v;
+}
+
+T2S_HEAP_DEFINE(dj_heap, dj_entry, dj_before)
 
 static void *dijkstra_worker(void *arg)
 {
     dj_job *j = arg;
     katz_graph *g = j->g;
     uint32_t n = g->n;
-    size_t cap = 4 * (size_t)n + 16;
-    hq *heap = malloc(sizeof(hq) * cap);
-    if (!heap) { j->ok = 0; return NULL; }
+    dj_heap h = { 0 }; /* one per thread, emptied per source */
+    j->ok = 0;
     for (uint32_t s = (uint32_t)j->tid; s < n; s += (uint32_t)j->nth) {
         float *D = g->dist + (size_t)s * n;
         for (uint32_t v = 0; v < n; v++) D[v] = INFINITY;
         D[s] = 0;
-        size_t hn = 0;
-        heap[hn++] = (hq){ 0, s };
-        while (hn) {
-            hq top = heap[0], last = heap[--hn];
-            size_t i = 0;
-            for (;;) {
-                size_t c = 2 * i + 1;
-                if (c >= hn) break;
-                if (c + 1 < hn && heap[c + 1].d < heap[c].d) c++;
-                if (heap[c].d >= last.d) break;
-                heap[i] = heap[c]; i = c;
-            }
-            if (hn) heap[i] = last;
-            if (top.d > D[top.v]) continue;
+        h.n = 0;
+        if (dj_heap_push(&h, (dj_entry){ 0, s })) goto out;
+        while (h.n) {
+            dj_entry top = dj_heap_pop(&h);
+            if (top.d > D[top.v]) continue; /* a stale entry: the vertex was reached shorter */
             for (uint32_t q = g->off[top.v]; q < g->off[top.v + 1]; q++) {
                 uint32_t w = g->nbr[q];
                 float nd = top.d + g->w[q];
                 if (nd < D[w]) {
                     D[w] = nd;
-                    if (hn == cap) {
-                        cap *= 2;
-                        hq *h2 = realloc(heap, sizeof(hq) * cap);
-                        if (!h2) { free(heap); j->ok = 0; return NULL; }
-                        heap = h2;
-                    }
-                    size_t i2 = hn++;
-                    while (i2) { size_t p = (i2 - 1) / 2; if (heap[p].d <= nd) break; heap[i2] = heap[p]; i2 = p; }
-                    heap[i2] = (hq){ nd, w };
+                    if (dj_heap_push(&h, (dj_entry){ nd, w })) goto out;
                 }
             }
         }
     }
-    free(heap);
     j->ok = 1;
+out:
+    dj_heap_free(&h);
     return NULL;
 }
 

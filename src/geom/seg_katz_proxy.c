@@ -6,48 +6,26 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/heap.h"
 #include "geom/seg_katz.h"
 
 typedef struct cadj { uint32_t c; float len, alen; } cadj;
 typedef struct clist { cadj *e; uint32_t n, cap; } clist;
 typedef struct cent { double cost; uint32_t a, b, va, vb; } cent;
-typedef struct cheap { cent *e; size_t n, cap; } cheap;
 
-static int cl_lt(const cent *x, const cent *y)
+/* Cheapest merge first; ties on the pair, then its versions (a total order, core/heap.h). The
+ * versions never decide which merge happens: of the entries of one pair, at most one carries the
+ * pair's current versions, and the others are skipped as stale whenever they come out. */
+static int cent_before(const cent *x, const cent *y)
 {
     if (x->cost != y->cost) return x->cost < y->cost;
     if (x->a != y->a) return x->a < y->a;
-    return x->b < y->b;
+    if (x->b != y->b) return x->b < y->b;
+    if (x->va != y->va) return x->va < y->va;
+    return x->vb < y->vb;
 }
 
-static int ch_push(cheap *h, cent v)
-{
-    if (h->n == h->cap) {
-        size_t nc = h->cap ? h->cap * 2 : 1024;
-        cent *e = realloc(h->e, sizeof(cent) * nc);
-        if (!e) return 0;
-        h->e = e; h->cap = nc;
-    }
-    size_t i = h->n++;
-    while (i) { size_t p = (i - 1) / 2; if (!cl_lt(&v, &h->e[p])) break; h->e[i] = h->e[p]; i = p; }
-    h->e[i] = v;
-    return 1;
-}
-
-static cent ch_pop(cheap *h)
-{
-    cent top = h->e[0], last = h->e[--h->n];
-    size_t i = 0;
-    for (;;) {
-        size_t c = 2 * i + 1;
-        if (c >= h->n) break;
-        if (c + 1 < h->n && cl_lt(&h->e[c + 1], &h->e[c])) c++;
-        if (!cl_lt(&h->e[c], &last)) break;
-        h->e[i] = h->e[c]; i = c;
-    }
-    if (h->n) h->e[i] = last;
-    return top;
-}
+T2S_HEAP_DEFINE(cent_heap, cent, cent_before)
 
 static int clist_add(clist *l, uint32_t c, float len, float alen)
 {
@@ -88,7 +66,7 @@ uint32_t katz_cluster_faces(const katz_ctx *k, const uint32_t *F, uint32_t n, ui
     double *area = malloc(sizeof(double) * n), *per = malloc(sizeof(double) * n);
     uint32_t *ver = calloc(n, sizeof(uint32_t)), *par = malloc(sizeof(uint32_t) * n);
     clist *adj = calloc(n, sizeof(clist));
-    cheap h = { 0 };
+    cent_heap h = { 0 };
     uint32_t result = 0;
     if (!area || !per || !ver || !par || !adj) goto out;
     double tot = 0;
@@ -111,11 +89,11 @@ uint32_t katz_cluster_faces(const katz_ctx *k, const uint32_t *F, uint32_t n, ui
             uint32_t j = adj[i].e[q].c;
             if (j < i) continue;
             double c = merge_cost(area[i], area[j], per[i], per[j], adj[i].e[q].len, adj[i].e[q].alen, target);
-            if (!ch_push(&h, (cent){ c, i, j, 0, 0 })) goto out;
+            if (cent_heap_push(&h, (cent){ c, i, j, 0, 0 })) goto out;
         }
     uint32_t count = n;
     while (count > P && h.n) {
-        cent e = ch_pop(&h);
+        cent e = cent_heap_pop(&h);
         if (par[e.a] != e.a || par[e.b] != e.b || ver[e.a] != e.va || ver[e.b] != e.vb) continue;
         uint32_t a = e.a, b = e.b; /* b merges into a */
         if (adj[b].n > adj[a].n) { uint32_t t = a; a = b; b = t; }
@@ -142,7 +120,7 @@ uint32_t katz_cluster_faces(const katz_ctx *k, const uint32_t *F, uint32_t n, ui
             uint32_t c = adj[a].e[q].c;
             double cost = merge_cost(area[a], area[c], per[a], per[c], adj[a].e[q].len, adj[a].e[q].alen, target);
             uint32_t x = a < c ? a : c, y = a < c ? c : a;
-            if (!ch_push(&h, (cent){ cost, x, y, ver[x], ver[y] })) goto out;
+            if (cent_heap_push(&h, (cent){ cost, x, y, ver[x], ver[y] })) goto out;
         }
         /* neighbours' other entries went stale through ver[c]++: refresh theirs too */
         for (uint32_t q = 0; q < adj[a].n; q++) {
@@ -152,7 +130,7 @@ uint32_t katz_cluster_faces(const katz_ctx *k, const uint32_t *F, uint32_t n, ui
                 if (g == a) continue;
                 double cost = merge_cost(area[c], area[g], per[c], per[g], adj[c].e[r].len, adj[c].e[r].alen, target);
                 uint32_t x = c < g ? c : g, y = c < g ? g : c;
-                if (!ch_push(&h, (cent){ cost, x, y, ver[x], ver[y] })) goto out;
+                if (cent_heap_push(&h, (cent){ cost, x, y, ver[x], ver[y] })) goto out;
             }
         }
     }
@@ -169,7 +147,7 @@ uint32_t katz_cluster_faces(const katz_ctx *k, const uint32_t *F, uint32_t n, ui
     result = nc;
 out:
     if (adj) for (uint32_t i = 0; i < n; i++) free(adj[i].e);
-    free(adj); free(area); free(per); free(ver); free(par); free(h.e);
+    free(adj); free(area); free(per); free(ver); free(par); cent_heap_free(&h);
     return result;
 }
 
