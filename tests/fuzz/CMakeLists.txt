@@ -10,9 +10,9 @@ set(T2S_FUZZ_SEEDS ${CMAKE_BINARY_DIR}/fuzz-seeds)
 
 if(T2S_FUZZ)
   file(GLOB parser_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/*.c
-       ${CMAKE_SOURCE_DIR}/src/io/*.c ${CMAKE_SOURCE_DIR}/src/io/*.cpp)
+       ${CMAKE_SOURCE_DIR}/src/io/*.c ${CMAKE_SOURCE_DIR}/src/io/*.cpp
+       ${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer*.c ${CMAKE_SOURCE_DIR}/src/nn/clip_normalize.c)
   list(APPEND parser_sources ${CMAKE_SOURCE_DIR}/src/nn/clip_weights.c
-       ${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer.c ${CMAKE_SOURCE_DIR}/src/nn/clip_normalize.c
        ${CMAKE_SOURCE_DIR}/src/style/checkpoint.c
        ${CMAKE_SOURCE_DIR}/src/style/settings.c ${CMAKE_SOURCE_DIR}/src/style/fault.c)
   add_library(t2s_fuzz_lib STATIC ${parser_sources} harness_util.c harness_fixtures.c)
