@@ -281,7 +281,7 @@ static void write_tiny_vocab(const char *dir, const char *const *merges, int n_m
     for (int b = 0xAE; b <= 0xFF; b++) used[b] = 1;
     for (int b = 0; b < 256; b++) cs[b] = used[b] ? b : 256 + k++;
     char path[4096];
-    snprintf(path, sizeof path, "%s/vocab.json", dir);
+    if (snprintf(path, sizeof path, "%s/vocab.json", dir) >= (int)sizeof path) fail_msg("path too long: %s", dir);
     FILE *f = fopen(path, "w");
     assert_non_null(f);
     fprintf(f, "{");
@@ -303,7 +303,7 @@ static void write_tiny_vocab(const char *dir, const char *const *merges, int n_m
     }
     fprintf(f, "\"<|startoftext|>\": %d, \"<|endoftext|>\": %d}", id, id + 1);
     fclose(f);
-    snprintf(path, sizeof path, "%s/merges.txt", dir);
+    if (snprintf(path, sizeof path, "%s/merges.txt", dir) >= (int)sizeof path) fail_msg("path too long: %s", dir);
     f = fopen(path, "w");
     fprintf(f, "#version: 0.2\n");
     for (int i = 0; i < n_merges; i++) fprintf(f, "%s\n", merges[i]);
@@ -348,13 +348,13 @@ static void test_load_errors(void **state)
     tu_tmpdir(dir, sizeof dir);
     static const char *const merges[] = {"a a", "aa a</w>"};
     write_tiny_vocab(dir, merges, 2);
-    snprintf(path, sizeof path, "%s/merges.txt", dir);
+    if (snprintf(path, sizeof path, "%s/merges.txt", dir) >= (int)sizeof path) fail_msg("path too long: %s", dir);
     FILE *f = fopen(path, "a");
     fprintf(f, "zz q\n");
     fclose(f);
     assert_int_equal(clip_tokenizer_load(dir, &t), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "merges.txt:4"));
-    snprintf(path, sizeof path, "%s/vocab.json", dir);
+    if (snprintf(path, sizeof path, "%s/vocab.json", dir) >= (int)sizeof path) fail_msg("path too long: %s", dir);
     tu_write_text(path, "{\"a\": 0, ");
     assert_int_equal(clip_tokenizer_load(dir, &t), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "vocab.json"));

@@ -86,7 +86,7 @@ static float raw_f32(const raw_st *r, const char *name, size_t index)
 static void raw_write(const char *dir, const raw_st *r, cJSON *header, size_t cut_to)
 {
     char path[4200];
-    snprintf(path, sizeof path, "%s/model.safetensors", dir);
+    if (snprintf(path, sizeof path, "%s/model.safetensors", dir) >= (int)sizeof path) fail_msg("path too long: %s", dir);
     char *copy = malloc(r->size);
     memcpy(copy, r->bytes, r->size);
     if (header) {
