@@ -11,7 +11,8 @@
 #include "app/progress.h"
 #include "style/stylize.h"
 
-static const char *usage_text =
+/* %s: the selectable stages (style/stages.def) */
+static const char *usage_format =
     "usage: text2scene stylize SCENE --target IMG --style TEXT [options]\n"
     "  SCENE is a scene manifest (.json, see docs/scene-format.md) or a labeled .glb.\n"
     "  --target IMG          target image whose colours the scene should take\n"
@@ -25,7 +26,7 @@ static const char *usage_text =
     "  --preset NAME         paper | fast | tiny (default paper)\n"
     "  --config FILE         JSON overrides of any setting (keys and presets: docs/stylize.md)\n"
     "  --seed N              random seed (default 1)\n"
-    "  --stages LIST         comma-separated subset of structure,parts,base,detail\n"
+    "  --stages LIST         comma-separated subset of %s\n"
     "  --resume              continue from the last checkpoint in --out\n"
     "  --lock-stale S        --out is locked while a run uses it (run.lock): a second run refuses;\n"
     "                        a lock whose holder is gone is taken over (dead pid on this host, or no\n"
@@ -51,6 +52,9 @@ int cmd_stylize(int argc, char **argv)
         {"export", 1, &export_mode}, {"texture-size", 1, &texture_size},
         {"lock-stale", 1, &lock_stale},
     };
+    char stage_list[128], usage_text[4096];
+    t2s_stage_list(stage_list, sizeof stage_list, ",");
+    snprintf(usage_text, sizeof usage_text, usage_format, stage_list);
     const char *pos[2];
     int n_pos;
     int rc = app_parse("stylize", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), pos, &n_pos, 1, usage_text);
@@ -116,11 +120,12 @@ int cmd_stylize(int argc, char **argv)
     }
     if (s != T2S_OK) return app_fail("stylize", s);
     if (closed != EXIT_OK) return closed;
-    fprintf(stderr, "text2scene stylize: done in %.1f s (structure %.1f, parts %.1f, base %.1f, detail %.1f, output %.1f); "
-            "L_hist %.4f -> %.4f; peak device memory %.1f MiB\n",
-            result.seconds, result.stage_seconds[0], result.stage_seconds[1], result.stage_seconds[2],
-            result.stage_seconds[3], result.stage_seconds[4], result.hist_before, result.hist_after,
-            result.peak_device_bytes / 1048576.0);
+    char per_stage[256] = "";
+    for (int i = 0, n = 0; i < T2S_N_STAGES && n >= 0 && (size_t)n < sizeof per_stage; i++)
+        n += snprintf(per_stage + n, sizeof per_stage - (size_t)n, "%s%s %.1f", i ? ", " : "", t2s_stage_name(i),
+                      result.stage_seconds[i]);
+    fprintf(stderr, "text2scene stylize: done in %.1f s (%s); L_hist %.4f -> %.4f; peak device memory %.1f MiB\n",
+            result.seconds, per_stage, result.hist_before, result.hist_after, result.peak_device_bytes / 1048576.0);
     printf("%s/report.html\n", out);
     return EXIT_OK;
 }

@@ -22,7 +22,9 @@
 #include "core/fs.h"
 #include "core/json_alloc.h"
 #include "io/scene_edit.h"
+#include "style/stages.h"
 #include "style/stylize_internal.h"
+#include "style/stz_saved.h"
 
 static const char *op_names[] = {"move", "rotate", "remove", "duplicate", "restyle"};
 
@@ -585,11 +587,7 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
     stz_object *track = NULL;
     t2s_status rs = replay_edits(E, ej, &track);
     if (rs != T2S_OK) return rs;
-    if (rs == T2S_OK) rs = stz_validate_scene(c);
-    if (rs == T2S_OK) rs = t2s_image_load(E->job.target, &c->target);
-    if (rs == T2S_OK) t2s_image_to_srgb(&c->target);
-    if (rs == T2S_OK) rs = stz_target_histogram(c);
-    if (rs == T2S_OK) rs = stz_alloc_state(c);
+    if (rs == T2S_OK) rs = stz_ctx_inputs(c);
     for (uint32_t i = 0; i < c->scene.n_objects; i++) { /* the placements travel with the objects */
         if (rs == T2S_OK) {
             c->objects[i].rest = track[i].rest, c->objects[i].placements = track[i].placements;
@@ -726,7 +724,7 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
     E->run = E->job.settings;
     if (ej->refit_base) {
         double ts = t2s_now_ms();
-        log_stage(c, "stage_begin", "base", -1);
+        log_stage(c, "stage_begin", t2s_stage_name(T2S_STAGE_I_BASE), -1);
         t2s_ckpt_remove_prefix(&c->ckpt, "base.");
         for (uint32_t oi = 0; oi < c->scene.n_objects; oi++)
             memcpy(c->objects[oi].part_color, E->stage2[oi], sizeof(float) * 3 * c->objects[oi].n_parts);
@@ -734,12 +732,12 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
         c->S = &E->run;
         T2S_TRY(stz_stage_base(c));
         T2S_TRY(stz_checkpoint(c));
-        result->stage_seconds[2] = (t2s_now_ms() - ts) / 1e3;
-        log_stage(c, "stage_end", "base", result->stage_seconds[2]);
+        result->stage_seconds[T2S_STAGE_I_BASE] = (t2s_now_ms() - ts) / 1e3;
+        log_stage(c, "stage_end", t2s_stage_name(T2S_STAGE_I_BASE), result->stage_seconds[T2S_STAGE_I_BASE]);
     }
     if (retrains) {
         double ts = t2s_now_ms();
-        log_stage(c, "stage_begin", "detail", -1);
+        log_stage(c, "stage_begin", t2s_stage_name(T2S_STAGE_I_DETAIL), -1);
         E->run.stages_mask = T2S_STAGE_DETAIL;
         c->S = &E->run;
         for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
@@ -754,20 +752,25 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
             char prefix[32];
             snprintf(prefix, sizeof prefix, "detail.%u.", oi);
             t2s_ckpt_remove_prefix(&c->ckpt, prefix);
-            T2S_TRY(stz_detail_object(c, oi));
         }
-        result->stage_seconds[3] = (t2s_now_ms() - ts) / 1e3;
-        log_stage(c, "stage_end", "detail", result->stage_seconds[3]);
+        /* the stage restores every other object from the checkpoint just rebuilt and trains
+         * only the restyled ones, which have no result any more */
+        c->only_objects = E->retrain;
+        t2s_status ds = stz_stage_detail(c);
+        c->only_objects = NULL;
+        T2S_TRY(ds);
+        result->stage_seconds[T2S_STAGE_I_DETAIL] = (t2s_now_ms() - ts) / 1e3;
+        log_stage(c, "stage_end", t2s_stage_name(T2S_STAGE_I_DETAIL), result->stage_seconds[T2S_STAGE_I_DETAIL]);
     }
     if (retrains) E->job.settings.stages_mask |= T2S_STAGE_DETAIL; /* for summary.json's detail_ran */
     c->S = &E->job.settings;
     describe(E, ej, run_abs, retrains);
     c->report_note = E->note;
     double ts = t2s_now_ms();
-    log_stage(c, "stage_begin", "output", -1);
+    log_stage(c, "stage_begin", t2s_stage_name(T2S_STAGE_I_OUTPUT), -1);
     T2S_TRY(stz_stage_output(c));
-    result->stage_seconds[4] = (t2s_now_ms() - ts) / 1e3;
-    log_stage(c, "stage_end", "output", result->stage_seconds[4]);
+    result->stage_seconds[T2S_STAGE_I_OUTPUT] = (t2s_now_ms() - ts) / 1e3;
+    log_stage(c, "stage_end", t2s_stage_name(T2S_STAGE_I_OUTPUT), result->stage_seconds[T2S_STAGE_I_OUTPUT]);
     T2S_TRY(stz_checkpoint(c));
 
     result->peak_device_bytes = gpu_bytes_peak(c->gpu);

@@ -1,6 +1,7 @@
-/* The job service of one stylize run (stz_: the stylize module's private prefix): what every
- * stage calls to save its state, to learn whether to stop, and to write its outputs, without
- * knowing the other stages or the file that runs them (stylize.c).
+/* The job service of one stylize run (stz_: the stylize module's private prefix, see
+ * stylize_internal.h): the context's lifetime (job_ctx.c), and what every stage calls to save
+ * its state, to learn whether to stop, and to write its outputs (job.c), without knowing the
+ * other stages or the file that runs them (stylize.c); summary.json (job_summary.c).
  *
  * Checkpoints. A stage calls stz_maybe_checkpoint after every unit of work (an optimisation
  * step, one scored structure candidate). It writes the job checkpoint when the step count
@@ -25,6 +26,8 @@
 #include "style/fault.h"
 
 struct stz_ctx;
+struct t2s_clip_guide;
+struct cJSON;
 
 typedef struct stz_output {
     char path[1200]; /* final name */
@@ -76,5 +79,28 @@ void stz_outputs_discard(struct stz_ctx *c);
  * part-discovery round, or -1). */
 struct stz_generalisation;
 void stz_log_generalisation(struct stz_ctx *c, const char *stage, uint32_t oi, int round, const struct stz_generalisation *g);
+
+/* ---- the context's lifetime (job_ctx.c) ---- */
+
+/* The job's inputs, its scene already in c->scene (c->shared, job, S, gpu and clip set): the
+ * scene checked (objects with labels, valid meshes), the target loaded (sRGB) with its colour
+ * histogram, the per-object and per-element state allocated. */
+t2s_status stz_ctx_inputs(struct stz_ctx *c);
+/* Its pieces. */
+t2s_status stz_validate_scene(const struct stz_ctx *c);
+t2s_status stz_target_histogram(struct stz_ctx *c); /* c->target (sRGB) loaded */
+t2s_status stz_alloc_state(struct stz_ctx *c);      /* objects and structure arrays for c->scene */
+/* Everything the result depends on (scene and mesh files, target, style, settings but the stage
+ * mask and the export, the CLIP model (0: none), user materials, and the edits made to the
+ * scene (compact JSON; NULL: none)): a resumed or edited run must be the same job. */
+uint64_t stz_inputs_hash(const struct stz_ctx *c, uint64_t clip_model_hash, const char *edits_json);
+uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
+/* Everything the context holds; a job that did not finish leaves no finished-looking file
+ * (its output temporaries are removed). */
+void stz_ctx_free(struct stz_ctx *c);
+
+/* summary.json in c->out (job_summary.c); extra (consumed, may be NULL) goes in as "edit".
+ * Written last: it publishes the outputs begun before it and then itself. */
+t2s_status stz_write_summary(struct stz_ctx *c, struct cJSON *extra);
 
 #endif

@@ -237,18 +237,48 @@ t2s_status t2s_settings_apply_file(t2s_settings *s, const char *path)
     return st;
 }
 
+static const char *const stage_names[T2S_N_STAGES] = {
+#define T2S_STAGE(id, name, selectable) #name,
+#include "style/stages.def"
+#undef T2S_STAGE
+};
+static const int stage_selectable[T2S_N_STAGES] = {
+#define T2S_STAGE(id, name, selectable) selectable,
+#include "style/stages.def"
+#undef T2S_STAGE
+};
+
+const char *t2s_stage_name(int i) { return i >= 0 && i < T2S_N_STAGES ? stage_names[i] : "?"; }
+
+void t2s_stage_list(char *buf, size_t size, const char *sep)
+{
+    size_t n = 0;
+    if (size) buf[0] = 0;
+    for (int i = 0; i < T2S_N_STAGES && n < size; i++) {
+        if (!stage_selectable[i]) continue;
+        int w = snprintf(buf + n, size - n, "%s%s", n ? sep : "", stage_names[i]);
+        n += w > 0 ? (size_t)w : 0;
+    }
+}
+
 t2s_status t2s_settings_parse_stages(const char *list, int *mask)
 {
-    static const char *names[] = {"structure", "parts", "base", "detail"};
     *mask = 0;
     const char *p = list;
     while (*p) {
         const char *e = strchr(p, ',');
         size_t len = e ? (size_t)(e - p) : strlen(p);
         int found = 0;
-        for (int i = 0; i < 4; i++)
-            if (strlen(names[i]) == len && !strncmp(names[i], p, len)) { *mask |= 1 << i; found = 1; }
-        if (!found) return t2s_fail(T2S_E_USAGE, "unknown stage '%.*s' (structure, parts, base, detail)", (int)len, p);
+        for (int i = 0; i < T2S_N_STAGES; i++)
+            if (stage_selectable[i] && strlen(stage_names[i]) == len && !strncmp(stage_names[i], p, len)) {
+                *mask |= 1 << i;
+                found = 1;
+            }
+        if (!found) {
+            char known[128];
+            t2s_stage_list(known, sizeof known, ", ");
+            return t2s_fail(T2S_E_USAGE, "unknown stage '%.*s' (%s)", (int)len, p, known);
+        }
         p += len + (e ? 1 : 0);
     }
     if (!*mask) return t2s_fail(T2S_E_USAGE, "no stages given");

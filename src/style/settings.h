@@ -4,6 +4,7 @@
 #ifndef T2S_STYLE_SETTINGS_H
 #define T2S_STYLE_SETTINGS_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "core/status.h"
@@ -64,10 +65,29 @@ typedef struct t2s_settings {
     int texture_size;          /* texels per side of each object's texture, 512..4096 (1024) */
     /* bookkeeping */
     int checkpoint_every;      /* iterations between checkpoints inside long stages */
-    int stages_mask;           /* bit 0 structure, 1 parts, 2 base, 3 detail */
+    int stages_mask;           /* T2S_STAGE_* bits of the selectable stages to run (style/stages.def) */
 } t2s_settings;
 
-enum { T2S_STAGE_STRUCTURE = 1, T2S_STAGE_PARTS = 2, T2S_STAGE_BASE = 4, T2S_STAGE_DETAIL = 8, T2S_STAGE_ALL = 15 };
+/* The stages (style/stages.def): T2S_STAGE_I_<ID> their index in run order, T2S_N_STAGES their
+ * count, T2S_STAGE_<ID> = 1 << index their bit in stages_mask, T2S_STAGE_ALL every selectable
+ * one. */
+enum {
+#define T2S_STAGE(id, name, selectable) T2S_STAGE_I_##id,
+#include "style/stages.def"
+#undef T2S_STAGE
+    T2S_N_STAGES
+};
+enum {
+#define T2S_STAGE(id, name, selectable) T2S_STAGE_##id = 1 << T2S_STAGE_I_##id,
+#include "style/stages.def"
+#undef T2S_STAGE
+    T2S_STAGE_ALL = 0
+#define T2S_STAGE(id, name, selectable) | ((selectable) ? T2S_STAGE_##id : 0)
+#include "style/stages.def"
+#undef T2S_STAGE
+};
+/* The name of stage i (T2S_STAGE_I_*): "structure", ..., "output". */
+const char *t2s_stage_name(int i);
 
 /* Fill s with a preset: "paper", "fast" or "tiny". */
 t2s_status t2s_settings_preset(t2s_settings *s, const char *name);
@@ -75,8 +95,11 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name);
  * and wrong types are errors naming the file and key. */
 t2s_status t2s_settings_apply_json(t2s_settings *s, const char *json_text, const char *what);
 t2s_status t2s_settings_apply_file(t2s_settings *s, const char *path);
-/* Parse "structure,parts,base,detail" into a stage mask. */
+/* Parse a comma-separated list of selectable stage names ("structure,parts,base,detail") into a
+ * stage mask. */
 t2s_status t2s_settings_parse_stages(const char *list, int *mask);
+/* The selectable stages' names joined by sep ("structure, parts, base, detail"), cut to size. */
+void t2s_stage_list(char *buf, size_t size, const char *sep);
 /* A malloc'd JSON object with every setting (for log.jsonl, summary.json and the report). */
 char *t2s_settings_to_json(const t2s_settings *s);
 

@@ -12,102 +12,14 @@
 
 #include "core/rng.h"
 #include "render/camera.h"
+#include "style/stages.h"
 #include "style/stylize_internal.h"
 #include "style/stz_fit.h"
 #include "style/stz_palette.h"
+#include "style/stz_saved.h"
 #include "style/stz_target_palette.h"
 #include "style/stz_util.h"
 #include "style/stz_views.h"
-
-/* Append b to a (positions, triangles; other attributes dropped). */
-static t2s_status append_mesh(t2s_mesh *a, const t2s_mesh *b)
-{
-    float *pos = realloc(a->pos, sizeof(float) * 3 * (a->nv + b->nv));
-    uint32_t *tri = realloc(a->tri, sizeof(uint32_t) * 3 * (a->nf + b->nf));
-    if (!pos || !tri) { if (pos) a->pos = pos; if (tri) a->tri = tri; return T2S_NOMEM("allocation"); }
-    memcpy(pos + 3 * a->nv, b->pos, sizeof(float) * 3 * b->nv);
-    for (uint32_t i = 0; i < 3 * b->nf; i++) tri[3 * a->nf + i] = b->tri[i] + a->nv;
-    a->pos = pos;
-    a->tri = tri;
-    a->nv += b->nv;
-    a->nf += b->nf;
-    return T2S_OK;
-}
-
-t2s_status stz_scene_views(stz_ctx *c, uint64_t key, uint32_t n, t2s_render_view *views)
-{
-    float lo[3], hi[3];
-    if (c->scene.n_structure) {
-        t2s_mesh_bounds(&c->scene.structure[0].mesh, lo, hi);
-        for (uint32_t i = 1; i < c->scene.n_structure; i++) {
-            float l[3], h[3];
-            t2s_mesh_bounds(&c->scene.structure[i].mesh, l, h);
-            for (int k = 0; k < 3; k++) lo[k] = l[k] < lo[k] ? l[k] : lo[k], hi[k] = h[k] > hi[k] ? h[k] : hi[k];
-        }
-    } else {
-        t2s_scene_bounds(&c->scene, lo, hi);
-    }
-    t2s_camera *cams = malloc(n * sizeof *cams);
-    if (!cams) return T2S_NOMEM("allocation");
-    t2s_status s = t2s_cameras_scene(key, lo, hi, n, 1.0471976f, cams);
-    float diag = 0;
-    for (int k = 0; k < 3; k++) diag += (hi[k] - lo[k]) * (hi[k] - lo[k]);
-    for (uint32_t i = 0; s == T2S_OK && i < n; i++) {
-        t2s_render_view_from_camera(&cams[i], 1.0f, 0.02f, 4.0f * sqrtf(diag) + 1.0f, &views[i]);
-        t2s_render_view_bg_solid(&views[i], 1, 1, 1);
-    }
-    free(cams);
-    return s;
-}
-
-/* The scene as one mesh: objects split by part (rows = global part index), then the baked
- * structure (rows = fixed colours after the parts). */
-t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene, uint32_t **idx_out,
-                                uint32_t *n_parts_out, float **fixed_out, uint32_t *n_fixed_out)
-{
-    memset(scene, 0, sizeof *scene);
-    uint32_t *idx = NULL, n_idx = 0, part_base = 0;
-    float *fixed = NULL;
-    uint32_t n_fixed = 0;
-    t2s_status s = T2S_OK;
-    for (uint32_t oi = 0; s == T2S_OK && oi < c->scene.n_objects; oi++) {
-        t2s_mesh sm;
-        uint32_t *gov;
-        if ((s = stz_split_by_group(&c->scene.objects[oi].mesh, c->objects[oi].part_of_face, &sm, &gov)) != T2S_OK) break;
-        uint32_t *grown = realloc(idx, sizeof(uint32_t) * (n_idx + sm.nv ? n_idx + sm.nv : 1));
-        if (!grown) { free(gov), t2s_mesh_free(&sm); s = T2S_NOMEM("realloc(idx)"); break; }
-        idx = grown;
-        for (uint32_t v = 0; v < sm.nv; v++) idx[n_idx + v] = part_base + gov[v];
-        n_idx += sm.nv;
-        part_base += c->objects[oi].n_parts;
-        s = append_mesh(scene, &sm);
-        free(gov);
-        t2s_mesh_free(&sm);
-    }
-    for (uint32_t j = 0; with_structure && s == T2S_OK && j < c->scene.n_structure; j++) {
-        t2s_mesh bm;
-        float *col;
-        if ((s = stz_structure_baked(c, j, &bm, &col)) != T2S_OK) break;
-        uint32_t *grown = realloc(idx, sizeof(uint32_t) * (n_idx + bm.nv ? n_idx + bm.nv : 1));
-        if (grown) idx = grown;
-        float *more = grown ? realloc(fixed, sizeof(float) * 3 * (n_fixed + bm.nv ? n_fixed + bm.nv : 1)) : NULL;
-        if (more) fixed = more;
-        if (!grown || !more) { free(col), t2s_mesh_free(&bm); s = T2S_NOMEM("realloc(structure rows)"); break; }
-        memcpy(fixed + 3 * n_fixed, col, sizeof(float) * 3 * bm.nv);
-        for (uint32_t v = 0; v < bm.nv; v++) idx[n_idx + v] = part_base + n_fixed + v;
-        n_idx += bm.nv;
-        n_fixed += bm.nv;
-        s = append_mesh(scene, &bm);
-        free(col);
-        t2s_mesh_free(&bm);
-    }
-    if (s != T2S_OK) { free(idx); free(fixed); t2s_mesh_free(scene); return s; }
-    *idx_out = idx;
-    *n_parts_out = part_base;
-    *fixed_out = fixed;
-    *n_fixed_out = n_fixed;
-    return T2S_OK;
-}
 
 /* One object seen alone, sharing the scene's palette: 0.2·L_clip(object i, T_i) with CLIP, and
  * w·L_hist(object i's pixels, I_t), which pulls every object toward the target's colours
@@ -194,44 +106,6 @@ static t2s_status palette_start(stz_ctx *c, stz_palette *pal, object_term *terms
     return s;
 }
 
-static t2s_status save_object_hists(stz_ctx *c)
-{
-    const uint32_t n = c->scene.n_objects;
-    float *h = malloc(sizeof(float) * 2 * n);
-    if (!h) return T2S_NOMEM("allocation");
-    for (uint32_t i = 0; i < n; i++) h[2 * i] = c->objects[i].hist_before, h[2 * i + 1] = c->objects[i].hist_after;
-    t2s_status s = t2s_ckpt_put(&c->ckpt, "base.object_hist", h, sizeof(float) * 2 * n);
-    free(h);
-    return s;
-}
-
-static t2s_status restore_object_hists(stz_ctx *c)
-{
-    const uint32_t n = c->scene.n_objects;
-    if (!t2s_ckpt_get(&c->ckpt, "base.object_hist")) return T2S_OK;
-    float *h = malloc(sizeof(float) * 2 * n);
-    if (!h) return T2S_NOMEM("allocation");
-    t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.object_hist", h, sizeof(float) * 2 * n, c->ckpt_path);
-    for (uint32_t i = 0; s == T2S_OK && i < n; i++) c->objects[i].hist_before = h[2 * i], c->objects[i].hist_after = h[2 * i + 1];
-    free(h);
-    return s;
-}
-
-t2s_status stz_save_base(stz_ctx *c)
-{
-    uint32_t n = 0;
-    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) n += c->objects[oi].n_parts;
-    float *colors = malloc(sizeof(float) * 3 * (n ? n : 1));
-    if (!colors) return T2S_NOMEM("allocation");
-    for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
-        memcpy(colors + 3 * b, c->objects[oi].part_color, sizeof(float) * 3 * c->objects[oi].n_parts);
-    t2s_status s = t2s_ckpt_put(&c->ckpt, "base.colors", colors, sizeof(float) * 3 * n);
-    free(colors);
-    if (s == T2S_OK) s = save_object_hists(c);
-    if (s == T2S_OK) s = t2s_ckpt_put_u64(&c->ckpt, "base.done", 1);
-    return s;
-}
-
 /* The state of the stage after `next` steps: the palette with its optimiser moments and the
  * step count; the views of every step come from (seed, step), so nothing else is carried. */
 typedef struct base_progress { stz_palette *pal; uint64_t next; } base_progress;
@@ -246,21 +120,10 @@ static t2s_status save_base_progress(stz_ctx *c, void *user)
 t2s_status stz_stage_base(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
-    uint32_t n_parts_total = 0;
-    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
-        n_parts_total += c->objects[oi].n_parts;
-        c->objects[oi].hist_before = c->objects[oi].hist_after = -1;
-    }
-    T2S_TRY(restore_object_hists(c));
-    if (t2s_ckpt_get(&c->ckpt, "base.done")) { /* finished before: restore the colours */
-        float *all = malloc(sizeof(float) * 3 * (n_parts_total ? n_parts_total : 1));
-        if (!all) return T2S_NOMEM("malloc(base colours)");
-        t2s_status s = t2s_ckpt_read_exact(&c->ckpt, "base.colors", all, sizeof(float) * 3 * n_parts_total, c->ckpt_path);
-        for (uint32_t oi = 0, b = 0; s == T2S_OK && oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
-            memcpy(c->objects[oi].part_color, all + 3 * b, sizeof(float) * 3 * c->objects[oi].n_parts);
-        free(all);
-        return s;
-    }
+    for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) c->objects[oi].hist_before = c->objects[oi].hist_after = -1;
+    int done;
+    T2S_TRY(stz_restore_base(c, &done)); /* finished before: its colours */
+    if (done) return T2S_OK;
     if (!(S->stages_mask & T2S_STAGE_BASE)) return T2S_OK; /* keep stage 2's colours */
 
     t2s_clip_guide *clip = c->clip;
@@ -326,8 +189,7 @@ t2s_status stz_stage_base(stz_ctx *c)
                                .target_hist = c->target_hist, .hist_weight = S->base_object_hist_weight};
             if (object_clip) {
                 char prompt[600];
-                if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s, %s style", o->text, c->job->style);
-                else snprintf(prompt, sizeof prompt, "a %s, %s style", o->cls, c->job->style);
+                stz_prompt_styled(o, c->job->style, prompt, sizeof prompt);
                 t->text = malloc(sizeof(float) * clip->proj_dim);
                 if (!t->text) { s = T2S_NOMEM("malloc(object text)"); goto out; }
                 if ((s = t2s_clip_guide_text(clip, prompt, t->text)) != T2S_OK) goto out;
@@ -361,7 +223,7 @@ t2s_status stz_stage_base(stz_ctx *c)
             if (!hist0) { s = T2S_NOMEM("malloc(object hists)"); goto out; }
             if ((s = object_hists(c, &pal, terms, n_terms, hist0)) != T2S_OK) goto out;
             for (uint32_t t = 0; t < n_terms; t++) c->objects[t].hist_before = hist0[t];
-            if ((s = save_object_hists(c)) != T2S_OK) goto out;
+            if ((s = stz_save_object_hists(c)) != T2S_OK) goto out;
         }
         if (!clip && (s = palette_start(c, &pal, terms, n_terms, init)) != T2S_OK) goto out;
     }
@@ -399,7 +261,7 @@ t2s_status stz_stage_base(stz_ctx *c)
         if (!hist0) { s = T2S_NOMEM("malloc(object hists)"); goto out; }
         if ((s = object_hists(c, &pal, terms, n_terms, hist0)) != T2S_OK) goto out;
         for (uint32_t t = 0; t < n_terms; t++) c->objects[t].hist_after = hist0[t];
-        if ((s = save_object_hists(c)) != T2S_OK) goto out;
+        if ((s = stz_save_object_hists(c)) != T2S_OK) goto out;
     }
     {
         float *colors = malloc(sizeof(float) * 3 * (n_parts ? n_parts : 1));
@@ -407,8 +269,7 @@ t2s_status stz_stage_base(stz_ctx *c)
         else if ((s = stz_palette_colors(&pal, colors)) == T2S_OK) {
             for (uint32_t oi = 0, b = 0; oi < c->scene.n_objects; b += c->objects[oi].n_parts, oi++)
                 memcpy(c->objects[oi].part_color, colors + 3 * b, sizeof(float) * 3 * c->objects[oi].n_parts);
-            s = t2s_ckpt_put(&c->ckpt, "base.colors", colors, sizeof(float) * 3 * n_parts);
-            if (s == T2S_OK) s = t2s_ckpt_put_u64(&c->ckpt, "base.done", 1);
+            s = stz_save_base(c);
         }
         free(colors);
     }

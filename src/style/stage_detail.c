@@ -17,8 +17,10 @@
 #include "geom/subdivide.h"
 #include "render/camera.h"
 #include "style/lnsf.h"
+#include "style/stages.h"
 #include "style/stylize_internal.h"
 #include "style/stz_fit.h"
+#include "style/stz_saved.h"
 #include "style/stz_util.h"
 #include "style/stz_views.h"
 
@@ -185,13 +187,11 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     stz_fit_desc fd = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f, .dynamic = disp};
     if (clip) {
-        static const char *names[3] = {"front", "side", "back"};
         texts = malloc(sizeof(float) * 3 * clip->proj_dim);
         if (!texts) { s = T2S_NOMEM("malloc(texts)"); goto out; }
         for (int k = 0; k < 3 && s == T2S_OK; k++) {
             char prompt[700];
-            if (o->text && *o->text) snprintf(prompt, sizeof prompt, "%s view of %s, %s style", names[k], o->text, c->job->style);
-            else snprintf(prompt, sizeof prompt, "%s view of a %s, %s style", names[k], o->cls, c->job->style);
+            stz_prompt_view(o, c->job->style, k, prompt, sizeof prompt);
             s = t2s_clip_guide_text(clip, prompt, texts + k * clip->proj_dim);
         }
         if (s != T2S_OK) goto out;
@@ -361,67 +361,9 @@ out:
     return s;
 }
 
-/* A finished object is kept in the checkpoint as its subdivided mesh with colours. */
-t2s_status stz_save_detail(stz_ctx *c, uint32_t oi)
-{
-    const t2s_mesh *m = &c->objects[oi].detail;
-    char k[64];
-    uint32_t hdr[2] = {m->nv, m->nf};
-    snprintf(k, sizeof k, "detail.%u.size", oi);
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, hdr, sizeof hdr));
-    snprintf(k, sizeof k, "detail.%u.pos", oi);
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, m->pos, sizeof(float) * 3 * m->nv));
-    snprintf(k, sizeof k, "detail.%u.col", oi);
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, m->col, sizeof(float) * 4 * m->nv));
-    snprintf(k, sizeof k, "detail.%u.tri", oi);
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, m->tri, sizeof(uint32_t) * 3 * m->nf));
-    snprintf(k, sizeof k, "detail.%u.group", oi);
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, m->face_group, sizeof(uint32_t) * m->nf));
-    snprintf(k, sizeof k, "detail.%u.gen", oi);
-    const stz_generalisation *g = &c->objects[oi].detail_gen;
-    float gen[5] = {(float)g->done, g->train_before, g->train_after, g->heldout_before, g->heldout_after};
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, gen, sizeof gen));
-    snprintf(k, sizeof k, "detail.%u.loss", oi);
-    return t2s_ckpt_put(&c->ckpt, k, &c->objects[oi].detail_loss, sizeof(float));
-}
-
-static t2s_status restore_detail(stz_ctx *c, uint32_t oi, int *found)
-{
-    char k[64];
-    uint32_t hdr[2];
-    snprintf(k, sizeof k, "detail.%u.size", oi);
-    *found = 0;
-    if (!t2s_ckpt_get(&c->ckpt, k)) return T2S_OK;
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, hdr, sizeof hdr, c->ckpt_path));
-    t2s_mesh *m = &c->objects[oi].detail;
-    t2s_mesh_free(m);
-    m->nv = hdr[0], m->nf = hdr[1];
-    m->pos = malloc(sizeof(float) * 3 * m->nv);
-    m->col = malloc(sizeof(float) * 4 * m->nv);
-    m->tri = malloc(sizeof(uint32_t) * 3 * m->nf);
-    m->face_group = malloc(sizeof(uint32_t) * m->nf);
-    if (!m->pos || !m->col || !m->tri || !m->face_group) return T2S_NOMEM("allocation");
-    snprintf(k, sizeof k, "detail.%u.pos", oi);
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, m->pos, sizeof(float) * 3 * m->nv, c->ckpt_path));
-    snprintf(k, sizeof k, "detail.%u.col", oi);
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, m->col, sizeof(float) * 4 * m->nv, c->ckpt_path));
-    snprintf(k, sizeof k, "detail.%u.tri", oi);
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, m->tri, sizeof(uint32_t) * 3 * m->nf, c->ckpt_path));
-    snprintf(k, sizeof k, "detail.%u.group", oi);
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, m->face_group, sizeof(uint32_t) * m->nf, c->ckpt_path));
-    snprintf(k, sizeof k, "detail.%u.loss", oi);
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, &c->objects[oi].detail_loss, sizeof(float), c->ckpt_path));
-    float gen[5];
-    snprintf(k, sizeof k, "detail.%u.gen", oi);
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, gen, sizeof gen, c->ckpt_path));
-    stz_generalisation *g = &c->objects[oi].detail_gen;
-    *g = (stz_generalisation){(int)gen[0], gen[1], gen[2], gen[3], gen[4]};
-    c->objects[oi].detail_done = 1;
-    *found = 1;
-    return T2S_OK;
-}
-
-t2s_status stz_detail_object(stz_ctx *c, uint32_t oi)
+/* Train object oi's field (continuing its training from the checkpoint, if any), keep the
+ * result in the checkpoint and write it. */
+static t2s_status detail_object(stz_ctx *c, uint32_t oi)
 {
     T2S_TRY(detail_for_object(c, oi));
     char prefix[32];
@@ -440,9 +382,9 @@ t2s_status stz_stage_detail(stz_ctx *c)
                                                              "setting detail.without_clip runs it on the colour terms)"));
     for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
         int found;
-        T2S_TRY(restore_detail(c, oi, &found));
-        if (found || !run) continue;
-        T2S_TRY(stz_detail_object(c, oi));
+        T2S_TRY(stz_restore_detail(c, oi, &found));
+        if (found || !run || (c->only_objects && !c->only_objects[oi])) continue;
+        T2S_TRY(detail_object(c, oi));
         T2S_TRY(stz_check_stop(c, "detail"));
     }
     return T2S_OK;

@@ -14,12 +14,14 @@
 #include "io/export.h"
 #include "render/camera.h"
 #include "style/hist.h"
+#include "style/stages.h"
 #include "style/stylize_internal.h"
 #include "style/stz_hue.h"
-#include "style/stz_views.h"
+#include "style/stz_room.h"
 #include "style/stz_stills.h"
 #include "style/stz_texture.h"
 #include "style/stz_util.h"
+#include "style/stz_views.h"
 
 /* The object as it is written and rendered: the detail mesh when stage 4 ran, else the mesh
  * split by part with the part colours (grey: every colour 0.5, the "before" look). */
@@ -366,19 +368,21 @@ t2s_status stz_stage_output(stz_ctx *c)
         t2s_image_free(&tex);
     }
     if (s == T2S_OK) {
-        static const char *names[5] = {"structure", "parts", "base", "detail", "output"};
-        t2s_report_stage stages[5];
-        for (int i = 0; i < 5; i++) {
-            snprintf(stages[i].name, sizeof stages[i].name, "%s", names[i]);
+        t2s_report_stage stages[T2S_N_STAGES];
+        for (int i = 0; i < T2S_N_STAGES; i++) {
+            snprintf(stages[i].name, sizeof stages[i].name, "%s", t2s_stage_name(i));
             stages[i].seconds = c->result->stage_seconds[i];
             stages[i].detail[0] = 0;
         }
-        snprintf(stages[4].detail, sizeof stages[4].detail, "L_hist %.4f -> %.4f", losses[0], losses[1]);
+        t2s_report_stage *mine = &stages[T2S_STAGE_I_OUTPUT];
+        snprintf(mine->detail, sizeof mine->detail, "L_hist %.4f -> %.4f", losses[0], losses[1]);
         char *settings = t2s_settings_to_json(S);
         t2s_report r = {.target_image = "renders/target.png", .before = (const char **)before,
                         .after = (const char **)after, .n_renders = (int)n_poses, .materials = mats,
                         .n_materials = (int)c->scene.n_structure, .parts = parts, .n_parts = (int)c->scene.n_objects,
-                        .stages = stages, .n_stages = 4, .settings_json = settings, .clip_enabled = c->clip_model_hash != 0,
+                        /* the stages before this one (its own time is not known yet) */
+                        .stages = stages, .n_stages = T2S_STAGE_I_OUTPUT, .settings_json = settings,
+                        .clip_enabled = c->clip_model_hash != 0,
                         .note = c->report_note, .log = &c->log,
                         /* read for the 3D view from its temporary: every output is renamed into place at the end */
                         .scene_glb = "scene.glb.tmp"};

@@ -16,9 +16,11 @@
 #include "geom/segment.h"
 #include "render/camera.h"
 #include "style/parts_geometry.h"
+#include "style/stages.h"
 #include "style/stylize_internal.h"
 #include "style/stz_fit.h"
 #include "style/stz_palette.h"
+#include "style/stz_saved.h"
 #include "style/stz_util.h"
 #include "style/stz_views.h"
 
@@ -162,7 +164,7 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
     if (clip) {
         char prompt[300];
-        snprintf(prompt, sizeof prompt, "a %s", o->cls);
+        stz_prompt_class(o, prompt, sizeof prompt);
         text = malloc(sizeof(float) * clip->proj_dim);
         if (!text) { s = T2S_NOMEM("malloc(text)"); goto out; }
         if ((s = t2s_clip_guide_text(clip, prompt, text)) != T2S_OK) goto out;
@@ -338,52 +340,6 @@ rounds:
     so->part_of_face = label;
     free(so->part_color);
     so->part_color = colors; /* the starting point of stage 3 */
-    return T2S_OK;
-}
-
-t2s_status stz_save_parts(stz_ctx *c, uint32_t oi)
-{
-    const stz_object *so = &c->objects[oi];
-    char k[64];
-    key_of(k, sizeof k, oi, "labels");
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, so->part_of_face, sizeof(uint32_t) * c->scene.objects[oi].mesh.nf));
-    key_of(k, sizeof k, oi, "colors");
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, so->part_color, sizeof(float) * 3 * so->n_parts));
-    key_of(k, sizeof k, oi, "rounds");
-    uint32_t r[STZ_MAX_ROUNDS + 2] = {so->n_parts, (uint32_t)so->rounds};
-    memcpy(r + 2, so->round_counts, sizeof so->round_counts);
-    T2S_TRY(t2s_ckpt_put(&c->ckpt, k, r, sizeof r));
-    key_of(k, sizeof k, oi, "gen");
-    const stz_generalisation *g = &so->parts_gen;
-    float gen[5] = {(float)g->done, g->train_before, g->train_after, g->heldout_before, g->heldout_after};
-    return t2s_ckpt_put(&c->ckpt, k, gen, sizeof gen);
-}
-
-t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found)
-{
-    stz_object *so = &c->objects[oi];
-    char k[64];
-    key_of(k, sizeof k, oi, "rounds");
-    *found = 0;
-    uint32_t r[STZ_MAX_ROUNDS + 2];
-    if (!t2s_ckpt_get(&c->ckpt, k)) return T2S_OK;
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, r, sizeof r, c->ckpt_path));
-    so->n_parts = r[0];
-    so->rounds = (int)r[1];
-    memcpy(so->round_counts, r + 2, sizeof so->round_counts);
-    uint32_t nf = c->scene.objects[oi].mesh.nf;
-    so->part_of_face = malloc(sizeof(uint32_t) * (nf ? nf : 1));
-    so->part_color = malloc(sizeof(float) * 3 * (so->n_parts ? so->n_parts : 1));
-    if (!so->part_of_face || !so->part_color) return T2S_NOMEM("malloc(parts)");
-    key_of(k, sizeof k, oi, "labels");
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_of_face, sizeof(uint32_t) * nf, c->ckpt_path));
-    key_of(k, sizeof k, oi, "colors");
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, so->part_color, sizeof(float) * 3 * so->n_parts, c->ckpt_path));
-    float gen[5];
-    key_of(k, sizeof k, oi, "gen");
-    T2S_TRY(t2s_ckpt_read_exact(&c->ckpt, k, gen, sizeof gen, c->ckpt_path));
-    so->parts_gen = (stz_generalisation){(int)gen[0], gen[1], gen[2], gen[3], gen[4]};
-    *found = 1;
     return T2S_OK;
 }
 

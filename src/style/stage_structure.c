@@ -1,169 +1,25 @@
-/* Stage 1, structure materials (Text2Scene §3.1), and the structure's look everywhere else.
- * The walls, floors and ceilings are grouped (one group per class unless the manifest's "group"
- * or structure.per_element says otherwise) and each group gets one texture of the material
- * library: every candidate that suits its surfaces is rendered on all of the group's elements
- * of the bare room from the scene poses and scored L_hist(I_s, I_t) + w·L_region +
- * 0.2·L_clip(I_s, "a structure of a room"), L_region the masked L_hist of the group's own
- * pixels against the target's band where its class appears (floor: bottom, walls: middle,
- * ceiling: top; w = structure.region_weight); the best is kept (stage_materials.c). Renders see
- * the texture baked into the vertex colours of a subdivided copy of the element (planar UVs);
- * the exported scene carries the real texture. Without stage 1, and for a group no scoring pose
- * sees, every element keeps a neutral plaster. The choices (one index per element, -1 for the
- * plaster, with their scores and region losses) are checkpointed, so --resume restores them
- * without searching again. */
-#include <cjson/cJSON.h>
+/* Stage 1, structure materials (Text2Scene §3.1). The walls, floors and ceilings are grouped
+ * (one group per class unless the manifest's "group" or structure.per_element says otherwise)
+ * and each group gets one texture of the material library: every candidate that suits its
+ * surfaces is rendered on all of the group's elements of the bare room from the scene poses
+ * and scored L_hist(I_s, I_t) + w·L_region + 0.2·L_clip(I_s, "a structure of a room"),
+ * L_region the masked L_hist of the group's own pixels against the target's band where its
+ * class appears (floor: bottom, walls: middle, ceiling: top; w = structure.region_weight); the
+ * best is kept (stage_structure_search.c). Renders see the texture baked into the vertex
+ * colours of a subdivided copy of the element, the exported scene the real texture (both the
+ * room service's, stz_room.h). Without stage 1, and for a group no scoring pose sees, every
+ * element keeps a neutral plaster. The choices (one index per element, -1 for the plaster,
+ * with their scores and region losses) are checkpointed, so --resume restores them without
+ * searching again. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "core/rng.h"
-#include "geom/subdivide.h"
+#include "style/stage_structure.h"
+#include "style/stages.h"
 #include "style/stylize_internal.h"
-#include "style/stz_util.h"
-
-enum { DEFAULT_TEX = 128, BAKE_FACES_PER_M2 = 600 };
-
-/* Neutral off-white plaster: low-amplitude value noise, tileable (lattice wraps). */
-static t2s_status default_texture(t2s_image *img)
-{
-    T2S_TRY(t2s_image_alloc(img, DEFAULT_TEX, DEFAULT_TEX, 0));
-    enum { L = 16 };
-    float lat[L][L];
-    t2s_rng r;
-    t2s_rng_init(&r, t2s_rng_key(0x91a57e4, 0, 0));
-    for (int y = 0; y < L; y++)
-        for (int x = 0; x < L; x++) lat[y][x] = t2s_rng_uniform(&r);
-    for (int y = 0; y < DEFAULT_TEX; y++)
-        for (int x = 0; x < DEFAULT_TEX; x++) {
-            float fx = (float)x * L / DEFAULT_TEX, fy = (float)y * L / DEFAULT_TEX;
-            int x0 = (int)fx, y0 = (int)fy;
-            float tx = fx - x0, ty = fy - y0;
-            float a = lat[y0 % L][x0 % L], b = lat[y0 % L][(x0 + 1) % L];
-            float cc = lat[(y0 + 1) % L][x0 % L], d = lat[(y0 + 1) % L][(x0 + 1) % L];
-            float n = (a * (1 - tx) + b * tx) * (1 - ty) + (cc * (1 - tx) + d * tx) * ty;
-            float v = 0.62f + 0.05f * (n - 0.5f);
-            float *px = img->px + 4 * (y * DEFAULT_TEX + x);
-            px[0] = v * 1.00f, px[1] = v * 0.97f, px[2] = v * 0.92f, px[3] = 1;
-        }
-    return T2S_OK;
-}
-
-/* Bilinear, wrapping (textures tile). img linear. */
-static void sample_repeat(const t2s_image *img, float u, float v, float out[3])
-{
-    float fx = (u - floorf(u)) * img->w - 0.5f, fy = (v - floorf(v)) * img->h - 0.5f;
-    int x0 = (int)floorf(fx), y0 = (int)floorf(fy);
-    float tx = fx - x0, ty = fy - y0;
-    int w = (int)img->w, h = (int)img->h;
-    for (int k = 0; k < 3; k++) {
-        float acc = 0;
-        for (int j = 0; j < 2; j++)
-            for (int i = 0; i < 2; i++) {
-                int xx = ((x0 + i) % w + w) % w, yy = ((y0 + j) % h + h) % h;
-                float wgt = (i ? tx : 1 - tx) * (j ? ty : 1 - ty);
-                acc += wgt * img->px[4 * (yy * w + xx) + k];
-            }
-        out[k] = acc;
-    }
-}
-
-static double mesh_area(const t2s_mesh *m)
-{
-    double a = 0;
-    for (uint32_t f = 0; f < m->nf; f++) {
-        const float *p0 = m->pos + 3 * m->tri[3 * f], *p1 = m->pos + 3 * m->tri[3 * f + 1], *p2 = m->pos + 3 * m->tri[3 * f + 2];
-        double e1[3], e2[3];
-        for (int k = 0; k < 3; k++) e1[k] = p1[k] - p0[k], e2[k] = p2[k] - p0[k];
-        double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2], cz = e1[0] * e2[1] - e1[1] * e2[0];
-        a += 0.5 * sqrt(cx * cx + cy * cy + cz * cz);
-    }
-    return a;
-}
-
-/* Texture of material `index` (or the default) for element j. */
-static t2s_status make_texture(stz_ctx *c, int index, t2s_image *img, float *tile)
-{
-    if (index < 0) { *tile = 1.0f; return default_texture(img); }
-    return stz_material_texture(c, index, img, tile);
-}
-
-/* Element j with planar UVs in metres, subdivided to ~BAKE_FACES_PER_M2 faces per m² so a
- * texture can be baked into its vertex colours (the geometry is the same for every material). */
-t2s_status stz_structure_bake_mesh(stz_ctx *c, uint32_t j, t2s_mesh *out)
-{
-    const t2s_mesh *m = &c->scene.structure[j].mesh;
-    t2s_mesh uvm;
-    T2S_TRY(stz_planar_uv_mesh(m, 1.0f, &uvm));
-    double area = mesh_area(m);
-    double per_m2 = BAKE_FACES_PER_M2 * (c->S->structure_size >= 160 ? 2.0 : 1.0);
-    uint32_t target = (uint32_t)fmin(200000.0, fmax((double)uvm.nf, area * per_m2));
-    t2s_subdiv sd;
-    t2s_status s = t2s_geom_subdivide(&uvm, target, &sd);
-    t2s_mesh_free(&uvm);
-    T2S_TRY(s);
-    *out = sd.mesh;
-    sd.mesh = (t2s_mesh){0};
-    t2s_subdiv_free(&sd);
-    return T2S_OK;
-}
-
-/* Vertex colours of a bake mesh for texture tex (linear) with tiles of tile_m metres. */
-void stz_bake_colors(const t2s_mesh *bm, const t2s_image *tex, float tile_m, float *col)
-{
-    for (uint32_t v = 0; v < bm->nv; v++) sample_repeat(tex, bm->uv[2 * v] / tile_m, bm->uv[2 * v + 1] / tile_m, col + 3 * v);
-}
-
-static t2s_status ensure_choice(stz_ctx *c, uint32_t j)
-{
-    stz_structure_choice *ch = &c->structure[j];
-    if (ch->texture.px) return T2S_OK;
-    T2S_TRY(make_texture(c, ch->material, &ch->texture, &ch->tile_m));
-    t2s_image_to_linear(&ch->texture);
-    T2S_TRY(stz_structure_bake_mesh(c, j, &ch->baked));
-    ch->baked_col = malloc(sizeof(float) * 3 * ch->baked.nv);
-    if (!ch->baked_col) return T2S_NOMEM("allocation");
-    stz_bake_colors(&ch->baked, &ch->texture, ch->tile_m, ch->baked_col);
-    return T2S_OK;
-}
-
-t2s_status stz_structure_baked(stz_ctx *c, uint32_t j, t2s_mesh *mesh, float **colors)
-{
-    T2S_TRY(ensure_choice(c, j));
-    const stz_structure_choice *ch = &c->structure[j];
-    T2S_TRY(t2s_mesh_copy(&ch->baked, mesh));
-    *colors = malloc(sizeof(float) * 3 * (ch->baked.nv ? ch->baked.nv : 1));
-    if (!*colors) { t2s_mesh_free(mesh); return T2S_NOMEM("malloc(baked colours)"); }
-    memcpy(*colors, ch->baked_col, sizeof(float) * 3 * ch->baked.nv);
-    return T2S_OK;
-}
-
-t2s_status stz_structure_texture(stz_ctx *c, uint32_t j, t2s_image *img, float *tile_m)
-{
-    T2S_TRY(ensure_choice(c, j));
-    const stz_structure_choice *ch = &c->structure[j];
-    T2S_TRY(t2s_image_alloc(img, ch->texture.w, ch->texture.h, ch->texture.srgb));
-    memcpy(img->px, ch->texture.px, sizeof(float) * 4 * ch->texture.w * ch->texture.h);
-    *tile_m = ch->tile_m;
-    return T2S_OK;
-}
-
-void stz_structure_reset(stz_ctx *c, uint32_t j)
-{
-    t2s_mesh_free(&c->structure[j].baked);
-    free(c->structure[j].baked_col);
-    c->structure[j].baked_col = NULL;
-    t2s_image_free(&c->structure[j].texture);
-}
-
-void stz_structure_free(stz_ctx *c)
-{
-    for (uint32_t j = 0; c->structure && j < c->scene.n_structure; j++) {
-        t2s_mesh_free(&c->structure[j].baked);
-        free(c->structure[j].baked_col);
-        t2s_image_free(&c->structure[j].texture);
-    }
-}
+#include "style/stz_room.h"
 
 static t2s_status restore_or_default(stz_ctx *c, int *restored)
 {

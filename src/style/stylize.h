@@ -48,7 +48,7 @@ typedef struct t2s_shared {
 
 typedef struct t2s_job_result {
     double seconds;
-    double stage_seconds[5];  /* structure, parts, base, detail, output */
+    double stage_seconds[T2S_N_STAGES]; /* per stage, in run order (style/stages.def) */
     double hist_before, hist_after; /* L_hist of the scene renders vs the target */
     double base_loss;         /* last stage-3 loss (L_hist, + CLIP terms when on); -1 when not run */
     uint64_t peak_device_bytes;

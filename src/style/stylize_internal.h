@@ -1,8 +1,22 @@
-/* State shared by the stages of one stylize job (src/style/stage_*.c). Each stage reads what
- * the earlier ones produced, writes its own results here, and can save/restore them through
- * the job checkpoint, so --resume skips finished stages and continues unfinished ones.
- * The prefix stz_ ("stylize") marks what the stages share and nothing outside src/style/ sees:
- * stz_ctx, the job's state, and the stz_*.c services (views, fit, palette, texture, …). */
+/* The context of one stylize job, and the map of the module that runs it.
+ *
+ * The prefix stz_ ("stylize") marks the module's private parts: the context (stz_ctx) and
+ * everything inside src/style/ that works on it; nothing outside src/style/ sees them (the
+ * public calls are t2s_stylize and t2s_edit_run, style/stylize.h and style/edit.h).
+ *
+ * Two levels, calls pointing down only:
+ *  - stages (stage_<name>*.c): one per row of stages.def, each exporting its one entry point
+ *    stz_stage_<name> (stages.h). A stage reads what the earlier ones left in the context,
+ *    writes its own results here and into the checkpoint. A stage never includes another
+ *    stage's header nor calls another stage (tests/check_stages.py checks the objects); a
+ *    stage made of several files shares their pieces in stage_<name>.h.
+ *  - services, which know nothing of the stages: the job (job.h: context lifetime,
+ *    checkpoints, the stop request, fault points, outputs, summary.json), views (stz_views.h:
+ *    object and scene cameras, the scene mesh, prompts by view), the room (stz_room.h:
+ *    structure baking and the material library), the saved state (stz_saved.h: finished
+ *    results in the checkpoint), and the training pieces (stz_fit.h, stz_palette.h, ...).
+ * stylize.c runs the stages in the order of stages.def; edit.c (restore, edit, rerun what the
+ * edits need) and the stage tests drive them the same way, through their entry points. */
 #ifndef T2S_STYLE_STYLIZE_INTERNAL_H
 #define T2S_STYLE_STYLIZE_INTERNAL_H
 
@@ -102,73 +116,10 @@ typedef struct stz_ctx {
     t2s_job_result *result;
     double export_seconds;        /* writing scene.glb (atlases, bakes, encoding) */
     uint64_t scene_bytes;         /* size of scene.glb */
+    const uint8_t *only_objects;  /* n_objects flags, or NULL: every object. Where it is set the
+                                     detail stage trains only the flagged objects among those
+                                     without a result (edit --restyle retrains what it changed) */
     stz_run run;                  /* the job service's bookkeeping (job.h) */
 } stz_ctx;
-
-/* The job service (checkpoints, stop requests, fault points, outputs) is job.h. */
-
-t2s_status stz_restore_parts(stz_ctx *c, uint32_t oi, int *found);
-
-/* The job's pieces, shared by t2s_stylize and t2s_edit_run (edit.c). */
-/* Everything the result depends on (scene and mesh files, target, style, settings but the stage
- * mask, the CLIP model (0: none), user materials, and the edits made to the scene (compact JSON;
- * NULL: none)): a resumed or edited run must be the same job. */
-uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char *edits_json);
-uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
-t2s_status stz_validate_scene(const stz_ctx *c);
-t2s_status stz_target_histogram(stz_ctx *c);      /* c->target (sRGB) loaded */
-t2s_status stz_alloc_state(stz_ctx *c);           /* objects and structure arrays for c->scene */
-/* summary.json in c->out; extra (consumed, may be NULL) goes in as "edit". Written last: it
- * publishes the outputs begun before it (job.h) and then itself. */
-t2s_status stz_write_summary(stz_ctx *c, cJSON *extra);
-void stz_ctx_free(stz_ctx *c);
-/* Checkpoint entries of one object's stage-2 results (part_of_face, part_color, rounds), of its
- * stage-4 mesh (when detail_done), and of every object's stage-3 colours (the part colours in
- * object order) with the object terms. */
-t2s_status stz_save_parts(stz_ctx *c, uint32_t oi);
-t2s_status stz_save_detail(stz_ctx *c, uint32_t oi);
-t2s_status stz_save_base(stz_ctx *c);
-/* Train object oi's detail stage (restoring its unfinished training from the checkpoint, if
- * any), keep the result in the checkpoint and save it. */
-t2s_status stz_detail_object(stz_ctx *c, uint32_t oi);
-
-/* Scene poses inside the room (white background). */
-t2s_status stz_scene_views(stz_ctx *c, uint64_t key, uint32_t n, t2s_render_view *views);
-/* The scene as one mesh: objects split by part (gather rows = global part index), then (when
- * with_structure) every structure element baked with its chosen material (rows after the parts). */
-t2s_status stz_build_scene_mesh(stz_ctx *c, int with_structure, t2s_mesh *scene, uint32_t **idx,
-                                uint32_t *n_parts, float **fixed, uint32_t *n_fixed);
-/* Structure element j subdivided so its chosen material can be baked into vertex colours
- * (linear, nv*3, malloc'd) for the renderer. */
-t2s_status stz_structure_baked(stz_ctx *c, uint32_t j, t2s_mesh *mesh, float **colors);
-
-/* The texture chosen for structure element j (linear or sRGB image, malloc'd) and the size of
- * one tile in metres (planar UVs). */
-t2s_status stz_structure_texture(stz_ctx *c, uint32_t j, t2s_image *img, float *tile_m);
-
-void stz_structure_free(stz_ctx *c);
-/* Element j with planar UVs in metres, subdivided for baking (material independent). */
-t2s_status stz_structure_bake_mesh(stz_ctx *c, uint32_t j, t2s_mesh *out);
-/* Vertex colours (nv*3 linear) of a bake mesh for a linear texture with tiles of tile_m metres. */
-void stz_bake_colors(const t2s_mesh *bm, const t2s_image *tex, float tile_m, float *col);
-/* Forget the cached texture/bake of element j (after its choice changed). */
-void stz_structure_reset(stz_ctx *c, uint32_t j);
-/* The material library (stage_materials.c): texture and tile size of candidate `index`, its
- * name, and the search that fills c->structure[j].material/score/name for every element. */
-t2s_status stz_material_texture(stz_ctx *c, int index, t2s_image *img, float *tile_m);
-t2s_status stz_material_name(stz_ctx *c, int index, char *name, size_t size);
-t2s_status stz_structure_search(stz_ctx *c);
-/* The name of the group structure element j belongs to (its elements share one material): the
- * element's own name with structure.per_element, else its manifest "group", else its class. */
-const char *stz_structure_group(const stz_ctx *c, uint32_t j);
-/* The family of material `index`: t2s_matlib_family_name ("brick", "user"); "default" for -1. */
-const char *stz_material_family(const stz_ctx *c, int index);
-void stz_materials_free(stz_ctx *c);
-
-t2s_status stz_stage_structure(stz_ctx *c);
-t2s_status stz_stage_parts(stz_ctx *c);
-t2s_status stz_stage_base(stz_ctx *c);
-t2s_status stz_stage_detail(stz_ctx *c);
-t2s_status stz_stage_output(stz_ctx *c);
 
 #endif

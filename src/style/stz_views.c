@@ -1,5 +1,7 @@
+/* The views service's object views, view streams and prompts (stz_views.h). */
 #include "style/stz_views.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -94,4 +96,19 @@ t2s_status stz_stream_heldout(const stz_view_stream *vs, uint32_t first, t2s_ren
         T2S_TRY(stz_object_views(vs->o, t2s_rng_key(vs->key, STREAM_HELDOUT, first + i), 1, 1, &views[i],
                                  labels ? &labels[i] : NULL));
     return T2S_OK;
+}
+
+void stz_prompt_class(const t2s_scene_object *o, char *buf, size_t size) { snprintf(buf, size, "a %s", o->cls); }
+
+void stz_prompt_styled(const t2s_scene_object *o, const char *style, char *buf, size_t size)
+{
+    if (o->text && *o->text) snprintf(buf, size, "%s, %s style", o->text, style);
+    else snprintf(buf, size, "a %s, %s style", o->cls, style);
+}
+
+void stz_prompt_view(const t2s_scene_object *o, const char *style, int view, char *buf, size_t size)
+{
+    const char *name = t2s_view_label_name((t2s_view_label)view);
+    if (o->text && *o->text) snprintf(buf, size, "%s view of %s, %s style", name, o->text, style);
+    else snprintf(buf, size, "%s view of a %s, %s style", name, o->cls, style);
 }

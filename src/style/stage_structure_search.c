@@ -1,4 +1,4 @@
-/* The structure material search of stage 1 (see stage_structure.c). Elements form groups that
+/* Stage 1's material search (stage_structure.h; the stage itself: stage_structure.c). Elements form groups that
  * share one material: by default one group per class (the four walls of a room get one wall
  * material), split by the manifest's "group" key; with structure.per_element every element is
  * its own group (the paper). Groups are chosen greedily (floors, then walls, then ceilings);
@@ -26,37 +26,13 @@
 #include "core/rng.h"
 #include "style/clip_guide.h"
 #include "style/hist.h"
+#include "style/stage_structure.h"
 #include "style/stylize_internal.h"
+#include "style/stz_room.h"
 #include "style/stz_util.h"
+#include "style/stz_views.h"
 
-enum { BAKE_TEX = 128, FINAL_TEX = 512 };
-
-static t2s_status library(stz_ctx *c, t2s_matlib **out)
-{
-    if (!c->matlib) T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
-    *out = c->matlib;
-    return T2S_OK;
-}
-
-t2s_status stz_material_texture(stz_ctx *c, int index, t2s_image *img, float *tile_m)
-{
-    t2s_matlib *lib;
-    T2S_TRY(library(c, &lib));
-    return t2s_matlib_render(lib, (uint32_t)index, FINAL_TEX, img, tile_m);
-}
-
-t2s_status stz_material_name(stz_ctx *c, int index, char *name, size_t size)
-{
-    t2s_matlib *lib;
-    T2S_TRY(library(c, &lib));
-    return t2s_matlib_name(lib, (uint32_t)index, name, size);
-}
-
-void stz_materials_free(stz_ctx *c)
-{
-    t2s_matlib_destroy(c->matlib);
-    c->matlib = NULL;
-}
+enum { BAKE_TEX = 128 }; /* texels per side of the candidates' textures while scoring */
 
 /* ---------------------------------------------------------------------------------------- */
 /* groups                                                                                     */
@@ -66,21 +42,6 @@ static int class_rank(t2s_structure_class cls) { return cls == T2S_STRUCT_FLOOR 
 static uint32_t class_surface(t2s_structure_class cls)
 {
     return cls == T2S_STRUCT_FLOOR ? T2S_SURF_FLOOR : cls == T2S_STRUCT_WALL ? T2S_SURF_WALL : T2S_SURF_CEILING;
-}
-
-const char *stz_structure_group(const stz_ctx *c, uint32_t j)
-{
-    const t2s_scene_structure *e = &c->scene.structure[j];
-    if (c->S->structure_per_element) return e->name;
-    return e->group ? e->group : t2s_structure_class_name(e->cls);
-}
-
-const char *stz_material_family(const stz_ctx *c, int index)
-{
-    t2s_mat_info in;
-    if (index < 0) return "default";
-    if (!c->matlib || t2s_matlib_info(c->matlib, (uint32_t)index, &in) != T2S_OK) return "?";
-    return t2s_matlib_family_name(in.family);
 }
 
 typedef struct group {
@@ -737,7 +698,7 @@ t2s_status stz_structure_search(stz_ctx *c)
     search q = { .c = c, .clip = c->clip, .n_el = c->scene.n_structure, .n_poses = (uint32_t)S->structure_poses,
                  .region_w = S->structure_region_weight };
     q.size = q.clip ? (uint32_t)q.clip->image_size : (uint32_t)S->structure_size;
-    T2S_TRY(library(c, &q.lib));
+    T2S_TRY(stz_room_library(c, &q.lib));
     group *g = NULL;
     uint32_t n_groups = 0;
     T2S_TRY(build_groups(c, &g, &n_groups));
