@@ -71,6 +71,10 @@ add_test(NAME test_host_layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOU
          --ref-headers "nn/clip_ref.h,render/render_ref.h,geom/shapes.h,geom/geom_bench.h"
          --ref-users "(_ref\\.c|geom/shapes\\.c|geom/geom_bench\\.c|app/bench_[a-z_]+\\.c|app/cmd_bench\\.c)$")
 set_tests_properties(test_host_layers PROPERTIES TIMEOUT 60 LABELS host)
+# The stylize stages call services only, never one another (nm on t2s_style's stage objects)
+add_test(NAME test_host_stages COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_stages.py
+         ${CMAKE_SOURCE_DIR}/src/style $<TARGET_FILE:t2s_style> --nm ${CMAKE_NM})
+set_tests_properties(test_host_stages PROPERTIES TIMEOUT 60 LABELS host)
 # The cache algorithm versions (tools/algo_versions.cmake) follow their sources
 add_test(NAME test_host_algo_versions COMMAND ${CMAKE_COMMAND} -DSCRIPT=${CMAKE_SOURCE_DIR}/tools/algo_versions.cmake
          -DWORK=${CMAKE_BINARY_DIR}/test-algo-versions -P ${CMAKE_CURRENT_SOURCE_DIR}/test_algo_versions.cmake)
