@@ -3,8 +3,6 @@
  * stage_*.c; this file is the only one that knows their order. */
 #define _POSIX_C_SOURCE 200809L
 #include <cjson/cJSON.h>
-#include <errno.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,11 +12,9 @@
 #include <dirent.h>
 
 #include "core/fs.h"
-#include "core/hash.h"
 #include "core/log.h"
 #include "core/runlock.h"
 #include "style/clip_guide.h"
-#include "style/hist.h"
 #include "style/stages.h"
 #include "style/stylize_internal.h"
 
