@@ -68,6 +68,62 @@ static void test_enumeration(void **state)
     t2s_matlib_destroy(lib);
 }
 
+/* Matched candidates (t2s_matlib_add_matched): the base's pattern times a per-channel gain,
+ * clamped as every tint is, suiting the one surface asked for, named after their base; the
+ * enumerated candidates stay as they were; bad bases and surfaces are refused. */
+static void test_matched(void **state)
+{
+    (void)state;
+    enum { SIZE = 32 };
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, NULL, 7, &lib), T2S_OK);
+    const uint32_t n0 = t2s_matlib_count(lib), plaster = T2S_MAT_PLASTER, brick = 2 * S_PROC + T2S_MAT_BRICK;
+    t2s_image before, base, m0, m1;
+    assert_int_equal(t2s_matlib_render(lib, brick, SIZE, &before, NULL), T2S_OK);
+    const uint32_t bases[2] = { plaster, brick }, surf[2] = { T2S_SURF_CEILING, T2S_SURF_WALL };
+    const float gain[2][3] = { { 0.5f, 1.0f, 2.0f }, { 1.5f, 0.25f, 1.0f } };
+    assert_int_equal(t2s_matlib_add_matched(lib, 2, bases, gain, surf), T2S_OK);
+    assert_int_equal(t2s_matlib_count(lib), n0 + 2);
+    t2s_mat_info in;
+    assert_int_equal(t2s_matlib_info(lib, n0 + 1, &in), T2S_OK);
+    assert_int_equal(in.matched, T2S_SURF_WALL);
+    assert_int_equal(in.base, brick);
+    assert_int_equal(in.family, T2S_MAT_BRICK);
+    assert_int_equal(in.variant, 2);
+    assert_int_equal(t2s_matlib_surfaces(lib, n0), T2S_SURF_CEILING); /* plaster suits walls too: only the one asked */
+    assert_int_equal(t2s_matlib_surfaces(lib, n0 + 1), T2S_SURF_WALL);
+    assert_int_equal(t2s_matlib_info(lib, brick, &in), T2S_OK);
+    assert_int_equal(in.matched, 0);
+    char name[128];
+    assert_int_equal(t2s_matlib_name(lib, n0, name, sizeof name), T2S_OK);
+    assert_string_equal(name, "plaster 1, matched to the ceiling");
+    assert_int_equal(t2s_matlib_name(lib, n0 + 1, name, sizeof name), T2S_OK);
+    assert_string_equal(name, "brick 3, matched to the walls");
+    /* texels: the untinted base's times the gain, clamped to [0, 1] */
+    float tile_b, tile_m;
+    assert_int_equal(t2s_matlib_render(lib, plaster, SIZE, &base, &tile_b), T2S_OK);
+    assert_int_equal(t2s_matlib_render(lib, n0, SIZE, &m0, &tile_m), T2S_OK);
+    assert_true(tile_b == tile_m);
+    double worst = 0;
+    for (uint32_t p = 0; p < SIZE * SIZE; p++)
+        for (int c = 0; c < 3; c++) {
+            float want = fminf(1.0f, fmaxf(0.0f, base.px[4 * p + c] * gain[0][c]));
+            worst = fmax(worst, fabs(m0.px[4 * p + c] - want));
+        }
+    assert_true(worst < 1e-5);
+    /* the enumerated candidates render as before the matched ones were added */
+    assert_int_equal(t2s_matlib_render(lib, brick, SIZE, &m1, NULL), T2S_OK);
+    assert_memory_equal(m1.px, before.px, sizeof(float) * 4 * SIZE * SIZE);
+    /* refused: a matched candidate as a base, a base that does not suit, more than one surface */
+    const uint32_t bad_base[1] = { n0 }, floor_only[1] = { T2S_MAT_CARPET }, two[1] = { T2S_SURF_WALL | T2S_SURF_CEILING };
+    assert_int_equal(t2s_matlib_add_matched(lib, 1, bad_base, gain, surf), T2S_E_USAGE);
+    assert_int_equal(t2s_matlib_add_matched(lib, 1, floor_only, gain, surf + 1), T2S_E_USAGE);
+    assert_int_equal(t2s_matlib_add_matched(lib, 1, bases, gain, two), T2S_E_USAGE);
+    assert_int_equal(t2s_matlib_count(lib), n0 + 2);
+    t2s_image_free(&before), t2s_image_free(&base), t2s_image_free(&m0), t2s_image_free(&m1);
+    t2s_matlib_destroy(lib);
+}
+
 static double col_diff(const float *img, uint32_t n, uint32_t w, uint32_t a, uint32_t b, int rows)
 {
     double s = 0;
@@ -484,7 +540,7 @@ int main(void)
         cmocka_unit_test(test_user_folder), cmocka_unit_test(test_user_errors),
         cmocka_unit_test(test_surface_table), cmocka_unit_test(test_candidates_by_surface),
         cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
-        cmocka_unit_test(test_user_hash),
+        cmocka_unit_test(test_user_hash), cmocka_unit_test(test_matched),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -136,6 +136,27 @@ static void test_region_term_deterministic(void **state)
     cJSON_Delete(a), cJSON_Delete(b);
 }
 
+/* The matched candidates (structure.match_colours, on by default) offer every wall material in
+ * the target's wall colour: on the demo the walls then pick one of them and their region term
+ * falls well below the best the library's own tints reach among the same number of candidates;
+ * the log records the pick's pattern term (structure.pattern_weight). */
+static void test_matched_colours(void **state)
+{
+    char on[700], off[700];
+    run_structure(demo, "{\"structure\": {\"poses\": 8}}", "match_on", NULL, on, sizeof on);
+    run_structure(demo, "{\"structure\": {\"poses\": 8, \"match_colours\": false}}", "match_off", NULL, off, sizeof off);
+    cJSON *sa = tu_read_json(on, "summary.json"), *sb = tu_read_json(off, "summary.json");
+    const cJSON *a = check_structure(sa, 6), *b = check_structure(sb, 6);
+    const char *pick = str(element(a, "Wall_North"), "material");
+    if (!strstr(pick, "matched to the walls")) fail_msg("walls with matched colours picked %s", pick);
+    if (strstr(str(element(b, "Wall_North"), "material"), "matched")) fail_msg("match_colours false still matched");
+    if (strstr(str(element(a, "Floor"), "material"), "matched")) fail_msg("the floor got a matched candidate");
+    double ra = num(element(a, "Wall_North"), "region_loss"), rb = num(element(b, "Wall_North"), "region_loss");
+    printf("# walls: %s region %.4f; without matching: %s region %.4f\n", pick, ra, str(element(b, "Wall_North"), "material"), rb);
+    if (!(ra < 0.75 * rb)) fail_msg("matched walls region %g, not well below the unmatched %g", ra, rb);
+    cJSON_Delete(sa), cJSON_Delete(sb);
+}
+
 /* structure.region_weight 0 is the search as it was before the region term: the paper's
  * L_hist of the whole renders alone. The picks and scores below are what that search gave
  * for this job (tiny preset, seed 1, 8 poses, the built-in library) before the term was
@@ -277,6 +298,7 @@ int main(void)
         cmocka_unit_test(test_demo_one_material_per_class),
         cmocka_unit_test(test_demo_per_element),
         cmocka_unit_test(test_region_term_deterministic),
+        cmocka_unit_test(test_matched_colours),
         cmocka_unit_test(test_region_weight_zero_is_the_old_search),
         cmocka_unit_test(test_manifest_group_splits_a_class),
         cmocka_unit_test(test_resume_refuses_changed_materials),

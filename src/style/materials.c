@@ -46,18 +46,23 @@ static uint32_t n_sources(const t2s_matlib *lib) { return T2S_MAT_FAMILIES + lib
 t2s_status t2s_matlib_info(const t2s_matlib *lib, uint32_t i, t2s_mat_info *out)
 {
     if (i >= lib->count) return t2s_fail(T2S_E_USAGE, "material %u: the library has %u candidates", i, lib->count);
+    const uint32_t self = i, matched = i >= lib->n_enum ? lib->matched_surface[i - lib->n_enum] : 0;
+    if (matched) i = lib->matched_base[i - lib->n_enum];
+    out->matched = matched;
+    out->base = i;
     uint32_t S = n_sources(lib), rest = i / S;
     out->source = i % S;
     out->family = out->source < T2S_MAT_FAMILIES ? out->source : T2S_MAT_FAMILY_USER;
     out->variant = rest % T2S_MAT_VARIANTS;
     out->tint = rest / T2S_MAT_VARIANTS;
-    out->tile_m = lib->tile_m[i];
+    out->tile_m = lib->tile_m[self];
     return T2S_OK;
 }
 
 uint32_t t2s_matlib_surfaces(const t2s_matlib *lib, uint32_t i)
 {
     if (i >= lib->count) return 0;
+    if (i >= lib->n_enum) return lib->matched_surface[i - lib->n_enum];
     uint32_t src = i % n_sources(lib);
     return src < T2S_MAT_FAMILIES ? FAMILY_SURFACES[src] : lib->user_surfaces[src - T2S_MAT_FAMILIES];
 }
@@ -88,7 +93,7 @@ uint32_t t2s_matlib_candidates(const t2s_matlib *lib, uint32_t surfaces, int lim
 
 t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t n)
 {
-    t2s_mat_info in;
+    t2s_mat_info in = { 0 };
     T2S_TRY(t2s_matlib_info(lib, i, &in));
     char base[200];
     if (in.family == T2S_MAT_FAMILY_USER)
@@ -96,7 +101,10 @@ t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t 
                  (in.variant & 1) ? ", rotated" : "");
     else
         snprintf(base, sizeof base, "%s %u", FAMILY_NAMES[in.family], in.variant + 1);
-    if (in.tint) snprintf(buf, n, "%s, %s tint", base, t2s_mat_tint_name(in.tint));
+    if (in.matched) {
+        const char *surf = t2s_mat_surface_name(in.matched);
+        snprintf(buf, n, "%s, matched to the %s%s", base, surf, in.matched == T2S_SURF_CEILING ? "" : "s");
+    } else if (in.tint) snprintf(buf, n, "%s, %s tint", base, t2s_mat_tint_name(in.tint));
     else snprintf(buf, n, "%s", base);
     return T2S_OK;
 }
@@ -151,7 +159,7 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
     lib->n_user = u.n, lib->user_name = u.names, lib->user_tile_m = u.tile_m, lib->user_surfaces = u.surfaces;
     u.names = NULL, u.tile_m = NULL, u.surfaces = NULL;
     if (s == T2S_OK) {
-        lib->count = n_sources(lib) * T2S_MAT_VARIANTS * T2S_MAT_TINTS;
+        lib->count = lib->n_enum = n_sources(lib) * T2S_MAT_VARIANTS * T2S_MAT_TINTS;
         lib->params = malloc(sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * lib->count);
         lib->tile_m = malloc(sizeof(float) * lib->count);
         if (!lib->params || !lib->tile_m) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
@@ -177,6 +185,48 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
     return T2S_OK;
 }
 
+t2s_status t2s_matlib_add_matched(t2s_matlib *lib, uint32_t n, const uint32_t *base, const float (*gain)[3],
+                                  const uint32_t *surface)
+{
+    for (uint32_t k = 0; k < n; k++) {
+        if (base[k] >= lib->n_enum) return t2s_fail(T2S_E_USAGE, "matched material: base %u is not enumerated", base[k]);
+        if (!surface[k] || (surface[k] & (surface[k] - 1)) || !t2s_matlib_suits(lib, base[k], surface[k]))
+            return t2s_fail(T2S_E_USAGE, "matched material: base %u does not suit surfaces %u", base[k], surface[k]);
+    }
+    const uint32_t count = lib->count + n, m = count - lib->n_enum;
+    uint32_t *params = realloc(lib->params, sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * count);
+    if (params) lib->params = params;
+    float *tile = realloc(lib->tile_m, sizeof(float) * count);
+    if (tile) lib->tile_m = tile;
+    uint32_t *mb = realloc(lib->matched_base, sizeof(uint32_t) * m);
+    if (mb) lib->matched_base = mb;
+    uint32_t *ms = realloc(lib->matched_surface, sizeof(uint32_t) * m);
+    if (ms) lib->matched_surface = ms;
+    if (!params || !tile || !mb || !ms) return T2S_NOMEM("realloc(matched materials)");
+    for (uint32_t k = 0; k < n; k++) {
+        const uint32_t i = lib->count + k;
+        uint32_t *dst = lib->params + (size_t)i * T2S_MAT_PARAM_WORDS;
+        memcpy(dst, lib->params + (size_t)base[k] * T2S_MAT_PARAM_WORDS, sizeof(uint32_t) * T2S_MAT_PARAM_WORDS);
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++) dst[MATW_TINT + 3 * r + c] = t2s_mat_f2u(r == c ? gain[k][r] : 0.0f);
+        lib->tile_m[i] = lib->tile_m[base[k]];
+        lib->matched_base[i - lib->n_enum] = base[k];
+        lib->matched_surface[i - lib->n_enum] = surface[k];
+    }
+    gpu_buf d = { 0 };
+    uint64_t pbytes = sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * (uint64_t)count;
+    T2S_TRY(gpu_alloc(lib->gpu, pbytes, &d));
+    t2s_status s = gpu_upload(lib->gpu, d, 0, lib->params, pbytes);
+    if (s != T2S_OK) {
+        gpu_free(lib->gpu, &d);
+        return s;
+    }
+    gpu_free(lib->gpu, &lib->dparams);
+    lib->dparams = d;
+    lib->count = count;
+    return T2S_OK;
+}
+
 void t2s_matlib_destroy(t2s_matlib *lib)
 {
     if (!lib) return;
@@ -187,6 +237,8 @@ void t2s_matlib_destroy(t2s_matlib *lib)
     free(lib->user_surfaces);
     free(lib->params);
     free(lib->tile_m);
+    free(lib->matched_base);
+    free(lib->matched_surface);
     free(lib);
 }
 

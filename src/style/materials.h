@@ -49,6 +49,11 @@
  *   3 light (value 1.30, s 0.85)   4 dark (value 0.62, s 1.05)   5 muted (s 0.45)
  *   6 hue +25 degrees   7 hue -25 degrees
  *
+ * Matched candidates (t2s_matlib_add_matched) follow the S*V*T enumerated ones: an enumerated
+ * base candidate with its tint replaced by a per-channel gain (a von Kries white balance, so its
+ * pattern and contrast stay and its mean colour moves to a given one), suiting one surface. The
+ * structure search adds them to offer every material in the target's colour of that surface.
+ *
  * Tiling. Every texture is periodic over its square: noise lattices and cell layouts wrap
  * modulo integer counts per tile, so texel columns 0 and size-1 (and rows) are neighbours.
  * Each candidate covers tile_m x tile_m metres (planar UVs in metres / tile_m). Textures are
@@ -89,7 +94,9 @@ typedef struct t2s_mat_info {
     uint32_t source;  /* < T2S_MAT_FAMILIES: a procedural family; else user image source-13 */
     uint32_t family;  /* procedural family, or T2S_MAT_FAMILY_USER */
     uint32_t variant; /* 0..T2S_MAT_VARIANTS-1 */
-    uint32_t tint;    /* 0..T2S_MAT_TINTS-1 */
+    uint32_t tint;    /* 0..T2S_MAT_TINTS-1 (a matched candidate: its base's) */
+    uint32_t matched; /* 0, or the T2S_SURF_* bit a matched candidate was matched for */
+    uint32_t base;    /* a matched candidate's base index (else the candidate itself) */
     float tile_m;     /* metres covered by the square texture */
 } t2s_mat_info;
 
@@ -122,7 +129,15 @@ const char *t2s_mat_surface_name(uint32_t surface);
  * images, every image's bytes and the sidecar's bytes, so adding, changing or renaming a texture
  * changes the hash (files the library ignores do not). Errors: the folder cannot be read. */
 t2s_status t2s_mat_user_hash(const char *dir, uint64_t *h);
-/* Display name, e.g. "brick 3, warm tint" or "oak_1.5m (user) 2, rotated". */
+/* Append n matched candidates: candidate k is enumerated candidate base[k] (< the enumerated
+ * count) with the tint matrix diag(gain[k]) instead of its own, suiting surface[k] (one
+ * T2S_SURF_* bit) only; re-uploads the parameter table. Their indices are the count before the
+ * call and up. Errors: a base that is not enumerated, a surface that is not one bit the base
+ * suits (T2S_E_USAGE). */
+t2s_status t2s_matlib_add_matched(t2s_matlib *lib, uint32_t n, const uint32_t *base, const float (*gain)[3],
+                                  const uint32_t *surface);
+/* Display name, e.g. "brick 3, warm tint", "oak_1.5m (user) 2, rotated" or
+ * "plaster 3, matched to the walls". */
 t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t n);
 /* The 48 parameter words of candidate i (layout in materials_params.c), for C references. */
 const uint32_t *t2s_matlib_params(const t2s_matlib *lib, uint32_t i);

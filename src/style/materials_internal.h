@@ -21,6 +21,8 @@ struct t2s_matlib {
     float *user_tile_m;     /* metres per user image (from "_<x>m" or 1) */
     uint32_t *user_surfaces; /* T2S_SURF_* per user image (sidecar, file name, or all) */
     uint32_t *params;       /* count x T2S_MAT_PARAM_WORDS */
+    uint32_t n_enum;        /* the enumerated candidates (S x V x T); matched ones follow */
+    uint32_t *matched_base, *matched_surface; /* per matched candidate: its base index, T2S_SURF_* bit */
     float *tile_m;          /* count */
     gpu_buf dparams, duser;
 };

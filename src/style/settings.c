@@ -22,6 +22,8 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     s->structure_size = 224;
     s->structure_clip_weight = 0.2f;
     s->structure_region_weight = 1.0f;
+    s->structure_pattern_weight = 1.0f;
+    s->structure_match_colours = 1;
     s->structure_any_surface = 0;
     s->structure_per_element = 0;
     s->fresh_views = 1;
@@ -102,7 +104,7 @@ static const field fields[] = {
     {"seed", F_U64, offsetof(t2s_settings, seed), 0},
     FI("structure.candidates", structure_candidates), FI("structure.poses", structure_poses),
     FI("structure.size", structure_size), FF("structure.clip_weight", structure_clip_weight),
-    FF("structure.region_weight", structure_region_weight),
+    FF("structure.region_weight", structure_region_weight), FF("structure.pattern_weight", structure_pattern_weight),
     FI("parts.iterations", parts.iterations), FI("parts.views", parts.views), FI("parts.size", parts.size),
     FF("parts.lr", parts.lr), FF("parts.merge_delta_e", merge_delta_e), FI("parts.max_rounds", parts_max_rounds),
     FS("parts.segment_method", segment_method), FI("parts.segment_levels", segment_levels),
@@ -111,6 +113,7 @@ static const field fields[] = {
     FF("base.scene_clip_weight", base_scene_clip_weight), FF("base.object_hist_weight", base_object_hist_weight),
     FI("base.object_views", base_object_views),
     FB("structure.any_surface", structure_any_surface), FB("structure.per_element", structure_per_element),
+    FB("structure.match_colours", structure_match_colours),
     FB("views.fresh", fresh_views), FI("views.heldout", heldout_views),
     FB("detail.without_clip", detail_without_clip),
     FI("detail.iterations", detail.iterations), FI("detail.views", detail.views), FI("detail.size", detail.size),
@@ -179,6 +182,8 @@ static t2s_status validate(const t2s_settings *s, const char *what)
         return t2s_fail(T2S_E_INPUT, "%s: base.object_views must be >= 1", what);
     if (!(s->structure_region_weight >= 0))
         return t2s_fail(T2S_E_INPUT, "%s: structure.region_weight must be >= 0", what);
+    if (!(s->structure_pattern_weight >= 0))
+        return t2s_fail(T2S_E_INPUT, "%s: structure.pattern_weight must be >= 0", what);
     if (s->structure_size < 16 || s->structure_poses < 1 || s->scene_poses < 1)
         return t2s_fail(T2S_E_INPUT, "%s: structure.size >= 16, structure.poses >= 1 and base.scene_poses >= 1", what);
     if (!(s->crop_min_area > 0 && s->crop_min_area <= s->crop_max_area && s->crop_max_area <= 1))

@@ -25,6 +25,11 @@ typedef struct t2s_settings {
     float structure_clip_weight; /* 0.2 */
     float structure_region_weight; /* 1.0: w of L_hist(the group's own pixels, the target's region
                                       where that surface appears); 0: the paper's global L_hist only */
+    float structure_pattern_weight; /* 1.0: w of L_pattern, the group's fine lightness contrast in the
+                                       renders against its band's surface in the target (with the
+                                       region term only); 0: colour alone decides */
+    int structure_match_colours; /* 1: with the region term, the library also offers every material
+                                    white-balanced to the target's colour of each surface */
     int structure_any_surface;   /* 1: every material is a candidate for every element (default 0:
                                     only the families that suit its class: floor, wall, ceiling) */
     int structure_per_element;   /* 1: every element picks its own material (the paper); default 0:

@@ -5,12 +5,19 @@
  * each candidate that suits the group's surfaces (materials.h; structure.any_surface lifts
  * this) is applied to every element of the group at once and scored on the bare room from the
  * scene poses with the other elements at their current choice:
- *   score = L_hist(renders, I_t) + w·L_region + 0.2·L_clip(renders, "a structure of a room")
+ *   score = L_hist(renders, I_t) + w·L_region + w_p·L_pattern + 0.2·L_clip(renders, "a structure of a room")
  *   L_region = L_hist(the group's own pixels of the renders, the target's region for its class)
- * (w = structure.region_weight, 1; 0 gives the paper's score). The global histogram cannot say
- * which surface carries which of the target's colours (a terrazzo's cream and orange chips
- * match "cream walls + orange wood floor"); the region term compares the floor with the bottom
- * of the target, the walls with its middle band and the ceiling with its top (target_regions).
+ *   L_pattern = |ln((c_group + c0) / (c_region + c0))|, c the fine lightness contrast
+ *               (surface_contrast.h) of the group's pixels and of its region's surface; 0 on floors
+ * (w = structure.region_weight, 1; 0 gives the paper's score; w_p = structure.pattern_weight, 1,
+ * only with the region term). The global histogram cannot say which surface carries which of
+ * the target's colours (a terrazzo's cream and orange chips match "cream walls + orange wood
+ * floor"); the region term compares the floor with the bottom of the target, the walls with its
+ * middle band and the ceiling with its top (target_regions). Log-chroma histograms see neither
+ * lightness nor layout, so a beige brick matched a plain beige wall as well as a beige paint:
+ * the pattern term tells them apart. With the region term the library also holds every wall
+ * and ceiling material white-balanced to the target's colour of that surface (add_matched), and
+ * a group's candidate subset is drawn half by colour (rank_candidates).
  * The room geometry and the visibility of every pose are computed once; a candidate only
  * re-uploads the baked vertex colours of the group's elements and re-shades. The group's pixels
  * (a coverage mask, with the rest of the room occluding it as it does in the renders) come from
@@ -28,12 +35,21 @@
 #include "style/hist.h"
 #include "style/stylize_internal.h"
 #include "style/stz_util.h"
+#include "style/surface_contrast.h"
 
 enum { BAKE_TEX = 128, FINAL_TEX = 512 };
 
+static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib);
+
+/* The library of the search and of the textures of its picks. With the region term it holds
+ * the matched candidates too (add_matched): they depend only on the target and the library, so
+ * a resumed run that skips the search re-makes the same ones. */
 static t2s_status library(stz_ctx *c, t2s_matlib **out)
 {
-    if (!c->matlib) T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
+    if (!c->matlib) {
+        T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
+        if (c->S->structure_region_weight > 0 && c->S->structure_match_colours) T2S_TRY(add_matched(c, c->matlib));
+    }
     *out = c->matlib;
     return T2S_OK;
 }
@@ -169,11 +185,17 @@ typedef struct search {
     float *text, *img, *emb; /* CLIP: prompt embedding, downloaded renders, image embeddings */
     /* the group's pixels and the region term */
     float region_w;          /* structure.region_weight; 0: the paper's score, recorded as before */
+    float pattern_w;         /* structure.pattern_weight (with the region term only) */
     float *region_hist;      /* 3 x T2S_HIST_SIZE: the target's floor, wall and ceiling regions */
     double region_share[3];  /* the part of each band taken as the surface (surface_mask) */
     float *ind, *himg, *cov, *mask; /* host: indicator colours, a downloaded render, coverage, mask */
     gpu_buf gind, gcov, gmask, gregion, grhist, grloss;
     t2s_hist_plan *rhist;    /* the masked histogram (instead of the global one) when w > 0 */
+    double region_contrast[3]; /* the fine contrast of each band's surface (surface_contrast.h) */
+    float region_lab[3][3];  /* the CIE L*a*b* of each band's surface (its dominant colour) */
+    float *cand_rgb;         /* mean linear RGB of every library candidate (rank_candidates) */
+    double contrast;         /* the group's, in the renders scored last */
+    t2s_contrast_acc acc;
     gpu_seq *mseq;           /* shade the indicator colours: the group's coverage */
     float *h_rest, *h_grp;   /* normalised histograms of the rest of the renders and of the group */
     double m_rest;           /* the rest's histogram mass (its sum before normalising) */
@@ -202,6 +224,8 @@ static void search_free(search *q)
     for (uint32_t j = 0; q->bake && j < q->n_el; j++) t2s_mesh_free(&q->bake[j]);
     free(q->bake), free(q->first), free(q->trial), free(q->col0), free(q->text), free(q->img), free(q->emb);
     free(q->slot), free(q->tex), free(q->tile);
+    t2s_contrast_acc_free(&q->acc);
+    free(q->cand_rgb);
 }
 
 /* The small textures of the candidates, rendered when a candidate is first painted (a resumed
@@ -279,7 +303,7 @@ static float lab_d2(const float *a, const float *b)
     return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
 }
 
-static t2s_status surface_mask(const t2s_image *band, float *mask, double *share)
+static t2s_status surface_mask(const t2s_image *band, float *mask, double *share, float mode_lab[3], float mode_rgb[3])
 {
     const uint32_t w = band->w, h = band->h, n = w * h;
     const uint32_t sx = w / SURF_GRID ? w / SURF_GRID : 1, sy = h / SURF_GRID ? h / SURF_GRID : 1;
@@ -300,12 +324,14 @@ static t2s_status surface_mask(const t2s_image *band, float *mask, double *share
                 for (uint32_t x2 = 0; x2 < w; x2 += sx) cnt += lab_d2(lab + 3 * (y * w + x), lab + 3 * (y2 * w + x2)) <= mode_d2;
             if (cnt > best_n) best_n = cnt, best = y * w + x;
         }
-    double sum[3] = { 0, 0, 0 }, cnt = 0, kept = 0;
+    double sum[3] = { 0, 0, 0 }, rgb[3] = { 0, 0, 0 }, cnt = 0, kept = 0;
     for (uint32_t p = 0; p < n; p++)
         if (lab_d2(lab + 3 * best, lab + 3 * p) <= mode_d2) {
-            for (int k = 0; k < 3; k++) sum[k] += lab[3 * p + k];
+            for (int k = 0; k < 3; k++) sum[k] += lab[3 * p + k], rgb[k] += t2s_srgb_to_linear(band->px[4 * p + k]);
             cnt++;
         }
+    if (mode_rgb)
+        for (int k = 0; k < 3; k++) mode_rgb[k] = (float)(rgb[k] / cnt);
     const float mode[3] = { (float)(sum[0] / cnt), (float)(sum[1] / cnt), (float)(sum[2] / cnt) }; /* cnt >= 1: best itself */
     for (uint32_t p = 0; p < n; p++) {
         mask[p] = lab_d2(mode, lab + 3 * p) <= keep_d2 ? 1.0f : 0.0f;
@@ -313,7 +339,42 @@ static t2s_status surface_mask(const t2s_image *band, float *mask, double *share
     }
     free(lab);
     *share = kept / n;
+    if (mode_lab) mode_lab[0] = mode[0] / SURF_L_WEIGHT, mode_lab[1] = mode[1], mode_lab[2] = mode[2];
     return T2S_OK;
+}
+
+/* The renders and the target are compared at one angular scale: the renders are square with a
+ * 60-degree field of view (stz_scene_views); a target twice as wide as high is taken for an
+ * equirectangular panorama (180 degrees high), any other for a photograph framed as the renders
+ * are. The box is about 1.5 degrees, where brick courses, wallpaper motifs and wood grain at
+ * room distances show and a plain plaster shows only its faint grain. */
+#define CONTRAST_COVER 0.75
+#define CONTRAST_QUANTILE 0.75
+static uint32_t contrast_radius(uint32_t size) { return size >= 60 ? (uint32_t)(size / 40.0f + 0.5f) : 1; }
+
+static t2s_status band_contrast(search *q, const t2s_image *band, double *out)
+{
+    const t2s_image *t = &q->c->target;
+    const double aspect = (double)t->w / (double)t->h, vfov = aspect > 1.9 && aspect < 2.1 ? 180.0 : 60.0;
+    const double scale = q->size * (vfov / 60.0) / (double)t->h; /* target pixels -> render pixels */
+    uint32_t w = (uint32_t)(band->w * scale + 0.5), h = (uint32_t)(band->h * scale + 0.5);
+    if (w < 4 || h < 4) {
+        *out = 0;
+        return T2S_OK;
+    }
+    t2s_image small;
+    T2S_TRY(t2s_image_resize(band, w, h, &small));
+    float *l = malloc(sizeof(float) * w * h), *mask = malloc(sizeof(float) * w * h);
+    double share;
+    t2s_status s = l && mask ? surface_mask(&small, mask, &share, NULL, NULL) : T2S_NOMEM("allocation");
+    for (uint32_t p = 0; s == T2S_OK && p < w * h; p++) l[p] = t2s_srgb_lstar(small.px[4 * p], small.px[4 * p + 1], small.px[4 * p + 2]);
+    t2s_contrast_acc acc = { 0 };
+    if (s == T2S_OK) s = t2s_contrast_add(&acc, l, mask, w, h, contrast_radius(q->size), CONTRAST_COVER);
+    if (s == T2S_OK) *out = t2s_contrast_quantile(&acc, CONTRAST_QUANTILE);
+    t2s_contrast_acc_free(&acc);
+    t2s_image_free(&small);
+    free(l), free(mask);
+    return s;
 }
 
 /* Where each class appears in the target, as fractions of its height from the top: the floor
@@ -331,6 +392,15 @@ static const float region_band[3][2] = {
     { 0.00f, 0.20f }, /* ceiling */
 };
 
+/* Class r's band of the target (a view into its pixels). */
+static t2s_image target_band(const t2s_image *t, int r)
+{
+    uint32_t y0 = (uint32_t)floorf(region_band[r][0] * (float)t->h), y1 = (uint32_t)ceilf(region_band[r][1] * (float)t->h);
+    if (y1 > t->h) y1 = t->h;
+    if (y1 <= y0) y0 = y1 > 0 ? y1 - 1 : 0, y1 = y0 + 1; /* a target a few pixels high */
+    return (t2s_image){ .w = t->w, .h = y1 - y0, .px = t->px + 4 * (size_t)y0 * t->w, .srgb = t->srgb };
+}
+
 /* The normalised histogram of the surface in each class's band of the target (as
  * target_histogram in stylize.c makes the whole image's: resized to 256², the band's shape
  * does not matter to a colour distribution; masked to the band's dominant colour family,
@@ -343,20 +413,82 @@ static t2s_status target_regions(search *q, double share[3])
     float *planar = malloc(sizeof(float) * 3 * N * N), *mask = malloc(sizeof(float) * N * N);
     t2s_status s = q->region_hist && planar && mask ? T2S_OK : T2S_NOMEM("allocation");
     for (int r = 0; r < 3 && s == T2S_OK; r++) {
-        uint32_t y0 = (uint32_t)floorf(region_band[r][0] * (float)t->h), y1 = (uint32_t)ceilf(region_band[r][1] * (float)t->h);
-        if (y1 > t->h) y1 = t->h;
-        if (y1 <= y0) y0 = y1 > 0 ? y1 - 1 : 0, y1 = y0 + 1; /* a target a few pixels high */
-        t2s_image band = { .w = t->w, .h = y1 - y0, .px = t->px + 4 * (size_t)y0 * t->w, .srgb = t->srgb }, small;
+        t2s_image band = target_band(t, r), small;
         if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
         for (int y = 0; y < N; y++)
             for (int x = 0; x < N; x++)
                 for (int k = 0; k < 3; k++) planar[(k * N + y) * N + x] = small.px[4 * (y * N + x) + k];
-        s = surface_mask(&small, mask, &share[r]);
+        s = surface_mask(&small, mask, &share[r], q->region_lab[r], NULL);
         t2s_image_free(&small);
+        if (s == T2S_OK) s = band_contrast(q, &band, &q->region_contrast[r]);
         t2s_hist_desc d = { .batch = 1, .width = N, .height = N, .pooled = 1, .has_mask = 1 };
         if (s == T2S_OK) s = t2s_hist_compute(q->c->gpu, &d, planar, mask, q->region_hist + (size_t)r * T2S_HIST_SIZE);
     }
     free(planar), free(mask);
+    return s;
+}
+
+/* The matched candidates: every untinted candidate that suits a wall or a ceiling, white-balanced
+ * so that its mean colour, shaded as a wall of the renders typically is, becomes the dominant
+ * colour of that surface's band of the target. Walls and ceilings are painted or papered in any
+ * colour; a floor's wood, stone or tiles bring their own, and a wood recoloured to a photograph's
+ * floor looked less like wood than the library's own woods did. The procedural palettes reach a target's paint colour only
+ * by chance (a beige in shadow is no plaster's), and the log-chroma histograms then prefer a
+ * brick or a wood in the right hue to a plain paint in a wrong one; with the matched candidates
+ * every material is tried in the target's colour, and its pattern, the region term's colour
+ * spread and CLIP decide. MATCH_SHADE: the mean linear shading of wall pixels in the scene
+ * poses (ambient 0.45 plus the diffuse term; 0.52-0.54 measured on the demo and the lounge). */
+#define MATCH_SHADE 0.53f
+#define MATCH_GAIN_MAX 8.0f
+#define MATCH_MAX 0.85f
+static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
+{
+    enum { N = 256, SIZE = 32 };
+    static const uint32_t surf[3] = { T2S_SURF_FLOOR, T2S_SURF_WALL, T2S_SURF_CEILING };
+    const uint32_t n_base = t2s_matlib_count(lib) / T2S_MAT_TINTS, hw = SIZE * SIZE; /* tint 0 first */
+    float want[3][3] = { { 0 } }, *mask = malloc(sizeof(float) * N * N), *px = malloc(sizeof(float) * 3 * hw * n_base);
+    uint32_t *base = malloc(sizeof(uint32_t) * 3 * n_base), *surface = malloc(sizeof(uint32_t) * 3 * n_base), n = 0;
+    float (*gain)[3] = malloc(sizeof(float) * 9 * n_base);
+    gpu_buf b = { 0 };
+    t2s_status s = mask && px && base && surface && gain ? T2S_OK : T2S_NOMEM("allocation");
+    for (int r = 1; r < 3 && s == T2S_OK; r++) {
+        t2s_image band = target_band(&c->target, r), small;
+        double share;
+        if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
+        s = surface_mask(&small, mask, &share, NULL, want[r]);
+        t2s_image_free(&small);
+        /* a light target (cream paint in sunlight) is brighter than any albedo renders under the
+         * scene light: keep its chromaticity, which is what the histograms compare, and bring
+         * its brightest channel to MATCH_MAX, which leaves a pattern's light parts room below 1 */
+        float top = 0;
+        for (int k = 0; k < 3; k++) want[r][k] /= MATCH_SHADE, top = fmaxf(top, want[r][k]);
+        if (top > MATCH_MAX)
+            for (int k = 0; k < 3; k++) want[r][k] *= MATCH_MAX / top;
+    }
+    /* the untinted candidates' mean colours, from one small render each */
+    const uint32_t batch = t2s_matlib_max_batch(lib, SIZE) < n_base ? t2s_matlib_max_batch(lib, SIZE) : n_base;
+    if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b);
+    for (uint32_t first = 0; s == T2S_OK && first < n_base; first += batch) {
+        uint32_t k = n_base - first < batch ? n_base - first : batch;
+        s = t2s_matlib_render_batch(lib, first, k, SIZE, b);
+        if (s == T2S_OK) s = gpu_download(c->gpu, b, 0, px + (size_t)first * 3 * hw, (uint64_t)k * 3 * hw * 4);
+    }
+    for (uint32_t i = 0; s == T2S_OK && i < n_base; i++) {
+        double mean[3] = { 0, 0, 0 };
+        for (int ch = 0; ch < 3; ch++)
+            for (uint32_t p = 0; p < hw; p++) mean[ch] += px[((size_t)i * 3 + ch) * hw + p] / (double)hw;
+        for (int r = 1; r < 3; r++) { /* walls, ceilings */
+            if (!t2s_matlib_suits(lib, i, surf[r])) continue;
+            for (int ch = 0; ch < 3; ch++) {
+                double g = want[r][ch] / (mean[ch] > 1e-3 ? mean[ch] : 1e-3);
+                gain[n][ch] = (float)(g < 1.0 / MATCH_GAIN_MAX ? 1.0 / MATCH_GAIN_MAX : g > MATCH_GAIN_MAX ? MATCH_GAIN_MAX : g);
+            }
+            base[n] = i, surface[n] = surf[r], n++;
+        }
+    }
+    if (s == T2S_OK) s = t2s_matlib_add_matched(lib, n, base, (const float (*)[3])gain, surface);
+    gpu_free(c->gpu, &b);
+    free(mask), free(px), free(base), free(surface), free(gain);
     return s;
 }
 
@@ -532,6 +664,104 @@ static t2s_status group_mask(search *q, const group *g, double *share)
     return gpu_upload(c->gpu, q->gmask, 0, q->mask, px * 4);
 }
 
+/* ---------------------------------------------------------------------------------------- */
+/* candidates by colour                                                                        */
+
+/* The mean linear RGB of every candidate, from one small render each (once per search). */
+static t2s_status candidate_colours(search *q)
+{
+    enum { SIZE = 32 };
+    if (q->cand_rgb) return T2S_OK;
+    stz_ctx *c = q->c;
+    const uint32_t n = t2s_matlib_count(q->lib), batch = t2s_matlib_max_batch(q->lib, SIZE) < 64 ? t2s_matlib_max_batch(q->lib, SIZE) : 64;
+    const uint32_t hw = SIZE * SIZE;
+    q->cand_rgb = malloc(sizeof(float) * 3 * n);
+    float *px = malloc(sizeof(float) * 3 * hw * batch);
+    gpu_buf b = { 0 };
+    t2s_status s = q->cand_rgb && px ? gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b) : T2S_NOMEM("allocation");
+    for (uint32_t first = 0; s == T2S_OK && first < n; first += batch) {
+        uint32_t k = n - first < batch ? n - first : batch;
+        s = t2s_matlib_render_batch(q->lib, first, k, SIZE, b);
+        if (s == T2S_OK) s = gpu_download(c->gpu, b, 0, px, (uint64_t)k * 3 * hw * 4);
+        for (uint32_t i = 0; s == T2S_OK && i < k; i++)
+            for (int ch = 0; ch < 3; ch++) {
+                double sum = 0;
+                for (uint32_t p = 0; p < hw; p++) sum += px[((size_t)i * 3 + ch) * hw + p];
+                q->cand_rgb[3 * (first + i) + ch] = (float)(sum / hw);
+            }
+    }
+    gpu_free(c->gpu, &b);
+    free(px);
+    return s;
+}
+
+typedef struct ranked {
+    float d;
+    uint32_t index;
+} ranked;
+
+static int ranked_cmp(const void *a, const void *b)
+{
+    const ranked *x = a, *y = b;
+    return x->d < y->d ? -1 : x->d > y->d ? 1 : x->index < y->index ? -1 : x->index > y->index;
+}
+
+/* A library offers the target's wall colour in a few of its hundreds of candidates at most, and
+ * a seeded subset of them rarely holds one: the scan then picks whatever comes closest in hue,
+ * a dark brick for a beige paint. With the region term the subset is drawn by colour instead:
+ * half of it the candidates whose mean colour, shaded as the group's pixels are (the mean of the
+ * white indicator render, group_mask), is nearest (CIE76) to the dominant colour of the group's
+ * band of the target, the other half the seeded subset's first candidates not already in (so
+ * other looks still compete). Deterministic: the renders, shading and ranking repeat exactly, so
+ * a resumed scan walks the same list. */
+static t2s_status rank_candidates(search *q, group *g)
+{
+    const t2s_settings *S = q->c->S;
+    const uint32_t n_lib = t2s_matlib_count(q->lib), surfaces = S->structure_any_surface ? 0 : g->surfaces;
+    uint32_t *all = malloc(sizeof(uint32_t) * n_lib);
+    if (!all) return T2S_NOMEM("allocation");
+    const uint32_t n_all = t2s_matlib_candidates(q->lib, surfaces, 0, S->seed, all);
+    if (n_all <= g->n_cand) { /* every suiting candidate is tried anyway */
+        free(all);
+        return T2S_OK;
+    }
+    t2s_status s = candidate_colours(q);
+    /* the group's mean shading: its white indicator render (q->himg, sRGB) over its pixels */
+    const uint32_t hw = q->size * q->size;
+    double shade = 0, cnt = 0;
+    for (uint32_t b = 0; s == T2S_OK && b < q->n_poses; b++)
+        for (uint32_t p = 0; p < hw; p++) {
+            float m = q->mask[(size_t)b * hw + p];
+            if (m > 0) shade += m * t2s_srgb_to_linear(q->himg[(size_t)b * 3 * hw + p]), cnt += m;
+        }
+    shade = cnt > 0 ? shade / cnt : 1.0;
+    ranked *r = s == T2S_OK ? malloc(sizeof(ranked) * n_all) : NULL;
+    if (s == T2S_OK && !r) s = T2S_NOMEM("allocation");
+    for (uint32_t i = 0; s == T2S_OK && i < n_all; i++) {
+        float lin[3], lab[3];
+        for (int ch = 0; ch < 3; ch++) lin[ch] = (float)(q->cand_rgb[3 * all[i] + ch] * shade);
+        t2s_linear_to_lab(lin, lab);
+        r[i] = (ranked){ sqrtf(lab_d2(lab, q->region_lab[g->rank])), all[i] };
+    }
+    if (s == T2S_OK) {
+        qsort(r, n_all, sizeof *r, ranked_cmp);
+        const uint32_t k = g->n_cand, near = k / 2;
+        uint8_t *taken = calloc(n_lib, 1);
+        uint32_t *cand = malloc(sizeof(uint32_t) * n_lib);
+        if (!taken || !cand) s = T2S_NOMEM("allocation");
+        uint32_t m = 0;
+        for (uint32_t i = 0; s == T2S_OK && i < near; i++) cand[m++] = r[i].index, taken[r[i].index] = 1;
+        for (uint32_t i = 0; s == T2S_OK && i < g->n_cand && m < k; i++) /* the seeded subset, in its order */
+            if (!taken[g->cand[i]]) cand[m++] = g->cand[i], taken[g->cand[i]] = 1;
+        for (uint32_t i = near; s == T2S_OK && m < k; i++) /* only when the subset overlapped the nearest */
+            if (!taken[r[i].index]) cand[m++] = r[i].index, taken[r[i].index] = 1;
+        if (s == T2S_OK) free(g->cand), g->cand = cand, cand = NULL;
+        free(taken), free(cand);
+    }
+    free(r), free(all);
+    return s;
+}
+
 /* Mean CLIP distance of the current renders to the prompt. */
 static t2s_status clip_term(search *q, double *out)
 {
@@ -548,6 +778,22 @@ static t2s_status clip_term(search *q, double *out)
         lc += 1.0 - dot / (sqrt(nn) > 1e-12 ? sqrt(nn) : 1e-12);
     }
     *out = lc / q->n_poses;
+    return T2S_OK;
+}
+
+/* The fine contrast of the group's pixels in the renders (q->himg, planar sRGB; q->mask),
+ * over all poses. */
+static t2s_status group_contrast(search *q, double *out)
+{
+    const uint32_t hw = q->size * q->size;
+    float *l = q->cov; /* free while the group is scored: group_mask is done with it */
+    t2s_contrast_clear(&q->acc);
+    for (uint32_t b = 0; b < q->n_poses; b++) {
+        const float *img = q->himg + (size_t)b * 3 * hw;
+        for (uint32_t p = 0; p < hw; p++) l[p] = t2s_srgb_lstar(img[p], img[hw + p], img[2 * hw + p]);
+        T2S_TRY(t2s_contrast_add(&q->acc, l, q->mask + (size_t)b * hw, q->size, q->size, contrast_radius(q->size), CONTRAST_COVER));
+    }
+    *out = t2s_contrast_quantile(&q->acc, CONTRAST_QUANTILE);
     return T2S_OK;
 }
 
@@ -573,6 +819,7 @@ static t2s_status score_room(search *q, float *global, float *region)
             d += e * e;
         }
         lh = (float)(sqrt(d) / sqrt(2.0));
+        T2S_TRY(group_contrast(q, &q->contrast));
     } else {
         T2S_TRY(gpu_download(q->c->gpu, q->gloss, 0, &lh, 4));
     }
@@ -583,6 +830,20 @@ static t2s_status score_room(search *q, float *global, float *region)
         *global += q->c->S->structure_clip_weight * (float)lc;
     }
     return T2S_OK;
+}
+
+/* L_pattern: how far the group's fine contrast in the renders is from its band's surface in the
+ * target, as a ratio (a plain plaster against a plain wall scores about 0, a brick against it
+ * about 1, and the other way round alike). C0 keeps the faint grain of plain surfaces, of which
+ * the ratio would be mostly noise, from counting. */
+#define PATTERN_C0 0.25
+static double pattern_loss(const search *q, const group *g)
+{
+    /* Floors are left out: the floor band of a photograph sees the floor at grazing angles,
+     * which blurs and compresses its pattern (wood grain, board joints) far more than the
+     * renders' views do, so a wooden floor would lose to a plain one. */
+    if (g->rank == 0) return 0.0;
+    return fabs(log((q->contrast + PATTERN_C0) / (q->region_contrast[g->rank] + PATTERN_C0)));
 }
 
 /* Record the group's pick (-1: the neutral default) on every element of it, and in the log. */
@@ -609,6 +870,12 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
         if (isfinite(region)) cJSON_AddNumberToObject(ev, "region_loss", region);
         else cJSON_AddNullToObject(ev, "region_loss");
         cJSON_AddNumberToObject(ev, "region_weight", q->rhist ? q->region_w : 0.0);
+        if (q->rhist && isfinite(region)) {
+            cJSON_AddNumberToObject(ev, "pattern_loss", pattern_loss(q, g));
+            cJSON_AddNumberToObject(ev, "contrast", q->contrast);
+            cJSON_AddNumberToObject(ev, "target_contrast", q->region_contrast[g->rank]);
+            cJSON_AddNumberToObject(ev, "pattern_weight", q->pattern_w);
+        }
         cJSON_AddNumberToObject(ev, "pixel_share", share); /* the group's share of the scoring renders */
         if (q->rhist) cJSON_AddNumberToObject(ev, "target_share", q->region_share[g->rank]); /* of its band */
         cJSON_AddNumberToObject(ev, "candidates", g->n_cand);
@@ -693,13 +960,14 @@ static t2s_status restore_scan(search *q, const group *g, uint32_t n_groups, sca
     return T2S_OK;
 }
 
-static t2s_status choose_group(search *q, const group *g, uint32_t gi, const scan_state *resume, uint32_t *scored)
+static t2s_status choose_group(search *q, group *g, uint32_t gi, const scan_state *resume, uint32_t *scored)
 {
     char item[120];
     if (g->n_el > 1) snprintf(item, sizeof item, "%s x%u", g->name, g->n_el); /* the progress column is narrow */
     else snprintf(item, sizeof item, "%s", g->name);
     double share;
     T2S_TRY(group_mask(q, g, &share));
+    if (q->rhist && share > 0) T2S_TRY(rank_candidates(q, g));
     float best = INFINITY, worst = -INFINITY, best_region = NAN;
     int best_i = (int)g->cand[0];
     uint32_t k0 = 0;
@@ -716,7 +984,7 @@ static t2s_status choose_group(search *q, const group *g, uint32_t gi, const sca
         T2S_TRY(paint_group(q, g, (int)g->cand[k]));
         T2S_TRY(score_room(q, &score, &region));
         if (share == 0) region = NAN; /* of no pixels (a lone candidate nobody sees) */
-        if (isfinite(region)) score += q->region_w * region;
+        if (isfinite(region)) score += q->region_w * region + q->pattern_w * pattern_loss(q, g);
         if (score < best) best = score, best_i = (int)g->cand[k], best_region = region;
         worst = fmaxf(worst, score);
         t2s_runlog_progress(&q->c->log, "structure", item, (int)k + 1, (int)g->n_cand, best);
@@ -728,6 +996,10 @@ static t2s_status choose_group(search *q, const group *g, uint32_t gi, const sca
     }
     if (g->n_cand > 1 && worst == best) best_i = -1, best_region = NAN;
     T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
+    if (q->rhist && isfinite(best_region)) {
+        float again, region; /* the pick's contrast for the log (a resumed scan did not keep it) */
+        T2S_TRY(score_room(q, &again, &region));
+    }
     return record_choice(q, g, best_i, best, best_region, share);
 }
 
@@ -735,7 +1007,7 @@ t2s_status stz_structure_search(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
     search q = { .c = c, .clip = c->clip, .n_el = c->scene.n_structure, .n_poses = (uint32_t)S->structure_poses,
-                 .region_w = S->structure_region_weight };
+                 .region_w = S->structure_region_weight, .pattern_w = S->structure_pattern_weight };
     q.size = q.clip ? (uint32_t)q.clip->image_size : (uint32_t)S->structure_size;
     T2S_TRY(library(c, &q.lib));
     group *g = NULL;
