@@ -10,6 +10,7 @@
 #include "core/rng.h"
 #include "geom/subdivide.h"
 #include "style/stylize_internal.h"
+#include "style/stz_target_surfaces.h"
 #include "style/stz_util.h"
 
 /* FINAL_TEX: texels per side of a library texture as the export and the renders use it (the
@@ -161,9 +162,78 @@ void stz_room_free(stz_ctx *c)
 
 /* ---- the material library ---- */
 
+/* The matched candidates: every untinted candidate that suits a wall or a ceiling, white-balanced
+ * so that its mean colour, shaded as a wall of the renders typically is, becomes the dominant
+ * colour of that surface's band of the target. Walls and ceilings are painted or papered in any
+ * colour; a floor's wood, stone or tiles bring their own, and a wood recoloured to a photograph's
+ * floor looked less like wood than the library's own woods did. The procedural palettes reach a target's paint colour only
+ * by chance (a beige in shadow is no plaster's), and the log-chroma histograms then prefer a
+ * brick or a wood in the right hue to a plain paint in a wrong one; with the matched candidates
+ * every material is tried in the target's colour, and its pattern, the region term's colour
+ * spread and CLIP decide. MATCH_SHADE: the mean linear shading of wall pixels in the scene
+ * poses (ambient 0.45 plus the diffuse term; 0.52-0.54 measured on the demo and the lounge). */
+#define MATCH_SHADE 0.53f
+#define MATCH_GAIN_MAX 8.0f
+#define MATCH_MAX 0.85f
+static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
+{
+    enum { N = 256, SIZE = 32 };
+    static const uint32_t surf[3] = { T2S_SURF_FLOOR, T2S_SURF_WALL, T2S_SURF_CEILING };
+    const uint32_t n_base = t2s_matlib_count(lib) / T2S_MAT_TINTS, hw = SIZE * SIZE; /* tint 0 first */
+    float want[3][3] = { { 0 } }, *mask = malloc(sizeof(float) * N * N), *px = malloc(sizeof(float) * 3 * hw * n_base);
+    uint32_t *base = malloc(sizeof(uint32_t) * 3 * n_base), *surface = malloc(sizeof(uint32_t) * 3 * n_base), n = 0;
+    float (*gain)[3] = malloc(sizeof(float) * 9 * n_base);
+    gpu_buf b = { 0 };
+    t2s_status s = mask && px && base && surface && gain ? T2S_OK : T2S_NOMEM("allocation");
+    for (int r = 1; r < 3 && s == T2S_OK; r++) {
+        t2s_image band = stz_target_band(&c->target, r), small;
+        double share;
+        if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
+        s = stz_surface_mask(&small, mask, &share, NULL, want[r]);
+        t2s_image_free(&small);
+        /* a light target (cream paint in sunlight) is brighter than any albedo renders under the
+         * scene light: keep its chromaticity, which is what the histograms compare, and bring
+         * its brightest channel to MATCH_MAX, which leaves a pattern's light parts room below 1 */
+        float top = 0;
+        for (int k = 0; k < 3; k++) want[r][k] /= MATCH_SHADE, top = fmaxf(top, want[r][k]);
+        if (top > MATCH_MAX)
+            for (int k = 0; k < 3; k++) want[r][k] *= MATCH_MAX / top;
+    }
+    /* the untinted candidates' mean colours, from one small render each */
+    const uint32_t batch = t2s_matlib_max_batch(lib, SIZE) < n_base ? t2s_matlib_max_batch(lib, SIZE) : n_base;
+    if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b);
+    for (uint32_t first = 0; s == T2S_OK && first < n_base; first += batch) {
+        uint32_t k = n_base - first < batch ? n_base - first : batch;
+        s = t2s_matlib_render_batch(lib, first, k, SIZE, b);
+        if (s == T2S_OK) s = gpu_download(c->gpu, b, 0, px + (size_t)first * 3 * hw, (uint64_t)k * 3 * hw * 4);
+    }
+    for (uint32_t i = 0; s == T2S_OK && i < n_base; i++) {
+        double mean[3] = { 0, 0, 0 };
+        for (int ch = 0; ch < 3; ch++)
+            for (uint32_t p = 0; p < hw; p++) mean[ch] += px[((size_t)i * 3 + ch) * hw + p] / (double)hw;
+        for (int r = 1; r < 3; r++) { /* walls, ceilings */
+            if (!t2s_matlib_suits(lib, i, surf[r])) continue;
+            for (int ch = 0; ch < 3; ch++) {
+                double g = want[r][ch] / (mean[ch] > 1e-3 ? mean[ch] : 1e-3);
+                gain[n][ch] = (float)(g < 1.0 / MATCH_GAIN_MAX ? 1.0 / MATCH_GAIN_MAX : g > MATCH_GAIN_MAX ? MATCH_GAIN_MAX : g);
+            }
+            base[n] = i, surface[n] = surf[r], n++;
+        }
+    }
+    if (s == T2S_OK) s = t2s_matlib_add_matched(lib, n, base, (const float (*)[3])gain, surface);
+    gpu_free(c->gpu, &b);
+    free(mask), free(px), free(base), free(surface), free(gain);
+    return s;
+}
+
+/* With the region term the library holds the matched candidates too: they depend only on the
+ * target and the library, so a resumed run that skips the search re-makes the same ones. */
 t2s_status stz_room_library(stz_ctx *c, t2s_matlib **out)
 {
-    if (!c->matlib) T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
+    if (!c->matlib) {
+        T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
+        if (c->S->structure_region_weight > 0 && c->S->structure_match_colours) T2S_TRY(add_matched(c, c->matlib));
+    }
     *out = c->matlib;
     return T2S_OK;
 }
