@@ -77,6 +77,8 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
 {
     gpu_ctx *g = b->gpu;
     int m = sh->m, n = sh->n, k = sh->k;
+    /* developer: the CLIP shapes at another batch (T2S_BENCH_M = 50 rows per image, e.g. 250 for b5) */
+    if (getenv("T2S_BENCH_M") && strstr(sh->what, "clip") && atoi(getenv("T2S_BENCH_M")) > 0) m = atoi(getenv("T2S_BENCH_M"));
     float *ha = rand_host((size_t)m * k, 1), *hb = rand_host((size_t)k * n, 2), *hc = malloc(sizeof(float) * m * n);
     if (!ha || !hb || !hc) {
         free(ha), free(hb), free(hc);
@@ -92,26 +94,53 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     nn_matmul(s, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
     double gpu_ms;
     if (time_seq(b, s, &gpu_ms)) return 1;
-    if (getenv("T2S_BENCH_VARIANTS")) { /* developer: every matmul kernel side by side */
+    if (getenv("T2S_BENCH_VARIANTS")) { /* developer: the listed matmul kernels side by side, interleaved */
         const char *names[] = {"cpu", "cpu4t", "cpu4v", "gpu", "cpu4v5"};
         gpu_op ops[] = {GPU_OP_nn_matmul_cpu, GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu,
                         GPU_OP_nn_matmul_cpu4v5};
+        enum { NV = sizeof ops / sizeof ops[0], ROUNDS = 3 };
         char list[128]; /* a comma-separated list of whole names */
         snprintf(list, sizeof list, ",%s,", getenv("T2S_BENCH_VARIANTS"));
-        for (int v = 0; v < (int)(sizeof ops / sizeof ops[0]); v++) {
+        /* T2S_BENCH_SLAB=1: B in 32-column slabs, as the CLIP weights */
+        nn_tensor tbv = tb;
+        int slab_b = getenv("T2S_BENCH_SLAB") && atoi(getenv("T2S_BENCH_SLAB"));
+        if (slab_b && nn_tensor_from_host_slab(g, sh->trans_b ? n : k, sh->trans_b ? k : n, hb, 0, &tbv)) return 1;
+        gpu_seq *sv[NV] = {0};
+        double best[NV];
+        for (int v = 0; v < NV; v++) {
             char key[16];
             snprintf(key, sizeof key, ",%s,", names[v]);
+            best[v] = 1e30;
             if (!strstr(list, key)) continue;
-            gpu_seq *sv;
-            if (gpu_seq_create(g, &sv) != T2S_OK) return 1;
+            if (gpu_seq_create(g, &sv[v]) != T2S_OK) return 1;
             nn_gemm_force_op = ops[v];
-            nn_matmul(sv, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+            nn_matmul(sv[v], &ta, &tbv, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
             nn_gemm_force_op = -1;
-            double ms;
-            if (time_seq(b, sv, &ms)) return 1;
-            fprintf(stderr, "  variant %-6s %8.3f ms %6.1f GFLOP/s\n", names[v], ms, 2.0 * m * n * k / ms / 1e6);
-            gpu_seq_destroy(sv);
         }
+        /* rounds over the variants: the shared machine's load changes by the second */
+        double best_cpu[NV];
+        for (int v = 0; v < NV; v++) best_cpu[v] = 1e30;
+        for (int r = 0; r < ROUNDS; r++)
+            for (int v = 0; v < NV; v++) {
+                double ms;
+                if (!sv[v]) continue;
+                if (time_seq(b, sv[v], &ms)) return 1;
+                if (ms < best[v]) best[v] = ms;
+                enum { CPU_REPS = 4 };
+                double c0 = bench_cpu_ms();
+                for (int i = 0; i < CPU_REPS; i++)
+                    if (gpu_seq_run(sv[v]) != T2S_OK) return 1;
+                double cpu = (bench_cpu_ms() - c0) / CPU_REPS;
+                if (cpu < best_cpu[v]) best_cpu[v] = cpu;
+            }
+        for (int v = 0; v < NV; v++) {
+            if (!sv[v]) continue;
+            /* GFLOP per CPU-second: per core, whatever else runs on the machine */
+            fprintf(stderr, "  variant %-7s %8.3f ms %6.1f GFLOP/s   cpu %8.3f ms %6.1f GFLOP/cpu-s\n", names[v], best[v],
+                    2.0 * m * n * k / best[v] / 1e6, best_cpu[v], 2.0 * m * n * k / best_cpu[v] / 1e6);
+            gpu_seq_destroy(sv[v]);
+        }
+        if (slab_b) nn_tensor_free(g, &tbv);
     }
     /* weight-like B: cold (as in a network every product reads other weights, so B comes from
      * memory, not cache), and stored in 32-column slabs (as the CLIP weights) */

@@ -42,6 +42,13 @@ double bench_now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
+double bench_cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
 int bench_reps(const bench_ctx *b, double est_ms)
 {
     double budget = b->quick ? 300.0 : 1500.0;
