@@ -110,11 +110,11 @@ static t2s_status compute(run *r)
     r->img_emb = malloc((r->n_images + 1) * (size_t)P * sizeof(float));
     r->txt_emb = malloc((r->n_texts + 1) * (size_t)P * sizeof(float));
     r->ids_used = calloc(r->n_texts + 1, sizeof *r->ids_used);
-    if (!r->pixels || !r->img_emb || !r->txt_emb || !r->ids_used) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!r->pixels || !r->img_emb || !r->txt_emb || !r->ids_used) return T2S_NOMEM("allocation");
     /* every input is read before the GPU starts: bad input fails fast */
     for (int i = 0; i < r->n_images; i++) T2S_TRY(load_image(r->images[i], S, r->pixels + i * npix));
     int32_t(*ids)[CLIP_CONTEXT_LENGTH] = malloc((r->n_texts + 1) * sizeof *ids);
-    if (!ids) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!ids) return T2S_NOMEM("allocation");
     int ctx = cfg->context < CLIP_CONTEXT_LENGTH ? cfg->context : CLIP_CONTEXT_LENGTH;
     t2s_status s = T2S_OK;
     for (int i = 0; i < r->n_texts && s == T2S_OK; i++) {
@@ -131,7 +131,7 @@ static t2s_status compute(run *r)
     if (r->n_images) T2S_TRY(clip_gpu_encode_images(r->cg, r->pixels, (uint32_t)r->n_images, r->img_emb));
     if (r->grad_out) {
         r->grad = malloc(npix * sizeof *r->grad);
-        if (!r->grad) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!r->grad) return T2S_NOMEM("allocation");
         T2S_TRY(clip_gpu_image_text_grad(r->cg, r->pixels, r->txt_emb, NULL, NULL, r->grad));
         T2S_TRY(write_npy(r->grad_out, r->grad, (int[]){3, S, S}, 3));
     }

@@ -117,7 +117,7 @@ int cmd_hist(int argc, char **argv)
     }
     gpu_ctx *g = NULL;
     float *ha = malloc(T2S_HIST_SIZE * sizeof(float)), *hb = malloc(T2S_HIST_SIZE * sizeof(float)), loss = 0;
-    if (!ha || !hb) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!ha || !hb) s = T2S_NOMEM("allocation");
     if (s == T2S_OK) s = gpu_create(NULL, &g);
     if (s == T2S_OK) s = t2s_hist_compute(g, &b.d, b.rgb, b.mask, hb);
     if (s == T2S_OK) s = t2s_hist_loss(g, &a.d, a.rgb, a.mask, hb, ha, &loss);

@@ -50,7 +50,7 @@ static t2s_status add_entry(cJSON *arr, const t2s_matlib *lib, uint32_t i, const
     T2S_TRY(t2s_matlib_info(lib, i, &in));
     T2S_TRY(t2s_matlib_name(lib, i, name, sizeof name));
     cJSON *o = cJSON_CreateObject();
-    if (!o) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!o) return T2S_NOMEM("allocation");
     cJSON_AddNumberToObject(o, "index", i);
     cJSON_AddStringToObject(o, "file", file);
     cJSON_AddStringToObject(o, "name", name);
@@ -87,11 +87,11 @@ static t2s_status run(gpu_ctx *g, const char *out, const char *user, uint64_t se
     if (batch > mb) batch = mb;
     if (batch > count) batch = count;
     size_t plane = (size_t)size * size;
-    t2s_status s = arr ? t2s_mkdir_p(out) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = arr ? t2s_mkdir_p(out) : T2S_NOMEM("allocation");
     if (s == T2S_OK) s = t2s_image_alloc(&sheet, cols * (thumb + gap) + gap, rows * (thumb + gap) + gap, 0);
     if (s == T2S_OK) s = t2s_image_alloc(&tex, size, size, 0);
     if (s == T2S_OK) s = gpu_alloc(g, sizeof(float) * 3 * plane * batch, &b);
-    if (s == T2S_OK && !(host = malloc(sizeof(float) * 3 * plane * batch))) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (s == T2S_OK && !(host = malloc(sizeof(float) * 3 * plane * batch))) s = T2S_NOMEM("allocation");
     if (s == T2S_OK)
         for (size_t p = 0; p < (size_t)sheet.w * sheet.h; p++) /* mid-grey grid lines between cells */
             sheet.px[4 * p] = sheet.px[4 * p + 1] = sheet.px[4 * p + 2] = 0.18f, sheet.px[4 * p + 3] = 1;

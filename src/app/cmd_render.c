@@ -221,7 +221,7 @@ int cmd_render(int argc, char **argv)
     float lo[3], hi[3];
     t2s_camera *cams = calloc((size_t)n_views, sizeof *cams);
     float near = 0.01f;
-    if (!cams) return app_fail("render", t2s_fail(T2S_E_RUNTIME, "out of memory"));
+    if (!cams) return app_fail("render", T2S_NOMEM("allocation"));
     gltf_look gl;
     memset(&gl, 0, sizeof gl);
     if (gltf_path) {
@@ -291,7 +291,7 @@ int cmd_render(int argc, char **argv)
     float *host = malloc((size_t)batch * 3 * W * W * 4);
     char (*written)[1100] = calloc((size_t)n_views, sizeof *written);
     int n_written = 0;
-    if (!s && (!host || !written)) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!s && (!host || !written)) s = T2S_NOMEM("allocation");
     t2s_render_look rl = {.col3 = col, .textures = gl.textures, .n_textures = gl.n_textures, .face_texture = gl.face_tex};
     for (uint32_t v0 = 0; v0 < (uint32_t)n_views && !s; v0 += batch) {
         uint32_t nb = (uint32_t)n_views - v0 < batch ? (uint32_t)n_views - v0 : batch;

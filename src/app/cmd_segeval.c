@@ -174,7 +174,7 @@ int cmd_segeval(int argc, char **argv)
     s = t2s_read_labels(labels, m.nf, &l);
     if (s == T2S_OK && area) {
         w = malloc(sizeof(double) * m.nf);
-        if (!w) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!w) s = T2S_NOMEM("allocation");
         for (uint32_t f = 0; w && f < m.nf; f++) {
             const float *a = m.pos + 3 * m.tri[3 * f], *b = m.pos + 3 * m.tri[3 * f + 1], *cc = m.pos + 3 * m.tri[3 * f + 2];
             double u[3], v[3];

@@ -39,7 +39,7 @@ static t2s_status write_glb(const char *path, const t2s_mesh *in, const uint32_t
     v.pos = malloc(sizeof(float) * 3 * v.nv);
     v.col = malloc(sizeof(float) * 4 * v.nv);
     v.tri = malloc(sizeof(uint32_t) * 3 * v.nf);
-    if (!v.pos || !v.col || !v.tri) { t2s_mesh_free(&v); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!v.pos || !v.col || !v.tri) { t2s_mesh_free(&v); return T2S_NOMEM("allocation"); }
     for (uint32_t f = 0; f < in->nf; f++) {
         float rgb[3];
         t2s_distinct_colour(labels[f], rgb);
@@ -95,7 +95,7 @@ int cmd_segment(int argc, char **argv)
     uint32_t *labels = NULL;
     if (s == T2S_OK) {
         labels = malloc(sizeof(uint32_t) * m.nf);
-        if (!labels) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!labels) s = T2S_NOMEM("allocation");
         else t2s_clean_labels_to_input(&c, &m, seg.label, 0, labels);
     }
     if (s == T2S_OK && faces_out) s = t2s_write_labels(faces_out, labels, m.nf);

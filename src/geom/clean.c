@@ -158,7 +158,7 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
     out->component = malloc(sizeof(uint32_t) * nout);
     t2s_mesh *m = &out->mesh;
     m->tri = malloc(sizeof(uint32_t) * 3 * nout);
-    if (!out->face_map || !out->component || !m->tri) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+    if (!out->face_map || !out->component || !m->tri) { st = T2S_NOMEM("allocation"); goto done; }
     for (uint32_t i = 0; i < nv; i++) out->vertex_map[i] = T2S_NONE;
     uint32_t *newidx = out->input_face; /* reuse: first the kept face's new index */
     uint32_t j = 0;
@@ -173,7 +173,7 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
         if (keep[f] != T2S_NONE && keep[f] != f) newidx[f] = newidx[keep[f]];
     /* vertices referenced by kept faces, numbered in input order */
     uint8_t *used = calloc(nv, 1);
-    if (!used) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+    if (!used) { st = T2S_NOMEM("allocation"); goto done; }
     for (uint32_t t = 0; t < 3 * nout; t++) used[m->tri[t]] = 1;
     uint32_t nvo = 0;
     for (uint32_t i = 0; i < nv; i++)
@@ -192,7 +192,7 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
     if (!m->pos || (in->uv && !m->uv) || (in->col && !m->col) || (in->nrm && !m->nrm) ||
         (in->face_group && !m->face_group)) {
         free(used);
-        st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        st = T2S_NOMEM("allocation");
         goto done;
     }
     for (uint32_t i = 0; i < nv; i++) {
@@ -213,7 +213,7 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
     parent = malloc(sizeof(uint32_t) * nout);
     queue = malloc(sizeof(uint32_t) * nout);
     orient = calloc(nout, 1);
-    if (!parent || !queue || !orient) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+    if (!parent || !queue || !orient) { st = T2S_NOMEM("allocation"); goto done; }
     for (uint32_t f = 0; f < nout; f++) parent[f] = f;
     for (uint32_t e = 0; e < E.n; e++) {
         uint32_t k = E.off[e + 1] - E.off[e];
@@ -239,7 +239,7 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
         double *cen = calloc(4 * (size_t)ncomp, sizeof(double));
         uint32_t *patch = malloc(sizeof(uint32_t) * nout);
         double *pvol = NULL;
-        if (!cen || !patch) { free(cen); free(patch); st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+        if (!cen || !patch) { free(cen); free(patch); st = T2S_NOMEM("allocation"); goto done; }
         for (uint32_t f = 0; f < nout; f++) {
             const uint32_t *t = m->tri + 3 * f;
             double *c = cen + 4 * out->component[f];
@@ -272,7 +272,7 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
             npatch++;
         }
         pvol = calloc(npatch, sizeof(double));
-        if (!pvol) { free(cen); free(patch); st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+        if (!pvol) { free(cen); free(patch); st = T2S_NOMEM("allocation"); goto done; }
         for (uint32_t f = 0; f < nout; f++) {
             const uint32_t *t = m->tri + 3 * f;
             const double *c = cen + 4 * out->component[f];

@@ -105,7 +105,7 @@ t2s_status t2s_dual_build(const t2s_mesh *m, t2s_dual *d)
     }
     for (uint32_t f = 0; f < nf; f++) d->off[f + 1] += d->off[f];
     uint32_t *fill = malloc(sizeof(uint32_t) * (nf + 1));
-    if (!fill) { t2s_edges_free(&E); t2s_dual_free(d); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!fill) { t2s_edges_free(&E); t2s_dual_free(d); return T2S_NOMEM("allocation"); }
     memcpy(fill, d->off, sizeof(uint32_t) * nf);
     for (uint32_t a = 0; a < d->narc; a++) {
         uint32_t fa = d->arc_f[2 * a], fb = d->arc_f[2 * a + 1];

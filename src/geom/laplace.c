@@ -111,7 +111,7 @@ t2s_status t2s_lb_ops_build(const t2s_mesh *m, t2s_lb_ops *ops)
     ops->colptr = calloc((size_t)n + 1, sizeof(uint32_t));
     ops->row = malloc(sizeof(uint32_t) * (nnz + 1));
     ops->val = malloc(sizeof(double) * (nnz + 1));
-    if (!ops->colptr || !ops->row || !ops->val) { free(t); t2s_lb_ops_free(ops); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!ops->colptr || !ops->row || !ops->val) { free(t); t2s_lb_ops_free(ops); return T2S_NOMEM("allocation"); }
     size_t z = 0;
     for (size_t i = 0; i < k; i++) {
         if (i == 0 || t[i].r != t[i - 1].r || t[i].c != t[i - 1].c) {
@@ -163,7 +163,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     uint32_t *vmap = malloc(sizeof(uint32_t) * nv), *vinv = malloc(sizeof(uint32_t) * nv);
     t2s_mesh sub = { 0 };
     sub.tri = malloc(sizeof(uint32_t) * 3 * mesh->nf);
-    if (!vmap || !vinv || !sub.tri) { free(vmap); free(vinv); free(sub.tri); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!vmap || !vinv || !sub.tri) { free(vmap); free(vinv); free(sub.tri); return T2S_NOMEM("allocation"); }
     for (uint32_t i = 0; i < nv; i++) vmap[i] = UINT32_MAX;
     uint32_t n = 0;
     for (uint32_t t = 0; t < 3 * mesh->nf; t++)
@@ -171,7 +171,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     for (uint32_t i = 0; i < nv; i++)
         if (vmap[i] == 0) { vinv[n] = i; vmap[i] = n++; }
     sub.pos = malloc(sizeof(float) * 3 * n);
-    if (!sub.pos) { free(vmap); free(vinv); free(sub.tri); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!sub.pos) { free(vmap); free(vinv); free(sub.tri); return T2S_NOMEM("allocation"); }
     for (uint32_t i = 0; i < n; i++) memcpy(sub.pos + 3 * i, mesh->pos + 3 * vinv[i], sizeof(float) * 3);
     for (uint32_t t = 0; t < 3 * mesh->nf; t++) sub.tri[t] = vmap[mesh->tri[t]];
     sub.nv = n;
@@ -200,7 +200,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
 
     /* components (vertex connectivity) */
     comp = malloc(sizeof(uint32_t) * n);
-    if (!comp) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+    if (!comp) { st = T2S_NOMEM("allocation"); goto done; }
     for (uint32_t i = 0; i < n; i++) comp[i] = i;
     for (uint32_t f = 0; f < sub.nf; f++) {
         uint32_t a = uf_find(comp, sub.tri[3 * f]);

@@ -36,7 +36,7 @@ static t2s_status run_one(const char *dir, const char *name, const t2s_seg_opts 
     if (st != T2S_OK) { t2s_mesh_free(&m); return st; }
     t2s_seg seg = { 0 };
     uint32_t *lab = malloc(sizeof(uint32_t) * m.nf);
-    if (!lab) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!lab) st = T2S_NOMEM("allocation");
     if (st == T2S_OK) st = t2s_segment(&c.mesh, so, &seg);
     if (st == T2S_OK) {
         r->faces = m.nf;
@@ -71,10 +71,10 @@ t2s_status t2s_segbench_run(const char *dir, const t2s_seg_opts *so, const t2s_o
         if (nn == cap) {
             cap = cap ? 2 * cap : 32;
             char **n2 = realloc(names, sizeof(char *) * cap);
-            if (!n2) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+            if (!n2) { st = T2S_NOMEM("allocation"); break; }
             names = n2;
         }
-        if (!(names[nn] = strdup(de->d_name))) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+        if (!(names[nn] = strdup(de->d_name))) { st = T2S_NOMEM("allocation"); break; }
         nn++;
     }
     closedir(dp);
@@ -83,7 +83,7 @@ t2s_status t2s_segbench_run(const char *dir, const t2s_seg_opts *so, const t2s_o
     if (st == T2S_OK) {
         qsort(names, nn, sizeof(char *), id_cmp);
         rows = calloc(nn, sizeof *rows);
-        if (!rows) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!rows) st = T2S_NOMEM("allocation");
     }
     for (size_t i = 0; st == T2S_OK && i < nn; i++) st = run_one(dir, names[i], so, oo, with_humans, &rows[i]);
     for (size_t i = 0; i < nn; i++) free(names[i]);

@@ -61,7 +61,7 @@ t2s_status t2s_read_labels(const char *path, uint32_t n, uint32_t **labels)
     size_t size = 0;
     T2S_TRY(t2s_read_file(path, &data, &size));
     uint32_t *l = malloc(sizeof(uint32_t) * (n ? n : 1));
-    if (!l) { free(data); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!l) { free(data); return T2S_NOMEM("allocation"); }
     char *p = data;
     uint32_t i = 0;
     int line = 1;
@@ -94,7 +94,7 @@ t2s_status t2s_read_labels(const char *path, uint32_t n, uint32_t **labels)
 t2s_status t2s_write_labels(const char *path, const uint32_t *labels, uint32_t n)
 {
     char *buf = malloc((size_t)n * 11 + 1);
-    if (!buf) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!buf) return T2S_NOMEM("allocation");
     size_t k = 0;
     for (uint32_t i = 0; i < n; i++) k += (size_t)sprintf(buf + k, "%u\n", labels[i]);
     t2s_status st = t2s_write_file_atomic(path, buf, k);
@@ -125,12 +125,12 @@ t2s_status t2s_seg_list_dir(const char *dir, char ***names_out, size_t *count)
         if (nn == cap) {
             cap = cap ? 2 * cap : 16;
             char **nn2 = realloc(names, sizeof(char *) * cap);
-            if (!nn2) { closedir(dp); t2s_seg_list_free(names, nn); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+            if (!nn2) { closedir(dp); t2s_seg_list_free(names, nn); return T2S_NOMEM("allocation"); }
             names = nn2;
         }
         if (!(names[nn] = strdup(de->d_name))) {
             closedir(dp); t2s_seg_list_free(names, nn);
-            return t2s_fail(T2S_E_RUNTIME, "out of memory");
+            return T2S_NOMEM("allocation");
         }
         nn++;
     }
@@ -220,7 +220,7 @@ static t2s_status read_humans(const char *dir, uint32_t n, uint32_t ***humans, s
     *count = 0;
     T2S_TRY(t2s_seg_list_dir(dir, &names, &nn));
     uint32_t **h = calloc(nn, sizeof(uint32_t *));
-    t2s_status st = h ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status st = h ? T2S_OK : T2S_NOMEM("allocation");
     for (size_t i = 0; i < nn && st == T2S_OK; i++) {
         char path[4096];
         t2s_path_join(path, sizeof path, dir, names[i]);
@@ -249,7 +249,7 @@ t2s_status t2s_seg_score_dir(const t2s_mesh *in, const t2s_clean *cl, const uint
     memset(out, 0, sizeof *out);
     int ok;
     out->segments = count_labels(labels, in->nf, &ok);
-    if (!ok) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!ok) return T2S_NOMEM("allocation");
     uint32_t **h;
     size_t nh;
     T2S_TRY(read_humans(dir, in->nf, &h, &nh));
@@ -275,7 +275,7 @@ t2s_status t2s_seg_score_humans(const t2s_mesh *in, const t2s_clean *cl, const c
     for (size_t i = 0; i < nh && st == T2S_OK; i++) {
         int ok;
         segs += count_labels(h[i], in->nf, &ok);
-        if (!ok) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!ok) st = T2S_NOMEM("allocation");
         for (size_t j = 0; j < nh && st == T2S_OK; j++)
             if (j != i) st = score_one(in, cl, h[i], NULL, h[j], o, out);
     }

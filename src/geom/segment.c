@@ -58,7 +58,7 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
     uint32_t nf = d->nf;
     uint32_t *p = malloc(sizeof(uint32_t) * nf);
     double *carea = NULL, *parea = NULL;
-    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p) return T2S_NOMEM("allocation");
     /* connected pieces of equal label */
     for (uint32_t f = 0; f < nf; f++) p[f] = f;
     for (uint32_t a = 0; a < d->narc; a++) {
@@ -71,7 +71,7 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
     for (uint32_t f = 0; f < nf; f++) if (comp[f] + 1 > ncomp) ncomp = comp[f] + 1;
     carea = calloc(ncomp, sizeof(double));
     parea = calloc(nf, sizeof(double));
-    if (!carea || !parea) { free(p); free(carea); free(parea); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!carea || !parea) { free(p); free(carea); free(parea); return T2S_NOMEM("allocation"); }
     for (uint32_t f = 0; f < nf; f++) { carea[comp[f]] += d->area[f]; parea[uf_find(p, f)] += d->area[f]; }
     /* merge small pieces, smallest first, into the neighbour with the longest shared boundary;
      * repeat until nothing is small (a few passes; each pass merges every small piece once) */
@@ -139,7 +139,7 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
     /* relabel by first face */
     uint32_t n = 0;
     uint32_t *map = malloc(sizeof(uint32_t) * nf);
-    if (!map) { free(p); free(carea); free(parea); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!map) { free(p); free(carea); free(parea); return T2S_NOMEM("allocation"); }
     for (uint32_t f = 0; f < nf; f++) map[f] = T2S_NONE;
     for (uint32_t f = 0; f < nf; f++) {
         uint32_t r = uf_find(p, f);

@@ -38,7 +38,7 @@ t2s_status t2s_shape_icosphere(uint32_t level, t2s_mesh *out)
         free(p); free(tri); free(tmp); t2s_hmap_free(&mids);
         t2s_mesh_free(out);
         t2s_clear_error();
-        return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        return T2S_NOMEM("allocation");
     }
     for (int i = 0; i < 12; i++) {
         double l = sqrt(v0[i][0] * v0[i][0] + v0[i][1] * v0[i][1] + v0[i][2] * v0[i][2]);
@@ -51,7 +51,7 @@ t2s_status t2s_shape_icosphere(uint32_t level, t2s_mesh *out)
         if (t2s_hmap_init(&mids, sizeof(uint64_t), 3 * (size_t)cf / 2) != T2S_OK) {
             free(p); free(tri); free(tmp);
             t2s_mesh_free(out);
-            return t2s_fail(T2S_E_RUNTIME, "out of memory");
+            return T2S_NOMEM("allocation");
         }
         uint32_t nf2 = 0;
         for (uint32_t f = 0; f < cf; f++) {
@@ -63,7 +63,7 @@ t2s_status t2s_shape_icosphere(uint32_t level, t2s_mesh *out)
                 if (t2s_hmap_get_or_put(&mids, &key, 0, cv, &mid[k], &added) != T2S_OK) {
                     free(p); free(tri); free(tmp); t2s_hmap_free(&mids);
                     t2s_mesh_free(out);
-                    return t2s_fail(T2S_E_RUNTIME, "out of memory");
+                    return T2S_NOMEM("allocation");
                 }
                 if (added) {
                     double q[3], l = 0;
@@ -147,10 +147,10 @@ t2s_status t2s_shape_torus(uint32_t nu, uint32_t nv, float R, float r, t2s_mesh 
 t2s_status t2s_shape_append(t2s_mesh *a, const t2s_mesh *b)
 {
     float *p = realloc(a->pos, sizeof(float) * 3 * (a->nv + b->nv));
-    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p) return T2S_NOMEM("allocation");
     a->pos = p;
     uint32_t *t = realloc(a->tri, sizeof(uint32_t) * 3 * (a->nf + b->nf));
-    if (!t) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!t) return T2S_NOMEM("allocation");
     a->tri = t;
     memcpy(a->pos + 3 * a->nv, b->pos, sizeof(float) * 3 * b->nv);
     for (uint32_t i = 0; i < 3 * b->nf; i++) a->tri[3 * a->nf + i] = b->tri[i] + a->nv;

@@ -95,13 +95,13 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
     for (uint32_t e = 0; e < E.n; e++) {
         double l2 = LEN2(E.v[2 * e], E.v[2 * e + 1]);
         if (l2 > maxl) maxl = l2;
-        if (len_heap_push(&h, (hent){ l2, E.v[2 * e], E.v[2 * e + 1] })) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+        if (len_heap_push(&h, (hent){ l2, E.v[2 * e], E.v[2 * e + 1] })) { st = T2S_NOMEM("allocation"); goto done; }
     }
     out->max_edge_before = out->max_edge_after = (float)sqrt(maxl);
     t2s_edges_free(&E);
     for (uint32_t f = 0; f < nf0; f++)
         for (int k = 0; k < 3; k++)
-            if (!il_add(&inc[m->tri[3 * f + k]], f)) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto done; }
+            if (!il_add(&inc[m->tri[3 * f + k]], f)) { st = T2S_NOMEM("allocation"); goto done; }
 
     uint32_t around[64];
     while (m->nf < target && h.n) {
@@ -141,14 +141,14 @@ t2s_status t2s_geom_subdivide(const t2s_mesh *in, uint32_t target, t2s_subdiv *o
             il_replace(&inc[y], f, g);
             if (!il_add(&inc[mv], f) || !il_add(&inc[mv], g) || !il_add(&inc[c], g) ||
                 len_heap_push(&h, (hent){ LEN2(mv, c), mv < c ? mv : c, mv < c ? c : mv })) {
-                st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                st = T2S_NOMEM("allocation");
                 goto done;
             }
         }
         double half = LEN2(a, mv);
         if (len_heap_push(&h, (hent){ half, a < mv ? a : mv, a < mv ? mv : a }) ||
             len_heap_push(&h, (hent){ LEN2(mv, b), b < mv ? b : mv, b < mv ? mv : b })) {
-            st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+            st = T2S_NOMEM("allocation");
             goto done;
         }
         out->splits++;

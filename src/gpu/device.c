@@ -288,7 +288,7 @@ t2s_status gpu_create(const gpu_options *opt, gpu_ctx **out)
 {
     *out = NULL;
     gpu_ctx *ctx = calloc(1, sizeof *ctx);
-    if (!ctx) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!ctx) return T2S_NOMEM("allocation");
     ctx->validate = opt && opt->validate >= 0 ? opt->validate : env_flag("T2S_VALIDATE");
     ctx->profile = opt && opt->profile >= 0 ? opt->profile : env_flag("T2S_PROFILE");
     atomic_init(&ctx->n_messages, 0);

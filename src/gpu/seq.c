@@ -48,7 +48,7 @@ t2s_status gpu_seq_create(gpu_ctx *ctx, gpu_seq **out)
 {
     *out = NULL;
     gpu_seq *s = calloc(1, sizeof *s);
-    if (!s) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!s) return T2S_NOMEM("allocation");
     s->ctx = ctx;
     VkCommandBufferAllocateInfo cai = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO,
                                        .commandPool = ctx->pool,
@@ -158,7 +158,7 @@ static VkBufferView texel_view(gpu_seq *s, VkBuffer buffer, gpu_buf b, VkFormat 
     if (s->n_views == s->cap_views) {
         uint32_t cap = s->cap_views ? 2 * s->cap_views : 16;
         VkBufferView *v = realloc(s->views, cap * sizeof *v);
-        if (!v) { record_error(s, t2s_fail(T2S_E_RUNTIME, "out of memory")); return VK_NULL_HANDLE; }
+        if (!v) { record_error(s, T2S_NOMEM("allocation")); return VK_NULL_HANDLE; }
         s->views = v;
         s->cap_views = cap;
     }

@@ -86,7 +86,7 @@ static char *dup_or_null(const char *s) { return s ? strdup(s) : NULL; }
 t2s_status t2s_scene_object_duplicate(t2s_scene *s, uint32_t index, const char *new_id)
 {
     t2s_scene_object *grown = realloc(s->objects, sizeof *s->objects * (s->n_objects + 1));
-    if (!grown) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!grown) return T2S_NOMEM("allocation");
     s->objects = grown;
     const t2s_scene_object *o = &s->objects[index];
     t2s_scene_object *d = &s->objects[s->n_objects];
@@ -102,7 +102,7 @@ t2s_status t2s_scene_object_duplicate(t2s_scene *s, uint32_t index, const char *
     if (!d->part_names) d->n_parts = 0; /* t2s_scene_free walks part_names[0..n_parts) */
     int ok = d->id && (!o->cls || d->cls) && (!o->text || d->text) && (!o->source || d->source) && d->part_names;
     for (uint32_t k = 0; ok && k < o->n_parts; k++) ok = (d->part_names[k] = strdup(o->part_names[k])) != NULL;
-    t2s_status st = ok ? t2s_mesh_copy(&o->mesh, &d->mesh) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status st = ok ? t2s_mesh_copy(&o->mesh, &d->mesh) : T2S_NOMEM("allocation");
     s->n_objects++; /* counted even on failure, so t2s_scene_free releases what was copied */
     return st;
 }
@@ -121,7 +121,7 @@ void t2s_scene_object_remove(t2s_scene *s, uint32_t index)
 t2s_status t2s_scene_object_set_text(t2s_scene_object *o, const char *text)
 {
     char *t = text && *text ? strdup(text) : NULL;
-    if (text && *text && !t) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (text && *text && !t) return T2S_NOMEM("allocation");
     free(o->text);
     o->text = t;
     return T2S_OK;

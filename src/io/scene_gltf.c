@@ -105,7 +105,7 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
     uint32_t *list = calloc(nn ? nn : 1, sizeof(uint32_t));
     t2s_status st = T2S_OK;
     if (!kind || !owner || !has_mesh_below || !has_label_below || !labels || !scls || !list) {
-        st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        st = T2S_NOMEM("allocation");
         goto done;
     }
     uint32_t n_mesh_nodes = 0;
@@ -224,7 +224,7 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
     out->name = scene_file_stem(path);
     out->scene_text = scene_strdup(opts && opts->scene_text ? opts->scene_text : "a bedroom");
     if (!out->objects || !out->structure || !out->path || !out->name || !out->scene_text) {
-        st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        st = T2S_NOMEM("allocation");
         goto done;
     }
     for (uint32_t i = 0; i < nn && st == T2S_OK; i++) {
@@ -241,7 +241,7 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
             scene_selection_free(&sel);
             continue;
         }
-        if (st == T2S_OK && scene_gltf_part_names(&g, list, n, &sel)) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (st == T2S_OK && scene_gltf_part_names(&g, list, n, &sel)) st = T2S_NOMEM("allocation");
         if (st == T2S_OK) st = scene_finish_parts(&sel);
         if (st != T2S_OK) { scene_selection_free(&sel); break; }
         if (kind[i] == LBL_STRUCT) {
@@ -279,7 +279,7 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
             memcpy(W, nd->world, sizeof W);
             scene_front_apply(f0, W, o->front);
             memcpy(o->transform, nd->world, sizeof o->transform);
-            if (!o->id || !o->cls || !o->source) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+            if (!o->id || !o->cls || !o->source) st = T2S_NOMEM("allocation");
         }
         scene_selection_free(&sel);
     }

@@ -218,7 +218,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
         const t2s_gltf_scene *g = &s->gltf;
         uint8_t *match = calloc(g->n_nodes ? g->n_nodes : 1, 1);
         uint8_t *one = calloc(g->n_nodes ? g->n_nodes : 1, 1);
-        if (!match || !one) { free(match); free(one); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+        if (!match || !one) { free(match); free(one); return T2S_NOMEM("allocation"); }
         uint32_t n_match = 0;
         for (uint32_t i = 0; i < g->n_nodes; i++) {
             match[i] = !e->node || fnmatch(e->node, g->nodes[i].name, 0) == 0;
@@ -246,7 +246,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
         if (per_match) {
             for (uint32_t i = 0; i < g->n_nodes; i++) {
                 if (!match[i]) continue;
-                if (grow_sels(&sels, &names, n)) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+                if (grow_sels(&sels, &names, n)) { st = T2S_NOMEM("allocation"); break; }
                 memset(one, 0, g->n_nodes);
                 one[i] = 1;
                 st = scene_gltf_select_subtree(g, one, &sels[n]);
@@ -260,16 +260,16 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
                 }
             }
         } else if (grow_sels(&sels, &names, n)) {
-            st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+            st = T2S_NOMEM("allocation");
         } else {
             if (!e->node) {
                 st = t2s_gltf_merge(g, &sels[0].mesh);
                 if (st == T2S_OK) {
                     uint32_t *all = malloc(sizeof(uint32_t) * (g->n_nodes ? g->n_nodes : 1));
-                    if (!all) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                    if (!all) st = T2S_NOMEM("allocation");
                     else {
                         for (uint32_t i = 0; i < g->n_nodes; i++) all[i] = i;
-                        if (scene_gltf_part_names(g, all, g->n_nodes, &sels[0])) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                        if (scene_gltf_part_names(g, all, g->n_nodes, &sels[0])) st = T2S_NOMEM("allocation");
                         free(all);
                     }
                 }
@@ -290,7 +290,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
             for (uint32_t f = 0; f < s->mesh.nf; f++)
                 if (s->mesh.face_group[f] + 1 > ng) ng = s->mesh.face_group[f] + 1;
         uint8_t *keep = calloc(ng ? ng : 1, 1);
-        if (!keep) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!keep) return T2S_NOMEM("allocation");
         uint32_t n_match = 0;
         for (uint32_t k = 0; k < ng; k++) {
             const char *gn = s->kind == SRC_OBJ ? s->group_names[k] : "";
@@ -308,7 +308,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
         if (per_match) {
             /* Groups with the same name (a name used by several g lines) form one element. */
             uint8_t *done = calloc(ng ? ng : 1, 1), *one = calloc(ng ? ng : 1, 1);
-            if (!done || !one) { free(done); free(one); free(keep); st = t2s_fail(T2S_E_RUNTIME, "out of memory"); goto fail; }
+            if (!done || !one) { free(done); free(one); free(keep); st = T2S_NOMEM("allocation"); goto fail; }
             for (uint32_t k = 0; k < ng && st == T2S_OK; k++) {
                 if (!keep[k] || done[k]) continue;
                 memset(one, 0, ng);
@@ -318,12 +318,12 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
                 char **nn_ = realloc(names, (n + 1) * sizeof *nn_);
                 if (ns_) sels = ns_;
                 if (nn_) names = nn_;
-                if (!ns_ || !nn_) { st = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+                if (!ns_ || !nn_) { st = T2S_NOMEM("allocation"); break; }
                 memset(&sels[n], 0, sizeof sels[n]);
                 names[n] = scene_strdup(s->group_names[k]);
                 st = scene_mesh_subset_groups(&s->mesh, one, ng, &sels[n].mesh);
                 n++;
-                if (st == T2S_OK && scene_push_name(&sels[n - 1], s->group_names[k])) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                if (st == T2S_OK && scene_push_name(&sels[n - 1], s->group_names[k])) st = T2S_NOMEM("allocation");
             }
             free(done);
             free(one);
@@ -332,7 +332,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
             char **nn_ = realloc(names, sizeof *nn_);
             if (ns_) sels = ns_;
             if (nn_) names = nn_;
-            if (!ns_ || !nn_) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+            if (!ns_ || !nn_) st = T2S_NOMEM("allocation");
             else {
                 memset(&sels[0], 0, sizeof sels[0]);
                 names[0] = NULL;
@@ -343,7 +343,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
                     char b[32];
                     const char *nm = s->kind == SRC_OBJ ? s->group_names[k] : NULL;
                     if (!nm || !nm[0]) { snprintf(b, sizeof b, "part%u", sels[0].n_names); nm = b; }
-                    if (scene_push_name(&sels[0], nm)) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                    if (scene_push_name(&sels[0], nm)) st = T2S_NOMEM("allocation");
                 }
             }
         }
@@ -368,7 +368,7 @@ static t2s_status manifest_build(mstate *m, const t2s_scene_opts *opts, t2s_scen
     uint32_t n_obj = 0;
     for (uint32_t i = 0; i < m->n_ents; i++) n_obj += m->ents[i].is_object;
     out->objects = calloc(n_obj ? n_obj : 1, sizeof *out->objects);
-    if (!out->objects) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!out->objects) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < m->n_ents; i++) {
         const entry *e = &m->ents[i];
         selection *sels;
@@ -395,10 +395,10 @@ static t2s_status manifest_build(mstate *m, const t2s_scene_opts *opts, t2s_scen
             scene_mesh_apply(&o->mesh, M);
             scene_front_apply(e->front, M, o->front);
             memcpy(o->transform, M, sizeof M);
-            if (!o->id || !o->cls || !o->source) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+            if (!o->id || !o->cls || !o->source) st = T2S_NOMEM("allocation");
         } else {
             t2s_scene_structure *ns = realloc(out->structure, (out->n_structure + n) * sizeof *ns);
-            if (!ns) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+            if (!ns) st = T2S_NOMEM("allocation");
             else {
                 out->structure = ns;
                 for (uint32_t k = 0; k < n; k++) {
@@ -501,7 +501,7 @@ done:
         const char *stx = opts && opts->scene_text ? opts->scene_text : (scene_text && scene_text[0] ? scene_text : "a bedroom");
         out->scene_text = scene_strdup(stx);
         out->up_z = m.up_z;
-        if (!out->path || !out->name || !out->scene_text) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!out->path || !out->name || !out->scene_text) st = T2S_NOMEM("allocation");
         else st = manifest_build(&m, opts, out);
     }
     for (uint32_t i = 0; i < m.n_srcs; i++) scene_source_free(&m.srcs[i]);

@@ -87,7 +87,7 @@ t2s_status scene_mesh_subset_groups(const t2s_mesh *m, const uint8_t *keep, uint
     memset(out, 0, sizeof *out);
     uint32_t *gmap = malloc(sizeof(uint32_t) * (n_groups ? n_groups : 1));
     uint32_t *vmap = malloc(sizeof(uint32_t) * (m->nv ? m->nv : 1));
-    if (!gmap || !vmap) { free(gmap); free(vmap); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!gmap || !vmap) { free(gmap); free(vmap); return T2S_NOMEM("allocation"); }
     uint32_t ng = 0;
     for (uint32_t g = 0; g < n_groups; g++) gmap[g] = keep[g] ? ng++ : UINT32_MAX;
     for (uint32_t v = 0; v < m->nv; v++) vmap[v] = UINT32_MAX;
@@ -115,7 +115,7 @@ t2s_status scene_mesh_subset_groups(const t2s_mesh *m, const uint8_t *keep, uint
         free(gmap);
         free(vmap);
         t2s_mesh_free(out);
-        return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        return T2S_NOMEM("allocation");
     }
     for (uint32_t v = 0; v < m->nv; v++) {
         uint32_t w = vmap[v];
@@ -166,12 +166,12 @@ int scene_gltf_part_names(const t2s_gltf_scene *g, const uint32_t *nodes, uint32
 t2s_status scene_gltf_select_subtree(const t2s_gltf_scene *g, const uint8_t *roots, selection *sel)
 {
     uint32_t *list = malloc(sizeof(uint32_t) * (g->n_nodes ? g->n_nodes : 1));
-    if (!list) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!list) return T2S_NOMEM("allocation");
     uint32_t n = 0;
     for (uint32_t i = 0; i < g->n_nodes; i++)
         if (scene_gltf_under(g, i, roots)) list[n++] = i;
     t2s_status st = t2s_gltf_merge_nodes(g, list, n, &sel->mesh);
-    if (st == T2S_OK && scene_gltf_part_names(g, list, n, sel)) st = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (st == T2S_OK && scene_gltf_part_names(g, list, n, sel)) st = T2S_NOMEM("allocation");
     free(list);
     return st;
 }
@@ -200,7 +200,7 @@ t2s_status scene_finish_parts(selection *sel)
     t2s_mesh *mm = &sel->mesh;
     if (!mm->face_group) {
         mm->face_group = calloc(mm->nf ? mm->nf : 1, sizeof(uint32_t));
-        if (!mm->face_group) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!mm->face_group) return T2S_NOMEM("allocation");
     }
     uint32_t ng = 0;
     for (uint32_t f = 0; f < mm->nf; f++)
@@ -208,7 +208,7 @@ t2s_status scene_finish_parts(selection *sel)
     while (sel->n_names < ng) {
         char b[32];
         snprintf(b, sizeof b, "part%u", sel->n_names);
-        if (scene_push_name(sel, b)) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (scene_push_name(sel, b)) return T2S_NOMEM("allocation");
     }
     return T2S_OK;
 }

@@ -50,7 +50,7 @@ static t2s_status utf8_to_cp(const char *s, size_t len, cpbuf *out)
         utf8proc_int32_t c;
         utf8proc_ssize_t k = utf8proc_iterate((const utf8proc_uint8_t *)s + i, (utf8proc_ssize_t)(len - i), &c);
         if (k <= 0) return t2s_fail(T2S_E_INPUT, "text is not valid UTF-8 (byte %zu)", i);
-        if (!cp_push(out, c)) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!cp_push(out, c)) return T2S_NOMEM("allocation");
         i += (size_t)k;
     }
     return T2S_OK;

@@ -225,7 +225,7 @@ t2s_status clip_tokenizer_load(const char *path, clip_tokenizer **out)
         return t2s_fail(T2S_E_INPUT, "%s: expected a folder, vocab.json or a .txt.gz BPE file", path);
     }
     clip_tokenizer *t = calloc(1, sizeof *t);
-    if (!t) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!t) return T2S_NOMEM("allocation");
     t2s_status st = oa ? load_openai(t, oa) : load_hf(t, hf_vocab, hf_merges);
     if (st == T2S_OK) st = clip_presplit_new(&t->presplit);
     if (st != T2S_OK) { clip_tokenizer_free(t); return st; }

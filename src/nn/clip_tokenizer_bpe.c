@@ -167,7 +167,7 @@ t2s_status clip_detokenize(const clip_tokenizer *t, const int32_t *ids, int n, i
         cap += strlen(t->strings + t->offset[ids[i]]);
     }
     unsigned char *raw = malloc(cap);
-    if (!raw) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!raw) return T2S_NOMEM("allocation");
     for (int i = 0; i < n; i++) {
         if (flags & CLIP_DECODE_SKIP_SPECIAL) {
             if (ids[i] == t->eot) break; /* what follows is padding */
@@ -193,7 +193,7 @@ t2s_status clip_detokenize(const clip_tokenizer *t, const int32_t *ids, int n, i
         else raw[w++] = raw[i++];
     }
     char *text = malloc(3 * w + 1);
-    if (!text) { free(raw); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!text) { free(raw); return T2S_NOMEM("allocation"); }
     size_t o = utf8_replace(raw, w, text);
     text[o] = 0;
     free(raw);

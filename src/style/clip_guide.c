@@ -18,7 +18,7 @@ t2s_status t2s_clip_guide_open(gpu_ctx *g, const char *dir, int fp16_weights, t2
                             "tools/get-clip.sh fetches one)", dir, needed[i]);
     }
     t2s_clip_guide *c = calloc(1, sizeof *c);
-    if (!c) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!c) return T2S_NOMEM("allocation");
     clip_model *m = NULL;
     t2s_status s = clip_model_load(dir, &m);
     if (s == T2S_OK) s = clip_gpu_load_ex(g, m, fp16_weights, &c->model);

@@ -308,7 +308,7 @@ static t2s_status load_run_job(edit_state *E, const char *run)
     const cJSON *edits = cJSON_GetObjectItemCaseSensitive(E->start, "edits");
     E->n_prev = cJSON_IsArray(edits) ? (uint32_t)cJSON_GetArraySize(edits) : 0;
     E->prev = calloc(E->n_prev ? E->n_prev : 1, sizeof *E->prev);
-    if (!E->prev) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!E->prev) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < E->n_prev; i++) T2S_TRY(t2s_edit_from_json(cJSON_GetArrayItem(edits, (int)i), what, &E->prev[i]));
     return T2S_OK;
 }
@@ -347,7 +347,7 @@ static t2s_status grow_objects(edit_state *E, uint32_t n)
     if (s2) E->stage2 = s2;
     uint8_t *r = realloc(E->retrain, n);
     if (r) E->retrain = r;
-    return o && s2 && r ? T2S_OK : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    return o && s2 && r ? T2S_OK : T2S_NOMEM("allocation");
 }
 
 static t2s_status copy_object(const stz_object *a, const float *a_stage2, uint32_t nf, stz_object *b, float **b_stage2)
@@ -361,11 +361,11 @@ static t2s_status copy_object(const stz_object *a, const float *a_stage2, uint32
     b->placements = NULL;
     if (a->n_placements) {
         b->placements = malloc(sizeof *b->placements * a->n_placements);
-        if (!b->placements) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!b->placements) return T2S_NOMEM("allocation");
         memcpy(b->placements, a->placements, sizeof *b->placements * a->n_placements);
     }
     if (a->rest.nv) T2S_TRY(t2s_mesh_copy(&a->rest, &b->rest));
-    if (!b->part_of_face || !b->part_color || !*b_stage2) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!b->part_of_face || !b->part_color || !*b_stage2) return T2S_NOMEM("allocation");
     memcpy(b->part_of_face, a->part_of_face, sizeof(uint32_t) * nf);
     memcpy(b->part_color, a->part_color, sizeof(float) * 3 * a->n_parts);
     memcpy(*b_stage2, a_stage2, sizeof(float) * 3 * a->n_parts);
@@ -378,7 +378,7 @@ static t2s_status record_placement(stz_object *o, const t2s_mesh *before, const 
 {
     if (!o->rest.nv) T2S_TRY(t2s_mesh_copy(before, &o->rest));
     t2s_placement *pl = realloc(o->placements, sizeof *pl * (o->n_placements + 1));
-    if (!pl) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!pl) return T2S_NOMEM("allocation");
     o->placements = pl;
     pl[o->n_placements++] = *p;
     return T2S_OK;
@@ -512,7 +512,7 @@ static t2s_status replay_edits(edit_state *E, const t2s_edit_job *ej, stz_object
     stz_ctx *c = &E->c;
     const uint32_t cap = c->scene.n_objects + E->n_prev + 1;
     stz_object *t = calloc(cap, sizeof *t);
-    if (!t) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!t) return T2S_NOMEM("allocation");
     t2s_status s = T2S_OK;
     for (uint32_t k = 0; s == T2S_OK && k < E->n_prev; k++) {
         const t2s_edit *e = &E->prev[k];
@@ -534,7 +534,7 @@ static t2s_status replay_edits(edit_state *E, const t2s_edit_job *ej, stz_object
                 if (t[i].rest.nv) s = t2s_mesh_copy(&t[i].rest, &t[n - 1].rest);
                 if (s == T2S_OK && t[i].n_placements) {
                     t[n - 1].placements = malloc(sizeof *t[i].placements * t[i].n_placements);
-                    if (!t[n - 1].placements) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+                    if (!t[n - 1].placements) s = T2S_NOMEM("allocation");
                     else {
                         memcpy(t[n - 1].placements, t[i].placements, sizeof *t[i].placements * t[i].n_placements);
                         t[n - 1].n_placements = t[i].n_placements;
@@ -624,10 +624,10 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
     T2S_TRY(stz_stage_parts(c));
     E->stage2 = calloc(c->scene.n_objects, sizeof *E->stage2);
     E->retrain = calloc(c->scene.n_objects, 1);
-    if (!E->stage2 || !E->retrain) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!E->stage2 || !E->retrain) return T2S_NOMEM("allocation");
     for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
         const uint32_t n = 3 * c->objects[oi].n_parts;
-        if (!(E->stage2[oi] = malloc(sizeof(float) * (n ? n : 1)))) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!(E->stage2[oi] = malloc(sizeof(float) * (n ? n : 1)))) return T2S_NOMEM("allocation");
         memcpy(E->stage2[oi], c->objects[oi].part_color, sizeof(float) * n);
     }
     T2S_TRY(stz_stage_base(c));

@@ -65,7 +65,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
         return t2s_fail(T2S_E_USAGE, "histogram loss: %u images of %ux%u are too large for one device binding",
                         d->batch, d->width, d->height);
     t2s_hist_plan *p = calloc(1, sizeof *p);
-    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p) return T2S_NOMEM("allocation");
     p->gpu = gpu;
     p->d = *d;
     p->hw = (uint32_t)hw;

@@ -149,7 +149,7 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
 {
     *out = NULL;
     t2s_matlib *lib = calloc(1, sizeof *lib);
-    if (!lib) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!lib) return T2S_NOMEM("allocation");
     lib->gpu = gpu;
     lib->seed = seed;
     t2s_mat_user u = { 0 };
@@ -162,7 +162,7 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
         lib->count = lib->n_enum = n_sources(lib) * T2S_MAT_VARIANTS * T2S_MAT_TINTS;
         lib->params = malloc(sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * lib->count);
         lib->tile_m = malloc(sizeof(float) * lib->count);
-        if (!lib->params || !lib->tile_m) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!lib->params || !lib->tile_m) s = T2S_NOMEM("allocation");
     }
     if (s == T2S_OK) {
         build_table(lib);
@@ -279,7 +279,7 @@ t2s_status t2s_matlib_render(t2s_matlib *lib, uint32_t i, uint32_t size, t2s_ima
     gpu_buf b;
     T2S_TRY(gpu_alloc(lib->gpu, sizeof(float) * 3 * plane, &b));
     float *host = malloc(sizeof(float) * 3 * plane);
-    t2s_status s = host ? t2s_matlib_render_batch(lib, i, 1, size, b) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = host ? t2s_matlib_render_batch(lib, i, 1, size, b) : T2S_NOMEM("allocation");
     if (s == T2S_OK) s = gpu_download(lib->gpu, b, 0, host, sizeof(float) * 3 * plane);
     gpu_free(lib->gpu, &b);
     if (s == T2S_OK) s = t2s_image_alloc(out, size, size, 0);

@@ -100,10 +100,10 @@ static t2s_status list_textures(const char *dir, file_list *out)
         if (out->n == cap) {
             cap = cap ? 2 * cap : 16;
             char **nf = realloc(out->name, cap * sizeof *nf);
-            if (!nf) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+            if (!nf) { s = T2S_NOMEM("allocation"); break; }
             out->name = nf;
         }
-        if (!(out->name[out->n] = strdup(e->d_name))) { s = t2s_fail(T2S_E_RUNTIME, "out of memory"); break; }
+        if (!(out->name[out->n] = strdup(e->d_name))) { s = T2S_NOMEM("allocation"); break; }
         out->n++;
     }
     closedir(d);
@@ -243,7 +243,7 @@ static t2s_status user_alloc(t2s_mat_user *u, uint32_t n)
     u->tile_m = calloc(n, sizeof *u->tile_m);
     u->surfaces = calloc(n, sizeof *u->surfaces);
     u->texels = malloc(sizeof(uint32_t) * T2S_MAT_USER_SIZE * T2S_MAT_USER_SIZE * n);
-    if (!u->names || !u->tile_m || !u->surfaces || !u->texels) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!u->names || !u->tile_m || !u->surfaces || !u->texels) return T2S_NOMEM("allocation");
     return T2S_OK;
 }
 

@@ -15,9 +15,9 @@ t2s_status stz_fit_create(gpu_ctx *g, const t2s_render_geom *geom, const stz_fit
     t2s_render_opts_default(&f->ro);
     const uint32_t V = d->views_per_set, S = d->size;
     f->sets = calloc(d->n_sets, sizeof *f->sets);
-    if (!f->sets) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!f->sets) return T2S_NOMEM("allocation");
     f->vis_seq = calloc(d->n_sets, sizeof *f->vis_seq);
-    if (!f->vis_seq) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!f->vis_seq) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < d->n_sets; i++) {
         T2S_TRY(t2s_viewset_create(g, V, S, S, 1, &f->sets[i]));
         T2S_TRY(t2s_viewset_set_views(&f->sets[i], d->views + (size_t)i * V));
@@ -51,7 +51,7 @@ t2s_status stz_fit_create(gpu_ctx *g, const t2s_render_geom *geom, const stz_fit
         if (st == T2S_OK) st = gpu_upload(g, f->view_text.buf, 0, vt, (uint64_t)d->n_sets * f->n_clip * 4);
         free(vt);
         T2S_TRY(st);
-        if (!(f->vt_host = malloc(sizeof(int32_t) * f->n_clip))) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!(f->vt_host = malloc(sizeof(int32_t) * f->n_clip))) return T2S_NOMEM("allocation");
         T2S_TRY(nn_tensor_alloc_2d(g, 1, 1, &f->clip_loss));
         if (augmented) {
             const uint64_t cpx = (uint64_t)f->n_clip * 3 * f->clip_size * f->clip_size;
@@ -178,7 +178,7 @@ t2s_status stz_fit_randomize(stz_fit *f, uint64_t key)
     if (!f->aug_params.chunk) return T2S_OK;
     const uint32_t V = f->d.views_per_set, per = 1 + f->d.crops, S = f->d.size;
     t2s_augment_params *p = malloc(f->n_clip * sizeof *p);
-    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p) return T2S_NOMEM("allocation");
     t2s_augment_opts o;
     t2s_augment_opts_default(&o);
     o.crop_min = f->d.crop_min;
@@ -221,7 +221,7 @@ t2s_status stz_fit_eval_stream(stz_fit *f, stz_eval_record_fn record, void *user
     int *labels = calloc(per, sizeof *labels);
     int32_t *vt = calloc(per, sizeof *vt);
     gpu_seq *seq = NULL;
-    t2s_status s = views && labels && vt ? gpu_seq_create(f->g, &seq) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = views && labels && vt ? gpu_seq_create(f->g, &seq) : T2S_NOMEM("allocation");
     if (s == T2S_OK) {
         record(user, seq);
         s = gpu_seq_end(seq);

@@ -15,7 +15,7 @@ t2s_status stz_palette_create(gpu_ctx *g, uint32_t n_opt, const float *init, uin
     pal->nv = nv;
     const uint32_t rows = n_opt + n_fixed;
     float *p0 = malloc(sizeof(float) * 3 * (n_opt ? n_opt : 1));
-    if (!p0) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p0) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < 3 * n_opt; i++) {
         float c = init ? init[i] : 0.5f;
         c = c < 0.002f ? 0.002f : c > 0.998f ? 0.998f : c; /* atanh stays finite */
@@ -126,7 +126,7 @@ t2s_status stz_palette_set_colors(stz_palette *pal, const float *colors)
 {
     if (!pal->n_opt) return T2S_OK;
     float *p = malloc(sizeof(float) * 3 * pal->n_opt);
-    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i < 3 * pal->n_opt; i++) {
         float c = colors[i] < 0.002f ? 0.002f : colors[i] > 0.998f ? 0.998f : colors[i]; /* atanh stays finite */
         p[i] = atanhf(2.0f * c - 1.0f);
@@ -141,7 +141,7 @@ t2s_status stz_palette_set_colors(stz_palette *pal, const float *colors)
 t2s_status stz_palette_colors(stz_palette *pal, float *out)
 {
     float *p = malloc(sizeof(float) * 3 * (pal->n_opt ? pal->n_opt : 1));
-    if (!p) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!p) return T2S_NOMEM("allocation");
     t2s_status s = nn_tensor_download(pal->g, &pal->p, p);
     for (uint32_t i = 0; s == T2S_OK && i < 3 * pal->n_opt; i++) out[i] = 0.5f + 0.5f * tanhf(p[i]);
     free(p);
@@ -152,7 +152,7 @@ static t2s_status save_tensor(gpu_ctx *g, t2s_ckpt *c, const char *prefix, const
 {
     uint64_t n = nn_numel(t);
     float *buf = malloc(n * 4 + 4);
-    if (!buf) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!buf) return T2S_NOMEM("allocation");
     char key[64];
     snprintf(key, sizeof key, "%s.%s", prefix, name);
     t2s_status s = nn_tensor_download(g, t, buf);
@@ -166,7 +166,7 @@ static t2s_status load_tensor(gpu_ctx *g, const t2s_ckpt *c, const char *prefix,
 {
     uint64_t n = nn_numel(t);
     float *buf = malloc(n * 4 + 4);
-    if (!buf) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!buf) return T2S_NOMEM("allocation");
     char key[64];
     snprintf(key, sizeof key, "%s.%s", prefix, name);
     t2s_status s = t2s_ckpt_read_exact(c, key, buf, n * 4, what);

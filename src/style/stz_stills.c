@@ -30,12 +30,12 @@ t2s_status stz_render_stills(gpu_ctx *g, const t2s_mesh *m, const float *col, co
     }
     if (s == T2S_OK) {
         *images = malloc(px * 12);
-        if (!*images) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!*images) s = T2S_NOMEM("allocation");
         else s = gpu_download(g, img, 0, *images, px * 12);
     }
     if (s == T2S_OK && mask) {
         *mask = malloc(px * 4);
-        if (!*mask) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+        if (!*mask) s = T2S_NOMEM("allocation");
         else s = gpu_download(g, msk, 0, *mask, px * 4);
     }
     if (s != T2S_OK) {

@@ -27,7 +27,7 @@ t2s_status stz_target_palette_compute(const t2s_image *target, uint32_t k, uint6
     uint32_t *assign = calloc(n, sizeof *assign);
     if (!lin || !lab || !d || !assign) {
         free(lin), free(lab), free(d), free(assign), t2s_image_free(&small);
-        return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        return T2S_NOMEM("allocation");
     }
     for (uint32_t i = 0; i < n; i++) {
         for (int c = 0; c < 3; c++) {

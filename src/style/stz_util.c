@@ -92,7 +92,7 @@ t2s_status stz_planar_uv_mesh(const t2s_mesh *in, float tile, t2s_mesh *out)
     out->nrm = malloc(sizeof(float) * 9 * in->nf);
     out->uv = malloc(sizeof(float) * 6 * in->nf);
     out->tri = malloc(sizeof(uint32_t) * 3 * in->nf);
-    if (!out->pos || !out->nrm || !out->uv || !out->tri) { t2s_mesh_free(out); return t2s_fail(T2S_E_RUNTIME, "out of memory"); }
+    if (!out->pos || !out->nrm || !out->uv || !out->tri) { t2s_mesh_free(out); return T2S_NOMEM("allocation"); }
     for (uint32_t f = 0; f < in->nf; f++) {
         const float *p[3];
         for (int k = 0; k < 3; k++) p[k] = in->pos + 3 * in->tri[3 * f + k];

@@ -40,7 +40,7 @@ t2s_status stz_object_views(const t2s_scene_object *o, uint64_t key, uint32_t n,
     memcpy(vo.center, center, sizeof center);
     memcpy(vo.front, o->front, sizeof vo.front);
     t2s_camera *cams = malloc(n * sizeof *cams);
-    if (!cams) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!cams) return T2S_NOMEM("allocation");
     t2s_cameras_object(key, n, &vo, cams);
     t2s_rng r;
     t2s_rng_init(&r, t2s_rng_key(key, 0xb9, 0));
@@ -78,7 +78,7 @@ t2s_status stz_stream_step(const stz_view_stream *vs, uint64_t step, t2s_render_
     const uint32_t n = STZ_FIXED_SETS * vs->per;
     t2s_render_view *all = malloc(n * sizeof *all);
     int *lab = malloc(n * sizeof *lab);
-    t2s_status s = all && lab ? stz_object_views(vs->o, vs->key, n, 1, all, lab) : t2s_fail(T2S_E_RUNTIME, "out of memory");
+    t2s_status s = all && lab ? stz_object_views(vs->o, vs->key, n, 1, all, lab) : T2S_NOMEM("allocation");
     if (s == T2S_OK) {
         memcpy(views, all + *set * vs->per, vs->per * sizeof *views);
         if (labels) memcpy(labels, lab + *set * vs->per, vs->per * sizeof *labels);
