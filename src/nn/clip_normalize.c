@@ -9,26 +9,13 @@
 #include <string.h>
 #include <utf8proc.h>
 
+#include "core/vec_i32.h"
+
 /* ------------------------------------------------------------------------------------------ */
 /* Small containers                                                                            */
 
-typedef struct cpbuf { /* a growable array of Unicode code points */
-    int32_t *v;
-    size_t n, cap;
-} cpbuf;
-
-static int cp_push(cpbuf *b, int32_t c)
-{
-    if (b->n == b->cap) {
-        size_t cap = b->cap ? 2 * b->cap : 64;
-        int32_t *v = realloc(b->v, cap * sizeof *v);
-        if (!v) return 0;
-        b->v = v;
-        b->cap = cap;
-    }
-    b->v[b->n++] = c;
-    return 1;
-}
+typedef t2s_vec_i32 cpbuf; /* a growable array of Unicode code points */
+#define cp_push t2s_vec_i32_push
 
 static void cp_swap(cpbuf *a, cpbuf *b)
 {

@@ -7,28 +7,14 @@
 
 #include "core/log.h"
 #include "nn/clip_normalize.h"
+#include "core/vec_i32.h"
 #include "nn/clip_tokenizer_internal.h"
 
 /* ------------------------------------------------------------------------------------------ */
 /* Encoding                                                                                    */
 
-typedef struct idbuf {
-    int32_t *v;
-    int n, cap;
-} idbuf;
-
-static int id_push(idbuf *b, int32_t id)
-{
-    if (b->n == b->cap) {
-        int cap = b->cap ? 2 * b->cap : 64;
-        int32_t *v = realloc(b->v, (size_t)cap * sizeof *v);
-        if (!v) return 0;
-        b->v = v;
-        b->cap = cap;
-    }
-    b->v[b->n++] = id;
-    return 1;
-}
+typedef t2s_vec_i32 idbuf; /* token ids */
+#define id_push t2s_vec_i32_push
 
 /* BPE of one pre-split piece (raw UTF-8 bytes): merge the lowest-ranked adjacent pair, every
  * non-overlapping occurrence left to right, until no adjacent pair is a merge. */
@@ -85,7 +71,7 @@ t2s_status clip_encode(const clip_tokenizer *t, const char *text, int32_t **ids,
     free(norm);
     if (st != T2S_OK) { free(e.out.v); return st; }
     *ids = e.out.v;
-    *n = e.out.n;
+    *n = (int)e.out.n;
     return T2S_OK;
 }
 
