@@ -7,7 +7,9 @@
 // are 4 wide, the 4th 0.
 // indexed: row i is vertex idx[i] (the visible-set evaluation, style/lnsf_visible.c): F, D and
 // part are the compact rows, colour / offset / their gradients are per vertex; a row with
-// idx < 0 (padding) writes nothing forward and a zero gradient backward.
+// idx < 0 (padding) writes nothing forward and a zero gradient backward. indexed 2 (backward
+// only): the same, except that F and D are per vertex (a forward over every vertex, as for the
+// displacement head, whose offsets every vertex needs before the raster).
 //!variant fwd -DFWD=1
 //!variant bwd -DBWD=1
 layout(local_size_x = 256) in;
@@ -41,9 +43,9 @@ void main()
         return;
     }
 #endif
-    uint v = uint(vi), pt = uint(part[i]);
+    uint v = uint(vi), pt = uint(part[i]), fi = pc.indexed == 2u ? v : i;
     for (uint c = 0u; c < 3u; c++) {
-        float fv = f[3u * i + c];
+        float fv = f[3u * fi + c];
         float x = base[3u * pt + c] + pc.alpha * fv;
 #ifdef FWD
         col[3u * v + c] = clamp(x, 0.0, 1.0);
@@ -59,6 +61,6 @@ void main()
 #ifdef FWD
     off[v] = pc.disp_scale * dsp[i];
 #else
-    dzd[i] = pc.disp_scale * doff[v] * (1.0 - dsp[i] * dsp[i]);
+    dzd[i] = pc.disp_scale * doff[v] * (1.0 - dsp[fi] * dsp[fi]);
 #endif
 }

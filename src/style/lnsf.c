@@ -42,7 +42,7 @@ void t2s_lnsf_destroy(t2s_lnsf *l)
     t2s_optim_destroy(&l->opt);
     nn_tensor *all[] = {&l->part, &l->base, &l->x0, &l->h[1], &l->h[2], &l->h[3], &l->h[4], &l->h5c, &l->h5d,
                         &l->f, &l->d, &l->da, &l->db, &l->dzc, &l->dzd, &l->emb_acc, &l->x0c, &l->vis_flag,
-                        &l->vis_idx, &l->vis_part, &l->vis_count, &l->w6s};
+                        &l->vis_idx, &l->vis_part, &l->vis_count, &l->w6s, &l->vis_ga, &l->vis_gb};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
         if (all[i]->buf.chunk) nn_tensor_free(l->gpu, all[i]);
     l->gpu = NULL;
@@ -119,15 +119,36 @@ t2s_status t2s_lnsf_set_inputs(t2s_lnsf *l, const float *pos, const float *eig, 
 }
 
 /* The rows one recorded pass works on: every vertex (idx NULL: row i is vertex i), or the first
- * `rows` compact rows of the visible-set evaluation (row i is vertex idx[i], -1 for padding). */
+ * `rows` compact rows of the visible-set evaluation (row i is vertex idx[i], -1 for padding).
+ * gather (backward only): the forward ran on every vertex, so the activations are per vertex
+ * and the backward gathers the compact rows' copies as it goes (t2s_lnsf_record_backward_gathered). */
 typedef struct lnsf_rows {
     uint32_t n;
     const nn_tensor *x0, *part, *idx;
+    int gather;
 } lnsf_rows;
 
-static lnsf_rows all_rows(t2s_lnsf *l) { return (lnsf_rows){l->cfg.n_points, &l->x0, &l->part, NULL}; }
+static lnsf_rows all_rows(t2s_lnsf *l) { return (lnsf_rows){l->cfg.n_points, &l->x0, &l->part, NULL, 0}; }
 
 static nn_tensor rows_of(const nn_tensor *t, uint32_t n) { return nn_view_rows(t, 0, n); }
+
+/* dst[i] = src[vis_idx[i]] for the first `rows` compact rows (zeros for padding); cols % 4 == 0 */
+static void gather_rows(t2s_lnsf *l, gpu_seq *s, const nn_tensor *src, const nn_tensor *dst, uint32_t rows, uint32_t cols)
+{
+    GPU_ASSERT(src->off == 0 && dst->off == 0 && cols % 4 == 0, "lnsf: gathered rows must start their buffers");
+    struct { uint32_t rows, cols4, unused; } pc = {rows, cols / 4, 0};
+    gpu_buf b[3] = {src->buf, l->vis_idx.buf, dst->buf};
+    dispatch_1d(s, GPU_OP_lnsf_gather, b, 3, &pc, sizeof pc, (uint64_t)rows * (cols / 4));
+}
+
+/* An activation [rows x 256] as the backward reads it: the forward's own rows, or (R->gather)
+ * the compact rows' copy of the per-vertex activation, gathered into slot now. */
+static nn_tensor act_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *full, const nn_tensor *slot)
+{
+    if (!R->gather) return rows_of(full, R->n);
+    gather_rows(l, s, full, slot, R->n, W);
+    return rows_of(slot, R->n);
+}
 
 /* CPU devices: the fused row passes of shaders/style/lnsf_rows.comp (one invocation per 4
  * columns of a row, or per 4 columns of all rows); GPUs keep the generic element-wise ops, whose
@@ -235,15 +256,18 @@ static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, co
     const uint32_t n = R->n;
     int disp = l->cfg.displacement && doffset;
     if (l->cfg.displacement && !doffset) gpu_cmd_fill(s, l->opt.grad.buf, 0); /* the unused head's gradients: 0 */
+    /* indexed 1: F and D at the compact rows; 2 (gather): at the vertices, from the full forward */
     struct { uint32_t n, has_disp; float alpha, scale; uint32_t indexed; } pc = {
-        n, (uint32_t)disp, T2S_LNSF_ALPHA, T2S_LNSF_DISP_SCALE, (uint32_t)(R->idx != NULL)};
+        n, (uint32_t)disp, T2S_LNSF_ALPHA, T2S_LNSF_DISP_SCALE, R->idx ? (R->gather ? 2u : 1u) : 0u};
     gpu_buf b[9] = {l->f.buf, disp ? l->d.buf : l->f.buf, R->part->buf, l->base.buf, dcolour->buf,
                     disp ? doffset->buf : dcolour->buf, l->dzc.buf, disp ? l->dzd.buf : l->dzc.buf,
                     R->idx ? R->idx->buf : l->part.buf};
     GPU_ASSERT(dcolour->off == 0 && (!doffset || doffset->off == 0), "lnsf: gradients must start their buffers");
+    GPU_ASSERT(!R->gather || l->vis_ga.buf.chunk, "lnsf: gathered backward without its scratch rows");
     dispatch_1d(s, GPU_OP_lnsf_head_bwd, b, 9, &pc, sizeof pc, n);
-    nn_tensor h[5], h5c = rows_of(&l->h5c, n), da = rows_of(&l->da, n), dbuf = rows_of(&l->db, n);
-    for (int k = 1; k <= 4; k++) h[k] = rows_of(&l->h[k], n);
+    /* gathered activations live in two scratch slots, each overwritten once its rows are read */
+    const nn_tensor *ga = &l->vis_ga, *gb = &l->vis_gb;
+    nn_tensor h5c = act_rows(l, s, R, &l->h5c, ga), da = rows_of(&l->da, n), dbuf = rows_of(&l->db, n);
     /* colour head, dZc 4 wide with a zero 4th column: dW6 through a 4-row scratch (its first
      * three rows copied), db6 over 4 columns (b6 is padded to 4), dx from the first three */
     nn_tensor dzc4 = rows_of(&l->dzc, n), dzc3 = dzc4, gw6 = gv(l, L->w[6], 3, W), w6 = pv(l, L->w[6], 3, W);
@@ -254,22 +278,27 @@ static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, co
     sum_rows_into(l, s, &dzc4, L->b[6], 4);
     nn_matmul(s, &dzc3, &w6, NULL, &da, 0, NN_ACT_NONE);
     relu_bwd_bias(l, s, &h5c, &da, L->b[5]);
-    dense_bwd(l, s, &da, &h[4], L->w[5], W, W, &dbuf, 0);
+    nn_tensor hk = act_rows(l, s, R, &l->h[4], gb);
+    dense_bwd(l, s, &da, &hk, L->w[5], W, W, &dbuf, 0);
     if (disp) {
-        nn_tensor h5d = rows_of(&l->h5d, n), dzd = rows_of(&l->dzd, n);
+        nn_tensor h5d = act_rows(l, s, R, &l->h5d, ga), dzd = rows_of(&l->dzd, n);
         dense_bwd(l, s, &dzd, &h5d, L->dw6, 1, W, &da, 0);
         sum_rows_into(l, s, &dzd, L->db6, 1);
         relu_bwd_bias(l, s, &h5d, &da, L->db5);
-        dense_bwd(l, s, &da, &h[4], L->dw5, W, W, &dbuf, NN_ACCUMULATE);
+        dense_bwd(l, s, &da, &hk, L->dw5, W, W, &dbuf, NN_ACCUMULATE);
     }
-    /* trunk: g holds dL/dh_k */
+    /* trunk: g holds dL/dh_k; h_k sits in gb, h_(k-1) goes to the other slot */
     nn_tensor *g = &dbuf, *o = &da;
+    const nn_tensor *next = ga;
     for (int k = 4; k >= 2; k--) {
-        relu_bwd_bias(l, s, &h[k], g, L->b[k]);
-        dense_bwd(l, s, g, &h[k - 1], L->w[k], W, W, o, 0);
+        relu_bwd_bias(l, s, &hk, g, L->b[k]);
+        nn_tensor hp = act_rows(l, s, R, &l->h[k - 1], next);
+        dense_bwd(l, s, g, &hp, L->w[k], W, W, o, 0);
         nn_tensor *t = g; g = o; o = t;
+        hk = hp;
+        next = next == ga ? gb : ga;
     }
-    relu_bwd_bias(l, s, &h[1], g, L->b[1]);
+    relu_bwd_bias(l, s, &hk, g, L->b[1]);
     dense_bwd(l, s, g, R->x0, L->w[1], W, T2S_LNSF_IN, NULL, 0);
     nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
     nn_embedding_bwd(s, R->part, g, &l->emb_acc, &de, 0);
@@ -286,12 +315,8 @@ void t2s_lnsf_record_forward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, nn_
     GPU_ASSERT(l->vis_idx.buf.chunk, "lnsf: visible-set forward before t2s_lnsf_visible_alloc");
     GPU_ASSERT(rows >= 1 && rows <= l->cfg.n_points, "lnsf: %u visible rows of %u", rows, l->cfg.n_points);
     nn_tensor idx = rows_of(&l->vis_idx, rows), part = rows_of(&l->vis_part, rows), x0 = rows_of(&l->x0c, rows);
-    /* gather the features; padding rows (-1) get zeros */
-    struct { uint32_t rows, cols4, unused; } pc = {rows, T2S_LNSF_IN / 4, 0};
-    gpu_buf b[3] = {l->x0.buf, l->vis_idx.buf, l->x0c.buf};
-    GPU_ASSERT(l->x0.off == 0 && l->x0c.off == 0, "lnsf: feature rows must start their buffers");
-    dispatch_1d(s, GPU_OP_lnsf_gather, b, 3, &pc, sizeof pc, (uint64_t)rows * (T2S_LNSF_IN / 4));
-    lnsf_rows R = {rows, &x0, &part, &idx};
+    gather_rows(l, s, &l->x0, &l->x0c, rows, T2S_LNSF_IN); /* the features; padding rows (-1) get zeros */
+    lnsf_rows R = {rows, &x0, &part, &idx, 0};
     record_forward_rows(l, s, &R, colour, NULL);
 }
 
@@ -299,8 +324,19 @@ void t2s_lnsf_record_backward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, co
 {
     GPU_ASSERT(l->vis_idx.buf.chunk, "lnsf: visible-set backward before t2s_lnsf_visible_alloc");
     nn_tensor idx = rows_of(&l->vis_idx, rows), part = rows_of(&l->vis_part, rows), x0 = rows_of(&l->x0c, rows);
-    lnsf_rows R = {rows, &x0, &part, &idx};
+    lnsf_rows R = {rows, &x0, &part, &idx, 0};
     record_backward_rows(l, s, &R, dcolour, NULL);
+}
+
+void t2s_lnsf_record_backward_gathered(t2s_lnsf *l, gpu_seq *s, uint32_t rows, const nn_tensor *dcolour,
+                                       const nn_tensor *doffset)
+{
+    GPU_ASSERT(l->vis_ga.buf.chunk, "lnsf: gathered backward before t2s_lnsf_visible_alloc of a displacement model");
+    GPU_ASSERT(rows >= 1 && rows <= l->cfg.n_points, "lnsf: %u visible rows of %u", rows, l->cfg.n_points);
+    nn_tensor idx = rows_of(&l->vis_idx, rows), part = rows_of(&l->vis_part, rows), x0 = rows_of(&l->x0c, rows);
+    gather_rows(l, s, &l->x0, &l->x0c, rows, T2S_LNSF_IN);
+    lnsf_rows R = {rows, &x0, &part, &idx, 1};
+    record_backward_rows(l, s, &R, dcolour, doffset);
 }
 
 void t2s_lnsf_record_step(t2s_lnsf *l, gpu_seq *s) { t2s_optim_record_step(&l->opt, s); }

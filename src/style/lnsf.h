@@ -18,9 +18,9 @@
  * would either cap the part count or waste 1st-layer columns on every point.
  *
  * Training: forward and backward over all N points are recorded into one gpu_seq (features are
- * built once by t2s_lnsf_set_inputs), then the Adam step (style/optim.h) on every weight; or, for
- * fixed geometry, over the vertices the step's views see only (t2s_lnsf_vstep, below), with the
- * same gradients.
+ * built once by t2s_lnsf_set_inputs), then the Adam step (style/optim.h) on every weight; or
+ * over the vertices the step's views see only, with the same gradients: for fixed geometry the
+ * whole step (t2s_lnsf_vstep, below), with displacement the backward (t2s_lnsf_dstep).
  * Gradients: t2s_lnsf_record_backward OVERWRITES lnsf->opt.grad. Weights, Adam moments, the
  * schedule and B are saved/loaded through the project's checkpoint container. */
 #ifndef T2S_STYLE_LNSF_H
@@ -73,6 +73,7 @@ typedef struct t2s_lnsf {
     nn_tensor vis_flag;         /* [N] uint32: seen by the view set */
     nn_tensor vis_idx, vis_part;/* [N] int32: compact row -> vertex, its part; -1 past the count */
     nn_tensor vis_count;        /* [1] uint32 */
+    nn_tensor vis_ga, vis_gb;   /* [N x 256] displacement models: the gathered backward's activation rows */
     int have_inputs;
 } t2s_lnsf;
 
@@ -88,7 +89,7 @@ void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *seq, nn_tensor *colour, nn_te
  * Uses the activations of the forward recorded before it in the same sequence. */
 void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *seq, const nn_tensor *dcolour, const nn_tensor *doffset);
 
-/* Visible-set evaluation (fixed geometry; the detail stage without displacement). A step's
+/* Visible-set evaluation (the detail stage's training step). A step's
  * views see only part of the object: vertices no sample's triangle touches get exactly zero
  * colour gradient, so their rows add exactly zero to every weight gradient, and their colours
  * are never read. The field is evaluated on the compact rows of the visible vertices (ascending,
@@ -98,15 +99,20 @@ void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *seq, const nn_tensor *dcolou
 t2s_status t2s_lnsf_visible_alloc(t2s_lnsf *l);
 struct t2s_viewset;
 struct t2s_render_geom;
-/* Mark the vertices the samples of view set vs (its visibility pass run) cover and compact them
- * into vis_idx / vis_part / vis_count. */
-void t2s_lnsf_record_visible(t2s_lnsf *l, gpu_seq *s, const struct t2s_viewset *vs, const struct t2s_render_geom *geom);
+/* Mark the vertices the samples of the n_sets view sets vs (their visibility passes run, or
+ * recorded before in s) cover and compact them into vis_idx / vis_part / vis_count. */
+void t2s_lnsf_record_visible(t2s_lnsf *l, gpu_seq *s, const struct t2s_viewset *const *vs, uint32_t n_sets,
+                             const struct t2s_render_geom *geom);
 t2s_status t2s_lnsf_visible_count(t2s_lnsf *l, uint32_t *count);
 /* Forward on compact rows 0..rows-1 (rows >= the count), colours scattered into colour [N x 3]
  * (the other vertices' entries are left as they were). */
 void t2s_lnsf_record_forward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, nn_tensor *colour);
 /* Backward from dcolour [N x 3] (read at the compact rows' vertices) to l->opt.grad (overwritten). */
 void t2s_lnsf_record_backward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, const nn_tensor *dcolour);
+/* The same after a forward over every vertex (t2s_lnsf_record_forward): the compact rows'
+ * features and activations are gathered from the per-vertex ones first; doffset [N] or NULL. */
+void t2s_lnsf_record_backward_gathered(t2s_lnsf *l, gpu_seq *s, uint32_t rows, const nn_tensor *dcolour,
+                                       const nn_tensor *doffset);
 
 /* One training step on the visible set, as the detail stage runs it: the caller's fit sequence
  * (render, losses, dL/dcolour into gcol) runs between t2s_lnsf_vstep_forward and _backward. The
@@ -115,7 +121,7 @@ void t2s_lnsf_record_backward_visible(t2s_lnsf *l, gpu_seq *s, uint32_t rows, co
 #define T2S_LNSF_ROW_STEP 1024u
 typedef struct t2s_lnsf_vstep {
     t2s_lnsf *net;
-    nn_tensor *col, *gcol;
+    nn_tensor *col, *gcol, *goff; /* goff: displacement steps (t2s_lnsf_dstep_init) */
     gpu_seq *mark, *fwd, *bwd;
     uint32_t row_step;
     uint32_t rows;    /* rows fwd/bwd are recorded for (0: none yet) */
@@ -126,6 +132,19 @@ t2s_status t2s_lnsf_vstep_init(t2s_lnsf_vstep *st, t2s_lnsf *net, nn_tensor *col
 t2s_status t2s_lnsf_vstep_forward(t2s_lnsf_vstep *st, const struct t2s_viewset *vs, const struct t2s_render_geom *geom);
 t2s_status t2s_lnsf_vstep_backward(t2s_lnsf_vstep *st);
 void t2s_lnsf_vstep_destroy(t2s_lnsf_vstep *st);
+
+/* The step of a displacement model. Every vertex's offset moves the mesh before the raster, so
+ * the forward runs on every vertex (t2s_lnsf_record_forward, colour and offset); the caller's
+ * step sequence then displaces, rasterises, takes the losses and dL/dcolour, dL/doffset, and
+ * ends with t2s_lnsf_record_visible over the view sets of that displaced raster. Both gradients
+ * are scattered through the samples' triangles only (render.h: visibility held fixed, fixed
+ * shading normals), so vertices outside that set have exactly zero gradients, and the backward
+ * (+ Adam, t2s_lnsf_dstep_backward) runs on the compact rows of the set, gathering their
+ * activations from the full forward: the gradients are the full backward's. */
+t2s_status t2s_lnsf_dstep_init(t2s_lnsf_vstep *st, t2s_lnsf *net, nn_tensor *gcol, nn_tensor *goff);
+/* After the caller's step sequence ran: reads the count, records the backward for its rows
+ * when they changed, runs it. */
+t2s_status t2s_lnsf_dstep_backward(t2s_lnsf_vstep *st);
 
 /* Tests: 1 records the generic element-wise ops (the GPU path) instead of the CPU devices'
  * fused row passes, which give the same bits. */

@@ -224,10 +224,11 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
     }
     detail_eval_ctx ev = {.net = &net, .fit = &fit, .col = &col, .gcol = &gcol, .off = disp ? &off : NULL,
                           .goff = &goff, .p0 = p0, .nrm = geom.nrm, .pos = geom.pos, .nv = dm.nv};
-    /* Fixed geometry: each step evaluates the field on the vertices its views see (the
-     * gradient is exactly the full evaluation's: style/lnsf.h); displaced geometry is only
-     * known after the forward, so that evaluates every vertex. */
-    if (!disp && (s = t2s_lnsf_vstep_init(&vstep, &net, &col, &gcol)) != T2S_OK) goto out;
+    /* Each step evaluates the field on the vertices its views see (the gradient is exactly the
+     * full evaluation's: style/lnsf.h); displaced geometry is only known after the forward, so
+     * there the forward covers every vertex and the backward the displaced raster's vertices. */
+    s = disp ? t2s_lnsf_dstep_init(&vstep, &net, &gcol, &goff) : t2s_lnsf_vstep_init(&vstep, &net, &col, &gcol);
+    if (s != T2S_OK) goto out;
     int start;
     if ((s = detail_restore_progress(c, oi, &net, &start, &gen)) != T2S_OK) goto out;
     if (start < 0) { /* a fresh start: the untrained field's losses first */
@@ -248,8 +249,8 @@ record:
                 stz_fit_record_disp(&gfit, seq[k], k, grey.buf, gcol2.buf, goff2.buf);
                 nn_axpy(seq[k], 1.0f, &goff2, &goff);
             }
-            t2s_lnsf_record_backward(&net, seq[k], &gcol, &goff);
-            t2s_lnsf_record_step(&net, seq[k]);
+            const t2s_viewset *seen[2] = {&fit.sets[k], gfit.g ? &gfit.sets[k] : NULL};
+            t2s_lnsf_record_visible(&net, seq[k], seen, gfit.g ? 2 : 1, &geom); /* backward: dstep */
         } else {
             stz_fit_record(&fit, seq[k], k, col.buf, gcol.buf); /* the field's passes: vstep */
         }
@@ -274,7 +275,7 @@ record:
         }
         if (!disp && (s = t2s_lnsf_vstep_forward(&vstep, &fit.sets[set], &geom)) != T2S_OK) goto out;
         if ((s = gpu_seq_run(seq[set])) != T2S_OK) goto out;
-        if (!disp && (s = t2s_lnsf_vstep_backward(&vstep)) != T2S_OK) goto out;
+        if ((s = disp ? t2s_lnsf_dstep_backward(&vstep) : t2s_lnsf_vstep_backward(&vstep)) != T2S_OK) goto out;
         if (disp && (stz_fit_overflowed(&fit) || (gfit.g && stz_fit_overflowed(&gfit)))) {
             /* displaced triangles needed more raster chunks than recorded: grow, re-record and
              * carry on from the next step */
