@@ -324,7 +324,9 @@ static void test_displaced_visible_equals_full(void **state)
 }
 
 /* The fused row passes of CPU devices (shaders/style/lnsf_rows.comp) against the generic
- * element-wise ops they replace (the GPU path): the same bits forward and backward. */
+ * element-wise ops they replace (the GPU path): the same bits forward and backward; likewise
+ * the fused passes reading storage buffers instead of texel views, and with the part
+ * embedding's gradient in its own pass (nn_embedding_bwd) instead of layer 1's row pass. */
 static void test_fused_rows_equal_generic(void **state)
 {
     (void)state;
@@ -338,10 +340,13 @@ static void test_fused_rows_equal_generic(void **state)
     tu_fill_uniform(base, NPARTS * 3, 0.2f, 0.8f, 4);
     for (uint32_t i = 0; i < n; i++) part[i] = (int32_t)((i * 5) % NPARTS);
     t2s_lnsf_cfg cfg = {n, NPARTS, 0, 3, T2S_OPTIM_DEFAULT(5e-3f)};
-    float *out[2][3];
+    enum { WAYS = 4 };
+    float *out[WAYS][3];
     uint32_t np = 0;
-    for (int generic = 0; generic < 2; generic++) {
-        t2s_lnsf_force_generic = generic;
+    for (int generic = 0; generic < WAYS; generic++) {
+        t2s_lnsf_force_generic = generic == 1;
+        t2s_lnsf_texel_rows = generic != 2;
+        t2s_lnsf_fuse_emb_grad = generic != 3;
         t2s_lnsf l;
         assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &l), T2S_OK);
         assert_int_equal(t2s_lnsf_set_inputs(&l, pos, eig, part, base), T2S_OK);
@@ -365,16 +370,21 @@ static void test_fused_rows_equal_generic(void **state)
         nn_tensor_free(tu_gpu, &col), nn_tensor_free(tu_gpu, &dc);
         t2s_lnsf_destroy(&l);
     }
-    t2s_lnsf_force_generic = 0;
+    t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1, t2s_lnsf_fuse_emb_grad = 1;
+    static const char *way[WAYS] = {"fused", "generic", "fused, storage rows", "fused, emb grad apart"};
     double gnorm = 0;
-    for (uint32_t i = 0; i < np; i++) {
-        gnorm += (double)out[0][1][i] * out[0][1][i];
-        if (out[0][1][i] != out[1][1][i]) fail_msg("gradient %u: fused %.9g, generic %.9g", i, out[0][1][i], out[1][1][i]);
-        if (memcmp(&out[0][0][i], &out[1][0][i], 4)) fail_msg("weight %u: fused %.9g, generic %.9g", i, out[0][0][i], out[1][0][i]);
-    }
+    for (uint32_t i = 0; i < np; i++) gnorm += (double)out[0][1][i] * out[0][1][i];
     assert_true(gnorm > 0);
-    assert_memory_equal(out[0][2], out[1][2], sizeof(float) * 3 * n);
-    for (int g = 0; g < 2; g++)
+    for (int w = 1; w < WAYS; w++) {
+        for (uint32_t i = 0; i < np; i++) {
+            if (memcmp(&out[0][1][i], &out[w][1][i], 4))
+                fail_msg("gradient %u: fused %.9g, %s %.9g", i, out[0][1][i], way[w], out[w][1][i]);
+            if (memcmp(&out[0][0][i], &out[w][0][i], 4))
+                fail_msg("weight %u: fused %.9g, %s %.9g", i, out[0][0][i], way[w], out[w][0][i]);
+        }
+        assert_memory_equal(out[0][2], out[w][2], sizeof(float) * 3 * n);
+    }
+    for (int g = 0; g < WAYS; g++)
         for (int k = 0; k < 3; k++) free(out[g][k]);
     free(pos), free(eig), free(dcol), free(part);
 }

@@ -1,6 +1,7 @@
 /* Stylization building blocks: histogram loss fwd+bwd on a batch of renders and LNSF fwd+bwd
  * over an object's vertices, each with its plain C reference (and PyTorch's LNSF) measured side by
- * side, and one detail-stage step at the paper preset with its stage breakdown. */
+ * side, and one detail-stage step at the paper preset with its stage breakdown (and the step of
+ * a displacement model, its backward on the visible vertices against every vertex). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -128,15 +129,37 @@ static int bench_lnsf(bench_ctx *b)
         nn_tensor_alloc_2d(g, n, 3, &col) != T2S_OK || nn_tensor_from_host(g, 2, (uint32_t[]){n, 3}, dcol, &dc) != T2S_OK ||
         gpu_seq_create(g, &s) != T2S_OK)
         goto done;
-    t2s_lnsf_record_forward(&l, s, &col, NULL);
-    t2s_lnsf_record_backward(&l, s, &dc, NULL);
+    /* the recording the stage uses, and beside it (interleaved, best of each) the same pass with
+     * the part embedding's gradient in its own pass, with the generic element-wise ops (the GPU
+     * path) instead of the CPU devices' fused row passes, and with the fused passes reading
+     * storage buffers instead of texel views; every variant gives the same bits */
+    enum { VARIANTS = 4 };
+    static const char *vname[VARIANTS] = {"lnsf fwd+bwd", "lnsf, emb grad apart", "lnsf, generic ops",
+                                          "lnsf, storage rows"};
+    gpu_seq *vs[VARIANTS] = {s, NULL, NULL};
+    for (int v = 0; v < VARIANTS; v++) {
+        if (v && gpu_seq_create(g, &vs[v]) != T2S_OK) goto done_v;
+        t2s_lnsf_fuse_emb_grad = v != 1;
+        t2s_lnsf_force_generic = v == 2;
+        t2s_lnsf_texel_rows = v != 3;
+        t2s_lnsf_record_forward(&l, vs[v], &col, NULL);
+        t2s_lnsf_record_backward(&l, vs[v], &dc, NULL);
+        t2s_lnsf_fuse_emb_grad = 1, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
+    }
+    double vms[VARIANTS];
+    for (int v = 0; v < VARIANTS; v++) vms[v] = 1e300;
     double t0 = bench_now_ms();
-    if (gpu_seq_run(s) != T2S_OK) goto done;
+    if (gpu_seq_run(s) != T2S_OK) goto done_v;
     int reps = bench_reps(b, bench_now_ms() - t0);
-    t0 = bench_now_ms();
+    if (reps < 2) reps = 2;
     for (int r = 0; r < reps; r++)
-        if (gpu_seq_run(s) != T2S_OK) goto done;
-    double gpu_ms = (bench_now_ms() - t0) / reps;
+        for (int v = 0; v < VARIANTS; v++) {
+            t0 = bench_now_ms();
+            if (gpu_seq_run(vs[v]) != T2S_OK) goto done_v;
+            double t = bench_now_ms() - t0;
+            if (t < vms[v]) vms[v] = t;
+        }
+    double gpu_ms = vms[0];
     /* C reference (double accumulation, one thread): timed on a slice of the points, scaled */
     uint32_t ref_n = b->quick ? 300 : 1200;
     float *p = malloc(sizeof(float) * l.lay.total), *dp = malloc(sizeof(float) * l.lay.total);
@@ -144,7 +167,7 @@ static int bench_lnsf(bench_ctx *b)
     if (!p || !dp || !rc3) {
         free(p); free(dp); free(rc3);
         T2S_NOMEM("malloc(bench reference)");
-        goto done;
+        goto done_v;
     }
     nn_tensor_download(g, &l.opt.param, p);
     t2s_lnsf_cfg rcfg = cfg;
@@ -159,8 +182,15 @@ static int bench_lnsf(bench_ctx *b)
     double fwd = 384.0 * 256 + 4.0 * 65536 + 768, flops = 2.0 * n * (fwd + 2 * fwd - 384.0 * 256);
     bench_result *r = bench_add(b, "lnsf fwd+bwd", "60000 pts, 5 x 256, colour head", gpu_ms, flops, "GFLOP/s", ref_ms, -1);
     snprintf(r->note, sizeof r->note, "C ref: double acc., 1 thread, timed on %u points", ref_n);
+    for (int v = 1; v < VARIANTS; v++) {
+        r = bench_add(b, vname[v], "60000 pts, 5 x 256, colour head", vms[v], flops, "GFLOP/s", -1, -1);
+        snprintf(r->note, sizeof r->note, "interleaved with 'lnsf fwd+bwd' (best of %d each): %.2fx its time", reps,
+                 vms[v] / gpu_ms);
+    }
     bench_torch_rows(b, "lnsf", (int)n, "pytorch lnsf fwd+bwd", "60000 pts, 384 in, 5 x 256", "lnsf fwd+bwd");
     rc = 0;
+done_v:
+    for (int v = 1; v < VARIANTS; v++) gpu_seq_destroy(vs[v]);
 done:
     gpu_seq_destroy(s);
     if (col.buf.chunk) nn_tensor_free(g, &col);
@@ -229,18 +259,33 @@ typedef struct detail_bench {
     nn_tensor col, gcol;
     t2s_lnsf_vstep st;
     gpu_seq *fit_seq, *scatter_seq, *shade_seq, *clipf_seq, *clipfb_seq, *adam_seq, *full_seq;
+    /* the same step with the displacement head (its own copy of the geometry, moved every step) */
+    t2s_lnsf dnet;
+    t2s_render_geom dgeom;
+    stz_fit dfit;
+    gpu_buf dp0;
+    nn_tensor dcol, dgcol, doff, dgoff;
+    t2s_lnsf_vstep dst;
+    gpu_seq *dvis_seq, *dfull_seq;
 } detail_bench;
 
 static void detail_bench_free(gpu_ctx *g, detail_bench *d)
 {
     gpu_seq *seqs[] = {d->fit_seq, d->scatter_seq, d->shade_seq, d->clipf_seq, d->clipfb_seq, d->adam_seq, d->full_seq};
     for (size_t i = 0; i < sizeof seqs / sizeof seqs[0]; i++) gpu_seq_destroy(seqs[i]);
+    gpu_seq_destroy(d->dvis_seq), gpu_seq_destroy(d->dfull_seq);
     t2s_lnsf_vstep_destroy(&d->st);
-    if (d->col.buf.chunk) nn_tensor_free(g, &d->col);
-    if (d->gcol.buf.chunk) nn_tensor_free(g, &d->gcol);
+    t2s_lnsf_vstep_destroy(&d->dst);
+    nn_tensor *ts[] = {&d->col, &d->gcol, &d->dcol, &d->dgcol, &d->doff, &d->dgoff};
+    for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++)
+        if (ts[i]->buf.chunk) nn_tensor_free(g, ts[i]);
+    gpu_free(g, &d->dp0);
     stz_fit_destroy(&d->fit);
+    stz_fit_destroy(&d->dfit);
     t2s_lnsf_destroy(&d->net);
+    t2s_lnsf_destroy(&d->dnet);
     t2s_render_geom_free(g, &d->geom);
+    t2s_render_geom_free(g, &d->dgeom);
     clip_gpu_free(d->guide.model);
     clip_model_free(d->cm);
     t2s_mesh_free(&d->m);
@@ -321,6 +366,60 @@ static t2s_status detail_bench_setup(gpu_ctx *g, detail_bench *d)
     return T2S_OK;
 }
 
+/* The displacement model's step, both ways the stage could record it: the backward on the
+ * vertices of the displaced raster (dvis_seq + t2s_lnsf_dstep_backward, as stage_detail.c) and
+ * on every vertex (dfull_seq). No grey geometry term here: it adds a second CLIP pass to both. */
+static t2s_status detail_disp_setup(gpu_ctx *g, detail_bench *d, const t2s_render_view *view)
+{
+    const uint32_t n = d->m.nv;
+    t2s_lnsf_cfg lc = {n, 8, 1, 1, T2S_OPTIM_DEFAULT(5e-4f)};
+    T2S_TRY(t2s_lnsf_create(g, &lc, &d->dnet));
+    T2S_TRY(t2s_lnsf_set_inputs(&d->dnet, d->pos, d->eig, d->part, d->base));
+    T2S_TRY(t2s_render_geom_upload(g, &d->m, &d->dgeom));
+    static const int32_t view_text = 0;
+    stz_fit_desc fd = d->fit.d; /* the colour step's fit, on moving geometry */
+    fd.dynamic = 1;
+    fd.views = view, fd.view_text = &view_text;
+    T2S_TRY(stz_fit_create(g, &d->dgeom, &fd, &d->dfit));
+    T2S_TRY(gpu_alloc(g, (uint64_t)n * 12, &d->dp0));
+    T2S_TRY(gpu_upload(g, d->dp0, 0, d->m.pos, (uint64_t)n * 12));
+    T2S_TRY(nn_tensor_alloc_2d(g, n, 3, &d->dcol));
+    T2S_TRY(nn_tensor_alloc_2d(g, n, 3, &d->dgcol));
+    T2S_TRY(nn_tensor_alloc_2d(g, n, 1, &d->doff));
+    T2S_TRY(nn_tensor_alloc_2d(g, n, 1, &d->dgoff));
+    T2S_TRY(t2s_lnsf_dstep_init(&d->dst, &d->dnet, &d->dgcol, &d->dgoff));
+    gpu_seq **seqs[2] = {&d->dvis_seq, &d->dfull_seq};
+    for (int k = 0; k < 2; k++) {
+        T2S_TRY(gpu_seq_create(g, seqs[k]));
+        gpu_seq *s = *seqs[k];
+        t2s_lnsf_record_forward(&d->dnet, s, &d->dcol, &d->doff);
+        t2s_render_record_displace(s, n, d->dp0, d->dgeom.nrm, d->doff.buf, d->dgeom.pos);
+        stz_fit_record_disp(&d->dfit, s, 0, d->dcol.buf, d->dgcol.buf, d->dgoff.buf);
+        if (k == 0) {
+            const t2s_viewset *seen[1] = {&d->dfit.sets[0]};
+            t2s_lnsf_record_visible(&d->dnet, s, seen, 1, &d->dgeom);
+        } else {
+            t2s_lnsf_record_backward(&d->dnet, s, &d->dgcol, &d->dgoff);
+            t2s_lnsf_record_step(&d->dnet, s);
+        }
+        T2S_TRY(gpu_seq_end(s));
+    }
+    return T2S_OK;
+}
+
+/* ms of one displacement step (visible: the backward on the displaced raster's vertices). */
+static t2s_status detail_disp_step(detail_bench *d, const t2s_render_view *view, uint64_t key, int visible, double *ms)
+{
+    int32_t vt = 0;
+    double t0 = bench_now_ms();
+    T2S_TRY(stz_fit_set_views(&d->dfit, 0, view, &vt));
+    T2S_TRY(stz_fit_randomize(&d->dfit, key));
+    T2S_TRY(gpu_seq_run(visible ? d->dvis_seq : d->dfull_seq));
+    if (visible) T2S_TRY(t2s_lnsf_dstep_backward(&d->dst));
+    *ms = bench_now_ms() - t0;
+    return T2S_OK;
+}
+
 /* The visible-set step exactly as the stage runs it (views and crops new every step). */
 static t2s_status detail_step(detail_bench *d, const t2s_render_view *view, uint64_t key)
 {
@@ -392,6 +491,18 @@ static int bench_detail(bench_ctx *b)
     r = bench_add(b, "detail: scatter", "crop + render backward to vertex colours", scatter, 0, "", -1, -1);
     r = bench_add(b, "detail: lnsf bwd", "visible rows", lbwd - adam, 0, "", -1, -1);
     r = bench_add(b, "detail: adam", "every LNSF weight", adam, 0, "", -1, -1);
+    /* displacement: the two recordings interleaved, best of each (one untimed run first) */
+    if (detail_disp_setup(g, &d, &view) != T2S_OK) goto done;
+    double dvis = 1e300, dfull = 1e300, t;
+    for (int r2 = 0; r2 < 3; r2++)
+        for (int v = 1; v >= 0; v--) {
+            if (detail_disp_step(&d, &view, 100 + (uint64_t)r2, v, &t) != T2S_OK) goto done;
+            if (r2 > 0 && t < (v ? dvis : dfull)) *(v ? &dvis : &dfull) = t;
+        }
+    snprintf(shape, sizeof shape, "%u verts (%u seen), 224^2 + 4 crops", n, d.dst.visible);
+    r = bench_add(b, "detail step, displaced", shape, dvis, 0, "", -1, -1);
+    snprintf(r->note, sizeof r->note, "LNSF forward on every vertex, backward on the %u of the displaced raster (%u rows); "
+             "backward on every vertex: %.0f ms (%.2fx)", d.dst.visible, d.dst.rows, dfull, dfull / dvis);
     rc = 0;
 done:
     detail_bench_free(g, &d);

@@ -132,24 +132,6 @@ static lnsf_rows all_rows(t2s_lnsf *l) { return (lnsf_rows){l->cfg.n_points, &l-
 
 static nn_tensor rows_of(const nn_tensor *t, uint32_t n) { return nn_view_rows(t, 0, n); }
 
-/* dst[i] = src[vis_idx[i]] for the first `rows` compact rows (zeros for padding); cols % 4 == 0 */
-static void gather_rows(t2s_lnsf *l, gpu_seq *s, const nn_tensor *src, const nn_tensor *dst, uint32_t rows, uint32_t cols)
-{
-    GPU_ASSERT(src->off == 0 && dst->off == 0 && cols % 4 == 0, "lnsf: gathered rows must start their buffers");
-    struct { uint32_t rows, cols4, unused; } pc = {rows, cols / 4, 0};
-    gpu_buf b[3] = {src->buf, l->vis_idx.buf, dst->buf};
-    dispatch_1d(s, GPU_OP_lnsf_gather, b, 3, &pc, sizeof pc, (uint64_t)rows * (cols / 4));
-}
-
-/* An activation [rows x 256] as the backward reads it: the forward's own rows, or (R->gather)
- * the compact rows' copy of the per-vertex activation, gathered into slot now. */
-static nn_tensor act_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *full, const nn_tensor *slot)
-{
-    if (!R->gather) return rows_of(full, R->n);
-    gather_rows(l, s, full, slot, R->n, W);
-    return rows_of(slot, R->n);
-}
-
 /* CPU devices: the fused row passes of shaders/style/lnsf_rows.comp (one invocation per 4
  * columns of a row, or per 4 columns of all rows); GPUs keep the generic element-wise ops, whose
  * results are the same. */
@@ -157,6 +139,20 @@ int t2s_lnsf_force_generic = 0;
 static int fused_rows(const t2s_lnsf *l)
 {
     return !t2s_lnsf_force_generic && !gpu_get_profile(l->gpu)->prefer_shared_tiles;
+}
+
+/* The fused row passes read their row inputs through vec4 texel views where every range can be
+ * bound as one (alignment, whole texels, the device's texel count), else through storage
+ * buffers; the same arithmetic either way. */
+int t2s_lnsf_texel_rows = 1;
+static int texel_rows(const t2s_lnsf *l, const gpu_buf *b, uint32_t n)
+{
+    if (!t2s_lnsf_texel_rows) return 0;
+    const gpu_profile *p = gpu_get_profile(l->gpu);
+    for (uint32_t i = 0; i < n; i++)
+        if (!p->texel_align || b[i].offset % p->texel_align || b[i].size % 16 || b[i].size / 16 > p->max_texel_elements)
+            return 0;
+    return 1;
 }
 
 /* g = dL/dh (rows x 256) of h = relu(z): g becomes dL/dz in place, and the bias gradient at
@@ -173,8 +169,50 @@ static void relu_bwd_bias(t2s_lnsf *l, gpu_seq *s, const nn_tensor *h, nn_tensor
     GPU_ASSERT(h->off == 0 && g->off == 0 && nn_cols(h) == W && nn_cols(g) == W && nn_rows(h) == nn_rows(g),
                "lnsf: relu backward on unaligned rows");
     struct { uint32_t rows, cols4, db_off; } pc = {nn_rows(g), W / 4, l->opt.grad.off + b_off};
-    gpu_buf b[3] = {h->buf, g->buf, l->opt.grad.buf};
-    gpu_cmd_dispatch(s, GPU_OP_lnsf_relu_bwd, b, 3, &pc, sizeof pc, W / 4, 1, 1);
+    gpu_buf tb[4] = {h->buf, g->buf, g->buf, l->opt.grad.buf}, sb[3] = {h->buf, g->buf, l->opt.grad.buf};
+    if (texel_rows(l, tb, 2)) gpu_cmd_dispatch(s, GPU_OP_lnsf_relu_bwd_t, tb, 4, &pc, sizeof pc, W / 4, 1, 1);
+    else gpu_cmd_dispatch(s, GPU_OP_lnsf_relu_bwd, sb, 3, &pc, sizeof pc, W / 4, 1, 1);
+}
+
+/* dst[i] = src[vis_idx[i]] for the first `rows` compact rows (zeros for padding); cols % 4 == 0 */
+static void gather_rows(t2s_lnsf *l, gpu_seq *s, const nn_tensor *src, const nn_tensor *dst, uint32_t rows, uint32_t cols)
+{
+    GPU_ASSERT(src->off == 0 && dst->off == 0 && cols % 4 == 0, "lnsf: gathered rows must start their buffers");
+    struct { uint32_t rows, cols4, unused; } pc = {rows, cols / 4, 0};
+    gpu_buf b[3] = {src->buf, l->vis_idx.buf, dst->buf};
+    gpu_op op = fused_rows(l) && texel_rows(l, b, 1) ? GPU_OP_lnsf_gather_t : GPU_OP_lnsf_gather;
+    dispatch_1d(s, op, b, 3, &pc, sizeof pc, (uint64_t)rows * (cols / 4));
+}
+
+/* An activation [rows x 256] as the backward reads it: the forward's own rows, or (R->gather)
+ * the compact rows' copy of the per-vertex activation, gathered into slot now. */
+static nn_tensor act_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *full, const nn_tensor *slot)
+{
+    if (!R->gather) return rows_of(full, R->n);
+    gather_rows(l, s, full, slot, R->n, W);
+    return rows_of(slot, R->n);
+}
+
+/* Layer 1's relu_bwd_bias and the part embedding's gradient (nn_embedding_bwd's bits): on CPU
+ * devices one row pass (lnsf_rows.comp relu_bwd_emb) instead of two, when the knob is on. */
+int t2s_lnsf_fuse_emb_grad = 1;
+static void relu_bwd_bias_emb(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *h, nn_tensor *g)
+{
+    const t2s_lnsf_layout *L = &l->lay;
+    if (!fused_rows(l) || !t2s_lnsf_fuse_emb_grad) {
+        relu_bwd_bias(l, s, h, g, L->b[1]);
+        nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
+        nn_embedding_bwd(s, R->part, g, &l->emb_acc, &de, 0);
+        return;
+    }
+    GPU_ASSERT(h->off == 0 && g->off == 0 && R->part->off == 0 && l->emb_acc.off == 0 && nn_rows(h) == nn_rows(g),
+               "lnsf: relu backward on unaligned rows");
+    struct { uint32_t rows, cols4, db_off, de_off, n_parts; float scale; } pc = {
+        nn_rows(g), W / 4, l->opt.grad.off + L->b[1], l->opt.grad.off + L->emb, l->cfg.n_parts, NN_FIXED_SCALE};
+    gpu_buf tb[6] = {h->buf, g->buf, g->buf, l->opt.grad.buf, R->part->buf, l->emb_acc.buf};
+    gpu_buf sb[5] = {h->buf, g->buf, l->opt.grad.buf, R->part->buf, l->emb_acc.buf};
+    if (texel_rows(l, tb, 2)) gpu_cmd_dispatch(s, GPU_OP_lnsf_relu_bwd_emb_t, tb, 6, &pc, sizeof pc, W / 4, 1, 1);
+    else gpu_cmd_dispatch(s, GPU_OP_lnsf_relu_bwd_emb, sb, 5, &pc, sizeof pc, W / 4, 1, 1);
 }
 
 static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_tensor *colour, nn_tensor *offset)
@@ -191,8 +229,9 @@ static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_
         nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B, NN_ACT_NONE);
         GPU_ASSERT(h[1].off == 0 && l->opt.param.off % 4 == 0 && L->emb % 4 == 0, "lnsf: unaligned rows");
         struct { uint32_t rows, cols4, e_off4; } pc = {n, W / 4, (l->opt.param.off + L->emb) / 4};
-        gpu_buf b[3] = {h[1].buf, l->opt.param.buf, R->part->buf};
-        dispatch_1d(s, GPU_OP_lnsf_emb_relu, b, 3, &pc, sizeof pc, (uint64_t)n * (W / 4));
+        gpu_buf tb[4] = {h[1].buf, l->opt.param.buf, R->part->buf, h[1].buf}, sb[3] = {h[1].buf, l->opt.param.buf, R->part->buf};
+        if (texel_rows(l, tb, 2)) dispatch_1d(s, GPU_OP_lnsf_emb_relu_t, tb, 4, &pc, sizeof pc, (uint64_t)n * (W / 4));
+        else dispatch_1d(s, GPU_OP_lnsf_emb_relu, sb, 3, &pc, sizeof pc, (uint64_t)n * (W / 4));
     } else {
         nn_embedding_fwd(s, &e, R->part, &h[1]);                        /* h1 = E[part] */
         nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B | NN_ACCUMULATE, NN_ACT_NONE); /* += W1 x0 + b1 */
@@ -298,10 +337,8 @@ static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, co
         hk = hp;
         next = next == ga ? gb : ga;
     }
-    relu_bwd_bias(l, s, &hk, g, L->b[1]);
+    relu_bwd_bias_emb(l, s, R, &hk, g);
     dense_bwd(l, s, g, R->x0, L->w[1], W, T2S_LNSF_IN, NULL, 0);
-    nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
-    nn_embedding_bwd(s, R->part, g, &l->emb_acc, &de, 0);
 }
 
 void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dcolour, const nn_tensor *doffset)

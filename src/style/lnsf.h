@@ -149,6 +149,11 @@ t2s_status t2s_lnsf_dstep_backward(t2s_lnsf_vstep *st);
 /* Tests: 1 records the generic element-wise ops (the GPU path) instead of the CPU devices'
  * fused row passes, which give the same bits. */
 extern int t2s_lnsf_force_generic;
+/* Bench/tests: 0 keeps the part embedding's gradient in its own pass (nn_embedding_bwd) instead
+ * of the fused layer-1 row pass (same bits). */
+extern int t2s_lnsf_fuse_emb_grad;
+/* Bench/tests: 0 has the fused row passes read through storage buffers, not texel views. */
+extern int t2s_lnsf_texel_rows;
 
 /* Adam + StepLR on every weight. */
 void t2s_lnsf_record_step(t2s_lnsf *l, gpu_seq *seq);
