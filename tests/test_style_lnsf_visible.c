@@ -326,7 +326,7 @@ static void test_displaced_visible_equals_full(void **state)
 /* The fused row passes of CPU devices (shaders/style/lnsf_rows.comp) against the generic
  * element-wise ops they replace (the GPU path): the same bits forward and backward; likewise
  * the fused passes reading storage buffers instead of texel views, and with the part
- * embedding's gradient in its own pass (nn_embedding_bwd) instead of layer 1's row pass. */
+ * embedding's gradient folded into layer 1's row pass instead of its own (nn_embedding_bwd). */
 static void test_fused_rows_equal_generic(void **state)
 {
     (void)state;
@@ -346,7 +346,7 @@ static void test_fused_rows_equal_generic(void **state)
     for (int generic = 0; generic < WAYS; generic++) {
         t2s_lnsf_force_generic = generic == 1;
         t2s_lnsf_texel_rows = generic != 2;
-        t2s_lnsf_fuse_emb_grad = generic != 3;
+        t2s_lnsf_fuse_emb_grad = generic == 3;
         t2s_lnsf l;
         assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &l), T2S_OK);
         assert_int_equal(t2s_lnsf_set_inputs(&l, pos, eig, part, base), T2S_OK);
@@ -370,8 +370,8 @@ static void test_fused_rows_equal_generic(void **state)
         nn_tensor_free(tu_gpu, &col), nn_tensor_free(tu_gpu, &dc);
         t2s_lnsf_destroy(&l);
     }
-    t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1, t2s_lnsf_fuse_emb_grad = 1;
-    static const char *way[WAYS] = {"fused", "generic", "fused, storage rows", "fused, emb grad apart"};
+    t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1, t2s_lnsf_fuse_emb_grad = 0;
+    static const char *way[WAYS] = {"fused", "generic", "fused, storage rows", "fused, emb grad in layer 1's pass"};
     double gnorm = 0;
     for (uint32_t i = 0; i < np; i++) gnorm += (double)out[0][1][i] * out[0][1][i];
     assert_true(gnorm > 0);

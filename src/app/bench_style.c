@@ -130,21 +130,21 @@ static int bench_lnsf(bench_ctx *b)
         gpu_seq_create(g, &s) != T2S_OK)
         goto done;
     /* the recording the stage uses, and beside it (interleaved, best of each) the same pass with
-     * the part embedding's gradient in its own pass, with the generic element-wise ops (the GPU
+     * the part embedding's gradient folded into layer 1's row pass, with the generic element-wise ops (the GPU
      * path) instead of the CPU devices' fused row passes, and with the fused passes reading
      * storage buffers instead of texel views; every variant gives the same bits */
     enum { VARIANTS = 4 };
-    static const char *vname[VARIANTS] = {"lnsf fwd+bwd", "lnsf, emb grad apart", "lnsf, generic ops",
+    static const char *vname[VARIANTS] = {"lnsf fwd+bwd", "lnsf, emb grad fused", "lnsf, generic ops",
                                           "lnsf, storage rows"};
     gpu_seq *vs[VARIANTS] = {s, NULL, NULL};
     for (int v = 0; v < VARIANTS; v++) {
         if (v && gpu_seq_create(g, &vs[v]) != T2S_OK) goto done_v;
-        t2s_lnsf_fuse_emb_grad = v != 1;
+        t2s_lnsf_fuse_emb_grad = v == 1;
         t2s_lnsf_force_generic = v == 2;
         t2s_lnsf_texel_rows = v != 3;
         t2s_lnsf_record_forward(&l, vs[v], &col, NULL);
         t2s_lnsf_record_backward(&l, vs[v], &dc, NULL);
-        t2s_lnsf_fuse_emb_grad = 1, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
+        t2s_lnsf_fuse_emb_grad = 0, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
     }
     double vms[VARIANTS];
     for (int v = 0; v < VARIANTS; v++) vms[v] = 1e300;
@@ -187,6 +187,28 @@ static int bench_lnsf(bench_ctx *b)
         snprintf(r->note, sizeof r->note, "interleaved with 'lnsf fwd+bwd' (best of %d each): %.2fx its time", reps,
                  vms[v] / gpu_ms);
     }
+    /* the embedding gradient's two ways again with the parts in runs of consecutive vertices (the
+     * points above alternate parts every row, the worst case for the fused pass's runs) */
+    for (uint32_t i = 0; i < n; i++) part[i] = (int32_t)((uint64_t)i * parts / n);
+    if (t2s_lnsf_set_inputs(&l, pos, eig, part, base) != T2S_OK) goto done_v;
+    double rms[2] = {1e300, 1e300};
+    for (int v = 0; v < 2; v++) {
+        if (gpu_seq_reset(vs[v + 1]) != T2S_OK) goto done_v;
+        t2s_lnsf_fuse_emb_grad = v == 1;
+        t2s_lnsf_record_forward(&l, vs[v + 1], &col, NULL);
+        t2s_lnsf_record_backward(&l, vs[v + 1], &dc, NULL);
+        t2s_lnsf_fuse_emb_grad = 0;
+    }
+    for (int r2 = 0; r2 < reps + 1; r2++)
+        for (int v = 0; v < 2; v++) {
+            t0 = bench_now_ms();
+            if (gpu_seq_run(vs[v + 1]) != T2S_OK) goto done_v;
+            double t = bench_now_ms() - t0;
+            if (r2 > 0 && t < rms[v]) rms[v] = t;
+        }
+    r = bench_add(b, "lnsf, parts in runs", "60000 pts, 8 runs of parts", rms[0], flops, "GFLOP/s", -1, -1);
+    snprintf(r->note, sizeof r->note, "embedding gradient in layer 1's pass (interleaved): %.0f ms, %.2fx its time", rms[1],
+             rms[1] / rms[0]);
     bench_torch_rows(b, "lnsf", (int)n, "pytorch lnsf fwd+bwd", "60000 pts, 384 in, 5 x 256", "lnsf fwd+bwd");
     rc = 0;
 done_v:

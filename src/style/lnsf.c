@@ -194,8 +194,11 @@ static nn_tensor act_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_
 }
 
 /* Layer 1's relu_bwd_bias and the part embedding's gradient (nn_embedding_bwd's bits): on CPU
- * devices one row pass (lnsf_rows.comp relu_bwd_emb) instead of two, when the knob is on. */
-int t2s_lnsf_fuse_emb_grad = 1;
+ * devices one row pass (lnsf_rows.comp relu_bwd_emb) instead of two when the knob is on. Off by
+ * default: on lavapipe the fused pass measured 7-10% slower over the whole LNSF fwd+bwd than the
+ * separate fixed-point scatter, with parts alternating row by row and with parts in runs alike
+ * (`bench style`, interleaved rows): its 64 lanes convert every term to int64 serially. */
+int t2s_lnsf_fuse_emb_grad = 0;
 static void relu_bwd_bias_emb(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *h, nn_tensor *g)
 {
     const t2s_lnsf_layout *L = &l->lay;
