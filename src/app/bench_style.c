@@ -230,7 +230,7 @@ static t2s_status bumpy_sphere(uint32_t rings, uint32_t segs, uint32_t parts, t2
     m->pos = malloc((size_t)m->nv * 12);
     m->tri = malloc((size_t)m->nf * 12);
     *part = malloc((size_t)m->nv * 4);
-    if (!m->pos || !m->tri || !*part) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!m->pos || !m->tri || !*part) return T2S_NOMEM("allocation");
     for (uint32_t i = 0; i <= rings; i++)
         for (uint32_t j = 0; j < segs; j++) {
             float th = 3.14159265f * (0.001f + 0.998f * i / rings), ph = 6.2831853f * j / segs;
@@ -321,7 +321,7 @@ static t2s_status detail_bench_setup(gpu_ctx *g, detail_bench *d)
     const uint32_t n = d->m.nv;
     d->pos = malloc(sizeof(float) * 3 * n);
     d->eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
-    if (!d->pos || !d->eig) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!d->pos || !d->eig) return T2S_NOMEM("allocation");
     for (size_t i = 0; i < 3 * (size_t)n; i++) d->pos[i] = d->m.pos[i] + 0.5f;
     fill_uniform(d->eig, (size_t)T2S_LNSF_EIG * n, 3);
     fill_uniform(d->base, 24, 5);
@@ -331,7 +331,7 @@ static t2s_status detail_bench_setup(gpu_ctx *g, detail_bench *d)
     T2S_TRY(clip_gpu_load_ex(g, d->cm, 0, &d->guide.model));
     d->guide.image_size = cfg.image_size, d->guide.proj_dim = cfg.proj_dim;
     d->texts = malloc(sizeof(float) * 3 * cfg.proj_dim);
-    if (!d->texts) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!d->texts) return T2S_NOMEM("allocation");
     fill_uniform(d->texts, 3 * (size_t)cfg.proj_dim, 6);
     for (int k = 0; k < 3; k++) {
         double nn = 0;

@@ -79,7 +79,7 @@ t2s_status t2s_lnsf_create(gpu_ctx *gpu, const t2s_lnsf_cfg *cfg, t2s_lnsf *l)
     uint32_t es[2] = {cfg->n_parts, W};
     if (s == T2S_OK) s = nn_tensor_alloc_i64(gpu, 2, es, &l->emb_acc);
     float *params = s == T2S_OK ? malloc(sizeof(float) * l->lay.total) : NULL;
-    if (s == T2S_OK && !params) s = t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (s == T2S_OK && !params) s = T2S_NOMEM("allocation");
     if (s == T2S_OK) {
         t2s_lnsf_init_host(cfg, &l->lay, params, l->bmat);
         s = nn_tensor_upload(gpu, &l->opt.param, params);

@@ -31,7 +31,7 @@ t2s_status t2s_lnsf_to_ckpt(t2s_lnsf *l, t2s_ckpt *c, const char *prefix)
     float hyper[4];
     char k[64];
     float *buf = malloc(sizeof(float) * n);
-    if (!buf) return t2s_fail(T2S_E_RUNTIME, "out of memory");
+    if (!buf) return T2S_NOMEM("allocation");
     t2s_status s = t2s_ckpt_put(c, key(k, prefix, "shape"), shape, sizeof shape);
     if (s == T2S_OK) s = t2s_ckpt_put_u64(c, key(k, prefix, "seed"), l->cfg.seed);
     if (s == T2S_OK) s = t2s_ckpt_put(c, key(k, prefix, "B"), l->bmat, sizeof l->bmat);
@@ -71,7 +71,7 @@ t2s_status t2s_lnsf_from_ckpt(t2s_lnsf *l, const t2s_ckpt *c, const char *prefix
     float *buf = calloc(n, sizeof(float)), *old = v1 ? malloc(sizeof(float) * stored) : NULL;
     if (!buf || (v1 && !old)) {
         free(buf), free(old);
-        return t2s_fail(T2S_E_RUNTIME, "out of memory");
+        return T2S_NOMEM("allocation");
     }
     const nn_tensor *t[3] = {&l->opt.param, &l->opt.m, &l->opt.v};
     const char *names[3] = {"params", "adam_m", "adam_v"};
