@@ -101,6 +101,10 @@ static void test_off_dispatch(void **state)
     assert_int_equal(m.nv, 4);
     assert_int_equal(m.nf, 2);
     t2s_mesh_free(&m);
+    /* counts the file cannot hold are refused before anything is allocated for them (a header
+     * claiming a billion faces asked for 13 GB) */
+    expect_bad(put("faces.off", "OFF\n3 1111111111 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"), "1111111111 faces");
+    expect_bad(put("verts.off", "OFF\n1111111111 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"), "1111111111 vertices");
 }
 
 int main(void)

@@ -119,6 +119,11 @@ t2s_status t2s_off_load(const char *path, t2s_mesh *out)
                       nv, size);
         goto done;
     }
+    if ((size_t)nface * 7 > size + 16) { /* every face needs at least "3 0 1 2" */
+        st = t2s_fail(T2S_E_INPUT, "%s:%d: header says %u faces but the file is only %zu bytes", path, r.line,
+                      nface, size);
+        goto done;
+    }
     m.nv = nv;
     m.pos = malloc(sizeof(float) * 3 * nv);
     if (has_n) m.nrm = malloc(sizeof(float) * 3 * nv);
