@@ -24,6 +24,18 @@
 #define STEPS 5
 #define SIZE 32
 
+
+/* A normalised target histogram, `peak` times higher in every `every`-th bin: far from any
+ * render, so the histogram term has a gradient everywhere. */
+static float *spiky_target(int every, float peak)
+{
+    float *t = malloc(sizeof(float) * T2S_HIST_SIZE);
+    assert_non_null(t);
+    double sum = 0;
+    for (int i = 0; i < T2S_HIST_SIZE; i++) sum += t[i] = (i % every == 0 ? peak : 1.0f);
+    for (int i = 0; i < T2S_HIST_SIZE; i++) t[i] = (float)(t[i] / sum);
+    return t;
+}
 static void test_visible_equals_full(void **state)
 {
     (void)state;
@@ -50,11 +62,7 @@ static void test_visible_equals_full(void **state)
     assert_int_equal(t2s_render_geom_upload(tu_gpu, &m, &geom), T2S_OK);
     t2s_render_view view;
     tm_view(&view, 0.3f, 0.4f, 1.4f, 50, 0.01f);
-    float *target = malloc(sizeof(float) * T2S_HIST_SIZE);
-    for (int i = 0; i < T2S_HIST_SIZE; i++) target[i] = (i % 7 == 0 ? 3.0f : 1.0f);
-    double sum = 0;
-    for (int i = 0; i < T2S_HIST_SIZE; i++) sum += target[i];
-    for (int i = 0; i < T2S_HIST_SIZE; i++) target[i] = (float)(target[i] / sum);
+    float *target = spiky_target(7, 3.0f);
     stz_fit_desc fd = {.n_sets = 1, .views_per_set = 1, .size = SIZE, .views = &view, .masked = 1,
                        .target_hist = target, .hist_weight = 1.0f};
     stz_fit fit;
@@ -219,11 +227,7 @@ static void displaced_case(int generic)
     t2s_lnsf_cfg cfg = {n, NPARTS, 1, 9, T2S_OPTIM_DEFAULT(5e-3f)};
     t2s_render_view view;
     tm_view(&view, 0.3f, 0.4f, 1.4f, 50, 0.01f);
-    float *target = malloc(sizeof(float) * T2S_HIST_SIZE);
-    for (int i = 0; i < T2S_HIST_SIZE; i++) target[i] = (i % 5 == 0 ? 4.0f : 1.0f);
-    double sum = 0;
-    for (int i = 0; i < T2S_HIST_SIZE; i++) sum += target[i];
-    for (int i = 0; i < T2S_HIST_SIZE; i++) target[i] = (float)(target[i] / sum);
+    float *target = spiky_target(5, 4.0f);
     stz_fit_desc fd = {.n_sets = 1, .views_per_set = 1, .size = SIZE, .views = &view, .masked = 1,
                        .target_hist = target, .hist_weight = 1.0f, .dynamic = 1};
     disp_run full, vis;
