@@ -155,7 +155,8 @@ int cmd_edit(int argc, char **argv)
     if (s != T2S_OK) return app_fail("edit", s);
     if (closed != EXIT_OK) return closed;
     fprintf(stderr, "text2scene edit: %u edit(s) in %.1f s (base %.1f, detail %.1f, output %.1f); L_hist %.4f -> %.4f\n", n,
-            result.seconds, result.stage_seconds[2], result.stage_seconds[3], result.stage_seconds[4], result.hist_before,
+            result.seconds, result.stage_seconds[T2S_STAGE_I_BASE], result.stage_seconds[T2S_STAGE_I_DETAIL],
+            result.stage_seconds[T2S_STAGE_I_OUTPUT], result.hist_before,
             result.hist_after);
     printf("%s/report.html\n", written);
     return EXIT_OK;
