@@ -24,7 +24,6 @@
 #define STEPS 5
 #define SIZE 32
 
-
 /* A normalised target histogram, `peak` times higher in every `every`-th bin: far from any
  * render, so the histogram term has a gradient everywhere. */
 static float *spiky_target(int every, float peak)
@@ -36,21 +35,46 @@ static float *spiky_target(int every, float peak)
     for (int i = 0; i < T2S_HIST_SIZE; i++) t[i] = (float)(t[i] / sum);
     return t;
 }
+
+/* The field's inputs on a sphere in the unit box: positions, random eigenfunctions (seed) and
+ * base colours (seed + 1), parts in turn. */
+typedef struct sphere_inputs {
+    t2s_mesh m;
+    uint32_t n;
+    float *pos, *eig, base[NPARTS * 3];
+    int32_t *part;
+} sphere_inputs;
+
+static void sphere_inputs_make(sphere_inputs *in, uint64_t seed)
+{
+    tm_sphere(&in->m, 0.5f, 24, 32);
+    const uint32_t n = in->n = in->m.nv;
+    in->pos = malloc(sizeof(float) * 3 * n), in->eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
+    in->part = malloc(sizeof(int32_t) * n);
+    assert_true(in->pos && in->eig && in->part);
+    for (uint32_t v = 0; v < n; v++) {
+        for (int k = 0; k < 3; k++) in->pos[3 * v + k] = in->m.pos[3 * v + k] + 0.5f;
+        in->part[v] = (int32_t)(v % NPARTS);
+    }
+    tu_fill_uniform(in->eig, (size_t)T2S_LNSF_EIG * n, -1, 1, seed);
+    tu_fill_uniform(in->base, NPARTS * 3, 0.2f, 0.8f, seed + 1);
+}
+
+static void sphere_inputs_free(sphere_inputs *in)
+{
+    t2s_mesh_free(&in->m);
+    free(in->pos), free(in->eig), free(in->part);
+}
+
 static void test_visible_equals_full(void **state)
 {
     (void)state;
-    t2s_mesh m;
-    tm_sphere(&m, 0.5f, 24, 32);
-    const uint32_t n = m.nv;
-    float *pos = malloc(sizeof(float) * 3 * n), *eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
-    int32_t *part = malloc(sizeof(int32_t) * n);
-    float base[NPARTS * 3];
-    for (uint32_t v = 0; v < n; v++) {
-        for (int k = 0; k < 3; k++) pos[3 * v + k] = m.pos[3 * v + k] + 0.5f; /* the unit box */
-        part[v] = (int32_t)(v % NPARTS);
-    }
-    tu_fill_uniform(eig, (size_t)T2S_LNSF_EIG * n, -1, 1, 11);
-    tu_fill_uniform(base, NPARTS * 3, 0.2f, 0.8f, 12);
+    sphere_inputs in;
+    sphere_inputs_make(&in, 11);
+    t2s_mesh m = in.m;
+    const uint32_t n = in.n;
+    float *pos = in.pos, *eig = in.eig, *base = in.base;
+    int32_t *part = in.part;
     t2s_lnsf_cfg cfg = {n, NPARTS, 0, 7, T2S_OPTIM_DEFAULT(5e-3f)};
     t2s_lnsf full, vis;
     assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &full), T2S_OK);
@@ -158,8 +182,7 @@ static void test_visible_equals_full(void **state)
     stz_fit_destroy(&fit);
     t2s_render_geom_free(tu_gpu, &geom);
     t2s_lnsf_destroy(&full), t2s_lnsf_destroy(&vis);
-    t2s_mesh_free(&m);
-    free(pos), free(eig), free(part);
+    sphere_inputs_free(&in);
 }
 
 /* One displacement model trained through the dynamic fit: its own copy of the geometry, the
@@ -212,18 +235,12 @@ static void download_all(const nn_tensor *t, float *out) { assert_int_equal(nn_t
 static void displaced_case(int generic)
 {
     t2s_lnsf_force_generic = generic;
-    t2s_mesh m;
-    tm_sphere(&m, 0.5f, 24, 32);
-    const uint32_t n = m.nv;
-    float *pos = malloc(sizeof(float) * 3 * n), *eig = malloc(sizeof(float) * T2S_LNSF_EIG * n);
-    int32_t *part = malloc(sizeof(int32_t) * n);
-    float base[NPARTS * 3];
-    for (uint32_t v = 0; v < n; v++) {
-        for (int k = 0; k < 3; k++) pos[3 * v + k] = m.pos[3 * v + k] + 0.5f;
-        part[v] = (int32_t)(v % NPARTS);
-    }
-    tu_fill_uniform(eig, (size_t)T2S_LNSF_EIG * n, -1, 1, 21);
-    tu_fill_uniform(base, NPARTS * 3, 0.2f, 0.8f, 22);
+    sphere_inputs in;
+    sphere_inputs_make(&in, 21);
+    t2s_mesh m = in.m;
+    const uint32_t n = in.n;
+    float *pos = in.pos, *eig = in.eig, *base = in.base;
+    int32_t *part = in.part;
     t2s_lnsf_cfg cfg = {n, NPARTS, 1, 9, T2S_OPTIM_DEFAULT(5e-3f)};
     t2s_render_view view;
     tm_view(&view, 0.3f, 0.4f, 1.4f, 50, 0.01f);
@@ -315,8 +332,7 @@ static void displaced_case(int generic)
     free(pf), free(pv), free(gf), free(gvv), free(of), free(ov), free(go), free(dg), free(idx), free(target);
     t2s_lnsf_vstep_destroy(&st);
     disp_run_free(&full), disp_run_free(&vis);
-    t2s_mesh_free(&m);
-    free(pos), free(eig), free(part);
+    sphere_inputs_free(&in);
     t2s_lnsf_force_generic = 0;
 }
 

@@ -148,7 +148,8 @@ typedef struct search {
     double region_contrast[3]; /* the fine contrast of each band's surface (surface_contrast.h) */
     float region_lab[3][3];  /* the CIE L*a*b* of each band's surface (its dominant colour) */
     float *cand_rgb;         /* mean linear RGB of every library candidate (rank_candidates) */
-    double contrast;         /* the group's, in the renders scored last */
+    int contrast_on;         /* the group being scored has a pattern term (pattern_loss) */
+    double contrast;         /* the group's, in the renders scored last (when contrast_on) */
     t2s_contrast_acc acc;
     gpu_seq *mseq;           /* shade the indicator colours: the group's coverage */
     float *h_rest, *h_grp;   /* normalised histograms of the rest of the renders and of the group */
@@ -630,7 +631,7 @@ static t2s_status score_room(search *q, float *global, float *region)
             d += e * e;
         }
         lh = (float)(sqrt(d) / sqrt(2.0));
-        T2S_TRY(group_contrast(q, &q->contrast));
+        if (q->contrast_on) T2S_TRY(group_contrast(q, &q->contrast));
     } else {
         T2S_TRY(gpu_download(q->c->gpu, q->gloss, 0, &lh, 4));
     }
@@ -650,10 +651,7 @@ static t2s_status score_room(search *q, float *global, float *region)
 #define PATTERN_C0 0.25
 static double pattern_loss(const search *q, const group *g)
 {
-    /* Floors are left out: the floor band of a photograph sees the floor at grazing angles,
-     * which blurs and compresses its pattern (wood grain, board joints) far more than the
-     * renders' views do, so a wooden floor would lose to a plain one. */
-    if (g->rank == 0) return 0.0;
+    if (!q->contrast_on) return 0.0;
     return fabs(log((q->contrast + PATTERN_C0) / (q->region_contrast[g->rank] + PATTERN_C0)));
 }
 
@@ -681,7 +679,7 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
         if (isfinite(region)) cJSON_AddNumberToObject(ev, "region_loss", region);
         else cJSON_AddNullToObject(ev, "region_loss");
         cJSON_AddNumberToObject(ev, "region_weight", q->rhist ? q->region_w : 0.0);
-        if (q->rhist && isfinite(region)) {
+        if (q->contrast_on && isfinite(region)) {
             cJSON_AddNumberToObject(ev, "pattern_loss", pattern_loss(q, g));
             cJSON_AddNumberToObject(ev, "contrast", q->contrast);
             cJSON_AddNumberToObject(ev, "target_contrast", q->region_contrast[g->rank]);
@@ -779,6 +777,10 @@ static t2s_status choose_group(search *q, group *g, uint32_t gi, const scan_stat
     double share;
     T2S_TRY(group_mask(q, g, &share));
     if (q->rhist && share > 0) T2S_TRY(rank_candidates(q, g));
+    /* Floors have no pattern term: the floor band of a photograph sees the floor at grazing
+     * angles, which blurs and compresses its pattern (wood grain, board joints) far more than
+     * the renders' views do, so a wooden floor would lose to a plain one. */
+    q->contrast_on = q->rhist && q->pattern_w > 0 && g->rank != 0;
     float best = INFINITY, worst = -INFINITY, best_region = NAN;
     int best_i = (int)g->cand[0];
     uint32_t k0 = 0;
@@ -807,9 +809,10 @@ static t2s_status choose_group(search *q, group *g, uint32_t gi, const scan_stat
     }
     if (g->n_cand > 1 && worst == best) best_i = -1, best_region = NAN;
     T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
-    if (q->rhist && isfinite(best_region)) {
-        float again, region; /* the pick's contrast for the log (a resumed scan did not keep it) */
-        T2S_TRY(score_room(q, &again, &region));
+    if (q->contrast_on && isfinite(best_region)) { /* the pick's contrast for the log (a resumed scan did not keep it) */
+        T2S_TRY(gpu_seq_run(q->seq));
+        T2S_TRY(gpu_download(q->c->gpu, q->gimg, 0, q->himg, (uint64_t)q->n_poses * q->size * q->size * 12));
+        T2S_TRY(group_contrast(q, &q->contrast));
     }
     return record_choice(q, g, best_i, best, best_region, share);
 }
