@@ -69,9 +69,9 @@ add_custom_target(t2s_html_entities DEPENDS ${T2S_GENERATED_DIR}/html_entities.i
 
 # ---- Libraries: one per layer; a layer links only the layers below it ----
 # core <- gpu <- nn;  core <- io <- geom;  core, gpu, io <- render;  all of them <- style <- app.
-# Each layer's sources are globbed from its folder (new files are picked up); the C reference
+# Each layer's sources are globbed from its folder and its subfolders (new files are picked up); the C reference
 # implementations and test-only shapes go to t2s_ref instead, which only the tests and the
-# tool's `bench` command link. tools/check_layers.cmake (test_host_layers) checks the includes
+# tool's `bench` command link. tests/check_layers.py (test_host_layers) checks the includes
 # against the same graph, and the link_check_<layer> targets link each layer's whole archive
 # against only what it declares, so a call that runs up the layers fails the build.
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
@@ -122,7 +122,7 @@ file(GLOB_RECURSE T2S_ALL_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c 
 set(T2S_REF_SOURCES ${T2S_ALL_SOURCES})
 list(FILTER T2S_REF_SOURCES INCLUDE REGEX "${T2S_REF_REGEX}")
 foreach(layer ${T2S_LAYERS})
-  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${layer}/*.c ${CMAKE_SOURCE_DIR}/src/${layer}/*.cpp)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${layer}/*.c ${CMAKE_SOURCE_DIR}/src/${layer}/*.cpp)
   list(FILTER srcs EXCLUDE REGEX "${T2S_REF_REGEX}")
   if(layer STREQUAL "gpu")
     list(APPEND srcs ${T2S_SPIRV_SOURCES})

@@ -3,8 +3,8 @@
 
 usage: check_layers.py SRC_DIR LAYER=DEP,DEP ... [--ref-headers H,H] [--ref-users REGEX]
 The graph comes from CMakeLists.txt (T2S_LAYER_DEPS_*), the same one the libraries link by.
-A file in src/<layer>/ may include its own layer's headers and those of the layers it depends
-on. The headers of reference code (t2s_ref) may be included only by files matching
+A file anywhere under src/<layer>/ (its subfolders too) may include its own layer's headers and
+those of the layers it depends on. The headers of reference code (t2s_ref) may be included only by files matching
 --ref-users (the reference sources themselves and `bench`). Before checking the tree, the
 checker runs itself on a small tree with one upward include and one reference include, and
 fails unless it reports both (so it cannot pass by checking nothing)."""
@@ -16,6 +16,13 @@ import tempfile
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/([^"]+)"', re.M)
 
 
+def sources_under(folder):
+    """Every file below folder, as paths relative to it (a layer's rooms are subfolders)."""
+    for sub, _, names in os.walk(folder):
+        for name in names:
+            yield os.path.relpath(os.path.join(sub, name), folder)
+
+
 def violations(src, deps, ref_headers, ref_users):
     found = []
     checked = 0
@@ -23,7 +30,7 @@ def violations(src, deps, ref_headers, ref_users):
         folder = os.path.join(src, layer)
         if not os.path.isdir(folder):
             continue
-        for name in sorted(os.listdir(folder)):
+        for name in sorted(sources_under(folder)):
             if not re.search(r'\.(c|h|cpp|def)$', name):
                 continue
             rel = f"{layer}/{name}"
@@ -49,7 +56,8 @@ def self_test(deps, ref_headers, ref_users):
     with tempfile.TemporaryDirectory() as tmp:
         for layer in (low, high):
             os.makedirs(os.path.join(tmp, layer))
-        with open(os.path.join(tmp, low, "x.c"), "w") as f:
+        os.makedirs(os.path.join(tmp, low, "room"))  # a violation in a subfolder counts too
+        with open(os.path.join(tmp, low, "room", "x.c"), "w") as f:
             f.write(f'#include "{high}/y.h"\n')
         with open(os.path.join(tmp, high, "y.c"), "w") as f:
             f.write(f'#include "{ref}"\n#include "{low}/x.h"\n')

@@ -2,10 +2,10 @@
 """Check that the stylize stages (src/style/stage_*.c) use only services, never one another.
 
 usage: check_stages.py STYLE_SRC_DIR LIBT2S_STYLE_ARCHIVE [--nm NM]
-The stages are the rows of STYLE_SRC_DIR/stages.def. A file stage_<name>.c or
-stage_<name>_<part>.c belongs to stage <name> (the longest name that fits); stage_<name>.h is
-that stage's private header. It fails when
-  - a stage file belongs to no stage of stages.def,
+The stages are the rows of STYLE_SRC_DIR/stages.def; their files live in STYLE_SRC_DIR/stages/.
+A file stage_<name>.c or stage_<name>_<part>.c belongs to stage <name> (the longest name that
+fits); stage_<name>.h is that stage's private header. It fails when
+  - a stage file belongs to no stage of stages.def, or lies outside STYLE_SRC_DIR/stages/,
   - a stage file includes another stage's header,
   - an object of one stage needs a symbol that an object of another stage defines (nm on the
     library's members: what one stage leaves undefined must not be defined by another),
@@ -19,7 +19,7 @@ import subprocess
 import sys
 
 ROW = re.compile(r'^\s*T2S_STAGE\(\s*([A-Z_]+)\s*,\s*([a-z_]+)\s*,\s*([01])\s*\)', re.M)
-INCLUDE = re.compile(r'^\s*#\s*include\s+"style/(stage_[a-z_]+)\.h"', re.M)
+INCLUDE = re.compile(r'^\s*#\s*include\s+"style/(?:stages/)?(stage_[a-z_]+)\.h"', re.M)
 GLOBAL_DEF = set("TDBRCGSVW")
 
 
@@ -62,7 +62,7 @@ def violations(stages, sources, members):
         for m in INCLUDE.finditer(sources[name]):
             other = stage_of(m.group(1) + ".h", stages)
             if other is not None and other != st:
-                found.append(f"{name}: includes style/{m.group(1)}.h, stage {other}'s header (stage {st} may use services only)")
+                found.append(f"{name}: includes style/stages/{m.group(1)}.h, stage {other}'s header (stage {st} may use services only)")
     by_stage = {}
     for member, (d, u) in members.items():
         src = member[:-2] if member.endswith(".c.o") else member
@@ -89,7 +89,7 @@ def violations(stages, sources, members):
 def self_test():
     stages = ["alpha", "alpha_beta", "gamma"]
     sources = {
-        "stage_alpha.c": '#include "style/stage_gamma.h"\n',  # another stage's header
+        "stage_alpha.c": '#include "style/stages/stage_gamma.h"\n',  # another stage's header
         "stage_alpha_search.c": "",
         "stage_alpha_beta.c": "",
         "stage_gamma.c": "",
@@ -128,13 +128,19 @@ def main(argv):
         return 1
     with open(os.path.join(src, "stages.def"), encoding="utf-8") as f:
         stages = [m.group(2) for m in ROW.finditer(f.read())]
-    sources = {}
-    for name in sorted(os.listdir(src)):
-        if re.match(r'^stage_[a-z_]+\.(c|h)$', name):
-            with open(os.path.join(src, name), encoding="utf-8", errors="replace") as f:
+    sources, misplaced = {}, []
+    stage_dir = os.path.join(src, "stages")
+    for folder, _, names in sorted(os.walk(src)):
+        for name in sorted(names):
+            if not re.match(r'^stage_[a-z_]+\.(c|h)$', name):
+                continue
+            if os.path.normpath(folder) != os.path.normpath(stage_dir):
+                misplaced.append(f"{os.path.relpath(os.path.join(folder, name), src)}: a stage file outside stages/")
+                continue
+            with open(os.path.join(folder, name), encoding="utf-8", errors="replace") as f:
                 sources[name] = f.read()
     members = parse_nm(subprocess.run([nm, "-A", archive], check=True, capture_output=True, text=True).stdout)
-    found = violations(stages, {n: t for n, t in sources.items()}, members)
+    found = misplaced + violations(stages, {n: t for n, t in sources.items()}, members)
     checked = sum(1 for m in members if m[:-2] in sources)
     for v in found:
         print(v)

@@ -1,4 +1,4 @@
-/* Stage 2 without CLIP: geometric part merging (src/style/parts_geometry.c).
+/* Stage 2 without CLIP: geometric part merging (src/geom/parts_geometry.c).
  * Synthetic shapes with known answers (a box cut through its flat faces becomes one part; a box
  * glued on a slab stays two parts, split exactly along the concave crease; two named groups are
  * never merged; twenty unlike disjoint cubes of one group come down to the budget, copies of one
@@ -18,10 +18,10 @@
 
 #include "geom/clean.h"
 #include "geom/dual.h"
+#include "geom/parts_geometry.h"
 #include "geom/segment.h"
 #include "geom/shapes.h"
 #include "io/scene.h"
-#include "style/parts_geometry.h"
 
 static double now_s(void)
 {

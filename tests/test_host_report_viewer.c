@@ -11,8 +11,8 @@
 
 #include "core/fs.h"
 #include "io/base64.h"
-#include "style/report.h"
-#include "style/report_viewer.h"
+#include "style/job/report.h"
+#include "style/job/report_viewer.h"
 #include "testutil.h"
 
 static void test_base64_vectors(void **state)

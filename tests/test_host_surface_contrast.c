@@ -1,4 +1,4 @@
-/* The fine lightness contrast of a surface (src/style/surface_contrast.h), on images with known
+/* The fine lightness contrast of a surface (src/style/loss/surface_contrast.h), on images with known
  * answers: a flat surface and a smooth ramp give 0; a checkerboard of two lightnesses finer than
  * the box gives about half their difference; the outline of a flat surface against a dark
  * neighbour adds nothing (only the surface's pixels enter the local means); the quantile is the
@@ -9,7 +9,7 @@
 
 #include "testutil.h"
 
-#include "style/surface_contrast.h"
+#include "style/loss/surface_contrast.h"
 
 enum { W = 40, H = 30 };
 

@@ -1,4 +1,4 @@
-/* Histogram loss on the device against the plain C formula (src/style/hist_ref.c), finite
+/* Histogram loss on the device against the plain C formula (src/style/loss/hist_ref.c), finite
  * differences, determinism and edge cases. Tolerances: loss relative error <= 1e-5 (fp32
  * device vs double reference); histograms normalised MSE <= 1e-7; pixel gradients NMSE <= 1e-6
  * (the bin gradient is a difference of nearly equal terms, so fp32 loses a little more);
@@ -14,7 +14,7 @@
 
 #include "io/image.h"
 
-#include "style/hist.h"
+#include "style/loss/hist.h"
 #include "testutil.h"
 
 typedef struct run_out {

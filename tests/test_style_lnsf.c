@@ -1,4 +1,4 @@
-/* LNSF forward/backward on the device against the C reference (src/style/lnsf_ref.c), the
+/* LNSF forward/backward on the device against the C reference (src/style/field/lnsf_ref.c), the
  * reference backward against finite differences, determinism, checkpoints, and Adam + StepLR
  * against a plain C loop. Tolerances: forward NMSE <= 1e-7 (fp32 ops vs double-accumulated C);
  * weight gradients NMSE <= 1e-6 (sums over all points); directional finite differences within 2%
@@ -10,8 +10,8 @@
 
 #include "core/fs.h"
 #include "nn/ops.h"
-#include "style/checkpoint.h"
-#include "style/lnsf.h"
+#include "style/field/lnsf.h"
+#include "style/job/checkpoint.h"
 #include "testutil.h"
 
 #define NPTS 150

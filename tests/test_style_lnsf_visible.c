@@ -1,4 +1,4 @@
-/* The LNSF's visible-set evaluation (style/lnsf_visible.c) against the full evaluation: the same
+/* The LNSF's visible-set evaluation (style/field/lnsf_visible.c) against the full evaluation: the same
  * field trained side by side for several steps through the real render -> histogram loss ->
  * colour-gradient path (stz_fit), views changing every step, one copy evaluated at every vertex,
  * the other only at the vertices its views see. Expected bit-identical weights, gradients and
@@ -16,8 +16,8 @@
 
 #include "nn/ops.h"
 #include "render_testmesh.h"
-#include "style/lnsf.h"
-#include "style/stz_fit.h"
+#include "style/field/lnsf.h"
+#include "style/services/fit.h"
 #include "testutil.h"
 
 #define NPARTS 3

@@ -1,5 +1,5 @@
-/* Structure material library (src/style/materials.h): enumeration, tileability, determinism,
- * the brick family against its C reference (src/style/materials_ref.c), user folders.
+/* Structure material library (src/style/materials/materials.h): enumeration, tileability, determinism,
+ * the brick family against its C reference (src/style/materials/materials_ref.c), user folders.
  * Tolerances and criteria:
  *   - GPU vs C reference: normalised MSE <= 1e-7 (fp32; the noise is integer-hashed and every
  *     edge is a smoothstep, so only float rounding differs).
@@ -24,7 +24,7 @@
 
 #include "core/fs.h"
 #include "io/image.h"
-#include "style/materials.h"
+#include "style/materials/materials.h"
 #include "testutil.h"
 
 #define S_PROC T2S_MAT_FAMILIES

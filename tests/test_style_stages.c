@@ -24,9 +24,9 @@
 
 #include "core/fs.h"
 #include "geom/shapes.h"
+#include "style/services/room.h"
 #include "style/stages.h"
 #include "style/stylize_internal.h"
-#include "style/stz_room.h"
 #include "testutil.h"
 
 static char tmp[512], scene_path[700];

@@ -1,6 +1,6 @@
 # The report's 3D viewer: web/viewer.js with three.js (GLTFLoader, OrbitControls) bundled by
 # esbuild into one classic script, <build>/viewer/t2s-viewer.js, which `stylize` copies into its
-# output folder (style/report_viewer.c; T2S_VIEWER_DIR overrides where it is looked for).
+# output folder (style/job/report_viewer.c; T2S_VIEWER_DIR overrides where it is looked for).
 # tools/bootstrap.sh installs the pinned npm packages into build/node; without them the
 # bundle is not built and reports say the 3D view is not available.
 set(T2S_VIEWER_DIR ${CMAKE_BINARY_DIR}/viewer)
@@ -31,5 +31,5 @@ else()
   message(STATUS "3D viewer: three.js / esbuild not found (tools/bootstrap.sh installs them): reports show stills only")
 endif()
 # Where the tool looks for the bundle when T2S_VIEWER_DIR is not set.
-set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/style/report_viewer.c TARGET_DIRECTORY t2s_style APPEND PROPERTY
+set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/style/job/report_viewer.c TARGET_DIRECTORY t2s_style APPEND PROPERTY
              COMPILE_DEFINITIONS T2S_VIEWER_BUILD_DIR="${T2S_VIEWER_DIR}")

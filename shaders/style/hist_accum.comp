@@ -6,7 +6,7 @@
 // row weights are broadcast loads. Every chunk writes its own partial: no atomics, and the
 // reduction in hist_reduce sums them in a fixed order, so results are bit-reproducible.
 // The direct (GPU) path; CPU devices contract the kernel values with nn_gemm instead
-// (hist_kprep.comp, src/style/hist.c).
+// (hist_kprep.comp, src/style/loss/hist.c).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "hist_common.glsl"

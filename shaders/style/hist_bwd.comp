@@ -5,7 +5,7 @@
 // kv_j = k(v - c_j) and s_i = sum_j G_ij kv_j, s'_i = sum_j G_ij kv'_j:
 //   dL/dw += sum_i ku_i s_i,  dL/du = w sum_i ku'_i s_i,  dL/dv = w sum_i ku_i s'_i,
 // then through w = I_y * mask, I_y = sqrt(|rgb|^2 + eps), the log-chroma and the [0,1] clamp.
-// The direct (GPU) path; CPU devices use hist_kprep + hist_bwd_mm.comp (src/style/hist.c).
+// The direct (GPU) path; CPU devices use hist_kprep + hist_bwd_mm.comp (src/style/loss/hist.c).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "hist_common.glsl"

@@ -1,5 +1,5 @@
 #version 450
-// Histogram loss backward, matmul formulation (the CPU path, src/style/hist.c), fused: per
+// Histogram loss backward, matmul formulation (the CPU path, src/style/loss/hist.c), fused: per
 // channel S = G · V and S' = G · V' (G = dL/dA 64 x 64, V / V' = k / k' of v_c per pixel, from
 // hist_kprep bwd, layout V[img][c][kind][j][p], rows of np4 pixels) as register tiles, consumed
 // at once by the per-pixel chain rule, with ku_i = k(u_c - c_i):

@@ -1,5 +1,5 @@
 // HistoGAN RGB-uv histogram constants and the per-pixel colour transform, shared by the
-// histogram-loss shaders (src/style/hist.h documents the formula). Must match src/style/hist_ref.c.
+// histogram-loss shaders (src/style/loss/hist.h documents the formula). Must match src/style/loss/hist_ref.c.
 #define HIST_BINS 64
 #define HIST_EPS 1e-6
 #define HIST_LO (-3.0)

@@ -1,7 +1,7 @@
 #version 450
 //!variant fwd -DFWD=1
 //!variant bwd -DBWD=1
-// Histogram loss as matmuls (the CPU path, src/style/hist.c): per pixel the 64+64 kernel values
+// Histogram loss as matmuls (the CPU path, src/style/loss/hist.c): per pixel the 64+64 kernel values
 // of each channel into a bin-major scratch K[img][c][half][bin][p] (rows of np4 floats, np4 =
 // pixels of the pass rounded up to 4), contracted by matmuls:
 //   fwd: half 0 = w * k(u_c - c_i), half 1 = k(v_c - c_j)   ->  nn_gemm: A_c = U · Vᵀ (K = pixels)

@@ -5,7 +5,7 @@
 // the pre-tanh values, dZc = alpha * dcolour * [inside the clamp] * (1 - F^2) and
 // dZd = disp_scale * doffset * (1 - D^2), so no separate tanh-backward pass is needed. dZc rows
 // are 4 wide, the 4th 0.
-// indexed: row i is vertex idx[i] (the visible-set evaluation, style/lnsf_visible.c): F, D and
+// indexed: row i is vertex idx[i] (the visible-set evaluation, style/field/lnsf_visible.c): F, D and
 // part are the compact rows, colour / offset / their gradients are per vertex; a row with
 // idx < 0 (padding) writes nothing forward and a zero gradient backward. indexed 2 (backward
 // only): the same, except that F and D are per vertex (a forward over every vertex, as for the

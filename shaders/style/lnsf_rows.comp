@@ -1,5 +1,5 @@
 #version 450
-// Row passes of the LNSF MLP on CPU devices (src/style/lnsf.c), each fusing what the generic ops
+// Row passes of the LNSF MLP on CPU devices (src/style/field/lnsf.c), each fusing what the generic ops
 // did in two passes, one vec4 (4 columns) per invocation:
 //   emb_relu: h = relu(h + E[part]) per row (h holds x0 W1^T + b1; part < 0: padding, E row 0s).
 //             The same additions in the same order as the matmul epilogue accumulating onto E[part].

@@ -1,6 +1,6 @@
 #version 450
 // The vertices a view set can see, for evaluating the LNSF at those rows only
-// (src/style/lnsf_visible.c):
+// (src/style/field/lnsf_visible.c):
 //   mark:    flag[v] = 1 for the three vertices of every triangle a sample of the visibility
 //            buffer holds (render/vis_bary.comp records); plain stores of the same value, so
 //            the order they land in does not matter.

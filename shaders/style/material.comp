@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Procedural structure materials (Material library: see src/style/materials.h for the
+// Procedural structure materials (Material library: see src/style/materials/materials.h for the
 // parameter layout, the families and how candidates are enumerated).
 // One invocation per texel of candidate z = gl_GlobalInvocationID.z; every family is a
 // function of uv in [0,1)^2 that is periodic with period 1, so the texture tiles seamlessly.
@@ -222,7 +222,7 @@ vec3 fam_damask(vec2 uv)
     return c;
 }
 
-// 7: brick, running bond. Mirrored in src/style/materials_ref.c (keep them equal).
+// 7: brick, running bond. Mirrored in src/style/materials/materials_ref.c (keep them equal).
 // P0 bricks per row, P1 courses, P2 mortar width (course heights), P3 colour variation,
 // P4 edge roughness, P5 mottling, P6 brick length in course heights. C0/C1 brick, C2 mortar.
 vec3 fam_brick(vec2 uv)

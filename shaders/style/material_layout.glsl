@@ -1,5 +1,5 @@
 // Block layouts shared by planks, parquet, tiles and brick (Material library: see
-// src/style/materials.h). p is in layout units (one unit = the block's short side); the result
+// src/style/materials/materials.h). p is in layout units (one unit = the block's short side); the result
 // gives the block-local coordinates, so every look is computed per block and the layout
 // repeats with the tile because block ids are wrapped modulo the tile's block counts.
 #define LAYOUT_GRID 0      // aligned rows of ratio x 1 blocks

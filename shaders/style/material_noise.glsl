@@ -1,7 +1,7 @@
-// Tileable noise for the procedural material library (Material library: see src/style/materials.h).
+// Tileable noise for the procedural material library (Material library: see src/style/materials/materials.h).
 // Every function is periodic on an integer lattice: lattice corners are wrapped modulo `per`
 // before hashing, so a texture built from them repeats seamlessly over uv in [0,1).
-// mat_hash, mat_gnoise and mat_fbm are mirrored exactly in src/style/materials_ref.c (the test
+// mat_hash, mat_gnoise and mat_fbm are mirrored exactly in src/style/materials/materials_ref.c (the test
 // compares the brick family against it): change both together.
 
 uint mat_mix32(uint x)

@@ -15,10 +15,10 @@
 #include "render/augment.h"
 #include "render/camera.h"
 #include "render/render.h"
-#include "style/clip_guide.h"
-#include "style/hist.h"
-#include "style/lnsf.h"
-#include "style/stz_fit.h"
+#include "style/field/lnsf.h"
+#include "style/loss/clip_guide.h"
+#include "style/loss/hist.h"
+#include "style/services/fit.h"
 
 
 static void fill_uniform(float *x, size_t n, uint64_t seed)

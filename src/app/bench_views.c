@@ -14,7 +14,7 @@
 #include "app/bench.h"
 #include "core/fs.h"
 #include "nn/clip_random.h"
-#include "style/clip_guide.h"
+#include "style/loss/clip_guide.h"
 #include "style/stylize.h"
 
 static t2s_status run_case(bench_ctx *b, const char *tmp, const char *object, const char *mesh, t2s_clip_guide *clip,

@@ -1,5 +1,5 @@
 /* text2scene hist: the colour-histogram loss L_hist between two images (HistoGAN RGB-uv
- * histograms, Hellinger distance; src/style/hist.h), and optionally pictures of the histograms. */
+ * histograms, Hellinger distance; src/style/loss/hist.h), and optionally pictures of the histograms. */
 #include <math.h>
 #include <stdio.h>
 
@@ -8,11 +8,11 @@
 #include <string.h>
 
 #include "app/app.h"
-#include "core/json_alloc.h"
 #include "core/fs.h"
+#include "core/json_alloc.h"
 #include "gpu/gpu.h"
 #include "io/image.h"
-#include "style/hist.h"
+#include "style/loss/hist.h"
 
 static const char *usage_text =
     "usage: text2scene hist IMG_A IMG_B [--json] [--out DIR] [--max-size PX]\n"

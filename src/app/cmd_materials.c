@@ -1,5 +1,5 @@
 /* text2scene materials: render the structure material library (Material library: see
- * src/style/materials.h) as individual PNGs, a contact sheet and an index. */
+ * src/style/materials/materials.h) as individual PNGs, a contact sheet and an index. */
 #include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,7 +9,7 @@
 #include "core/fs.h"
 #include "core/json_alloc.h"
 #include "io/image.h"
-#include "style/materials.h"
+#include "style/materials/materials.h"
 
 static const char *usage_text =
     "usage: text2scene materials --out DIR [--count N] [--size PX] [--materials DIR] [--seed N]\n"

@@ -13,7 +13,7 @@
 #include "app/app.h"
 #include "app/clip_locate.h"
 #include "nn/clip_gpu.h"
-#include "style/clip_guide.h"
+#include "style/loss/clip_guide.h"
 
 static double now_ms(void)
 {

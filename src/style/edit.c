@@ -22,9 +22,9 @@
 #include "core/fs.h"
 #include "core/json_alloc.h"
 #include "io/scene_edit.h"
+#include "style/services/saved.h"
 #include "style/stages.h"
 #include "style/stylize_internal.h"
-#include "style/stz_saved.h"
 
 static const char *op_names[] = {"move", "rotate", "remove", "duplicate", "restyle"};
 

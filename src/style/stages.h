@@ -1,7 +1,7 @@
 /* The stages' entry points, one per row of stages.def: stz_stage_<name>(c) runs that stage on
  * the job context c, reading what the earlier stages left there (or what a test put there) and
  * leaving its own results there and in c->ckpt. The stages use only the services below them
- * (job.h, stz_views.h, stz_room.h, stz_saved.h, stz_fit.h, stz_palette.h, ...), never one
+ * (job.h, services/views.h, services/room.h, services/saved.h, services/fit.h, services/palette.h, ...), never one
  * another (tests/check_stages.py fails the build's tests on a call between two stages). */
 #ifndef T2S_STYLE_STAGES_H
 #define T2S_STYLE_STAGES_H

@@ -14,7 +14,7 @@
 #include "core/fs.h"
 #include "core/log.h"
 #include "core/runlock.h"
-#include "style/clip_guide.h"
+#include "style/loss/clip_guide.h"
 #include "style/stages.h"
 #include "style/stylize_internal.h"
 

@@ -8,7 +8,7 @@
 
 #include "core/status.h"
 #include "gpu/gpu.h"
-#include "style/runlog.h"
+#include "style/job/runlog.h"
 #include "style/settings.h"
 
 /* How a job treats what an earlier run left in its output folder. The resume key is the

@@ -11,10 +11,10 @@
  *    stage's header nor calls another stage (tests/check_stages.py checks the objects); a
  *    stage made of several files shares their pieces in stage_<name>.h.
  *  - services, which know nothing of the stages: the job (job.h: context lifetime,
- *    checkpoints, the stop request, fault points, outputs, summary.json), views (stz_views.h:
- *    object and scene cameras, the scene mesh, prompts by view), the room (stz_room.h:
- *    structure baking and the material library), the saved state (stz_saved.h: finished
- *    results in the checkpoint), and the training pieces (stz_fit.h, stz_palette.h, ...).
+ *    checkpoints, the stop request, fault points, outputs, summary.json), views (services/views.h:
+ *    object and scene cameras, the scene mesh, prompts by view), the room (services/room.h:
+ *    structure baking and the material library), the saved state (services/saved.h: finished
+ *    results in the checkpoint), and the training pieces (services/fit.h, services/palette.h, ...).
  * stylize.c runs the stages in the order of stages.def; edit.c (restore, edit, rerun what the
  * edits need) and the stage tests drive them the same way, through their entry points. */
 #ifndef T2S_STYLE_STYLIZE_INTERNAL_H
@@ -24,10 +24,10 @@
 #include "io/scene.h"
 #include "io/scene_edit.h"
 #include "render/render.h"
-#include "style/checkpoint.h"
-#include "style/job.h"
-#include "style/materials.h"
-#include "style/report.h"
+#include "style/job/checkpoint.h"
+#include "style/job/job.h"
+#include "style/job/report.h"
+#include "style/materials/materials.h"
 #include "style/stylize.h"
 
 #define STZ_MAX_ROUNDS 8
@@ -56,7 +56,7 @@ typedef struct stz_generalisation {
     float train_before, train_after, heldout_before, heldout_after;
 } stz_generalisation;
 
-/* How an object was written by the textured export (stz_texture.h). */
+/* How an object was written by the textured export (services/texture.h). */
 typedef struct stz_texture_stats {
     int done;
     int subdivided;        /* 1: exported as the displaced detail mesh (the original topology
@@ -79,7 +79,7 @@ typedef struct stz_object {
     float hist_before, hist_after; /* masked L_hist of the object alone vs the target, stage 3 (-1: not run) */
     stz_generalisation parts_gen, detail_gen;
     /* output: the stylized object's render, share of its chromatic pixels in hues the target lacks
-     * (stz_hue.h), and its chromatic share of covered pixels; -1 until measured */
+     * (services/hue.h), and its chromatic share of covered pixels; -1 until measured */
     float hue_outside, chromatic;
     /* stage 4: the subdivided, stylized mesh (col set; face_group = part) */
     t2s_mesh detail;

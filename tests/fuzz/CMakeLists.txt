@@ -13,8 +13,8 @@ if(T2S_FUZZ)
        ${CMAKE_SOURCE_DIR}/src/io/*.c ${CMAKE_SOURCE_DIR}/src/io/*.cpp
        ${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer*.c ${CMAKE_SOURCE_DIR}/src/nn/clip_normalize.c)
   list(APPEND parser_sources ${CMAKE_SOURCE_DIR}/src/nn/clip_weights.c
-       ${CMAKE_SOURCE_DIR}/src/style/checkpoint.c
-       ${CMAKE_SOURCE_DIR}/src/style/settings.c ${CMAKE_SOURCE_DIR}/src/style/fault.c)
+       ${CMAKE_SOURCE_DIR}/src/style/job/checkpoint.c
+       ${CMAKE_SOURCE_DIR}/src/style/settings.c ${CMAKE_SOURCE_DIR}/src/style/job/fault.c)
   add_library(t2s_fuzz_lib STATIC ${parser_sources} harness_util.c harness_fixtures.c)
   target_include_directories(t2s_fuzz_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
   target_include_directories(t2s_fuzz_lib PRIVATE ${TINYGLTF_INCLUDE} ${T2S_GENERATED_DIR})

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "harness_util.h"
-#include "style/checkpoint.h"
+#include "style/job/checkpoint.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

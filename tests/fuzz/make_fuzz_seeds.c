@@ -16,7 +16,7 @@
 #include "io/export.h"
 #include "io/image.h"
 #include "seed_images.h"
-#include "style/checkpoint.h"
+#include "style/job/checkpoint.h"
 #include "style/settings.h"
 
 static const char *out_root;

@@ -1,0 +1,267 @@
+/* Device side of the histogram loss: plan (scratch sizing), recording, one-off helpers.
+ *
+ * Two formulations of the same sums:
+ *  - direct (GPUs): hist_prep writes the per-pixel row weights, hist_accum accumulates 64x64
+ *    partials per chunk with workgroup-uniform (broadcast) loads; hist_bwd is one lane per pixel.
+ *  - matmul (CPU devices, llvmpipe): hist_kprep writes bin-major kernel values U = w k(u - c_i),
+ *    V = k(v - c_j) and the tuned nn_gemm contracts them over the pixels, A_c = U · Vᵀ per chunk
+ *    of HIST_CHUNK pixels; backward S = G · V, S' = G · V' as register tiles in hist_bwd_mm,
+ *    fused with the per-pixel chain rule. llvmpipe does not turn uniform loads inside loops into broadcasts,
+ *    so the direct kernels spend their time in loads; the gemm's register tiles do not.
+ * Both write per-chunk partials that hist_reduce sums in a fixed order: bit-identical runs. */
+#include "style/loss/hist.h"
+
+#include "nn/ops.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define HIST_CHUNK 1024u          /* pixels per partial histogram (hist_accum.comp CHUNK) */
+#define HIST_ROWS 16u             /* rows per accumulation workgroup (hist_accum.comp ROWS) */
+#define ROW_BYTES (192u * 4u)     /* per pixel: 3 channels x 64 row weights */
+#define SCRATCH_CAP (64u << 20)   /* row-weight scratch per pass: bounded, well under 128 MiB */
+#define MM_PX_BYTES (384u * 4u)   /* matmul path, per pixel: 3 channels x (64 + 64) kernel values */
+#define MM_CAP (4u << 20)         /* matmul path: kernel-value scratch per pass (2048 pixels), small
+                                     enough to stay in cache between hist_kprep and its readers
+                                     (measured: 48 MiB passes 1.4x slower, 8-16 MiB a little) */
+
+struct t2s_hist_plan {
+    gpu_ctx *gpu;
+    t2s_hist_desc d;
+    uint32_t hw, n_hist, nchunk;
+    int mm;                      /* 1: matmul formulation (CPU devices), 0: direct kernels */
+    uint32_t pass_imgs, pass_px; /* a pass covers pass_imgs whole images, or pass_px of one */
+    gpu_buf rows, vcol, part, raw, grad, loss;
+    gpu_buf kv;                  /* matmul path: kernel values of one pass */
+    uint64_t bytes;
+};
+
+uint32_t t2s_hist_count(const t2s_hist_plan *p) { return p->n_hist; }
+uint64_t t2s_hist_plan_bytes(const t2s_hist_plan *p) { return p->bytes; }
+
+void t2s_hist_plan_destroy(t2s_hist_plan *p)
+{
+    if (!p) return;
+    gpu_free(p->gpu, &p->rows);
+    gpu_free(p->gpu, &p->vcol);
+    gpu_free(p->gpu, &p->part);
+    gpu_free(p->gpu, &p->raw);
+    gpu_free(p->gpu, &p->grad);
+    gpu_free(p->gpu, &p->loss);
+    gpu_free(p->gpu, &p->kv);
+    free(p);
+}
+
+t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_plan **out)
+{
+    *out = NULL;
+    if (!d->batch || !d->width || !d->height)
+        return t2s_fail(T2S_E_USAGE, "histogram loss: empty batch (%ux%ux%u)", d->batch, d->width, d->height);
+    const gpu_profile *prof = gpu_get_profile(gpu);
+    uint64_t hw = (uint64_t)d->width * d->height;
+    uint32_t nchunk = (uint32_t)((hw + HIST_CHUNK - 1) / HIST_CHUNK);
+    uint64_t part_bytes = (uint64_t)d->batch * nchunk * T2S_HIST_SIZE * 4;
+    if (hw > 0x7fffffffu || part_bytes > prof->max_storage_range || (uint64_t)d->batch * 3 * hw * 4 > prof->max_storage_range)
+        return t2s_fail(T2S_E_USAGE, "histogram loss: %u images of %ux%u are too large for one device binding",
+                        d->batch, d->width, d->height);
+    t2s_hist_plan *p = calloc(1, sizeof *p);
+    if (!p) return T2S_NOMEM("allocation");
+    p->gpu = gpu;
+    p->d = *d;
+    p->hw = (uint32_t)hw;
+    p->nchunk = nchunk;
+    p->n_hist = d->pooled ? 1 : d->batch;
+    int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle; /* hist_kprep: 64-bit stores; hist_bwd_mm: 8-lane tiles */
+    p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && mm_ok);
+    if (p->mm && !mm_ok) {
+        t2s_hist_plan_destroy(p);
+        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need shaderInt64 and subgroups of >= 8 lanes (device: int64 %d, subgroup %u)",
+                        prof->int64, prof->subgroup_size);
+    }
+    uint32_t cap_px = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
+    uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
+    if (hw_pad <= cap_px) {
+        p->pass_imgs = cap_px / hw_pad;
+        if (p->pass_imgs > d->batch) p->pass_imgs = d->batch;
+        p->pass_px = (uint32_t)hw;
+    } else {
+        p->pass_imgs = 1;
+        p->pass_px = cap_px / HIST_CHUNK * HIST_CHUNK; /* sub-image passes start on chunk bounds */
+    }
+    uint64_t px = (uint64_t)p->pass_imgs * ((p->pass_px + 3) & ~3u);
+    t2s_status s;
+    if (p->mm) {
+        if ((s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->kv)) != T2S_OK) {
+            t2s_hist_plan_destroy(p);
+            return s;
+        }
+    } else if ((s = gpu_alloc(gpu, px * ROW_BYTES, &p->rows)) != T2S_OK || (s = gpu_alloc(gpu, px * 16, &p->vcol)) != T2S_OK) {
+        t2s_hist_plan_destroy(p);
+        return s;
+    }
+    if ((s = gpu_alloc(gpu, part_bytes, &p->part)) != T2S_OK ||
+        (s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &p->raw)) != T2S_OK ||
+        (s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &p->grad)) != T2S_OK ||
+        (s = gpu_alloc(gpu, (uint64_t)p->n_hist * 4, &p->loss)) != T2S_OK) {
+        t2s_hist_plan_destroy(p);
+        return s;
+    }
+    p->bytes = px * (p->mm ? MM_PX_BYTES : ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
+    *out = p;
+    return T2S_OK;
+}
+
+static gpu_buf mask_or(const t2s_hist_plan *p, gpu_buf mask, gpu_buf images)
+{
+    GPU_ASSERT(p->d.has_mask == (mask.chunk != 0), "histogram loss: mask given %d, plan expects %d", mask.chunk != 0,
+               p->d.has_mask);
+    if (mask.chunk) GPU_ASSERT(mask.size >= (uint64_t)p->d.batch * p->hw * 4, "histogram loss: mask too small");
+    return mask.chunk ? mask : images; /* any valid buffer: the shader does not read it */
+}
+
+/* A 2-D operand of nn_gemm at element off of buffer b (shape is not read by nn_gemm). */
+static nn_tensor at(gpu_buf b, uint32_t off)
+{
+    return (nn_tensor){.buf = b, .off = off, .ld = 1, .ndim = 1, .shape = {1, 1, 1, 1}};
+}
+
+/* Matmul path, one pass (images b0.., pixels p0..p0+np of each): kernel values, then per image
+ * A_c += U·Vᵀ over each chunk of HIST_CHUNK pixels into that chunk's partial (fixed order). */
+static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf m, uint32_t b0, uint32_t nb,
+                              uint32_t p0, uint32_t np)
+{
+    uint32_t np4 = (np + 3) & ~3u;
+    struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
+    gpu_buf kb[3] = {images, m, p->kv};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_fwd, kb, 3, &pc, sizeof pc, np4, nb, 1);
+    uint32_t g0 = p0 / HIST_CHUNK, nfull = np / HIST_CHUNK, rem = np % HIST_CHUNK;
+    for (uint32_t bl = 0; bl < nb; bl++) {
+        for (int tail = 0; tail < 2; tail++) {
+            uint32_t k = tail ? rem : HIST_CHUNK, nbat = tail ? 1 : nfull, c0 = tail ? nfull : 0;
+            if (!k || !nbat) continue;
+            uint32_t u_off = bl * 384 * np4 + c0 * HIST_CHUNK;
+            nn_tensor u = at(p->kv, u_off), v = at(p->kv, u_off + 64 * np4);
+            nn_tensor c = at(p->part, (((b0 + bl) * p->nchunk + g0 + c0) * 3) * 4096);
+            nn_gemm_desc d = {.m = 64, .n = 64, .k = k, .batch = nbat * 3, .batch_inner = 3,
+                              .a = {&u, np4, HIST_CHUNK, 128 * np4}, .b = {&v, np4, HIST_CHUNK, 128 * np4},
+                              .c = {&c, 64, 3 * 4096, 4096}, .alpha = 1.0f, .flags = NN_TRANS_B, .act = NN_ACT_NONE};
+            nn_gemm(seq, &d);
+        }
+    }
+}
+
+/* Matmul path backward, one pass: V, V' of each pixel; then hist_bwd_mm forms S = G·V,
+ * S' = G·V' per image and channel as register tiles and applies the per-pixel chain rule (a
+ * separate nn_gemm for S plus an apply pass measured 2x slower: K is only 64, so storing and
+ * re-reading S cost as much as the FMAs). */
+static void record_mm_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf m, gpu_buf dimages,
+                               int accumulate, uint32_t b0, uint32_t nb, uint32_t p0, uint32_t np)
+{
+    uint32_t np4 = (np + 3) & ~3u;
+    struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
+    gpu_buf kb[3] = {images, m, p->kv};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_bwd, kb, 3, &pc, sizeof pc, np4, nb, 1);
+    struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pm = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask,
+        (uint32_t)(accumulate != 0), (uint32_t)p->d.pooled};
+    gpu_buf mb[5] = {images, m, p->grad, p->kv, dimages};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_mm, mb, 5, &pm, sizeof pm, np4, nb, 1);
+}
+
+void t2s_hist_record_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf mask, gpu_buf target,
+                             gpu_buf hist_out, gpu_buf loss_out, float grad_scale)
+{
+    GPU_ASSERT(images.size >= (uint64_t)p->d.batch * 3 * p->hw * 4, "histogram loss: image buffer too small");
+    GPU_ASSERT(hist_out.size >= (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, "histogram loss: hist_out too small");
+    gpu_buf m = mask_or(p, mask, images);
+    for (uint32_t b0 = 0; b0 < p->d.batch; b0 += p->pass_imgs) {
+        uint32_t nb = p->d.batch - b0 < p->pass_imgs ? p->d.batch - b0 : p->pass_imgs;
+        for (uint32_t p0 = 0; p0 < p->hw; p0 += p->pass_px) {
+            uint32_t np = p->hw - p0 < p->pass_px ? p->hw - p0 : p->pass_px;
+            if (p->mm) {
+                record_mm_forward(p, seq, images, m, b0, nb, p0, np);
+                continue;
+            }
+            struct { uint32_t hw, b0, p0, np, nb, extra; } pc = {p->hw, b0, p0, np, nb, (uint32_t)p->d.has_mask};
+            gpu_buf prep_b[4] = {images, m, p->rows, p->vcol};
+            gpu_cmd_dispatch(seq, GPU_OP_hist_prep, prep_b, 4, &pc, sizeof pc, np * nb, 1, 1);
+            pc.extra = p->nchunk;
+            gpu_buf acc_b[3] = {p->rows, p->vcol, p->part};
+            uint32_t chunks = (np + HIST_CHUNK - 1) / HIST_CHUNK;
+            gpu_cmd_dispatch(seq, GPU_OP_hist_accum, acc_b, 3, &pc, sizeof pc, chunks * nb, 64 / HIST_ROWS, 3);
+        }
+    }
+    struct { uint32_t n_hist, per, nchunk; } rp = {p->n_hist, p->d.pooled ? p->d.batch : 1, p->nchunk};
+    gpu_buf red_b[2] = {p->part, p->raw};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_reduce, red_b, 2, &rp, sizeof rp, p->n_hist * T2S_HIST_SIZE, 1, 1);
+    int has_target = target.chunk != 0;
+    if (has_target) GPU_ASSERT(target.size >= T2S_HIST_SIZE * 4, "histogram loss: target too small");
+    struct { uint32_t has_target; float scale; } lp = {(uint32_t)has_target, grad_scale};
+    gpu_buf loss = loss_out.chunk ? loss_out : p->loss;
+    gpu_buf loss_b[5] = {p->raw, has_target ? target : p->raw, hist_out, loss, p->grad};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_loss, loss_b, 5, &lp, sizeof lp, p->n_hist, 1, 1);
+}
+
+void t2s_hist_record_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf mask, gpu_buf dimages,
+                              int accumulate)
+{
+    GPU_ASSERT(dimages.size >= (uint64_t)p->d.batch * 3 * p->hw * 4, "histogram loss: dimages too small");
+    struct { uint32_t hw, has_mask, pooled, accumulate; } pc = {p->hw, (uint32_t)p->d.has_mask, (uint32_t)p->d.pooled,
+                                                                 (uint32_t)(accumulate != 0)};
+    gpu_buf m = mask_or(p, mask, images);
+    if (p->mm) {
+        for (uint32_t b0 = 0; b0 < p->d.batch; b0 += p->pass_imgs) {
+            uint32_t nb = p->d.batch - b0 < p->pass_imgs ? p->d.batch - b0 : p->pass_imgs;
+            for (uint32_t p0 = 0; p0 < p->hw; p0 += p->pass_px) {
+                uint32_t np = p->hw - p0 < p->pass_px ? p->hw - p0 : p->pass_px;
+                record_mm_backward(p, seq, images, m, dimages, accumulate, b0, nb, p0, np);
+            }
+        }
+        return;
+    }
+    gpu_buf b[4] = {images, m, p->grad, dimages};
+    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd, b, 4, &pc, sizeof pc, p->hw, p->d.batch, 1);
+}
+
+/* Shared body of the one-off helpers. */
+static t2s_status run_once(gpu_ctx *gpu, const t2s_hist_desc *d, const float *images, const float *mask,
+                           const float *target, float *hist, float *loss)
+{
+    t2s_hist_plan *p;
+    T2S_TRY(t2s_hist_plan_create(gpu, d, &p));
+    uint64_t img_bytes = (uint64_t)d->batch * 3 * p->hw * 4, mask_bytes = (uint64_t)d->batch * p->hw * 4;
+    gpu_buf img = {0}, m = {0}, t = {0}, h = {0};
+    gpu_seq *seq = NULL;
+    t2s_status s;
+    if ((s = gpu_alloc(gpu, img_bytes, &img)) != T2S_OK || (s = gpu_upload(gpu, img, 0, images, img_bytes)) != T2S_OK)
+        goto done;
+    if (d->has_mask && ((s = gpu_alloc(gpu, mask_bytes, &m)) != T2S_OK || (s = gpu_upload(gpu, m, 0, mask, mask_bytes)) != T2S_OK))
+        goto done;
+    if (target && ((s = gpu_alloc(gpu, T2S_HIST_SIZE * 4, &t)) != T2S_OK ||
+                   (s = gpu_upload(gpu, t, 0, target, T2S_HIST_SIZE * 4)) != T2S_OK))
+        goto done;
+    if ((s = gpu_alloc(gpu, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, &h)) != T2S_OK) goto done;
+    if ((s = gpu_seq_create(gpu, &seq)) != T2S_OK) goto done;
+    t2s_hist_record_forward(p, seq, img, m, t, h, (gpu_buf){0}, 1.0f);
+    if ((s = gpu_seq_run(seq)) != T2S_OK) goto done;
+    if (hist && (s = gpu_download(gpu, h, 0, hist, (uint64_t)p->n_hist * T2S_HIST_SIZE * 4)) != T2S_OK) goto done;
+    if (loss) s = gpu_download(gpu, p->loss, 0, loss, (uint64_t)p->n_hist * 4);
+done:
+    gpu_seq_destroy(seq);
+    gpu_free(gpu, &img);
+    gpu_free(gpu, &m);
+    gpu_free(gpu, &t);
+    gpu_free(gpu, &h);
+    t2s_hist_plan_destroy(p);
+    return s;
+}
+
+t2s_status t2s_hist_compute(gpu_ctx *gpu, const t2s_hist_desc *d, const float *images, const float *mask, float *hist)
+{
+    return run_once(gpu, d, images, mask, NULL, hist, NULL);
+}
+
+t2s_status t2s_hist_loss(gpu_ctx *gpu, const t2s_hist_desc *d, const float *images, const float *mask,
+                         const float *target, float *hist, float *loss)
+{
+    return run_once(gpu, d, images, mask, target, hist, loss);
+}

@@ -1,0 +1,57 @@
+/* Internals of the material library shared by materials*.c (Material library: see
+ * src/style/materials/materials.h). */
+#ifndef T2S_STYLE_MATERIALS_MATERIALS_INTERNAL_H
+#define T2S_STYLE_MATERIALS_MATERIALS_INTERNAL_H
+
+#include "style/materials/materials.h"
+
+/* Parameter words of one candidate (T2S_MAT_PARAM_WORDS = 48), as material.comp reads them:
+ *   0 family, 1 noise seed, 2 user slot, 3 flags (bit 0: rotate / horizontal)
+ *   4..12 tint matrix, row-major 3x3 (linear RGB)
+ *   16..27 colours C0..C3 (linear RGB, 3 floats each)
+ *   28..43 shape parameters P0..P15 (floats; counts are stored as whole floats) */
+enum { MATW_FAMILY = 0, MATW_SEED = 1, MATW_SLOT = 2, MATW_FLAGS = 3, MATW_TINT = 4, MATW_COLOUR = 16,
+       MATW_PARAM = 28 };
+
+struct t2s_matlib {
+    gpu_ctx *gpu;
+    uint64_t seed;
+    uint32_t n_user, count;
+    char (*user_name)[128]; /* file stems */
+    float *user_tile_m;     /* metres per user image (from "_<x>m" or 1) */
+    uint32_t *user_surfaces; /* T2S_SURF_* per user image (sidecar, file name, or all) */
+    uint32_t *params;       /* count x T2S_MAT_PARAM_WORDS */
+    uint32_t n_enum;        /* the enumerated candidates (S x V x T); matched ones follow */
+    uint32_t *matched_base, *matched_surface; /* per matched candidate: its base index, T2S_SURF_* bit */
+    float *tile_m;          /* count */
+    gpu_buf dparams, duser;
+};
+
+/* Parameters of procedural family f, variant v: fills words 0..3 and 16..47 and the size. */
+void t2s_mat_sample(uint32_t family, uint32_t variant, uint64_t seed, uint32_t *w, float *tile_m);
+void t2s_mat_tint_matrix(uint32_t tint, float m[9]);
+const char *t2s_mat_tint_name(uint32_t tint);
+/* What the user folder gives the library. */
+typedef struct t2s_mat_user {
+    uint32_t n;
+    char (*names)[128]; /* file stems */
+    float *tile_m;
+    uint32_t *surfaces; /* T2S_SURF_* */
+    uint32_t *texels;   /* RGBA8 sRGB, n x T2S_MAT_USER_SIZE^2 words */
+} t2s_mat_user;
+/* Load the user folder (materials_user.c); on failure *out is left empty. */
+t2s_status t2s_mat_load_user(const char *dir, t2s_mat_user *out);
+void t2s_mat_user_free(t2s_mat_user *u);
+
+static inline uint32_t t2s_mat_f2u(float f)
+{
+    union { float f; uint32_t u; } c = { f };
+    return c.u;
+}
+static inline float t2s_mat_u2f(uint32_t u)
+{
+    union { uint32_t u; float f; } c = { u };
+    return c.f;
+}
+
+#endif
