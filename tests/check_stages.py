@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Check that the stylize stages (src/style/stage_*.c) use only services, never one another.
+"""Check that the stylize stages (src/style/stages/stage_*.c) use only services, never one another.
 
 usage: check_stages.py STYLE_SRC_DIR LIBT2S_STYLE_ARCHIVE [--nm NM]
 The stages are the rows of STYLE_SRC_DIR/stages.def; their files live in STYLE_SRC_DIR/stages/.

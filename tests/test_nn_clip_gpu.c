@@ -2,7 +2,7 @@
  * of the ViT-B/32 architecture (width 64, 2 layers, 4 heads, 96x96 images = 3x3 patches + class
  * token) that the test writes as config.json + model.safetensors and reads back through the real
  * loader.
- * Tolerances (from the issue): embeddings cosine >= 0.99999 with the reference, pixel gradients
+ * Tolerances: embeddings cosine >= 0.99999 with the reference, pixel gradients
  * relative L2 <= 1e-4; finite differences of the GPU forward agree with the GPU gradient within
  * 2% + 1e-6 on the pixels with the largest gradients; batching and resubmission change nothing
  * (bit-identical). */

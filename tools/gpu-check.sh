@@ -37,7 +37,7 @@ print(g[0]["name"] if g else "")' "$out/info.json")
   if [ -z "$T2S_DEVICE" ]; then
     if [ -z "${T2S_GPU_CHECK_ALLOW_CPU:-}" ]; then
       echo "gpu-check: Vulkan sees no GPU, only: $(python3 -c 'import json,sys;print(", ".join(x["name"] for x in json.load(open(sys.argv[1]))["devices"]))' "$out/info.json")" >&2
-      echo "gpu-check: with an NVIDIA GPU the driver's Vulkan ICD must be installed (nvidia_icd.json in /usr/share/vulkan/icd.d or /etc/vulkan/icd.d, and libGLX_nvidia.so.0); see README 'Cluster'" >&2
+      echo "gpu-check: with an NVIDIA GPU the driver's Vulkan ICD must be installed (nvidia_icd.json in /usr/share/vulkan/icd.d or /etc/vulkan/icd.d, and libGLX_nvidia.so.0); see docs/cluster.md" >&2
       exit 1
     fi
     T2S_DEVICE=$(python3 -c 'import json,sys;print(json.load(open(sys.argv[1]))["devices"][0]["name"])' "$out/info.json")

@@ -95,8 +95,8 @@ void main()
 #ifndef RB
 // blocks of 8 rows per subgroup: every B fetch feeds RB x 128 FMAs. cpu4v: 2 (measured 5-27%
 // faster than 1 at the CLIP shapes, the workgroup still 64 x 32; 3, 4, 5 and 8, 16 k per loop
-// iteration and row pairs sharing each spilled B value were no better per CPU-second: README,
-// Performance)
+// iteration and row pairs sharing each spilled B value were no better per CPU-second:
+// docs/performance.md)
 #define RB 1
 #endif
 #ifndef SG_LANES

@@ -56,7 +56,7 @@ t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
     if (!strcmp(name, "paper")) return T2S_OK;
     if (!strcmp(name, "fast")) {
         /* sized for the built-in demo on a 2-core CPU with lavapipe, CLIP off: about 4 minutes
-         * on an idle machine (the issue's budget is 10) */
+         * on an idle machine, so a first tools/demo.sh stays well under 10 */
         s->structure_candidates = 64;
         s->structure_poses = 4;
         s->structure_size = 80;

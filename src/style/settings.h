@@ -1,5 +1,5 @@
 /* Every knob of `text2scene stylize`, with the presets (paper, fast, tiny) and JSON overrides.
- * The paper preset follows Text2Scene (CVPR 2023) and the issue text; fast is sized so the
+ * The paper preset follows Text2Scene (CVPR 2023; docs/stylize.md audits it); fast is sized so the
  * built-in demo finishes on a 2-core CPU with lavapipe in minutes; tiny is for tests. */
 #ifndef T2S_STYLE_SETTINGS_H
 #define T2S_STYLE_SETTINGS_H
