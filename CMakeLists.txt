@@ -102,6 +102,8 @@ file(GLOB T2S_ALGO_EIGEN CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/geom/laplace.
      ${CMAKE_SOURCE_DIR}/src/geom/edges.*)
 file(GLOB_RECURSE T2S_ALGO_PIPELINES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp
      ${CMAKE_SOURCE_DIR}/shaders/*.glsl ${CMAKE_SOURCE_DIR}/src/gpu/*)
+# material.comp includes a header made from materials.def (tools/shaders.cmake)
+list(APPEND T2S_ALGO_PIPELINES ${CMAKE_SOURCE_DIR}/src/style/materials/materials.def)
 set(algo_lines "")
 foreach(kind SEGMENT EIGEN PIPELINES)
   foreach(f ${T2S_ALGO_${kind}})

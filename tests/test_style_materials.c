@@ -301,7 +301,7 @@ static void test_user_errors(void **state)
 
 enum { F = T2S_SURF_FLOOR, W = T2S_SURF_WALL, C = T2S_SURF_CEILING };
 
-/* Written out again here rather than read from materials.c, so a change of the table fails. */
+/* Written out again here rather than read from materials.def, so a change of the table fails. */
 static const uint32_t WANT_SURFACES[T2S_MAT_FAMILIES] = {
     [T2S_MAT_PLANKS] = F | W | C, [T2S_MAT_PARQUET] = F, [T2S_MAT_TILES] = F | W,     [T2S_MAT_MARBLE] = F,
     [T2S_MAT_PLASTER] = W | C,    [T2S_MAT_STRIPES] = W, [T2S_MAT_DAMASK] = W,        [T2S_MAT_BRICK] = W,

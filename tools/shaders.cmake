@@ -6,6 +6,9 @@
 # texel buffers, push-constant size) into <module>.facts.h, all included by spirv_facts.h, which
 # the op table (src/gpu/pipeline.c) reads; it fails the build where a shader leaves the contract
 # the runtime assumes. Includes (.glsl) are tracked through glslangValidator's depfile.
+# Headers made from the source's .def tables go to <out_dir>/glsl (on the include path):
+# materials_def.glsl, the material family ids, by tools/gen_materials_glsl/ from
+# src/style/materials/materials.def. A shader that includes one waits for it.
 add_executable(spv_reflect ${CMAKE_CURRENT_LIST_DIR}/spv_reflect/spv_reflect.c)
 pkg_check_modules(SPIRV_CROSS_C REQUIRED IMPORTED_TARGET spirv-cross-c-shared)
 target_link_libraries(spv_reflect PRIVATE PkgConfig::SPIRV_CROSS_C)
@@ -13,10 +16,21 @@ target_link_libraries(spv_reflect PRIVATE PkgConfig::SPIRV_CROSS_C)
 # would run inside the build)
 target_compile_options(spv_reflect PRIVATE -fno-sanitize=all)
 target_link_options(spv_reflect PRIVATE -fno-sanitize=all)
+add_executable(gen_materials_glsl ${CMAKE_CURRENT_LIST_DIR}/gen_materials_glsl/gen_materials_glsl.c)
+target_include_directories(gen_materials_glsl PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_compile_options(gen_materials_glsl PRIVATE -fno-sanitize=all)
+target_link_options(gen_materials_glsl PRIVATE -fno-sanitize=all)
 
 function(t2s_compile_shaders shader_dir out_dir out_sources)
   file(GLOB_RECURSE comps CONFIGURE_DEPENDS ${shader_dir}/*.comp)
-  file(MAKE_DIRECTORY ${out_dir})
+  file(MAKE_DIRECTORY ${out_dir} ${out_dir}/glsl)
+  set(glsl_generated ${out_dir}/glsl/materials_def.glsl)
+  add_custom_command(
+    OUTPUT ${out_dir}/glsl/materials_def.glsl
+    COMMAND gen_materials_glsl ${out_dir}/glsl/materials_def.glsl
+    DEPENDS gen_materials_glsl ${CMAKE_SOURCE_DIR}/src/style/materials/materials.def
+    COMMENT "material family ids for GLSL from materials.def"
+    VERBATIM)
   set(headers)
   set(decls "")
   set(defs "")
@@ -29,6 +43,14 @@ function(t2s_compile_shaders shader_dir out_dir out_sources)
     # variant lines are read at configure time: editing a shader must re-run the configure step
     set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${comp})
     file(STRINGS ${comp} variant_lines REGEX "^//!variant ")
+    set(gen_deps)
+    foreach(g ${glsl_generated})
+      get_filename_component(gname ${g} NAME)
+      file(STRINGS ${comp} uses REGEX "^#include \"${gname}\"")
+      if(uses)
+        list(APPEND gen_deps ${g})
+      endif()
+    endforeach()
     set(variants)
     if(variant_lines)
       foreach(line ${variant_lines})
@@ -55,10 +77,10 @@ function(t2s_compile_shaders shader_dir out_dir out_sources)
       add_custom_command(
         OUTPUT ${spv} ${hdr} ${fact}
         COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${shader_dir}
-                -I${shader_dir}/${area} ${define_args}
+                -I${shader_dir}/${area} -I${out_dir}/glsl ${define_args}
                 --depfile ${hdr}.d -o ${spv} ${comp}
         COMMAND spv_reflect ${spv} ${module} ${hdr} ${fact}
-        DEPENDS ${comp} spv_reflect
+        DEPENDS ${comp} spv_reflect ${gen_deps}
         DEPFILE ${hdr}.d
         COMMENT "glslang ${rel} -> ${module}"
         VERBATIM)

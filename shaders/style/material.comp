@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Procedural structure materials (Material library: see src/style/materials/materials.h for the
-// parameter layout, the families and how candidates are enumerated).
+// parameter layout and how candidates are enumerated; src/style/materials/materials.def lists the
+// families: family <id> is drawn by fam_<id in lower case>(uv) below).
 // One invocation per texel of candidate z = gl_GlobalInvocationID.z; every family is a
 // function of uv in [0,1)^2 that is periodic with period 1, so the texture tiles seamlessly.
 // Output: linear RGB, planar: out_px[((z*3 + c)*size + y)*size + x], y = 0 the top row.
@@ -13,6 +14,9 @@ layout(push_constant) uniform Push { uint first; uint n; uint size; uint user_si
 
 #include "material_noise.glsl"
 #include "material_layout.glsl"
+// T2S_MAT_<ID> (the family ids) and T2S_MAT_FAMILY_CASES, the switch's cases: written by the build
+// (tools/gen_materials_glsl/) from src/style/materials/materials.def into build/spirv/glsl/
+#include "materials_def.glsl"
 
 #define MAT_WORDS 48u
 uint g_base;
@@ -421,23 +425,12 @@ void main()
     g_seed = prm[g_base + 1u];
     g_px = 1.0 / float(pc.size);
     vec2 uv = (vec2(float(x), float(y)) + 0.5) * g_px;
-    // families that have a direction swap axes here (stripes handle theirs inside)
-    if (family <= 2u && (prm[g_base + 3u] & 1u) != 0u) uv = uv.yx;
+    // families that have a direction (planks, parquet, tiles) swap axes here (stripes handle theirs
+    // inside)
+    if (family <= T2S_MAT_TILES && (prm[g_base + 3u] & 1u) != 0u) uv = uv.yx;
     vec3 c;
     switch (family) {
-    case 0u: c = fam_planks(uv); break;
-    case 1u: c = fam_parquet(uv); break;
-    case 2u: c = fam_tiles(uv); break;
-    case 3u: c = fam_marble(uv); break;
-    case 4u: c = fam_plaster(uv); break;
-    case 5u: c = fam_stripes(uv); break;
-    case 6u: c = fam_damask(uv); break;
-    case 7u: c = fam_brick(uv); break;
-    case 8u: c = fam_concrete(uv); break;
-    case 9u: c = fam_carpet(uv); break;
-    case 10u: c = fam_fabric(uv); break;
-    case 11u: c = fam_stone(uv); break;
-    case 12u: c = fam_terrazzo(uv); break;
+    T2S_MAT_FAMILY_CASES(c, uv) // case T2S_MAT_<ID>: c = fam_<id>(uv); break; for every family
     default: c = fam_user(uv); break;
     }
     // tint: one 3x3 matrix (white balance, hue rotation about grey, saturation, value)

@@ -14,7 +14,7 @@
 static const char *usage_text =
     "usage: text2scene materials --out DIR [--count N] [--size PX] [--materials DIR] [--seed N]\n"
     "                            [--thumb PX]\n"
-    "  Renders the first N candidates of the structure material library (13 procedural families x\n"
+    "  Renders the first N candidates of the structure material library (every procedural family x\n"
     "  6 variants x 8 tints, plus the images of --materials DIR, each x 6 variants x 8 tints).\n"
     "  The order shows one of each family first, then further variants, then the tints.\n"
     "  Writes DIR/mat_<index>.png (sRGB), DIR/contact.png (a grid of thumbnails, row-major in\n"

@@ -36,21 +36,25 @@ static const char *usage_format =
     "                        base-colour texture; vertex: the subdivided mesh with vertex colours\n"
     "  --texture-size N      texels per side of each object's texture, 512..4096 (default 1024)\n"
     "  --materials DIR       add the texture images of DIR to the structure material library\n"
-    "  --label-from-names    label unlabeled glb nodes from their names\n";
+    "  --label-from-names    label unlabeled glb nodes from their names\n"
+    "  --print-settings      print the settings the options give (JSON, as log.jsonl records them) and\n"
+    "                        exit; SCENE, --target and --style are not needed\n"
+    "  --print-settings-table  print every setting as the Markdown table of docs/stylize.md and exit\n";
 
 int cmd_stylize(int argc, char **argv)
 {
     const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
                *seed = NULL, *stages = NULL, *materials = NULL,
                *export_mode = NULL, *texture_size = NULL, *lock_stale = NULL;
-    int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0;
+    int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0, print_settings = 0, print_table = 0;
     app_opt opts[] = {
         {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
         {"preset", 1, &preset}, {"config", 1, &config}, {"seed", 1, &seed}, {"stages", 1, &stages},
         {"materials", 1, &materials}, {"resume", 0, NULL, &resume}, {"displacement", 0, NULL, &displacement},
         {"label-from-names", 0, NULL, &label_from_names}, {"clip-fp16", 0, NULL, &clip_fp16},
         {"export", 1, &export_mode}, {"texture-size", 1, &texture_size},
-        {"lock-stale", 1, &lock_stale},
+        {"lock-stale", 1, &lock_stale}, {"print-settings", 0, NULL, &print_settings},
+        {"print-settings-table", 0, NULL, &print_table},
     };
     char stage_list[128], usage_text[4096];
     t2s_stage_list(stage_list, sizeof stage_list, ",");
@@ -59,11 +63,20 @@ int cmd_stylize(int argc, char **argv)
     int n_pos;
     int rc = app_parse("stylize", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), pos, &n_pos, 1, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if (n_pos != 1) return app_usage_error("stylize", "expected one SCENE argument");
-    if (!target) return app_usage_error("stylize", "--target IMG is required");
-    if (!style) return app_usage_error("stylize", "--style TEXT is required");
+    if (print_table) {
+        char *table = t2s_settings_doc_table();
+        if (!table) return app_fail("stylize", T2S_NOMEM("settings table"));
+        fputs(table, stdout);
+        free(table);
+        return EXIT_OK;
+    }
+    if (!print_settings) {
+        if (n_pos != 1) return app_usage_error("stylize", "expected one SCENE argument");
+        if (!target) return app_usage_error("stylize", "--target IMG is required");
+        if (!style) return app_usage_error("stylize", "--style TEXT is required");
+    }
 
-    t2s_job job = {.scene = pos[0], .target = target, .style = style, .materials_dir = materials,
+    t2s_job job = {.scene = n_pos ? pos[0] : NULL, .target = target, .style = style, .materials_dir = materials,
                    .resume = resume, .label_from_names = label_from_names};
     t2s_status s = t2s_settings_preset(&job.settings, preset);
     if (s != T2S_OK) return app_fail("stylize", s);
@@ -85,6 +98,13 @@ int cmd_stylize(int argc, char **argv)
         if (!app_parse_u32_range(texture_size, 512, 4096, &v))
             return app_usage_error("stylize", "--texture-size needs a whole number in 512..4096, not '%s'", texture_size);
         job.settings.texture_size = (int)v;
+    }
+    if (print_settings) {
+        char *json = t2s_settings_to_json(&job.settings);
+        if (!json) return app_fail("stylize", T2S_NOMEM("settings JSON"));
+        printf("%s\n", json);
+        free(json);
+        return EXIT_OK;
     }
     if (lock_stale) {
         if (!app_parse_seconds(lock_stale, &job.lock_stale_s))

@@ -1,8 +1,12 @@
+/* The stylize settings, made from style/settings.def: the presets, the --config JSON reader and
+ * writer with its checks, the settings of the resume key and the docs table; and the stage names
+ * of style/stages.def. */
 #include "style/settings.h"
 
 #include <cjson/cJSON.h>
 #include <limits.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,119 +15,60 @@
 #include "core/fs.h"
 #include "core/json_alloc.h"
 
-t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
-{
-    memset(s, 0, sizeof *s);
-    /* paper settings first; the other presets shrink them */
-    snprintf(s->preset, sizeof s->preset, "%s", name);
-    s->seed = 1;
-    s->structure_candidates = 0;
-    s->structure_poses = 20;
-    s->structure_size = 224;
-    s->structure_clip_weight = 0.2f;
-    s->structure_region_weight = 1.0f;
-    s->structure_pattern_weight = 1.0f;
-    s->structure_match_colours = 1;
-    s->structure_any_surface = 0;
-    s->structure_per_element = 0;
-    s->fresh_views = 1;
-    s->heldout_views = 16;
-    s->parts = (t2s_stage_settings){.iterations = 300, .views = 4, .size = 224, .lr = 0.01f};
-    s->merge_delta_e = 3.0f;
-    s->parts_max_rounds = 3;
-    snprintf(s->segment_method, sizeof s->segment_method, "katz");
-    snprintf(s->export_mode, sizeof s->export_mode, "texture");
-    s->texture_size = 1024;
-    s->segment_levels = 3;
-    s->base = (t2s_stage_settings){.iterations = 500, .views = 4, .size = 224, .lr = 0.01f};
-    s->scene_poses = 20;
-    s->base_object_clip_weight = 0.2f;
-    s->base_scene_clip_weight = 0.2f;
-    s->base_object_hist_weight = 1.0f;
-    s->base_object_views = 1;
-    s->detail = (t2s_stage_settings){.iterations = 1500, .views = 1, .size = 224, .lr = 5e-4f};
-    s->detail_crops = 4;
-    s->crop_min_area = 0.10f;
-    s->crop_max_area = 0.20f;
-    s->lr_decay = 0.9f;
-    s->lr_decay_every = 100;
-    s->subdivide_faces = 120000;
-    s->eigen_count = 128;
-    s->lnsf_alpha = 0.3f;
-    s->displacement = 0;
-    s->checkpoint_every = 100;
-    s->stages_mask = T2S_STAGE_ALL;
-    if (!strcmp(name, "paper")) return T2S_OK;
-    if (!strcmp(name, "fast")) {
-        /* sized for the built-in demo on a 2-core CPU with lavapipe, CLIP off: about 4 minutes
-         * on an idle machine (the issue's budget is 10) */
-        s->structure_candidates = 64;
-        s->structure_poses = 4;
-        s->structure_size = 80;
-        s->parts = (t2s_stage_settings){.iterations = 40, .views = 1, .size = 96, .lr = 0.03f};
-        s->parts_max_rounds = 2;
-        s->segment_levels = 3; /* levels 2 leaves chairs coarse (segbench: accuracy 0.928, part
-                                  recovery 0.771); 3 meets 0.95 / 0.8 for +30 % of a small cost */
-        s->base = (t2s_stage_settings){.iterations = 80, .views = 2, .size = 96, .lr = 0.03f};
-        s->scene_poses = 6;
-        s->detail = (t2s_stage_settings){.iterations = 32, .views = 1, .size = 96, .lr = 5e-4f};
-        s->detail_crops = 1;
-        s->subdivide_faces = 6000;
-        s->eigen_count = 32;
-        s->checkpoint_every = 20;
-        return T2S_OK;
-    }
-    if (!strcmp(name, "tiny")) {
-        s->texture_size = 512;
-        s->structure_candidates = 6;
-        s->structure_poses = 2;
-        s->structure_size = 32;
-        s->parts = (t2s_stage_settings){.iterations = 4, .views = 1, .size = 32, .lr = 0.05f};
-        s->parts_max_rounds = 2;
-        s->segment_levels = 1;
-        s->base = (t2s_stage_settings){.iterations = 24, .views = 1, .size = 64, .lr = 0.03f};
-        s->scene_poses = 2;
-        s->detail = (t2s_stage_settings){.iterations = 4, .views = 1, .size = 32, .lr = 5e-4f};
-        s->detail_crops = 1;
-        s->subdivide_faces = 2000;
-        s->eigen_count = 8;
-        s->checkpoint_every = 2;
-        return T2S_OK;
-    }
-    return t2s_fail(T2S_E_USAGE, "unknown preset '%s' (paper, fast or tiny)", name);
-}
-
-/* One table drives JSON in and out, so the two never disagree. */
-typedef enum { F_INT, F_FLOAT, F_U64, F_STR, F_BOOL } field_type;
-typedef struct field { const char *key; field_type type; size_t offset; size_t size; } field;
-#define FI(k, m) {k, F_INT, offsetof(t2s_settings, m), 0}
-#define FF(k, m) {k, F_FLOAT, offsetof(t2s_settings, m), 0}
-#define FB(k, m) {k, F_BOOL, offsetof(t2s_settings, m), 0}
-#define FS(k, m) {k, F_STR, offsetof(t2s_settings, m), sizeof(((t2s_settings *)0)->m)}
+/* Every row of settings.def as data: one table drives JSON in and out, the checks, the resume
+ * key and the docs table, so they never disagree. */
+typedef enum { T_INT, T_U64, T_FLOAT, T_BOOL, T_STR8 } field_type;
+typedef enum { C_ANY, C_AT_LEAST, C_RANGE, C_ABOVE, C_ABOVE_UPTO, C_ONE_OF } check_kind;
+typedef struct check { check_kind kind; double lo, hi; const char *words; } check;
+typedef struct field {
+    const char *key;
+    field_type type;
+    size_t offset, size;
+    int keyed; /* enters the resume key */
+    check chk;
+    const char *doc;
+} field;
+#define KEYED_JOB 1
+#define KEYED_OUTPUT 0
+#define CHK_ANY {C_ANY, 0, 0, NULL}
+#define CHK_AT_LEAST(a) {C_AT_LEAST, (a), 0, NULL}
+#define CHK_RANGE(a, b) {C_RANGE, (a), (b), NULL}
+#define CHK_ABOVE(a) {C_ABOVE, (a), 0, NULL}
+#define CHK_ABOVE_UPTO(a, b) {C_ABOVE_UPTO, (a), (b), NULL}
+#define CHK_ONE_OF(words) {C_ONE_OF, 0, 0, (words)}
 static const field fields[] = {
-    {"seed", F_U64, offsetof(t2s_settings, seed), 0},
-    FI("structure.candidates", structure_candidates), FI("structure.poses", structure_poses),
-    FI("structure.size", structure_size), FF("structure.clip_weight", structure_clip_weight),
-    FF("structure.region_weight", structure_region_weight), FF("structure.pattern_weight", structure_pattern_weight),
-    FI("parts.iterations", parts.iterations), FI("parts.views", parts.views), FI("parts.size", parts.size),
-    FF("parts.lr", parts.lr), FF("parts.merge_delta_e", merge_delta_e), FI("parts.max_rounds", parts_max_rounds),
-    FS("parts.segment_method", segment_method), FI("parts.segment_levels", segment_levels),
-    FI("base.iterations", base.iterations), FI("base.views", base.views), FI("base.size", base.size),
-    FF("base.lr", base.lr), FI("base.scene_poses", scene_poses), FF("base.object_clip_weight", base_object_clip_weight),
-    FF("base.scene_clip_weight", base_scene_clip_weight), FF("base.object_hist_weight", base_object_hist_weight),
-    FI("base.object_views", base_object_views),
-    FB("structure.any_surface", structure_any_surface), FB("structure.per_element", structure_per_element),
-    FB("structure.match_colours", structure_match_colours),
-    FB("views.fresh", fresh_views), FI("views.heldout", heldout_views),
-    FB("detail.without_clip", detail_without_clip),
-    FI("detail.iterations", detail.iterations), FI("detail.views", detail.views), FI("detail.size", detail.size),
-    FF("detail.lr", detail.lr), FI("detail.crops", detail_crops), FF("detail.crop_min_area", crop_min_area),
-    FF("detail.crop_max_area", crop_max_area), FF("detail.lr_decay", lr_decay), FI("detail.lr_decay_every", lr_decay_every),
-    FI("detail.subdivide_faces", subdivide_faces), FI("detail.eigen_count", eigen_count), FF("detail.alpha", lnsf_alpha),
-    FB("detail.displacement", displacement), FI("checkpoint_every", checkpoint_every),
-    FS("output.export", export_mode), FI("output.texture_size", texture_size),
+#define T2S_SETTING(key, type, member, paper, fast, tiny, resume, check, doc)                                        \
+    {key, T_##type, offsetof(t2s_settings, member), sizeof(((t2s_settings *)0)->member), KEYED_##resume, CHK_##check, \
+     doc},
+#include "style/settings.def"
+#undef T2S_SETTING
 };
 #define N_FIELDS (sizeof fields / sizeof fields[0])
+
+/* The presets' values (settings.def's paper, fast and tiny columns). */
+#define SET_INT(m, v) ((m) = (v))
+#define SET_U64(m, v) ((m) = (v))
+#define SET_FLOAT(m, v) ((m) = (v))
+#define SET_BOOL(m, v) ((m) = (v))
+#define SET_STR8(m, v) snprintf((m), sizeof(m), "%s", (v))
+
+t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
+{
+    static const char *const names[3] = {"paper", "fast", "tiny"};
+    int which = -1;
+    for (int i = 0; i < 3; i++)
+        if (!strcmp(name, names[i])) which = i;
+    memset(s, 0, sizeof *s);
+    snprintf(s->preset, sizeof s->preset, "%s", name);
+    const int w = which < 0 ? 0 : which; /* an unknown name is refused; the struct holds paper's */
+#define T2S_SETTING(key, type, member, paper, fast, tiny, ...) \
+    SET_##type(s->member, w == 0 ? (paper) : w == 1 ? (fast) : (tiny));
+#include "style/settings.def"
+#undef T2S_SETTING
+    s->stages_mask = T2S_STAGE_ALL;
+    if (which < 0) return t2s_fail(T2S_E_USAGE, "unknown preset '%s' (paper, fast or tiny)", name);
+    return T2S_OK;
+}
 
 static const field *find_field(const char *key)
 {
@@ -138,26 +83,26 @@ static t2s_status apply_item(t2s_settings *s, const char *key, const cJSON *v, c
     if (!f) return t2s_fail(T2S_E_INPUT, "%s: unknown setting '%s'", what, key);
     char *p = (char *)s + f->offset;
     switch (f->type) {
-    case F_INT:
-    case F_U64: {
+    case T_INT:
+    case T_U64: {
         /* range first: converting an out-of-range double to an integer is undefined */
-        double d = cJSON_IsNumber(v) ? v->valuedouble : -1, top = f->type == F_INT ? (double)INT_MAX + 1 : 0x1p64;
+        double d = cJSON_IsNumber(v) ? v->valuedouble : -1, top = f->type == T_INT ? (double)INT_MAX + 1 : 0x1p64;
         if (!(d >= 0 && d < top && d == floor(d)))
             return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a non-negative integer below %.0f", what, key, top);
-        if (f->type == F_INT) *(int *)p = (int)d;
+        if (f->type == T_INT) *(int *)p = (int)d;
         else *(uint64_t *)p = (uint64_t)d;
         return T2S_OK;
     }
-    case F_FLOAT:
+    case T_FLOAT:
         if (!cJSON_IsNumber(v) || !isfinite((float)v->valuedouble)) /* 1e39 would be an infinite float */
             return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a number (finite as a float)", what, key);
         *(float *)p = (float)v->valuedouble;
         return T2S_OK;
-    case F_BOOL:
+    case T_BOOL:
         if (!cJSON_IsBool(v)) return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be true or false", what, key);
         *(int *)p = cJSON_IsTrue(v);
         return T2S_OK;
-    case F_STR:
+    case T_STR8:
         if (!cJSON_IsString(v) || strlen(v->valuestring) >= f->size)
             return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be a short string", what, key);
         snprintf(p, f->size, "%s", v->valuestring);
@@ -166,32 +111,84 @@ static t2s_status apply_item(t2s_settings *s, const char *key, const cJSON *v, c
     return T2S_OK;
 }
 
+/* Whether word (length n) is one of the '|'-separated words. */
+static int one_of(const char *words, const char *word, size_t n)
+{
+    for (const char *p = words; *p;) {
+        size_t len = strcspn(p, "|");
+        if (len == n && !strncmp(p, word, n)) return 1;
+        p += len + (p[len] == '|');
+    }
+    return 0;
+}
+
+/* What a check allows, in words: "at least 1", "in 16..2048", "katz or graph". */
+static void check_text(const check *c, char *buf, size_t size)
+{
+    switch (c->kind) {
+    case C_ANY: snprintf(buf, size, "anything"); break;
+    case C_AT_LEAST: snprintf(buf, size, "at least %g", c->lo); break;
+    case C_RANGE: snprintf(buf, size, "in %g..%g", c->lo, c->hi); break;
+    case C_ABOVE: snprintf(buf, size, "above %g", c->lo); break;
+    case C_ABOVE_UPTO: snprintf(buf, size, "above %g and at most %g", c->lo, c->hi); break;
+    case C_ONE_OF: {
+        size_t n = 0;
+        buf[0] = 0;
+        for (const char *p = c->words; *p && n < size;) {
+            size_t len = strcspn(p, "|");
+            const int last = !p[len];
+            int k = snprintf(buf + n, size - n, "%s\"%.*s\"", n ? (last ? " or " : ", ") : "", (int)len, p);
+            n += k > 0 ? (size_t)k : 0;
+            p += len + !last;
+        }
+        break;
+    }
+    }
+}
+
+static double number_of(const field *f, const t2s_settings *s)
+{
+    const char *p = (const char *)s + f->offset;
+    switch (f->type) {
+    case T_INT:
+    case T_BOOL: return *(const int *)p;
+    case T_U64: return (double)*(const uint64_t *)p;
+    case T_FLOAT: return *(const float *)p;
+    case T_STR8: break;
+    }
+    return 0;
+}
+
+static int check_ok(const field *f, const t2s_settings *s)
+{
+    const check *c = &f->chk;
+    if (c->kind == C_ONE_OF) {
+        const char *v = (const char *)s + f->offset;
+        return one_of(c->words, v, strlen(v));
+    }
+    const double v = number_of(f, s);
+    switch (c->kind) {
+    case C_ANY: return 1;
+    case C_AT_LEAST: return v >= c->lo;
+    case C_RANGE: return v >= c->lo && v <= c->hi;
+    case C_ABOVE: return v > c->lo;
+    case C_ABOVE_UPTO: return v > c->lo && v <= c->hi;
+    case C_ONE_OF: break;
+    }
+    return 1;
+}
+
 static t2s_status validate(const t2s_settings *s, const char *what)
 {
-    if (strcmp(s->segment_method, "katz") && strcmp(s->segment_method, "graph"))
-        return t2s_fail(T2S_E_INPUT, "%s: parts.segment_method must be \"katz\" or \"graph\"", what);
-    if (strcmp(s->export_mode, "texture") && strcmp(s->export_mode, "vertex"))
-        return t2s_fail(T2S_E_INPUT, "%s: output.export must be \"texture\" or \"vertex\"", what);
-    if (s->texture_size < 512 || s->texture_size > 4096)
-        return t2s_fail(T2S_E_INPUT, "%s: output.texture_size must be in 512..4096", what);
-    const t2s_stage_settings *st[3] = {&s->parts, &s->base, &s->detail};
-    for (int i = 0; i < 3; i++)
-        if (st[i]->views < 1 || st[i]->size < 16 || st[i]->size > 2048 || !(st[i]->lr > 0))
-            return t2s_fail(T2S_E_INPUT, "%s: stage settings need views >= 1, 16 <= size <= 2048 and lr > 0", what);
-    if (s->base_object_views < 1)
-        return t2s_fail(T2S_E_INPUT, "%s: base.object_views must be >= 1", what);
-    if (!(s->structure_region_weight >= 0))
-        return t2s_fail(T2S_E_INPUT, "%s: structure.region_weight must be >= 0", what);
-    if (!(s->structure_pattern_weight >= 0))
-        return t2s_fail(T2S_E_INPUT, "%s: structure.pattern_weight must be >= 0", what);
-    if (s->structure_size < 16 || s->structure_poses < 1 || s->scene_poses < 1)
-        return t2s_fail(T2S_E_INPUT, "%s: structure.size >= 16, structure.poses >= 1 and base.scene_poses >= 1", what);
-    if (!(s->crop_min_area > 0 && s->crop_min_area <= s->crop_max_area && s->crop_max_area <= 1))
-        return t2s_fail(T2S_E_INPUT, "%s: need 0 < detail.crop_min_area <= detail.crop_max_area <= 1", what);
-    if (s->eigen_count < 1 || s->eigen_count > 256)
-        return t2s_fail(T2S_E_INPUT, "%s: detail.eigen_count must be in 1..256", what);
-    if (s->lr_decay_every < 1 || s->checkpoint_every < 1)
-        return t2s_fail(T2S_E_INPUT, "%s: detail.lr_decay_every and checkpoint_every must be >= 1", what);
+    for (size_t i = 0; i < N_FIELDS; i++)
+        if (!check_ok(&fields[i], s)) {
+            char allowed[128];
+            check_text(&fields[i].chk, allowed, sizeof allowed);
+            return t2s_fail(T2S_E_INPUT, "%s: setting '%s' must be %s", what, fields[i].key, allowed);
+        }
+    /* checks across settings */
+    if (!(s->crop_min_area <= s->crop_max_area))
+        return t2s_fail(T2S_E_INPUT, "%s: setting 'detail.crop_min_area' must be at most detail.crop_max_area", what);
     return T2S_OK;
 }
 
@@ -299,15 +296,109 @@ char *t2s_settings_to_json(const t2s_settings *s)
         const field *f = &fields[i];
         const char *p = (const char *)s + f->offset;
         switch (f->type) {
-        case F_INT: cJSON_AddNumberToObject(root, f->key, *(const int *)p); break;
-        case F_U64: cJSON_AddNumberToObject(root, f->key, (double)*(const uint64_t *)p); break;
-        case F_FLOAT: cJSON_AddNumberToObject(root, f->key, *(const float *)p); break;
-        case F_BOOL: cJSON_AddBoolToObject(root, f->key, *(const int *)p); break;
-        case F_STR: cJSON_AddStringToObject(root, f->key, p); break;
+        case T_INT: cJSON_AddNumberToObject(root, f->key, *(const int *)p); break;
+        case T_U64: cJSON_AddNumberToObject(root, f->key, (double)*(const uint64_t *)p); break;
+        case T_FLOAT: cJSON_AddNumberToObject(root, f->key, *(const float *)p); break;
+        case T_BOOL: cJSON_AddBoolToObject(root, f->key, *(const int *)p); break;
+        case T_STR8: cJSON_AddStringToObject(root, f->key, p); break;
         }
     }
     /* NULL (out of memory) also when a field was dropped: never a partial record */
     char *out = t2s_json_check(mark, "cJSON (settings)") == T2S_OK ? cJSON_PrintUnformatted(root) : NULL;
     cJSON_Delete(root);
     return out;
+}
+
+char *t2s_settings_resume_json(const t2s_settings *s)
+{
+    t2s_settings k = *s;
+    for (size_t i = 0; i < N_FIELDS; i++)
+        if (!fields[i].keyed) memset((char *)&k + fields[i].offset, 0, fields[i].size);
+    return t2s_settings_to_json(&k);
+}
+
+/* A growing string for the docs table. */
+typedef struct { char *p; size_t n, cap; int failed; } text;
+
+static void put(text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void put(text *t, const char *fmt, ...)
+{
+    if (t->failed) return;
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int k = vsnprintf(t->p ? t->p + t->n : NULL, t->p ? t->cap - t->n : 0, fmt, ap);
+        va_end(ap);
+        if (k < 0) { t->failed = 1; return; }
+        if (t->p && t->n + (size_t)k < t->cap) { t->n += (size_t)k; return; }
+        size_t cap = t->cap ? 2 * t->cap : 4096;
+        while (cap < t->n + (size_t)k + 1) cap *= 2;
+        char *q = realloc(t->p, cap);
+        if (!q) { t->failed = 1; return; }
+        t->p = q, t->cap = cap;
+    }
+}
+
+/* Markdown cell text: '|' escaped. */
+static void put_cell(text *t, const char *s)
+{
+    for (; *s; s++) put(t, *s == '|' ? "\\|" : "%c", *s);
+}
+
+static void put_value(text *t, const field *f, const t2s_settings *s)
+{
+    const char *p = (const char *)s + f->offset;
+    switch (f->type) {
+    case T_INT: put(t, "%d", *(const int *)p); break;
+    case T_U64: put(t, "%llu", (unsigned long long)*(const uint64_t *)p); break;
+    case T_FLOAT: put(t, "%g", (double)*(const float *)p); break;
+    case T_BOOL: put(t, "%s", *(const int *)p ? "true" : "false"); break;
+    case T_STR8: put(t, "`%s`", p); break;
+    }
+}
+
+/* The part of a key before its first '.' (the whole key without one). */
+static size_t section_len(const char *key) { return strcspn(key, "."); }
+
+char *t2s_settings_doc_table(void)
+{
+    static const char *const type_names[] = {[T_INT] = "integer", [T_U64] = "integer", [T_FLOAT] = "number",
+                                             [T_BOOL] = "true / false", [T_STR8] = "string"};
+    t2s_settings preset[3];
+    if (t2s_settings_preset(&preset[0], "paper") != T2S_OK || t2s_settings_preset(&preset[1], "fast") != T2S_OK ||
+        t2s_settings_preset(&preset[2], "tiny") != T2S_OK)
+        return NULL;
+    text t = {0};
+    put(&t, "| key | type | paper | fast | tiny | allowed | resume key | what |\n");
+    put(&t, "|---|---|---|---|---|---|---|---|\n");
+    /* grouped by section (the part before the first '.'), sections and rows in settings.def's order */
+    for (size_t i = 0; i < N_FIELDS; i++) {
+        const size_t ni = section_len(fields[i].key);
+        int seen = 0;
+        for (size_t j = 0; j < i && !seen; j++)
+            seen = section_len(fields[j].key) == ni && !strncmp(fields[j].key, fields[i].key, ni);
+        if (seen) continue;
+        for (size_t j = i; j < N_FIELDS; j++) {
+            const field *f = &fields[j];
+            if (section_len(f->key) != ni || strncmp(f->key, fields[i].key, ni)) continue;
+            put(&t, "| `%s` | %s |", f->key, type_names[f->type]);
+            for (int k = 0; k < 3; k++) {
+                put(&t, " ");
+                put_value(&t, f, &preset[k]);
+                put(&t, " |");
+            }
+            char allowed[128] = "";
+            if (f->chk.kind != C_ANY) check_text(&f->chk, allowed, sizeof allowed);
+            put(&t, " ");
+            put_cell(&t, allowed);
+            put(&t, " | %s | ", f->keyed ? "yes" : "no: output only");
+            put_cell(&t, f->doc);
+            put(&t, " |\n");
+        }
+    }
+    if (t.failed) {
+        free(t.p);
+        return NULL;
+    }
+    return t.p;
 }

@@ -31,12 +31,10 @@ uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char 
     for (uint32_t i = 0; i < c->scene.n_objects; i++) h = hash_file(h, c->scene.objects[i].source);
     h = hash_file(h, c->job->target);
     h = t2s_hash64(h, c->job->style, strlen(c->job->style));
-    t2s_settings s = *c->S;
-    s.stages_mask = 0; /* running more stages later is a continuation, not a different job */
-    /* the output stage runs again on every resume, so how it exports is not part of the job */
-    memset(s.export_mode, 0, sizeof s.export_mode);
-    s.texture_size = 0;
-    char *json = t2s_settings_to_json(&s);
+    /* the stage selection is no setting of the JSON (running more stages later is a continuation,
+     * not a different job), and the output-only settings are zeroed (settings.def's RESUME column:
+     * the output stage runs again on every resume) */
+    char *json = t2s_settings_resume_json(c->S);
     h = t2s_hash64(h, json, strlen(json));
     free(json);
     h = t2s_hash64(h, clip_model_hash ? "clip" : "noclip", clip_model_hash ? 4 : 6);

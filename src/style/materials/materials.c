@@ -1,5 +1,7 @@
 /* The material library: enumeration, names, device parameter table, rendering (Material
- * library: see src/style/materials/materials.h for the families, variants, tints and index order). */
+ * library: see src/style/materials/materials.h for the families, variants, tints and index order).
+ * It uses the files below it: materials_families.c (the family table), materials_params.c (the
+ * parameters), materials_user.c (the user folder, loaded into a t2s_mat_user it merges). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -7,36 +9,8 @@
 #include "core/rng.h"
 #include "style/materials/materials_internal.h"
 
-static const char *FAMILY_NAMES[T2S_MAT_FAMILIES] = { "wood planks", "parquet", "tiles", "marble",
-                                                      "plaster", "wallpaper stripes", "damask", "brick",
-                                                      "concrete", "carpet", "fabric", "stone", "terrazzo" };
-enum { F_ = T2S_SURF_FLOOR, W_ = T2S_SURF_WALL, C_ = T2S_SURF_CEILING };
-/* The surfaces each family suits (the table in materials.h): what a person furnishing a room
- * would put there. Fabric is a wall covering (grasscloth, linen), never a floor or ceiling. */
-static const uint32_t FAMILY_SURFACES[T2S_MAT_FAMILIES] = {
-    [T2S_MAT_PLANKS] = F_ | W_ | C_, [T2S_MAT_PARQUET] = F_,       [T2S_MAT_TILES] = F_ | W_,
-    [T2S_MAT_MARBLE] = F_,           [T2S_MAT_PLASTER] = W_ | C_, [T2S_MAT_STRIPES] = W_,
-    [T2S_MAT_DAMASK] = W_,           [T2S_MAT_BRICK] = W_,        [T2S_MAT_CONCRETE] = F_ | W_ | C_,
-    [T2S_MAT_CARPET] = F_,           [T2S_MAT_FABRIC] = W_,       [T2S_MAT_STONE] = F_,
-    [T2S_MAT_TERRAZZO] = F_,
-};
 /* user variants: size factor; odd variants are rotated 90 degrees */
 static const float USER_SCALE[T2S_MAT_VARIANTS] = { 1, 1, 2, 2, 0.5f, 0.5f };
-
-const char *t2s_matlib_family_name(uint32_t family)
-{
-    return family < T2S_MAT_FAMILIES ? FAMILY_NAMES[family] : "user";
-}
-
-uint32_t t2s_mat_family_surfaces(uint32_t family)
-{
-    return family < T2S_MAT_FAMILIES ? FAMILY_SURFACES[family] : T2S_SURF_ALL;
-}
-
-const char *t2s_mat_surface_name(uint32_t surface)
-{
-    return surface == T2S_SURF_FLOOR ? "floor" : surface == T2S_SURF_WALL ? "wall" : surface == T2S_SURF_CEILING ? "ceiling" : NULL;
-}
 
 uint32_t t2s_matlib_count(const t2s_matlib *lib) { return lib->count; }
 uint32_t t2s_matlib_user_count(const t2s_matlib *lib) { return lib->n_user; }
@@ -64,7 +38,7 @@ uint32_t t2s_matlib_surfaces(const t2s_matlib *lib, uint32_t i)
     if (i >= lib->count) return 0;
     if (i >= lib->n_enum) return lib->matched_surface[i - lib->n_enum];
     uint32_t src = i % n_sources(lib);
-    return src < T2S_MAT_FAMILIES ? FAMILY_SURFACES[src] : lib->user_surfaces[src - T2S_MAT_FAMILIES];
+    return src < T2S_MAT_FAMILIES ? t2s_mat_family_surfaces(src) : lib->user_surfaces[src - T2S_MAT_FAMILIES];
 }
 
 int t2s_matlib_suits(const t2s_matlib *lib, uint32_t i, uint32_t surfaces)
@@ -100,7 +74,7 @@ t2s_status t2s_matlib_name(const t2s_matlib *lib, uint32_t i, char *buf, size_t 
         snprintf(base, sizeof base, "%s (user) %u%s", lib->user_name[in.source - T2S_MAT_FAMILIES], in.variant + 1,
                  (in.variant & 1) ? ", rotated" : "");
     else
-        snprintf(base, sizeof base, "%s %u", FAMILY_NAMES[in.family], in.variant + 1);
+        snprintf(base, sizeof base, "%s %u", t2s_matlib_family_name(in.family), in.variant + 1);
     if (in.matched) {
         const char *surf = t2s_mat_surface_name(in.matched);
         snprintf(buf, n, "%s, matched to the %s%s", base, surf, in.matched == T2S_SURF_CEILING ? "" : "s");

@@ -1,29 +1,18 @@
 /* The structure material library (Text2Scene stage 1): a deterministic list of candidate
  * textures for walls, floors and ceilings, rendered on the device by shaders/style/material.comp.
  *
- * Sources. 13 procedural families (T2S_MAT_FAMILIES, names from t2s_matlib_family_name):
- *   wood planks, parquet (herringbone / basket weave), tiles (square grid / subway running
- *   bond / herringbone), marble, plaster/paint (flat paint, venetian, stucco), wallpaper
- *   stripes, damask wallpaper, brick, concrete (optionally board-formed with tie holes),
- *   carpet (cut pile / loop / flecked), fabric weave (plain / twill / basket / herringbone),
- *   stone (flagstone), terrazzo
+ * Sources. The procedural families of materials.def (T2S_MAT_FAMILIES of them, one row each: id,
+ *   name, surfaces, parameter sampler; names from t2s_matlib_family_name)
  * plus, with a user folder, every texture image in it (png, jpg/jpeg, tif/tiff, bmp, tga, exr;
  * other files are ignored; sorted by name; centre-cropped to square and resampled to
  * T2S_MAT_USER_SIZE^2). A user image covers 1 m unless its file name ends in `_<size>m`
  * (e.g. `oak_1.5m.jpg`: 1.5 m). User images are used as they are: give tileable textures.
  *
  * Surfaces. Every candidate says which structure surfaces it suits (T2S_SURF_* bits,
- * t2s_matlib_surfaces / t2s_matlib_suits), so a floor is not papered with damask:
- *   family             floor wall ceiling      family             floor wall ceiling
- *   wood planks          x    x     x          brick                     x
- *   parquet              x                     concrete             x    x     x
- *   tiles                x    x                carpet               x
- *   marble               x                     fabric (grasscloth)       x
- *   plaster/paint             x     x          stone                x
- *   wallpaper stripes         x                terrazzo             x
- *   damask                    x
- * (wood planks on a wall or ceiling are panelling / boarding; every surface combination has at
- * least one family, wood planks and concrete suit all three). A user image says it in
+ * t2s_matlib_surfaces / t2s_matlib_suits), so a floor is not papered with damask: a procedural
+ * family suits the surfaces of its materials.def row (docs/stylize.md has them as a table; wood
+ * planks on a wall or ceiling are panelling / boarding; every surface combination has at least
+ * one family, wood planks and concrete suit all three). A user image says it in
  *  - the sidecar DIR/materials.json, one object keyed by file name (exactly as in the folder):
  *      {"oak_1.5m.jpg": {"surfaces": ["floor"]}, "linen.png": {"surfaces": ["wall", "ceiling"]}}
  *    "surfaces" is a non-empty array of "floor", "wall", "ceiling"; the only key of an entry.
@@ -36,7 +25,7 @@
  *  - an image that says nothing suits every surface.
  * The sidecar wins over the file name.
  *
- * Enumeration. S = 13 + U sources, V = 6 variants, T = 8 tints; count = S * V * T:
+ * Enumeration. S = T2S_MAT_FAMILIES + U sources, V = 6 variants, T = 8 tints; count = S * V * T:
  *   index = (tint * V + variant) * S + source
  * so the first S*V candidates are the untinted ones and the first S show one of each source.
  * Procedural variant v of family f draws its parameters (layout, counts, palette colours,
@@ -68,7 +57,6 @@
 #include "gpu/gpu.h"
 #include "io/image.h"
 
-#define T2S_MAT_FAMILIES 13
 #define T2S_MAT_VARIANTS 6
 #define T2S_MAT_TINTS 8
 #define T2S_MAT_FAMILY_USER 255u     /* family word of a user image */
@@ -80,18 +68,20 @@
 enum { T2S_SURF_FLOOR = 1u << 0, T2S_SURF_WALL = 1u << 1, T2S_SURF_CEILING = 1u << 2, T2S_SURF_ALL = 7u };
 #define T2S_MAT_SIDECAR "materials.json" /* the user folder's surface sidecar */
 
-/* Families, in the order of the shader's switch. */
+/* The procedural families (style/materials/materials.def): T2S_MAT_<ID> the row's index (the
+ * family word of the parameters, the shader's T2S_MAT_<ID>), T2S_MAT_FAMILIES their count. */
 enum {
-    T2S_MAT_PLANKS, T2S_MAT_PARQUET, T2S_MAT_TILES, T2S_MAT_MARBLE, T2S_MAT_PLASTER,
-    T2S_MAT_STRIPES, T2S_MAT_DAMASK, T2S_MAT_BRICK, T2S_MAT_CONCRETE, T2S_MAT_CARPET,
-    T2S_MAT_FABRIC, T2S_MAT_STONE, T2S_MAT_TERRAZZO
+#define T2S_MAT_FAMILY(id, ...) T2S_MAT_##id,
+#include "style/materials/materials.def"
+#undef T2S_MAT_FAMILY
+    T2S_MAT_FAMILIES
 };
 
 typedef struct t2s_matlib t2s_matlib;
 
 /* What candidate i is. */
 typedef struct t2s_mat_info {
-    uint32_t source;  /* < T2S_MAT_FAMILIES: a procedural family; else user image source-13 */
+    uint32_t source;  /* < T2S_MAT_FAMILIES: a procedural family; else user image source - T2S_MAT_FAMILIES */
     uint32_t family;  /* procedural family, or T2S_MAT_FAMILY_USER */
     uint32_t variant; /* 0..T2S_MAT_VARIANTS-1 */
     uint32_t tint;    /* 0..T2S_MAT_TINTS-1 (a matched candidate: its base's) */
@@ -121,7 +111,7 @@ int t2s_matlib_suits(const t2s_matlib *lib, uint32_t i, uint32_t surfaces);
  * so each surface combination draws its own subset). out holds t2s_matlib_count entries;
  * returns how many were written (0: nothing suits). */
 uint32_t t2s_matlib_candidates(const t2s_matlib *lib, uint32_t surfaces, int limit, uint64_t seed, uint32_t *out);
-/* The surfaces of procedural family f (the table above); T2S_SURF_ALL for anything else. */
+/* The surfaces of procedural family f (materials.def); T2S_SURF_ALL for anything else. */
 uint32_t t2s_mat_family_surfaces(uint32_t family);
 /* "floor", "wall", "ceiling" for one T2S_SURF_* bit, NULL for anything else. */
 const char *t2s_mat_surface_name(uint32_t surface);

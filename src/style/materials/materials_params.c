@@ -314,10 +314,11 @@ static float sample_terrazzo(uint32_t *w, t2s_rng *r)
 void t2s_mat_sample(uint32_t family, uint32_t variant, uint64_t seed, uint32_t *w, float *tile_m)
 {
     typedef float (*sampler)(uint32_t *, t2s_rng *);
-    static const sampler fn[T2S_MAT_FAMILIES] = { sample_planks, sample_parquet, sample_tiles, sample_marble,
-                                                  sample_plaster, sample_stripes, sample_damask, sample_brick,
-                                                  sample_concrete, sample_carpet, sample_fabric, sample_stone,
-                                                  sample_terrazzo };
+    static const sampler fn[T2S_MAT_FAMILIES] = {
+#define T2S_MAT_FAMILY(id, name, surfaces, sampler, ...) [T2S_MAT_##id] = sampler,
+#include "style/materials/materials.def"
+#undef T2S_MAT_FAMILY
+    };
     GPU_ASSERT(family < T2S_MAT_FAMILIES, "family %u", family);
     t2s_rng r;
     t2s_rng_init(&r, t2s_rng_key(seed, 0x4D4154u, family * 64u + variant));

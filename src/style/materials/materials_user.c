@@ -3,7 +3,8 @@
  * centre-cropped to square, resampled to T2S_MAT_USER_SIZE^2 in linear light and packed as
  * RGBA8 sRGB (8-bit sRGB keeps the file's own precision at a quarter of float's memory); the
  * surfaces each image suits, from the sidecar materials.json or the file name; and the hash of
- * all of it for --resume. */
+ * all of it for --resume. It returns what it read (t2s_mat_user) for materials.c to merge and
+ * calls only the family table below it (materials_families.c), never materials.c. */
 #define _POSIX_C_SOURCE 200809L
 #include <cjson/cJSON.h>
 #include <dirent.h>
