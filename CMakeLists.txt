@@ -96,10 +96,11 @@ file(GLOB T2S_ALGO_SEGMENT CONFIGURE_DEPENDS
      ${CMAKE_SOURCE_DIR}/src/geom/dual.* ${CMAKE_SOURCE_DIR}/src/geom/edges.*
      ${CMAKE_SOURCE_DIR}/src/geom/clean.* ${CMAKE_SOURCE_DIR}/src/geom/laplace.*
      ${CMAKE_SOURCE_DIR}/src/geom/maxflow.* ${CMAKE_SOURCE_DIR}/src/geom/part_merge.*
-     ${CMAKE_SOURCE_DIR}/src/core/hmap.* ${CMAKE_SOURCE_DIR}/src/core/heap.*)
+     ${CMAKE_SOURCE_DIR}/src/core/hmap.* ${CMAKE_SOURCE_DIR}/src/core/heap.*
+     ${CMAKE_SOURCE_DIR}/src/core/union_find.*)
 list(FILTER T2S_ALGO_SEGMENT EXCLUDE REGEX "/seg_metrics\\.")
 file(GLOB T2S_ALGO_EIGEN CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/geom/laplace.*
-     ${CMAKE_SOURCE_DIR}/src/geom/edges.*)
+     ${CMAKE_SOURCE_DIR}/src/geom/edges.* ${CMAKE_SOURCE_DIR}/src/core/union_find.*)
 file(GLOB_RECURSE T2S_ALGO_PIPELINES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp
      ${CMAKE_SOURCE_DIR}/shaders/*.glsl ${CMAKE_SOURCE_DIR}/src/gpu/*)
 set(algo_lines "")

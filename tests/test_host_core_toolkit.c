@@ -1,17 +1,26 @@
-/* core/hash, core/hmap, core/heap: the one hash, hash map and heap of the project.
+/* core/hash, core/hmap, core/heap, core/union_find, core/clock, core/str: the one hash, hash map,
+ * heap, union-find, clock and strdup of the project.
  * Cache keys change with the algorithm version and with the kind, and every build has a
  * version per cache; the map agrees with a brute-force lookup over many random fixed-size keys
  * (growth included) and keeps string keys apart by length; the heap pops in the order a sort
- * gives, ties included. */
+ * gives, ties included; the union-find agrees with brute-force set labels and keeps each set's
+ * smallest index as its root; the clock never goes back and counts a sleep. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "core/algo_versions.h"
+#include "core/clock.h"
+#include "core/fs.h"
 #include "core/hash.h"
 #include "core/heap.h"
 #include "core/hmap.h"
 #include "core/rng.h"
+#include "core/str.h"
+#include "core/union_find.h"
 #include "testutil.h"
 
 static void test_cache_key_follows_version_and_kind(void **state)
@@ -171,6 +180,81 @@ static void test_heap_pops_in_sorted_order(void **state)
     free(sorted);
 }
 
+/* Random unions against labels kept by brute force (relabel the whole set on every union). */
+static void test_union_find_matches_brute_force(void **state)
+{
+    (void)state;
+    enum { N = 1500 };
+    uint32_t *p = malloc(sizeof *p * N), *lab = malloc(sizeof *lab * N);
+    assert_non_null(p);
+    assert_non_null(lab);
+    t2s_uf_init(p, N);
+    for (uint32_t i = 0; i < N; i++) assert_int_equal(t2s_uf_find(p, i), i);
+    for (uint32_t i = 0; i < N; i++) lab[i] = i;
+    t2s_rng r;
+    t2s_rng_init(&r, 5);
+    for (int step = 0; step < 1300; step++) {
+        uint32_t a = t2s_rng_below(&r, N), b = t2s_rng_below(&r, N);
+        uint32_t la = lab[a], lb = lab[b], keep = la < lb ? la : lb; /* smallest member: labels are minima */
+        for (uint32_t i = 0; i < N; i++)
+            if (lab[i] == la || lab[i] == lb) lab[i] = keep;
+        assert_int_equal(t2s_uf_union(p, a, b), keep); /* the joined set's root: its smallest index */
+        if (step % 100 == 0 || step == 1299)
+            for (uint32_t i = 0; i < N; i++) assert_int_equal(t2s_uf_find(p, i), lab[i]);
+    }
+    /* a union inside one set changes nothing */
+    uint32_t before = t2s_uf_find(p, 7);
+    assert_int_equal(t2s_uf_union(p, 7, 7), before);
+    /* link: the caller's choice of root, also the larger index */
+    t2s_uf_init(p, 4);
+    t2s_uf_link(p, 3, 0);
+    t2s_uf_link(p, 3, 1);
+    assert_int_equal(t2s_uf_find(p, 0), 3);
+    assert_int_equal(t2s_uf_find(p, 1), 3);
+    assert_int_equal(t2s_uf_find(p, 2), 2);
+    assert_int_equal(t2s_uf_union(p, 2, 0), 2);
+    assert_int_equal(t2s_uf_find(p, 1), 2);
+    free(p);
+    free(lab);
+}
+
+static void test_clock_is_monotonic(void **state)
+{
+    (void)state;
+    double last = t2s_now_ms();
+    for (int i = 0; i < 100000; i++) {
+        double t = t2s_now_ms();
+        assert_true(t >= last);
+        last = t;
+    }
+    double s0 = t2s_now_s(), m0 = t2s_now_ms();
+    assert_true(fabs(s0 * 1e3 - m0) < 50.0); /* one clock in two units */
+    struct timespec ts = {0, 20 * 1000 * 1000};
+    while (nanosleep(&ts, &ts) != 0) {}
+    assert_true(t2s_now_ms() - m0 >= 19.9);
+    assert_true(t2s_now_s() - s0 >= 0.0199);
+}
+
+static void test_strdup_and_stem(void **state)
+{
+    (void)state;
+    assert_null(t2s_strdup(NULL));
+    const char *text = "a chair";
+    char *d = t2s_strdup(text);
+    assert_non_null(d);
+    assert_ptr_not_equal(d, text);
+    assert_string_equal(d, text);
+    free(d);
+    static const char *cases[][2] = {{"dir/chair.obj", "chair"}, {"chair", "chair"}, {"a.b/c", "c"},
+                                     {"x/scene.tar.gz", "scene.tar"}, {".hidden", ".hidden"}, {"d/", ""}};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char *s = t2s_path_stem(cases[i][0]);
+        assert_non_null(s);
+        assert_string_equal(s, cases[i][1]);
+        free(s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -179,6 +263,9 @@ int main(void)
         cmocka_unit_test(test_hmap_fixed_keys_match_brute_force),
         cmocka_unit_test(test_hmap_string_keys),
         cmocka_unit_test(test_heap_pops_in_sorted_order),
+        cmocka_unit_test(test_union_find_matches_brute_force),
+        cmocka_unit_test(test_clock_is_monotonic),
+        cmocka_unit_test(test_strdup_and_stem),
     };
     return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
 }

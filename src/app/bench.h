@@ -29,7 +29,6 @@ typedef struct bench_ctx {
     const char *current_suite;
 } bench_ctx;
 
-double bench_now_ms(void);
 /* CPU time of the whole process (all threads, lavapipe's workers included): on a shared machine it
  * counts the work a kernel does, not the time other processes hold the cores */
 double bench_cpu_ms(void);

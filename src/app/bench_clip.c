@@ -13,6 +13,7 @@
 #include <stdlib.h>
 
 #include "app/bench.h"
+#include "core/clock.h"
 #include "core/rng.h"
 #include "nn/clip_gpu.h"
 #include "nn/clip_random.h"
@@ -38,15 +39,15 @@ static double bwd_flops(const clip_config *c)
 
 static double time_seq(bench_ctx *b, gpu_seq *s, int min_reps)
 {
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) return -1; /* warm-up: pipelines, first touch of memory */
-    double est = bench_now_ms() - t0;
+    double est = t2s_now_ms() - t0;
     int reps = bench_reps(b, est);
     if (reps < min_reps) reps = min_reps;
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     for (int r = 0; r < reps; r++)
         if (gpu_seq_run(s) != T2S_OK) return -1;
-    return (bench_now_ms() - t0) / reps;
+    return (t2s_now_ms() - t0) / reps;
 }
 
 static void random_pixels(float *px, size_t n, uint32_t batch)
@@ -123,12 +124,12 @@ static int bench_text(bench_ctx *b, clip_gpu *cg)
     /* a different prompt each time: the cache must not answer */
     int32_t ids[77] = {49406, 320, 1125, 539, 320, 0, 286, 269, 49407};
     if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) goto done; /* pipelines */
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     for (int r = 0; r < reps; r++) {
         ids[5] = 1000 + r;
         if (clip_gpu_encode_text(cg, ids, 77, emb) != T2S_OK) goto done;
     }
-    bench_result *res = bench_add(b, "text encode", "ViT-B/32 text, 9 tokens", (bench_now_ms() - t0) / reps, 0, "", -1, -1);
+    bench_result *res = bench_add(b, "text encode", "ViT-B/32 text, 9 tokens", (t2s_now_ms() - t0) / reps, 0, "", -1, -1);
     snprintf(res->note, sizeof res->note, "ms per new prompt (cached prompts: no GPU work)");
     failed = 0;
 done:
@@ -210,9 +211,9 @@ static int bench_levers(bench_ctx *b, clip_gpu *cg, uint32_t batch)
     for (int v = 0; v < LEVER_SETTINGS; v++) best[v] = 1e300;
     for (int r = 0; r < (b->quick ? 2 : 4); r++)
         for (int v = 0; v < LEVER_SETTINGS; v++) {
-            double t0 = bench_now_ms();
+            double t0 = t2s_now_ms();
             if (clip_gpu_step_run(st[v], NULL) != T2S_OK) goto done;
-            double ms = bench_now_ms() - t0;
+            double ms = t2s_now_ms() - t0;
             if (ms < best[v]) best[v] = ms;
         }
     char name[64], shape[96];

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "app/bench.h"
+#include "core/clock.h"
 #include "core/rng.h"
 #include "nn/ops.h"
 #include "nn/ops_internal.h"
@@ -51,9 +52,9 @@ static void ref_matmul(const float *a, const float *b, float *c, int m, int n, i
 /* Time a recorded sequence: one warm-up run, then enough repetitions for ~the bench budget. */
 static int time_seq(bench_ctx *b, gpu_seq *s, double *ms)
 {
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) return 1;
-    double est = bench_now_ms() - t0;
+    double est = t2s_now_ms() - t0;
     int reps = bench_reps(b, est);
     if (reps > 20 && b->quick) reps = 20;
     double best = 1e30;
@@ -61,10 +62,10 @@ static int time_seq(bench_ctx *b, gpu_seq *s, double *ms)
     int batches = reps >= 3 ? 3 : 1, per = reps / batches;
     if (per < 1) per = 1;
     for (int bt = 0; bt < batches; bt++) {
-        t0 = bench_now_ms();
+        t0 = t2s_now_ms();
         for (int r = 0; r < per; r++)
             if (gpu_seq_run(s) != T2S_OK) return 1;
-        double t = (bench_now_ms() - t0) / per;
+        double t = (t2s_now_ms() - t0) / per;
         if (t < best) best = t;
     }
     *ms = best;
@@ -171,9 +172,9 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     /* C reference: one run is enough (it is slow and steady); quick mode skips the biggest */
     double ref_ms = -1;
     if (!b->quick || flops < 2e9) {
-        double t0 = bench_now_ms();
+        double t0 = t2s_now_ms();
         ref_matmul(ha, hb, hc, m, n, k, sh->trans_b);
-        ref_ms = bench_now_ms() - t0;
+        ref_ms = t2s_now_ms() - t0;
     }
     double blas_ms = -1;
 #ifdef T2S_HAVE_OPENBLAS
@@ -183,10 +184,10 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
                     sh->trans_b ? k : n, 0.0f, hc, n);
         blas_ms = 1e30;
         for (int r = 0; r < reps; r++) {
-            double t0 = bench_now_ms();
+            double t0 = t2s_now_ms();
             cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
                         sh->trans_b ? k : n, 0.0f, hc, n);
-            double t = bench_now_ms() - t0;
+            double t = t2s_now_ms() - t0;
             if (t < blas_ms) blas_ms = t;
         }
     }
@@ -258,18 +259,18 @@ static int bench_rowops(bench_ctx *b)
     if (gpu_seq_create(g, &s) != T2S_OK) return 1;
     nn_layernorm_fwd(s, &x, NULL, NULL, &y, &mean, &rstd);
     if (time_seq(b, s, &ms)) return 1;
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     ref_layernorm(hx, hy, R, C);
-    ref = bench_now_ms() - t0;
+    ref = t2s_now_ms() - t0;
     bench_add(b, "layernorm fwd", "400 x 768", ms, 2.0 * R * C * 4, "GB/s", ref, -1);
 
     gpu_seq_reset(s);
     nn_tensor sc = nn_reshape_2d(&probs, B * H * T, T);
     nn_softmax_fwd(s, &sc, 1.0f, 0, &sc);
     if (time_seq(b, s, &ms)) return 1;
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     ref_softmax(hx, hy, B * H * T, T);
-    ref = bench_now_ms() - t0;
+    ref = t2s_now_ms() - t0;
     bench_add(b, "softmax fwd", "4800 x 50 (8x12 heads)", ms, 2.0 * B * H * T * T * 4, "GB/s", ref, -1);
 
     gpu_seq_reset(s);

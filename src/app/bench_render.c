@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "app/bench.h"
+#include "core/clock.h"
 #include "core/rng.h"
 #include "io/mesh.h"
 #include "render/camera.h"
@@ -116,14 +117,14 @@ static int bench_case(bench_ctx *b, const char *what, const t2s_mesh *m, const t
     double vis_shade = 0;
     for (int k = 0; k < 3; k++) {
         if (gpu_seq_run(seqs[k])) return 1; /* warm-up: pipelines */
-        double t0 = bench_now_ms();
+        double t0 = t2s_now_ms();
         if (gpu_seq_run(seqs[k])) return 1;
-        double est = bench_now_ms() - t0;
+        double est = t2s_now_ms() - t0;
         int reps = bench_reps(b, est);
-        t0 = bench_now_ms();
+        t0 = t2s_now_ms();
         for (int r = 0; r < reps; r++)
             if (gpu_seq_run(seqs[k])) return 1;
-        double ms = (bench_now_ms() - t0) / reps;
+        double ms = (t2s_now_ms() - t0) / reps;
         if (k < 2) vis_shade += ms;
         char name[64];
         snprintf(name, sizeof name, "%s %s", what, names[k]);
@@ -134,9 +135,9 @@ static int bench_case(bench_ctx *b, const char *what, const t2s_mesh *m, const t
     float *ref = malloc(npx * 4);
     t2s_ref_geom rg = {m->nv, m->nf, m->pos, nrm, col, m->tri};
     if (ref) {
-        double t0 = bench_now_ms();
+        double t0 = t2s_now_ms();
         if (t2s_render_ref(&rg, views, nview, W, W, ss, &o, NULL, ref, NULL)) return 1;
-        ref_ms = bench_now_ms() - t0;
+        ref_ms = t2s_now_ms() - t0;
     }
     char name[64];
     snprintf(name, sizeof name, "%s render (vis + shade)", what);

@@ -2,6 +2,7 @@
 #include <stdio.h>
 
 #include "app/bench.h"
+#include "core/clock.h"
 
 int bench_runtime(bench_ctx *b)
 {
@@ -20,10 +21,10 @@ int bench_runtime(bench_ctx *b)
     }
     if (gpu_seq_run(s) != T2S_OK) return 1;
     int reps = bench_reps(b, 2.0);
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     for (int r = 0; r < reps; r++)
         if (gpu_seq_run(s) != T2S_OK) return 1;
-    double per_seq = (bench_now_ms() - t0) / reps;
+    double per_seq = (t2s_now_ms() - t0) / reps;
     bench_add(b, "dispatch", "100 x 256 elements", per_seq / 100, 0, "", -1, -1);
     bench_add(b, "resubmit", "sequence of 100 dispatches", per_seq, 0, "", -1, -1);
 
@@ -31,10 +32,10 @@ int bench_runtime(bench_ctx *b)
     gpu_cmd_copy(s, x, y);
     reps = bench_reps(b, 5.0);
     if (gpu_seq_run(s) != T2S_OK) return 1;
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     for (int r = 0; r < reps; r++)
         if (gpu_seq_run(s) != T2S_OK) return 1;
-    double copy_ms = (bench_now_ms() - t0) / reps;
+    double copy_ms = (t2s_now_ms() - t0) / reps;
     bench_add(b, "copy", "16 MiB", copy_ms, 2.0 * n * 4, "GB/s", -1, -1);
     gpu_seq_destroy(s);
     gpu_free(g, &x);

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "app/bench.h"
+#include "core/clock.h"
 #include "core/rng.h"
 #include "nn/clip_gpu.h"
 #include "nn/clip_random.h"
@@ -52,25 +53,25 @@ static int bench_hist(bench_ctx *b)
         gpu_alloc(g, n * 4, &bd) != T2S_OK || gpu_seq_create(g, &s) != T2S_OK)
         goto done;
     t2s_hist_record_forward(p, s, bi, (gpu_buf){0}, bt, bh, bl, 1.0f / d.batch);
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) goto done;
-    double fwd_est = bench_now_ms() - t0;
+    double fwd_est = t2s_now_ms() - t0;
     int reps = bench_reps(b, fwd_est);
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     for (int r = 0; r < reps; r++)
         if (gpu_seq_run(s) != T2S_OK) goto done;
-    double fwd_ms = (bench_now_ms() - t0) / reps;
+    double fwd_ms = (t2s_now_ms() - t0) / reps;
     if (gpu_seq_reset(s) != T2S_OK) goto done;
     t2s_hist_record_forward(p, s, bi, (gpu_buf){0}, bt, bh, bl, 1.0f / d.batch);
     t2s_hist_record_backward(p, s, bi, (gpu_buf){0}, bd, 0);
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) goto done;
-    double est = bench_now_ms() - t0;
+    double est = t2s_now_ms() - t0;
     reps = bench_reps(b, est);
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     for (int r = 0; r < reps; r++)
         if (gpu_seq_run(s) != T2S_OK) goto done;
-    double both_ms = (bench_now_ms() - t0) / reps;
+    double both_ms = (t2s_now_ms() - t0) / reps;
     /* The C reference (double precision, single thread) takes seconds per image: time one image
      * (two with --quick off) and scale to the batch. */
     uint32_t ref_imgs = b->quick ? 1 : 2;
@@ -78,12 +79,12 @@ static int bench_hist(bench_ctx *b)
     float *rh = malloc(ref_imgs * T2S_HIST_SIZE * sizeof *rh), *rl = malloc(ref_imgs * sizeof *rl);
     float *rdi = malloc(ref_imgs * 3 * hw * sizeof *rdi);
     t2s_status st = rh && rl && rdi ? T2S_OK : T2S_NOMEM("malloc(bench reference histograms)");
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     if (st == T2S_OK) st = t2s_hist_ref(&rd, img, NULL, target, rh, rl, 1.0f, NULL);
-    double ref_fwd = (bench_now_ms() - t0) * d.batch / ref_imgs;
-    t0 = bench_now_ms();
+    double ref_fwd = (t2s_now_ms() - t0) * d.batch / ref_imgs;
+    t0 = t2s_now_ms();
     if (st == T2S_OK) st = t2s_hist_ref(&rd, img, NULL, target, rh, rl, 1.0f, rdi);
-    double ref_both = (bench_now_ms() - t0) * d.batch / ref_imgs;
+    double ref_both = (t2s_now_ms() - t0) * d.batch / ref_imgs;
     free(rh); free(rl); free(rdi);
     if (st != T2S_OK) goto done;
     double px = (double)d.batch * hw;
@@ -148,15 +149,15 @@ static int bench_lnsf(bench_ctx *b)
     }
     double vms[VARIANTS];
     for (int v = 0; v < VARIANTS; v++) vms[v] = 1e300;
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) goto done_v;
-    int reps = bench_reps(b, bench_now_ms() - t0);
+    int reps = bench_reps(b, t2s_now_ms() - t0);
     if (reps < 2) reps = 2;
     for (int r = 0; r < reps; r++)
         for (int v = 0; v < VARIANTS; v++) {
-            t0 = bench_now_ms();
+            t0 = t2s_now_ms();
             if (gpu_seq_run(vs[v]) != T2S_OK) goto done_v;
-            double t = bench_now_ms() - t0;
+            double t = t2s_now_ms() - t0;
             if (t < vms[v]) vms[v] = t;
         }
     double gpu_ms = vms[0];
@@ -172,10 +173,10 @@ static int bench_lnsf(bench_ctx *b)
     nn_tensor_download(g, &l.opt.param, p);
     t2s_lnsf_cfg rcfg = cfg;
     rcfg.n_points = ref_n;
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     t2s_lnsf_ref_forward(&rcfg, &l.lay, p, l.bmat, ref_n, pos, eig, part, base, rc3, NULL);
     t2s_lnsf_ref_backward(&rcfg, &l.lay, p, l.bmat, ref_n, pos, eig, part, base, dcol, NULL, dp);
-    double ref_ms = (bench_now_ms() - t0) * n / ref_n;
+    double ref_ms = (t2s_now_ms() - t0) * n / ref_n;
     free(p); free(dp); free(rc3);
     /* MACs per point: forward 384*256 + 4*256*256 + 256*3; backward twice that (dW and dx,
      * minus the unneeded dx of layer 1) */
@@ -201,9 +202,9 @@ static int bench_lnsf(bench_ctx *b)
     }
     for (int r2 = 0; r2 < reps + 1; r2++)
         for (int v = 0; v < 2; v++) {
-            t0 = bench_now_ms();
+            t0 = t2s_now_ms();
             if (gpu_seq_run(vs[v + 1]) != T2S_OK) goto done_v;
-            double t = bench_now_ms() - t0;
+            double t = t2s_now_ms() - t0;
             if (r2 > 0 && t < rms[v]) rms[v] = t;
         }
     r = bench_add(b, "lnsf, parts in runs", "60000 pts, 8 runs of parts", rms[0], flops, "GFLOP/s", -1, -1);
@@ -252,14 +253,14 @@ static t2s_status bumpy_sphere(uint32_t rings, uint32_t segs, uint32_t parts, t2
 /* ms per run of a recorded sequence (best of the repetitions bench_reps picks, after one run). */
 static t2s_status time_seq(bench_ctx *b, gpu_seq *s, double *ms)
 {
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     T2S_TRY(gpu_seq_run(s));
-    int reps = bench_reps(b, bench_now_ms() - t0);
+    int reps = bench_reps(b, t2s_now_ms() - t0);
     *ms = 1e300;
     for (int r = 0; r < reps; r++) {
-        t0 = bench_now_ms();
+        t0 = t2s_now_ms();
         T2S_TRY(gpu_seq_run(s));
-        double t = bench_now_ms() - t0;
+        double t = t2s_now_ms() - t0;
         if (t < *ms) *ms = t;
     }
     return T2S_OK;
@@ -433,12 +434,12 @@ static t2s_status detail_disp_setup(gpu_ctx *g, detail_bench *d, const t2s_rende
 static t2s_status detail_disp_step(detail_bench *d, const t2s_render_view *view, uint64_t key, int visible, double *ms)
 {
     int32_t vt = 0;
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     T2S_TRY(stz_fit_set_views(&d->dfit, 0, view, &vt));
     T2S_TRY(stz_fit_randomize(&d->dfit, key));
     T2S_TRY(gpu_seq_run(visible ? d->dvis_seq : d->dfull_seq));
     if (visible) T2S_TRY(t2s_lnsf_dstep_backward(&d->dst));
-    *ms = bench_now_ms() - t0;
+    *ms = t2s_now_ms() - t0;
     return T2S_OK;
 }
 
@@ -466,30 +467,30 @@ static int bench_detail(bench_ctx *b)
     if (detail_bench_setup(g, &d) != T2S_OK) goto done;
     /* the whole step, twice untimed (records the row-count sequences), then timed */
     if (detail_step(&d, &view, 1) != T2S_OK || detail_step(&d, &view, 2) != T2S_OK) goto done;
-    double t0 = bench_now_ms();
+    double t0 = t2s_now_ms();
     if (detail_step(&d, &view, 3) != T2S_OK) goto done;
-    int reps = bench_reps(b, bench_now_ms() - t0);
+    int reps = bench_reps(b, t2s_now_ms() - t0);
     double step_ms = 1e300;
     for (int r = 0; r < reps; r++) {
-        t0 = bench_now_ms();
+        t0 = t2s_now_ms();
         if (detail_step(&d, &view, 4 + (uint64_t)r) != T2S_OK) goto done;
-        double t = bench_now_ms() - t0;
+        double t = t2s_now_ms() - t0;
         if (t < step_ms) step_ms = t;
     }
     /* the stages one by one (same views; crops of the last step) */
     int32_t vt = 0;
     double raster = 1e300;
     for (int r = 0; r < 2; r++) {
-        t0 = bench_now_ms();
+        t0 = t2s_now_ms();
         if (stz_fit_set_views(&d.fit, 0, &view, &vt) != T2S_OK) goto done;
-        double t = bench_now_ms() - t0;
+        double t = t2s_now_ms() - t0;
         if (t < raster) raster = t;
     }
     double mark, lfwd, lbwd, adam, shade, scatter, clipf, clipfb, full;
     uint32_t count;
-    t0 = bench_now_ms();
+    t0 = t2s_now_ms();
     if (gpu_seq_run(d.st.mark) != T2S_OK || t2s_lnsf_visible_count(&d.net, &count) != T2S_OK) goto done;
-    mark = bench_now_ms() - t0;
+    mark = t2s_now_ms() - t0;
     if (time_seq(b, d.st.fwd, &lfwd) != T2S_OK || time_seq(b, d.shade_seq, &shade) != T2S_OK ||
         time_seq(b, d.clipf_seq, &clipf) != T2S_OK || time_seq(b, d.clipfb_seq, &clipfb) != T2S_OK ||
         time_seq(b, d.scatter_seq, &scatter) != T2S_OK ||

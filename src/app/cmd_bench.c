@@ -35,13 +35,6 @@ const char *bench_shared_dir(char *buf, size_t size)
     return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
 }
 
-double bench_now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
-
 double bench_cpu_ms(void)
 {
     struct timespec ts;

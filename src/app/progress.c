@@ -12,15 +12,9 @@
 
 #include "app/app.h"
 #include "app/clip_locate.h"
+#include "core/clock.h"
 #include "nn/clip_gpu.h"
 #include "style/loss/clip_guide.h"
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
 
 void app_progress_init(app_progress *p)
 {
@@ -31,7 +25,7 @@ void app_progress_init(app_progress *p)
 void app_progress_cb(void *user, const char *stage, const char *item, int iter, int total, double loss)
 {
     app_progress *p = user;
-    double t = now_ms();
+    double t = t2s_now_ms();
     int new_stage = strcmp(p->stage, stage) || strcmp(p->item, item ? item : "");
     if (new_stage) {
         if (p->drawn) fputc('\n', stderr), p->drawn = 0;

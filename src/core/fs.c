@@ -106,3 +106,16 @@ const char *t2s_path_ext(const char *path, char *buf, size_t buf_size)
     buf[i] = 0;
     return buf;
 }
+
+char *t2s_path_stem(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    const char *b = slash ? slash + 1 : path;
+    const char *dot = strrchr(b, '.');
+    size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
+    char *p = malloc(n + 1);
+    if (!p) return NULL;
+    memcpy(p, b, n);
+    p[n] = 0;
+    return p;
+}

@@ -26,4 +26,7 @@ void t2s_path_join(char *out, size_t out_size, const char *dir, const char *rel)
 void t2s_path_dirname(char *out, size_t out_size, const char *path);
 /* Lower-case extension without the dot ("" when none), e.g. "glb". */
 const char *t2s_path_ext(const char *path, char *buf, size_t buf_size);
+/* The file name without directory and extension ("a/b.obj" -> "b", ".hidden" stays whole),
+ * malloc'd; NULL when out of memory. */
+char *t2s_path_stem(const char *path);
 #endif

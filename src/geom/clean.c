@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/hmap.h"
+#include "core/union_find.h"
 #include "geom/edges.h"
 
 void t2s_clean_opts_default(t2s_clean_opts *o)
@@ -75,12 +76,6 @@ static int fkey_cmp(const void *x, const void *y)
     if (p->b != q->b) return p->b < q->b ? -1 : 1;
     if (p->c != q->c) return p->c < q->c ? -1 : 1;
     return p->face < q->face ? -1 : p->face > q->face;
-}
-
-static uint32_t uf_find(uint32_t *p, uint32_t x)
-{
-    while (p[x] != x) { p[x] = p[p[x]]; x = p[x]; }
-    return x;
 }
 
 t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_clean *out)
@@ -214,19 +209,16 @@ t2s_status t2s_geom_clean(const t2s_mesh *in, const t2s_clean_opts *opts, t2s_cl
     queue = malloc(sizeof(uint32_t) * nout);
     orient = calloc(nout, 1);
     if (!parent || !queue || !orient) { st = T2S_NOMEM("allocation"); goto done; }
-    for (uint32_t f = 0; f < nout; f++) parent[f] = f;
+    t2s_uf_init(parent, nout);
     for (uint32_t e = 0; e < E.n; e++) {
         uint32_t k = E.off[e + 1] - E.off[e];
         if (k == 1) S->boundary_edges++;
         if (k > 2) S->nonmanifold_edges++;
-        for (uint32_t i = E.off[e] + 1; i < E.off[e + 1]; i++) {
-            uint32_t a = uf_find(parent, E.face[E.off[e]]), b = uf_find(parent, E.face[i]);
-            if (a != b) { if (a < b) parent[b] = a; else parent[a] = b; }
-        }
+        for (uint32_t i = E.off[e] + 1; i < E.off[e + 1]; i++) t2s_uf_union(parent, E.face[E.off[e]], E.face[i]);
     }
     uint32_t ncomp = 0;
     for (uint32_t f = 0; f < nout; f++) {
-        uint32_t r = uf_find(parent, f);
+        uint32_t r = t2s_uf_find(parent, f);
         if (r == f) out->component[f] = ncomp++;
         else out->component[f] = out->component[r];
     }

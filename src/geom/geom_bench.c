@@ -5,21 +5,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "core/clock.h"
 #include "geom/clean.h"
 #include "geom/laplace.h"
 #include "geom/segment.h"
 #include "geom/shapes.h"
 #include "geom/subdivide.h"
 #include "io/off.h"
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 t2s_status t2s_geom_bench_run(const char *shared, int quick, t2s_geom_bench *b)
 {
@@ -38,18 +31,18 @@ t2s_status t2s_geom_bench_run(const char *shared, int quick, t2s_geom_bench *b)
         T2S_TRY(t2s_shape_torus(quick ? 100 : 200, quick ? 50 : 100, 1.0f, 0.3f, &obj));
         b->source = "procedural torus";
     }
-    double t = now_s();
+    double t = t2s_now_s();
     t2s_clean c;
     st = t2s_geom_clean(&obj, NULL, &c);
     t2s_mesh_free(&obj);
     if (st != T2S_OK) return st;
-    b->clean_seconds = now_s() - t;
+    b->clean_seconds = t2s_now_s() - t;
     /* the segmentation object: subdivided to 40k faces (the LB mesh to 120k faces, ~60k vertices) */
     t2s_subdiv s40, s120;
     if ((st = t2s_geom_subdivide(&c.mesh, seg_faces, &s40)) != T2S_OK) { t2s_clean_free(&c); return st; }
-    t = now_s();
+    t = t2s_now_s();
     if ((st = t2s_geom_subdivide(&c.mesh, lb_faces, &s120)) != T2S_OK) { t2s_subdiv_free(&s40); t2s_clean_free(&c); return st; }
-    b->subdiv_seconds = now_s() - t;
+    b->subdiv_seconds = t2s_now_s() - t;
     b->subdiv_faces = s120.mesh.nf;
     b->subdiv_vertices = s120.mesh.nv;
     t2s_clean_free(&c);

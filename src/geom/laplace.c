@@ -11,15 +11,16 @@ int openblas_get_num_threads(void);
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include <arpack/arpack.h>
 #include <cholmod.h>
 
 #include "core/algo_versions.h"
+#include "core/clock.h"
 #include "core/fs.h"
 #include "core/hash.h"
 #include "core/log.h"
+#include "core/union_find.h"
 
 void t2s_lb_opts_default(t2s_lb_opts *o)
 {
@@ -40,13 +41,6 @@ void t2s_lb_ops_free(t2s_lb_ops *o)
 {
     free(o->colptr); free(o->row); free(o->val); free(o->mass);
     memset(o, 0, sizeof *o);
-}
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 typedef struct trip { uint32_t r, c; double v; } trip;
@@ -136,12 +130,6 @@ void t2s_lb_ops_apply_L(const t2s_lb_ops *o, const double *x, double *y)
         for (uint32_t z = o->colptr[c]; z < o->colptr[c + 1]; z++) y[o->row[z]] += o->val[z] * x[c];
 }
 
-static uint32_t uf_find(uint32_t *p, uint32_t x)
-{
-    while (p[x] != x) { p[x] = p[p[x]]; x = p[x]; }
-    return x;
-}
-
 typedef struct evsort { double v; int j; } evsort;
 static int evsort_cmp(const void *a, const void *b)
 {
@@ -155,7 +143,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     t2s_lb_opts o;
     if (opts) o = *opts; else t2s_lb_opts_default(&o);
     T2S_TRY(t2s_mesh_validate(mesh, "eigenfunctions"));
-    double t0 = now_s();
+    double t0 = t2s_now_s();
     t2s_status st = T2S_OK;
 
     /* Work on referenced vertices only: an isolated vertex would be a zero-mass component. */
@@ -201,16 +189,13 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     /* components (vertex connectivity) */
     comp = malloc(sizeof(uint32_t) * n);
     if (!comp) { st = T2S_NOMEM("allocation"); goto done; }
-    for (uint32_t i = 0; i < n; i++) comp[i] = i;
+    t2s_uf_init(comp, n);
     for (uint32_t f = 0; f < sub.nf; f++) {
-        uint32_t a = uf_find(comp, sub.tri[3 * f]);
-        for (int k = 1; k < 3; k++) {
-            uint32_t b = uf_find(comp, sub.tri[3 * f + k]);
-            if (a != b) { if (a < b) comp[b] = a; else { comp[a] = b; a = b; } }
-        }
+        uint32_t a = sub.tri[3 * f];
+        for (int k = 1; k < 3; k++) a = t2s_uf_union(comp, a, sub.tri[3 * f + k]);
     }
     uint32_t ncomp = 0;
-    for (uint32_t i = 0; i < n; i++) comp[i] = uf_find(comp, i); /* roots are the smallest index */
+    for (uint32_t i = 0; i < n; i++) comp[i] = t2s_uf_find(comp, i); /* roots are the smallest index */
     for (uint32_t i = 0; i < n; i++) /* number components by first vertex; roots come first */
         comp[i] = comp[i] == i ? (ncomp++ | 0x80000000u) : comp[i];
     for (uint32_t i = 0; i < n; i++)
@@ -251,13 +236,13 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
         }
         Ap[n] = (int)q;
     }
-    double tf = now_s();
+    double tf = t2s_now_s();
     F = cholmod_analyze(A, &cc);
     if (!F || !cholmod_factorize(A, F, &cc) || cc.status != CHOLMOD_OK) {
         st = t2s_fail(T2S_E_RUNTIME, "eigenfunctions: CHOLMOD factorisation of L - sigma M failed (status %d)", cc.status);
         goto done;
     }
-    out->seconds_factor = now_s() - tf;
+    out->seconds_factor = t2s_now_s() - tf;
     B = cholmod_zeros(n, 1, CHOLMOD_REAL, &cc);
     if (!B) { st = t2s_fail(T2S_E_RUNTIME, "eigenfunctions: out of memory"); goto done; }
 
@@ -281,7 +266,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     iparam[2] = 1000;
     iparam[6] = 3;
     int solves = 0;
-    double t_solve = 0, t_arp0 = now_s();
+    double t_solve = 0, t_arp0 = t2s_now_s();
 #ifdef T2S_HAVE_OPENBLAS
     /* The Lanczos loop is single-vector triangular solves and ARPACK's reorthogonalisation:
      * BLAS-2 work where OpenBLAS threads only spin against each other (measured: most of the
@@ -297,9 +282,9 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
             double *b = B->x;
             if (ido == -1) for (uint32_t i = 0; i < n; i++) b[i] = ops.mass[i] * x[i];
             else memcpy(b, workd + ipntr[2] - 1, sizeof(double) * n);
-            double ts = now_s();
+            double ts = t2s_now_s();
             int ok = cholmod_solve2(CHOLMOD_A, F, B, NULL, &X, NULL, &Y, &E, &cc);
-            t_solve += now_s() - ts;
+            t_solve += t2s_now_s() - ts;
             if (!ok) {
                 st = t2s_fail(T2S_E_RUNTIME, "eigenfunctions: CHOLMOD solve failed");
                 goto done;
@@ -317,7 +302,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
     openblas_set_num_threads(blas_threads);
     blas_threads = 0;
 #endif
-    double t_arp = now_s() - t_arp0;
+    double t_arp = t2s_now_s() - t_arp0;
     out->arpack_iterations = (int)iparam[2];
     out->arpack_solves = solves;
     if (info < 0 || (info != 0 && info != 1)) {
@@ -334,7 +319,7 @@ t2s_status t2s_lb_compute(const t2s_mesh *mesh, const t2s_lb_opts *opts, t2s_lb 
              iparam, ipntr, workd, workl, lworkl, &info);
     if (info != 0) { st = t2s_fail(T2S_E_RUNTIME, "eigenfunctions: ARPACK dseupd failed (info %d)", (int)info); goto done; }
     T2S_DEBUG("eigenfunctions: n %u nev %u ncv %u: factor %.3f s, %d solves %.3f s, Lanczos %.3f s, Ritz vectors %.3f s",
-              n, nev, ncv, out->seconds_factor, solves, t_solve, t_arp, now_s() - t_arp0 - t_arp);
+              n, nev, ncv, out->seconds_factor, solves, t_solve, t_arp, t2s_now_s() - t_arp0 - t_arp);
 
     /* Sort ascending, replace the null space by component indicators, fix signs. */
     evsort *ord = malloc(sizeof(evsort) * nev);
@@ -400,7 +385,7 @@ done:
     t2s_lb_ops_free(&ops);
     free(vmap); free(vinv); free(sub.pos); free(sub.tri);
     if (st != T2S_OK) t2s_lb_free(out);
-    else out->seconds_total = now_s() - t0;
+    else out->seconds_total = t2s_now_s() - t0;
     return st;
 }
 

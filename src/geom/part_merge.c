@@ -3,6 +3,7 @@
 #include <stdlib.h>
 
 #include "core/colour.h"
+#include "core/union_find.h"
 #include "geom/edges.h"
 
 t2s_status t2s_label_adjacency(const t2s_clean *cl, const uint32_t *label_in, t2s_label_adj *adj)
@@ -35,12 +36,6 @@ void t2s_label_adj_free(t2s_label_adj *adj)
     adj->n = 0;
 }
 
-static uint32_t uf_find(uint32_t *p, uint32_t x)
-{
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
-}
-
 t2s_status t2s_merge_round(uint32_t nf, uint32_t *label, uint32_t *n_io, t2s_label_adj *adj, float **colours_io,
                            float delta_e)
 {
@@ -48,23 +43,20 @@ t2s_status t2s_merge_round(uint32_t nf, uint32_t *label, uint32_t *n_io, t2s_lab
     const float *colours = *colours_io;
     uint32_t *parent = malloc(sizeof(uint32_t) * (n ? n : 1)), *map = malloc(sizeof(uint32_t) * (n ? n : 1));
     if (!parent || !map) { free(parent); free(map); return t2s_fail(T2S_E_RUNTIME, "merge: out of memory"); }
-    for (uint32_t i = 0; i < n; i++) parent[i] = i;
+    t2s_uf_init(parent, n);
     for (uint32_t k = 0; k < adj->n; k++) {
         uint32_t a = adj->a[k], b = adj->b[k];
-        if (t2s_delta_e76(colours + 3 * a, colours + 3 * b) < delta_e) {
-            uint32_t ra = uf_find(parent, a), rb = uf_find(parent, b);
-            if (ra != rb) parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
-        }
+        if (t2s_delta_e76(colours + 3 * a, colours + 3 * b) < delta_e) t2s_uf_union(parent, a, b);
     }
     /* dense numbering by first face; a label with no face (none in practice) still gets one */
     for (uint32_t i = 0; i < n; i++) map[i] = UINT32_MAX;
     uint32_t m = 0;
     for (uint32_t f = 0; f < nf; f++) {
-        uint32_t r = uf_find(parent, label[f]);
+        uint32_t r = t2s_uf_find(parent, label[f]);
         if (map[r] == UINT32_MAX) map[r] = m++;
     }
     for (uint32_t i = 0; i < n; i++) {
-        uint32_t r = uf_find(parent, i);
+        uint32_t r = t2s_uf_find(parent, i);
         if (map[r] == UINT32_MAX) map[r] = m++;
     }
     float *merged = calloc(3 * (size_t)(m ? m : 1), sizeof(float));
@@ -73,15 +65,15 @@ t2s_status t2s_merge_round(uint32_t nf, uint32_t *label, uint32_t *n_io, t2s_lab
         free(parent); free(map); free(merged); free(cnt);
         return t2s_fail(T2S_E_RUNTIME, "merge: out of memory");
     }
-    for (uint32_t f = 0; f < nf; f++) label[f] = map[uf_find(parent, label[f])];
+    for (uint32_t f = 0; f < nf; f++) label[f] = map[t2s_uf_find(parent, label[f])];
     uint32_t w = 0;
     for (uint32_t k = 0; k < adj->n; k++) {
-        uint32_t a = map[uf_find(parent, adj->a[k])], b = map[uf_find(parent, adj->b[k])];
+        uint32_t a = map[t2s_uf_find(parent, adj->a[k])], b = map[t2s_uf_find(parent, adj->b[k])];
         if (a != b) adj->a[w] = a, adj->b[w] = b, w++;
     }
     adj->n = w;
     for (uint32_t i = 0; i < n; i++) {
-        uint32_t t = map[uf_find(parent, i)];
+        uint32_t t = map[t2s_uf_find(parent, i)];
         for (int k = 0; k < 3; k++) merged[3 * t + k] += colours[3 * i + k];
         cnt[t]++;
     }

@@ -52,9 +52,10 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "core/clock.h"
 #include "core/heap.h"
+#include "core/union_find.h"
 #include "geom/dual.h"
 #include "geom/edges.h"
 
@@ -359,16 +360,10 @@ static int merge(rg *g, uint32_t a, uint32_t b)
     free(g->nb[d].e);
     memset(&g->nb[d], 0, sizeof g->nb[d]);
     g->alive[d] = 0;
-    g->parent[d] = r;
+    t2s_uf_link(g->parent, r, d);
     g->ver[r]++;
     g->alive_n--;
     return push_edges(g, r);
-}
-
-static uint32_t find_root(uint32_t *p, uint32_t x)
-{
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
 }
 
 typedef struct arc_rec { uint32_t a, b; double len, wlen; } arc_rec;
@@ -658,17 +653,10 @@ static void rg_free(rg *g)
     rg_heap_free(&g->heap);
 }
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 t2s_status t2s_parts_merge_geometry(const t2s_mesh *in, const t2s_clean *cl, const t2s_parts_geo_opts *opts,
                                     uint32_t *label, uint32_t *n_io, t2s_parts_geo_stats *stats)
 {
-    const double t0 = now_s();
+    const double t0 = t2s_now_s();
     t2s_parts_geo_opts od;
     if (!opts) t2s_parts_geo_opts_default(&od), opts = &od;
     const uint32_t nf = in->nf;
@@ -788,10 +776,10 @@ t2s_status t2s_parts_merge_geometry(const t2s_mesh *in, const t2s_clean *cl, con
         else st.merged_budget++;
         if (merge(&g, e.a, e.b)) goto oom;
     }
-    for (uint32_t f = 0; f < nf; f++) label[f] = find_root(g.parent, label[f]);
+    for (uint32_t f = 0; f < nf; f++) label[f] = t2s_uf_find(g.parent, label[f]);
     *n_io = relabel_first_face(nf, label, n, tmp);
     st.after = *n_io;
-    st.seconds = now_s() - t0;
+    st.seconds = t2s_now_s() - t0;
     if (stats) *stats = st;
     goto out;
 oom:

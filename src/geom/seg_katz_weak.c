@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "core/union_find.h"
 #include "geom/seg_katz.h"
 
 t2s_status katz_merge_weak(const katz_ctx *k, const katz_patch *p, uint32_t kk, int nomerge, uint32_t *lab,
@@ -52,7 +53,7 @@ t2s_status katz_merge_weak(const katz_ctx *k, const katz_patch *p, uint32_t kk, 
             }
         }
         if (wi == T2S_NONE) break;
-        ufp[wj] = wi;
+        t2s_uf_link(ufp, wi, wj);
         parr[wi] += parr[wj];
         for (uint32_t q = 0; q < kk; q++) {
             if (q == wi || q == wj) continue;
@@ -64,8 +65,7 @@ t2s_status katz_merge_weak(const katz_ctx *k, const katz_patch *p, uint32_t kk, 
     }
     uint32_t roots = 0;
     for (uint32_t i = 0; i < kk; i++) {
-        uint32_t r = i;
-        while (ufp[r] != r) r = ufp[r];
+        uint32_t r = t2s_uf_find(ufp, i);
         ufp[i] = r;
         if (r == i) roots++;
     }

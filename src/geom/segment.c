@@ -5,12 +5,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "core/algo_versions.h"
+#include "core/clock.h"
 #include "core/fs.h"
 #include "core/hash.h"
 #include "core/log.h"
+#include "core/union_find.h"
 #include "geom/dual.h"
 #include "geom/edges.h"
 
@@ -45,12 +46,6 @@ void t2s_seg_free(t2s_seg *s)
     memset(s, 0, sizeof *s);
 }
 
-static uint32_t uf_find(uint32_t *p, uint32_t x)
-{
-    while (p[x] != x) { p[x] = p[p[x]]; x = p[x]; }
-    return x;
-}
-
 typedef struct nb { uint32_t piece; double len; } nb;
 
 t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *label, double min_area, uint32_t *nseg)
@@ -60,24 +55,23 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
     double *carea = NULL, *parea = NULL;
     if (!p) return T2S_NOMEM("allocation");
     /* connected pieces of equal label */
-    for (uint32_t f = 0; f < nf; f++) p[f] = f;
+    t2s_uf_init(p, nf);
     for (uint32_t a = 0; a < d->narc; a++) {
         uint32_t x = d->arc_f[2 * a], y = d->arc_f[2 * a + 1];
         if (label[x] != label[y]) continue;
-        uint32_t rx = uf_find(p, x), ry = uf_find(p, y);
-        if (rx != ry) { if (rx < ry) p[ry] = rx; else p[rx] = ry; }
+        t2s_uf_union(p, x, y);
     }
     uint32_t ncomp = 0;
     for (uint32_t f = 0; f < nf; f++) if (comp[f] + 1 > ncomp) ncomp = comp[f] + 1;
     carea = calloc(ncomp, sizeof(double));
     parea = calloc(nf, sizeof(double));
     if (!carea || !parea) { free(p); free(carea); free(parea); return T2S_NOMEM("allocation"); }
-    for (uint32_t f = 0; f < nf; f++) { carea[comp[f]] += d->area[f]; parea[uf_find(p, f)] += d->area[f]; }
+    for (uint32_t f = 0; f < nf; f++) { carea[comp[f]] += d->area[f]; parea[t2s_uf_find(p, f)] += d->area[f]; }
     /* merge small pieces, smallest first, into the neighbour with the longest shared boundary;
      * repeat until nothing is small (a few passes; each pass merges every small piece once) */
     for (int pass = 0; pass < 8; pass++) {
         int merged = 0;
-        for (uint32_t f = 0; f < nf; f++) p[f] = uf_find(p, f);
+        for (uint32_t f = 0; f < nf; f++) p[f] = t2s_uf_find(p, f);
         /* for each small root, find best neighbour root */
         uint32_t *best = malloc(sizeof(uint32_t) * nf);
         double *bestlen = calloc(nf, sizeof(double));
@@ -95,7 +89,7 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
             free(best); free(bestlen); free(scratch_root); free(scratch_len); free(touched); free(members_off); free(members);
             break;
         }
-        for (uint32_t f = 0; f < nf; f++) members_off[uf_find(p, f) + 1]++;
+        for (uint32_t f = 0; f < nf; f++) members_off[t2s_uf_find(p, f) + 1]++;
         for (uint32_t f = 0; f < nf; f++) members_off[f + 1] += members_off[f];
         uint32_t *fillp = scratch_root;
         memcpy(fillp, members_off, sizeof(uint32_t) * nf);
@@ -126,13 +120,13 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
         /* apply merges (into the neighbour's root; chains resolve through union-find) */
         for (uint32_t r = 0; r < nf; r++) {
             if (best[r] == T2S_NONE) continue;
-            uint32_t a = uf_find(p, r), b = uf_find(p, best[r]);
+            uint32_t a = t2s_uf_find(p, r), b = t2s_uf_find(p, best[r]);
             if (a == b) continue;
             double ar = parea[a] + parea[b];
-            if (a < b) { p[b] = a; parea[a] = ar; } else { p[a] = b; parea[b] = ar; }
+            parea[t2s_uf_union(p, a, b)] = ar;
             merged = 1;
         }
-        for (uint32_t f = 0; f < nf; f++) p[f] = uf_find(p, f);
+        for (uint32_t f = 0; f < nf; f++) p[f] = t2s_uf_find(p, f);
         free(best); free(bestlen); free(scratch_root); free(scratch_len); free(touched); free(members_off); free(members);
         if (!merged) break;
     }
@@ -142,7 +136,7 @@ t2s_status t2s_seg_finish(const t2s_dual *d, const uint32_t *comp, uint32_t *lab
     if (!map) { free(p); free(carea); free(parea); return T2S_NOMEM("allocation"); }
     for (uint32_t f = 0; f < nf; f++) map[f] = T2S_NONE;
     for (uint32_t f = 0; f < nf; f++) {
-        uint32_t r = uf_find(p, f);
+        uint32_t r = t2s_uf_find(p, f);
         if (map[r] == T2S_NONE) map[r] = n++;
         label[f] = map[r];
     }
@@ -187,29 +181,22 @@ t2s_status t2s_seg_graph_run(const t2s_dual *d, const uint32_t *comp, const t2s_
     for (uint32_t i = 0; i < d->narc; i++) {
         uint32_t fa = d->arc_f[2 * w[i].a], fb = d->arc_f[2 * w[i].a + 1];
         if (comp[fa] != comp[fb]) continue;
-        uint32_t a = uf_find(p, fa), b = uf_find(p, fb);
+        uint32_t a = t2s_uf_find(p, fa), b = t2s_uf_find(p, fb);
         if (a == b) continue;
         double ta = inner[a] + k / (size[a] + 1e-12), tb = inner[b] + k / (size[b] + 1e-12);
         if (w[i].w <= (ta < tb ? ta : tb)) {
             uint32_t r = a < b ? a : b, s = a < b ? b : a;
-            p[s] = r;
+            t2s_uf_link(p, r, s);
             size[r] += size[s];
             inner[r] = w[i].w; /* arcs come sorted: the merging arc is the largest MST weight */
         }
     }
-    for (uint32_t f = 0; f < nf; f++) label[f] = uf_find(p, f);
+    for (uint32_t f = 0; f < nf; f++) label[f] = t2s_uf_find(p, f);
     free(w); free(p); free(size); free(inner);
     return T2S_OK;
 }
 
 /* ---- dispatch ---- */
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 t2s_status t2s_segment(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out)
 {
@@ -218,7 +205,7 @@ t2s_status t2s_segment(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out
     if (opts) o = *opts; else t2s_seg_opts_default(&o, T2S_SEG_KATZ);
     if (o.levels < 1) return t2s_fail(T2S_E_USAGE, "segment: levels must be at least 1");
     T2S_TRY(t2s_mesh_validate(m, "segment"));
-    double t0 = now_s();
+    double t0 = t2s_now_s();
     t2s_dual d;
     T2S_TRY(t2s_dual_build(m, &d));
     uint32_t nf = m->nf;
@@ -228,16 +215,15 @@ t2s_status t2s_segment(const t2s_mesh *m, const t2s_seg_opts *opts, t2s_seg *out
     if (!comp || !p || !out->label) { st = t2s_fail(T2S_E_RUNTIME, "segment: out of memory"); goto done; }
     /* components: edge-connected faces (of one named group with respect_groups), so no segment
      * crosses a part boundary that the file itself states */
-    for (uint32_t f = 0; f < nf; f++) p[f] = f;
+    t2s_uf_init(p, nf);
     for (uint32_t a = 0; a < d.narc; a++) {
         uint32_t fa = d.arc_f[2 * a], fb = d.arc_f[2 * a + 1];
         if (o.respect_groups && m->face_group && m->face_group[fa] != m->face_group[fb]) continue;
-        uint32_t x = uf_find(p, fa), y = uf_find(p, fb);
-        if (x != y) { if (x < y) p[y] = x; else p[x] = y; }
+        t2s_uf_union(p, fa, fb);
     }
     uint32_t nc = 0;
     for (uint32_t f = 0; f < nf; f++) {
-        uint32_t r = uf_find(p, f);
+        uint32_t r = t2s_uf_find(p, f);
         comp[f] = r == f ? nc++ : comp[r];
     }
     out->ncomp = nc;
@@ -251,7 +237,7 @@ done:
     free(comp); free(p);
     t2s_dual_free(&d);
     if (st != T2S_OK) t2s_seg_free(out);
-    else out->seconds = now_s() - t0;
+    else out->seconds = t2s_now_s() - t0;
     return st;
 }
 

@@ -5,17 +5,9 @@
 #include <string.h>
 
 #include "core/hmap.h"
+#include "core/union_find.h"
 #include "geom/uv_atlas.h"
 #include "geom/uv_atlas_internal.h"
-
-static uint32_t uf_find(uint32_t *p, uint32_t a)
-{
-    while (p[a] != a) {
-        p[a] = p[p[a]];
-        a = p[a];
-    }
-    return a;
-}
 
 typedef struct weighted { double v, w; } weighted;
 
@@ -89,7 +81,7 @@ static t2s_status keep_file_uvs(const t2s_mesh *in, const uint32_t *part, t2s_uv
         return t2s_fail(T2S_E_RUNTIME, "uv atlas: out of memory");
     }
     for (uint32_t v = 0; v < in->nv; v++) a->vertex_of[v] = v;
-    for (uint32_t f = 0; f < in->nf; f++) uf[f] = f;
+    t2s_uf_init(uf, in->nf);
     /* corners sorted by (vertex, part, face): faces of one part that share a vertex are joined */
     corner_key *ck = malloc(sizeof(corner_key) * 3 * (size_t)in->nf);
     if (!ck) {
@@ -101,13 +93,12 @@ static t2s_status keep_file_uvs(const t2s_mesh *in, const uint32_t *part, t2s_uv
     qsort(ck, 3 * (size_t)in->nf, sizeof *ck, cmp_corner_key);
     for (size_t i = 1; i < 3 * (size_t)in->nf; i++)
         if (ck[i].vertex == ck[i - 1].vertex && ck[i].part == ck[i - 1].part) {
-            uint32_t x = uf_find(uf, ck[i].face), y = uf_find(uf, ck[i - 1].face);
-            if (x != y) uf[x > y ? x : y] = x < y ? x : y;
+            t2s_uf_union(uf, ck[i].face, ck[i - 1].face);
         }
     free(ck);
     a->n_charts = 0;
     for (uint32_t f = 0; f < in->nf; f++) {
-        uint32_t r = uf_find(uf, f);
+        uint32_t r = t2s_uf_find(uf, f);
         a->chart_of_face[f] = r == f ? a->n_charts++ : a->chart_of_face[r];
     }
     free(uf);

@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "core/hmap.h"
+#include "core/union_find.h"
 #include "geom/uv_atlas_internal.h"
 #include "geom/uv_param.h"
 
@@ -60,23 +61,6 @@ typedef struct cand_stack {
 } cand_stack;
 
 static uint32_t part_of(const cut_ctx *x, uint32_t f) { return x->part ? x->part[f] : 0; }
-
-static uint32_t uf_find(uint32_t *p, uint32_t a)
-{
-    while (p[a] != a) {
-        p[a] = p[p[a]];
-        a = p[a];
-    }
-    return a;
-}
-
-static void uf_union(uint32_t *p, uint32_t a, uint32_t b)
-{
-    a = uf_find(p, a);
-    b = uf_find(p, b);
-    if (a < b) p[b] = a;
-    else if (b < a) p[a] = b;
-}
 
 /* ---- welding and edge pairing ---- */
 
@@ -241,16 +225,16 @@ static t2s_status push_components(cut_ctx *x, const uint32_t *faces, uint32_t n,
 {
     mark(x, faces, n);
     uint32_t *uf = x->uf;
-    for (uint32_t i = 0; i < n; i++) uf[i] = i;
+    t2s_uf_init(uf, n);
     for (uint32_t i = 0; i < n; i++)
         for (int k = 0; k < 3; k++) {
             uint32_t p = inner_partner(x, 3 * faces[i] + k);
-            if (p != NONE) uf_union(uf, i, x->local[p / 3]);
+            if (p != NONE) t2s_uf_union(uf, i, x->local[p / 3]);
         }
     /* component id by first face; count sizes in cls */
     uint32_t *comp = x->cls, nc = 0;
     for (uint32_t i = 0; i < n; i++) {
-        uint32_t r = uf_find(uf, i);
+        uint32_t r = t2s_uf_find(uf, i);
         comp[i] = r == i ? nc++ : comp[r];
     }
     uint32_t *count = calloc(nc, sizeof(uint32_t));
@@ -282,7 +266,7 @@ static t2s_status push_components(cut_ctx *x, const uint32_t *faces, uint32_t n,
 static uint32_t local_vertices(cut_ctx *x, const uint32_t *faces, uint32_t n, int *disk)
 {
     uint32_t *uf = x->uf, *cls = x->cls;
-    for (uint32_t c = 0; c < 3 * n; c++) uf[c] = c;
+    t2s_uf_init(uf, 3 * n);
     uint32_t boundary = 0;
     for (uint32_t i = 0; i < n; i++)
         for (uint32_t k = 0; k < 3; k++) {
@@ -293,12 +277,12 @@ static uint32_t local_vertices(cut_ctx *x, const uint32_t *faces, uint32_t n, in
             }
             uint32_t j = x->local[p / 3], kp = p % 3;
             /* edge a->b at (i,k),(i,k+1) meets b->a at (j,kp),(j,kp+1) */
-            uf_union(uf, 3 * i + k, 3 * j + (kp + 1) % 3);
-            uf_union(uf, 3 * i + (k + 1) % 3, 3 * j + kp);
+            t2s_uf_union(uf, 3 * i + k, 3 * j + (kp + 1) % 3);
+            t2s_uf_union(uf, 3 * i + (k + 1) % 3, 3 * j + kp);
         }
     uint32_t nv = 0;
     for (uint32_t c = 0; c < 3 * n; c++) {
-        uint32_t r = uf_find(uf, c);
+        uint32_t r = t2s_uf_find(uf, c);
         cls[c] = r == c ? nv++ : cls[r];
     }
     long euler = (long)nv - (long)(3 * n + boundary) / 2 + (long)n;

@@ -11,6 +11,7 @@
 
 #include "core/json_alloc.h"
 #include "core/log.h"
+#include "core/str.h"
 #include "io/gltf_raw.h"
 
 enum { GL_BYTE = 5120, GL_UBYTE = 5121, GL_SHORT = 5122, GL_USHORT = 5123, GL_UINT = 5125, GL_FLOAT = 5126 };
@@ -21,15 +22,6 @@ typedef struct ctx {
     t2s_gltf_scene *out;
     uint8_t *image_used;  /* per image: 1 when some primitive uses it as base colour */
 } ctx;
-
-static char *dup_str(const char *s)
-{
-    if (!s) return NULL;
-    size_t n = strlen(s) + 1;
-    char *d = malloc(n);
-    if (d) memcpy(d, s, n);
-    return d;
-}
 
 /* ---------------------------------------------------------------- accessors */
 
@@ -424,7 +416,7 @@ static t2s_status parse_extras(const ctx *c, const char *json, t2s_gltf_node *n)
     cJSON *root = cJSON_Parse(json);
     if (!root) return t2s_json_check(mark, "cJSON_Parse(node extras)"); /* unparsable extras are ignored */
     char *compact = cJSON_PrintUnformatted(root);
-    n->extras_json = compact ? dup_str(compact) : NULL;
+    n->extras_json = compact ? t2s_strdup(compact) : NULL;
     cJSON_free(compact);
     t2s_status s = n->extras_json ? T2S_OK : T2S_NOMEM("cJSON_PrintUnformatted(node extras)");
     if (s == T2S_OK && cJSON_IsObject(root)) {
@@ -433,7 +425,7 @@ static t2s_status parse_extras(const ctx *c, const char *json, t2s_gltf_node *n)
         for (int k = 0; k < 3 && s == T2S_OK; k++) {
             cJSON *v = cJSON_GetObjectItemCaseSensitive(root, keys[k]);
             if (cJSON_IsString(v)) {
-                if (!(*dst[k] = dup_str(v->valuestring))) s = T2S_NOMEM("dup_str(node extras)");
+                if (!(*dst[k] = t2s_strdup(v->valuestring))) s = T2S_NOMEM("t2s_strdup(node extras)");
             } else if (v) T2S_WARN("%s: node '%s': extras.%s is not a string; ignored", c->path, n->name, keys[k]);
         }
     }
@@ -458,7 +450,7 @@ static t2s_status visit(ctx *c, int ni, int parent, const double PW[16], uint8_t
     memset(n, 0, sizeof *n);
     n->parent = parent;
     n->gltf_index = (uint32_t)ni;
-    n->name = dup_str(rn->name ? rn->name : "");
+    n->name = t2s_strdup(rn->name ? rn->name : "");
     if (!n->name) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", c->path);
     double L[16], W[16];
     node_local(rn, L);
@@ -472,7 +464,7 @@ static t2s_status visit(ctx *c, int ni, int parent, const double PW[16], uint8_t
         if ((uint32_t)rn->mesh >= g->n_meshes)
             return t2s_fail(T2S_E_INPUT, "%s: node %d uses mesh %d, which does not exist", c->path, ni, rn->mesh);
         const t2s_graw_mesh *gm = &g->meshes[rn->mesh];
-        n->mesh_name = dup_str(gm->name ? gm->name : "");
+        n->mesh_name = t2s_strdup(gm->name ? gm->name : "");
         n->prims = calloc(gm->n_prims + 1, sizeof *n->prims);
         if (!n->prims || !n->mesh_name) return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", c->path);
         for (uint32_t p = 0; p < gm->n_prims; p++) {

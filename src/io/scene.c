@@ -1,6 +1,6 @@
-/* Scene loading: the scene type's helpers and the dispatch by file type to the JSON manifest
- * reader (scene_manifest.c) or the labeled glTF reader (scene_gltf.c). See scene.h and
- * docs/scene-format.md. */
+/* The scene type's helpers (scene.h): structure classes, freeing, look-ups, bounds. The
+ * readers (scene_manifest.c, scene_gltf.c) build on them; scene_load.c dispatches to the
+ * readers, so calls point one way: scene_load.c -> readers -> scene.c. */
 #define _POSIX_C_SOURCE 200809L
 #include "io/scene.h"
 
@@ -21,37 +21,6 @@
 #include "io/gltf.h"
 #include "io/obj.h"
 #include "io/scene_internal.h"
-
-/* ------------------------------------------------------------------------------------------ */
-/* small helpers                                                                              */
-
-char *scene_strdup(const char *s)
-{
-    if (!s) return NULL;
-    size_t n = strlen(s);
-    char *p = malloc(n + 1);
-    if (p) memcpy(p, s, n + 1);
-    return p;
-}
-
-static const char *base_name(const char *path)
-{
-    const char *s = strrchr(path, '/');
-    return s ? s + 1 : path;
-}
-
-/* File name without directory and extension. */
-char *scene_file_stem(const char *path)
-{
-    const char *b = base_name(path);
-    const char *dot = strrchr(b, '.');
-    size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
-    char *p = malloc(n + 1);
-    if (!p) return NULL;
-    memcpy(p, b, n);
-    p[n] = 0;
-    return p;
-}
 
 const char *t2s_structure_class_name(t2s_structure_class c)
 {
@@ -127,14 +96,4 @@ void t2s_scene_bounds(const t2s_scene *s, float lo[3], float hi[3])
             if (b[k] > hi[k]) hi[k] = b[k];
         }
     }
-}
-
-t2s_status t2s_scene_load(const char *path, const t2s_scene_opts *opts, t2s_scene *out)
-{
-    char ext[16];
-    t2s_path_ext(path, ext, sizeof ext);
-    if (!strcmp(ext, "glb") || !strcmp(ext, "gltf")) return t2s_scene_load_labeled_gltf(path, opts, out);
-    if (!strcmp(ext, "json")) return t2s_scene_load_manifest(path, opts, out);
-    memset(out, 0, sizeof *out);
-    return t2s_fail(T2S_E_INPUT, "%s: not a scene (expected a .json manifest or a labeled .glb/.gltf)", path);
 }

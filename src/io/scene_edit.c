@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/str.h"
+
 void t2s_scene_object_anchor(const t2s_scene_object *o, float anchor[3])
 {
     float lo[3], hi[3];
@@ -81,8 +83,6 @@ void t2s_scene_object_place(t2s_scene_object *o, const t2s_placement *p)
     }
 }
 
-static char *dup_or_null(const char *s) { return s ? strdup(s) : NULL; }
-
 t2s_status t2s_scene_object_duplicate(t2s_scene *s, uint32_t index, const char *new_id)
 {
     t2s_scene_object *grown = realloc(s->objects, sizeof *s->objects * (s->n_objects + 1));
@@ -92,9 +92,9 @@ t2s_status t2s_scene_object_duplicate(t2s_scene *s, uint32_t index, const char *
     t2s_scene_object *d = &s->objects[s->n_objects];
     memset(d, 0, sizeof *d);
     d->id = strdup(new_id);
-    d->cls = dup_or_null(o->cls);
-    d->text = dup_or_null(o->text);
-    d->source = dup_or_null(o->source);
+    d->cls = t2s_strdup(o->cls);
+    d->text = t2s_strdup(o->text);
+    d->source = t2s_strdup(o->source);
     d->n_parts = o->n_parts;
     memcpy(d->front, o->front, sizeof d->front);
     memcpy(d->transform, o->transform, sizeof d->transform);

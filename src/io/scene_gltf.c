@@ -17,6 +17,7 @@
 
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/str.h"
 #include "io/gltf.h"
 #include "io/obj.h"
 #include "io/scene_internal.h"
@@ -220,9 +221,9 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
     }
     out->objects = calloc(n_obj ? n_obj : 1, sizeof *out->objects);
     out->structure = calloc(n_str ? n_str : 1, sizeof *out->structure);
-    out->path = scene_strdup(path);
-    out->name = scene_file_stem(path);
-    out->scene_text = scene_strdup(opts && opts->scene_text ? opts->scene_text : "a bedroom");
+    out->path = t2s_strdup(path);
+    out->name = t2s_path_stem(path);
+    out->scene_text = t2s_strdup(opts && opts->scene_text ? opts->scene_text : "a bedroom");
     if (!out->objects || !out->structure || !out->path || !out->name || !out->scene_text) {
         st = T2S_NOMEM("allocation");
         goto done;
@@ -248,9 +249,9 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
             t2s_scene_structure *el = &out->structure[out->n_structure++];
             char nb[64];
             snprintf(nb, sizeof nb, "%s%u", t2s_structure_class_name(scls[i]), out->n_structure - 1);
-            el->name = scene_strdup(nd->name[0] ? nd->name : nb);
+            el->name = t2s_strdup(nd->name[0] ? nd->name : nb);
             el->cls = scls[i];
-            el->source = scene_strdup(path);
+            el->source = t2s_strdup(path);
             el->mesh = sel.mesh;
             memset(&sel.mesh, 0, sizeof sel.mesh);
         } else {
@@ -264,10 +265,10 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
                 T2S_WARN("%s: node name '%s' is used more than once; object id '%s'", path, base, id);
             }
             t2s_scene_object *o = &out->objects[out->n_objects++];
-            o->id = scene_strdup(id);
-            o->cls = scene_strdup(labels[i]);
-            o->text = nd->t2s_text && nd->t2s_text[0] ? scene_strdup(nd->t2s_text) : NULL;
-            o->source = scene_strdup(path);
+            o->id = t2s_strdup(id);
+            o->cls = t2s_strdup(labels[i]);
+            o->text = nd->t2s_text && nd->t2s_text[0] ? t2s_strdup(nd->t2s_text) : NULL;
+            o->source = t2s_strdup(path);
             o->mesh = sel.mesh;
             memset(&sel.mesh, 0, sizeof sel.mesh);
             o->part_names = sel.names;

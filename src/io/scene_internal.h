@@ -1,7 +1,6 @@
 /* Internal to the scene readers (src/io/scene*.c): what the manifest reader
- * (scene_manifest.c) and the labeled glTF reader (scene_gltf.c) share: small string helpers
- * (scene.c), transforms (scene_transform.c), and mesh sources with their selections
- * (scene_source.c). */
+ * (scene_manifest.c) and the labeled glTF reader (scene_gltf.c) share: transforms
+ * (scene_transform.c), and mesh sources with their selections (scene_source.c). */
 #ifndef T2S_IO_SCENE_INTERNAL_H
 #define T2S_IO_SCENE_INTERNAL_H
 
@@ -18,11 +17,6 @@ struct cJSON;
 
 #define PATH_MAX_T2S 4096
 #define MSG_MAX 1024
-
-/* ---- small helpers (scene.c) ---- */
-char *scene_strdup(const char *s); /* NULL for NULL */
-/* File name without directory and extension. */
-char *scene_file_stem(const char *path);
 
 /* ---- transforms (scene_transform.c) ---- */
 /* Read exactly n finite numbers from a JSON array. Returns NULL or a problem description. */

@@ -21,6 +21,7 @@
 
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/str.h"
 #include "io/gltf.h"
 #include "io/obj.h"
 #include "io/scene_internal.h"
@@ -100,7 +101,7 @@ static int find_or_add_source(mstate *m, const char *resolved)
 {
     for (uint32_t i = 0; i < m->n_srcs; i++)
         if (!strcmp(m->srcs[i].path, resolved)) return (int)i;
-    char *path = scene_strdup(resolved);
+    char *path = t2s_strdup(resolved);
     source *ns = path ? realloc(m->srcs, (m->n_srcs + 1) * sizeof *ns) : NULL;
     if (!ns) { free(path); return -1; }
     m->srcs = ns;
@@ -167,7 +168,7 @@ static void check_entry(mstate *m, const cJSON *j, int is_object, int index)
         } else {
             fclose(f);
             e.src = find_or_add_source(m, resolved);
-            e.mesh_rel = scene_strdup(mesh);
+            e.mesh_rel = t2s_strdup(mesh);
             if (e.src < 0 || !e.mesh_rel) merr(&m->c, "%s: out of memory", e.what);
             if (e.node && scene_source_kind(resolved) == SRC_PLAIN)
                 merr(&m->c, "%s: mesh '%s' has no named nodes or groups to select \"node\": \"%s\" from "
@@ -250,7 +251,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
                 memset(one, 0, g->n_nodes);
                 one[i] = 1;
                 st = scene_gltf_select_subtree(g, one, &sels[n]);
-                names[n] = scene_strdup(g->nodes[i].name);
+                names[n] = t2s_strdup(g->nodes[i].name);
                 n++;
                 if (st != T2S_OK) break;
                 if (sels[n - 1].mesh.nf == 0) {
@@ -320,7 +321,7 @@ static t2s_status entry_select(mstate *m, const entry *e, selection **sels_out, 
                 if (nn_) names = nn_;
                 if (!ns_ || !nn_) { st = T2S_NOMEM("allocation"); break; }
                 memset(&sels[n], 0, sizeof sels[n]);
-                names[n] = scene_strdup(s->group_names[k]);
+                names[n] = t2s_strdup(s->group_names[k]);
                 st = scene_mesh_subset_groups(&s->mesh, one, ng, &sels[n].mesh);
                 n++;
                 if (st == T2S_OK && scene_push_name(&sels[n - 1], s->group_names[k])) st = T2S_NOMEM("allocation");
@@ -382,10 +383,10 @@ static t2s_status manifest_build(mstate *m, const t2s_scene_opts *opts, t2s_scen
         if (e->is_object) {
             t2s_scene_object *o = &out->objects[out->n_objects++];
             st = scene_finish_parts(&sels[0]);
-            o->id = scene_strdup(e->id);
-            o->cls = scene_strdup(e->cls);
-            o->text = e->text && e->text[0] ? scene_strdup(e->text) : NULL;
-            o->source = scene_strdup(m->srcs[e->src].path);
+            o->id = t2s_strdup(e->id);
+            o->cls = t2s_strdup(e->cls);
+            o->text = e->text && e->text[0] ? t2s_strdup(e->text) : NULL;
+            o->source = t2s_strdup(m->srcs[e->src].path);
             o->mesh = sels[0].mesh;
             memset(&sels[0].mesh, 0, sizeof sels[0].mesh);
             o->n_parts = sels[0].n_names;
@@ -409,14 +410,14 @@ static t2s_status manifest_build(mstate *m, const t2s_scene_opts *opts, t2s_scen
                     else if (e->name) snprintf(nb, sizeof nb, "%s/%s", e->name, names[k] ? names[k] : "");
                     else if (names[k] && names[k][0]) snprintf(nb, sizeof nb, "%s", names[k]);
                     else {
-                        char *stem = scene_file_stem(m->srcs[e->src].path);
+                        char *stem = t2s_path_stem(m->srcs[e->src].path);
                         snprintf(nb, sizeof nb, "%s", stem ? stem : "structure");
                         free(stem);
                     }
-                    el->name = scene_strdup(nb);
+                    el->name = t2s_strdup(nb);
                     el->cls = e->scls;
-                    el->group = e->group ? scene_strdup(e->group) : NULL;
-                    el->source = scene_strdup(m->srcs[e->src].path);
+                    el->group = e->group ? t2s_strdup(e->group) : NULL;
+                    el->source = t2s_strdup(m->srcs[e->src].path);
                     el->mesh = sels[k].mesh;
                     memset(&sels[k].mesh, 0, sizeof sels[k].mesh);
                     scene_mesh_apply(&el->mesh, M);
@@ -496,10 +497,10 @@ done:
         if (m.c.n_err > 1) st = t2s_fail(T2S_E_INPUT, "%s (and %d more problems, listed above)", m.c.first, m.c.n_err - 1);
         else st = t2s_fail(T2S_E_INPUT, "%s", m.c.first);
     } else {
-        out->path = scene_strdup(path);
-        out->name = name && name[0] ? scene_strdup(name) : scene_file_stem(path);
+        out->path = t2s_strdup(path);
+        out->name = name && name[0] ? t2s_strdup(name) : t2s_path_stem(path);
         const char *stx = opts && opts->scene_text ? opts->scene_text : (scene_text && scene_text[0] ? scene_text : "a bedroom");
-        out->scene_text = scene_strdup(stx);
+        out->scene_text = t2s_strdup(stx);
         out->up_z = m.up_z;
         if (!out->path || !out->name || !out->scene_text) st = T2S_NOMEM("allocation");
         else st = manifest_build(&m, opts, out);

@@ -17,6 +17,7 @@
 
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/str.h"
 #include "io/gltf.h"
 #include "io/obj.h"
 #include "io/scene_internal.h"
@@ -74,7 +75,7 @@ int scene_push_name(selection *sel, const char *name)
     char **nn = realloc(sel->names, (sel->n_names + 1) * sizeof *nn);
     if (!nn) return -1;
     sel->names = nn;
-    sel->names[sel->n_names] = scene_strdup(name ? name : "");
+    sel->names[sel->n_names] = t2s_strdup(name ? name : "");
     if (!sel->names[sel->n_names]) return -1;
     sel->n_names++;
     return 0;

@@ -10,9 +10,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
+#include "core/clock.h"
 #include "core/log.h"
 #include "style/stylize_internal.h"
 
@@ -22,13 +22,6 @@
  * temporaries, the renames of publishing. t2s_stylize_abandon takes it and keeps it. */
 static pthread_mutex_t writes = PTHREAD_MUTEX_INITIALIZER;
 static stz_ctx *current; /* the job t2s_stylize_abandon cleans up after */
-
-static double monotonic_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
 
 double stz_checkpoint_interval(void)
 {
@@ -44,7 +37,7 @@ void stz_job_attach(stz_ctx *c, const char *lock_path)
     pthread_mutex_lock(&writes);
     current = c;
     snprintf(c->run.lock_path, sizeof c->run.lock_path, "%s", lock_path ? lock_path : "");
-    c->run.last_checkpoint_ms = monotonic_ms();
+    c->run.last_checkpoint_ms = t2s_now_ms();
     pthread_mutex_unlock(&writes);
 }
 
@@ -76,7 +69,7 @@ t2s_status stz_checkpoint(stz_ctx *c)
     pthread_mutex_lock(&writes);
     t2s_status s = t2s_ckpt_save(&c->ckpt, c->ckpt_path);
     pthread_mutex_unlock(&writes);
-    c->run.last_checkpoint_ms = monotonic_ms();
+    c->run.last_checkpoint_ms = t2s_now_ms();
     return s;
 }
 
@@ -91,7 +84,7 @@ t2s_status stz_maybe_checkpoint(stz_ctx *c, const char *stage, int step, int eve
 {
     const int stop = stz_interrupted(c);
     const int due = stop || (every > 0 && step > 0 && step % every == 0) ||
-                    monotonic_ms() - c->run.last_checkpoint_ms >= 1e3 * stz_checkpoint_interval();
+                    t2s_now_ms() - c->run.last_checkpoint_ms >= 1e3 * stz_checkpoint_interval();
     if (!due) return T2S_OK;
     char point[64];
     if (save) T2S_TRY(save(c, user));

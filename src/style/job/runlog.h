@@ -29,7 +29,6 @@ typedef struct t2s_runlog {
     void *progress_user;
 } t2s_runlog;
 
-double t2s_now_ms(void);
 /* Open (append) log.jsonl; path NULL keeps everything in memory only. */
 t2s_status t2s_runlog_open(t2s_runlog *log, const char *path);
 void t2s_runlog_close(t2s_runlog *log);

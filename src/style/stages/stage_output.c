@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "core/clock.h"
 #include "core/fs.h"
 #include "core/rng.h"
 #include "io/export.h"
