@@ -1,14 +1,98 @@
-/* Stage 1's own pieces, shared by its files (stage_structure*.c) and by no other stage. */
+/* Stage 1's own pieces, shared by its files (stage_structure*.c) and by no other stage:
+ * stage_structure.c is the stage, stage_structure_search.c the greedy material search (the
+ * scoring and the checkpointed scan), stage_structure_setup.c what the search scores on (the
+ * groups with their candidates, the bare room, its views and the recorded shade + L_hist
+ * sequence, the target's regions). */
 #ifndef T2S_STYLE_STAGES_STAGE_STRUCTURE_H
 #define T2S_STYLE_STAGES_STAGE_STRUCTURE_H
 
-#include "core/status.h"
+#include <stdint.h>
 
-struct stz_ctx;
+#include "core/status.h"
+#include "style/loss/clip_guide.h"
+#include "style/loss/hist.h"
+#include "style/loss/surface_contrast.h"
+#include "style/stylize_internal.h"
 
 /* The greedy search over the material library (stage_structure_search.c): fills
  * c->structure[j].material / score / region_loss / name for every element, checkpointing the
  * scan as it goes (entries structure.scan*). */
 t2s_status stz_structure_search(struct stz_ctx *c);
+
+/* ---- groups (stage_structure_setup.c) ---- */
+
+typedef struct group {
+    const char *name;
+    uint32_t *el, n_el;  /* its elements, in scene order */
+    uint32_t surfaces;   /* T2S_SURF_* of its classes: every candidate must suit all of them */
+    int rank;            /* greedy order: its first class in floors, walls, ceilings */
+    uint32_t *cand, n_cand;
+} group;
+
+/* The groups in greedy order (rank, then first element). */
+t2s_status structure_groups_build(const stz_ctx *c, group **out, uint32_t *n_out);
+void structure_groups_free(group *g, uint32_t n);
+/* The group's candidates: what suits its surfaces (all with structure.any_surface), or the
+ * seeded subset structure.candidates of it. */
+t2s_status structure_pick_candidates(const t2s_matlib *lib, const t2s_settings *S, group *g);
+
+/* ---- the scoring set-up (stage_structure_setup.c) ---- */
+
+typedef struct search {
+    stz_ctx *c;
+    t2s_matlib *lib;
+    t2s_clip_guide *clip;
+    uint32_t n_el, n_poses, size;
+    t2s_mesh *bake;          /* n_el elements subdivided for baking */
+    uint32_t *first;         /* n_el + 1 first vertex of each element in the room mesh */
+    float *trial;            /* baked colours of one element (the largest fits) */
+    float *col0;             /* the room's colours before the search (every element's current look) */
+    t2s_render_geom geom;
+    t2s_viewset vs;
+    gpu_buf gcol, gimg, ghist, gloss, gtarget;
+    t2s_hist_plan *hist;
+    gpu_seq *seq;
+    float *text, *img, *emb; /* CLIP: prompt embedding, downloaded renders, image embeddings */
+    /* the group's pixels and the region term */
+    float region_w;          /* structure.region_weight; 0: the paper's score, recorded as before */
+    float pattern_w;         /* structure.pattern_weight (with the region term only) */
+    float *region_hist;      /* 3 x T2S_HIST_SIZE: the target's floor, wall and ceiling regions */
+    double region_share[3];  /* the part of each band taken as the surface (stz_surface_mask) */
+    float *ind, *himg, *cov, *mask; /* host: indicator colours, a downloaded render, coverage, mask */
+    gpu_buf gind, gcov, gmask, gregion, grhist, grloss;
+    t2s_hist_plan *rhist;    /* the masked histogram (instead of the global one) when w > 0 */
+    double region_contrast[3]; /* the fine contrast of each band's surface (surface_contrast.h) */
+    float region_lab[3][3];  /* the CIE L*a*b* of each band's surface (its dominant colour) */
+    float *cand_rgb;         /* mean linear RGB of every library candidate (rank_candidates) */
+    int contrast_on;         /* the group being scored has a pattern term (pattern_loss) */
+    double contrast;         /* the group's, in the renders scored last (when contrast_on) */
+    t2s_contrast_acc acc;
+    gpu_seq *mseq;           /* shade the indicator colours: the group's coverage */
+    float *h_rest, *h_grp;   /* normalised histograms of the rest of the renders and of the group */
+    double m_rest;           /* the rest's histogram mass (its sum before normalising) */
+    /* the small texture of every candidate tried, once: slot[index] or -1 (not rendered yet) */
+    int32_t *slot;
+    t2s_image *tex;
+    float *tile;
+    uint32_t n_tex;
+} search;
+
+void structure_search_free(search *q);
+/* The slots of the candidates' small textures, none rendered yet. */
+t2s_status structure_alloc_textures(search *q);
+/* The small texture of library candidate index: rendered when first asked for; *slot into
+ * q->tex / q->tile. */
+t2s_status structure_candidate_texture(search *q, int index, int32_t *slot);
+/* Geometry, views, visibility, buffers and the recorded shade + L_hist sequence. */
+t2s_status structure_search_setup(search *q);
+
+/* The renders and the target are compared at one angular scale: the renders are square with a
+ * 60-degree field of view (stz_scene_views); a target twice as wide as high is taken for an
+ * equirectangular panorama (180 degrees high), any other for a photograph framed as the renders
+ * are. The box is about 1.5 degrees, where brick courses, wallpaper motifs and wood grain at
+ * room distances show and a plain plaster shows only its faint grain. */
+#define CONTRAST_COVER 0.75
+#define CONTRAST_QUANTILE 0.75
+static inline uint32_t contrast_radius(uint32_t size) { return size >= 60 ? (uint32_t)(size / 40.0f + 0.5f) : 1; }
 
 #endif
