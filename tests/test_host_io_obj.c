@@ -93,6 +93,33 @@ static void test_bad_obj(void **state)
     expect_bad(put("thing.stl", "solid x\n"), "unknown mesh format");
 }
 
+/* tinyobjloader reads "nan", "inf" and any other word as 0: the loader reads the vertex lines'
+ * numbers itself and names the line */
+static void test_non_finite_vertices(void **state)
+{
+    const char *tri = "f 1 2 3\n";
+    char text[256];
+    snprintf(text, sizeof text, "v 0 0 0\nv 1 0 0\nv nan 1 0\n%s", tri);
+    expect_bad(put("nan.obj", text), ".obj:3: vertex position 'nan' is not a finite number");
+    snprintf(text, sizeof text, "# a comment\nv 0 0 0\n\tv 1 -inf 0\r\nv 0 1 0\n%s", tri);
+    expect_bad(put("inf.obj", text), ".obj:3: vertex position '-inf' is not a finite number");
+    snprintf(text, sizeof text, "v 0 0 0\nv 1 0 0\nv 0 1 1e999\n%s", tri);
+    expect_bad(put("big.obj", text), ".obj:3: vertex position '1e999'");
+    snprintf(text, sizeof text, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 NaN\n%s", tri);
+    expect_bad(put("nrm.obj", text), ".obj:4: vertex normal 'NaN'");
+    snprintf(text, sizeof text, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 zero\n%s", tri);
+    expect_bad(put("word.obj", text), ".obj:4: vertex texture coordinate 'zero'");
+    snprintf(text, sizeof text, "v 0 0 0\nv 0x1p0 0 0\nv 0 1 0\n%s", tri);
+    expect_bad(put("hex.obj", text), ".obj:2: vertex position '0x1p0'");
+    /* exponents, signs, vertex colours, a trailing comment, other v-words: all still read */
+    const char *p = put("fine.obj", "v 0 0 0 0.5 0.5 0.5\nv 1.5E+0 -0 +0\nv 0 1e-3 0. # up\nvp 0.5\n"
+                                    "vertex_thing nan\nf 1 2 3\n");
+    t2s_mesh m;
+    if (t2s_mesh_load(p, &m) != T2S_OK) fail_msg("%s", t2s_last_error());
+    assert_true(m.pos[3] == 1.5f && fabsf(m.pos[7] - 1e-3f) < 1e-9f);
+    t2s_mesh_free(&m);
+}
+
 static void test_off_dispatch(void **state)
 {
     const char *q = put("tri.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n");
@@ -113,6 +140,7 @@ int main(void)
         cmocka_unit_test(test_groups_and_order),
         cmocka_unit_test(test_attributes_and_colours),
         cmocka_unit_test(test_bad_obj),
+        cmocka_unit_test(test_non_finite_vertices),
         cmocka_unit_test(test_off_dispatch),
     };
     return tu_exit(cmocka_run_group_tests(tests, setup, teardown));

@@ -1,9 +1,12 @@
 /* OBJ: tinyobjloader parses (io/obj_adapter.cpp); this turns its separate position / normal /
- * texcoord index streams into one vertex list and checks every index. */
+ * texcoord index streams into one vertex list and checks every index, and reads the vertex
+ * lines' numbers itself first: tinyobjloader reads "nan", "inf" or any other word as 0. */
 #define _POSIX_C_SOURCE 200809L
 #include "io/obj.h"
 
+#include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -11,6 +14,48 @@
 #include "core/log.h"
 #include "io/image.h"
 #include "io/obj_raw.h"
+
+/* The numbers of the v / vn / vt lines, as text: a word that is not a finite number fails with
+ * the file's line number. Only words with a character beyond digits, sign and point go through
+ * strtod (exponents, nan, inf, anything else), so the common file costs one byte scan. */
+static t2s_status check_numbers(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return t2s_fail(T2S_E_INPUT, "%s: cannot open (%s)", path, strerror(errno));
+    char *line = NULL;
+    size_t cap = 0, lineno = 0;
+    ssize_t len;
+    t2s_status s = T2S_OK;
+    while (s == T2S_OK && (len = getline(&line, &cap, f)) >= 0) {
+        lineno++;
+        char *p = line;
+        while (*p == ' ' || *p == '\t') p++;
+        if (p[0] != 'v') continue;
+        const char *what = p[1] == 'n' ? "normal" : p[1] == 't' ? "texture coordinate" : "position";
+        p += p[1] == 'n' || p[1] == 't' ? 2 : 1;
+        if (*p != ' ' && *p != '\t') continue; /* vp, or a word beginning with v */
+        for (;;) {
+            while (*p == ' ' || *p == '\t') p++;
+            if (!*p || *p == '\r' || *p == '\n' || *p == '#') break;
+            char *w = p;
+            int plain = 1;
+            for (; *p && *p != ' ' && *p != '\t' && *p != '\r' && *p != '\n'; p++)
+                plain &= (*p >= '0' && *p <= '9') || *p == '.' || *p == '-' || *p == '+';
+            if (plain) continue;
+            char *end;
+            double x = strtod(w, &end);
+            /* hexadecimal (0x1p3) is strtod's, not OBJ's: tinyobjloader reads its leading 0 */
+            if (end == p && isfinite(x) && !memchr(w, 'x', (size_t)(p - w)) && !memchr(w, 'X', (size_t)(p - w))) continue;
+            s = t2s_fail(T2S_E_INPUT, "%s:%zu: vertex %s '%.*s' is not a finite number", path, lineno, what,
+                         (int)(p - w > 40 ? 40 : p - w), w);
+            break;
+        }
+    }
+    if (s == T2S_OK && ferror(f)) s = t2s_fail(T2S_E_INPUT, "%s: read error", path);
+    free(line);
+    fclose(f);
+    return s;
+}
 
 static t2s_status build(const char *path, const t2s_objraw *r, t2s_mesh *m)
 {
@@ -121,6 +166,11 @@ t2s_status t2s_obj_load_groups(const char *path, t2s_mesh *out, char ***group_na
     if (n_groups) *n_groups = 0;
     t2s_objraw *r;
     T2S_TRY(t2s_objraw_parse(path, &r));
+    t2s_status c = check_numbers(path);
+    if (c != T2S_OK) {
+        t2s_objraw_free(r);
+        return c;
+    }
     if (r->warnings) {
         const char *nl = strchr(r->warnings, '\n');
         T2S_WARN("%s: %.*s", path, nl ? (int)(nl - r->warnings) : (int)strlen(r->warnings), r->warnings);
