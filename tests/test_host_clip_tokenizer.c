@@ -13,7 +13,6 @@
 #include <cjson/cJSON.h>
 
 #include "core/fs.h"
-#include "core/log.h"
 #include "nn/clip_tokenizer.h"
 
 static clip_tokenizer *tok_hf, *tok_oa;
@@ -188,12 +187,9 @@ static void test_truncation(void **state)
     for (int i = 0; i < 100; i++) strcat(text, "cat ");
     int32_t ids[CLIP_CONTEXT_LENGTH];
     int n, cut = 0;
-    t2s_log_level lv = t2s_log_get_level();
-    t2s_log_set_level(T2S_LOG_ERROR); /* the warning is expected */
     assert_int_equal(clip_tokenize_ctx(tok_hf, text, 0, ids, &n, &cut), T2S_OK);
-    t2s_log_set_level(lv);
     assert_int_equal(n, 77);
-    assert_true(cut);
+    assert_int_equal(cut, 102); /* the whole text's length, start and end tokens included */
     assert_int_equal(ids[0], 49406);
     assert_int_equal(ids[76], 49407);
     for (int i = 1; i < 76; i++) assert_int_equal(ids[i], 2368);
@@ -205,9 +201,8 @@ static void test_truncation(void **state)
     assert_false(cut);
     /* a shorter context */
     int32_t small[5];
-    t2s_log_set_level(T2S_LOG_ERROR);
     assert_int_equal(clip_tokenize_ctx(tok_hf, "a photo of a cat", 5, small, &n, &cut), T2S_OK);
-    t2s_log_set_level(lv);
+    assert_int_equal(cut, 7);
     static const int32_t want[] = {49406, 320, 1125, 539, 49407};
     assert_int_equal(n, 5);
     assert_memory_equal(small, want, sizeof want);

@@ -10,6 +10,7 @@
 #include "app/app.h"
 #include "core/json_alloc.h"
 #include "app/clip_locate.h"
+#include "app/progress.h"
 #include "core/fs.h"
 #include "io/image.h"
 #include "nn/clip_gpu.h"
@@ -118,10 +119,13 @@ static t2s_status compute(run *r)
     int ctx = cfg->context < CLIP_CONTEXT_LENGTH ? cfg->context : CLIP_CONTEXT_LENGTH;
     t2s_status s = T2S_OK;
     for (int i = 0; i < r->n_texts && s == T2S_OK; i++) {
-        int n;
-        s = clip_tokenize_ctx(r->tok, r->texts[i], ctx, ids[i], &n, NULL);
+        int n, cut;
+        s = clip_tokenize_ctx(r->tok, r->texts[i], ctx, ids[i], &n, &cut);
         if (s != T2S_OK) s = t2s_fail(s, "text %d: %s", i + 1, t2s_last_error());
         r->ids_used[i] = n;
+        int again = 0; /* once per distinct text */
+        for (int j = 0; cut && j < i && !again; j++) again = !strcmp(r->texts[j], r->texts[i]);
+        if (s == T2S_OK && cut && !again) app_warn_clip_cut(NULL, r->texts[i], cut, n);
     }
     if (s == T2S_OK) s = gpu_create(NULL, &r->g);
     if (s == T2S_OK) s = clip_gpu_load_ex(r->g, r->m, r->fp16 || clip_gpu_fp16_default(), &r->cg);

@@ -7,6 +7,7 @@
 
 #include "app/app.h"
 #include "app/clip_locate.h"
+#include "app/progress.h"
 #include "core/json_alloc.h"
 #include "nn/clip_tokenizer.h"
 
@@ -55,6 +56,9 @@ int cmd_tokenize(int argc, char **argv)
             rc = EXIT_FAIL;
             goto done;
         }
+        int again = 0; /* once per distinct text */
+        for (int j = 0; cut[i] && j < i && !again; j++) again = !strcmp(texts[j], texts[i]);
+        if (cut[i] && !again) app_warn_clip_cut(NULL, texts[i], cut[i], lens[i]);
     }
     if (json) {
         cJSON *root = cJSON_CreateObject(), *list = cJSON_AddArrayToObject(root, "texts");
@@ -68,7 +72,7 @@ int cmd_tokenize(int argc, char **argv)
                 for (int k = 0; k < lens[i]; k++)
                     t2s_json_append(jt, cJSON_CreateString(clip_tokenizer_token_text(tok, ids[i][k])));
             }
-            cJSON_AddBoolToObject(t, "truncated", cut[i]);
+            cJSON_AddBoolToObject(t, "truncated", cut[i] != 0);
         }
         s = app_json_print(root);
         if (s != T2S_OK) {

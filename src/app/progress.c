@@ -16,10 +16,28 @@
 #include "nn/clip_gpu.h"
 #include "style/loss/clip_guide.h"
 
+/* The progress whose TTY line a warning must not overwrite: the command's, which lives as long
+ * as the command runs (batch reuses one for all its jobs). */
+static app_progress *drawing;
+
 void app_progress_init(app_progress *p)
 {
     memset(p, 0, sizeof *p);
     p->tty = isatty(STDERR_FILENO);
+    drawing = p;
+}
+
+void app_warn_clip_cut(void *user, const char *text, int tokens, int kept)
+{
+    (void)user;
+    if (drawing && drawing->drawn) fputc('\n', stderr), drawing->drawn = 0;
+    int shown = (int)strlen(text);
+    if (shown > 80) {
+        shown = 80;
+        while (shown > 0 && ((unsigned char)text[shown] & 0xC0) == 0x80) shown--; /* whole characters */
+    }
+    fprintf(stderr, "text2scene: warning: CLIP reads %d tokens; the text \"%.*s%s\" has %d: only its first %d tokens are used\n",
+            kept, shown, text, text[shown] ? "..." : "", tokens, kept);
 }
 
 void app_progress_cb(void *user, const char *stage, const char *item, int iter, int total, double loss)
@@ -187,8 +205,10 @@ t2s_status app_open_shared(t2s_shared *shared)
     if (s != T2S_OK) {
         gpu_destroy(shared->gpu);
         shared->gpu = NULL;
+        return s;
     }
-    return s;
+    shared->clip->on_cut = app_warn_clip_cut;
+    return T2S_OK;
 }
 
 int app_close_shared(t2s_shared *shared)

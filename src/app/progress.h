@@ -17,6 +17,9 @@ typedef struct app_progress {
 void app_progress_init(app_progress *p);
 void app_progress_cb(void *user, const char *stage, const char *item, int iter, int total, double loss);
 void app_progress_done(app_progress *p);
+/* The one warning for a text CLIP's context cuts (t2s_clip_cut_fn; user unused): it names the
+ * text and how many of its tokens are used, on a line of its own below a progress bar. */
+void app_warn_clip_cut(void *user, const char *text, int tokens, int kept);
 
 /* SIGTERM and SIGINT set the flag to the signal (the job writes a checkpoint at its next unit
  * of work and returns T2S_E_INTERRUPTED); a job that has not stopped 7 s later is stopped with

@@ -61,8 +61,9 @@ uint64_t clip_gpu_weight_bytes(const clip_gpu *c);
 /* ids: n ids as clip_tokenize_ctx gives them (n <= context, zero padded is fine), each in
  * [0, vocab). emb: proj_dim floats. Cached: the same ids on the same model are computed once. */
 t2s_status clip_gpu_encode_text(clip_gpu *c, const int32_t *ids, int n, float *emb);
-/* Tokenize (77-token context, truncation warned by the tokenizer) and encode. */
-t2s_status clip_gpu_encode_prompt(clip_gpu *c, const clip_tokenizer *tok, const char *text, float *emb);
+/* Tokenize (the model's context, at most 77 tokens) and encode. *cut (may be NULL): 0, or the
+ * text's whole length in tokens when the context cut it (clip_tokenize_ctx's truncated). */
+t2s_status clip_gpu_encode_prompt(clip_gpu *c, const clip_tokenizer *tok, const char *text, float *emb, int *cut);
 /* Text-cache statistics (tests, logging). */
 void clip_gpu_text_cache_stats(const clip_gpu *c, uint32_t *entries, uint32_t *hits, uint32_t *misses);
 

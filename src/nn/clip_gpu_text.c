@@ -138,11 +138,11 @@ t2s_status clip_gpu_encode_text(clip_gpu *c, const int32_t *ids, int n, float *e
     return cache_add(c, ids, used, emb);
 }
 
-t2s_status clip_gpu_encode_prompt(clip_gpu *c, const clip_tokenizer *tok, const char *text, float *emb)
+t2s_status clip_gpu_encode_prompt(clip_gpu *c, const clip_tokenizer *tok, const char *text, float *emb, int *cut)
 {
     int32_t ids[CLIP_CONTEXT_LENGTH];
     int n, ctx = c->cfg.context < CLIP_CONTEXT_LENGTH ? c->cfg.context : CLIP_CONTEXT_LENGTH;
-    T2S_TRY(clip_tokenize_ctx(tok, text, ctx, ids, &n, NULL));
+    T2S_TRY(clip_tokenize_ctx(tok, text, ctx, ids, &n, cut));
     return clip_gpu_encode_text(c, ids, n, emb);
 }
 

@@ -17,7 +17,7 @@
  * special ids). Each piece: UTF-8 bytes -> byte-to-unicode symbols, "</w>" on the last symbol,
  * merges applied lowest rank first, each merge applied left to right to every occurrence.
  * Sequence: <|startoftext|> tokens... <|endoftext|>; longer than the context: cut to context
- * length with the end token kept last (a warning says so); the rest of ids[] is 0 (as OpenAI's
+ * length with the end token kept last (the caller is told, and says so); the rest of ids[] is 0 (as OpenAI's
  * clip.tokenize pads). The text tower finds the end token as the argmax of the ids.
  *
  * Thread safety: a loaded tokenizer is read-only; clip_tokenize may run from several threads. */
@@ -61,8 +61,9 @@ int clip_tokenizer_merge_rank(const clip_tokenizer *tok, const char *a, const ch
 t2s_status clip_encode(const clip_tokenizer *tok, const char *text, int32_t **ids, int *n);
 
 /* ids[0..context) = <|startoftext|> tokens <|endoftext|>, zero padded; *n = used length (with the
- * two special tokens). context 0 means CLIP_CONTEXT_LENGTH; at least 2. *truncated (may be NULL)
- * tells whether the text was cut (a T2S_WARN line also says so). */
+ * two special tokens). context 0 means CLIP_CONTEXT_LENGTH; at least 2. *truncated (may be NULL):
+ * 0, or when the text was cut its whole length in tokens (with the two special tokens, so more
+ * than context). Nothing is printed: the app tells the user (app_warn_clip_cut). */
 t2s_status clip_tokenize_ctx(const clip_tokenizer *tok, const char *text, int context, int32_t *ids,
                              int *n, int *truncated);
 /* clip.cpp-style shorthand for the 77-token context. */

@@ -5,7 +5,6 @@
 #include <string.h>
 #include <utf8proc.h>
 
-#include "core/log.h"
 #include "nn/clip_normalize.h"
 #include "core/vec_i32.h"
 #include "nn/clip_tokenizer_internal.h"
@@ -88,14 +87,7 @@ t2s_status clip_tokenize_ctx(const clip_tokenizer *t, const char *text, int cont
     int keep = m;
     if (m + 2 > context) {
         keep = context - 2;
-        int shown = (int)strlen(text);
-        if (shown > 60) {
-            shown = 60;
-            while (shown > 0 && ((unsigned char)text[shown] & 0xC0) == 0x80) shown--; /* whole characters */
-        }
-        T2S_WARN("CLIP text longer than %d tokens (%d): cut to %d tokens (\"%.*s%s\")", context, m + 2, context, shown,
-                 text, text[shown] ? "..." : "");
-        if (truncated) *truncated = 1;
+        if (truncated) *truncated = m + 2;
     }
     memset(ids, 0, (size_t)context * sizeof *ids);
     ids[0] = t->sot;
