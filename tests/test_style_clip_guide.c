@@ -1,6 +1,6 @@
 /* A prompt longer than CLIP's 77-token context is cut: the guide tells its on_cut once per
  * distinct prompt (the whole length and the tokens kept), and the tool says so in one line on
- * stderr per distinct text. A random tiny CLIP with the real vocabulary (tu_tiny_clip). */
+ * stderr: per distinct text in `clip` and `tokenize`, once per run in `stylize`. A random tiny CLIP with the real vocabulary (tu_tiny_clip). */
 #include "testutil.h"
 
 #include <stdio.h>
@@ -114,11 +114,41 @@ static void test_tool_warns_once_per_text(void **state)
     free(cats);
 }
 
+/* stylize builds many prompts from one style text (each object's, each view's): a long style
+ * text is said once per run, not once per prompt. */
+static void test_stylize_warns_once(void **state)
+{
+    (void)state;
+    if (!getenv("T2S_TOOL")) {
+        tu_skip_note(0, "T2S_TOOL not set (run through ctest)");
+        skip();
+    }
+    if (!model()) skip();
+    char scene[700], out[700], json[2048];
+    snprintf(scene, sizeof scene, "%s/two.json", g_dir);
+    snprintf(out, sizeof out, "%s/run", g_dir);
+    snprintf(json, sizeof json,
+             "{\"name\": \"two\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
+             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
+             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\"}]}\n",
+             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+    tu_write_text(scene, json);
+    char *cats = repeat("cat ", 100);
+    char args[4096], err[16384];
+    snprintf(args, sizeof args, "stylize '%s' --target %s/assets/demo/target.png --style '%s' --preset tiny --stages parts,base --clip '%s' --out '%s'",
+             scene, T2S_SOURCE_DIR, cats, model(), out);
+    int rc = tu_run_tool(NULL, args, err, sizeof err);
+    if (rc != 0) fail_msg("stylize failed (%d): %s", rc, err);
+    assert_int_equal(count(err, "only its first 77 tokens are used"), 1);
+    free(cats);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cut_prompts_heard_once),
         cmocka_unit_test(test_tool_warns_once_per_text),
+        cmocka_unit_test(test_stylize_warns_once),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, teardown));
 }

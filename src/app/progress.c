@@ -40,6 +40,14 @@ void app_warn_clip_cut(void *user, const char *text, int tokens, int kept)
             kept, shown, text, text[shown] ? "..." : "", tokens, kept);
 }
 
+/* The guide's prompts (every object's, and each view's) embed the same style text, so one long
+ * style text would warn once per prompt: a run says it once. */
+static void warn_clip_cut_once(void *user, const char *text, int tokens, int kept)
+{
+    static int said;
+    if (!said++) app_warn_clip_cut(user, text, tokens, kept);
+}
+
 void app_progress_cb(void *user, const char *stage, const char *item, int iter, int total, double loss)
 {
     app_progress *p = user;
@@ -207,7 +215,7 @@ t2s_status app_open_shared(t2s_shared *shared)
         shared->gpu = NULL;
         return s;
     }
-    shared->clip->on_cut = app_warn_clip_cut;
+    shared->clip->on_cut = warn_clip_cut_once;
     return T2S_OK;
 }
 

@@ -188,7 +188,7 @@ t2s_status stz_stage_base(stz_ctx *c)
             stz_fit_desc od = {.n_sets = 1, .views_per_set = oper, .size = size, .views = t->views, .masked = 1,
                                .target_hist = c->target_hist, .hist_weight = S->base_object_hist_weight};
             if (object_clip) {
-                char prompt[600];
+                char prompt[2048]; /* see stage_parts.c */
                 stz_prompt_styled(o, c->job->style, prompt, sizeof prompt);
                 t->text = malloc(sizeof(float) * clip->proj_dim);
                 if (!t->text) { s = T2S_NOMEM("malloc(object text)"); goto out; }

@@ -190,7 +190,7 @@ static t2s_status detail_for_object(stz_ctx *c, uint32_t oi)
         texts = malloc(sizeof(float) * 3 * clip->proj_dim);
         if (!texts) { s = T2S_NOMEM("malloc(texts)"); goto out; }
         for (int k = 0; k < 3 && s == T2S_OK; k++) {
-            char prompt[700];
+            char prompt[2048]; /* see stage_parts.c */
             stz_prompt_view(o, c->job->style, k, prompt, sizeof prompt);
             s = t2s_clip_guide_text(clip, prompt, texts + k * clip->proj_dim);
         }

@@ -163,7 +163,7 @@ static t2s_status optimise_round(stz_ctx *c, uint32_t oi, int round, const uint3
     stz_fit_desc fd = {.n_sets = n_sets, .views_per_set = per, .size = size, .views = views, .masked = 1,
                        .target_hist = c->target_hist, .hist_weight = clip ? 0.0f : 1.0f};
     if (clip) {
-        char prompt[300];
+        char prompt[2048]; /* longer than any 77-token prompt: CLIP, not snprintf, cuts (and says so) */
         stz_prompt_class(o, prompt, sizeof prompt);
         text = malloc(sizeof(float) * clip->proj_dim);
         if (!text) { s = T2S_NOMEM("malloc(text)"); goto out; }
