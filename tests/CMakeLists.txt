@@ -35,6 +35,13 @@ foreach(src ${T2S_TEST_SOURCES})
     set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
   endif()
+  # T2S_PROFILE_KIND=gpu: the kernel choices a discrete GPU gets (shared-memory tiles, the gemm
+  # attention, the direct histogram, staging copies), on lavapipe, against the same references.
+  if(name MATCHES "^(test_nn_ops.*|test_render_.*|test_style_hist)$")
+    add_test(NAME ${name}_gpuprofile COMMAND ${name})
+    set_tests_properties(${name}_gpuprofile PROPERTIES ENVIRONMENT "${props};T2S_PROFILE_KIND=gpu"
+                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  endif()
 endforeach()
 
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.

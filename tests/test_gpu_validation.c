@@ -39,9 +39,46 @@ static void test_profile_is_consistent(void **state)
     assert_true(found);
     assert_true(p->atomic_int64);
     assert_true(p->subgroup_size >= 1);
-    /* kernel variant choice follows the device type */
+    /* kernel variant choice follows the device type the driver reports, never its name */
     assert_int_equal(p->prefer_shared_tiles, !p->is_cpu);
-    if (strstr(p->device_name, "llvmpipe")) assert_true(p->is_cpu && p->unified_memory);
+    if (!p->profile_forced) {
+        assert_int_equal(p->is_cpu, p->device_type == VK_PHYSICAL_DEVICE_TYPE_CPU);
+        if (p->device_type == VK_PHYSICAL_DEVICE_TYPE_CPU) assert_true(p->unified_memory);
+    }
+}
+
+/* T2S_PROFILE_KIND (here its gpu_options twin) forces either profile on any device; the GPU one
+ * also moves memory behind staging copies, as on a discrete GPU */
+static void test_profile_kind_forced(void **state)
+{
+    for (int k = 0; k < 2; k++) {
+        gpu_options opt = {.validate = 1, .profile = 0, .profile_kind = k ? "gpu" : "cpu"};
+        gpu_ctx *g = NULL;
+        assert_int_equal(gpu_create(&opt, &g), T2S_OK);
+        const gpu_profile *p = gpu_get_profile(g);
+        assert_true(p->profile_forced);
+        assert_int_equal(p->is_cpu, !k);
+        assert_int_equal(p->prefer_shared_tiles, k);
+        if (k) assert_false(p->unified_memory);
+        /* transfers work either way (mapped, or through the staging buffer) */
+        float x[1000], y[1000];
+        for (int i = 0; i < 1000; i++) x[i] = (float)i * 0.25f;
+        gpu_buf b;
+        assert_int_equal(gpu_alloc(g, sizeof x, &b), T2S_OK);
+        assert_int_equal(gpu_upload(g, b, 0, x, sizeof x), T2S_OK);
+        assert_int_equal(gpu_download(g, b, 0, y, sizeof y), T2S_OK);
+        assert_memory_equal(x, y, sizeof x);
+        assert_int_equal(gpu_fill(g, b, 0x3f800000u), T2S_OK);
+        assert_int_equal(gpu_download(g, b, 40, y, 400), T2S_OK);
+        for (int i = 0; i < 100; i++) assert_true(y[i] == 1.0f);
+        gpu_free(g, &b);
+        assert_int_equal(gpu_validation_messages(g), 0);
+        gpu_destroy(g);
+    }
+    gpu_options bad = {.validate = 0, .profile = 0, .profile_kind = "fast"};
+    gpu_ctx *g = NULL;
+    assert_int_equal(gpu_create(&bad, &g), T2S_E_USAGE);
+    assert_non_null(strstr(t2s_last_error(), "T2S_PROFILE_KIND=fast"));
 }
 
 static void test_op_table_rows_are_sane(void **state)
@@ -67,6 +104,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_validation_layer_active),
         cmocka_unit_test(test_profile_is_consistent),
+        cmocka_unit_test(test_profile_kind_forced),
         cmocka_unit_test(test_op_table_rows_are_sane),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));

@@ -40,7 +40,7 @@ static void at_ref(void *c_, const double *x, double *y)
 
 static void check(uint32_t B, uint32_t T, uint32_t H, uint32_t D, int causal, int fused)
 {
-    nn_attention_impl = fused ? NN_ATTN_AUTO : NN_ATTN_GEMM;
+    nn_attention_impl = fused ? NN_ATTN_FUSED : NN_ATTN_GEMM; /* fused also under T2S_PROFILE_KIND=gpu */
     uint32_t W = H * D, N = B * T;
     float *qkv = nt_rand(N * 3 * W, -1, 1, 100 + T), *w = nt_rand(N * W, -1, 1, 101);
     nn_tensor tqkv = nt_upload2(qkv, N, 3 * W), tdo = nt_upload2(w, N, W), tout = nt_alloc2(N, W);

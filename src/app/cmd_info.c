@@ -41,6 +41,10 @@ static cJSON *info_json(const gpu_device_desc *devs, uint32_t n, gpu_ctx *ctx, c
     cJSON_AddStringToObject(c, "driver", p->driver_name);
     cJSON_AddStringToObject(c, "driver_info", p->driver_info);
     cJSON_AddBoolToObject(c, "is_cpu", p->is_cpu);
+    cJSON_AddStringToObject(c, "profile_kind", p->is_cpu ? "cpu" : "gpu");
+    cJSON_AddStringToObject(c, "profile_kind_source", p->profile_forced ? "forced" : "detected");
+    cJSON_AddStringToObject(c, "descriptors", p->push_descriptors ? "push" : "sets");
+    cJSON_AddBoolToObject(c, "fp16_forced_off", p->fp16_forced_off);
     cJSON_AddNumberToObject(c, "subgroup_size", p->subgroup_size);
     cJSON_AddNumberToObject(c, "shared_memory_bytes", p->max_shared_bytes);
     cJSON_AddNumberToObject(c, "max_workgroup_invocations", p->max_workgroup_invocations);
@@ -115,6 +119,12 @@ int cmd_info(int argc, char **argv)
                p->storage16 ? "yes" : "no", nn_gemm_f16_supported(p) ? "yes" : "no",
                p->atomic_int64 ? "yes" : "no", (unsigned long long)(p->max_storage_range >> 20), local / 1073741824.0,
                p->unified_memory ? " (host-visible)" : "", p->prefer_shared_tiles ? "shared-memory tiles" : "register tiles");
+        printf("profile: %s (%s) | descriptors: %s\n", p->is_cpu ? "cpu" : "gpu",
+               p->profile_forced ? "forced by T2S_PROFILE_KIND"
+               : p->is_cpu       ? "detected: the device type is cpu"
+                                 : "detected: the device type is not cpu",
+               p->push_descriptors ? "push (VK_KHR_push_descriptor)" : "descriptor sets (pools per sequence)");
+        if (p->fp16_forced_off) printf("fp16: off (T2S_NO_FP16)\n");
         if (loc.source == APP_CLIP_NONE)
             printf("CLIP weights: none (no --clip, %s, %s absent): text guidance off; tools/get-clip.sh downloads them "
                    "there\n", getenv("T2S_CLIP") ? "T2S_CLIP set and empty" : "T2S_CLIP unset",

@@ -177,8 +177,9 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
     p->driver_version = props.properties.driverVersion;
     p->device_type = props.properties.deviceType;
     p->device_type_name = type_name(props.properties.deviceType);
-    p->is_cpu = props.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU || strstr(p->device_name, "llvmpipe") ||
-                strstr(p->device_name, "lavapipe") || strstr(p->device_name, "SwiftShader");
+    /* the profile kind: by the type the driver reports (lavapipe and SwiftShader say CPU), or forced */
+    p->profile_forced = ctx->want_kind != 0;
+    p->is_cpu = ctx->want_kind ? ctx->want_kind == 1 : props.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     p->subgroup_size = p11.subgroupSize;
     p->texel_f16 = 1;
     VkFormat hf[2] = {VK_FORMAT_R16_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT};
@@ -187,6 +188,8 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
         vkGetPhysicalDeviceFormatProperties(ctx->phys, hf[i], &fp);
         if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT)) p->texel_f16 = 0;
     }
+    p->fp16_forced_off = ctx->no_fp16;
+    if (ctx->no_fp16) p->texel_f16 = 0;
     p->subgroup_shuffle = (p11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                           (p11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
     p->max_shared_bytes = l->maxComputeSharedMemorySize;
@@ -200,9 +203,9 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
     p->texel_align = l->minTexelBufferOffsetAlignment;
     p->max_texel_elements = l->maxTexelBufferElements;
     p->max_push_bytes = l->maxPushConstantsSize;
-    p->fp16_arith = f12->shaderFloat16;
+    p->fp16_arith = f12->shaderFloat16 && !ctx->no_fp16;
     p->int8_arith = f12->shaderInt8;
-    p->storage16 = f11->storageBuffer16BitAccess;
+    p->storage16 = f11->storageBuffer16BitAccess && !ctx->no_fp16;
     p->int64 = f->features.shaderInt64;
     p->atomic_int64 = f12->shaderBufferInt64Atomics;
     p->float_atomic_add = 0; /* not used: gradient scatters are fixed-point for determinism */
@@ -219,6 +222,13 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
 
 static t2s_status create_device(gpu_ctx *ctx)
 {
+    /* the profile first: every message below names the device */
+    VkPhysicalDeviceVulkan12Features f12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceVulkan11Features f11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES, .pNext = &f12};
+    VkPhysicalDeviceFeatures2 f = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &f11};
+    vkGetPhysicalDeviceFeatures2(ctx->phys, &f);
+    fill_profile(ctx, &f11, &f12, &f);
+
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(ctx->phys, &nq, NULL);
     VkQueueFamilyProperties *qf = calloc(nq ? nq : 1, sizeof *qf);
@@ -234,32 +244,31 @@ static t2s_status create_device(gpu_ctx *ctx)
     ctx->prof.timestamps = qf[fam].timestampValidBits > 0;
     free(qf);
 
-    const int push_descriptors = has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
-    if (push_descriptors < 0) return T2S_NOMEM("calloc(VkExtensionProperties)");
-    if (!push_descriptors)
-        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks %s, which text2scene needs", ctx->prof.device_name,
+    /* push descriptors where the device has them (an extension before Vulkan 1.4), else
+     * descriptor sets; T2S_DESCRIPTORS forces either */
+    const int have_push = has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+    if (have_push < 0) return T2S_NOMEM("calloc(VkExtensionProperties)");
+    if (ctx->want_descriptors == 1 && !have_push)
+        return t2s_fail(T2S_E_RUNTIME, "T2S_DESCRIPTORS=push, but device '%s' lacks %s", ctx->prof.device_name,
                         VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+    ctx->prof.push_descriptors = have_push && ctx->want_descriptors != 2;
 
-    VkPhysicalDeviceVulkan12Features f12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    VkPhysicalDeviceVulkan11Features f11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES, .pNext = &f12};
-    VkPhysicalDeviceFeatures2 f = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &f11};
-    vkGetPhysicalDeviceFeatures2(ctx->phys, &f);
-    fill_profile(ctx, &f11, &f12, &f);
     if (!f.features.shaderInt64 || !f12.shaderBufferInt64Atomics)
         return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks 64-bit integer atomics (shaderBufferInt64Atomics), which "
                         "the rasterizer and deterministic gradient scatter need", ctx->prof.device_name);
 
-    /* enable only what the kernels use */
+    /* enable what the kernels use, each only where the device has it (and the profile keeps it:
+     * T2S_NO_FP16 leaves the 16-bit features off, so a shader needing them fails validation) */
     VkPhysicalDeviceVulkan12Features e12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES,
-                                            .shaderBufferInt64Atomics = VK_TRUE,
-                                            .shaderFloat16 = f12.shaderFloat16,
+                                            .shaderBufferInt64Atomics = f12.shaderBufferInt64Atomics,
+                                            .shaderFloat16 = (VkBool32)ctx->prof.fp16_arith,
                                             .shaderInt8 = f12.shaderInt8,
                                             .storageBuffer8BitAccess = f12.storageBuffer8BitAccess};
     VkPhysicalDeviceVulkan11Features e11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES,
                                             .pNext = &e12,
-                                            .storageBuffer16BitAccess = f11.storageBuffer16BitAccess};
+                                            .storageBuffer16BitAccess = (VkBool32)ctx->prof.storage16};
     VkPhysicalDeviceFeatures2 ef = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &e11};
-    ef.features.shaderInt64 = VK_TRUE;
+    ef.features.shaderInt64 = f.features.shaderInt64;
     float prio = 1.0f;
     VkDeviceQueueCreateInfo qci = {.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO,
                                    .queueFamilyIndex = ctx->queue_family,
@@ -270,13 +279,15 @@ static t2s_status create_device(gpu_ctx *ctx)
                               .pNext = &ef,
                               .queueCreateInfoCount = 1,
                               .pQueueCreateInfos = &qci,
-                              .enabledExtensionCount = 1,
+                              .enabledExtensionCount = ctx->prof.push_descriptors ? 1 : 0,
                               .ppEnabledExtensionNames = exts};
     VK_CHECK(vkCreateDevice(ctx->phys, &dci, NULL, &ctx->device));
     vkGetDeviceQueue(ctx->device, ctx->queue_family, 0, &ctx->queue);
-    ctx->cmd_push_descriptor =
-        (PFN_vkCmdPushDescriptorSetKHR)vkGetDeviceProcAddr(ctx->device, "vkCmdPushDescriptorSetKHR");
-    if (!ctx->cmd_push_descriptor) return t2s_fail(T2S_E_RUNTIME, "vkCmdPushDescriptorSetKHR not found");
+    if (ctx->prof.push_descriptors) {
+        ctx->cmd_push_descriptor =
+            (PFN_vkCmdPushDescriptorSetKHR)vkGetDeviceProcAddr(ctx->device, "vkCmdPushDescriptorSetKHR");
+        if (!ctx->cmd_push_descriptor) return t2s_fail(T2S_E_RUNTIME, "vkCmdPushDescriptorSetKHR not found");
+    }
     VkCommandPoolCreateInfo pci = {.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO,
                                    .flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT,
                                    .queueFamilyIndex = ctx->queue_family};
@@ -293,7 +304,19 @@ t2s_status gpu_create(const gpu_options *opt, gpu_ctx **out)
     ctx->profile = opt && opt->profile >= 0 ? opt->profile : env_flag("T2S_PROFILE");
     atomic_init(&ctx->n_messages, 0);
     const char *want = opt && opt->device ? opt->device : getenv("T2S_DEVICE");
-    t2s_status s = create_instance(ctx);
+    const char *kind = opt && opt->profile_kind ? opt->profile_kind : getenv("T2S_PROFILE_KIND");
+    const char *desc = opt && opt->descriptors ? opt->descriptors : getenv("T2S_DESCRIPTORS");
+    ctx->no_fp16 = env_flag("T2S_NO_FP16");
+    t2s_status s = T2S_OK;
+    if (kind && *kind) {
+        ctx->want_kind = !strcmp(kind, "cpu") ? 1 : !strcmp(kind, "gpu") ? 2 : -1;
+        if (ctx->want_kind < 0) s = t2s_fail(T2S_E_USAGE, "T2S_PROFILE_KIND=%s: use cpu or gpu", kind);
+    }
+    if (s == T2S_OK && desc && *desc) {
+        ctx->want_descriptors = !strcmp(desc, "push") ? 1 : !strcmp(desc, "sets") ? 2 : -1;
+        if (ctx->want_descriptors < 0) s = t2s_fail(T2S_E_USAGE, "T2S_DESCRIPTORS=%s: use push or sets", desc);
+    }
+    if (s == T2S_OK) s = create_instance(ctx);
     if (s == T2S_OK) s = choose_device(ctx, want);
     if (s == T2S_OK) s = create_device(ctx);
     if (s == T2S_OK) s = gpu_memory_init(ctx);

@@ -8,6 +8,15 @@
  *   T2S_VALIDATE=1                     enable VK_LAYER_KHRONOS_validation; every message is
  *                                      logged to stderr and counted (gpu_validation_messages)
  *   T2S_PROFILE=1                      timestamp every dispatch; per-op table on stderr at exit
+ *   T2S_PROFILE_KIND=cpu|gpu           the kernel choices of the CPU profile (register tiles, fused
+ *                                      row passes, the histogram's matmul path, mapped memory) or of
+ *                                      the GPU one (shared-memory tiles, the generic attention and
+ *                                      LNSF ops, the direct histogram, staging copies), whatever the
+ *                                      device; default: cpu on VK_PHYSICAL_DEVICE_TYPE_CPU, else gpu
+ *   T2S_DESCRIPTORS=push|sets          bind ops with VK_KHR_push_descriptor or with descriptor sets
+ *                                      from per-sequence pools; default: push where the device has it
+ *   T2S_NO_FP16=1                      treat the device as having no shaderFloat16, no
+ *                                      storageBuffer16BitAccess and no fp16 texel formats (fp32 only)
  */
 #ifndef T2S_GPU_GPU_H
 #define T2S_GPU_GPU_H
@@ -28,8 +37,13 @@ typedef struct gpu_profile {
     uint32_t vendor_id, device_id, api_version, driver_version;
     int device_type;            /* VkPhysicalDeviceType */
     const char *device_type_name; /* "discrete", "integrated", "virtual", "cpu", "other" */
-    int is_cpu;                 /* lavapipe/llvmpipe/SwiftShader: barrier()+shared memory slow,
-                                   register tiles + vec4 loads win, tiny workgroups slow */
+    int is_cpu;                 /* the CPU profile is in force (CPU devices: barrier()+shared memory
+                                   slow, register tiles + vec4 loads win, tiny workgroups slow):
+                                   device_type == VK_PHYSICAL_DEVICE_TYPE_CPU unless T2S_PROFILE_KIND
+                                   says otherwise; every kernel choice reads this, not the name */
+    int profile_forced;         /* 1: T2S_PROFILE_KIND chose is_cpu; 0: the device type did */
+    int push_descriptors;       /* 1: ops bound with vkCmdPushDescriptorSetKHR; 0: descriptor sets */
+    int fp16_forced_off;        /* T2S_NO_FP16: the fp16 capabilities below read as absent */
     uint32_t subgroup_size;
     int texel_f16;              /* R16_SFLOAT and R16G16B16A16_SFLOAT uniform texel buffers (fp16 weights) */
     int subgroup_shuffle;       /* compute shaders may use subgroupShuffle (the CPU register-tile kernels) */
@@ -48,7 +62,8 @@ typedef struct gpu_profile {
     uint32_t heap_count;
     uint64_t heap_bytes[16];
     int heap_device_local[16];
-    int unified_memory;         /* device-local memory is host-visible: buffers are mapped directly */
+    int unified_memory;         /* device-local memory is host-visible: buffers are mapped directly
+                                   (not under T2S_PROFILE_KIND=gpu, which copies through staging) */
     int prefer_shared_tiles;    /* matmul etc.: shared-memory tiled variants (GPUs) vs register tiles */
 } gpu_profile;
 
@@ -56,6 +71,8 @@ typedef struct gpu_options {
     const char *device;  /* overrides T2S_DEVICE when non-NULL */
     int validate;        /* -1: from T2S_VALIDATE, 0 off, 1 on */
     int profile;         /* -1: from T2S_PROFILE, 0 off, 1 on */
+    const char *profile_kind; /* "cpu" / "gpu": overrides T2S_PROFILE_KIND when non-NULL */
+    const char *descriptors;  /* "push" / "sets": overrides T2S_DESCRIPTORS when non-NULL */
 } gpu_options;
 
 /* One line per physical device, for `text2scene info` (no context needed). */

@@ -42,6 +42,7 @@ typedef struct gpu_pipeline_variant {
 
 typedef struct gpu_op_state {
     VkDescriptorSetLayout set_layout;
+    VkDescriptorUpdateTemplate update_template; /* descriptor-set binding only */
     VkPipelineLayout layout;
     VkShaderModule module;
     gpu_pipeline_variant *variants;
@@ -62,10 +63,17 @@ struct gpu_ctx {
     gpu_profile prof;
     int validate, profile;
     atomic_uint n_messages;
-    PFN_vkCmdPushDescriptorSetKHR cmd_push_descriptor;
+    int want_kind;        /* T2S_PROFILE_KIND: 0 from the device type, 1 cpu, 2 gpu */
+    int want_descriptors; /* T2S_DESCRIPTORS: 0 push where available, 1 push, 2 sets */
+    int no_fp16;          /* T2S_NO_FP16 */
+    PFN_vkCmdPushDescriptorSetKHR cmd_push_descriptor; /* NULL: descriptor sets (prof.push_descriptors 0) */
+    /* descriptor-set binding: the most storage / texel descriptors one op's set holds (from the
+     * reflected op table), which sizes the per-sequence pools */
+    uint32_t set_storage_max, set_texel_max;
 
     uint32_t mem_type_device;  /* for chunks */
     uint32_t mem_type_staging; /* host-visible coherent */
+    int map_chunks;            /* map host-visible chunks (not under a forced GPU profile) */
     uint64_t align;
     gpu_chunk *chunks;
     uint32_t n_chunks;
@@ -88,6 +96,18 @@ struct gpu_ctx {
 
 typedef struct gpu_range { uint32_t chunk; uint64_t begin, end; } gpu_range;
 
+/* One binding's descriptor in the data an update template reads */
+typedef union gpu_desc_entry {
+    VkDescriptorBufferInfo buffer;
+    VkBufferView texel_view;
+} gpu_desc_entry;
+
+typedef struct gpu_desc_pool {
+    VkDescriptorPool pool;
+    uint32_t sets, storage, texel;                /* capacity */
+    uint32_t sets_used, storage_used, texel_used; /* since the last reset */
+} gpu_desc_pool;
+
 struct gpu_seq {
     gpu_ctx *ctx;
     VkCommandBuffer cmd;
@@ -101,6 +121,10 @@ struct gpu_seq {
     /* texel-buffer views the recorded dispatches use; destroyed when re-recording or destroying */
     VkBufferView *views;
     uint32_t n_views, cap_views;
+    /* descriptor-set binding: one set per recorded dispatch, from pools the sequence owns (reset
+     * when re-recording, destroyed with it), so a set lives as long as the commands that bind it */
+    gpu_desc_pool *pools;
+    uint32_t n_pools, cur_pool;
     /* T2S_PROFILE */
     VkQueryPool queries;
     uint32_t query_cap, n_queries;

@@ -1,6 +1,6 @@
 /* Device memory: a few large chunks (VkBuffer + VkDeviceMemory each), sub-allocated with a
  * first-fit free list. Unified-memory devices (lavapipe, integrated GPUs) map chunks directly;
- * discrete GPUs go through one staging buffer. */
+ * discrete GPUs, and any device under T2S_PROFILE_KIND=gpu, go through one staging buffer. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -20,7 +20,8 @@ static int find_memory_type(gpu_ctx *ctx, uint32_t type_bits, VkMemoryPropertyFl
     return -1;
 }
 
-static t2s_status create_buffer(gpu_ctx *ctx, uint64_t size, VkBufferUsageFlags usage, int mem_type,
+/* map: map the memory where it is host-visible (*mapped stays NULL otherwise) */
+static t2s_status create_buffer(gpu_ctx *ctx, uint64_t size, VkBufferUsageFlags usage, int mem_type, int map,
                                 VkBuffer *buf, VkDeviceMemory *mem, void **mapped)
 {
     VkBufferCreateInfo bci = {.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO,
@@ -45,7 +46,7 @@ static t2s_status create_buffer(gpu_ctx *ctx, uint64_t size, VkBufferUsageFlags 
     }
     VK_CHECK(vkBindBufferMemory(ctx->device, *buf, *mem, 0));
     *mapped = NULL;
-    {
+    if (map) {
         VkPhysicalDeviceMemoryProperties mp;
         vkGetPhysicalDeviceMemoryProperties(ctx->phys, &mp);
         if (mp.memoryTypes[mem_type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)
@@ -67,7 +68,10 @@ t2s_status gpu_memory_init(gpu_ctx *ctx)
     vkDestroyBuffer(ctx->device, probe, NULL);
     const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     int t = -1;
-    if (ctx->prof.device_type != VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU)
+    /* a forced GPU profile uses memory as on a discrete GPU: device-local, not mapped (unless only
+     * host memory exists), so the staging copies a discrete GPU needs run on any device */
+    const int forced_gpu = ctx->prof.profile_forced && !ctx->prof.is_cpu;
+    if (ctx->prof.device_type != VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU && !forced_gpu)
         t = find_memory_type(ctx, req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | host);
     if (t >= 0) {
         ctx->prof.unified_memory = 1;
@@ -75,6 +79,7 @@ t2s_status gpu_memory_init(gpu_ctx *ctx)
         t = find_memory_type(ctx, req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
         if (t < 0) t = find_memory_type(ctx, req.memoryTypeBits, host), ctx->prof.unified_memory = t >= 0;
     }
+    ctx->map_chunks = ctx->prof.unified_memory || !forced_gpu;
     if (t < 0) return t2s_fail(T2S_E_RUNTIME, "no usable memory type for storage buffers");
     ctx->mem_type_device = (uint32_t)t;
     int s = find_memory_type(ctx, req.memoryTypeBits, host | VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
@@ -190,7 +195,7 @@ t2s_status gpu_alloc(gpu_ctx *ctx, uint64_t bytes, gpu_buf *out)
         T2S_TRY(create_buffer(ctx, csize,
                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | GPU_TEXEL_USAGE |
                                   VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                              (int)ctx->mem_type_device, &c.buffer, &c.memory, &mapped));
+                              (int)ctx->mem_type_device, ctx->map_chunks, &c.buffer, &c.memory, &mapped));
         c.mapped = mapped;
         gpu_chunk *grown = chunk_reserve(&c, 2) ? realloc(ctx->chunks, (ctx->n_chunks + 1) * sizeof *grown) : NULL;
         if (!grown) {
@@ -272,7 +277,7 @@ static t2s_status ensure_staging(gpu_ctx *ctx)
 {
     if (ctx->staging) return T2S_OK;
     T2S_TRY(create_buffer(ctx, STAGING_BYTES, VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                          (int)ctx->mem_type_staging, &ctx->staging, &ctx->staging_memory, &ctx->staging_mapped));
+                          (int)ctx->mem_type_staging, 1, &ctx->staging, &ctx->staging_memory, &ctx->staging_mapped));
     ctx->staging_size = STAGING_BYTES;
     return T2S_OK;
 }

@@ -89,6 +89,13 @@ static void cache_path(gpu_ctx *ctx, char *out, size_t size)
 
 t2s_status gpu_pipelines_init(gpu_ctx *ctx)
 {
+    /* descriptor sets: the largest set of each descriptor type any op declares sizes the pools */
+    for (int i = 0; i < GPU_OP_COUNT; i++) {
+        const gpu_op_info *info = gpu_op_get((gpu_op)i);
+        uint32_t texel = (uint32_t)__builtin_popcount(info->texel_mask), storage = info->n_bindings - texel;
+        if (storage > ctx->set_storage_max) ctx->set_storage_max = storage;
+        if (texel > ctx->set_texel_max) ctx->set_texel_max = texel;
+    }
     cache_path(ctx, ctx->pipeline_cache_path, sizeof ctx->pipeline_cache_path);
     char *data = NULL;
     size_t size = 0;
@@ -130,6 +137,7 @@ void gpu_pipelines_destroy(gpu_ctx *ctx)
         for (uint32_t v = 0; v < st->n_variants; v++) vkDestroyPipeline(ctx->device, st->variants[v].pipeline, NULL);
         free(st->variants);
         if (st->layout) vkDestroyPipelineLayout(ctx->device, st->layout, NULL);
+        if (st->update_template) vkDestroyDescriptorUpdateTemplate(ctx->device, st->update_template, NULL);
         if (st->set_layout) vkDestroyDescriptorSetLayout(ctx->device, st->set_layout, NULL);
         if (st->module) vkDestroyShaderModule(ctx->device, st->module, NULL);
     }
@@ -148,10 +156,29 @@ static t2s_status create_layout(gpu_ctx *ctx, gpu_op op)
                                               .descriptorCount = 1,
                                               .stageFlags = VK_SHADER_STAGE_COMPUTE_BIT};
     VkDescriptorSetLayoutCreateInfo dci = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
-                                           .flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR,
+                                           .flags = ctx->prof.push_descriptors
+                                                        ? VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR
+                                                        : 0,
                                            .bindingCount = info->n_bindings,
                                            .pBindings = b};
     VK_CHECK(vkCreateDescriptorSetLayout(ctx->device, &dci, NULL, &st->set_layout));
+    if (!ctx->prof.push_descriptors) {
+        /* descriptor sets are written through an update template (core since Vulkan 1.1): one
+         * gpu_desc_entry per binding, in binding order */
+        VkDescriptorUpdateTemplateEntry e[16];
+        for (uint32_t i = 0; i < info->n_bindings; i++)
+            e[i] = (VkDescriptorUpdateTemplateEntry){.dstBinding = i,
+                                                     .descriptorCount = 1,
+                                                     .descriptorType = b[i].descriptorType,
+                                                     .offset = i * sizeof(gpu_desc_entry),
+                                                     .stride = sizeof(gpu_desc_entry)};
+        VkDescriptorUpdateTemplateCreateInfo tci = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_UPDATE_TEMPLATE_CREATE_INFO,
+                                                    .descriptorUpdateEntryCount = info->n_bindings,
+                                                    .pDescriptorUpdateEntries = e,
+                                                    .templateType = VK_DESCRIPTOR_UPDATE_TEMPLATE_TYPE_DESCRIPTOR_SET,
+                                                    .descriptorSetLayout = st->set_layout};
+        VK_CHECK(vkCreateDescriptorUpdateTemplate(ctx->device, &tci, NULL, &st->update_template));
+    }
     VkPushConstantRange pr = {.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT, .offset = 0, .size = info->push_bytes};
     VkPipelineLayoutCreateInfo lci = {.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO,
                                       .setLayoutCount = 1,

@@ -40,6 +40,13 @@ static t2s_status begin(gpu_seq *s)
     s->n_queries = 0;
     for (uint32_t i = 0; i < s->n_views; i++) vkDestroyBufferView(s->ctx->device, s->views[i], NULL);
     s->n_views = 0;
+    /* the sets of the last recording go with it (the sequence is not pending here) */
+    for (uint32_t i = 0; i < s->n_pools; i++) {
+        gpu_desc_pool *p = &s->pools[i];
+        if (p->sets_used) VK_CHECK(vkResetDescriptorPool(s->ctx->device, p->pool, 0));
+        p->sets_used = p->storage_used = p->texel_used = 0;
+    }
+    s->cur_pool = 0;
     if (s->queries) vkCmdResetQueryPool(s->cmd, s->queries, 0, s->query_cap);
     return T2S_OK;
 }
@@ -90,6 +97,8 @@ void gpu_seq_destroy(gpu_seq *s)
     if (s->cmd) vkFreeCommandBuffers(ctx->device, ctx->pool, 1, &s->cmd);
     for (uint32_t i = 0; i < s->n_views; i++) vkDestroyBufferView(ctx->device, s->views[i], NULL);
     free(s->views);
+    for (uint32_t i = 0; i < s->n_pools; i++) vkDestroyDescriptorPool(ctx->device, s->pools[i].pool, NULL);
+    free(s->pools);
     free(s->reads);
     free(s->writes);
     free(s->query_ops);
@@ -177,6 +186,58 @@ static VkBufferView texel_view(gpu_seq *s, VkBuffer buffer, gpu_buf b, VkFormat 
     return view;
 }
 
+/* A descriptor set for one dispatch of op, from the sequence's pools: the current pool while it
+ * has room for the op's descriptors, else the next one (kept from an earlier recording, or new,
+ * twice the sets of all before it, each set sized for the largest op). VK_NULL_HANDLE after
+ * recording the error. */
+static VkDescriptorSet alloc_set(gpu_seq *s, gpu_op op)
+{
+    gpu_ctx *ctx = s->ctx;
+    const gpu_op_info *info = gpu_op_get(op);
+    uint32_t texel = (uint32_t)__builtin_popcount(info->texel_mask), storage = info->n_bindings - texel;
+    for (;; s->cur_pool++) {
+        if (s->cur_pool == s->n_pools) {
+            uint32_t sets = 64;
+            for (uint32_t i = 0; i < s->n_pools; i++) sets += 2 * s->pools[i].sets;
+            gpu_desc_pool *grown = realloc(s->pools, (s->n_pools + 1) * sizeof *grown);
+            if (!grown) { record_error(s, T2S_NOMEM("realloc(descriptor pools)")); return VK_NULL_HANDLE; }
+            s->pools = grown;
+            gpu_desc_pool np = {.sets = sets, .storage = sets * ctx->set_storage_max, .texel = sets * ctx->set_texel_max};
+            VkDescriptorPoolSize sizes[2];
+            uint32_t n_sizes = 0;
+            if (np.storage) sizes[n_sizes++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, np.storage};
+            if (np.texel) sizes[n_sizes++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, np.texel};
+            VkDescriptorPoolCreateInfo pci = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO,
+                                              .maxSets = sets,
+                                              .poolSizeCount = n_sizes,
+                                              .pPoolSizes = sizes};
+            VkResult r = vkCreateDescriptorPool(ctx->device, &pci, NULL, &np.pool);
+            if (r != VK_SUCCESS) {
+                record_error(s, t2s_fail(T2S_E_RUNTIME, "vkCreateDescriptorPool failed: %s", gpu_vk_result_name(r)));
+                return VK_NULL_HANDLE;
+            }
+            s->pools[s->n_pools++] = np;
+        }
+        gpu_desc_pool *p = &s->pools[s->cur_pool];
+        if (p->sets_used < p->sets && p->storage_used + storage <= p->storage && p->texel_used + texel <= p->texel) {
+            VkDescriptorSetAllocateInfo ai = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO,
+                                              .descriptorPool = p->pool,
+                                              .descriptorSetCount = 1,
+                                              .pSetLayouts = &ctx->ops[op].set_layout};
+            VkDescriptorSet set;
+            VkResult r = vkAllocateDescriptorSets(ctx->device, &ai, &set);
+            if (r != VK_SUCCESS) {
+                record_error(s, t2s_fail(T2S_E_RUNTIME, "vkAllocateDescriptorSets failed: %s", gpu_vk_result_name(r)));
+                return VK_NULL_HANDLE;
+            }
+            p->sets_used++;
+            p->storage_used += storage;
+            p->texel_used += texel;
+            return set;
+        }
+    }
+}
+
 static gpu_range range_of(gpu_buf b) { return (gpu_range){b.chunk, b.offset, b.offset + b.size}; }
 
 void gpu_cmd_dispatch(gpu_seq *s, gpu_op op, const gpu_buf *bindings, uint32_t n_bindings, const void *push,
@@ -243,11 +304,23 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
     VkPipeline pipeline;
     t2s_status st = gpu_pipeline_get(ctx, op, spec, n_spec, &pipeline);
     if (st != T2S_OK) { record_error(s, st); return; }
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    if (!ctx->cmd_push_descriptor && (set = alloc_set(s, op)) == VK_NULL_HANDLE) return;
     track(s, ranges, written, n_bindings);
     int timed = s->queries && s->n_queries + 2 <= s->query_cap;
     if (timed) vkCmdWriteTimestamp(s->cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, s->queries, s->n_queries);
     vkCmdBindPipeline(s->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-    ctx->cmd_push_descriptor(s->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, ctx->ops[op].layout, 0, n_bindings, w);
+    if (ctx->cmd_push_descriptor) {
+        ctx->cmd_push_descriptor(s->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, ctx->ops[op].layout, 0, n_bindings, w);
+    } else {
+        gpu_desc_entry e[16];
+        for (uint32_t i = 0; i < n_bindings; i++) {
+            if (w[i].descriptorType == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) e[i].texel_view = tv[i];
+            else e[i].buffer = bi[i];
+        }
+        vkUpdateDescriptorSetWithTemplate(ctx->device, set, ctx->ops[op].update_template, e);
+        vkCmdBindDescriptorSets(s->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, ctx->ops[op].layout, 0, 1, &set, 0, NULL);
+    }
     if (push_bytes) vkCmdPushConstants(s->cmd, ctx->ops[op].layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes, push);
     vkCmdDispatch(s->cmd, groups[0], groups[1], groups[2]);
     if (timed) {

@@ -150,9 +150,11 @@ t2s_status clip_gpu_load_ex(gpu_ctx *g, const clip_model *m, int fp16_weights, c
 t2s_status clip_gpu_load_layout(gpu_ctx *g, const clip_model *m, int fp16_weights, int slab, clip_gpu **out)
 {
     *out = NULL;
-    if (fp16_weights && !nn_gemm_f16_supported(gpu_get_profile(g)))
-        return t2s_fail(T2S_E_INPUT, "clip: fp16 weights need 16-bit storage buffers or fp16 texel buffers, which %s "
-                        "lacks; run without T2S_CLIP_FP16 / --clip-fp16", gpu_get_profile(g)->device_name);
+    const char *missing = fp16_weights ? nn_gemm_f16_missing(gpu_get_profile(g)) : NULL;
+    if (missing)
+        return t2s_fail(T2S_E_INPUT, "clip: fp16 weights (--clip-fp16, clip --fp16, T2S_CLIP_FP16=1) need %s, which "
+                        "device '%s' lacks%s; run without them (fp32 weights)", missing, gpu_get_profile(g)->device_name,
+                        gpu_get_profile(g)->fp16_forced_off ? " (T2S_NO_FP16)" : "");
     clip_gpu *c = calloc(1, sizeof *c);
     if (!c) return t2s_fail(T2S_E_RUNTIME, "clip_gpu: out of memory");
     c->g = g;

@@ -64,6 +64,9 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d);
  * this holds: the CPU kernels read halves through R16 texel views, the GPU kernel through
  * 16-bit storage. */
 int nn_gemm_f16_supported(const gpu_profile *prof);
+/* NULL where nn_gemm_f16_supported holds, else what the device lacks for it, named as Vulkan
+ * names it (for one-line refusals of fp16 weights). */
+const char *nn_gemm_f16_missing(const gpu_profile *prof);
 
 /* ---- elementwise (contiguous, any shape; n = numel) ---- */
 /* out = a + b. b may be smaller than a when numel(a) is a multiple of numel(b): b then repeats
@@ -125,8 +128,9 @@ void nn_attention_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, c
 /* The fused kernels behind nn_attention_fwd/bwd (shaders/nn/attention.comp): head dim 64 on
  * 8-lane subgroups (llvmpipe at 256 bits), any T, causal or not, operands readable as vec4
  * texels. probs / dprobs may be larger than B*H*T*T (the first B*H*T*T elements are used).
- * Record and return 1, or record nothing and return 0 where the shape or device does not fit
- * (or nn_attention_impl in ops_internal.h says NN_ATTN_GEMM). */
+ * Record and return 1, or record nothing and return 0 where the shape or device does not fit,
+ * under the GPU profile (is_cpu 0: the gemm path), or where nn_attention_impl in ops_internal.h
+ * says otherwise. */
 int nn_attention_fused_fwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,
                            const nn_tensor *v, nn_tensor *probs, nn_tensor *out);
 int nn_attention_fused_bwd(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *q, const nn_tensor *k,

@@ -45,12 +45,14 @@ typedef struct attn_push {
     float scale;
 } attn_push;
 
-/* The fused kernels need head dim 64, 8-lane subgroups with shuffles (llvmpipe at 256 bits),
- * and the [B*T][H*64] operands (the first n_tex of ops) readable as vec4 texels. */
+/* The fused kernels are the CPU profile's (register tiles; GPUs take the gemm path): they need
+ * head dim 64, 8-lane subgroups with shuffles (llvmpipe at 256 bits), and the [B*T][H*64]
+ * operands (the first n_tex of ops) readable as vec4 texels. */
 static int fused_ok(gpu_seq *s, const nn_attn_shape *sh, const nn_tensor *const *ops, uint32_t n, uint32_t n_tex)
 {
     const gpu_profile *prof = nn_profile(s);
-    if (nn_attention_impl == NN_ATTN_GEMM || sh->head_dim != 64 || !prof->subgroup_shuffle || prof->subgroup_size != 8)
+    if (nn_attention_impl == NN_ATTN_GEMM || (nn_attention_impl == NN_ATTN_AUTO && !prof->is_cpu) ||
+        sh->head_dim != 64 || !prof->subgroup_shuffle || prof->subgroup_size != 8)
         return 0;
     gpu_buf tex[4];
     for (uint32_t i = 0; i < n; i++) {

@@ -60,6 +60,16 @@ int nn_gemm_f16_supported(const gpu_profile *prof)
     return prof->prefer_shared_tiles ? prof->storage16 : (cpu_tile_lanes(prof) && prof->texel_f16) || prof->storage16;
 }
 
+const char *nn_gemm_f16_missing(const gpu_profile *prof)
+{
+    if (nn_gemm_f16_supported(prof)) return NULL;
+    /* the storage kernel (matmul.comp B_F16) declares only the StorageBuffer16BitAccess capability */
+    if (prof->prefer_shared_tiles) return "storageBuffer16BitAccess (16-bit storage buffers)";
+    return prof->texel_f16 ? "storageBuffer16BitAccess (16-bit storage buffers; the R16_SFLOAT texel kernels need "
+                             "8- or 16-lane subgroup shuffles)"
+                           : "storageBuffer16BitAccess (16-bit storage buffers) or R16_SFLOAT uniform texel buffers";
+}
+
 int nn_gemm_force_op = -1;
 
 /* The vec4 CPU kernel loads whole vec4s along rows of A, B (or Aᵀ, Bᵀ): every row start must be a

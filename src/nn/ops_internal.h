@@ -24,9 +24,10 @@ int nn_texel_bindable(const gpu_profile *prof, const gpu_buf *bind, uint32_t n, 
  * through storage buffers (attention: its gemm path) even where texel views would do; default 1. */
 extern int nn_texel_reads;
 /* Tests and benchmarks: which attention nn_attention_fwd/bwd and the CLIP towers record, to
- * compare the two side by side: NN_ATTN_AUTO (default) the fused kernels wherever they fit,
- * NN_ATTN_GEMM always the batched gemms + row softmax. */
-enum { NN_ATTN_AUTO = 0, NN_ATTN_GEMM = 1 };
+ * compare the two side by side: NN_ATTN_AUTO (default) the fused kernels wherever they fit under
+ * the CPU profile (is_cpu), the gemms on GPUs; NN_ATTN_GEMM always the batched gemms + row
+ * softmax; NN_ATTN_FUSED the fused kernels wherever they fit, whatever the profile. */
+enum { NN_ATTN_AUTO = 0, NN_ATTN_GEMM = 1, NN_ATTN_FUSED = 2 };
 extern int nn_attention_impl;
 /* Benchmarks only: force a matmul kernel (a gpu_op), -1 = let the profile choose. */
 extern int nn_gemm_force_op;

@@ -45,6 +45,16 @@ int tu_gpu_setup(void **state)
                          p->subgroup_size, p->subgroup_size);
         }
     }
+    /* The *_gpuprofile entries: the GPU profile's kernel choices must really be the ones in force */
+    const char *kind = getenv("T2S_PROFILE_KIND");
+    if (kind && !strcmp(kind, "gpu")) {
+        const gpu_profile *p = gpu_get_profile(tu_gpu);
+        if (p->is_cpu || !p->prefer_shared_tiles || !p->profile_forced || p->unified_memory) {
+            fprintf(stderr, "T2S_PROFILE_KIND=gpu but the profile is not the GPU one (is_cpu %d, shared tiles %d, "
+                            "mapped memory %d)\n", p->is_cpu, p->prefer_shared_tiles, p->unified_memory);
+            return -1;
+        }
+    }
     return 0;
 }
 
