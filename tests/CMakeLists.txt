@@ -46,6 +46,9 @@ endforeach()
 
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.
 set_tests_properties(test_stylize_kill PROPERTIES TIMEOUT 2400)
+# Tiny stylizes run twice each (push descriptors / descriptor sets; the CPU / GPU profile): over a
+# minute on two cores
+set_tests_properties(test_gpu_descriptors test_stylize_gpu_profile PROPERTIES LABELS "gpu;slow" TIMEOUT 1800)
 
 # The cluster deployment (deploy/): a real one-node Slurm cluster runs the array script (needs
 # slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the

@@ -205,14 +205,14 @@ static void test_tiny_stylize_same_bytes(void **state)
     if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return; }
     char tmp[512], args[4096], out[2][700], err[4096];
     tu_tmpdir(tmp, sizeof tmp);
-    static const char *env[2] = {"T2S_DESCRIPTORS=push", "T2S_DESCRIPTORS=sets"};
+    static const char *env[2] = {NULL, "T2S_DESCRIPTORS=sets"}; /* the default: push where the device has it */
     for (int k = 0; k < 2; k++) {
         snprintf(out[k], sizeof out[k], "%s/run_%s", tmp, k ? "sets" : "push");
         snprintf(args, sizeof args,
                  "stylize %s/assets/demo/scene.json --target %s/assets/demo/target.png --style mid-century --preset tiny "
                  "--seed 7 --out %s", T2S_SOURCE_DIR, T2S_SOURCE_DIR, out[k]);
         int rc = tu_run_tool(env[k], args, err, sizeof err);
-        if (rc != 0) fail_msg("stylize with %s failed (%d): %s", env[k], rc, err);
+        if (rc != 0) fail_msg("stylize with %s failed (%d): %s", k ? env[k] : "the default binding", rc, err);
         /* T2S_VALIDATE=1 (the test environment): a validation message would have made it exit 1 */
         assert_null(strstr(err, "vulkan validation"));
     }

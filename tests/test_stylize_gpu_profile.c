@@ -9,9 +9,11 @@
  * Why those bounds: the two profiles do the same arithmetic in other orders (other matmul
  * tiles, histogram partials summed per chunk instead of contracted by a gemm), so the losses
  * differ in the last fp32 bits and the optimiser's path drifts a little from there; it must not
- * drift to another result. The stylization itself moves the demo's overview by about 0.1 (the
- * after half against the before half; printed), so a drift of a fifth of that, averaged over the
- * whole image, would be a visibly different result; fp32 reordering measured about 0.001-0.01. */
+ * drift to another result. The stylization itself moves the overview by 0.11 (small scene) to
+ * 0.16 (demo) (the after half against the before half; printed), so a drift of 0.02, an eighth
+ * of that averaged over the whole image, would already be a visibly different result. Measured
+ * on lavapipe: the final L_hist 3e-7 relative apart (demo), the overviews' MAD below 1e-5 (a few
+ * 8-bit steps in a few pixels) for both scenes, though the scene.glb bytes differ. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -61,14 +63,14 @@ static double mad(const t2s_image *a, const t2s_image *b, uint32_t x0, uint32_t 
 }
 
 /* The same stylize under each profile kind; compares the two results. */
-static void compare_profiles(const char *what, const char *args_fmt_scene, const char *extra)
+static void compare_profiles(const char *what, const char *tag, const char *scene, const char *extra)
 {
     char out[2][700], args[4096], err[4096];
     static const char *env[2] = {"T2S_PROFILE_KIND=cpu", "T2S_PROFILE_KIND=gpu"};
     for (int k = 0; k < 2; k++) {
-        snprintf(out[k], sizeof out[k], "%s/%s_%s", tmp, what, k ? "gpu" : "cpu");
+        snprintf(out[k], sizeof out[k], "%s/%s_%s", tmp, tag, k ? "gpu" : "cpu");
         snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 %s --out %s",
-                 args_fmt_scene, target, extra, out[k]);
+                 scene, target, extra, out[k]);
         int rc = tu_run_tool(env[k], args, err, sizeof err);
         if (rc != 0) fail_msg("%s: stylize with %s failed (%d): %s", what, env[k], rc, err);
     }
@@ -107,7 +109,7 @@ static void test_info_says_forced(void **state)
 
 static void test_demo_colour_only(void **state)
 {
-    compare_profiles("demo", T2S_SOURCE_DIR "/assets/demo/scene.json", "");
+    compare_profiles("demo", "demo", T2S_SOURCE_DIR "/assets/demo/scene.json", "");
 }
 
 static void test_small_scene_random_clip(void **state)
@@ -123,7 +125,7 @@ static void test_small_scene_random_clip(void **state)
              T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
     tu_write_text(scene, json);
     snprintf(extra, sizeof extra, "--displacement --clip %s", model);
-    compare_profiles("small scene, random CLIP", scene, extra);
+    compare_profiles("small scene, random CLIP", "clip", scene, extra);
 }
 
 int main(void)
