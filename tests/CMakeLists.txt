@@ -42,6 +42,13 @@ foreach(src ${T2S_TEST_SOURCES})
     set_tests_properties(${name}_gpuprofile PROPERTIES ENVIRONMENT "${props};T2S_PROFILE_KIND=gpu"
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
   endif()
+  # T2S_DESCRIPTORS=sets: the binding of devices without VK_KHR_push_descriptor, under every op
+  # of the generic harness, the runtime's own checks and the rasterizer (seconds each)
+  if(name MATCHES "^(test_gpu_runtime|test_nn_ops|test_render_raster|test_render_grad)$")
+    add_test(NAME ${name}_sets COMMAND ${name})
+    set_tests_properties(${name}_sets PROPERTIES ENVIRONMENT "${props};T2S_DESCRIPTORS=sets"
+                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  endif()
 endforeach()
 
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.

@@ -45,6 +45,12 @@ int tu_gpu_setup(void **state)
                          p->subgroup_size, p->subgroup_size);
         }
     }
+    /* The *_sets entries bind with descriptor sets */
+    const char *desc = getenv("T2S_DESCRIPTORS");
+    if (desc && !strcmp(desc, "sets") && gpu_get_profile(tu_gpu)->push_descriptors) {
+        fprintf(stderr, "T2S_DESCRIPTORS=sets but the context binds with push descriptors\n");
+        return -1;
+    }
     /* The *_gpuprofile entries: the GPU profile's kernel choices must really be the ones in force */
     const char *kind = getenv("T2S_PROFILE_KIND");
     if (kind && !strcmp(kind, "gpu")) {
