@@ -35,10 +35,27 @@ foreach(src ${T2S_TEST_SOURCES})
     set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
   endif()
+  # T2S_PROFILE_KIND=gpu: the kernel choices a discrete GPU gets (shared-memory tiles, the gemm
+  # attention, the direct histogram, staging copies), on lavapipe, against the same references.
+  if(name MATCHES "^(test_nn_ops.*|test_render_.*|test_style_hist)$")
+    add_test(NAME ${name}_gpuprofile COMMAND ${name})
+    set_tests_properties(${name}_gpuprofile PROPERTIES ENVIRONMENT "${props};T2S_PROFILE_KIND=gpu"
+                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  endif()
+  # T2S_DESCRIPTORS=sets: the binding of devices without VK_KHR_push_descriptor, under every op
+  # of the generic harness, the runtime's own checks and the rasterizer (seconds each)
+  if(name MATCHES "^(test_gpu_runtime|test_nn_ops|test_render_raster|test_render_grad)$")
+    add_test(NAME ${name}_sets COMMAND ${name})
+    set_tests_properties(${name}_sets PROPERTIES ENVIRONMENT "${props};T2S_DESCRIPTORS=sets"
+                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  endif()
 endforeach()
 
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.
 set_tests_properties(test_stylize_kill PROPERTIES TIMEOUT 2400)
+# Tiny stylizes run twice each (push descriptors / descriptor sets; the CPU / GPU profile): over a
+# minute on two cores
+set_tests_properties(test_gpu_descriptors test_stylize_gpu_profile PROPERTIES LABELS "gpu;slow" TIMEOUT 1800)
 
 # The cluster deployment (deploy/): a real one-node Slurm cluster runs the array script (needs
 # slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the
