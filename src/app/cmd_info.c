@@ -7,12 +7,15 @@
 
 #include "app/app.h"
 #include "app/clip_locate.h"
+#include "app/info_file.h"
 #include "core/json_alloc.h"
 #include "gpu/gpu.h"
 #include "nn/ops.h"
 
 static const char *usage_text =
-    "usage: text2scene info [--clip DIR] [--json]\n"
+    "usage: text2scene info [FILE.glb] [--clip DIR] [--json]\n"
+    "  With a FILE: the provenance text2scene wrote into it (tool, preset, settings and input hashes,\n"
+    "  seed, device) and, next to a run's scene.glb, the build, date and host of its summary.json.\n"
     "  Lists the Vulkan devices and the capabilities of the one text2scene would use\n"
     "  (choose with T2S_DEVICE=<index|name substring>), and which CLIP weights stylize would\n"
     "  load: --clip DIR, else T2S_CLIP, else ${XDG_DATA_HOME:-~/.local/share}/text2scene/\n"
@@ -81,8 +84,9 @@ int cmd_info(int argc, char **argv)
     app_opt opts[] = {{"json", 0, NULL, &json}, {"clip", 1, &clip}};
     const char *pos[1];
     int n_pos;
-    int rc = app_parse("info", argc, argv, opts, 2, pos, &n_pos, 0, usage_text);
+    int rc = app_parse("info", argc, argv, opts, 2, pos, &n_pos, 1, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
+    if (n_pos == 1) return app_info_file(pos[0], json);
     app_clip_location loc;
     app_clip_locate(clip, &loc);
     char clip_why[600] = "";

@@ -220,6 +220,14 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
     char gen[64];
     snprintf(gen, sizeof gen, "text2scene %s", T2S_VERSION);
     cJSON_AddStringToObject(asset, "generator", o->generator ? o->generator : gen);
+    if (o->asset_extras) {
+        cJSON *ex = cJSON_Parse(o->asset_extras);
+        if (!cJSON_IsObject(ex)) {
+            cJSON_Delete(ex);
+            return t2s_fail(T2S_E_USAGE, "%s: asset extras must be a JSON object", path);
+        }
+        cJSON_AddItemToObject(asset, "extras", ex);
+    }
     cJSON_AddNumberToObject(root, "scene", 0);
     cJSON *scene = t2s_json_append(cJSON_AddArrayToObject(root, "scenes"), cJSON_CreateObject());
     cJSON *roots = cJSON_AddArrayToObject(scene, "nodes");

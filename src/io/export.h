@@ -48,6 +48,7 @@ typedef struct t2s_export_opts {
     int no_normals;              /* 1: do not write NORMAL even when meshes have it */
     int no_uvs;                  /* 1: do not write TEXCOORD_0 (textures then not allowed) */
     const char *generator;       /* asset.generator; NULL = "text2scene <version>" */
+    const char *asset_extras;    /* a JSON object written as asset.extras (provenance), or NULL */
 } t2s_export_opts;
 
 /* opts may be NULL (defaults). Fails with T2S_E_USAGE on inconsistent arguments (bad parent,

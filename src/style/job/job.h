@@ -95,6 +95,12 @@ t2s_status stz_alloc_state(struct stz_ctx *c);      /* objects and structure arr
  * scene (compact JSON; NULL: none)): a resumed or edited run must be the same job. */
 uint64_t stz_inputs_hash(const struct stz_ctx *c, uint64_t clip_model_hash, const char *edits_json);
 uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
+/* h mixed with the bytes of the file at path (with the path itself when it cannot be read). */
+uint64_t stz_hash_file(uint64_t h, const char *path);
+/* How this run's outputs were made, as compact JSON (malloc'd; NULL when out of memory): what the
+ * same inputs reproduce, so it is written into every exported glb's asset.extras without
+ * changing a rerun's bytes (job/provenance.c; docs/eval.md lists the fields). */
+char *stz_provenance_json(const struct stz_ctx *c);
 /* Everything the context holds; a job that did not finish leaves no finished-looking file
  * (its output temporaries are removed). */
 void stz_ctx_free(struct stz_ctx *c);

@@ -11,8 +11,7 @@
 #include "style/services/room.h"
 #include "style/stylize_internal.h"
 
-
-static uint64_t hash_file(uint64_t h, const char *path)
+uint64_t stz_hash_file(uint64_t h, const char *path)
 {
     char *data;
     size_t n;
@@ -26,10 +25,10 @@ uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip) { return clip ? clip_g
 
 uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char *edits_json)
 {
-    uint64_t h = hash_file(0, c->job->scene);
-    for (uint32_t i = 0; i < c->scene.n_structure; i++) h = hash_file(h, c->scene.structure[i].source);
-    for (uint32_t i = 0; i < c->scene.n_objects; i++) h = hash_file(h, c->scene.objects[i].source);
-    h = hash_file(h, c->job->target);
+    uint64_t h = stz_hash_file(0, c->job->scene);
+    for (uint32_t i = 0; i < c->scene.n_structure; i++) h = stz_hash_file(h, c->scene.structure[i].source);
+    for (uint32_t i = 0; i < c->scene.n_objects; i++) h = stz_hash_file(h, c->scene.objects[i].source);
+    h = stz_hash_file(h, c->job->target);
     h = t2s_hash64(h, c->job->style, strlen(c->job->style));
     t2s_settings s = *c->S;
     s.stages_mask = 0; /* running more stages later is a continuation, not a different job */

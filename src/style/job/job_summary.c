@@ -1,9 +1,14 @@
 /* The job service's summary.json (job.h): what a finished run reports, written last. */
+#define _POSIX_C_SOURCE 200809L
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/build_info.h"
 
 #include "core/fs.h"
 #include "style/loss/clip_guide.h"
@@ -104,6 +109,20 @@ t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
     cJSON_AddItemToObject(root, "settings", cJSON_Parse(settings));
     free(settings);
     if (extra) cJSON_AddItemToObject(root, "edit", extra);
+    /* what the glb carries (asset.extras), and what changes from run to run and so stays out of it */
+    char *prov = stz_provenance_json(c);
+    cJSON_AddItemToObject(root, "provenance", prov ? cJSON_Parse(prov) : cJSON_CreateNull());
+    free(prov);
+    cJSON *build = cJSON_AddObjectToObject(root, "build");
+    cJSON_AddStringToObject(build, "git", T2S_GIT_REVISION);
+    char date[32] = "unknown", host[256] = "unknown";
+    time_t now = time(NULL);
+    struct tm tm;
+    if (gmtime_r(&now, &tm)) strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    if (gethostname(host, sizeof host - 1) != 0) snprintf(host, sizeof host, "unknown");
+    host[sizeof host - 1] = 0;
+    cJSON_AddStringToObject(build, "date", date);
+    cJSON_AddStringToObject(build, "host", host);
     char *text = cJSON_Print(root);
     cJSON_Delete(root);
     if (!text) return T2S_NOMEM("cJSON_Print");

@@ -161,8 +161,10 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
         k++;
     }
     if (s == T2S_OK) {
-        t2s_export_opts eo = {.color = T2S_EXPORT_COLOR_FLOAT};
-        s = t2s_export_glb(path, nodes, k, mats, n_mat, &eo);
+        char *provenance = stz_provenance_json(c);
+        t2s_export_opts eo = {.color = T2S_EXPORT_COLOR_FLOAT, .asset_extras = provenance};
+        s = provenance ? t2s_export_glb(path, nodes, k, mats, n_mat, &eo) : T2S_NOMEM("provenance");
+        free(provenance);
     }
     for (uint32_t i = 0; i < n_nodes; i++) t2s_mesh_free(&meshes[i]);
     for (uint32_t j = 0; j < n_tex; j++) t2s_image_free(&tex[j]);
