@@ -146,7 +146,7 @@ static void test_demo_eval_and_provenance(void **state)
     assert_string_equal(cJSON_GetObjectItem(p, "seed")->valuestring, "7");
     assert_string_equal(cJSON_GetObjectItem(p, "clip_model")->valuestring, "none");
     assert_string_equal(cJSON_GetObjectItem(p, "materials_hash")->valuestring, "none");
-    static const char *hashes[] = {"settings_hash", "scene_hash", "target_hash", "resume_key"};
+    static const char *hashes[] = {"settings_hash", "scene_hash", "target_hash"};
     for (size_t i = 0; i < sizeof hashes / sizeof hashes[0]; i++)
         assert_int_equal(strlen(cJSON_GetObjectItem(p, hashes[i])->valuestring), 16);
     assert_non_null(cJSON_GetObjectItem(p, "device")->valuestring);
@@ -225,7 +225,26 @@ static void test_demo_eval_and_provenance(void **state)
     assert_true(cJSON_Compare(cJSON_GetObjectItem(e1, "objects"), cJSON_GetObjectItem(e2, "objects"), 1));
     assert_float_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(e1, "scene"), "l_hist")->valuedouble,
                        cJSON_GetObjectItem(cJSON_GetObjectItem(e2, "scene"), "l_hist")->valuedouble, 0);
+    const double l_hist = cJSON_GetObjectItem(cJSON_GetObjectItem(e1, "scene"), "l_hist")->valuedouble;
     cJSON_Delete(e1), cJSON_Delete(e2);
+
+    /* batch --collect: the means of the jobs' eval.json */
+    char jobs[700], text[4096];
+    snprintf(jobs, sizeof jobs, "%s/jobs.json", tmp);
+    snprintf(text, sizeof text,
+             "[{\"scene\": \"%s\", \"target\": \"%s\", \"style\": \"mid-century\", \"seed\": 7, \"out\": \"demo1\"},\n"
+             " {\"scene\": \"%s\", \"target\": \"%s\", \"style\": \"mid-century\", \"seed\": 7, \"out\": \"demo2\"}]\n",
+             demo, target, demo, target);
+    tu_write_text(jobs, text);
+    snprintf(args, sizeof args, "batch '%s' --collect", jobs);
+    rc = tu_run_tool_out(NULL, args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("batch --collect failed (%d): %s", rc, err_buf);
+    cJSON *bs = tu_read_json(tmp, "batch_summary.json");
+    const cJSON *em = cJSON_GetObjectItem(bs, "eval_means");
+    assert_int_equal(cJSON_GetObjectItem(em, "jobs_with_eval")->valueint, 2);
+    assert_float_equal(cJSON_GetObjectItem(em, "l_hist")->valuedouble, l_hist, 1e-12);
+    assert_true(cJSON_IsNull(cJSON_GetObjectItem(em, "clip_text"))); /* no run had weights */
+    cJSON_Delete(bs);
 }
 
 /* A small scene with the tiny random CLIP: the CLIP rows are numbers, and runs of different

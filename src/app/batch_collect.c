@@ -20,6 +20,7 @@
 #include "core/fs.h"
 #include "core/json_alloc.h"
 #include "core/runlock.h"
+#include "style/eval/eval.h"
 
 typedef struct job_state {
     const char *state;
@@ -102,6 +103,26 @@ static void judge(const char *dir, double lock_stale_s, job_state *st)
     cJSON_Delete(e);
 }
 
+/* Scene metrics of `text2scene eval` averaged over the jobs whose folder has an eval.json. */
+static const char *const eval_mean_keys[] = {"l_hist", "l_hist_before", "hue_outside", "seam_jump", "clip_text",
+                                             "clip_style", "r_precision", "parts", "seconds", "peak_device_mib"};
+enum { N_EVAL_MEANS = sizeof eval_mean_keys / sizeof eval_mean_keys[0] };
+
+static int add_eval(const char *dir, double sum[N_EVAL_MEANS], int count[N_EVAL_MEANS])
+{
+    if (!has(dir, "eval.json")) return 0;
+    cJSON *e = read_json(dir, "eval.json");
+    if (!e) return 0;
+    char path[64];
+    for (int i = 0; i < N_EVAL_MEANS; i++) {
+        double v;
+        snprintf(path, sizeof path, "scene.%s", eval_mean_keys[i]);
+        if (t2s_eval_value(e, path, &v) == 0) sum[i] += v, count[i]++;
+    }
+    cJSON_Delete(e);
+    return 1;
+}
+
 static void add_num(cJSON *o, const char *key, double v)
 {
     if (v >= 0) cJSON_AddNumberToObject(o, key, v);
@@ -112,7 +133,8 @@ int batch_collect(const char *jobs_path, const batch_job *jobs, int n, const cha
 {
     static const char *states[5] = {"done", "failed", "running", "unfinished", "missing"};
     int counts[5] = {0};
-    double work_s = 0;
+    double work_s = 0, eval_sum[N_EVAL_MEANS] = {0};
+    int eval_count[N_EVAL_MEANS] = {0}, n_eval = 0;
     cJSON *root = cJSON_CreateObject(), *list = cJSON_CreateArray();
     if (!root || !list) { cJSON_Delete(root); cJSON_Delete(list); fprintf(stderr, "text2scene batch: out of memory\n"); return EXIT_FAIL; }
     printf("%-4s %-10s %-32s %9s %9s %9s  %s\n", "job", "state", "out", "seconds", "hist 0", "hist end", "detail");
@@ -121,6 +143,7 @@ int batch_collect(const char *jobs_path, const batch_job *jobs, int n, const cha
         judge(jobs[k].out, lock_stale_s, &st);
         for (int i = 0; i < 5; i++) counts[i] += !strcmp(st.state, states[i]);
         if (st.seconds > 0) work_s += st.seconds;
+        if (!strcmp(st.state, "done")) n_eval += add_eval(jobs[k].out, eval_sum, eval_count);
         char sec[16] = "-", h0[16] = "-", h1[16] = "-";
         if (st.seconds >= 0) snprintf(sec, sizeof sec, "%.1f", st.seconds);
         if (st.hist_before >= 0) snprintf(h0, sizeof h0, "%.4f", st.hist_before);
@@ -146,6 +169,14 @@ int batch_collect(const char *jobs_path, const batch_job *jobs, int n, const cha
     cJSON *c = cJSON_AddObjectToObject(root, "counts");
     for (int i = 0; i < 5; i++) cJSON_AddNumberToObject(c, states[i], counts[i]);
     cJSON_AddNumberToObject(root, "seconds_done_jobs", work_s);
+    /* run `text2scene eval` on the job folders first: this reads their eval.json (no device here) */
+    cJSON *em = cJSON_AddObjectToObject(root, "eval_means");
+    cJSON_AddNumberToObject(em, "jobs_with_eval", n_eval);
+    for (int i = 0; i < N_EVAL_MEANS; i++)
+        if (eval_count[i]) cJSON_AddNumberToObject(em, eval_mean_keys[i], eval_sum[i] / eval_count[i]);
+        else cJSON_AddNullToObject(em, eval_mean_keys[i]);
+    if (n_eval) printf("eval (%d jobs with eval.json): mean scene L_hist %.4f\n", n_eval,
+                       eval_count[0] ? eval_sum[0] / eval_count[0] : -1.0);
     t2s_json_set(root, "jobs", list);
     /* main took the first mark (app_json_print): a dropped member is out of memory too */
     char *text = t2s_json_check(0, "cJSON (batch_summary.json)") == T2S_OK ? cJSON_Print(root) : NULL;

@@ -584,6 +584,7 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
     /* the run's scene as the run saw it: the file, then the edits it already carries */
     t2s_scene_opts so = {.label_from_names = E->job.label_from_names};
     T2S_TRY(t2s_scene_load(E->job.scene, &so, &c->scene));
+    c->scene_files_hash = stz_scene_files_hash(c); /* of the scene as its file has it, before the edits */
     stz_object *track = NULL;
     t2s_status rs = replay_edits(E, ej, &track);
     if (rs != T2S_OK) return rs;

@@ -121,6 +121,7 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     /* 1. validate everything before any long work */
     t2s_scene_opts so = {.label_from_names = job->label_from_names};
     if ((s = t2s_scene_load(job->scene, &so, &c.scene)) != T2S_OK) goto done;
+    c.scene_files_hash = stz_scene_files_hash(&c);
     if ((s = stz_ctx_inputs(&c)) != T2S_OK) goto done;
     if ((s = t2s_mkdir_p(c.out)) != T2S_OK) goto done;
     c.clip_model_hash = stz_clip_model_hash(c.clip);

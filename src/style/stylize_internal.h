@@ -109,6 +109,7 @@ typedef struct stz_ctx {
     t2s_ckpt ckpt;                /* the state saved so far (stage results + in-progress state) */
     char ckpt_path[1100];
     uint64_t inputs_hash;
+    uint64_t scene_files_hash;    /* the scene file and the mesh files it names, as loaded (provenance) */
     uint64_t clip_model_hash;     /* of the CLIP model the results were made with; 0: none */
     const char *report_note;      /* a line for report.html (an edit says what it changed), or NULL */
     stz_structure_choice *structure; /* n_structure */

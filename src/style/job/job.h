@@ -97,6 +97,8 @@ uint64_t stz_inputs_hash(const struct stz_ctx *c, uint64_t clip_model_hash, cons
 uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
 /* h mixed with the bytes of the file at path (with the path itself when it cannot be read). */
 uint64_t stz_hash_file(uint64_t h, const char *path);
+/* The scene file and every mesh file it names, in order (call right after loading, before edits). */
+uint64_t stz_scene_files_hash(const struct stz_ctx *c);
 /* How this run's outputs were made, as compact JSON (malloc'd; NULL when out of memory): what the
  * same inputs reproduce, so it is written into every exported glb's asset.extras without
  * changing a rerun's bytes (job/provenance.c; docs/eval.md lists the fields). */

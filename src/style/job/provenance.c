@@ -1,7 +1,9 @@
 /* The job service's provenance record (job.h): how a run's outputs were made, written into the
  * asset.extras of every exported glb. Only what the same inputs reproduce goes in (no date, no
  * host, no build revision: summary.json has those), so a rerun or a resumed run still writes the
- * same bytes. Hashes are t2s_hash64 (xxHash3) of the file contents, 16 hex digits. */
+ * same bytes. Hashes are t2s_hash64 (xxHash3) of the file contents, 16 hex digits.
+ * An edit run writes the record of the run it edits (the same inputs): an edit that changes nothing
+ * of an object writes that object's glb to the byte, and its edits are in summary.json's "edit". */
 #include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,6 +12,14 @@
 #include "core/hash.h"
 #include "style/materials/materials.h"
 #include "style/stylize_internal.h"
+
+uint64_t stz_scene_files_hash(const stz_ctx *c)
+{
+    uint64_t h = stz_hash_file(0, c->job->scene);
+    for (uint32_t i = 0; i < c->scene.n_structure; i++) h = stz_hash_file(h, c->scene.structure[i].source);
+    for (uint32_t i = 0; i < c->scene.n_objects; i++) h = stz_hash_file(h, c->scene.objects[i].source);
+    return h;
+}
 
 static void add_hex(cJSON *o, const char *key, uint64_t h)
 {
@@ -33,12 +43,7 @@ char *stz_provenance_json(const stz_ctx *c)
     snprintf(seed, sizeof seed, "%llu", (unsigned long long)c->S->seed); /* a string: seeds may pass 2^53 */
     cJSON_AddStringToObject(p, "seed", seed);
     cJSON_AddStringToObject(p, "scene", c->scene.name);
-    /* the scene file and every mesh file it names: two runs of the same scene agree here */
-    uint64_t h = stz_hash_file(0, c->job->scene);
-    for (uint32_t i = 0; i < c->scene.n_structure; i++) h = stz_hash_file(h, c->scene.structure[i].source);
-    for (uint32_t i = 0; i < c->scene.n_objects; i++) h = stz_hash_file(h, c->scene.objects[i].source);
-    add_hex(p, "scene_hash", h);
-    cJSON_AddNumberToObject(p, "objects", c->scene.n_objects);
+    add_hex(p, "scene_hash", c->scene_files_hash); /* two runs of the same scene agree here */
     add_hex(p, "target_hash", stz_hash_file(0, c->job->target));
     cJSON_AddStringToObject(p, "style", c->job->style);
     uint64_t mh = 0;
@@ -48,7 +53,6 @@ char *stz_provenance_json(const stz_ctx *c)
     if (c->clip_model_hash) add_hex(p, "clip_model", c->clip_model_hash);
     else cJSON_AddStringToObject(p, "clip_model", "none");
     cJSON_AddStringToObject(p, "device", gpu_get_profile(c->gpu)->device_name);
-    add_hex(p, "resume_key", c->inputs_hash); /* also covers an edited scene's edits */
     char *text = cJSON_PrintUnformatted(p);
     cJSON_Delete(p);
     return text;
