@@ -2,7 +2,8 @@
  * (R-precision and its tie rule, metric paths, --require, --baseline regressions), then end to
  * end on the demo (tiny preset, colour-only, run twice: the same bytes and provenance) and on a
  * small scene with the tiny random CLIP (the CLIP rows filled), `info scene.glb`. */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -227,6 +228,22 @@ static void test_demo_eval_and_provenance(void **state)
                        cJSON_GetObjectItem(cJSON_GetObjectItem(e2, "scene"), "l_hist")->valuedouble, 0);
     const double l_hist = cJSON_GetObjectItem(cJSON_GetObjectItem(e1, "scene"), "l_hist")->valuedouble;
     cJSON_Delete(e1), cJSON_Delete(e2);
+
+    /* an edit run is evaluated like any run and names its parent; it keeps the parent's provenance */
+    char edited[700], parent[4096];
+    snprintf(edited, sizeof edited, "%s/demo1_moved", tmp);
+    snprintf(args, sizeof args, "edit %s --move lamp 0.2 0 0.1 --out %s", run1, edited);
+    rc = tu_run_tool("T2S_CLIP=", args, err_buf, sizeof err_buf);
+    if (rc) fail_msg("edit failed (%d): %s", rc, err_buf);
+    snprintf(args, sizeof args, "eval %s --views 2 --scene-views 2 --size 64 --json", edited);
+    rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("eval of the edit failed (%d): %s", rc, err_buf);
+    cJSON *ea = parse_or_fail(out_buf, "eval --json (edit)");
+    const cJSON *of = cJSON_GetObjectItem(cJSON_GetArrayItem(ea, 0), "edit_of");
+    assert_true(cJSON_IsString(of));
+    assert_non_null(realpath(run1, parent));
+    assert_string_equal(of->valuestring, parent);
+    cJSON_Delete(ea);
 
     /* batch --collect: the means of the jobs' eval.json */
     char jobs[700], text[4096];
