@@ -1,9 +1,11 @@
 /* text2scene eval: quality metrics of finished runs (style/eval/eval.h), eval.json into each run
  * folder, the runs side by side on stdout, --require gates and --baseline regressions. */
+#define _POSIX_C_SOURCE 200809L
 #include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "app/app.h"
 #include "app/clip_locate.h"
@@ -41,6 +43,8 @@ static const char *scene_hash_of(const cJSON *prov)
 static t2s_status run_scene_hash(const char *run, char *out, size_t size)
 {
     char path[1200], *extras;
+    snprintf(path, sizeof path, "%s/summary.json", run);
+    if (access(path, F_OK) != 0) return t2s_fail(T2S_E_INPUT, "%s: not a finished run folder (no summary.json)", run);
     snprintf(path, sizeof path, "%s/scene.glb", run);
     T2S_TRY(t2s_glb_asset_extras(path, &extras));
     cJSON *p = extras ? cJSON_Parse(extras) : NULL;
