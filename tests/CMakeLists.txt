@@ -30,10 +30,23 @@ foreach(src ${T2S_TEST_SOURCES})
   # The CPU matmul tiles are built per subgroup size: llvmpipe runs 8 lanes at 256 bits (its
   # default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512), so the tests of the kernels that
   # depend on it run once more at 16 lanes (the fixture checks that they really do).
-  if(name MATCHES "^(test_nn_ops_matmul|test_nn_clip_gpu|test_style_hist)$")
+  # Every kernel choice that depends on the subgroup size runs at 16 lanes and at 4 (llvmpipe at
+  # 128 bits, the size SwiftShader has: the 8-lane-multiple kernels give way to generic ones).
+  if(name MATCHES "^(test_nn_ops_matmul|test_nn_ops_attention|test_nn_clip_gpu|test_style_hist)$")
     add_test(NAME ${name}_lanes16 COMMAND ${name})
     set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+    add_test(NAME ${name}_lanes4 COMMAND ${name})
+    set_tests_properties(${name}_lanes4 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=128;T2S_TEST_SUBGROUP=4"
+                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  endif()
+  # The kernels for devices without 64-bit integers or their atomics (T2S_NO_INT64: the *_w32
+  # fixed-point scatters and two-pass visibility; shaderInt64 then stays disabled, so the
+  # validation layer flags any 64-bit kernel left on that path) through every test of those ops.
+  if(name MATCHES "^(test_nn_ops_embed_adam|test_render_raster|test_render_grad|test_render_augment|test_style_hist|test_style_lnsf|test_style_lnsf_visible)$")
+    add_test(NAME ${name}_noi64 COMMAND ${name})
+    set_tests_properties(${name}_noi64 PROPERTIES ENVIRONMENT "${props};T2S_NO_INT64=1" TIMEOUT 900 LABELS gpu
+                         SKIP_RETURN_CODE 77)
   endif()
 endforeach()
 

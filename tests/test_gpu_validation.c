@@ -37,7 +37,9 @@ static void test_profile_is_consistent(void **state)
     }
     vkDestroyInstance(inst, NULL);
     assert_true(found);
-    assert_true(p->atomic_int64);
+    /* the 64-bit kernels only where the device has 64-bit integers and their buffer atomics */
+    assert_int_equal(p->fixed_words, !p->atomic_int64);
+    if (p->atomic_int64) assert_true(p->int64);
     assert_true(p->subgroup_size >= 1);
     /* kernel variant choice follows the device type */
     assert_int_equal(p->prefer_shared_tiles, !p->is_cpu);

@@ -105,7 +105,10 @@ static void test_ref_generic_kernels(void **st) { check_against_ref(0, 1, 1); }
 static void test_ref_matmul_kernels(void **st)
 {
     const gpu_profile *prof = gpu_get_profile(tu_gpu);
-    if (!prof->int64 || prof->subgroup_size < 8) { tu_skip_note(0, "matmul kernels need shaderInt64 and subgroups >= 8"); skip(); }
+    if (prof->subgroup_size % 8 || !prof->subgroup_shuffle) {
+        tu_skip_note(0, "matmul kernels need subgroups of a multiple of 8 lanes (device: %u)", prof->subgroup_size);
+        skip();
+    }
     check_against_ref(1, 0, 2);
     check_against_ref(0, 1, 2);
 }

@@ -1,5 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// w32: 32-bit visibility words in two passes (raster_common.glsl)
+//!variant i64
+//!variant w32 -DWORDS32=1
 // Visibility pass, part 1: one invocation per (triangle, view). Sets the triangle up, rasterises
 // it directly when its bounding box is small (the common case after subdivision) and otherwise
 // splits the box into row chunks of about CHUNK_SAMPLES samples for render/raster_chunks, so a
@@ -28,6 +31,9 @@ void main()
         raster_rect(t, lv, bb, A, B, C);
         return;
     }
+#ifdef WORDS32
+    if (pc.pad != 0u) return; // the id pass: the depth pass's chunks are still in place
+#endif
     uint rows = max(1u, CHUNK_SAMPLES / bw);
     uint n = (bh + rows - 1u) / rows;
     uint first = atomicAdd(counter[0], n);

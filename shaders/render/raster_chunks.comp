@@ -1,5 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// w32: 32-bit visibility words in two passes (raster_common.glsl)
+//!variant i64
+//!variant w32 -DWORDS32=1
 // Visibility pass, part 2: one invocation per row chunk of a large triangle (see raster.comp).
 // Dispatched over the chunk capacity; invocations past the number emitted exit at once.
 layout(local_size_x = 64) in;

@@ -1,9 +1,15 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
-#extension GL_EXT_shader_atomic_int64 : require
 //!variant col
 //!variant disp -DDISP=1
+//!variant col_w32 -DWORDS32=1
+//!variant disp_w32 -DDISP=1 -DWORDS32=1
+#ifdef WORDS32
+#include "gpu/fixed64_words.glsl"
+#else
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_EXT_shader_atomic_int64 : require
+#endif
 // Shading pass, backward: one invocation per 4 output pixels of a row. From dL/d(sRGB pixel) through the
 // sRGB encoding (at the resolved value), the box filter, the clamp and the interpolation to
 // dL/d(vertex colour), scattered as fixed-point int64 atomics (gcol[3*v+c] += round(g*scale)):
@@ -12,6 +18,8 @@
 // barycentrics with the visibility held fixed: a pixel keeps its triangle and the screen-space
 // motion of the vertices changes lambda (as nvdiffrast's interpolate backward; no silhouette
 // gradients). Shading normals are the given vertex normals, not recomputed from positions.
+// *_w32: the same fixed-point values, sums and accumulator bytes on 32-bit word pairs
+// (shaders/gpu/fixed64_words.glsl) for devices without 64-bit integers or their atomics.
 layout(local_size_x = 64) in;
 #include "render_common.glsl"
 
@@ -23,10 +31,24 @@ layout(std430, set = 0, binding = 4) readonly buffer Pos { float pos[]; };
 layout(std430, set = 0, binding = 5) readonly buffer Views { View views[]; };
 layout(std430, set = 0, binding = 6) readonly buffer BgImg { float bgimg[]; };
 layout(std430, set = 0, binding = 7) readonly buffer GOut { float gout[]; };
+#ifdef WORDS32
+#define FIXED uvec2
+#define FIXED_ZERO uvec2(0u)
+#define FIXED_ADD(a, b) a = fx_add(a, b)
+layout(std430, set = 0, binding = 8) buffer GCol { uint gcol[]; };
+#else
+#define FIXED int64_t
+#define FIXED_ZERO 0L
+#define FIXED_ADD(a, b) a += b
 layout(std430, set = 0, binding = 8) buffer GCol { int64_t gcol[]; };
+#endif
 layout(std430, set = 0, binding = 9) readonly buffer Albedo { vec4 albedo[]; }; // texture_samples.comp
 #ifdef DISP
+#ifdef WORDS32
+layout(std430, set = 0, binding = 10) buffer GPos { uint gpos[]; };
+#else
 layout(std430, set = 0, binding = 10) buffer GPos { int64_t gpos[]; };
+#endif
 #endif
 
 layout(push_constant) uniform Push {
@@ -36,7 +58,11 @@ layout(push_constant) uniform Push {
 
 #include "shade_common.glsl"
 
+#ifdef WORDS32
+uvec2 fixed_of(float g) { return fx_from_float(round(clamp(g * pc.scale, -4.0e18, 4.0e18))); }
+#else
 int64_t fixed_of(float g) { return int64_t(round(clamp(g * pc.scale, -4.0e18, 4.0e18))); }
+#endif
 
 // Samples of neighbouring pixels mostly lie on the same triangle (always on walls and floors),
 // so each invocation walks PIXELS_PER_INVOCATION pixels of a row and merges the fixed-point
@@ -45,9 +71,9 @@ int64_t fixed_of(float g) { return int64_t(round(clamp(g * pc.scale, -4.0e18, 4.
 const uint PIXELS_PER_INVOCATION = 4u;
 uint pend_tri = NO_TRI;
 uvec3 pend_vi;
-int64_t pend_col[9];
+FIXED pend_col[9];
 #ifdef DISP
-int64_t pend_pos[9];
+FIXED pend_pos[9];
 #endif
 
 void flush()
@@ -55,9 +81,16 @@ void flush()
     if (pend_tri == NO_TRI) return;
     for (uint k = 0u; k < 3u; k++)
         for (uint ch = 0u; ch < 3u; ch++) {
+#ifdef WORDS32
+            FX_ATOMIC_ADD(gcol, 3u * pend_vi[k] + ch, pend_col[3u * k + ch]);
+#ifdef DISP
+            FX_ATOMIC_ADD(gpos, 3u * pend_vi[k] + ch, pend_pos[3u * k + ch]);
+#endif
+#else
             if (pend_col[3u * k + ch] != 0L) atomicAdd(gcol[3u * pend_vi[k] + ch], pend_col[3u * k + ch]);
 #ifdef DISP
             if (pend_pos[3u * k + ch] != 0L) atomicAdd(gpos[3u * pend_vi[k] + ch], pend_pos[3u * k + ch]);
+#endif
 #endif
         }
     pend_tri = NO_TRI;
@@ -70,9 +103,9 @@ void pend(uint t, uvec3 vi)
     pend_tri = t;
     pend_vi = vi;
     for (uint i = 0u; i < 9u; i++) {
-        pend_col[i] = 0L;
+        pend_col[i] = FIXED_ZERO;
 #ifdef DISP
-        pend_pos[i] = 0L;
+        pend_pos[i] = FIXED_ZERO;
 #endif
     }
 }
@@ -106,7 +139,7 @@ void pixel(uint lv, uint x, uint y)
             vec3 gv = gs * vec3(greaterThan(v, vec3(0.0))) * vec3(lessThan(v, vec3(1.0)));
             for (uint k = 0u; k < 3u; k++) {
                 vec3 gc = gv * (vcol * L * lambda[k]);
-                for (uint ch = 0u; ch < 3u; ch++) pend_col[3u * k + ch] += fixed_of(gc[ch]);
+                for (uint ch = 0u; ch < 3u; ch++) FIXED_ADD(pend_col[3u * k + ch], fixed_of(gc[ch]));
             }
 #ifdef DISP
             // dL/dlambda through colour and normal interpolation
@@ -135,7 +168,7 @@ void pixel(uint lv, uint x, uint y)
                 vec3 gp = gclip.x * vec3(vw.mvp[0][0], vw.mvp[1][0], vw.mvp[2][0]) +
                           gclip.y * vec3(vw.mvp[0][1], vw.mvp[1][1], vw.mvp[2][1]) +
                           gclip.z * vec3(vw.mvp[0][3], vw.mvp[1][3], vw.mvp[2][3]);
-                for (uint ch = 0u; ch < 3u; ch++) pend_pos[3u * k + ch] += fixed_of(gp[ch]);
+                for (uint ch = 0u; ch < 3u; ch++) FIXED_ADD(pend_pos[3u * k + ch], fixed_of(gp[ch]));
             }
 #endif
         }

@@ -1,6 +1,8 @@
 #version 450
 //!variant fwd -DFWD=1
 //!variant bwd -DBWD=1
+//!variant fwd_w32 -DFWD=1 -DWORDS32=1
+//!variant bwd_w32 -DBWD=1 -DWORDS32=1
 // Histogram loss as matmuls (the CPU path, src/style/loss/hist.c): per pixel the 64+64 kernel values
 // of each channel into a bin-major scratch K[img][c][half][bin][p] (rows of np4 floats, np4 =
 // pixels of the pass rounded up to 4), contracted by matmuls:
@@ -9,19 +11,27 @@
 // One invocation per 4 consecutive pixels, so every store is a vec4, stored as two 64-bit words:
 // llvmpipe stores lane by lane and component by component (with a bounds check each), so the
 // stores dominate this shader and two 64-bit components cost about half of four floats. The
-// host requires shaderInt64 for this path. Padding pixels (p >= np) get zeros.
+// *_w32 variants, for devices without shaderInt64, store the same bytes as four 32-bit words.
+// Padding pixels (p >= np) get zeros.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
+#ifndef WORDS32
 #extension GL_ARB_gpu_shader_int64 : require
+#endif
 #include "hist_common.glsl"
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };   // B x 3 x HW
 layout(std430, set = 0, binding = 1) readonly buffer Mask { float mask[]; }; // B x HW (if has_mask)
+#ifdef WORDS32
+layout(std430, set = 0, binding = 2) writeonly buffer K { uvec4 kq[]; };
+uvec4 pack4(vec4 v) { return floatBitsToUint(v); }
+#else
 layout(std430, set = 0, binding = 2) writeonly buffer K { u64vec2 kq[]; };   // vec4s: nb x 3 x 128 x np4/4
 u64vec2 pack4(vec4 v)
 {
     return u64vec2(packUint2x32(floatBitsToUint(v.xy)), packUint2x32(floatBitsToUint(v.zw)));
 }
+#endif
 layout(push_constant) uniform Push { uint hw, b0, p0, np, np4, has_mask; } pc;
 void main()
 {

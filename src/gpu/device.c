@@ -203,8 +203,13 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
     p->fp16_arith = f12->shaderFloat16;
     p->int8_arith = f12->shaderInt8;
     p->storage16 = f11->storageBuffer16BitAccess;
-    p->int64 = f->features.shaderInt64;
-    p->atomic_int64 = f12->shaderBufferInt64Atomics;
+    /* T2S_NO_INT64: as a device without 64-bit integers (SwiftShader), so CI runs the *_w32
+     * kernels on lavapipe; shaderInt64 then stays disabled, so validation flags any kernel
+     * that still uses it */
+    const int no_int64 = env_flag("T2S_NO_INT64");
+    p->int64 = f->features.shaderInt64 && !no_int64;
+    p->atomic_int64 = p->int64 && f12->shaderBufferInt64Atomics;
+    p->fixed_words = !p->atomic_int64;
     p->float_atomic_add = 0; /* not used: gradient scatters are fixed-point for determinism */
     p->timestamp_period_ns = l->timestampPeriod;
     VkPhysicalDeviceMemoryProperties mp;
@@ -245,13 +250,10 @@ static t2s_status create_device(gpu_ctx *ctx)
     VkPhysicalDeviceFeatures2 f = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &f11};
     vkGetPhysicalDeviceFeatures2(ctx->phys, &f);
     fill_profile(ctx, &f11, &f12, &f);
-    if (!f.features.shaderInt64 || !f12.shaderBufferInt64Atomics)
-        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks 64-bit integer atomics (shaderBufferInt64Atomics), which "
-                        "the rasterizer and deterministic gradient scatter need", ctx->prof.device_name);
 
     /* enable only what the kernels use */
     VkPhysicalDeviceVulkan12Features e12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES,
-                                            .shaderBufferInt64Atomics = VK_TRUE,
+                                            .shaderBufferInt64Atomics = (VkBool32)ctx->prof.atomic_int64,
                                             .shaderFloat16 = f12.shaderFloat16,
                                             .shaderInt8 = f12.shaderInt8,
                                             .storageBuffer8BitAccess = f12.storageBuffer8BitAccess};
@@ -259,7 +261,7 @@ static t2s_status create_device(gpu_ctx *ctx)
                                             .pNext = &e12,
                                             .storageBuffer16BitAccess = f11.storageBuffer16BitAccess};
     VkPhysicalDeviceFeatures2 ef = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &e11};
-    ef.features.shaderInt64 = VK_TRUE;
+    ef.features.shaderInt64 = (VkBool32)ctx->prof.int64;
     float prio = 1.0f;
     VkDeviceQueueCreateInfo qci = {.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO,
                                    .queueFamilyIndex = ctx->queue_family,

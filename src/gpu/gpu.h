@@ -43,6 +43,10 @@ typedef struct gpu_profile {
     uint64_t max_texel_elements; /* maxTexelBufferElements */
     uint32_t max_push_bytes;
     int fp16_arith, int8_arith, storage16, int64, atomic_int64, float_atomic_add;
+    int fixed_words;            /* the deterministic fixed-point scatters and the rasterizer's
+                                   visibility keys on 32-bit word pairs (the *_w32 kernels): the
+                                   device lacks shaderInt64 or shaderBufferInt64Atomics, or
+                                   T2S_NO_INT64=1 asks to behave as if it lacked both */
     int timestamps;             /* compute queue supports timestamps */
     float timestamp_period_ns;
     uint32_t heap_count;

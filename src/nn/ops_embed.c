@@ -41,7 +41,8 @@ void nn_fixed_scatter_add(gpu_seq *s, const nn_tensor *idx, const nn_tensor *src
     fx_push pc = {n, cols, nn_rows(acc), idx->off, src->off, acc->off, 0, scale};
     uint32_t spec = 0;
     gpu_buf bind[4] = {idx->buf, src->buf, acc->buf, src->buf};
-    dispatch_rows(s, GPU_OP_nn_fixed_scatter, &spec, bind, &pc, cols, n);
+    gpu_op op = gpu_get_profile(gpu_seq_ctx(s))->fixed_words ? GPU_OP_nn_fixed_scatter_w32 : GPU_OP_nn_fixed_scatter;
+    dispatch_rows(s, op, &spec, bind, &pc, cols, n);
 }
 
 void nn_fixed_to_float(gpu_seq *s, const nn_tensor *acc, float scale, nn_tensor *out, int flags)
@@ -51,7 +52,8 @@ void nn_fixed_to_float(gpu_seq *s, const nn_tensor *acc, float scale, nn_tensor 
     fx_push pc = {nn_rows(acc), nn_cols(acc), 0, 0, 0, acc->off, out->off, scale};
     uint32_t spec = (flags & NN_ACCUMULATE) != 0;
     gpu_buf bind[4] = {acc->buf, acc->buf, acc->buf, out->buf};
-    dispatch_rows(s, GPU_OP_nn_fixed_to_float, &spec, bind, &pc, nn_cols(acc), nn_rows(acc));
+    gpu_op op = gpu_get_profile(gpu_seq_ctx(s))->fixed_words ? GPU_OP_nn_fixed_to_float_w32 : GPU_OP_nn_fixed_to_float;
+    dispatch_rows(s, op, &spec, bind, &pc, nn_cols(acc), nn_rows(acc));
 }
 
 void nn_embedding_bwd(gpu_seq *s, const nn_tensor *idx, const nn_tensor *dout, nn_tensor *acc, nn_tensor *dtable,

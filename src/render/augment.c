@@ -109,10 +109,12 @@ void t2s_augment_record_bwd(gpu_seq *q, gpu_buf gout, gpu_buf params, uint32_t n
     gpu_cmd_fill(q, gsrc_fixed, 0);
     aug_bwd_push p = {sw, sh, s, n, scale};
     gpu_buf b[3] = {gout, params, gsrc_fixed};
-    gpu_cmd_dispatch(q, GPU_OP_render_augment_bwd, b, 3, &p, sizeof p, s, s, n);
+    const int words = gpu_get_profile(gpu_seq_ctx(q))->fixed_words; /* no 64-bit atomics: word pairs, same bytes */
+    gpu_cmd_dispatch(q, words ? GPU_OP_render_augment_bwd_w32 : GPU_OP_render_augment_bwd, b, 3, &p, sizeof p, s, s, n);
     conv_push cp = {(uint32_t)ne, 1.0f / scale};
     gpu_buf cb[2] = {gsrc_fixed, gsrc};
-    gpu_cmd_dispatch(q, GPU_OP_render_fixed_to_float, cb, 2, &cp, sizeof cp, (uint32_t)ne, 1, 1);
+    gpu_cmd_dispatch(q, words ? GPU_OP_render_fixed_to_float_w32 : GPU_OP_render_fixed_to_float, cb, 2, &cp, sizeof cp,
+                     (uint32_t)ne, 1, 1);
 }
 
 void t2s_augment_ref(const float *src, const t2s_augment_params *p, uint32_t n, uint32_t sw, uint32_t sh, uint32_t s,

@@ -147,6 +147,7 @@ t2s_status t2s_viewset_set_views(t2s_viewset *vs, const t2s_render_view *views)
 
 /* ---- visibility ---- */
 
+/* pad: the *_w32 kernels' pass (0 depth, 1 triangle id); the 64-bit kernels ignore it */
 typedef struct raster_push { uint32_t n_tri, n_view, view_base, sw, sh, chunk_cap, cull, pad; float near; } raster_push;
 typedef struct bary_push { uint32_t sw, sh, n_view, view_base; float ka, kd, lx, ly, lz; } bary_push;
 
@@ -156,17 +157,24 @@ void t2s_render_record_visibility(gpu_seq *s, const t2s_viewset *vs, const t2s_r
     t2s_render_opts tmp;
     const t2s_render_opts *o = opts_or_default(o_, &tmp);
     uint32_t sw = vs->w * vs->ss, sh = vs->h * vs->ss;
+    /* without 64-bit atomics the (depth, triangle) key is minimised in two passes of 32-bit
+     * words, a depth pass and an id pass (shaders/render/raster_common.glsl): the same winners */
+    const int words = gpu_get_profile(vs->gpu)->fixed_words;
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
         uint32_t v0 = gi * vs->group_views, nv = group_size(vs, v0);
         gpu_cmd_fill(s, vs->vis[gi], 0xffffffffu);
         gpu_cmd_fill(s, vs->counter[gi], 0);
         raster_push rp = {geom->nf, nv, v0, sw, sh, vs->chunk_cap, (uint32_t)o->cull_backfaces, 0, o->near};
         gpu_buf b[6] = {geom->pos, geom->tri, vs->views, vs->vis[gi], vs->chunks[gi], vs->counter[gi]};
-        gpu_cmd_dispatch(s, GPU_OP_render_raster, b, 6, &rp, sizeof rp, geom->nf, nv, 1);
-        gpu_cmd_dispatch(s, GPU_OP_render_raster_chunks, b, 6, &rp, sizeof rp, vs->chunk_cap, 1, 1);
+        for (uint32_t pass = 0; pass < (words ? 2u : 1u); pass++) {
+            rp.pad = pass;
+            gpu_cmd_dispatch(s, words ? GPU_OP_render_raster_w32 : GPU_OP_render_raster, b, 6, &rp, sizeof rp, geom->nf, nv, 1);
+            gpu_cmd_dispatch(s, words ? GPU_OP_render_raster_chunks_w32 : GPU_OP_render_raster_chunks, b, 6, &rp, sizeof rp,
+                             vs->chunk_cap, 1, 1);
+        }
         bary_push bp = {sw, sh, nv, v0, o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2]};
         gpu_buf bb[6] = {geom->pos, geom->tri, geom->nrm, vs->views, vs->vis[gi], vs->bary[gi]};
-        gpu_cmd_dispatch(s, GPU_OP_render_vis_bary, bb, 6, &bp, sizeof bp, sw, sh, nv);
+        gpu_cmd_dispatch(s, words ? GPU_OP_render_vis_bary_w32 : GPU_OP_render_vis_bary, bb, 6, &bp, sizeof bp, sw, sh, nv);
     }
 }
 
@@ -269,6 +277,7 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
     uint64_t plane = (uint64_t)vs->w * vs->h;
     GPU_ASSERT(gr->nv == geom->nv, "render backward: accumulators for %u vertices, geometry has %u", gr->nv, geom->nv);
     gpu_buf bg = bgimg.chunk ? bgimg : vs->dummy;
+    const int words = gpu_get_profile(vs->gpu)->fixed_words; /* no 64-bit atomics: word pairs, same bytes */
     gpu_cmd_fill(s, gr->gcol_fixed, 0);
     if (gr->disp) gpu_cmd_fill(s, gr->gpos_fixed, 0);
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
@@ -279,16 +288,20 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
         gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy;
         gpu_buf b[11] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, gv, gr->gcol_fixed,
                          alb, gr->gpos_fixed};
-        if (gr->disp) gpu_cmd_dispatch(s, GPU_OP_render_shade_bwd_disp, b, 11, &p, sizeof p, vs->w, vs->h, nv);
-        else gpu_cmd_dispatch(s, GPU_OP_render_shade_bwd, b, 10, &p, sizeof p, vs->w, vs->h, nv);
+        if (gr->disp)
+            gpu_cmd_dispatch(s, words ? GPU_OP_render_shade_bwd_disp_w32 : GPU_OP_render_shade_bwd_disp, b, 11, &p, sizeof p,
+                             vs->w, vs->h, nv);
+        else gpu_cmd_dispatch(s, words ? GPU_OP_render_shade_bwd_w32 : GPU_OP_render_shade_bwd, b, 10, &p, sizeof p, vs->w, vs->h, nv);
     }
     conv_push cp = {geom->nv * 3, 1.0f / o->grad_scale};
     gpu_buf cb[2] = {gr->gcol_fixed, gcol};
-    gpu_cmd_dispatch(s, GPU_OP_render_fixed_to_float, cb, 2, &cp, sizeof cp, geom->nv * 3, 1, 1);
+    gpu_cmd_dispatch(s, words ? GPU_OP_render_fixed_to_float_w32 : GPU_OP_render_fixed_to_float, cb, 2, &cp, sizeof cp,
+                     geom->nv * 3, 1, 1);
     if (gr->disp) {
         conv_push op = {geom->nv, 1.0f / o->grad_scale};
         gpu_buf ob[3] = {gr->gpos_fixed, geom->nrm, goff};
-        gpu_cmd_dispatch(s, GPU_OP_render_pos_grad_to_offset, ob, 3, &op, sizeof op, geom->nv, 1, 1);
+        gpu_cmd_dispatch(s, words ? GPU_OP_render_pos_grad_to_offset_w32 : GPU_OP_render_pos_grad_to_offset, ob, 3, &op,
+                         sizeof op, geom->nv, 1, 1);
     }
 }
 

@@ -30,8 +30,13 @@ int tu_gpu_setup(void **state)
         return -1;
     }
     seen_messages = 0;
-    /* The *_lanes16 entries (tests/CMakeLists.txt) run llvmpipe at 512 bits so the 16-lane CPU
-     * kernels are the ones tested: a run that silently fell back to 8 lanes would test nothing new. */
+    /* The *_lanes16 / *_lanes4 entries (tests/CMakeLists.txt) run llvmpipe at 512 / 128 bits so the
+     * kernel choices for those sizes are the ones tested: a run that silently fell back to 8 lanes
+     * would test nothing new. Likewise a *_noi64 entry must get the 32-bit-word kernels. */
+    if (getenv("T2S_NO_INT64") && strcmp(getenv("T2S_NO_INT64"), "0") && !gpu_get_profile(tu_gpu)->fixed_words) {
+        fprintf(stderr, "T2S_NO_INT64 is set but the profile kept the 64-bit kernels\n");
+        return -1;
+    }
     const char *want = getenv("T2S_TEST_SUBGROUP");
     if (want && *want) {
         const gpu_profile *p = gpu_get_profile(tu_gpu);

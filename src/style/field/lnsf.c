@@ -202,7 +202,8 @@ int t2s_lnsf_fuse_emb_grad = 0;
 static void relu_bwd_bias_emb(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *h, nn_tensor *g)
 {
     const t2s_lnsf_layout *L = &l->lay;
-    if (!fused_rows(l) || !t2s_lnsf_fuse_emb_grad) {
+    /* the fused pass sums in int64 registers: devices without shaderInt64 take the scatter */
+    if (!fused_rows(l) || !t2s_lnsf_fuse_emb_grad || !gpu_get_profile(l->gpu)->int64) {
         relu_bwd_bias(l, s, h, g, L->b[1]);
         nn_tensor de = gv(l, L->emb, l->cfg.n_parts, W);
         nn_embedding_bwd(s, R->part, g, &l->emb_acc, &de, 0);

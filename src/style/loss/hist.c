@@ -71,12 +71,14 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     p->hw = (uint32_t)hw;
     p->nchunk = nchunk;
     p->n_hist = d->pooled ? 1 : d->batch;
-    int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle; /* hist_kprep: 64-bit stores; hist_bwd_mm: 8-lane tiles */
+    /* hist_bwd_mm shares G rows across 8 lanes of a subgroup: any size that is a multiple of 8
+     * (8 to 64); 4-lane devices (SwiftShader, llvmpipe at 128 bits) take the direct kernels */
+    int mm_ok = prof->subgroup_size >= 8 && prof->subgroup_size % 8 == 0 && prof->subgroup_shuffle;
     p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && mm_ok);
     if (p->mm && !mm_ok) {
         t2s_hist_plan_destroy(p);
-        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need shaderInt64 and subgroups of >= 8 lanes (device: int64 %d, subgroup %u)",
-                        prof->int64, prof->subgroup_size);
+        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need subgroups of a multiple of 8 lanes with "
+                        "shuffles (device: %u lanes, shuffle %d)", prof->subgroup_size, prof->subgroup_shuffle);
     }
     uint32_t cap_px = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
     uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
@@ -133,7 +135,8 @@ static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gp
     uint32_t np4 = (np + 3) & ~3u;
     struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
     gpu_buf kb[3] = {images, m, p->kv};
-    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_fwd, kb, 3, &pc, sizeof pc, np4, nb, 1);
+    gpu_cmd_dispatch(seq, gpu_get_profile(p->gpu)->int64 ? GPU_OP_hist_kprep_fwd : GPU_OP_hist_kprep_fwd_w32, kb, 3, &pc,
+                     sizeof pc, np4, nb, 1);
     uint32_t g0 = p0 / HIST_CHUNK, nfull = np / HIST_CHUNK, rem = np % HIST_CHUNK;
     for (uint32_t bl = 0; bl < nb; bl++) {
         for (int tail = 0; tail < 2; tail++) {
@@ -160,7 +163,8 @@ static void record_mm_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, g
     uint32_t np4 = (np + 3) & ~3u;
     struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
     gpu_buf kb[3] = {images, m, p->kv};
-    gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_bwd, kb, 3, &pc, sizeof pc, np4, nb, 1);
+    gpu_cmd_dispatch(seq, gpu_get_profile(p->gpu)->int64 ? GPU_OP_hist_kprep_bwd : GPU_OP_hist_kprep_bwd_w32, kb, 3, &pc,
+                     sizeof pc, np4, nb, 1);
     struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pm = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask,
         (uint32_t)(accumulate != 0), (uint32_t)p->d.pooled};
     gpu_buf mb[5] = {images, m, p->grad, p->kv, dimages};
