@@ -50,6 +50,10 @@ foreach(src ${T2S_TEST_SOURCES})
   endif()
 endforeach()
 
+# lavapipe against a second Vulkan implementation (T2S_SECOND_ICD): tools/test-swiftshader.sh
+# runs it (label swiftshader, left out of the main ctest run), with SwiftShader's ICD.
+set_tests_properties(test_stylize_second_device PROPERTIES LABELS swiftshader TIMEOUT 1200)
+
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.
 set_tests_properties(test_stylize_kill PROPERTIES TIMEOUT 2400)
 

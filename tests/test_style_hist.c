@@ -106,8 +106,15 @@ static void test_ref_matmul_kernels(void **st)
 {
     const gpu_profile *prof = gpu_get_profile(tu_gpu);
     if (prof->subgroup_size % 8 || !prof->subgroup_shuffle) {
-        tu_skip_note(0, "matmul kernels need subgroups of a multiple of 8 lanes (device: %u)", prof->subgroup_size);
-        skip();
+        /* 4-lane devices (the *_lanes4 entry, SwiftShader): the plan refuses the matmul kernels
+         * and the device's own choice is the direct ones (test_ref_per_image) */
+        t2s_hist_desc d = {3, 37, 29, 0, 1, 2};
+        t2s_hist_plan *p = NULL;
+        assert_int_equal(t2s_hist_plan_create(tu_gpu, &d, &p), T2S_E_USAGE);
+        assert_null(p);
+        assert_non_null(strstr(t2s_last_error(), "multiple of 8 lanes"));
+        t2s_clear_error();
+        return;
     }
     check_against_ref(1, 0, 2);
     check_against_ref(0, 1, 2);

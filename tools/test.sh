@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up (tools/bootstrap.sh), build, and run every test with ctest on the default Vulkan device
-# (lavapipe on a machine without a GPU) with the Khronos validation layer on; then build host
+# (lavapipe on a machine without a GPU) with the Khronos validation layer on, and a subset on
+# SwiftShader (tools/test-swiftshader.sh); then build host
 # code with AddressSanitizer + UBSan in build-asan/ and run the host tests there (with the fuzz
 # regression inputs); last, fuzz every parser harness with libFuzzer for $T2S_FUZZ_SECONDS
 # (default 15) each in build-fuzz/ (tools/fuzz.sh; T2S_FUZZ_SECONDS=0 skips that step).
@@ -14,7 +15,14 @@ echo "== tests (build/, validation layer on)"
 # every run starts from empty caches (pipelines, segmentations, eigenfunctions), so no test
 # passes on what an earlier run or an older build left there
 rm -rf build/test-cache build-asan/test-cache
-ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900
+ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900 -LE swiftshader
+
+# the CI subset again on a second Vulkan implementation, SwiftShader (77: its ICD is absent
+# here, which fails under CI=true)
+echo "== tests on SwiftShader (tools/test-swiftshader.sh)"
+rc=0
+T2S_JOBS=$jobs tools/test-swiftshader.sh build || rc=$?
+if [ "$rc" -eq 77 ]; then echo "== SwiftShader: SKIPPED"; elif [ "$rc" -ne 0 ]; then exit "$rc"; fi
 
 echo "== host tests under AddressSanitizer + UBSan (build-asan/)"
 host_tests="text2scene make_demo_scene $(cd tests && ls test_host_*.c | sed 's/\.c$//' | tr '\n' ' ')"

@@ -34,7 +34,8 @@ typedef struct t2s_hist_desc {
     int has_mask;                  /* 1: a batch x height x width weight buffer is given */
     int kernels;                   /* 0: by device; 1: direct kernels (GPUs: hardware broadcast
                                       of uniform loads); 2: matmul formulation (CPU devices such
-                                      as llvmpipe; needs shaderInt64 and subgroups of >= 8).
+                                      as llvmpipe; needs subgroups of a multiple of 8 lanes:
+                                      elsewhere the plan is refused, T2S_E_USAGE).
                                       Tests pin both to check each against the reference. */
 } t2s_hist_desc;
 

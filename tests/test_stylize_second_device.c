@@ -1,0 +1,142 @@
+/* The same tiny stylize on lavapipe and on a second Vulkan implementation (T2S_SECOND_ICD, an ICD
+ * manifest; tools/test-swiftshader.sh sets it to SwiftShader's), colour-only (the demo) and with a
+ * tiny random CLIP model through every stage: the final L_hist agrees within 2 % and the
+ * overview (grey before | stylized after, sRGB in [0, 1]) within a mean absolute difference of
+ * OVERVIEW_MAD. The two implementations round differently (fused multiply-adds, their own exp,
+ * log, pow and sqrt, other summation orders in their subgroup and atomic scheduling), so bytes
+ * differ; over the tiny preset's few hundred optimiser steps those differences stay at the
+ * level of the learned colours' last few bits to a few 1/255 steps, far below what a wrong
+ * kernel gives (a broken scatter or visibility pass moves whole parts by tenths).
+ * Skips (77) where T2S_SECOND_ICD is unset or names no file. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cjson/cJSON.h>
+
+#include "testutil.h"
+#include "io/image.h"
+
+#define LHIST_REL_TOL 0.02
+#define OVERVIEW_MAD 0.02 /* mean over every pixel and RGB channel of |a - b|, sRGB in [0, 1] */
+
+static char tmp[512];
+static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
+static const char *lavapipe_icd = "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json";
+
+static int setup(void **state)
+{
+    if (!getenv("T2S_TOOL")) return -1;
+    return tu_tmpdir(tmp, sizeof tmp) ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    tu_rmtree(tmp);
+    return 0;
+}
+
+static const char *second_icd(void)
+{
+    const char *icd = getenv("T2S_SECOND_ICD");
+    if (!icd || !*icd || access(icd, R_OK)) {
+        tu_skip_note(0, "T2S_SECOND_ICD names no ICD manifest (tools/test-swiftshader.sh sets it)");
+        return NULL;
+    }
+    if (access(lavapipe_icd, R_OK)) {
+        tu_skip_note(0, "lavapipe's ICD manifest %s is absent", lavapipe_icd);
+        return NULL;
+    }
+    return icd;
+}
+
+static double hist_after(const char *dir)
+{
+    cJSON *sum = tu_read_json(dir, "summary.json");
+    const cJSON *v = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "hist_after");
+    if (!cJSON_IsNumber(v)) fail_msg("%s/summary.json: no losses.hist_after", dir);
+    double h = v->valuedouble;
+    cJSON_Delete(sum);
+    return h;
+}
+
+static double overview_mad(const char *a_dir, const char *b_dir)
+{
+    char pa[700], pb[700];
+    snprintf(pa, sizeof pa, "%s/renders/overview.png", a_dir);
+    snprintf(pb, sizeof pb, "%s/renders/overview.png", b_dir);
+    t2s_image a = {0}, b = {0};
+    if (t2s_image_load(pa, &a) != T2S_OK || t2s_image_load(pb, &b) != T2S_OK) fail_msg("%s", t2s_last_error());
+    if (a.w != b.w || a.h != b.h) fail_msg("overview sizes differ: %ux%u, %ux%u", a.w, a.h, b.w, b.h);
+    double sum = 0;
+    for (size_t i = 0; i < (size_t)a.w * a.h; i++)
+        for (int c = 0; c < 3; c++) sum += fabs((double)a.px[4 * i + c] - b.px[4 * i + c]);
+    double mad = sum / (3.0 * a.w * a.h);
+    t2s_image_free(&a), t2s_image_free(&b);
+    return mad;
+}
+
+/* args on lavapipe and on the second device (each with its own empty cache), then compare */
+static void compare(const char *name, const char *args, const char *icd)
+{
+    char out[2][700], env[2000], a[4096], err[8192];
+    for (int k = 0; k < 2; k++) {
+        snprintf(out[k], sizeof out[k], "%s/%s_%s", tmp, name, k ? "second" : "lavapipe");
+        snprintf(env, sizeof env, "VK_ICD_FILENAMES=%s VK_DRIVER_FILES=%s XDG_CACHE_HOME=%s/cache_%s_%d XDG_DATA_HOME=%s/data",
+                 k ? icd : lavapipe_icd, k ? icd : lavapipe_icd, tmp, name, k, tmp);
+        snprintf(a, sizeof a, "%s --seed 7 --out %s", args, out[k]);
+        int rc = tu_run_tool(env, a, err, sizeof err);
+        if (rc != 0) {
+            if (strstr(err, "VK_KHR_push_descriptor"))
+                fail_msg("%s on %s: needs descriptor sets (VK_KHR_push_descriptor absent): %s", name, k ? icd : "lavapipe", err);
+            fail_msg("%s on %s: stylize failed (%d): %s", name, k ? icd : "lavapipe", rc, err);
+        }
+        if (strstr(err, "vulkan validation")) fail_msg("%s on %s: validation messages: %s", name, k ? icd : "lavapipe", err);
+    }
+    double h0 = hist_after(out[0]), h1 = hist_after(out[1]), mad = overview_mad(out[0], out[1]);
+    double rel = fabs(h1 - h0) / h0;
+    printf("%s: L_hist lavapipe %.6f, second device %.6f (%.3f %%); overview mean |difference| %.5f\n", name, h0, h1,
+           100 * rel, mad);
+    if (rel > LHIST_REL_TOL) fail_msg("%s: final L_hist differs by %.2f %% (> %.0f %%)", name, 100 * rel, 100 * LHIST_REL_TOL);
+    if (mad > OVERVIEW_MAD) fail_msg("%s: overview mean absolute difference %.4f > %.4f", name, mad, OVERVIEW_MAD);
+}
+
+static void test_demo_colour_only(void **state)
+{
+    const char *icd = second_icd();
+    if (!icd) skip();
+    char args[2048];
+    snprintf(args, sizeof args, "stylize %s/assets/demo/scene.json --target %s --style mid-century --preset tiny",
+             T2S_SOURCE_DIR, target);
+    compare("demo", args, icd);
+}
+
+static void test_tiny_random_clip(void **state)
+{
+    const char *icd = second_icd();
+    if (!icd) skip();
+    char model[700];
+    if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
+    char scene[600], json[2048], args[4096];
+    snprintf(scene, sizeof scene, "%s/small.json", tmp);
+    snprintf(json, sizeof json,
+             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
+             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
+             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
+             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+    tu_write_text(scene, json);
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --displacement --clip %s", scene,
+             target, model);
+    compare("clip", args, icd);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_demo_colour_only),
+        cmocka_unit_test(test_tiny_random_clip),
+    };
+    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+}
