@@ -35,7 +35,7 @@ fail() { echo "test-swiftshader: $*" >&2; exit 1; }
 
 [ -r "$icd" ] || skip "no SwiftShader ICD manifest at $icd (Debian package chromium)"
 lib=$(sed -n 's/.*"library_path" *: *"\([^"]*\)".*/\1/p' "$icd")
-case "$lib" in /*) ;; *) lib="$(dirname "$icd")/$lib" ;; esac
+case "$lib" in /*) ;; *) lib=$(realpath -m "$(dirname "$icd")/$lib") ;; esac
 [ -r "$lib" ] || skip "the SwiftShader ICD names $lib, which is absent"
 [ -x "$build/text2scene" ] || fail "no $build/text2scene: build first (tools/bootstrap.sh)"
 
