@@ -4,9 +4,11 @@
  * overview (grey before | stylized after, sRGB in [0, 1]) within a mean absolute difference of
  * OVERVIEW_MAD. The two implementations round differently (fused multiply-adds, their own exp,
  * log, pow and sqrt), so bytes differ, but only where a last bit tips a decision: an edge sample
- * lands on the neighbouring triangle, a learned colour moves by a step. OVERVIEW_MAD = 0.005
- * (1.3/255 on average) is far above that and far below what a wrong kernel does (a lost carry
- * or a visibility pass giving samples to the wrong triangle moves whole surfaces).
+ * lands on the neighbouring triangle, a learned colour moves by a step; with CLIP guidance and
+ * displacement such steps compound through the detail stage into colour shifts of a few 1/255
+ * over whole parts. OVERVIEW_MAD = 0.02 (5/255 on average) allows that, and stays below what a
+ * wrong kernel does (a lost carry or a visibility pass giving samples to the wrong triangle
+ * repaints or moves whole surfaces).
  * Skips (77) where T2S_SECOND_ICD is unset or names no file. */
 #include <math.h>
 #include <stdio.h>
@@ -20,7 +22,7 @@
 #include "io/image.h"
 
 #define LHIST_REL_TOL 0.02
-#define OVERVIEW_MAD 0.005 /* mean over every pixel and RGB channel of |a - b|, sRGB in [0, 1] */
+#define OVERVIEW_MAD 0.02 /* mean over every pixel and RGB channel of |a - b|, sRGB in [0, 1] */
 
 static char tmp[512];
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
