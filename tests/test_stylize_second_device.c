@@ -66,7 +66,7 @@ static double hist_after(const char *dir)
 
 static double overview_mad(const char *a_dir, const char *b_dir)
 {
-    char pa[700], pb[700];
+    char pa[800], pb[800];
     snprintf(pa, sizeof pa, "%s/renders/overview.png", a_dir);
     snprintf(pb, sizeof pb, "%s/renders/overview.png", b_dir);
     t2s_image a = {0}, b = {0};
