@@ -7,7 +7,11 @@ add_library(t2s_testlib STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/testutil.c)
 target_include_directories(t2s_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(t2s_testlib PUBLIC t2s_app t2s_ref PkgConfig::CMOCKA)
 set(T2S_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
-set(T2S_TEST_ENV "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
+# Every GPU test runs with the layer's synchronization validation on (read/write hazards between
+# dispatches and transfers are validation errors); the *_gpuav entries use GPU-assisted
+# validation alone (shader instrumentation is costly enough without the hazard tracking).
+set(T2S_TEST_ENV_BASE "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
+set(T2S_TEST_ENV "${T2S_TEST_ENV_BASE};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
 foreach(src ${T2S_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -34,6 +38,17 @@ foreach(src ${T2S_TEST_SOURCES})
     add_test(NAME ${name}_lanes16 COMMAND ${name})
     set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  endif()
+  # The op tests once more under GPU-assisted validation (the layer instruments every shader:
+  # out-of-bounds buffer reads and writes are reported as validation errors, which fail the test).
+  if(name MATCHES "^(test_nn_ops.*|test_render_.*|test_style_hist)$")
+    add_test(NAME ${name}_gpuav COMMAND ${name})
+    set_tests_properties(${name}_gpuav PROPERTIES
+                         ENVIRONMENT "${T2S_TEST_ENV_BASE};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_GPU_ASSISTED_EXT"
+                         TIMEOUT 900 LABELS "gpu;gpuav" SKIP_RETURN_CODE 77)
+  endif()
+  if(name STREQUAL "test_stylize_paper_shaped")
+    set_tests_properties(${name} PROPERTIES LABELS "gpu;slow" TIMEOUT 1800)
   endif()
 endforeach()
 

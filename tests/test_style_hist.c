@@ -28,26 +28,50 @@ static void free_out(run_out *o)
     free(o->dimg);
 }
 
-/* Forward + backward on the device in one recorded sequence. */
-static run_out run_gpu(const t2s_hist_desc *d, const float *img, const float *mask, const float *target, float scale)
+static gpu_buf upload_on(gpu_ctx *g, const float *x, size_t n)
+{
+    gpu_buf b = {0};
+    assert_int_equal(gpu_alloc(g, n * sizeof(float), &b), T2S_OK);
+    if (x) assert_int_equal(gpu_upload(g, b, 0, x, n * sizeof(float)), T2S_OK);
+    return b;
+}
+
+static float *download_on(gpu_ctx *g, gpu_buf b, size_t n)
+{
+    float *x = malloc(n * sizeof *x);
+    assert_non_null(x);
+    assert_int_equal(gpu_download(g, b, 0, x, n * sizeof *x), T2S_OK);
+    return x;
+}
+
+/* Forward + backward on device g in one recorded sequence. */
+static run_out run_gpu_on(gpu_ctx *g, const t2s_hist_desc *d, const float *img, const float *mask, const float *target,
+                          float scale)
 {
     size_t hw = (size_t)d->width * d->height, n_img = (size_t)d->batch * 3 * hw;
     t2s_hist_plan *p;
-    assert_int_equal(t2s_hist_plan_create(tu_gpu, d, &p), T2S_OK);
+    assert_int_equal(t2s_hist_plan_create(g, d, &p), T2S_OK);
     uint32_t nh = t2s_hist_count(p);
-    gpu_buf bi = tu_upload(img, n_img), bm = mask ? tu_upload(mask, d->batch * hw) : (gpu_buf){0};
-    gpu_buf bt = tu_upload(target, T2S_HIST_SIZE), bh = tu_alloc((size_t)nh * T2S_HIST_SIZE), bl = tu_alloc(nh);
-    gpu_buf bd = tu_alloc(n_img);
+    gpu_buf bi = upload_on(g, img, n_img), bm = mask ? upload_on(g, mask, d->batch * hw) : (gpu_buf){0};
+    gpu_buf bt = upload_on(g, target, T2S_HIST_SIZE), bh = upload_on(g, NULL, (size_t)nh * T2S_HIST_SIZE);
+    gpu_buf bl = upload_on(g, NULL, nh), bd = upload_on(g, NULL, n_img);
     gpu_seq *s;
-    assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+    assert_int_equal(gpu_seq_create(g, &s), T2S_OK);
     t2s_hist_record_forward(p, s, bi, bm, bt, bh, bl, scale);
     t2s_hist_record_backward(p, s, bi, bm, bd, 0);
     assert_int_equal(gpu_seq_run(s), T2S_OK);
-    run_out o = {tu_download(bh, (size_t)nh * T2S_HIST_SIZE), tu_download(bl, nh), tu_download(bd, n_img)};
+    run_out o = {download_on(g, bh, (size_t)nh * T2S_HIST_SIZE), download_on(g, bl, nh), download_on(g, bd, n_img)};
     gpu_seq_destroy(s);
-    gpu_free(tu_gpu, &bi); gpu_free(tu_gpu, &bm); gpu_free(tu_gpu, &bt);
-    gpu_free(tu_gpu, &bh); gpu_free(tu_gpu, &bl); gpu_free(tu_gpu, &bd);
+    gpu_free(g, &bi); gpu_free(g, &bm); gpu_free(g, &bt);
+    gpu_free(g, &bh); gpu_free(g, &bl); gpu_free(g, &bd);
     t2s_hist_plan_destroy(p);
+    if (gpu_validation_messages(g)) fail_msg("%u validation messages", gpu_validation_messages(g));
+    return o;
+}
+
+static run_out run_gpu(const t2s_hist_desc *d, const float *img, const float *mask, const float *target, float scale)
+{
+    run_out o = run_gpu_on(tu_gpu, d, img, mask, target, scale);
     tu_assert_no_validation_messages();
     return o;
 }
@@ -184,6 +208,71 @@ static void test_multi_pass_backward(void **st)
     check_ref_shape(2, 100, 80, 1, 0, 0);
 }
 
+/* A second context on the same device whose maxStorageBufferRange is lowered (T2S_MAX_STORAGE_RANGE). */
+static gpu_ctx *capped_gpu(const char *range)
+{
+    setenv("T2S_MAX_STORAGE_RANGE", range, 1);
+    gpu_options opt = {.device = NULL, .validate = gpu_validation_enabled(tu_gpu), .profile = 0};
+    char idx[16];
+    snprintf(idx, sizeof idx, "%u", gpu_device_index(tu_gpu));
+    opt.device = idx;
+    gpu_ctx *g = NULL;
+    t2s_status s = gpu_create(&opt, &g);
+    unsetenv("T2S_MAX_STORAGE_RANGE");
+    if (s != T2S_OK) fail_msg("capped context: %s", t2s_last_error());
+    return g;
+}
+
+/* Partials that do not fit one binding are folded window by window (src/style/loss/hist.c): with
+ * the binding range cut to 4 MiB (85 partial slots; the direct kernels' scratch capped too) the
+ * histograms, losses and gradients equal the unsplit plan's to the last bit: windows of whole
+ * images, a pooled histogram whose sum spans windows, and one image larger than a window. */
+static void check_split_same_bits(gpu_ctx *small, uint32_t batch, uint32_t w, uint32_t h, int pooled, int with_mask,
+                                  int kernels)
+{
+    t2s_hist_desc d = {batch, w, h, pooled, with_mask, kernels};
+    size_t hw = (size_t)w * h, n = (size_t)batch * 3 * hw;
+    float *img = make_images(&d, 71 + batch + pooled, -0.1f, 1.1f), *t = make_target(72), *mask = NULL;
+    if (with_mask) {
+        mask = malloc(batch * hw * sizeof *mask);
+        tu_fill_uniform(mask, batch * hw, 0, 1, 73);
+    }
+    run_out a = run_gpu(&d, img, mask, t, 0.5f), b = run_gpu_on(small, &d, img, mask, t, 0.5f);
+    uint32_t nh = pooled ? 1 : batch;
+    if (memcmp(a.hist, b.hist, (size_t)nh * T2S_HIST_SIZE * sizeof(float)) || memcmp(a.loss, b.loss, nh * sizeof(float)) ||
+        memcmp(a.dimg, b.dimg, n * sizeof(float)))
+        fail_msg("split plan differs from the unsplit one (%ux%ux%u pooled %d mask %d kernels %d): loss %.9g vs %.9g", batch, w,
+                 h, pooled, with_mask, kernels, a.loss[0], b.loss[0]);
+    free_out(&a); free_out(&b); free(img); free(t); free(mask);
+}
+
+static void test_split_windows_same_bits(void **st)
+{
+    gpu_ctx *small = capped_gpu("4M");
+    assert_int_equal(gpu_get_profile(small)->max_storage_range, 4u << 20);
+    const gpu_profile *prof = gpu_get_profile(tu_gpu);
+    int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle;
+    for (int kernels = 1; kernels <= (mm_ok ? 2 : 1); kernels++) {
+        check_split_same_bits(small, 12, 100, 80, 0, 1, kernels); /* 96 slots: windows of whole images */
+        check_split_same_bits(small, 12, 100, 80, 1, 0, kernels); /* one pooled sum over two windows */
+        check_split_same_bits(small, 1, 400, 300, 0, 0, kernels); /* 118 chunks of one image, two windows */
+    }
+    if (!mm_ok) tu_skip_note(0, "matmul kernels not run: device lacks int64 or 8-lane subgroups");
+    gpu_destroy(small);
+}
+
+/* A binding range too small for one chunk's scratch is a runtime failure (exit 1), not bad usage. */
+static void test_too_small_binding_is_runtime(void **st)
+{
+    gpu_ctx *tiny = capped_gpu("64K");
+    t2s_hist_desc d = {2, 64, 48, 0, 0, 1};
+    t2s_hist_plan *p = NULL;
+    assert_int_equal(t2s_hist_plan_create(tiny, &d, &p), T2S_E_RUNTIME);
+    assert_null(p);
+    assert_non_null(strstr(t2s_last_error(), "storage binding"));
+    gpu_destroy(tiny);
+}
+
 /* `text2scene hist A B --json`: the printed L_hist equals the reference on the decoded PNGs;
  * a missing file exits 1, a missing argument 2. */
 static float *planar_of(const char *path, t2s_hist_desc *d)
@@ -256,6 +345,8 @@ int main(void)
         cmocka_unit_test(test_empty_mask),
         cmocka_unit_test(test_large_image_passes),
         cmocka_unit_test(test_multi_pass_backward),
+        cmocka_unit_test(test_split_windows_same_bits),
+        cmocka_unit_test(test_too_small_binding_is_runtime),
         cmocka_unit_test(test_cli),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));

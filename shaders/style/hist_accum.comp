@@ -15,8 +15,10 @@
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Rows { float rows[]; };
 layout(std430, set = 0, binding = 1) readonly buffer V { vec4 vcol[]; };
-layout(std430, set = 0, binding = 2) writeonly buffer Part { float part[]; }; // B x nchunk x 3 x 64 x 64
-layout(push_constant) uniform Push { uint hw, b0, p0, np, nb, nchunk; } pc;
+// One partial per slot (image chunk, image-major) from slot0 on: the window of slots that the
+// plan's part buffer holds now (src/style/loss/hist.c).
+layout(std430, set = 0, binding = 2) writeonly buffer Part { float part[]; }; // window slots x 3 x 64 x 64
+layout(push_constant) uniform Push { uint b0, p0, np, nb, nchunk, slot0; } pc;
 void main()
 {
     uint j = gl_LocalInvocationID.x;
@@ -37,6 +39,6 @@ void main()
         [[unroll]] for (int r = 0; r < ROWS; r++) acc[r] = fma(rows[o + uint(r)], kv, acc[r]);
     }
     uint gchunk = (pc.p0 + first) / CHUNK;     // p0 is a multiple of CHUNK
-    uint out_base = (((pc.b0 + bl) * pc.nchunk + gchunk) * 3u + c) * 4096u + i0 * 64u + j;
+    uint out_base = (((pc.b0 + bl) * pc.nchunk + gchunk - pc.slot0) * 3u + c) * 4096u + i0 * 64u + j;
     [[unroll]] for (int r = 0; r < ROWS; r++) part[out_base + uint(r) * 64u] = acc[r];
 }

@@ -131,7 +131,12 @@ static t2s_status choose_device(gpu_ctx *ctx, const char *want)
             }
             continue;
         }
-        int rank = type_rank(p.deviceType);
+        uint64_t present = 0;
+        t2s_status qs = gpu_query_requirements(devs[i], &present);
+        if (qs != T2S_OK) { free(devs); return qs; }
+        /* a device that lacks a requirement is taken only when no device has them all: then
+         * create_device names what it lacks */
+        int rank = type_rank(p.deviceType) + (gpu_first_missing_requirement(present) < 0 ? 100 : 0);
         if (rank > best_rank) { best_rank = rank; best = (int)i; }
     }
     if (best < 0) {
@@ -145,18 +150,31 @@ static t2s_status choose_device(gpu_ctx *ctx, const char *want)
     return T2S_OK;
 }
 
-/* 1 when the device has the extension, 0 when not, -1 out of memory */
-static int has_device_ext(VkPhysicalDevice phys, const char *name)
+/* A size from the environment: bytes, or with a K/M/G suffix (binary). 0 when unset or malformed. */
+static uint64_t env_size(const char *name)
 {
-    uint32_t n = 0;
-    vkEnumerateDeviceExtensionProperties(phys, NULL, &n, NULL);
-    VkExtensionProperties *e = calloc(n ? n : 1, sizeof *e);
-    if (!e) return -1;
-    vkEnumerateDeviceExtensionProperties(phys, NULL, &n, e);
-    int found = 0;
-    for (uint32_t i = 0; i < n; i++) found |= !strcmp(e[i].extensionName, name);
-    free(e);
-    return found;
+    const char *v = getenv(name);
+    if (!v || !*v) return 0;
+    char *end;
+    unsigned long long n = strtoull(v, &end, 10);
+    int shift = *end == 'K' || *end == 'k' ? 10 : *end == 'M' || *end == 'm' ? 20 : *end == 'G' || *end == 'g' ? 30 : 0;
+    if (shift) end++;
+    if (*end || n == 0) {
+        T2S_WARN("%s=%s is not a size (bytes, or with K/M/G): ignored", name, v);
+        return 0;
+    }
+    return (uint64_t)n << shift;
+}
+
+/* T2S_MAX_STORAGE_RANGE and T2S_MAX_WORKGROUP_COUNT lower the device's limits, so that CI can run
+ * every plan that splits work at a device limit (batch chunks, windows, view groups) on lavapipe
+ * with the limits of a smaller device. Never raises a limit. */
+static void cap_limits_from_env(gpu_profile *p)
+{
+    uint64_t range = env_size("T2S_MAX_STORAGE_RANGE"), count = env_size("T2S_MAX_WORKGROUP_COUNT");
+    if (range && range < p->max_storage_range) p->max_storage_range = range;
+    for (int i = 0; i < 3; i++)
+        if (count && count < p->max_workgroup_count[i]) p->max_workgroup_count[i] = (uint32_t)count;
 }
 
 static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f11,
@@ -215,13 +233,31 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
         p->heap_device_local[i] = (mp.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) != 0;
     }
     p->prefer_shared_tiles = !p->is_cpu;
+    cap_limits_from_env(p);
 }
 
 static t2s_status create_device(gpu_ctx *ctx)
 {
+    /* the profile first: every refusal below names the device */
+    VkPhysicalDeviceVulkan12Features f12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceVulkan11Features f11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES, .pNext = &f12};
+    VkPhysicalDeviceFeatures2 f = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &f11};
+    vkGetPhysicalDeviceFeatures2(ctx->phys, &f);
+    fill_profile(ctx, &f11, &f12, &f);
+    uint64_t present;
+    T2S_TRY(gpu_query_requirements(ctx->phys, &present));
+    int missing = gpu_first_missing_requirement(present);
+    if (missing >= 0) {
+        uint32_t n;
+        const gpu_requirement *r = &gpu_requirements(&n)[missing];
+        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks %s, which text2scene needs for %s (see docs/requirements.md)",
+                        ctx->prof.device_name, r->vulkan_name, r->needed_for);
+    }
+
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(ctx->phys, &nq, NULL);
     VkQueueFamilyProperties *qf = calloc(nq ? nq : 1, sizeof *qf);
+    if (!qf) return T2S_NOMEM("calloc(VkQueueFamilyProperties)");
     vkGetPhysicalDeviceQueueFamilyProperties(ctx->phys, &nq, qf);
     int fam = -1;
     /* prefer a compute queue family; any family with compute works */
@@ -233,21 +269,6 @@ static t2s_status create_device(gpu_ctx *ctx)
     ctx->queue_family = (uint32_t)fam;
     ctx->prof.timestamps = qf[fam].timestampValidBits > 0;
     free(qf);
-
-    const int push_descriptors = has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
-    if (push_descriptors < 0) return T2S_NOMEM("calloc(VkExtensionProperties)");
-    if (!push_descriptors)
-        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks %s, which text2scene needs", ctx->prof.device_name,
-                        VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
-
-    VkPhysicalDeviceVulkan12Features f12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    VkPhysicalDeviceVulkan11Features f11 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES, .pNext = &f12};
-    VkPhysicalDeviceFeatures2 f = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, .pNext = &f11};
-    vkGetPhysicalDeviceFeatures2(ctx->phys, &f);
-    fill_profile(ctx, &f11, &f12, &f);
-    if (!f.features.shaderInt64 || !f12.shaderBufferInt64Atomics)
-        return t2s_fail(T2S_E_RUNTIME, "device '%s' lacks 64-bit integer atomics (shaderBufferInt64Atomics), which "
-                        "the rasterizer and deterministic gradient scatter need", ctx->prof.device_name);
 
     /* enable only what the kernels use */
     VkPhysicalDeviceVulkan12Features e12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES,
@@ -360,6 +381,13 @@ t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count)
         out[i].type_name = type_name(p.properties.deviceType);
         out[i].api_version = p.properties.apiVersion;
         snprintf(out[i].driver, sizeof out[i].driver, "%.120s %.120s", p12.driverName, p12.driverInfo);
+        t2s_status qs = gpu_query_requirements(devs[i], &out[i].present);
+        if (qs != T2S_OK) {
+            free(devs);
+            vkDestroyInstance(inst, NULL);
+            return qs;
+        }
+        out[i].missing = gpu_first_missing_requirement(out[i].present);
         (*count)++;
     }
     free(devs);

@@ -8,6 +8,8 @@
  *   T2S_VALIDATE=1                     enable VK_LAYER_KHRONOS_validation; every message is
  *                                      logged to stderr and counted (gpu_validation_messages)
  *   T2S_PROFILE=1                      timestamp every dispatch; per-op table on stderr at exit
+ *   T2S_MAX_STORAGE_RANGE=<n>[K|M|G]   lower maxStorageBufferRange (tests: the plans that split work
+ *   T2S_MAX_WORKGROUP_COUNT=<n>        at a limit run split on any device); lower maxComputeWorkGroupCount
  */
 #ifndef T2S_GPU_GPU_H
 #define T2S_GPU_GPU_H
@@ -58,12 +60,29 @@ typedef struct gpu_options {
     int profile;         /* -1: from T2S_PROFILE, 0 off, 1 on */
 } gpu_options;
 
+/* What text2scene needs from a device, and what it falls back to without (src/gpu/requirements.def). */
+enum {
+#define GPU_REQ(id, kind, vulkan_name, needed_for, fallback) GPU_REQ_##id,
+#include "gpu/requirements.def"
+#undef GPU_REQ
+    GPU_REQ_COUNT
+};
+typedef struct gpu_requirement {
+    const char *id, *kind, *vulkan_name, *needed_for;
+    const char *fallback; /* NULL: required */
+} gpu_requirement;
+const gpu_requirement *gpu_requirements(uint32_t *count);
+/* The first required row (table order) whose bit is clear in present; -1 when none is missing. */
+int gpu_first_missing_requirement(uint64_t present);
+
 /* One line per physical device, for `text2scene info` (no context needed). */
 typedef struct gpu_device_desc {
     char name[256];
     const char *type_name;
     uint32_t api_version;
     char driver[256];
+    uint64_t present; /* bit GPU_REQ_x: the device has requirement x */
+    int missing;      /* gpu_first_missing_requirement(present): -1 when text2scene can use it */
 } gpu_device_desc;
 t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count);
 

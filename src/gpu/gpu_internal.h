@@ -19,6 +19,9 @@
 
 const char *gpu_vk_result_name(VkResult r);
 
+/* Which rows of src/gpu/requirements.def the device has (bit GPU_REQ_x). */
+t2s_status gpu_query_requirements(VkPhysicalDevice phys, uint64_t *present);
+
 /* Chunks can also be read through uniform texel buffer views (bindings the SPIR-V declares as samplerBuffer). */
 #define GPU_TEXEL_USAGE VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT
 

@@ -108,7 +108,7 @@ t2s_status t2s_viewset_create_grouped(gpu_ctx *g, uint32_t n_view, uint32_t w, u
     const gpu_profile *p = gpu_get_profile(g);
     uint64_t per_view = (uint64_t)w * h * ss * ss * 16; /* the barycentric buffer: the largest per sample */
     if (per_view > p->max_storage_range)
-        return t2s_fail(T2S_E_USAGE, "render: %ux%u with supersampling %u needs %llu MiB per view, more than the device "
+        return t2s_fail(T2S_E_RUNTIME, "render: %ux%u with supersampling %u needs %llu MiB per view, more than the device "
                         "binds (%llu MiB)", w, h, ss, (unsigned long long)(per_view >> 20),
                         (unsigned long long)(p->max_storage_range >> 20));
     out->gpu = g;

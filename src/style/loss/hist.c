@@ -8,7 +8,14 @@
  *    of HIST_CHUNK pixels; backward S = G · V, S' = G · V' as register tiles in hist_bwd_mm,
  *    fused with the per-pixel chain rule. llvmpipe does not turn uniform loads inside loops into broadcasts,
  *    so the direct kernels spend their time in loads; the gemm's register tiles do not.
- * Both write per-chunk partials that hist_reduce sums in a fixed order: bit-identical runs. */
+ * Both write per-chunk partials that hist_reduce sums in a fixed order: bit-identical runs.
+ *
+ * Device limits: the partials of a whole batch (48 KiB per image chunk) can exceed one binding
+ * (20 images of 448x448 are 192 MiB; lavapipe binds 128 MiB). The partial buffer is then a window
+ * of slots (one slot = one image chunk, image-major): passes fill the window in slot order and
+ * hist_reduce folds each full window into the raw histograms, continuing each sum where the
+ * previous window left it. The additions happen in the same order as with one window, so the
+ * result is the same to the last bit. Scratch buffers are capped by the binding range too. */
 #include "style/loss/hist.h"
 
 #include "nn/ops.h"
@@ -21,6 +28,7 @@
 #define ROW_BYTES (192u * 4u)     /* per pixel: 3 channels x 64 row weights */
 #define SCRATCH_CAP (64u << 20)   /* row-weight scratch per pass: bounded, well under 128 MiB */
 #define MM_PX_BYTES (384u * 4u)   /* matmul path, per pixel: 3 channels x (64 + 64) kernel values */
+#define SLOT_BYTES (T2S_HIST_SIZE * 4u) /* one partial histogram */
 #define MM_CAP (4u << 20)         /* matmul path: kernel-value scratch per pass (2048 pixels), small
                                      enough to stay in cache between hist_kprep and its readers
                                      (measured: 48 MiB passes 1.4x slower, 8-16 MiB a little) */
@@ -31,6 +39,8 @@ struct t2s_hist_plan {
     uint32_t hw, n_hist, nchunk;
     int mm;                      /* 1: matmul formulation (CPU devices), 0: direct kernels */
     uint32_t pass_imgs, pass_px; /* a pass covers pass_imgs whole images, or pass_px of one */
+    uint32_t win_slots;          /* partial histograms the part buffer holds (one binding) */
+    uint32_t win0, win1;         /* recording: slots [win0, win1) are in the part buffer now */
     gpu_buf rows, vcol, part, raw, grad, loss;
     gpu_buf kv;                  /* matmul path: kernel values of one pass */
     uint64_t bytes;
@@ -60,10 +70,14 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     const gpu_profile *prof = gpu_get_profile(gpu);
     uint64_t hw = (uint64_t)d->width * d->height;
     uint32_t nchunk = (uint32_t)((hw + HIST_CHUNK - 1) / HIST_CHUNK);
-    uint64_t part_bytes = (uint64_t)d->batch * nchunk * T2S_HIST_SIZE * 4;
-    if (hw > 0x7fffffffu || part_bytes > prof->max_storage_range || (uint64_t)d->batch * 3 * hw * 4 > prof->max_storage_range)
-        return t2s_fail(T2S_E_USAGE, "histogram loss: %u images of %ux%u are too large for one device binding",
-                        d->batch, d->width, d->height);
+    uint64_t range = prof->max_storage_range, img_bytes = (uint64_t)d->batch * 3 * hw * 4;
+    if (hw > 0x7fffffffu || img_bytes > range)
+        return t2s_fail(T2S_E_RUNTIME, "histogram loss: %u images of %ux%u (%llu MiB) do not fit the device's %llu MiB "
+                        "storage binding (the caller's image buffer is bound whole)", d->batch, d->width, d->height,
+                        (unsigned long long)(img_bytes >> 20), (unsigned long long)(range >> 20));
+    uint64_t slots = (uint64_t)d->batch * nchunk, win = range / SLOT_BYTES;
+    if (win > slots) win = slots;
+    uint64_t part_bytes = win * SLOT_BYTES;
     t2s_hist_plan *p = calloc(1, sizeof *p);
     if (!p) return T2S_NOMEM("allocation");
     p->gpu = gpu;
@@ -71,22 +85,40 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     p->hw = (uint32_t)hw;
     p->nchunk = nchunk;
     p->n_hist = d->pooled ? 1 : d->batch;
+    if ((uint64_t)p->n_hist * SLOT_BYTES > range) {
+        uint32_t n = p->n_hist;
+        free(p);
+        return t2s_fail(T2S_E_RUNTIME, "histogram loss: %u histograms (%llu MiB) do not fit the device's %llu MiB storage "
+                        "binding: score fewer images per call", n, (unsigned long long)((uint64_t)n * SLOT_BYTES >> 20),
+                        (unsigned long long)(range >> 20));
+    }
     int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle; /* hist_kprep: 64-bit stores; hist_bwd_mm: 8-lane tiles */
     p->mm = d->kernels == 2 || (d->kernels == 0 && prof->is_cpu && mm_ok);
     if (p->mm && !mm_ok) {
         t2s_hist_plan_destroy(p);
-        return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need shaderInt64 and subgroups of >= 8 lanes (device: int64 %d, subgroup %u)",
+        return t2s_fail(T2S_E_RUNTIME, "histogram loss: the matmul kernels need shaderInt64 and subgroups of >= 8 lanes (device: int64 %d, subgroup %u)",
                         prof->int64, prof->subgroup_size);
     }
-    uint32_t cap_px = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
+    uint64_t px_bytes = p->mm ? MM_PX_BYTES : ROW_BYTES, cap = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
+    if (cap > range / px_bytes) cap = range / px_bytes; /* each scratch buffer is one binding */
+    uint32_t cap_px = (uint32_t)cap;
     uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
-    if (hw_pad <= cap_px) {
+    p->win_slots = (uint32_t)win;
+    if (hw_pad <= cap_px && nchunk <= win) {
         p->pass_imgs = cap_px / hw_pad;
+        if (p->pass_imgs > win / nchunk) p->pass_imgs = (uint32_t)(win / nchunk);
         if (p->pass_imgs > d->batch) p->pass_imgs = d->batch;
         p->pass_px = (uint32_t)hw;
     } else {
+        uint32_t pass_chunks = cap_px / HIST_CHUNK; /* sub-image passes start on chunk bounds */
+        if (pass_chunks > win) pass_chunks = (uint32_t)win;
         p->pass_imgs = 1;
-        p->pass_px = cap_px / HIST_CHUNK * HIST_CHUNK; /* sub-image passes start on chunk bounds */
+        p->pass_px = pass_chunks * HIST_CHUNK;
+    }
+    if (!p->pass_px || !p->pass_imgs) {
+        t2s_hist_plan_destroy(p);
+        return t2s_fail(T2S_E_RUNTIME, "histogram loss: the device's %llu MiB storage binding cannot hold one chunk of "
+                        "%u pixels", (unsigned long long)(range >> 20), HIST_CHUNK);
     }
     uint64_t px = (uint64_t)p->pass_imgs * ((p->pass_px + 3) & ~3u);
     t2s_status s;
@@ -141,7 +173,7 @@ static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gp
             if (!k || !nbat) continue;
             uint32_t u_off = bl * 384 * np4 + c0 * HIST_CHUNK;
             nn_tensor u = at(p->kv, u_off), v = at(p->kv, u_off + 64 * np4);
-            nn_tensor c = at(p->part, (((b0 + bl) * p->nchunk + g0 + c0) * 3) * 4096);
+            nn_tensor c = at(p->part, ((b0 + bl) * p->nchunk + g0 + c0 - p->win0) * T2S_HIST_SIZE);
             nn_gemm_desc d = {.m = 64, .n = 64, .k = k, .batch = nbat * 3, .batch_inner = 3,
                               .a = {&u, np4, HIST_CHUNK, 128 * np4}, .b = {&v, np4, HIST_CHUNK, 128 * np4},
                               .c = {&c, 64, 3 * 4096, 4096}, .alpha = 1.0f, .flags = NN_TRANS_B, .act = NN_ACT_NONE};
@@ -167,16 +199,38 @@ static void record_mm_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, g
     gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_mm, mb, 5, &pm, sizeof pm, np4, nb, 1);
 }
 
+/* Fold the partials of slots [win0, win1) into the raw histograms they belong to, in slot order,
+ * continuing the sums of histograms that an earlier window began. */
+static void record_reduce(t2s_hist_plan *p, gpu_seq *seq)
+{
+    uint32_t per = (p->d.pooled ? p->d.batch : 1) * p->nchunk; /* slots per histogram */
+    uint32_t h0 = p->win0 / per, h1 = (p->win1 - 1) / per + 1;
+    uint32_t max_nh = gpu_get_profile(p->gpu)->max_workgroup_count[0] / (T2S_HIST_SIZE / 64); /* groups of 64 lanes */
+    gpu_buf red_b[2] = {p->part, p->raw};
+    for (uint32_t h = h0; h < h1; h += max_nh) { /* histograms are independent: any split gives the same sums */
+        uint32_t nh = h1 - h < max_nh ? h1 - h : max_nh;
+        struct { uint32_t h0, nh, per, slot0, slot1; } rp = {h, nh, per, p->win0, p->win1};
+        gpu_cmd_dispatch(seq, GPU_OP_hist_reduce, red_b, 2, &rp, sizeof rp, nh * T2S_HIST_SIZE, 1, 1);
+    }
+}
+
 void t2s_hist_record_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf mask, gpu_buf target,
                              gpu_buf hist_out, gpu_buf loss_out, float grad_scale)
 {
     GPU_ASSERT(images.size >= (uint64_t)p->d.batch * 3 * p->hw * 4, "histogram loss: image buffer too small");
     GPU_ASSERT(hist_out.size >= (uint64_t)p->n_hist * T2S_HIST_SIZE * 4, "histogram loss: hist_out too small");
     gpu_buf m = mask_or(p, mask, images);
+    p->win0 = p->win1 = 0;
     for (uint32_t b0 = 0; b0 < p->d.batch; b0 += p->pass_imgs) {
         uint32_t nb = p->d.batch - b0 < p->pass_imgs ? p->d.batch - b0 : p->pass_imgs;
         for (uint32_t p0 = 0; p0 < p->hw; p0 += p->pass_px) {
             uint32_t np = p->hw - p0 < p->pass_px ? p->hw - p0 : p->pass_px;
+            uint32_t s0 = b0 * p->nchunk + p0 / HIST_CHUNK, s1 = s0 + (nb - 1) * p->nchunk + (np + HIST_CHUNK - 1) / HIST_CHUNK;
+            if (s1 - p->win0 > p->win_slots) { /* this pass does not fit behind the window's slots */
+                record_reduce(p, seq);
+                p->win0 = s0;
+            }
+            p->win1 = s1;
             if (p->mm) {
                 record_mm_forward(p, seq, images, m, b0, nb, p0, np);
                 continue;
@@ -184,15 +238,13 @@ void t2s_hist_record_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu
             struct { uint32_t hw, b0, p0, np, nb, extra; } pc = {p->hw, b0, p0, np, nb, (uint32_t)p->d.has_mask};
             gpu_buf prep_b[4] = {images, m, p->rows, p->vcol};
             gpu_cmd_dispatch(seq, GPU_OP_hist_prep, prep_b, 4, &pc, sizeof pc, np * nb, 1, 1);
-            pc.extra = p->nchunk;
+            struct { uint32_t b0, p0, np, nb, nchunk, slot0; } ac = {b0, p0, np, nb, p->nchunk, p->win0};
             gpu_buf acc_b[3] = {p->rows, p->vcol, p->part};
             uint32_t chunks = (np + HIST_CHUNK - 1) / HIST_CHUNK;
-            gpu_cmd_dispatch(seq, GPU_OP_hist_accum, acc_b, 3, &pc, sizeof pc, chunks * nb, 64 / HIST_ROWS, 3);
+            gpu_cmd_dispatch(seq, GPU_OP_hist_accum, acc_b, 3, &ac, sizeof ac, chunks * nb, 64 / HIST_ROWS, 3);
         }
     }
-    struct { uint32_t n_hist, per, nchunk; } rp = {p->n_hist, p->d.pooled ? p->d.batch : 1, p->nchunk};
-    gpu_buf red_b[2] = {p->part, p->raw};
-    gpu_cmd_dispatch(seq, GPU_OP_hist_reduce, red_b, 2, &rp, sizeof rp, p->n_hist * T2S_HIST_SIZE, 1, 1);
+    record_reduce(p, seq);
     int has_target = target.chunk != 0;
     if (has_target) GPU_ASSERT(target.size >= T2S_HIST_SIZE * 4, "histogram loss: target too small");
     struct { uint32_t has_target; float scale; } lp = {(uint32_t)has_target, grad_scale};

@@ -1,0 +1,115 @@
+/* The `paper` preset end to end on lavapipe with only the counts cut: every stage at the paper's
+ * sizes, poses and resolutions (structure search at 224 px over 20 poses, parts and base at
+ * 224 px with 4 views, 20 scene poses, the output stills at 2 x base.size = 448 px scored by
+ * L_hist, 1024 px textures, 120k-face subdivision, 128 eigenfunctions), colour-only and with a
+ * random CLIP whose image tower takes 224 px. The output stage's 20 stills of 448 x 448 once
+ * failed (their histogram partials exceed one 128 MiB binding); this runs that shape. Label slow:
+ * a few minutes on 2 cores (tests/CMakeLists.txt). */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include <cjson/cJSON.h>
+
+#include "nn/clip_random.h"
+#include "testutil.h"
+
+static char tmp[512];
+static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
+static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
+
+/* Counts cut to one of each, every size, pose count and resolution left at the paper's. */
+static const char *counts_cut =
+    "{\"structure.candidates\": 2, \"parts.iterations\": 1, \"parts.max_rounds\": 1, \"base.iterations\": 1,"
+    " \"detail.iterations\": 1, \"detail.crops\": 1, \"checkpoint_every\": 1}";
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static int exists(const char *dir, const char *rel)
+{
+    char p[1024];
+    struct stat st;
+    snprintf(p, sizeof p, "%s/%s", dir, rel);
+    return stat(p, &st) == 0 && st.st_size > 0;
+}
+
+/* A random CLIP at the paper's image size (224 px, patches of 32: 7 x 7 tokens), small elsewhere. */
+static const char *paper_sized_clip(char *model, size_t size)
+{
+    char vocab[1024];
+    if (!tu_shared_data("clip_tokenizer/vocab.json", vocab, sizeof vocab)) return NULL;
+    snprintf(model, size, "%s/clip224", tmp);
+    clip_config cfg;
+    clip_config_small(&cfg, 64, 2, 2, 224, 49408);
+    if (clip_random_write(model, &cfg, 13, CLIP_NAMING_HF, CLIP_DTYPE_F32) != T2S_OK) fail_msg("%s", t2s_last_error());
+    *strrchr(vocab, '/') = 0;
+    char cmd[3200];
+    snprintf(cmd, sizeof cmd, "cp '%s/vocab.json' '%s/merges.txt' '%s/'", vocab, vocab, model);
+    if (system(cmd) != 0) fail_msg("%s failed", cmd);
+    return model;
+}
+
+static void run_paper_shaped(const char *name, const char *clip_model)
+{
+    char cfg[600], out[600], args[4096], err[8192];
+    snprintf(cfg, sizeof cfg, "%s/counts.json", tmp);
+    tu_write_text(cfg, counts_cut);
+    snprintf(out, sizeof out, "%s/%s", tmp, name);
+    char clip_arg[800] = "";
+    if (clip_model) snprintf(clip_arg, sizeof clip_arg, " --clip %s", clip_model);
+    snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset paper --config %s --seed 3%s --out %s",
+             demo, target, cfg, clip_arg, out);
+    double t0 = now_s();
+    int rc = tu_run_tool(NULL, args, err, sizeof err);
+    double dt = now_s() - t0;
+    printf("paper-shaped %s: exit %d in %.0f s\n", name, rc, dt);
+    if (rc != 0) fail_msg("paper-shaped %s stylize failed (%d): %s", name, rc, err);
+    static const char *files[] = {"scene.glb", "summary.json", "report.html", "renders/scene_00_before.png",
+                                  "renders/scene_19_after.png", "objects/bed.glb"};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++)
+        if (!exists(out, files[i])) fail_msg("%s: missing output %s", name, files[i]);
+    cJSON *sum = tu_read_json(out, "summary.json");
+    const cJSON *losses = cJSON_GetObjectItem(sum, "losses");
+    const cJSON *hb = cJSON_GetObjectItem(losses, "hist_before"), *ha = cJSON_GetObjectItem(losses, "hist_after");
+    if (!cJSON_IsNumber(hb) || !cJSON_IsNumber(ha)) fail_msg("%s: summary.json lacks losses.hist_before/hist_after", name);
+    printf("paper-shaped %s: L_hist %.4f -> %.4f\n", name, hb->valuedouble, ha->valuedouble);
+    assert_true(cJSON_IsBool(cJSON_GetObjectItem(sum, "clip")));
+    assert_int_equal(cJSON_IsTrue(cJSON_GetObjectItem(sum, "clip")), clip_model != NULL);
+    if (clip_model) assert_true(cJSON_IsTrue(cJSON_GetObjectItem(sum, "detail_ran")));
+    cJSON_Delete(sum);
+    char glb[700];
+    snprintf(glb, sizeof glb, "%s/scene.glb", out);
+    tu_validate_gltf(glb);
+}
+
+static void test_paper_shaped_colour_only(void **state) { run_paper_shaped("colour", NULL); }
+
+static void test_paper_shaped_random_clip(void **state)
+{
+    char model[700];
+    if (!paper_sized_clip(model, sizeof model)) skip();
+    run_paper_shaped("clip", model);
+}
+
+int main(void)
+{
+    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
+    tu_tmpdir(tmp, sizeof tmp);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_paper_shaped_colour_only),
+        cmocka_unit_test(test_paper_shaped_random_clip),
+    };
+    const char *only = getenv("T2S_TEST_FILTER");
+    if (only && *only) cmocka_set_test_filter(only);
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    if (!failed) tu_rmtree(tmp);
+    return tu_exit(failed);
+}
