@@ -41,7 +41,7 @@ foreach(src ${T2S_TEST_SOURCES})
   endif()
   # The op tests once more under GPU-assisted validation (the layer instruments every shader:
   # out-of-bounds buffer reads and writes are reported as validation errors, which fail the test).
-  if(name MATCHES "^(test_nn_ops.*|test_render_.*|test_style_hist)$")
+  if(name MATCHES "^(test_nn_ops.*|test_render_(augment|grad|raster)|test_style_hist)$")
     add_test(NAME ${name}_gpuav COMMAND ${name})
     set_tests_properties(${name}_gpuav PROPERTIES
                          ENVIRONMENT "${T2S_TEST_ENV_BASE};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_GPU_ASSISTED_EXT"

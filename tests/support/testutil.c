@@ -16,13 +16,42 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <vulkan/vulkan.h>
+
 #include "core/fs.h"
 
 gpu_ctx *tu_gpu;
 static uint32_t seen_messages;
 
+/* GPU-assisted validation (the *_gpuav ctest entries) before Vulkan-ValidationLayers 1.3.250 does
+ * not track vkCmdPushDescriptorSetKHR (KhronosGroup/Vulkan-ValidationLayers#5321, fixed by #5744):
+ * every dispatch is reported as "UNASSIGNED-Descriptor uninitialized" and, with that muted, as
+ * "VUID-vkCmdDispatch-None-02706 ... Descriptor size is 1", whatever the buffers are. Such a run
+ * checks nothing, so it is a skip. Returns 1 (after the note) when this run is one. */
+static int gpu_assisted_unusable(void)
+{
+    const char *en = getenv("VK_LAYER_ENABLES");
+    if (!en || !strstr(en, "GPU_ASSISTED")) return 0;
+    uint32_t n = 0;
+    vkEnumerateInstanceLayerProperties(&n, NULL);
+    VkLayerProperties *props = calloc(n ? n : 1, sizeof *props);
+    if (!props) return 0;
+    vkEnumerateInstanceLayerProperties(&n, props);
+    uint32_t version = 0;
+    for (uint32_t i = 0; i < n; i++)
+        if (!strcmp(props[i].layerName, "VK_LAYER_KHRONOS_validation")) version = props[i].specVersion;
+    free(props);
+    if (!version || version >= VK_MAKE_API_VERSION(0, 1, 3, 250)) return 0;
+    tu_skip_note(0, "GPU-assisted validation: VK_LAYER_KHRONOS_validation %u.%u.%u predates push-descriptor tracking "
+                 "(Vulkan-ValidationLayers#5321; taken as fixed from 1.3.250); it reports 'UNASSIGNED-Descriptor uninitialized' "
+                 "on every dispatch, so this run would check nothing", VK_API_VERSION_MAJOR(version),
+                 VK_API_VERSION_MINOR(version), VK_API_VERSION_PATCH(version));
+    return 1;
+}
+
 int tu_gpu_setup(void **state)
 {
+    if (gpu_assisted_unusable()) exit(77);
     gpu_options opt = {.device = NULL, .validate = 1, .profile = -1};
     if (getenv("T2S_VALIDATE") && !strcmp(getenv("T2S_VALIDATE"), "0")) opt.validate = 0;
     if (gpu_create(&opt, &tu_gpu) != T2S_OK) {
