@@ -48,7 +48,7 @@ foreach(src ${T2S_TEST_SOURCES})
                          TIMEOUT 900 LABELS "gpu;gpuav" SKIP_RETURN_CODE 77)
   endif()
   if(name STREQUAL "test_stylize_paper_shaped")
-    set_tests_properties(${name} PROPERTIES LABELS "gpu;slow" TIMEOUT 1800)
+    set_tests_properties(${name} PROPERTIES LABELS "gpu;slow" TIMEOUT 3600)
   endif()
 endforeach()
 

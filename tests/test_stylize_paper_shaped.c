@@ -1,10 +1,10 @@
 /* The `paper` preset end to end on lavapipe with only the counts cut: every stage at the paper's
  * sizes, poses and resolutions (structure search at 224 px over 20 poses, parts and base at
  * 224 px with 4 views, 20 scene poses, the output stills at 2 x base.size = 448 px scored by
- * L_hist, 1024 px textures, 120k-face subdivision, 128 eigenfunctions), colour-only and with a
+ * L_hist, 1024 px textures, 120k-face subdivision), colour-only and with a
  * random CLIP whose image tower takes 224 px. The output stage's 20 stills of 448 x 448 once
- * failed (their histogram partials exceed one 128 MiB binding); this runs that shape. Label slow:
- * a few minutes on 2 cores (tests/CMakeLists.txt). */
+ * failed (their histogram partials exceed one 128 MiB binding); this runs that shape. Label slow
+ * (tests/CMakeLists.txt). */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,10 +21,13 @@ static char tmp[512];
 static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
-/* Counts cut to one of each, every size, pose count and resolution left at the paper's. */
+/* Counts cut to one of each, every size, pose count and resolution left at the paper's. The
+ * eigenfunction count is a count too: 128 of them on the 60k-vertex subdivided bed alone took
+ * minutes of the detail stage (a sparse eigensolve on the host, not a device limit); 16 keep the
+ * detail stage's device work at the paper's 120k faces and 224 px. */
 static const char *counts_cut =
     "{\"structure.candidates\": 2, \"parts.iterations\": 1, \"parts.max_rounds\": 1, \"base.iterations\": 1,"
-    " \"detail.iterations\": 1, \"detail.crops\": 1, \"checkpoint_every\": 1}";
+    " \"detail.iterations\": 1, \"detail.crops\": 1, \"detail.eigen_count\": 16, \"checkpoint_every\": 1}";
 
 static double now_s(void)
 {
