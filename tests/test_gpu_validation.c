@@ -1,10 +1,13 @@
 /* Every GPU test runs under the Khronos validation layer: check that it is really active when
  * T2S_VALIDATE=1 (so a clean test run means something), that the chosen device has what the
  * kernels need, and that the profile picks kernel variants by device type. */
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <vulkan/vulkan.h>
 
+#include "gpu/gpu_internal.h"
 #include "testutil.h"
 
 static void test_validation_layer_active(void **state)
@@ -62,12 +65,52 @@ static void test_op_table_rows_are_sane(void **state)
     }
 }
 
+/* The suite runs with synchronization validation (tests/CMakeLists.txt): a clean run means
+ * "0 hazards" only if the layer really reports one. Two fills of one range with no barrier
+ * between them (a write-after-write hazard) on a context of its own must be reported. */
+static void test_sync_validation_reports_a_hazard(void **state)
+{
+    const char *en = getenv("VK_LAYER_ENABLES");
+    if (!en || !strstr(en, "SYNCHRONIZATION")) {
+        tu_skip_note(0, "synchronization validation is not enabled (VK_LAYER_ENABLES)");
+        skip();
+    }
+    gpu_options opt = {.device = NULL, .validate = 1, .profile = 0};
+    char idx[16];
+    snprintf(idx, sizeof idx, "%u", gpu_device_index(tu_gpu));
+    opt.device = idx;
+    gpu_ctx *c;
+    assert_int_equal(gpu_create(&opt, &c), T2S_OK);
+    gpu_buf b;
+    assert_int_equal(gpu_alloc(c, 4096, &b), T2S_OK);
+    VkCommandBufferAllocateInfo ai = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO, .commandPool = c->pool,
+                                      .level = VK_COMMAND_BUFFER_LEVEL_PRIMARY, .commandBufferCount = 1};
+    VkCommandBuffer cb;
+    assert_int_equal(vkAllocateCommandBuffers(c->device, &ai, &cb), VK_SUCCESS);
+    VkCommandBufferBeginInfo bi = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    assert_int_equal(vkBeginCommandBuffer(cb, &bi), VK_SUCCESS);
+    VkBuffer vb = c->chunks[b.chunk - 1].buffer;
+    vkCmdFillBuffer(cb, vb, b.offset, 4096, 0);
+    vkCmdFillBuffer(cb, vb, b.offset, 4096, 1); /* no barrier: write after write */
+    assert_int_equal(vkEndCommandBuffer(cb), VK_SUCCESS);
+    VkSubmitInfo si = {.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO, .commandBufferCount = 1, .pCommandBuffers = &cb};
+    assert_int_equal(vkQueueSubmit(c->queue, 1, &si, VK_NULL_HANDLE), VK_SUCCESS);
+    assert_int_equal(vkQueueWaitIdle(c->queue), VK_SUCCESS);
+    vkFreeCommandBuffers(c->device, c->pool, 1, &cb);
+    uint32_t n = gpu_validation_messages(c);
+    gpu_free(c, &b);
+    gpu_destroy(c);
+    if (n == 0) fail_msg("synchronization validation is on but reported no hazard for two unordered fills");
+    printf("synchronization validation reported the planted hazard (%u message(s) above are expected)\n", n);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_validation_layer_active),
         cmocka_unit_test(test_profile_is_consistent),
         cmocka_unit_test(test_op_table_rows_are_sane),
+        cmocka_unit_test(test_sync_validation_reports_a_hazard),
     };
     return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }
