@@ -22,9 +22,9 @@ static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
 /* Counts cut to one of each, every size, pose count and resolution left at the paper's. The
- * eigenfunction count is a count too: 128 of them on the 60k-vertex subdivided bed alone took
- * minutes of the detail stage (a sparse eigensolve on the host, not a device limit); 16 keep the
- * detail stage's device work at the paper's 120k faces and 224 px. */
+ * eigenfunction count is cut too (16 of the paper's 128: the LNSF's input features, solved on
+ * the host); the detail stage's device work stays at the paper's 120k faces, 224 px and 16
+ * held-out views. */
 static const char *counts_cut =
     "{\"structure.candidates\": 2, \"parts.iterations\": 1, \"parts.max_rounds\": 1, \"base.iterations\": 1,"
     " \"detail.iterations\": 1, \"detail.crops\": 1, \"detail.eigen_count\": 16, \"checkpoint_every\": 1}";
