@@ -21,13 +21,15 @@ static char tmp[512];
 static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
-/* Counts cut to one of each, every size, pose count and resolution left at the paper's. The
- * eigenfunction count is cut too (16 of the paper's 128: the LNSF's input features, solved on
- * the host); the detail stage's device work stays at the paper's 120k faces, 224 px and 16
- * held-out views. */
+/* Counts cut to one of each, every size, pose count and resolution left at the paper's. Two more
+ * counts are cut: the eigenfunctions (16 of the paper's 128, the LNSF's input features, solved
+ * on the host) and the held-out views (2 of 16: with CLIP, scoring 16 held-out views before and
+ * after took most of the detail stage's 6.5 minutes per object on a loaded 2-core machine). The
+ * detail stage still renders at the paper's 120k faces and 224 px. */
 static const char *counts_cut =
     "{\"structure.candidates\": 2, \"parts.iterations\": 1, \"parts.max_rounds\": 1, \"base.iterations\": 1,"
-    " \"detail.iterations\": 1, \"detail.crops\": 1, \"detail.eigen_count\": 16, \"checkpoint_every\": 1}";
+    " \"detail.iterations\": 1, \"detail.crops\": 1, \"detail.eigen_count\": 16, \"views.heldout\": 2,"
+    " \"checkpoint_every\": 1}";
 
 static double now_s(void)
 {
