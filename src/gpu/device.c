@@ -280,8 +280,7 @@ static t2s_status create_device(gpu_ctx *ctx)
 
     /* push descriptors where the device has them (an extension before Vulkan 1.4), else
      * descriptor sets; T2S_DESCRIPTORS forces either */
-    const int have_push = has_device_ext(ctx->phys, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
-    if (have_push < 0) return T2S_NOMEM("calloc(VkExtensionProperties)");
+    const int have_push = (int)(present >> GPU_REQ_push_descriptor & 1);
     if (ctx->want_descriptors == 1 && !have_push)
         return t2s_fail(T2S_E_RUNTIME, "T2S_DESCRIPTORS=push, but device '%s' lacks %s", ctx->prof.device_name,
                         VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
