@@ -71,7 +71,7 @@ add_custom_target(t2s_html_entities DEPENDS ${T2S_GENERATED_DIR}/html_entities.i
 # core <- gpu <- nn;  core <- io <- geom;  core, gpu, io <- render;  all of them <- style <- app.
 # Each layer's sources are globbed from its folder and its subfolders (new files are picked up); the C reference
 # implementations and test-only shapes go to t2s_ref instead, which only the tests and the
-# tool's `bench` command link. tests/check_layers.py (test_host_layers) checks the includes
+# tool's `bench` command link. tests/check_layers.py (test_host_src_layers) checks the includes
 # against the same graph, and the link_check_<layer> targets link each layer's whole archive
 # against only what it declares, so a call that runs up the layers fails the build.
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)

@@ -1,64 +1,76 @@
-# Every tests/test_*.c is one ctest executable (cmocka). Tests run with the Khronos validation
+# Every tests/test_*.c is one ctest executable (cmocka), named as its file. Names, labels and how
+# to run one test or one case of it: docs/testing.md. Tests run with the Khronos validation
 # layer on (T2S_VALIDATE=1); the gpu test fixture fails a test on any validation message.
-# Tests label themselves by file name: test_host_* run without a GPU device (also under ASan);
-# all others need a Vulkan device (lavapipe in CI).
+# Labels: host (test_host_*: no Vulkan device, also run under ASan by tools/test.sh) or gpu (all
+# others: a Vulkan device, lavapipe in CI); e2e (the built tool run on whole scenes); slow
+# (T2S_SLOW_TESTS below): ctest -LE slow is the quick set.
 file(GLOB T2S_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 add_library(t2s_testlib STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/testutil.c)
 target_include_directories(t2s_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(t2s_testlib PUBLIC t2s_app t2s_ref PkgConfig::CMOCKA)
 set(T2S_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
+# XDG_*: the user's own caches and CLIP weights (the default folder) do not leak into tests.
 set(T2S_TEST_ENV "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
+# The CPU matmul tiles are built per subgroup size: llvmpipe runs 8 lanes at 256 bits (its
+# default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512), so the tests of the kernels that
+# depend on it run once more at 16 lanes as NAME_lanes16 (the fixture checks that they really do).
+set(T2S_LANES16_ENV "LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16")
+
+# t2s_add_test(NAME EXE [VAR=value ...]): a ctest entry running EXE with the tests' environment and
+# the extra variables. A binary with any skipped check exits 77 (tu_exit), which ctest shows as
+# skipped.
+function(t2s_add_test name exe)
+  set(env ${T2S_TEST_ENV} ${ARGN})
+  add_test(NAME ${name} COMMAND ${exe})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}" TIMEOUT 900 SKIP_RETURN_CODE 77)
+endfunction()
+
 foreach(src ${T2S_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE t2s_testlib)
-  add_test(NAME ${name} COMMAND ${name})
-  if(name MATCHES "^test_host_alloc_failures")
+  if(name MATCHES "^test_host_io_alloc_failures")
     # every allocation of the project's code goes through the failure-injecting wrappers
     target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/alloc_fail.c)
     target_link_options(${name} PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=free)
   endif()
-  set(props "${T2S_TEST_ENV}")
-  # XDG_DATA_HOME: the user's own CLIP weights (the default folder) do not leak into tests.
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${props}" TIMEOUT 900 SKIP_RETURN_CODE 77)
-  if(name MATCHES "^test_host_")
-    set_tests_properties(${name} PROPERTIES LABELS host)
-  else()
-    set_tests_properties(${name} PROPERTIES LABELS gpu)
+  if(NOT name STREQUAL "test_nn_ops") # below: one entry per group of ops
+    t2s_add_test(${name} ${name})
   endif()
-  # A binary with any skipped check exits 77 (tu_exit), which ctest shows as skipped.
-  # The CPU matmul tiles are built per subgroup size: llvmpipe runs 8 lanes at 256 bits (its
-  # default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512), so the tests of the kernels that
-  # depend on it run once more at 16 lanes (the fixture checks that they really do).
-  if(name MATCHES "^(test_nn_ops_matmul|test_nn_clip_gpu|test_style_hist)$")
-    add_test(NAME ${name}_lanes16 COMMAND ${name})
-    set_tests_properties(${name}_lanes16 PROPERTIES ENVIRONMENT "${props};LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16"
-                         TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
+  if(name MATCHES "^(test_nn_clip_gpu|test_style_hist)$")
+    t2s_add_test(${name}_lanes16 ${name} ${T2S_LANES16_ENV})
   endif()
 endforeach()
 
+# The generic op harness (tests/op_harness) belongs to test_nn_ops only. Its matmul descriptors
+# (every kernel variant, transpose mode and weight storage; also at 16 lanes) and attention are
+# entries of their own; test_nn_ops is every other op (T2S_TEST_OP, test_nn_ops.c's op filter).
+file(GLOB T2S_OP_HARNESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/op_harness/*.c)
+target_sources(test_nn_ops PRIVATE ${T2S_OP_HARNESS_SOURCES})
+target_include_directories(test_nn_ops PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+t2s_add_test(test_nn_ops test_nn_ops "T2S_TEST_OP=-matmul*,-attention*")
+t2s_add_test(test_nn_ops_attention test_nn_ops "T2S_TEST_OP=attention*")
+t2s_add_test(test_nn_ops_matmul test_nn_ops "T2S_TEST_OP=matmul*")
+t2s_add_test(test_nn_ops_matmul_lanes16 test_nn_ops "T2S_TEST_OP=matmul*" ${T2S_LANES16_ENV})
+
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.
-set_tests_properties(test_stylize_kill PROPERTIES TIMEOUT 2400)
+set_tests_properties(test_e2e_stylize_kill PROPERTIES TIMEOUT 2400)
 
 # The cluster deployment (deploy/): a real one-node Slurm cluster runs the array script (needs
 # slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the
 # Kubernetes manifest, container file and Slurm script are parsed and checked (python3-yaml).
-add_test(NAME test_slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm_array.sh)
-set_tests_properties(test_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 400 SKIP_RETURN_CODE 77 LABELS gpu)
+add_test(NAME test_deploy_slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm_array.sh)
+set_tests_properties(test_deploy_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 400 SKIP_RETURN_CODE 77)
 add_test(NAME test_host_deploy_files COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_deploy_files.py)
-set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 LABELS host)
+set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
 # Fuzz harnesses of the parsers: libFuzzer targets with T2S_FUZZ, else replay executables that
 # run the regression inputs and the seed corpus once in every test run.
 add_subdirectory(fuzz)
-# The generic op harness (tests/op_harness) belongs to test_nn_ops only.
-file(GLOB T2S_OP_HARNESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/op_harness/*.c)
-target_sources(test_nn_ops PRIVATE ${T2S_OP_HARNESS_SOURCES})
-target_include_directories(test_nn_ops PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The build-time reflection of the shaders (tools/spv_reflect) on shaders made to test it.
-add_test(NAME test_host_spv_reflect COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/spv_reflect/test_spv_reflect.sh
+add_test(NAME test_host_tools_spv_reflect COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/spv_reflect/test_spv_reflect.sh
          ${GLSLANG_VALIDATOR} $<TARGET_FILE:spv_reflect>)
-set_tests_properties(test_host_spv_reflect PROPERTIES TIMEOUT 60 LABELS host)
+set_tests_properties(test_host_tools_spv_reflect PROPERTIES TIMEOUT 60)
 
 # Includes against the layer graph that the libraries link by (CMakeLists.txt T2S_LAYER_DEPS_*)
 set(layer_args "")
@@ -66,19 +78,19 @@ foreach(layer ${T2S_LAYERS} app)
   string(REPLACE ";" "," d "${T2S_LAYER_DEPS_${layer}}")
   list(APPEND layer_args "${layer}=${d}")
 endforeach()
-add_test(NAME test_host_layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py
+add_test(NAME test_host_src_layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py
          ${CMAKE_SOURCE_DIR}/src ${layer_args}
          --ref-headers "nn/clip_ref.h,render/render_ref.h,geom/shapes.h,geom/geom_bench.h"
          --ref-users "(_ref\\.c|geom/shapes\\.c|geom/geom_bench\\.c|app/bench_[a-z_]+\\.c|app/cmd_bench\\.c)$")
-set_tests_properties(test_host_layers PROPERTIES TIMEOUT 60 LABELS host)
+set_tests_properties(test_host_src_layers PROPERTIES TIMEOUT 60)
 # The stylize stages call services only, never one another (nm on t2s_style's stage objects)
-add_test(NAME test_host_stages COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_stages.py
+add_test(NAME test_host_src_stages COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_stages.py
          ${CMAKE_SOURCE_DIR}/src/style $<TARGET_FILE:t2s_style> --nm ${CMAKE_NM})
-set_tests_properties(test_host_stages PROPERTIES TIMEOUT 60 LABELS host)
+set_tests_properties(test_host_src_stages PROPERTIES TIMEOUT 60)
 # The cache algorithm versions (tools/algo_versions.cmake) follow their sources
-add_test(NAME test_host_algo_versions COMMAND ${CMAKE_COMMAND} -DSCRIPT=${CMAKE_SOURCE_DIR}/tools/algo_versions.cmake
+add_test(NAME test_host_tools_algo_versions COMMAND ${CMAKE_COMMAND} -DSCRIPT=${CMAKE_SOURCE_DIR}/tools/algo_versions.cmake
          -DWORK=${CMAKE_BINARY_DIR}/test-algo-versions -P ${CMAKE_CURRENT_SOURCE_DIR}/test_algo_versions.cmake)
-set_tests_properties(test_host_algo_versions PROPERTIES TIMEOUT 60 LABELS host)
+set_tests_properties(test_host_tools_algo_versions PROPERTIES TIMEOUT 60)
 # Every ctest run starts from an empty cache folder (pipelines, segmentations, eigenfunctions):
 # no test passes on what an earlier run or an older build left there.
 add_test(NAME test_cache_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_BINARY_DIR}/test-cache)
@@ -86,3 +98,32 @@ set_tests_properties(test_cache_clean PROPERTIES FIXTURES_SETUP t2s_test_cache L
 get_property(t2s_all_tests DIRECTORY PROPERTY TESTS)
 list(REMOVE_ITEM t2s_all_tests test_cache_clean)
 set_tests_properties(${t2s_all_tests} PROPERTIES FIXTURES_REQUIRED t2s_test_cache)
+
+# Slow: over about 20 s alone on the 2-core development machine (ctest -j1; docs/testing.md has
+# the measured times); ctest -LE slow, the quick set, leaves them out.
+set(T2S_SLOW_TESTS
+    test_e2e_stylize test_e2e_stylize_kill test_e2e_stylize_structure test_e2e_stylize_texture
+    test_e2e_stylize_viewer test_e2e_edit test_e2e_batch_cluster test_e2e_clip_default_folder
+    test_deploy_slurm_array test_nn_clip_gpu_full test_nn_clip_gpu_lanes16 test_nn_ops_matmul
+    test_nn_ops_matmul_lanes16 test_host_app_cli_numbers
+    test_host_app_batch_shard test_host_geom_parts test_host_geom_uv_atlas test_host_geom_cli)
+# Labels by name (docs/testing.md): host or gpu, e2e, slow.
+foreach(t ${t2s_all_tests})
+  if(t MATCHES "^test_host_")
+    set(labels host)
+  else()
+    set(labels gpu)
+  endif()
+  if(t MATCHES "^test_(e2e|deploy)_")
+    list(APPEND labels e2e)
+  endif()
+  if(t IN_LIST T2S_SLOW_TESTS)
+    list(APPEND labels slow)
+  endif()
+  set_tests_properties(${t} PROPERTIES LABELS "${labels}")
+endforeach()
+foreach(t ${T2S_SLOW_TESTS})
+  if(NOT t IN_LIST t2s_all_tests)
+    message(FATAL_ERROR "T2S_SLOW_TESTS names ${t}, which is not a test")
+  endif()
+endforeach()

@@ -140,5 +140,5 @@ int main(void)
         cmocka_unit_test(test_barriers_only_on_hazards),
         cmocka_unit_test(test_large_allocations_get_own_chunk),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

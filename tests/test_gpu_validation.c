@@ -69,5 +69,5 @@ int main(void)
         cmocka_unit_test(test_profile_is_consistent),
         cmocka_unit_test(test_op_table_rows_are_sane),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -180,5 +180,5 @@ int main(void)
         cmocka_unit_test(test_hmap_string_keys),
         cmocka_unit_test(test_heap_pops_in_sorted_order),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

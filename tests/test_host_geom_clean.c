@@ -190,5 +190,5 @@ int main(void)
         cmocka_unit_test(test_subdivide),
         cmocka_unit_test(test_off_io),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

@@ -28,8 +28,8 @@ static int setup(void **state)
 {
     (void)state;
     tu_tmpdir(g_dir, sizeof g_dir);
-    const char *t = getenv("T2S_TOOL");
-    snprintf(g_tool, sizeof g_tool, "%s", t && *t ? t : "");
+    const char *t = tu_tool();
+    snprintf(g_tool, sizeof g_tool, "%s", t ? t : "");
     return 0;
 }
 
@@ -62,7 +62,7 @@ static void test_segment_and_segeval(void **state)
 {
     (void)state;
     char mesh[1024], human[1024], args[6144], glb[600], labels[600];
-    if (!*g_tool) { tu_skip_note(0, "T2S_TOOL not set (run under ctest)"); skip(); return; }
+    if (!*g_tool) { skip(); return; } /* tu_tool said why */
     if (!tu_shared_data("segbench/off/22.off", mesh, sizeof mesh) ||
         !tu_shared_data("segbench/seg/22", human, sizeof human)) {
         tu_skip_note(0, "shared data segbench/ absent (T2S_SHARED_DATA)");
@@ -183,5 +183,5 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_segment_and_segeval),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

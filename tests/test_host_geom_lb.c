@@ -175,5 +175,5 @@ int main(void)
         cmocka_unit_test(test_components_and_features),
         cmocka_unit_test(test_determinism_and_cache),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

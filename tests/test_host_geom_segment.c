@@ -276,5 +276,5 @@ int main(void)
         cmocka_unit_test(test_named_groups_bound_segments),
         cmocka_unit_test(test_segbench_chairs),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

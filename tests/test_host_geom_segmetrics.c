@@ -191,5 +191,5 @@ int main(void)
         cmocka_unit_test(test_oracle_merge),
         cmocka_unit_test(test_distinct_colours),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

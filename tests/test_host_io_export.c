@@ -207,5 +207,5 @@ int main(void)
         cmocka_unit_test(test_shared_model_roundtrip),
         cmocka_unit_test(test_bad_arguments_leave_nothing),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -423,5 +423,5 @@ int main(void)
         cmocka_unit_test(test_mirror_flips_winding),
         cmocka_unit_test(test_bad_input),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -302,5 +302,5 @@ int main(void)
         cmocka_unit_test(test_resize),
         cmocka_unit_test(test_bad_images),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

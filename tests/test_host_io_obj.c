@@ -115,5 +115,5 @@ int main(void)
         cmocka_unit_test(test_bad_obj),
         cmocka_unit_test(test_off_dispatch),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -67,5 +67,5 @@ int main(void)
         cmocka_unit_test(test_object_views),
         cmocka_unit_test(test_scene_views),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

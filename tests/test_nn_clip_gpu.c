@@ -359,5 +359,5 @@ int main(void)
         cmocka_unit_test(test_fp16_weights),
         cmocka_unit_test(test_weight_layouts_identical),
     };
-    return tu_exit(cmocka_run_group_tests(tests, group_setup, group_teardown));
+    return tu_exit(tu_run_tests(tests, group_setup, group_teardown));
 }

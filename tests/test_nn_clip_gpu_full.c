@@ -73,5 +73,5 @@ static void test_full_size_forward(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_full_size_forward)};
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

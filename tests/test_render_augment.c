@@ -124,5 +124,5 @@ int main(void)
         cmocka_unit_test(test_forward_matches_reference),
         cmocka_unit_test(test_backward_fd_and_determinism),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -25,11 +25,8 @@ static int exists(const char *p)
 
 static void test_render_cli(void **state)
 {
-    const char *tool = getenv("T2S_TOOL");
-    if (!tool || access(tool, X_OK)) {
-        tu_skip_note(0, "T2S_TOOL not set or not executable (run through ctest)");
-        skip();
-    }
+    const char *tool = tu_tool();
+    if (!tool) skip();
     char dir[512], mesh[600], out[700], png[800];
     tu_tmpdir(dir, sizeof dir);
     snprintf(mesh, sizeof mesh, "%s/tetra.off", dir);
@@ -67,5 +64,5 @@ static void test_render_cli(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_render_cli)};
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

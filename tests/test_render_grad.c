@@ -227,5 +227,5 @@ int main(void)
         cmocka_unit_test(test_offset_gradient_fd),
         cmocka_unit_test(test_deterministic),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -438,5 +438,5 @@ int main(void)
         cmocka_unit_test(test_planar_texture),
         cmocka_unit_test(test_view_groups),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -201,8 +201,8 @@ static float *planar_of(const char *path, t2s_hist_desc *d)
 
 static void test_cli(void **st)
 {
-    const char *tool = getenv("T2S_TOOL");
-    if (!tool) { tu_skip_note(0, "T2S_TOOL not set (run through ctest)"); skip(); }
+    const char *tool = tu_tool();
+    if (!tool) skip();
     char dir[512], pa[600], pb[600], cmd[2048];
     tu_tmpdir(dir, sizeof dir);
     snprintf(pa, sizeof pa, "%s/a.png", dir);
@@ -258,5 +258,5 @@ int main(void)
         cmocka_unit_test(test_multi_pass_backward),
         cmocka_unit_test(test_cli),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

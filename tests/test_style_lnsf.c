@@ -358,5 +358,5 @@ int main(void)
         cmocka_unit_test(test_checkpoint_v1),
         cmocka_unit_test(test_adam_steplr),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

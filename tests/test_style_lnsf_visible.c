@@ -416,5 +416,5 @@ int main(void)
         cmocka_unit_test(test_displaced_visible_equals_full),
         cmocka_unit_test(test_fused_rows_equal_generic),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

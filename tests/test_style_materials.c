@@ -542,5 +542,5 @@ int main(void)
         cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
         cmocka_unit_test(test_user_hash), cmocka_unit_test(test_matched),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -335,5 +335,5 @@ int main(void)
         cmocka_unit_test(test_stage_table), cmocka_unit_test(test_structure), cmocka_unit_test(test_parts),
         cmocka_unit_test(test_base),        cmocka_unit_test(test_detail),    cmocka_unit_test(test_output),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

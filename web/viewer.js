@@ -6,7 +6,7 @@
 // The page's status goes on the viewer element as data-state: "loading", "ok" once a frame with
 // the scene is drawn, "no-webgl", "error"; the message is shown under the canvas. Once drawn it
 // logs one line, "T2S-VIEWER ready look=after|before canvas=x,y,w,h dpr=D meshes=N", for a
-// headless browser test (tests/test_stylize_viewer.c). report.html#before opens in the grey look.
+// headless browser test (tests/test_e2e_stylize_viewer.c). report.html#before opens in the grey look.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';

@@ -24,7 +24,7 @@ void t2s_clear_error(void);
  * strdup, and cJSON's builders through core/json_alloc.h); a failed one is a T2S_E_NOMEM status
  * whose message names the call and its file:line, returned like any other error after the
  * function has freed what it holds. Nothing aborts, nothing goes on with a NULL.
- * tests/test_host_alloc_failures.c fails the k-th allocation of host entry points for many k. */
+ * tests/test_host_io_alloc_failures.c fails the k-th allocation of host entry points for many k. */
 t2s_status t2s_fail_nomem(const char *call, const char *file, int line);
 /* The failure for an allocation `call` (its source text) that returned NULL here. */
 #define T2S_NOMEM(call) t2s_fail_nomem((call), __FILE__, __LINE__)

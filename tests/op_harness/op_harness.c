@@ -72,7 +72,9 @@ static void fd_grad(harness_case *h, int i, const float *w, float *grad)
 
 static void run_case(const oh_desc *d, int ci)
 {
-    harness_case h = {.d = d, .c = &d->cases[ci]};
+    oh_case c = d->cases[ci];
+    c.param = d->param;
+    harness_case h = {.d = d, .c = &c};
     d->shapes(h.c, h.in_shape, h.out_shape);
     h.n_out0 = numel(h.out_shape[0]);
     int bwd = d->grad_mask && !h.c->fwd_only;
@@ -84,7 +86,12 @@ static void run_case(const oh_desc *d, int ci)
         tu_fill_uniform(in[i], h.n_in[i], d->lo[i], d->hi[i], 1000u * (uint64_t)ci + 17u * (uint64_t)i + strlen(d->name));
     }
     if (d->prepare) d->prepare(h.c, in);
-    for (int i = 0; i < d->n_in; i++) tin[i] = upload(in[i], h.in_shape[i]);
+    for (int i = 0; i < d->n_in; i++) {
+        if (d->upload)
+            d->upload(h.c, i, in[i], h.in_shape[i], &tin[i]);
+        else
+            tin[i] = upload(in[i], h.in_shape[i]);
+    }
     for (int o = 0; o < d->n_out; o++) tout[o] = alloc(h.out_shape[o]);
     float *w = xmalloc(h.n_out0 * sizeof *w);
     tu_fill_uniform(w, h.n_out0, -1, 1, 7u + (uint64_t)ci);
@@ -109,16 +116,17 @@ static void run_case(const oh_desc *d, int ci)
     d->ref(h.c, (const double *const *)h.x, h.y);
     float *ref = xmalloc(h.n_out0 * sizeof *ref), *got = download(&tout[0]);
     for (size_t j = 0; j < h.n_out0; j++) ref[j] = (float)h.y[j];
-    char what[160];
-    snprintf(what, sizeof what, "%s forward, case %d (%u x %u, %u)", d->name, ci, h.c->rows, h.c->cols, h.c->extra);
+    char what[200], shape[80];
+    snprintf(shape, sizeof shape, "case %d (%u x %u, %u; mode %#x, batch %u)", ci, h.c->rows, h.c->cols, h.c->extra,
+             h.c->mode, h.c->batch);
+    snprintf(what, sizeof what, "%s forward, %s", d->name, shape);
     tu_assert_nmse(what, got, ref, h.n_out0, TU_NMSE_TOL);
     free(ref), free(got);
     for (int i = 0; bwd && i < d->n_in; i++) {
         if (!((d->grad_mask >> i) & 1)) continue;
         float *fd = xmalloc(h.n_in[i] * sizeof *fd), *dx = download(&tdin[i]);
         fd_grad(&h, i, w, fd);
-        snprintf(what, sizeof what, "%s backward d(input %d) vs finite differences, case %d (%u x %u, %u)", d->name, i,
-                 ci, h.c->rows, h.c->cols, h.c->extra);
+        snprintf(what, sizeof what, "%s backward d(input %d) vs finite differences, %s", d->name, i, shape);
         tu_assert_nmse(what, dx, fd, h.n_in[i], OH_FD_TOL);
         free(fd), free(dx);
         nn_tensor_free(tu_gpu, &tdin[i]);
@@ -133,5 +141,10 @@ void oh_run(const oh_desc *d)
 {
     assert_true(d->n_in >= 1 && d->n_in <= OH_MAX_IN && d->n_out >= 1 && d->n_out <= OH_MAX_OUT && d->n_cases >= 1);
     assert_true((d->grad_mask >> d->n_in) == 0 && (d->grad_mask == 0) == (d->bwd == NULL));
+    const char *why = d->unsupported ? d->unsupported(d->param) : NULL;
+    if (why) {
+        tu_skip_note(0, "%s: %s", d->name, why);
+        return;
+    }
     for (int ci = 0; ci < d->n_cases; ci++) run_case(d, ci);
 }

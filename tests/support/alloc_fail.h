@@ -1,6 +1,6 @@
 /* Allocation-failure injection for the out-of-memory tests (core/status.h's policy): a test
  * binary linked with -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=free
- * (tests/CMakeLists.txt: every test_host_alloc_failures*) sends every allocation of the project's
+ * (tests/CMakeLists.txt: every test_host_io_alloc_failures*) sends every allocation of the project's
  * code through these wrappers, including cJSON's (its hook calls malloc from core/json_alloc.c);
  * libraries' own allocations (C++ new in the adapters, libc internals) are not seen.
  *

@@ -1,4 +1,4 @@
-#define _XOPEN_SOURCE 700 /* nftw */
+#define _GNU_SOURCE /* nftw, program_invocation_short_name */
 #include "testutil.h"
 
 #include "nn/clip_random.h"
@@ -6,6 +6,7 @@
 #include <cjson/cJSON.h>
 
 #include <errno.h>
+#include <fnmatch.h>
 #include <ftw.h>
 #include <math.h>
 #include <stdarg.h>
@@ -165,6 +166,55 @@ int tu_exit(int failed)
     return tu_skipped ? 77 : 0;
 }
 
+/* 1 when name passes the filter (see testutil.h) */
+static int case_selected(const char *filter, const char *name)
+{
+    int plain = 0, hit = 0;
+    char *copy = strdup(filter), *save = NULL;
+    assert_non_null(copy);
+    for (char *p = strtok_r(copy, ",", &save); p; p = strtok_r(NULL, ",", &save)) {
+        if (*p == '-') {
+            if (fnmatch(p + 1, name, 0) == 0) {
+                free(copy);
+                return 0;
+            }
+        } else {
+            plain = 1;
+            hit |= fnmatch(p, name, 0) == 0;
+        }
+    }
+    free(copy);
+    return hit || !plain;
+}
+
+size_t tu_filter_cases(const char *var, const char *group, const struct CMUnitTest *tests, size_t n,
+                       struct CMUnitTest *out)
+{
+    const char *filter = getenv(var);
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++)
+        if (!filter || !*filter || case_selected(filter, tests[i].name)) out[k++] = tests[i];
+    if (k == 0 && n > 0) {
+        fprintf(stderr, "%s: %s='%s' matches none of its %zu cases:\n", group, var, filter, n);
+        for (size_t i = 0; i < n; i++) fprintf(stderr, "  %s\n", tests[i].name);
+    } else if (filter && *filter) {
+        printf("%s: %s='%s': %zu of %zu cases\n", group, var, filter, k, n);
+        fflush(stdout);
+    }
+    return k;
+}
+
+int tu_run_group(const char *group, const struct CMUnitTest *tests, size_t n, CMFixtureFunction setup,
+                 CMFixtureFunction teardown)
+{
+    if (!group) group = program_invocation_short_name;
+    struct CMUnitTest *sel = malloc((n ? n : 1) * sizeof *sel);
+    size_t k = tu_filter_cases("T2S_TEST_CASE", group, tests, n, sel);
+    int failed = k ? _cmocka_run_group_tests(group, sel, k, setup, teardown) : 1;
+    free(sel);
+    return failed;
+}
+
 const char *tu_shared_data(const char *rel, char *buf, size_t size)
 {
     const char *root = getenv("T2S_SHARED_DATA");
@@ -258,10 +308,20 @@ static int exit_code(int st)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+const char *tu_tool(void)
+{
+    const char *tool = getenv("T2S_TOOL");
+    if (tool && *tool && access(tool, X_OK) == 0) return tool;
+    tu_skip_note(0, "T2S_TOOL %s: it names the text2scene binary; run the test through ctest, or "
+                 "tools/run-test.sh NAME, which gives it the environment ctest does (docs/testing.md)",
+                 tool && *tool ? "not executable" : "not set");
+    return NULL;
+}
+
 int tu_run_tool_out(const char *env_prefix, const char *args, char *out, size_t out_size, char *err, size_t err_size)
 {
     const char *tool = getenv("T2S_TOOL");
-    if (!tool || !*tool) fail_msg("T2S_TOOL not set (run through ctest)");
+    if (!tool || !*tool) fail_msg("T2S_TOOL not set: run the test through ctest or tools/run-test.sh (testing.md)");
     char out_path[1024] = "", err_path[1024];
     if (out) capture_file(out_path, sizeof out_path);
     capture_file(err_path, sizeof err_path);

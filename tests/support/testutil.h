@@ -55,6 +55,27 @@ extern int tu_skipped;
 const char *tu_tiny_clip(const char *dir, char *model, size_t size);
 void tu_skip_note(int required_in_ci, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int tu_exit(int failed);
+
+/* Every test binary runs its cases through tu_run_tests (not cmocka_run_group_tests, which is
+ * disabled below), so one case filter works everywhere (docs/testing.md):
+ *   T2S_TEST_CASE='pattern[,pattern...]'
+ * Each pattern is a shell glob (fnmatch) over the case names (the names cmocka prints); one with
+ * a leading '-' excludes. A case runs when it matches a plain pattern (any case, when there are
+ * only exclusions) and no exclusion. Unset or empty: every case. A filter that leaves no case is
+ * a failure that lists the binary's cases, never a silent pass. Returns what cmocka returns (the
+ * number of failed cases); main passes it to tu_exit. tu_run_group is the same for an array
+ * built at run time (test_nn_ops: one case per op descriptor). */
+int tu_run_group(const char *group, const struct CMUnitTest *tests, size_t n, CMFixtureFunction setup,
+                 CMFixtureFunction teardown);
+/* The filter itself, with the pattern from environment variable var (test_nn_ops: T2S_TEST_OP
+ * over its op descriptors): copies the cases it passes into out (room for n) and returns how
+ * many; 0 (after listing the cases on stderr) when it passes none. */
+size_t tu_filter_cases(const char *var, const char *group, const struct CMUnitTest *tests, size_t n,
+                       struct CMUnitTest *out);
+#define tu_run_tests(tests, setup, teardown) \
+    tu_run_group(NULL, tests, sizeof(tests) / sizeof((tests)[0]), setup, teardown)
+#undef cmocka_run_group_tests
+#define cmocka_run_group_tests(...) use_tu_run_tests_so_that_T2S_TEST_CASE_filters_the_cases
 /* A fresh empty temporary directory for this test. */
 const char *tu_tmpdir(char *buf, size_t size);
 /* Remove dir and everything below it (nftw, no shell; symlinks are removed, not followed).
@@ -67,6 +88,9 @@ void tu_write_text(const char *path, const char *text);
 /* dir/rel parsed as JSON (fails the test when unreadable or invalid); free with cJSON_Delete. */
 struct cJSON *tu_read_json(const char *dir, const char *rel);
 
+/* The tool binary ($T2S_TOOL, set by ctest and tools/run-test.sh), or NULL after a SKIP line
+ * when it is not set or not executable. */
+const char *tu_tool(void);
 /* Run "$T2S_TOOL args" through /bin/sh (args may quote and redirect), with env_prefix
  * ("NAME=value ...", or NULL) in front. stderr goes to a temporary file whose text, when err is
  * not NULL, is copied into err (truncated to err_size - 1); stdout is left alone. Returns the

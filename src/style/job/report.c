@@ -111,7 +111,7 @@ static void put_plot(sbuf *b, const t2s_curve *c)
 }
 
 /* Chromium logs every console level as INFO, so errors are marked for a headless test that
- * reads the log (tests/test_stylize_viewer.c): console.error, uncaught exceptions, failed
+ * reads the log (tests/test_e2e_stylize_viewer.c): console.error, uncaught exceptions, failed
  * script or image loads and unhandled rejections each log one "T2S-ERROR ..." line. Installed
  * first, before any other script. */
 static const char error_hook[] =
@@ -234,7 +234,7 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
     put(&b, "<h2>Settings</h2>\n");
     put_settings(&b, r->settings_json);
     /* After load, record on <body> how many images decoded: lets a headless browser check the
-     * page (tests/test_stylize.c) without a screenshot diff. */
+     * page (tests/test_e2e_stylize.c) without a screenshot diff. */
     put(&b, "<script>window.addEventListener('load',function(){var i=Array.prototype.slice.call(document.images);"
             "document.body.setAttribute('data-images-loaded',i.filter(function(x){return x.complete&&x.naturalWidth>0;})"
             ".length+'/'+i.length);});</script>\n</body></html>\n");

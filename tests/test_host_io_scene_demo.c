@@ -282,5 +282,5 @@ int main(void)
         cmocka_unit_test(test_generator_is_deterministic),
         cmocka_unit_test(test_target_image),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -127,5 +127,5 @@ int main(void)
         cmocka_unit_test(test_quantile_and_pooling),
         cmocka_unit_test(test_lstar),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

@@ -343,8 +343,8 @@ static void test_batch_continues_after_failure(void **state)
 
 int main(void)
 {
-    tool = getenv("T2S_TOOL");
-    if (!tool) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
+    tool = tu_tool();
+    if (!tool) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_tiny_complete_and_deterministic),
@@ -354,9 +354,7 @@ int main(void)
         cmocka_unit_test(test_fresh_views_generalise),
         cmocka_unit_test(test_batch_continues_after_failure),
     };
-    const char *only = getenv("T2S_TEST_FILTER"); /* one test while working on it: a cmocka name pattern */
-    if (only && *only) cmocka_set_test_filter(only);
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
     return tu_exit(failed);
 }

@@ -275,8 +275,8 @@ static void test_stylize_refuses_a_live_run_and_takes_over_a_dead_one(void **sta
 
 int main(void)
 {
-    tool = getenv("T2S_TOOL");
-    if (!tool) { printf("SKIP: T2S_TOOL not set (run under ctest)\n"); return 77; }
+    tool = tu_tool();
+    if (!tool) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
     snprintf(scene, sizeof scene, "%s/lamp.json", tmp);
     char json[1024];
@@ -290,7 +290,7 @@ int main(void)
         cmocka_unit_test(test_overlapping_shards_never_run_a_job_twice),
         cmocka_unit_test(test_stylize_refuses_a_live_run_and_takes_over_a_dead_one),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp);
-    return failed;
+    return tu_exit(failed);
 }

@@ -176,13 +176,13 @@ static void test_detail_texture_matches_vertex_colours(void **state)
 
 int main(void)
 {
-    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
+    if (!tu_tool()) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_colour_only_texture_matches_vertex_colours),
         cmocka_unit_test(test_detail_texture_matches_vertex_colours),
     };
-    int failed = cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown);
+    int failed = tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown);
     if (!failed) tu_rmtree(tmp);
     return tu_exit(failed);
 }

@@ -181,10 +181,7 @@ static void test_unusable_default_folder(void **state)
 
 int main(void)
 {
-    if (!getenv("T2S_TOOL")) {
-        printf("SKIP: T2S_TOOL not set (run under ctest)\n");
-        return 77;
-    }
+    if (!tu_tool()) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_no_default_folder),
@@ -192,5 +189,5 @@ int main(void)
         cmocka_unit_test(test_stylize_uses_default_folder),
         cmocka_unit_test(test_unusable_default_folder),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

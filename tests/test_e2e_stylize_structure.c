@@ -292,7 +292,7 @@ static void test_resume_refuses_changed_materials(void **state)
 
 int main(void)
 {
-    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
+    if (!tu_tool()) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_one_material_per_class),
@@ -303,7 +303,7 @@ int main(void)
         cmocka_unit_test(test_manifest_group_splits_a_class),
         cmocka_unit_test(test_resume_refuses_changed_materials),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
     return tu_exit(failed);
 }

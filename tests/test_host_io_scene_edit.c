@@ -240,5 +240,5 @@ int main(void)
         cmocka_unit_test(test_duplicate_remove_restyle), cmocka_unit_test(test_bad_edits_change_nothing),
         cmocka_unit_test(test_up_z_file_frame),          cmocka_unit_test(test_json_round_trip),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

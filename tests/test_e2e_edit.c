@@ -414,14 +414,14 @@ static void test_restyle_with_tiny_clip(void **state)
 
 int main(void)
 {
-    if (!getenv("T2S_TOOL")) { printf("SKIP: T2S_TOOL not set\n"); return 0; }
+    if (!tu_tool()) return tu_exit(0);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_move_and_rotate_keep_the_look),
         cmocka_unit_test(test_remove_duplicate_and_edit_again),
         cmocka_unit_test(test_bad_edits_change_nothing),
         cmocka_unit_test(test_restyle_with_tiny_clip),
     };
-    int failed = cmocka_run_group_tests(tests, group_setup, NULL);
+    int failed = tu_run_tests(tests, group_setup, NULL);
     if (!failed) tu_rmtree(tmp); /* kept for a look when something failed */
-    return failed;
+    return tu_exit(failed);
 }

@@ -209,5 +209,5 @@ int main(void)
         cmocka_unit_test(test_bad_label),
         cmocka_unit_test(test_manifest_selects_gltf_nodes),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

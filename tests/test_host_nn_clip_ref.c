@@ -249,5 +249,5 @@ int main(void)
         cmocka_unit_test(test_backward_entry_points),     cmocka_unit_test(test_text_causal),
         cmocka_unit_test(test_patch_order),               cmocka_unit_test(test_golden_tiny_model),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

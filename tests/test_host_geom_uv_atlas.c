@@ -470,5 +470,5 @@ int main(void)
         cmocka_unit_test(test_lounge_objects), cmocka_unit_test(test_segbench_chairs),
         cmocka_unit_test(test_deterministic),  cmocka_unit_test(test_bad_options),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

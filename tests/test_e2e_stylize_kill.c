@@ -1,6 +1,6 @@
 /* Kills at any instant resume to the same bytes. A small scene (one wall, one chair) with the
  * tiny random CLIP model runs every stage (structure search with the CLIP term, part rounds,
- * base colours, detail, output; test_stylize covers kills in the detail stage's displacement). Against one uninterrupted run:
+ * base colours, detail, output; test_e2e_stylize covers kills in the detail stage's displacement). Against one uninterrupted run:
  *  - SIGKILL at random instants inside every stage (the instant drawn inside the stage's time
  *    in the uninterrupted run, after this run's log says the stage began; the log says where
  *    the kill landed), some with a checkpoint after every unit of work
@@ -223,8 +223,8 @@ static int signal_in_stage(const char *out, int stage, double delay, int sig, co
 static int setup(void **state)
 {
     (void)state;
-    tool = getenv("T2S_TOOL");
-    if (!tool) { tu_skip_note(0, "T2S_TOOL not set"); return 0; }
+    tool = tu_tool();
+    if (!tool) return 0;
     tu_tmpdir(tmp, sizeof tmp);
     if (!tu_tiny_clip(tmp, model, sizeof model)) return 0;
     have_clip = 1;
@@ -431,7 +431,5 @@ int main(void)
         cmocka_unit_test(test_sigterm_at_random_instants),
         cmocka_unit_test(test_full_disk_and_read_only),
     };
-    const char *only = getenv("T2S_TEST_FILTER"); /* one test while working on it: a cmocka name pattern */
-    if (only && *only) cmocka_set_test_filter(only);
-    return tu_exit(cmocka_run_group_tests(tests, setup, NULL));
+    return tu_exit(tu_run_tests(tests, setup, NULL));
 }

@@ -217,7 +217,7 @@ int main(void)
         cmocka_unit_test(test_heartbeat_refreshes_and_release_keeps_a_foreign_lock),
         cmocka_unit_test(test_racing_takeover_has_one_winner),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp);
-    return failed;
+    return tu_exit(failed);
 }

@@ -75,7 +75,7 @@ static void check_options(const numeric_option *opts, int n)
 static void test_whole_numbers(void **state)
 {
     (void)state;
-    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set (run under ctest)"); skip(); }
+    if (!tu_tool()) skip();
     char missing[600], jobs[600];
     snprintf(missing, sizeof missing, "%s/missing", g_dir);
     snprintf(jobs, sizeof jobs, "%s/jobs.json", g_dir);
@@ -113,7 +113,7 @@ static void test_whole_numbers(void **state)
 static void test_seconds(void **state)
 {
     (void)state;
-    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set (run under ctest)"); skip(); }
+    if (!tu_tool()) skip();
     char c_stylize[2048], c_batch[1024], missing[600];
     snprintf(missing, sizeof missing, "%s/missing", g_dir);
     snprintf(c_stylize, sizeof c_stylize, "stylize '%s.json' --target '%s.png' --style s --out '%s/s' %%s", missing,
@@ -128,7 +128,7 @@ static void test_seconds(void **state)
 static void test_coordinates(void **state)
 {
     (void)state;
-    if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set (run under ctest)"); skip(); }
+    if (!tu_tool()) skip();
     char c_edit[1024];
     snprintf(c_edit, sizeof c_edit, "edit '%s/missing-run' %%s", g_dir);
     const char *bad[] = {"abc", "''", "nan", "inf", "-inf", "1e999", "2x"};
@@ -148,5 +148,5 @@ int main(void)
         cmocka_unit_test(test_seconds),
         cmocka_unit_test(test_coordinates),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

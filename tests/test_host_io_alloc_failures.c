@@ -1,7 +1,7 @@
 /* The out-of-memory policy (core/status.h) by test: host entry points (mesh load of OFF, OBJ and
  * glb; cleanup + segmentation; settings from a --config file; the glb export) run with their k-th
  * allocation failing, for every k (support/alloc_fail.h says how and what counts as passing).
- * The scene manifest has its own binary, test_host_alloc_failures_scene. */
+ * The scene manifest has its own binary, test_host_io_alloc_failures_scene. */
 #define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
 
@@ -147,5 +147,5 @@ int main(void)
         cmocka_unit_test(test_settings),
         cmocka_unit_test(test_export),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

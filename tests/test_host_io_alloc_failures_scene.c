@@ -72,5 +72,5 @@ static int teardown(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {cmocka_unit_test(test_scene_manifest)};
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -144,7 +144,7 @@ static void test_duplicate_output_folders_are_refused(void **state)
 
 int main(void)
 {
-    if (!getenv("T2S_TOOL")) { printf("SKIP: T2S_TOOL not set (run under ctest)\n"); return 77; }
+    if (!tu_tool()) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
     snprintf(jobs, sizeof jobs, "%s/jobs.json", tmp);
     char text[4096] = "[";
@@ -161,7 +161,7 @@ int main(void)
         cmocka_unit_test(test_collect_reports_every_state),
         cmocka_unit_test(test_duplicate_output_folders_are_refused),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp);
-    return failed;
+    return tu_exit(failed);
 }

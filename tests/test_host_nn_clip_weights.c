@@ -414,5 +414,5 @@ int main(void)
         cmocka_unit_test(test_layout_semantics),  cmocka_unit_test(test_corrupt_files),
         cmocka_unit_test(test_half_conversions),  cmocka_unit_test(test_layout_size),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -390,11 +390,8 @@ static int run_tool(const char *args, char *out, size_t size)
 static void test_command(void **state)
 {
     NEED_VOCAB();
-    const char *tool = getenv("T2S_TOOL");
-    if (!tool || access(tool, X_OK) != 0) {
-        tu_skip_note(0, "T2S_TOOL not set or not executable (run through ctest)");
-        skip();
-    }
+    const char *tool = tu_tool();
+    if (!tool) skip();
     char dir[4096], args[8192], out[8192];
     tu_shared_data("clip_tokenizer", dir, sizeof dir);
     snprintf(args, sizeof args, "--vocab '%s' 'a photo of a cat' 'a photo of a dog' ''", dir);
@@ -439,5 +436,5 @@ int main(void)
         cmocka_unit_test(test_bpe_rules), cmocka_unit_test(test_load_errors),
         cmocka_unit_test(test_load_time), cmocka_unit_test(test_command),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -455,5 +455,5 @@ int main(void)
         cmocka_unit_test(test_obj_names_and_paths), cmocka_unit_test(test_not_a_scene),
         cmocka_unit_test(test_off_object_is_one_part),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -173,5 +173,5 @@ int main(void)
         cmocka_unit_test(test_install_with_and_without_bundle),
         cmocka_unit_test(test_settings_table),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

@@ -202,7 +202,7 @@ static int prerequisites(void)
     if (vd && *vd) snprintf(bundle, sizeof bundle, "%s/t2s-viewer.js", vd);
     else snprintf(bundle, sizeof bundle, "%s/viewer/t2s-viewer.js", getenv("T2S_BUILD_DIR") ? getenv("T2S_BUILD_DIR") : "build");
     const char *tool = getenv("T2S_TOOL");
-    if (!tool || !*tool) snprintf(why, sizeof why, "T2S_TOOL not set (run under ctest)");
+    if (!tool || !*tool) snprintf(why, sizeof why, "T2S_TOOL not set (run through ctest or tools/run-test.sh NAME)");
     else if (system("command -v chromium >/dev/null 2>&1") != 0) snprintf(why, sizeof why, "chromium is not installed (tools/deps.txt)");
     else if (!file_ok(bundle))
         snprintf(why, sizeof why, "no viewer bundle %s (tools/bootstrap.sh installs three.js + esbuild, then the build makes it)",
@@ -222,5 +222,5 @@ int main(void)
         cmocka_unit_test(test_viewer_draws_both_looks),
         cmocka_unit_test(test_broken_viewer_is_caught),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

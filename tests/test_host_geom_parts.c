@@ -308,5 +308,5 @@ int main(void)
         cmocka_unit_test(test_demo_scene),
         cmocka_unit_test(test_lounge_scene),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }
