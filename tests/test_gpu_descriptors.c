@@ -234,5 +234,5 @@ int main(void)
         cmocka_unit_test(test_env_selects_binding),
         cmocka_unit_test(test_tiny_stylize_same_bytes),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

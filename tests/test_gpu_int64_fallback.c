@@ -350,5 +350,5 @@ int main(void)
         cmocka_unit_test(test_render_same_bits),
         cmocka_unit_test(test_augment_bwd_same_bits),
     };
-    return tu_exit(cmocka_run_group_tests(tests, setup, teardown));
+    return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -123,7 +123,7 @@ int main(void)
         cmocka_unit_test(test_tool_refuses_fp16_weights),
         cmocka_unit_test(test_fp32_weights_unchanged),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp);
     return tu_exit(failed);
 }

@@ -152,5 +152,5 @@ int main(void)
         cmocka_unit_test(test_op_table_rows_are_sane),
         cmocka_unit_test(test_sync_validation_reports_a_hazard),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, tu_gpu_teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -267,5 +267,5 @@ int main(void)
         cmocka_unit_test(test_clock_is_monotonic),
         cmocka_unit_test(test_strdup_and_stem),
     };
-    return tu_exit(cmocka_run_group_tests(tests, NULL, NULL));
+    return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

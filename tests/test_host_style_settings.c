@@ -316,7 +316,7 @@ int main(void)
         cmocka_unit_test(test_docs_table),
         cmocka_unit_test(test_cli_prints),
     };
-    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = tu_run_tests(tests, NULL, NULL);
     if (!failed) tu_rmtree(tmp);
     return tu_exit(failed);
 }

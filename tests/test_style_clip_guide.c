@@ -150,5 +150,5 @@ int main(void)
         cmocka_unit_test(test_tool_warns_once_per_text),
         cmocka_unit_test(test_stylize_warns_once),
     };
-    return tu_exit(cmocka_run_group_tests(tests, tu_gpu_setup, teardown));
+    return tu_exit(tu_run_tests(tests, tu_gpu_setup, teardown));
 }

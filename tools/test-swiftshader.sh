@@ -6,7 +6,7 @@
 # chromium's folder):
 #   - the op tests against their C references, the rasterizer and its backward pass, the
 #     augmentation and the histogram loss, CLIP parity on a small random model (ctest, SUBSET);
-#   - test_stylize_second_device: a tiny-preset stylize of the demo, colour-only and with a tiny
+#   - test_e2e_stylize_second_device: a tiny-preset stylize of the demo, colour-only and with a tiny
 #     random CLIP, on lavapipe and on SwiftShader: final L_hist within 2 %, the overview within
 #     the mean absolute difference that test states.
 # Left out (time: SwiftShader runs these kernels several times slower than lavapipe): the full-size
@@ -77,7 +77,7 @@ echo "== op, render, histogram and CLIP tests on SwiftShader"
 rm -rf "$build/test-cache"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 900 -R "^($SUBSET)\$"
 ops_s=$((SECONDS - start))
-echo "== tiny stylize on lavapipe and on SwiftShader (test_stylize_second_device)"
+echo "== tiny stylize on lavapipe and on SwiftShader (test_e2e_stylize_second_device)"
 log=$(mktemp)
 rc=0
 T2S_SECOND_ICD=$icd ctest --test-dir "$build" --output-on-failure --timeout 1200 -L swiftshader -V >"$log" 2>&1 || rc=$?
@@ -86,7 +86,7 @@ grep -E 'tests passed|tests failed' "$log" || true
 if [ "$rc" -ne 0 ]; then
   tail -n 80 "$log"
   rm -f "$log"
-  fail "test_stylize_second_device failed"
+  fail "test_e2e_stylize_second_device failed"
 fi
 rm -f "$log"
 echo "SwiftShader subset: ops $ops_s s, stylize $((SECONDS - start - ops_s)) s"
