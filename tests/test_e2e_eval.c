@@ -271,14 +271,8 @@ static void test_tiny_clip_eval(void **state)
     (void)state;
     char model[600];
     if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
-    char scene[600], json[2048], args[4096], out[600], demo_run[600];
-    snprintf(scene, sizeof scene, "%s/small.json", tmp);
-    snprintf(json, sizeof json,
-             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
-             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
-             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
-    tu_write_text(scene, json);
+    char scene[600], args[4096], out[600], demo_run[600];
+    tu_small_scene(tmp, scene, sizeof scene);
     snprintf(out, sizeof out, "%s/clip_run", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --clip %s --out %s", scene, target,
              model, out);

@@ -195,14 +195,7 @@ static void test_tiny_random_clip_all_stages(void **state)
     char model[700];
     if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
     char scene[600];
-    snprintf(scene, sizeof scene, "%s/small.json", tmp);
-    char json[4096];
-    snprintf(json, sizeof json,
-             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
-             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
-             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
-    tu_write_text(scene, json);
+    tu_small_scene(tmp, scene, sizeof scene);
     char args[4096], err[4096], out[600];
     snprintf(out, sizeof out, "%s/clip_run", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --displacement --clip %s --out %s", scene, target,

@@ -31,37 +31,6 @@
 static char tmp[512];
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
-static double hist_after(const char *dir)
-{
-    cJSON *sum = tu_read_json(dir, "summary.json");
-    const cJSON *v = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "hist_after");
-    if (!cJSON_IsNumber(v)) fail_msg("%s/summary.json: no losses.hist_after", dir);
-    double x = v->valuedouble;
-    cJSON_Delete(sum);
-    return x;
-}
-
-static t2s_image overview(const char *dir)
-{
-    char p[800];
-    snprintf(p, sizeof p, "%s/renders/overview.png", dir);
-    t2s_image img;
-    if (t2s_image_load(p, &img) != T2S_OK) fail_msg("%s", t2s_last_error());
-    return img;
-}
-
-/* Mean absolute RGB difference of a's and b's columns [x0, x0 + w) */
-static double mad(const t2s_image *a, const t2s_image *b, uint32_t x0, uint32_t w)
-{
-    assert_int_equal(a->w, b->w);
-    assert_int_equal(a->h, b->h);
-    double s = 0;
-    for (uint32_t y = 0; y < a->h; y++)
-        for (uint32_t x = x0; x < x0 + w; x++)
-            for (int k = 0; k < 3; k++) s += fabs(a->px[4 * ((size_t)y * a->w + x) + k] - b->px[4 * ((size_t)y * b->w + x) + k]);
-    return s / ((double)a->h * w * 3);
-}
-
 /* The same stylize under each profile kind; compares the two results. */
 static void compare_profiles(const char *what, const char *tag, const char *scene, const char *extra)
 {
@@ -74,18 +43,14 @@ static void compare_profiles(const char *what, const char *tag, const char *scen
         int rc = tu_run_tool(env[k], args, err, sizeof err);
         if (rc != 0) fail_msg("%s: stylize with %s failed (%d): %s", what, env[k], rc, err);
     }
-    double h[2] = {hist_after(out[0]), hist_after(out[1])};
-    t2s_image o[2] = {overview(out[0]), overview(out[1])};
+    double h[2] = {tu_run_hist_after(out[0]), tu_run_hist_after(out[1])};
+    t2s_image o[2] = {tu_run_overview(out[0]), tu_run_overview(out[1])};
+    assert_int_equal(o[0].w, o[1].w);
     uint32_t half = o[0].w / 2;
-    double d_before = mad(&o[0], &o[1], 0, half), d_after = mad(&o[0], &o[1], half, half);
-    double d_all = mad(&o[0], &o[1], 0, o[0].w);
+    double d_before = tu_image_mad(&o[0], 0, &o[1], 0, half), d_after = tu_image_mad(&o[0], half, &o[1], half, half);
+    double d_all = tu_image_mad(&o[0], 0, &o[1], 0, o[0].w);
     /* what the stylization itself changed: the cpu run's after half against its before half */
-    double moved = 0;
-    for (uint32_t y = 0; y < o[0].h; y++)
-        for (uint32_t x = 0; x < half; x++)
-            for (int k = 0; k < 3; k++)
-                moved += fabs(o[0].px[4 * ((size_t)y * o[0].w + x + half) + k] - o[0].px[4 * ((size_t)y * o[0].w + x) + k]);
-    moved /= (double)o[0].h * half * 3;
+    double moved = tu_image_mad(&o[0], half, &o[0], 0, half);
     double rel = fabs(h[1] - h[0]) / h[0];
     printf("%s: final L_hist cpu profile %.6f, gpu profile %.6f (%.3f %%); overview MAD %.5f (before %.5f, after %.5f); "
            "the stylization moved the overview by %.4f\n", what, h[0], h[1], 100 * rel, d_all, d_before, d_after, moved);
@@ -116,14 +81,8 @@ static void test_small_scene_random_clip(void **state)
 {
     char model[700];
     if (!tu_tiny_clip(tmp, model, sizeof model)) { tu_skip_note(1, "no tiny CLIP model"); return; }
-    char scene[600], json[4096], extra[1024];
-    snprintf(scene, sizeof scene, "%s/small.json", tmp);
-    snprintf(json, sizeof json,
-             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
-             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
-             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
-    tu_write_text(scene, json);
+    char scene[600], extra[1024];
+    tu_small_scene(tmp, scene, sizeof scene);
     snprintf(extra, sizeof extra, "--displacement --clip %s", model);
     compare_profiles("small scene, random CLIP", "clip", scene, extra);
 }

@@ -32,6 +32,7 @@
 
 #include <linux/capability.h>
 
+#include "core/clock.h"
 #include "core/fs.h"
 #include "testutil.h"
 
@@ -42,13 +43,6 @@ static const char *tool;
 static double ref_begin[5], ref_end[5]; /* stage windows of the uninterrupted run (log times, s) */
 static double ref_total;                /* its wall time, start to exit */
 static int have_clip;
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + ts.tv_nsec / 1e9;
-}
 
 static void sleep_s(double s)
 {
@@ -202,20 +196,20 @@ static void resume_and_compare(const char *out, const char *what)
 static int signal_in_stage(const char *out, int stage, double delay, int sig, const run_opts *o, int *landed, double *exit_s)
 {
     pid_t pid = start(out, o);
-    double t0 = now_s();
+    double t0 = t2s_now_s();
     for (;;) {
         int st, w = waitpid(pid, &st, WNOHANG);
         if (w == pid) fail_msg("%s: the run ended before stage %s began (status %d)", out, STAGES[stage], st);
         int in = stage_in_log(out, NULL, NULL);
         if (in >= stage) break;
-        if (now_s() - t0 > 600) { kill(pid, SIGKILL); fail_msg("%s: stage %s never began", out, STAGES[stage]); }
+        if (t2s_now_s() - t0 > 600) { kill(pid, SIGKILL); fail_msg("%s: stage %s never began", out, STAGES[stage]); }
         sleep_s(0.002);
     }
     sleep_s(delay);
     kill(pid, sig);
-    double ts = now_s();
+    double ts = t2s_now_s();
     int rc = finish(pid);
-    *exit_s = now_s() - ts;
+    *exit_s = t2s_now_s() - ts;
     *landed = stage_in_log(out, NULL, NULL); /* the log is flushed at every event */
     return rc;
 }
@@ -241,9 +235,9 @@ static int setup(void **state)
                           " \"detail.subdivide_faces\": 600, \"parts.iterations\": 4, \"checkpoint_every\": 3}\n");
     snprintf(ref, sizeof ref, "%s/uninterrupted", tmp);
     run_opts o = {0};
-    double t0 = now_s();
+    double t0 = t2s_now_s();
     int rc = run(ref, &o);
-    ref_total = now_s() - t0;
+    ref_total = t2s_now_s() - t0;
     if (rc != 0) {
         char err[4096];
         stderr_of(ref, err, sizeof err);

@@ -10,11 +10,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 
 #include <cjson/cJSON.h>
 
-#include "nn/clip_random.h"
+#include "core/clock.h"
 #include "testutil.h"
 
 static char tmp[512];
@@ -31,35 +30,12 @@ static const char *counts_cut =
     " \"detail.iterations\": 1, \"detail.crops\": 1, \"detail.eigen_count\": 16, \"views.heldout\": 2,"
     " \"checkpoint_every\": 1}";
 
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + t.tv_nsec * 1e-9;
-}
-
 static int exists(const char *dir, const char *rel)
 {
     char p[1024];
     struct stat st;
     snprintf(p, sizeof p, "%s/%s", dir, rel);
     return stat(p, &st) == 0 && st.st_size > 0;
-}
-
-/* A random CLIP at the paper's image size (224 px, patches of 32: 7 x 7 tokens), small elsewhere. */
-static const char *paper_sized_clip(char *model, size_t size)
-{
-    char vocab[1024];
-    if (!tu_shared_data("clip_tokenizer/vocab.json", vocab, sizeof vocab)) return NULL;
-    snprintf(model, size, "%s/clip224", tmp);
-    clip_config cfg;
-    clip_config_small(&cfg, 64, 2, 2, 224, 49408);
-    if (clip_random_write(model, &cfg, 13, CLIP_NAMING_HF, CLIP_DTYPE_F32) != T2S_OK) fail_msg("%s", t2s_last_error());
-    *strrchr(vocab, '/') = 0;
-    char cmd[3200];
-    snprintf(cmd, sizeof cmd, "cp '%s/vocab.json' '%s/merges.txt' '%s/'", vocab, vocab, model);
-    if (system(cmd) != 0) fail_msg("%s failed", cmd);
-    return model;
 }
 
 /* The CLIP case stylizes two of the demo's objects (the bed and the lamp) in the demo's room: the
@@ -100,9 +76,9 @@ static void run_paper_shaped(const char *name, const char *clip_model)
     if (clip_model) snprintf(clip_arg, sizeof clip_arg, " --clip %s", clip_model);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset paper --config %s --seed 3%s --out %s",
              scene, target, cfg, clip_arg, out);
-    double t0 = now_s();
+    double t0 = t2s_now_s();
     int rc = tu_run_tool(NULL, args, err, sizeof err);
-    double dt = now_s() - t0;
+    double dt = t2s_now_s() - t0;
     printf("paper-shaped %s: exit %d in %.0f s\n", name, rc, dt);
     if (rc != 0) fail_msg("paper-shaped %s stylize failed (%d): %s", name, rc, err);
     static const char *files[] = {"scene.glb", "summary.json", "report.html", "renders/scene_00_before.png",
@@ -128,7 +104,7 @@ static void test_paper_shaped_colour_only(void **state) { run_paper_shaped("colo
 static void test_paper_shaped_random_clip(void **state)
 {
     char model[700];
-    if (!paper_sized_clip(model, sizeof model)) skip();
+    if (!tu_clip_model(tmp, "clip224", 224, 13, model, sizeof model)) skip(); /* the paper's 224 px */
     run_paper_shaped("clip", model);
 }
 

@@ -54,32 +54,6 @@ static const char *second_icd(void)
     return icd;
 }
 
-static double hist_after(const char *dir)
-{
-    cJSON *sum = tu_read_json(dir, "summary.json");
-    const cJSON *v = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "hist_after");
-    if (!cJSON_IsNumber(v)) fail_msg("%s/summary.json: no losses.hist_after", dir);
-    double h = v->valuedouble;
-    cJSON_Delete(sum);
-    return h;
-}
-
-static double overview_mad(const char *a_dir, const char *b_dir)
-{
-    char pa[800], pb[800];
-    snprintf(pa, sizeof pa, "%s/renders/overview.png", a_dir);
-    snprintf(pb, sizeof pb, "%s/renders/overview.png", b_dir);
-    t2s_image a = {0}, b = {0};
-    if (t2s_image_load(pa, &a) != T2S_OK || t2s_image_load(pb, &b) != T2S_OK) fail_msg("%s", t2s_last_error());
-    if (a.w != b.w || a.h != b.h) fail_msg("overview sizes differ: %ux%u, %ux%u", a.w, a.h, b.w, b.h);
-    double sum = 0;
-    for (size_t i = 0; i < (size_t)a.w * a.h; i++)
-        for (int c = 0; c < 3; c++) sum += fabs((double)a.px[4 * i + c] - b.px[4 * i + c]);
-    double mad = sum / (3.0 * a.w * a.h);
-    t2s_image_free(&a), t2s_image_free(&b);
-    return mad;
-}
-
 /* args on lavapipe and on the second device (each with its own empty cache), then compare */
 static void compare(const char *name, const char *args, const char *icd)
 {
@@ -97,7 +71,7 @@ static void compare(const char *name, const char *args, const char *icd)
         }
         if (strstr(err, "vulkan validation")) fail_msg("%s on %s: validation messages: %s", name, k ? icd : "lavapipe", err);
     }
-    double h0 = hist_after(out[0]), h1 = hist_after(out[1]), mad = overview_mad(out[0], out[1]);
+    double h0 = tu_run_hist_after(out[0]), h1 = tu_run_hist_after(out[1]), mad = tu_overview_mad(out[0], out[1]);
     double rel = fabs(h1 - h0) / h0;
     printf("%s: L_hist lavapipe %.6f, second device %.6f (%.3f %%); overview mean |difference| %.5f\n", name, h0, h1,
            100 * rel, mad);
@@ -121,14 +95,8 @@ static void test_tiny_random_clip(void **state)
     if (!icd) skip();
     char model[700];
     if (!tu_tiny_clip(tmp, model, sizeof model)) skip();
-    char scene[600], json[2048], args[4096];
-    snprintf(scene, sizeof scene, "%s/small.json", tmp);
-    snprintf(json, sizeof json,
-             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
-             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
-             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
-    tu_write_text(scene, json);
+    char scene[600], args[4096];
+    tu_small_scene(tmp, scene, sizeof scene);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --displacement --clip %s", scene,
              target, model);
     compare("clip", args, icd);

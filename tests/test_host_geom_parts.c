@@ -16,19 +16,13 @@
 
 #include "testutil.h"
 
+#include "core/clock.h"
 #include "geom/clean.h"
 #include "geom/dual.h"
 #include "geom/parts_geometry.h"
 #include "geom/segment.h"
 #include "geom/shapes.h"
 #include "io/scene.h"
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Rectangle grid from p0 along u (nu cells) and v (nv cells), appended to acc. */
 static void add_rect(t2s_mesh *acc, const float p0[3], const float u[3], const float v[3], uint32_t nu, uint32_t nv)
@@ -219,9 +213,9 @@ static void parts_of(const t2s_scene_object *o, uint32_t levels, uint32_t **labe
     so.levels = levels;
     t2s_seg seg;
     int cached;
-    double t0 = now_s();
+    double t0 = t2s_now_s();
     assert_int_equal(t2s_segment_cached(&cl.mesh, &so, &seg, &cached), T2S_OK);
-    r->seg_s = now_s() - t0;
+    r->seg_s = t2s_now_s() - t0;
     uint32_t nf = o->mesh.nf;
     uint32_t *label = malloc(sizeof(uint32_t) * nf);
     t2s_clean_labels_to_input(&cl, &o->mesh, seg.label, 0, label);

@@ -20,6 +20,7 @@
 #include <vulkan/vulkan.h>
 
 #include "core/fs.h"
+#include "io/image.h"
 
 gpu_ctx *tu_gpu;
 static uint32_t seen_messages;
@@ -278,19 +279,74 @@ const char *tu_shared_data(const char *rel, char *buf, size_t size)
     return buf;
 }
 
-const char *tu_tiny_clip(const char *dir, char *model, size_t size)
+const char *tu_clip_model(const char *dir, const char *name, int image_size, uint64_t seed, char *model, size_t size)
 {
     char vocab[1024];
     if (!tu_shared_data("clip_tokenizer/vocab.json", vocab, sizeof vocab)) return NULL;
-    snprintf(model, size, "%s/clip", dir);
+    snprintf(model, size, "%s/%s", dir, name);
     clip_config cfg;
-    clip_config_small(&cfg, 64, 2, 2, 64, 49408);
-    if (clip_random_write(model, &cfg, 11, CLIP_NAMING_HF, CLIP_DTYPE_F32) != T2S_OK) fail_msg("%s", t2s_last_error());
+    clip_config_small(&cfg, 64, 2, 2, image_size, 49408);
+    if (clip_random_write(model, &cfg, seed, CLIP_NAMING_HF, CLIP_DTYPE_F32) != T2S_OK) fail_msg("%s", t2s_last_error());
     *strrchr(vocab, '/') = 0;
     char cmd[3200];
     snprintf(cmd, sizeof cmd, "cp '%s/vocab.json' '%s/merges.txt' '%s/'", vocab, vocab, model);
     if (system(cmd) != 0) fail_msg("%s failed", cmd);
     return model;
+}
+
+const char *tu_tiny_clip(const char *dir, char *model, size_t size) { return tu_clip_model(dir, "clip", 64, 11, model, size); }
+
+const char *tu_small_scene(const char *dir, char *path, size_t size)
+{
+    snprintf(path, size, "%s/small.json", dir);
+    char json[2048];
+    snprintf(json, sizeof json,
+             "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
+             " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
+             "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
+             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+    tu_write_text(path, json);
+    return path;
+}
+
+double tu_run_hist_after(const char *run_dir)
+{
+    cJSON *sum = tu_read_json(run_dir, "summary.json");
+    const cJSON *v = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "hist_after");
+    if (!cJSON_IsNumber(v)) fail_msg("%s/summary.json: no losses.hist_after", run_dir);
+    double h = v->valuedouble;
+    cJSON_Delete(sum);
+    return h;
+}
+
+t2s_image tu_run_overview(const char *run_dir)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/renders/overview.png", run_dir);
+    t2s_image img = {0};
+    if (t2s_image_load(p, &img) != T2S_OK) fail_msg("%s", t2s_last_error());
+    return img;
+}
+
+double tu_image_mad(const t2s_image *a, uint32_t xa, const t2s_image *b, uint32_t xb, uint32_t w)
+{
+    if (a->h != b->h || xa + w > a->w || xb + w > b->w)
+        fail_msg("image MAD: columns [%u, +%u) of %ux%u against [%u, +%u) of %ux%u", xa, w, a->w, a->h, xb, w, b->w, b->h);
+    double sum = 0;
+    for (uint32_t y = 0; y < a->h; y++)
+        for (uint32_t x = 0; x < w; x++)
+            for (int k = 0; k < 3; k++)
+                sum += fabs((double)a->px[4 * ((size_t)y * a->w + xa + x) + k] - b->px[4 * ((size_t)y * b->w + xb + x) + k]);
+    return sum / (3.0 * a->h * w);
+}
+
+double tu_overview_mad(const char *a_dir, const char *b_dir)
+{
+    t2s_image a = tu_run_overview(a_dir), b = tu_run_overview(b_dir);
+    if (a.w != b.w || a.h != b.h) fail_msg("overview sizes differ: %ux%u, %ux%u", a.w, a.h, b.w, b.h);
+    double mad = tu_image_mad(&a, 0, &b, 0, a.w);
+    t2s_image_free(&a), t2s_image_free(&b);
+    return mad;
 }
 
 const char *tu_tmpdir(char *buf, size_t size)

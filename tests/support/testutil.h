@@ -13,6 +13,7 @@
 
 #include "core/rng.h"
 #include "gpu/gpu.h"
+#include "io/image.h"
 
 /* The device every GPU test uses (created once per test binary by tu_gpu_setup). */
 extern gpu_ctx *tu_gpu;
@@ -53,6 +54,18 @@ extern int tu_skipped;
  * Hugging Face layout at dir/clip, with the real vocabulary and merges from the shared data;
  * its path in model. NULL (and a SKIP line) when the shared vocabulary is absent. */
 const char *tu_tiny_clip(const char *dir, char *model, size_t size);
+/* The same at dir/name with another image size and seed (e.g. 224 px: the paper's). */
+const char *tu_clip_model(const char *dir, const char *name, int image_size, uint64_t seed, char *model, size_t size);
+/* dir/small.json: the demo room's walls with its lamp and chair (the chair with a text of its own),
+ * the small scene of the end-to-end tests with CLIP; its path in path. */
+const char *tu_small_scene(const char *dir, char *path, size_t size);
+/* A finished run's final L_hist (summary.json losses.hist_after), and its renders/overview.png. */
+double tu_run_hist_after(const char *run_dir);
+t2s_image tu_run_overview(const char *run_dir);
+/* Mean absolute sRGB difference over RGB of columns [xa, xa + w) of a and [xb, xb + w) of b (same
+ * height), and of two runs' whole overviews. */
+double tu_image_mad(const t2s_image *a, uint32_t xa, const t2s_image *b, uint32_t xb, uint32_t w);
+double tu_overview_mad(const char *a_dir, const char *b_dir);
 void tu_skip_note(int required_in_ci, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int tu_exit(int failed);
 

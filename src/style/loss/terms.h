@@ -11,15 +11,13 @@
 #define T2S_STYLE_LOSS_TERMS_H
 
 typedef struct t2s_loss_sum {
-    double total;
-    unsigned n_terms; /* how many terms were added (a score of none is 0) */
+    double total; /* a score of no terms is 0 */
 } t2s_loss_sum;
 
 /* Add weight · term. */
 static inline void t2s_loss_add(t2s_loss_sum *s, double weight, double term)
 {
     s->total += weight * term;
-    s->n_terms++;
 }
 
 /* The score so far, as the float that the searches compare and the logs record. */

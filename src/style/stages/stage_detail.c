@@ -289,7 +289,11 @@ record:
         if ((s = stz_fit_loss(&fit, &lh, &lc)) != T2S_OK) goto out;
         t2s_loss_sum sum = { 0 };
         t2s_loss_add(&sum, 1.0, clip ? lc : lh);
-        if (gfit.g && (s = stz_fit_add_losses(&gfit, 0.0, &sum, NULL, NULL)) != T2S_OK) goto out; /* its CLIP term only */
+        if (gfit.g) { /* the grey-render geometry term: its CLIP term only */
+            float gh, gc;
+            if ((s = stz_fit_loss(&gfit, &gh, &gc)) != T2S_OK) goto out;
+            t2s_loss_add(&sum, 1.0, gc);
+        }
         loss = t2s_loss_value(&sum);
         t2s_runlog_curve(&c->log, curve, it, loss);
         t2s_runlog_progress(&c->log, "detail", o->id, it + 1, S->detail.iterations, loss);
