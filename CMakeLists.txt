@@ -27,6 +27,23 @@ if(T2S_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+# Image files: OpenImageIO (every format it reads; the design card's choice) or, for the
+# relocatable bundle, libpng + libjpeg behind the same C header (src/io/image_minimal.c: PNG and
+# JPEG, other formats refused by name), which spares the bundle OpenImageIO's codecs and GIS
+# libraries.
+set(T2S_IMAGE_IO "oiio" CACHE STRING "image I/O: oiio (OpenImageIO) or minimal (libpng + libjpeg: PNG and JPEG)")
+set_property(CACHE T2S_IMAGE_IO PROPERTY STRINGS oiio minimal)
+if(NOT T2S_IMAGE_IO MATCHES "^(oiio|minimal)$")
+  message(FATAL_ERROR "T2S_IMAGE_IO is '${T2S_IMAGE_IO}': oiio or minimal")
+endif()
+# The relocatable build of tools/bundle.sh: no source or build path compiled in (the tool's own
+# files are found beside the executable, core/fs.h t2s_data_dir), static archives where Debian
+# ships them, libstdc++ static (tools/bundle.cmake).
+option(T2S_BUNDLE "Relocatable build for tools/bundle.sh" OFF)
+if(T2S_BUNDLE)
+  # __FILE__ (error lines, assertions) and debug info name files relative to the tree
+  add_compile_options(-ffile-prefix-map=${CMAKE_BINARY_DIR}/=build/ -ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
+endif()
 
 find_package(PkgConfig REQUIRED)
 find_package(Vulkan REQUIRED)
@@ -36,7 +53,17 @@ pkg_check_modules(PCRE2 REQUIRED IMPORTED_TARGET libpcre2-8)
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(UTF8PROC REQUIRED IMPORTED_TARGET libutf8proc)
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
-pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+if(T2S_IMAGE_IO STREQUAL "oiio")
+  pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+  set(T2S_IMAGE_LIBS PkgConfig::OIIO)
+  set(T2S_IO_EXCLUDE_REGEX "/io/image_minimal\\.c$")
+else()
+  pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+  pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
+  set(T2S_IMAGE_LIBS PkgConfig::PNG PkgConfig::JPEG)
+  set(T2S_IO_EXCLUDE_REGEX "/io/image_adapter\\.cpp$")
+  pkg_check_modules(OIIO QUIET IMPORTED_TARGET OpenImageIO) # only the fuzz seeds' writer (tests/fuzz)
+endif()
 pkg_check_modules(CGLM REQUIRED IMPORTED_TARGET cglm)
 find_library(CHOLMOD_LIB cholmod REQUIRED)
 find_library(SUITESPARSECONFIG_LIB suitesparseconfig REQUIRED)
@@ -75,6 +102,9 @@ add_custom_target(t2s_html_entities DEPENDS ${T2S_GENERATED_DIR}/html_entities.i
 # against the same graph, and the link_check_<layer> targets link each layer's whole archive
 # against only what it declares, so a call that runs up the layers fails the build.
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+if(T2S_BUNDLE) # static archives instead of the shared libraries found above
+  include(tools/bundle.cmake)
+endif()
 set(T2S_LAYERS core gpu nn io geom render style)
 set(T2S_LAYER_DEPS_core "")
 set(T2S_LAYER_DEPS_gpu core)
@@ -124,6 +154,7 @@ list(FILTER T2S_REF_SOURCES INCLUDE REGEX "${T2S_REF_REGEX}")
 foreach(layer ${T2S_LAYERS})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${layer}/*.c ${CMAKE_SOURCE_DIR}/src/${layer}/*.cpp)
   list(FILTER srcs EXCLUDE REGEX "${T2S_REF_REGEX}")
+  list(FILTER srcs EXCLUDE REGEX "${T2S_IO_EXCLUDE_REGEX}")
   if(layer STREQUAL "gpu")
     list(APPEND srcs ${T2S_SPIRV_SOURCES})
   endif()
@@ -136,8 +167,12 @@ endforeach()
 
 # generated/: core/algo_versions.h and the tokenizer's html_entities.inc
 target_include_directories(t2s_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${T2S_GENERATED_DIR})
-target_compile_definitions(t2s_core PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                           T2S_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(t2s_core PUBLIC T2S_VERSION="${PROJECT_VERSION}")
+if(NOT T2S_BUNDLE) # a bundle finds its files beside the executable (core/fs.h t2s_data_dir)
+  target_compile_definitions(t2s_core PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+else()
+  target_compile_definitions(t2s_core PRIVATE T2S_BUNDLE=1) # core/glibc_compat.c
+endif()
 target_link_libraries(t2s_core PUBLIC PkgConfig::XXHASH PkgConfig::CJSON m pthread dl)
 target_include_directories(t2s_gpu PUBLIC ${CMAKE_BINARY_DIR}/spirv)
 target_link_libraries(t2s_gpu PUBLIC Vulkan::Vulkan)
@@ -151,9 +186,15 @@ target_include_directories(t2s_io PRIVATE ${TINYGLTF_INCLUDE})
 if(TINYOBJ_INCLUDE)
   target_include_directories(t2s_io PRIVATE ${TINYOBJ_INCLUDE})
 endif()
-target_link_libraries(t2s_io PUBLIC PkgConfig::OIIO PkgConfig::ZLIB PkgConfig::CGLM)
-if(TINYOBJ_LIB)
+target_link_libraries(t2s_io PUBLIC ${T2S_IMAGE_LIBS} PkgConfig::ZLIB PkgConfig::CGLM)
+if(T2S_IMAGE_IO STREQUAL "minimal")
+  target_compile_definitions(t2s_io PUBLIC T2S_IMAGE_IO_MINIMAL=1) # (tests: what it refuses)
+endif()
+if(TINYOBJ_LIB AND NOT T2S_BUNDLE)
   target_link_libraries(t2s_io PUBLIC ${TINYOBJ_LIB})
+else()
+  set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/io/obj_adapter.cpp TARGET_DIRECTORY t2s_io APPEND PROPERTY
+               COMPILE_DEFINITIONS T2S_TINYOBJ_IMPLEMENTATION)
 endif()
 target_include_directories(t2s_geom PUBLIC ${CHOLMOD_INCLUDE})
 target_link_libraries(t2s_geom PUBLIC ${CHOLMOD_LIB} ${SUITESPARSECONFIG_LIB} ${ARPACK_LIB})

@@ -174,6 +174,13 @@ static void test_tiff(void **state)
     snprintf(path, sizeof path, "%s/x.tif", g_dir);
     assert_int_equal(t2s_write_file_atomic(path, t, 216), T2S_OK);
     t2s_image im;
+#ifdef T2S_IMAGE_IO_MINIMAL
+    /* the bundle's image I/O reads PNG and JPEG only, and says so by the file's format */
+    assert_int_equal(t2s_image_load(path, &im), T2S_E_INPUT);
+    if (!strstr(t2s_last_error(), "x.tif: TIFF images are not read by this build"))
+        fail_msg("refusal does not name the format: %s", t2s_last_error());
+    return;
+#endif
     if (t2s_image_load(path, &im)) fail_msg("%s", t2s_last_error());
     assert_int_equal(im.w, 2);
     for (int i = 0; i < 3; i++) { near(im.px[i], px[i] / 255.0, 1e-7, "tiff p0"); near(im.px[4 + i], px[3 + i] / 255.0, 1e-7, "tiff p1"); }

@@ -30,6 +30,9 @@ if(T2S_NODE_MODULES AND T2S_NODE AND EXISTS ${T2S_NODE_MODULES}/three/package.js
 else()
   message(STATUS "3D viewer: three.js / esbuild not found (tools/bootstrap.sh installs them): reports show stills only")
 endif()
-# Where the tool looks for the bundle when T2S_VIEWER_DIR is not set.
-set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/style/job/report_viewer.c TARGET_DIRECTORY t2s_style APPEND PROPERTY
-             COMPILE_DEFINITIONS T2S_VIEWER_BUILD_DIR="${T2S_VIEWER_DIR}")
+# Where the tool looks for the bundle when T2S_VIEWER_DIR is not set (a relocatable build,
+# T2S_BUNDLE: share/text2scene/viewer beside its executable's folder, where tools/bundle.sh puts it).
+if(NOT T2S_BUNDLE)
+  set_property(SOURCE ${CMAKE_SOURCE_DIR}/src/style/job/report_viewer.c TARGET_DIRECTORY t2s_style APPEND PROPERTY
+               COMPILE_DEFINITIONS T2S_VIEWER_BUILD_DIR="${T2S_VIEWER_DIR}")
+endif()

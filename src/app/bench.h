@@ -33,8 +33,8 @@ double bench_now_ms(void);
 /* CPU time of the whole process (all threads, lavapipe's workers included): on a shared machine it
  * counts the work a kernel does, not the time other processes hold the cores */
 double bench_cpu_ms(void);
-/* The shared data folder (T2S_SHARED_DATA, else T2S_SOURCE_DIR/../shared/data) into buf, or NULL
- * when there is none. */
+/* The shared data folder (T2S_SHARED_DATA, else T2S_SOURCE_DIR/../shared/data; a relocatable
+ * build only the variable) into buf, or NULL when there is none. */
 const char *bench_shared_dir(char *buf, size_t size);
 /* Append a result (suite name filled in). */
 bench_result *bench_add(bench_ctx *b, const char *name, const char *shape, double gpu_ms, double work,

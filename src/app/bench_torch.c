@@ -8,6 +8,7 @@
 #include <cjson/cJSON.h>
 
 #include "app/bench.h"
+#include "core/fs.h"
 
 /* Debian's torch lives with Debian's python; a python3 on PATH may be another one. */
 static const char *python(void)
@@ -34,9 +35,9 @@ int bench_torch_available(char *version, size_t size)
 
 double bench_torch_ms(const char *model, int size, int threads, int reps)
 {
-    char cmd[1024];
+    char cmd[5200];
     snprintf(cmd, sizeof cmd, "%s '%s/tools/torch_baseline.py' %s --%s %d --threads %d --reps %d 2>/dev/null", python(),
-             T2S_SOURCE_DIR, model, strcmp(model, "clip") ? "points" : "batch", size, threads, reps);
+             t2s_data_dir(), model, strcmp(model, "clip") ? "points" : "batch", size, threads, reps);
     FILE *f = popen(cmd, "r");
     if (!f) return -1;
     char line[1024] = "";

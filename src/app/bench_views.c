@@ -20,13 +20,14 @@
 static t2s_status run_case(bench_ctx *b, const char *tmp, const char *object, const char *mesh, t2s_clip_guide *clip,
                            int fresh)
 {
-    char scene[1200], out[1200], json[2400], cfg[1200];
+    char scene[1200], out[1200], json[2400], cfg[1200], target[4200];
+    snprintf(target, sizeof target, "%s/assets/demo/target.png", t2s_data_dir());
     snprintf(scene, sizeof scene, "%s/%s.json", tmp, object);
     snprintf(json, sizeof json, "{\"name\": \"%s\", \"objects\": [{\"id\": \"%s\", \"mesh\": \"%s\", \"class\": \"chair\"}]}\n",
              object, object, mesh);
     T2S_TRY(t2s_write_file_atomic(scene, json, strlen(json)));
     snprintf(out, sizeof out, "%s/%s_%s_%s", tmp, object, clip ? "clip" : "colour", fresh ? "fresh" : "fixed");
-    t2s_job job = {.scene = scene, .target = T2S_SOURCE_DIR "/assets/demo/target.png", .style = "mid-century",
+    t2s_job job = {.scene = scene, .target = target, .style = "mid-century",
                    .out_dir = out};
     T2S_TRY(t2s_settings_preset(&job.settings, "tiny"));
     snprintf(cfg, sizeof cfg, "{\"views\": {\"fresh\": %s, \"heldout\": 16}, \"detail\": {\"without_clip\": true, "
@@ -60,10 +61,11 @@ static t2s_status run_case(bench_ctx *b, const char *tmp, const char *object, co
 
 int bench_views(bench_ctx *b)
 {
-    char tmp[] = "/tmp/t2s-bench-views-XXXXXX", shared[4096], sheen[4600], model[64], cmd[9000];
+    char tmp[] = "/tmp/t2s-bench-views-XXXXXX", shared[4096], sheen[4600], model[64], cmd[9000], chair[4200];
     if (!mkdtemp(tmp)) return t2s_fail(T2S_E_RUNTIME, "bench views: cannot make a temporary folder"), 1;
     const char *sd = bench_shared_dir(shared, sizeof shared);
-    const char *objects[2][2] = {{"demo_chair", T2S_SOURCE_DIR "/assets/demo/chair.obj"}, {"sheen_chair", NULL}};
+    snprintf(chair, sizeof chair, "%s/assets/demo/chair.obj", t2s_data_dir());
+    const char *objects[2][2] = {{"demo_chair", chair}, {"sheen_chair", NULL}};
     if (sd) {
         snprintf(sheen, sizeof sheen, "%s/models/SheenChair/glTF/SheenChair.gltf", sd);
         objects[1][1] = sheen;

@@ -30,7 +30,11 @@ const char *bench_shared_dir(char *buf, size_t size)
 {
     const char *env = getenv("T2S_SHARED_DATA");
     if (env && *env) snprintf(buf, size, "%s", env);
+#ifdef T2S_SOURCE_DIR
     else snprintf(buf, size, "%s/../shared/data", T2S_SOURCE_DIR);
+#else
+    else return NULL; /* a relocatable build knows no source tree beside it */
+#endif
     struct stat st;
     return stat(buf, &st) == 0 && S_ISDIR(st.st_mode) ? buf : NULL;
 }

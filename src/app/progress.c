@@ -155,6 +155,19 @@ static size_t put_quoted(char *out, size_t cap, size_t n, const char *a)
 
 void app_interrupt_set_resume(const char *program, int argc, char **argv)
 {
+#ifndef T2S_SOURCE_DIR
+    /* a bundle (tools/bundle.sh): the command to give is its launcher's (<bundle>/text2scene
+     * beside bin/), which sets up the environment bin/text2scene runs in (loader, driver) */
+    char exe[4096], launcher[4200];
+    ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    char *slash = len > 0 ? (exe[len] = 0, strrchr(exe, '/')) : NULL;
+    if (slash) *slash = 0, slash = strrchr(exe, '/');
+    if (slash) {
+        *slash = 0;
+        snprintf(launcher, sizeof launcher, "%s/text2scene", exe);
+        if (access(launcher, X_OK) == 0) program = launcher;
+    }
+#endif
     size_t n = (size_t)snprintf(resume_line, sizeof resume_line, "text2scene: to resume, run: ");
     n = put_quoted(resume_line, sizeof resume_line, n, program);
     int has_resume = 0;

@@ -3,6 +3,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -105,4 +106,27 @@ const char *t2s_path_ext(const char *path, char *buf, size_t buf_size)
         for (const char *p = dot + 1; *p && i + 1 < buf_size; p++) buf[i++] = (char)tolower((unsigned char)*p);
     buf[i] = 0;
     return buf;
+}
+
+#ifndef T2S_SOURCE_DIR
+static char data_dir[4096];
+static void find_data_dir(void)
+{
+    char exe[4000], bin[4000];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    exe[n > 0 ? n : 0] = 0;
+    t2s_path_dirname(bin, sizeof bin, n > 0 ? exe : ".");
+    snprintf(data_dir, sizeof data_dir, "%s/../share/text2scene", bin);
+}
+#endif
+
+const char *t2s_data_dir(void)
+{
+#ifdef T2S_SOURCE_DIR
+    return T2S_SOURCE_DIR;
+#else
+    static pthread_once_t once = PTHREAD_ONCE_INIT;
+    pthread_once(&once, find_data_dir);
+    return data_dir;
+#endif
 }

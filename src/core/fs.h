@@ -26,4 +26,9 @@ void t2s_path_join(char *out, size_t out_size, const char *dir, const char *rel)
 void t2s_path_dirname(char *out, size_t out_size, const char *path);
 /* Lower-case extension without the dot ("" when none), e.g. "glb". */
 const char *t2s_path_ext(const char *path, char *buf, size_t buf_size);
+/* The folder holding the tool's own files, laid out as in the source tree (assets/demo,
+ * tools/torch_baseline.py; viewer/ in a bundle): the source tree in an ordinary build; in a
+ * relocatable build (T2S_BUNDLE, tools/bundle.sh) <folder of the executable>/../share/text2scene,
+ * so a bundle works wherever it is unpacked. Never NULL; no trailing slash. */
+const char *t2s_data_dir(void);
 #endif

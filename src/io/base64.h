@@ -1,6 +1,5 @@
-/* Base64 (RFC 4648, with padding, no line breaks) of a byte buffer; OpenImageIO's Strutil does
- * the encoding (src/io/base64_adapter.cpp). Used to hand binary files to a page's classic
- * script where a fetch() is not allowed (file:// pages). */
+/* Base64 (RFC 4648, with padding, no line breaks) of a byte buffer (src/io/base64.c). Used to
+ * hand binary files to a page's classic script where a fetch() is not allowed (file:// pages). */
 #ifndef T2S_IO_BASE64_H
 #define T2S_IO_BASE64_H
 

@@ -1,5 +1,6 @@
 /* Images: channel expansion, explicit sRGB transfer, bicubic resize, CLIP preprocessing, PNG
- * writing. Decoding/encoding itself is OpenImageIO (io/image_adapter.cpp). */
+ * writing. Decoding/encoding itself is OpenImageIO (io/image_adapter.cpp), or libpng + libjpeg
+ * in a minimal build (io/image_minimal.c). */
 #include "io/image.h"
 
 #include <math.h>

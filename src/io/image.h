@@ -1,5 +1,6 @@
 /* Images on the host: float RGBA, row-major, top row first, straight (not premultiplied) alpha.
- * Files are read and written through OpenImageIO (src/io/image_adapter.cpp); everything else
+ * Files are read and written through OpenImageIO (src/io/image_adapter.cpp; a build with
+ * T2S_IMAGE_IO=minimal: libpng + libjpeg, PNG and JPEG only, src/io/image_minimal.c); everything else
  * (colour transfer, resizing, CLIP preprocessing) is plain C in src/io/image.c.
  *
  * Colour: an image records whether its RGB values are sRGB-encoded (srgb = 1: PNG/JPEG/TIFF

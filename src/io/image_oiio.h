@@ -1,4 +1,6 @@
-/* Internal to src/io: the OpenImageIO calls (src/io/image_adapter.cpp). Everything else about
+/* Internal to src/io: the calls that decode and encode image files, made by OpenImageIO
+ * (src/io/image_adapter.cpp) or, in a build with T2S_IMAGE_IO=minimal (the relocatable bundle),
+ * by libpng and libjpeg (src/io/image_minimal.c: PNG and JPEG only). Everything else about
  * images is C (src/io/image.c). */
 #ifndef T2S_IO_IMAGE_OIIO_H
 #define T2S_IO_IMAGE_OIIO_H

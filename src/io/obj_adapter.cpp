@@ -1,5 +1,10 @@
 // The only C++ of OBJ loading: tinyobjloader parses and triangulates (fans, in file order);
 // the result is copied into the plain arrays of io/obj_raw.h. Everything else is io/obj.c.
+#ifdef T2S_TINYOBJ_IMPLEMENTATION
+// no libtinyobjloader to link (none found, or a bundle build, which links no C++ library): the
+// header's own implementation, the same code
+#define TINYOBJLOADER_IMPLEMENTATION
+#endif
 #include <tiny_obj_loader.h>
 
 #include <cerrno>

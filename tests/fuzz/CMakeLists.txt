@@ -7,11 +7,18 @@ file(GLOB T2S_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.
 # Globbed only so that a new regression input (maybe a new folder) re-runs cmake at build time.
 file(GLOB T2S_FUZZ_REGRESSION_INPUTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/*/*)
 set(T2S_FUZZ_SEEDS ${CMAKE_BINARY_DIR}/fuzz-seeds)
+# OpenImageIO writes the image seeds (seed_images.cpp): a build without it (T2S_IMAGE_IO=minimal on a
+# machine without OpenImageIO) has no fuzz targets
+if(NOT TARGET PkgConfig::OIIO)
+  message(STATUS "fuzz harnesses: left out (no OpenImageIO to write the image seeds)")
+  return()
+endif()
 
 if(T2S_FUZZ)
   file(GLOB parser_sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/*.c
        ${CMAKE_SOURCE_DIR}/src/io/*.c ${CMAKE_SOURCE_DIR}/src/io/*.cpp
        ${CMAKE_SOURCE_DIR}/src/nn/clip_tokenizer*.c ${CMAKE_SOURCE_DIR}/src/nn/clip_normalize.c)
+  list(FILTER parser_sources EXCLUDE REGEX "${T2S_IO_EXCLUDE_REGEX}")
   list(APPEND parser_sources ${CMAKE_SOURCE_DIR}/src/nn/clip_weights.c
        ${CMAKE_SOURCE_DIR}/src/style/job/checkpoint.c
        ${CMAKE_SOURCE_DIR}/src/style/settings.c ${CMAKE_SOURCE_DIR}/src/style/job/fault.c)
@@ -25,7 +32,7 @@ if(T2S_FUZZ)
   target_compile_definitions(t2s_fuzz_lib PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                              T2S_VERSION="${PROJECT_VERSION}")
   target_link_libraries(t2s_fuzz_lib PUBLIC PkgConfig::XXHASH PkgConfig::CJSON PkgConfig::PCRE2 PkgConfig::ZLIB
-                        PkgConfig::UTF8PROC PkgConfig::OIIO PkgConfig::CGLM m pthread)
+                        PkgConfig::UTF8PROC ${T2S_IMAGE_LIBS} PkgConfig::CGLM m pthread)
   if(TINYOBJ_LIB)
     target_link_libraries(t2s_fuzz_lib PUBLIC ${TINYOBJ_LIB})
   endif()
@@ -38,7 +45,7 @@ if(T2S_FUZZ)
     list(APPEND targets ${name})
   endforeach()
   add_executable(make_fuzz_seeds make_fuzz_seeds.c seed_images.cpp)
-  target_link_libraries(make_fuzz_seeds PRIVATE t2s_fuzz_lib)
+  target_link_libraries(make_fuzz_seeds PRIVATE t2s_fuzz_lib PkgConfig::OIIO)
   add_custom_target(fuzz_all DEPENDS ${targets})
   return()
 endif()
@@ -46,6 +53,9 @@ endif()
 add_library(t2s_fuzz_support STATIC harness_util.c harness_fixtures.c)
 target_include_directories(t2s_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(t2s_fuzz_support PUBLIC t2s_style)
+if(T2S_BUNDLE) # (t2s_core defines it otherwise)
+  target_compile_definitions(t2s_fuzz_support PUBLIC T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
 add_executable(make_fuzz_seeds make_fuzz_seeds.c seed_images.cpp)
 target_link_libraries(make_fuzz_seeds PRIVATE t2s_fuzz_support PkgConfig::OIIO)
 add_test(NAME fuzz_seeds_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${T2S_FUZZ_SEEDS})

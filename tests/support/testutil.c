@@ -168,8 +168,8 @@ int tu_exit(int failed)
 const char *tu_shared_data(const char *rel, char *buf, size_t size)
 {
     const char *root = getenv("T2S_SHARED_DATA");
-    if (!root) root = T2S_SOURCE_DIR "/../shared/data";
-    snprintf(buf, size, "%s/%s", root, rel);
+    if (root) snprintf(buf, size, "%s/%s", root, rel);
+    else snprintf(buf, size, "%s/../shared/data/%s", t2s_data_dir(), rel); /* the source tree's neighbour */
     struct stat st;
     if (stat(buf, &st) != 0) {
         tu_skip_note(1, "%s not found (shared data absent)", buf);
@@ -287,18 +287,19 @@ int tu_run_tool(const char *env_prefix, const char *args, char *err, size_t err_
 int tu_validate_gltf(const char *path)
 {
     static int warned;
-    char script[1024];
+    char script[4200];
     struct stat st;
-    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", T2S_SOURCE_DIR);
+    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", t2s_data_dir());
     if (stat(script, &st) != 0 || system("command -v node >/dev/null 2>&1") != 0) {
         if (!warned++) tu_skip_note(1, "glTF validation of %s (node or tools/validate-gltf.js absent)", path);
         return 0;
     }
     /* the script itself also tries <repo>/build/node/node_modules */
     const char *np = getenv("NODE_PATH"), *bd = getenv("T2S_BUILD_DIR");
-    char node_path[4096];
+    char node_path[8400], build[4200];
+    snprintf(build, sizeof build, "%s/build", t2s_data_dir());
     snprintf(node_path, sizeof node_path, "%s%s%s/node/node_modules", np && *np ? np : "", np && *np ? ":" : "",
-             bd && *bd ? bd : T2S_SOURCE_DIR "/build");
+             bd && *bd ? bd : build);
     char log[1024];
     capture_file(log, sizeof log);
     size_t len = strlen(node_path) + strlen(script) + strlen(path) + strlen(log) + 64;

@@ -10,14 +10,19 @@
 #include "core/fs.h"
 #include "io/base64.h"
 
-#ifndef T2S_VIEWER_BUILD_DIR
-#define T2S_VIEWER_BUILD_DIR ""
-#endif
-
 const char *t2s_report_viewer_dir(void)
 {
     const char *e = getenv("T2S_VIEWER_DIR");
-    return e && *e ? e : T2S_VIEWER_BUILD_DIR;
+    if (e && *e) return e;
+#ifdef T2S_VIEWER_BUILD_DIR
+    return T2S_VIEWER_BUILD_DIR; /* the build's viewer/ folder (web/CMakeLists.txt) */
+#else
+    /* a relocatable build: the bundle's share/text2scene/viewer (tools/bundle.sh), or nothing
+     * when the build made no viewer */
+    static char dir[4200];
+    snprintf(dir, sizeof dir, "%s/viewer", t2s_data_dir());
+    return dir;
+#endif
 }
 
 static void remove_stale(const char *out_dir)
@@ -33,7 +38,7 @@ t2s_status t2s_report_viewer_install(const char *out_dir, const char *glb_rel, t
 {
     memset(v, 0, sizeof *v);
     const char *dir = t2s_report_viewer_dir();
-    char src[1200], dst[1200];
+    char src[4300], dst[1200];
     struct stat st;
     snprintf(src, sizeof src, "%s/t2s-viewer.js", dir);
     if (!*dir || stat(src, &st) != 0 || !S_ISREG(st.st_mode)) {

@@ -2,7 +2,8 @@
  * web/viewer.js by esbuild at build time) and the scene as a classic script (scene.glb.js:
  * the glb's bytes as base64) into <out>/viewer/, because Chromium refuses ES modules and
  * fetch() on file:// pages. The bundle is looked for in $T2S_VIEWER_DIR, else in the folder
- * fixed at build time (<build>/viewer). */
+ * fixed at build time (<build>/viewer), or in a relocatable build (tools/bundle.sh) in
+ * share/text2scene/viewer beside the executable's folder. */
 #ifndef T2S_STYLE_JOB_REPORT_VIEWER_H
 #define T2S_STYLE_JOB_REPORT_VIEWER_H
 
@@ -13,7 +14,7 @@ typedef struct t2s_report_viewer {
     char note[512];       /* available == 0: one line for the report saying why */
 } t2s_report_viewer;
 
-/* The folder holding t2s-viewer.js: $T2S_VIEWER_DIR when set, else the build-time default. */
+/* The folder holding t2s-viewer.js: $T2S_VIEWER_DIR when set, else the default above. */
 const char *t2s_report_viewer_dir(void);
 
 /* Copy the bundle and write scene.glb.js from <out_dir>/<glb_rel>. A missing bundle is not an
