@@ -12,6 +12,9 @@ foreach(src ${T2S_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE t2s_testlib)
+  if(T2S_BUNDLE) # the tests' own sources read the tree's assets (t2s_core defines it otherwise)
+    target_compile_definitions(${name} PRIVATE T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   if(name MATCHES "^test_host_alloc_failures")
     # every allocation of the project's code goes through the failure-injecting wrappers
@@ -36,6 +39,14 @@ foreach(src ${T2S_TEST_SOURCES})
                          TIMEOUT 900 LABELS gpu SKIP_RETURN_CODE 77)
   endif()
 endforeach()
+
+# The GPU tests that check kernels against their C references and need nothing but a device (no
+# tool, no source tree): tools/bundle.sh carries them in the bundle (it asks ctest for the label
+# bundle) and tools/gpu-check.sh --bundle runs them on the machine the bundle is taken to.
+set_property(TEST test_gpu_runtime test_gpu_validation test_nn_ops test_nn_ops_matmul test_nn_ops_attention
+             test_nn_ops_embed_adam test_nn_clip_gpu test_nn_clip_gpu_full test_render_raster test_render_grad
+             test_render_augment test_style_hist test_style_lnsf test_style_lnsf_visible test_style_materials
+             APPEND PROPERTY LABELS bundle)
 
 # Kills at any instant: about 15 runs of a small scene; a slow shared machine needs more time.
 set_tests_properties(test_stylize_kill PROPERTIES TIMEOUT 2400)
@@ -86,3 +97,18 @@ set_tests_properties(test_cache_clean PROPERTIES FIXTURES_SETUP t2s_test_cache L
 get_property(t2s_all_tests DIRECTORY PROPERTY TESTS)
 list(REMOVE_ITEM t2s_all_tests test_cache_clean)
 set_tests_properties(${t2s_all_tests} PROPERTIES FIXTURES_REQUIRED t2s_test_cache)
+
+# The bundle's environment script on faked machines (loader and NVIDIA driver layouts), in seconds
+add_test(NAME test_host_bundle_env COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/test_bundle_env.sh)
+set_tests_properties(test_host_bundle_env PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 LABELS host)
+# The relocatable bundle (tools/bundle.sh) as a stranger runs it: made once by the fixture (a second
+# build of the tool, in its own folder; T2S_TEST_BUNDLE names a ready one instead), run in a
+# bubblewrap sandbox that hides this system (test_bundle), and the one-node Slurm cluster again
+# through the bundle's launcher (test_slurm_array_bundle). Label slow: the fixture takes minutes.
+add_test(NAME bundle_make COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/make_bundle.sh ${CMAKE_BINARY_DIR}/bundle)
+set_tests_properties(bundle_make PROPERTIES FIXTURES_SETUP t2s_bundle TIMEOUT 3600 RUN_SERIAL TRUE LABELS slow)
+add_test(NAME test_bundle COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/test_bundle.sh ${CMAKE_BINARY_DIR}/bundle)
+set_tests_properties(test_bundle PROPERTIES FIXTURES_REQUIRED t2s_bundle TIMEOUT 1200 SKIP_RETURN_CODE 77 LABELS slow)
+add_test(NAME test_slurm_array_bundle COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm_array.sh)
+set_tests_properties(test_slurm_array_bundle PROPERTIES FIXTURES_REQUIRED t2s_bundle TIMEOUT 400 SKIP_RETURN_CODE 77
+                     LABELS slow ENVIRONMENT "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;T2S_TOOL=${CMAKE_BINARY_DIR}/bundle/current/text2scene")

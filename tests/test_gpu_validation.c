@@ -1,6 +1,7 @@
 /* Every GPU test runs under the Khronos validation layer: check that it is really active when
  * T2S_VALIDATE=1 (so a clean test run means something), that the chosen device has what the
  * kernels need, and that the profile picks kernel variants by device type. */
+#include <stdlib.h>
 #include <string.h>
 
 #include <vulkan/vulkan.h>
@@ -9,6 +10,11 @@
 
 static void test_validation_layer_active(void **state)
 {
+    const char *v = getenv("T2S_VALIDATE");
+    if (v && !strcmp(v, "0")) { /* gpu-check.sh --bundle where the layer is not installed */
+        tu_skip_note(1, "T2S_VALIDATE=0: the validation layer is off by request");
+        return;
+    }
     assert_true(gpu_validation_enabled(tu_gpu));
     assert_int_equal(gpu_validation_messages(tu_gpu), 0);
 }

@@ -1,104 +1,199 @@
 #!/usr/bin/env bash
-# One short check on a machine with a real GPU (the project's CI has none): set up, build, show
-# the device, run every GPU test on it with the validation layer, the quick benchmarks and the demo
-# at the fast preset, then one summary table. Meant to finish in under 8 minutes.
-#   tools/gpu-check.sh            # the first non-CPU Vulkan device
-#   T2S_DEVICE=NAME tools/gpu-check.sh
-#   T2S_GPU_CHECK_ALLOW_CPU=1 tools/gpu-check.sh   # rehearse on lavapipe (no GPU)
-# Results go to ${T2S_GPU_CHECK_OUT:-out/gpu-check}: info.json, ctest.log, bench.json, demo/,
-# summary.txt. Exit 0 when everything passed, 1 otherwise.
+# One short check on a machine with a real GPU (the project's CI has none): the device, the GPU
+# tests against their C references, the quick benchmarks, the demo at the fast preset and at the
+# paper preset's sizes with its counts cut (tools/gpu-check-paper.json), then one summary table.
+# Meant to finish in under 8 minutes. docs/gpu-check.md says which command to run where.
+#
+#   tools/gpu-check.sh                  from a checkout: set up (tools/bootstrap.sh), build, check
+#   tools/gpu-check.sh --bundle DIR     from a relocatable bundle (tools/bundle.sh): nothing is
+#   DIR/gpu-check.sh                    installed or built; the same when no build tools are here
+# Options:
+#   --out DIR        results (default out/gpu-check in a checkout, ./t2s-gpu-check from a bundle;
+#                    or $T2S_GPU_CHECK_OUT): info.json, tests/, bench.json, demo/, demo-paper/,
+#                    figures.tsv (this run's figures), summary.txt
+#   --compare FILE   another run's figures.tsv for the table's last column (default: from a bundle,
+#                    its lavapipe figures, share/text2scene/lavapipe-figures.tsv, when it has them)
+#   --clip DIR       CLIP weights for the demos (else what the tool finds: T2S_CLIP, the default folder)
+# Environment: T2S_DEVICE=NAME|INDEX (else the device the tool picks: discrete > integrated >
+# virtual > CPU); T2S_GPU_CHECK_ALLOW_CPU=1 rehearses on a CPU device (lavapipe): every step, but
+# the bench only `ops render` (its clip and style suites alone take 6 minutes on 2 cores);
+# T2S_GPU_CHECK_ALLOW_CPU=full runs those too (to record a bundle's lavapipe figures, about 12).
+# Exit 0 when everything passed, 1 otherwise.
 set -uo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-cd "$root"
-out=${T2S_GPU_CHECK_OUT:-out/gpu-check}
-mkdir -p "$out"
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+bundle="" out=${T2S_GPU_CHECK_OUT:-} compare="" clip=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --bundle) bundle=$(cd "$2" 2>/dev/null && pwd) || { echo "gpu-check: no folder $2" >&2; exit 2; }; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --compare) compare=$2; shift 2 ;;
+    --clip) clip=(--clip "$2"); shift 2 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ {exit} NR > 1' "${BASH_SOURCE[0]}"; exit 0 ;;
+    *) echo "gpu-check: unknown argument '$1' (--help)" >&2; exit 2 ;;
+  esac
+done
+is_bundle() { [ -x "$1/bin/text2scene" ] && [ -f "$1/env.sh" ]; }
+# run from inside a bundle, or from a checkout on a machine that cannot build: use a bundle
+[ -z "$bundle" ] && is_bundle "$here" && bundle=$here
+if [ -z "$bundle" ] && ! { command -v cmake && command -v ninja && command -v cc; } >/dev/null 2>&1; then
+  for d in "$here"/../out/bundle/text2scene-*/; do is_bundle "$d" && bundle=$(cd "$d" && pwd); done
+  [ -n "$bundle" ] || { echo "gpu-check: no build tools here (cmake, ninja, a C compiler) and no bundle: make one with" \
+    "tools/bundle.sh on a build machine, carry it here and run DIR/gpu-check.sh (docs/gpu-check.md)" >&2; exit 1; }
+  echo "gpu-check: no build tools here: checking the bundle $bundle"
+fi
+if [ -n "$bundle" ]; then
+  is_bundle "$bundle" || { echo "gpu-check: $bundle is not a text2scene bundle (no bin/text2scene, env.sh)" >&2; exit 2; }
+  tool=$bundle/text2scene data=$bundle/share/text2scene out=${out:-$PWD/t2s-gpu-check}
+  [ -z "$compare" ] && [ -f "$data/lavapipe-figures.tsv" ] && compare=$data/lavapipe-figures.tsv
+else
+  root=$(cd "$here/.." && pwd)
+  tool=$root/build/text2scene data=$root out=${out:-$root/out/gpu-check}
+fi
+mkdir -p "$out" && out=$(cd "$out" && pwd) || exit 1
+rm -rf "$out/tests" "$out/demo" "$out/demo-paper" "$out/cache"
+mkdir -p "$out/tests"
+# a fresh cache: every run, here or on lavapipe, compiles its pipelines the same way
+export XDG_CACHE_HOME=$out/cache
 t0=$(date +%s)
 status=0
 step() { echo "== $*"; }
-elapsed() { echo $(( $(date +%s) - t0 )); }
+since() { echo $(( $(date +%s) - $1 )); }
+fig() { printf '%s\t%s\n' "$1" "$2" >>"$out/figures.tsv"; } # one figure of this run
+: >"$out/figures.tsv"
 
-# 1. set up: the packages and build when apt can reach Debian, else build with what is installed
+# 1. set up
 step "set-up"
-if ! tools/bootstrap.sh >"$out/bootstrap.log" 2>&1; then
-  echo "gpu-check: tools/bootstrap.sh failed (offline?); building with the installed packages" >&2
-  { cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo && ninja -C build; } >>"$out/bootstrap.log" 2>&1 ||
-    { echo "gpu-check: the build failed; see $out/bootstrap.log" >&2; tail -20 "$out/bootstrap.log" >&2; exit 1; }
+if [ -n "$bundle" ]; then
+  T2S_BUNDLE=$bundle T2S_BUNDLE_VERBOSE=1 . "$bundle/env.sh" 2> >(tee "$out/env.txt" >&2)
+  sleep 0.1 # (the tee above)
+  echo "bundle: $bundle ($(head -1 "$bundle/MANIFEST.txt" 2>/dev/null))"
+else
+  if ! "$root/tools/bootstrap.sh" >"$out/bootstrap.log" 2>&1; then
+    echo "gpu-check: tools/bootstrap.sh failed (offline?); building with the installed packages" >&2
+    { cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo && ninja -C "$root/build"; } >>"$out/bootstrap.log" 2>&1 ||
+      { echo "gpu-check: the build failed; see $out/bootstrap.log" >&2; tail -20 "$out/bootstrap.log" >&2; exit 1; }
+  fi
 fi
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >"$out/nvidia-smi.txt" 2>/dev/null || true
 
-# 2. the device: the first one that is not a CPU, unless T2S_DEVICE says otherwise
+# 2. the device: the one the tool picks (a GPU before a CPU), unless T2S_DEVICE says otherwise
 step "device"
-build/text2scene info --json >"$out/info.json" 2>"$out/info.err" || { cat "$out/info.err" >&2; exit 1; }
-if [ -z "${T2S_DEVICE:-}" ]; then
-  T2S_DEVICE=$(python3 -c 'import json,sys
-d=json.load(open(sys.argv[1]))["devices"]
-g=[x for x in d if x["type"]!="cpu"]
-print(g[0]["name"] if g else "")' "$out/info.json")
-  if [ -z "$T2S_DEVICE" ]; then
-    if [ -z "${T2S_GPU_CHECK_ALLOW_CPU:-}" ]; then
-      echo "gpu-check: Vulkan sees no GPU, only: $(python3 -c 'import json,sys;print(", ".join(x["name"] for x in json.load(open(sys.argv[1]))["devices"]))' "$out/info.json")" >&2
-      echo "gpu-check: with an NVIDIA GPU the driver's Vulkan ICD must be installed (nvidia_icd.json in /usr/share/vulkan/icd.d or /etc/vulkan/icd.d, and libGLX_nvidia.so.0); see README 'Cluster'" >&2
-      exit 1
-    fi
-    T2S_DEVICE=$(python3 -c 'import json,sys;print(json.load(open(sys.argv[1]))["devices"][0]["name"])' "$out/info.json")
-  fi
+"$tool" info --json >"$out/info.json" 2>"$out/info.err" || { cat "$out/info.err" >&2; exit 1; }
+chosen=$(sed 's/.*"chosen":{//' "$out/info.json")
+field() { grep -o "\"$1\":\"[^\"]*\"" <<<"$chosen" | head -1 | cut -d'"' -f4; }
+if grep -q '"is_cpu":true' <<<"$chosen" && [ -z "${T2S_GPU_CHECK_ALLOW_CPU:-}" ]; then
+  echo "gpu-check: Vulkan sees no GPU, only: $(grep -o '"name":"[^"]*"' "$out/info.json" | sed 1d | cut -d'"' -f4 | sort -u | paste -sd, -)" >&2
+  echo "gpu-check: with an NVIDIA GPU the driver's Vulkan ICD must be there: nvidia_icd.json in /usr/share/vulkan/icd.d or" \
+    "/etc/vulkan/icd.d (or VK_DRIVER_FILES naming it) and libGLX_nvidia.so.0; in a container, NVIDIA_DRIVER_CAPABILITIES" \
+    "must include graphics (docs/gpu-check.md)" >&2
+  exit 1
 fi
-export T2S_DEVICE
-T2S_DEVICE="$T2S_DEVICE" build/text2scene info | tee "$out/info.txt"
+export T2S_DEVICE=${T2S_DEVICE:-$(grep -o '^"index":[0-9]*' <<<"$chosen" | cut -d: -f2)}
+"$tool" info | tee "$out/info.txt"
+device=$(field name)
+fig device "$device"
+fig driver "$(field driver) $(field driver_info)"
+fig kernels "$(field kernels)"
+fig host "$(sed -n 's/^model name[[:space:]]*: *//p' /proc/cpuinfo | head -1), $(nproc) cores, $(date -u +%Y-%m-%d)"
+[ -s "$out/nvidia-smi.txt" ] && fig nvidia-smi "$(head -1 "$out/nvidia-smi.txt")"
+# the validation layer where it is installed (a bundle does not carry it)
+if T2S_VALIDATE=1 "$tool" info >/dev/null 2>&1; then validate=1; else validate=0; fi
 
-# 3. every GPU test on that device, validation layer on (ctest sets T2S_VALIDATE=1)
-step "tests on $T2S_DEVICE"
+# 3. every GPU test on that device
+step "tests on $device"
 ts=$(date +%s)
-if ctest --test-dir build -L gpu -j 2 --timeout 300 --output-on-failure >"$out/ctest.log" 2>&1; then tests="passed"
-else tests="FAILED"; status=1; fi
-tests_s=$(( $(date +%s) - ts ))
-tests_line=$(grep -E "tests passed|tests failed" "$out/ctest.log" | tail -1)
+if [ -n "$bundle" ]; then
+  [ $validate = 1 ] || echo "(no Khronos validation layer here: the tests run without it)"
+  # a GPU runs several at once (their C references keep the host's cores busy); a CPU device
+  # already spreads each over every core
+  par=1
+  grep -q '"is_cpu":true' <<<"$chosen" || { par=$(( $(nproc) / 2 )); [ $par -gt 4 ] && par=4; [ $par -lt 1 ] && par=1; }
+  one_test() {
+    ( cd "$out/tests" && T2S_VALIDATE=$validate T2S_TOOL=$tool timeout 300 "$bundle/tests/$1" ) >"$out/tests/$1.log" 2>&1
+    echo $? >"$out/tests/$1.rc"
+  }
+  while read -r t; do
+    [ -n "$t" ] || continue
+    one_test "$t" &
+    while [ "$(jobs -rp | wc -l)" -ge $par ]; do wait -n; done
+  done <"$bundle/tests/list.txt"
+  wait
+  pass=0 failed=() skipped=()
+  while read -r t; do
+    [ -n "$t" ] || continue
+    rc=$(cat "$out/tests/$t.rc")
+    case $rc in
+      0) pass=$((pass + 1)); echo "  passed  $t" ;;
+      77) skipped+=("$t"); echo "  skipped $t ($(grep -m1 '^SKIP' "$out/tests/$t.log"))" ;;
+      *) failed+=("$t"); echo "  FAILED  $t (exit $rc; $out/tests/$t.log)"; tail -5 "$out/tests/$t.log" ;;
+    esac
+  done <"$bundle/tests/list.txt"
+  tests_line="$pass passed, ${#failed[@]} failed, ${#skipped[@]} skipped"
+  [ ${#failed[@]} = 0 ] || { tests_line+=": ${failed[*]}"; status=1; }
+  [ $validate = 1 ] && tests_line+=", validation layer on" || tests_line+=", no validation layer"
+else
+  ctest --test-dir "$root/build" -L gpu -LE slow -j 2 --timeout 300 --output-on-failure >"$out/tests/ctest.log" 2>&1 || status=1
+  tests_line=$(grep -E "tests passed|tests failed" "$out/tests/ctest.log" | tail -1)
+fi
+tests_s=$(since "$ts")
 echo "$tests_line ($tests_s s)"
+fig tests "$tests_line"
+fig "tests, s" "$tests_s"
 
 # 4. quick benchmarks
-step "bench"
+suites=(ops clip render style) limit=480
+if grep -q '"is_cpu":true' <<<"$chosen"; then
+  [ "${T2S_GPU_CHECK_ALLOW_CPU:-}" = full ] && limit=1800 || suites=(ops render)
+fi
+step "bench ${suites[*]}"
 ts=$(date +%s)
-if build/text2scene bench --quick --json ops clip render style >"$out/bench.json" 2>"$out/bench.err"; then bench="ok"
-else bench="FAILED"; status=1; tail -5 "$out/bench.err" >&2; fi
-bench_s=$(( $(date +%s) - ts ))
+if timeout $limit "$tool" bench --quick --json "${suites[@]}" >"$out/bench.json" 2>"$out/bench.err"; then bench=ok
+else bench=FAILED; status=1; tail -5 "$out/bench.err" >&2; fi
+fig "bench ${suites[*]}, s" "$(since "$ts")"
+# the headline rows: name, ms per call, rate
+awk '{
+  n = split($0, rows, /[{]"suite":/) # one object per result (the JSON is one line)
+  for (i = 2; i <= n; i++) {
+    r = rows[i]; name = ""; ms = ""; rate = ""; unit = ""
+    if (match(r, /"name":"[^"]*"/)) name = substr(r, RSTART + 8, RLENGTH - 9)
+    if (match(r, /"gpu_ms":[-0-9.eE+]+/)) ms = substr(r, RSTART + 9, RLENGTH - 9)
+    if (match(r, /"gpu_rate":[-0-9.eE+]+/)) rate = substr(r, RSTART + 11, RLENGTH - 11)
+    if (match(r, /"unit":"[^"]*"/)) unit = substr(r, RSTART + 8, RLENGTH - 9)
+    if (name ~ /^(matmul clip mlp up|matmul lnsf layer|attention fwd|image fwd b8|image fwd[+]bwd b8|hist fwd[+]bwd|lnsf fwd[+]bwd|detail step)$/ ||
+        name ~ /render [(]vis [+] shade[)]$/)
+      printf "bench %s\t%.2f ms%s\n", name, ms, rate != "" ? sprintf(" (%.1f %s)", rate, unit) : ""
+  }
+}' "$out/bench.json" >>"$out/figures.tsv"
+[ $bench = ok ] || fig bench FAILED
 
-# 5. the demo at the fast preset
-step "demo (fast preset)"
-ts=$(date +%s)
-if build/text2scene stylize assets/demo/scene.json --target assets/demo/target.png --style mid-century \
-     --preset fast --out "$out/demo" >"$out/demo.log" 2>&1; then demo="ok"
-else demo="FAILED"; status=1; tail -5 "$out/demo.log" >&2; fi
-demo_s=$(( $(date +%s) - ts ))
+# 5. the demo at the fast preset, and at the paper preset's sizes with its counts cut
+demo() { # name, stylize options...
+  local name=$1 ts=$(date +%s); shift
+  step "demo ($name)"
+  if timeout 420 "$tool" stylize "$data/assets/demo/scene.json" --target "$data/assets/demo/target.png" \
+       --style mid-century "${clip[@]}" --out "$out/$name" "$@" >"$out/$name.log" 2>&1; then
+    local s; s=$(tr -d ' \t\n' <"$out/$name/summary.json")
+    fig "$name, s" "$(sed -n 's/.*"seconds":{[^}]*"total":\([-0-9.eE+]*\).*/\1/p' <<<"$s" | awk '{printf "%.1f", $1}')"
+    fig "$name, L_hist" "$(sed -n 's/.*"losses":{"hist_before":\([^,]*\),"hist_after":\([^,}]*\).*/\1 \2/p' <<<"$s" |
+      awk '{printf "%.3f -> %.3f", $1, $2}')"
+  else
+    status=1; tail -5 "$out/$name.log" >&2
+    fig "$name, s" "FAILED after $(since "$ts") s ($out/$name.log)"
+  fi
+}
+demo demo --preset fast
+demo demo-paper --preset paper --config "$data/tools/gpu-check-paper.json"
+fig "total, s" "$(since "$t0")"
 
-# 6. one table
-python3 - "$out" "$T2S_DEVICE" "$tests" "$tests_line" "$tests_s" "$bench" "$bench_s" "$demo" "$demo_s" "$(elapsed)" <<'PY' | tee "$out/summary.txt"
-import json, os, sys
-out, dev, tests, tests_line, tests_s, bench, bench_s, demo, demo_s, total = sys.argv[1:]
-def rows():
-    yield "device", dev
-    p = os.path.join(out, "nvidia-smi.txt")
-    if os.path.exists(p) and os.path.getsize(p):
-        yield "nvidia-smi", open(p).read().strip()
-    info = json.load(open(os.path.join(out, "info.json")))
-    ch = info.get("chosen", {})
-    yield "driver", "%s %s" % (ch.get("driver", "?"), ch.get("driver_info", ""))
-    yield "kernels", ch.get("kernels", "?")
-    yield "tests", "%s: %s (%s s)" % (tests, tests_line, tests_s)
-    try:
-        b = json.load(open(os.path.join(out, "bench.json")))
-        for r in b["results"]:
-            if r["suite"] == "clip" and "fwd+bwd" in r["name"]:
-                yield "clip " + r["name"], "%.1f ms (%s)" % (r["gpu_ms"], r["shape"])
-        yield "bench", "%s, %d results (%s s)" % (bench, len(b["results"]), bench_s)
-    except Exception as e:
-        yield "bench", "%s (%s)" % (bench, e)
-    try:
-        s = json.load(open(os.path.join(out, "demo", "summary.json")))
-        yield "demo", "%s: %.1f s, L_hist %.3f -> %.3f" % (demo, s["seconds"], s["losses"]["hist_before"], s["losses"]["hist_after"])
-    except Exception as e:
-        yield "demo", "%s (%s s; %s)" % (demo, demo_s, e)
-    yield "total", total + " s"
-for k, v in rows():
-    print("%-28s %s" % (k, v))
-PY
+# 6. one table: this run, and the figures compared against
+{
+  if [ -n "$compare" ] && [ -f "$compare" ]; then
+    printf '%-40s %-44s %s\n' "" "this run" "compared: $(awk -F'\t' '$1 == "device" {print $2}' "$compare")"
+  fi
+  while IFS=$'\t' read -r key value; do
+    other=""
+    [ -n "$compare" ] && [ -f "$compare" ] && other=$(awk -F'\t' -v k="$key" '$1 == k {print $2; exit}' "$compare")
+    printf '%-40s %-44s %s\n' "$key" "$value" "$other"
+  done <"$out/figures.tsv"
+} | tee "$out/summary.txt"
 exit $status

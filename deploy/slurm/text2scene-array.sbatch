@@ -14,7 +14,9 @@
 #
 # Settings (environment, passed with --export):
 #   T2S_JOBS_FILE   the JOBS.json (required)
-#   T2S_BIN         the text2scene binary (default: text2scene on PATH)
+#   T2S_BIN         the text2scene binary (default: text2scene on PATH), or the launcher or folder
+#                   of a bundle unpacked on the shared file system (tools/bundle.sh: no root, no
+#                   packages needed on the nodes; docs/cluster.md)
 #   T2S_BATCH_ARGS  more batch options, e.g. "--clip /shared/clip --preset fast"
 #   T2S_CLIP        CLIP weights folder (or --clip in T2S_BATCH_ARGS)
 # Vulkan and the GPU: Slurm gives the task one GPU through --gres; with ConstrainDevices=yes in
@@ -35,6 +37,7 @@ set -euo pipefail
 
 jobs=${T2S_JOBS_FILE:?set T2S_JOBS_FILE to the JOBS.json (sbatch --export=ALL,T2S_JOBS_FILE=...)}
 bin=${T2S_BIN:-text2scene}
+[ -d "$bin" ] && bin=$bin/text2scene # a bundle's folder: its launcher
 echo "text2scene array task ${SLURM_ARRAY_TASK_ID} of job ${SLURM_ARRAY_JOB_ID} on $(hostname), restart ${SLURM_RESTART_COUNT:-0}"
 "$bin" batch "$jobs" --print-shard
 # --resume: after a requeue (node failure, preemption) finished jobs are skipped and the one that

@@ -104,6 +104,13 @@ check("--requeue" in directives, "sbatch: --requeue")
 check(any(d.startswith("--output=") and "%a" in d for d in directives), "sbatch: a log per array task (--output with %a)")
 check(re.search(r"batch\s+\"\$jobs\"\s+--resume", sbatch) is not None, "sbatch: runs batch --resume")
 check(subprocess.run(["bash", "-n", os.path.join(root, "deploy/slurm/text2scene-array.sbatch")]).returncode == 0, "sbatch: valid bash")
+check(re.search(r'\[ -d "\$bin" \] && bin=\$bin/text2scene', sbatch) is not None,
+      "sbatch: T2S_BIN may name a bundle's folder (its launcher runs)")
+
+# the bundle (tools/bundle.sh): its launcher and environment are valid sh, and its ICD manifest is the container's
+for rel in ("tools/bundle/text2scene", "tools/bundle/env.sh"):
+    check(subprocess.run(["sh", "-n", os.path.join(root, rel)]).returncode == 0, f"{rel}: valid sh")
+check("deploy/container/nvidia_icd.json" in read("tools/bundle.sh"), "bundle.sh: carries the NVIDIA ICD manifest")
 
 # the README points at all of them
 readme = read("README.md")

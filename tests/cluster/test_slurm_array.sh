@@ -6,6 +6,8 @@
 # COMPLETED with exit 0, a log per task naming its shard, all 4 jobs done (`batch --collect`).
 # The daemons are stopped and the folder removed on every exit. Skips (exit 77) where slurm-wlm
 # or munge is absent (tools/deps.txt installs them) or when not root (slurmd launches tasks).
+# T2S_TOOL may be a bundle's launcher (test_slurm_array_bundle): the script is then given the
+# bundle's folder as T2S_BIN, as a cluster user without root would.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 tool=${T2S_TOOL:?run under ctest (T2S_TOOL)}
@@ -111,8 +113,10 @@ JSON
 
 cd "$w"
 # the script's own directives, but small: 1 CPU and 600 MB per task on the 2-core machine
+bin=$tool
+[ -f "$(dirname "$tool")/env.sh" ] && bin=$(dirname "$tool") && echo "through the bundle $bin"
 id=$(sbatch --parsable --array=0-1 --cpus-per-task=1 --mem=600M \
-  --export=ALL,T2S_JOBS_FILE="$w/jobs.json",T2S_BIN="$tool",T2S_BATCH_ARGS="--preset tiny" \
+  --export=ALL,T2S_JOBS_FILE="$w/jobs.json",T2S_BIN="$bin",T2S_BATCH_ARGS="--preset tiny" \
   "$root/deploy/slurm/text2scene-array.sbatch") || fail "sbatch refused the array script"
 echo "submitted array job $id"
 done_=0
