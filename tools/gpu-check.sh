@@ -64,8 +64,8 @@ fig() { printf '%s\t%s\n' "$1" "$2" >>"$out/figures.tsv"; } # one figure of this
 # 1. set up
 step "set-up"
 if [ -n "$bundle" ]; then
-  T2S_BUNDLE=$bundle T2S_BUNDLE_VERBOSE=1 . "$bundle/env.sh" 2> >(tee "$out/env.txt" >&2)
-  sleep 0.1 # (the tee above)
+  T2S_BUNDLE=$bundle T2S_BUNDLE_VERBOSE=1 . "$bundle/env.sh" 2>"$out/env.txt"
+  cat "$out/env.txt"
   echo "bundle: $bundle ($(head -1 "$bundle/MANIFEST.txt" 2>/dev/null))"
 else
   if ! "$root/tools/bootstrap.sh" >"$out/bootstrap.log" 2>&1; then

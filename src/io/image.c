@@ -58,9 +58,9 @@ t2s_status t2s_image_load(const char *path, t2s_image *out)
     return to_rgba(&p, out);
 }
 
-/* Format by content, so embedded images need no trustworthy mime type. */
-static const char *sniff(const uint8_t *b, size_t n)
+const char *t2s_image_sniff(const void *data, size_t n)
 {
+    const uint8_t *b = data;
     if (n >= 8 && !memcmp(b, "\x89PNG\r\n\x1a\n", 8)) return "png";
     if (n >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "jpg";
     if (n >= 4 && !memcmp(b, "\x76\x2f\x31\x01", 4)) return "exr";
@@ -74,7 +74,7 @@ static const char *sniff(const uint8_t *b, size_t n)
 t2s_status t2s_image_load_memory(const void *data, size_t size, const char *what, t2s_image *out)
 {
     memset(out, 0, sizeof *out);
-    const char *ext = sniff(data, size);
+    const char *ext = t2s_image_sniff(data, size);
     if (!ext) return t2s_fail(T2S_E_INPUT, "%s: not an image format this tool can decode (PNG, JPEG, EXR, TIFF, ...)", what);
     t2s_oiio_pixels p;
     T2S_TRY(t2s_oiio_read(what, data, size, ext, &p));

@@ -236,18 +236,6 @@ static t2s_status read_jpeg(const char *what, const uint8_t *data, size_t size, 
 
 /* ------------------------------------------------------------------ dispatch */
 
-static const char *format_name(const uint8_t *b, size_t n)
-{
-    if (n >= 8 && !memcmp(b, "\x89PNG\r\n\x1a\n", 8)) return "PNG";
-    if (n >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "JPEG";
-    if (n >= 4 && !memcmp(b, "\x76\x2f\x31\x01", 4)) return "OpenEXR";
-    if (n >= 4 && (!memcmp(b, "II*\0", 4) || !memcmp(b, "MM\0*", 4))) return "TIFF";
-    if (n >= 2 && b[0] == 'B' && b[1] == 'M') return "BMP";
-    if (n >= 12 && !memcmp(b, "RIFF", 4) && !memcmp(b + 8, "WEBP", 4)) return "WebP";
-    if (n >= 10 && !memcmp(b, "#?RADIANCE", 10)) return "Radiance HDR";
-    return NULL;
-}
-
 t2s_status t2s_oiio_read(const char *what, const void *data, size_t size, const char *ext, t2s_oiio_pixels *out)
 {
     (void)ext; /* the bytes say what they are */
@@ -258,13 +246,19 @@ t2s_status t2s_oiio_read(const char *what, const void *data, size_t size, const 
         T2S_TRY(t2s_read_file(what, &file, &n)); /* "path: cannot open: ..." */
         data = file, size = n;
     }
-    const char *fmt = format_name(data, size);
+    static const char *names[][2] = {{"exr", "OpenEXR"}, {"tif", "TIFF"}, {"bmp", "BMP"}, {"webp", "WebP"},
+                                     {"hdr", "Radiance HDR"}};
+    const char *fmt = t2s_image_sniff(data, size);
     t2s_status s;
-    if (fmt && !strcmp(fmt, "PNG")) s = read_png(what, data, size, out);
-    else if (fmt && !strcmp(fmt, "JPEG")) s = read_jpeg(what, data, size, out);
-    else if (fmt)
+    if (fmt && !strcmp(fmt, "png")) s = read_png(what, data, size, out);
+    else if (fmt && !strcmp(fmt, "jpg")) s = read_jpeg(what, data, size, out);
+    else if (fmt) {
+        const char *name = fmt;
+        for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+            if (!strcmp(fmt, names[i][0])) name = names[i][1];
         s = t2s_fail(T2S_E_INPUT, "%s: %s images are not read by this build (its minimal image I/O reads PNG and JPEG; "
-                                  "convert the file to PNG, or use a build with OpenImageIO)", what, fmt);
+                                  "convert the file to PNG, or use a build with OpenImageIO)", what, name);
+    }
     else s = t2s_fail(T2S_E_INPUT, "%s: cannot decode image: not PNG or JPEG (the formats this build reads)", what);
     free(file);
     return s;

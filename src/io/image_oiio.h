@@ -24,6 +24,10 @@ typedef struct t2s_oiio_pixels {
     float *px;        /* malloc'd */
 } t2s_oiio_pixels;
 
+/* The format by content (so embedded images need no trustworthy mime type): "png", "jpg", "exr",
+ * "tif", "bmp", "webp", "hdr", or NULL (src/io/image.c). */
+const char *t2s_image_sniff(const void *data, size_t size);
+
 /* data == NULL: read the file `what`; else decode `size` bytes (`ext` picks the format, e.g. "png").
  * Errors name `what`. */
 t2s_status t2s_oiio_read(const char *what, const void *data, size_t size, const char *ext, t2s_oiio_pixels *out);
