@@ -68,6 +68,9 @@ foreach(src ${T2S_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE t2s_testlib)
+  if(T2S_BUNDLE) # the tests' own sources read the tree's assets (t2s_core defines it otherwise)
+    target_compile_definitions(${name} PRIVATE T2S_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  endif()
   if(name MATCHES "^test_host_io_alloc_failures")
     # every allocation of the project's code goes through the failure-injecting wrappers
     target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support/alloc_fail.c)
@@ -116,6 +119,25 @@ add_test(NAME test_deploy_slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/c
 set_tests_properties(test_deploy_slurm_array PROPERTIES ENVIRONMENT "${T2S_TEST_ENV}" TIMEOUT 400 SKIP_RETURN_CODE 77)
 add_test(NAME test_host_deploy_files COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_deploy_files.py)
 set_tests_properties(test_host_deploy_files PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
+# The relocatable bundle (tools/bundle.sh, docs/gpu-check.md): its environment script on faked
+# machines (loader and NVIDIA driver layouts, seconds); the bundle as a stranger runs it, made once
+# by the fixture test_deploy_bundle_make (a second build of the tool in its own folder, minutes;
+# T2S_TEST_BUNDLE names a ready bundle or .tar.zst instead), run in a bubblewrap sandbox that hides
+# this system (test_deploy_bundle: the libraries, info, the quick bundled tests, a tiny stylize;
+# test_deploy_bundle_gpu_check: gpu-check.sh's rehearsal on lavapipe, under 8 minutes), and the one-node Slurm cluster again through the
+# bundle's launcher (test_deploy_slurm_array_bundle).
+add_test(NAME test_host_deploy_bundle_env COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/test_bundle_env.sh)
+set_tests_properties(test_host_deploy_bundle_env PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
+add_test(NAME test_deploy_bundle_make COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/make_bundle.sh ${CMAKE_BINARY_DIR}/bundle)
+set_tests_properties(test_deploy_bundle_make PROPERTIES TIMEOUT 3600 RUN_SERIAL TRUE)
+add_test(NAME test_deploy_bundle COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/test_bundle.sh ${CMAKE_BINARY_DIR}/bundle)
+set_tests_properties(test_deploy_bundle PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77)
+add_test(NAME test_deploy_bundle_gpu_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bundle/test_bundle_gpu_check.sh
+         ${CMAKE_BINARY_DIR}/bundle)
+set_tests_properties(test_deploy_bundle_gpu_check PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
+add_test(NAME test_deploy_slurm_array_bundle COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm_array.sh)
+set_tests_properties(test_deploy_slurm_array_bundle PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;T2S_TOOL=${CMAKE_BINARY_DIR}/bundle/current/text2scene")
 # Fuzz harnesses of the parsers: libFuzzer targets with T2S_FUZZ, else replay executables that
 # run the regression inputs and the seed corpus once in every test run.
 add_subdirectory(fuzz)
@@ -157,7 +179,8 @@ set_tests_properties(${t2s_all_tests} PROPERTIES FIXTURES_REQUIRED t2s_test_cach
 set(T2S_SLOW_TESTS
     test_e2e_stylize test_e2e_stylize_kill test_e2e_stylize_structure test_e2e_stylize_texture
     test_e2e_stylize_viewer test_e2e_edit test_e2e_batch_cluster test_e2e_clip_default_folder
-    test_deploy_slurm_array test_nn_clip_gpu_full test_nn_clip_gpu_lanes16 test_nn_ops_matmul
+    test_deploy_slurm_array test_deploy_bundle_make test_deploy_bundle test_deploy_bundle_gpu_check
+    test_deploy_slurm_array_bundle test_nn_clip_gpu_full test_nn_clip_gpu_lanes16 test_nn_ops_matmul
     test_nn_ops_matmul_lanes16 test_host_app_cli_numbers
     test_host_app_batch_shard test_host_geom_parts test_host_geom_uv_atlas test_host_geom_cli
     test_e2e_stylize_paper_shaped test_e2e_stylize_gpu_profile test_e2e_stylize_no_int64 test_e2e_stylize_second_device
@@ -192,3 +215,17 @@ foreach(t ${T2S_SLOW_TESTS})
     message(FATAL_ERROR "T2S_SLOW_TESTS names ${t}, which is not a test")
   endif()
 endforeach()
+# Set after the labels: the bundle's fixture, and the label bundle on the GPU tests that check
+# kernels against their C references and need nothing but a device (no tool, no source tree):
+# tools/bundle.sh builds their programs (t2s_bundle_tests), asks ctest for that label and carries
+# them; gpu-check.sh --bundle runs them.
+set_property(TEST test_deploy_bundle test_deploy_bundle_gpu_check test_deploy_slurm_array_bundle APPEND PROPERTY
+             FIXTURES_REQUIRED t2s_bundle)
+set_property(TEST test_deploy_bundle_make APPEND PROPERTY FIXTURES_SETUP t2s_bundle)
+set_property(TEST test_gpu_runtime test_gpu_validation test_nn_ops test_nn_ops_matmul test_nn_ops_attention
+             test_nn_ops_embed_adam test_nn_clip_gpu test_nn_clip_gpu_full test_render_raster test_render_grad
+             test_render_augment test_style_hist test_style_lnsf test_style_lnsf_visible test_style_materials
+             APPEND PROPERTY LABELS bundle)
+add_custom_target(t2s_bundle_tests DEPENDS test_gpu_runtime test_gpu_validation test_nn_ops test_nn_ops_embed_adam
+                  test_nn_clip_gpu test_nn_clip_gpu_full test_render_raster test_render_grad test_render_augment
+                  test_style_hist test_style_lnsf test_style_lnsf_visible test_style_materials)

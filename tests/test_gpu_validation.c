@@ -12,6 +12,11 @@
 
 static void test_validation_layer_active(void **state)
 {
+    const char *v = getenv("T2S_VALIDATE");
+    if (v && !strcmp(v, "0")) { /* gpu-check.sh --bundle where the layer is not installed */
+        tu_skip_note(1, "T2S_VALIDATE=0: the validation layer is off by request");
+        return;
+    }
     assert_true(gpu_validation_enabled(tu_gpu));
     assert_int_equal(gpu_validation_messages(tu_gpu), 0);
 }

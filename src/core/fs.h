@@ -29,4 +29,9 @@ const char *t2s_path_ext(const char *path, char *buf, size_t buf_size);
 /* The file name without directory and extension ("a/b.obj" -> "b", ".hidden" stays whole),
  * malloc'd; NULL when out of memory. */
 char *t2s_path_stem(const char *path);
+/* The folder holding the tool's own files, laid out as in the source tree (assets/demo,
+ * tools/torch_baseline.py; viewer/ in a bundle): the source tree in an ordinary build; in a
+ * relocatable build (T2S_BUNDLE, tools/bundle.sh) <folder of the executable>/../share/text2scene,
+ * so a bundle works wherever it is unpacked. Never NULL; no trailing slash. */
+const char *t2s_data_dir(void);
 #endif
