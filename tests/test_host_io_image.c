@@ -293,10 +293,39 @@ static void test_bad_images(void **state)
     snprintf(path, sizeof path, "%s/truncated.png", g_dir);
     assert_int_equal(t2s_write_file_atomic(path, data, size / 2), T2S_OK);
     free(data);
+#ifdef T2S_IMAGE_IO_MINIMAL
+    expect_bad(path, "PNG chunk 'IDAT' claims"); /* files too go through the chunk check here */
+#else
     expect_bad(path, "decode");
+#endif
     t2s_image im;
     assert_int_equal(t2s_image_load_memory("\x89PNG\r\n\x1a\nxxxx", 12, "embedded thing", &im), T2S_E_INPUT);
     assert_non_null(strstr(t2s_last_error(), "embedded thing"));
+}
+
+/* A chunk claiming 2 GB in a 60-byte PNG is refused by name before libpng allocates it (the fuzz
+ * regressions png_chunk_claims_2gb.*): from memory in every build; from a file in the minimal
+ * image I/O, which decodes files from memory too (OpenImageIO reads files itself). */
+static void test_png_chunk_claims_too_much(void **state)
+{
+    uint8_t png[64] = "\x89PNG\r\n\x1a\n";
+    size_t n = 8;
+    be32(png + n, 13), memcpy(png + n + 4, "IHDR", 4);
+    be32(png + n + 8, 2), be32(png + n + 12, 2);
+    png[n + 16] = 8, png[n + 17] = 2; /* 8-bit RGB */
+    n += 8 + 13 + 4;
+    be32(png + n, 0x7ffffff0u), memcpy(png + n + 4, "tEXt", 4), memcpy(png + n + 8, "Comment", 8);
+    n += 8 + 8 + 4;
+    t2s_image im;
+    assert_int_equal(t2s_image_load_memory(png, n, "big.png", &im), T2S_E_INPUT);
+    if (!strstr(t2s_last_error(), "big.png: PNG chunk 'tEXt' claims 2147483632 bytes"))
+        fail_msg("refusal does not name the chunk: %s", t2s_last_error());
+#ifdef T2S_IMAGE_IO_MINIMAL
+    char path[1024];
+    snprintf(path, sizeof path, "%s/big.png", g_dir);
+    assert_int_equal(t2s_write_file_atomic(path, png, n), T2S_OK);
+    expect_bad(path, "big.png: PNG chunk 'tEXt' claims 2147483632 bytes");
+#endif
 }
 
 int main(void)
@@ -308,6 +337,7 @@ int main(void)
         cmocka_unit_test(test_srgb),
         cmocka_unit_test(test_resize),
         cmocka_unit_test(test_bad_images),
+        cmocka_unit_test(test_png_chunk_claims_too_much),
     };
     return tu_exit(tu_run_tests(tests, setup, teardown));
 }

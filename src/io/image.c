@@ -74,8 +74,9 @@ const char *t2s_image_sniff(const void *data, size_t n)
 /* libpng allocates (and clears) a chunk's buffer from the length its header claims before reading
  * it, so a few bytes claiming a 2 GB text chunk cost seconds and gigabytes before failing: a
  * chunk longer than what the buffer still holds is refused first, naming the chunk. */
-static t2s_status png_chunks_fit(const uint8_t *b, size_t n, const char *what)
+t2s_status t2s_png_chunks_fit(const void *data, size_t n, const char *what)
 {
+    const uint8_t *b = data;
     size_t at = 8;
     while (at + 12 <= n) {
         uint32_t len = (uint32_t)b[at] << 24 | (uint32_t)b[at + 1] << 16 | (uint32_t)b[at + 2] << 8 | b[at + 3];
@@ -95,7 +96,7 @@ t2s_status t2s_image_load_memory(const void *data, size_t size, const char *what
     memset(out, 0, sizeof *out);
     const char *ext = t2s_image_sniff(data, size);
     if (!ext) return t2s_fail(T2S_E_INPUT, "%s: not an image format this tool can decode (PNG, JPEG, EXR, TIFF, ...)", what);
-    if (!strcmp(ext, "png")) T2S_TRY(png_chunks_fit(data, size, what));
+    if (!strcmp(ext, "png")) T2S_TRY(t2s_png_chunks_fit(data, size, what));
     t2s_oiio_pixels p;
     T2S_TRY(t2s_oiio_read(what, data, size, ext, &p));
     return to_rgba(&p, out);

@@ -250,7 +250,10 @@ t2s_status t2s_oiio_read(const char *what, const void *data, size_t size, const 
                                      {"hdr", "Radiance HDR"}};
     const char *fmt = t2s_image_sniff(data, size);
     t2s_status s;
-    if (fmt && !strcmp(fmt, "png")) s = read_png(what, data, size, out);
+    if (fmt && !strcmp(fmt, "png")) { /* a file too, not only an embedded image (image.c checks those) */
+        s = data == file ? t2s_png_chunks_fit(data, size, what) : T2S_OK;
+        if (s == T2S_OK) s = read_png(what, data, size, out);
+    }
     else if (fmt && !strcmp(fmt, "jpg")) s = read_jpeg(what, data, size, out);
     else if (fmt) {
         const char *name = fmt;

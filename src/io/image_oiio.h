@@ -28,6 +28,10 @@ typedef struct t2s_oiio_pixels {
  * "tif", "bmp", "webp", "hdr", or NULL (src/io/image.c). */
 const char *t2s_image_sniff(const void *data, size_t size);
 
+/* A PNG's chunks each claim no more bytes than the buffer still holds: libpng allocates (and
+ * clears) a chunk's buffer from its claimed length before reading it. Errors name the chunk. */
+t2s_status t2s_png_chunks_fit(const void *data, size_t size, const char *what);
+
 /* data == NULL: read the file `what`; else decode `size` bytes (`ext` picks the format, e.g. "png").
  * Errors name `what`. */
 t2s_status t2s_oiio_read(const char *what, const void *data, size_t size, const char *ext, t2s_oiio_pixels *out);
