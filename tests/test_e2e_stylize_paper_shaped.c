@@ -24,11 +24,9 @@ static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
  * counts are cut: the eigenfunctions (16 of the paper's 128, the LNSF's input features, solved
  * on the host) and the held-out views (2 of 16: with CLIP, scoring 16 held-out views before and
  * after took most of the detail stage's 6.5 minutes per object on a loaded 2-core machine). The
- * detail stage still renders at the paper's 120k faces and 224 px. */
-static const char *counts_cut =
-    "{\"structure.candidates\": 2, \"parts.iterations\": 1, \"parts.max_rounds\": 1, \"base.iterations\": 1,"
-    " \"detail.iterations\": 1, \"detail.crops\": 1, \"detail.eigen_count\": 16, \"views.heldout\": 2,"
-    " \"checkpoint_every\": 1}";
+ * detail stage still renders at the paper's 120k faces and 224 px. The one file of these
+ * settings, which tools/gpu-check.sh runs on a GPU too (and a bundle carries). */
+static const char *paper_shaped_config = T2S_SOURCE_DIR "/tools/gpu-check-paper.json";
 
 static int exists(const char *dir, const char *rel)
 {
@@ -68,14 +66,12 @@ static void run_paper_shaped(const char *name, const char *clip_model)
 {
     char two[700];
     const char *scene = clip_model ? two_object_scene(two, sizeof two) : demo;
-    char cfg[600], out[600], args[4096], err[8192];
-    snprintf(cfg, sizeof cfg, "%s/counts.json", tmp);
-    tu_write_text(cfg, counts_cut);
+    char out[600], args[4096], err[8192];
     snprintf(out, sizeof out, "%s/%s", tmp, name);
     char clip_arg[800] = "";
     if (clip_model) snprintf(clip_arg, sizeof clip_arg, " --clip %s", clip_model);
     snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset paper --config %s --seed 3%s --out %s",
-             scene, target, cfg, clip_arg, out);
+             scene, target, paper_shaped_config, clip_arg, out);
     double t0 = t2s_now_s();
     int rc = tu_run_tool(NULL, args, err, sizeof err);
     double dt = t2s_now_s() - t0;
