@@ -222,6 +222,10 @@ endforeach()
 set_property(TEST test_deploy_bundle test_deploy_bundle_gpu_check test_deploy_slurm_array_bundle APPEND PROPERTY
              FIXTURES_REQUIRED t2s_bundle)
 set_property(TEST test_deploy_bundle_make APPEND PROPERTY FIXTURES_SETUP t2s_bundle)
+# Label deploy_bundle: a second build of the tool and about 15 minutes on the 2-core machine,
+# more than CI's 30 minutes leave; tools/test.sh runs them with T2S_TEST_DEPLOY_BUNDLE=1 only.
+set_property(TEST test_deploy_bundle_make test_deploy_bundle test_deploy_bundle_gpu_check test_deploy_slurm_array_bundle
+             APPEND PROPERTY LABELS deploy_bundle)
 set_property(TEST test_gpu_runtime test_gpu_validation test_nn_ops test_nn_ops_matmul test_nn_ops_attention
              test_nn_ops_embed_adam test_nn_clip_gpu test_nn_clip_gpu_full test_render_raster test_render_grad
              test_render_augment test_style_hist test_style_lnsf test_style_lnsf_visible test_style_materials

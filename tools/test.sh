@@ -15,7 +15,16 @@ echo "== tests (build/, validation layer on)"
 # every run starts from empty caches (pipelines, segmentations, eigenfunctions), so no test
 # passes on what an earlier run or an older build left there
 rm -rf build/test-cache build-asan/test-cache
-ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900 -LE swiftshader
+ctest --test-dir build --output-on-failure -j "$jobs" --timeout 900 -LE 'swiftshader|deploy_bundle'
+# the relocatable bundle made and run as a stranger would (tools/bundle.sh: a second build of
+# the tool, then the sandbox, the GPU check's rehearsal and Slurm through it, about 15 minutes on
+# 2 cores): only on request, CI's 30 minutes do not hold it
+if [ "${T2S_TEST_DEPLOY_BUNDLE:-}" = 1 ]; then
+  echo "== the bundle (tools/bundle.sh, label deploy_bundle)"
+  T2S_JOBS=$jobs ctest --test-dir build --output-on-failure -L deploy_bundle
+else
+  echo "== the bundle: SKIPPED (T2S_TEST_DEPLOY_BUNDLE=1 runs the label deploy_bundle)"
+fi
 
 # the CI subset again on a second Vulkan implementation, SwiftShader (77: its ICD is absent
 # here, which fails under CI=true)
