@@ -62,7 +62,8 @@ static void test_profile_is_consistent(void **state)
 static void test_profile_kind_forced(void **state)
 {
     for (int k = 0; k < 2; k++) {
-        gpu_options opt = {.validate = 1, .profile = 0, .profile_kind = k ? "gpu" : "cpu"};
+        /* the layer as the fixture has it (a bundle's gpu-check.sh runs without it where it is absent) */
+        gpu_options opt = {.validate = gpu_validation_enabled(tu_gpu), .profile = 0, .profile_kind = k ? "gpu" : "cpu"};
         gpu_ctx *g = NULL;
         assert_int_equal(gpu_create(&opt, &g), T2S_OK);
         const gpu_profile *p = gpu_get_profile(g);
