@@ -49,10 +49,11 @@ ninja -C "$build" ${T2S_JOBS:+-j$T2S_JOBS} "${targets[@]}"
 # is built): an entry's own variables (test_nn_ops' op groups), not the environment every ctest
 # entry has (validation, folders of this build)
 ctest --test-dir "$build" --show-only=json-v1 -L '^bundle$' >"$build/bundle-tests.json"
-python3 - "$build/bundle-tests.json" >"$build/bundle-tests.txt" <<'PY'
+python3 - "$build/bundle-tests.json" "$build/bundle-tests-slow.txt" >"$build/bundle-tests.txt" <<'PY'
 import json, os, sys
 tests_dir = os.path.join(os.path.dirname(os.path.abspath(sys.argv[1])), "tests") + "/"
 common = ("T2S_VALIDATE", "T2S_SHARED_DATA", "T2S_BUILD_DIR", "T2S_TOOL", "XDG_", "VK_LAYER_ENABLES")
+slow = open(sys.argv[2], "w")  # the entries labelled slow: minutes on lavapipe (a CPU rehearsal leaves them out)
 for t in json.load(open(sys.argv[1]))["tests"]:
     if not t.get("command") or not t["command"][0].startswith(tests_dir):
         continue  # the fixtures those tests require (the cache folder's clean-up)
@@ -60,6 +61,8 @@ for t in json.load(open(sys.argv[1]))["tests"]:
     own = [v for v in env if not v.startswith(common)]
     assert all(" " not in v for v in own), (t["name"], own)
     print(" ".join([t["name"], os.path.basename(t["command"][0])] + own))
+    if "slow" in next((p["value"] for p in t.get("properties", []) if p["name"] == "LABELS"), []):
+        print(t["name"], file=slow)
 PY
 mapfile -t tests < <(awk '{print $2}' "$build/bundle-tests.txt" | sort -u)
 [ ${#tests[@]} -gt 0 ] || { echo "bundle.sh: no test carries the label bundle (tests/CMakeLists.txt)" >&2; exit 1; }
@@ -75,6 +78,7 @@ mkdir -p "$b/bin" "$b/lib/vulkan" "$b/tests" "$b/share/text2scene/tools" "$b/sha
 install -m 0755 "$build/text2scene" "$b/bin/text2scene"
 for t in "${tests[@]}"; do install -m 0755 "$build/tests/$t" "$b/tests/$t"; done
 install -m 0644 "$build/bundle-tests.txt" "$b/tests/list.txt"
+install -m 0644 "$build/bundle-tests-slow.txt" "$b/tests/slow.txt"
 install -m 0755 "$root/tools/bundle/text2scene" "$b/text2scene"
 install -m 0644 "$root/tools/bundle/env.sh" "$b/env.sh"
 install -m 0755 "$root/tools/gpu-check.sh" "$b/gpu-check.sh"

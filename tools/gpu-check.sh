@@ -19,7 +19,8 @@
 #   --clip DIR       CLIP weights for the demos (else what the tool finds: T2S_CLIP, the default folder)
 # Environment: T2S_DEVICE=NAME|INDEX (else the device the tool picks: discrete > integrated >
 # virtual > CPU); T2S_GPU_CHECK_ALLOW_CPU=1 rehearses on a CPU device (lavapipe): every step, but
-# the bench only `ops render` (its clip and style suites alone take 6 minutes on 2 cores), and
+# from a bundle not the tests labelled slow (tests/slow.txt: minutes each on lavapipe) and the
+# bench only `ops render` (its clip and style suites alone take 6 minutes on 2 cores), and
 # the comparison is then lavapipe against lavapipe; T2S_GPU_CHECK_ALLOW_CPU=full runs those too
 # (to record a bundle's lavapipe figures, about 12 minutes); T2S_GPU_CHECK_ONLY=compare: only the
 # device-against-lavapipe comparison. Where lavapipe is not installed (a CUDA container), a
@@ -124,8 +125,14 @@ if [ -n "$bundle" ]; then
       >"$out/tests/$name.log" 2>&1
     echo $? >"$out/tests/$name.rc"
   }
+  cut=" "
+  if grep -q '"is_cpu":true' <<<"$chosen" && [ "${T2S_GPU_CHECK_ALLOW_CPU:-}" != full ] && [ -f "$bundle/tests/slow.txt" ]; then
+    cut=" $(tr '\n' ' ' <"$bundle/tests/slow.txt")"
+    echo "(a CPU rehearsal: not the slow ones,${cut% }; T2S_GPU_CHECK_ALLOW_CPU=full runs them)"
+  fi
   while read -r t prog vars; do
     [ -n "$t" ] || continue
+    case "$cut" in *" $t "*) echo 77 >"$out/tests/$t.rc"; echo "SKIP: slow on a CPU device" >"$out/tests/$t.log"; continue ;; esac
     # shellcheck disable=SC2086 # the variables are words without spaces (tools/bundle.sh)
     one_test "$t" "$prog" $vars &
     while [ "$(jobs -rp | wc -l)" -ge $par ]; do wait -n; done
