@@ -281,7 +281,7 @@ PY
   printf '{"reference": "%s", "hist_after_device": %s, "hist_after_lavapipe": %s, "relative_difference": %s, "overview_mean_abs_difference": %s, "within_2_percent": %s}\n' \
     "$ref_name" "${hd:-null}" "${hl:-null}" "$rel" "${mad:-null}" "$([ "$ok" = ok ] && echo true || echo false)" >"$out/same.json"
   [ "$ok" = ok ] || status=1
-  fig "same result (vs lavapipe)" "$ok: L_hist $hd vs $hl ($(awk -v r="$rel" 'BEGIN {printf "%.2f", 100 * r}') %), overview mean abs diff ${mad:-n/a (no python3)}; $ref_name ($(since "$ts") s)"
+  fig "same result (vs lavapipe)" "$ok: L_hist $(awk -v a="$hd" -v b="$hl" 'BEGIN {printf "%.4f vs %.4f", a, b}') ($(awk -v r="$rel" 'BEGIN {printf "%.2f", 100 * r}') %), overview mean abs diff ${mad:-n/a (no python3)}; $ref_name ($(since "$ts") s)"
 }
 same_result
 fig "total, s" "$(since "$t0")"
