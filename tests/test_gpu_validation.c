@@ -12,6 +12,11 @@
 
 static void test_validation_layer_active(void **state)
 {
+    const char *v = getenv("T2S_VALIDATE");
+    if (v && !strcmp(v, "0")) { /* gpu-check.sh --bundle where the layer is not installed */
+        tu_skip_note(1, "T2S_VALIDATE=0: the validation layer is off by request");
+        return;
+    }
     assert_true(gpu_validation_enabled(tu_gpu));
     assert_int_equal(gpu_validation_messages(tu_gpu), 0);
 }
@@ -57,7 +62,8 @@ static void test_profile_is_consistent(void **state)
 static void test_profile_kind_forced(void **state)
 {
     for (int k = 0; k < 2; k++) {
-        gpu_options opt = {.validate = 1, .profile = 0, .profile_kind = k ? "gpu" : "cpu"};
+        /* the layer as the fixture has it (a bundle's gpu-check.sh runs without it where it is absent) */
+        gpu_options opt = {.validate = gpu_validation_enabled(tu_gpu), .profile = 0, .profile_kind = k ? "gpu" : "cpu"};
         gpu_ctx *g = NULL;
         assert_int_equal(gpu_create(&opt, &g), T2S_OK);
         const gpu_profile *p = gpu_get_profile(g);

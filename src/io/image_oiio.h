@@ -1,4 +1,6 @@
-/* Internal to src/io: the OpenImageIO calls (src/io/image_adapter.cpp). Everything else about
+/* Internal to src/io: the calls that decode and encode image files, made by OpenImageIO
+ * (src/io/image_adapter.cpp) or, in a build with T2S_IMAGE_IO=minimal (the relocatable bundle),
+ * by libpng and libjpeg (src/io/image_minimal.c: PNG and JPEG only). Everything else about
  * images is C (src/io/image.c). */
 #ifndef T2S_IO_IMAGE_OIIO_H
 #define T2S_IO_IMAGE_OIIO_H
@@ -21,6 +23,14 @@ typedef struct t2s_oiio_pixels {
     int linear;       /* 1: file says linear, 0: sRGB or unspecified */
     float *px;        /* malloc'd */
 } t2s_oiio_pixels;
+
+/* The format by content (so embedded images need no trustworthy mime type): "png", "jpg", "exr",
+ * "tif", "bmp", "webp", "hdr", or NULL (src/io/image.c). */
+const char *t2s_image_sniff(const void *data, size_t size);
+
+/* A PNG's chunks each claim no more bytes than the buffer still holds: libpng allocates (and
+ * clears) a chunk's buffer from its claimed length before reading it. Errors name the chunk. */
+t2s_status t2s_png_chunks_fit(const void *data, size_t size, const char *what);
 
 /* data == NULL: read the file `what`; else decode `size` bytes (`ext` picks the format, e.g. "png").
  * Errors name `what`. */

@@ -269,8 +269,8 @@ int tu_run_group(const char *group, const struct CMUnitTest *tests, size_t n, CM
 const char *tu_shared_data(const char *rel, char *buf, size_t size)
 {
     const char *root = getenv("T2S_SHARED_DATA");
-    if (!root) root = T2S_SOURCE_DIR "/../shared/data";
-    snprintf(buf, size, "%s/%s", root, rel);
+    if (root) snprintf(buf, size, "%s/%s", root, rel);
+    else snprintf(buf, size, "%s/../shared/data/%s", t2s_data_dir(), rel); /* the source tree's neighbour */
     struct stat st;
     if (stat(buf, &st) != 0) {
         tu_skip_note(1, "%s not found (shared data absent)", buf);
@@ -304,7 +304,7 @@ const char *tu_small_scene(const char *dir, char *path, size_t size)
              "{\"name\": \"small\", \"structure\": [{\"mesh\": \"%s/assets/demo/room.obj\", \"class\": \"wall\"}],\n"
              " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"},\n"
              "              {\"id\": \"chair\", \"mesh\": \"%s/assets/demo/chair.obj\", \"class\": \"chair\", \"text\": \"a wooden chair\"}]}\n",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+             t2s_data_dir(), t2s_data_dir(), t2s_data_dir());
     tu_write_text(path, json);
     return path;
 }
@@ -453,18 +453,19 @@ int tu_run_tool(const char *env_prefix, const char *args, char *err, size_t err_
 int tu_validate_gltf(const char *path)
 {
     static int warned;
-    char script[1024];
+    char script[4200];
     struct stat st;
-    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", T2S_SOURCE_DIR);
+    snprintf(script, sizeof script, "%s/tools/validate-gltf.js", t2s_data_dir());
     if (stat(script, &st) != 0 || system("command -v node >/dev/null 2>&1") != 0) {
         if (!warned++) tu_skip_note(1, "glTF validation of %s (node or tools/validate-gltf.js absent)", path);
         return 0;
     }
     /* the script itself also tries <repo>/build/node/node_modules */
     const char *np = getenv("NODE_PATH"), *bd = getenv("T2S_BUILD_DIR");
-    char node_path[4096];
+    char node_path[8400], build[4200];
+    snprintf(build, sizeof build, "%s/build", t2s_data_dir());
     snprintf(node_path, sizeof node_path, "%s%s%s/node/node_modules", np && *np ? np : "", np && *np ? ":" : "",
-             bd && *bd ? bd : T2S_SOURCE_DIR "/build");
+             bd && *bd ? bd : build);
     char log[1024];
     capture_file(log, sizeof log);
     size_t len = strlen(node_path) + strlen(script) + strlen(path) + strlen(log) + 64;
