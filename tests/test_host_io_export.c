@@ -10,6 +10,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cjson/cJSON.h>
+
 #include "io/export.h"
 #include "io/gltf.h"
 #include "io/image.h"
@@ -199,6 +201,119 @@ static void test_bad_arguments_leave_nothing(void **state)
     t2s_mesh_free(&m);
 }
 
+/* The JSON and BIN chunks of a .glb written by the exporter (4-byte aligned, JSON then BIN). */
+static cJSON *read_glb(const char *path, uint8_t **bin)
+{
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *b = malloc((size_t)n);
+    assert_int_equal(fread(b, 1, (size_t)n, f), (size_t)n);
+    fclose(f);
+    uint32_t jn;
+    memcpy(&jn, b + 12, 4);
+    char *json = malloc(jn + 1);
+    memcpy(json, b + 20, jn);
+    json[jn] = 0;
+    cJSON *root = cJSON_Parse(json);
+    free(json);
+    assert_non_null(root);
+    *bin = malloc((size_t)n - 28 - jn);
+    memcpy(*bin, b + 28 + jn, (size_t)n - 28 - jn);
+    free(b);
+    return root;
+}
+
+static const float *accessor_floats(const cJSON *root, const uint8_t *bin, int accessor)
+{
+    const cJSON *a = cJSON_GetArrayItem(cJSON_GetObjectItem(root, "accessors"), accessor);
+    const cJSON *v = cJSON_GetArrayItem(cJSON_GetObjectItem(root, "bufferViews"), cJSON_GetObjectItem(a, "bufferView")->valueint);
+    return (const float *)(bin + cJSON_GetObjectItem(v, "byteOffset")->valueint);
+}
+
+/* PBR maps: normalTexture, metallicRoughnessTexture and the factors are written; a mesh using a
+ * normal map gets NORMAL and TANGENT (unit, perpendicular to the normal, w the handedness: the
+ * bitangent cross(n, t) w runs against v, up the image, as glTF's normal maps have it; a chart
+ * mirrored in v flips w); a material without maps keeps the matte factors. */
+static void test_pbr_maps(void **state)
+{
+    t2s_mesh quads[2];
+    for (int q = 0; q < 2; q++) {
+        t2s_mesh *m = &quads[q];
+        static const float P[12] = {0, 0, 0, 2, 0, 0, 2, 1, 0, 0, 1, 0};
+        static const uint32_t T[6] = {0, 1, 2, 0, 2, 3};
+        memset(m, 0, sizeof *m);
+        m->nv = 4, m->nf = 2;
+        m->pos = malloc(sizeof P), memcpy(m->pos, P, sizeof P);
+        m->tri = malloc(sizeof T), memcpy(m->tri, T, sizeof T);
+        m->uv = malloc(sizeof(float) * 8);
+        for (int i = 0; i < 4; i++) m->uv[2 * i] = P[3 * i] * 0.5f, m->uv[2 * i + 1] = q ? -P[3 * i + 1] : P[3 * i + 1];
+    }
+    t2s_image base, nrm, mr;
+    assert_int_equal(t2s_image_alloc(&base, 4, 4, 0), T2S_OK);
+    assert_int_equal(t2s_image_alloc(&nrm, 4, 4, 1), T2S_OK);
+    assert_int_equal(t2s_image_alloc(&mr, 4, 4, 1), T2S_OK);
+    for (int i = 0; i < 16; i++) {
+        for (int k = 0; k < 4; k++) base.px[4 * i + k] = 0.5f, mr.px[4 * i + k] = k == 1 ? 0.25f : k == 3;
+        nrm.px[4 * i] = 0.5f, nrm.px[4 * i + 1] = 0.5f, nrm.px[4 * i + 2] = 1, nrm.px[4 * i + 3] = 1;
+    }
+    void *npng, *mpng;
+    size_t nn, mn;
+    assert_int_equal(t2s_image_encode_png(&nrm, 0, &npng, &nn), T2S_OK);
+    assert_int_equal(t2s_image_encode_png(&mr, 0, &mpng, &mn), T2S_OK);
+    t2s_export_material mats[2] = {{.name = "brick", .base_color = {1, 1, 1, 1}, .texture = &base, .normal_png = npng,
+                                    .normal_png_size = nn, .normal_scale = 0.5f, .mr_png = mpng, .mr_png_size = mn,
+                                    .pbr_factors = 1, .metallic = 0, .roughness = 1},
+                                   {.name = "matte", .base_color = {0.2f, 0.3f, 0.4f, 1}}};
+    t2s_export_node nodes[3] = {{"room", -1, NULL, NULL, -1, NULL, NULL, NULL},
+                                {"wall", 0, NULL, &quads[0], 0, NULL, NULL, "wall"},
+                                {"mirrored", 0, NULL, &quads[1], 1, NULL, NULL, NULL}};
+    char path[1024];
+    snprintf(path, sizeof path, "%s/pbr.glb", g_dir);
+    for (int pass = 0; pass < 2; pass++) {
+        nodes[2].material = 1 - pass; /* pass 1: the mirrored quad also uses the normal map */
+        if (t2s_export_glb(path, nodes, 3, mats, 2, NULL) != T2S_OK) fail_msg("%s", t2s_last_error());
+        tu_validate_gltf(path);
+        uint8_t *bin;
+        cJSON *root = read_glb(path, &bin);
+        const cJSON *jm = cJSON_GetObjectItem(root, "materials");
+        const cJSON *m0 = cJSON_GetArrayItem(jm, 0), *m1 = cJSON_GetArrayItem(jm, 1);
+        const cJSON *pbr0 = cJSON_GetObjectItem(m0, "pbrMetallicRoughness");
+        assert_non_null(cJSON_GetObjectItem(pbr0, "metallicRoughnessTexture"));
+        assert_non_null(cJSON_GetObjectItem(pbr0, "baseColorTexture"));
+        const cJSON *nt = cJSON_GetObjectItem(m0, "normalTexture");
+        assert_non_null(nt);
+        assert_true(fabs(cJSON_GetObjectItem(nt, "scale")->valuedouble - 0.5) < 1e-7);
+        assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(root, "images")), 3);
+        assert_null(cJSON_GetObjectItem(m1, "normalTexture"));
+        assert_int_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(m1, "pbrMetallicRoughness"), "roughnessFactor")->valuedouble, 1);
+        for (int q = 0; q < 2; q++) {
+            const cJSON *prim = cJSON_GetArrayItem(cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(root, "meshes"), q), "primitives"), 0);
+            const cJSON *attrs = cJSON_GetObjectItem(prim, "attributes"), *ta = cJSON_GetObjectItem(attrs, "TANGENT");
+            if (q == 1 && pass == 0) { assert_null(ta); continue; }
+            assert_non_null(ta);
+            assert_non_null(cJSON_GetObjectItem(attrs, "NORMAL"));
+            const float *t = accessor_floats(root, bin, ta->valueint);
+            const float *n = accessor_floats(root, bin, cJSON_GetObjectItem(attrs, "NORMAL")->valueint);
+            for (int i = 0; i < 4; i++) {
+                const float *ti = t + 4 * i, *ni = n + 3 * i;
+                assert_true(fabs(ti[0] - 1) < 1e-6 && fabs(ti[1]) < 1e-6 && fabs(ti[2]) < 1e-6);
+                assert_true(fabs(ni[2] - 1) < 1e-6);
+                /* cross(n, t) = +y; v runs along +y on quad 0 (bitangent against it: w = -1),
+                   along -y on the mirrored quad 1 (w = +1) */
+                assert_true(ti[3] == (q == 0 ? -1.0f : 1.0f));
+            }
+        }
+        cJSON_Delete(root);
+        free(bin);
+    }
+    free(npng), free(mpng);
+    t2s_image_free(&base), t2s_image_free(&nrm), t2s_image_free(&mr);
+    t2s_mesh_free(&quads[0]), t2s_mesh_free(&quads[1]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -206,6 +321,7 @@ int main(void)
         cmocka_unit_test(test_tree_extras_texture),
         cmocka_unit_test(test_shared_model_roundtrip),
         cmocka_unit_test(test_bad_arguments_leave_nothing),
+        cmocka_unit_test(test_pbr_maps),
     };
     return tu_exit(tu_run_tests(tests, setup, teardown));
 }

@@ -12,6 +12,10 @@
  *     third of the (texture, axis) cases: textures with fine noise cannot tell a crop apart,
  *     those with structure (boards, joints, chips, veins) do.
  *   - Deterministic: two renders are bit-identical.
+ *   - PBR (the pbr variant): brick's relief against its C reference (same tolerance); every
+ *     family's relief planes in range and seamless; normal maps unit length, tilted where the
+ *     table gives relief; joints rougher than faces; the normal map's axes against an analytic
+ *     height field.
  * Surfaces: the family table is checked against the list written out here (what a person would
  * put on a floor, a wall, a ceiling), every candidate inherits its family's surfaces, the
  * candidate sets of each class hold only suitable candidates (and all of them without a limit),
@@ -214,6 +218,109 @@ static void test_brick_reference(void **state)
     }
     assert_int_equal(t2s_matlib_ref(t2s_matlib_params(lib, T2S_MAT_MARBLE), n, NULL), T2S_E_USAGE);
     t2s_matlib_destroy(lib);
+}
+
+static float *render_relief(t2s_matlib *lib, uint32_t i, uint32_t size)
+{
+    float *r = malloc(sizeof(float) * 3 * size * size);
+    assert_non_null(r);
+    assert_int_equal(t2s_matlib_render_relief(lib, i, size, r), T2S_OK);
+    tu_assert_no_validation_messages();
+    return r;
+}
+
+/* The pbr variant: brick's relief against its C reference (every variant); every family's planes
+ * in range, seamless (the tileable criterion above), with relief where its table says so; the
+ * maps: joints rougher than faces where the table says so, glazed tiles glossier than brick, the
+ * normal map of a family without relief (user images) flat. */
+static void test_pbr_relief(void **state)
+{
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, NULL, 5, &lib), T2S_OK);
+    const uint32_t n = 128;
+    for (uint32_t v = 0; v < T2S_MAT_VARIANTS; v++) {
+        uint32_t i = v * S_PROC + T2S_MAT_BRICK;
+        float *got = render_relief(lib, i, n), *ref = malloc(sizeof(float) * 3 * n * n);
+        assert_int_equal(t2s_matlib_relief_ref(t2s_matlib_params(lib, i), n, ref), T2S_OK);
+        char what[160];
+        t2s_matlib_name(lib, i, what, sizeof what);
+        tu_assert_nmse(what, got, ref, (size_t)3 * n * n, TU_NMSE_TOL);
+        free(got), free(ref);
+    }
+    assert_int_equal(t2s_matlib_relief_ref(t2s_matlib_params(lib, T2S_MAT_MARBLE), n, NULL), T2S_E_USAGE);
+    /* the families at 256 texels: at 128 a fabric of 64 threads is two texels a thread, every
+       texel at the same place on its thread */
+    const uint32_t m = 256;
+    const size_t plane = (size_t)m * m;
+    for (uint32_t k = 0; k < 2 * S_PROC; k++) {
+        const uint32_t fam = k % S_PROC;
+        const t2s_mat_pbr p = t2s_mat_family_pbr(fam);
+        char name[128];
+        t2s_matlib_name(lib, k, name, sizeof name);
+        float *r = render_relief(lib, k, m);
+        float lo = 1, hi = 0;
+        for (size_t t = 0; t < plane; t++) {
+            if (!(r[t] >= 0 && r[t] <= 1 && r[plane + t] >= 0 && r[plane + t] <= 1 && fabsf(r[2 * plane + t]) <= 1))
+                fail_msg("%s: relief planes out of range at texel %zu", name, t);
+            lo = fminf(lo, r[t]), hi = fmaxf(hi, r[t]);
+        }
+        if (p.relief_mm >= 0.5f && hi - lo < 0.2f) fail_msg("%s: %.1f mm of relief but heights span only %.3f", name, p.relief_mm, hi - lo);
+        for (int rows = 0; rows < 2; rows++) {
+            double w, in;
+            if (!tiles(r, m, m, rows, &w, &in)) fail_msg("%s relief: %s wrap difference %.4f > largest inner %.4f", name, rows ? "row" : "column", w, in);
+        }
+        t2s_image nrm, mr;
+        assert_int_equal(t2s_matlib_render_pbr(lib, k, m, &nrm, &mr), T2S_OK);
+        assert_int_equal(nrm.srgb, 1), assert_int_equal(mr.srgb, 1);
+        double joint_r = 0, face_r = 0, nj = 0, nf = 0, tilt = 0;
+        for (size_t t = 0; t < plane; t++) {
+            const float *q = nrm.px + 4 * t;
+            double x = 2 * q[0] - 1, y = 2 * q[1] - 1, z = 2 * q[2] - 1;
+            assert_true(fabs(x * x + y * y + z * z - 1) < 1e-4 && z > 0);
+            tilt = fmax(tilt, sqrt(x * x + y * y));
+            assert_true(mr.px[4 * t + 2] == 0.0f); /* metallic */
+            if (r[plane + t] > 0.9f) joint_r += mr.px[4 * t + 1], nj++;
+            if (r[plane + t] < 0.1f) face_r += mr.px[4 * t + 1], nf++;
+        }
+        if (p.rough_joint > p.rough + 0.2f && nj > 0 && nf > 0 && !(joint_r / nj > face_r / nf + 0.1))
+            fail_msg("%s: joints (roughness %.2f) not rougher than faces (%.2f)", name, joint_r / nj, face_r / nf);
+        /* a joint as narrow as a few texels tilts the normal by about depth / (4 texels) */
+        t2s_mat_info info;
+        assert_int_equal(t2s_matlib_info(lib, k, &info), T2S_OK);
+        const double want = 0.5 * fmin(0.4, p.relief_mm * 1e-3 / (4.0 * info.tile_m / m));
+        if (p.relief_mm >= 0.5f && tilt < want)
+            fail_msg("%s: normal map nearly flat (largest tilt %.3f < %.3f)", name, tilt, want);
+        t2s_image_free(&nrm), t2s_image_free(&mr);
+        free(r);
+    }
+    assert_true(t2s_mat_family_pbr(T2S_MAT_TILES).rough < 0.3f && t2s_mat_family_pbr(T2S_MAT_BRICK).rough > 0.7f);
+    assert_true(t2s_mat_family_pbr(T2S_MAT_FAMILY_USER).relief_mm == 0.0f);
+    t2s_matlib_destroy(lib);
+}
+
+/* The normal map of a periodic height field against its analytic normal: h = 0.5 + 0.5 sin(2 pi
+ * (x + 2y) / size): +x along u, +y up the image (against the rows), z toward the viewer. */
+static void test_normal_from_height(void **state)
+{
+    enum { N = 64 };
+    const float texel = 0.002f, depth = 0.003f;
+    float *h = malloc(sizeof(float) * N * N);
+    for (int y = 0; y < N; y++)
+        for (int x = 0; x < N; x++) h[y * N + x] = 0.5f + 0.5f * sinf(6.2831853f * (x + 2 * y) / N);
+    t2s_image nrm;
+    assert_int_equal(t2s_image_alloc(&nrm, N, N, 1), T2S_OK);
+    t2s_mat_normal_from_height(h, N, texel, depth, &nrm);
+    double worst = 0;
+    for (int y = 0; y < N; y++)
+        for (int x = 0; x < N; x++) {
+            double a = 6.2831853 * (x + 2 * y) / N, g = 0.5 * cos(a) * 6.2831853 / N * depth / texel;
+            double n[3] = { -g, 2 * g, 1 }, l = sqrt(n[0] * n[0] + n[1] * n[1] + 1);
+            for (int c = 0; c < 3; c++) worst = fmax(worst, fabs(nrm.px[4 * (y * N + x) + c] - (0.5 + 0.5 * n[c] / l)));
+        }
+    /* the central difference of a sine: cos * sin(d)/d, d = 2 pi * 2 / 64: 1.3% of the slope */
+    if (worst > 0.01) fail_msg("normal map off by %.4f", worst);
+    t2s_image_free(&nrm);
+    free(h);
 }
 
 static void write_solid(const char *dir, const char *file, uint32_t w, uint32_t h, const float rgb[3])
@@ -541,6 +648,7 @@ int main(void)
         cmocka_unit_test(test_surface_table), cmocka_unit_test(test_candidates_by_surface),
         cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
         cmocka_unit_test(test_user_hash), cmocka_unit_test(test_matched),
+        cmocka_unit_test(test_pbr_relief), cmocka_unit_test(test_normal_from_height),
     };
     return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

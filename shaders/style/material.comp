@@ -1,11 +1,18 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+//!variant color
+//!variant pbr -DT2S_MAT_PBR=1
 // Procedural structure materials (Material library: see src/style/materials/materials.h for the
 // parameter layout and how candidates are enumerated; src/style/materials/materials.def lists the
 // families: family <id> is drawn by fam_<id in lower case>(uv) below).
 // One invocation per texel of candidate z = gl_GlobalInvocationID.z; every family is a
 // function of uv in [0,1)^2 that is periodic with period 1, so the texture tiles seamlessly.
 // Output: linear RGB, planar: out_px[((z*3 + c)*size + y)*size + x], y = 0 the top row.
+// The pbr variant (T2S_MAT_PBR) writes, in the same layout, each family's relief_<id>(uv) from
+// the same layout, ids and seeds as its colour: plane 0 the relief height (0 the bottom of a
+// joint, 1 the face), plane 1 the joint mask (grout, mortar, seams, pores: 0..1), plane 2 a
+// variation signal (-1..1) that src/style/materials/materials_pbr.c turns into roughness with
+// the family's materials.def columns; user images are flat (0.5, 0, 0).
 layout(local_size_x = 16, local_size_y = 16) in;
 layout(std430, set = 0, binding = 0) readonly buffer Params { uint prm[]; };  // count x 48 words
 layout(std430, set = 0, binding = 1) writeonly buffer Out { float out_px[]; }; // n x 3 x size^2
@@ -196,7 +203,8 @@ float sd_ellipse(vec2 p, vec2 r) { return (length(p / r) - 1.0) * min(r.x, r.y);
 vec2 rot2(vec2 p, float a) { float c = cos(a), s = sin(a); return vec2(c * p.x + s * p.y, -s * p.x + c * p.y); }
 
 // 6: damask. P0 motifs per tile, P1..P5 motif shape, P6 outline, C0 ground, C1 motif.
-vec3 fam_damask(vec2 uv)
+// The motif's signed distance (motif < 0) in cell units, shared by the colour and the relief.
+float damask_sd(vec2 uv)
 {
     int n = PI(0);
     float gx = uv.x * float(n);
@@ -215,6 +223,12 @@ vec3 fam_damask(vec2 uv)
     d = min(d, length(q - vec2(0.78, 0.05)) - 0.055);
     d = min(d, abs(abs(q.x) + abs(q.y - 0.05) - 0.95) - 0.012);
     d = max(d, max(q.x, abs(q.y)) - 0.97); // nothing reaches the cell border (half-drop seams)
+    return d;
+}
+vec3 fam_damask(vec2 uv)
+{
+    int n = PI(0);
+    float d = damask_sd(uv);
     float e = g_px * float(n) * 2.0;
     float fill = 1.0 - aa_step(0.0, d, e);
     float outline = (1.0 - aa_step(0.012 * P(6), abs(d), e)) * P(6);
@@ -229,7 +243,9 @@ vec3 fam_damask(vec2 uv)
 // 7: brick, running bond. Mirrored in src/style/materials/materials_ref.c (keep them equal).
 // P0 bricks per row, P1 courses, P2 mortar width (course heights), P3 colour variation,
 // P4 edge roughness, P5 mottling, P6 brick length in course heights. C0/C1 brick, C2 mortar.
-vec3 fam_brick(vec2 uv)
+// The brick under uv: its id, d the distance to its edge in course heights (with the edge
+// roughness), px one texel in course heights; shared by the colour and the relief.
+uint brick_cell(vec2 uv, out float d, out float px)
 {
     uint s = g_seed;
     int nb = PI(0), nr = PI(1);
@@ -240,9 +256,17 @@ vec3 fam_brick(vec2 uv)
     float colf = floor(xr);
     uint id = mat_hash(uint(mat_wrap(int(colf), nb)), uint(mat_wrap(r, nr)), s);
     float lu = xr - colf, lv = py - row;
-    float d = min(min(lu, 1.0 - lu) * P(6), min(lv, 1.0 - lv));
+    d = min(min(lu, 1.0 - lu) * P(6), min(lv, 1.0 - lv));
     d += P(4) * 0.06 * mat_fbm(uv, 32, 3, 0.5, s + 3u);
-    float m = smoothstep(P(2) * 0.5 - g_px * float(nr), P(2) * 0.5 + g_px * float(nr), d);
+    px = g_px * float(nr);
+    return id;
+}
+vec3 fam_brick(vec2 uv)
+{
+    uint s = g_seed;
+    float d, px;
+    uint id = brick_cell(uv, d, px);
+    float m = smoothstep(P(2) * 0.5 - px, P(2) * 0.5 + px, d);
     float t = mat_rand(id, 1u, s);
     vec3 bc = mix(C(0), C(1), t);
     bc *= 1.0 - P(3) * 0.5 + P(3) * mat_rand(id, 2u, s);
@@ -395,6 +419,185 @@ vec3 fam_terrazzo(vec2 uv)
     return c;
 }
 
+// ---- relief (the pbr variant): vec3(height 0..1, joint 0..1, variation -1..1) per family ----
+// Each repeats its family's layout (same ids, seeds and widths) so seams sit where the colour
+// draws them; heights are smooth over a few texels so the normal map does not alias.
+vec3 relief_planks(vec2 uv)
+{
+    int rows = PI(0), per_row = PI(1);
+    float rowf = uv.y * float(rows);
+    float r = floor(rowf);
+    int ri = mat_wrap(int(r), rows);
+    float xr = uv.x * float(per_row) + mat_rand(uint(ri), 11u, g_seed);
+    float k = floor(xr);
+    mat_block b;
+    b.local = vec2(xr - k, rowf - r);
+    b.len = float(rows) / float(per_row);
+    float d = mat_block_edge(b), px = g_px * float(rows), g = P(2) * 0.5;
+    float grain = mat_gnoise(vec2(b.local.x * b.len * 5.0, b.local.y * 70.0) + 64.0 * mat_rand(uint(ri), 3u, g_seed),
+                             ivec2(1 << 20), g_seed ^ 0x77u);
+    float h = smoothstep(g - px, g + 2.0 * px + 0.04, d) * (0.96 + 0.04 * grain);
+    return vec3(h, 1.0 - aa_step(g, d, px), grain);
+}
+vec3 relief_parquet(vec2 uv)
+{
+    mat_block b = mat_layout(uv, PI(0), PI(1), PI(2), PI(2), g_seed);
+    float d = mat_block_edge(b), px = g_px * float(2 * PI(1) * PI(2)), g = P(3) * 0.5;
+    float grain = mat_gnoise(vec2(b.local.x * b.len * 5.0, b.local.y * 70.0) + 64.0 * mat_rand(b.id, 3u, g_seed),
+                             ivec2(1 << 20), g_seed ^ 0x77u);
+    float h = smoothstep(g - px, g + 2.0 * px + 0.04, d) * (0.96 + 0.04 * grain);
+    return vec3(h, 1.0 - aa_step(g, d, px), grain + (b.vertical ? 0.5 : -0.5));
+}
+vec3 relief_tiles(vec2 uv)
+{
+    int mode = PI(0);
+    mat_block b = mat_layout(uv, mode, PI(1), PI(2), PI(3), g_seed);
+    float units_y = mode >= LAYOUT_HERRING ? float(2 * PI(1) * PI(3)) : float(PI(3));
+    float d = mat_block_edge(b), px = g_px * units_y, g = P(4) * 0.5;
+    float cloud = mat_fbm(uv, 6, 4, 0.5, g_seed ^ 0x21u);
+    // the glaze rounds over into the grout; the face itself is flat with a faint wave
+    float h = smoothstep(g - px, g + 0.035 + px, d) * (0.98 + 0.02 * cloud);
+    return vec3(h, 1.0 - aa_step(g, d, px), cloud);
+}
+vec3 relief_marble(vec2 uv)
+{
+    uint s = g_seed;
+    float w = mat_fbm(uv, 2, 6, 0.55, s);
+    float ph = 6.2831853 * (P(0) * uv.x + P(1) * uv.y) + P(2) * 6.0 * w;
+    float width = P(3) * (0.25 + 0.75 * (0.5 + 0.5 * mat_fbm(uv, 4, 3, 0.5, s ^ 0x7u)));
+    float vein = (1.0 - smoothstep(0.0, width, abs(sin(ph)))) * P(4);
+    // polished: veins etch a little deeper than the stone around them
+    return vec3(1.0 - 0.5 * vein, 0.0, vein * 2.0 - 1.0);
+}
+vec3 relief_plaster(vec2 uv)
+{
+    uint s = g_seed;
+    int mode = PI(0);
+    float h = mode == 0 ? mat_fbm(uv, 128, 2, 0.5, s ^ 0x11u)
+            : mode == 1 ? mat_fbm(uv, 24, 3, 0.5, s ^ 0x17u) : mat_fbm(uv, 32, 5, 0.6, s ^ 0x19u);
+    float m = mat_fbm(uv, 2, 5, 0.55, s);
+    // venetian plaster is burnished (glossy) where the trowel passed, stucco is raised and dull
+    float var = mode == 1 ? -0.5 - 0.5 * abs(mat_fbm2(uv, ivec2(6, 14), 4, 0.55, s ^ 0x13u)) : m;
+    return vec3(0.5 + 0.5 * h * min(P(2) * (mode == 2 ? 2.5 : 1.0), 1.0), 0.0, var);
+}
+vec3 relief_stripes(vec2 uv)
+{
+    float u = (int(prm[g_base + 3u]) & 1) != 0 ? uv.y : uv.x;
+    float n = P(0);
+    float t = fract(u * n), e = g_px * n * 0.75;
+    float stripe = 1.0 - aa_step(P(1) * 0.5, abs(t - 0.5), e);
+    float paper = mat_fbm(uv, 128, 2, 0.5, g_seed ^ 0x5u);
+    float fibre = mat_fbm2(uv, ivec2(256, 16), 2, 0.5, g_seed ^ 0x7u);
+    // the printed stripe is a satin ink, a hair above the paper and glossier
+    return vec3(0.5 + 0.2 * paper + 0.15 * fibre + 0.15 * stripe, 0.0, -stripe);
+}
+vec3 relief_damask(vec2 uv)
+{
+    int n = PI(0);
+    float d = damask_sd(uv);
+    float e = g_px * float(n) * 2.0;
+    float fill = 1.0 - smoothstep(-2.0 * e, 2.0 * e, d);
+    float weave = mat_fbm2(uv, ivec2(256, 32), 1, 0.5, g_seed ^ 0x3u);
+    // the motif is embossed: raised, smoother (its threads float over the ground)
+    return vec3(0.3 + 0.6 * fill + 0.1 * weave, 1.0 - fill, weave);
+}
+vec3 relief_brick(vec2 uv)
+{
+    uint s = g_seed;
+    float d, px;
+    brick_cell(uv, d, px);
+    float g = P(2) * 0.5;
+    float face = mat_fbm(uv, 16, 4, 0.55, s + 11u);
+    // the mortar joint is struck back from the face; the arris is rounded over ~0.1 course
+    float h = smoothstep(g - px, g + 0.1 + px, d) * (0.9 + 0.1 * face);
+    return vec3(h, 1.0 - smoothstep(g - px, g + px, d), face);
+}
+vec3 relief_concrete(vec2 uv)
+{
+    uint s = g_seed;
+    float h = 0.6 + 0.25 * mat_fbm(uv, 48, 2, 0.5, s ^ 0xdu) + 0.1 * mat_fbm(uv, 16, 3, 0.5, s ^ 0x3u);
+    float joint = 0.0;
+    float f1, border;
+    ivec2 cell;
+    mat_voronoi(uv, 64, 0.9, s ^ 0x9u, f1, border, cell);
+    float pr = mat_rand(uint(cell.x), uint(cell.y), s ^ 0xbu);
+    if (pr < P(1)) {
+        float rad = 0.06 + 0.14 * pr / max(P(1), 1e-3);
+        float pore = 1.0 - smoothstep(rad - g_px * 64.0, rad + g_px * 64.0, f1);
+        h *= 1.0 - pore;
+        joint = max(joint, pore);
+    }
+    int panels = PI(2);
+    if (panels > 0) {
+        vec2 cnt = vec2(float(2 * panels), float(panels));
+        vec2 g = fract(uv * cnt);
+        float e = min(min(g.x, 1.0 - g.x) / cnt.x, min(g.y, 1.0 - g.y) / cnt.y);
+        float seam = 1.0 - smoothstep(0.0015 - g_px, 0.0015 + 2.0 * g_px, e);
+        vec2 th = (fract(uv * cnt * vec2(2.0, 3.0)) - 0.5) / (cnt * vec2(2.0, 3.0));
+        float hole = 1.0 - smoothstep(0.006 - g_px, 0.006 + g_px, length(th));
+        h *= (1.0 - 0.5 * seam) * (1.0 - hole);
+        joint = max(joint, max(seam, hole));
+    }
+    return vec3(h, joint, mat_fbm(uv, 3, 4, 0.5, s ^ 0x7u));
+}
+vec3 relief_carpet(vec2 uv)
+{
+    uint s = g_seed;
+    float fib = mat_fbm(uv, 192, 2, 0.6, s);
+    float tuft = mat_fbm(uv, 48, 3, 0.5, s ^ 0x3u);
+    float h = 0.6 + 0.2 * fib + 0.2 * tuft;
+    if (PI(0) == 1) {
+        float n = P(2);
+        vec2 g;
+        float row = floor(uv.y * n * 0.5);
+        g.y = fract(uv.y * n * 0.5) - 0.5;
+        g.x = fract(uv.x * n + 0.5 * mod(row, 2.0)) - 0.5;
+        h = 0.3 + 0.6 * (1.0 - smoothstep(0.2, 0.5, length(g * vec2(1.0, 0.8)))) + 0.1 * fib;
+    }
+    return vec3(h, 0.0, fib);
+}
+vec3 relief_fabric(vec2 uv)
+{
+    uint s = g_seed;
+    int n = PI(0);
+    vec2 g = uv * float(n);
+    ivec2 c = ivec2(floor(g));
+    vec2 f = g - vec2(c);
+    int weave = PI(1);
+    bool warp_up;
+    if (weave == 0) warp_up = mat_wrap(c.x + c.y, 2) == 0;
+    else if (weave == 1) warp_up = mat_wrap(c.x - c.y, 4) < 2;
+    else if (weave == 2) warp_up = mat_wrap(c.x / 2 + c.y / 2, 2) == 0;
+    else warp_up = mat_wrap((mat_wrap(c.x / 8, 2) == 0 ? c.x - c.y : c.x + c.y), 4) < 2;
+    float across = warp_up ? f.x : f.y;
+    float along = warp_up ? f.y : f.x;
+    float x = (across - 0.5) / 0.46;
+    float prof = sqrt(max(0.0, 1.0 - x * x));
+    float dip = 0.72 + 0.28 * sin(3.14159265 * along);
+    return vec3(prof * dip, 1.0 - prof, warp_up ? 0.3 : -0.3);
+}
+vec3 relief_stone(vec2 uv)
+{
+    uint s = g_seed;
+    int per = PI(0);
+    float f1, border;
+    ivec2 cell;
+    vec2 w = vec2(mat_fbm(uv, 4, 3, 0.5, s ^ 0x3u), mat_fbm(uv, 4, 3, 0.5, s ^ 0x5u)) * (0.15 / float(per));
+    mat_voronoi(uv + w, per, P(1), s, f1, border, cell);
+    border += 0.05 * mat_fbm(uv, 24, 3, 0.5, s ^ 0x7u);
+    uint id = mat_hash(uint(cell.x), uint(cell.y), s);
+    float g = P(2) * 0.5, px = g_px * float(per);
+    float face = mat_fbm(uv, 8, 5, 0.55, s ^ id);
+    // cleft faces: each stone rounds down into the joint by its edge rounding P4
+    float h = smoothstep(g - px, g + 0.04 + 0.12 * P(4) + px, border) * (0.85 + 0.15 * face);
+    return vec3(h, 1.0 - aa_step(g, border, px * 1.5), face);
+}
+vec3 relief_terrazzo(vec2 uv)
+{
+    // ground and polished flat: only the faintest waviness
+    return vec3(0.5 + 0.1 * mat_fbm(uv, 4, 4, 0.5, g_seed), 0.0, mat_fbm(uv, 8, 3, 0.5, g_seed ^ 0x7u));
+}
+
 // User textures: RGBA8 sRGB, user_size^2 texels per slot, sampled bilinearly with wrap-around.
 vec3 user_texel(uint slot, int x, int y)
 {
@@ -428,6 +631,17 @@ void main()
     // families that have a direction (planks, parquet, tiles) swap axes here (stripes handle theirs
     // inside)
     if (family <= T2S_MAT_TILES && (prm[g_base + 3u] & 1u) != 0u) uv = uv.yx;
+    uint plane = pc.size * pc.size, at = z * 3u * plane + y * pc.size + x;
+#ifdef T2S_MAT_PBR
+    vec3 r;
+    switch (family) {
+    T2S_MAT_RELIEF_CASES(r, uv) // case T2S_MAT_<ID>: r = relief_<id>(uv); break; for every family
+    default: r = vec3(0.5, 0.0, 0.0); break; // user images: flat (or their own maps, on the host)
+    }
+    out_px[at] = clamp(r.x, 0.0, 1.0);
+    out_px[at + plane] = clamp(r.y, 0.0, 1.0);
+    out_px[at + 2u * plane] = clamp(r.z, -1.0, 1.0);
+#else
     vec3 c;
     switch (family) {
     T2S_MAT_FAMILY_CASES(c, uv) // case T2S_MAT_<ID>: c = fam_<id>(uv); break; for every family
@@ -440,8 +654,8 @@ void main()
     t.g = uintBitsToFloat(prm[o + 3u]) * c.r + uintBitsToFloat(prm[o + 4u]) * c.g + uintBitsToFloat(prm[o + 5u]) * c.b;
     t.b = uintBitsToFloat(prm[o + 6u]) * c.r + uintBitsToFloat(prm[o + 7u]) * c.g + uintBitsToFloat(prm[o + 8u]) * c.b;
     t = clamp(t, 0.0, 1.0);
-    uint plane = pc.size * pc.size, at = z * 3u * plane + y * pc.size + x;
     out_px[at] = t.r;
     out_px[at + plane] = t.g;
     out_px[at + 2u * plane] = t.b;
+#endif
 }

@@ -104,8 +104,54 @@ static float *unit_normals(const t2s_mesh *m)
     return n;
 }
 
+/* Unit tangents (xyz) with handedness (w = +-1) from the uv: per triangle dP/du and dP/dv,
+ * summed per vertex, Gram-Schmidt against the unit normal n; w = +1 when cross(n, t) points
+ * against dP/dv (glTF's bitangent runs up the image, against v). A vertex without a usable
+ * direction gets any unit vector perpendicular to n. */
+static float *unit_tangents(const t2s_mesh *m, const float *n)
+{
+    float *t = malloc(sizeof(float) * 4 * m->nv);
+    double *su = calloc(6 * (size_t)m->nv, sizeof(double));
+    if (!t || !su) { free(t); free(su); return NULL; }
+    double *sv = su + 3 * (size_t)m->nv;
+    for (uint32_t f = 0; f < m->nf; f++) {
+        const uint32_t *tr = m->tri + 3 * f;
+        const float *p0 = m->pos + 3 * tr[0], *p1 = m->pos + 3 * tr[1], *p2 = m->pos + 3 * tr[2];
+        const float *w0 = m->uv + 2 * tr[0], *w1 = m->uv + 2 * tr[1], *w2 = m->uv + 2 * tr[2];
+        double e1[3], e2[3], s1 = w1[0] - w0[0], t1 = w1[1] - w0[1], s2 = w2[0] - w0[0], t2 = w2[1] - w0[1];
+        for (int k = 0; k < 3; k++) e1[k] = p1[k] - p0[k], e2[k] = p2[k] - p0[k];
+        double det = s1 * t2 - s2 * t1;
+        if (!(fabs(det) > 1e-20)) continue;
+        double r = 1.0 / det;
+        for (int c = 0; c < 3; c++)
+            for (int k = 0; k < 3; k++) {
+                su[3 * tr[c] + k] += (e1[k] * t2 - e2[k] * t1) * r;
+                sv[3 * tr[c] + k] += (e2[k] * s1 - e1[k] * s2) * r;
+            }
+    }
+    for (uint32_t i = 0; i < m->nv; i++) {
+        const float *nn = n + 3 * (size_t)i;
+        double *u = su + 3 * (size_t)i, *v = sv + 3 * (size_t)i;
+        double dn = u[0] * nn[0] + u[1] * nn[1] + u[2] * nn[2], x[3];
+        for (int k = 0; k < 3; k++) x[k] = u[k] - dn * nn[k];
+        double l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        if (!(l > 1e-12) || !isfinite(l)) {
+            /* any perpendicular: n x (the axis least aligned with n) */
+            int a = fabsf(nn[0]) < fabsf(nn[1]) ? (fabsf(nn[0]) < fabsf(nn[2]) ? 0 : 2) : (fabsf(nn[1]) < fabsf(nn[2]) ? 1 : 2);
+            double e[3] = { a == 0, a == 1, a == 2 };
+            x[0] = nn[1] * e[2] - nn[2] * e[1], x[1] = nn[2] * e[0] - nn[0] * e[2], x[2] = nn[0] * e[1] - nn[1] * e[0];
+            l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        }
+        for (int k = 0; k < 3; k++) t[4 * i + k] = (float)(x[k] / l);
+        double b[3] = { nn[1] * x[2] - nn[2] * x[1], nn[2] * x[0] - nn[0] * x[2], nn[0] * x[1] - nn[1] * x[0] };
+        t[4 * i + 3] = b[0] * v[0] + b[1] * v[1] + b[2] * v[2] > 0 ? -1.0f : 1.0f;
+    }
+    free(su);
+    return t;
+}
+
 static t2s_status add_mesh(doc *d, const t2s_export_node *nd, const t2s_export_opts *o, int material, cJSON *meshes,
-                           const char *path)
+                           const char *path, int tangents)
 {
     const t2s_mesh *m = nd->mesh;
     cJSON *prim = cJSON_CreateObject(), *attrs = cJSON_AddObjectToObject(prim, "attributes");
@@ -118,11 +164,12 @@ static t2s_status add_mesh(doc *d, const t2s_export_node *nd, const t2s_export_o
         }
     cJSON_AddNumberToObject(attrs, "POSITION",
                             add_accessor(d, m->pos, sizeof(float) * 3 * m->nv, 34962, 5126, 0, m->nv, "VEC3", mn, mx, 3));
-    if (m->nrm && !o->no_normals) {
-        float *n = unit_normals(m);
-        if (!n) { cJSON_Delete(prim); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
+    if ((m->nrm && !o->no_normals) || tangents) {
+        float *n = unit_normals(m), *t = n && tangents ? unit_tangents(m, n) : NULL;
+        if (!n || (tangents && !t)) { free(n); cJSON_Delete(prim); return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path); }
         cJSON_AddNumberToObject(attrs, "NORMAL", add_accessor(d, n, sizeof(float) * 3 * m->nv, 34962, 5126, 0, m->nv, "VEC3", NULL, NULL, 0));
-        free(n);
+        if (t) cJSON_AddNumberToObject(attrs, "TANGENT", add_accessor(d, t, sizeof(float) * 4 * m->nv, 34962, 5126, 0, m->nv, "VEC4", NULL, NULL, 0));
+        free(n), free(t);
     }
     if (m->uv && !o->no_uvs)
         cJSON_AddNumberToObject(attrs, "TEXCOORD_0", add_accessor(d, m->uv, sizeof(float) * 2 * m->nv, 34962, 5126, 0, m->nv, "VEC2", NULL, NULL, 0));
@@ -196,7 +243,8 @@ static t2s_status check_args(const char *path, const t2s_export_node *nodes, uin
         char what[300];
         snprintf(what, sizeof what, "%s: node %u (%s)", path, i, nd->name ? nd->name : "unnamed");
         T2S_TRY(t2s_mesh_validate(nd->mesh, what));
-        if (nd->material >= 0 && (mats[nd->material].texture || mats[nd->material].png) && (!nd->mesh->uv || o->no_uvs))
+        const t2s_export_material *nm = nd->material >= 0 ? &mats[nd->material] : NULL;
+        if (nm && (nm->texture || nm->png || nm->normal_png || nm->mr_png) && (!nd->mesh->uv || o->no_uvs))
             return t2s_fail(T2S_E_USAGE, "%s: textured material %d but the mesh has no texture coordinates", what, nd->material);
         if (nd->mesh->uv)
             for (size_t k = 0; k < 2 * (size_t)nd->mesh->nv; k++)
@@ -207,8 +255,38 @@ static t2s_status check_args(const char *path, const t2s_export_node *nodes, uin
             return t2s_fail(T2S_E_USAGE, "%s: material %u: empty texture image", path, i);
         if (mats[i].png && (mats[i].texture || mats[i].png_size < 8 || memcmp(mats[i].png, "\x89PNG\r\n\x1a\n", 8)))
             return t2s_fail(T2S_E_USAGE, "%s: material %u: png must be an encoded PNG, given instead of texture", path, i);
+        const void *maps[2] = { mats[i].normal_png, mats[i].mr_png };
+        const size_t sizes[2] = { mats[i].normal_png_size, mats[i].mr_png_size };
+        for (int k = 0; k < 2; k++)
+            if (maps[k] && (sizes[k] < 8 || memcmp(maps[k], "\x89PNG\r\n\x1a\n", 8)))
+                return t2s_fail(T2S_E_USAGE, "%s: material %u: %s must be an encoded PNG", path, i, k ? "mr_png" : "normal_png");
     }
     return T2S_OK;
+}
+
+/* The texture of one image (an image per distinct key: a t2s_image or PNG bytes); returns its
+ * index, or -1 with *s set. */
+static int add_texture(doc *d, cJSON *images, cJSON *textures, const void **seen, uint32_t *n_tex, const void *key,
+                       const t2s_image *img, const void *png_in, size_t png_size, t2s_status *s)
+{
+    uint32_t t = 0;
+    while (t < *n_tex && seen[t] != key) t++;
+    if (t < *n_tex) return (int)t;
+    void *png = (void *)png_in;
+    size_t size = png_size;
+    if (img && (*s = t2s_image_encode_png(img, 1, &png, &size)) != T2S_OK) return -1;
+    int view = add_view(d, png, size, 0);
+    if (img) free(png);
+    cJSON *im = cJSON_CreateObject();
+    cJSON_AddNumberToObject(im, "bufferView", view);
+    cJSON_AddStringToObject(im, "mimeType", "image/png");
+    t2s_json_append(images, im);
+    cJSON *tx = cJSON_CreateObject();
+    cJSON_AddNumberToObject(tx, "sampler", 0);
+    cJSON_AddNumberToObject(tx, "source", *n_tex);
+    t2s_json_append(textures, tx);
+    seen[(*n_tex)++] = key;
+    return (int)t;
 }
 
 static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nodes, uint32_t n_nodes,
@@ -238,7 +316,7 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
 
     /* materials, with one image/texture per distinct t2s_image */
     cJSON *jmats = cJSON_CreateArray(), *images = cJSON_CreateArray(), *textures = cJSON_CreateArray();
-    const void **seen = calloc(n_mats + 1, sizeof *seen);
+    const void **seen = calloc(3 * n_mats + 1, sizeof *seen);
     if (!seen) {
         cJSON_Delete(meshes), cJSON_Delete(jmats), cJSON_Delete(images), cJSON_Delete(textures);
         return T2S_NOMEM("calloc(exported materials)");
@@ -253,30 +331,25 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
         cJSON *f = cJSON_AddArrayToObject(pbr, "baseColorFactor");
         for (int k = 0; k < 4; k++) t2s_json_append(f, cJSON_CreateNumber(clamp01(mt->base_color[k])));
         const void *key = mt->texture ? (const void *)mt->texture : mt->png;
+        int t;
         if (key) {
-            uint32_t t = 0;
-            while (t < n_tex && seen[t] != key) t++;
-            if (t == n_tex) {
-                void *png = (void *)mt->png;
-                size_t size = mt->png_size;
-                if (mt->texture && (s = t2s_image_encode_png(mt->texture, 1, &png, &size)) != T2S_OK) break;
-                int view = add_view(d, png, size, 0);
-                if (mt->texture) free(png);
-                cJSON *im = cJSON_CreateObject();
-                cJSON_AddNumberToObject(im, "bufferView", view);
-                cJSON_AddStringToObject(im, "mimeType", "image/png");
-                t2s_json_append(images, im);
-                cJSON *tx = cJSON_CreateObject();
-                cJSON_AddNumberToObject(tx, "sampler", 0);
-                cJSON_AddNumberToObject(tx, "source", n_tex);
-                t2s_json_append(textures, tx);
-                seen[n_tex++] = key;
-            }
+            if ((t = add_texture(d, images, textures, seen, &n_tex, key, mt->texture, mt->png, mt->png_size, &s)) < 0) break;
             cJSON_AddNumberToObject(cJSON_AddObjectToObject(pbr, "baseColorTexture"), "index", t);
         }
-        /* vertex-coloured, non-metallic, matte: what the stylised colours mean */
-        cJSON_AddNumberToObject(pbr, "metallicFactor", 0);
-        cJSON_AddNumberToObject(pbr, "roughnessFactor", 1);
+        /* without PBR maps: non-metallic, matte (what vertex colours and a base colour mean) */
+        cJSON_AddNumberToObject(pbr, "metallicFactor", mt->pbr_factors ? clamp01(mt->metallic) : 0);
+        cJSON_AddNumberToObject(pbr, "roughnessFactor", mt->pbr_factors ? clamp01(mt->roughness) : 1);
+        if (mt->mr_png) {
+            if ((t = add_texture(d, images, textures, seen, &n_tex, mt->mr_png, NULL, mt->mr_png, mt->mr_png_size, &s)) < 0) break;
+            cJSON_AddNumberToObject(cJSON_AddObjectToObject(pbr, "metallicRoughnessTexture"), "index", t);
+        }
+        if (mt->normal_png) {
+            if ((t = add_texture(d, images, textures, seen, &n_tex, mt->normal_png, NULL, mt->normal_png, mt->normal_png_size, &s)) < 0)
+                break;
+            cJSON *nt = cJSON_AddObjectToObject(jm, "normalTexture");
+            cJSON_AddNumberToObject(nt, "index", t);
+            if (mt->normal_scale != 0 && mt->normal_scale != 1) cJSON_AddNumberToObject(nt, "scale", mt->normal_scale);
+        }
         if (mt->double_sided) cJSON_AddBoolToObject(jm, "doubleSided", 1);
         t2s_json_append(jmats, jm);
     }
@@ -293,7 +366,7 @@ static t2s_status build_doc(doc *d, const char *path, const t2s_export_node *nod
         }
         if (nd->mesh) {
             cJSON_AddNumberToObject(jn, "mesh", cJSON_GetArraySize(meshes));
-            s = add_mesh(d, nd, o, nd->material, meshes, path);
+            s = add_mesh(d, nd, o, nd->material, meshes, path, nd->material >= 0 && mats[nd->material].normal_png != NULL);
         }
         if (nd->t2s_class || nd->t2s_text || nd->t2s_structure) {
             cJSON *ex = cJSON_AddObjectToObject(jn, "extras");

@@ -27,6 +27,17 @@ typedef struct t2s_export_material {
                                     (encode once, write into several files) */
     size_t png_size;
     int double_sided;
+    /* PBR (all optional): an encoded PNG each, embedded as it is. normal_png: glTF normalTexture
+       (tangent space, +y up the image); meshes using it get NORMAL and TANGENT (from their uv,
+       per-vertex, orthogonalised, w the handedness: what MikkTSpace gives on planar charts).
+       mr_png: metallicRoughnessTexture (g roughness, b metallic). */
+    const void *normal_png;
+    size_t normal_png_size;
+    float normal_scale;          /* normalTexture.scale; 0 is read as 1 */
+    const void *mr_png;
+    size_t mr_png_size;
+    int pbr_factors;             /* 1: metallicFactor / roughnessFactor below; 0: 0 and 1 (matte) */
+    float metallic, roughness;
 } t2s_export_material;
 
 typedef struct t2s_export_node {

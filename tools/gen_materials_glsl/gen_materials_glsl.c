@@ -3,7 +3,9 @@
  *   #define T2S_MAT_<ID> <index>u            one per family, the ids of materials.h
  *   #define T2S_MAT_FAMILIES <count>u
  *   #define T2S_MAT_FAMILY_CASES(c, uv) ...   the switch's cases: case T2S_MAT_<ID>: c = fam_<id>(uv); break;
- * where fam_<id> is the shader's hand-written pattern of that family (the id in lower case).
+ *   #define T2S_MAT_RELIEF_CASES(r, uv) ...   the same for the PBR variant: r = relief_<id>(uv);
+ * where fam_<id> / relief_<id> are the shader's hand-written pattern and relief of that family
+ * (the id in lower case).
  * OUT is rewritten only when its text changes, so an unchanged table recompiles no shader. */
 #include <ctype.h>
 #include <stdio.h>
@@ -30,15 +32,19 @@ int main(int argc, char **argv)
     PUT("#ifndef T2S_MATERIALS_DEF_GLSL\n#define T2S_MATERIALS_DEF_GLSL\n");
     for (int i = 0; i < N; i++) PUT("#define T2S_MAT_%s %du\n", ids[i], i);
     PUT("#define T2S_MAT_FAMILIES %du\n", (int)N);
-    PUT("#define T2S_MAT_FAMILY_CASES(c, uv)");
-    for (int i = 0; i < N; i++) {
-        char lower[64];
-        size_t k = 0;
-        for (; ids[i][k] && k + 1 < sizeof lower; k++) lower[k] = (char)tolower((unsigned char)ids[i][k]);
-        lower[k] = 0;
-        PUT(" case T2S_MAT_%s: c = fam_%s(uv); break;", ids[i], lower);
+    static const char *const macro[2][2] = { { "FAMILY", "c = fam" }, { "RELIEF", "r = relief" } };
+    for (int m = 0; m < 2; m++) {
+        PUT("#define T2S_MAT_%s_CASES(%c, uv)", macro[m][0], macro[m][1][0]);
+        for (int i = 0; i < N; i++) {
+            char lower[64];
+            size_t k = 0;
+            for (; ids[i][k] && k + 1 < sizeof lower; k++) lower[k] = (char)tolower((unsigned char)ids[i][k]);
+            lower[k] = 0;
+            PUT(" case T2S_MAT_%s: %s_%s(uv); break;", ids[i], macro[m][1], lower);
+        }
+        PUT("\n");
     }
-    PUT("\n#endif\n");
+    PUT("#endif\n");
     if (n >= sizeof text) {
         fprintf(stderr, "gen_materials_glsl: table too large\n");
         return 1;

@@ -224,6 +224,11 @@ uint32_t t2s_matlib_max_batch(const t2s_matlib *lib, uint32_t size)
 
 void t2s_matlib_record(t2s_matlib *lib, gpu_seq *seq, uint32_t first, uint32_t n, uint32_t size, gpu_buf out)
 {
+    t2s_mat_record_op(lib, seq, GPU_OP_material, first, n, size, out);
+}
+
+void t2s_mat_record_op(t2s_matlib *lib, gpu_seq *seq, gpu_op op, uint32_t first, uint32_t n, uint32_t size, gpu_buf out)
+{
     GPU_ASSERT(size >= 16 && size <= 4096, "material size %u (16..4096)", size);
     GPU_ASSERT(n >= 1 && first + n <= lib->count, "materials %u+%u of %u", first, n, lib->count);
     GPU_ASSERT(n <= t2s_matlib_max_batch(lib, size), "batch of %u at %u^2 exceeds one binding", n, size);
@@ -232,7 +237,7 @@ void t2s_matlib_record(t2s_matlib *lib, gpu_seq *seq, uint32_t first, uint32_t n
                (unsigned long long)bytes);
     gpu_buf b[3] = { lib->dparams, gpu_view(out, 0, bytes), lib->duser };
     uint32_t push[4] = { first, n, size, T2S_MAT_USER_SIZE };
-    gpu_cmd_dispatch(seq, GPU_OP_material, b, 3, push, sizeof push, size, size, n);
+    gpu_cmd_dispatch(seq, op, b, 3, push, sizeof push, size, size, n);
 }
 
 t2s_status t2s_matlib_render_batch(t2s_matlib *lib, uint32_t first, uint32_t n, uint32_t size, gpu_buf out)

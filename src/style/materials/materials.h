@@ -145,8 +145,28 @@ uint32_t t2s_matlib_max_batch(const t2s_matlib *lib, uint32_t size);
 /* Record + run in one submission. */
 t2s_status t2s_matlib_render_batch(t2s_matlib *lib, uint32_t first, uint32_t n, uint32_t size, gpu_buf out);
 
+/* PBR maps (materials_pbr.c). Per family, the materials.def columns: glTF roughness of the faces
+ * and of the joints, the weight of the shader's variation signal, and the relief depth in mm;
+ * user images: T2S_MAT_USER_ROUGHNESS, flat. Metallic is 0 throughout. */
+#define T2S_MAT_USER_ROUGHNESS 0.6f
+typedef struct t2s_mat_pbr { float rough, rough_joint, rough_var, relief_mm; } t2s_mat_pbr;
+t2s_mat_pbr t2s_mat_family_pbr(uint32_t family);
+/* The pbr variant of candidate i at size x size: 3 planar planes into out (3 * size^2 floats):
+ * relief height 0..1 (0 the bottom of a joint), joint mask 0..1, variation -1..1. */
+t2s_status t2s_matlib_render_relief(t2s_matlib *lib, uint32_t i, uint32_t size, float *out);
+/* Candidate i's maps at size x size, both marked srgb = 1 (data written as they are): normal, the
+ * tangent-space normal map of glTF (rgb = 0.5 + 0.5 n, +x along u, +y against v: up the image)
+ * from the relief with wrapped central differences; rough_metal, glTF's metallicRoughness
+ * (g = roughness, b = metallic = 0, r = 1). */
+t2s_status t2s_matlib_render_pbr(t2s_matlib *lib, uint32_t i, uint32_t size, t2s_image *normal, t2s_image *rough_metal);
+/* The normal map of a periodic height field h (size^2, 0..1, times depth_m metres) whose texels
+ * are texel_m metres apart, into normal (size x size, allocated). */
+void t2s_mat_normal_from_height(const float *h, uint32_t size, float texel_m, float depth_m, t2s_image *normal);
+
 /* Plain C reference of the shader for the brick family and the tint (materials_ref.c):
  * out = 3 * size * size planar floats. Other families: T2S_E_USAGE. */
 t2s_status t2s_matlib_ref(const uint32_t *params, uint32_t size, float *out);
+/* The same for the pbr variant's planes (brick only; t2s_matlib_render_relief's layout). */
+t2s_status t2s_matlib_relief_ref(const uint32_t *params, uint32_t size, float *out);
 
 #endif

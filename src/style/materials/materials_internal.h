@@ -27,6 +27,8 @@ struct t2s_matlib {
     gpu_buf dparams, duser;
 };
 
+/* t2s_matlib_record with op GPU_OP_material (colour) or GPU_OP_material_pbr (relief planes). */
+void t2s_mat_record_op(t2s_matlib *lib, gpu_seq *seq, gpu_op op, uint32_t first, uint32_t n, uint32_t size, gpu_buf out);
 /* Parameters of procedural family f, variant v: fills words 0..3 and 16..47 and the size. */
 void t2s_mat_sample(uint32_t family, uint32_t variant, uint64_t seed, uint32_t *w, float *tile_m);
 void t2s_mat_tint_matrix(uint32_t tint, float m[9]);

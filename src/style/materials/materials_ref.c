@@ -106,3 +106,39 @@ t2s_status t2s_matlib_ref(const uint32_t *w, uint32_t size, float *out)
         }
     return T2S_OK;
 }
+
+/* The pbr variant's relief_brick: height, joint mask, variation (material.comp). */
+static void brick_relief(const uint32_t *w, v2 uv, float px, float out[3])
+{
+#define P(k) t2s_mat_u2f(w[MATW_PARAM + (k)])
+    uint32_t s = w[MATW_SEED];
+    int nb = (int)P(0), nr = (int)P(1);
+    float py = uv.y * (float)nr, row = floorf(py);
+    int r = (int)row;
+    float xr = uv.x * (float)nb - (wrap(r, 2) == 1 ? 0.5f : 0.0f), colf = floorf(xr);
+    float lu = xr - colf, lv = py - row;
+    float d = fminf(fminf(lu, 1.0f - lu) * P(6), fminf(lv, 1.0f - lv));
+    d += P(4) * 0.06f * fbm(uv, 32, 3, 0.5f, s + 3u);
+    float cpx = px * (float)nr, g = P(2) * 0.5f;
+    float face = fbm(uv, 16, 4, 0.55f, s + 11u);
+    out[0] = clampf(smooth(g - cpx, g + 0.1f + cpx, d) * (0.9f + 0.1f * face), 0.0f, 1.0f);
+    out[1] = clampf(1.0f - smooth(g - cpx, g + cpx, d), 0.0f, 1.0f);
+    out[2] = clampf(face, -1.0f, 1.0f);
+#undef P
+}
+
+t2s_status t2s_matlib_relief_ref(const uint32_t *w, uint32_t size, float *out)
+{
+    if (w[MATW_FAMILY] != T2S_MAT_BRICK)
+        return t2s_fail(T2S_E_USAGE, "material relief reference: family %u has no C reference (brick only)", w[MATW_FAMILY]);
+    float px = 1.0f / (float)size;
+    size_t plane = (size_t)size * size;
+    for (uint32_t y = 0; y < size; y++)
+        for (uint32_t x = 0; x < size; x++) {
+            v2 uv = { ((float)x + 0.5f) * px, ((float)y + 0.5f) * px };
+            float r[3];
+            brick_relief(w, uv, px, r);
+            for (int i = 0; i < 3; i++) out[i * plane + (size_t)y * size + x] = r[i];
+        }
+    return T2S_OK;
+}

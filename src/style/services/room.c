@@ -245,6 +245,30 @@ t2s_status stz_material_texture(stz_ctx *c, int index, t2s_image *img, float *ti
     return t2s_matlib_render(lib, (uint32_t)index, FINAL_TEX, img, tile_m);
 }
 
+t2s_status stz_structure_pbr(stz_ctx *c, uint32_t j, stz_pbr_pngs *out)
+{
+    *out = (stz_pbr_pngs){ .roughness = T2S_MAT_USER_ROUGHNESS };
+    const int index = c->structure[j].material;
+    if (index < 0) return T2S_OK; /* the neutral plaster: flat, its roughness as a factor */
+    t2s_matlib *lib;
+    T2S_TRY(stz_room_library(c, &lib));
+    t2s_image nrm, mr;
+    T2S_TRY(t2s_matlib_render_pbr(lib, (uint32_t)index, FINAL_TEX, &nrm, &mr));
+    t2s_status s = t2s_image_encode_png(&nrm, 0, &out->normal, &out->normal_size);
+    if (s == T2S_OK) s = t2s_image_encode_png(&mr, 0, &out->mr, &out->mr_size);
+    t2s_image_free(&nrm), t2s_image_free(&mr);
+    if (s != T2S_OK) stz_pbr_pngs_free(out);
+    out->roughness = 1.0f; /* the map holds it */
+    return s;
+}
+
+void stz_pbr_pngs_free(stz_pbr_pngs *p)
+{
+    free(p->normal), free(p->mr);
+    p->normal = p->mr = NULL;
+    p->normal_size = p->mr_size = 0;
+}
+
 t2s_status stz_material_name(stz_ctx *c, int index, char *name, size_t size)
 {
     t2s_matlib *lib;

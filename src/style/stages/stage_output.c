@@ -124,8 +124,9 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
     t2s_mesh *meshes = calloc(n_nodes, sizeof *meshes);
     t2s_image *tex = calloc(n_tex ? n_tex : 1, sizeof *tex);
     t2s_export_material *mats = calloc(n_tex ? n_tex : 1, sizeof *mats);
-    if (!nodes || !meshes || !tex || !mats) {
-        free(nodes), free(meshes), free(tex), free(mats);
+    stz_pbr_pngs *pbr = calloc(n_st ? n_st : 1, sizeof *pbr);
+    if (!nodes || !meshes || !tex || !mats || !pbr) {
+        free(nodes), free(meshes), free(tex), free(mats), free(pbr);
         return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
     }
     t2s_status s = T2S_OK;
@@ -139,6 +140,13 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
         if ((s = stz_planar_uv_mesh(&st->mesh, tile, &meshes[k])) != T2S_OK) break;
         mats[n_mat] = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1},
                                             .texture = &tex[n_mat], .double_sided = 1};
+        if (c->S->output_pbr) {
+            if ((s = stz_structure_pbr(c, j, &pbr[j])) != T2S_OK) break;
+            t2s_export_material *m = &mats[n_mat];
+            m->normal_png = pbr[j].normal, m->normal_png_size = pbr[j].normal_size;
+            m->mr_png = pbr[j].mr, m->mr_png_size = pbr[j].mr_size;
+            m->pbr_factors = 1, m->metallic = 0, m->roughness = pbr[j].roughness;
+        }
         nodes[k] = (t2s_export_node){.name = st->name, .parent = 0, .mesh = &meshes[k], .material = (int)n_mat,
                                      .t2s_structure = t2s_structure_class_name(st->cls)};
         n_mat++;
@@ -169,7 +177,8 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
     }
     for (uint32_t i = 0; i < n_nodes; i++) t2s_mesh_free(&meshes[i]);
     for (uint32_t j = 0; j < n_tex; j++) t2s_image_free(&tex[j]);
-    free(nodes), free(meshes), free(tex), free(mats);
+    for (uint32_t j = 0; j < n_st; j++) stz_pbr_pngs_free(&pbr[j]);
+    free(nodes), free(meshes), free(tex), free(mats), free(pbr);
     return s;
 }
 
