@@ -4,7 +4,8 @@
  * loads with "T2S-ERROR", because Chromium logs every console level alike), when the viewer
  * never says it drew, or when its canvas is blank (too few pixels unlike the background). The
  * grey look (report.html#before) must be grey and the stylized look colourful. A copy of the
- * output with a corrupt scene.glb.js must fail the same check, so the check can fail.
+ * output with a corrupt scene.glb.js must fail the same check, so the check can fail. The
+ * structure's normal maps must change the shaded pixels (report.html#flat drops them).
  * Chromium or the viewer bundle absent: skipped (exit 77) with a SKIP line; under CI=true that
  * is a failure instead. */
 #define _POSIX_C_SOURCE 200809L
@@ -33,6 +34,7 @@ typedef struct page_result {
     int x, y, w, h;       /* canvas rectangle in screenshot pixels */
     double filled;        /* fraction of canvas pixels unlike the background */
     double colourful;     /* fraction of canvas pixels with chroma > 16/255 */
+    int normal_maps;      /* meshes drawn with a normal map (the ready line's normal_maps=) */
 } page_result;
 
 /* sRGB 0..255 of the screenshot at (x, y). */
@@ -108,6 +110,8 @@ static void view_page(const char *url, const char *shot, page_result *r)
             const char *c = strstr(m, "canvas=");
             if (!c || sscanf(c, "canvas=%d,%d,%d,%d", &r->x, &r->y, &r->w, &r->h) != 4)
                 snprintf(r->error, sizeof r->error, "ready line without the canvas rectangle: %.200s", m);
+            const char *nm = strstr(m, "normal_maps=");
+            r->normal_maps = nm ? atoi(nm + 12) : -1;
         }
     }
     free(text);
@@ -173,6 +177,49 @@ static void test_viewer_draws_both_looks(void **state)
     if (after.colourful < 0.2) fail_msg("the stylized look has few colours: %.1f%% colourful pixels", 100 * after.colourful);
 }
 
+/* Fraction of the canvas's pixels (inside a 2-pixel margin) that differ by more than 3/255 in
+ * some channel between two screenshots of the same page. */
+static double changed_fraction(const char *a_png, const char *b_png, const page_result *r)
+{
+    t2s_image a, b;
+    if (t2s_image_load(a_png, &a) != T2S_OK || t2s_image_load(b_png, &b) != T2S_OK) fail_msg("%s", t2s_last_error());
+    if (a.w != b.w || a.h != b.h) fail_msg("screenshots of different sizes");
+    size_t n = 0, changed = 0;
+    for (int y = r->y + 2; y < r->y + r->h - 2 && y < (int)a.h; y++)
+        for (int x = r->x + 2; x < r->x + r->w - 2 && x < (int)a.w; x++) {
+            int ca[3], cb[3], d = 0;
+            pixel(&a, x, y, ca), pixel(&b, x, y, cb);
+            for (int k = 0; k < 3; k++) d = abs(ca[k] - cb[k]) > d ? abs(ca[k] - cb[k]) : d;
+            n++, changed += d > 3;
+        }
+    t2s_image_free(&a), t2s_image_free(&b);
+    return n ? (double)changed / n : 0;
+}
+
+/* The structure's normal maps shade: the same view with them dropped (report.html#flat) differs
+ * on a visible share of the canvas (the objects of the tiny run carry none: only the walls,
+ * floor and ceiling can change). */
+static void test_normal_maps_shade(void **state)
+{
+    if (!out_dir[0]) fail_msg("no stylize output (previous test failed)");
+    char url[900], shot[700], flat_shot[700];
+    page_result lit, flat;
+    snprintf(url, sizeof url, "file://%s/report.html", out_dir);
+    snprintf(shot, sizeof shot, "%s/after.png", tmp);
+    view_page(url, shot, &lit);
+    if (lit.error[0]) fail_msg("stylized look: %s", lit.error);
+    snprintf(url, sizeof url, "file://%s/report.html#flat", out_dir);
+    snprintf(flat_shot, sizeof flat_shot, "%s/flat.png", tmp);
+    view_page(url, flat_shot, &flat);
+    if (flat.error[0]) fail_msg("flat look: %s", flat.error);
+    printf("normal maps: %d meshes with, %d in the flat view\n", lit.normal_maps, flat.normal_maps);
+    if (lit.normal_maps < 1) fail_msg("no mesh of the stylized look has a normal map");
+    if (flat.normal_maps != 0) fail_msg("report.html#flat still draws %d normal maps", flat.normal_maps);
+    double f = changed_fraction(shot, flat_shot, &lit);
+    printf("normal maps change %.1f%% of the canvas pixels\n", 100 * f);
+    if (f < 0.02) fail_msg("the normal maps change only %.2f%% of the canvas pixels", 100 * f);
+}
+
 /* Negative control: the same check on a copy whose scene.glb.js holds bytes that are not a glb. */
 static void test_broken_viewer_is_caught(void **state)
 {
@@ -220,6 +267,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_stylize_demo),
         cmocka_unit_test(test_viewer_draws_both_looks),
+        cmocka_unit_test(test_normal_maps_shade),
         cmocka_unit_test(test_broken_viewer_is_caught),
     };
     return tu_exit(tu_run_tests(tests, NULL, NULL));

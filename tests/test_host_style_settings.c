@@ -64,6 +64,7 @@ static const want_row WANT[] = {
     {"checkpoint_every", "100", "20", "2"},
     {"output.export", "texture", "texture", "texture"},
     {"output.texture_size", "1024", "1024", "512"},
+    {"output.pbr", "true", "true", "true"},
 };
 
 static void check_value(const char *preset, const cJSON *root, const char *key, const char *want)
@@ -219,10 +220,12 @@ static void test_resume_key_settings(void **state)
     /* how the output is written is not part of the job */
     snprintf(b.export_mode, sizeof b.export_mode, "vertex");
     b.texture_size = 2048;
+    b.output_pbr = 0;
     char *ka = t2s_settings_resume_json(&a), *kb = t2s_settings_resume_json(&b);
     assert_string_equal(ka, kb);
     assert_non_null(strstr(ka, "\"output.export\":\"\""));
     assert_non_null(strstr(ka, "\"output.texture_size\":0"));
+    assert_non_null(strstr(ka, "\"output.pbr\":false"));
     free(kb);
     /* the stage selection is no setting of the key either */
     b = a;

@@ -7,6 +7,9 @@
 // the scene is drawn, "no-webgl", "error"; the message is shown under the canvas. Once drawn it
 // logs one line, "T2S-VIEWER ready look=after|before canvas=x,y,w,h dpr=D meshes=N", for a
 // headless browser test (tests/test_e2e_stylize_viewer.c). report.html#before opens in the grey look.
+// The glb's PBR maps (normalTexture, metallicRoughnessTexture) are GLTFLoader's: MeshStandardMaterial
+// reads both. report.html#flat drops the normal maps (relief off), so a test can see what they add;
+// the ready line then says normal_maps=0.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
@@ -161,12 +164,19 @@ function start(root) {
     const model = gltf.scene;
     scene.add(model);
     const structure = [], objects = [], meshes = [];
+    const flat = window.location.hash.includes('flat');
+    let normalMaps = 0;
     model.traverse((o) => {
       const x = o.userData || {};
       if (x.t2s_structure) structure.push(o);
       else if (x.t2s_class) objects.push(o);
       if (o.isMesh) {
         if (usesDefaultMaterial(gltf, o)) o.material = matte(o.material);
+        if (o.material.normalMap && flat) {
+          o.material = o.material.clone();
+          o.material.normalMap = null;
+        }
+        if (o.material.normalMap) normalMaps++;
         meshes.push({ mesh: o, after: o.material, before: greyMaterial(o.material) });
       }
     });
@@ -192,13 +202,13 @@ function start(root) {
     };
     toggle.disabled = false;
     toggle.addEventListener('click', () => { setLook(!showingAfter); draw(); });
-    setLook(window.location.hash !== '#before');
+    setLook(!window.location.hash.includes('before'));
     fit();
     say('ok', `${meshes.length} meshes · drag to orbit, wheel to zoom, right-drag to pan`);
     const r = canvas.getBoundingClientRect();
     console.log(`T2S-VIEWER ready look=${root.dataset.look} canvas=${Math.round(r.left + window.scrollX)},` +
                 `${Math.round(r.top + window.scrollY)},${Math.round(r.width)},${Math.round(r.height)} ` +
-                `dpr=${renderer.getPixelRatio()} meshes=${meshes.length}`);
+                `dpr=${renderer.getPixelRatio()} meshes=${meshes.length} normal_maps=${normalMaps}`);
   }
 }
 

@@ -245,20 +245,47 @@ t2s_status stz_material_texture(stz_ctx *c, int index, t2s_image *img, float *ti
     return t2s_matlib_render(lib, (uint32_t)index, FINAL_TEX, img, tile_m);
 }
 
+/* The neutral plaster's maps: its value noise as a faint relief (the plaster family's depth and
+ * roughness), so the default surface is no flatter than a library one. */
+static t2s_status default_pbr(stz_ctx *c, uint32_t j, t2s_image *nrm, t2s_image *mr)
+{
+    T2S_TRY(ensure_choice(c, j));
+    const t2s_image *tex = &c->structure[j].texture;
+    const uint32_t n = tex->w;
+    const size_t plane = (size_t)n * n;
+    float *h = malloc(sizeof(float) * plane), lo = INFINITY, hi = -INFINITY;
+    if (!h) return T2S_NOMEM("malloc(default relief)");
+    for (size_t t = 0; t < plane; t++) h[t] = tex->px[4 * t + 1], lo = fminf(lo, h[t]), hi = fmaxf(hi, h[t]);
+    for (size_t t = 0; t < plane; t++) h[t] = hi > lo ? (h[t] - lo) / (hi - lo) : 0.5f;
+    const t2s_mat_pbr p = t2s_mat_family_pbr(T2S_MAT_PLASTER);
+    t2s_status s = t2s_image_alloc(nrm, n, n, 1);
+    if (s == T2S_OK && (s = t2s_image_alloc(mr, n, n, 1)) != T2S_OK) t2s_image_free(nrm);
+    if (s == T2S_OK) {
+        t2s_mat_normal_from_height(h, n, c->structure[j].tile_m / (float)n, p.relief_mm * 1e-3f, nrm);
+        for (size_t t = 0; t < plane; t++) {
+            float *px = mr->px + 4 * t;
+            px[0] = 1.0f, px[1] = p.rough, px[2] = 0.0f, px[3] = 1.0f;
+        }
+    }
+    free(h);
+    return s;
+}
+
 t2s_status stz_structure_pbr(stz_ctx *c, uint32_t j, stz_pbr_pngs *out)
 {
-    *out = (stz_pbr_pngs){ .roughness = T2S_MAT_USER_ROUGHNESS };
+    *out = (stz_pbr_pngs){ .roughness = 1.0f };
     const int index = c->structure[j].material;
-    if (index < 0) return T2S_OK; /* the neutral plaster: flat, its roughness as a factor */
-    t2s_matlib *lib;
-    T2S_TRY(stz_room_library(c, &lib));
     t2s_image nrm, mr;
-    T2S_TRY(t2s_matlib_render_pbr(lib, (uint32_t)index, FINAL_TEX, &nrm, &mr));
+    if (index < 0) T2S_TRY(default_pbr(c, j, &nrm, &mr));
+    else {
+        t2s_matlib *lib;
+        T2S_TRY(stz_room_library(c, &lib));
+        T2S_TRY(t2s_matlib_render_pbr(lib, (uint32_t)index, FINAL_TEX, &nrm, &mr));
+    }
     t2s_status s = t2s_image_encode_png(&nrm, 0, &out->normal, &out->normal_size);
     if (s == T2S_OK) s = t2s_image_encode_png(&mr, 0, &out->mr, &out->mr_size);
     t2s_image_free(&nrm), t2s_image_free(&mr);
     if (s != T2S_OK) stz_pbr_pngs_free(out);
-    out->roughness = 1.0f; /* the map holds it */
     return s;
 }
 

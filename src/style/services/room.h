@@ -45,11 +45,11 @@ t2s_status stz_structure_baked(struct stz_ctx *c, uint32_t j, t2s_mesh *mesh, fl
 /* The texture chosen for element j (linear, malloc'd) and the size of one tile in metres. */
 t2s_status stz_structure_texture(struct stz_ctx *c, uint32_t j, t2s_image *img, float *tile_m);
 /* The PBR maps of element j's chosen material as PNGs for the export (t2s_matlib_render_pbr at
- * the texture's size); none for the neutral plaster (material -1), which gets roughness only. */
+ * the texture's size; the neutral plaster of material -1: its value noise as a faint relief). */
 typedef struct stz_pbr_pngs {
     void *normal, *mr;
     size_t normal_size, mr_size;
-    float roughness; /* the roughnessFactor: 1 with a map (the map holds it) */
+    float roughness; /* the roughnessFactor: 1 (the map holds the roughness) */
 } stz_pbr_pngs;
 t2s_status stz_structure_pbr(struct stz_ctx *c, uint32_t j, stz_pbr_pngs *out);
 void stz_pbr_pngs_free(stz_pbr_pngs *p);

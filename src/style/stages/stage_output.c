@@ -182,6 +182,32 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
     return s;
 }
 
+/* renders/scene_poses.json: the scene poses of the renders, for other renderers
+ * (tools/blender-render.py): {"size": px, "poses": [{"view": [16], "mvp": [16]}, ...]}, both
+ * column-major in the glb's world (y up), OpenGL conventions (the camera looks down -z). */
+static t2s_status write_scene_poses(stz_ctx *c, const t2s_render_view *views, uint32_t n, uint32_t size)
+{
+    cJSON *root = cJSON_CreateObject();
+    if (!root) return T2S_NOMEM("cJSON_CreateObject(scene poses)");
+    cJSON_AddNumberToObject(root, "size", size);
+    cJSON *poses = cJSON_AddArrayToObject(root, "poses");
+    for (uint32_t i = 0; i < n; i++) {
+        cJSON *p = cJSON_CreateObject();
+        cJSON_AddItemToArray(poses, p);
+        cJSON_AddItemToObject(p, "view", cJSON_CreateFloatArray(views[i].view, 16));
+        cJSON_AddItemToObject(p, "mvp", cJSON_CreateFloatArray(views[i].mvp, 16));
+    }
+    char *text = cJSON_Print(root);
+    cJSON_Delete(root);
+    if (!text) return T2S_NOMEM("cJSON_Print(scene poses)");
+    char path[1400], tmp[1500];
+    snprintf(path, sizeof path, "%s/renders/scene_poses.json", c->out);
+    t2s_status s = stz_output_begin(c, path, tmp, sizeof tmp);
+    if (s == T2S_OK) s = t2s_write_file_atomic(tmp, text, strlen(text));
+    free(text);
+    return s;
+}
+
 /* Distinct colours for label images. */
 static void label_color(uint32_t l, float out[3])
 {
@@ -285,6 +311,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     t2s_render_view *views = calloc(n_poses ? n_poses : 1, sizeof *views);
     if (!views) return T2S_NOMEM("calloc(views)");
     T2S_TRY(stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views));
+    if ((s = write_scene_poses(c, views, n_poses, size)) != T2S_OK) { free(views); return s; }
     char **before = calloc(n_poses, sizeof *before), **after = calloc(n_poses, sizeof *after);
     float losses[2] = {0, 0};
     if (!before || !after) { s = T2S_NOMEM("calloc(render names)"); goto out; }
