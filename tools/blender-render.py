@@ -62,7 +62,10 @@ def outside_blender():
 
 
 def import_glb(path):
-    import numpy as np
+    try:
+        import numpy as np
+    except ImportError:
+        sys.exit("Blender's Python has no numpy, which its glTF importer needs: apt-get install python3-numpy")
     if not hasattr(np, "bool"):
         np.bool = bool  # Blender 3.4's io_import_scene_gltf2 with numpy >= 1.24
     import bpy
@@ -153,13 +156,13 @@ def light_room(bpy):
     area = bpy.data.lights.new("t2s_ceiling", "AREA")
     area.shape = "RECTANGLE"
     area.size, area.size_y = extent.x * 0.6, extent.y * 0.6
-    area.energy = 120.0 * max(extent.x * extent.y, 1.0)
+    area.energy = 10.0 * max(extent.x * extent.y, 1.0)
     area.color = (1.0, 0.93, 0.85)
     a = bpy.data.objects.new("t2s_ceiling", area)
     a.location = (centre.x, centre.y, hi.z - 0.05 * extent.z)
     scene.collection.objects.link(a)
     point = bpy.data.lights.new("t2s_key", "POINT")
-    point.energy = 60.0 * max(extent.x, extent.y)
+    point.energy = 15.0 * max(extent.x, extent.y)
     point.shadow_soft_size = 0.3
     k = bpy.data.objects.new("t2s_key", point)
     k.location = (lo.x + 0.25 * extent.x, lo.y + 0.3 * extent.y, lo.z + 0.75 * extent.z)
