@@ -66,7 +66,11 @@ def import_glb(path):
         import numpy as np
     except ImportError:
         sys.exit("Blender's Python has no numpy, which its glTF importer needs: apt-get install python3-numpy")
-    if not hasattr(np, "bool"):
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # numpy 1.24 warns on the very lookup
+        missing = not hasattr(np, "bool")
+    if missing:
         np.bool = bool  # Blender 3.4's io_import_scene_gltf2 with numpy >= 1.24
     import bpy
     bpy.ops.wm.read_factory_settings(use_empty=True)
