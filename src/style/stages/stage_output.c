@@ -124,8 +124,9 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
     t2s_mesh *meshes = calloc(n_nodes, sizeof *meshes);
     t2s_image *tex = calloc(n_tex ? n_tex : 1, sizeof *tex);
     t2s_export_material *mats = calloc(n_tex ? n_tex : 1, sizeof *mats);
-    if (!nodes || !meshes || !tex || !mats) {
-        free(nodes), free(meshes), free(tex), free(mats);
+    stz_pbr_pngs *pbr = calloc(n_st ? n_st : 1, sizeof *pbr);
+    if (!nodes || !meshes || !tex || !mats || !pbr) {
+        free(nodes), free(meshes), free(tex), free(mats), free(pbr);
         return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", path);
     }
     t2s_status s = T2S_OK;
@@ -139,6 +140,13 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
         if ((s = stz_planar_uv_mesh(&st->mesh, tile, &meshes[k])) != T2S_OK) break;
         mats[n_mat] = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1},
                                             .texture = &tex[n_mat], .double_sided = 1};
+        if (c->S->output_pbr) {
+            if ((s = stz_structure_pbr(c, j, &pbr[j])) != T2S_OK) break;
+            t2s_export_material *m = &mats[n_mat];
+            m->normal_png = pbr[j].normal, m->normal_png_size = pbr[j].normal_size;
+            m->mr_png = pbr[j].mr, m->mr_png_size = pbr[j].mr_size;
+            m->pbr_factors = 1, m->metallic = 0, m->roughness = pbr[j].roughness;
+        }
         nodes[k] = (t2s_export_node){.name = st->name, .parent = 0, .mesh = &meshes[k], .material = (int)n_mat,
                                      .t2s_structure = t2s_structure_class_name(st->cls)};
         n_mat++;
@@ -169,7 +177,34 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
     }
     for (uint32_t i = 0; i < n_nodes; i++) t2s_mesh_free(&meshes[i]);
     for (uint32_t j = 0; j < n_tex; j++) t2s_image_free(&tex[j]);
-    free(nodes), free(meshes), free(tex), free(mats);
+    for (uint32_t j = 0; j < n_st; j++) stz_pbr_pngs_free(&pbr[j]);
+    free(nodes), free(meshes), free(tex), free(mats), free(pbr);
+    return s;
+}
+
+/* renders/scene_poses.json: the scene poses of the renders, for other renderers
+ * (tools/blender-render.py): {"size": px, "poses": [{"view": [16], "mvp": [16]}, ...]}, both
+ * column-major in the glb's world (y up), OpenGL conventions (the camera looks down -z). */
+static t2s_status write_scene_poses(stz_ctx *c, const t2s_render_view *views, uint32_t n, uint32_t size)
+{
+    cJSON *root = cJSON_CreateObject();
+    if (!root) return T2S_NOMEM("cJSON_CreateObject(scene poses)");
+    cJSON_AddNumberToObject(root, "size", size);
+    cJSON *poses = cJSON_AddArrayToObject(root, "poses");
+    for (uint32_t i = 0; i < n; i++) {
+        cJSON *p = cJSON_CreateObject();
+        cJSON_AddItemToArray(poses, p);
+        cJSON_AddItemToObject(p, "view", cJSON_CreateFloatArray(views[i].view, 16));
+        cJSON_AddItemToObject(p, "mvp", cJSON_CreateFloatArray(views[i].mvp, 16));
+    }
+    char *text = cJSON_Print(root);
+    cJSON_Delete(root);
+    if (!text) return T2S_NOMEM("cJSON_Print(scene poses)");
+    char path[1400], tmp[1500];
+    snprintf(path, sizeof path, "%s/renders/scene_poses.json", c->out);
+    t2s_status s = stz_output_begin(c, path, tmp, sizeof tmp);
+    if (s == T2S_OK) s = t2s_write_file_atomic(tmp, text, strlen(text));
+    free(text);
     return s;
 }
 
@@ -276,6 +311,7 @@ t2s_status stz_stage_output(stz_ctx *c)
     t2s_render_view *views = calloc(n_poses ? n_poses : 1, sizeof *views);
     if (!views) return T2S_NOMEM("calloc(views)");
     T2S_TRY(stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views));
+    if ((s = write_scene_poses(c, views, n_poses, size)) != T2S_OK) { free(views); return s; }
     char **before = calloc(n_poses, sizeof *before), **after = calloc(n_poses, sizeof *after);
     float losses[2] = {0, 0};
     if (!before || !after) { s = T2S_NOMEM("calloc(render names)"); goto out; }
