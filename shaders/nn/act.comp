@@ -25,7 +25,7 @@ layout(std430, set = 0, binding = 2) buffer Out { float o[]; };
 layout(push_constant) uniform Push { uint n, x_off, dy_off, o_off; } p;
 void main()
 {
-    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (i >= p.n) return;
     float v = X(p.x_off + i);
 #ifdef FWD

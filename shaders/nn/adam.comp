@@ -15,7 +15,7 @@ void main()
 #ifdef ADVANCE
     if (gl_GlobalInvocationID.x == 0u) hyper[p.h_off + 1] += 1.0;
 #else
-    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (i >= p.n) return;
     float t = hyper[p.h_off + 1];
     float lr = hyper[p.h_off];

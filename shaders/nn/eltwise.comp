@@ -9,7 +9,7 @@ layout(std430, set = 0, binding = 2) buffer Out { float o[]; };
 layout(push_constant) uniform Push { uint n, nb, a_off, b_off, o_off; float alpha; } p;
 void main()
 {
-    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (i >= p.n) return;
     float x = a[p.a_off + i], r;
     if (OP == 0) r = x + b[p.b_off + i % p.nb];

@@ -29,7 +29,7 @@ layout(std430, set = 0, binding = 3) buffer O { float o[]; };
 layout(push_constant) uniform Push { uint n, cols, vocab, i_off, s_off, acc_off, o_off; float scale; } p;
 void main()
 {
-    uint c = gl_GlobalInvocationID.x, i = gl_GlobalInvocationID.y + gl_GlobalInvocationID.z * 65535u * 4u;
+    uint c = gl_GlobalInvocationID.x, i = gl_GlobalInvocationID.y + gl_GlobalInvocationID.z * gl_NumWorkGroups.y * 4u;
     if (c >= p.cols || i >= p.n) return;
 #ifdef SCATTER
     int v = idx[p.i_off + i];

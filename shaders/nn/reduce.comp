@@ -37,7 +37,7 @@ void main()
     if (t == 0u) o[p.o_off] = p.scale * part[0];
 #endif
 #ifdef BCAST
-    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 64u;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;
     if (i >= p.rows * p.cols) return;
     float d = p.scale * aux[p.aux_off];
     if (ACCUM != 0u) d += o[p.o_off + i];

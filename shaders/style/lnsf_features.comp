@@ -9,7 +9,7 @@ layout(std430, set = 0, binding = 3) writeonly buffer X0 { float x0[]; };    // 
 layout(push_constant) uniform Push { uint n; } pc;
 void main()
 {
-    uint e = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint e = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (e >= pc.n * 384u) return;
     uint n = e / 384u, k = e % 384u;
     if (k >= 256u) { x0[e] = eig[n * 128u + (k - 256u)]; return; }

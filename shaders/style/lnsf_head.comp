@@ -31,7 +31,7 @@ layout(std430, set = 0, binding = 8) readonly buffer Idx { int idx[]; };
 layout(push_constant) uniform Push { uint n, has_disp; float alpha, disp_scale; uint indexed; } pc;
 void main()
 {
-    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (i >= pc.n) return;
     int vi = pc.indexed != 0u ? idx[i] : int(i);
 #ifdef FWD

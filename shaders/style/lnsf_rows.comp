@@ -123,7 +123,7 @@ layout(push_constant) uniform Push { uint rows, cols4, unused; } pc;
 #endif
 void main()
 {
-    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (i >= pc.rows * pc.cols4) return;
     uint r = i / pc.cols4, c = i - r * pc.cols4;
 #ifdef EMB_RELU

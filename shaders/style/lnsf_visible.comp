@@ -17,7 +17,7 @@ layout(std430, set = 0, binding = 2) buffer Flag { uint flag[]; };
 layout(push_constant) uniform Push { uint n_samples; } pc;
 void main()
 {
-    uint s = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * 65535u * 256u;
+    uint s = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 256u;
     if (s >= pc.n_samples) return;
     uint t = bary[s].x;
     if (t == 0xffffffffu) return;

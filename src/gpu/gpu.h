@@ -170,7 +170,10 @@ void gpu_seq_destroy(gpu_seq *s);
 /* Drop what was recorded and start recording again. */
 t2s_status gpu_seq_reset(gpu_seq *s);
 /* Dispatch enough workgroups to cover nx*ny*nz elements (ceil by the op's denominators).
- * Asserts the binding count, push-constant size, range alignment and size limits. Barriers are
+ * Asserts the binding count, push-constant size and range alignment (bugs); more workgroups in a
+ * dimension than maxComputeWorkGroupCount, or a range over maxStorageBufferRange, is a runtime
+ * error of the sequence (gpu_seq_run returns it, naming the op and the limit): sizes come from
+ * the user's settings, and a plan that can split its work does so before it gets here. Barriers are
  * inserted automatically where this dispatch touches a range an earlier one wrote (or writes a
  * range an earlier one read). spec/n_spec: specialization constants 0..n_spec-1 (uint32). */
 void gpu_cmd_dispatch(gpu_seq *s, gpu_op op, const gpu_buf *bindings, uint32_t n_bindings,
@@ -178,6 +181,14 @@ void gpu_cmd_dispatch(gpu_seq *s, gpu_op op, const gpu_buf *bindings, uint32_t n
 void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec,
                            const gpu_buf *bindings, uint32_t n_bindings, const void *push,
                            uint32_t push_bytes, uint32_t nx, uint32_t ny, uint32_t nz);
+/* nx elements along x (ny along y) for an op whose shader takes its x index as
+ *   gl_GlobalInvocationID.x + gl_WorkGroupID[spill] * gl_NumWorkGroups.x * den_x (its op_table.def row)
+ * and bounds-checks it: when nx needs more workgroups than the device's maxComputeWorkGroupCount[0],
+ * the excess spills into dimension spill (1: y, only with ny == 1; 2: z), whose denominator must
+ * be 1. Any device then covers nx up to about 2^32 elements. */
+void gpu_cmd_dispatch_wide(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bindings,
+                           uint32_t n_bindings, const void *push, uint32_t push_bytes, uint64_t nx, uint32_t ny,
+                           int spill);
 void gpu_cmd_fill(gpu_seq *s, gpu_buf dst, uint32_t word);
 void gpu_cmd_copy(gpu_seq *s, gpu_buf src, gpu_buf dst); /* sizes must match */
 void gpu_cmd_barrier(gpu_seq *s); /* explicit full compute/transfer barrier */

@@ -260,9 +260,14 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
     if (nx == 0 || ny == 0 || nz == 0) return; /* empty problem: nothing to do */
     uint32_t groups[3] = {(nx + info->den[0] - 1) / info->den[0], (ny + info->den[1] - 1) / info->den[1],
                           (nz + info->den[2] - 1) / info->den[2]};
+    static const char axis[3] = {'x', 'y', 'z'};
     for (int i = 0; i < 3; i++)
-        GPU_ASSERT(groups[i] <= ctx->prof.max_workgroup_count[i], "%s: %u workgroups in dimension %d exceed the limit %u",
-                   info->name, groups[i], i, ctx->prof.max_workgroup_count[i]);
+        if (groups[i] > ctx->prof.max_workgroup_count[i]) {
+            record_error(s, t2s_fail(T2S_E_RUNTIME, "%s: %u workgroups in %c exceed the device's maxComputeWorkGroupCount "
+                                     "%u: a smaller image size, batch or mesh fits", info->name, groups[i], axis[i],
+                                     ctx->prof.max_workgroup_count[i]));
+            return;
+        }
     VkDescriptorBufferInfo bi[16];
     VkBufferView tv[16];
     VkWriteDescriptorSet w[16];
@@ -272,9 +277,13 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
         gpu_chunk *c = gpu_chunk_of(ctx, bindings[i]);
         GPU_ASSERT(bindings[i].offset % ctx->prof.storage_align == 0, "%s: binding %u offset %llu not aligned to %llu",
                    info->name, i, (unsigned long long)bindings[i].offset, (unsigned long long)ctx->prof.storage_align);
-        GPU_ASSERT(bindings[i].size <= ctx->prof.max_storage_range,
-                   "%s: binding %u is %llu bytes, more than maxStorageBufferRange %llu: bind a smaller range",
-                   info->name, i, (unsigned long long)bindings[i].size, (unsigned long long)ctx->prof.max_storage_range);
+        if (bindings[i].size > ctx->prof.max_storage_range) {
+            record_error(s, t2s_fail(T2S_E_RUNTIME, "%s: binding %u is %llu MiB, more than the device's "
+                                     "maxStorageBufferRange %llu MiB: a smaller image size, batch or mesh fits",
+                                     info->name, i, (unsigned long long)(bindings[i].size >> 20),
+                                     (unsigned long long)(ctx->prof.max_storage_range >> 20)));
+            return;
+        }
         GPU_ASSERT(bindings[i].offset + bindings[i].size <= c->size, "%s: binding %u outside its chunk", info->name, i);
         bi[i] = (VkDescriptorBufferInfo){c->buffer, bindings[i].offset, bindings[i].size};
         w[i] = (VkWriteDescriptorSet){.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET,
@@ -329,6 +338,24 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
         s->n_queries += 2;
     }
     s->n_dispatches++;
+}
+
+void gpu_cmd_dispatch_wide(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bindings,
+                           uint32_t n_bindings, const void *push, uint32_t push_bytes, uint64_t nx, uint32_t ny,
+                           int spill)
+{
+    const gpu_op_info *info = gpu_op_get(op);
+    GPU_ASSERT((spill == 1 && ny == 1) || spill == 2, "%s: spill into y needs ny == 1, or spill into z", info->name);
+    GPU_ASSERT(info->den[spill] == 1, "%s: the spill dimension must cover one element per workgroup", info->name);
+    uint64_t max_x = s->ctx->prof.max_workgroup_count[0], groups = (nx + info->den[0] - 1) / info->den[0];
+    uint64_t rows = groups <= max_x ? 1 : (groups + max_x - 1) / max_x;
+    /* the fewest workgroups per row that still cover nx in `rows` rows: tails stay short */
+    uint64_t per_row = (groups + rows - 1) / rows;
+    GPU_ASSERT(per_row * info->den[0] * rows <= 0x100000000ull, "%s: %llu elements overflow a 32-bit index", info->name,
+               (unsigned long long)nx);
+    uint32_t ex = rows == 1 ? (uint32_t)nx : (uint32_t)(per_row * info->den[0]);
+    if (spill == 1) gpu_cmd_dispatch_spec(s, op, spec, n_spec, bindings, n_bindings, push, push_bytes, ex, (uint32_t)rows, 1);
+    else gpu_cmd_dispatch_spec(s, op, spec, n_spec, bindings, n_bindings, push, push_bytes, ex, ny, (uint32_t)rows);
 }
 
 void gpu_cmd_fill(gpu_seq *s, gpu_buf dst, uint32_t word)

@@ -16,13 +16,15 @@ void nn_embedding_fwd(gpu_seq *s, const nn_tensor *table, const nn_tensor *idx, 
 
 typedef struct fx_push { uint32_t n, cols, vocab, i_off, s_off, acc_off, o_off; float scale; } fx_push;
 
-/* rows beyond 65535*4 spill into z (the shader adds gid.z * 65535 * 4) */
+/* rows beyond the device's workgroup count in y (times 4 rows each) spill into z (the shader adds
+ * gid.z * gl_NumWorkGroups.y * 4) */
 static void dispatch_rows(gpu_seq *s, gpu_op op, const uint32_t *spec, const gpu_buf *bind, const fx_push *pc,
                           uint32_t cols, uint32_t rows)
 {
-    uint32_t per = 65535u * 4u;
+    uint64_t per = nn_profile(s)->max_workgroup_count[1] * 4ull;
     if (rows <= per) gpu_cmd_dispatch_spec(s, op, spec, 1, bind, 4, pc, sizeof *pc, cols, rows, 1);
-    else gpu_cmd_dispatch_spec(s, op, spec, 1, bind, 4, pc, sizeof *pc, cols, per, (rows + per - 1) / per);
+    else gpu_cmd_dispatch_spec(s, op, spec, 1, bind, 4, pc, sizeof *pc, cols, (uint32_t)per,
+                               (uint32_t)((rows + per - 1) / per));
 }
 
 void nn_fixed_zero(gpu_seq *s, nn_tensor *acc)

@@ -12,8 +12,8 @@ uint32_t nn_check_contig(const char *what, const nn_tensor *t);
 /* Assert two tensors have the same element count. */
 void nn_check_same(const char *what, const nn_tensor *a, const nn_tensor *b);
 
-/* Dispatch n elements along x for a shader that computes i = gid.x + gid.y * 65535 * den_x
- * (more than 65535 workgroups spill into y). */
+/* Dispatch n elements along x for a shader that computes i = gid.x + gid.y * gl_NumWorkGroups.x * den_x
+ * (more workgroups than the device allows in x spill into y: gpu_cmd_dispatch_wide). */
 void nn_dispatch_1d(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bind,
                     uint32_t n_bind, const void *push, uint32_t push_bytes, uint64_t n);
 /* Whether every range in bind[0..n) can be bound as a uniform texel buffer of texel_floats

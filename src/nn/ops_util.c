@@ -26,13 +26,7 @@ void nn_check_same(const char *what, const nn_tensor *a, const nn_tensor *b)
 void nn_dispatch_1d(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bind,
                     uint32_t n_bind, const void *push, uint32_t push_bytes, uint64_t n)
 {
-    uint64_t row = 65535ull * gpu_op_get(op)->den[0];
-    if (n <= row) {
-        gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, push, push_bytes, (uint32_t)n, 1, 1);
-        return;
-    }
-    gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, push, push_bytes, (uint32_t)row,
-                          (uint32_t)((n + row - 1) / row), 1);
+    gpu_cmd_dispatch_wide(s, op, spec, n_spec, bind, n_bind, push, push_bytes, n, 1, 1);
 }
 
 int nn_texel_reads = 1;

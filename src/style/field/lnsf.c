@@ -31,9 +31,7 @@ static nn_tensor gv(t2s_lnsf *l, uint32_t off, uint32_t rows, uint32_t cols) { r
 
 static void dispatch_1d(gpu_seq *s, gpu_op op, const gpu_buf *b, uint32_t nb, const void *pc, uint32_t pcs, uint64_t n)
 {
-    uint64_t row = 65535ull * 256;
-    if (n <= row) gpu_cmd_dispatch(s, op, b, nb, pc, pcs, (uint32_t)n, 1, 1);
-    else gpu_cmd_dispatch(s, op, b, nb, pc, pcs, (uint32_t)row, (uint32_t)((n + row - 1) / row), 1);
+    gpu_cmd_dispatch_wide(s, op, NULL, 0, b, nb, pc, pcs, n, 1, 1);
 }
 
 void t2s_lnsf_destroy(t2s_lnsf *l)

@@ -23,7 +23,7 @@ t2s_status t2s_lnsf_visible_alloc(t2s_lnsf *l)
 
 static void record_mark(t2s_lnsf *l, gpu_seq *s, const t2s_viewset *vs, const t2s_render_geom *geom)
 {
-    const uint64_t per_view = (uint64_t)vs->w * vs->ss * vs->h * vs->ss, row = 65535ull * 256;
+    const uint64_t per_view = (uint64_t)vs->w * vs->ss * vs->h * vs->ss;
     for (uint32_t g = 0; g < vs->n_groups; g++) {
         uint32_t views = vs->n_view - g * vs->group_views;
         if (views > vs->group_views) views = vs->group_views;
@@ -32,8 +32,7 @@ static void record_mark(t2s_lnsf *l, gpu_seq *s, const t2s_viewset *vs, const t2
                    (unsigned long long)n);
         uint32_t pc = (uint32_t)n;
         gpu_buf b[3] = {vs->bary[g], geom->tri, l->vis_flag.buf};
-        if (n <= row) gpu_cmd_dispatch(s, GPU_OP_lnsf_visible_mark, b, 3, &pc, sizeof pc, (uint32_t)n, 1, 1);
-        else gpu_cmd_dispatch(s, GPU_OP_lnsf_visible_mark, b, 3, &pc, sizeof pc, (uint32_t)row, (uint32_t)((n + row - 1) / row), 1);
+        gpu_cmd_dispatch_wide(s, GPU_OP_lnsf_visible_mark, NULL, 0, b, 3, &pc, sizeof pc, n, 1, 1);
     }
 }
 
