@@ -8,7 +8,8 @@ layout(std430, set = 0, binding = 3) writeonly buffer P { float p[]; };
 layout(push_constant) uniform Push { uint n; } pc;
 void main()
 {
-    uint i = gl_GlobalInvocationID.x;
+    // x spills into y past the device's workgroup count (gpu_cmd_dispatch_wide)
+    uint i = gl_GlobalInvocationID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x * 256u;
     if (i >= pc.n) return;
     for (uint c = 0u; c < 3u; c++) p[3u * i + c] = p0[3u * i + c] + off[i] * dir[3u * i + c];
 }

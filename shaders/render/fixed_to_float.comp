@@ -22,6 +22,7 @@ layout(std430, set = 0, binding = 1) writeonly buffer Out { float outv[]; };
 layout(push_constant) uniform Push { uint n; float inv_scale; } pc;
 void main()
 {
-    uint i = gl_GlobalInvocationID.x;
+    // x spills into y past the device's workgroup count (gpu_cmd_dispatch_wide)
+    uint i = gl_GlobalInvocationID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x * 256u;
     if (i < pc.n) outv[i] = ACC(i) * pc.inv_scale;
 }

@@ -23,7 +23,8 @@ layout(std430, set = 0, binding = 2) writeonly buffer GOff { float goff[]; };
 layout(push_constant) uniform Push { uint n; float inv_scale; } pc;
 void main()
 {
-    uint i = gl_GlobalInvocationID.x;
+    // x spills into y past the device's workgroup count (gpu_cmd_dispatch_wide)
+    uint i = gl_GlobalInvocationID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x * 256u;
     if (i >= pc.n) return;
     vec3 g = vec3(GPOS(3u * i), GPOS(3u * i + 1u), GPOS(3u * i + 2u)) * pc.inv_scale;
     goff[i] = dot(g, vec3(dir[3u * i], dir[3u * i + 1u], dir[3u * i + 2u]));

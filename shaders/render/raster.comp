@@ -16,7 +16,8 @@ const uint CHUNK_SAMPLES = 256u;
 
 void main()
 {
-    uint t = gl_GlobalInvocationID.x, lv = gl_GlobalInvocationID.y;
+    // triangles spill into z past the device's workgroup count in x (gpu_cmd_dispatch_wide)
+    uint t = gl_GlobalInvocationID.x + gl_WorkGroupID.z * gl_NumWorkGroups.x * 64u, lv = gl_GlobalInvocationID.y;
     if (t >= pc.n_tri || lv >= pc.n_view) return;
     vec4 c0, c1, c2;
     tri_clip(t, pc.view_base + lv, c0, c1, c2);

@@ -10,7 +10,8 @@ layout(local_size_x = 64) in;
 
 void main()
 {
-    uint i = gl_GlobalInvocationID.x;
+    // x spills into y past the device's workgroup count (gpu_cmd_dispatch_wide)
+    uint i = gl_GlobalInvocationID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x * 64u;
     if (i >= min(counter[0], pc.chunk_cap)) return;
     uvec4 ch = chunks[i];
     uint t = ch.x, lv = ch.y;

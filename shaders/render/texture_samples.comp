@@ -43,7 +43,8 @@ vec3 sample_tex(Material m, vec2 uv)
 
 void main()
 {
-    uint idx = gl_GlobalInvocationID.x;
+    // x spills into y past the device's workgroup count (gpu_cmd_dispatch_wide)
+    uint idx = gl_GlobalInvocationID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x * 64u;
     if (idx >= pc.n_samples) return;
     uvec4 rec = bary[idx];
     if (rec.x == NO_TRI || tri_mat[rec.x] == NO_TRI) { albedo[idx] = vec4(0.0); return; }

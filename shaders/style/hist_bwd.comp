@@ -17,7 +17,8 @@ layout(std430, set = 0, binding = 3) buffer DImg { float dimg[]; };           //
 layout(push_constant) uniform Push { uint hw, has_mask, pooled, accumulate; } pc;
 void main()
 {
-    uint p_out = gl_GlobalInvocationID.x, b = gl_WorkGroupID.y;
+    // pixels spill into z past the device's workgroup count in x (gpu_cmd_dispatch_wide)
+    uint p_out = gl_GlobalInvocationID.x + gl_WorkGroupID.z * gl_NumWorkGroups.x * 64u, b = gl_WorkGroupID.y;
     uint p = min(p_out, pc.hw - 1u);  // tail lanes compute a copy and do not store
     uint base = b * 3u * pc.hw + p;
     vec3 raw_rgb = vec3(img[base], img[base + pc.hw], img[base + 2u * pc.hw]);

@@ -113,8 +113,8 @@ void t2s_augment_record_bwd(gpu_seq *q, gpu_buf gout, gpu_buf params, uint32_t n
     gpu_cmd_dispatch(q, words ? GPU_OP_render_augment_bwd_w32 : GPU_OP_render_augment_bwd, b, 3, &p, sizeof p, s, s, n);
     conv_push cp = {(uint32_t)ne, 1.0f / scale};
     gpu_buf cb[2] = {gsrc_fixed, gsrc};
-    gpu_cmd_dispatch(q, words ? GPU_OP_render_fixed_to_float_w32 : GPU_OP_render_fixed_to_float, cb, 2, &cp, sizeof cp,
-                     (uint32_t)ne, 1, 1);
+    gpu_cmd_dispatch_wide(q, words ? GPU_OP_render_fixed_to_float_w32 : GPU_OP_render_fixed_to_float, NULL, 0, cb, 2, &cp,
+                          sizeof cp, ne, 1, 1);
 }
 
 void t2s_augment_ref(const float *src, const t2s_augment_params *p, uint32_t n, uint32_t sw, uint32_t sh, uint32_t s,

@@ -168,9 +168,10 @@ void t2s_render_record_visibility(gpu_seq *s, const t2s_viewset *vs, const t2s_r
         gpu_buf b[6] = {geom->pos, geom->tri, vs->views, vs->vis[gi], vs->chunks[gi], vs->counter[gi]};
         for (uint32_t pass = 0; pass < (words ? 2u : 1u); pass++) {
             rp.pad = pass;
-            gpu_cmd_dispatch(s, words ? GPU_OP_render_raster_w32 : GPU_OP_render_raster, b, 6, &rp, sizeof rp, geom->nf, nv, 1);
-            gpu_cmd_dispatch(s, words ? GPU_OP_render_raster_chunks_w32 : GPU_OP_render_raster_chunks, b, 6, &rp, sizeof rp,
-                             vs->chunk_cap, 1, 1);
+            gpu_cmd_dispatch_wide(s, words ? GPU_OP_render_raster_w32 : GPU_OP_render_raster, NULL, 0, b, 6, &rp, sizeof rp,
+                                  geom->nf, nv, 2);
+            gpu_cmd_dispatch_wide(s, words ? GPU_OP_render_raster_chunks_w32 : GPU_OP_render_raster_chunks, NULL, 0, b, 6, &rp,
+                                  sizeof rp, vs->chunk_cap, 1, 1);
         }
         bary_push bp = {sw, sh, nv, v0, o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2]};
         gpu_buf bb[6] = {geom->pos, geom->tri, geom->nrm, vs->views, vs->vis[gi], vs->bary[gi]};
@@ -295,13 +296,13 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
     }
     conv_push cp = {geom->nv * 3, 1.0f / o->grad_scale};
     gpu_buf cb[2] = {gr->gcol_fixed, gcol};
-    gpu_cmd_dispatch(s, words ? GPU_OP_render_fixed_to_float_w32 : GPU_OP_render_fixed_to_float, cb, 2, &cp, sizeof cp,
-                     geom->nv * 3, 1, 1);
+    gpu_cmd_dispatch_wide(s, words ? GPU_OP_render_fixed_to_float_w32 : GPU_OP_render_fixed_to_float, NULL, 0, cb, 2, &cp,
+                          sizeof cp, geom->nv * 3ull, 1, 1);
     if (gr->disp) {
         conv_push op = {geom->nv, 1.0f / o->grad_scale};
         gpu_buf ob[3] = {gr->gpos_fixed, geom->nrm, goff};
-        gpu_cmd_dispatch(s, words ? GPU_OP_render_pos_grad_to_offset_w32 : GPU_OP_render_pos_grad_to_offset, ob, 3, &op,
-                         sizeof op, geom->nv, 1, 1);
+        gpu_cmd_dispatch_wide(s, words ? GPU_OP_render_pos_grad_to_offset_w32 : GPU_OP_render_pos_grad_to_offset, NULL, 0, ob,
+                              3, &op, sizeof op, geom->nv, 1, 1);
     }
 }
 
@@ -330,7 +331,7 @@ void t2s_render_record_textures(gpu_seq *s, t2s_viewset *vs, const t2s_render_ge
         uint32_t ns = group_size(vs, gi * vs->group_views) * vs->w * vs->h * vs->ss * vs->ss;
         tex_push p = {ns, 0, 0, 0};
         gpu_buf b[8] = {vs->bary[gi], geom->pos, geom->nrm, geom->tri, tri_mat, materials, texels, vs->albedo[gi]};
-        gpu_cmd_dispatch(s, GPU_OP_render_texture_samples, b, 8, &p, sizeof p, ns, 1, 1);
+        gpu_cmd_dispatch_wide(s, GPU_OP_render_texture_samples, NULL, 0, b, 8, &p, sizeof p, ns, 1, 1);
     }
     vs->use_albedo = 1;
 }
@@ -341,5 +342,5 @@ void t2s_render_record_displace(gpu_seq *s, uint32_t nv, gpu_buf p0, gpu_buf dir
 {
     displace_push p = {nv};
     gpu_buf b[4] = {p0, dir, off, pos};
-    gpu_cmd_dispatch(s, GPU_OP_render_displace, b, 4, &p, sizeof p, nv, 1, 1);
+    gpu_cmd_dispatch_wide(s, GPU_OP_render_displace, NULL, 0, b, 4, &p, sizeof p, nv, 1, 1);
 }

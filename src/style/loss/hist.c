@@ -103,6 +103,9 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     }
     uint64_t px_bytes = p->mm ? MM_PX_BYTES : ROW_BYTES, cap = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
     if (cap > range / px_bytes) cap = range / px_bytes; /* each scratch buffer is one binding */
+    /* and a pass's dispatches stay within the workgroup count: hist_prep covers 64 pixels of the
+     * pass per workgroup in x (hist_accum 1024, hist_kprep and hist_bwd_mm 256) */
+    if (cap > prof->max_workgroup_count[0] * 64ull) cap = prof->max_workgroup_count[0] * 64ull;
     uint32_t cap_px = (uint32_t)cap;
     uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
     p->win_slots = (uint32_t)win;
@@ -110,6 +113,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
         p->pass_imgs = cap_px / hw_pad;
         if (p->pass_imgs > win / nchunk) p->pass_imgs = (uint32_t)(win / nchunk);
         if (p->pass_imgs > d->batch) p->pass_imgs = d->batch;
+        if (p->pass_imgs > prof->max_workgroup_count[1]) p->pass_imgs = prof->max_workgroup_count[1]; /* images in y */
         p->pass_px = (uint32_t)hw;
     } else {
         uint32_t pass_chunks = cap_px / HIST_CHUNK; /* sub-image passes start on chunk bounds */
@@ -275,7 +279,7 @@ void t2s_hist_record_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gp
         return;
     }
     gpu_buf b[4] = {images, m, p->grad, dimages};
-    gpu_cmd_dispatch(seq, GPU_OP_hist_bwd, b, 4, &pc, sizeof pc, p->hw, p->d.batch, 1);
+    gpu_cmd_dispatch_wide(seq, GPU_OP_hist_bwd, NULL, 0, b, 4, &pc, sizeof pc, p->hw, p->d.batch, 2);
 }
 
 /* Shared body of the one-off helpers. */
