@@ -84,7 +84,7 @@ static t2s_status run(gpu_ctx *g, const char *out, const char *user, uint64_t se
     uint32_t batch = (uint32_t)((64ull << 20) / (12ull * size * size));
     if (batch < 1) batch = 1;
     uint32_t mb = t2s_matlib_max_batch(lib, size);
-    if (batch > mb) batch = mb;
+    if (batch > mb) batch = mb ? mb : 1; /* 0: one texture is too large, which the render call says */
     if (batch > count) batch = count;
     size_t plane = (size_t)size * size;
     t2s_status s = arr ? t2s_mkdir_p(out) : T2S_NOMEM("allocation");

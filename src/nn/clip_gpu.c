@@ -17,8 +17,10 @@ static t2s_status up(clip_gpu *c, const float *src, int ndim, const uint32_t *sh
     uint64_t bytes = n * (half ? 2 : 4);
     const gpu_profile *prof = gpu_get_profile(c->g);
     if (bytes > prof->max_storage_range)
-        return t2s_fail(T2S_E_RUNTIME, "clip_gpu: weight %s (%.0f MiB) exceeds the device's %.0f MiB storage range", what,
-                        bytes / 1048576.0, prof->max_storage_range / 1048576.0);
+        return t2s_fail(T2S_E_RUNTIME, "clip_gpu: weight %s (%.1f MiB) exceeds the device's maxStorageBufferRange %.1f MiB: a "
+                        "smaller CLIP model fits (ViT-B/32's largest tensor, the 96.5 MiB token embedding, fits the "
+                        "128 MiB every Vulkan device binds at least)", what, bytes / 1048576.0,
+                        prof->max_storage_range / 1048576.0);
     if (c->n_owned == c->cap_owned) {
         int cap = c->cap_owned ? 2 * c->cap_owned : 64;
         nn_tensor *o = realloc(c->owned, (size_t)cap * sizeof *o);

@@ -94,6 +94,14 @@ static t2s_status alloc_chunks(t2s_viewset *vs, uint32_t cap)
     return T2S_OK;
 }
 
+/* The largest side (output size x supersampling) of a square view whose samples fit range */
+static uint32_t max_side(uint64_t range)
+{
+    uint64_t samples = range / 16, side = 1;
+    while ((side + 1) * (side + 1) <= samples) side++;
+    return (uint32_t)side;
+}
+
 t2s_status t2s_viewset_create(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t h, uint32_t ss, t2s_viewset *out)
 {
     return t2s_viewset_create_grouped(g, n_view, w, h, ss, 0, out);
@@ -107,10 +115,13 @@ t2s_status t2s_viewset_create_grouped(gpu_ctx *g, uint32_t n_view, uint32_t w, u
         return t2s_fail(T2S_E_USAGE, "render: bad view set %u views of %ux%u, supersampling %u", n_view, w, h, ss);
     const gpu_profile *p = gpu_get_profile(g);
     uint64_t per_view = (uint64_t)w * h * ss * ss * 16; /* the barycentric buffer: the largest per sample */
+    /* views split into groups, each group's samples one binding; one view is not split into tiles
+     * (docs/requirements.md) */
     if (per_view > p->max_storage_range)
-        return t2s_fail(T2S_E_RUNTIME, "render: %ux%u with supersampling %u needs %llu MiB per view, more than the device "
-                        "binds (%llu MiB)", w, h, ss, (unsigned long long)(per_view >> 20),
-                        (unsigned long long)(p->max_storage_range >> 20));
+        return t2s_fail(T2S_E_RUNTIME, "render: %ux%u with supersampling %u needs %llu MiB per view, more than the device's "
+                        "maxStorageBufferRange %llu MiB: a smaller size or supersampling fits (size x supersampling "
+                        "at most %u for square views)", w, h, ss, (unsigned long long)(per_view >> 20),
+                        (unsigned long long)(p->max_storage_range >> 20), max_side(p->max_storage_range));
     out->gpu = g;
     out->n_view = n_view; out->w = w; out->h = h; out->ss = ss;
     uint64_t gv = p->max_storage_range / per_view;

@@ -39,9 +39,12 @@ t2s_status t2s_render_geom_upload(gpu_ctx *g, const t2s_mesh *m, t2s_render_geom
     if (!m->nv || !m->nf) return t2s_fail(T2S_E_INPUT, "render: mesh has no triangles");
     uint64_t vbytes = (uint64_t)m->nv * 12, tbytes = (uint64_t)m->nf * 12;
     const gpu_profile *p = gpu_get_profile(g);
+    /* every shading kernel reads any triangle and vertex by index: one binding each (docs/requirements.md) */
     if (vbytes > p->max_storage_range || tbytes > p->max_storage_range)
-        return t2s_fail(T2S_E_INPUT, "render: mesh of %u vertices / %u triangles exceeds the device's binding range",
-                        m->nv, m->nf);
+        return t2s_fail(T2S_E_RUNTIME, "render: a mesh of %u vertices / %u triangles needs %llu MiB buffers, more than the "
+                        "device's maxStorageBufferRange %llu MiB: simplify it below %llu vertices and triangles", m->nv,
+                        m->nf, (unsigned long long)((vbytes > tbytes ? vbytes : tbytes) >> 20),
+                        (unsigned long long)(p->max_storage_range >> 20), (unsigned long long)(p->max_storage_range / 12));
     float *nrm = NULL;
     if (!m->nrm) {
         nrm = malloc(vbytes);

@@ -218,8 +218,9 @@ void t2s_matlib_destroy(t2s_matlib *lib)
 
 uint32_t t2s_matlib_max_batch(const t2s_matlib *lib, uint32_t size)
 {
-    uint64_t per = sizeof(float) * 3ull * size * size, lim = gpu_get_profile(lib->gpu)->max_storage_range / per;
-    return (uint32_t)(lim > 65535 ? 65535 : lim);
+    const gpu_profile *prof = gpu_get_profile(lib->gpu);
+    uint64_t per = sizeof(float) * 3ull * size * size, lim = prof->max_storage_range / per;
+    return (uint32_t)(lim > prof->max_workgroup_count[2] ? prof->max_workgroup_count[2] : lim); /* candidates in z */
 }
 
 void t2s_matlib_record(t2s_matlib *lib, gpu_seq *seq, uint32_t first, uint32_t n, uint32_t size, gpu_buf out)
@@ -237,6 +238,11 @@ void t2s_matlib_record(t2s_matlib *lib, gpu_seq *seq, uint32_t first, uint32_t n
 
 t2s_status t2s_matlib_render_batch(t2s_matlib *lib, uint32_t first, uint32_t n, uint32_t size, gpu_buf out)
 {
+    if (n > t2s_matlib_max_batch(lib, size))
+        return t2s_fail(T2S_E_RUNTIME, "materials: %u textures of %ux%u (%llu MiB) exceed the device's maxStorageBufferRange "
+                        "%llu MiB: a smaller --size fits", n, size, size,
+                        (unsigned long long)((sizeof(float) * 3ull * size * size * n) >> 20),
+                        (unsigned long long)(gpu_get_profile(lib->gpu)->max_storage_range >> 20));
     gpu_seq *seq;
     T2S_TRY(gpu_seq_create(lib->gpu, &seq));
     t2s_matlib_record(lib, seq, first, n, size, out);

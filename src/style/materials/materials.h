@@ -141,8 +141,10 @@ t2s_status t2s_matlib_render(t2s_matlib *lib, uint32_t i, uint32_t size, t2s_ima
  * ((k*3 + c)*size + y)*size + x, linear RGB), one dispatch. The library must outlive the
  * sequence. n may not exceed t2s_matlib_max_batch (out must fit one storage binding). */
 void t2s_matlib_record(t2s_matlib *lib, gpu_seq *seq, uint32_t first, uint32_t n, uint32_t size, gpu_buf out);
+/* The largest n for one binding and the workgroup count in z; 0 when one texture of size x size
+ * is over the device's maxStorageBufferRange. */
 uint32_t t2s_matlib_max_batch(const t2s_matlib *lib, uint32_t size);
-/* Record + run in one submission. */
+/* Record + run in one submission; n over t2s_matlib_max_batch is a runtime error naming the limit. */
 t2s_status t2s_matlib_render_batch(t2s_matlib *lib, uint32_t first, uint32_t n, uint32_t size, gpu_buf out);
 
 /* Plain C reference of the shader for the brick family and the tint (materials_ref.c):

@@ -200,7 +200,8 @@ static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
             for (int k = 0; k < 3; k++) want[r][k] *= MATCH_MAX / top;
     }
     /* the untinted candidates' mean colours, from one small render each */
-    const uint32_t batch = t2s_matlib_max_batch(lib, SIZE) < n_base ? t2s_matlib_max_batch(lib, SIZE) : n_base;
+    uint32_t batch = t2s_matlib_max_batch(lib, SIZE) < n_base ? t2s_matlib_max_batch(lib, SIZE) : n_base;
+    if (!batch) batch = 1; /* a texture over one binding: the render call fails, naming the limit */
     if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b);
     for (uint32_t first = 0; s == T2S_OK && first < n_base; first += batch) {
         uint32_t k = n_base - first < batch ? n_base - first : batch;
