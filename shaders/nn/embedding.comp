@@ -7,7 +7,7 @@ layout(std430, set = 0, binding = 2) writeonly buffer O { float o[]; };
 layout(push_constant) uniform Push { uint n, cols, vocab, t_off, i_off, o_off; } p;
 void main()
 {
-    uint c = gl_GlobalInvocationID.x, i = gl_GlobalInvocationID.y;
+    uint c = gl_GlobalInvocationID.x, i = gl_GlobalInvocationID.y + gl_GlobalInvocationID.z * gl_NumWorkGroups.y * 4u;
     if (c >= p.cols || i >= p.n) return;
     int v = idx[p.i_off + i];
     o[p.o_off + i * p.cols + c] = (v >= 0 && uint(v) < p.vocab) ? table[p.t_off + uint(v) * p.cols + c] : 0.0;

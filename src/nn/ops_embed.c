@@ -2,6 +2,17 @@
 #include "nn/ops.h"
 #include "nn/ops_internal.h"
 
+/* rows beyond the device's workgroup count in y (times 4 rows each) spill into z (the shaders add
+ * gid.z * gl_NumWorkGroups.y * 4) */
+static void dispatch_rows(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t n_spec, const gpu_buf *bind,
+                          uint32_t n_bind, const void *pc, uint32_t pc_bytes, uint32_t cols, uint32_t rows)
+{
+    uint64_t per = nn_profile(s)->max_workgroup_count[1] * 4ull;
+    if (rows <= per) gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, pc, pc_bytes, cols, rows, 1);
+    else gpu_cmd_dispatch_spec(s, op, spec, n_spec, bind, n_bind, pc, pc_bytes, cols, (uint32_t)per,
+                               (uint32_t)((rows + per - 1) / per));
+}
+
 void nn_embedding_fwd(gpu_seq *s, const nn_tensor *table, const nn_tensor *idx, nn_tensor *out)
 {
     nn_check_contig("embedding", table);
@@ -11,21 +22,10 @@ void nn_embedding_fwd(gpu_seq *s, const nn_tensor *table, const nn_tensor *idx, 
     GPU_ASSERT(nn_numel(out) == (uint64_t)n * cols, "embedding: out needs %u x %u", n, cols);
     struct { uint32_t n, cols, vocab, t_off, i_off, o_off; } pc = {n, cols, nn_rows(table), table->off, idx->off, out->off};
     gpu_buf bind[3] = {table->buf, idx->buf, out->buf};
-    gpu_cmd_dispatch(s, GPU_OP_nn_embedding, bind, 3, &pc, sizeof pc, cols, n, 1);
+    dispatch_rows(s, GPU_OP_nn_embedding, NULL, 0, bind, 3, &pc, sizeof pc, cols, n);
 }
 
 typedef struct fx_push { uint32_t n, cols, vocab, i_off, s_off, acc_off, o_off; float scale; } fx_push;
-
-/* rows beyond the device's workgroup count in y (times 4 rows each) spill into z (the shader adds
- * gid.z * gl_NumWorkGroups.y * 4) */
-static void dispatch_rows(gpu_seq *s, gpu_op op, const uint32_t *spec, const gpu_buf *bind, const fx_push *pc,
-                          uint32_t cols, uint32_t rows)
-{
-    uint64_t per = nn_profile(s)->max_workgroup_count[1] * 4ull;
-    if (rows <= per) gpu_cmd_dispatch_spec(s, op, spec, 1, bind, 4, pc, sizeof *pc, cols, rows, 1);
-    else gpu_cmd_dispatch_spec(s, op, spec, 1, bind, 4, pc, sizeof *pc, cols, (uint32_t)per,
-                               (uint32_t)((rows + per - 1) / per));
-}
 
 void nn_fixed_zero(gpu_seq *s, nn_tensor *acc)
 {
@@ -44,7 +44,7 @@ void nn_fixed_scatter_add(gpu_seq *s, const nn_tensor *idx, const nn_tensor *src
     uint32_t spec = 0;
     gpu_buf bind[4] = {idx->buf, src->buf, acc->buf, src->buf};
     gpu_op op = gpu_get_profile(gpu_seq_ctx(s))->fixed_words ? GPU_OP_nn_fixed_scatter_w32 : GPU_OP_nn_fixed_scatter;
-    dispatch_rows(s, op, &spec, bind, &pc, cols, n);
+    dispatch_rows(s, op, &spec, 1, bind, 4, &pc, sizeof pc, cols, n);
 }
 
 void nn_fixed_to_float(gpu_seq *s, const nn_tensor *acc, float scale, nn_tensor *out, int flags)
@@ -55,7 +55,7 @@ void nn_fixed_to_float(gpu_seq *s, const nn_tensor *acc, float scale, nn_tensor 
     uint32_t spec = (flags & NN_ACCUMULATE) != 0;
     gpu_buf bind[4] = {acc->buf, acc->buf, acc->buf, out->buf};
     gpu_op op = gpu_get_profile(gpu_seq_ctx(s))->fixed_words ? GPU_OP_nn_fixed_to_float_w32 : GPU_OP_nn_fixed_to_float;
-    dispatch_rows(s, op, &spec, bind, &pc, nn_cols(acc), nn_rows(acc));
+    dispatch_rows(s, op, &spec, 1, bind, 4, &pc, sizeof pc, nn_cols(acc), nn_rows(acc));
 }
 
 void nn_embedding_bwd(gpu_seq *s, const nn_tensor *idx, const nn_tensor *dout, nn_tensor *acc, nn_tensor *dtable,
