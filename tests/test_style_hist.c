@@ -218,20 +218,22 @@ static void test_multi_pass_backward(void **st)
     check_ref_shape(2, 100, 80, 1, 0, 0);
 }
 
-/* A second context on the same device whose maxStorageBufferRange is lowered (T2S_MAX_STORAGE_RANGE). */
-static gpu_ctx *capped_gpu(const char *range)
+/* A second context on the same device with one limit lowered (T2S_MAX_STORAGE_RANGE by default). */
+static gpu_ctx *capped_gpu_by(const char *var, const char *value)
 {
-    setenv("T2S_MAX_STORAGE_RANGE", range, 1);
+    setenv(var, value, 1);
     gpu_options opt = {.device = NULL, .validate = gpu_validation_enabled(tu_gpu), .profile = 0};
     char idx[16];
     snprintf(idx, sizeof idx, "%u", gpu_device_index(tu_gpu));
     opt.device = idx;
     gpu_ctx *g = NULL;
     t2s_status s = gpu_create(&opt, &g);
-    unsetenv("T2S_MAX_STORAGE_RANGE");
+    unsetenv(var);
     if (s != T2S_OK) fail_msg("capped context: %s", t2s_last_error());
     return g;
 }
+
+static gpu_ctx *capped_gpu(const char *range) { return capped_gpu_by("T2S_MAX_STORAGE_RANGE", range); }
 
 /* Partials that do not fit one binding are folded window by window (src/style/loss/hist.c): with
  * the binding range cut to 4 MiB (85 partial slots; the direct kernels' scratch capped too) the
@@ -266,6 +268,23 @@ static void test_split_windows_same_bits(void **st)
         check_split_same_bits(small, 12, 100, 80, 0, 1, kernels); /* 96 slots: windows of whole images */
         check_split_same_bits(small, 12, 100, 80, 1, 0, kernels); /* one pooled sum over two windows */
         check_split_same_bits(small, 1, 400, 300, 0, 0, kernels); /* 118 chunks of one image, two windows */
+    }
+    if (!mm_ok) tu_skip_note(0, "matmul kernels not run: device lacks int64 or 8-lane subgroups");
+    gpu_destroy(small);
+}
+
+/* With 256 workgroups per dimension (T2S_MAX_WORKGROUP_COUNT) a pass covers at most 16384 pixels,
+ * the reduction one histogram per dispatch, and the direct backward kernel's 120000 pixels of one
+ * image (1875 workgroups in x) spill into z: the same bits as the uncapped plan, both kernels. */
+static void test_split_workgroups_same_bits(void **st)
+{
+    gpu_ctx *small = capped_gpu_by("T2S_MAX_WORKGROUP_COUNT", "256");
+    assert_int_equal(gpu_get_profile(small)->max_workgroup_count[0], 256);
+    const gpu_profile *prof = gpu_get_profile(tu_gpu);
+    int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle;
+    for (int kernels = 1; kernels <= (mm_ok ? 2 : 1); kernels++) {
+        check_split_same_bits(small, 12, 100, 80, 0, 1, kernels); /* passes of two whole images */
+        check_split_same_bits(small, 1, 400, 300, 1, 0, kernels); /* one image in 8 passes */
     }
     if (!mm_ok) tu_skip_note(0, "matmul kernels not run: device lacks int64 or 8-lane subgroups");
     gpu_destroy(small);
@@ -356,6 +375,7 @@ int main(void)
         cmocka_unit_test(test_large_image_passes),
         cmocka_unit_test(test_multi_pass_backward),
         cmocka_unit_test(test_split_windows_same_bits),
+        cmocka_unit_test(test_split_workgroups_same_bits),
         cmocka_unit_test(test_too_small_binding_is_runtime),
         cmocka_unit_test(test_cli),
     };

@@ -295,10 +295,16 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
             /* the range's own element format picks the view: fp16 weights read as R16 texels */
             int half = bindings[i].elem == GPU_ELEM_F16;
             uint64_t texel_bytes = (half ? 2u : 4u) * info->texel_floats;
-            GPU_ASSERT(bindings[i].offset % ctx->prof.texel_align == 0 && bindings[i].size % texel_bytes == 0 &&
-                           bindings[i].size / texel_bytes <= ctx->prof.max_texel_elements,
+            GPU_ASSERT(bindings[i].offset % ctx->prof.texel_align == 0 && bindings[i].size % texel_bytes == 0,
                        "%s: binding %u (%llu bytes at %llu) cannot be a texel buffer", info->name, i,
                        (unsigned long long)bindings[i].size, (unsigned long long)bindings[i].offset);
+            if (bindings[i].size / texel_bytes > ctx->prof.max_texel_elements) {
+                record_error(s, t2s_fail(T2S_E_RUNTIME, "%s: binding %u is %llu texels, more than the device's "
+                                         "maxTexelBufferElements %llu: a smaller image size, batch or mesh fits",
+                                         info->name, i, (unsigned long long)(bindings[i].size / texel_bytes),
+                                         (unsigned long long)ctx->prof.max_texel_elements));
+                return;
+            }
             GPU_ASSERT(!half || ctx->prof.texel_f16, "%s: binding %u: the device cannot read fp16 texel buffers",
                        info->name, i);
             tv[i] = texel_view(s, c->buffer, bindings[i], texel_format(info->texel_floats, half));

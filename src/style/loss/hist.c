@@ -106,6 +106,8 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     /* and a pass's dispatches stay within the workgroup count: hist_prep covers 64 pixels of the
      * pass per workgroup in x (hist_accum 1024, hist_kprep and hist_bwd_mm 256) */
     if (cap > prof->max_workgroup_count[0] * 64ull) cap = prof->max_workgroup_count[0] * 64ull;
+    if (p->mm && cap > prof->max_texel_elements / (MM_PX_BYTES / 16)) /* hist_bwd_mm reads them as vec4 texels */
+        cap = prof->max_texel_elements / (MM_PX_BYTES / 16);
     uint32_t cap_px = (uint32_t)cap;
     uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
     p->win_slots = (uint32_t)win;
@@ -214,6 +216,7 @@ static void record_reduce(t2s_hist_plan *p, gpu_seq *seq)
     uint32_t per = (p->d.pooled ? p->d.batch : 1) * p->nchunk; /* slots per histogram */
     uint32_t h0 = p->win0 / per, h1 = (p->win1 - 1) / per + 1;
     uint32_t max_nh = gpu_get_profile(p->gpu)->max_workgroup_count[0] / (T2S_HIST_SIZE / 64); /* groups of 64 lanes */
+    if (!max_nh) max_nh = 1; /* a count under 192 (none that Vulkan allows): the dispatch says so */
     gpu_buf red_b[2] = {p->part, p->raw};
     for (uint32_t h = h0; h < h1; h += max_nh) { /* histograms are independent: any split gives the same sums */
         uint32_t nh = h1 - h < max_nh ? h1 - h : max_nh;
