@@ -108,6 +108,8 @@ set_tests_properties(test_e2e_stylize_paper_shaped PROPERTIES TIMEOUT 3600)
 # Tiny stylizes run twice each (push descriptors / descriptor sets; the CPU / GPU profile)
 set_tests_properties(test_gpu_descriptors test_e2e_stylize_gpu_profile PROPERTIES TIMEOUT 1800)
 set_tests_properties(test_e2e_stylize_second_device PROPERTIES TIMEOUT 1200)
+# Two renders and two tiny stylizes, each unforced and with the device limits forced small
+set_tests_properties(test_e2e_limits_forced PROPERTIES TIMEOUT 1800)
 
 # The cluster deployment (deploy/): a real one-node Slurm cluster runs the array script (needs
 # slurm-wlm and munge from tools/deps.txt, and root; exit 77 shows as skipped otherwise), and the
@@ -162,7 +164,8 @@ set(T2S_SLOW_TESTS
     test_host_app_batch_shard test_host_geom_parts test_host_geom_uv_atlas test_host_geom_cli
     test_e2e_stylize_paper_shaped test_e2e_stylize_gpu_profile test_e2e_stylize_no_int64 test_e2e_stylize_second_device
     test_e2e_eval test_gpu_descriptors test_style_clip_guide test_nn_ops_matmul_gpuprofile test_nn_ops_matmul_lanes4
-    test_style_hist_gpuprofile test_style_hist_noi64 test_style_hist_lanes16 test_style_hist_lanes4)
+    test_style_hist_gpuprofile test_style_hist_noi64 test_style_hist_lanes16 test_style_hist_lanes4
+    test_e2e_limits_forced)
 # Extra labels: swiftshader (lavapipe against a second Vulkan implementation, T2S_SECOND_ICD: run by
 # tools/test-swiftshader.sh with SwiftShader's ICD, left out of the main ctest run), gpuav.
 set(T2S_SWIFTSHADER_TESTS test_e2e_stylize_second_device)
