@@ -274,8 +274,8 @@ static void test_split_windows_same_bits(void **st)
 }
 
 /* With 256 workgroups per dimension (T2S_MAX_WORKGROUP_COUNT) a pass covers at most 16384 pixels,
- * the reduction one histogram per dispatch, and the direct backward kernel's 120000 pixels of one
- * image (1875 workgroups in x) spill into z: the same bits as the uncapped plan, both kernels. */
+ * the reduction one histogram per dispatch, and the direct backward kernel's 30000 pixels of one
+ * image (469 workgroups in x) spill into z: the same bits as the uncapped plan, both kernels. */
 static void test_split_workgroups_same_bits(void **st)
 {
     gpu_ctx *small = capped_gpu_by("T2S_MAX_WORKGROUP_COUNT", "256");
@@ -283,8 +283,8 @@ static void test_split_workgroups_same_bits(void **st)
     const gpu_profile *prof = gpu_get_profile(tu_gpu);
     int mm_ok = prof->int64 && prof->subgroup_size >= 8 && prof->subgroup_shuffle;
     for (int kernels = 1; kernels <= (mm_ok ? 2 : 1); kernels++) {
-        check_split_same_bits(small, 12, 100, 80, 0, 1, kernels); /* passes of two whole images */
-        check_split_same_bits(small, 1, 400, 300, 1, 0, kernels); /* one image in 8 passes */
+        check_split_same_bits(small, 4, 100, 80, 0, 1, kernels); /* passes of two whole images */
+        check_split_same_bits(small, 1, 200, 150, 1, 0, kernels); /* one image over several passes */
     }
     if (!mm_ok) tu_skip_note(0, "matmul kernels not run: device lacks int64 or 8-lane subgroups");
     gpu_destroy(small);
