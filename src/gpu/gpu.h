@@ -139,6 +139,10 @@ t2s_status gpu_fill(gpu_ctx *ctx, gpu_buf dst, uint32_t word); /* every 32-bit w
 uint64_t gpu_bytes_in_use(const gpu_ctx *ctx);
 uint64_t gpu_bytes_peak(const gpu_ctx *ctx);   /* high-water mark of sub-allocations */
 uint64_t gpu_bytes_reserved(const gpu_ctx *ctx); /* device memory actually allocated */
+/* The high-water mark of sub-allocations since the previous call (or since the device opened),
+ * and a new window starting at what is in use now: a stage's own peak (summary.json's
+ * peak_device_bytes_by_stage, what `stylize --plan` is fitted to). */
+uint64_t gpu_bytes_peak_window(gpu_ctx *ctx);
 
 /* ---- Ops: one row each in src/gpu/op_table.def ---- */
 typedef enum gpu_op {

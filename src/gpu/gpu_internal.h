@@ -81,6 +81,7 @@ struct gpu_ctx {
     gpu_chunk *chunks;
     uint32_t n_chunks;
     uint64_t bytes_in_use, bytes_peak, bytes_reserved;
+    uint64_t bytes_window_peak; /* high-water mark since the last gpu_bytes_peak_window */
 
     /* staging for discrete GPUs */
     VkBuffer staging;

@@ -217,6 +217,7 @@ t2s_status gpu_alloc(gpu_ctx *ctx, uint64_t bytes, gpu_buf *out)
 done:
     ctx->bytes_in_use += size;
     if (ctx->bytes_in_use > ctx->bytes_peak) ctx->bytes_peak = ctx->bytes_in_use;
+    if (ctx->bytes_in_use > ctx->bytes_window_peak) ctx->bytes_window_peak = ctx->bytes_in_use;
     return T2S_OK;
 }
 
@@ -241,6 +242,13 @@ gpu_buf gpu_view(gpu_buf b, uint64_t offset, uint64_t size)
 uint64_t gpu_bytes_in_use(const gpu_ctx *ctx) { return ctx->bytes_in_use; }
 uint64_t gpu_bytes_peak(const gpu_ctx *ctx) { return ctx->bytes_peak; }
 uint64_t gpu_bytes_reserved(const gpu_ctx *ctx) { return ctx->bytes_reserved; }
+
+uint64_t gpu_bytes_peak_window(gpu_ctx *ctx)
+{
+    uint64_t peak = ctx->bytes_window_peak > ctx->bytes_in_use ? ctx->bytes_window_peak : ctx->bytes_in_use;
+    ctx->bytes_window_peak = ctx->bytes_in_use;
+    return peak;
+}
 
 t2s_status gpu_transfer_begin(gpu_ctx *ctx, VkCommandBuffer *cmd)
 {

@@ -52,6 +52,8 @@ typedef struct t2s_job_result {
     double hist_before, hist_after; /* L_hist of the scene renders vs the target */
     double base_loss;         /* last stage-3 loss (L_hist, + CLIP terms when on); -1 when not run */
     uint64_t peak_device_bytes;
+    uint64_t stage_peak_bytes[T2S_N_STAGES]; /* each stage's own high-water mark of device memory (what was
+                               * in use when it began included); 0 for a stage restored or not run */
     int skipped;              /* T2S_RESUME_AUTO: already finished with the same key; nothing ran (the
                                * figures above are read back from its summary.json) */
     int resumed;              /* continued from a checkpoint */

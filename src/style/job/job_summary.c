@@ -105,6 +105,9 @@ t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
         cJSON_AddItemToArray(structure, o);
     }
     cJSON_AddNumberToObject(root, "peak_device_bytes", (double)c->result->peak_device_bytes);
+    cJSON *stage_peaks = cJSON_AddObjectToObject(root, "peak_device_bytes_by_stage");
+    for (int i = 0; i < T2S_N_STAGES; i++)
+        cJSON_AddNumberToObject(stage_peaks, t2s_stage_name(i), (double)c->result->stage_peak_bytes[i]);
     char *settings = t2s_settings_to_json(c->S);
     cJSON_AddItemToObject(root, "settings", cJSON_Parse(settings));
     free(settings);
