@@ -11,7 +11,9 @@ void nn_embedding_fwd(gpu_seq *s, const nn_tensor *table, const nn_tensor *idx, 
     GPU_ASSERT(nn_numel(out) == (uint64_t)n * cols, "embedding: out needs %u x %u", n, cols);
     struct { uint32_t n, cols, vocab, t_off, i_off, o_off; } pc = {n, cols, nn_rows(table), table->off, idx->off, out->off};
     gpu_buf bind[3] = {table->buf, idx->buf, out->buf};
-    gpu_cmd_dispatch(s, GPU_OP_nn_embedding, bind, 3, &pc, sizeof pc, cols, n, 1);
+    const uint32_t per = 65535u * 4u; /* rows one dispatch covers in y; the rest spill into z */
+    if (n <= per) gpu_cmd_dispatch(s, GPU_OP_nn_embedding, bind, 3, &pc, sizeof pc, cols, n, 1);
+    else gpu_cmd_dispatch(s, GPU_OP_nn_embedding, bind, 3, &pc, sizeof pc, cols, per, (n + per - 1) / per);
 }
 
 typedef struct fx_push { uint32_t n, cols, vocab, i_off, s_off, acc_off, o_off; float scale; } fx_push;
