@@ -64,6 +64,8 @@ static const want_row WANT[] = {
     {"checkpoint_every", "100", "20", "2"},
     {"output.export", "texture", "texture", "texture"},
     {"output.texture_size", "1024", "1024", "512"},
+    {"plan.heap_mib", "0", "0", "0"},
+    {"plan.refuse", "true", "true", "true"},
 };
 
 static void check_value(const char *preset, const cJSON *root, const char *key, const char *want)

@@ -15,6 +15,7 @@
 #include "app/app.h"
 #include "app/clip_locate.h"
 #include "app/batch.h"
+#include "app/plan_print.h"
 #include "app/progress.h"
 #include "core/fs.h"
 #include "core/runlock.h"
@@ -24,6 +25,7 @@ static const char *usage_text =
     "                        [--shard i/n | --shards n] [--resume | --fresh] [--lock-stale SECONDS]\n"
     "       text2scene batch JOBS.json --collect [--summary FILE]\n"
     "       text2scene batch [JOBS.json] --print-shard [--shard i/n | --shards n]\n"
+    "       text2scene batch JOBS.json --plan [--json] [--recalibrate] [--shard i/n | --shards n]\n"
     "  JOBS.json: [{\"scene\": ..., \"target\": ..., \"style\": ..., \"seed\": N, \"out\": DIR,\n"
     "               \"preset\": NAME, \"config\": {settings}, \"materials\": DIR (all three optional)}, ...]\n"
     "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n"
@@ -40,6 +42,8 @@ static const char *usage_text =
     "  --lock-stale S  a job folder's lock whose holder is gone is taken over: at once when its pid\n"
     "                  is dead on this host, after S seconds without its heartbeat on any host\n"
     "                  (default 600, or T2S_LOCK_STALE); a live holder's job is waited for\n"
+    "  --plan          no running: each job's predicted peak device memory and time on this device, per\n"
+    "                  stage (docs/plan.md); --json: as JSON; --recalibrate: measure the device again\n"
     "  --collect       no running: one table and batch_summary.json (beside JOBS.json, or --summary)\n"
     "                  over every job of every shard: done / failed / running / unfinished / missing\n"
     "  Exit: 0 when every job of the shard finished, 1 when any did not (the others still ran).\n";
@@ -125,18 +129,20 @@ int cmd_batch(int argc, char **argv)
 {
     const char *clip = NULL, *preset = "paper", *config = NULL, *shard_opt = NULL, *shards_opt = NULL,
                *stale_opt = NULL, *summary = NULL;
-    int clip_fp16 = 0, print = 0, collect = 0, resume = 0, fresh = 0;
+    int clip_fp16 = 0, print = 0, collect = 0, resume = 0, fresh = 0, plan = 0, json = 0, recalibrate = 0;
     app_opt opts[] = {{"clip", 1, &clip}, {"preset", 1, &preset}, {"config", 1, &config},
                       {"clip-fp16", 0, NULL, &clip_fp16}, {"shard", 1, &shard_opt}, {"shards", 1, &shards_opt},
                       {"print-shard", 0, NULL, &print}, {"collect", 0, NULL, &collect}, {"summary", 1, &summary},
-                      {"resume", 0, NULL, &resume}, {"fresh", 0, NULL, &fresh}, {"lock-stale", 1, &stale_opt}};
+                      {"resume", 0, NULL, &resume}, {"fresh", 0, NULL, &fresh}, {"lock-stale", 1, &stale_opt},
+                      {"plan", 0, NULL, &plan}, {"json", 0, NULL, &json}, {"recalibrate", 0, NULL, &recalibrate}};
     const char *pos[2];
     int n_pos;
     int rc = app_parse("batch", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]), pos, &n_pos, 1, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
     if (n_pos != 1 && !(print && n_pos == 0)) return app_usage_error("batch", "expected one JOBS.json argument");
     if (resume && fresh) return app_usage_error("batch", "--resume and --fresh contradict each other");
-    if (collect && print) return app_usage_error("batch", "--collect and --print-shard are separate actions");
+    if (collect + print + plan > 1) return app_usage_error("batch", "--collect, --print-shard and --plan are separate actions");
+    if ((json || recalibrate) && !plan) return app_usage_error("batch", "--json and --recalibrate go with --plan");
     int ok;
     double stale_s = parse_seconds(stale_opt, &ok);
     if (!ok) return app_usage_error("batch", "--lock-stale needs a positive number of seconds, not '%s'", stale_opt);
@@ -165,6 +171,18 @@ int cmd_batch(int argc, char **argv)
             summary = path;
         }
         rc = batch_collect(pos[0], jobs, n, summary, stale_s);
+        free(jobs);
+        return rc;
+    }
+
+    if (plan) {
+        const t2s_job **mine_jobs = malloc(sizeof *mine_jobs * (size_t)(n ? n : 1));
+        int n_mine = 0;
+        for (int k = 0; mine_jobs && k < n; k++)
+            if (k % shard.count == shard.index) mine_jobs[n_mine++] = &jobs[k].job;
+        rc = mine_jobs ? app_print_plan("batch", clip, clip_fp16, mine_jobs, n_mine, json, recalibrate)
+                       : app_fail("batch", T2S_NOMEM("malloc(plan jobs)"));
+        free(mine_jobs);
         free(jobs);
         return rc;
     }

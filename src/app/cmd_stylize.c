@@ -8,7 +8,9 @@
 
 #include "app/app.h"
 #include "app/clip_locate.h"
+#include "app/plan_print.h"
 #include "app/progress.h"
+#include "style/plan/plan.h"
 #include "style/stylize.h"
 
 /* %s: the selectable stages (style/stages.def) */
@@ -39,7 +41,10 @@ static const char *usage_format =
     "  --label-from-names    label unlabeled glb nodes from their names\n"
     "  --print-settings      print the settings the options give (JSON, as log.jsonl records them) and\n"
     "                        exit; SCENE, --target and --style are not needed\n"
-    "  --print-settings-table  print every setting as the Markdown table of docs/stylize.md and exit\n";
+    "  --print-settings-table  print every setting as the Markdown table of docs/stylize.md and exit\n"
+    "  --plan                print each stage's predicted peak device memory and time on this device and\n"
+    "                        exit without running (docs/plan.md); --json: as JSON; --recalibrate: measure\n"
+    "                        the device again instead of reading its cached calibration\n";
 
 int cmd_stylize(int argc, char **argv)
 {
@@ -47,6 +52,7 @@ int cmd_stylize(int argc, char **argv)
                *seed = NULL, *stages = NULL, *materials = NULL,
                *export_mode = NULL, *texture_size = NULL, *lock_stale = NULL;
     int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0, print_settings = 0, print_table = 0;
+    int plan = 0, json = 0, recalibrate = 0;
     app_opt opts[] = {
         {"target", 1, &target}, {"style", 1, &style}, {"out", 1, &out}, {"clip", 1, &clip},
         {"preset", 1, &preset}, {"config", 1, &config}, {"seed", 1, &seed}, {"stages", 1, &stages},
@@ -54,9 +60,10 @@ int cmd_stylize(int argc, char **argv)
         {"label-from-names", 0, NULL, &label_from_names}, {"clip-fp16", 0, NULL, &clip_fp16},
         {"export", 1, &export_mode}, {"texture-size", 1, &texture_size},
         {"lock-stale", 1, &lock_stale}, {"print-settings", 0, NULL, &print_settings},
-        {"print-settings-table", 0, NULL, &print_table},
+        {"print-settings-table", 0, NULL, &print_table}, {"plan", 0, NULL, &plan}, {"json", 0, NULL, &json},
+        {"recalibrate", 0, NULL, &recalibrate},
     };
-    char stage_list[128], usage_text[4096];
+    char stage_list[128], usage_text[4608];
     t2s_stage_list(stage_list, sizeof stage_list, ",");
     snprintf(usage_text, sizeof usage_text, usage_format, stage_list);
     const char *pos[2];
@@ -70,6 +77,7 @@ int cmd_stylize(int argc, char **argv)
         free(table);
         return EXIT_OK;
     }
+    if ((json || recalibrate) && !plan) return app_usage_error("stylize", "--json and --recalibrate go with --plan");
     if (!print_settings) {
         if (n_pos != 1) return app_usage_error("stylize", "expected one SCENE argument");
         if (!target) return app_usage_error("stylize", "--target IMG is required");
@@ -118,6 +126,10 @@ int cmd_stylize(int argc, char **argv)
         out = out_buf;
     }
     job.out_dir = out;
+    if (plan) {
+        const t2s_job *one = &job;
+        return app_print_plan("stylize", clip, clip_fp16, &one, 1, json, recalibrate);
+    }
 
     app_interrupt_install();
     /* argv is main's argv + 1 (commands.def): argv[-1] is the program as it was run */

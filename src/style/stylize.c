@@ -16,6 +16,7 @@
 #include "core/log.h"
 #include "core/runlock.h"
 #include "style/loss/clip_guide.h"
+#include "style/plan/plan.h"
 #include "style/stages.h"
 #include "style/stylize_internal.h"
 
@@ -124,6 +125,18 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
     if ((s = t2s_scene_load(job->scene, &so, &c.scene)) != T2S_OK) goto done;
     c.scene_files_hash = stz_scene_files_hash(&c);
     if ((s = stz_ctx_inputs(&c)) != T2S_OK) goto done;
+    {   /* a run that cannot fit the device's memory is refused before it creates anything */
+        t2s_plan plan;
+        t2s_plan_make(c.gpu, &c.scene, c.S, c.clip ? (uint32_t)c.clip->image_size : 0, &plan);
+        char why[512];
+        if (t2s_plan_over_heap(&plan, why, sizeof why)) {
+            if (c.S->plan_refuse) {
+                s = t2s_fail(T2S_E_INPUT, "%s: %s", job->scene, why);
+                goto done;
+            }
+            append_note(result, "plan.refuse is false, running anyway: %s", why);
+        }
+    }
     if ((s = t2s_mkdir_p(c.out)) != T2S_OK) goto done;
     c.clip_model_hash = stz_clip_model_hash(c.clip);
     c.inputs_hash = stz_inputs_hash(&c, c.clip_model_hash, NULL);
@@ -195,8 +208,10 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON_AddStringToObject(e, "stage", name);
         t2s_runlog_event(&c.log, "stage_begin", e);
         if ((s = stz_check_stop(&c, name)) != T2S_OK) goto done; /* a stop asked for while setting up */
+        gpu_bytes_peak_window(c.gpu);
         if ((s = stage_entry[i](&c)) != T2S_OK) goto done;
         result->stage_seconds[i] = (t2s_now_ms() - ts) / 1e3;
+        result->stage_peak_bytes[i] = gpu_bytes_peak_window(c.gpu);
         e = cJSON_CreateObject();
         cJSON_AddStringToObject(e, "stage", name);
         cJSON_AddNumberToObject(e, "seconds", result->stage_seconds[i]);
