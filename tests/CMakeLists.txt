@@ -161,7 +161,7 @@ set(T2S_SLOW_TESTS
     test_nn_ops_matmul_lanes16 test_host_app_cli_numbers
     test_host_app_batch_shard test_host_geom_parts test_host_geom_uv_atlas test_host_geom_cli
     test_e2e_stylize_paper_shaped test_e2e_stylize_gpu_profile test_e2e_stylize_no_int64 test_e2e_stylize_second_device
-    test_e2e_eval test_gpu_descriptors test_style_clip_guide test_nn_ops_matmul_gpuprofile test_nn_ops_matmul_lanes4
+    test_e2e_eval test_e2e_plan test_gpu_descriptors test_style_clip_guide test_nn_ops_matmul_gpuprofile test_nn_ops_matmul_lanes4
     test_style_hist_gpuprofile test_style_hist_noi64 test_style_hist_lanes16 test_style_hist_lanes4)
 # Extra labels: swiftshader (lavapipe against a second Vulkan implementation, T2S_SECOND_ICD: run by
 # tools/test-swiftshader.sh with SwiftShader's ICD, left out of the main ctest run), gpuav.

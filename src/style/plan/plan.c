@@ -8,6 +8,7 @@
 
 #include "style/materials/materials.h"
 #include "style/plan/plan.h"
+#include "style/services/room.h"
 
 typedef struct mem_row { double c[T2S_PLAN_MEM_TERMS]; } mem_row;
 typedef struct time_row { double d[T2S_PLAN_DEV_TERMS], h; } time_row;
@@ -54,7 +55,8 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
     p->resident_bytes = (double)gpu_bytes_in_use(g);
     p->n_objects = sc->n_objects, p->n_structure = sc->n_structure;
     double f_struct = 0, f_obj = 0, f_max = 0;
-    for (uint32_t i = 0; i < sc->n_structure; i++) f_struct += sc->structure[i].mesh.nf;
+    /* the room is rendered as its bake meshes (services/room.c), whose faces grow with its area */
+    for (uint32_t i = 0; i < sc->n_structure; i++) f_struct += stz_structure_bake_faces(&sc->structure[i].mesh, S->structure_size);
     for (uint32_t i = 0; i < sc->n_objects; i++) {
         double f = sc->objects[i].mesh.nf;
         f_obj += f;
@@ -74,7 +76,7 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
         const double cand = S->structure_candidates ? S->structure_candidates : PLAN_LIBRARY_CANDIDATES;
         const double px = (double)S->structure_poses * S->structure_size * S->structure_size;
         const double groups = structure_groups(sc, S);
-        st->m[1] = F, st->m[2] = px;
+        st->m[1] = f_struct, st->m[2] = px;
         st->t[1] = groups * cand * px, st->t[2] = groups * cand * S->structure_poses * f_struct;
     }
     /* stage 2: each object's over-segmentation on the host; with CLIP then, per object and round,
@@ -129,6 +131,7 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
         st = &p->stage[i];
         st->m[0] = 1, st->t[0] = 1;
         st->seconds = -1;
+        for (int k = 0; k < T2S_PLAN_MEM_TERMS; k++) st->fitted |= mem_model[i].c[k] != 0;
         if (!st->runs) continue;
         double b = 0;
         for (int k = 0; k < T2S_PLAN_MEM_TERMS; k++) b += mem_model[i].c[k] * st->m[k];
@@ -188,6 +191,7 @@ char *t2s_plan_table(const t2s_plan *p, const char *title)
     for (int i = 0; i < T2S_N_STAGES; i++) {
         const t2s_plan_stage *st = &p->stage[i];
         if (!st->runs) { PUT("  %-10s %14s %12s\n", t2s_stage_name(i), "-", "not run"); continue; }
+        if (!st->fitted) { PUT("  %-10s %14s %12s  (no measured runs to fit: unknown)\n", t2s_stage_name(i), "?", "?"); continue; }
         char sec[32];
         if (p->calibrated) snprintf(sec, sizeof sec, "%.1f", st->seconds);
         else snprintf(sec, sizeof sec, "?");
@@ -197,6 +201,11 @@ char *t2s_plan_table(const t2s_plan *p, const char *title)
     if (p->calibrated) snprintf(sec, sizeof sec, "%.1f", p->seconds);
     else snprintf(sec, sizeof sec, "?");
     PUT("  %-10s %14.1f %12s\n", "run", p->peak_bytes / 1048576.0, sec);
+    for (int i = 0; i < T2S_N_STAGES; i++)
+        if (p->stage[i].runs && !p->stage[i].fitted) {
+            PUT("  (the run's figures leave out the stages marked unknown)\n");
+            break;
+        }
     PUT("device memory: %.0f MiB %s (largest binding %.0f MiB); %s\n", p->heap_bytes / 1048576.0,
         p->heap_from_setting ? "(plan.heap_mib)" : "device-local", p->max_binding_bytes / 1048576.0,
         p->heap_bytes > 0 && p->peak_bytes > p->heap_bytes ? "the run does NOT fit" : "the run fits");
@@ -226,6 +235,7 @@ char *t2s_plan_json(const t2s_plan *p)
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "stage", t2s_stage_name(i));
         cJSON_AddBoolToObject(o, "runs", st->runs);
+        cJSON_AddBoolToObject(o, "fitted", st->fitted);
         cJSON_AddNumberToObject(o, "peak_bytes", st->runs ? st->bytes : 0);
         if (p->calibrated) cJSON_AddNumberToObject(o, "seconds", st->seconds);
         else cJSON_AddNullToObject(o, "seconds");

@@ -29,6 +29,8 @@ typedef struct t2s_plan_calib {
 
 typedef struct t2s_plan_stage {
     int runs;                  /* 0: not selected, or skipped (the detail stage without CLIP) */
+    int fitted;                /* 0: plan_model.def has no data for the stage (all its coefficients 0):
+                                  its figures are unknown, not zero */
     double m[T2S_PLAN_MEM_TERMS], t[T2S_PLAN_DEV_TERMS], h; /* the work counts */
     double bytes;              /* predicted peak device bytes while the stage runs (resident included) */
     double seconds;            /* predicted; negative when not calibrated */

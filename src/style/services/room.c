@@ -81,6 +81,12 @@ static t2s_status make_texture(stz_ctx *c, int index, t2s_image *img, float *til
     return stz_material_texture(c, index, img, tile);
 }
 
+uint32_t stz_structure_bake_faces(const t2s_mesh *m, int structure_size)
+{
+    double per_m2 = BAKE_FACES_PER_M2 * (structure_size >= 160 ? 2.0 : 1.0);
+    return (uint32_t)fmin(200000.0, fmax((double)m->nf, mesh_area(m) * per_m2));
+}
+
 /* Element j with planar UVs in metres, subdivided to ~BAKE_FACES_PER_M2 faces per m² so a
  * texture can be baked into its vertex colours (the geometry is the same for every material). */
 t2s_status stz_structure_bake_mesh(stz_ctx *c, uint32_t j, t2s_mesh *out)
@@ -88,9 +94,7 @@ t2s_status stz_structure_bake_mesh(stz_ctx *c, uint32_t j, t2s_mesh *out)
     const t2s_mesh *m = &c->scene.structure[j].mesh;
     t2s_mesh uvm;
     T2S_TRY(stz_planar_uv_mesh(m, 1.0f, &uvm));
-    double area = mesh_area(m);
-    double per_m2 = BAKE_FACES_PER_M2 * (c->S->structure_size >= 160 ? 2.0 : 1.0);
-    uint32_t target = (uint32_t)fmin(200000.0, fmax((double)uvm.nf, area * per_m2));
+    uint32_t target = stz_structure_bake_faces(m, c->S->structure_size);
     t2s_subdiv sd;
     t2s_status s = t2s_geom_subdivide(&uvm, target, &sd);
     t2s_mesh_free(&uvm);

@@ -37,6 +37,9 @@ const char *stz_structure_group(const struct stz_ctx *c, uint32_t j);
 
 /* Element j with planar UVs in metres, subdivided for baking (material independent). */
 t2s_status stz_structure_bake_mesh(struct stz_ctx *c, uint32_t j, t2s_mesh *out);
+/* The faces that bake mesh gets for a structure element m (its area at the bake density, at most
+ * 200000, at least its own faces): what the renders of the room cost, and what the plan counts. */
+uint32_t stz_structure_bake_faces(const t2s_mesh *m, int structure_size);
 /* Vertex colours (nv*3 linear) of a bake mesh for a linear texture with tiles of tile_m metres. */
 void stz_bake_colors(const t2s_mesh *bm, const t2s_image *tex, float tile_m, float *col);
 /* Element j subdivided with its chosen material (c->structure[j].material; -1: the neutral

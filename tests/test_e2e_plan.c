@@ -1,0 +1,189 @@
+/* `stylize --plan` and `batch --plan` (docs/plan.md): the table names every stage and its JSON
+ * every stage's figures; the predicted peak of a tiny demo run is within the memory goal (20 %)
+ * of what the run measures (summary.json); a heap limit below the prediction refuses the run
+ * with one line and exit 1 before its output folder exists; a two-job batch is planned. */
+#define _XOPEN_SOURCE 700
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include <cjson/cJSON.h>
+
+#include "testutil.h"
+
+static char tmp[512];
+static const char *demo = T2S_SOURCE_DIR "/assets/demo/scene.json";
+static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
+static const char *stage_names[] = {"structure", "parts", "base", "detail", "output"};
+static char out_buf[65536], err_buf[8192], args[4096];
+
+static cJSON *parse_or_fail(const char *text, const char *what)
+{
+    cJSON *j = cJSON_Parse(text);
+    if (!j) fail_msg("%s printed no JSON: %.300s", what, text);
+    return j;
+}
+
+static double number(const cJSON *o, const char *key)
+{
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, key);
+    if (!cJSON_IsNumber(v)) fail_msg("no number '%s' in the plan", key);
+    return v->valuedouble;
+}
+
+static void test_plan_table_and_json(void **state)
+{
+    (void)state;
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --plan", demo, target);
+    int rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("stylize --plan failed (%d): %s", rc, err_buf);
+    for (size_t i = 0; i < sizeof stage_names / sizeof stage_names[0]; i++) {
+        char row[64];
+        snprintf(row, sizeof row, "\n  %s ", stage_names[i]);
+        if (!strstr(out_buf, row)) fail_msg("the plan has no row for the %s stage:\n%s", stage_names[i], out_buf);
+    }
+    assert_non_null(strstr(out_buf, "\n  run "));
+    assert_non_null(strstr(out_buf, "the run fits"));
+    assert_null(strstr(out_buf, " ?")); /* calibrated: every time is a number */
+
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --plan --json", demo, target);
+    rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("stylize --plan --json failed (%d): %s", rc, err_buf);
+    cJSON *plan = parse_or_fail(out_buf, "stylize --plan --json");
+    const cJSON *stages = cJSON_GetObjectItemCaseSensitive(plan, "stages"), *st;
+    assert_int_equal(cJSON_GetArraySize(stages), 5);
+    double peak = 0, seconds = 0;
+    int i = 0;
+    cJSON_ArrayForEach(st, stages) {
+        assert_string_equal(cJSON_GetObjectItemCaseSensitive(st, "stage")->valuestring, stage_names[i]);
+        const int runs = cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(st, "runs"));
+        /* colour-only: the detail stage is skipped (detail.without_clip is false) */
+        assert_int_equal(runs, i != 3);
+        if (runs) {
+            assert_true(number(st, "peak_bytes") > 0);
+            assert_true(number(st, "seconds") > 0);
+        }
+        if (number(st, "peak_bytes") > peak) peak = number(st, "peak_bytes");
+        seconds += number(st, "seconds");
+        i++;
+    }
+    assert_float_equal(number(plan, "peak_bytes"), peak, 1);
+    assert_float_equal(number(plan, "seconds"), seconds, 1e-6 * seconds + 1e-9);
+    assert_true(number(plan, "heap_bytes") > peak);
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(plan, "fits")));
+    const cJSON *cal = cJSON_GetObjectItemCaseSensitive(plan, "calibration");
+    assert_true(number(cal, "device_seconds") > 0 && number(cal, "host_seconds") > 0);
+    /* the first plan measured the device: this one read the cache */
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(cal, "cached")));
+    cJSON_Delete(plan);
+}
+
+static void test_plan_memory_matches_a_tiny_run(void **state)
+{
+    (void)state;
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --plan --json", demo, target);
+    int rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("stylize --plan --json failed (%d): %s", rc, err_buf);
+    cJSON *plan = parse_or_fail(out_buf, "stylize --plan --json");
+    const double predicted = number(plan, "peak_bytes");
+    cJSON_Delete(plan);
+
+    char out[600];
+    snprintf(out, sizeof out, "%s/tiny", tmp);
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --out %s", demo, target, out);
+    rc = tu_run_tool("T2S_CLIP=", args, err_buf, sizeof err_buf);
+    if (rc) fail_msg("the tiny demo run failed (%d): %s", rc, err_buf);
+    cJSON *summary = tu_read_json(out, "summary.json");
+    const double measured = number(summary, "peak_device_bytes");
+    const cJSON *by_stage = cJSON_GetObjectItemCaseSensitive(summary, "peak_device_bytes_by_stage");
+    double stage_max = 0;
+    for (int i = 0; i < 5; i++) stage_max = fmax(stage_max, number(by_stage, stage_names[i]));
+    cJSON_Delete(summary);
+    assert_true(stage_max > 0 && stage_max <= measured);
+    if (fabs(predicted / measured - 1) > 0.2)
+        fail_msg("predicted peak %.1f MiB, measured %.1f MiB: off by more than 20 %%", predicted / 1048576.0,
+                 measured / 1048576.0);
+}
+
+static void test_heap_limit_refuses_before_any_output(void **state)
+{
+    (void)state;
+    char config[600], out[600];
+    snprintf(config, sizeof config, "%s/small_heap.json", tmp);
+    tu_write_text(config, "{\"plan\": {\"heap_mib\": 1}}");
+    snprintf(out, sizeof out, "%s/refused", tmp);
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --config %s --out %s", demo, target,
+             config, out);
+    int rc = tu_run_tool("T2S_CLIP=", args, err_buf, sizeof err_buf);
+    assert_int_equal(rc, 1);
+    /* one line, after the colour-only notice that opening the device without CLIP weights prints */
+    const char *line = err_buf;
+    if (!strncmp(line, "text2scene: no CLIP weights", 27)) line = strchr(line, '\n') + 1;
+    const char *nl = strchr(line, '\n');
+    if (!nl || nl[1]) fail_msg("the refusal is not one line: %s", err_buf);
+    assert_int_equal(strncmp(line, "text2scene stylize: ", 20), 0);
+    assert_non_null(strstr(err_buf, "plan.heap_mib"));
+    assert_non_null(strstr(err_buf, "scene.json"));
+    struct stat st;
+    assert_int_not_equal(stat(out, &st), 0); /* not even the folder */
+
+    /* the plan itself says so, and still exits 0 */
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --config %s --plan", demo, target,
+             config);
+    rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("stylize --plan with a small heap failed (%d): %s", rc, err_buf);
+    assert_non_null(strstr(out_buf, "does NOT fit"));
+}
+
+static void test_batch_plan_two_jobs(void **state)
+{
+    (void)state;
+    char jobs[600];
+    snprintf(jobs, sizeof jobs, "%s/jobs.json", tmp);
+    char text[2048];
+    snprintf(text, sizeof text,
+             "[{\"scene\": \"%s\", \"target\": \"%s\", \"style\": \"modern\", \"out\": \"a\"},"
+             " {\"scene\": \"%s\", \"target\": \"%s\", \"style\": \"rustic\", \"out\": \"b\","
+             "  \"config\": {\"base\": {\"iterations\": 48}}}]",
+             demo, target, demo, target);
+    tu_write_text(jobs, text);
+    snprintf(args, sizeof args, "batch %s --preset tiny --plan", jobs);
+    int rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("batch --plan failed (%d): %s", rc, err_buf);
+    assert_non_null(strstr(out_buf, "job 0 -> "));
+    assert_non_null(strstr(out_buf, "job 1 -> "));
+    assert_non_null(strstr(out_buf, "batch: 2 jobs"));
+
+    snprintf(args, sizeof args, "batch %s --preset tiny --plan --json", jobs);
+    rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("batch --plan --json failed (%d): %s", rc, err_buf);
+    cJSON *all = parse_or_fail(out_buf, "batch --plan --json");
+    const cJSON *list = cJSON_GetObjectItemCaseSensitive(all, "jobs");
+    assert_int_equal(cJSON_GetArraySize(list), 2);
+    const double s0 = number(cJSON_GetArrayItem(list, 0), "seconds"), s1 = number(cJSON_GetArrayItem(list, 1), "seconds");
+    assert_true(s1 > s0); /* twice the base stage's steps */
+    assert_float_equal(number(all, "seconds"), s0 + s1, 1e-6 * (s0 + s1));
+    cJSON_Delete(all);
+    /* nothing ran */
+    char out[700];
+    struct stat st;
+    snprintf(out, sizeof out, "%s/a", tmp);
+    assert_int_not_equal(stat(out, &st), 0);
+}
+
+int main(void)
+{
+    if (!tu_tool()) return tu_exit(0);
+    tu_tmpdir(tmp, sizeof tmp);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_plan_table_and_json),
+        cmocka_unit_test(test_plan_memory_matches_a_tiny_run),
+        cmocka_unit_test(test_heap_limit_refuses_before_any_output),
+        cmocka_unit_test(test_batch_plan_two_jobs),
+    };
+    int failed = tu_run_tests(tests, NULL, NULL);
+    tu_rmtree(tmp);
+    return tu_exit(failed);
+}
