@@ -155,7 +155,7 @@ set_tests_properties(${t2s_all_tests} PROPERTIES FIXTURES_REQUIRED t2s_test_cach
 # Slow: over about 20 s alone on the 2-core development machine (ctest -j1; docs/testing.md has
 # the measured times); ctest -LE slow, the quick set, leaves them out.
 set(T2S_SLOW_TESTS
-    test_e2e_stylize test_e2e_stylize_kill test_e2e_stylize_structure test_e2e_stylize_texture
+    test_e2e_stylize test_e2e_stylize_kill test_e2e_stylize_structure test_e2e_stylize_structure_labels test_e2e_stylize_texture
     test_e2e_stylize_viewer test_e2e_edit test_e2e_batch_cluster test_e2e_clip_default_folder
     test_deploy_slurm_array test_nn_clip_gpu_full test_nn_clip_gpu_lanes16 test_nn_ops_matmul
     test_nn_ops_matmul_lanes16 test_host_app_cli_numbers

@@ -41,6 +41,8 @@ typedef struct stz_structure_choice {
     float region_loss;   /* L_region of the pick: masked L_hist of the group's own pixels against
                             its class's region of the target; NAN when not measured (term off,
                             or no scoring pose sees the group) */
+    int band_scored;     /* 1: no scoring pose sees its group, so it was scored against the
+                            target's band alone (score: that distance, stage_structure_search.c) */
     char name[96];
     /* the element with its texture baked into vertex colours (for renders), made on first use */
     t2s_mesh baked;

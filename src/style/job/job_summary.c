@@ -102,6 +102,7 @@ t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
          * scoring pose saw the group, or stage 1 did not run) */
         if (isfinite(c->structure[i].region_loss)) cJSON_AddNumberToObject(o, "region_loss", c->structure[i].region_loss);
         else cJSON_AddNullToObject(o, "region_loss");
+        cJSON_AddStringToObject(o, "scored_by", c->structure[i].band_scored ? "band" : "renders");
         cJSON_AddItemToArray(structure, o);
     }
     cJSON_AddNumberToObject(root, "peak_device_bytes", (double)c->result->peak_device_bytes);

@@ -197,7 +197,10 @@ t2s_status t2s_report_write(const char *path, const t2s_report *r)
             put_escaped(&b, m->element);
             put(&b, "</b>: ");
             put_escaped(&b, m->material);
-            put(&b, " (score %.4f)</figcaption></figure>\n", m->score);
+            if (m->band_scored) put(&b, " (score %.4f against its band of the target alone: no scoring pose sees it)", m->score);
+            else if (isfinite(m->region_loss)) put(&b, " (score %.4f, region %.4f)", m->score, m->region_loss);
+            else put(&b, " (score %.4f)", m->score);
+            put(&b, "</figcaption></figure>\n");
         }
         put(&b, "</div>\n");
     }

@@ -9,7 +9,15 @@
 #include "core/status.h"
 #include "style/job/runlog.h"
 
-typedef struct t2s_report_material { char element[64]; char material[96]; char image[256]; float score; } t2s_report_material;
+/* score: L_struct of the pick; region_loss: its L_region (NAN: not measured); band_scored: no
+ * scoring pose saw it, so the score is its colour distance to its band of the target */
+typedef struct t2s_report_material {
+    char element[64];
+    char material[96];
+    char image[256];
+    float score, region_loss;
+    int band_scored;
+} t2s_report_material;
 typedef struct t2s_report_parts { char object[64]; char image[256]; int rounds; int counts[8]; } t2s_report_parts;
 typedef struct t2s_report_stage { char name[32]; double seconds; char detail[128]; } t2s_report_stage;
 

@@ -171,8 +171,9 @@ void stz_room_free(stz_ctx *c)
  * brick or a wood in the right hue to a plain paint in a wrong one; with the matched candidates
  * every material is tried in the target's colour, and its pattern, the region term's colour
  * spread and CLIP decide. MATCH_SHADE: the mean linear shading of wall pixels in the scene
- * poses (ambient 0.45 plus the diffuse term; 0.52-0.54 measured on the demo and the lounge). */
-#define MATCH_SHADE 0.53f
+ * poses (ambient 0.45 plus the diffuse term; the `shade` of the log's structure_choice events:
+ * 0.86 on the demo at the tiny and fast presets). */
+#define MATCH_SHADE 0.86f
 #define MATCH_GAIN_MAX 8.0f
 #define MATCH_MAX 0.85f
 static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
@@ -189,7 +190,7 @@ static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
         t2s_image band = stz_target_band(&c->target, r), small;
         double share;
         if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
-        s = stz_surface_mask(&small, mask, &share, NULL, want[r]);
+        s = stz_surface_mask(&small, r, mask, &share, NULL, want[r]);
         t2s_image_free(&small);
         /* a light target (cream paint in sunlight) is brighter than any albedo renders under the
          * scene light: keep its chromaticity, which is what the histograms compare, and bring

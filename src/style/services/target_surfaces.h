@@ -10,8 +10,8 @@
 /* Class r's band of the target (0 floor, 1 walls, 2 ceiling): a view into its pixels, not a
  * copy (the bands: services/target_surfaces.c). */
 t2s_image stz_target_band(const t2s_image *target, int r);
-/* The surface inside a band (sRGB): mask (w*h) 1 on it; *share: the part of the band kept;
- * mode_lab (may be NULL): its CIE L*a*b*; mode_rgb (may be NULL): its mean linear RGB. */
-t2s_status stz_surface_mask(const t2s_image *band, float *mask, double *share, float mode_lab[3], float mode_rgb[3]);
+/* The surface inside class r's band (sRGB): mask (w*h) 1 on it; *share: the part of the band
+ * kept; mode_lab (may be NULL): its CIE L*a*b*; mode_rgb (may be NULL): its mean linear RGB. */
+t2s_status stz_surface_mask(const t2s_image *band, int r, float *mask, double *share, float mode_lab[3], float mode_rgb[3]);
 
 #endif

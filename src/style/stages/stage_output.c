@@ -365,6 +365,8 @@ t2s_status stz_stage_output(stz_ctx *c)
         snprintf(mats[j].material, sizeof mats[j].material, "%s", c->structure[j].name);
         snprintf(mats[j].image, sizeof mats[j].image, "renders/material_%02u.png", j);
         mats[j].score = c->structure[j].score;
+        mats[j].region_loss = c->structure[j].region_loss;
+        mats[j].band_scored = c->structure[j].band_scored;
         snprintf(path, sizeof path, "%s/%s", c->out, mats[j].image);
         s = stz_output_begin(c, path, tmp, sizeof tmp);
         if (s == T2S_OK) s = t2s_image_write_png(tmp, &tex, 0);

@@ -29,6 +29,7 @@ static t2s_status restore_or_default(stz_ctx *c, int *restored)
         c->structure[j].material = -1;
         c->structure[j].score = 0;
         c->structure[j].region_loss = NAN;
+        c->structure[j].band_scored = 0;
         snprintf(c->structure[j].name, sizeof c->structure[j].name, "%s", STZ_DEFAULT_MATERIAL);
     }
     if (!t2s_ckpt_get(&c->ckpt, "structure.choice") || n == 0) return T2S_OK;
@@ -40,13 +41,19 @@ static t2s_status restore_or_default(stz_ctx *c, int *restored)
     for (uint32_t j = 0; region && j < n; j++) region[j] = NAN;
     if (s == T2S_OK && t2s_ckpt_get(&c->ckpt, "structure.region"))
         s = t2s_ckpt_read_exact(&c->ckpt, "structure.region", region, sizeof(float) * n, c->ckpt_path);
+    /* which elements were scored against their band alone (an older checkpoint has none) */
+    uint8_t *band = calloc(n, 1);
+    if (s == T2S_OK && !band) s = T2S_NOMEM("allocation");
+    if (s == T2S_OK && t2s_ckpt_get(&c->ckpt, "structure.band_scored"))
+        s = t2s_ckpt_read_exact(&c->ckpt, "structure.band_scored", band, n, c->ckpt_path);
     for (uint32_t j = 0; s == T2S_OK && j < n; j++) {
         c->structure[j].material = idx[j];
+        c->structure[j].band_scored = band[j];
         c->structure[j].score = score[j];
         c->structure[j].region_loss = region[j];
         if (idx[j] >= 0) s = stz_material_name(c, idx[j], c->structure[j].name, sizeof c->structure[j].name);
     }
-    free(idx), free(score), free(region);
+    free(idx), free(score), free(region), free(band);
     if (s == T2S_OK) *restored = 1;
     return s;
 }
@@ -60,13 +67,17 @@ t2s_status stz_stage_structure(stz_ctx *c)
     const uint32_t n = c->scene.n_structure;
     int32_t *idx = malloc(sizeof(int32_t) * n);
     float *score = malloc(sizeof(float) * n), *region = malloc(sizeof(float) * n);
-    if (!idx || !score || !region) { free(idx), free(score), free(region); return T2S_NOMEM("allocation"); }
-    for (uint32_t j = 0; j < n; j++)
+    uint8_t *band = malloc(n);
+    if (!idx || !score || !region || !band) { free(idx), free(score), free(region), free(band); return T2S_NOMEM("allocation"); }
+    for (uint32_t j = 0; j < n; j++) {
         idx[j] = c->structure[j].material, score[j] = c->structure[j].score, region[j] = c->structure[j].region_loss;
+        band[j] = (uint8_t)c->structure[j].band_scored;
+    }
     t2s_ckpt_remove_prefix(&c->ckpt, "structure.scan"); /* finished: the choices replace the scan state */
     t2s_status s = t2s_ckpt_put(&c->ckpt, "structure.choice", idx, sizeof(int32_t) * n);
     if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.score", score, sizeof(float) * n);
     if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.region", region, sizeof(float) * n);
-    free(idx), free(score), free(region);
+    if (s == T2S_OK) s = t2s_ckpt_put(&c->ckpt, "structure.band_scored", band, n);
+    free(idx), free(score), free(region), free(band);
     return s;
 }

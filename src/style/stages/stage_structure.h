@@ -6,6 +6,7 @@
 #ifndef T2S_STYLE_STAGES_STAGE_STRUCTURE_H
 #define T2S_STYLE_STAGES_STAGE_STRUCTURE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "core/status.h"
@@ -36,6 +37,23 @@ void structure_groups_free(group *g, uint32_t n);
  * seeded subset structure.candidates of it. */
 t2s_status structure_pick_candidates(const t2s_matlib *lib, const t2s_settings *S, group *g);
 
+/* ---- lightness (stage_structure_lightness.c) ---- */
+
+enum { LSTAR_BINS = 100 }; /* one bin per unit of L* */
+/* Add a pixel of CIE L* lstar with weight w to an L* histogram (LSTAR_BINS). */
+void structure_lstar_add(float *hist, float lstar, float w);
+void structure_lstar_normalise(float *hist);
+/* L_lightness: the W1 distance of two normalised L* histograms, in L* / 100. */
+double structure_lightness_loss(const float *a, const float *b);
+/* A growing list of L*a*b* colours and their median L*C*h (L*, C*, hue in degrees). */
+typedef struct structure_lab_list {
+    float *lab;
+    size_t n, cap;
+} structure_lab_list;
+t2s_status structure_lab_list_add(structure_lab_list *l, const float lin[3]);
+t2s_status structure_lab_list_lch(structure_lab_list *l, float lch[3]);
+void structure_lab_list_free(structure_lab_list *l);
+
 /* ---- the scoring set-up (stage_structure_setup.c) ---- */
 
 typedef struct search {
@@ -64,6 +82,16 @@ typedef struct search {
     double region_contrast[3]; /* the fine contrast of each band's surface (surface_contrast.h) */
     float region_lab[3][3];  /* the CIE L*a*b* of each band's surface (its dominant colour) */
     float *cand_rgb;         /* mean linear RGB of every library candidate (rank_candidates) */
+    float *cand_spread;      /* the L* standard deviation of every candidate's small render */
+    /* the lightness term (with the region term) and the record of every pick's L*C*h */
+    float lightness_w;       /* structure.lightness_weight */
+    int light_on;            /* the group being scored has a lightness term */
+    double lightness;        /* its L_lightness in the renders scored last (when light_on) */
+    float region_lhist[3][LSTAR_BINS]; /* the L* histogram of each band's surface */
+    float region_lch[3][3];  /* the median L*C*h of each band's surface */
+    int have_bands;          /* region_lab / region_lch are measured (target_regions or band_colours) */
+    float h_light[LSTAR_BINS];
+    double group_shade;      /* the group's mean linear shading in the renders (group_mask) */
     int contrast_on;         /* the group being scored has a pattern term (pattern_loss) */
     double contrast;         /* the group's, in the renders scored last (when contrast_on) */
     t2s_contrast_acc acc;
@@ -85,6 +113,9 @@ t2s_status structure_alloc_textures(search *q);
 t2s_status structure_candidate_texture(search *q, int index, int32_t *slot);
 /* Geometry, views, visibility, buffers and the recorded shade + L_hist sequence. */
 t2s_status structure_search_setup(search *q);
+/* Each band's surface colour and L*C*h without the region term's histograms (host only; once):
+ * what a group no scoring pose sees is scored against, and what the log records. */
+t2s_status structure_band_colours(search *q);
 
 /* The renders and the target are compared at one angular scale: the renders are square with a
  * 60-degree field of view (stz_scene_views); a target twice as wide as high is taken for an

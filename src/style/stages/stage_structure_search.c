@@ -125,14 +125,16 @@ static t2s_status group_mask(search *q, const group *g, double *share)
     T2S_TRY(gpu_seq_run(q->mseq));
     T2S_TRY(gpu_download(c->gpu, q->gimg, 0, q->himg, px * 12));
     T2S_TRY(gpu_download(c->gpu, q->gcov, 0, q->cov, px * 4));
-    double sum = 0;
+    double sum = 0, shade = 0;
     for (uint32_t b = 0; b < q->n_poses; b++)
         for (uint32_t p = 0; p < hw; p++) {
             float m = q->himg[(size_t)b * 3 * hw + p] > 0.35f ? q->cov[(size_t)b * hw + p] : 0.0f;
             q->mask[(size_t)b * hw + p] = m;
             sum += m;
+            shade += m * t2s_srgb_to_linear(q->himg[(size_t)b * 3 * hw + p]);
         }
     *share = sum / (double)px;
+    q->group_shade = sum > 0 ? shade / sum : NAN;
     if (!q->rhist) return T2S_OK;
     /* a group spanning classes is compared with the region of its first class (its rank) */
     T2S_TRY(gpu_upload(c->gpu, q->gregion, 0, q->region_hist + (size_t)g->rank * T2S_HIST_SIZE, T2S_HIST_SIZE * 4));
@@ -158,19 +160,28 @@ static t2s_status candidate_colours(search *q)
     const uint32_t n = t2s_matlib_count(q->lib), batch = t2s_matlib_max_batch(q->lib, SIZE) < 64 ? t2s_matlib_max_batch(q->lib, SIZE) : 64;
     const uint32_t hw = SIZE * SIZE;
     q->cand_rgb = malloc(sizeof(float) * 3 * n);
+    q->cand_spread = malloc(sizeof(float) * n);
     float *px = malloc(sizeof(float) * 3 * hw * batch);
     gpu_buf b = { 0 };
-    t2s_status s = q->cand_rgb && px ? gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b) : T2S_NOMEM("allocation");
+    t2s_status s = q->cand_rgb && q->cand_spread && px ? gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b) : T2S_NOMEM("allocation");
     for (uint32_t first = 0; s == T2S_OK && first < n; first += batch) {
         uint32_t k = n - first < batch ? n - first : batch;
         s = t2s_matlib_render_batch(q->lib, first, k, SIZE, b);
         if (s == T2S_OK) s = gpu_download(c->gpu, b, 0, px, (uint64_t)k * 3 * hw * 4);
-        for (uint32_t i = 0; s == T2S_OK && i < k; i++)
+        for (uint32_t i = 0; s == T2S_OK && i < k; i++) {
             for (int ch = 0; ch < 3; ch++) {
                 double sum = 0;
                 for (uint32_t p = 0; p < hw; p++) sum += px[((size_t)i * 3 + ch) * hw + p];
                 q->cand_rgb[3 * (first + i) + ch] = (float)(sum / hw);
             }
+            double l1 = 0, l2 = 0;
+            for (uint32_t p = 0; p < hw; p++) {
+                float lin[3] = { px[((size_t)i * 3) * hw + p], px[((size_t)i * 3 + 1) * hw + p], px[((size_t)i * 3 + 2) * hw + p] }, lab[3];
+                t2s_linear_to_lab(lin, lab);
+                l1 += lab[0], l2 += (double)lab[0] * lab[0];
+            }
+            q->cand_spread[first + i] = (float)sqrt(fmax(0.0, l2 / hw - (l1 / hw) * (l1 / hw)));
+        }
     }
     gpu_free(c->gpu, &b);
     free(px);
@@ -279,13 +290,60 @@ static t2s_status group_contrast(search *q, double *out)
     return T2S_OK;
 }
 
+/* L_lightness of the group's pixels in the renders (q->himg, q->mask) against its band's surface. */
+static double group_lightness(search *q, int rank)
+{
+    const uint32_t hw = q->size * q->size;
+    memset(q->h_light, 0, sizeof q->h_light);
+    for (uint32_t b = 0; b < q->n_poses; b++) {
+        const float *img = q->himg + (size_t)b * 3 * hw, *m = q->mask + (size_t)b * hw;
+        for (uint32_t p = 0; p < hw; p++)
+            if (m[p] > 0) structure_lstar_add(q->h_light, t2s_srgb_lstar(img[p], img[hw + p], img[2 * hw + p]), m[p]);
+    }
+    structure_lstar_normalise(q->h_light);
+    return structure_lightness_loss(q->h_light, q->region_lhist[rank]);
+}
+
+/* The median L*C*h of the group's pixels in the renders scored last (q->himg, q->mask). */
+static t2s_status group_lch(search *q, float lch[3])
+{
+    const uint32_t hw = q->size * q->size;
+    structure_lab_list list = { 0 };
+    t2s_status s = T2S_OK;
+    for (uint32_t b = 0; s == T2S_OK && b < q->n_poses; b++) {
+        const float *img = q->himg + (size_t)b * 3 * hw, *m = q->mask + (size_t)b * hw;
+        for (uint32_t p = 0; s == T2S_OK && p < hw; p++)
+            if (m[p] > 0) {
+                float lin[3] = { t2s_srgb_to_linear(img[p]), t2s_srgb_to_linear(img[hw + p]), t2s_srgb_to_linear(img[2 * hw + p]) };
+                s = structure_lab_list_add(&list, lin);
+            }
+    }
+    if (s == T2S_OK) s = structure_lab_list_lch(&list, lch);
+    structure_lab_list_free(&list);
+    return s;
+}
+
+/* The median L*C*h of a candidate's own texture (its albedo, as the swatch shows it). */
+static t2s_status swatch_lch(search *q, int index, float lch[3])
+{
+    int32_t k;
+    T2S_TRY(structure_candidate_texture(q, index, &k));
+    const t2s_image *t = &q->tex[k]; /* linear */
+    structure_lab_list list = { 0 };
+    t2s_status s = T2S_OK;
+    for (uint32_t p = 0; s == T2S_OK && p < t->w * t->h; p++) s = structure_lab_list_add(&list, t->px + 4 * (size_t)p);
+    if (s == T2S_OK) s = structure_lab_list_lch(&list, lch);
+    structure_lab_list_free(&list);
+    return s;
+}
+
 /* The score of the room as it is painted now without the region term (L_hist + 0.2 L_clip, the
  * paper's), and the group's L_region (NAN when the term is off). With the region term the
  * device histograms the group's pixels only, and the histogram of the whole renders is put
  * together here: the histogram is a sum over pixels, so the whole one is the rest's (fixed
  * while the group tries candidates, group_mask) plus the group's, each its normalised
  * histogram times its mass: H = (m_r·H_r + m_g·H_g) / (m_r + m_g). */
-static t2s_status score_room(search *q, float *global, float *region)
+static t2s_status score_room(search *q, int g_rank, float *global, float *region)
 {
     float lh;
     T2S_TRY(gpu_seq_run(q->seq));
@@ -302,6 +360,7 @@ static t2s_status score_room(search *q, float *global, float *region)
         }
         lh = (float)(sqrt(d) / sqrt(2.0));
         if (q->contrast_on) T2S_TRY(group_contrast(q, &q->contrast));
+        if (q->light_on) q->lightness = group_lightness(q, g_rank);
     } else {
         T2S_TRY(gpu_download(q->c->gpu, q->gloss, 0, &lh, 4));
     }
@@ -327,8 +386,24 @@ static double pattern_loss(const search *q, const group *g)
     return fabs(log((q->contrast + PATTERN_C0) / (q->region_contrast[g->rank] + PATTERN_C0)));
 }
 
+static void add_lch(cJSON *ev, const char *key, const float lch[3])
+{
+    const double v[3] = { round(lch[0] * 10) / 10, round(lch[1] * 10) / 10, round(lch[2] * 10) / 10 };
+    cJSON_AddItemToObject(ev, key, cJSON_CreateDoubleArray(v, 3));
+}
+
+/* How a pick was scored, for the log: "renders" (the scoring renders see the group), "band"
+ * (none does: against the target's band alone, choose_by_band) or "single" (one candidate);
+ * the median L*C*h of the pick in the renders (when seen) and of its swatch. */
+typedef struct pick_info {
+    const char *scored_by;
+    int seen_lch, swatch;
+    float render_lch[3], swatch_lch[3];
+} pick_info;
+
 /* Record the group's pick (-1: the neutral default) on every element of it, and in the log. */
-static t2s_status record_choice(search *q, const group *g, int index, float score, float region, double share)
+static t2s_status record_choice(search *q, const group *g, int index, float score, float region, double share,
+                                const pick_info *pi)
 {
     stz_ctx *c = q->c;
     for (uint32_t e = 0; e < g->n_el; e++) {
@@ -337,6 +412,7 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
         ch->material = index;
         ch->score = score;
         ch->region_loss = region;
+        ch->band_scored = !strcmp(pi->scored_by, "band");
         if (index < 0) snprintf(ch->name, sizeof ch->name, "%s", STZ_DEFAULT_MATERIAL);
         else T2S_TRY(t2s_matlib_name(q->lib, (uint32_t)index, ch->name, sizeof ch->name));
         stz_structure_reset(c, j); /* re-made from the full-size texture when next needed */
@@ -357,10 +433,19 @@ static t2s_status record_choice(search *q, const group *g, int index, float scor
             cJSON_AddNumberToObject(ev, "target_contrast", q->region_contrast[g->rank]);
             cJSON_AddNumberToObject(ev, "pattern_weight", q->pattern_w);
         }
+        if (q->light_on && isfinite(region)) {
+            cJSON_AddNumberToObject(ev, "lightness_loss", q->lightness);
+            cJSON_AddNumberToObject(ev, "lightness_weight", q->lightness_w);
+        }
+        cJSON_AddStringToObject(ev, "scored_by", pi->scored_by);
+        if (q->have_bands) add_lch(ev, "target_lch", q->region_lch[g->rank]);
+        if (pi->seen_lch) add_lch(ev, "render_lch", pi->render_lch);
+        if (pi->swatch) add_lch(ev, "swatch_lch", pi->swatch_lch);
+        if (share > 0) cJSON_AddNumberToObject(ev, "shade", q->group_shade); /* its mean linear shading in them */
         cJSON_AddNumberToObject(ev, "pixel_share", share); /* the group's share of the scoring renders */
         if (q->rhist) cJSON_AddNumberToObject(ev, "target_share", q->region_share[g->rank]); /* of its band */
         cJSON_AddNumberToObject(ev, "candidates", g->n_cand);
-        cJSON_AddBoolToObject(ev, "seen", index >= 0);
+        cJSON_AddBoolToObject(ev, "seen", share > 0);
         t2s_runlog_event(&c->log, "structure_choice", ev);
     }
     return T2S_OK;
@@ -441,6 +526,45 @@ static t2s_status restore_scan(search *q, const group *g, uint32_t n_groups, sca
     return T2S_OK;
 }
 
+/* A group no scoring pose sees (the ceiling above the few low poses of the fast preset): every
+ * candidate would score the same in the renders, and a neutral default is what a person would
+ * never choose for a room they style after a photograph (a near-black ceiling in the 3D view). It
+ * is scored against its band of the target alone: the colour distance (CIE76 / 100) of each
+ * suiting candidate's mean colour, shaded as the scene poses shade a wall (BAND_SHADE), to the band's
+ * surface colour, plus its own L* spread / 100 so that among equals the plainest wins (a pattern
+ * nobody can compare should not be guessed). All suiting candidates are tried: it costs one small
+ * render each, once per search. */
+#define BAND_SHADE 0.86f /* services/room.c's MATCH_SHADE */
+static t2s_status choose_by_band(search *q, group *g, const char *item)
+{
+    const t2s_settings *S = q->c->S;
+    T2S_TRY(structure_band_colours(q));
+    T2S_TRY(candidate_colours(q));
+    const uint32_t n_lib = t2s_matlib_count(q->lib);
+    uint32_t *all = malloc(sizeof(uint32_t) * (n_lib ? n_lib : 1));
+    if (!all) return T2S_NOMEM("allocation");
+    const uint32_t n_all = t2s_matlib_candidates(q->lib, S->structure_any_surface ? 0 : g->surfaces, 0, S->seed, all);
+    float best = INFINITY;
+    int best_i = (int)g->cand[0];
+    for (uint32_t i = 0; i < n_all; i++) {
+        float lin[3], lab[3];
+        for (int ch = 0; ch < 3; ch++) lin[ch] = q->cand_rgb[3 * all[i] + ch] * BAND_SHADE;
+        t2s_linear_to_lab(lin, lab);
+        const float score = sqrtf(lab_d2(lab, q->region_lab[g->rank])) / 100.0f + q->cand_spread[all[i]] / 100.0f;
+        if (score < best || (score == best && (int)all[i] < best_i)) best = score, best_i = (int)all[i];
+    }
+    free(all);
+    t2s_runlog_progress(&q->c->log, "structure", item, (int)g->n_cand, (int)g->n_cand, best);
+    T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
+    pick_info pi = { .scored_by = "band", .swatch = 1 };
+    T2S_TRY(swatch_lch(q, best_i, pi.swatch_lch));
+    const int light_on = q->light_on;
+    q->light_on = 0; /* no renders of it: no lightness term to log */
+    t2s_status s = record_choice(q, g, best_i, best, NAN, 0.0, &pi);
+    q->light_on = light_on;
+    return s;
+}
+
 static t2s_status choose_group(search *q, group *g, uint32_t gi, const scan_state *resume, uint32_t *scored)
 {
     char item[120];
@@ -453,27 +577,23 @@ static t2s_status choose_group(search *q, group *g, uint32_t gi, const scan_stat
      * angles, which blurs and compresses its pattern (wood grain, board joints) far more than
      * the renders' views do, so a wooden floor would lose to a plain one. */
     q->contrast_on = q->rhist && q->pattern_w > 0 && g->rank != 0;
+    q->light_on = q->rhist && q->lightness_w > 0;
     float best = INFINITY, worst = -INFINITY, best_region = NAN;
     int best_i = (int)g->cand[0];
     uint32_t k0 = 0;
     if (resume) best = resume->best, worst = resume->worst, best_region = resume->best_region, best_i = resume->best_i, k0 = resume->next;
-    if (share == 0 && g->n_cand > 1) {
-        float region; /* of no pixels: meaningless, left out */
-        T2S_TRY(paint_group(q, g, -1));
-        T2S_TRY(score_room(q, &best, &region)); /* the same for every candidate: the group is not in it */
-        t2s_runlog_progress(&q->c->log, "structure", item, (int)g->n_cand, (int)g->n_cand, best);
-        return record_choice(q, g, -1, best, NAN, share);
-    }
+    if (share == 0 && g->n_cand > 1) return choose_by_band(q, g, item);
     for (uint32_t k = k0; k < g->n_cand; k++) {
         float score, region;
         T2S_TRY(paint_group(q, g, (int)g->cand[k]));
-        T2S_TRY(score_room(q, &score, &region));
+        T2S_TRY(score_room(q, g->rank, &score, &region));
         if (share == 0) region = NAN; /* of no pixels (a lone candidate nobody sees) */
         if (isfinite(region)) {
             t2s_loss_sum sum = { 0 };
             t2s_loss_add(&sum, 1.0, score);
             t2s_loss_add(&sum, q->region_w, region);
             t2s_loss_add(&sum, q->pattern_w, pattern_loss(q, g));
+            if (q->light_on) t2s_loss_add(&sum, q->lightness_w, (float)q->lightness);
             score = t2s_loss_value(&sum);
         }
         if (score < best) best = score, best_i = (int)g->cand[k], best_region = region;
@@ -487,19 +607,28 @@ static t2s_status choose_group(search *q, group *g, uint32_t gi, const scan_stat
     }
     if (g->n_cand > 1 && worst == best) best_i = -1, best_region = NAN;
     T2S_TRY(paint_group(q, g, best_i)); /* the elements that follow see the pick */
-    if (q->contrast_on && isfinite(best_region)) { /* the pick's contrast for the log (a resumed scan did not keep it) */
+    pick_info pi = { .scored_by = g->n_cand > 1 ? "renders" : "single" };
+    if (share > 0) { /* the pick's contrast, lightness and L*C*h for the log (a resumed scan did not keep them) */
         T2S_TRY(gpu_seq_run(q->seq));
         T2S_TRY(gpu_download(q->c->gpu, q->gimg, 0, q->himg, (uint64_t)q->n_poses * q->size * q->size * 12));
-        T2S_TRY(group_contrast(q, &q->contrast));
+        if (q->contrast_on && isfinite(best_region)) T2S_TRY(group_contrast(q, &q->contrast));
+        if (q->light_on && isfinite(best_region)) q->lightness = group_lightness(q, g->rank);
+        T2S_TRY(group_lch(q, pi.render_lch));
+        pi.seen_lch = 1;
     }
-    return record_choice(q, g, best_i, best, best_region, share);
+    if (best_i >= 0) {
+        T2S_TRY(swatch_lch(q, best_i, pi.swatch_lch));
+        pi.swatch = 1;
+    }
+    return record_choice(q, g, best_i, best, best_region, share, &pi);
 }
 
 t2s_status stz_structure_search(stz_ctx *c)
 {
     const t2s_settings *S = c->S;
     search q = { .c = c, .clip = c->clip, .n_el = c->scene.n_structure, .n_poses = (uint32_t)S->structure_poses,
-                 .region_w = S->structure_region_weight, .pattern_w = S->structure_pattern_weight };
+                 .region_w = S->structure_region_weight, .pattern_w = S->structure_pattern_weight,
+                 .lightness_w = S->structure_lightness_weight };
     q.size = q.clip ? (uint32_t)q.clip->image_size : (uint32_t)S->structure_size;
     T2S_TRY(stz_room_library(c, &q.lib));
     group *g = NULL;

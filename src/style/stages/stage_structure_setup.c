@@ -109,7 +109,7 @@ void structure_search_free(search *q)
     free(q->bake), free(q->first), free(q->trial), free(q->col0), free(q->text), free(q->img), free(q->emb);
     free(q->slot), free(q->tex), free(q->tile);
     t2s_contrast_acc_free(&q->acc);
-    free(q->cand_rgb);
+    free(q->cand_rgb), free(q->cand_spread);
 }
 
 /* The small textures of the candidates, rendered when a candidate is first painted (a resumed
@@ -167,7 +167,7 @@ static t2s_status build_room(search *q, t2s_mesh *room, float **col)
     return T2S_OK;
 }
 
-static t2s_status band_contrast(search *q, const t2s_image *band, double *out)
+static t2s_status band_contrast(search *q, const t2s_image *band, int r, double *out)
 {
     const t2s_image *t = &q->c->target;
     const double aspect = (double)t->w / (double)t->h, vfov = aspect > 1.9 && aspect < 2.1 ? 180.0 : 60.0;
@@ -181,7 +181,7 @@ static t2s_status band_contrast(search *q, const t2s_image *band, double *out)
     T2S_TRY(t2s_image_resize(band, w, h, &small));
     float *l = malloc(sizeof(float) * w * h), *mask = malloc(sizeof(float) * w * h);
     double share;
-    t2s_status s = l && mask ? stz_surface_mask(&small, mask, &share, NULL, NULL) : T2S_NOMEM("allocation");
+    t2s_status s = l && mask ? stz_surface_mask(&small, r, mask, &share, NULL, NULL) : T2S_NOMEM("allocation");
     for (uint32_t p = 0; s == T2S_OK && p < w * h; p++) l[p] = t2s_srgb_lstar(small.px[4 * p], small.px[4 * p + 1], small.px[4 * p + 2]);
     t2s_contrast_acc acc = { 0 };
     if (s == T2S_OK) s = t2s_contrast_add(&acc, l, mask, w, h, contrast_radius(q->size), CONTRAST_COVER);
@@ -189,6 +189,25 @@ static t2s_status band_contrast(search *q, const t2s_image *band, double *out)
     t2s_contrast_acc_free(&acc);
     t2s_image_free(&small);
     free(l), free(mask);
+    return s;
+}
+
+/* The L* histogram and median L*C*h of the surface in band r (small: sRGB; mask: its surface). */
+static t2s_status band_lightness(const t2s_image *small, const float *mask, int r, search *q)
+{
+    structure_lab_list list = { 0 };
+    t2s_status s = T2S_OK;
+    memset(q->region_lhist[r], 0, sizeof q->region_lhist[r]);
+    for (uint32_t p = 0; s == T2S_OK && p < small->w * small->h; p++) {
+        if (!(mask[p] > 0)) continue;
+        float lin[3];
+        for (int k = 0; k < 3; k++) lin[k] = t2s_srgb_to_linear(small->px[4 * p + k]);
+        s = structure_lab_list_add(&list, lin);
+        if (s == T2S_OK) structure_lstar_add(q->region_lhist[r], list.lab[3 * (list.n - 1)], 1.0f);
+    }
+    structure_lstar_normalise(q->region_lhist[r]);
+    if (s == T2S_OK) s = structure_lab_list_lch(&list, q->region_lch[r]);
+    structure_lab_list_free(&list);
     return s;
 }
 
@@ -209,13 +228,34 @@ static t2s_status target_regions(search *q, double share[3])
         for (int y = 0; y < N; y++)
             for (int x = 0; x < N; x++)
                 for (int k = 0; k < 3; k++) planar[(k * N + y) * N + x] = small.px[4 * (y * N + x) + k];
-        s = stz_surface_mask(&small, mask, &share[r], q->region_lab[r], NULL);
+        s = stz_surface_mask(&small, r, mask, &share[r], q->region_lab[r], NULL);
+        if (s == T2S_OK) s = band_lightness(&small, mask, r, q);
         t2s_image_free(&small);
-        if (s == T2S_OK) s = band_contrast(q, &band, &q->region_contrast[r]);
+        if (s == T2S_OK) s = band_contrast(q, &band, r, &q->region_contrast[r]);
         t2s_hist_desc d = { .batch = 1, .width = N, .height = N, .pooled = 1, .has_mask = 1 };
         if (s == T2S_OK) s = t2s_hist_compute(q->c->gpu, &d, planar, mask, q->region_hist + (size_t)r * T2S_HIST_SIZE);
     }
     free(planar), free(mask);
+    if (s == T2S_OK) q->have_bands = 1;
+    return s;
+}
+
+t2s_status structure_band_colours(search *q)
+{
+    enum { N = 256 };
+    if (q->have_bands) return T2S_OK;
+    float *mask = malloc(sizeof(float) * N * N);
+    double share;
+    t2s_status s = mask ? T2S_OK : T2S_NOMEM("allocation");
+    for (int r = 0; r < 3 && s == T2S_OK; r++) {
+        t2s_image band = stz_target_band(&q->c->target, r), small;
+        if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
+        s = stz_surface_mask(&small, r, mask, &share, q->region_lab[r], NULL);
+        if (s == T2S_OK) s = band_lightness(&small, mask, r, q);
+        t2s_image_free(&small);
+    }
+    free(mask);
+    if (s == T2S_OK) q->have_bands = 1;
     return s;
 }
 
