@@ -3,8 +3,9 @@
  * of that surface in the target, measured on the target's pixels a person marked as that
  * surface, not on the tool's own estimate of it. Pass: the pick's median L* within 15 of the
  * labelled region's, and its hue within 30 degrees (LCh), or both achromatic (C* < 10). The pick
- * is measured on its own texture (the swatch the log records, swatch_lch: the material a person
- * would hold against the photograph), the region on the target's sRGB pixels.
+ * is measured as the scoring renders show it (the log's render_lch: the group's pixels, shaded as
+ * the renders shade it, against the photograph's lit pixels), and a pick no scoring pose sees on
+ * its own texture (swatch_lch); the region on the target's sRGB pixels.
  * Targets: the two shared photographs, labelled by hand in tests/data/structure_labels.json
  * (polygons in fractions of the image; studio_small_02 was not used to tune the search, lebombo
  * was), and four synthetic rooms made here, whose labels are the pixels painted as each surface:
@@ -249,13 +250,11 @@ static int check_target(const char *name, const char *target, const t2s_image *i
     for (int r = 2; r >= 0; r--) {
         lch t = region_lch(img, cls, r);
         double dh;
-        int ok = lch_match(t, picks[r].swatch, &dh);
-        printf("| %s | %s | %.0f / %.0f° (C* %.0f) | %s%s | %.0f / %.0f° (C* %.0f) | %s | %s |\n", name, class_names[r], t.l, t.h,
-               t.c, picks[r].material, strcmp(picks[r].scored_by, "band") ? "" : " (scored against its band)", picks[r].swatch.l,
-               picks[r].swatch.h, picks[r].swatch.c, picks[r].has_render ? "" : "not seen", ok ? "yes" : "**no**");
-        if (picks[r].has_render)
-            printf("#   %s in the renders: L* %.0f, h %.0f, C* %.0f\n", class_names[r], picks[r].render.l, picks[r].render.h,
-                   picks[r].render.c);
+        const lch p = picks[r].has_render ? picks[r].render : picks[r].swatch;
+        int ok = lch_match(t, p, &dh);
+        printf("| %s | %s | %.0f / %.0f° (C* %.0f) | %s%s | %.0f / %.0f° (C* %.0f)%s | %s |\n", name, class_names[r], t.l, t.h, t.c,
+               picks[r].material, strcmp(picks[r].scored_by, "band") ? "" : " (scored against its band)", p.l, p.h, p.c,
+               picks[r].has_render ? "" : " swatch", ok ? "yes" : "**no**");
         if (strstr(picks[r].material, "(default)")) fail_msg("%s: the %s kept the default material", name, class_names[r]);
         bad += !ok;
     }

@@ -25,6 +25,7 @@ static const want_row WANT[] = {
     {"structure.clip_weight", "0.2", "0.2", "0.2"},
     {"structure.region_weight", "1", "1", "1"},
     {"structure.pattern_weight", "1", "1", "1"},
+    {"structure.lightness_weight", "0", "2", "2"},
     {"structure.any_surface", "false", "false", "false"},
     {"structure.per_element", "false", "false", "false"},
     {"structure.match_colours", "true", "true", "true"},

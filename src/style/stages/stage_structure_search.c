@@ -219,15 +219,9 @@ static t2s_status rank_candidates(search *q, group *g)
         return T2S_OK;
     }
     t2s_status s = candidate_colours(q);
-    /* the group's mean shading: its white indicator render (q->himg, sRGB) over its pixels */
-    const uint32_t hw = q->size * q->size;
-    double shade = 0, cnt = 0;
-    for (uint32_t b = 0; s == T2S_OK && b < q->n_poses; b++)
-        for (uint32_t p = 0; p < hw; p++) {
-            float m = q->mask[(size_t)b * hw + p];
-            if (m > 0) shade += m * t2s_srgb_to_linear(q->himg[(size_t)b * 3 * hw + p]), cnt += m;
-        }
-    shade = cnt > 0 ? shade / cnt : 1.0;
+    /* the group's mean shading: its white indicator render over its pixels (group_mask; q->himg
+     * holds the room's render by now, whose colours would count the current look twice) */
+    const double shade = isfinite(q->group_shade) ? q->group_shade : 1.0;
     ranked *r = s == T2S_OK ? malloc(sizeof(ranked) * n_all) : NULL;
     if (s == T2S_OK && !r) s = T2S_NOMEM("allocation");
     for (uint32_t i = 0; s == T2S_OK && i < n_all; i++) {
