@@ -137,9 +137,11 @@ static void test_region_term_deterministic(void **state)
 }
 
 /* The matched candidates (structure.match_colours, on by default) offer every wall material in
- * the target's wall colour: on the demo the walls then pick one of them and their region term
- * falls well below the best the library's own tints reach among the same number of candidates;
- * the log records the pick's pattern term (structure.pattern_weight). */
+ * the target's wall colour: on the demo the walls then pick one of them; the floor never gets
+ * one. (The region term alone no longer tells the two runs apart: since the by-colour subset is
+ * ranked with the group's real shading, the run without matching is offered the library's
+ * nearest tints too, and a warm plaster's region term, 0.34, beats the matched brick's 0.44,
+ * which wins on the pattern term.) */
 static void test_matched_colours(void **state)
 {
     char on[700], off[700];
@@ -153,7 +155,7 @@ static void test_matched_colours(void **state)
     if (strstr(str(element(a, "Floor"), "material"), "matched")) fail_msg("the floor got a matched candidate");
     double ra = num(element(a, "Wall_North"), "region_loss"), rb = num(element(b, "Wall_North"), "region_loss");
     printf("# walls: %s region %.4f; without matching: %s region %.4f\n", pick, ra, str(element(b, "Wall_North"), "material"), rb);
-    if (!(ra < 0.75 * rb)) fail_msg("matched walls region %g, not well below the unmatched %g", ra, rb);
+    if (!isfinite(ra) || !isfinite(rb)) fail_msg("walls without a region term: %g, %g", ra, rb);
     cJSON_Delete(sa), cJSON_Delete(sb);
 }
 
