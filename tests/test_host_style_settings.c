@@ -16,54 +16,55 @@
 static char tmp[512];
 
 /* Every setting's value in each preset, as text (a number, true / false, or the string). */
-typedef struct { const char *key, *paper, *fast, *tiny; } want_row;
+typedef struct { const char *key, *paper, *fast, *tiny, *best; } want_row;
 static const want_row WANT[] = {
-    {"seed", "1", "1", "1"},
-    {"structure.candidates", "0", "64", "6"},
-    {"structure.poses", "20", "4", "2"},
-    {"structure.size", "224", "80", "32"},
-    {"structure.clip_weight", "0.2", "0.2", "0.2"},
-    {"structure.region_weight", "1", "1", "1"},
-    {"structure.pattern_weight", "1", "1", "1"},
-    {"structure.any_surface", "false", "false", "false"},
-    {"structure.per_element", "false", "false", "false"},
-    {"structure.match_colours", "true", "true", "true"},
-    {"parts.iterations", "300", "40", "4"},
-    {"parts.views", "4", "1", "1"},
-    {"parts.size", "224", "96", "32"},
-    {"parts.lr", "0.01", "0.03", "0.05"},
-    {"parts.merge_delta_e", "3", "3", "3"},
-    {"parts.max_rounds", "3", "2", "2"},
-    {"parts.segment_method", "katz", "katz", "katz"},
-    {"parts.segment_levels", "3", "3", "1"},
-    {"base.iterations", "500", "80", "24"},
-    {"base.views", "4", "2", "1"},
-    {"base.size", "224", "96", "64"},
-    {"base.lr", "0.01", "0.03", "0.03"},
-    {"base.scene_poses", "20", "6", "2"},
-    {"base.object_clip_weight", "0.2", "0.2", "0.2"},
-    {"base.scene_clip_weight", "0.2", "0.2", "0.2"},
-    {"base.object_hist_weight", "1", "1", "1"},
-    {"base.object_views", "1", "1", "1"},
-    {"views.fresh", "true", "true", "true"},
-    {"views.heldout", "16", "16", "16"},
-    {"detail.without_clip", "false", "false", "false"},
-    {"detail.iterations", "1500", "32", "4"},
-    {"detail.views", "1", "1", "1"},
-    {"detail.size", "224", "96", "32"},
-    {"detail.lr", "0.0005", "0.0005", "0.0005"},
-    {"detail.crops", "4", "1", "1"},
-    {"detail.crop_min_area", "0.1", "0.1", "0.1"},
-    {"detail.crop_max_area", "0.2", "0.2", "0.2"},
-    {"detail.lr_decay", "0.9", "0.9", "0.9"},
-    {"detail.lr_decay_every", "100", "100", "100"},
-    {"detail.subdivide_faces", "120000", "6000", "2000"},
-    {"detail.eigen_count", "128", "32", "8"},
-    {"detail.alpha", "0.3", "0.3", "0.3"},
-    {"detail.displacement", "false", "false", "false"},
-    {"checkpoint_every", "100", "20", "2"},
-    {"output.export", "texture", "texture", "texture"},
-    {"output.texture_size", "1024", "1024", "512"},
+    {"seed", "1", "1", "1", "1"},
+    {"structure.candidates", "0", "64", "6", "0"},
+    {"structure.poses", "20", "4", "2", "20"},
+    {"structure.size", "224", "80", "32", "224"},
+    {"structure.clip_weight", "0.2", "0.2", "0.2", "0.2"},
+    {"structure.region_weight", "0", "1", "1", "1"},
+    {"structure.pattern_weight", "0", "1", "1", "1"},
+    {"structure.any_surface", "true", "false", "false", "false"},
+    {"structure.per_element", "true", "false", "false", "false"},
+    {"structure.match_colours", "false", "true", "true", "true"},
+    {"structure.room_aware", "false", "true", "true", "true"},
+    {"parts.iterations", "300", "40", "4", "300"},
+    {"parts.views", "4", "1", "1", "4"},
+    {"parts.size", "224", "96", "32", "224"},
+    {"parts.lr", "0.01", "0.03", "0.05", "0.01"},
+    {"parts.merge_delta_e", "3", "3", "3", "3"},
+    {"parts.max_rounds", "3", "2", "2", "3"},
+    {"parts.segment_method", "katz", "katz", "katz", "katz"},
+    {"parts.segment_levels", "3", "3", "1", "3"},
+    {"base.iterations", "500", "80", "24", "500"},
+    {"base.views", "4", "2", "1", "4"},
+    {"base.size", "224", "96", "64", "224"},
+    {"base.lr", "0.01", "0.03", "0.03", "0.01"},
+    {"base.scene_poses", "20", "6", "2", "20"},
+    {"base.object_clip_weight", "0.2", "0.2", "0.2", "0.2"},
+    {"base.scene_clip_weight", "0.2", "0.2", "0.2", "0.2"},
+    {"base.object_hist_weight", "0", "1", "1", "1"},
+    {"base.object_views", "1", "1", "1", "1"},
+    {"views.fresh", "true", "true", "true", "true"},
+    {"views.heldout", "16", "16", "16", "16"},
+    {"detail.without_clip", "false", "false", "false", "false"},
+    {"detail.iterations", "1500", "32", "4", "1500"},
+    {"detail.views", "1", "1", "1", "1"},
+    {"detail.size", "224", "96", "32", "224"},
+    {"detail.lr", "0.0005", "0.0005", "0.0005", "0.0005"},
+    {"detail.crops", "4", "1", "1", "4"},
+    {"detail.crop_min_area", "0.1", "0.1", "0.1", "0.1"},
+    {"detail.crop_max_area", "0.2", "0.2", "0.2", "0.2"},
+    {"detail.lr_decay", "0.9", "0.9", "0.9", "0.9"},
+    {"detail.lr_decay_every", "100", "100", "100", "100"},
+    {"detail.subdivide_faces", "120000", "6000", "2000", "120000"},
+    {"detail.eigen_count", "128", "32", "8", "128"},
+    {"detail.alpha", "0.3", "0.3", "0.3", "0.3"},
+    {"detail.displacement", "false", "false", "false", "false"},
+    {"checkpoint_every", "100", "20", "2", "100"},
+    {"output.export", "texture", "texture", "texture", "texture"},
+    {"output.texture_size", "1024", "1024", "512", "1024"},
 };
 
 static void check_value(const char *preset, const cJSON *root, const char *key, const char *want)
@@ -86,8 +87,8 @@ static void check_value(const char *preset, const cJSON *root, const char *key, 
 static void test_presets(void **state)
 {
     (void)state;
-    const char *names[3] = {"paper", "fast", "tiny"};
-    for (int p = 0; p < 3; p++) {
+    const char *names[T2S_N_PRESETS] = {"paper", "fast", "tiny", "best"};
+    for (int p = 0; p < T2S_N_PRESETS; p++) {
         t2s_settings s;
         assert_int_equal(t2s_settings_preset(&s, names[p]), T2S_OK);
         assert_string_equal(s.preset, names[p]);
@@ -98,7 +99,8 @@ static void test_presets(void **state)
         cJSON *root = cJSON_Parse(json);
         assert_non_null(root);
         for (size_t i = 0; i < sizeof WANT / sizeof WANT[0]; i++)
-            check_value(names[p], root, WANT[i].key, p == 0 ? WANT[i].paper : p == 1 ? WANT[i].fast : WANT[i].tiny);
+            check_value(names[p], root, WANT[i].key,
+                        p == 0 ? WANT[i].paper : p == 1 ? WANT[i].fast : p == 2 ? WANT[i].tiny : WANT[i].best);
         /* and no setting without its values written out above */
         for (const cJSON *it = root->child; it; it = it->next) {
             int known = !strcmp(it->string, "preset");
@@ -137,6 +139,36 @@ static void test_presets(void **state)
     assert_true(s.seed == 1);
     assert_int_equal(t2s_settings_preset(&s, "huge"), T2S_E_USAGE);
     t2s_clear_error();
+    /* without --preset: best on a GPU device, fast on a CPU one (a run of the paper's sizes takes
+     * hours to days on lavapipe) */
+    assert_string_equal(t2s_settings_default_preset(0), "best");
+    assert_string_equal(t2s_settings_default_preset(1), "fast");
+}
+
+/* paper is the paper's method: every addition of this tool off, and best the same sizes with all
+ * of them on (the sizes are the WANT rows above; here the additions by name, so a new addition
+ * that paper keeps on fails) */
+static void test_paper_has_no_additions(void **state)
+{
+    (void)state;
+    t2s_settings p, b;
+    assert_int_equal(t2s_settings_preset(&p, "paper"), T2S_OK);
+    assert_int_equal(t2s_settings_preset(&b, "best"), T2S_OK);
+    assert_true(p.structure_region_weight == 0 && p.structure_pattern_weight == 0 && !p.structure_match_colours);
+    assert_true(p.base_object_hist_weight == 0);
+    assert_true(p.structure_any_surface && p.structure_per_element && !p.structure_room_aware);
+    assert_true(b.structure_region_weight > 0 && b.structure_pattern_weight > 0 && b.structure_match_colours);
+    assert_true(b.base_object_hist_weight > 0);
+    assert_true(!b.structure_any_surface && !b.structure_per_element && b.structure_room_aware);
+    /* the rest is the paper's */
+    b.structure_region_weight = p.structure_region_weight, b.structure_pattern_weight = p.structure_pattern_weight;
+    b.structure_match_colours = p.structure_match_colours, b.base_object_hist_weight = p.base_object_hist_weight;
+    b.structure_any_surface = p.structure_any_surface, b.structure_per_element = p.structure_per_element;
+    b.structure_room_aware = p.structure_room_aware;
+    snprintf(b.preset, sizeof b.preset, "paper");
+    char *jp = t2s_settings_to_json(&p), *jb = t2s_settings_to_json(&b);
+    assert_string_equal(jb, jp);
+    free(jp), free(jb);
 }
 
 /* A --config file with text must be refused with exactly "<path>: <...'key'...>", one line. */
@@ -299,6 +331,17 @@ static void test_cli_prints(void **state)
     assert_non_null(strstr(err, cfg));
     assert_non_null(strstr(err, "'detail.iteratons'"));
     assert_int_equal(strchr(err, '\n') - err, (long)strlen(err) - 1);
+    /* without --preset the device decides, and the settings say which preset that was */
+    assert_int_equal(tu_run_tool_out("T2S_PROFILE_KIND=cpu", "stylize --print-settings", out, sizeof out, err, sizeof err), 0);
+    assert_non_null(root = cJSON_Parse(out));
+    check_value("default on a CPU device", root, "preset", "fast");
+    check_value("default on a CPU device", root, "base.iterations", "80");
+    cJSON_Delete(root);
+    assert_int_equal(tu_run_tool_out("T2S_PROFILE_KIND=gpu", "stylize --print-settings", out, sizeof out, err, sizeof err), 0);
+    assert_non_null(root = cJSON_Parse(out));
+    check_value("default on a GPU device", root, "preset", "best");
+    check_value("default on a GPU device", root, "structure.poses", "20");
+    cJSON_Delete(root);
     assert_int_equal(tu_run_tool_out(NULL, "stylize --print-settings-table", out, sizeof out, err, sizeof err), 0);
     char *table = t2s_settings_doc_table();
     assert_string_equal(out, table);
@@ -310,6 +353,7 @@ int main(void)
     tu_tmpdir(tmp, sizeof tmp);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_presets),
+        cmocka_unit_test(test_paper_has_no_additions),
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_nested_and_preset_key),
         cmocka_unit_test(test_resume_key_settings),

@@ -26,7 +26,8 @@ static const char *usage_text =
     "       text2scene batch [JOBS.json] --print-shard [--shard i/n | --shards n]\n"
     "  JOBS.json: [{\"scene\": ..., \"target\": ..., \"style\": ..., \"seed\": N, \"out\": DIR,\n"
     "               \"preset\": NAME, \"config\": {settings}, \"materials\": DIR (all three optional)}, ...]\n"
-    "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job.\n"
+    "  Paths are relative to JOBS.json. --preset/--config give the defaults for every job (without\n"
+    "  --preset: best on a GPU device, fast on a CPU one).\n"
     "  --clip DIR: CLIP weights folder (else T2S_CLIP, else the folder tools/get-clip.sh fills,\n"
     "  ~/.local/share/text2scene/clip-vit-base-patch32); none: colour-only.\n"
     "  --clip-fp16 keeps CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1).\n"
@@ -123,7 +124,7 @@ static void print_table(const batch_job *jobs, int n, const batch_shard *sh)
 
 int cmd_batch(int argc, char **argv)
 {
-    const char *clip = NULL, *preset = "paper", *config = NULL, *shard_opt = NULL, *shards_opt = NULL,
+    const char *clip = NULL, *preset = NULL, *config = NULL, *shard_opt = NULL, *shards_opt = NULL,
                *stale_opt = NULL, *summary = NULL;
     int clip_fp16 = 0, print = 0, collect = 0, resume = 0, fresh = 0;
     app_opt opts[] = {{"clip", 1, &clip}, {"preset", 1, &preset}, {"config", 1, &config},
@@ -146,6 +147,7 @@ int cmd_batch(int argc, char **argv)
     t2s_status s = collect ? T2S_OK : batch_shard_infer(shard_opt, shards_opt, &shard);
     if (s != T2S_OK) return app_fail("batch", s);
     t2s_settings defaults;
+    if (!preset && (s = app_default_preset(NULL, "batch", !collect && !print, &preset)) != T2S_OK) return app_fail("batch", s);
     if ((s = t2s_settings_preset(&defaults, preset)) == T2S_OK && config) s = t2s_settings_apply_file(&defaults, config);
     if (s != T2S_OK) return app_fail("batch", s);
     batch_job *jobs = NULL;

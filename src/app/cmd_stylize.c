@@ -23,7 +23,8 @@ static const char *usage_format =
     "                        puts it); without weights text guidance is off: a colour-only mode\n"
     "                        (docs/stylize.md)\n"
     "  --clip-fp16           keep CLIP's linear weights in fp16 on the device (or T2S_CLIP_FP16=1)\n"
-    "  --preset NAME         paper | fast | tiny (default paper)\n"
+    "  --preset NAME         paper (the paper's method) | fast | tiny | best (the paper's sizes with\n"
+    "                        this tool's additions); default: best on a GPU device, fast on a CPU one\n"
     "  --config FILE         JSON overrides of any setting (keys and presets: docs/stylize.md)\n"
     "  --seed N              random seed (default 1)\n"
     "  --stages LIST         comma-separated subset of %s\n"
@@ -41,9 +42,37 @@ static const char *usage_format =
     "                        exit; SCENE, --target and --style are not needed\n"
     "  --print-settings-table  print every setting as the Markdown table of docs/stylize.md and exit\n";
 
+/* The settings the options give, over preset NAME; 0 or the exit code of the refusal. */
+static int make_settings(const char *preset, const char *config, const char *seed, const char *stages, int displacement,
+                         const char *export_mode, const char *texture_size, t2s_settings *out)
+{
+    t2s_status s = t2s_settings_preset(out, preset);
+    if (s != T2S_OK) return app_fail("stylize", s);
+    if (config && (s = t2s_settings_apply_file(out, config)) != T2S_OK) return app_fail("stylize", s);
+    if (seed) {
+        if (!app_parse_u64(seed, UINT64_MAX, &out->seed))
+            return app_usage_error("stylize", "--seed needs a non-negative whole number, not '%s'", seed);
+    }
+    if (stages && (s = t2s_settings_parse_stages(stages, &out->stages_mask)) != T2S_OK)
+        return app_fail("stylize", s);
+    if (displacement) out->displacement = 1;
+    if (export_mode) {
+        if (strcmp(export_mode, "texture") && strcmp(export_mode, "vertex"))
+            return app_usage_error("stylize", "--export must be texture or vertex, not '%s'", export_mode);
+        snprintf(out->export_mode, sizeof out->export_mode, "%s", export_mode);
+    }
+    if (texture_size) {
+        uint32_t v;
+        if (!app_parse_u32_range(texture_size, 512, 4096, &v))
+            return app_usage_error("stylize", "--texture-size needs a whole number in 512..4096, not '%s'", texture_size);
+        out->texture_size = (int)v;
+    }
+    return 0;
+}
+
 int cmd_stylize(int argc, char **argv)
 {
-    const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = "paper", *config = NULL,
+    const char *target = NULL, *style = NULL, *out = NULL, *clip = NULL, *preset = NULL, *config = NULL,
                *seed = NULL, *stages = NULL, *materials = NULL,
                *export_mode = NULL, *texture_size = NULL, *lock_stale = NULL;
     int resume = 0, displacement = 0, label_from_names = 0, clip_fp16 = 0, print_settings = 0, print_table = 0;
@@ -78,28 +107,19 @@ int cmd_stylize(int argc, char **argv)
 
     t2s_job job = {.scene = n_pos ? pos[0] : NULL, .target = target, .style = style, .materials_dir = materials,
                    .resume = resume, .label_from_names = label_from_names};
-    t2s_status s = t2s_settings_preset(&job.settings, preset);
-    if (s != T2S_OK) return app_fail("stylize", s);
-    if (config && (s = t2s_settings_apply_file(&job.settings, config)) != T2S_OK) return app_fail("stylize", s);
-    if (seed) {
-        if (!app_parse_u64(seed, UINT64_MAX, &job.settings.seed))
-            return app_usage_error("stylize", "--seed needs a non-negative whole number, not '%s'", seed);
-    }
-    if (stages && (s = t2s_settings_parse_stages(stages, &job.settings.stages_mask)) != T2S_OK)
-        return app_fail("stylize", s);
-    if (displacement) job.settings.displacement = 1;
-    if (export_mode) {
-        if (strcmp(export_mode, "texture") && strcmp(export_mode, "vertex"))
-            return app_usage_error("stylize", "--export must be texture or vertex, not '%s'", export_mode);
-        snprintf(job.settings.export_mode, sizeof job.settings.export_mode, "%s", export_mode);
-    }
-    if (texture_size) {
-        uint32_t v;
-        if (!app_parse_u32_range(texture_size, 512, 4096, &v))
-            return app_usage_error("stylize", "--texture-size needs a whole number in 512..4096, not '%s'", texture_size);
-        job.settings.texture_size = (int)v;
-    }
+    /* without --preset the options are checked against best first, so a bad config is refused
+     * before the device opens; the device's default then applies */
+    rc = make_settings(preset ? preset : "best", config, seed, stages, displacement, export_mode, texture_size,
+                       &job.settings);
+    if (rc) return rc;
     if (print_settings) {
+        if (!preset) {
+            const char *def;
+            t2s_status s = app_default_preset(NULL, "stylize", 0, &def);
+            if (s != T2S_OK) return app_fail("stylize", s);
+            if ((rc = make_settings(def, config, seed, stages, displacement, export_mode, texture_size, &job.settings)))
+                return rc;
+        }
         char *json = t2s_settings_to_json(&job.settings);
         if (!json) return app_fail("stylize", T2S_NOMEM("settings JSON"));
         printf("%s\n", json);
@@ -127,7 +147,19 @@ int cmd_stylize(int argc, char **argv)
     app_clip_location clip_loc;
     t2s_shared shared = {.clip_dir = app_clip_for_run(clip, &clip_loc), .clip_fp16 = clip_fp16, .progress = app_progress_cb,
                          .progress_user = &progress, .interrupted = app_interrupt_flag()};
-    if ((s = app_open_shared(&shared)) != T2S_OK) return app_fail("stylize", s);
+    t2s_status s = app_open_shared(&shared);
+    if (s != T2S_OK) return app_fail("stylize", s);
+    if (!preset) {
+        const char *def;
+        s = app_default_preset(shared.gpu, "stylize", 0, &def);
+        if (s == T2S_OK) rc = make_settings(def, config, seed, stages, displacement, export_mode, texture_size, &job.settings);
+        /* a config's "preset" key chose instead: nothing to say */
+        if (s == T2S_OK && !rc && !strcmp(job.settings.preset, def)) s = app_default_preset(shared.gpu, "stylize", 1, &def);
+        if (s != T2S_OK || rc) {
+            app_close_shared(&shared);
+            return rc ? rc : app_fail("stylize", s);
+        }
+    }
     t2s_job_result result;
     s = t2s_stylize(&shared, &job, &result);
     app_progress_done(&progress);

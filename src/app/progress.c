@@ -196,6 +196,20 @@ void app_interrupt_print_resume(void)
     if (resume_len) say(resume_line, resume_len);
 }
 
+t2s_status app_default_preset(gpu_ctx *gpu, const char *cmd, int say, const char **out)
+{
+    gpu_ctx *own = NULL;
+    if (!gpu) T2S_TRY(gpu_create(NULL, &own));
+    const gpu_profile *p = gpu_get_profile(gpu ? gpu : own);
+    *out = t2s_settings_default_preset(p->is_cpu);
+    if (say)
+        fprintf(stderr, "text2scene %s: preset %s, the default on a %s device (%s%s; --preset paper|fast|tiny|best "
+                        "chooses)\n", cmd, *out, p->is_cpu ? "CPU" : "GPU", p->device_name,
+                p->profile_forced ? ", T2S_PROFILE_KIND" : "");
+    gpu_destroy(own);
+    return T2S_OK;
+}
+
 t2s_status app_open_shared(t2s_shared *shared)
 {
     T2S_TRY(gpu_create(NULL, &shared->gpu));

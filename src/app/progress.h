@@ -37,6 +37,10 @@ void app_interrupt_print_resume(void);
 /* Create the device and load CLIP from shared->clip_dir (NULL: colour-guided only, said once on
  * stderr). */
 t2s_status app_open_shared(t2s_shared *shared);
+/* The preset of a run without --preset (t2s_settings_default_preset: best on a GPU device, fast on
+ * a CPU device) by gpu's profile, or by a device opened for the question when gpu is NULL.
+ * say: print the one line that says which applied and why (cmd: "stylize", "batch"). */
+t2s_status app_default_preset(gpu_ctx *gpu, const char *cmd, int say, const char **out);
 /* Returns EXIT_FAIL when the validation layer reported anything (T2S_VALIDATE=1). */
 int app_close_shared(t2s_shared *shared);
 

@@ -37,7 +37,7 @@ typedef struct field {
 #define CHK_ABOVE_UPTO(a, b) {C_ABOVE_UPTO, (a), (b), NULL}
 #define CHK_ONE_OF(words) {C_ONE_OF, 0, 0, (words)}
 static const field fields[] = {
-#define T2S_SETTING(key, type, member, paper, fast, tiny, resume, check, doc)                                        \
+#define T2S_SETTING(key, type, member, paper, fast, tiny, best, resume, check, doc)                                  \
     {key, T_##type, offsetof(t2s_settings, member), sizeof(((t2s_settings *)0)->member), KEYED_##resume, CHK_##check, \
      doc},
 #include "style/settings.def"
@@ -45,7 +45,9 @@ static const field fields[] = {
 };
 #define N_FIELDS (sizeof fields / sizeof fields[0])
 
-/* The presets' values (settings.def's paper, fast and tiny columns). */
+/* The presets' values (settings.def's paper, fast, tiny and best columns), in the columns' order. */
+static const char *const PRESET_NAMES[T2S_N_PRESETS] = {"paper", "fast", "tiny", "best"};
+
 #define SET_INT(m, v) ((m) = (v))
 #define SET_U64(m, v) ((m) = (v))
 #define SET_FLOAT(m, v) ((m) = (v))
@@ -54,21 +56,22 @@ static const field fields[] = {
 
 t2s_status t2s_settings_preset(t2s_settings *s, const char *name)
 {
-    static const char *const names[3] = {"paper", "fast", "tiny"};
     int which = -1;
-    for (int i = 0; i < 3; i++)
-        if (!strcmp(name, names[i])) which = i;
+    for (int i = 0; i < T2S_N_PRESETS; i++)
+        if (!strcmp(name, PRESET_NAMES[i])) which = i;
     memset(s, 0, sizeof *s);
     snprintf(s->preset, sizeof s->preset, "%s", name);
     const int w = which < 0 ? 0 : which; /* an unknown name is refused; the struct holds paper's */
-#define T2S_SETTING(key, type, member, paper, fast, tiny, ...) \
-    SET_##type(s->member, w == 0 ? (paper) : w == 1 ? (fast) : (tiny));
+#define T2S_SETTING(key, type, member, paper, fast, tiny, best, ...) \
+    SET_##type(s->member, w == 0 ? (paper) : w == 1 ? (fast) : w == 2 ? (tiny) : (best));
 #include "style/settings.def"
 #undef T2S_SETTING
     s->stages_mask = T2S_STAGE_ALL;
-    if (which < 0) return t2s_fail(T2S_E_USAGE, "unknown preset '%s' (paper, fast or tiny)", name);
+    if (which < 0) return t2s_fail(T2S_E_USAGE, "unknown preset '%s' (paper, fast, tiny or best)", name);
     return T2S_OK;
 }
+
+const char *t2s_settings_default_preset(int device_is_cpu) { return device_is_cpu ? "fast" : "best"; }
 
 static const field *find_field(const char *key)
 {
@@ -364,13 +367,15 @@ char *t2s_settings_doc_table(void)
 {
     static const char *const type_names[] = {[T_INT] = "integer", [T_U64] = "integer", [T_FLOAT] = "number",
                                              [T_BOOL] = "true / false", [T_STR8] = "string"};
-    t2s_settings preset[3];
-    if (t2s_settings_preset(&preset[0], "paper") != T2S_OK || t2s_settings_preset(&preset[1], "fast") != T2S_OK ||
-        t2s_settings_preset(&preset[2], "tiny") != T2S_OK)
-        return NULL;
+    t2s_settings preset[T2S_N_PRESETS];
+    for (int k = 0; k < T2S_N_PRESETS; k++)
+        if (t2s_settings_preset(&preset[k], PRESET_NAMES[k]) != T2S_OK) return NULL;
     text t = {0};
-    put(&t, "| key | type | paper | fast | tiny | allowed | resume key | what |\n");
-    put(&t, "|---|---|---|---|---|---|---|---|\n");
+    put(&t, "| key | type |");
+    for (int k = 0; k < T2S_N_PRESETS; k++) put(&t, " %s |", PRESET_NAMES[k]);
+    put(&t, " allowed | resume key | what |\n|---|---|");
+    for (int k = 0; k < T2S_N_PRESETS; k++) put(&t, "---|");
+    put(&t, "---|---|---|\n");
     /* grouped by section (the part before the first '.'), sections and rows in settings.def's order */
     for (size_t i = 0; i < N_FIELDS; i++) {
         const size_t ni = section_len(fields[i].key);
@@ -382,7 +387,7 @@ char *t2s_settings_doc_table(void)
             const field *f = &fields[j];
             if (section_len(f->key) != ni || strncmp(f->key, fields[i].key, ni)) continue;
             put(&t, "| `%s` | %s |", f->key, type_names[f->type]);
-            for (int k = 0; k < 3; k++) {
+            for (int k = 0; k < T2S_N_PRESETS; k++) {
                 put(&t, " ");
                 put_value(&t, f, &preset[k]);
                 put(&t, " |");

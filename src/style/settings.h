@@ -1,7 +1,8 @@
-/* Every knob of `text2scene stylize`, with the presets (paper, fast, tiny) and JSON overrides;
- * the settings themselves are the rows of style/settings.def. The paper preset follows
- * Text2Scene (CVPR 2023; docs/stylize.md audits it); fast is sized so the built-in demo finishes on a
- * 2-core CPU with lavapipe in minutes; tiny is for tests. */
+/* Every knob of `text2scene stylize`, with the presets (paper, fast, tiny, best) and JSON
+ * overrides; the settings themselves are the rows of style/settings.def. The paper preset is
+ * Text2Scene's method (CVPR 2023; docs/stylize.md audits it), none of this tool's additions; fast
+ * is sized so the built-in demo finishes on a 2-core CPU with lavapipe in minutes; tiny is for
+ * tests; best is the paper's sizes with the additions. */
 #ifndef T2S_STYLE_SETTINGS_H
 #define T2S_STYLE_SETTINGS_H
 
@@ -62,8 +63,13 @@ enum {
 /* The name of stage i (T2S_STAGE_I_*): "structure", ..., "output". */
 const char *t2s_stage_name(int i);
 
-/* Fill s with a preset: "paper", "fast" or "tiny". */
+/* The presets, settings.def's value columns. */
+enum { T2S_N_PRESETS = 4 };
+/* Fill s with a preset: "paper", "fast", "tiny" or "best". */
 t2s_status t2s_settings_preset(t2s_settings *s, const char *name);
+/* The preset a run takes without --preset: "best" on a GPU device, "fast" on a CPU device (the
+ * device profile's is_cpu: a run at the paper's sizes takes hours to days on lavapipe). */
+const char *t2s_settings_default_preset(int device_is_cpu);
 /* Apply overrides from a JSON object (same keys as t2s_settings_to_json writes); unknown keys
  * and wrong types are errors naming the file and key. */
 t2s_status t2s_settings_apply_json(t2s_settings *s, const char *json_text, const char *what);
@@ -79,7 +85,7 @@ char *t2s_settings_to_json(const t2s_settings *s);
 /* The same with every output-only setting (settings.def's RESUME column OUTPUT) zeroed: what the
  * resume key hashes, so two runs that differ only in how they export are the same job. */
 char *t2s_settings_resume_json(const t2s_settings *s);
-/* A malloc'd Markdown table of every setting (key, type, the three presets' values, what the
+/* A malloc'd Markdown table of every setting (key, type, the presets' values, what the
  * reader allows, whether it enters the resume key, what it means), the one in docs/stylize.md;
  * NULL when out of memory. */
 char *t2s_settings_doc_table(void);
