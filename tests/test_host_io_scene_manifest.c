@@ -13,6 +13,7 @@
 
 #include "core/fs.h"
 #include "core/status.h"
+#include "io/room_type.h"
 #include "io/scene.h"
 
 static char tmp[4096];
@@ -263,6 +264,61 @@ static void test_up_z(void **state)
     t2s_scene_free(&s);
 }
 
+/* The room type: the manifest's "room" (a name or one of its words), else the first room word of
+ * the scene_text the file gives, never of the "a bedroom" default; a "room" naming no type is
+ * kept for the message and not overruled by the text. */
+static void test_room_type(void **state)
+{
+    (void)state;
+    static const struct { const char *keys, *room, *from; } cases[] = {
+        {"\"room\": \"kitchen\", \"scene_text\": \"a bedroom\"", "kitchen", "room"},
+        {"\"room\": \" Living Room \"", "living room", "room"},
+        {"\"room\": \"lounge\"", "living room", "room"},
+        {"\"scene_text\": \"a cosy lounge with a fireplace\"", "living room", "scene_text"},
+        {"\"scene_text\": \"a long hallway, then a bathroom\"", "hall", "scene_text"},
+        {"\"scene_text\": \"a Scandinavian dining area\"", "dining room", "scene_text"},
+        {"\"scene_text\": \"a bedroom\"", "bedroom", "scene_text"},
+        {"\"scene_text\": \"bedrooms? no: a studio with a den-like corner\"", "living room", "scene_text"},
+        {"\"scene_text\": \"a concert hall\"", "hall", "scene_text"},
+        {"\"scene_text\": \"a warm room\"", NULL, NULL},
+        {"\"scene_text\": \"a bathtub\"", NULL, NULL}, /* whole words only */
+        {"\"name\": \"no text\"", NULL, NULL},      /* the default "a bedroom" names no room */
+        {"\"room\": \"garage\", \"scene_text\": \"a kitchen\"", NULL, NULL},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char text[512];
+        snprintf(text, sizeof text, "{%s, \"objects\": [{\"id\": \"a\", \"mesh\": \"tetra.obj\", \"class\": \"box\"}]}",
+                 cases[i].keys);
+        put("room.json", text);
+        t2s_scene s;
+        if (t2s_scene_load(at("room.json"), NULL, &s) != T2S_OK) fail_msg("%s: %s", text, t2s_last_error());
+        if (!cases[i].room) {
+            if (s.room_from) fail_msg("%s: room %s from %s, want none", text, t2s_room_type_name(s.room), s.room_from);
+        } else {
+            if (!s.room_from) fail_msg("%s: no room, want %s", text, cases[i].room);
+            assert_string_equal(t2s_room_type_name(s.room), cases[i].room);
+            assert_string_equal(s.room_from, cases[i].from);
+        }
+        if (strstr(cases[i].keys, "garage")) assert_string_equal(s.room_key, "garage");
+        t2s_scene_free(&s);
+    }
+    /* --scene-text style options count as given text */
+    t2s_scene_opts o = {.scene_text = "an office"};
+    put("room.json", "{\"objects\": [{\"id\": \"a\", \"mesh\": \"tetra.obj\", \"class\": \"box\"}]}");
+    t2s_scene s;
+    assert_int_equal(t2s_scene_load(at("room.json"), &o, &s), T2S_OK);
+    assert_string_equal(s.room_from, "scene_text");
+    assert_int_equal(s.room, T2S_ROOM_OFFICE);
+    t2s_scene_free(&s);
+    /* the table's words */
+    assert_int_equal(t2s_room_type_parse("WC"), T2S_ROOM_BATHROOM);
+    assert_int_equal(t2s_room_type_parse("dining"), T2S_ROOM_DINING);
+    assert_int_equal(t2s_room_type_parse("living"), T2S_ROOM_UNKNOWN);
+    assert_int_equal(t2s_room_type_parse(""), T2S_ROOM_UNKNOWN);
+    assert_int_equal(t2s_room_type_in_text(NULL), T2S_ROOM_UNKNOWN);
+    assert_null(t2s_room_type_name(T2S_N_ROOM_TYPES));
+}
+
 static void test_structure_globs(void **state)
 {
     (void)state;
@@ -450,7 +506,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_euler_order),     cmocka_unit_test(test_trs_order),
         cmocka_unit_test(test_quat_and_matrix), cmocka_unit_test(test_bad_transforms),
-        cmocka_unit_test(test_load_objects),    cmocka_unit_test(test_up_z),
+        cmocka_unit_test(test_load_objects),    cmocka_unit_test(test_up_z),            cmocka_unit_test(test_room_type),
         cmocka_unit_test(test_structure_globs), cmocka_unit_test(test_structure_groups), cmocka_unit_test(test_errors),
         cmocka_unit_test(test_obj_names_and_paths), cmocka_unit_test(test_not_a_scene),
         cmocka_unit_test(test_off_object_is_one_part),

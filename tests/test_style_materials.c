@@ -338,6 +338,77 @@ static void test_surface_table(void **state)
     t2s_matlib_destroy(lib);
 }
 
+/* The rooms column, written out again here (per family: floor, wall, ceiling), so a change of
+ * the table fails: what a person furnishing the room would put there. */
+#define ANY T2S_ROOMS_ALL
+#define BUT(m) (T2S_ROOMS_ALL & ~(uint32_t)(m))
+#define R(id) T2S_ROOM_BIT(id)
+static const uint32_t WANT_ROOMS[T2S_MAT_FAMILIES][3] = {
+    [T2S_MAT_PLANKS] = { ANY, ANY, ANY },  [T2S_MAT_PARQUET] = { BUT(R(BATHROOM)), ANY, ANY },
+    [T2S_MAT_TILES] = { ANY, R(KITCHEN) | R(BATHROOM), ANY },
+    [T2S_MAT_MARBLE] = { ANY, ANY, ANY },  [T2S_MAT_PLASTER] = { ANY, ANY, ANY },
+    [T2S_MAT_STRIPES] = { ANY, BUT(R(KITCHEN) | R(BATHROOM)), ANY },
+    [T2S_MAT_DAMASK] = { ANY, BUT(R(KITCHEN) | R(BATHROOM)), ANY },
+    [T2S_MAT_BRICK] = { ANY, ANY, ANY },   [T2S_MAT_CONCRETE] = { ANY, ANY, ANY },
+    [T2S_MAT_CARPET] = { BUT(R(KITCHEN) | R(BATHROOM)), ANY, ANY },
+    [T2S_MAT_FABRIC] = { ANY, BUT(R(KITCHEN) | R(BATHROOM)), ANY },
+    [T2S_MAT_STONE] = { ANY, ANY, ANY },   [T2S_MAT_TERRAZZO] = { ANY, ANY, ANY },
+};
+
+static void test_room_table(void **state)
+{
+    for (uint32_t f = 0; f < T2S_MAT_FAMILIES; f++)
+        for (int k = 0; k < 3; k++)
+            if (t2s_mat_family_rooms(f, 1u << k) != WANT_ROOMS[f][k])
+                fail_msg("%s on %s: rooms %#x, want %#x", t2s_matlib_family_name(f), t2s_mat_surface_name(1u << k),
+                         t2s_mat_family_rooms(f, 1u << k), WANT_ROOMS[f][k]);
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, NULL, 7, &lib), T2S_OK);
+    const uint32_t total = t2s_matlib_count(lib);
+    uint32_t *a = malloc(sizeof(uint32_t) * total);
+    /* every room type has something for every surface, and each candidate set is the class set
+     * less what the room rules out */
+    for (int room = 0; room < T2S_N_ROOM_TYPES; room++)
+        for (uint32_t surf = F; surf <= C; surf <<= 1) {
+            uint32_t n = t2s_matlib_candidates_in_room(lib, surf, room, 0, 1, a), want = 0;
+            for (uint32_t i = 0; i < total; i++) {
+                t2s_mat_info in;
+                t2s_matlib_info(lib, i, &in);
+                want += t2s_matlib_suits(lib, i, surf) && (WANT_ROOMS[in.family][surf >> 1] >> room & 1);
+            }
+            assert_int_equal(n, want);
+            assert_true(n > 0);
+            for (uint32_t k = 0; k < n; k++) assert_true(t2s_matlib_suits_room(lib, a[k], surf, room));
+        }
+    /* a living room's walls never take tiles (the seeded subsets neither), a bathroom's do */
+    for (int limit = 0; limit <= 64; limit += 64) {
+        uint32_t n = t2s_matlib_candidates_in_room(lib, W, T2S_ROOM_LIVING, limit, 1, a), tiles = 0;
+        for (uint32_t k = 0; k < n; k++) {
+            t2s_mat_info in;
+            t2s_matlib_info(lib, a[k], &in);
+            tiles += in.family == T2S_MAT_TILES;
+        }
+        assert_int_equal(tiles, 0);
+    }
+    assert_true(t2s_matlib_suits_room(lib, T2S_MAT_TILES, W, T2S_ROOM_BATHROOM));
+    assert_false(t2s_matlib_suits_room(lib, T2S_MAT_TILES, W, T2S_ROOM_LIVING));
+    assert_true(t2s_matlib_suits_room(lib, T2S_MAT_TILES, F, T2S_ROOM_LIVING));
+    assert_false(t2s_matlib_suits_room(lib, T2S_MAT_CARPET, F, T2S_ROOM_KITCHEN));
+    /* a floor-and-wall group in a living room: tiles suit both surfaces but not its walls */
+    assert_false(t2s_matlib_suits_room(lib, T2S_MAT_TILES, F | W, T2S_ROOM_LIVING));
+    /* an unknown room type: the class rules alone, the same draw as before */
+    uint32_t *b = malloc(sizeof(uint32_t) * total);
+    uint32_t na = t2s_matlib_candidates_in_room(lib, W, T2S_ROOM_UNKNOWN, 64, 1, a), nb = t2s_matlib_candidates(lib, W, 64, 1, b);
+    assert_int_equal(na, nb);
+    assert_memory_equal(a, b, na * sizeof(uint32_t));
+    assert_int_equal(t2s_matlib_rooms(lib, total, W), 0);
+    free(a), free(b);
+    t2s_matlib_destroy(lib);
+}
+#undef ANY
+#undef BUT
+#undef R
+
 /* Every entry of a candidate set suits `surfaces`, and no index repeats. */
 static void check_candidates(const t2s_matlib *lib, const uint32_t *cand, uint32_t n, uint32_t surfaces)
 {
@@ -416,7 +487,8 @@ static void test_user_surfaces(void **state)
     for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) write_solid(dir, files[i], 8, 8, grey);
     t2s_path_join(path, sizeof path, dir, "materials.json");
     tu_write_text(path, "{\"plain.png\": {\"surfaces\": [\"ceiling\"]},\n"
-                        " \"floor_tile.png\": {\"surfaces\": [\"Wall\", \"floor\"]}}\n");
+                        " \"floor_tile.png\": {\"surfaces\": [\"Wall\", \"floor\"], \"rooms\": [\"kitchen\", \"WC\"]},\n"
+                        " \"floor_oak_1.5m.png\": {\"rooms\": [\"living room\", \"bedroom\"]}}\n");
     t2s_matlib *lib;
     assert_int_equal(t2s_matlib_create(tu_gpu, dir, 1, &lib), T2S_OK);
     assert_int_equal(t2s_matlib_user_count(lib), 6);
@@ -426,6 +498,19 @@ static void test_user_surfaces(void **state)
     assert_int_equal(user_surfaces(lib, "wallpaper_roses"), T2S_SURF_ALL); /* "wallpaper" is no token */
     assert_int_equal(user_surfaces(lib, "plain"), C);               /* the sidecar */
     assert_int_equal(user_surfaces(lib, "floor_tile"), F | W);      /* the sidecar wins over the name */
+    /* "rooms": those room types on every surface of the image (its variants and tints too); none given: every room */
+    for (uint32_t i = 0; i < t2s_matlib_count(lib); i++) {
+        t2s_mat_info in2;
+        t2s_matlib_info(lib, i, &in2);
+        if (in2.source < T2S_MAT_FAMILIES) continue;
+        char name[200];
+        t2s_matlib_name(lib, in2.source, name, sizeof name);
+        uint32_t want = !strncmp(name, "floor_tile ", 11) ? T2S_ROOM_BIT(KITCHEN) | T2S_ROOM_BIT(BATHROOM)
+                        : !strncmp(name, "floor_oak_1.5m ", 15) ? T2S_ROOM_BIT(LIVING) | T2S_ROOM_BIT(BEDROOM)
+                                                                : T2S_ROOMS_ALL;
+        assert_int_equal(t2s_matlib_rooms(lib, i, F), want);
+        assert_int_equal(t2s_matlib_rooms(lib, i, W), want);
+    }
     t2s_mat_info in;
     for (uint32_t i = 0; i < t2s_matlib_count(lib); i++) {
         assert_int_equal(t2s_matlib_info(lib, i, &in), T2S_OK);
@@ -471,7 +556,10 @@ static void test_sidecar_errors(void **state)
     expect_sidecar_error(dir, "{\"b.png\": {\"surfaces\": [\"floor\"]}}", "\"b.png\": no such texture image in the folder");
     expect_sidecar_error(dir, "{\"a.png\": [\"floor\"]}", "\"a.png\": must be an object");
     expect_sidecar_error(dir, "{\"a.png\": {\"surface\": [\"floor\"]}}", "\"a.png\": unknown key \"surface\"");
-    expect_sidecar_error(dir, "{\"a.png\": {}}", "\"a.png\": missing \"surfaces\"");
+    expect_sidecar_error(dir, "{\"a.png\": {}}", "\"a.png\": missing \"surfaces\" (or \"rooms\")");
+    expect_sidecar_error(dir, "{\"a.png\": {\"rooms\": []}}", "\"a.png\": \"rooms\" must be a non-empty array of room types");
+    expect_sidecar_error(dir, "{\"a.png\": {\"rooms\": [\"kitchen\", \"garage\"]}}",
+                         "\"a.png\": rooms[1]: must be one of \"bedroom\", \"living room\"");
     expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": []}}", "\"a.png\": \"surfaces\" must be a non-empty array");
     expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": \"floor\"}}", "\"a.png\": \"surfaces\" must be a non-empty array");
     expect_sidecar_error(dir, "{\"a.png\": {\"surfaces\": [\"wall\", \"roof\"]}}",
@@ -538,7 +626,8 @@ int main(void)
         cmocka_unit_test(test_enumeration), cmocka_unit_test(test_tileable),
         cmocka_unit_test(test_deterministic), cmocka_unit_test(test_brick_reference),
         cmocka_unit_test(test_user_folder), cmocka_unit_test(test_user_errors),
-        cmocka_unit_test(test_surface_table), cmocka_unit_test(test_candidates_by_surface),
+        cmocka_unit_test(test_surface_table), cmocka_unit_test(test_room_table),
+        cmocka_unit_test(test_candidates_by_surface),
         cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
         cmocka_unit_test(test_user_hash), cmocka_unit_test(test_matched),
     };

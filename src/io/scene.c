@@ -18,8 +18,10 @@
 
 #include "core/fs.h"
 #include "core/log.h"
+#include "core/str.h"
 #include "io/gltf.h"
 #include "io/obj.h"
+#include "io/room_type.h"
 #include "io/scene_internal.h"
 
 const char *t2s_structure_class_name(t2s_structure_class c)
@@ -40,6 +42,20 @@ int t2s_structure_class_parse(const char *name, t2s_structure_class *out)
     else if (!strcasecmp(name, "ceiling")) *out = T2S_STRUCT_CEILING;
     else return -1;
     return 0;
+}
+
+t2s_status t2s_scene_resolve_room(t2s_scene *s, const char *room_key, const char *given_text)
+{
+    s->room = T2S_ROOM_UNKNOWN, s->room_from = NULL, s->room_key = NULL;
+    if (room_key && room_key[0]) {
+        if (!(s->room_key = t2s_strdup(room_key))) return T2S_NOMEM("allocation");
+        s->room = t2s_room_type_parse(room_key);
+        if (s->room != T2S_ROOM_UNKNOWN) s->room_from = "room";
+        return T2S_OK; /* a "room" that names no type is not overruled by a word of the text */
+    }
+    s->room = t2s_room_type_in_text(given_text);
+    if (s->room != T2S_ROOM_UNKNOWN) s->room_from = "scene_text";
+    return T2S_OK;
 }
 
 void t2s_scene_free(t2s_scene *s)
@@ -65,6 +81,7 @@ void t2s_scene_free(t2s_scene *s)
     free(s->objects);
     free(s->name);
     free(s->scene_text);
+    free(s->room_key);
     free(s->path);
     memset(s, 0, sizeof *s);
 }

@@ -53,6 +53,13 @@ typedef struct t2s_scene_object {
 typedef struct t2s_scene {
     char *name;                /* manifest "name", else the file stem */
     char *scene_text;          /* "a bedroom" unless given */
+    /* The room type (io/room_type.h): the manifest's "room", else the first room word of a
+     * scene_text the file or the options gave (not of the "a bedroom" default). room_from says
+     * which ("room", "scene_text") and is NULL when none is known (room is then meaningless, and
+     * room_key holds a "room" value that names no room type, or NULL). */
+    int room;
+    const char *room_from;
+    char *room_key;            /* the manifest's "room" as written; NULL when absent */
     char *path;                /* the file loaded */
     int up_z;                  /* 1 when the file was "+z" up (already rotated to +y) */
     uint32_t n_structure;

@@ -224,6 +224,7 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
     out->path = t2s_strdup(path);
     out->name = t2s_path_stem(path);
     out->scene_text = t2s_strdup(opts && opts->scene_text ? opts->scene_text : "a bedroom");
+    t2s_scene_resolve_room(out, NULL, opts && opts->scene_text ? opts->scene_text : NULL);
     if (!out->objects || !out->structure || !out->path || !out->name || !out->scene_text) {
         st = T2S_NOMEM("allocation");
         goto done;

@@ -18,6 +18,11 @@ struct cJSON;
 #define PATH_MAX_T2S 4096
 #define MSG_MAX 1024
 
+/* ---- the room type (scene.c) ---- */
+/* Set s->room, room_from and room_key from a manifest "room" value (NULL: none) and the scene
+ * text the file or the options gave (NULL: none, the default applies). */
+t2s_status t2s_scene_resolve_room(t2s_scene *s, const char *room_key, const char *given_text);
+
 /* ---- transforms (scene_transform.c) ---- */
 /* Read exactly n finite numbers from a JSON array. Returns NULL or a problem description. */
 const char *scene_read_numbers(const struct cJSON *a, int n, float *out);

@@ -456,16 +456,17 @@ t2s_status t2s_scene_load_manifest(const char *path, const t2s_scene_opts *opts,
     m.c.mpath = path;
     t2s_path_dirname(m.dir, sizeof m.dir, path);
     t2s_status st = T2S_OK;
-    const char *name = NULL, *scene_text = NULL;
+    const char *name = NULL, *scene_text = NULL, *room = NULL;
 
     if (!cJSON_IsObject(root)) {
         merr(&m.c, "the manifest must be a JSON object");
         goto done;
     }
-    static const char *const known[] = {"name", "scene_text", "up", "structure", "objects", NULL};
+    static const char *const known[] = {"name", "scene_text", "room", "up", "structure", "objects", NULL};
     warn_unknown_keys(&m.c, root, "manifest", known);
     name = opt_string(&m.c, root, "name", "manifest", 0);
     scene_text = opt_string(&m.c, root, "scene_text", "manifest", 0);
+    room = opt_string(&m.c, root, "room", "manifest", 0);
     const char *up = opt_string(&m.c, root, "up", "manifest", 0);
     if (up) {
         if (!strcmp(up, "+y") || !strcmp(up, "y")) m.up_z = 0;
@@ -502,7 +503,9 @@ done:
         const char *stx = opts && opts->scene_text ? opts->scene_text : (scene_text && scene_text[0] ? scene_text : "a bedroom");
         out->scene_text = t2s_strdup(stx);
         out->up_z = m.up_z;
-        if (!out->path || !out->name || !out->scene_text) st = T2S_NOMEM("allocation");
+        const char *given = opts && opts->scene_text ? opts->scene_text : (scene_text && scene_text[0] ? scene_text : NULL);
+        if (!out->path || !out->name || !out->scene_text || t2s_scene_resolve_room(out, room, given) != T2S_OK)
+            st = T2S_NOMEM("allocation");
         else st = manifest_build(&m, opts, out);
     }
     for (uint32_t i = 0; i < m.n_srcs; i++) scene_source_free(&m.srcs[i]);

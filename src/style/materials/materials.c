@@ -47,11 +47,34 @@ int t2s_matlib_suits(const t2s_matlib *lib, uint32_t i, uint32_t surfaces)
     return have && (have & surfaces) == surfaces;
 }
 
+uint32_t t2s_matlib_rooms(const t2s_matlib *lib, uint32_t i, uint32_t surface)
+{
+    if (i >= lib->count) return 0;
+    if (i >= lib->n_enum) i = lib->matched_base[i - lib->n_enum];
+    uint32_t src = i % n_sources(lib);
+    return src < T2S_MAT_FAMILIES ? t2s_mat_family_rooms(src, surface) : lib->user_rooms[src - T2S_MAT_FAMILIES];
+}
+
+int t2s_matlib_suits_room(const t2s_matlib *lib, uint32_t i, uint32_t surfaces, int room)
+{
+    if (surfaces && !t2s_matlib_suits(lib, i, surfaces)) return 0;
+    if (room < 0 || room >= T2S_N_ROOM_TYPES) return i < lib->count;
+    for (uint32_t b = 1; b <= T2S_SURF_CEILING; b <<= 1)
+        if ((surfaces & b) && !(t2s_matlib_rooms(lib, i, b) & (1u << room))) return 0;
+    return i < lib->count;
+}
+
 uint32_t t2s_matlib_candidates(const t2s_matlib *lib, uint32_t surfaces, int limit, uint64_t seed, uint32_t *out)
+{
+    return t2s_matlib_candidates_in_room(lib, surfaces, T2S_ROOM_UNKNOWN, limit, seed, out);
+}
+
+uint32_t t2s_matlib_candidates_in_room(const t2s_matlib *lib, uint32_t surfaces, int room, int limit, uint64_t seed,
+                                       uint32_t *out)
 {
     uint32_t n = 0;
     for (uint32_t i = 0; i < lib->count; i++)
-        if (!surfaces || t2s_matlib_suits(lib, i, surfaces)) out[n++] = i;
+        if (t2s_matlib_suits_room(lib, i, surfaces, room)) out[n++] = i;
     uint32_t k = limit > 0 && (uint32_t)limit < n ? (uint32_t)limit : n;
     /* the stream is keyed by the surfaces, so each class draws its own subset, the same for
      * every group of that class; surfaces 0 gives the subset the unrestricted search drew */
@@ -131,7 +154,8 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
     if (user_dir) s = t2s_mat_load_user(user_dir, &u);
     /* the library keeps names, sizes and surfaces; the texels only go to the device */
     lib->n_user = u.n, lib->user_name = u.names, lib->user_tile_m = u.tile_m, lib->user_surfaces = u.surfaces;
-    u.names = NULL, u.tile_m = NULL, u.surfaces = NULL;
+    lib->user_rooms = u.rooms;
+    u.names = NULL, u.tile_m = NULL, u.surfaces = NULL, u.rooms = NULL;
     if (s == T2S_OK) {
         lib->count = lib->n_enum = n_sources(lib) * T2S_MAT_VARIANTS * T2S_MAT_TINTS;
         lib->params = malloc(sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * lib->count);
@@ -209,6 +233,7 @@ void t2s_matlib_destroy(t2s_matlib *lib)
     free(lib->user_name);
     free(lib->user_tile_m);
     free(lib->user_surfaces);
+    free(lib->user_rooms);
     free(lib->params);
     free(lib->tile_m);
     free(lib->matched_base);

@@ -15,7 +15,9 @@
  * one family, wood planks and concrete suit all three). A user image says it in
  *  - the sidecar DIR/materials.json, one object keyed by file name (exactly as in the folder):
  *      {"oak_1.5m.jpg": {"surfaces": ["floor"]}, "linen.png": {"surfaces": ["wall", "ceiling"]}}
- *    "surfaces" is a non-empty array of "floor", "wall", "ceiling"; the only key of an entry.
+ *    "surfaces" is a non-empty array of "floor", "wall", "ceiling"; "rooms" a non-empty array of
+ *    room types (io/room_types.def: "kitchen", "bathroom", ...) where the image goes (without
+ *    it: every room type); an entry has one or both and no other key.
  *    A key naming no texture image of the folder, another key, a wrong type or a wrong word is
  *    an error, one line naming the file and the key
  *    ("DIR/materials.json: "oak.jpg": no such texture image in the folder");
@@ -24,6 +26,10 @@
  *    floor texture, `wall-ceiling_lime.png` suits walls and ceilings;
  *  - an image that says nothing suits every surface.
  * The sidecar wins over the file name.
+ *
+ * Rooms. A procedural family says per surface in which room types a person would put it there
+ * (materials.def's rooms column: tiles on walls only in kitchens and bathrooms, carpet not in
+ * kitchens or bathrooms, ...); t2s_matlib_candidates_in_room narrows a group's candidates by it.
  *
  * Enumeration. S = T2S_MAT_FAMILIES + U sources, V = 6 variants, T = 8 tints; count = S * V * T:
  *   index = (tint * V + variant) * S + source
@@ -56,6 +62,7 @@
 
 #include "gpu/gpu.h"
 #include "io/image.h"
+#include "io/room_type.h"
 
 #define T2S_MAT_VARIANTS 6
 #define T2S_MAT_TINTS 8
@@ -113,6 +120,20 @@ int t2s_matlib_suits(const t2s_matlib *lib, uint32_t i, uint32_t surfaces);
 uint32_t t2s_matlib_candidates(const t2s_matlib *lib, uint32_t surfaces, int limit, uint64_t seed, uint32_t *out);
 /* The surfaces of procedural family f (materials.def); T2S_SURF_ALL for anything else. */
 uint32_t t2s_mat_family_surfaces(uint32_t family);
+/* The room types (room mask, io/room_type.h) where family f goes on surface (one T2S_SURF_* bit):
+ * materials.def's rooms column; T2S_ROOMS_ALL for anything else. */
+uint32_t t2s_mat_family_rooms(uint32_t family, uint32_t surface);
+/* The room types where candidate i goes on surface (one T2S_SURF_* bit): its family's rooms
+ * column, a user image's materials.json "rooms" (every room type without one), a matched
+ * candidate's base's; 0 for an index outside the library. */
+uint32_t t2s_matlib_rooms(const t2s_matlib *lib, uint32_t i, uint32_t surface);
+/* 1 when candidate i suits every surface of `surfaces` and, unless room is T2S_ROOM_UNKNOWN, goes
+ * on each of them in that room type. */
+int t2s_matlib_suits_room(const t2s_matlib *lib, uint32_t i, uint32_t surfaces, int room);
+/* t2s_matlib_candidates of what suits `surfaces` in room type `room` (T2S_ROOM_UNKNOWN: the
+ * surfaces alone, t2s_matlib_candidates itself); the seeded subset's key is the same. */
+uint32_t t2s_matlib_candidates_in_room(const t2s_matlib *lib, uint32_t surfaces, int room, int limit, uint64_t seed,
+                                       uint32_t *out);
 /* "floor", "wall", "ceiling" for one T2S_SURF_* bit, NULL for anything else. */
 const char *t2s_mat_surface_name(uint32_t surface);
 /* Mix what a user folder gives the library into *h (t2s_hash64): the sorted names of its texture

@@ -20,6 +20,7 @@ struct t2s_matlib {
     char (*user_name)[128]; /* file stems */
     float *user_tile_m;     /* metres per user image (from "_<x>m" or 1) */
     uint32_t *user_surfaces; /* T2S_SURF_* per user image (sidecar, file name, or all) */
+    uint32_t *user_rooms;    /* room mask per user image (sidecar "rooms", or all) */
     uint32_t *params;       /* count x T2S_MAT_PARAM_WORDS */
     uint32_t n_enum;        /* the enumerated candidates (S x V x T); matched ones follow */
     uint32_t *matched_base, *matched_surface; /* per matched candidate: its base index, T2S_SURF_* bit */
@@ -37,6 +38,7 @@ typedef struct t2s_mat_user {
     char (*names)[128]; /* file stems */
     float *tile_m;
     uint32_t *surfaces; /* T2S_SURF_* */
+    uint32_t *rooms;    /* room masks (io/room_type.h) */
     uint32_t *texels;   /* RGBA8 sRGB, n x T2S_MAT_USER_SIZE^2 words */
 } t2s_mat_user;
 /* Load the user folder (materials_user.c); on failure *out is left empty. */

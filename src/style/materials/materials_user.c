@@ -2,7 +2,7 @@
  * src/style/materials/materials.h): every image file in it, sorted by name so indices are stable,
  * centre-cropped to square, resampled to T2S_MAT_USER_SIZE^2 in linear light and packed as
  * RGBA8 sRGB (8-bit sRGB keeps the file's own precision at a quarter of float's memory); the
- * surfaces each image suits, from the sidecar materials.json or the file name; and the hash of
+ * surfaces and room types each image suits, from the sidecar materials.json or the file name; the hash of
  * all of it for --resume. It returns what it read (t2s_mat_user) for materials.c to merge and
  * calls only the family table below it (materials_families.c), never materials.c. */
 #define _POSIX_C_SOURCE 200809L
@@ -18,6 +18,7 @@
 #include "core/fs.h"
 #include "core/hash.h"
 #include "io/image.h"
+#include "io/room_type.h"
 #include "style/materials/materials_internal.h"
 
 static int is_texture_ext(const char *name)
@@ -161,8 +162,30 @@ static int find_file(const file_list *l, const char *name)
     return -1;
 }
 
-/* One sidecar entry: "file.jpg": {"surfaces": [...]}. */
-static t2s_status sidecar_entry(const char *path, const cJSON *e, const file_list *l, uint32_t *surfaces)
+/* "rooms": ["kitchen", "bathroom"] of sidecar entry `key` -> a room mask (io/room_type.h). */
+static t2s_status sidecar_rooms(const char *path, const char *key, const cJSON *v, uint32_t *out)
+{
+    char known[256];
+    t2s_room_type_list(known, sizeof known, "\", \"");
+    int n = cJSON_IsArray(v) ? cJSON_GetArraySize(v) : 0;
+    if (n == 0)
+        return t2s_fail(T2S_E_INPUT, "%s: \"%s\": \"rooms\" must be a non-empty array of room types (\"%s\")", path, key,
+                        known);
+    *out = 0;
+    for (int i = 0; i < n; i++) {
+        const cJSON *w = cJSON_GetArrayItem(v, i);
+        int room = cJSON_IsString(w) ? t2s_room_type_parse(w->valuestring) : T2S_ROOM_UNKNOWN;
+        if (room == T2S_ROOM_UNKNOWN)
+            return t2s_fail(T2S_E_INPUT, "%s: \"%s\": rooms[%d]: must be one of \"%s\"%s%s%s", path, key, i, known,
+                            cJSON_IsString(w) ? ", not \"" : "", cJSON_IsString(w) ? w->valuestring : "",
+                            cJSON_IsString(w) ? "\"" : "");
+        *out |= 1u << room;
+    }
+    return T2S_OK;
+}
+
+/* One sidecar entry: "file.jpg": {"surfaces": [...], "rooms": [...]} (at least one of the two). */
+static t2s_status sidecar_entry(const char *path, const cJSON *e, const file_list *l, uint32_t *surfaces, uint32_t *rooms)
 {
     const char *key = e->string;
     int i = find_file(l, key);
@@ -170,15 +193,18 @@ static t2s_status sidecar_entry(const char *path, const cJSON *e, const file_lis
     if (!cJSON_IsObject(e))
         return t2s_fail(T2S_E_INPUT, "%s: \"%s\": must be an object such as {\"surfaces\": [\"floor\"]}", path, key);
     for (const cJSON *k = e->child; k; k = k->next)
-        if (strcmp(k->string, "surfaces"))
-            return t2s_fail(T2S_E_INPUT, "%s: \"%s\": unknown key \"%s\" (expected \"surfaces\")", path, key, k->string);
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(e, "surfaces");
-    if (!v) return t2s_fail(T2S_E_INPUT, "%s: \"%s\": missing \"surfaces\"", path, key);
-    return sidecar_surfaces(path, key, v, &surfaces[i]);
+        if (strcmp(k->string, "surfaces") && strcmp(k->string, "rooms"))
+            return t2s_fail(T2S_E_INPUT, "%s: \"%s\": unknown key \"%s\" (expected \"surfaces\" or \"rooms\")", path, key,
+                            k->string);
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(e, "surfaces"), *r = cJSON_GetObjectItemCaseSensitive(e, "rooms");
+    if (!v && !r) return t2s_fail(T2S_E_INPUT, "%s: \"%s\": missing \"surfaces\" (or \"rooms\")", path, key);
+    if (v) T2S_TRY(sidecar_surfaces(path, key, v, &surfaces[i]));
+    if (r) T2S_TRY(sidecar_rooms(path, key, r, &rooms[i]));
+    return T2S_OK;
 }
 
-/* Apply dir/materials.json (when present) over the file-name surfaces. */
-static t2s_status read_sidecar(const char *dir, const file_list *l, uint32_t *surfaces)
+/* Apply dir/materials.json (when present) over the file-name surfaces and every room type. */
+static t2s_status read_sidecar(const char *dir, const file_list *l, uint32_t *surfaces, uint32_t *rooms)
 {
     char path[4096];
     t2s_path_join(path, sizeof path, dir, T2S_MAT_SIDECAR);
@@ -198,7 +224,7 @@ static t2s_status read_sidecar(const char *dir, const file_list *l, uint32_t *su
     for (const cJSON *e = root->child; s == T2S_OK && e; e = e->next) {
         for (const cJSON *p = root->child; p != e && s == T2S_OK; p = p->next)
             if (!strcmp(p->string, e->string)) s = t2s_fail(T2S_E_INPUT, "%s: \"%s\": given twice", path, e->string);
-        if (s == T2S_OK) s = sidecar_entry(path, e, l, surfaces);
+        if (s == T2S_OK) s = sidecar_entry(path, e, l, surfaces, rooms);
     }
     cJSON_Delete(root);
     return s;
@@ -233,7 +259,7 @@ t2s_status t2s_mat_user_hash(const char *dir, uint64_t *h)
 
 void t2s_mat_user_free(t2s_mat_user *u)
 {
-    free(u->names), free(u->tile_m), free(u->surfaces), free(u->texels);
+    free(u->names), free(u->tile_m), free(u->surfaces), free(u->rooms), free(u->texels);
     memset(u, 0, sizeof *u);
 }
 
@@ -243,8 +269,9 @@ static t2s_status user_alloc(t2s_mat_user *u, uint32_t n)
     u->names = calloc(n, sizeof *u->names);
     u->tile_m = calloc(n, sizeof *u->tile_m);
     u->surfaces = calloc(n, sizeof *u->surfaces);
+    u->rooms = calloc(n, sizeof *u->rooms);
     u->texels = malloc(sizeof(uint32_t) * T2S_MAT_USER_SIZE * T2S_MAT_USER_SIZE * n);
-    if (!u->names || !u->tile_m || !u->surfaces || !u->texels) return T2S_NOMEM("allocation");
+    if (!u->names || !u->tile_m || !u->surfaces || !u->rooms || !u->texels) return T2S_NOMEM("allocation");
     return T2S_OK;
 }
 
@@ -265,9 +292,10 @@ t2s_status t2s_mat_load_user(const char *dir, t2s_mat_user *u)
         u->tile_m[i] = size_from_name(u->names[i]);
         uint32_t named = surfaces_from_name(u->names[i]);
         u->surfaces[i] = named ? named : T2S_SURF_ALL;
+        u->rooms[i] = T2S_ROOMS_ALL;
     }
     /* the sidecar is checked before any image is decoded: its mistakes are found at once */
-    if (s == T2S_OK) s = read_sidecar(dir, &l, u->surfaces);
+    if (s == T2S_OK) s = read_sidecar(dir, &l, u->surfaces, u->rooms);
     for (uint32_t i = 0; s == T2S_OK && i < l.n; i++) {
         char path[4096];
         t2s_path_join(path, sizeof path, dir, l.name[i]);

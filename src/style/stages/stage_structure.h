@@ -32,9 +32,13 @@ typedef struct group {
 /* The groups in greedy order (rank, then first element). */
 t2s_status structure_groups_build(const stz_ctx *c, group **out, uint32_t *n_out);
 void structure_groups_free(group *g, uint32_t n);
-/* The group's candidates: what suits its surfaces (all with structure.any_surface), or the
- * seeded subset structure.candidates of it. */
-t2s_status structure_pick_candidates(const t2s_matlib *lib, const t2s_settings *S, group *g);
+/* The room type that narrows the candidates (io/room_type.h): the scene's with
+ * structure.room_aware (and not structure.any_surface), else T2S_ROOM_UNKNOWN. Says once what
+ * applies: a "room" event in log.jsonl, and one line on stderr when the room type is unknown. */
+int structure_room(stz_ctx *c);
+/* The group's candidates: what suits its surfaces (all with structure.any_surface) in room type
+ * `room` (T2S_ROOM_UNKNOWN: the surfaces alone), or the seeded subset structure.candidates of it. */
+t2s_status structure_pick_candidates(const t2s_matlib *lib, const t2s_settings *S, int room, group *g);
 
 /* ---- the scoring set-up (stage_structure_setup.c) ---- */
 
@@ -42,6 +46,7 @@ typedef struct search {
     stz_ctx *c;
     t2s_matlib *lib;
     t2s_clip_guide *clip;
+    int room;                /* the room type narrowing the candidates (structure_room) */
     uint32_t n_el, n_poses, size;
     t2s_mesh *bake;          /* n_el elements subdivided for baking */
     uint32_t *first;         /* n_el + 1 first vertex of each element in the room mesh */

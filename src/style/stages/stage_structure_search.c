@@ -202,7 +202,7 @@ static t2s_status rank_candidates(search *q, group *g)
     const uint32_t n_lib = t2s_matlib_count(q->lib), surfaces = S->structure_any_surface ? 0 : g->surfaces;
     uint32_t *all = malloc(sizeof(uint32_t) * n_lib);
     if (!all) return T2S_NOMEM("allocation");
-    const uint32_t n_all = t2s_matlib_candidates(q->lib, surfaces, 0, S->seed, all);
+    const uint32_t n_all = t2s_matlib_candidates_in_room(q->lib, surfaces, q->room, 0, S->seed, all);
     if (n_all <= g->n_cand) { /* every suiting candidate is tried anyway */
         free(all);
         return T2S_OK;
@@ -505,8 +505,9 @@ t2s_status stz_structure_search(stz_ctx *c)
     group *g = NULL;
     uint32_t n_groups = 0;
     T2S_TRY(structure_groups_build(c, &g, &n_groups));
+    q.room = structure_room(c);
     t2s_status s = T2S_OK;
-    for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = structure_pick_candidates(q.lib, S, &g[gi]);
+    for (uint32_t gi = 0; gi < n_groups && s == T2S_OK; gi++) s = structure_pick_candidates(q.lib, S, q.room, &g[gi]);
     if (s == T2S_OK) s = structure_alloc_textures(&q);
     if (s == T2S_OK) s = structure_search_setup(&q);
     if (s == T2S_OK) s = stz_check_stop(c, "structure");

@@ -6,8 +6,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cjson/cJSON.h>
+
 #include "core/colour.h"
+#include "core/log.h"
 #include "core/rng.h"
+#include "io/room_type.h"
 #include "style/loss/hist.h"
 #include "style/loss/surface_contrast.h"
 #include "style/services/room.h"
@@ -74,14 +78,37 @@ t2s_status structure_groups_build(const stz_ctx *c, group **out, uint32_t *n_out
     return T2S_OK;
 }
 
-/* The group's candidates: what suits its surfaces (all with structure.any_surface), or the
- * seeded subset structure.candidates of it. */
-t2s_status structure_pick_candidates(const t2s_matlib *lib, const t2s_settings *S, group *g)
+int structure_room(stz_ctx *c)
+{
+    const t2s_settings *S = c->S;
+    if (!S->structure_room_aware || S->structure_any_surface) return T2S_ROOM_UNKNOWN;
+    const t2s_scene *sc = &c->scene;
+    const int known = sc->room_from != NULL;
+    cJSON *ev = cJSON_CreateObject();
+    cJSON_AddStringToObject(ev, "room", known ? t2s_room_type_name(sc->room) : "unknown");
+    cJSON_AddStringToObject(ev, "from", known ? sc->room_from : sc->room_key ? "room (not a room type)" : "none");
+    t2s_runlog_event(&c->log, "room", ev);
+    if (!known) {
+        char list[256];
+        t2s_room_type_list(list, sizeof list, ", ");
+        if (sc->room_key)
+            T2S_WARN("%s: room \"%s\" is not a room type (%s): the structure candidates follow the class rules alone",
+                     sc->path, sc->room_key, list);
+        else
+            T2S_WARN("%s: room type unknown (no \"room\" key and no room word in a scene_text): the structure candidates "
+                     "follow the class rules alone", sc->path);
+    }
+    return known ? sc->room : T2S_ROOM_UNKNOWN;
+}
+
+/* The group's candidates: what suits its surfaces (all with structure.any_surface) in the room
+ * type, or the seeded subset structure.candidates of it. */
+t2s_status structure_pick_candidates(const t2s_matlib *lib, const t2s_settings *S, int room, group *g)
 {
     uint32_t surfaces = S->structure_any_surface ? 0 : g->surfaces;
     g->cand = malloc(sizeof(uint32_t) * t2s_matlib_count(lib));
     if (!g->cand) return T2S_NOMEM("allocation");
-    g->n_cand = t2s_matlib_candidates(lib, surfaces, S->structure_candidates, S->seed, g->cand);
+    g->n_cand = t2s_matlib_candidates_in_room(lib, surfaces, room, S->structure_candidates, S->seed, g->cand);
     /* cannot happen with the procedural families (planks and concrete suit every surface) */
     if (g->n_cand == 0) return t2s_fail(T2S_E_INPUT, "structure group '%s': no material suits its surfaces", g->name);
     return T2S_OK;
