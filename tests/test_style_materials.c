@@ -25,6 +25,7 @@
 #include "core/fs.h"
 #include "io/image.h"
 #include "style/materials/materials.h"
+#include "style/services/room.h"
 #include "testutil.h"
 
 #define S_PROC T2S_MAT_FAMILIES
@@ -122,6 +123,69 @@ static void test_matched(void **state)
     assert_int_equal(t2s_matlib_count(lib), n0 + 2);
     t2s_image_free(&before), t2s_image_free(&base), t2s_image_free(&m0), t2s_image_free(&m1);
     t2s_matlib_destroy(lib);
+}
+
+static int cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+/* The matched candidates of a plain cream wall (stz_add_matched, as a stylize run makes them)
+ * keep their family's look: every plaster and concrete variant stays free of dark specks (on the
+ * demo's walls a concrete's pores and tie holes at 45 % of the wall's lightness read as dirt):
+ * at most 0.1 % of its texels are below 75 % of its median luminance; and none is offered that
+ * its gain could not bring to the wall's colour (a navy paint came out teal). */
+static void test_matched_keep_their_look(void **state)
+{
+    (void)state;
+    enum { SIZE = 256 };
+    t2s_image target;
+    assert_int_equal(t2s_image_alloc(&target, 64, 64, 1), T2S_OK);
+    for (size_t p = 0; p < 64 * 64; p++)
+        target.px[4 * p] = 0.93f, target.px[4 * p + 1] = 0.87f, target.px[4 * p + 2] = 0.74f, target.px[4 * p + 3] = 1;
+    t2s_matlib *lib;
+    assert_int_equal(t2s_matlib_create(tu_gpu, NULL, 0, &lib), T2S_OK);
+    const uint32_t n0 = t2s_matlib_count(lib);
+    assert_int_equal(stz_add_matched(tu_gpu, &target, lib), T2S_OK);
+    const uint32_t n = t2s_matlib_count(lib);
+    assert_true(n > n0);
+    float *lum = malloc(sizeof(float) * SIZE * SIZE);
+    uint32_t plain = 0;
+    for (uint32_t i = n0; i < n; i++) {
+        t2s_mat_info in;
+        assert_int_equal(t2s_matlib_info(lib, i, &in), T2S_OK);
+        t2s_image img;
+        assert_int_equal(t2s_matlib_render(lib, i, in.family == T2S_MAT_PLASTER || in.family == T2S_MAT_CONCRETE ? SIZE : 32,
+                                           &img, NULL), T2S_OK);
+        const uint32_t np = img.w * img.h;
+        double mean[3] = { 0, 0, 0 };
+        for (uint32_t p = 0; p < np; p++)
+            for (int c = 0; c < 3; c++) mean[c] += img.px[4 * p + c] / np;
+        /* in the wall's colour: the chromaticity of the target's linear colour (a plain band's own) */
+        const double want[3] = { 0.8632, 0.7305, 0.5089 }, sw = want[0] + want[1] + want[2], sm = mean[0] + mean[1] + mean[2];
+        char name[160];
+        t2s_matlib_name(lib, i, name, sizeof name);
+        for (int c = 0; c < 3; c++)
+            if (fabs(mean[c] / sm - want[c] / sw) > 0.025)
+                fail_msg("%s: mean colour %.3f %.3f %.3f is not the wall's", name, mean[0], mean[1], mean[2]);
+        if (img.w == SIZE) {
+            plain++;
+            for (uint32_t p = 0; p < np; p++)
+                lum[p] = 0.2126f * img.px[4 * p] + 0.7152f * img.px[4 * p + 1] + 0.0722f * img.px[4 * p + 2];
+            qsort(lum, np, sizeof *lum, cmp_float);
+            const float median = lum[np / 2];
+            uint32_t dark = 0;
+            for (uint32_t p = 0; p < np && lum[p] < 0.75f * median; p++) dark++;
+            if (dark > np / 1000) fail_msg("%s: %u of %u texels below 75 %% of the median: specks", name, dark, np);
+        }
+        t2s_image_free(&img);
+    }
+    assert_true(plain >= 18); /* 6 plasters and 6 concretes for walls, and for the ceiling */
+    free(lum);
+    t2s_image_free(&target);
+    t2s_matlib_destroy(lib);
+    tu_assert_no_validation_messages();
 }
 
 static double col_diff(const float *img, uint32_t n, uint32_t w, uint32_t a, uint32_t b, int rows)
@@ -629,7 +693,7 @@ int main(void)
         cmocka_unit_test(test_surface_table), cmocka_unit_test(test_room_table),
         cmocka_unit_test(test_candidates_by_surface),
         cmocka_unit_test(test_user_surfaces), cmocka_unit_test(test_sidecar_errors),
-        cmocka_unit_test(test_user_hash), cmocka_unit_test(test_matched),
+        cmocka_unit_test(test_user_hash), cmocka_unit_test(test_matched), cmocka_unit_test(test_matched_keep_their_look),
     };
     return tu_exit(tu_run_tests(tests, tu_gpu_setup, tu_gpu_teardown));
 }

@@ -260,16 +260,20 @@ vec3 fam_concrete(vec2 uv)
     float large = mat_fbm(uv, 2, 6, 0.55, s);
     float mid = mat_fbm(uv, 16, 3, 0.5, s ^ 0x3u);
     float fine = mat_gnoise(uv * 256.0, ivec2(256), s ^ 0x5u);
-    vec3 c = C(0) * (1.0 + P(0) * (0.14 * large + 0.05 * mid) + 0.05 * fine);
-    c = mix(c, c * C(1), P(0) * smoothstep(0.1, 0.5, mat_fbm(uv, 3, 4, 0.5, s ^ 0x7u)));
+    // cloudy, not stained: the darker patches (C1) and the large blotches stay within a few per
+    // cent, which at room distance reads as cast concrete rather than as damp
+    vec3 c = C(0) * (1.0 + P(0) * (0.08 * large + 0.05 * mid) + 0.05 * fine);
+    c = mix(c, c * C(1), 0.5 * P(0) * smoothstep(0.1, 0.5, mat_fbm(uv, 3, 4, 0.5, s ^ 0x7u)));
     c *= 1.0 + relief(uv, 48, 2, 0.5, s ^ 0xdu, 0.008);
     float f1, border;
     ivec2 cell;
     mat_voronoi(uv, 64, 0.9, s ^ 0x9u, f1, border, cell);
+    // pores (bug holes) are shallow dimples, shaded softly from the rim in: a sharp dark dot reads
+    // as a speck of dirt at room distance, and so would the tie holes below
     float pr = mat_rand(uint(cell.x), uint(cell.y), s ^ 0xbu);
     if (pr < P(1)) {
-        float rad = 0.06 + 0.14 * pr / max(P(1), 1e-3);
-        c *= mix(0.45, 1.0, aa_step(rad, f1, g_px * 64.0));
+        float rad = 0.04 + 0.08 * pr / max(P(1), 1e-3);
+        c *= mix(0.9, 1.0, smoothstep(0.2 * rad, rad + g_px * 64.0, f1));
     }
     int panels = PI(2);
     if (panels > 0) {
@@ -277,9 +281,10 @@ vec3 fam_concrete(vec2 uv)
         vec2 cnt = vec2(float(2 * panels), float(panels));
         vec2 g = fract(uv * cnt);
         float e = min(min(g.x, 1.0 - g.x) / cnt.x, min(g.y, 1.0 - g.y) / cnt.y);
-        c *= mix(0.72, 1.0, aa_step(0.0015, e, g_px));
+        c *= mix(0.8, 1.0, aa_step(0.0015, e, g_px));
+        // plugged tie holes: a shallow cone, darkest at its centre
         vec2 th = (fract(uv * cnt * vec2(2.0, 3.0)) - 0.5) / (cnt * vec2(2.0, 3.0));
-        c *= mix(0.45, 1.0, aa_step(0.006, length(th), g_px));
+        c *= mix(0.82, 1.0, smoothstep(0.0015, 0.006 + g_px, length(th)));
     }
     return c;
 }

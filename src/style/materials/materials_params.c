@@ -252,7 +252,7 @@ static float sample_concrete(uint32_t *w, t2s_rng *r)
     w[MATW_COLOUR + 3] = t2s_mat_f2u(st), w[MATW_COLOUR + 4] = t2s_mat_f2u(st),
     w[MATW_COLOUR + 5] = t2s_mat_f2u(st * 0.97f);
     setp(w, 0, uni(r, 0.6f, 1.4f));
-    setp(w, 1, uni(r, 0.04f, 0.2f));
+    setp(w, 1, uni(r, 0.02f, 0.08f));
     int panels = t2s_rng_uniform(r) < 0.4f ? 1 : 0;
     setp(w, 2, (float)panels);
     return panels ? 2.4f : uni(r, 2.0f, 3.0f);

@@ -175,7 +175,8 @@ void stz_room_free(stz_ctx *c)
 #define MATCH_SHADE 0.53f
 #define MATCH_GAIN_MAX 8.0f
 #define MATCH_MAX 0.85f
-static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
+#define MATCH_CHROMA_OFF 0.02 /* the largest miss of the target's chromaticity r, g, b / (r + g + b) */
+t2s_status stz_add_matched(gpu_ctx *gpu, const t2s_image *target, t2s_matlib *lib)
 {
     enum { N = 256, SIZE = 32 };
     static const uint32_t surf[3] = { T2S_SURF_FLOOR, T2S_SURF_WALL, T2S_SURF_CEILING };
@@ -186,7 +187,7 @@ static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
     gpu_buf b = { 0 };
     t2s_status s = mask && px && base && surface && gain ? T2S_OK : T2S_NOMEM("allocation");
     for (int r = 1; r < 3 && s == T2S_OK; r++) {
-        t2s_image band = stz_target_band(&c->target, r), small;
+        t2s_image band = stz_target_band(target, r), small;
         double share;
         if ((s = t2s_image_resize(&band, N, N, &small)) != T2S_OK) break;
         s = stz_surface_mask(&small, mask, &share, NULL, want[r]);
@@ -201,11 +202,11 @@ static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
     }
     /* the untinted candidates' mean colours, from one small render each */
     const uint32_t batch = t2s_matlib_max_batch(lib, SIZE) < n_base ? t2s_matlib_max_batch(lib, SIZE) : n_base;
-    if (s == T2S_OK) s = gpu_alloc(c->gpu, (uint64_t)batch * 3 * hw * 4, &b);
+    if (s == T2S_OK) s = gpu_alloc(gpu, (uint64_t)batch * 3 * hw * 4, &b);
     for (uint32_t first = 0; s == T2S_OK && first < n_base; first += batch) {
         uint32_t k = n_base - first < batch ? n_base - first : batch;
         s = t2s_matlib_render_batch(lib, first, k, SIZE, b);
-        if (s == T2S_OK) s = gpu_download(c->gpu, b, 0, px + (size_t)first * 3 * hw, (uint64_t)k * 3 * hw * 4);
+        if (s == T2S_OK) s = gpu_download(gpu, b, 0, px + (size_t)first * 3 * hw, (uint64_t)k * 3 * hw * 4);
     }
     for (uint32_t i = 0; s == T2S_OK && i < n_base; i++) {
         double mean[3] = { 0, 0, 0 };
@@ -213,15 +214,28 @@ static t2s_status add_matched(stz_ctx *c, t2s_matlib *lib)
             for (uint32_t p = 0; p < hw; p++) mean[ch] += px[((size_t)i * 3 + ch) * hw + p] / (double)hw;
         for (int r = 1; r < 3; r++) { /* walls, ceilings */
             if (!t2s_matlib_suits(lib, i, surf[r])) continue;
+            int reach = 1;
             for (int ch = 0; ch < 3; ch++) {
                 double g = want[r][ch] / (mean[ch] > 1e-3 ? mean[ch] : 1e-3);
-                gain[n][ch] = (float)(g < 1.0 / MATCH_GAIN_MAX ? 1.0 / MATCH_GAIN_MAX : g > MATCH_GAIN_MAX ? MATCH_GAIN_MAX : g);
+                reach &= g >= 1.0 / MATCH_GAIN_MAX && g <= MATCH_GAIN_MAX;
+                gain[n][ch] = (float)g;
             }
-            base[n] = i, surface[n] = surf[r], n++;
+            /* the colour it reaches: its texels clamp at 1 (a white thread of a blue weave made
+             * cream), so the mean moves less than the gain says */
+            double got[3] = { 0, 0, 0 }, sg = 0, sw = 0, off = 0;
+            for (int ch = 0; ch < 3; ch++) {
+                for (uint32_t p = 0; p < hw; p++) got[ch] += fmin(1.0, px[((size_t)i * 3 + ch) * hw + p] * gain[n][ch]) / hw;
+                sg += got[ch], sw += want[r][ch];
+            }
+            for (int ch = 0; ch < 3 && sg > 0 && sw > 0; ch++) off = fmax(off, fabs(got[ch] / sg - want[r][ch] / sw));
+            /* a base that needs more gain (a navy paint for a cream wall), or whose light parts
+             * clamp before its mean gets there, would come out neither in the target's colour nor
+             * in its own (its grain magnified): none is offered */
+            if (reach && off <= MATCH_CHROMA_OFF) base[n] = i, surface[n] = surf[r], n++;
         }
     }
     if (s == T2S_OK) s = t2s_matlib_add_matched(lib, n, base, (const float (*)[3])gain, surface);
-    gpu_free(c->gpu, &b);
+    gpu_free(gpu, &b);
     free(mask), free(px), free(base), free(surface), free(gain);
     return s;
 }
@@ -232,7 +246,8 @@ t2s_status stz_room_library(stz_ctx *c, t2s_matlib **out)
 {
     if (!c->matlib) {
         T2S_TRY(t2s_matlib_create(c->gpu, c->job->materials_dir, c->S->seed, &c->matlib));
-        if (c->S->structure_region_weight > 0 && c->S->structure_match_colours) T2S_TRY(add_matched(c, c->matlib));
+        if (c->S->structure_region_weight > 0 && c->S->structure_match_colours)
+            T2S_TRY(stz_add_matched(c->gpu, &c->target, c->matlib));
     }
     *out = c->matlib;
     return T2S_OK;

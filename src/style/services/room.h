@@ -23,6 +23,11 @@ struct stz_ctx;
 
 /* The material library of the job (opened on first use). */
 t2s_status stz_room_library(struct stz_ctx *c, t2s_matlib **out);
+/* Append the matched candidates of the target (sRGB) to lib: every untinted candidate that suits
+ * a wall or a ceiling, white-balanced to the dominant colour of that surface's band, when a
+ * per-channel gain within 1/8..8 reaches it (room.c);
+ * `text2scene materials --matched-to IMG` shows them. */
+t2s_status stz_add_matched(gpu_ctx *gpu, const t2s_image *target, t2s_matlib *lib);
 /* Texture (full size, as the library renders it) and tile size in metres of library material
  * `index`, and its name. */
 t2s_status stz_material_texture(struct stz_ctx *c, int index, t2s_image *img, float *tile_m);
