@@ -4,8 +4,8 @@
  * manifest's "group" splits a class, structure.per_element gives the paper's choice per element,
  * and --resume refuses a checkpoint once a texture was added to the --materials folder.
  * The region term (structure.region_weight, on by default) records a finite region_loss per
- * seen element, is deterministic, and with weight 0 the search is the paper's global L_hist
- * one again: the same picks and scores as before the term existed.
+ * seen element and is deterministic; the paper preset's search (none of the additions) records
+ * its picks and scores. A scene's room type narrows the candidates.
  * The ceiling is above every view of the tiny preset's 2 scoring poses (they look 5-25 degrees
  * down), and a group no pose sees keeps the neutral plaster; the tests score on 8 poses so that
  * the ceiling is seen and really chooses. */
@@ -157,8 +157,9 @@ static void test_matched_colours(void **state)
     cJSON_Delete(sa), cJSON_Delete(sb);
 }
 
-/* structure.region_weight 0 is the search as it was before the region term: the paper's
- * L_hist of the whole renders alone. The picks and scores below are what that search gave
+/* structure.region_weight 0 is the search as it was before the region term: L_hist of the
+ * whole renders alone, over the class-suitable candidates, one material per class (the room
+ * rules keep these picks: the bedroom loses only wall tiles, none of which the subset drew). The picks and scores below are what that search gave
  * for this job (tiny preset, seed 1, 8 poses, the built-in library) before the term was
  * added; region_loss is null (not measured). When the library or the renderer changes on
  * purpose, re-record them from a run with region_weight 0 (last: the demo assets made with the
@@ -184,6 +185,57 @@ static void test_region_weight_zero_is_the_old_search(void **state)
             fail_msg("%s: score %.9g, the old search gave %.9g", old[i].element, num(e, "score"), old[i].score);
         assert_true(cJSON_IsNull(cJSON_GetObjectItem(e, "region_loss")));
     }
+    cJSON_Delete(sum);
+}
+
+/* How often `needle` occurs in the file dir/rel. */
+static int count_in_file(const char *dir, const char *rel, const char *needle)
+{
+    char path[1024], *text;
+    size_t n;
+    snprintf(path, sizeof path, "%s/%s", dir, rel);
+    assert_int_equal(t2s_read_file(path, &text, &n), T2S_OK);
+    int k = 0;
+    for (const char *p = text; (p = strstr(p, needle)); p++) k++;
+    free(text);
+    return k;
+}
+
+/* The paper preset's structure search: L_hist of the whole renders alone (no region, pattern or
+ * matched-colour terms), every element its own pick, from the whole library whatever its class
+ * or the room (Text2Scene §3.1), cut to 6 candidates, 8 poses of 32 px (the output's texture
+ * size too, which does not enter the search). The picks and scores below are what that search
+ * gave for this job (seed 1, the built-in library); region_loss is null (not measured). Until
+ * the paper preset turned this tool's additions off, this test ran the tiny preset with
+ * region_weight 0, which still had the class-suitable candidates and one material per class:
+ * it recorded those additions, not the paper. When the library or the renderer changes on
+ * purpose, re-record them from this config. */
+static void test_paper_preset_search(void **state)
+{
+    static const struct { const char *element, *material; double score; } old[] = {
+        { "Floor", "concrete 4", 0.75289785861969 },
+        { "Ceiling", "wallpaper stripes 5, cool tint", 0.659324288368225 },
+        { "Wall_North", "parquet 5, dark tint", 0.7333146333694458 },
+        { "Wall_East", "wallpaper stripes 1, muted tint", 0.699279546737671 },
+        { "Wall_South", "wallpaper stripes 5, cool tint", 0.6796517968177795 },
+        { "Wall_West", "wallpaper stripes 1, muted tint", 0.660504162311554 },
+    };
+    char out[700];
+    run_structure(demo, "{\"preset\": \"paper\", \"structure\": {\"candidates\": 6, \"poses\": 8, \"size\": 32},"
+                        " \"output\": {\"texture_size\": 512}}", "paper", NULL, out, sizeof out);
+    cJSON *sum = tu_read_json(out, "summary.json");
+    const cJSON *st = cJSON_GetObjectItem(sum, "structure");
+    assert_int_equal(cJSON_GetArraySize(st), 6);
+    for (size_t i = 0; i < sizeof old / sizeof old[0]; i++) {
+        const cJSON *e = element(st, old[i].element);
+        assert_string_equal(str(e, "group"), old[i].element); /* per element */
+        assert_string_equal(str(e, "material"), old[i].material);
+        if (fabs(num(e, "score") - old[i].score) > 1e-6)
+            fail_msg("%s: score %.9g, the paper preset's search gave %.9g", old[i].element, num(e, "score"), old[i].score);
+        assert_true(cJSON_IsNull(cJSON_GetObjectItem(e, "region_loss")));
+    }
+    /* and no room rules: nothing said about the room type */
+    assert_int_equal(count_in_file(out, "log.jsonl", "\"event\":\"room\""), 0);
     cJSON_Delete(sum);
 }
 
@@ -218,19 +270,59 @@ static void test_demo_per_element(void **state)
     cJSON_Delete(sum);
 }
 
-/* A small scene: the demo room with its north wall in a group of its own, and the lamp. */
-static void write_small_scene(const char *path)
+/* A small scene: the demo room with its north wall in a group of its own, and the lamp; `keys`
+ * (NULL: none) adds manifest keys such as "\"room\": \"kitchen\", ". */
+static void write_small_scene_with(const char *path, const char *keys)
 {
     char json[4096];
     snprintf(json, sizeof json,
-             "{\"name\": \"small\", \"structure\": [\n"
+             "{%s\"name\": \"small\", \"structure\": [\n"
              " {\"mesh\": \"%s/assets/demo/room.obj\", \"node\": \"Floor\", \"class\": \"floor\"},\n"
              " {\"mesh\": \"%s/assets/demo/room.obj\", \"node\": \"Ceiling\", \"class\": \"ceiling\"},\n"
              " {\"mesh\": \"%s/assets/demo/room.obj\", \"node\": \"Wall_North\", \"class\": \"wall\", \"group\": \"feature\"},\n"
              " {\"mesh\": \"%s/assets/demo/room.obj\", \"node\": \"Wall_[ESW]*\", \"class\": \"wall\"}],\n"
              " \"objects\": [{\"id\": \"lamp\", \"mesh\": \"%s/assets/demo/lamp.obj\", \"class\": \"lamp\"}]}\n",
-             T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
+             keys ? keys : "", T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR, T2S_SOURCE_DIR);
     tu_write_text(path, json);
+}
+
+static void write_small_scene(const char *path) { write_small_scene_with(path, NULL); }
+
+/* The room type narrows the candidates: a scene_text that says "a living room" is a living room
+ * (log.jsonl's room event) and its walls are no tiles; a scene that says no room type uses the
+ * class rules alone and says so once on stderr. (That no living-room wall candidate is a tile, in
+ * any subset, is test_style_materials' test_room_table.) */
+static void test_room_type(void **state)
+{
+    char scene[700], out[700], cfg[700], args[4096], err[8192];
+    snprintf(scene, sizeof scene, "%s/living.json", tmp);
+    write_small_scene_with(scene, "\"scene_text\": \"a living room with a sofa\", ");
+    run_structure(scene, "{\"structure\": {\"poses\": 8, \"candidates\": 24}}", "living", NULL, out, sizeof out);
+    assert_int_equal(count_in_file(out, "log.jsonl", "\"room\":\"living room\",\"from\":\"scene_text\""), 1);
+    cJSON *sum = tu_read_json(out, "summary.json");
+    const cJSON *st = check_structure(sum, 6);
+    for (int w = 0; w < 4; w++) assert_string_not_equal(str(element(st, walls[w]), "family"), "tiles");
+    cJSON_Delete(sum);
+    /* no room word: the class rules, one line on stderr */
+    snprintf(scene, sizeof scene, "%s/small.json", tmp);
+    write_small_scene(scene);
+    snprintf(out, sizeof out, "%s/noroom", tmp);
+    snprintf(cfg, sizeof cfg, "%s/noroom.config.json", tmp);
+    tu_write_text(cfg, "{}");
+    snprintf(args, sizeof args, "stylize %s --target %s --style x --preset tiny --stages structure --config %s --out %s",
+             scene, target, cfg, out);
+    int rc = tu_run_tool(NULL, args, err, sizeof err);
+    if (rc != 0) fail_msg("stylize without a room type failed (%d): %s", rc, err);
+    const char *line = strstr(err, "room type unknown");
+    if (!line || strstr(line + 1, "room type unknown")) fail_msg("want one 'room type unknown' line on stderr: %s", err);
+    assert_int_equal(count_in_file(out, "log.jsonl", "\"room\":\"unknown\",\"from\":\"none\""), 1);
+    /* the paper's search has no room rules: nothing to say */
+    snprintf(out, sizeof out, "%s/noroom_paper", tmp);
+    tu_write_text(cfg, "{\"structure\": {\"room_aware\": false}}");
+    snprintf(args, sizeof args, "stylize %s --target %s --style x --preset tiny --stages structure --config %s --out %s",
+             scene, target, cfg, out);
+    assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 0);
+    if (strstr(err, "room type")) fail_msg("room_aware false still speaks of the room type: %s", err);
 }
 
 static void test_manifest_group_splits_a_class(void **state)
@@ -297,9 +389,11 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_one_material_per_class),
         cmocka_unit_test(test_demo_per_element),
+        cmocka_unit_test(test_room_type),
         cmocka_unit_test(test_region_term_deterministic),
         cmocka_unit_test(test_matched_colours),
         cmocka_unit_test(test_region_weight_zero_is_the_old_search),
+        cmocka_unit_test(test_paper_preset_search),
         cmocka_unit_test(test_manifest_group_splits_a_class),
         cmocka_unit_test(test_resume_refuses_changed_materials),
     };
