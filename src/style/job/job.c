@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "core/clock.h"
+#include "core/fs.h"
 #include "core/log.h"
 #include "style/stylize_internal.h"
 
@@ -100,6 +101,18 @@ t2s_status stz_check_stop(stz_ctx *c, const char *stage)
     if (!stz_interrupted(c)) return T2S_OK;
     T2S_TRY(stz_checkpoint(c));
     return stopped(c, stage);
+}
+
+t2s_status stz_output_json(stz_ctx *c, const char *name, const cJSON *root)
+{
+    char *text = cJSON_Print(root);
+    if (!text) return T2S_NOMEM("cJSON_Print");
+    char path[1400], tmp[1500];
+    snprintf(path, sizeof path, "%s/%s", c->out, name);
+    t2s_status s = stz_output_begin(c, path, tmp, sizeof tmp);
+    if (s == T2S_OK) s = t2s_write_file_atomic(tmp, text, strlen(text));
+    free(text);
+    return s;
 }
 
 t2s_status stz_output_begin(stz_ctx *c, const char *path, char *tmp, size_t tmp_size)

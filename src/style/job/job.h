@@ -70,6 +70,8 @@ t2s_status stz_check_stop(struct stz_ctx *c, const char *stage);
 
 /* Begin output `path`: tmp receives the temporary name to write instead (path + ".tmp"). */
 t2s_status stz_output_begin(struct stz_ctx *c, const char *path, char *tmp, size_t tmp_size);
+/* Begin output c->out/name and write root to its temporary as JSON (root stays the caller's). */
+t2s_status stz_output_json(struct stz_ctx *c, const char *name, const struct cJSON *root);
 /* Rename every begun output to its final name, in order. */
 t2s_status stz_outputs_publish(struct stz_ctx *c);
 /* Remove the temporaries of the outputs begun and not yet published. */

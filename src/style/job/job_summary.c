@@ -127,14 +127,8 @@ t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
     host[sizeof host - 1] = 0;
     cJSON_AddStringToObject(build, "date", date);
     cJSON_AddStringToObject(build, "host", host);
-    char *text = cJSON_Print(root);
+    t2s_status s = stz_output_json(c, "summary.json", root);
     cJSON_Delete(root);
-    if (!text) return T2S_NOMEM("cJSON_Print");
-    char path[1200], tmp[1300];
-    snprintf(path, sizeof path, "%s/summary.json", c->out);
-    t2s_status s = stz_output_begin(c, path, tmp, sizeof tmp);
-    if (s == T2S_OK) s = t2s_write_file_atomic(tmp, text, strlen(text));
-    free(text);
     if (s == T2S_OK) s = stz_outputs_publish(c); /* the outputs in the order they were made, this one last */
     return s;
 }

@@ -197,14 +197,8 @@ static t2s_status write_scene_poses(stz_ctx *c, const t2s_render_view *views, ui
         cJSON_AddItemToObject(p, "view", cJSON_CreateFloatArray(views[i].view, 16));
         cJSON_AddItemToObject(p, "mvp", cJSON_CreateFloatArray(views[i].mvp, 16));
     }
-    char *text = cJSON_Print(root);
+    t2s_status s = stz_output_json(c, "renders/scene_poses.json", root);
     cJSON_Delete(root);
-    if (!text) return T2S_NOMEM("cJSON_Print(scene poses)");
-    char path[1400], tmp[1500];
-    snprintf(path, sizeof path, "%s/renders/scene_poses.json", c->out);
-    t2s_status s = stz_output_begin(c, path, tmp, sizeof tmp);
-    if (s == T2S_OK) s = t2s_write_file_atomic(tmp, text, strlen(text));
-    free(text);
     return s;
 }
 
