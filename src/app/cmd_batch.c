@@ -152,13 +152,27 @@ int cmd_batch(int argc, char **argv)
     batch_shard shard;
     t2s_status s = collect ? T2S_OK : batch_shard_infer(shard_opt, shards_opt, &shard);
     if (s != T2S_OK) return app_fail("batch", s);
+    /* Without --preset the device decides (best on a GPU, fast on a CPU device), but only where jobs run
+     * or are planned: --print-shard and --collect read no setting's value, so they check the file with
+     * `fast` and open no device. The jobs are read before the device opens, so a bad file fails first. */
+    const int device_default = !preset && !collect && !print;
     t2s_settings defaults;
-    if (!preset && (s = app_default_preset(NULL, "batch", !collect && !print, &preset)) != T2S_OK) return app_fail("batch", s);
-    if ((s = t2s_settings_preset(&defaults, preset)) == T2S_OK && config) s = t2s_settings_apply_file(&defaults, config);
-    if (s != T2S_OK) return app_fail("batch", s);
     batch_job *jobs = NULL;
     int n = 0;
-    if (n_pos == 1 && (s = batch_parse_jobs(pos[0], &defaults, &jobs, &n)) != T2S_OK) return app_fail("batch", s);
+    for (int round = 0; round < 2; round++) {
+        if (round == 1) {
+            const char *def;
+            if (!device_default) break;
+            if ((s = app_default_preset(NULL, "batch", 1, &def)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
+            if (!strcmp(def, "fast")) break;
+            preset = def;
+            free(jobs), jobs = NULL, n = 0;
+        }
+        if ((s = t2s_settings_preset(&defaults, preset ? preset : "fast")) == T2S_OK && config)
+            s = t2s_settings_apply_file(&defaults, config);
+        if (s == T2S_OK && n_pos == 1) s = batch_parse_jobs(pos[0], &defaults, &jobs, &n);
+        if (s != T2S_OK) { free(jobs); return app_fail("batch", s); }
+    }
     if (print) {
         print_shard(&shard, jobs, n);
         free(jobs);

@@ -211,6 +211,17 @@ void app_interrupt_print_resume(void)
 
 t2s_status app_default_preset(gpu_ctx *gpu, const char *cmd, int say, const char **out)
 {
+    /* a forced profile kind decides without a device, so --print-settings and the host tests load no
+     * Vulkan driver */
+    const char *kind = getenv("T2S_PROFILE_KIND");
+    if (!gpu && kind && (!strcmp(kind, "cpu") || !strcmp(kind, "gpu"))) {
+        int cpu = !strcmp(kind, "cpu");
+        *out = t2s_settings_default_preset(cpu);
+        if (say)
+            fprintf(stderr, "text2scene %s: preset %s, the default on a %s device (T2S_PROFILE_KIND=%s; --preset "
+                            "paper|fast|tiny|best chooses)\n", cmd, *out, cpu ? "CPU" : "GPU", kind);
+        return T2S_OK;
+    }
     gpu_ctx *own = NULL;
     if (!gpu) T2S_TRY(gpu_create(NULL, &own));
     const gpu_profile *p = gpu_get_profile(gpu ? gpu : own);
