@@ -304,8 +304,11 @@ t2s_status stz_stage_output(stz_ctx *c)
     const uint32_t n_poses = (uint32_t)S->scene_poses, size = S->base.size * 2 > 512 ? 512 : (uint32_t)S->base.size * 2;
     t2s_render_view *views = calloc(n_poses ? n_poses : 1, sizeof *views);
     if (!views) return T2S_NOMEM("calloc(views)");
-    T2S_TRY(stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views));
-    if ((s = write_scene_poses(c, views, n_poses, size)) != T2S_OK) { free(views); return s; }
+    if ((s = stz_scene_views(c, t2s_rng_key(S->seed, 3, 0), n_poses, views)) != T2S_OK ||
+        (s = write_scene_poses(c, views, n_poses, size)) != T2S_OK) {
+        free(views);
+        return s;
+    }
     char **before = calloc(n_poses, sizeof *before), **after = calloc(n_poses, sizeof *after);
     float losses[2] = {0, 0};
     if (!before || !after) { s = T2S_NOMEM("calloc(render names)"); goto out; }
