@@ -56,39 +56,36 @@ static void assert_same_file(const char *dir_a, const char *dir_b, const char *r
 
 static void test_render_forced(void **state)
 {
-    char out[2][700], args[2048], err[4096];
-    const char *env[2] = {NULL, FORCED "4M"};
+    char out[2][700], args[2][2048], err[4096];
     for (int k = 0; k < 2; k++) {
         snprintf(out[k], sizeof out[k], "%s/render_%d", tmp, k);
-        snprintf(args, sizeof args, "render %s --views 3 --size 256 --ss 2 --bg noise --out %s >/dev/null", demo, out[k]);
-        int rc = tu_run_tool(env[k], args, err, sizeof err);
-        if (rc != 0) fail_msg("render (%s) failed (%d): %s", env[k] ? env[k] : "unforced", rc, err);
+        snprintf(args[k], sizeof args[k], "render %s --views 3 --size 256 --ss 2 --bg noise --out %s >/dev/null", demo, out[k]);
     }
+    tu_run_tool_pair("render", (const char *const[2]){NULL, FORCED "4M"}, (const char *const[2]){args[0], args[1]}, NULL, 0);
     for (int v = 0; v < 3; v++) {
         char rel[64];
         snprintf(rel, sizeof rel, "view_%02d.png", v);
         assert_same_file(out[0], out[1], rel);
     }
     /* 512 px at supersampling 2: 16 MiB of samples for one view, more than the forced binding */
-    snprintf(args, sizeof args, "render %s --views 1 --size 512 --ss 2 --out %s/render_big >/dev/null", demo, tmp);
-    assert_int_equal(tu_run_tool(FORCED "4M", args, err, sizeof err), 1);
+    snprintf(args[0], sizeof args[0], "render %s --views 1 --size 512 --ss 2 --out %s/render_big >/dev/null", demo, tmp);
+    assert_int_equal(tu_run_tool(FORCED "4M", args[0], err, sizeof err), 1);
     if (!strstr(err, "maxStorageBufferRange 4 MiB") || !strstr(err, "supersampling"))
         fail_msg("the refusal does not name the limit and the setting: %s", err);
     if (strchr(err, '\n') != strrchr(err, '\n')) fail_msg("the refusal is more than one line: %s", err);
 }
 
-/* One stylize unforced and forced; the stylized scene, the overview and the final L_hist agree to the byte. */
+/* One stylize unforced and forced, both at once; the stylized scene, the overview and the final L_hist agree to the byte. */
 static void compare_forced(const char *what, const char *tag, const char *scene, const char *extra, const char *range)
 {
-    char out[2][700], args[4096], err[4096], env[128];
+    char out[2][700], args[2][4096], env[128];
     snprintf(env, sizeof env, FORCED "%s", range);
     for (int k = 0; k < 2; k++) {
         snprintf(out[k], sizeof out[k], "%s/%s_%d", tmp, tag, k);
-        snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 %s --out %s",
+        snprintf(args[k], sizeof args[k], "stylize %s --target %s --style mid-century --preset tiny --seed 7 %s --out %s",
                  scene, target, extra, out[k]);
-        int rc = tu_run_tool(k ? env : NULL, args, err, sizeof err);
-        if (rc != 0) fail_msg("%s: stylize (%s) failed (%d): %s", what, k ? env : "unforced", rc, err);
     }
+    tu_run_tool_pair(what, (const char *const[2]){NULL, env}, (const char *const[2]){args[0], args[1]}, NULL, 0);
     double h[2] = {tu_run_hist_after(out[0]), tu_run_hist_after(out[1])};
     printf("%s: final L_hist unforced %.9g, forced (%s) %.9g\n", what, h[0], env, h[1]);
     if (h[0] != h[1]) fail_msg("%s: the final L_hist differs (%.9g vs %.9g)", what, h[0], h[1]);

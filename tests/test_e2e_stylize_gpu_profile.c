@@ -1,8 +1,8 @@
 /* The GPU profile end to end: T2S_PROFILE_KIND=gpu makes lavapipe take every choice a discrete
  * GPU takes (shared-memory matmul tiles, the gemm attention, the generic LNSF ops, the direct
  * histogram kernels, CLIP's plain weight layout, device memory behind staging copies). A tiny
- * stylize of the demo (colour only) and of a small scene with a tiny random CLIP model (every
- * stage, displacement on) must land where the CPU profile's run lands:
+ * stylize of a small scene with a tiny random CLIP model (every stage, displacement on: every one
+ * of those choices is taken) must land where the CPU profile's run lands:
  *  - the final L_hist (summary.json losses.hist_after) within 2 % of the CPU profile's;
  *  - renders/overview.png (grey before | stylized after, three poses) within a mean absolute
  *    difference of MAD_BOUND (sRGB values in [0, 1], over all pixels and channels).
@@ -13,7 +13,9 @@
  * 0.16 (demo) (the after half against the before half; printed), so a drift of 0.02, an eighth
  * of that averaged over the whole image, would already be a visibly different result. Measured
  * on lavapipe: the final L_hist 3e-7 relative apart (demo), the overviews' MAD below 1e-5 (a few
- * 8-bit steps in a few pixels) for both scenes, though the scene.glb bytes differ. */
+ * 8-bit steps in a few pixels) for both scenes, though the scene.glb bytes differ. The demo's
+ * colour-only run under both profiles was dropped from CI for time (it took the choices the small
+ * scene takes, on more objects): with T2S_TEST_GPU_PROFILE_DEMO=1 the binary has that case too. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -31,18 +33,17 @@
 static char tmp[512];
 static const char *target = T2S_SOURCE_DIR "/assets/demo/target.png";
 
-/* The same stylize under each profile kind; compares the two results. */
+/* The same stylize under each profile kind, both at once; compares the two results. */
 static void compare_profiles(const char *what, const char *tag, const char *scene, const char *extra)
 {
-    char out[2][700], args[4096], err[4096];
-    static const char *env[2] = {"T2S_PROFILE_KIND=cpu", "T2S_PROFILE_KIND=gpu"};
+    char out[2][700], args[2][4096];
+    static const char *const env[2] = {"T2S_PROFILE_KIND=cpu", "T2S_PROFILE_KIND=gpu"};
     for (int k = 0; k < 2; k++) {
         snprintf(out[k], sizeof out[k], "%s/%s_%s", tmp, tag, k ? "gpu" : "cpu");
-        snprintf(args, sizeof args, "stylize %s --target %s --style mid-century --preset tiny --seed 7 %s --out %s",
+        snprintf(args[k], sizeof args[k], "stylize %s --target %s --style mid-century --preset tiny --seed 7 %s --out %s",
                  scene, target, extra, out[k]);
-        int rc = tu_run_tool(env[k], args, err, sizeof err);
-        if (rc != 0) fail_msg("%s: stylize with %s failed (%d): %s", what, env[k], rc, err);
     }
+    tu_run_tool_pair(what, env, (const char *const[2]){args[0], args[1]}, NULL, 0);
     double h[2] = {tu_run_hist_after(out[0]), tu_run_hist_after(out[1])};
     t2s_image o[2] = {tu_run_overview(out[0]), tu_run_overview(out[1])};
     assert_int_equal(o[0].w, o[1].w);
@@ -91,14 +92,15 @@ int main(void)
 {
     if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
     tu_tmpdir(tmp, sizeof tmp);
-    const struct CMUnitTest tests[] = {
+    const char *demo = getenv("T2S_TEST_GPU_PROFILE_DEMO");
+    const struct CMUnitTest all[] = {
         cmocka_unit_test(test_info_says_forced),
-        cmocka_unit_test(test_demo_colour_only),
         cmocka_unit_test(test_small_scene_random_clip),
+        cmocka_unit_test(test_demo_colour_only),
     };
     const char *only = getenv("T2S_TEST_FILTER");
     if (only && *only) cmocka_set_test_filter(only);
-    int failed = tu_run_tests(tests, NULL, NULL);
+    int failed = tu_run_group(NULL, all, demo && strcmp(demo, "1") == 0 ? 3 : 2, NULL, NULL);
     if (!failed) tu_rmtree(tmp);
     return tu_exit(failed);
 }

@@ -54,23 +54,20 @@ static const char *second_icd(void)
     return icd;
 }
 
-/* args on lavapipe and on the second device (each with its own empty cache), then compare */
+/* args on lavapipe and on the second device at once (each with its own empty cache), then compare */
 static void compare(const char *name, const char *args, const char *icd)
 {
-    char out[2][700], env[2000], a[4096], err[8192];
+    char out[2][700], env[2][2000], a[2][4096], err[2][8192];
     for (int k = 0; k < 2; k++) {
         snprintf(out[k], sizeof out[k], "%s/%s_%s", tmp, name, k ? "second" : "lavapipe");
-        snprintf(env, sizeof env, "VK_ICD_FILENAMES=%s VK_DRIVER_FILES=%s XDG_CACHE_HOME=%s/cache_%s_%d XDG_DATA_HOME=%s/data",
+        snprintf(env[k], sizeof env[k], "VK_ICD_FILENAMES=%s VK_DRIVER_FILES=%s XDG_CACHE_HOME=%s/cache_%s_%d XDG_DATA_HOME=%s/data",
                  k ? icd : lavapipe_icd, k ? icd : lavapipe_icd, tmp, name, k, tmp);
-        snprintf(a, sizeof a, "%s --seed 7 --out %s", args, out[k]);
-        int rc = tu_run_tool(env, a, err, sizeof err);
-        if (rc != 0) {
-            if (strstr(err, "VK_KHR_push_descriptor"))
-                fail_msg("%s on %s: needs descriptor sets (VK_KHR_push_descriptor absent): %s", name, k ? icd : "lavapipe", err);
-            fail_msg("%s on %s: stylize failed (%d): %s", name, k ? icd : "lavapipe", rc, err);
-        }
-        if (strstr(err, "vulkan validation")) fail_msg("%s on %s: validation messages: %s", name, k ? icd : "lavapipe", err);
+        snprintf(a[k], sizeof a[k], "%s --seed 7 --out %s", args, out[k]);
     }
+    tu_run_tool_pair(name, (const char *const[2]){env[0], env[1]}, (const char *const[2]){a[0], a[1]},
+                     (char *const[2]){err[0], err[1]}, sizeof err[0]);
+    for (int k = 0; k < 2; k++)
+        if (strstr(err[k], "vulkan validation")) fail_msg("%s on %s: validation messages: %s", name, k ? icd : "lavapipe", err[k]);
     double h0 = tu_run_hist_after(out[0]), h1 = tu_run_hist_after(out[1]), mad = tu_overview_mad(out[0], out[1]);
     double rel = fabs(h1 - h0) / h0;
     printf("%s: L_hist lavapipe %.6f, second device %.6f (%.3f %%); overview mean |difference| %.5f\n", name, h0, h1,

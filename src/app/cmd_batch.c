@@ -126,6 +126,17 @@ static void print_table(const batch_job *jobs, int n, const batch_shard *sh)
     printf("%d of %d jobs succeeded (shard %d/%d of %d jobs)\n", ok, mine, sh->index, sh->count, n);
 }
 
+/* The jobs file (NULL: none) read against preset's settings with config applied; jobs freed on failure. */
+static t2s_status read_jobs(const char *preset, const char *config, const char *jobs_file, batch_job **jobs, int *n)
+{
+    t2s_settings defaults;
+    t2s_status s = t2s_settings_preset(&defaults, preset);
+    if (s == T2S_OK && config) s = t2s_settings_apply_file(&defaults, config);
+    if (s == T2S_OK && jobs_file) s = batch_parse_jobs(jobs_file, &defaults, jobs, n);
+    if (s != T2S_OK) free(*jobs), *jobs = NULL, *n = 0;
+    return s;
+}
+
 int cmd_batch(int argc, char **argv)
 {
     const char *clip = NULL, *preset = NULL, *config = NULL, *shard_opt = NULL, *shards_opt = NULL,
@@ -156,22 +167,18 @@ int cmd_batch(int argc, char **argv)
      * or are planned: --print-shard and --collect read no setting's value, so they check the file with
      * `fast` and open no device. The jobs are read before the device opens, so a bad file fails first. */
     const int device_default = !preset && !collect && !print;
-    t2s_settings defaults;
     batch_job *jobs = NULL;
     int n = 0;
-    for (int round = 0; round < 2; round++) {
-        if (round == 1) {
-            const char *def;
-            if (!device_default) break;
-            if ((s = app_default_preset(NULL, "batch", 1, &def)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
-            if (!strcmp(def, "fast")) break;
-            preset = def;
+    if ((s = read_jobs(preset ? preset : "fast", config, n_pos == 1 ? pos[0] : NULL, &jobs, &n)) != T2S_OK)
+        return app_fail("batch", s);
+    if (device_default) {
+        const char *def;
+        if ((s = app_default_preset(NULL, "batch", 1, &def)) != T2S_OK) { free(jobs); return app_fail("batch", s); }
+        if (strcmp(def, "fast")) { /* read again with the device's defaults */
             free(jobs), jobs = NULL, n = 0;
+            preset = def;
+            if ((s = read_jobs(preset, config, n_pos == 1 ? pos[0] : NULL, &jobs, &n)) != T2S_OK) return app_fail("batch", s);
         }
-        if ((s = t2s_settings_preset(&defaults, preset ? preset : "fast")) == T2S_OK && config)
-            s = t2s_settings_apply_file(&defaults, config);
-        if (s == T2S_OK && n_pos == 1) s = batch_parse_jobs(pos[0], &defaults, &jobs, &n);
-        if (s != T2S_OK) { free(jobs); return app_fail("batch", s); }
     }
     if (print) {
         print_shard(&shard, jobs, n);

@@ -166,7 +166,7 @@ int cmd_stylize(int argc, char **argv)
         s = app_default_preset(shared.gpu, "stylize", 0, &def);
         if (s == T2S_OK) rc = make_settings(def, config, seed, stages, displacement, export_mode, texture_size, &job.settings);
         /* a config's "preset" key chose instead: nothing to say */
-        if (s == T2S_OK && !rc && !strcmp(job.settings.preset, def)) s = app_default_preset(shared.gpu, "stylize", 1, &def);
+        if (s == T2S_OK && !rc && !strcmp(job.settings.preset, def)) app_say_default_preset(shared.gpu, "stylize", def);
         if (s != T2S_OK || rc) {
             app_close_shared(&shared);
             return rc ? rc : app_fail("stylize", s);

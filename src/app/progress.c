@@ -209,6 +209,13 @@ void app_interrupt_print_resume(void)
     if (resume_len) say(resume_line, resume_len);
 }
 
+/* The one line that says which preset applied and why. */
+static void say_default_preset(const char *cmd, const char *preset, int cpu, const char *why)
+{
+    fprintf(stderr, "text2scene %s: preset %s, the default on a %s device (%s; --preset paper|fast|tiny|best chooses)\n",
+            cmd, preset, cpu ? "CPU" : "GPU", why);
+}
+
 t2s_status app_default_preset(gpu_ctx *gpu, const char *cmd, int say, const char **out)
 {
     /* a forced profile kind decides without a device, so --print-settings and the host tests load no
@@ -216,22 +223,27 @@ t2s_status app_default_preset(gpu_ctx *gpu, const char *cmd, int say, const char
     const char *kind = getenv("T2S_PROFILE_KIND");
     if (!gpu && kind && (!strcmp(kind, "cpu") || !strcmp(kind, "gpu"))) {
         int cpu = !strcmp(kind, "cpu");
+        char why[64];
+        snprintf(why, sizeof why, "T2S_PROFILE_KIND=%s", kind);
         *out = t2s_settings_default_preset(cpu);
-        if (say)
-            fprintf(stderr, "text2scene %s: preset %s, the default on a %s device (T2S_PROFILE_KIND=%s; --preset "
-                            "paper|fast|tiny|best chooses)\n", cmd, *out, cpu ? "CPU" : "GPU", kind);
+        if (say) say_default_preset(cmd, *out, cpu, why);
         return T2S_OK;
     }
     gpu_ctx *own = NULL;
     if (!gpu) T2S_TRY(gpu_create(NULL, &own));
     const gpu_profile *p = gpu_get_profile(gpu ? gpu : own);
     *out = t2s_settings_default_preset(p->is_cpu);
-    if (say)
-        fprintf(stderr, "text2scene %s: preset %s, the default on a %s device (%s%s; --preset paper|fast|tiny|best "
-                        "chooses)\n", cmd, *out, p->is_cpu ? "CPU" : "GPU", p->device_name,
-                p->profile_forced ? ", T2S_PROFILE_KIND" : "");
+    if (say) app_say_default_preset(gpu ? gpu : own, cmd, *out);
     gpu_destroy(own);
     return T2S_OK;
+}
+
+void app_say_default_preset(gpu_ctx *gpu, const char *cmd, const char *preset)
+{
+    const gpu_profile *p = gpu_get_profile(gpu);
+    char why[300];
+    snprintf(why, sizeof why, "%s%s", p->device_name, p->profile_forced ? ", T2S_PROFILE_KIND" : "");
+    say_default_preset(cmd, preset, p->is_cpu, why);
 }
 
 t2s_status app_open_shared(t2s_shared *shared)

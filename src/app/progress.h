@@ -41,6 +41,8 @@ t2s_status app_open_shared(t2s_shared *shared);
  * a CPU device) by gpu's profile, or by a device opened for the question when gpu is NULL.
  * say: print the one line that says which applied and why (cmd: "stylize", "batch"). */
 t2s_status app_default_preset(gpu_ctx *gpu, const char *cmd, int say, const char **out);
+/* That line for gpu's device, once the caller knows the default applied (no preset key in a config). */
+void app_say_default_preset(gpu_ctx *gpu, const char *cmd, const char *preset);
 /* Returns EXIT_FAIL when the validation layer reported anything (T2S_VALIDATE=1). */
 int app_close_shared(t2s_shared *shared);
 

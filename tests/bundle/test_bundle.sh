@@ -9,11 +9,7 @@
 # refused with one line naming the format. Skips (77) where bubblewrap cannot make namespaces.
 #   tests/bundle/test_bundle.sh OUT      (OUT/current: the bundle made by make_bundle.sh)
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-out=$1
-src=$(readlink -f "$out/current")
-[ -x "$src/bin/text2scene" ] || { echo "FAIL: no bundle at $out/current (test_deploy_bundle_make)"; exit 1; }
-name=$(basename "$src")
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh" "$1"
 start=$SECONDS
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/t2s-bundle-test-XXXXXX")

@@ -7,11 +7,7 @@
 # folder tools/bundle.sh --rehearsal takes to record a bundle's lavapipe figures.
 #   tests/bundle/test_bundle_gpu_check.sh OUT      (OUT/current: the bundle made by make_bundle.sh)
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-out=$1
-src=$(readlink -f "$out/current")
-[ -x "$src/bin/text2scene" ] || { echo "FAIL: no bundle at $out/current (test_deploy_bundle_make)"; exit 1; }
-name=$(basename "$src")
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh" "$1"
 rm -rf "$out/rehearsal"
 mkdir -p "$out/rehearsal"
 start=$SECONDS

@@ -450,6 +450,41 @@ int tu_run_tool(const char *env_prefix, const char *args, char *err, size_t err_
     return tu_run_tool_out(env_prefix, args, NULL, 0, err, err_size);
 }
 
+void tu_run_tool_pair(const char *what, const char *const env[2], const char *const args[2], char *const err_out[2],
+                      size_t err_size)
+{
+    const char *tool = getenv("T2S_TOOL");
+    if (!tool || !*tool) fail_msg("T2S_TOOL not set: run the test through ctest or tools/run-test.sh (testing.md)");
+    char err_path[2][1024], err[2][8192];
+    pid_t pid[2];
+    fflush(stdout);
+    fflush(stderr);
+    for (int k = 0; k < 2; k++) {
+        capture_file(err_path[k], sizeof err_path[k]);
+        size_t len = strlen(args[k]) + strlen(tool) + sizeof err_path[k] + (env[k] ? strlen(env[k]) : 0) + 32;
+        char *cmd = malloc(len);
+        if (!cmd) fail_msg("%s: out of memory", what);
+        snprintf(cmd, len, "%s '%s' %s 2>'%s'", env[k] ? env[k] : "", tool, args[k], err_path[k]);
+        pid[k] = fork();
+        if (pid[k] == 0) {
+            execl("/bin/sh", "sh", "-c", cmd, (char *)NULL);
+            _exit(127);
+        }
+        free(cmd);
+        if (pid[k] < 0) fail_msg("%s: fork: %s", what, strerror(errno));
+    }
+    int rc[2];
+    for (int k = 0; k < 2; k++) {
+        int st;
+        rc[k] = waitpid(pid[k], &st, 0) == pid[k] ? exit_code(st) : -1;
+        take_capture(err_path[k], err[k], sizeof err[k]);
+    }
+    for (int k = 0; k < 2; k++)
+        if (rc[k] != 0) fail_msg("%s: `%s` (%s) failed (%d): %s", what, args[k], env[k] ? env[k] : "no env", rc[k], err[k]);
+    if (err_out)
+        for (int k = 0; k < 2; k++) snprintf(err_out[k], err_size, "%s", err[k]);
+}
+
 int tu_validate_gltf(const char *path)
 {
     static int warned;

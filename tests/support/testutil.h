@@ -113,6 +113,14 @@ int tu_run_tool(const char *env_prefix, const char *args, char *err, size_t err_
 /* tu_run_tool that also captures stdout into out (truncated to out_size - 1). */
 int tu_run_tool_out(const char *env_prefix, const char *args, char *out, size_t out_size, char *err, size_t err_size);
 
+/* Two tool runs at once (tu_run_tool's arguments, each with its own env prefix and stderr text):
+ * the comparisons of one stylize under two environments (profiles, devices, forced limits) take
+ * the time of one where a core is free. Fails the test naming `what` and the environment of a
+ * run that exits non-zero, with its stderr; when err is not NULL, err[k] gets run k's stderr
+ * (truncated to err_size - 1). */
+void tu_run_tool_pair(const char *what, const char *const env[2], const char *const args[2], char *const err[2],
+                      size_t err_size);
+
 /* Check a .gltf/.glb with the Khronos glTF Validator (node tools/validate-gltf.js; the npm module
  * is found through NODE_PATH, $T2S_BUILD_DIR/node/node_modules or <repo>/build/node). Returns 1
  * when it is valid; 0 when node, the script or the module is absent (one "SKIP: ..." line per
