@@ -727,7 +727,7 @@ static void test_sidecar_errors(void **state)
     expect_sidecar_error(dir, "{\"b.png\": {\"surfaces\": [\"floor\"]}}", "\"b.png\": no such texture image in the folder");
     expect_sidecar_error(dir, "{\"a.png\": [\"floor\"]}", "\"a.png\": must be an object");
     expect_sidecar_error(dir, "{\"a.png\": {\"surface\": [\"floor\"]}}", "\"a.png\": unknown key \"surface\"");
-    expect_sidecar_error(dir, "{\"a.png\": {}}", "\"a.png\": missing \"surfaces\" (or \"rooms\")");
+    expect_sidecar_error(dir, "{\"a.png\": {}}", "\"a.png\": missing \"surfaces\" (or \"rooms\", or a map");
     expect_sidecar_error(dir, "{\"a.png\": {\"rooms\": []}}", "\"a.png\": \"rooms\" must be a non-empty array of room types");
     expect_sidecar_error(dir, "{\"a.png\": {\"rooms\": [\"kitchen\", \"garage\"]}}",
                          "\"a.png\": rooms[1]: must be one of \"bedroom\", \"living room\"");

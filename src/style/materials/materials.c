@@ -154,8 +154,8 @@ t2s_status t2s_matlib_create(gpu_ctx *gpu, const char *user_dir, uint64_t seed, 
     if (user_dir) s = t2s_mat_load_user(user_dir, &u);
     /* the library keeps names, sizes and surfaces; the texels only go to the device */
     lib->n_user = u.n, lib->user_name = u.names, lib->user_tile_m = u.tile_m, lib->user_surfaces = u.surfaces;
-    lib->user_rooms = u.rooms;
-    u.names = NULL, u.tile_m = NULL, u.surfaces = NULL, u.rooms = NULL;
+    lib->user_rooms = u.rooms, lib->user_maps = u.maps;
+    u.names = NULL, u.tile_m = NULL, u.surfaces = NULL, u.rooms = NULL, u.maps = NULL;
     if (s == T2S_OK) {
         lib->count = lib->n_enum = n_sources(lib) * T2S_MAT_VARIANTS * T2S_MAT_TINTS;
         lib->params = malloc(sizeof(uint32_t) * T2S_MAT_PARAM_WORDS * lib->count);
@@ -234,6 +234,8 @@ void t2s_matlib_destroy(t2s_matlib *lib)
     free(lib->user_tile_m);
     free(lib->user_surfaces);
     free(lib->user_rooms);
+    for (uint32_t i = 0; lib->user_maps && i < lib->n_user; i++) t2s_mat_user_maps_free(&lib->user_maps[i]);
+    free(lib->user_maps);
     free(lib->params);
     free(lib->tile_m);
     free(lib->matched_base);

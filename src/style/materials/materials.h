@@ -136,9 +136,10 @@ uint32_t t2s_matlib_candidates_in_room(const t2s_matlib *lib, uint32_t surfaces,
                                        uint32_t *out);
 /* "floor", "wall", "ceiling" for one T2S_SURF_* bit, NULL for anything else. */
 const char *t2s_mat_surface_name(uint32_t surface);
-/* Mix what a user folder gives the library into *h (t2s_hash64): the sorted names of its texture
- * images, every image's bytes and the sidecar's bytes, so adding, changing or renaming a texture
- * changes the hash (files the library ignores do not). Errors: the folder cannot be read. */
+/* Mix what a user folder gives the library into *h (t2s_hash64): the sorted names of its image
+ * files (the textures and the maps materials.json names), every image's bytes and the sidecar's
+ * bytes, so adding, changing or renaming a texture or a map changes the hash (files the library
+ * ignores do not). Errors: the folder cannot be read. */
 t2s_status t2s_mat_user_hash(const char *dir, uint64_t *h);
 /* Append n matched candidates: candidate k is enumerated candidate base[k] (< the enumerated
  * count) with the tint matrix diag(gain[k]) instead of its own, suiting surface[k] (one
@@ -170,7 +171,9 @@ t2s_status t2s_matlib_render_batch(t2s_matlib *lib, uint32_t first, uint32_t n, 
 
 /* PBR maps (materials_pbr.c). Per family, the materials.def columns: glTF roughness of the faces
  * and of the joints, the weight of the shader's variation signal, and the relief depth in mm;
- * user images: T2S_MAT_USER_ROUGHNESS, flat. Metallic is 0 throughout. */
+ * user images: their own maps and values from materials.json ("normal", "roughness",
+ * "metallic", "metallic_roughness"), else T2S_MAT_USER_ROUGHNESS, flat. Metallic is 0 for every
+ * family; only a user image's materials.json can give one. */
 #define T2S_MAT_USER_ROUGHNESS 0.6f
 typedef struct t2s_mat_pbr { float rough, rough_joint, rough_var, relief_mm; } t2s_mat_pbr;
 t2s_mat_pbr t2s_mat_family_pbr(uint32_t family);
@@ -180,8 +183,11 @@ t2s_status t2s_matlib_render_relief(t2s_matlib *lib, uint32_t i, uint32_t size, 
 /* Candidate i's maps at size x size, both marked srgb = 1 (data written as they are): normal, the
  * tangent-space normal map of glTF (rgb = 0.5 + 0.5 n, +x along u, +y against v: up the image)
  * from the relief with wrapped central differences; rough_metal, glTF's metallicRoughness
- * (g = roughness, b = metallic = 0, r = 1). */
+ * (g = roughness, b = metallic, r = 1). User images: t2s_mat_user_maps_render on the host. */
 t2s_status t2s_matlib_render_pbr(t2s_matlib *lib, uint32_t i, uint32_t size, t2s_image *normal, t2s_image *rough_metal);
+/* glTF metallicFactor for candidate i's rough_metal map: 1 for a user image whose map (or value)
+ * has some metallic, else 0 (the map's blue is 0 then anyway). */
+float t2s_matlib_metallic_factor(const t2s_matlib *lib, uint32_t i);
 /* The normal map of a periodic height field h (size^2, 0..1, times depth_m metres) whose texels
  * are texel_m metres apart, into normal (size x size, allocated). */
 void t2s_mat_normal_from_height(const float *h, uint32_t size, float texel_m, float depth_m, t2s_image *normal);

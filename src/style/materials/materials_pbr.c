@@ -57,10 +57,33 @@ t2s_status t2s_matlib_render_relief(t2s_matlib *lib, uint32_t i, uint32_t size, 
     return s;
 }
 
+/* The maps of user candidate i's image (NULL: it has none), and whether the candidate is turned. */
+static const t2s_mat_user_maps *user_maps(const t2s_matlib *lib, uint32_t i, int *rotated)
+{
+    const uint32_t *w = t2s_matlib_params(lib, i);
+    *rotated = (w[MATW_FLAGS] & 1u) != 0;
+    return lib->user_maps && w[MATW_SLOT] < lib->n_user ? &lib->user_maps[w[MATW_SLOT]] : NULL;
+}
+
+float t2s_matlib_metallic_factor(const t2s_matlib *lib, uint32_t i)
+{
+    t2s_mat_info info;
+    int rotated;
+    if (t2s_matlib_info(lib, i, &info) != T2S_OK || info.family != T2S_MAT_FAMILY_USER) return 0.0f;
+    const t2s_mat_user_maps *m = user_maps(lib, i, &rotated);
+    return m && m->metal ? 1.0f : 0.0f;
+}
+
 t2s_status t2s_matlib_render_pbr(t2s_matlib *lib, uint32_t i, uint32_t size, t2s_image *normal, t2s_image *rough_metal)
 {
     t2s_mat_info info;
     T2S_TRY(t2s_matlib_info(lib, i, &info));
+    if (size < 16 || size > 4096) return t2s_fail(T2S_E_USAGE, "material size %u: must be 16..4096", size);
+    if (info.family == T2S_MAT_FAMILY_USER) { /* the image's own maps, or flat: nothing for the device to do */
+        int rotated;
+        const t2s_mat_user_maps *m = user_maps(lib, i, &rotated);
+        return t2s_mat_user_maps_render(m, rotated, size, normal, rough_metal);
+    }
     size_t plane = (size_t)size * size;
     float *r = malloc(sizeof(float) * 3 * plane);
     if (!r) return T2S_NOMEM("malloc(relief planes)");

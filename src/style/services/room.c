@@ -302,6 +302,7 @@ t2s_status stz_structure_pbr(stz_ctx *c, uint32_t j, stz_pbr_pngs *out)
         t2s_matlib *lib;
         T2S_TRY(stz_room_library(c, &lib));
         T2S_TRY(t2s_matlib_render_pbr(lib, (uint32_t)index, FINAL_TEX, &nrm, &mr));
+        out->metallic = t2s_matlib_metallic_factor(lib, (uint32_t)index);
     }
     t2s_status s = t2s_image_encode_png(&nrm, 0, &out->normal, &out->normal_size);
     if (s == T2S_OK) s = t2s_image_encode_png(&mr, 0, &out->mr, &out->mr_size);

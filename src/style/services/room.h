@@ -58,6 +58,7 @@ typedef struct stz_pbr_pngs {
     void *normal, *mr;
     size_t normal_size, mr_size;
     float roughness; /* the roughnessFactor: 1 (the map holds the roughness) */
+    float metallic;  /* the metallicFactor: 1 where the map holds some metallic (a user image's), else 0 */
 } stz_pbr_pngs;
 t2s_status stz_structure_pbr(struct stz_ctx *c, uint32_t j, stz_pbr_pngs *out);
 void stz_pbr_pngs_free(stz_pbr_pngs *p);
