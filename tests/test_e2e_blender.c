@@ -48,10 +48,16 @@ static void test_demo_in_blender(void **state)
     snprintf(glb, sizeof glb, "%s/scene.glb", out);
     t2s_gltf_scene s;
     if (t2s_gltf_load(glb, &s) != T2S_OK) fail_msg("%s", t2s_last_error());
-    uint32_t n_mesh_nodes = 0, n_structure = 0;
+    uint32_t n_mesh_nodes = 0, n_structure = 0, n_structure_materials = 0;
     for (uint32_t i = 0; i < s.n_nodes; i++) {
         n_mesh_nodes += s.nodes[i].n_prims > 0;
         n_structure += s.nodes[i].t2s_structure != NULL;
+        if (!s.nodes[i].t2s_structure || !s.nodes[i].n_prims) continue;
+        int first = 1; /* a base-colour image no earlier structure element uses: another material */
+        for (uint32_t k = 0; k < i; k++)
+            if (s.nodes[k].t2s_structure && s.nodes[k].n_prims && s.nodes[k].prims[0].texture == s.nodes[i].prims[0].texture)
+                first = 0;
+        n_structure_materials += first;
     }
     t2s_gltf_free(&s);
 
@@ -63,8 +69,10 @@ static void test_demo_in_blender(void **state)
     if (!r) fail_msg("no T2S-BLENDER report: %s", line);
     int meshes = cJSON_GetObjectItem(r, "meshes")->valueint, images = cJSON_GetObjectItem(r, "images")->valueint;
     if ((uint32_t)meshes != n_mesh_nodes) fail_msg("Blender has %d mesh objects, the glb %u meshes", meshes, n_mesh_nodes);
-    if (cJSON_GetObjectItem(r, "materials")->valueint < 1 || images < 3 * (int)n_structure)
-        fail_msg("Blender has %d images for %u structure elements (base colour, normal and roughness each)", images, n_structure);
+    /* elements of one material share its images: three per distinct structure material */
+    if (cJSON_GetObjectItem(r, "materials")->valueint < 1 || images < 3 * (int)n_structure_materials)
+        fail_msg("Blender has %d images for %u structure materials (base colour, normal and roughness each)", images,
+                 n_structure_materials);
     if (cJSON_GetArraySize(cJSON_GetObjectItem(r, "without_uv"))) fail_msg("meshes without UVs: %s", line);
     const cJSON *structure = cJSON_GetObjectItem(r, "structure");
     if ((uint32_t)cJSON_GetArraySize(structure) != n_structure) fail_msg("Blender lost structure extras: %s", line);

@@ -114,6 +114,32 @@ static void baked_free(baked_object *b, uint32_t n)
     free(b);
 }
 
+/* The first structure element before j with j's material (-1 for none): the same library index
+ * (family, variant, tint, user image) or both the neutral plaster makes the same images. */
+static int same_material_before(const stz_ctx *c, uint32_t j)
+{
+    for (uint32_t i = 0; i < j; i++)
+        if (c->structure[i].material == c->structure[j].material) return (int)i;
+    return -1;
+}
+
+/* Element j's glb material m: its own base colour (tex) and PBR maps (pbr[j]), or, when element
+ * `same` has its material, that one's: the export writes an image once per distinct pointer, so
+ * walls sharing a material share their images (each element keeps its own named material). */
+static t2s_status structure_material(stz_ctx *c, uint32_t j, int same, t2s_image *tex, t2s_image *tex_same,
+                                     stz_pbr_pngs *pbr, t2s_export_material *m)
+{
+    *m = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1}, .texture = tex, .double_sided = 1};
+    if (same >= 0) t2s_image_free(tex), m->texture = tex_same;
+    if (!c->S->output_pbr) return T2S_OK;
+    const stz_pbr_pngs *p = &pbr[same >= 0 ? (uint32_t)same : j];
+    if (same < 0) T2S_TRY(stz_structure_pbr(c, j, &pbr[j]));
+    m->normal_png = p->normal, m->normal_png_size = p->normal_size;
+    m->mr_png = p->mr, m->mr_png_size = p->mr_size;
+    m->pbr_factors = 1, m->metallic = p->metallic, m->roughness = p->roughness;
+    return T2S_OK;
+}
+
 /* baked: the objects' textured export (NULL: vertex colours, the detail mesh as trained). */
 static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, const baked_object *baked)
 {
@@ -138,15 +164,10 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
         float tile;
         if ((s = stz_structure_texture(c, j, &tex[n_mat], &tile)) != T2S_OK) break;
         if ((s = stz_planar_uv_mesh(&st->mesh, tile, &meshes[k])) != T2S_OK) break;
-        mats[n_mat] = (t2s_export_material){.name = c->structure[j].name, .base_color = {1, 1, 1, 1},
-                                            .texture = &tex[n_mat], .double_sided = 1};
-        if (c->S->output_pbr) {
-            if ((s = stz_structure_pbr(c, j, &pbr[j])) != T2S_OK) break;
-            t2s_export_material *m = &mats[n_mat];
-            m->normal_png = pbr[j].normal, m->normal_png_size = pbr[j].normal_size;
-            m->mr_png = pbr[j].mr, m->mr_png_size = pbr[j].mr_size;
-            m->pbr_factors = 1, m->metallic = 0, m->roughness = pbr[j].roughness;
-        }
+        /* structures come first: element j's material is mats[j], its texture tex[j] */
+        const int same = same_material_before(c, j);
+        s = structure_material(c, j, same, &tex[n_mat], same >= 0 ? &tex[same] : NULL, pbr, &mats[n_mat]);
+        if (s != T2S_OK) break;
         nodes[k] = (t2s_export_node){.name = st->name, .parent = 0, .mesh = &meshes[k], .material = (int)n_mat,
                                      .t2s_structure = t2s_structure_class_name(st->cls)};
         n_mat++;
