@@ -124,12 +124,13 @@ static void test_user_maps_in_glb(void **state)
         const cJSON *ex = cJSON_GetObjectItem(e, "extras"), *st = ex ? cJSON_GetObjectItem(ex, "t2s_structure") : NULL;
         if (!cJSON_IsString(st)) continue;
         n_structure++;
-        const cJSON *prim = cJSON_GetArrayItem(cJSON_GetObjectItem(cJSON_GetArrayItem(meshes, cJSON_GetObjectItem(e, "mesh")->valueint),
-                                                                  "primitives"), 0);
+        const cJSON *mesh = cJSON_GetArrayItem(meshes, cJSON_GetObjectItem(e, "mesh")->valueint);
+        const cJSON *prim = cJSON_GetArrayItem(cJSON_GetObjectItem(mesh, "primitives"), 0);
         assert_non_null(cJSON_GetObjectItem(cJSON_GetObjectItem(prim, "attributes"), "TANGENT"));
         const cJSON *m = cJSON_GetArrayItem(jm, cJSON_GetObjectItem(prim, "material")->valueint);
         const cJSON *pbr = cJSON_GetObjectItem(m, "pbrMetallicRoughness");
-        int b = tex_index(pbr, "baseColorTexture"), n = tex_index(m, "normalTexture"), r = tex_index(pbr, "metallicRoughnessTexture");
+        int b = tex_index(pbr, "baseColorTexture"), n = tex_index(m, "normalTexture");
+        int r = tex_index(pbr, "metallicRoughnessTexture");
         if (b < 0 || n < 0 || r < 0) fail_msg("structure material %d lacks a map", n_structure);
         const int t3[3] = { b, n, r };
         for (int k = 0; k < 3; k++) {
@@ -174,7 +175,8 @@ static void test_user_maps_in_glb(void **state)
             lo = fmin(lo, c), hi = fmax(hi, c);
         }
         if (k == 0 && hi - lo < 0.3) fail_msg("the wall normal map is flat (red %.3f..%.3f)", lo, hi);
-        if (k == 1 && (fabs(lo - 0.25) > 0.01 || fabs(hi - 0.25) > 0.01)) fail_msg("wall roughness %.3f..%.3f, want 0.25", lo, hi);
+        if (k == 1 && (fabs(lo - 0.25) > 0.01 || fabs(hi - 0.25) > 0.01))
+            fail_msg("wall roughness %.3f..%.3f, want 0.25", lo, hi);
         t2s_image_free(&img);
     }
     cJSON_Delete(j);

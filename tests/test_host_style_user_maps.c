@@ -241,7 +241,8 @@ static void test_bad_entries(void **state)
     /* problems of the map images themselves name the map */
     expect_error(dir, "wide_n.png", "{\"a.png\": {\"normal\": \"wide_n.png\"}}", "64x32, but the colour texture a.png is 64x64");
     expect_error(dir, "dark.png", "{\"a.png\": {\"normal\": \"dark.png\"}}", "not a tangent-space normal map");
-    expect_error(dir, "colour.png", "{\"a.png\": {\"roughness\": \"colour.png\"}}", "a colour image: a roughness map is greyscale");
+    expect_error(dir, "colour.png", "{\"a.png\": {\"roughness\": \"colour.png\"}}",
+                 "a colour image: a roughness map is greyscale");
     expect_error(dir, "colour.png", "{\"a.png\": {\"metallic\": \"colour.png\"}}", "a metallic map is greyscale");
     expect_error(dir, "broken.png", "{\"a.png\": {\"normal\": \"broken.png\"}}", "");
     /* and the good one loads, the map not counted as a texture */

@@ -233,7 +233,8 @@ static t2s_status read_sidecar(const char *dir, char *path, size_t path_size, cJ
     for (const char *p = text; r == NULL && err_at && p < err_at && *p; p++) line += *p == '\n';
     free(text);
     if (!r) return t2s_fail(T2S_E_INPUT, "%s: invalid JSON near line %d", path, line);
-    t2s_status s = cJSON_IsObject(r) ? T2S_OK : t2s_fail(T2S_E_INPUT, "%s: must be a JSON object keyed by texture file name", path);
+    t2s_status s = cJSON_IsObject(r) ? T2S_OK
+                                     : t2s_fail(T2S_E_INPUT, "%s: must be a JSON object keyed by texture file name", path);
     for (const cJSON *e = r->child; s == T2S_OK && e; e = e->next) {
         for (const cJSON *p = r->child; p != e && s == T2S_OK; p = p->next)
             if (!strcmp(p->string, e->string)) s = t2s_fail(T2S_E_INPUT, "%s: \"%s\": given twice", path, e->string);

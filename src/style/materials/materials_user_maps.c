@@ -27,7 +27,8 @@ int t2s_mat_user_map_key(const char *key)
 static t2s_status map_file(const char *path, const char *key, const char *field, const cJSON *v, char out[256])
 {
     const char *f = cJSON_IsString(v) ? v->valuestring : NULL;
-    if (!f || !f[0]) return t2s_fail(T2S_E_INPUT, "%s: \"%s\": \"%s\" must be an image file name in the folder", path, key, field);
+    if (!f || !f[0])
+        return t2s_fail(T2S_E_INPUT, "%s: \"%s\": \"%s\" must be an image file name in the folder", path, key, field);
     if (strchr(f, '/') || f[0] == '.' || strlen(f) >= 256)
         return t2s_fail(T2S_E_INPUT, "%s: \"%s\": \"%s\": \"%s\" must be the name of a file in the materials folder (no path)",
                         path, key, field, f);
@@ -177,16 +178,13 @@ t2s_status t2s_mat_user_maps_load(const char *dir, const t2s_mat_user_map_spec *
         if (!rough || !metal || !out->rough_metal) s = T2S_NOMEM("malloc(user roughness map)");
         for (size_t i = 0; s == T2S_OK && i < n; i++) rough[i] = out->roughness, metal[i] = out->metallic;
     }
-    if (s == T2S_OK && spec->mr[0] && (s = load_map(dir, spec->mr, colour, colour_w, colour_h, &sq, path, sizeof path)) == T2S_OK) {
-        for (size_t i = 0; i < n; i++) rough[i] = sq.px[4 * i + 1], metal[i] = sq.px[4 * i + 2];
-        t2s_image_free(&sq);
-    }
-    if (s == T2S_OK && spec->rough[0] && (s = load_map(dir, spec->rough, colour, colour_w, colour_h, &sq, path, sizeof path)) == T2S_OK) {
-        s = grey_channel(&sq, path, "roughness", rough);
-        t2s_image_free(&sq);
-    }
-    if (s == T2S_OK && spec->metal[0] && (s = load_map(dir, spec->metal, colour, colour_w, colour_h, &sq, path, sizeof path)) == T2S_OK) {
-        s = grey_channel(&sq, path, "metallic", metal);
+    /* the packed map, or either greyscale one over its value */
+    const char *files[3] = { spec->mr, spec->rough, spec->metal };
+    for (int k = 0; k < 3 && s == T2S_OK; k++) {
+        if (!files[k][0] || (s = load_map(dir, files[k], colour, colour_w, colour_h, &sq, path, sizeof path)) != T2S_OK) continue;
+        if (k == 0)
+            for (size_t i = 0; i < n; i++) rough[i] = sq.px[4 * i + 1], metal[i] = sq.px[4 * i + 2];
+        else s = grey_channel(&sq, path, k == 1 ? "roughness" : "metallic", k == 1 ? rough : metal);
         t2s_image_free(&sq);
     }
     for (size_t i = 0; s == T2S_OK && out->rough_metal && i < n; i++) {
