@@ -1,6 +1,6 @@
 /* A user texture's own maps end to end (`stylize --stages structure --preset tiny --materials DIR`,
  * CLIP off, the demo's floor and walls and its lamp): the walls pick the user texture (the
- * target is its colour, colour matching off), the glb's wall materials reference its normal map
+ * target is its colour, colour matching off, 12 candidates), the glb's wall materials reference its normal map
  * and a metallic-roughness map with its roughness and metallic, the walls (one material, several
  * elements) share their images, the glTF Validator passes, and a bad materials.json is exit 1
  * with one line naming the file, leaving no output. */
@@ -68,10 +68,10 @@ static int tex_index(const cJSON *o, const char *key)
     return t ? cJSON_GetObjectItem(t, "index")->valueint : -1;
 }
 
-static void test_user_maps_in_glb(void **state)
+/* tmp/walls.json (the demo's floor and walls, its lamp) and tmp/magenta.png, the target. */
+static void write_inputs(void)
 {
-    (void)state;
-    char scene[600], target[600], mats[600], path[700], out[600], args[4096], err[4096];
+    char scene[600], target[600], path[700];
     snprintf(scene, sizeof scene, "%s/walls.json", tmp);
     snprintf(path, sizeof path,
              "{\"name\": \"walls\", \"scene_text\": \"a bedroom\", \"up\": \"+y\",\n"
@@ -82,18 +82,36 @@ static void test_user_maps_in_glb(void **state)
     tu_write_text(scene, path);
     snprintf(target, sizeof target, "%s/magenta.png", tmp);
     write_solid(target, 64, 0.75f, 0.1f, 0.6f);
+}
+
+static void test_user_maps_in_glb(void **state)
+{
+    (void)state;
+    char scene[600], target[600], mats[600], path[700], out[600], args[4096], err[4096];
+    snprintf(scene, sizeof scene, "%s/walls.json", tmp);
+    snprintf(target, sizeof target, "%s/magenta.png", tmp);
     snprintf(mats, sizeof mats, "%s/textures", tmp);
     assert_int_equal(t2s_mkdir_p(mats), T2S_OK);
-    snprintf(path, sizeof path, "%s/magenta_plaster.png", mats);
-    write_solid(path, 64, 0.75f, 0.1f, 0.6f);
-    snprintf(path, sizeof path, "%s/magenta_plaster_normal.png", mats);
+    /* the tiny preset scores a seeded subset of the library: with 16 copies of the texture (one
+     * normal map between them) two thirds of the walls' candidates are the user's, so the subset
+     * holds some whatever the procedural families become */
+    char sidecar[8192];
+    size_t at = (size_t)snprintf(sidecar, sizeof sidecar, "{");
+    for (int k = 0; k < 16; k++) {
+        snprintf(path, sizeof path, "%s/magenta_%02d.png", mats, k);
+        write_solid(path, 64, 0.75f, 0.1f, 0.6f);
+        at += (size_t)snprintf(sidecar + at, sizeof sidecar - at,
+                               "%s\"magenta_%02d.png\": {\"surfaces\": [\"wall\"], \"normal\": \"bumps.png\", \"roughness\": 0.25, "
+                               "\"metallic\": 0}", k ? ",\n " : "", k);
+    }
+    snprintf(sidecar + at, sizeof sidecar - at, "}\n");
+    snprintf(path, sizeof path, "%s/bumps.png", mats);
     write_bumps(path, 128); /* twice the colour's resolution: resampled to it */
     snprintf(path, sizeof path, "%s/materials.json", mats);
-    tu_write_text(path, "{\"magenta_plaster.png\": {\"surfaces\": [\"wall\"], \"normal\": \"magenta_plaster_normal.png\",\n"
-                        "                         \"roughness\": 0.25, \"metallic\": 0}}\n");
+    tu_write_text(path, sidecar);
     char cfg[700];
     snprintf(cfg, sizeof cfg, "%s/config.json", tmp);
-    tu_write_text(cfg, "{\"structure.match_colours\": false}");
+    tu_write_text(cfg, "{\"structure.match_colours\": false, \"structure.candidates\": 12}");
     snprintf(out, sizeof out, "%s/run", tmp);
     snprintf(args, sizeof args, "stylize %s --target %s --style plain --preset tiny --stages structure --config %s "
              "--materials %s --out %s", scene, target, cfg, mats, out);
@@ -195,8 +213,8 @@ static void test_bad_sidecar_exit_1(void **state)
     snprintf(path, sizeof path, "%s/materials.json", mats);
     tu_write_text(path, "{\"wall_a.png\": {\"normal\": \"wall_a_normal.png\"}}");
     snprintf(out, sizeof out, "%s/bad_run", tmp);
-    snprintf(args, sizeof args, "stylize %s/assets/demo/scene.json --target %s/assets/demo/target.png --style x --preset tiny "
-             "--stages structure --materials %s --out %s", T2S_SOURCE_DIR, T2S_SOURCE_DIR, mats, out);
+    snprintf(args, sizeof args, "stylize %s/walls.json --target %s/magenta.png --style x --preset tiny --stages structure "
+             "--materials %s --out %s", tmp, tmp, mats, out);
     assert_int_equal(tu_run_tool(NULL, args, err, sizeof err), 1);
     /* the error is one line, the last (a note that CLIP is off comes before it), the only one naming the file */
     const char *line = strstr(err, path), *nl = line ? strchr(line, '\n') : NULL;
@@ -214,6 +232,7 @@ int main(void)
 {
     if (!tu_tool()) return tu_exit(0);
     tu_tmpdir(tmp, sizeof tmp);
+    write_inputs();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_user_maps_in_glb),
         cmocka_unit_test(test_bad_sidecar_exit_1),
