@@ -1,6 +1,7 @@
 /* Render backward: dL/d(vertex colour) and dL/d(vertex offset along the normal) against central
  * finite differences of the GPU forward, on pixels whose samples keep their triangles (the
- * gradients hold the visibility fixed); bit-identical results across runs. */
+ * gradients hold the visibility fixed); the colour gradient also through the PBR shading (normal
+ * and roughness maps, highlight); bit-identical results across runs. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,9 +23,12 @@ typedef struct fixture {
     t2s_render_opts o;
     gpu_buf col_buf, img, mask, gimg, gcol, goff;
     t2s_render_grad grad;
+    int pbr;              /* the PBR pass after every visibility pass */
+    tm_pbr pb;
+    gpu_buf tri_pbr, pbr_mats, pbr_texels;
 } fixture;
 
-static void fx_init(fixture *f)
+static void fx_init(fixture *f, int pbr)
 {
     tm_sphere(&f->m, 0.5f, 8, 14);
     f->nrm = malloc((size_t)f->m.nv * 12);
@@ -47,7 +51,16 @@ static void fx_init(fixture *f)
     f->gimg = tu_alloc(NPIX * 3);
     f->gcol = tu_alloc((size_t)f->m.nv * 3);
     f->goff = tu_alloc(f->m.nv);
-    assert_int_equal(t2s_render_grad_alloc(tu_gpu, f->m.nv, 1, &f->grad), T2S_OK);
+    assert_int_equal(t2s_render_grad_alloc(tu_gpu, f->m.nv, !pbr, &f->grad), T2S_OK);
+    f->pbr = pbr;
+    if (pbr) {
+        /* roughness 0.5..0.9: highlights up to ~0.1, so colour + highlight stays below the clamp */
+        tm_pbr_make(&f->pb, f->m.nf, 0.5f, 0.9f, 9);
+        f->tri_pbr = tu_upload((const float *)f->pb.tri_pbr, f->m.nf);
+        f->pbr_mats = tu_upload((const float *)f->pb.mats, 24);
+        f->pbr_texels = tu_upload(f->pb.texels, 2 * 4 * TM_PBR_W * TM_PBR_H);
+        assert_int_equal(t2s_viewset_enable_pbr(&f->vs), T2S_OK);
+    }
 }
 
 static void fx_free(fixture *f)
@@ -55,6 +68,10 @@ static void fx_free(fixture *f)
     gpu_free(tu_gpu, &f->col_buf); gpu_free(tu_gpu, &f->img); gpu_free(tu_gpu, &f->mask);
     gpu_free(tu_gpu, &f->gimg); gpu_free(tu_gpu, &f->gcol); gpu_free(tu_gpu, &f->goff);
     t2s_render_grad_free(tu_gpu, &f->grad);
+    if (f->pbr) {
+        gpu_free(tu_gpu, &f->tri_pbr); gpu_free(tu_gpu, &f->pbr_mats); gpu_free(tu_gpu, &f->pbr_texels);
+        free(f->pb.tri_pbr);
+    }
     t2s_render_geom_free(tu_gpu, &f->geom);
     t2s_viewset_destroy(&f->vs);
     f->m.nrm = NULL;
@@ -75,6 +92,7 @@ static void fx_forward(fixture *f, int vk, float off, const float *col, float *i
     assert_int_equal(t2s_render_visibility(&f->vs, &f->geom, &f->o), T2S_OK);
     gpu_seq *s;
     assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+    if (f->pbr) t2s_render_record_pbr(s, &f->vs, &f->geom, f->tri_pbr, f->pbr_mats, f->pbr_texels, &f->o);
     t2s_render_record_shade(s, &f->vs, &f->geom, f->col_buf, (gpu_buf){0}, f->img, f->mask, &f->o);
     assert_int_equal(gpu_seq_run(s), T2S_OK);
     gpu_seq_destroy(s);
@@ -97,7 +115,7 @@ static void fx_backward(fixture *f, const float *w, float *gcol, float *goff)
     assert_int_equal(gpu_seq_run(s), T2S_OK);
     gpu_seq_destroy(s);
     assert_int_equal(gpu_download(tu_gpu, f->gcol, 0, gcol, (size_t)f->m.nv * 12), T2S_OK);
-    assert_int_equal(gpu_download(tu_gpu, f->goff, 0, goff, (size_t)f->m.nv * 4), T2S_OK);
+    if (!f->pbr) assert_int_equal(gpu_download(tu_gpu, f->goff, 0, goff, (size_t)f->m.nv * 4), T2S_OK);
 }
 
 static double dot_loss(const float *w, const float *img)
@@ -119,15 +137,23 @@ static int same_pixel(const uint32_t *a, const uint32_t *b, size_t p)
     return 1;
 }
 
-static void test_colour_gradient_fd(void **state)
+static void colour_gradient_fd(int pbr)
 {
     fixture f;
-    fx_init(&f);
+    fx_init(&f, pbr);
     float *img = malloc(NPIX * 12), *w = malloc(NPIX * 12);
     float *gcol = malloc((size_t)f.m.nv * 12), *goff = malloc((size_t)f.m.nv * 4);
     tu_fill_uniform(w, NPIX * 3, -1, 1, 3);
     fx_forward(&f, -1, 0, f.col, img, NULL);
     fx_backward(&f, w, gcol, goff);
+    if (pbr) { /* the highlights are there (the check goes through them) */
+        float *sp = malloc(NSAMP * 4), top = 0;
+        assert_int_equal(gpu_download(tu_gpu, f.vs.spec[0], 0, sp, NSAMP * 4), T2S_OK);
+        for (size_t i = 0; i < NSAMP; i++) top = fmaxf(top, sp[i]);
+        printf("largest highlight %.3f\n", top);
+        assert_true(top > 0.02f && top < 0.2f);
+        free(sp);
+    }
     /* colour -> image is smooth where no clamp is active (colours < 0.8, light <= 1.05) */
     const float h = 1e-2f;
     int tested = 0;
@@ -148,17 +174,20 @@ static void test_colour_gradient_fd(void **state)
             if (!(fabs(fd - an) <= 1e-2 * fabs(fd) + 5e-4)) fail_msg("vertex %u ch %d: analytic %g, FD %g", v, ch, an, fd);
             tested += fd != 0;
         }
-    printf("colour gradient: %d nonzero checks, worst relative error %.3g\n", tested, worst);
+    printf("colour gradient%s: %d nonzero checks, worst relative error %.3g\n", pbr ? " (pbr)" : "", tested, worst);
     assert_true(tested >= 10);
     free(c); free(img); free(w); free(gcol); free(goff);
     fx_free(&f);
     tu_assert_no_validation_messages();
 }
 
+static void test_colour_gradient_fd(void **state) { colour_gradient_fd(0); }
+static void test_colour_gradient_pbr_fd(void **state) { colour_gradient_fd(1); }
+
 static void test_offset_gradient_fd(void **state)
 {
     fixture f;
-    fx_init(&f);
+    fx_init(&f, 0);
     float *img = malloc(NPIX * 12), *w = malloc(NPIX * 12), *wm = malloc(NPIX * 12);
     float *gcol = malloc((size_t)f.m.nv * 12), *goff = malloc((size_t)f.m.nv * 4);
     uint32_t *t0 = malloc(NSAMP * 4), *tp = malloc(NSAMP * 4), *tn = malloc(NSAMP * 4);
@@ -198,7 +227,7 @@ static void test_offset_gradient_fd(void **state)
 static void test_deterministic(void **state)
 {
     fixture f;
-    fx_init(&f);
+    fx_init(&f, 0);
     float *img1 = malloc(NPIX * 12), *img2 = malloc(NPIX * 12), *w = malloc(NPIX * 12);
     size_t nv = f.m.nv;
     float *g1 = malloc(nv * 12), *g2 = malloc(nv * 12), *o1 = malloc(nv * 4), *o2 = malloc(nv * 4);
@@ -224,6 +253,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_colour_gradient_fd),
+        cmocka_unit_test(test_colour_gradient_pbr_fd),
         cmocka_unit_test(test_offset_gradient_fd),
         cmocka_unit_test(test_deterministic),
     };

@@ -1,6 +1,6 @@
 /* Rasterizer: coverage and depth of a quad, a cube and a floor crossing the eye plane against
  * analytic ray casts; perspective-correct interpolation; GPU shading vs the C reference;
- * large-triangle chunk overflow recovery; planar texture sampling; views
+ * the PBR pass against the same; large-triangle chunk overflow recovery; planar texture sampling; views
  * split into groups. */
 #include <math.h>
 #include <stdio.h>
@@ -256,6 +256,53 @@ static void test_shading_matches_reference(void **state)
     tu_assert_no_validation_messages();
 }
 
+/* The PBR pass (normal and roughness maps, highlight) against the C reference; the highlight
+ * must show (the image differs from the plain shading). */
+static void test_pbr_shading_matches_reference(void **state)
+{
+    enum { W = 48, SS = 2, NV = 2 };
+    t2s_mesh m;
+    tm_sphere(&m, 0.5f, 12, 24);
+    float *col = malloc((size_t)m.nv * 12), *nrm = malloc((size_t)m.nv * 12);
+    tu_fill_uniform(col, (size_t)m.nv * 3, 0.05f, 0.7f, 12);
+    t2s_mesh_vertex_normals(&m, nrm);
+    t2s_render_view v[NV];
+    tm_view(&v[0], 0, 0.3f, 1.8f, 60, 0.01f);
+    tm_view(&v[1], 1.2f, 1.0f, -1.0f, 60, 0.01f);
+    t2s_render_view_bg_noise(&v[1], 0.5f, 0.25f, 77);
+    t2s_render_opts o;
+    t2s_render_opts_default(&o);
+    tm_pbr pb;
+    tm_pbr_make(&pb, m.nf, 0.0f, 0.8f, 3); /* below rough_min too: the floor is part of the op */
+    gpu_render r;
+    gr_setup(&r, &m, col, v, NV, W, W, SS, &o);
+    size_t n = (size_t)NV * 3 * W * W;
+    float *plain = malloc(n * 4), *img = malloc(n * 4), *ref = malloc(n * 4);
+    gr_shade(&r, &o, plain, NULL);
+    gpu_buf tb = tu_upload((const float *)pb.tri_pbr, m.nf), mb = tu_upload((const float *)pb.mats, 24),
+            xb = tu_upload(pb.texels, 2 * 4 * TM_PBR_W * TM_PBR_H);
+    assert_int_equal(t2s_viewset_enable_pbr(&r.vs), T2S_OK);
+    gpu_seq *s;
+    assert_int_equal(gpu_seq_create(tu_gpu, &s), T2S_OK);
+    t2s_render_record_pbr(s, &r.vs, &r.geom, tb, mb, xb, &o);
+    assert_int_equal(gpu_seq_run(s), T2S_OK);
+    gpu_seq_destroy(s);
+    gr_shade(&r, &o, img, NULL);
+    t2s_ref_geom g = tm_ref_geom(&m, nrm, col);
+    g.tri_pbr = pb.tri_pbr, g.pbr_mats = pb.mats, g.pbr_texels = pb.texels;
+    assert_int_equal(t2s_render_ref(&g, v, NV, W, W, SS, &o, NULL, ref, NULL), T2S_OK);
+    tu_assert_nmse("pbr shade vs C reference", img, ref, n, TU_NMSE_TOL);
+    double moved = 0;
+    for (size_t i = 0; i < n; i++) moved = fmax(moved, fabs(img[i] - plain[i]));
+    printf("pbr shading: largest change from the plain shading %.3f\n", moved);
+    assert_true(moved > 0.1);
+    gpu_free(tu_gpu, &tb); gpu_free(tu_gpu, &mb); gpu_free(tu_gpu, &xb);
+    gr_free(&r);
+    free(plain); free(img); free(ref); free(col); free(nrm); free(pb.tri_pbr);
+    t2s_mesh_free(&m);
+    tu_assert_no_validation_messages();
+}
+
 static void test_chunk_overflow_regrows(void **state)
 {
     enum { W = 80 };
@@ -434,6 +481,7 @@ int main(void)
         cmocka_unit_test(test_cube_coverage_depth_interpolation),
         cmocka_unit_test(test_floor_crossing_eye_plane),
         cmocka_unit_test(test_shading_matches_reference),
+        cmocka_unit_test(test_pbr_shading_matches_reference),
         cmocka_unit_test(test_chunk_overflow_regrows),
         cmocka_unit_test(test_planar_texture),
         cmocka_unit_test(test_view_groups),

@@ -17,10 +17,12 @@ layout(std430, set = 0, binding = 6) readonly buffer BgImg { float bgimg[]; };
 layout(std430, set = 0, binding = 7) writeonly buffer Out { float img[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer Mask { float mask[]; };
 layout(std430, set = 0, binding = 9) readonly buffer Albedo { vec4 albedo[]; }; // texture_samples.comp
+layout(std430, set = 0, binding = 10) readonly buffer Spec { float spec[]; };  // pbr_samples.comp
 
 layout(push_constant) uniform Push {
     uint w, h, ss, n_view, view_base, out_base, mask_base, use_albedo;
     float ka, kd, lx, ly, lz;
+    uint use_spec;
 } pc;
 
 #include "shade_common.glsl"

@@ -18,6 +18,9 @@
 // barycentrics with the visibility held fixed: a pixel keeps its triangle and the screen-space
 // motion of the vertices changes lambda (as nvdiffrast's interpolate backward; no silhouette
 // gradients). Shading normals are the given vertex normals, not recomputed from positions.
+// With the PBR surface pass (pc.use_spec) the light factor is the bent normal's and the sample
+// has a highlight added: dv/dc is still L (the highlight does not depend on the colour), and the
+// clamp is taken at the sum. The `disp` variant is not run with it (render.c refuses).
 // *_w32: the same fixed-point values, sums and accumulator bytes on 32-bit word pairs
 // (shaders/gpu/fixed64_words.glsl) for devices without 64-bit integers or their atomics.
 layout(local_size_x = 64) in;
@@ -43,16 +46,17 @@ layout(std430, set = 0, binding = 8) buffer GCol { uint gcol[]; };
 layout(std430, set = 0, binding = 8) buffer GCol { int64_t gcol[]; };
 #endif
 layout(std430, set = 0, binding = 9) readonly buffer Albedo { vec4 albedo[]; }; // texture_samples.comp
+layout(std430, set = 0, binding = 10) readonly buffer Spec { float spec[]; };  // pbr_samples.comp
 #ifdef DISP
 #ifdef WORDS32
-layout(std430, set = 0, binding = 10) buffer GPos { uint gpos[]; };
+layout(std430, set = 0, binding = 11) buffer GPos { uint gpos[]; };
 #else
-layout(std430, set = 0, binding = 10) buffer GPos { int64_t gpos[]; };
+layout(std430, set = 0, binding = 11) buffer GPos { int64_t gpos[]; };
 #endif
 #endif
 
 layout(push_constant) uniform Push {
-    uint w, h, ss, n_view, view_base, gout_base, use_albedo, pad1;
+    uint w, h, ss, n_view, view_base, gout_base, use_albedo, use_spec;
     float ka, kd, lx, ly, lz, scale;
 } pc;
 

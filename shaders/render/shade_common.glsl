@@ -1,9 +1,10 @@
 // Text2Mesh-style shading shared by render/shade.comp and render/shade_bwd.comp. The including
-// shader declares the buffers tri, col, nrm, pos, views, bary, bgimg, albedo and the push block
-// pc (fields w, h, ss, use_albedo, ka, kd, lx, ly, lz).
+// shader declares the buffers tri, col, nrm, pos, views, bary, bgimg, albedo, spec and the push
+// block pc (fields w, h, ss, use_albedo, use_spec, ka, kd, lx, ly, lz).
 //
 // Per sample: colour c = sum lambda_i col_i (linear RGB), light factor L (light.glsl, stored
-// per sample by vis_bary), shaded value clamp(c * L, 0, 1). Samples are box-filtered in linear RGB; the sRGB
+// per sample by vis_bary, or the bent normal's by pbr_samples), the highlight S of pbr_samples
+// (pc.use_spec; white), shaded value clamp(c * L + S, 0, 1). Samples are box-filtered in linear RGB; the sRGB
 // transfer function is applied once per output pixel, after the resolve.
 #include "render_common.glsl"
 
@@ -33,7 +34,9 @@ vec3 shade_fast(uvec4 rec, uint si, out uvec3 vi, out vec3 lambda, out vec3 c)
         vec4 a = albedo[si];
         if (a.w > 0.0) c = a.rgb;
     }
-    return c * uintBitsToFloat(rec.w);
+    vec3 v = c * uintBitsToFloat(rec.w);
+    if (pc.use_spec != 0u) v += vec3(spec[si]);
+    return v;
 }
 
 uint sample_index(uint lv, uint x, uint y, uint i, uint j)

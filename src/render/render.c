@@ -17,6 +17,8 @@ void t2s_render_opts_default(t2s_render_opts *o)
     o->light[1] = 0.4f;
     o->light[2] = 1.0f;
     o->grad_scale = 4294967296.0f;
+    o->spec_f0 = 0.04f;
+    o->rough_min = 0.3f;
 }
 
 static const t2s_render_opts *opts_or_default(const t2s_render_opts *o, t2s_render_opts *tmp)
@@ -74,8 +76,9 @@ void t2s_viewset_destroy(t2s_viewset *vs)
         if (vs->chunks) gpu_free(vs->gpu, &vs->chunks[i]);
         if (vs->counter) gpu_free(vs->gpu, &vs->counter[i]);
         if (vs->albedo) gpu_free(vs->gpu, &vs->albedo[i]);
+        if (vs->spec) gpu_free(vs->gpu, &vs->spec[i]);
     }
-    free(vs->vis); free(vs->bary); free(vs->chunks); free(vs->counter); free(vs->albedo);
+    free(vs->vis); free(vs->bary); free(vs->chunks); free(vs->counter); free(vs->albedo); free(vs->spec);
     gpu_free(vs->gpu, &vs->views);
     gpu_free(vs->gpu, &vs->dummy);
     gpu_free(vs->gpu, &vs->mask_scratch);
@@ -229,11 +232,12 @@ t2s_status t2s_render_visibility(t2s_viewset *vs, const t2s_render_geom *geom, c
 /* ---- shading ---- */
 
 typedef struct shade_push {
-    uint32_t w, h, ss, n_view, view_base, out_base, mask_base, pad;
+    uint32_t w, h, ss, n_view, view_base, out_base, mask_base, use_albedo;
     float ka, kd, lx, ly, lz;
+    uint32_t use_spec;
 } shade_push;
 typedef struct shade_bwd_push {
-    uint32_t w, h, ss, n_view, view_base, gout_base, pad0, pad1;
+    uint32_t w, h, ss, n_view, view_base, gout_base, use_albedo, use_spec;
     float ka, kd, lx, ly, lz, scale;
 } shade_bwd_push;
 typedef struct conv_push { uint32_t n; float inv_scale; } conv_push;
@@ -250,14 +254,14 @@ void t2s_render_record_shade(gpu_seq *s, const t2s_viewset *vs, const t2s_render
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
         uint32_t v0 = gi * vs->group_views, nv = group_size(vs, v0);
         shade_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, 0, (uint32_t)vs->use_albedo,
-                        o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2]};
+                        o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2], (uint32_t)vs->use_spec};
         gpu_buf out = t2s_render_bind_range(vs->gpu, img, v0 * plane * 12, nv * plane * 12, &p.out_base);
         gpu_buf mk;
         if (mask.chunk) mk = t2s_render_bind_range(vs->gpu, mask, v0 * plane * 4, nv * plane * 4, &p.mask_base);
         else mk = vs->mask_scratch; /* no mask wanted: the op always writes one */
-        gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy;
-        gpu_buf b[10] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, out, mk, alb};
-        gpu_cmd_dispatch(s, GPU_OP_render_shade, b, 10, &p, sizeof p, vs->w, vs->h, nv);
+        gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy, sp = vs->use_spec ? vs->spec[gi] : vs->dummy;
+        gpu_buf b[11] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, out, mk, alb, sp};
+        gpu_cmd_dispatch(s, GPU_OP_render_shade, b, 11, &p, sizeof p, vs->w, vs->h, nv);
     }
 }
 
@@ -288,22 +292,23 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
     const t2s_render_opts *o = opts_or_default(o_, &tmp);
     uint64_t plane = (uint64_t)vs->w * vs->h;
     GPU_ASSERT(gr->nv == geom->nv, "render backward: accumulators for %u vertices, geometry has %u", gr->nv, geom->nv);
+    GPU_ASSERT(!(gr->disp && vs->use_spec), "render backward: the displacement gradient does not take the PBR shading");
     gpu_buf bg = bgimg.chunk ? bgimg : vs->dummy;
     const int words = gpu_get_profile(vs->gpu)->fixed_words; /* no 64-bit atomics: word pairs, same bytes */
     gpu_cmd_fill(s, gr->gcol_fixed, 0);
     if (gr->disp) gpu_cmd_fill(s, gr->gpos_fixed, 0);
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
         uint32_t v0 = gi * vs->group_views, nv = group_size(vs, v0);
-        shade_bwd_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, (uint32_t)vs->use_albedo, 0,
+        shade_bwd_push p = {vs->w, vs->h, vs->ss, nv, v0, 0, (uint32_t)vs->use_albedo, (uint32_t)vs->use_spec,
                             o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2], o->grad_scale};
         gpu_buf gv = t2s_render_bind_range(vs->gpu, gimg, v0 * plane * 12, nv * plane * 12, &p.gout_base);
-        gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy;
-        gpu_buf b[11] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, gv, gr->gcol_fixed,
-                         alb, gr->gpos_fixed};
+        gpu_buf alb = vs->use_albedo ? vs->albedo[gi] : vs->dummy, sp = vs->use_spec ? vs->spec[gi] : vs->dummy;
+        gpu_buf b[12] = {vs->bary[gi], geom->tri, col, geom->nrm, geom->pos, vs->views, bg, gv, gr->gcol_fixed,
+                         alb, sp, gr->gpos_fixed};
         if (gr->disp)
-            gpu_cmd_dispatch(s, words ? GPU_OP_render_shade_bwd_disp_w32 : GPU_OP_render_shade_bwd_disp, b, 11, &p, sizeof p,
+            gpu_cmd_dispatch(s, words ? GPU_OP_render_shade_bwd_disp_w32 : GPU_OP_render_shade_bwd_disp, b, 12, &p, sizeof p,
                              vs->w, vs->h, nv);
-        else gpu_cmd_dispatch(s, words ? GPU_OP_render_shade_bwd_w32 : GPU_OP_render_shade_bwd, b, 10, &p, sizeof p, vs->w, vs->h, nv);
+        else gpu_cmd_dispatch(s, words ? GPU_OP_render_shade_bwd_w32 : GPU_OP_render_shade_bwd, b, 11, &p, sizeof p, vs->w, vs->h, nv);
     }
     conv_push cp = {geom->nv * 3, 1.0f / o->grad_scale};
     gpu_buf cb[2] = {gr->gcol_fixed, gcol};
@@ -345,6 +350,41 @@ void t2s_render_record_textures(gpu_seq *s, t2s_viewset *vs, const t2s_render_ge
         gpu_cmd_dispatch_wide(s, GPU_OP_render_texture_samples, NULL, 0, b, 8, &p, sizeof p, ns, 1, 1);
     }
     vs->use_albedo = 1;
+}
+
+t2s_status t2s_viewset_enable_pbr(t2s_viewset *vs)
+{
+    if (vs->spec) return T2S_OK;
+    vs->spec = calloc(vs->n_groups, sizeof(gpu_buf));
+    if (!vs->spec) return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
+    for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
+        uint64_t samples = (uint64_t)group_size(vs, gi * vs->group_views) * vs->w * vs->h * vs->ss * vs->ss;
+        T2S_TRY(gpu_alloc(vs->gpu, samples * 4, &vs->spec[gi]));
+    }
+    return T2S_OK;
+}
+
+typedef struct pbr_push {
+    uint32_t sw, sh, n_view, view_base;
+    float ka, kd, lx, ly, lz, f0, rough_min;
+} pbr_push;
+
+void t2s_render_record_pbr(gpu_seq *s, t2s_viewset *vs, const t2s_render_geom *geom, gpu_buf tri_pbr,
+                           gpu_buf materials, gpu_buf texels, const t2s_render_opts *o_)
+{
+    t2s_render_opts tmp;
+    const t2s_render_opts *o = opts_or_default(o_, &tmp);
+    GPU_ASSERT(vs->spec, "render: call t2s_viewset_enable_pbr first");
+    GPU_ASSERT(tri_pbr.size >= (uint64_t)geom->nf * 4, "render: tri_pbr needs one entry per triangle");
+    const uint32_t sw = vs->w * vs->ss, sh = vs->h * vs->ss;
+    for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
+        uint32_t v0 = gi * vs->group_views, nv = group_size(vs, v0);
+        pbr_push p = {sw, sh, nv, v0, o->ambient, o->diffuse, o->light[0], o->light[1], o->light[2], o->spec_f0,
+                      o->rough_min};
+        gpu_buf b[9] = {vs->bary[gi], geom->pos, geom->nrm, geom->tri, vs->views, tri_pbr, materials, texels, vs->spec[gi]};
+        gpu_cmd_dispatch(s, GPU_OP_render_pbr_samples, b, 9, &p, sizeof p, sw, sh, nv);
+    }
+    vs->use_spec = 1;
 }
 
 typedef struct displace_push { uint32_t n; } displace_push;

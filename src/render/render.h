@@ -12,6 +12,8 @@
  *   t2s_render_record_shade        per output pixel: interpolate colour and normal, shade
  *                                  (Text2Mesh: colour * (ambient + diffuse * max(0, n.l)),
  *                                  clamped), background, box-filter resolve, sRGB encode.
+ *   t2s_render_record_pbr          (optional, output renders) normal and roughness maps: the
+ *                                  bent normal's light factor and a specular highlight.
  *   t2s_render_record_backward     dL/d(sRGB image) -> dL/d(vertex colour) (N x 3) and, when
  *                                  asked, dL/d(vertex offset along the normal) (N).
  *
@@ -86,6 +88,8 @@ typedef struct t2s_render_opts {
     float ambient, diffuse;/* default 0.45, 0.6 */
     float light[3];        /* camera-space direction towards the light, default (0.2, 0.4, 1) */
     float grad_scale;      /* fixed-point scale of the gradient scatters, default 2^32 */
+    float spec_f0;         /* PBR highlight: reflectance at normal incidence, default 0.04 (dielectrics) */
+    float rough_min;       /* PBR highlight: roughness floor, default 0.3 (docs/pbr.md, "In our renders") */
 } t2s_render_opts;
 void t2s_render_opts_default(t2s_render_opts *o);
 
@@ -102,6 +106,8 @@ typedef struct t2s_viewset {
     gpu_buf mask_scratch;     /* coverage written here when the caller wants none */
     gpu_buf *albedo;          /* per group, per sample texture colour (t2s_viewset_enable_textures) */
     int use_albedo;           /* set once t2s_render_record_textures has been recorded */
+    gpu_buf *spec;            /* per group, per sample PBR highlight (t2s_viewset_enable_pbr) */
+    int use_spec;             /* set once t2s_render_record_pbr has been recorded */
 } t2s_viewset;
 
 t2s_status t2s_viewset_create(gpu_ctx *g, uint32_t n_view, uint32_t w, uint32_t h, uint32_t ss, t2s_viewset *out);
@@ -159,6 +165,20 @@ t2s_status t2s_viewset_enable_textures(t2s_viewset *vs);
  * t2s_render_material array; texels: float RGB. Shading recorded afterwards uses it. */
 void t2s_render_record_textures(gpu_seq *s, t2s_viewset *vs, const t2s_render_geom *geom, gpu_buf tri_mat,
                                 gpu_buf materials, gpu_buf texels);
+
+/* PBR shading (docs/pbr.md, "In our renders"): triangles with a normal and roughness map get
+ * the normal bent by the tangent-space normal map (tangent frame from the planar map's u and v
+ * axes, glTF's convention) in the light factor, and a white normalised Blinn-Phong highlight
+ * with the map's roughness added to the shaded value: clamp(c * L' + S, 0, 1). The pass
+ * overwrites the light factors the visibility pass stored, so it is recorded after every
+ * visibility pass it should apply to. The colour gradient goes through L' and the clamp; the
+ * maps are constants (no gradient), and the displacement backward refuses a PBR view set.
+ * tri_pbr: nf uint32 material index per triangle (UINT32_MAX: plain shading); materials:
+ * t2s_render_material whose tex_off is the first float of a map of 4 floats per texel
+ * (tangent-space normal x, y, z in -1..1, roughness 0..1) in texels. */
+t2s_status t2s_viewset_enable_pbr(t2s_viewset *vs);
+void t2s_render_record_pbr(gpu_seq *s, t2s_viewset *vs, const t2s_render_geom *geom, gpu_buf tri_pbr,
+                           gpu_buf materials, gpu_buf texels, const t2s_render_opts *o);
 
 /* Displacement forward: pos = p0 + off * dir (all on the device, nv vertices). */
 void t2s_render_record_displace(gpu_seq *s, uint32_t nv, gpu_buf p0, gpu_buf dir, gpu_buf off, gpu_buf pos);

@@ -192,6 +192,77 @@ static void background(const t2s_render_view *v, const float *bgimg, uint32_t x,
     }
 }
 
+static void map_texel(const t2s_render_material *m, const float *tx, int x, int y, float out[4])
+{
+    const float *p = tx + m->tex_off + 4 * ((size_t)y * m->tex_w + x);
+    for (int k = 0; k < 4; k++) out[k] = p[k];
+}
+
+/* bilinear, repeating (pbr_samples.comp) */
+static void map_sample(const t2s_render_material *m, const float *tx, float u, float v, float out[4])
+{
+    float x = (u - floorf(u)) * m->tex_w - 0.5f, y = (v - floorf(v)) * m->tex_h - 0.5f;
+    float fx = floorf(x), fy = floorf(y), ax = x - fx, ay = y - fy;
+    int w = (int)m->tex_w, h = (int)m->tex_h;
+    int x0 = (((int)fx % w) + w) % w, y0 = (((int)fy % h) + h) % h, x1 = (x0 + 1) % w, y1 = (y0 + 1) % h;
+    float a[4], b[4], c[4], d[4];
+    map_texel(m, tx, x0, y0, a), map_texel(m, tx, x1, y0, b), map_texel(m, tx, x0, y1, c), map_texel(m, tx, x1, y1, d);
+    for (int k = 0; k < 4; k++) out[k] = (1 - ay) * (a[k] + ax * (b[k] - a[k])) + ay * (c[k] + ax * (d[k] - c[k]));
+}
+
+static float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static void normalize3(float a[3])
+{
+    float n = sqrtf(dot3(a, a));
+    for (int k = 0; k < 3; k++) a[k] /= n;
+}
+
+/* The PBR light factor and highlight of one sample (shaders/render/pbr_samples.comp): pw, nw the
+ * interpolated world position and normal, V the view, flip the two-sided flip, l the unit light. */
+static void pbr_shade(const t2s_ref_geom *g, uint32_t t, const float pw[3], const float nw_in[3], const float *V,
+                      float flip, const float l[3], const t2s_render_opts *o, float *L, float *S)
+{
+    const t2s_render_material *m = &g->pbr_mats[g->tri_pbr[t]];
+    float n[3] = {nw_in[0], nw_in[1], nw_in[2]}, tx[4];
+    *S = 0;
+    if (dot3(n, n) == 0) return;
+    normalize3(n);
+    if (m->mode == 1) {
+        float w[3], ws = 0, k = m->axis_u[0], a[4], b[4], c[4];
+        for (int q = 0; q < 3; q++) w[q] = powf(fabsf(n[q]) + 1e-6f, 4.0f), ws += w[q];
+        map_sample(m, g->pbr_texels, pw[2] * k, pw[1] * k, a);
+        map_sample(m, g->pbr_texels, pw[0] * k, pw[2] * k, b);
+        map_sample(m, g->pbr_texels, pw[0] * k, pw[1] * k, c);
+        for (int q = 0; q < 4; q++) tx[q] = (w[0] * a[q] + w[1] * b[q] + w[2] * c[q]) / ws;
+    } else {
+        map_sample(m, g->pbr_texels, dot3(pw, m->axis_u) + m->axis_u[3], dot3(pw, m->axis_v) + m->axis_v[3], tx);
+        float gu[3], gv[3], du = dot3(n, m->axis_u), dv = dot3(n, m->axis_v);
+        for (int q = 0; q < 3; q++) gu[q] = m->axis_u[q] - n[q] * du, gv[q] = m->axis_v[q] - n[q] * dv;
+        if (dot3(gu, gu) > 0) {
+            normalize3(gu);
+            float B[3] = {n[1] * gu[2] - n[2] * gu[1], n[2] * gu[0] - n[0] * gu[2], n[0] * gu[1] - n[1] * gu[0]}, bent[3];
+            if (dot3(B, gv) > 0)
+                for (int q = 0; q < 3; q++) B[q] = -B[q];
+            for (int q = 0; q < 3; q++) bent[q] = tx[0] * gu[q] + tx[1] * B[q] + tx[2] * n[q];
+            if (dot3(bent, bent) > 0) memcpy(n, bent, sizeof n), normalize3(n);
+        }
+    }
+    float nc[3], pv[3], h[3];
+    for (int r = 0; r < 3; r++) {
+        nc[r] = flip * (V[r] * n[0] + V[4 + r] * n[1] + V[8 + r] * n[2]);
+        pv[r] = V[r] * pw[0] + V[4 + r] * pw[1] + V[8 + r] * pw[2] + V[12 + r];
+    }
+    normalize3(nc);
+    for (int r = 0; r < 3; r++) pv[r] = -pv[r];
+    normalize3(pv);
+    for (int r = 0; r < 3; r++) h[r] = l[r] + pv[r];
+    normalize3(h);
+    float nl = dot3(nc, l), nh = fmaxf(dot3(nc, h), 0);
+    float rough = fmaxf(tx[3], o->rough_min), a = rough * rough, e = 2 / (a * a) - 2;
+    *S = nl > 0 ? o->diffuse * o->spec_f0 * (e + 8) * 0.125f * powf(nh, e) * nl : 0;
+    *L = o->ambient + o->diffuse * fmaxf(nl, 0);
+}
+
 t2s_status t2s_render_ref(const t2s_ref_geom *g, const t2s_render_view *views, uint32_t n_view, uint32_t w,
                           uint32_t h, uint32_t ss, const t2s_render_opts *o, const float *bgimg, float *img,
                           float *mask)
@@ -246,8 +317,9 @@ t2s_status t2s_render_ref(const t2s_ref_geom *g, const t2s_render_view *views, u
                         float flip = (fc[0] * -p[0] + fc[1] * -p[1] + fc[2] * -p[2]) < 0 ? -1.0f : 1.0f;
                         float len = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
                         float d = len > 0 ? flip * (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / len : 0;
-                        float L = o->ambient + o->diffuse * fmaxf(d, 0);
-                        for (int q = 0; q < 3; q++) acc[q] += fminf(fmaxf(c[q] * L, 0), 1);
+                        float L = o->ambient + o->diffuse * fmaxf(d, 0), S = 0;
+                        if (g->tri_pbr && g->tri_pbr[tri[si]] != UINT32_MAX) pbr_shade(g, tri[si], pw, nw, V, flip, l, o, &L, &S);
+                        for (int q = 0; q < 3; q++) acc[q] += fminf(fmaxf(c[q] * L + S, 0), 1);
                         hits++;
                     }
                 uint32_t nsamp = ss * ss;

@@ -12,6 +12,11 @@ typedef struct t2s_ref_geom {
     uint32_t nv, nf;
     const float *pos, *nrm, *col; /* nv*3 each; col linear */
     const uint32_t *tri;          /* nf*3 */
+    /* PBR shading (t2s_render_record_pbr), all NULL for the plain one: material per triangle
+     * (UINT32_MAX: none), the materials, their 4-float texel maps */
+    const uint32_t *tri_pbr;
+    const t2s_render_material *pbr_mats;
+    const float *pbr_texels;
 } t2s_ref_geom;
 
 /* Visibility: per sample (n_view x h*ss x w*ss) the triangle (UINT32_MAX: none) and lambda

@@ -109,8 +109,35 @@ static inline void tm_ray(const float eye[3], float fov_deg, const float fwd_tar
 
 static inline t2s_ref_geom tm_ref_geom(const t2s_mesh *m, const float *nrm, const float *col3)
 {
-    t2s_ref_geom g = {m->nv, m->nf, m->pos, nrm, col3, m->tri};
+    t2s_ref_geom g = {m->nv, m->nf, m->pos, nrm, col3, m->tri, NULL, NULL, NULL};
     return g;
+}
+
+/* PBR maps for the shading tests: two materials of TM_PBR_W x TM_PBR_H texels (tangent-space
+ * normals tilted up to ~30 degrees, roughness in rough_lo..rough_hi), 0 planar (u along x, v
+ * against y, 2 tiles per unit), 1 triplanar; triangle f gets material f % 3 (2: none). */
+enum { TM_PBR_W = 7, TM_PBR_H = 5 };
+typedef struct tm_pbr {
+    uint32_t *tri_pbr;
+    t2s_render_material mats[2];
+    float texels[2 * 4 * TM_PBR_W * TM_PBR_H];
+} tm_pbr;
+
+static inline void tm_pbr_make(tm_pbr *p, uint32_t nf, float rough_lo, float rough_hi, uint32_t seed)
+{
+    uint32_t x = seed * 2654435761u + 1u;
+    for (int i = 0; i < 2 * TM_PBR_W * TM_PBR_H; i++) {
+        float r[3];
+        for (int k = 0; k < 3; k++) x = x * 1664525u + 1013904223u, r[k] = (float)(x >> 8) / 16777216.0f;
+        float nx = r[0] - 0.5f, ny = r[1] - 0.5f, len = sqrtf(nx * nx + ny * ny + 1.0f);
+        float *t = p->texels + 4 * i;
+        t[0] = nx / len, t[1] = ny / len, t[2] = 1.0f / len, t[3] = rough_lo + (rough_hi - rough_lo) * r[2];
+    }
+    const uint32_t n1 = 4 * TM_PBR_W * TM_PBR_H;
+    p->mats[0] = (t2s_render_material){0, TM_PBR_W, TM_PBR_H, 0, {2, 0, 0.3f, 0.1f}, {0, -2, 0, 0.4f}};
+    p->mats[1] = (t2s_render_material){n1, TM_PBR_W, TM_PBR_H, 1, {1.5f, 0, 0, 0}, {0, 0, 0, 0}};
+    p->tri_pbr = malloc(sizeof(uint32_t) * (nf ? nf : 1));
+    for (uint32_t f = 0; f < nf; f++) p->tri_pbr[f] = f % 3 == 2 ? UINT32_MAX : f % 3;
 }
 
 #endif
