@@ -19,7 +19,7 @@
 
 static const char *usage_text =
     "usage: text2scene render SCENE|MESH --out DIR [--views N] [--size PX] [--look original|vertex|segments]\n"
-    "                         [--ss K] [--bg white|black|noise|checker] [--seed S] [--scene]\n"
+    "                         [--ss K] [--bg white|black|noise|checker] [--seed S] [--scene] [--pbr on|off]\n"
     "  Renders a mesh (.off .obj .gltf .glb; normalised to the unit box, views on a ring around\n"
     "  its front at 30 degrees elevation, radius 2) or a scene (.json manifest, or a labeled .glb\n"
     "  with --scene; views inside the room looking inwards) and writes DIR/view_NN[_label].png.\n"
@@ -30,7 +30,9 @@ static const char *usage_text =
     "              same, but it is an error when the file has none; segments: one colour per\n"
     "              face group (part) (default original)\n"
     "  --ss K      supersampling factor per axis (default 2)\n"
-    "  --bg        background (default white)\n";
+    "  --bg        background (default white)\n"
+    "  --pbr       on: a glTF's normal and metallic-roughness maps bend the shading normal and\n"
+    "              add a specular highlight (docs/pbr.md); off: base colour only (default on)\n";
 
 typedef enum { LOOK_ORIGINAL, LOOK_VERTEX, LOOK_SEGMENTS } look_kind;
 
@@ -93,9 +95,28 @@ typedef struct gltf_look {
     int32_t *face_tex;
     const t2s_image **textures;
     uint32_t n_textures;
+    const t2s_image **normal_maps, **mr_maps; /* per texture (NULL: none), the first primitive's maps */
+    t2s_image *roughness_scaled;              /* per texture: its map times roughnessFactor when that is not 1 */
     float room_lo[3], room_hi[3];
     int has_room;
 } gltf_look;
+
+/* The PBR maps of base-colour image tex, from the first primitive that uses it (the renderer keys
+ * the maps by the colour texture); roughnessFactor is folded into a copy of the map. */
+static t2s_status add_maps(gltf_look *L, const t2s_gltf_prim *p, int tex)
+{
+    if (tex < 0 || L->normal_maps[tex] || L->mr_maps[tex]) return T2S_OK;
+    if (p->normal_image >= 0) L->normal_maps[tex] = &L->sc.images[p->normal_image];
+    if (p->mr_image < 0) return T2S_OK;
+    const t2s_image *mr = &L->sc.images[p->mr_image];
+    if (p->roughness == 1.0f) { L->mr_maps[tex] = mr; return T2S_OK; }
+    t2s_image *r = &L->roughness_scaled[tex];
+    T2S_TRY(t2s_image_alloc(r, mr->w, mr->h, mr->srgb));
+    for (size_t i = 0; i < (size_t)mr->w * mr->h; i++)
+        for (int k = 0; k < 4; k++) r->px[4 * i + k] = mr->px[4 * i + k] * (k == 1 ? p->roughness : 1.0f);
+    L->mr_maps[tex] = r;
+    return T2S_OK;
+}
 
 static t2s_status load_gltf_look(const char *path, gltf_look *L)
 {
@@ -115,7 +136,11 @@ static t2s_status load_gltf_look(const char *path, gltf_look *L)
     L->col = malloc(sizeof(float) * 3 * (nv ? nv : 1));
     L->face_tex = malloc(sizeof(int32_t) * (nf ? nf : 1));
     L->textures = calloc(L->sc.n_images ? L->sc.n_images : 1, sizeof *L->textures);
-    if (!L->all.pos || (any_tex && !L->all.uv) || !L->all.tri || !L->col || !L->face_tex || !L->textures)
+    L->normal_maps = calloc(L->sc.n_images ? L->sc.n_images : 1, sizeof *L->normal_maps);
+    L->mr_maps = calloc(L->sc.n_images ? L->sc.n_images : 1, sizeof *L->mr_maps);
+    L->roughness_scaled = calloc(L->sc.n_images ? L->sc.n_images : 1, sizeof *L->roughness_scaled);
+    if (!L->all.pos || (any_tex && !L->all.uv) || !L->all.tri || !L->col || !L->face_tex || !L->textures ||
+        !L->normal_maps || !L->mr_maps || !L->roughness_scaled)
         return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
     for (uint32_t i = 0; i < L->sc.n_images; i++) L->textures[i] = &L->sc.images[i];
     L->n_textures = any_tex ? L->sc.n_images : 0;
@@ -125,6 +150,7 @@ static t2s_status load_gltf_look(const char *path, gltf_look *L)
         for (uint32_t k = 0; k < nd->n_prims; k++) {
             const t2s_gltf_prim *p = &nd->prims[k];
             const int tex = p->texture >= 0 && p->mesh.uv && L->sc.images[p->texture].w ? p->texture : -1;
+            T2S_TRY(add_maps(L, p, tex));
             const uint32_t v0 = L->all.nv;
             memcpy(L->all.pos + 3 * (size_t)v0, p->mesh.pos, sizeof(float) * 3 * p->mesh.nv);
             if (L->all.uv && p->mesh.uv) memcpy(L->all.uv + 2 * (size_t)v0, p->mesh.uv, sizeof(float) * 2 * p->mesh.nv);
@@ -152,9 +178,10 @@ static t2s_status load_gltf_look(const char *path, gltf_look *L)
 
 static void gltf_look_free(gltf_look *L)
 {
+    for (uint32_t i = 0; L->roughness_scaled && i < L->sc.n_images; i++) t2s_image_free(&L->roughness_scaled[i]);
     t2s_gltf_free(&L->sc);
     t2s_mesh_free(&L->all);
-    free(L->col), free(L->face_tex), free(L->textures);
+    free(L->col), free(L->face_tex), free(L->textures), free(L->normal_maps), free(L->mr_maps), free(L->roughness_scaled);
 }
 
 /* A mesh alone: moved into the unit box, cameras on a ring around its front at 30 degrees. */
@@ -178,13 +205,14 @@ static void remove_written(char paths[][1100], int n)
 int cmd_render(int argc, char **argv)
 {
     const char *out = NULL, *views_s = NULL, *size_s = NULL, *look_s = "original", *ss_s = "2", *bg_s = "white",
-               *seed_s = "0";
+               *seed_s = "0", *pbr_s = "on";
     int scene_flag = 0;
     app_opt opts[] = {{"out", 1, &out}, {"views", 1, &views_s}, {"size", 1, &size_s}, {"look", 1, &look_s},
-                      {"ss", 1, &ss_s}, {"bg", 1, &bg_s}, {"seed", 1, &seed_s}, {"scene", 0, NULL, &scene_flag}};
+                      {"ss", 1, &ss_s}, {"bg", 1, &bg_s}, {"seed", 1, &seed_s}, {"scene", 0, NULL, &scene_flag},
+                      {"pbr", 1, &pbr_s}};
     const char *pos[1];
     int n_pos = 0;
-    int rc = app_parse("render", argc, argv, opts, 8, pos, &n_pos, 1, usage_text);
+    int rc = app_parse("render", argc, argv, opts, 9, pos, &n_pos, 1, usage_text);
     if (rc) return rc < 0 ? EXIT_OK : rc;
     if (n_pos != 1) return app_usage_error("render", "expected one SCENE or MESH file");
     if (!out) return app_usage_error("render", "--out DIR is required");
@@ -202,6 +230,8 @@ int cmd_render(int argc, char **argv)
         return app_usage_error("render", "--seed needs a non-negative whole number, not '%s'", seed_s);
     int bg = !strcmp(bg_s, "white") ? 0 : !strcmp(bg_s, "black") ? 1 : !strcmp(bg_s, "noise") ? 2 : !strcmp(bg_s, "checker") ? 3 : -1;
     if (bg < 0) return app_usage_error("render", "--bg must be white, black, noise or checker");
+    const int pbr = !strcmp(pbr_s, "on") ? 1 : !strcmp(pbr_s, "off") ? 0 : -1;
+    if (pbr < 0) return app_usage_error("render", "--pbr must be on or off, not '%s'", pbr_s);
 
     const char *path = pos[0];
     char ext[16];
@@ -292,7 +322,8 @@ int cmd_render(int argc, char **argv)
     char (*written)[1100] = calloc((size_t)n_views, sizeof *written);
     int n_written = 0;
     if (!s && (!host || !written)) s = T2S_NOMEM("allocation");
-    t2s_render_look rl = {.col3 = col, .textures = gl.textures, .n_textures = gl.n_textures, .face_texture = gl.face_tex};
+    t2s_render_look rl = {.col3 = col, .textures = gl.textures, .n_textures = gl.n_textures, .face_texture = gl.face_tex,
+                          .normal_maps = pbr ? gl.normal_maps : NULL, .mr_maps = pbr ? gl.mr_maps : NULL};
     for (uint32_t v0 = 0; v0 < (uint32_t)n_views && !s; v0 += batch) {
         uint32_t nb = (uint32_t)n_views - v0 < batch ? (uint32_t)n_views - v0 : batch;
         t2s_render_view rv[4];

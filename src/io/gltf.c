@@ -20,7 +20,7 @@ typedef struct ctx {
     const char *path;
     const t2s_graw *g;
     t2s_gltf_scene *out;
-    uint8_t *image_used;  /* per image: 1 when some primitive uses it as base colour */
+    uint8_t *image_used;  /* per image: bit 1 some primitive uses it as base colour, bit 2 as a PBR map (data) */
 } ctx;
 
 /* ---------------------------------------------------------------- accessors */
@@ -267,6 +267,7 @@ static t2s_status build_prim(ctx *c, const t2s_graw_prim *p, uint32_t mesh_i, ui
     *skip = 0;
     memset(out, 0, sizeof *out);
     out->mesh_index = mesh_i; out->prim_index = prim_i; out->material = -1; out->texture = -1;
+    out->normal_image = out->mr_image = -1; out->roughness = 1.0f;
     for (int k = 0; k < 4; k++) out->base_color[k] = 1.0f;
 
     if (p->mode < 4 || p->mode > 6) {
@@ -368,7 +369,24 @@ static t2s_status build_prim(ctx *c, const t2s_graw_prim *p, uint32_t mesh_i, ui
             }
         }
     }
-    if (out->texture >= 0) c->image_used[out->texture] = 1;
+    if (out->texture >= 0) c->image_used[out->texture] |= 1;
+    if (out->texture >= 0) { /* the PBR maps on the base colour's uv */
+        const t2s_graw_material *mt = &g->materials[p->material];
+        const int tex[2] = {mt->normal_tex, mt->mr_tex}, set[2] = {mt->normal_texcoord, mt->mr_texcoord};
+        int *dst[2] = {&out->normal_image, &out->mr_image};
+        out->roughness = (float)mt->roughness;
+        for (int k = 0; k < 2; k++) {
+            if (tex[k] < 0) continue;
+            const int src = (uint32_t)tex[k] < g->n_textures ? g->textures[tex[k]].source : -1;
+            if (src < 0 || (uint32_t)src >= g->n_images || set[k] != uv_set) {
+                T2S_WARN("%s: %s: its %s map has no image or is not on the base colour's uv; dropped", c->path, what,
+                         k ? "metallic-roughness" : "normal");
+                continue;
+            }
+            *dst[k] = src;
+            c->image_used[src] |= 2;
+        }
+    }
     /* colours */
     if (p->color0 >= 0) {
         float *col; size_t n; snprintf(w2, sizeof w2, "%s COLOR_0", what);
@@ -531,13 +549,18 @@ static t2s_status load(ctx *c)
             continue;
         }
         T2S_TRY(t2s_image_load_memory(im->bytes, im->size, what, &S->images[i]));
-        t2s_image_to_linear(&S->images[i]);
+        if (c->image_used[i] & 1) t2s_image_to_linear(&S->images[i]);
     }
     /* primitives whose image could not be read lose the texture */
     for (uint32_t i = 0; i < S->n_nodes; i++)
         for (uint32_t p = 0; p < S->nodes[i].n_prims; p++) {
             t2s_gltf_prim *pr = &S->nodes[i].prims[p];
             if (pr->texture >= 0 && !S->images[pr->texture].px) pr->texture = -1;
+            /* a map that is also some base colour was decoded as a colour: not usable as data */
+            if (pr->normal_image >= 0 && (pr->texture < 0 || !S->images[pr->normal_image].px ||
+                                          (c->image_used[pr->normal_image] & 1))) pr->normal_image = -1;
+            if (pr->mr_image >= 0 && (pr->texture < 0 || !S->images[pr->mr_image].px || (c->image_used[pr->mr_image] & 1)))
+                pr->mr_image = -1;
         }
     return T2S_OK;
 }

@@ -36,6 +36,10 @@ typedef struct t2s_gltf_prim {
     float base_color[4];     /* linear RGBA baseColorFactor (1,1,1,1 when no material) */
     int texture;             /* base-colour image: index into t2s_gltf_scene.images, or -1 */
     uint8_t wrap_s, wrap_t;  /* T2S_WRAP_* of the texture's sampler */
+    /* PBR maps read on the same uv as the base colour (a map on another uv set is dropped with a
+     * warning): images as stored (not sRGB-decoded), or -1; roughness = roughnessFactor */
+    int normal_image, mr_image;
+    float roughness;
 } t2s_gltf_prim;
 
 typedef struct t2s_gltf_node {
@@ -58,9 +62,10 @@ typedef struct t2s_gltf_scene {
     uint32_t n_nodes;
     t2s_gltf_node *nodes;
     uint32_t n_images;
-    t2s_image *images;       /* decoded base-colour textures, linear (srgb = 0) RGBA; only the
-                                images some primitive uses as base colour are decoded, the
-                                others are left empty (w = h = 0, px = NULL) */
+    t2s_image *images;       /* decoded textures RGBA: base colours linear (srgb = 0), normal
+                                and metallic-roughness maps as stored; only the images some
+                                primitive uses are decoded, the others are left empty (w = h = 0,
+                                px = NULL) */
     uint32_t n_triangles;    /* over all primitives */
     uint32_t n_vertices;
 } t2s_gltf_scene;

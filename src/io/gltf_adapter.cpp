@@ -154,6 +154,11 @@ void fill(Impl &I)
         r.base_tex = mt.pbrMetallicRoughness.baseColorTexture.index;
         r.base_texcoord = mt.pbrMetallicRoughness.baseColorTexture.texCoord;
         r.base_tex_ext_json = opt(mt.pbrMetallicRoughness.baseColorTexture.extensions_json_string);
+        r.normal_tex = mt.normalTexture.index;
+        r.normal_texcoord = mt.normalTexture.texCoord;
+        r.mr_tex = mt.pbrMetallicRoughness.metallicRoughnessTexture.index;
+        r.mr_texcoord = mt.pbrMetallicRoughness.metallicRoughnessTexture.texCoord;
+        r.roughness = mt.pbrMetallicRoughness.roughnessFactor;
         r.ext_json = opt(mt.extensions_json_string);
         I.materials.push_back(r);
     }

@@ -61,6 +61,9 @@ typedef struct t2s_graw_material {
     int base_tex;             /* texture index or -1 */
     int base_texcoord;
     const char *base_tex_ext_json;  /* baseColorTexture.extensions as JSON, NULL when absent */
+    int normal_tex, normal_texcoord;   /* normalTexture: texture index or -1, its uv set */
+    int mr_tex, mr_texcoord;           /* pbrMetallicRoughness.metallicRoughnessTexture */
+    double roughness;                  /* roughnessFactor */
     const char *ext_json;     /* material.extensions as JSON, NULL when absent */
 } t2s_graw_material;
 

@@ -1,10 +1,90 @@
 #include "render/render_simple.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "io/image.h"
 #include "render/uv_bake.h"
+
+/* The 4-float PBR map of texture t (tangent-space normal, roughness) at the size of its normal
+ * map, else of its roughness map; the other map is read at the same uv (bilinear, repeating). */
+static uint32_t pbr_map_w(const t2s_render_look *L, uint32_t t)
+{
+    const t2s_image *n = L->normal_maps ? L->normal_maps[t] : NULL, *r = L->mr_maps ? L->mr_maps[t] : NULL;
+    return n && n->w ? n->w : r && r->w ? r->w : 0;
+}
+static uint32_t pbr_map_h(const t2s_render_look *L, uint32_t t)
+{
+    const t2s_image *n = L->normal_maps ? L->normal_maps[t] : NULL, *r = L->mr_maps ? L->mr_maps[t] : NULL;
+    return n && n->w ? n->h : r && r->w ? r->h : 0;
+}
+
+static float image_bilinear(const t2s_image *im, float u, float v, int ch)
+{
+    float x = (u - floorf(u)) * im->w - 0.5f, y = (v - floorf(v)) * im->h - 0.5f;
+    float fx = floorf(x), fy = floorf(y), ax = x - fx, ay = y - fy;
+    int w = (int)im->w, h = (int)im->h;
+    int x0 = (((int)fx % w) + w) % w, y0 = (((int)fy % h) + h) % h, x1 = (x0 + 1) % w, y1 = (y0 + 1) % h;
+#define P(xx, yy) im->px[4 * ((size_t)(yy) * w + (xx)) + ch]
+    return (1 - ay) * ((1 - ax) * P(x0, y0) + ax * P(x1, y0)) + ay * ((1 - ax) * P(x0, y1) + ax * P(x1, y1));
+#undef P
+}
+
+static void pbr_map_fill(const t2s_render_look *L, uint32_t t, float *out)
+{
+    const t2s_image *n = L->normal_maps ? L->normal_maps[t] : NULL, *r = L->mr_maps ? L->mr_maps[t] : NULL;
+    if (n && !n->w) n = NULL;
+    if (r && !r->w) r = NULL;
+    const uint32_t w = pbr_map_w(L, t), h = pbr_map_h(L, t);
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++) {
+            float *o = out + 4 * ((size_t)y * w + x), u = (x + 0.5f) / w, v = (y + 0.5f) / h;
+            float nx = 0, ny = 0, nz = 1;
+            if (n) {
+                const float *px = n->px + 4 * ((size_t)y * w + x);
+                nx = 2 * px[0] - 1, ny = 2 * px[1] - 1, nz = 2 * px[2] - 1;
+            }
+            o[0] = nx, o[1] = ny, o[2] = nz;
+            o[3] = !r ? 1.0f : n && (r->w != w || r->h != h) ? image_bilinear(r, u, v, 1) : r->px[4 * ((size_t)y * w + x) + 1];
+        }
+}
+
+/* tri_pbr, materials and maps of the faces whose texture has PBR maps; *any = 0 when none has */
+static t2s_status upload_pbr(gpu_ctx *g, const t2s_mesh *m, const t2s_render_look *L, const t2s_render_material *mats,
+                             const uint32_t *tri_mat, const int32_t *face_tex, gpu_buf *trib, gpu_buf *matb,
+                             gpu_buf *texb, int *any)
+{
+    *any = 0;
+    uint64_t nt = 0;
+    uint64_t *off = calloc(L->n_textures, sizeof *off);
+    if (!off) return T2S_NOMEM("allocation");
+    for (uint32_t t = 0; t < L->n_textures; t++) off[t] = 4 * nt, nt += (uint64_t)pbr_map_w(L, t) * pbr_map_h(L, t);
+    if (!nt || 4 * nt > UINT32_MAX) { free(off); return nt ? t2s_fail(T2S_E_INPUT, "render: PBR maps too large") : T2S_OK; }
+    float *texels = malloc(sizeof(float) * 4 * nt);
+    uint32_t *tri_pbr = malloc(sizeof(uint32_t) * (m->nf ? m->nf : 1));
+    t2s_render_material *pm = malloc(sizeof *pm * (m->nf ? m->nf : 1));
+    t2s_status s = texels && tri_pbr && pm ? T2S_OK : T2S_NOMEM("allocation");
+    for (uint32_t t = 0; !s && t < L->n_textures; t++)
+        if (pbr_map_w(L, t)) pbr_map_fill(L, t, texels + off[t]);
+    for (uint32_t f = 0; !s && f < m->nf; f++) {
+        const int32_t t = face_tex ? face_tex[f] : 0;
+        tri_pbr[f] = UINT32_MAX;
+        if (tri_mat[f] == UINT32_MAX || t < 0 || (uint32_t)t >= L->n_textures || !pbr_map_w(L, (uint32_t)t)) continue;
+        pm[f] = mats[f];
+        pm[f].tex_off = (uint32_t)off[t], pm[f].tex_w = pbr_map_w(L, (uint32_t)t), pm[f].tex_h = pbr_map_h(L, (uint32_t)t);
+        tri_pbr[f] = f;
+        *any = 1;
+    }
+    if (!s && *any) s = gpu_alloc(g, (uint64_t)m->nf * 4, trib);
+    if (!s && *any) s = gpu_upload(g, *trib, 0, tri_pbr, (uint64_t)m->nf * 4);
+    if (!s && *any) s = gpu_alloc(g, (uint64_t)m->nf * sizeof *pm, matb);
+    if (!s && *any) s = gpu_upload(g, *matb, 0, pm, (uint64_t)m->nf * sizeof *pm);
+    if (!s && *any) s = gpu_alloc(g, nt * 16, texb);
+    if (!s && *any) s = gpu_upload(g, *texb, 0, texels, nt * 16);
+    free(off), free(texels), free(tri_pbr), free(pm);
+    return s;
+}
 
 t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_render_look *look,
                                   const t2s_render_view *views, uint32_t n_view, uint32_t size, uint32_t ss,
@@ -15,7 +95,7 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
     if (textured && !m->uv) return t2s_fail(T2S_E_USAGE, "render: textures need uv");
     t2s_render_geom geom = {0};
     t2s_viewset vs = {0};
-    gpu_buf colb = {0}, img = {0}, mb = {0}, trim = {0}, matb = {0}, texb = {0};
+    gpu_buf colb = {0}, img = {0}, mb = {0}, trim = {0}, matb = {0}, texb = {0}, ptri = {0}, pmat = {0}, ptex = {0};
     gpu_seq *q = NULL;
     float *grey = NULL, *texels = NULL;
     uint32_t *tri_mat = NULL;
@@ -70,6 +150,11 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
         if (!s) s = gpu_upload(g, texb, 0, texels, nt * 12);
         if (!s) s = t2s_viewset_enable_textures(&vs);
         if (!s) t2s_render_record_textures(q, &vs, &geom, trim, matb, texb);
+        int pbr = 0;
+        if (!s && (look->normal_maps || look->mr_maps))
+            s = upload_pbr(g, m, look, mats, tri_mat, look->face_texture, &ptri, &pmat, &ptex, &pbr);
+        if (!s && pbr) s = t2s_viewset_enable_pbr(&vs);
+        if (!s && pbr) t2s_render_record_pbr(q, &vs, &geom, ptri, pmat, ptex, &ro);
     }
     if (!s) {
         t2s_render_record_shade(q, &vs, &geom, colb, (gpu_buf){0}, img, mb, &ro);
@@ -80,6 +165,7 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
     gpu_seq_destroy(q);
     t2s_viewset_destroy(&vs);
     gpu_free(g, &colb), gpu_free(g, &img), gpu_free(g, &mb), gpu_free(g, &trim), gpu_free(g, &matb), gpu_free(g, &texb);
+    gpu_free(g, &ptri), gpu_free(g, &pmat), gpu_free(g, &ptex);
     t2s_render_geom_free(g, &geom);
     free(grey), free(texels), free(tri_mat), free(mats);
     return s;
