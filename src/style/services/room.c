@@ -292,17 +292,20 @@ static t2s_status default_pbr(stz_ctx *c, uint32_t j, t2s_image *nrm, t2s_image 
     return s;
 }
 
+t2s_status stz_structure_pbr_maps(stz_ctx *c, uint32_t j, t2s_image *nrm, t2s_image *mr)
+{
+    const int index = c->structure[j].material;
+    if (index < 0) return default_pbr(c, j, nrm, mr);
+    t2s_matlib *lib;
+    T2S_TRY(stz_room_library(c, &lib));
+    return t2s_matlib_render_pbr(lib, (uint32_t)index, FINAL_TEX, nrm, mr);
+}
+
 t2s_status stz_structure_pbr(stz_ctx *c, uint32_t j, stz_pbr_pngs *out)
 {
     *out = (stz_pbr_pngs){ .roughness = 1.0f };
-    const int index = c->structure[j].material;
     t2s_image nrm, mr;
-    if (index < 0) T2S_TRY(default_pbr(c, j, &nrm, &mr));
-    else {
-        t2s_matlib *lib;
-        T2S_TRY(stz_room_library(c, &lib));
-        T2S_TRY(t2s_matlib_render_pbr(lib, (uint32_t)index, FINAL_TEX, &nrm, &mr));
-    }
+    T2S_TRY(stz_structure_pbr_maps(c, j, &nrm, &mr));
     t2s_status s = t2s_image_encode_png(&nrm, 0, &out->normal, &out->normal_size);
     if (s == T2S_OK) s = t2s_image_encode_png(&mr, 0, &out->mr, &out->mr_size);
     t2s_image_free(&nrm), t2s_image_free(&mr);

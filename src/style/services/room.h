@@ -60,6 +60,8 @@ typedef struct stz_pbr_pngs {
     float roughness; /* the roughnessFactor: 1 (the map holds the roughness) */
 } stz_pbr_pngs;
 t2s_status stz_structure_pbr(struct stz_ctx *c, uint32_t j, stz_pbr_pngs *out);
+/* The same maps as images (normal: rgb = 0.5 + 0.5 n; metallic-roughness: green = roughness). */
+t2s_status stz_structure_pbr_maps(struct stz_ctx *c, uint32_t j, t2s_image *nrm, t2s_image *mr);
 void stz_pbr_pngs_free(stz_pbr_pngs *p);
 /* Forget the texture and bake of element j (after its choice changed). */
 void stz_structure_reset(struct stz_ctx *c, uint32_t j);

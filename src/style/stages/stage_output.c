@@ -14,6 +14,7 @@
 #include "core/rng.h"
 #include "io/export.h"
 #include "render/camera.h"
+#include "render/render_simple.h"
 #include "style/loss/hist.h"
 #include "style/services/hue.h"
 #include "style/services/room.h"
@@ -83,6 +84,70 @@ static t2s_status scene_for_render(stz_ctx *c, int grey, t2s_mesh *m, float **co
         t2s_mesh_free(&bm);
     }
     if (s != T2S_OK) { t2s_mesh_free(m); free(*col); *col = NULL; }
+    return s;
+}
+
+/* The stylized scene as scene.glb shows it (output.pbr): the structure with its textures, normal
+ * and roughness maps on the bake meshes' planar UVs, the objects with their vertex colours;
+ * n views, *img as stz_render_stills gives it. */
+static t2s_status render_pbr_stills(stz_ctx *c, const t2s_render_view *views, uint32_t n, uint32_t size, float **img)
+{
+    const uint32_t n_st = c->scene.n_structure;
+    t2s_mesh m = {0};
+    float *col = NULL;
+    int32_t *face_tex = NULL;
+    t2s_image *tex = calloc(n_st ? n_st : 1, sizeof *tex), *nrm = calloc(n_st ? n_st : 1, sizeof *nrm),
+              *mr = calloc(n_st ? n_st : 1, sizeof *mr);
+    const t2s_image **tp = calloc(n_st ? n_st : 1, sizeof *tp), **np = calloc(n_st ? n_st : 1, sizeof *np),
+                    **mp = calloc(n_st ? n_st : 1, sizeof *mp);
+    *img = NULL;
+    t2s_status s = tex && nrm && mr && tp && np && mp ? T2S_OK : T2S_NOMEM("calloc(pbr stills)");
+    for (uint32_t oi = 0; s == T2S_OK && oi < c->scene.n_objects; oi++) {
+        t2s_mesh om;
+        if ((s = object_final(c, oi, 0, &om)) != T2S_OK) break;
+        s = append_colored(&m, &col, &om, NULL, om.col);
+        t2s_mesh_free(&om);
+    }
+    const uint32_t obj_nv = m.nv, obj_nf = m.nf;
+    float *uv = NULL;
+    for (uint32_t j = 0; s == T2S_OK && j < n_st; j++) {
+        t2s_mesh bm;
+        float *bc, tile;
+        if ((s = stz_structure_baked(c, j, &bm, &bc)) != T2S_OK) break;
+        const uint32_t v0 = m.nv, f0 = m.nf;
+        s = append_colored(&m, &col, &bm, bc, NULL);
+        float *grown_uv = s == T2S_OK ? realloc(uv, sizeof(float) * 2 * (m.nv ? m.nv : 1)) : NULL;
+        int32_t *grown_ft = grown_uv ? realloc(face_tex, sizeof(int32_t) * (m.nf ? m.nf : 1)) : NULL;
+        if (grown_uv) uv = grown_uv;
+        if (grown_ft) face_tex = grown_ft;
+        if (s == T2S_OK && (!grown_uv || !grown_ft)) s = T2S_NOMEM("realloc(pbr stills)");
+        if (s == T2S_OK && j == 0) { /* the objects: vertex colours */
+            memset(uv, 0, sizeof(float) * 2 * obj_nv);
+            for (uint32_t f = 0; f < obj_nf; f++) face_tex[f] = -1;
+        }
+        if (s == T2S_OK) s = stz_structure_texture(c, j, &tex[j], &tile);
+        if (s == T2S_OK) s = stz_structure_pbr_maps(c, j, &nrm[j], &mr[j]);
+        if (s == T2S_OK) {
+            for (uint32_t v = 0; v < bm.nv; v++)
+                for (int k = 0; k < 2; k++) uv[2 * (v0 + v) + k] = bm.uv[2 * v + k] / tile;
+            for (uint32_t f = 0; f < bm.nf; f++) face_tex[f0 + f] = (int32_t)j;
+            tp[j] = &tex[j], np[j] = &nrm[j], mp[j] = &mr[j];
+        }
+        free(bc);
+        t2s_mesh_free(&bm);
+    }
+    if (s == T2S_OK && !n_st) s = stz_render_stills(c->gpu, &m, col, views, n, size, 2, img, NULL);
+    else if (s == T2S_OK) {
+        m.uv = uv, uv = NULL;
+        t2s_render_look look = {.col3 = col, .textures = tp, .n_textures = n_st, .face_texture = face_tex,
+                                .normal_maps = np, .mr_maps = mp};
+        *img = malloc(sizeof(float) * 3 * n * size * size);
+        s = *img ? t2s_render_mesh_images(c->gpu, &m, &look, views, n, size, 2, *img, NULL) : T2S_NOMEM("malloc(stills)");
+        if (s != T2S_OK) free(*img), *img = NULL;
+    }
+    for (uint32_t j = 0; j < n_st && tex && nrm && mr; j++) t2s_image_free(&tex[j]), t2s_image_free(&nrm[j]), t2s_image_free(&mr[j]);
+    free(tex), free(nrm), free(mr), free(tp), free(np), free(mp), free(uv), free(face_tex), free(col);
+    t2s_mesh_free(&m);
     return s;
 }
 
@@ -327,6 +392,12 @@ t2s_status stz_stage_output(stz_ctx *c)
         t2s_hist_desc hd = {.batch = n_poses, .width = size, .height = size, .pooled = 1};
         float hist[T2S_HIST_SIZE];
         s = t2s_hist_loss(c->gpu, &hd, img, NULL, c->target_hist, hist, &losses[phase]);
+        /* L_hist stays the diffuse renders' (what the stages optimised, comparable with output.pbr
+         * off); the stills show the glb's maps */
+        if (s == T2S_OK && phase && S->output_pbr) {
+            float *shown;
+            if ((s = render_pbr_stills(c, views, n_poses, size, &shown)) == T2S_OK) free(img), img = shown;
+        }
         for (uint32_t i = 0; s == T2S_OK && i < n_poses; i++) {
             char rel[64];
             snprintf(rel, sizeof rel, "renders/scene_%02u_%s.png", i, phase ? "after" : "before");
