@@ -140,6 +140,19 @@ static void run_and_compare(const char *name, const char *scene, const char *ext
     t2s_image im;
     assert_int_equal(t2s_image_load(args, &im), T2S_OK);
     assert_int_equal(im.w, 64);
+    /* the structure's normal and roughness maps change the shaded pixels; --pbr off ignores them */
+    snprintf(args, sizeof args, "render %s/scene.glb --scene --views 2 --size 64 --pbr off --out %s/flat", out_t, out_t);
+    rc = tu_run_tool(NULL, args, err, sizeof err);
+    if (rc) fail_msg("render --pbr off of the textured scene.glb failed (%d): %s", rc, err);
+    snprintf(args, sizeof args, "%s/flat/view_01.png", out_t);
+    t2s_image flat;
+    assert_int_equal(t2s_image_load(args, &flat), T2S_OK);
+    size_t changed = 0;
+    for (size_t i = 0; i < (size_t)64 * 64; i++)
+        for (int k = 0; k < 3; k++) changed += fabsf(im.px[4 * i + k] - flat.px[4 * i + k]) > 1.5f / 255;
+    printf("render --pbr on vs off: %zu of %d channel values differ\n", changed, 3 * 64 * 64);
+    assert_true(changed > 3 * 64 * 64 / 20);
+    t2s_image_free(&flat);
     t2s_image_free(&im);
 }
 
