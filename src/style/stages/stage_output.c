@@ -87,21 +87,47 @@ static t2s_status scene_for_render(stz_ctx *c, int grey, t2s_mesh *m, float **co
     return s;
 }
 
+/* Texels per side of the structure's textures and maps in the PBR stills: a quarter of the
+ * export's texels, still more than a still's pixels on a wall (a 512 px still spans a whole room),
+ * and small enough that the maps of the demo's three materials fit the 4 MiB binding the forced
+ * device limits allow (test_e2e_limits_forced), so those runs render the same bytes. */
+#define STILL_TEX 256u
+
+/* Element j's texture and PBR maps at STILL_TEX, and its tile size. */
+static t2s_status still_maps(stz_ctx *c, uint32_t j, t2s_image out[3], float *tile)
+{
+    t2s_image full[3] = {{0}};
+    t2s_status s = stz_structure_texture(c, j, &full[0], tile);
+    if (s == T2S_OK) s = stz_structure_pbr_maps(c, j, &full[1], &full[2]);
+    for (int k = 0; k < 3 && s == T2S_OK; k++) s = t2s_image_resize(&full[k], STILL_TEX, STILL_TEX, &out[k]);
+    for (int k = 0; k < 3; k++) t2s_image_free(&full[k]);
+    return s;
+}
+
 /* The stylized scene as scene.glb shows it (output.pbr): the structure with its textures, normal
  * and roughness maps on the bake meshes' planar UVs, the objects with their vertex colours;
- * n views, *img as stz_render_stills gives it. */
+ * n views, *img as stz_render_stills gives it. Elements with one material share its maps. */
 static t2s_status render_pbr_stills(stz_ctx *c, const t2s_render_view *views, uint32_t n, uint32_t size, float **img)
 {
     const uint32_t n_st = c->scene.n_structure;
     t2s_mesh m = {0};
-    float *col = NULL;
+    float *col = NULL, *uv = NULL, *tile = calloc(n_st ? n_st : 1, sizeof *tile);
     int32_t *face_tex = NULL;
-    t2s_image *tex = calloc(n_st ? n_st : 1, sizeof *tex), *nrm = calloc(n_st ? n_st : 1, sizeof *nrm),
-              *mr = calloc(n_st ? n_st : 1, sizeof *mr);
+    uint32_t n_tex = 0, *tex_of = calloc(n_st ? n_st : 1, sizeof *tex_of);
+    t2s_image (*maps)[3] = calloc(n_st ? n_st : 1, sizeof *maps);
     const t2s_image **tp = calloc(n_st ? n_st : 1, sizeof *tp), **np = calloc(n_st ? n_st : 1, sizeof *np),
                     **mp = calloc(n_st ? n_st : 1, sizeof *mp);
     *img = NULL;
-    t2s_status s = tex && nrm && mr && tp && np && mp ? T2S_OK : T2S_NOMEM("calloc(pbr stills)");
+    t2s_status s = tile && tex_of && maps && tp && np && mp ? T2S_OK : T2S_NOMEM("calloc(pbr stills)");
+    for (uint32_t j = 0; s == T2S_OK && j < n_st; j++) {
+        uint32_t k = 0;
+        while (k < j && c->structure[k].material != c->structure[j].material) k++;
+        if (k < j) { tex_of[j] = tex_of[k]; continue; }
+        tex_of[j] = n_tex;
+        if ((s = still_maps(c, j, maps[n_tex], &tile[n_tex])) != T2S_OK) break;
+        tp[n_tex] = &maps[n_tex][0], np[n_tex] = &maps[n_tex][1], mp[n_tex] = &maps[n_tex][2];
+        n_tex++;
+    }
     for (uint32_t oi = 0; s == T2S_OK && oi < c->scene.n_objects; oi++) {
         t2s_mesh om;
         if ((s = object_final(c, oi, 0, &om)) != T2S_OK) break;
@@ -109,10 +135,9 @@ static t2s_status render_pbr_stills(stz_ctx *c, const t2s_render_view *views, ui
         t2s_mesh_free(&om);
     }
     const uint32_t obj_nv = m.nv, obj_nf = m.nf;
-    float *uv = NULL;
     for (uint32_t j = 0; s == T2S_OK && j < n_st; j++) {
         t2s_mesh bm;
-        float *bc, tile;
+        float *bc;
         if ((s = stz_structure_baked(c, j, &bm, &bc)) != T2S_OK) break;
         const uint32_t v0 = m.nv, f0 = m.nf;
         s = append_colored(&m, &col, &bm, bc, NULL);
@@ -125,13 +150,11 @@ static t2s_status render_pbr_stills(stz_ctx *c, const t2s_render_view *views, ui
             memset(uv, 0, sizeof(float) * 2 * obj_nv);
             for (uint32_t f = 0; f < obj_nf; f++) face_tex[f] = -1;
         }
-        if (s == T2S_OK) s = stz_structure_texture(c, j, &tex[j], &tile);
-        if (s == T2S_OK) s = stz_structure_pbr_maps(c, j, &nrm[j], &mr[j]);
         if (s == T2S_OK) {
+            const float t = tile[tex_of[j]];
             for (uint32_t v = 0; v < bm.nv; v++)
-                for (int k = 0; k < 2; k++) uv[2 * (v0 + v) + k] = bm.uv[2 * v + k] / tile;
-            for (uint32_t f = 0; f < bm.nf; f++) face_tex[f0 + f] = (int32_t)j;
-            tp[j] = &tex[j], np[j] = &nrm[j], mp[j] = &mr[j];
+                for (int k = 0; k < 2; k++) uv[2 * (v0 + v) + k] = bm.uv[2 * v + k] / t;
+            for (uint32_t f = 0; f < bm.nf; f++) face_tex[f0 + f] = (int32_t)tex_of[j];
         }
         free(bc);
         t2s_mesh_free(&bm);
@@ -139,14 +162,15 @@ static t2s_status render_pbr_stills(stz_ctx *c, const t2s_render_view *views, ui
     if (s == T2S_OK && !n_st) s = stz_render_stills(c->gpu, &m, col, views, n, size, 2, img, NULL);
     else if (s == T2S_OK) {
         m.uv = uv, uv = NULL;
-        t2s_render_look look = {.col3 = col, .textures = tp, .n_textures = n_st, .face_texture = face_tex,
+        t2s_render_look look = {.col3 = col, .textures = tp, .n_textures = n_tex, .face_texture = face_tex,
                                 .normal_maps = np, .mr_maps = mp};
         *img = malloc(sizeof(float) * 3 * n * size * size);
         s = *img ? t2s_render_mesh_images(c->gpu, &m, &look, views, n, size, 2, *img, NULL) : T2S_NOMEM("malloc(stills)");
         if (s != T2S_OK) free(*img), *img = NULL;
     }
-    for (uint32_t j = 0; j < n_st && tex && nrm && mr; j++) t2s_image_free(&tex[j]), t2s_image_free(&nrm[j]), t2s_image_free(&mr[j]);
-    free(tex), free(nrm), free(mr), free(tp), free(np), free(mp), free(uv), free(face_tex), free(col);
+    for (uint32_t t = 0; maps && t < n_tex; t++)
+        for (int k = 0; k < 3; k++) t2s_image_free(&maps[t][k]);
+    free(maps), free(tp), free(np), free(mp), free(uv), free(face_tex), free(col), free(tile), free(tex_of);
     t2s_mesh_free(&m);
     return s;
 }
