@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/log.h"
 #include "io/image.h"
 #include "render/uv_bake.h"
 
@@ -86,10 +87,74 @@ static t2s_status upload_pbr(gpu_ctx *g, const t2s_mesh *m, const t2s_render_loo
     return s;
 }
 
-t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_render_look *look,
+/* The look with every texture and map halved `level` times (scaled holds the copies): one
+ * binding holds all the textures (12 bytes a texel) and one all the maps (16), and a scene's
+ * textures at the export's size can exceed what the device binds. */
+typedef struct scaled_look {
+    t2s_render_look look;
+    t2s_image *img;                      /* 3 per texture: colour, normal, metallic-roughness */
+    const t2s_image **tex, **nrm, **mr;
+} scaled_look;
+
+static void scaled_free(scaled_look *S, uint32_t n)
+{
+    for (uint32_t i = 0; S->img && i < 3 * n; i++) t2s_image_free(&S->img[i]);
+    free(S->img), free(S->tex), free(S->nrm), free(S->mr);
+}
+
+static uint32_t halved(uint32_t v, uint32_t level) { return v >> level ? v >> level : 1; }
+
+static t2s_status scale_look(const t2s_render_look *L, uint32_t level, scaled_look *S)
+{
+    memset(S, 0, sizeof *S);
+    S->look = *L;
+    const uint32_t n = L->n_textures;
+    S->img = calloc(3 * (size_t)n, sizeof *S->img);
+    S->tex = calloc(n, sizeof *S->tex), S->nrm = calloc(n, sizeof *S->nrm), S->mr = calloc(n, sizeof *S->mr);
+    if (!S->img || !S->tex || !S->nrm || !S->mr) return T2S_NOMEM("calloc(scaled textures)");
+    for (uint32_t t = 0; t < n; t++) {
+        const t2s_image *src[3] = {L->textures[t], L->normal_maps ? L->normal_maps[t] : NULL, L->mr_maps ? L->mr_maps[t] : NULL};
+        const t2s_image **dst[3] = {&S->tex[t], &S->nrm[t], &S->mr[t]};
+        for (int k = 0; k < 3; k++) {
+            if (!src[k] || !src[k]->w) { *dst[k] = src[k]; continue; }
+            T2S_TRY(t2s_image_resize(src[k], halved(src[k]->w, level), halved(src[k]->h, level), &S->img[3 * t + k]));
+            *dst[k] = &S->img[3 * t + k];
+        }
+    }
+    S->look.textures = S->tex;
+    if (L->normal_maps) S->look.normal_maps = S->nrm;
+    if (L->mr_maps) S->look.mr_maps = S->mr;
+    return T2S_OK;
+}
+
+t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_render_look *look_in,
                                   const t2s_render_view *views, uint32_t n_view, uint32_t size, uint32_t ss,
                                   float *out, float *mask)
 {
+    /* the largest textures that fit one binding each (colours, maps) */
+    const uint64_t range = gpu_get_profile(g)->max_storage_range;
+    uint32_t level = 0;
+    for (;; level++) {
+        uint64_t colour = 0, maps = 0;
+        int any_big = 0;
+        for (uint32_t t = 0; t < look_in->n_textures; t++) {
+            const t2s_image *im = look_in->textures[t];
+            colour += (uint64_t)halved(im->w, level) * halved(im->h, level) * 12;
+            any_big |= im->w >> level > 1 || im->h >> level > 1;
+            const t2s_image *n = look_in->normal_maps ? look_in->normal_maps[t] : NULL,
+                            *r = look_in->mr_maps ? look_in->mr_maps[t] : NULL, *p = n && n->w ? n : r && r->w ? r : NULL;
+            if (p) maps += (uint64_t)halved(p->w, level) * halved(p->h, level) * 16;
+        }
+        if ((colour <= range && maps <= range) || !any_big) break;
+    }
+    scaled_look scaled = {0};
+    if (level) {
+        T2S_WARN("render: the textures need more than the device binds (%llu MiB): rendered at 1/%u of their size",
+                 (unsigned long long)(range >> 20), 1u << level);
+        t2s_status st = scale_look(look_in, level, &scaled);
+        if (st) { scaled_free(&scaled, look_in->n_textures); return st; }
+    }
+    const t2s_render_look *look = level ? &scaled.look : look_in;
     const float *col3 = look->col3;
     const int textured = look->n_textures > 0;
     if (textured && !m->uv) return t2s_fail(T2S_E_USAGE, "render: textures need uv");
@@ -168,5 +233,6 @@ t2s_status t2s_render_mesh_images(gpu_ctx *g, const t2s_mesh *m, const t2s_rende
     gpu_free(g, &ptri), gpu_free(g, &pmat), gpu_free(g, &ptex);
     t2s_render_geom_free(g, &geom);
     free(grey), free(texels), free(tri_mat), free(mats);
+    if (level) scaled_free(&scaled, look_in->n_textures);
     return s;
 }
