@@ -14,6 +14,7 @@
 #include "core/rng.h"
 #include "io/export.h"
 #include "render/camera.h"
+#include "render/render_simple.h"
 #include "style/loss/hist.h"
 #include "style/services/hue.h"
 #include "style/services/room.h"
@@ -83,6 +84,94 @@ static t2s_status scene_for_render(stz_ctx *c, int grey, t2s_mesh *m, float **co
         t2s_mesh_free(&bm);
     }
     if (s != T2S_OK) { t2s_mesh_free(m); free(*col); *col = NULL; }
+    return s;
+}
+
+/* Texels per side of the structure's textures and maps in the PBR stills: a quarter of the
+ * export's texels, still more than a still's pixels on a wall (a 512 px still spans a whole room),
+ * and small enough that the maps of the demo's three materials fit the 4 MiB binding the forced
+ * device limits allow (test_e2e_limits_forced), so those runs render the same bytes. */
+#define STILL_TEX 256u
+
+/* Element j's texture and PBR maps at STILL_TEX, and its tile size. */
+static t2s_status still_maps(stz_ctx *c, uint32_t j, t2s_image out[3], float *tile)
+{
+    t2s_image full[3] = {{0}};
+    t2s_status s = stz_structure_texture(c, j, &full[0], tile);
+    if (s == T2S_OK) s = stz_structure_pbr_maps(c, j, &full[1], &full[2]);
+    for (int k = 0; k < 3 && s == T2S_OK; k++) s = t2s_image_resize(&full[k], STILL_TEX, STILL_TEX, &out[k]);
+    for (int k = 0; k < 3; k++) t2s_image_free(&full[k]);
+    return s;
+}
+
+/* The stylized scene as scene.glb shows it (output.pbr): the structure with its textures, normal
+ * and roughness maps on the bake meshes' planar UVs, the objects with their vertex colours;
+ * n views, *img as stz_render_stills gives it. Elements with one material share its maps. */
+static t2s_status render_pbr_stills(stz_ctx *c, const t2s_render_view *views, uint32_t n, uint32_t size, float **img)
+{
+    const uint32_t n_st = c->scene.n_structure;
+    t2s_mesh m = {0};
+    float *col = NULL, *uv = NULL, *tile = calloc(n_st ? n_st : 1, sizeof *tile);
+    int32_t *face_tex = NULL;
+    uint32_t n_tex = 0, *tex_of = calloc(n_st ? n_st : 1, sizeof *tex_of);
+    t2s_image (*maps)[3] = calloc(n_st ? n_st : 1, sizeof *maps);
+    const t2s_image **tp = calloc(n_st ? n_st : 1, sizeof *tp), **np = calloc(n_st ? n_st : 1, sizeof *np),
+                    **mp = calloc(n_st ? n_st : 1, sizeof *mp);
+    *img = NULL;
+    t2s_status s = tile && tex_of && maps && tp && np && mp ? T2S_OK : T2S_NOMEM("calloc(pbr stills)");
+    for (uint32_t j = 0; s == T2S_OK && j < n_st; j++) {
+        uint32_t k = 0;
+        while (k < j && c->structure[k].material != c->structure[j].material) k++;
+        if (k < j) { tex_of[j] = tex_of[k]; continue; }
+        tex_of[j] = n_tex;
+        if ((s = still_maps(c, j, maps[n_tex], &tile[n_tex])) != T2S_OK) break;
+        tp[n_tex] = &maps[n_tex][0], np[n_tex] = &maps[n_tex][1], mp[n_tex] = &maps[n_tex][2];
+        n_tex++;
+    }
+    for (uint32_t oi = 0; s == T2S_OK && oi < c->scene.n_objects; oi++) {
+        t2s_mesh om;
+        if ((s = object_final(c, oi, 0, &om)) != T2S_OK) break;
+        s = append_colored(&m, &col, &om, NULL, om.col);
+        t2s_mesh_free(&om);
+    }
+    const uint32_t obj_nv = m.nv, obj_nf = m.nf;
+    for (uint32_t j = 0; s == T2S_OK && j < n_st; j++) {
+        t2s_mesh bm;
+        float *bc;
+        if ((s = stz_structure_baked(c, j, &bm, &bc)) != T2S_OK) break;
+        const uint32_t v0 = m.nv, f0 = m.nf;
+        s = append_colored(&m, &col, &bm, bc, NULL);
+        float *grown_uv = s == T2S_OK ? realloc(uv, sizeof(float) * 2 * (m.nv ? m.nv : 1)) : NULL;
+        int32_t *grown_ft = grown_uv ? realloc(face_tex, sizeof(int32_t) * (m.nf ? m.nf : 1)) : NULL;
+        if (grown_uv) uv = grown_uv;
+        if (grown_ft) face_tex = grown_ft;
+        if (s == T2S_OK && (!grown_uv || !grown_ft)) s = T2S_NOMEM("realloc(pbr stills)");
+        if (s == T2S_OK && j == 0) { /* the objects: vertex colours */
+            memset(uv, 0, sizeof(float) * 2 * obj_nv);
+            for (uint32_t f = 0; f < obj_nf; f++) face_tex[f] = -1;
+        }
+        if (s == T2S_OK) {
+            const float t = tile[tex_of[j]];
+            for (uint32_t v = 0; v < bm.nv; v++)
+                for (int k = 0; k < 2; k++) uv[2 * (v0 + v) + k] = bm.uv[2 * v + k] / t;
+            for (uint32_t f = 0; f < bm.nf; f++) face_tex[f0 + f] = (int32_t)tex_of[j];
+        }
+        free(bc);
+        t2s_mesh_free(&bm);
+    }
+    if (s == T2S_OK && !n_st) s = stz_render_stills(c->gpu, &m, col, views, n, size, 2, img, NULL);
+    else if (s == T2S_OK) {
+        m.uv = uv, uv = NULL;
+        t2s_render_look look = {.col3 = col, .textures = tp, .n_textures = n_tex, .face_texture = face_tex,
+                                .normal_maps = np, .mr_maps = mp};
+        *img = malloc(sizeof(float) * 3 * n * size * size);
+        s = *img ? t2s_render_mesh_images(c->gpu, &m, &look, views, n, size, 2, *img, NULL) : T2S_NOMEM("malloc(stills)");
+        if (s != T2S_OK) free(*img), *img = NULL;
+    }
+    for (uint32_t t = 0; maps && t < n_tex; t++)
+        for (int k = 0; k < 3; k++) t2s_image_free(&maps[t][k]);
+    free(maps), free(tp), free(np), free(mp), free(uv), free(face_tex), free(col), free(tile), free(tex_of);
+    t2s_mesh_free(&m);
     return s;
 }
 
@@ -348,6 +437,12 @@ t2s_status stz_stage_output(stz_ctx *c)
         t2s_hist_desc hd = {.batch = n_poses, .width = size, .height = size, .pooled = 1};
         float hist[T2S_HIST_SIZE];
         s = t2s_hist_loss(c->gpu, &hd, img, NULL, c->target_hist, hist, &losses[phase]);
+        /* L_hist stays the diffuse renders' (what the stages optimised, comparable with output.pbr
+         * off); the stills show the glb's maps */
+        if (s == T2S_OK && phase && S->output_pbr) {
+            float *shown;
+            if ((s = render_pbr_stills(c, views, n_poses, size, &shown)) == T2S_OK) free(img), img = shown;
+        }
         for (uint32_t i = 0; s == T2S_OK && i < n_poses; i++) {
             char rel[64];
             snprintf(rel, sizeof rel, "renders/scene_%02u_%s.png", i, phase ? "after" : "before");
