@@ -2,7 +2,9 @@
  * answers: a flat surface and a smooth ramp give 0; a checkerboard of two lightnesses finer than
  * the box gives about half their difference; the outline of a flat surface against a dark
  * neighbour adds nothing (only the surface's pixels enter the local means); the quantile is the
- * sorted order's; differences of several images are pooled. */
+ * sorted order's; differences of several images are pooled. Cleaning a photograph's surface mask
+ * drops the blended rims of a frame in front of a flat wall (which the colour mask keeps) and
+ * keeps a real pattern. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -118,6 +120,48 @@ static void test_lstar(void **state)
     assert_true(fabsf(t2s_srgb_lstar(0.5f, 0.5f, 0.5f) - 53.39f) < 0.05f); /* sRGB 128 grey */
 }
 
+/* A flat wall (L* 80) with a dark picture frame (L* 25, outside the colour mask) whose outline
+ * blended into the wall when the photograph was resampled: one ring of L* 55-70 pixels of the
+ * wall's hue, which the colour mask keeps. They read as pattern; cleaned, the wall is plain. */
+static void test_clean_mask_drops_rims(void **state)
+{
+    (void)state;
+    float l[W * H], m[W * H];
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            const int in_frame = x >= 10 && x < 22 && y >= 8 && y < 18;
+            const int rim = !in_frame && x >= 9 && x < 23 && y >= 7 && y < 19;
+            l[y * W + x] = in_frame ? 25.0f : rim ? 55.0f + (float)((x + y) % 4) * 5.0f : 80.0f + 0.1f * (float)(x % 3);
+            m[y * W + x] = in_frame ? 0.0f : 1.0f;
+        }
+    const double before = contrast_of(l, m, 2, 0.9);
+    uint64_t kept;
+    assert_int_equal(t2s_contrast_clean_mask(l, m, W, H, &kept), T2S_OK);
+    const double after = contrast_of(l, m, 2, 0.9);
+    assert_true(before > 3.0);
+    assert_true(after < 0.2);
+    for (int y = 7; y < 19; y++) /* every rim pixel is gone, and the frame stays out */
+        for (int x = 9; x < 23; x++) assert_true(m[y * W + x] == 0.0f);
+    assert_true(kept > (uint64_t)(W * H - 16 * 14 - 2 * (16 + 14) - 4)); /* no more than one ring more */
+}
+
+/* A real pattern: mortar lines a third of the pixels, the bricks one lightness, so the median
+ * deviation is 0 and the mortar lies far outside it; cleaning keeps it and its contrast. */
+static void test_clean_mask_keeps_pattern(void **state)
+{
+    (void)state;
+    float l[W * H], m[W * H];
+    fill(m, 1);
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) l[y * W + x] = (y % 4 == 0 || x % 8 == 0) ? 85.0f : 45.0f; /* mortar and bricks */
+    const double before = contrast_of(l, m, 2, 0.75);
+    uint64_t kept;
+    assert_int_equal(t2s_contrast_clean_mask(l, m, W, H, &kept), T2S_OK);
+    assert_true(kept == (uint64_t)W * H);
+    assert_true(contrast_of(l, m, 2, 0.75) == before);
+    assert_true(before > 5.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -126,6 +170,8 @@ int main(void)
         cmocka_unit_test(test_outline_adds_nothing),
         cmocka_unit_test(test_quantile_and_pooling),
         cmocka_unit_test(test_lstar),
+        cmocka_unit_test(test_clean_mask_drops_rims),
+        cmocka_unit_test(test_clean_mask_keeps_pattern),
     };
     return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

@@ -2,6 +2,7 @@
  * tables, so the cost does not grow with the box, and the quantile by selection, not sorting. */
 #include "style/loss/surface_contrast.h"
 
+#include <math.h>
 #include <stdlib.h>
 
 #include "core/colour.h"
@@ -60,6 +61,57 @@ t2s_status t2s_contrast_add(t2s_contrast_acc *a, const float *lstar, const float
         }
     free(cnt), free(sum);
     return st;
+}
+
+static int cmp_float(const void *a, const void *b)
+{
+    const float x = *(const float *)a, y = *(const float *)b;
+    return x < y ? -1 : x > y;
+}
+
+#define CLEAN_DEVIATIONS 3.0f
+#define CLEAN_MIN_SIGMA 1.0f
+#define CLEAN_MAX_OUTLIERS 0.10
+
+t2s_status t2s_contrast_clean_mask(const float *lstar, float *mask, uint32_t w, uint32_t h, uint64_t *kept)
+{
+    const size_t n = (size_t)w * h;
+    float *inner = malloc(sizeof(float) * (n ? n : 1)), *v = malloc(sizeof(float) * (n ? n : 1));
+    if (!inner || !v) {
+        free(inner), free(v);
+        return T2S_NOMEM("malloc(contrast mask)");
+    }
+    size_t m = 0;
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++) {
+            int in = mask[(size_t)y * w + x] > 0.5f;
+            for (int dy = -1; in && dy <= 1; dy++)
+                for (int dx = -1; in && dx <= 1; dx++) {
+                    const int64_t xx = (int64_t)x + dx, yy = (int64_t)y + dy;
+                    if (xx >= 0 && yy >= 0 && xx < w && yy < h && !(mask[(size_t)yy * w + (size_t)xx] > 0.5f)) in = 0;
+                }
+            inner[(size_t)y * w + x] = in ? 1.0f : 0.0f;
+            if (in) v[m++] = lstar[(size_t)y * w + x];
+        }
+    float med = 0, sigma = CLEAN_MIN_SIGMA;
+    if (m) {
+        qsort(v, m, sizeof *v, cmp_float);
+        med = v[m / 2];
+        for (size_t i = 0; i < m; i++) v[i] = fabsf(v[i] - med);
+        qsort(v, m, sizeof *v, cmp_float);
+        if (1.4826f * v[m / 2] > sigma) sigma = 1.4826f * v[m / 2];
+    }
+    size_t outliers = 0;
+    for (size_t p = 0; p < n; p++) outliers += inner[p] > 0 && fabsf(lstar[p] - med) > CLEAN_DEVIATIONS * sigma;
+    const int trim = (double)outliers <= CLEAN_MAX_OUTLIERS * (double)m; /* more are the surface's own pattern */
+    uint64_t k = 0;
+    for (size_t p = 0; p < n; p++) {
+        mask[p] = inner[p] > 0 && (!trim || fabsf(lstar[p] - med) <= CLEAN_DEVIATIONS * sigma) ? 1.0f : 0.0f;
+        k += mask[p] > 0;
+    }
+    free(inner), free(v);
+    if (kept) *kept = k;
+    return T2S_OK;
 }
 
 /* Hoare selection: the k-th smallest of v[0..n), the array partly reordered. Deterministic

@@ -27,6 +27,19 @@ typedef struct t2s_contrast_acc {
  * its box is. */
 t2s_status t2s_contrast_add(t2s_contrast_acc *a, const float *lstar, const float *mask, uint32_t w, uint32_t h,
                             uint32_t r, double min_cover);
+/* A photograph's surface mask made fit for measuring its pattern (the target's band: a colour
+ * mask, services/target_surfaces.h). A colour mask keeps a surface's colour family over a wide
+ * range of lightness, so that a wall in light and shade stays one surface; but resampled to the
+ * renders' scale, the edges of what stands in front of it (a picture frame, a mirror's rim, a
+ * sideboard) blend into pixels of the wall's hue at other lightnesses, which the mask keeps and
+ * which read as pattern. Two robust steps drop them, in place (mask: w*h, 1 kept, 0 not):
+ *   - every kept pixel with a pixel outside the mask among its 8 neighbours (the blended rims);
+ *   - every kept pixel whose L* is more than 3 robust deviations (1.4826 MAD, at least 1 L*)
+ *     from the kept pixels' median, when those are at most 10 % of them: rims are a few per
+ *     cent of a band, while a real pattern's light or dark part (mortar, a damask's motifs) is
+ *     more, or spreads the surface's L* so that its deviation grows with it and keeps it.
+ * *kept (may be NULL): the pixels left. */
+t2s_status t2s_contrast_clean_mask(const float *lstar, float *mask, uint32_t w, uint32_t h, uint64_t *kept);
 /* The q-quantile (0..1) of the gathered differences (reorders them), 0 when there are none. */
 double t2s_contrast_quantile(t2s_contrast_acc *a, double q);
 /* Forget the gathered differences, keeping the storage. */

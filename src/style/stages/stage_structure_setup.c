@@ -210,6 +210,7 @@ static t2s_status band_contrast(search *q, const t2s_image *band, int r, double 
     double share;
     t2s_status s = l && mask ? stz_surface_mask(&small, r, mask, &share, NULL, NULL) : T2S_NOMEM("allocation");
     for (uint32_t p = 0; s == T2S_OK && p < w * h; p++) l[p] = t2s_srgb_lstar(small.px[4 * p], small.px[4 * p + 1], small.px[4 * p + 2]);
+    if (s == T2S_OK) s = t2s_contrast_clean_mask(l, mask, w, h, NULL); /* not the rims of what stands before it */
     t2s_contrast_acc acc = { 0 };
     if (s == T2S_OK) s = t2s_contrast_add(&acc, l, mask, w, h, contrast_radius(q->size), CONTRAST_COVER);
     if (s == T2S_OK) *out = t2s_contrast_quantile(&acc, CONTRAST_QUANTILE);
