@@ -112,15 +112,24 @@ function start(root) {
     return say('no-webgl', 'WebGL is not available in this browser; the still images below show the scene.');
   }
   renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-  renderer.toneMapping = THREE.NeutralToneMapping;
+  // The stills' light (src/render/render.h): linear colour * (ambient 0.45 + 0.6 max(0, n.l)),
+  // with l fixed to the camera at (0.2, 0.4, 1), clamped and sRGB-encoded, no tone mapping. A
+  // Lambertian surface in three.js reflects albedo / pi of the light's intensity, hence the pi.
+  // A sky-and-sun rig with a tone curve lit the walls at about 0.3-0.5 of their albedo where the
+  // stills show 0.86, so a beige wall looked dark brown beside the same wall in the stills.
+  renderer.toneMapping = THREE.NoToneMapping;
+  renderer.outputColorSpace = THREE.SRGBColorSpace; // the glb's colours are linear, its textures sRGB
 
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0xeeeeee);
-  // neutral lights: the grey look stays grey, the colours are the scene's own
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x707070, 1.6));
-  const sun = new THREE.DirectionalLight(0xffffff, 1.4);
-  scene.add(sun, sun.target);
   const camera = new THREE.PerspectiveCamera(55, 1, 0.01, 100);
+  // neutral lights: the grey look stays grey, the colours are the scene's own
+  scene.add(new THREE.AmbientLight(0xffffff, 0.45 * Math.PI));
+  const headlight = new THREE.DirectionalLight(0xffffff, 0.6 * Math.PI);
+  headlight.position.set(0.2, 0.4, 1);
+  headlight.target.position.set(0, 0, 0);
+  camera.add(headlight, headlight.target); // moves with the view, as the stills' light does
+  scene.add(camera);
   const controls = new OrbitControls(camera, canvas);
 
   const draw = () => renderer.render(scene, camera);
@@ -188,9 +197,6 @@ function start(root) {
     camera.far = diag * 10;
     controls.target.copy(view.target);
     controls.maxDistance = diag * 3;
-    const c = whole.getCenter(new THREE.Vector3());
-    sun.position.set(c.x + 0.3 * diag, whole.max.y + diag, c.z + 0.5 * diag);
-    sun.target.position.copy(c);
     controls.update();
 
     let showingAfter = true;
