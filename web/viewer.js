@@ -95,6 +95,11 @@ function greyMaterial(original) {
                                           side: original.side });
 }
 
+// The light's parts, as shares of the stills' shading (see start): walls face-on 0.35 + 0.5 * 0.91
+// + 0.35 * (0.26-0.43) = 0.90-0.96 (the stills: 1.0 face-on, 0.86 on average); floors seen from
+// eye height about 0.95 (0.8).
+const AMBIENT = 0.35, HEADLIGHT = 0.5, TOP = 0.35;
+
 function start(root) {
   const canvas = root.querySelector('canvas');
   const status = root.querySelector('.t2s-status');
@@ -112,11 +117,13 @@ function start(root) {
     return say('no-webgl', 'WebGL is not available in this browser; the still images below show the scene.');
   }
   renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-  // The stills' light (src/render/render.h): linear colour * (ambient 0.45 + 0.6 max(0, n.l)),
-  // with l fixed to the camera at (0.2, 0.4, 1), clamped and sRGB-encoded, no tone mapping. A
-  // Lambertian surface in three.js reflects albedo / pi of the light's intensity, hence the pi.
-  // A sky-and-sun rig with a tone curve lit the walls at about 0.3-0.5 of their albedo where the
-  // stills show 0.86, so a beige wall looked dark brown beside the same wall in the stills.
+  // Lit as the stills are (src/render/render.h: linear colour * (ambient 0.45 + 0.6 max(0, n.l)),
+  // l fixed to the camera at (0.2, 0.4, 1), clamped, sRGB-encoded, no tone curve), with part of
+  // the ambient moved into a light from above: a headlight alone shows no relief (the normal maps
+  // changed 0.2 % of the pixels), and a room is lit from above. A Lambertian surface in three.js
+  // reflects albedo / pi of a light's intensity, hence the pi. A sky-and-sun rig with a tone curve
+  // lit the walls at about 0.3-0.5 of their albedo where the stills show 0.86, so a beige wall
+  // looked dark brown beside the same wall in the stills.
   renderer.toneMapping = THREE.NoToneMapping;
   renderer.outputColorSpace = THREE.SRGBColorSpace; // the glb's colours are linear, its textures sRGB
 
@@ -124,12 +131,14 @@ function start(root) {
   scene.background = new THREE.Color(0xeeeeee);
   const camera = new THREE.PerspectiveCamera(55, 1, 0.01, 100);
   // neutral lights: the grey look stays grey, the colours are the scene's own
-  scene.add(new THREE.AmbientLight(0xffffff, 0.45 * Math.PI));
-  const headlight = new THREE.DirectionalLight(0xffffff, 0.6 * Math.PI);
+  scene.add(new THREE.AmbientLight(0xffffff, AMBIENT * Math.PI));
+  const headlight = new THREE.DirectionalLight(0xffffff, HEADLIGHT * Math.PI);
   headlight.position.set(0.2, 0.4, 1);
   headlight.target.position.set(0, 0, 0);
   camera.add(headlight, headlight.target); // moves with the view, as the stills' light does
   scene.add(camera);
+  const top = new THREE.DirectionalLight(0xffffff, TOP * Math.PI);
+  scene.add(top, top.target);
   const controls = new OrbitControls(camera, canvas);
 
   const draw = () => renderer.render(scene, camera);
@@ -197,6 +206,9 @@ function start(root) {
     camera.far = diag * 10;
     controls.target.copy(view.target);
     controls.maxDistance = diag * 3;
+    const c = whole.getCenter(new THREE.Vector3());
+    top.position.set(c.x + 0.3 * diag, whole.max.y + diag, c.z + 0.5 * diag);
+    top.target.position.copy(c);
     controls.update();
 
     let showingAfter = true;
