@@ -2,7 +2,8 @@
  * sizes, poses and resolutions (structure search at 224 px over 20 poses, parts and base at
  * 224 px with 4 views, 20 scene poses, the output stills at 2 x base.size = 448 px scored by
  * L_hist, 1024 px textures, 120k-face subdivision), colour-only on the demo and with a
- * random CLIP whose image tower takes 224 px on two of its objects. The output stage's 20 stills of 448 x 448 once
+ * random CLIP whose image tower takes 224 px on two of its objects; no structure element keeps
+ * the default material. The output stage's 20 stills of 448 x 448 once
  * failed (their histogram partials exceed one 128 MiB binding); this runs that shape. Label slow
  * (tests/CMakeLists.txt). */
 #define _POSIX_C_SOURCE 200809L
@@ -86,6 +87,15 @@ static void run_paper_shaped(const char *name, const char *clip_model)
     const cJSON *hb = cJSON_GetObjectItem(losses, "hist_before"), *ha = cJSON_GetObjectItem(losses, "hist_after");
     if (!cJSON_IsNumber(hb) || !cJSON_IsNumber(ha)) fail_msg("%s: summary.json lacks losses.hist_before/hist_after", name);
     printf("paper-shaped %s: L_hist %.4f -> %.4f\n", name, hb->valuedouble, ha->valuedouble);
+    /* no structure element keeps the default material: the paper's 20 poses see every element,
+     * and one they did not would be scored against its band */
+    const cJSON *e, *st = cJSON_GetObjectItem(sum, "structure");
+    assert_true(cJSON_GetArraySize(st) > 0);
+    cJSON_ArrayForEach(e, st) {
+        const cJSON *fam = cJSON_GetObjectItem(e, "family"), *el = cJSON_GetObjectItem(e, "element");
+        if (!cJSON_IsString(fam) || !cJSON_IsString(el)) fail_msg("%s: summary.json structure entry without element/family", name);
+        if (!strcmp(fam->valuestring, "default")) fail_msg("%s: %s kept the default material", name, el->valuestring);
+    }
     assert_true(cJSON_IsBool(cJSON_GetObjectItem(sum, "clip")));
     assert_int_equal(cJSON_IsTrue(cJSON_GetObjectItem(sum, "clip")), clip_model != NULL);
     if (clip_model) assert_true(cJSON_IsTrue(cJSON_GetObjectItem(sum, "detail_ran")));

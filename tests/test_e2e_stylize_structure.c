@@ -187,6 +187,8 @@ static void test_region_weight_zero_is_the_old_search(void **state)
             fail_msg("%s: score %.9g, the old search gave %.9g", old[i].element, num(e, "score"), old[i].score);
         assert_true(cJSON_IsNull(cJSON_GetObjectItem(e, "region_loss")));
     }
+    const cJSON *e;
+    cJSON_ArrayForEach(e, st) assert_string_not_equal(str(e, "family"), "default"); /* every element scored */
     cJSON_Delete(sum);
 }
 
@@ -236,6 +238,8 @@ static void test_paper_preset_search(void **state)
             fail_msg("%s: score %.9g, the paper preset's search gave %.9g", old[i].element, num(e, "score"), old[i].score);
         assert_true(cJSON_IsNull(cJSON_GetObjectItem(e, "region_loss")));
     }
+    const cJSON *e;
+    cJSON_ArrayForEach(e, st) assert_string_not_equal(str(e, "family"), "default"); /* every element scored */
     /* and no room rules: nothing said about the room type */
     assert_int_equal(count_in_file(out, "log.jsonl", "\"event\":\"room\""), 0);
     cJSON_Delete(sum);
