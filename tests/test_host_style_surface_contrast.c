@@ -142,7 +142,18 @@ static void test_clean_mask_drops_rims(void **state)
     assert_true(after < 0.2);
     for (int y = 7; y < 19; y++) /* every rim pixel is gone, and the frame stays out */
         for (int x = 9; x < 23; x++) assert_true(m[y * W + x] == 0.0f);
-    assert_true(kept > (uint64_t)(W * H - 16 * 14 - 2 * (16 + 14) - 4)); /* no more than one ring more */
+    assert_true(kept == (uint64_t)(W * H - 14 * 12)); /* the frame and its rim, nothing else */
+    /* a frame thinner than a pixel at this scale: a line blended all along into the wall, with
+     * no pixel outside the colour mask next to it; the L* outliers (4 % of it) go */
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            l[y * W + x] = y == 12 && x >= 5 && x < 35 ? 60.0f : 80.0f + 0.1f * (float)(x % 3);
+            m[y * W + x] = 1.0f;
+        }
+    assert_true(contrast_of(l, m, 2, 0.9) > 3.0);
+    assert_int_equal(t2s_contrast_clean_mask(l, m, W, H, &kept), T2S_OK);
+    assert_true(kept == (uint64_t)(W * H - 30));
+    assert_true(contrast_of(l, m, 2, 0.9) < 0.2);
 }
 
 /* A real pattern: mortar lines a third of the pixels, the bricks one lightness, so the median
