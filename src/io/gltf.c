@@ -476,6 +476,11 @@ static t2s_status visit(ctx *c, int ni, int parent, const double PW[16], uint8_t
                 t2s_mesh_free(&pr->mesh);
                 return t2s_fail(T2S_E_INPUT, "%s: too many triangles", c->path);
             }
+            const char *mn = pr->material >= 0 ? g->materials[pr->material].name : NULL;
+            if (mn && mn[0] && !(pr->material_name = t2s_strdup(mn))) {
+                t2s_mesh_free(&pr->mesh);
+                return t2s_fail(T2S_E_RUNTIME, "%s: out of memory", c->path);
+            }
             S->n_triangles += pr->mesh.nf;
             S->n_vertices += pr->mesh.nv;
             n->n_prims++;
@@ -562,7 +567,7 @@ void t2s_gltf_free(t2s_gltf_scene *s)
         t2s_gltf_node *n = &s->nodes[i];
         free(n->name); free(n->mesh_name); free(n->t2s_class); free(n->t2s_text); free(n->t2s_structure);
         free(n->extras_json);
-        for (uint32_t p = 0; p < n->n_prims; p++) t2s_mesh_free(&n->prims[p].mesh);
+        for (uint32_t p = 0; p < n->n_prims; p++) t2s_mesh_free(&n->prims[p].mesh), free(n->prims[p].material_name);
         free(n->prims);
     }
     free(s->nodes);

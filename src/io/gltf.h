@@ -33,6 +33,7 @@ typedef struct t2s_gltf_prim {
     uint32_t mesh_index;     /* glTF mesh index */
     uint32_t prim_index;     /* primitive index within that glTF mesh */
     int material;            /* glTF material index or -1 */
+    char *material_name;     /* that material's name; NULL when it has none (or no material) */
     float base_color[4];     /* linear RGBA baseColorFactor (1,1,1,1 when no material) */
     int texture;             /* base-colour image: index into t2s_gltf_scene.images, or -1 */
     uint8_t wrap_s, wrap_t;  /* T2S_WRAP_* of the texture's sampler */

@@ -75,8 +75,9 @@ void t2s_scene_free(t2s_scene *s)
         free(o->text);
         free(o->source);
         t2s_mesh_free(&o->mesh);
-        for (uint32_t k = 0; k < o->n_parts; k++) free(o->part_names[k]);
+        for (uint32_t k = 0; k < o->n_parts; k++) free(o->part_names[k]), free(o->part_materials ? o->part_materials[k] : NULL);
         free(o->part_names);
+        free(o->part_materials);
     }
     free(s->objects);
     free(s->name);

@@ -45,6 +45,8 @@ typedef struct t2s_scene_object {
     char **part_names;         /* n_parts names from the file (OBJ g/o names, glTF node names;
                                   "<node>.<k>" for the k-th primitive of a multi-primitive node,
                                   "part<k>" where the file has none) */
+    char **part_materials;     /* NULL, or n_parts: the material each part has in the file (glTF
+                                  material names), NULL where none */
     float front[3];            /* unit, world space (see above) */
     float transform[16];       /* column-major file-space → world (+y up) matrix applied to the
                                   mesh as loaded (includes the up-axis conversion) */

@@ -102,6 +102,12 @@ t2s_status t2s_scene_object_duplicate(t2s_scene *s, uint32_t index, const char *
     if (!d->part_names) d->n_parts = 0; /* t2s_scene_free walks part_names[0..n_parts) */
     int ok = d->id && (!o->cls || d->cls) && (!o->text || d->text) && (!o->source || d->source) && d->part_names;
     for (uint32_t k = 0; ok && k < o->n_parts; k++) ok = (d->part_names[k] = strdup(o->part_names[k])) != NULL;
+    if (ok && o->part_materials) {
+        d->part_materials = calloc(o->n_parts ? o->n_parts : 1, sizeof *d->part_materials);
+        ok = d->part_materials != NULL;
+        for (uint32_t k = 0; ok && k < o->n_parts; k++)
+            ok = !o->part_materials[k] || (d->part_materials[k] = strdup(o->part_materials[k])) != NULL;
+    }
     t2s_status st = ok ? t2s_mesh_copy(&o->mesh, &d->mesh) : T2S_NOMEM("allocation");
     s->n_objects++; /* counted even on failure, so t2s_scene_free releases what was copied */
     return st;
@@ -112,8 +118,9 @@ void t2s_scene_object_remove(t2s_scene *s, uint32_t index)
     t2s_scene_object *o = &s->objects[index];
     free(o->id), free(o->cls), free(o->text), free(o->source);
     t2s_mesh_free(&o->mesh);
-    for (uint32_t k = 0; k < o->n_parts; k++) free(o->part_names[k]);
+    for (uint32_t k = 0; k < o->n_parts; k++) free(o->part_names[k]), free(o->part_materials ? o->part_materials[k] : NULL);
     free(o->part_names);
+    free(o->part_materials);
     memmove(o, o + 1, sizeof *o * (s->n_objects - index - 1));
     s->n_objects--;
 }

@@ -273,8 +273,10 @@ t2s_status t2s_scene_load_labeled_gltf(const char *path, const t2s_scene_opts *o
             o->mesh = sel.mesh;
             memset(&sel.mesh, 0, sizeof sel.mesh);
             o->part_names = sel.names;
+            o->part_materials = sel.materials;
             o->n_parts = sel.n_names;
             sel.names = NULL;
+            sel.materials = NULL;
             sel.n_names = 0;
             float f0[3] = {0, 0, 1};
             mat4 W;

@@ -52,6 +52,7 @@ typedef struct selection {
     t2s_mesh mesh;
     uint32_t n_names;
     char **names;
+    char **materials;    /* n_names: the file's material name of each group, NULL where none */
     /* glTF: the one top node selected (for naming), or -1 */
 } selection;
 
@@ -61,6 +62,7 @@ int scene_source_kind(const char *path); /* SRC_* from the extension */
 t2s_status scene_source_load(source *s);
 void scene_selection_free(selection *s);
 int scene_push_name(selection *sel, const char *name); /* 0, or -1 when out of memory */
+int scene_push_part(selection *sel, const char *name, const char *material); /* material may be NULL */
 /* Copy the faces of m whose group is selected (keep[g] != 0), in input order; vertices keep
  * their relative order; groups renumbered consecutively in order. */
 t2s_status scene_mesh_subset_groups(const t2s_mesh *m, const uint8_t *keep, uint32_t n_groups, t2s_mesh *out);

@@ -391,7 +391,9 @@ static t2s_status manifest_build(mstate *m, const t2s_scene_opts *opts, t2s_scen
             memset(&sels[0].mesh, 0, sizeof sels[0].mesh);
             o->n_parts = sels[0].n_names;
             o->part_names = sels[0].names;
+            o->part_materials = sels[0].materials;
             sels[0].names = NULL;
+            sels[0].materials = NULL;
             sels[0].n_names = 0;
             scene_mesh_apply(&o->mesh, M);
             scene_front_apply(e->front, M, o->front);

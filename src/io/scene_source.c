@@ -65,21 +65,30 @@ t2s_status scene_source_load(source *s)
 void scene_selection_free(selection *s)
 {
     t2s_mesh_free(&s->mesh);
-    for (uint32_t i = 0; i < s->n_names; i++) free(s->names[i]);
+    for (uint32_t i = 0; i < s->n_names; i++) free(s->names[i]), free(s->materials ? s->materials[i] : NULL);
     free(s->names);
+    free(s->materials);
     memset(s, 0, sizeof *s);
 }
 
-int scene_push_name(selection *sel, const char *name)
+int scene_push_part(selection *sel, const char *name, const char *material)
 {
     char **nn = realloc(sel->names, (sel->n_names + 1) * sizeof *nn);
-    if (!nn) return -1;
-    sel->names = nn;
+    if (nn) sel->names = nn;
+    char **mm = nn ? realloc(sel->materials, (sel->n_names + 1) * sizeof *mm) : NULL;
+    if (!mm) return -1;
+    sel->materials = mm;
     sel->names[sel->n_names] = t2s_strdup(name ? name : "");
-    if (!sel->names[sel->n_names]) return -1;
+    sel->materials[sel->n_names] = material && material[0] ? t2s_strdup(material) : NULL;
+    if (!sel->names[sel->n_names] || (material && material[0] && !sel->materials[sel->n_names])) {
+        free(sel->names[sel->n_names]), free(sel->materials[sel->n_names]);
+        return -1;
+    }
     sel->n_names++;
     return 0;
 }
+
+int scene_push_name(selection *sel, const char *name) { return scene_push_part(sel, name, NULL); }
 
 /* Copy the faces of m whose group is selected (keep[g] != 0), in input order; vertices keep
  * their relative order; groups renumbered consecutively in order. */
@@ -157,7 +166,7 @@ int scene_gltf_part_names(const t2s_gltf_scene *g, const uint32_t *nodes, uint32
             const char *nm = nd->name[0] ? nd->name : (nd->mesh_name && nd->mesh_name[0] ? nd->mesh_name : "node");
             if (nd->n_prims == 1) snprintf(b, sizeof b, "%s", nm);
             else snprintf(b, sizeof b, "%s.%u", nm, k);
-            if (scene_push_name(sel, b)) return -1;
+            if (scene_push_part(sel, b, nd->prims[k].material_name)) return -1;
         }
     }
     return 0;

@@ -61,8 +61,10 @@ typedef struct stz_generalisation {
 /* How an object was written by the textured export (services/texture.h). */
 typedef struct stz_texture_stats {
     int done;
-    int subdivided;        /* 1: exported as the displaced detail mesh (the original topology
-                              cannot carry the learned displacement), atlas made on that mesh */
+    int normal_map;        /* 1: the learned displacement written as a normal map (output.pbr) */
+    int mr_map;            /* 1: parts' roughness / metallic as a map; 0: as the factors below */
+    float roughness, metallic;
+    char materials[200];   /* the parts' materials and where each came from: "fabric (class) x2, ..." */
     int from_file;         /* the file's own UVs were kept */
     uint32_t charts, faces;
     float density_spread;  /* texel density, 95th / 5th percentile over the charts */

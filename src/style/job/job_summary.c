@@ -72,7 +72,14 @@ t2s_status stz_write_summary(stz_ctx *c, cJSON *extra)
         }
         if (so->tex.done) { /* how the textured export wrote it (services/texture.h) */
             cJSON *x = cJSON_AddObjectToObject(o, "export");
-            cJSON_AddStringToObject(x, "topology", so->tex.subdivided ? "subdivided (displaced)" : "original");
+            cJSON_AddStringToObject(x, "topology", "original");
+            if (so->tex.materials[0]) { /* output.pbr */
+                cJSON_AddBoolToObject(x, "normal_map", so->tex.normal_map);
+                if (so->tex.mr_map) cJSON_AddStringToObject(x, "roughness", "map");
+                else cJSON_AddNumberToObject(x, "roughness", so->tex.roughness);
+                if (!so->tex.mr_map) cJSON_AddNumberToObject(x, "metallic", so->tex.metallic);
+                cJSON_AddStringToObject(x, "materials", so->tex.materials);
+            }
             cJSON_AddNumberToObject(x, "faces", so->tex.faces);
             cJSON_AddStringToObject(x, "uv", so->tex.from_file ? "file" : "atlas");
             cJSON_AddNumberToObject(x, "charts", so->tex.charts);

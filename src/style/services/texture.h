@@ -10,8 +10,19 @@
 #include "io/mesh.h"
 #include "style/stylize_internal.h"
 
-/* mesh: pos, nrm, uv (no col), face order of the scene object; tex: linear RGBA,
- * S->texture_size² ; fills c->objects[oi].tex. */
-t2s_status stz_object_textured(stz_ctx *c, uint32_t oi, t2s_mesh *mesh, t2s_image *tex);
+/* The PBR maps of an object's textured export (docs/pbr.md, "Objects"), over the same atlas as
+ * its base colour. normal: the detail stage's displacement as a tangent-space normal map
+ * (services/relief.h), 0.5 + 0.5 n as sRGB-flagged data (written as it is); empty (w = 0) when
+ * the object has no displacement. mr: the parts' roughness (g) and metallic (b), r = 1, likewise;
+ * empty when every part has the same values, which are then roughness and metallic. */
+typedef struct stz_object_pbr {
+    t2s_image normal, mr;
+    float roughness, metallic;
+} stz_object_pbr;
+void stz_object_pbr_free(stz_object_pbr *p);
+
+/* mesh: pos, nrm, uv (no col), the scene object's own faces in their order; tex: linear RGBA,
+ * S->texture_size²; pbr (NULL: base colour only) its maps. Fills c->objects[oi].tex. */
+t2s_status stz_object_textured(stz_ctx *c, uint32_t oi, t2s_mesh *mesh, t2s_image *tex, stz_object_pbr *pbr);
 
 #endif

@@ -92,6 +92,9 @@ typedef struct baked_object {
     t2s_mesh mesh;
     void *png;
     size_t png_size;
+    void *normal_png, *mr_png; /* output.pbr: NULL where the object has none */
+    size_t normal_png_size, mr_png_size;
+    float roughness, metallic;
     char material[160];
 } baked_object;
 
@@ -99,9 +102,15 @@ static t2s_status bake_objects(stz_ctx *c, baked_object *b)
 {
     for (uint32_t oi = 0; oi < c->scene.n_objects; oi++) {
         t2s_image tex;
-        T2S_TRY(stz_object_textured(c, oi, &b[oi].mesh, &tex));
+        stz_object_pbr pbr;
+        const int want_pbr = c->S->output_pbr;
+        T2S_TRY(stz_object_textured(c, oi, &b[oi].mesh, &tex, want_pbr ? &pbr : NULL));
         t2s_status s = t2s_image_encode_png(&tex, 0, &b[oi].png, &b[oi].png_size);
+        if (!s && want_pbr && pbr.normal.w) s = t2s_image_encode_png(&pbr.normal, 0, &b[oi].normal_png, &b[oi].normal_png_size);
+        if (!s && want_pbr && pbr.mr.w) s = t2s_image_encode_png(&pbr.mr, 0, &b[oi].mr_png, &b[oi].mr_png_size);
+        b[oi].roughness = want_pbr ? pbr.roughness : 1.0f, b[oi].metallic = want_pbr ? pbr.metallic : 0.0f;
         t2s_image_free(&tex);
+        if (want_pbr) stz_object_pbr_free(&pbr);
         T2S_TRY(s);
         snprintf(b[oi].material, sizeof b[oi].material, "%s (stylized)", c->scene.objects[oi].id);
     }
@@ -110,7 +119,7 @@ static t2s_status bake_objects(stz_ctx *c, baked_object *b)
 
 static void baked_free(baked_object *b, uint32_t n)
 {
-    for (uint32_t i = 0; b && i < n; i++) t2s_mesh_free(&b[i].mesh), free(b[i].png);
+    for (uint32_t i = 0; b && i < n; i++) t2s_mesh_free(&b[i].mesh), free(b[i].png), free(b[i].normal_png), free(b[i].mr_png);
     free(b);
 }
 
@@ -158,8 +167,12 @@ static t2s_status export_scene(stz_ctx *c, const char *path, int only_object, co
         const t2s_mesh *mesh = &meshes[k];
         if (baked) {
             mesh = &baked[oi].mesh;
-            mats[n_mat] = (t2s_export_material){.name = baked[oi].material, .base_color = {1, 1, 1, 1},
-                                                .png = baked[oi].png, .png_size = baked[oi].png_size};
+            const baked_object *bo = &baked[oi];
+            mats[n_mat] = (t2s_export_material){.name = bo->material, .base_color = {1, 1, 1, 1}, .png = bo->png,
+                                                .png_size = bo->png_size, .normal_png = bo->normal_png,
+                                                .normal_png_size = bo->normal_png_size, .mr_png = bo->mr_png,
+                                                .mr_png_size = bo->mr_png_size, .pbr_factors = c->S->output_pbr,
+                                                .metallic = bo->metallic, .roughness = bo->roughness};
             mat = (int)n_mat++;
         } else {
             if ((s = object_final(c, oi, 0, &meshes[k])) != T2S_OK) break;
