@@ -3,6 +3,7 @@
  * scene.glb bytes; a run killed in the middle of stage 3 and resumed gives the same scene.glb;
  * the final scene is closer to the target's colours than the grey scene; bad inputs fail fast. */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -188,6 +189,55 @@ static void test_bad_inputs_fail_fast(void **state)
     assert_false(exists(out, "summary.json"));
 }
 
+/* A displaced run's objects keep their own faces and carry the displacement as a normal map:
+ * every object node has TANGENT and a normalTexture whose texels decode to unit normals facing
+ * out of the surface, and the summary says so. How much they tilt is the run's: the tiny
+ * preset's four detail steps learn an offset that is one value over the whole object (the map
+ * is then flat); test_style_relief checks the map against known displacements. */
+static void check_displacement_normal_maps(const char *run, const char *glb)
+{
+    uint8_t *bin;
+    cJSON *root = tu_read_glb(glb, &bin);
+    const cJSON *nodes = cJSON_GetObjectItem(root, "nodes"), *meshes = cJSON_GetObjectItem(root, "meshes");
+    const cJSON *mats = cJSON_GetObjectItem(root, "materials");
+    int objects = 0;
+    for (int i = 0; i < cJSON_GetArraySize(nodes); i++) {
+        const cJSON *nd = cJSON_GetArrayItem(nodes, i);
+        if (!cJSON_GetObjectItem(cJSON_GetObjectItem(nd, "extras"), "t2s_class")) continue;
+        const char *name = cJSON_GetObjectItem(nd, "name")->valuestring;
+        const cJSON *prim = cJSON_GetArrayItem(cJSON_GetObjectItem(cJSON_GetArrayItem(meshes, cJSON_GetObjectItem(nd, "mesh")->valueint),
+                                                                   "primitives"), 0);
+        if (!cJSON_GetObjectItem(cJSON_GetObjectItem(prim, "attributes"), "TANGENT")) fail_msg("object %s has no TANGENT", name);
+        const cJSON *nt = cJSON_GetObjectItem(cJSON_GetArrayItem(mats, cJSON_GetObjectItem(prim, "material")->valueint), "normalTexture");
+        if (!nt) fail_msg("object %s was trained with displacement but has no normalTexture", name);
+        t2s_image img = tu_glb_texture(root, bin, cJSON_GetObjectItem(nt, "index")->valueint);
+        size_t tilted = 0, n = (size_t)img.w * img.h;
+        for (size_t t = 0; t < n; t++) {
+            double v[3], len = 0;
+            for (int k = 0; k < 3; k++) v[k] = 2.0 * img.px[4 * t + k] - 1.0, len += v[k] * v[k];
+            /* 8 bits: each component within 1/255 of a unit vector's */
+            if (!(v[2] > 0) || fabs(sqrt(len) - 1.0) > 0.02) fail_msg("object %s: texel %zu decodes to (%.3f, %.3f, %.3f)", name, t, v[0], v[1], v[2]);
+            tilted += hypot(v[0], v[1]) > 3.0 / 255;
+        }
+        const double share = (double)tilted / (double)n;
+        printf("displacement normal map of %s: %ux%u, %.1f%% of the texels tilted beyond quantisation\n", name, img.w, img.h,
+               100 * share);
+        t2s_image_free(&img);
+        objects++;
+    }
+    assert_true(objects > 0);
+    cJSON_Delete(root);
+    free(bin);
+    cJSON *sum = tu_read_json(run, "summary.json");
+    const cJSON *objs = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "losses"), "objects");
+    for (int i = 0; i < cJSON_GetArraySize(objs); i++) {
+        const cJSON *x = cJSON_GetObjectItem(cJSON_GetArrayItem(objs, i), "export");
+        assert_string_equal(cJSON_GetObjectItem(x, "topology")->valuestring, "original");
+        assert_true(cJSON_IsTrue(cJSON_GetObjectItem(x, "normal_map")));
+    }
+    cJSON_Delete(sum);
+}
+
 /* A scene of two demo objects with a tiny random CLIP model: every stage with text guidance on,
  * including the displacement head and its grey-render geometry term. */
 static void test_tiny_random_clip_all_stages(void **state)
@@ -216,6 +266,7 @@ static void test_tiny_random_clip_all_stages(void **state)
     char glb[700];
     snprintf(glb, sizeof glb, "%s/scene.glb", out);
     tu_validate_gltf(glb);
+    check_displacement_normal_maps(out, glb);
 
     /* killed in the detail stage, once right after a checkpoint and once while one was being
      * put together (the field's state complete in memory, not yet on disk): resuming gives the

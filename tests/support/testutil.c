@@ -498,3 +498,41 @@ struct cJSON *tu_read_json(const char *dir, const char *rel)
     if (!j) fail_msg("%s: not valid JSON", p);
     return j;
 }
+
+cJSON *tu_read_glb(const char *path, uint8_t **bin)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) fail_msg("%s: cannot open", path);
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *b = malloc((size_t)n);
+    if (!b || n < 28 || fread(b, 1, (size_t)n, f) != (size_t)n) fail_msg("%s: cannot read", path);
+    fclose(f);
+    uint32_t jn;
+    memcpy(&jn, b + 12, 4);
+    if ((long)jn > n - 28) fail_msg("%s: JSON chunk of %u bytes in a file of %ld", path, jn, n);
+    char *json = malloc(jn + 1);
+    memcpy(json, b + 20, jn);
+    json[jn] = 0;
+    cJSON *root = cJSON_Parse(json);
+    free(json);
+    if (!root) fail_msg("%s: the JSON chunk does not parse", path);
+    *bin = malloc((size_t)n - 28 - jn + 1);
+    memcpy(*bin, b + 28 + jn, (size_t)n - 28 - jn);
+    free(b);
+    return root;
+}
+
+t2s_image tu_glb_texture(const cJSON *root, const uint8_t *bin, int texture)
+{
+    const cJSON *t = cJSON_GetArrayItem(cJSON_GetObjectItem(root, "textures"), texture);
+    const cJSON *im = cJSON_GetArrayItem(cJSON_GetObjectItem(root, "images"), cJSON_GetObjectItem(t, "source")->valueint);
+    const cJSON *v = cJSON_GetArrayItem(cJSON_GetObjectItem(root, "bufferViews"), cJSON_GetObjectItem(im, "bufferView")->valueint);
+    const cJSON *off = cJSON_GetObjectItem(v, "byteOffset");
+    t2s_image img = {0};
+    if (t2s_image_load_memory(bin + (off ? off->valueint : 0), (size_t)cJSON_GetObjectItem(v, "byteLength")->valuedouble,
+                              "glb texture", &img) != T2S_OK)
+        fail_msg("%s", t2s_last_error());
+    return img;
+}

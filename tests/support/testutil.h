@@ -118,5 +118,10 @@ int tu_run_tool_out(const char *env_prefix, const char *args, char *out, size_t 
  * when it is valid; 0 when node, the script or the module is absent (one "SKIP: ..." line per
  * test binary); fails the test with the validator's output when the file has errors. */
 int tu_validate_gltf(const char *path);
+/* The JSON and BIN chunks of a .glb the exporter wrote (4-byte aligned, JSON then BIN); fails
+ * the test when the file cannot be read. *bin: malloc'd. */
+struct cJSON *tu_read_glb(const char *path, uint8_t **bin);
+/* Texture `texture` of that glb, its PNG decoded as stored (t2s_image_load_memory). */
+t2s_image tu_glb_texture(const struct cJSON *root, const uint8_t *bin, int texture);
 
 #endif
