@@ -44,13 +44,16 @@ static void write_labeled(const char *file, const char *floor_label)
         {.name = "Wall_A", .parent = 0, .mesh = &Q, .material = -1, .t2s_structure = "wall"},
         {.name = "Bed", .parent = -1, .matrix = BED_M, .material = -1, .t2s_class = "bed",
          .t2s_text = "a bed with white pillows"},
-        {.name = "frame", .parent = 3, .mesh = &T, .material = -1},
-        {.name = "mattress", .parent = 3, .mesh = &T, .material = -1},
+        {.name = "frame", .parent = 3, .mesh = &T, .material = 0},
+        {.name = "mattress", .parent = 3, .mesh = &T, .material = 1},
         {.name = "Lamp", .parent = 3, .mesh = &T, .material = -1, .t2s_class = "lamp"},
         {.name = "Plant.001", .parent = -1, .mesh = &T, .material = -1},
         {.name = "Wall_B", .parent = 0, .mesh = &Q, .material = -1},
     };
-    if (t2s_export_glb(at(file), n, sizeof n / sizeof n[0], NULL, 0, NULL) != T2S_OK) fail_msg("%s", t2s_last_error());
+    /* the parts' glTF material names reach t2s_scene_object.part_materials */
+    const t2s_export_material mats[] = {{.name = "Oak_Varnished", .base_color = {1, 1, 1, 1}},
+                                        {.name = "Linen", .base_color = {1, 1, 1, 1}}};
+    if (t2s_export_glb(at(file), n, sizeof n / sizeof n[0], mats, 2, NULL) != T2S_OK) fail_msg("%s", t2s_last_error());
 }
 
 static int setup(void **state)
@@ -97,6 +100,9 @@ static void test_labeled(void **state)
     assert_int_equal(bed->n_parts, 2);
     assert_string_equal(bed->part_names[0], "frame");
     assert_string_equal(bed->part_names[1], "mattress");
+    assert_non_null(bed->part_materials);
+    assert_string_equal(bed->part_materials[0], "Oak_Varnished");
+    assert_string_equal(bed->part_materials[1], "Linen");
     assert_int_equal(bed->mesh.nf, 8);
     assert_int_equal(bed->mesh.face_group[0], 0);
     assert_int_equal(bed->mesh.face_group[7], 1);
@@ -109,6 +115,7 @@ static void test_labeled(void **state)
     assert_null(lamp->text);
     assert_int_equal(lamp->n_parts, 1);
     assert_string_equal(lamp->part_names[0], "Lamp");
+    assert_null(lamp->part_materials[0]); /* no material */
     assert_true(has_vertex(&lamp->mesh, 2, 0, 0)); /* inherits the Bed transform */
     t2s_scene_free(&s);
 
