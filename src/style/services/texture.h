@@ -1,5 +1,6 @@
 /* An object as the textured export writes it: its own topology (the scene's cleaned, welded
- * mesh, not the subdivided copy) with a UV atlas (geom/uv_atlas.h) and a base-colour texture
+ * mesh, not the subdivided copy, also with --displacement: that becomes a normal map over the
+ * same atlas, services/relief.h) with a UV atlas (geom/uv_atlas.h) and a base-colour texture
  * baked from what the stages produced — the part colours, or, after the detail stage, the
  * detail mesh's vertex colours resampled at every texel (the subdivided mesh lies on the
  * original surface, so each of its triangles maps into the uv chart of the face it came from). */
