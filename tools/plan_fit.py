@@ -2,7 +2,7 @@
 """Fits the cost model of `stylize --plan` (src/style/plan/plan_model.def) to finished runs, or
 checks the built model against them.
 
-usage: tools/plan_fit.py [--check] TOOL RUN_DIR...
+usage: tools/plan_fit.py [--check] [--stages] [--hold-out RUN_DIR]... [--clip DIR] TOOL RUN_DIR...
 
 For each RUN_DIR (a finished `stylize` run: summary.json and log.jsonl) it asks TOOL for the plan
 of the same job (`stylize SCENE --target T --style S --config <the run's settings> --plan --json`,
@@ -13,6 +13,10 @@ what was measured (peak_device_bytes_by_stage, seconds per stage).
            memory and for time; printed as the rows of plan_model.def, the calibration of this
            machine as T2S_PLAN_CALIB_REF, then each run's predicted against measured figures
   --check: no fit: the built model's predictions (as `--plan` prints them) against the runs
+  --hold-out RUN_DIR: the run is checked but not fitted on (its row is a prediction; marked "held out")
+  --stages: also each run's seconds per stage, predicted / measured (where the model is off)
+  --clip DIR: the CLIP model the runs with CLIP used (log.jsonl records that a run had CLIP, not
+           which folder); a run with CLIP is refused without it
 The times of runs on a loaded machine carry its load: fit on runs made one after another on a
 quiet machine, or say how loaded it was (docs/plan.md)."""
 import itertools
@@ -41,13 +45,20 @@ def run_job(run_dir):
     return summary, start
 
 
-def plan_of(tool, run_dir, start):
+def plan_of(tool, run_dir, start, clip):
+    if start.get("clip") and not clip:
+        sys.exit(f"plan_fit: {run_dir}: the run had CLIP weights: name the model with --clip DIR")
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as cfg:
         json.dump(start["settings"], cfg)
     try:
         cmd = [tool, "stylize", start["scene"], "--target", start["target"], "--style", start["style"],
                "--config", cfg.name, "--plan", "--json"]
-        r = subprocess.run(cmd, cwd=start.get("cwd") or os.getcwd(), capture_output=True, text=True)
+        env = dict(os.environ, T2S_CLIP="")  # a colour-only run is planned colour-only
+        if start.get("clip"):
+            cmd += ["--clip", clip]
+            if start.get("clip_fp16"):
+                cmd.append("--clip-fp16")
+        r = subprocess.run(cmd, cwd=start.get("cwd") or os.getcwd(), capture_output=True, text=True, env=env)
         if r.returncode != 0:
             sys.exit(f"plan_fit: {run_dir}: {' '.join(cmd)}: {r.stderr.strip()}")
         return json.loads(r.stdout)
@@ -102,23 +113,36 @@ def fit_nonneg(feats, ys):
 
 
 def main(argv):
-    check = "--check" in argv
-    args = [a for a in argv if a != "--check"]
+    check, per_stage, held, clip, args = False, False, set(), None, []
+    it = iter(argv)
+    for a in it:
+        if a == "--clip":
+            clip = os.path.abspath(next(it, ""))
+        elif a == "--check":
+            check = True
+        elif a == "--stages":
+            per_stage = True
+        elif a == "--hold-out":
+            held.add(os.path.realpath(next(it, "")))
+        else:
+            args.append(a)
     if len(args) < 2:
         print(__doc__, file=sys.stderr)
         return 2
     tool, runs = os.path.abspath(args[0]), [pathlib.Path(a) for a in args[1:]]
+    runs += [pathlib.Path(h) for h in sorted(held) if h not in {os.path.realpath(r) for r in runs}]
     data = []
     for rd in runs:
         summary, start = run_job(rd)
-        plan = plan_of(tool, rd, start)
+        plan = plan_of(tool, rd, start, clip)
         data.append((rd, summary, plan))
+    fitted = [d for d in data if os.path.realpath(d[0]) not in held]
     calib = data[0][2].get("calibration", {})
     resident = lambda p: p.get("resident_bytes", 0.0)
     mem_rows, time_rows = {}, {}
     for si, st in enumerate(STAGES):
         feats_m, ys_m, feats_t, ys_t = [], [], [], []
-        for rd, summary, plan in data:
+        for rd, summary, plan in fitted:
             ps = plan["stages"][si]
             if not ps["runs"]:
                 continue
@@ -129,7 +153,7 @@ def main(argv):
             feats_t.append(ps["device_terms"] + [ps["host_term"]])
             ys_t.append(summary["seconds"][st])
         mem_rows[st] = fit_nonneg(feats_m, ys_m) if feats_m else [0.0] * 5
-        time_rows[st] = fit_nonneg(feats_t, ys_t) if feats_t else [0.0] * 4
+        time_rows[st] = fit_nonneg(feats_t, ys_t) if feats_t else [0.0] * 5
     if not check:
         for st in STAGES:
             print(f"T2S_PLAN_MEM({st.upper()}, {', '.join(f'{v:.6g}' for v in mem_rows[st])})")
@@ -139,19 +163,29 @@ def main(argv):
         print()
     print("| run | objects | faces | peak MiB predicted | measured | error | seconds predicted | measured | ratio |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    stage_rows = []
     for rd, summary, plan in data:
+        runs_here = [(i, st) for i, st in enumerate(STAGES) if plan["stages"][i]["runs"]]
         if check:
             peak_p, sec_p = plan["peak_bytes"], plan["seconds"]
+            secs = {st: plan["stages"][i]["seconds"] for i, st in runs_here}
         else:
             peak_p = resident(plan) + max(
-                [sum(c * m for c, m in zip(mem_rows[st], plan["stages"][i]["mem_terms"]))
-                 for i, st in enumerate(STAGES) if plan["stages"][i]["runs"]] + [0])
-            sec_p = sum(sum(c * t for c, t in zip(time_rows[st], plan["stages"][i]["device_terms"] +
-                                                  [plan["stages"][i]["host_term"]]))
-                        for i, st in enumerate(STAGES) if plan["stages"][i]["runs"])
+                [sum(c * m for c, m in zip(mem_rows[st], plan["stages"][i]["mem_terms"])) for i, st in runs_here] + [0])
+            secs = {st: sum(c * t for c, t in zip(time_rows[st], plan["stages"][i]["device_terms"] +
+                                                  [plan["stages"][i]["host_term"]])) for i, st in runs_here}
+            sec_p = sum(secs.values())
         peak_m, sec_m = summary["peak_device_bytes"], summary["seconds"]["total"]
-        print(f"| {rd.name} | {plan['objects']} | {plan['faces']} | {peak_p / MIB:.1f} | {peak_m / MIB:.1f} | "
+        name = rd.name + (" (held out)" if os.path.realpath(rd) in held else "")
+        print(f"| {name} | {plan['objects']} | {plan['faces']} | {peak_p / MIB:.1f} | {peak_m / MIB:.1f} | "
               f"{(peak_p / peak_m - 1) * 100:+.1f} % | {sec_p:.1f} | {sec_m:.1f} | {sec_p / sec_m:.2f} |")
+        stage_rows.append((name, [f"{secs[st]:.1f} / {summary['seconds'][st]:.1f}" if st in secs else "-" for st in STAGES]))
+    if per_stage:
+        print()
+        print("| run | " + " | ".join(f"{st} s" for st in STAGES) + " |")
+        print("|---|" + "---:|" * len(STAGES))
+        for name, cells in stage_rows:
+            print(f"| {name} | " + " | ".join(cells) + " |")
     return 0
 
 

@@ -19,7 +19,7 @@ static const mem_row mem_model[T2S_N_STAGES] = {
 #undef T2S_PLAN_MEM
 };
 static const time_row time_model[T2S_N_STAGES] = {
-#define T2S_PLAN_TIME(id, d0, d1, d2, h) [T2S_STAGE_I_##id] = {{d0, d1, d2}, h},
+#define T2S_PLAN_TIME(id, d0, d1, d2, d3, h) [T2S_STAGE_I_##id] = {{d0, d1, d2, d3}, h},
 #include "style/plan/plan_model.def"
 #undef T2S_PLAN_TIME
 };
@@ -46,6 +46,12 @@ static uint32_t structure_groups(const t2s_scene *sc, const t2s_settings *S)
  * t2s_matlib_create enumerates it: every family × variant × tint; a class scores the families that
  * suit it, about half of them: the plan does not tell the classes apart) */
 #define PLAN_LIBRARY_CANDIDATES (0.5 * T2S_MAT_FAMILIES * T2S_MAT_VARIANTS * T2S_MAT_TINTS)
+
+/* stage_base.c's object evaluations: the held-out views of object_hists (at most 8) and
+ * palette_start's PALETTE_DRAWS deals scored on PALETTE_SEARCH_VIEWS views each */
+#define PLAN_BASE_HELDOUT_VIEWS 8.0
+#define PLAN_BASE_PALETTE_DRAWS 4.0
+#define PLAN_BASE_PALETTE_VIEWS 4.0
 
 void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint32_t clip_image_size, t2s_plan *p)
 {
@@ -88,30 +94,45 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
         const double px = (double)S->parts.views * SIZE2(S->parts.size), steps = (double)S->parts_max_rounds * S->parts.iterations;
         st->m[1] = f_max, st->m[2] = px;
         st->t[1] = N * steps * px, st->t[2] = steps * f_obj;
+        st->t[3] = N * steps; /* each object's step is its own submit and wait */
     }
     st->h = f_obj * (S->segment_levels > 0 ? S->segment_levels : 1);
     /* stage 3: the scene mesh and every object alone resident at once, each with its own fit
      * (base.object_views renders and the buffers every fit has), plus the scene's
-     * ceil(base.scene_poses / base.views) view sets */
+     * ceil(base.scene_poses / base.views) view sets. Every step also draws, uploads and dispatches
+     * each object's views on its own (t3: object-steps), and each object is evaluated alone with its
+     * own submit and wait before and after the steps (its held-out L_hist) and, without CLIP, for
+     * each of the palette's starting deals (stage_base.c: object_hists, palette_start): object-steps
+     * too, whose pixels and faces are in t1 and t2 */
     st = &p->stage[T2S_STAGE_I_BASE];
     st->runs = !!(S->stages_mask & T2S_STAGE_BASE);
     {
         const int object_terms = (clip && S->base_object_clip_weight > 0) || S->base_object_hist_weight > 0;
         const double s2 = SIZE2(S->base.size), per = S->base.views;
         const double sets = ceil((double)S->scene_poses / per), oviews = object_terms ? S->base_object_views : 0;
+        const double heldout = S->heldout_views > 0 && S->heldout_views < PLAN_BASE_HELDOUT_VIEWS ? S->heldout_views
+                                                                                                 : PLAN_BASE_HELDOUT_VIEWS;
+        const double evals = !object_terms ? 0 : 2 * ceil(heldout / oviews) +
+                             (clip ? 0 : PLAN_BASE_PALETTE_DRAWS * ceil(PLAN_BASE_PALETTE_VIEWS / oviews));
         st->m[1] = F + (object_terms ? f_obj : 0), st->m[2] = N * oviews * s2, st->m[3] = sets * per * s2;
         st->m[4] = object_terms ? N : 0; /* each object's fit: its histogram plan and loss buffers, whatever the size */
-        st->t[1] = S->base.iterations * (per + N * oviews) * s2, st->t[2] = S->base.iterations * (per * F + oviews * f_obj);
+        st->t[1] = (S->base.iterations * (per + N * oviews) + N * evals * oviews) * s2;
+        st->t[2] = S->base.iterations * (per * F + oviews * f_obj) + evals * oviews * f_obj;
+        st->t[3] = object_terms ? N * (S->base.iterations + evals) : 0;
     }
     /* stage 4: per object, the LNSF on its subdivided mesh (detail.subdivide_faces) trained on
-     * detail.views renders (and their crops for CLIP); its subdivision and eigenfunctions on the host */
+     * detail.views renders; with CLIP each render and detail.crops crops of it are CLIP's images
+     * (m4, t3: CLIP's activations and passes, in CLIP-image pixels; a render is CLIP's size when
+     * there are no crops, stage_detail.c); its subdivision and eigenfunctions on the host */
     st = &p->stage[T2S_STAGE_I_DETAIL];
     st->runs = (S->stages_mask & T2S_STAGE_DETAIL) && (clip || S->detail_without_clip);
     {
         const double crops = clip ? S->detail_crops : 0, size = clip && !crops ? (double)clip_image_size : (double)S->detail.size;
-        const double px = S->detail.views * (1 + crops) * size * size, sub = S->subdivide_faces;
-        st->m[1] = sub, st->m[2] = px, st->m[3] = sub * S->eigen_count;
+        const double px = S->detail.views * size * size, sub = S->subdivide_faces;
+        const double clip_px = clip ? S->detail.views * (1 + crops) * (double)clip_image_size * clip_image_size : 0;
+        st->m[1] = sub, st->m[2] = px, st->m[3] = sub * S->eigen_count, st->m[4] = clip_px;
         st->t[1] = N * S->detail.iterations * px, st->t[2] = N * S->detail.iterations * sub;
+        st->t[3] = N * S->detail.iterations * clip_px;
         st->h = N * sub * S->eigen_count;
     }
     /* stage 5: each object's texture baked at output.texture_size² (one at a time), the scene's
