@@ -153,7 +153,7 @@ def main(argv):
             feats_t.append(ps["device_terms"] + [ps["host_term"]])
             ys_t.append(summary["seconds"][st])
         mem_rows[st] = fit_nonneg(feats_m, ys_m) if feats_m else [0.0] * 5
-        time_rows[st] = fit_nonneg(feats_t, ys_t) if feats_t else [0.0] * 5
+        time_rows[st] = fit_nonneg(feats_t, ys_t) if feats_t else [0.0] * 6
     if not check:
         for st in STAGES:
             print(f"T2S_PLAN_MEM({st.upper()}, {', '.join(f'{v:.6g}' for v in mem_rows[st])})")

@@ -19,7 +19,7 @@ static const mem_row mem_model[T2S_N_STAGES] = {
 #undef T2S_PLAN_MEM
 };
 static const time_row time_model[T2S_N_STAGES] = {
-#define T2S_PLAN_TIME(id, d0, d1, d2, d3, h) [T2S_STAGE_I_##id] = {{d0, d1, d2, d3}, h},
+#define T2S_PLAN_TIME(id, d0, d1, d2, d3, d4, h) [T2S_STAGE_I_##id] = {{d0, d1, d2, d3, d4}, h},
 #include "style/plan/plan_model.def"
 #undef T2S_PLAN_TIME
 };
@@ -80,10 +80,11 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
     st->runs = !!(S->stages_mask & T2S_STAGE_STRUCTURE);
     {
         const double cand = S->structure_candidates ? S->structure_candidates : PLAN_LIBRARY_CANDIDATES;
-        const double px = (double)S->structure_poses * S->structure_size * S->structure_size;
+        const double px = (double)S->structure_poses * SIZE2(S->structure_size); /* CLIP's size with CLIP */
         const double groups = structure_groups(sc, S);
         st->m[1] = f_struct, st->m[2] = px;
         st->t[1] = groups * cand * px, st->t[2] = groups * cand * S->structure_poses * f_struct;
+        st->t[4] = clip && S->structure_clip_weight > 0 ? groups * cand * px : 0; /* every score encodes its renders */
     }
     /* stage 2: each object's over-segmentation on the host; with CLIP then, per object and round,
      * parts.iterations steps of parts.views renders (one object's geometry and one fit's buffers
@@ -119,11 +120,17 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
         st->t[1] = (S->base.iterations * (per + N * oviews) + N * evals * oviews) * s2;
         st->t[2] = S->base.iterations * (per * F + oviews * f_obj) + evals * oviews * f_obj;
         st->t[3] = object_terms ? N * (S->base.iterations + evals) : 0;
+        /* CLIP encodes the scene's views (λ3) and each object's (λ2) every step */
+        st->t[4] = clip ? S->base.iterations * ((S->base_scene_clip_weight > 0 ? per : 0) +
+                                                (S->base_object_clip_weight > 0 ? N * oviews : 0)) * s2
+                        : 0;
     }
     /* stage 4: per object, the LNSF on its subdivided mesh (detail.subdivide_faces) trained on
      * detail.views renders; with CLIP each render and detail.crops crops of it are CLIP's images
-     * (m4, t3: CLIP's activations and passes, in CLIP-image pixels; a render is CLIP's size when
-     * there are no crops, stage_detail.c); its subdivision and eigenfunctions on the host */
+     * (m4: CLIP's activations, in CLIP-image pixels; a render is CLIP's size when
+     * there are no crops, stage_detail.c; t4: CLIP's passes in CLIP-image pixels); t3: what each
+     * object costs whatever its steps (its fit, its held-out evaluations before and after); its
+     * subdivision and eigenfunctions on the host */
     st = &p->stage[T2S_STAGE_I_DETAIL];
     st->runs = (S->stages_mask & T2S_STAGE_DETAIL) && (clip || S->detail_without_clip);
     {
@@ -132,7 +139,7 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
         const double clip_px = clip ? S->detail.views * (1 + crops) * (double)clip_image_size * clip_image_size : 0;
         st->m[1] = sub, st->m[2] = px, st->m[3] = sub * S->eigen_count, st->m[4] = clip_px;
         st->t[1] = N * S->detail.iterations * px, st->t[2] = N * S->detail.iterations * sub;
-        st->t[3] = N * S->detail.iterations * clip_px;
+        st->t[3] = N, st->t[4] = N * S->detail.iterations * clip_px;
         st->h = N * sub * S->eigen_count;
     }
     /* stage 5: each object's texture baked at output.texture_size² (one at a time), the scene's

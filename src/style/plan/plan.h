@@ -18,7 +18,7 @@
 #include "style/stylize.h"
 
 #define T2S_PLAN_MEM_TERMS 5  /* m_0 = 1, m_1..m_4 */
-#define T2S_PLAN_DEV_TERMS 4  /* t_0 = 1, t_1, t_2, t_3 */
+#define T2S_PLAN_DEV_TERMS 5  /* t_0 = 1, t_1 .. t_4 */
 
 typedef struct t2s_plan_calib {
     double device_s, host_s;   /* this device's calibration workloads, seconds */
