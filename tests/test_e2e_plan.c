@@ -1,7 +1,8 @@
 /* `stylize --plan` and `batch --plan` (docs/plan.md): the table names every stage and its JSON
  * every stage's figures; the predicted peak of a tiny demo run is within the memory goal (20 %)
  * of what the run measures (summary.json); a heap limit below the prediction refuses the run
- * with one line and exit 1 before its output folder exists; a two-job batch is planned. */
+ * with one line and exit 1 before its output folder exists; a two-job batch is planned; the detail
+ * stage and the CLIP terms have fitted rows. */
 #define _XOPEN_SOURCE 700
 #include <math.h>
 #include <stdio.h>
@@ -173,6 +174,62 @@ static void test_batch_plan_two_jobs(void **state)
     assert_int_not_equal(stat(out, &st), 0);
 }
 
+static const cJSON *plan_stage(const cJSON *plan, int i)
+{
+    return cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(plan, "stages"), i);
+}
+
+static cJSON *plan_json(const char *extra)
+{
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny %s --plan --json", demo, target, extra);
+    int rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("%s failed (%d): %s", args, rc, err_buf);
+    return parse_or_fail(out_buf, args);
+}
+
+/* The detail stage has fitted rows (colour-only under detail.without_clip, and with CLIP), and the
+ * terms only CLIP runs have cost something: with the tiny random CLIP the parts stage (its CLIP
+ * renders) and the detail stage (CLIP's passes over the renders and crops) take longer than
+ * colour-only. */
+static void test_plan_detail_and_clip_rows(void **state)
+{
+    (void)state;
+    char config[600], model[600], extra[1400];
+    snprintf(config, sizeof config, "%s/without_clip.json", tmp);
+    tu_write_text(config, "{\"detail\": {\"without_clip\": true}}");
+    snprintf(args, sizeof args, "stylize %s --target %s --style modern --preset tiny --config %s --plan", demo, target, config);
+    int rc = tu_run_tool_out("T2S_CLIP=", args, out_buf, sizeof out_buf, err_buf, sizeof err_buf);
+    if (rc) fail_msg("stylize --plan with detail.without_clip failed (%d): %s", rc, err_buf);
+    if (strstr(out_buf, "?") || !strstr(out_buf, "\n  detail ") || strstr(out_buf, "not run"))
+        fail_msg("the plan with detail.without_clip leaves a stage unknown or out:\n%s", out_buf);
+
+    snprintf(extra, sizeof extra, "--config %s", config);
+    cJSON *colour = plan_json(extra);
+    const cJSON *detail = plan_stage(colour, 3);
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(detail, "runs")));
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(detail, "fitted")));
+    assert_true(number(detail, "peak_bytes") > 0 && number(detail, "seconds") > 0);
+
+    if (!tu_tiny_clip(tmp, model, sizeof model)) { cJSON_Delete(colour); skip(); }
+    snprintf(extra, sizeof extra, "--clip %s", model);
+    cJSON *with_clip = plan_json(extra);
+    const cJSON *clip_detail = plan_stage(with_clip, 3);
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(clip_detail, "fitted")));
+    assert_true(number(with_clip, "resident_bytes") > 0); /* the weights */
+    const double parts_colour = number(plan_stage(colour, 1), "seconds"), parts_clip = number(plan_stage(with_clip, 1), "seconds");
+    if (!(parts_clip > parts_colour))
+        fail_msg("the parts stage with CLIP is planned at %.2f s, colour-only at %.2f s", parts_clip, parts_colour);
+    /* the same detail sizes and steps: what CLIP adds is its passes (the render is CLIP's size without crops) */
+    cJSON_Delete(with_clip);
+    snprintf(extra, sizeof extra, "--config %s --clip %s", config, model);
+    with_clip = plan_json(extra);
+    const double detail_colour = number(detail, "seconds"), detail_clip = number(plan_stage(with_clip, 3), "seconds");
+    if (!(detail_clip > detail_colour))
+        fail_msg("the detail stage with CLIP is planned at %.2f s, colour-only at %.2f s", detail_clip, detail_colour);
+    cJSON_Delete(with_clip);
+    cJSON_Delete(colour);
+}
+
 int main(void)
 {
     if (!tu_tool()) return tu_exit(0);
@@ -182,6 +239,7 @@ int main(void)
         cmocka_unit_test(test_plan_memory_matches_a_tiny_run),
         cmocka_unit_test(test_heap_limit_refuses_before_any_output),
         cmocka_unit_test(test_batch_plan_two_jobs),
+        cmocka_unit_test(test_plan_detail_and_clip_rows),
     };
     int failed = tu_run_tests(tests, NULL, NULL);
     tu_rmtree(tmp);
