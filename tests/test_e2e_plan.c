@@ -211,7 +211,9 @@ static void test_plan_detail_and_clip_rows(void **state)
     assert_true(number(detail, "peak_bytes") > 0 && number(detail, "seconds") > 0);
 
     if (!tu_tiny_clip(tmp, model, sizeof model)) { cJSON_Delete(colour); skip(); }
-    snprintf(extra, sizeof extra, "--clip %s", model);
+    /* the same sizes and steps with CLIP: the detail render keeps its size (there are crops), so what
+     * CLIP adds there is its passes over the render and its crops */
+    snprintf(extra, sizeof extra, "--config %s --clip %s", config, model);
     cJSON *with_clip = plan_json(extra);
     const cJSON *clip_detail = plan_stage(with_clip, 3);
     assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(clip_detail, "fitted")));
@@ -219,11 +221,7 @@ static void test_plan_detail_and_clip_rows(void **state)
     const double parts_colour = number(plan_stage(colour, 1), "seconds"), parts_clip = number(plan_stage(with_clip, 1), "seconds");
     if (!(parts_clip > parts_colour))
         fail_msg("the parts stage with CLIP is planned at %.2f s, colour-only at %.2f s", parts_clip, parts_colour);
-    /* the same detail sizes and steps: what CLIP adds is its passes (the render is CLIP's size without crops) */
-    cJSON_Delete(with_clip);
-    snprintf(extra, sizeof extra, "--config %s --clip %s", config, model);
-    with_clip = plan_json(extra);
-    const double detail_colour = number(detail, "seconds"), detail_clip = number(plan_stage(with_clip, 3), "seconds");
+    const double detail_colour = number(detail, "seconds"), detail_clip = number(clip_detail, "seconds");
     if (!(detail_clip > detail_colour))
         fail_msg("the detail stage with CLIP is planned at %.2f s, colour-only at %.2f s", detail_clip, detail_colour);
     cJSON_Delete(with_clip);

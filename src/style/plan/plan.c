@@ -135,12 +135,19 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
     st->runs = (S->stages_mask & T2S_STAGE_DETAIL) && (clip || S->detail_without_clip);
     {
         const double crops = clip ? S->detail_crops : 0, size = clip && !crops ? (double)clip_image_size : (double)S->detail.size;
-        const double px = S->detail.views * size * size, sub = S->subdivide_faces;
+        const double px = S->detail.views * size * size;
         const double clip_px = clip ? S->detail.views * (1 + crops) * (double)clip_image_size * clip_image_size : 0;
-        st->m[1] = sub, st->m[2] = px, st->m[3] = sub * S->eigen_count, st->m[4] = clip_px;
-        st->t[1] = N * S->detail.iterations * px, st->t[2] = N * S->detail.iterations * sub;
+        /* an object with detail.subdivide_faces faces or more keeps its own (geom/subdivide.h) */
+        double sub_max = 0, sub_sum = 0;
+        for (uint32_t i = 0; i < sc->n_objects; i++) {
+            const double f = sc->objects[i].mesh.nf, sub = f > S->subdivide_faces ? f : S->subdivide_faces;
+            sub_sum += sub;
+            if (sub > sub_max) sub_max = sub;
+        }
+        st->m[1] = sub_max, st->m[2] = px, st->m[3] = sub_max * S->eigen_count, st->m[4] = clip_px;
+        st->t[1] = N * S->detail.iterations * px, st->t[2] = S->detail.iterations * sub_sum;
         st->t[3] = N, st->t[4] = N * S->detail.iterations * clip_px;
-        st->h = N * sub * S->eigen_count;
+        st->h = sub_sum * S->eigen_count;
     }
     /* stage 5: each object's texture baked at output.texture_size² (one at a time), the scene's
      * stills before and after; the uv atlas of every object on the host */
