@@ -126,11 +126,10 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
                         : 0;
     }
     /* stage 4: per object, the LNSF on its subdivided mesh (detail.subdivide_faces) trained on
-     * detail.views renders; with CLIP each render and detail.crops crops of it are CLIP's images
-     * (m4: CLIP's activations, in CLIP-image pixels; a render is CLIP's size when
-     * there are no crops, stage_detail.c; t4: CLIP's passes in CLIP-image pixels); t3: what each
-     * object costs whatever its steps (its fit, its held-out evaluations before and after); its
-     * subdivision and eigenfunctions on the host */
+     * detail.views renders (CLIP's size when CLIP has no crops, stage_detail.c); with CLIP each render
+     * and its detail.crops crops are CLIP's images (m4: CLIP's activations, t4: its passes, both in
+     * CLIP-image pixels); t3: what each object costs whatever its steps (its fit, its held-out
+     * evaluations before and after); its subdivision and eigenfunctions on the host */
     st = &p->stage[T2S_STAGE_I_DETAIL];
     st->runs = (S->stages_mask & T2S_STAGE_DETAIL) && (clip || S->detail_without_clip);
     {

@@ -4,9 +4,10 @@
  *   bytes(stage)   = resident + Σ_k mem_k · m_k(stage)          (the allocator's own accounting:
  *                                                                 summary.json peak_device_bytes_by_stage)
  *   seconds(stage) = device_s · Σ_k dev_k · t_k(stage) + host_s · host · h(stage)
- * m_k, t_k, h are the stage's work counts (bytes it allocates per face and per pixel, pixel-steps
- * and face-steps it dispatches, faces its host code walks; plan.c says which); the coefficients
- * were fitted by tools/plan_fit.py on measured runs (docs/plan.md). device_s and host_s are this
+ * m_k, t_k, h are the stage's work counts (bytes it allocates per face and per pixel; t1 pixels and
+ * t2 faces it renders, t3 its object-steps, t4 the pixels CLIP encodes; faces its host code walks;
+ * plan.c says which); the coefficients were fitted by tools/plan_fit.py on measured runs
+ * (docs/plan.md). device_s and host_s are this
  * device's calibration against the machine the model was fitted on (plan_calib.c): the seconds of
  * one fixed render set and one fixed host segmentation, divided by what they took there. */
 #ifndef T2S_STYLE_PLAN_PLAN_H
