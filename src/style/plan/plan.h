@@ -4,9 +4,10 @@
  *   bytes(stage)   = resident + Σ_k mem_k · m_k(stage)          (the allocator's own accounting:
  *                                                                 summary.json peak_device_bytes_by_stage)
  *   seconds(stage) = device_s · Σ_k dev_k · t_k(stage) + host_s · host · h(stage)
- * m_k, t_k, h are the stage's work counts (bytes it allocates per face and per pixel, pixel-steps
- * and face-steps it dispatches, faces its host code walks; plan.c says which); the coefficients
- * were fitted by tools/plan_fit.py on measured runs (docs/plan.md). device_s and host_s are this
+ * m_k, t_k, h are the stage's work counts (bytes it allocates per face and per pixel; t1 pixels and
+ * t2 faces it renders, t3 its object-steps, t4 the pixels CLIP encodes; faces its host code walks;
+ * plan.c says which); the coefficients were fitted by tools/plan_fit.py on measured runs
+ * (docs/plan.md). device_s and host_s are this
  * device's calibration against the machine the model was fitted on (plan_calib.c): the seconds of
  * one fixed render set and one fixed host segmentation, divided by what they took there. */
 #ifndef T2S_STYLE_PLAN_PLAN_H
@@ -18,7 +19,7 @@
 #include "style/stylize.h"
 
 #define T2S_PLAN_MEM_TERMS 5  /* m_0 = 1, m_1..m_4 */
-#define T2S_PLAN_DEV_TERMS 3  /* t_0 = 1, t_1, t_2 */
+#define T2S_PLAN_DEV_TERMS 5  /* t_0 = 1, t_1 .. t_4 */
 
 typedef struct t2s_plan_calib {
     double device_s, host_s;   /* this device's calibration workloads, seconds */
