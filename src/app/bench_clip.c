@@ -37,17 +37,47 @@ static double bwd_flops(const clip_config *c)
     return fwd_flops(c) + c->vision.layers * 2 * 2 * T * T * W;
 }
 
-static double time_seq(bench_ctx *b, gpu_seq *s, int min_reps)
+/* min / median / max ms of the runs of a recorded sequence, after one warm-up run; at least
+ * min_reps runs. Returns the median, < 0 on failure. */
+static double time_seq(bench_ctx *b, gpu_seq *s, int min_reps, bench_spread *spread)
 {
     double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) return -1; /* warm-up: pipelines, first touch of memory */
     double est = t2s_now_ms() - t0;
+    enum { MAX_SAMPLES = 64 };
     int reps = bench_reps(b, est);
     if (reps < min_reps) reps = min_reps;
-    t0 = t2s_now_ms();
-    for (int r = 0; r < reps; r++)
-        if (gpu_seq_run(s) != T2S_OK) return -1;
-    return (t2s_now_ms() - t0) / reps;
+    /* a sample per run while runs are long; for short ones a sample per batch of runs */
+    int per = (reps + MAX_SAMPLES - 1) / MAX_SAMPLES, n = reps / per;
+    double ms[MAX_SAMPLES];
+    for (int i = 0; i < n; i++) {
+        t0 = t2s_now_ms();
+        for (int r = 0; r < per; r++)
+            if (gpu_seq_run(s) != T2S_OK) return -1;
+        ms[i] = (t2s_now_ms() - t0) / per;
+    }
+    *spread = bench_spread_of(ms, n);
+    return spread->median;
+}
+
+/* The tool's side of the PyTorch comparison: one fwd+bwd step, ms per image. */
+typedef struct step_sample { clip_gpu_step *st; uint32_t batch; } step_sample;
+static int sample_step(void *arg, double *ms)
+{
+    const step_sample *p = arg;
+    double t0 = t2s_now_ms();
+    if (clip_gpu_step_run(p->st, NULL) != T2S_OK) return 1;
+    *ms = (t2s_now_ms() - t0) / p->batch;
+    return 0;
+}
+
+/* A row per image from samples per batch: the spread scaled alike. */
+static void note_spread(bench_result *res, const bench_spread *per_batch, uint32_t batch, double median_ms)
+{
+    bench_spread per_image = {per_batch->min / batch, per_batch->median / batch, per_batch->max / batch, per_batch->n};
+    bench_set_spread(res, &per_image, NULL);
+    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch, median of %d)%s", median_ms, per_batch->n,
+             bench_spread_wide(per_batch) ? "; spread too wide to conclude (max/min > 1.25)" : "");
 }
 
 static void random_pixels(float *px, size_t n, uint32_t batch)
@@ -57,8 +87,11 @@ static void random_pixels(float *px, size_t n, uint32_t batch)
     for (size_t i = 0; i < n; i++) px[i] = t2s_rng_uniform(&r);
 }
 
-/* tag: "" or " fp16" (row names); in_use: device bytes in use while the fwd+bwd step exists. */
-static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *tag, uint64_t *in_use)
+/* tag: "" or " fp16" (row names); in_use: device bytes in use while the fwd+bwd step exists;
+ * peer_row: the name of PyTorch's row for this batch, measured interleaved with the step (NULL:
+ * none). */
+static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *tag, uint64_t *in_use,
+                       const char *peer_row)
 {
     gpu_ctx *g = b->gpu;
     const clip_config *cfg = clip_gpu_config(cg);
@@ -75,14 +108,15 @@ static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *t
     gpu_seq *s = NULL;
     gpu_buf pix = {0};
     double ms;
+    bench_spread spread;
 
     if (gpu_alloc(g, n * 4, &pix) != T2S_OK || gpu_upload(g, pix, 0, px, n * 4) != T2S_OK) goto done;
     if (clip_gpu_images_create(cg, batch, 0, &w) != T2S_OK || gpu_seq_create(g, &s) != T2S_OK) goto done;
     clip_gpu_record_image_fwd(s, w, pix);
-    if ((ms = time_seq(b, s, 2)) < 0) goto done;
+    if ((ms = time_seq(b, s, 3, &spread)) < 0) goto done;
     snprintf(name, sizeof name, "image fwd b%u%s", batch, tag);
     bench_result *res = bench_add(b, name, shape, ms / batch, fwd_flops(cfg), "GFLOP/s", -1, -1);
-    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch)", ms);
+    note_spread(res, &spread, batch, ms);
     gpu_seq_destroy(s);
     s = NULL;
     clip_gpu_images_free(w);
@@ -99,11 +133,17 @@ static int bench_batch(bench_ctx *b, clip_gpu *cg, uint32_t batch, const char *t
     free(text);
     free(views);
     if (ok != T2S_OK) goto done;
-    if ((ms = time_seq(b, clip_gpu_step_seq(st), 2)) < 0) goto done;
+    if ((ms = time_seq(b, clip_gpu_step_seq(st), 3, &spread)) < 0) goto done;
     if (in_use) *in_use = gpu_bytes_in_use(g);
     snprintf(name, sizeof name, "image fwd+bwd b%u%s", batch, tag);
     res = bench_add(b, name, shape, ms / batch, fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
-    snprintf(res->note, sizeof res->note, "ms per image (%.1f ms per batch)", ms);
+    note_spread(res, &spread, batch, ms);
+    if (peer_row) {
+        char pshape[96];
+        snprintf(pshape, sizeof pshape, "ViT-B/32 %ux3x%ux%u", batch, S, S);
+        step_sample arg = {st, batch};
+        bench_torch_rows(b, "clip", (int)batch, peer_row, pshape, name, sample_step, &arg);
+    }
     rc = 0;
 done:
     if (s) gpu_seq_destroy(s);
@@ -207,21 +247,28 @@ static int bench_levers(bench_ctx *b, clip_gpu *cg, uint32_t batch)
         if (ok == T2S_OK) ok = clip_gpu_step_run(st[v], NULL); /* warm-up */
         if (ok != T2S_OK) goto done;
     }
-    double best[LEVER_SETTINGS];
-    for (int v = 0; v < LEVER_SETTINGS; v++) best[v] = 1e300;
-    for (int r = 0; r < (b->quick ? 2 : 4); r++)
+    enum { MAX_ROUNDS = 16 };
+    const int rounds = bench_interleaved_rounds(b) < MAX_ROUNDS ? bench_interleaved_rounds(b) : MAX_ROUNDS;
+    double ms[LEVER_SETTINGS][MAX_ROUNDS], ratio[LEVER_SETTINGS][MAX_ROUNDS];
+    for (int r = 0; r < rounds; r++)
         for (int v = 0; v < LEVER_SETTINGS; v++) {
             double t0 = t2s_now_ms();
             if (clip_gpu_step_run(st[v], NULL) != T2S_OK) goto done;
-            double ms = t2s_now_ms() - t0;
-            if (ms < best[v]) best[v] = ms;
+            ms[v][r] = t2s_now_ms() - t0;
         }
+    for (int r = 0; r < rounds; r++) /* against the default, round by round */
+        for (int v = 0; v < LEVER_SETTINGS; v++) ratio[v][r] = ms[v][r] / ms[LEVER_SETTINGS - 1][r];
     char name[64], shape[96];
     snprintf(shape, sizeof shape, "ViT-B/32 %ux3x%ux%u", batch, S, S);
     for (int v = 0; v < LEVER_SETTINGS; v++) {
+        bench_spread sp = bench_spread_of(ms[v], rounds), dflt = bench_spread_of(ms[LEVER_SETTINGS - 1], rounds);
+        bench_spread rs = bench_spread_of(ratio[v], rounds), per_image = {sp.min / batch, sp.median / batch, sp.max / batch, sp.n};
         snprintf(name, sizeof name, "levers b%u: %d of 2 on", batch, v);
-        bench_result *res = bench_add(b, name, shape, best[v] / batch, fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
-        snprintf(res->note, sizeof res->note, "ms per image fwd+bwd, interleaved: %s", lever_names[v]);
+        bench_result *res = bench_add(b, name, shape, per_image.median, fwd_flops(cfg) + bwd_flops(cfg), "GFLOP/s", -1, -1);
+        bench_set_spread(res, &per_image, NULL);
+        char cmp[144];
+        bench_ratio_note(cmp, sizeof cmp, "the default", &sp, &dflt, &rs);
+        snprintf(res->note, sizeof res->note, "ms per image fwd+bwd: %s; %s", lever_names[v], cmp);
     }
     rc = 0;
 done:
@@ -247,15 +294,12 @@ int bench_clip(bench_ctx *b)
     uint64_t weights = clip_gpu_weight_bytes(cg);
     int slab_default = clip_gpu_slab(cg);
     int rc = bench_text(b, cg);
-    if (!rc) rc = bench_batch(b, cg, 1, "", NULL);
-    if (!rc) rc = bench_batch(b, cg, 5, "", NULL); /* the detail stage: one view + four crops */
-    if (!rc) rc = bench_batch(b, cg, 8, "", NULL);
+    if (!rc) rc = bench_batch(b, cg, 1, "", NULL, NULL);
+    /* b5: the detail stage (one view + four crops); the peer interleaved with each */
+    if (!rc) rc = bench_batch(b, cg, 5, "", NULL, "pytorch fwd+bwd b5");
+    if (!rc) rc = bench_batch(b, cg, 8, "", NULL, "pytorch fwd+bwd b8");
     if (!rc) rc = bench_levers(b, cg, 5);
     if (!rc) rc = bench_levers(b, cg, 8);
-    if (!rc) { /* the peer, in the same run */
-        bench_torch_rows(b, "clip", 8, "pytorch fwd+bwd b8", "ViT-B/32 8x3x224x224", "image fwd+bwd b8");
-        bench_torch_rows(b, "clip", 5, "pytorch fwd+bwd b5", "ViT-B/32 5x3x224x224", "image fwd+bwd b5");
-    }
     if (!rc) {
         bench_result *res = bench_add(b, "peak device memory", "weights + batch-8 workspace", 0, 0, "", -1, -1);
         snprintf(res->note, sizeof res->note, "gpu_bytes_peak %.0f MiB (weights %.0f MiB)",
@@ -268,7 +312,7 @@ int bench_clip(bench_ctx *b)
         clip_gpu_free(cg);
         cg = NULL;
         uint64_t in_use = 0;
-        if (!rc) rc = bench_batch(b, c16, 8, " fp16", &in_use);
+        if (!rc) rc = bench_batch(b, c16, 8, " fp16", &in_use, NULL);
         if (!rc) {
             bench_result *res = bench_add(b, "device memory fp16", "weights + batch-8 workspace", 0, 0, "", -1, -1);
             snprintf(res->note, sizeof res->note, "gpu_bytes_in_use %.0f MiB (weights %.0f MiB)", in_use / 1048576.0,
@@ -281,7 +325,7 @@ int bench_clip(bench_ctx *b)
     /* the other weight layout, side by side with the default */
     if (!rc) {
         rc = clip_gpu_load_layout(b->gpu, m, 0, !slab_default, &cg) != T2S_OK;
-        if (!rc) rc = bench_batch(b, cg, 8, slab_default ? " row-major W" : " slab W", NULL);
+        if (!rc) rc = bench_batch(b, cg, 8, slab_default ? " row-major W" : " slab W", NULL, NULL);
     }
     clip_model_free(m);
     clip_gpu_free(cg);

@@ -1,10 +1,12 @@
 /* `text2scene bench ops`: nn ops at the shapes the pipeline runs them (CLIP ViT-B/32 at batch 8
  * = 400 tokens; the LNSF MLP over 60000 points), each timed on the device, as the plain C
  * reference in the same run, and (matmul) as OpenBLAS cblas_sgemm when it is installed. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "app/bench.h"
 #include "core/clock.h"
@@ -49,30 +51,90 @@ static void ref_matmul(const float *a, const float *b, float *c, int m, int n, i
     }
 }
 
-/* Time a recorded sequence: one warm-up run, then enough repetitions for ~the bench budget. */
-static int time_seq(bench_ctx *b, gpu_seq *s, double *ms)
+/* Time a recorded sequence: one warm-up run, then samples of enough repetitions each for about
+ * the bench budget over all; the median into *ms, the spread into *spread (when not NULL). */
+static int time_seq(bench_ctx *b, gpu_seq *s, double *ms, bench_spread *spread)
 {
     double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) return 1;
     double est = t2s_now_ms() - t0;
     int reps = bench_reps(b, est);
     if (reps > 20 && b->quick) reps = 20;
-    double best = 1e30;
-    /* best of a few batches: other processes on a shared CPU only ever make a run slower */
-    int batches = reps >= 3 ? 3 : 1, per = reps / batches;
+    enum { SAMPLES = 5 };
+    int per = reps / SAMPLES;
     if (per < 1) per = 1;
-    for (int bt = 0; bt < batches; bt++) {
+    double sample[SAMPLES];
+    for (int i = 0; i < SAMPLES; i++) {
         t0 = t2s_now_ms();
         for (int r = 0; r < per; r++)
             if (gpu_seq_run(s) != T2S_OK) return 1;
-        double t = (t2s_now_ms() - t0) / per;
-        if (t < best) best = t;
+        sample[i] = (t2s_now_ms() - t0) / per;
     }
-    *ms = best;
+    bench_spread sp = bench_spread_of(sample, SAMPLES);
+    *ms = sp.median;
+    if (spread) *spread = sp;
     return 0;
 }
 
 typedef struct mm_shape { const char *what; int m, n, k, trans_b, cold; } mm_shape;
+
+/* The machine's mul+add ceiling for lavapipe per core (GFLOP/s; 0: unknown), set by bench_ops
+ * before the shapes. */
+static double ceiling_per_core;
+
+/* The device's product (s) and OpenBLAS's in alternate samples, so both see the same load: the
+ * spread of each and of their ratio (tool / OpenBLAS) per round. Without OpenBLAS, the device
+ * alone (blas->n = 0). */
+static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const float *hb, float *hc, const mm_shape *sh,
+                            int m, int n, int k, bench_spread *gpu, bench_spread *blas, bench_spread *ratio,
+                            double *gpu_cpu_ms, double *blas_cpu_ms)
+{
+    double t0 = t2s_now_ms();
+    if (gpu_seq_run(s) != T2S_OK) return 1; /* warm-up: pipelines, first touch */
+    const double est = t2s_now_ms() - t0;
+    enum { MAX_ROUNDS = 16 };
+    int rounds = bench_interleaved_rounds(b) + 2; /* cheap here: a few more samples */
+    if (rounds > MAX_ROUNDS) rounds = MAX_ROUNDS;
+    int per = bench_reps(b, est) / rounds;
+    if (per < 1) per = 1;
+    /* and the CPU time of each sample (all threads): what the neighbours' load skews far less */
+    double gs[MAX_ROUNDS], bs[MAX_ROUNDS], rs[MAX_ROUNDS], gc[MAX_ROUNDS], bc[MAX_ROUNDS];
+#ifdef T2S_HAVE_OPENBLAS
+    const int with_blas = 1;
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
+                sh->trans_b ? k : n, 0.0f, hc, n);
+#else
+    const int with_blas = 0;
+    (void)ha, (void)hb, (void)hc, (void)sh, (void)m, (void)n, (void)k;
+#endif
+    for (int r = 0; r < rounds; r++) {
+        t0 = t2s_now_ms();
+        double c0 = bench_cpu_ms();
+        for (int i = 0; i < per; i++)
+            if (gpu_seq_run(s) != T2S_OK) return 1;
+        gs[r] = (t2s_now_ms() - t0) / per;
+        gc[r] = (bench_cpu_ms() - c0) / per;
+#ifdef T2S_HAVE_OPENBLAS
+        /* as many calls: OpenBLAS is faster, so its sample is shorter, never shorter than one call */
+        t0 = t2s_now_ms();
+        c0 = bench_cpu_ms();
+        for (int i = 0; i < per; i++)
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
+                        sh->trans_b ? k : n, 0.0f, hc, n);
+        bs[r] = (t2s_now_ms() - t0) / per;
+        bc[r] = (bench_cpu_ms() - c0) / per;
+        rs[r] = gs[r] / bs[r];
+#endif
+    }
+    *gpu = bench_spread_of(gs, rounds);
+    *gpu_cpu_ms = bench_spread_of(gc, rounds).median;
+    memset(blas, 0, sizeof *blas);
+    memset(ratio, 0, sizeof *ratio);
+    *blas_cpu_ms = -1;
+    if (with_blas)
+        *blas = bench_spread_of(bs, rounds), *ratio = bench_spread_of(rs, rounds), *blas_cpu_ms = bench_spread_of(bc, rounds).median;
+    return 0;
+}
 
 static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
 {
@@ -93,8 +155,10 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     gpu_seq *s;
     if (gpu_seq_create(g, &s) != T2S_OK) return 1;
     nn_matmul(s, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
-    double gpu_ms;
-    if (time_seq(b, s, &gpu_ms)) return 1;
+    bench_spread gpu_sp = {0}, blas_sp = {0}, ratio_sp = {0};
+    double gpu_cpu = -1, blas_cpu = -1;
+    if (time_interleaved(b, s, ha, hb, hc, sh, m, n, k, &gpu_sp, &blas_sp, &ratio_sp, &gpu_cpu, &blas_cpu)) return 1;
+    double gpu_ms = gpu_sp.median;
     if (getenv("T2S_BENCH_VARIANTS")) { /* developer: the listed matmul kernels side by side, interleaved */
         const char *names[] = {"cpu", "cpu4t", "cpu4v", "gpu", "cpu4v5"};
         gpu_op ops[] = {GPU_OP_nn_matmul_cpu, GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu,
@@ -125,7 +189,7 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
             for (int v = 0; v < NV; v++) {
                 double ms;
                 if (!sv[v]) continue;
-                if (time_seq(b, sv[v], &ms)) return 1;
+                if (time_seq(b, sv[v], &ms, NULL)) return 1;
                 if (ms < best[v]) best[v] = ms;
                 enum { CPU_REPS = 4 };
                 double c0 = bench_cpu_ms();
@@ -158,12 +222,12 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
                 return 1;
             nn_matmul(sc, &ta, &tbs[i], NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
         }
-        if (time_seq(b, sc, &cold_ms[slab])) return 1;
+        if (time_seq(b, sc, &cold_ms[slab], NULL)) return 1;
         cold_ms[slab] /= NCOLD;
         if (slab) {
             gpu_seq_reset(sc);
             nn_matmul(sc, &ta, &tbs[0], NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
-            if (time_seq(b, sc, &slab_ms)) return 1;
+            if (time_seq(b, sc, &slab_ms, NULL)) return 1;
         }
         gpu_seq_destroy(sc);
         for (int i = 0; i < NCOLD; i++) nn_tensor_free(g, &tbs[i]);
@@ -176,26 +240,22 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
         ref_matmul(ha, hb, hc, m, n, k, sh->trans_b);
         ref_ms = t2s_now_ms() - t0;
     }
-    double blas_ms = -1;
-#ifdef T2S_HAVE_OPENBLAS
-    {
-        int reps = b->quick ? 3 : 10;
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
-                    sh->trans_b ? k : n, 0.0f, hc, n);
-        blas_ms = 1e30;
-        for (int r = 0; r < reps; r++) {
-            double t0 = t2s_now_ms();
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
-                        sh->trans_b ? k : n, 0.0f, hc, n);
-            double t = t2s_now_ms() - t0;
-            if (t < blas_ms) blas_ms = t;
-        }
-    }
-#endif
     char name[64], shape[96];
     snprintf(name, sizeof name, "matmul%s %s", sh->trans_b ? "_nt" : "", sh->what);
     snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
-    bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, blas_ms);
+    bench_result *row = bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, -1);
+    bench_set_spread(row, &gpu_sp, blas_sp.n ? &blas_sp : NULL);
+    if (blas_sp.n) {
+        char cmp[144];
+        bench_ratio_note(cmp, sizeof cmp, "OpenBLAS", &gpu_sp, &blas_sp, &ratio_sp);
+        /* per CPU-second against the per-core ceiling: what the tile reaches of the machine */
+        const double per_cpu = flops / (gpu_cpu * 1e6), blas_per_cpu = flops / (blas_cpu * 1e6);
+        if (ceiling_per_core > 0)
+            snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f (%.0f %% of a core's mul+add ceiling), OpenBLAS %.1f "
+                     "(%.0f %%); %s", per_cpu, 100 * per_cpu / ceiling_per_core, blas_per_cpu, 100 * blas_per_cpu / ceiling_per_core,
+                     cmp);
+        else snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f, OpenBLAS %.1f; %s", per_cpu, blas_per_cpu, cmp);
+    }
     const char *extra[3] = {"cold B", "slab B", "slab B, cold"};
     double extra_ms[3] = {cold_ms[0], slab_ms, cold_ms[1]};
     for (int e = 0; e < 3; e++) {
@@ -256,29 +316,32 @@ static int bench_rowops(bench_ctx *b)
         return 1;
     gpu_seq *s;
     double ms, t0, ref;
+    bench_spread sp;
     if (gpu_seq_create(g, &s) != T2S_OK) return 1;
     nn_layernorm_fwd(s, &x, NULL, NULL, &y, &mean, &rstd);
-    if (time_seq(b, s, &ms)) return 1;
+    if (time_seq(b, s, &ms, &sp)) return 1;
     t0 = t2s_now_ms();
     ref_layernorm(hx, hy, R, C);
     ref = t2s_now_ms() - t0;
-    bench_add(b, "layernorm fwd", "400 x 768", ms, 2.0 * R * C * 4, "GB/s", ref, -1);
+    bench_set_spread(bench_add(b, "layernorm fwd", "400 x 768", ms, 2.0 * R * C * 4, "GB/s", ref, -1), &sp, NULL);
 
     gpu_seq_reset(s);
     nn_tensor sc = nn_reshape_2d(&probs, B * H * T, T);
     nn_softmax_fwd(s, &sc, 1.0f, 0, &sc);
-    if (time_seq(b, s, &ms)) return 1;
+    if (time_seq(b, s, &ms, &sp)) return 1;
     t0 = t2s_now_ms();
     ref_softmax(hx, hy, B * H * T, T);
     ref = t2s_now_ms() - t0;
-    bench_add(b, "softmax fwd", "4800 x 50 (8x12 heads)", ms, 2.0 * B * H * T * T * 4, "GB/s", ref, -1);
+    bench_set_spread(bench_add(b, "softmax fwd", "4800 x 50 (8x12 heads)", ms, 2.0 * B * H * T * T * 4, "GB/s", ref, -1), &sp,
+                     NULL);
 
     gpu_seq_reset(s);
     nn_tensor q = nn_view_cols(&qkv, 0, C), k = nn_view_cols(&qkv, C, C), v = nn_view_cols(&qkv, 2 * C, C);
     nn_attn_shape sh = {B, T, H, D, 0};
     nn_attention_fwd(s, &sh, &q, &k, &v, &probs, &out);
-    if (time_seq(b, s, &ms)) return 1;
-    bench_add(b, "attention fwd", "B=8 T=50 H=12 Dh=64", ms, 4.0 * B * H * T * T * D, "GFLOP/s", -1, -1);
+    if (time_seq(b, s, &ms, &sp)) return 1;
+    bench_set_spread(bench_add(b, "attention fwd", "B=8 T=50 H=12 Dh=64", ms, 4.0 * B * H * T * T * D, "GFLOP/s", -1, -1), &sp,
+                     NULL);
     gpu_seq_destroy(s);
     nn_tensor *ts[] = {&x, &y, &mean, &rstd, &qkv, &probs, &out};
     for (int i = 0; i < 7; i++) nn_tensor_free(g, ts[i]);
@@ -287,8 +350,67 @@ static int bench_rowops(bench_ctx *b)
     return 0;
 }
 
+/* The machine's ceiling for lavapipe's arithmetic, per core: lavapipe lowers fma() to a multiply
+ * and an add (lp_screen.c: lower_ffma32), each over vectors of the device's subgroup size (one
+ * float per lane), so the ceiling is (vector floats, at most the core's FP datapath) x (multiply +
+ * add pairs issued per cycle) x 2 flops x clock. Pairs: 2 on AMD Zen (two FP multiply and two FP
+ * add pipes of their own), 1 elsewhere (mul and add share the two FMA ports). Datapath: Zen 2-4
+ * 256 bits (Zen 4 splits 512-bit ops), Zen 5 and AVX-512 Intel 512. Clock: cpufreq's maximum,
+ * else /proc/cpuinfo's "cpu MHz" (what a virtual machine reports: a boost clock can be higher).
+ * Returns GFLOP/s per core (0 when /proc/cpuinfo is unreadable); how: the figures, and the FMA
+ * peak that OpenBLAS can reach on the same core. */
+static double muladd_ceiling(const gpu_profile *prof, char *how, size_t size)
+{
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (!f) return 0;
+    char line[8192], vendor[64] = "";
+    int family = -1, avx512 = 0;
+    double mhz = 0;
+    while (fgets(line, sizeof line, f)) {
+        char *colon = strchr(line, ':');
+        if (!colon) continue;
+        if (!strncmp(line, "vendor_id", 9) && !vendor[0]) sscanf(colon + 1, " %63s", vendor);
+        else if (!strncmp(line, "cpu family", 10) && family < 0) family = atoi(colon + 1);
+        else if (!strncmp(line, "cpu MHz", 7) && mhz == 0) mhz = atof(colon + 1);
+        else if (!strncmp(line, "flags", 5) && !avx512) avx512 = strstr(colon, " avx512f") != NULL;
+    }
+    fclose(f);
+    FILE *fq = fopen("/sys/devices/system/cpu/cpu0/cpufreq/cpuinfo_max_freq", "r");
+    const char *clock_src = "/proc/cpuinfo cpu MHz";
+    if (fq) {
+        double khz = 0;
+        if (fscanf(fq, "%lf", &khz) == 1 && khz / 1000 > mhz) mhz = khz / 1000, clock_src = "cpufreq max";
+        fclose(fq);
+    }
+    if (mhz <= 0) return 0;
+    const int amd = !strcmp(vendor, "AuthenticAMD"), zen = amd && family >= 0x17;
+    const int datapath = zen ? (family >= 0x1a ? 512 : 256) : (avx512 ? 512 : 256);
+    const int width = (int)prof->subgroup_size * 32, eff = width < datapath ? width : datapath;
+    const int pairs = zen ? 2 : 1;
+    const double ghz = mhz / 1000, ceiling = eff / 32.0 * pairs * 2 * ghz;
+    const double fma_peak = (avx512 ? datapath : 256) / 32.0 * 2 * 2 * ghz; /* 2 FMA pipes */
+    snprintf(how, size, "per core: %d-bit vectors (%u lanes; FP datapath %d) x %d mul+add/cycle x 2 x %.2f GHz (%s; %s "
+             "family 0x%x); OpenBLAS's FMA peak %.0f", width, prof->subgroup_size, datapath, pairs, ghz, clock_src,
+             vendor[0] ? vendor : "?", family, fma_peak);
+    return ceiling;
+}
+
 int bench_ops(bench_ctx *b)
 {
+    char how[sizeof b->results[0].note];
+    const double per_core = muladd_ceiling(gpu_get_profile(b->gpu), how, sizeof how);
+    /* lavapipe runs a thread per core (LP_NUM_THREADS), as OpenBLAS does */
+    const long cores = sysconf(_SC_NPROCESSORS_ONLN) > 0 ? sysconf(_SC_NPROCESSORS_ONLN) : 1;
+    const char *threads = getenv("LP_NUM_THREADS");
+    const long lp_threads = threads && atoi(threads) > 0 && atoi(threads) < cores ? atoi(threads) : cores;
+    ceiling_per_core = per_core;
+    if (per_core > 0) { /* a row whose rate is the ceiling: 1 ms of work at that rate */
+        char shape[96];
+        snprintf(shape, sizeof shape, "%ld threads", lp_threads);
+        bench_result *r = bench_add(b, "mul+add ceiling", shape, 1.0, per_core * (double)lp_threads * 1e6, "GFLOP/s", -1, -1);
+        r->rate_only = 1;
+        snprintf(r->note, sizeof r->note, "%s", how);
+    }
     static const mm_shape mm[] = {
         {"clip qkv/out", 400, 768, 768, 0},   {"clip fused qkv", 400, 2304, 768, 0},
         {"clip mlp up", 400, 3072, 768, 0, 1}, {"clip mlp down", 400, 768, 3072, 0, 1},

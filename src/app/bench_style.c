@@ -29,6 +29,15 @@ static void fill_uniform(float *x, size_t n, uint64_t seed)
     for (size_t i = 0; i < n; i++) x[i] = t2s_rng_uniform(&r);
 }
 
+/* The tool's side of a PyTorch comparison: one run of a recorded sequence. */
+static int sample_seq(void *arg, double *ms)
+{
+    double t0 = t2s_now_ms();
+    if (gpu_seq_run(arg) != T2S_OK) return 1;
+    *ms = t2s_now_ms() - t0;
+    return 0;
+}
+
 static int bench_hist(bench_ctx *b)
 {
     gpu_ctx *g = b->gpu;
@@ -147,20 +156,26 @@ static int bench_lnsf(bench_ctx *b)
         t2s_lnsf_record_backward(&l, vs[v], &dc, NULL);
         t2s_lnsf_fuse_emb_grad = 0, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
     }
-    double vms[VARIANTS];
-    for (int v = 0; v < VARIANTS; v++) vms[v] = 1e300;
+    enum { MAX_ROUNDS = 32 };
+    double vms[VARIANTS][MAX_ROUNDS], ratio[VARIANTS][MAX_ROUNDS];
+    bench_spread vsp[VARIANTS], vratio[VARIANTS];
     double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) goto done_v;
     int reps = bench_reps(b, t2s_now_ms() - t0);
-    if (reps < 2) reps = 2;
+    if (reps < bench_interleaved_rounds(b)) reps = bench_interleaved_rounds(b);
+    if (reps > MAX_ROUNDS) reps = MAX_ROUNDS;
     for (int r = 0; r < reps; r++)
         for (int v = 0; v < VARIANTS; v++) {
             t0 = t2s_now_ms();
             if (gpu_seq_run(vs[v]) != T2S_OK) goto done_v;
-            double t = t2s_now_ms() - t0;
-            if (t < vms[v]) vms[v] = t;
+            vms[v][r] = t2s_now_ms() - t0;
         }
-    double gpu_ms = vms[0];
+    for (int v = 0; v < VARIANTS; v++) {
+        for (int r = 0; r < reps; r++) ratio[v][r] = vms[v][r] / vms[0][r];
+        vsp[v] = bench_spread_of(vms[v], reps);
+        vratio[v] = bench_spread_of(ratio[v], reps);
+    }
+    double gpu_ms = vsp[0].median;
     /* C reference (double accumulation, one thread): timed on a slice of the points, scaled */
     uint32_t ref_n = b->quick ? 300 : 1200;
     float *p = malloc(sizeof(float) * l.lay.total), *dp = malloc(sizeof(float) * l.lay.total);
@@ -182,11 +197,12 @@ static int bench_lnsf(bench_ctx *b)
      * minus the unneeded dx of layer 1) */
     double fwd = 384.0 * 256 + 4.0 * 65536 + 768, flops = 2.0 * n * (fwd + 2 * fwd - 384.0 * 256);
     bench_result *r = bench_add(b, "lnsf fwd+bwd", "60000 pts, 5 x 256, colour head", gpu_ms, flops, "GFLOP/s", ref_ms, -1);
+    bench_set_spread(r, &vsp[0], NULL);
     snprintf(r->note, sizeof r->note, "C ref: double acc., 1 thread, timed on %u points", ref_n);
     for (int v = 1; v < VARIANTS; v++) {
-        r = bench_add(b, vname[v], "60000 pts, 5 x 256, colour head", vms[v], flops, "GFLOP/s", -1, -1);
-        snprintf(r->note, sizeof r->note, "interleaved with 'lnsf fwd+bwd' (best of %d each): %.2fx its time", reps,
-                 vms[v] / gpu_ms);
+        r = bench_add(b, vname[v], "60000 pts, 5 x 256, colour head", vsp[v].median, flops, "GFLOP/s", -1, -1);
+        bench_set_spread(r, &vsp[v], NULL);
+        bench_ratio_note(r->note, sizeof r->note, "'lnsf fwd+bwd'", &vsp[v], &vsp[0], &vratio[v]);
     }
     /* the embedding gradient's two ways again with the parts in runs of consecutive vertices (the
      * points above alternate parts every row, the worst case for the fused pass's runs) */
@@ -210,7 +226,7 @@ static int bench_lnsf(bench_ctx *b)
     r = bench_add(b, "lnsf, parts in runs", "60000 pts, 8 runs of parts", rms[0], flops, "GFLOP/s", -1, -1);
     snprintf(r->note, sizeof r->note, "embedding gradient in layer 1's pass (interleaved): %.0f ms, %.2fx its time", rms[1],
              rms[1] / rms[0]);
-    bench_torch_rows(b, "lnsf", (int)n, "pytorch lnsf fwd+bwd", "60000 pts, 384 in, 5 x 256", "lnsf fwd+bwd");
+    bench_torch_rows(b, "lnsf", (int)n, "pytorch lnsf fwd+bwd", "60000 pts, 384 in, 5 x 256", "lnsf fwd+bwd", sample_seq, s);
     rc = 0;
 done_v:
     for (int v = 1; v < VARIANTS; v++) gpu_seq_destroy(vs[v]);
@@ -534,8 +550,10 @@ done:
 
 int bench_style(bench_ctx *b)
 {
-    if (bench_hist(b)) return 1;
-    if (bench_lnsf(b)) return 1;
-    if (bench_detail(b)) return 1;
+    /* developer filter (T2S_BENCH_ONLY, as for ops): hist, lnsf or detail */
+    const char *only = getenv("T2S_BENCH_ONLY");
+    if ((!only || strstr("hist", only)) && bench_hist(b)) return 1;
+    if ((!only || strstr("lnsf", only)) && bench_lnsf(b)) return 1;
+    if ((!only || strstr("detail", only)) && bench_detail(b)) return 1;
     return 0;
 }

@@ -9,6 +9,7 @@
 
 #include "app/bench.h"
 #include "core/fs.h"
+#include "core/status.h"
 
 /* Debian's torch lives with Debian's python; a python3 on PATH may be another one. */
 static const char *python(void)
@@ -58,7 +59,7 @@ const bench_result *bench_find(const bench_ctx *b, const char *name)
 }
 
 void bench_torch_rows(bench_ctx *b, const char *model, int size, const char *name, const char *shape,
-                      const char *tool_row)
+                      const char *tool_row, bench_sample_fn tool, void *arg)
 {
     char version[64];
     if (!bench_torch_available(version, sizeof version)) {
@@ -69,19 +70,37 @@ void bench_torch_rows(bench_ctx *b, const char *model, int size, const char *nam
         return;
     }
     const int nproc = (int)sysconf(_SC_NPROCESSORS_ONLN);
-    const int reps = b->quick ? 2 : 5;
-    const double one = bench_torch_ms(model, size, 1, reps);
-    const double all = nproc > 1 ? bench_torch_ms(model, size, nproc, reps) : one;
-    if (one < 0 || all < 0) {
-        bench_result *r = bench_add(b, name, shape, 0, 0, "", -1, -1);
-        snprintf(r->note, sizeof r->note, "PyTorch %s: the baseline script failed", version);
-        return;
+    enum { MAX_ROUNDS = 16 };
+    int rounds = bench_interleaved_rounds(b);
+    if (rounds > MAX_ROUNDS) rounds = MAX_ROUNDS;
+    /* per round: the tool, then PyTorch at 1 and at nproc threads (one timed run each, after the
+     * script's warm-up), so a change of the neighbours' load falls on both sides alike */
+    double tool_ms[MAX_ROUNDS], peer_ms[MAX_ROUNDS], ratio[MAX_ROUNDS], one_best = 1e300, all_best = 1e300;
+    for (int r = 0; r < rounds; r++) {
+        if (tool(arg, &tool_ms[r])) {
+            bench_result *row = bench_add(b, name, shape, 0, 0, "", -1, -1);
+            snprintf(row->note, sizeof row->note, "not measured: the tool's run failed: %s", t2s_last_error());
+            return;
+        }
+        const double one = bench_torch_ms(model, size, 1, 1);
+        const double all = nproc > 1 ? bench_torch_ms(model, size, nproc, 1) : one;
+        if (one < 0 || all < 0) {
+            bench_result *row = bench_add(b, name, shape, 0, 0, "", -1, -1);
+            snprintf(row->note, sizeof row->note, "PyTorch %s: the baseline script failed", version);
+            return;
+        }
+        one_best = one < one_best ? one : one_best;
+        all_best = all < all_best ? all : all_best;
+        peer_ms[r] = one < all ? one : all;
+        ratio[r] = tool_ms[r] / peer_ms[r];
     }
-    const double best = one < all ? one : all;
+    const bench_spread ts = bench_spread_of(tool_ms, rounds), ps = bench_spread_of(peer_ms, rounds),
+                       rs = bench_spread_of(ratio, rounds);
     const bench_result *t = bench_find(b, tool_row);
-    bench_result *r = bench_add(b, name, shape, best, t ? t->work : 0, t ? t->unit : "", -1, -1);
-    if (t && t->gpu_ms > 0)
-        snprintf(r->note, sizeof r->note, "PyTorch %s: 1 thread %.1f, %d threads %.1f; '%s' is %.2fx its best", version,
-                 one, nproc, all, tool_row, t->gpu_ms / best);
-    else snprintf(r->note, sizeof r->note, "PyTorch %s: 1 thread %.1f, %d threads %.1f", version, one, nproc, all);
+    bench_result *row = bench_add(b, name, shape, ps.median, t ? t->work : 0, t ? t->unit : "", -1, -1);
+    bench_set_spread(row, &ps, NULL);
+    char cmp[144];
+    bench_ratio_note(cmp, sizeof cmp, "PyTorch", &ts, &ps, &rs);
+    snprintf(row->note, sizeof row->note, "PyTorch %s, best of 1 thread (min %.1f) and %d (min %.1f); '%s' %.1f-%.1f, %s",
+             version, one_best, nproc, all_best, tool_row, ts.min, ts.max, cmp);
 }

@@ -112,7 +112,13 @@ static t2s_status print_json(const bench_ctx *b)
         cJSON_AddStringToObject(o, "suite", r->suite);
         cJSON_AddStringToObject(o, "name", r->name);
         cJSON_AddStringToObject(o, "shape", r->shape);
-        add_number(o, "gpu_ms", r->gpu_ms);
+        if (!r->rate_only) add_number(o, "gpu_ms", r->gpu_ms);
+        if (r->spread.n) { /* gpu_ms is the median of these samples */
+            add_number(o, "gpu_min_ms", r->spread.min);
+            add_number(o, "gpu_max_ms", r->spread.max);
+            cJSON_AddNumberToObject(o, "samples", r->spread.n);
+            cJSON_AddBoolToObject(o, "spread_wide", bench_spread_wide(&r->spread) || bench_spread_wide(&r->peer));
+        }
         if (r->unit[0]) {
             cJSON_AddStringToObject(o, "unit", r->unit);
             add_number(o, "gpu_rate", rate(r->work, r->gpu_ms, r->unit));
@@ -124,6 +130,7 @@ static t2s_status print_json(const bench_ctx *b)
         }
         if (r->blas_ms >= 0) {
             add_number(o, "blas_ms", r->blas_ms);
+            if (r->peer.n) add_number(o, "blas_min_ms", r->peer.min), add_number(o, "blas_max_ms", r->peer.max);
             add_number(o, "ratio_to_blas", r->blas_ms / r->gpu_ms);
             if (r->unit[0]) add_number(o, "blas_rate", rate(r->work, r->blas_ms, r->unit));
         }
@@ -137,11 +144,14 @@ static void print_table(const bench_ctx *b)
 {
     const gpu_profile *p = gpu_get_profile(b->gpu);
     printf("device: %s (%s)%s\n", p->device_name, p->driver_name, b->quick ? ", quick" : "");
-    printf("%-9s %-22s %-26s %10s %10s %10s %8s %10s %8s\n", "suite", "name", "shape", "gpu ms", "rate", "C ref ms",
-           "x ref", "blas ms", "x blas");
+    /* ms columns: medians of the samples where a row has several (their min-max beside) */
+    printf("%-9s %-22s %-26s %10s %19s %10s %10s %8s %10s %8s\n", "suite", "name", "shape", "gpu ms", "min-max", "rate",
+           "C ref ms", "x ref", "blas ms", "x blas");
     for (int i = 0; i < b->n_results; i++) {
         const bench_result *r = &b->results[i];
-        char rate_s[32] = "", ref_s[32] = "", refx[32] = "", blas_s[32] = "", blasx[32] = "";
+        char rate_s[32] = "", ref_s[32] = "", refx[32] = "", blas_s[32] = "", blasx[32] = "", range[48] = "";
+        if (r->spread.n > 1)
+            snprintf(range, sizeof range, "%.3f-%.3f%s", r->spread.min, r->spread.max, bench_spread_wide(&r->spread) ? "!" : "");
         if (r->unit[0]) snprintf(rate_s, sizeof rate_s, "%.1f %s", rate(r->work, r->gpu_ms, r->unit), r->unit[1] == 'F' ? "GF/s" : "GB/s");
         if (r->ref_ms >= 0) {
             snprintf(ref_s, sizeof ref_s, "%.3f", r->ref_ms);
@@ -151,7 +161,9 @@ static void print_table(const bench_ctx *b)
             snprintf(blas_s, sizeof blas_s, "%.3f", r->blas_ms);
             snprintf(blasx, sizeof blasx, "%.2f", r->blas_ms / r->gpu_ms);
         }
-        printf("%-9s %-22s %-26s %10.3f %10s %10s %8s %10s %8s%s%s\n", r->suite, r->name, r->shape, r->gpu_ms, rate_s,
+        char ms[32] = "-";
+        if (!r->rate_only) snprintf(ms, sizeof ms, "%.3f", r->gpu_ms);
+        printf("%-9s %-22s %-26s %10s %19s %10s %10s %8s %10s %8s%s%s\n", r->suite, r->name, r->shape, ms, range, rate_s,
                ref_s, refx, blas_s, blasx, r->note[0] ? "  " : "", r->note);
     }
 }
@@ -162,7 +174,10 @@ int cmd_bench(int argc, char **argv)
     int off = snprintf(usage_text, sizeof usage_text,
                        "usage: text2scene bench [--quick] [--json] [SUITE...]\n"
                        "  Times GPU ops side by side with their C references (and OpenBLAS where installed).\n"
-                       "  --quick  fewer repetitions (seconds, not minutes)\n  --json   machine-readable output\nsuites:\n");
+                       "  --quick  fewer repetitions (seconds, not minutes)\n  --json   machine-readable output\n"
+                       "  Times are medians of repeated samples, min-max beside ('!': max over 1.25x min); a peer\n"
+                       "  (OpenBLAS, PyTorch) is timed in rounds interleaved with the tool, and a comparison whose\n"
+                       "  spread is that wide says it is too wide to conclude.\nsuites:\n");
     for (int i = 0; i < N_SUITES; i++)
         off += snprintf(usage_text + off, sizeof usage_text - (size_t)off, "  %-10s %s\n", suites[i].name, suites[i].summary);
     int json = 0, quick = 0;
