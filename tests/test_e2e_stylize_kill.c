@@ -14,7 +14,10 @@
  *    longer than the stop deadline (T2S_STOP_GRACE_S) still stops in time with the last
  *    checkpoint whole;
  *  - a full disk (RLIMIT_FSIZE) and a read-only output folder: one clear line naming the file,
- *    exit 1, the checkpoint as it was, and the resume afterwards gives the same bytes.
+ *    exit 1, the checkpoint as it was, and the resume afterwards gives the same bytes;
+ *  - a resume on another device (llvmpipe at 512 bits where the checkpoint was made at the
+ *    default width, on a CPU with AVX-512): refused with exit 1 naming both devices, the
+ *    checkpoint as it was, and the resume on the first device gives the same bytes.
  * Every run writes its own folder; the uninterrupted run is made by the group fixture. */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -57,6 +60,7 @@ typedef struct run_opts {
     const char *grace;         /* T2S_STOP_GRACE_S, or NULL */
     long fsize_limit;          /* RLIMIT_FSIZE in bytes; 0: none */
     int no_dac_override;       /* drop CAP_DAC_OVERRIDE (root writes into a 0555 folder otherwise) */
+    const char *vector_width;  /* LP_NATIVE_VECTOR_WIDTH, or NULL */
     int resume;
 } run_opts;
 
@@ -73,6 +77,7 @@ static pid_t start(const char *out, const run_opts *o)
         if (o->fault) setenv("T2S_FAULT", o->fault, 1);
         if (o->ckpt_seconds) setenv("T2S_CHECKPOINT_SECONDS", o->ckpt_seconds, 1);
         if (o->grace) setenv("T2S_STOP_GRACE_S", o->grace, 1);
+        if (o->vector_width) setenv("LP_NATIVE_VECTOR_WIDTH", o->vector_width, 1);
         if (o->fsize_limit) {
             struct rlimit rl = {(rlim_t)o->fsize_limit, (rlim_t)o->fsize_limit};
             if (setrlimit(RLIMIT_FSIZE, &rl) != 0) _exit(120);
@@ -417,6 +422,52 @@ static void test_full_disk_and_read_only(void **state)
     resume_and_compare(out, "after the full disk and the read-only folder");
 }
 
+/* 1 when /proc/cpuinfo lists AVX-512 (llvmpipe honours LP_NATIVE_VECTOR_WIDTH=512 there). */
+static int cpu_has_avx512(void)
+{
+    FILE *f = fopen("/proc/cpuinfo", "r"); /* a proc file: its size reads as 0, so line by line */
+    if (!f) return 0;
+    char line[8192];
+    int has = 0;
+    while (!has && fgets(line, sizeof line, f)) has = !strncmp(line, "flags", 5) && strstr(line, " avx512f");
+    fclose(f);
+    return has;
+}
+
+/* A checkpoint made at llvmpipe's default vector width, resumed at 512 bits: refused, unchanged. */
+static void test_resume_on_another_device(void **state)
+{
+    (void)state;
+    NEED_CLIP();
+    if (!cpu_has_avx512()) {
+        tu_skip_note(0, "the CPU has no AVX-512: llvmpipe has one vector width here");
+        return;
+    }
+    if (getenv("LP_NATIVE_VECTOR_WIDTH")) {
+        tu_skip_note(0, "LP_NATIVE_VECTOR_WIDTH is set for the whole test: no second width to resume at");
+        return;
+    }
+    char out[700], err[8192], ck[800], *before, *after;
+    size_t nb, na;
+    snprintf(out, sizeof out, "%s/other_device", tmp);
+    snprintf(ck, sizeof ck, "%s/checkpoint.t2s", out);
+    run_opts kill_in_base = {.fault = "base:3"};
+    assert_int_equal(run(out, &kill_in_base), 128 + SIGKILL);
+    assert_int_equal(t2s_read_file(ck, &before, &nb), T2S_OK);
+    run_opts wide = {.vector_width = "512", .resume = 1};
+    int rc = run(out, &wide);
+    stderr_of(out, err, sizeof err);
+    if (rc != 1) fail_msg("resume at 512 bits: exit %d, expected 1: %s", rc, err);
+    if (!strstr(err, "checkpoint.t2s") || !strstr(err, "made on another device") || !strstr(err, "512 bits"))
+        fail_msg("resume at 512 bits: the error does not name the file, the cause and the device: %s", err);
+    assert_int_equal(t2s_read_file(ck, &after, &na), T2S_OK);
+    if (na != nb || memcmp(before, after, nb)) fail_msg("resume at 512 bits: the checkpoint changed");
+    free(before), free(after);
+    assert_not_finished(out, "resume at 512 bits");
+    printf("resume at 512 bits: %s", strstr(err, "text2scene stylize:") ? strstr(err, "text2scene stylize:") : err);
+    resume_and_compare(out, "resumed at the width it was made at");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -424,6 +475,7 @@ int main(void)
         cmocka_unit_test(test_sigkill_while_writing),
         cmocka_unit_test(test_sigterm_at_random_instants),
         cmocka_unit_test(test_full_disk_and_read_only),
+        cmocka_unit_test(test_resume_on_another_device),
     };
     return tu_exit(tu_run_tests(tests, setup, NULL));
 }

@@ -65,6 +65,9 @@ void t2s_stylize_abandon(void)
 t2s_status stz_checkpoint(stz_ctx *c)
 {
     T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs_hash", c->inputs_hash));
+    char device[320];
+    stz_device_identity(c, device, sizeof device);
+    T2S_TRY(t2s_ckpt_put(&c->ckpt, "inputs.device", device, strlen(device)));
     /* the model apart, so that `edit` can check a run's checkpoint without loading CLIP */
     if (c->clip_model_hash) T2S_TRY(t2s_ckpt_put_u64(&c->ckpt, "inputs.clip_model", c->clip_model_hash));
     pthread_mutex_lock(&writes);

@@ -96,6 +96,10 @@ t2s_status stz_alloc_state(struct stz_ctx *c);      /* objects and structure arr
  * mask and the export, the CLIP model (0: none), user materials, and the edits made to the
  * scene (compact JSON; NULL: none)): a resumed or edited run must be the same job. */
 uint64_t stz_inputs_hash(const struct stz_ctx *c, uint64_t clip_model_hash, const char *edits_json);
+/* The device a run's bytes depend on, as its checkpoint records it: the device's name (llvmpipe's
+ * includes its vector width) and subgroup size. A checkpoint from another device is refused by
+ * --resume (and restarted by an automatic resume): the same seed gives other bytes there. */
+void stz_device_identity(const struct stz_ctx *c, char *buf, size_t size);
 uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
 /* h mixed with the bytes of the file at path (with the path itself when it cannot be read). */
 uint64_t stz_hash_file(uint64_t h, const char *path);

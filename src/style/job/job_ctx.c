@@ -45,6 +45,12 @@ uint64_t stz_inputs_hash(const stz_ctx *c, uint64_t clip_model_hash, const char 
     return h;
 }
 
+void stz_device_identity(const stz_ctx *c, char *buf, size_t size)
+{
+    const gpu_profile *p = gpu_get_profile(c->gpu);
+    snprintf(buf, size, "%s, %u-lane subgroups", p->device_name, p->subgroup_size);
+}
+
 t2s_status stz_validate_scene(const stz_ctx *c)
 {
     const t2s_scene *s = &c->scene;
