@@ -11,7 +11,16 @@ layout(constant_id = 4) const uint HAS_BIAS = 0;
 // (N x K when TRANS_B, else K x N) at (c / 32) * b_ld + r * 32 + c % 32; b_ld is the slab stride
 layout(constant_id = 5) const uint B_SLAB = 0;
 
-#if TEXEL == 4
+#if defined(IMAGE_TEXELS)
+// A and B as read-only storage texel buffers of vec4 (R32G32B32A32_SFLOAT views; fp16 B: the
+// R16G16B16A16 view, B_FMT rgba16f): llvmpipe emits imageLoad inline, texelFetch as a call
+layout(set = 0, binding = 0, rgba32f) uniform readonly imageBuffer a_img;
+layout(set = 0, binding = 1, B_FMT) uniform readonly imageBuffer b_img;
+#define A4(i) imageLoad(a_img, int((i) >> 2))
+#define B4(i) imageLoad(b_img, int((i) >> 2))
+#define A_AT(i) A4(i)[(i) & 3]
+#define B_AT(i) B4(i)[(i) & 3]
+#elif TEXEL == 4
 // A and B as uniform texel buffers of vec4 (R32G32B32A32_SFLOAT views, src/gpu/op_texel.def)
 layout(set = 0, binding = 0) uniform samplerBuffer a_tex4;
 layout(set = 0, binding = 1) uniform samplerBuffer b_tex4;

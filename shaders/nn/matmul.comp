@@ -17,6 +17,9 @@
 //   loop-carried pointers: see below), cpu4t ~3x cpu at attention P.V.
 // cpu4v5: cpu4v with five subgroups (80 x 32 workgroups), for M where 80-row tiles leave fewer
 //   rows idle than 64-row ones (M = 400, CLIP at batch 8: 5 x 80 vs 7 x 64; 10-22% faster).
+// cpu4vi / cpu4vi16: cpu4v / cpu4v16 reading through imageLoad of rgba32f storage texel views,
+//   which llvmpipe 22.3 emits inline (lp_build_img_op_soa) where texelFetch is an out-of-line call
+//   that spills every live register.
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
 //   they replace there; CLIP fwd+bwd 0-12% faster than the 8-lane tiles at 256 bits side by side,
@@ -27,6 +30,8 @@
 //!variant cpu4v5 -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DSGS_ROWS5=1
 //!variant cpu4t16 -DCPU_VEC4=1 -DTEXEL=1 -DSG_LANES=16
 //!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
+//!variant cpu4vi -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
+//!variant cpu4vi16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
 //!variant gpu -DGPU_TILE=1
 //!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
@@ -121,7 +126,9 @@ void main()
 #define WG_COLS (4 * SG_LANES)
 #define KQ (SG_LANES / 4)   // transposed A: lanes per k
 layout(local_size_x = SG_LANES * SGS) in;   // SGS subgroups stacked along M: WG_ROWS x WG_COLS per workgroup
-#if TEXEL == 4
+#if defined(IMAGE_TEXELS)
+// cpu4vi: A4 / B4 are imageLoads of storage texel views (gemm_common.glsl)
+#elif TEXEL == 4
 // vec4 texels: one branch-free fetch per vec4 (indices are element indices, multiples of 4)
 #define A4(i) texelFetch(a_tex4, int((i) >> 2))
 #define B4(i) texelFetch(b_tex4, int((i) >> 2))

@@ -206,8 +206,16 @@ static void fill_profile(gpu_ctx *ctx, const VkPhysicalDeviceVulkan11Features *f
         vkGetPhysicalDeviceFormatProperties(ctx->phys, hf[i], &fp);
         if (!(fp.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT)) p->texel_f16 = 0;
     }
+    /* storage texel buffers: both formats are mandatory in Vulkan 1.0, asked all the same */
+    VkFormat img[2] = {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT};
+    int *img_has[2] = {&p->image_texels, &p->image_texel_f16};
+    for (int i = 0; i < 2; i++) {
+        VkFormatProperties fp;
+        vkGetPhysicalDeviceFormatProperties(ctx->phys, img[i], &fp);
+        *img_has[i] = (fp.bufferFeatures & VK_FORMAT_FEATURE_STORAGE_TEXEL_BUFFER_BIT) != 0;
+    }
     p->fp16_forced_off = ctx->no_fp16;
-    if (ctx->no_fp16) p->texel_f16 = 0;
+    if (ctx->no_fp16) p->texel_f16 = p->image_texel_f16 = 0;
     p->subgroup_shuffle = (p11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                           (p11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
     p->max_shared_bytes = l->maxComputeSharedMemorySize;

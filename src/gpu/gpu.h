@@ -48,6 +48,8 @@ typedef struct gpu_profile {
     int fp16_forced_off;        /* T2S_NO_FP16: the fp16 capabilities below read as absent */
     uint32_t subgroup_size;
     int texel_f16;              /* R16_SFLOAT and R16G16B16A16_SFLOAT uniform texel buffers (fp16 weights) */
+    int image_texels;           /* R32G32B32A32_SFLOAT storage texel buffers (imageLoad kernels) */
+    int image_texel_f16;        /* R16G16B16A16_SFLOAT storage texel buffers (their fp16 weights) */
     int subgroup_shuffle;       /* compute shaders may use subgroupShuffle (the CPU register-tile kernels) */
     uint32_t max_shared_bytes;
     uint32_t max_workgroup_invocations;
@@ -160,8 +162,10 @@ typedef struct gpu_op_info {
     uint32_t n_bindings;   /* set 0, bindings 0..n_bindings-1 */
     uint32_t write_mask;   /* bit i set: the shader can write binding i (drives barrier placement) */
     uint32_t push_bytes;
-    uint32_t texel_mask;   /* bit i set: binding i is a uniform texel buffer (read-only) instead of a
-                              storage buffer */
+    uint32_t texel_mask;   /* bit i set: binding i is read through a texel buffer view (read-only)
+                              instead of a storage buffer */
+    uint32_t image_mask;   /* bit i set: that view is a storage texel buffer (readonly imageBuffer,
+                              read by imageLoad), else a uniform texel buffer; a subset of texel_mask */
     /* from src/gpu/op_table.def and op_texel.def */
     uint32_t den[3];       /* elements covered by one workgroup in x, y, z */
     uint32_t texel_floats; /* elements per texel of the texel views: 1 (R32 / R16) or 4 (RGBA) */

@@ -22,8 +22,8 @@ const char *gpu_vk_result_name(VkResult r);
 /* Which rows of src/gpu/requirements.def the device has (bit GPU_REQ_x). */
 t2s_status gpu_query_requirements(VkPhysicalDevice phys, uint64_t *present);
 
-/* Chunks can also be read through uniform texel buffer views (bindings the SPIR-V declares as samplerBuffer). */
-#define GPU_TEXEL_USAGE VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT
+/* Chunks can also be read through texel buffer views: uniform (samplerBuffer) or storage (readonly imageBuffer). */
+#define GPU_TEXEL_USAGE (VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT)
 
 typedef struct gpu_block { uint64_t offset, size; } gpu_block;
 
@@ -38,7 +38,7 @@ typedef struct gpu_chunk {
 } gpu_chunk;
 
 typedef struct gpu_pipeline_variant {
-    uint32_t spec[8];
+    uint32_t spec[12];
     uint32_t n_spec;
     VkPipeline pipeline;
 } gpu_pipeline_variant;
@@ -72,7 +72,7 @@ struct gpu_ctx {
     PFN_vkCmdPushDescriptorSetKHR cmd_push_descriptor; /* NULL: descriptor sets (prof.push_descriptors 0) */
     /* descriptor-set binding: the most storage / texel descriptors one op's set holds (from the
      * reflected op table), which sizes the per-sequence pools */
-    uint32_t set_storage_max, set_texel_max;
+    uint32_t set_storage_max, set_texel_max, set_image_max; /* texel: uniform; image: storage texel */
 
     uint32_t mem_type_device;  /* for chunks */
     uint32_t mem_type_staging; /* host-visible coherent */
@@ -108,8 +108,8 @@ typedef union gpu_desc_entry {
 
 typedef struct gpu_desc_pool {
     VkDescriptorPool pool;
-    uint32_t sets, storage, texel;                /* capacity */
-    uint32_t sets_used, storage_used, texel_used; /* since the last reset */
+    uint32_t sets, storage, texel, image;                     /* capacity */
+    uint32_t sets_used, storage_used, texel_used, image_used; /* since the last reset */
 } gpu_desc_pool;
 
 struct gpu_seq {
@@ -146,5 +146,11 @@ t2s_status gpu_pipeline_get(gpu_ctx *ctx, gpu_op op, const uint32_t *spec, uint3
 t2s_status gpu_transfer_begin(gpu_ctx *ctx, VkCommandBuffer *cmd);
 t2s_status gpu_transfer_end(gpu_ctx *ctx);
 void gpu_print_profile(gpu_ctx *ctx);
+/* The descriptor type of binding i of an op: storage buffer, uniform or storage texel buffer. */
+static inline VkDescriptorType gpu_binding_type(const gpu_op_info *info, uint32_t i)
+{
+    if ((info->image_mask >> i) & 1) return VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
+    return (info->texel_mask >> i) & 1 ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}
 
 #endif

@@ -16,7 +16,8 @@
 static const gpu_op_info op_rows[GPU_OP_COUNT] = {
 #define GPU_OP(name, spirv, den_x, den_y, den_z)                                                       \
     [GPU_OP_##name] = {#name, t2s_spv_##spirv, 0, t2s_spv_##spirv##_bindings, t2s_spv_##spirv##_write_mask, \
-                       t2s_spv_##spirv##_push_bytes, t2s_spv_##spirv##_texel_mask, {den_x, den_y, den_z}, 1},
+                       t2s_spv_##spirv##_push_bytes, t2s_spv_##spirv##_texel_mask, t2s_spv_##spirv##_image_mask, \
+                       {den_x, den_y, den_z}, 1},
 #include "gpu/op_table.def"
 #undef GPU_OP
 };
@@ -93,8 +94,10 @@ t2s_status gpu_pipelines_init(gpu_ctx *ctx)
     for (int i = 0; i < GPU_OP_COUNT; i++) {
         const gpu_op_info *info = gpu_op_get((gpu_op)i);
         uint32_t texel = (uint32_t)__builtin_popcount(info->texel_mask), storage = info->n_bindings - texel;
+        uint32_t image = (uint32_t)__builtin_popcount(info->image_mask);
         if (storage > ctx->set_storage_max) ctx->set_storage_max = storage;
-        if (texel > ctx->set_texel_max) ctx->set_texel_max = texel;
+        if (texel - image > ctx->set_texel_max) ctx->set_texel_max = texel - image;
+        if (image > ctx->set_image_max) ctx->set_image_max = image;
     }
     cache_path(ctx, ctx->pipeline_cache_path, sizeof ctx->pipeline_cache_path);
     char *data = NULL;
@@ -150,9 +153,7 @@ static t2s_status create_layout(gpu_ctx *ctx, gpu_op op)
     VkDescriptorSetLayoutBinding b[16];
     for (uint32_t i = 0; i < info->n_bindings; i++)
         b[i] = (VkDescriptorSetLayoutBinding){.binding = i,
-                                              .descriptorType = (info->texel_mask >> i) & 1
-                                                                    ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
-                                                                    : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                              .descriptorType = gpu_binding_type(info, i),
                                               .descriptorCount = 1,
                                               .stageFlags = VK_SHADER_STAGE_COMPUTE_BIT};
     VkDescriptorSetLayoutCreateInfo dci = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
@@ -195,7 +196,7 @@ static t2s_status create_layout(gpu_ctx *ctx, gpu_op op)
 
 t2s_status gpu_pipeline_get(gpu_ctx *ctx, gpu_op op, const uint32_t *spec, uint32_t n_spec, VkPipeline *out)
 {
-    GPU_ASSERT(n_spec <= 8, "at most 8 specialization constants");
+    GPU_ASSERT(n_spec <= 12, "at most 12 specialization constants");
     gpu_op_state *st = &ctx->ops[op];
     for (uint32_t v = 0; v < st->n_variants; v++)
         if (st->variants[v].n_spec == n_spec && (!n_spec || !memcmp(st->variants[v].spec, spec, n_spec * 4))) {
@@ -203,7 +204,7 @@ t2s_status gpu_pipeline_get(gpu_ctx *ctx, gpu_op op, const uint32_t *spec, uint3
             return T2S_OK;
         }
     if (!st->layout) T2S_TRY(create_layout(ctx, op));
-    VkSpecializationMapEntry entries[8];
+    VkSpecializationMapEntry entries[12];
     for (uint32_t i = 0; i < n_spec; i++) entries[i] = (VkSpecializationMapEntry){i, i * 4, 4};
     VkSpecializationInfo si = {.mapEntryCount = n_spec, .pMapEntries = entries, .dataSize = n_spec * 4, .pData = spec};
     VkComputePipelineCreateInfo ci = {

@@ -44,7 +44,7 @@ static t2s_status begin(gpu_seq *s)
     for (uint32_t i = 0; i < s->n_pools; i++) {
         gpu_desc_pool *p = &s->pools[i];
         if (p->sets_used) VK_CHECK(vkResetDescriptorPool(s->ctx->device, p->pool, 0));
-        p->sets_used = p->storage_used = p->texel_used = 0;
+        p->sets_used = p->storage_used = p->texel_used = p->image_used = 0;
     }
     s->cur_pool = 0;
     if (s->queries) vkCmdResetQueryPool(s->cmd, s->queries, 0, s->query_cap);
@@ -195,6 +195,8 @@ static VkDescriptorSet alloc_set(gpu_seq *s, gpu_op op)
     gpu_ctx *ctx = s->ctx;
     const gpu_op_info *info = gpu_op_get(op);
     uint32_t texel = (uint32_t)__builtin_popcount(info->texel_mask), storage = info->n_bindings - texel;
+    uint32_t image = (uint32_t)__builtin_popcount(info->image_mask);
+    texel -= image;
     for (;; s->cur_pool++) {
         if (s->cur_pool == s->n_pools) {
             uint32_t sets = 64;
@@ -202,11 +204,13 @@ static VkDescriptorSet alloc_set(gpu_seq *s, gpu_op op)
             gpu_desc_pool *grown = realloc(s->pools, (s->n_pools + 1) * sizeof *grown);
             if (!grown) { record_error(s, T2S_NOMEM("realloc(descriptor pools)")); return VK_NULL_HANDLE; }
             s->pools = grown;
-            gpu_desc_pool np = {.sets = sets, .storage = sets * ctx->set_storage_max, .texel = sets * ctx->set_texel_max};
-            VkDescriptorPoolSize sizes[2];
+            gpu_desc_pool np = {.sets = sets, .storage = sets * ctx->set_storage_max, .texel = sets * ctx->set_texel_max,
+                                .image = sets * ctx->set_image_max};
+            VkDescriptorPoolSize sizes[3];
             uint32_t n_sizes = 0;
             if (np.storage) sizes[n_sizes++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, np.storage};
             if (np.texel) sizes[n_sizes++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, np.texel};
+            if (np.image) sizes[n_sizes++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, np.image};
             VkDescriptorPoolCreateInfo pci = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO,
                                               .maxSets = sets,
                                               .poolSizeCount = n_sizes,
@@ -219,7 +223,8 @@ static VkDescriptorSet alloc_set(gpu_seq *s, gpu_op op)
             s->pools[s->n_pools++] = np;
         }
         gpu_desc_pool *p = &s->pools[s->cur_pool];
-        if (p->sets_used < p->sets && p->storage_used + storage <= p->storage && p->texel_used + texel <= p->texel) {
+        if (p->sets_used < p->sets && p->storage_used + storage <= p->storage && p->texel_used + texel <= p->texel &&
+            p->image_used + image <= p->image) {
             VkDescriptorSetAllocateInfo ai = {.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO,
                                               .descriptorPool = p->pool,
                                               .descriptorSetCount = 1,
@@ -233,6 +238,7 @@ static VkDescriptorSet alloc_set(gpu_seq *s, gpu_op op)
             p->sets_used++;
             p->storage_used += storage;
             p->texel_used += texel;
+            p->image_used += image;
             return set;
         }
     }
@@ -309,7 +315,7 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
                        info->name, i);
             tv[i] = texel_view(s, c->buffer, bindings[i], texel_format(info->texel_floats, half));
             if (tv[i] == VK_NULL_HANDLE) return;
-            w[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+            w[i].descriptorType = gpu_binding_type(info, i);
             w[i].pBufferInfo = NULL;
             w[i].pTexelBufferView = &tv[i];
         }
@@ -330,7 +336,7 @@ void gpu_cmd_dispatch_spec(gpu_seq *s, gpu_op op, const uint32_t *spec, uint32_t
     } else {
         gpu_desc_entry e[16];
         for (uint32_t i = 0; i < n_bindings; i++) {
-            if (w[i].descriptorType == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) e[i].texel_view = tv[i];
+            if (w[i].descriptorType != VK_DESCRIPTOR_TYPE_STORAGE_BUFFER) e[i].texel_view = tv[i];
             else e[i].buffer = bi[i];
         }
         vkUpdateDescriptorSetWithTemplate(ctx->device, set, ctx->ops[op].update_template, e);

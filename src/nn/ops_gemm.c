@@ -140,13 +140,17 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     /* the 16-lane builds are picked below by the device's subgroup size */
     if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
+    if (op == GPU_OP_nn_matmul_cpu4vi16) op = GPU_OP_nn_matmul_cpu4vi;
+    /* the imageLoad tile (forced only): rgba32f storage texel views of fp32 A and B */
+    if (op == GPU_OP_nn_matmul_cpu4vi && !(v4 && prof->image_texels && d->b.t->dtype == NN_F32)) op = GPU_OP_nn_matmul_cpu4v;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
     if (op == GPU_OP_nn_matmul_cpu4v5 && !(v4 && sub8)) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
-    if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v ? GPU_OP_nn_matmul_cpu4v16
-                          : op == GPU_OP_nn_matmul_cpu4t ? GPU_OP_nn_matmul_cpu4t16
-                                                         : op;
+    if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v    ? GPU_OP_nn_matmul_cpu4v16
+                          : op == GPU_OP_nn_matmul_cpu4t  ? GPU_OP_nn_matmul_cpu4t16
+                          : op == GPU_OP_nn_matmul_cpu4vi ? GPU_OP_nn_matmul_cpu4vi16
+                                                          : op;
     if (d->b.t->dtype == NN_F16) {
         /* fp16 weights: the texel kernels read them as they are (the range is tagged
          * GPU_ELEM_F16, so its view has R16 texels); every other kernel gives way to the

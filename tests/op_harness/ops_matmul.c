@@ -237,6 +237,9 @@ static const mm_param p_4v = {GPU_OP_nn_matmul_cpu4v, MM_PLAIN}, p_4v_h = {GPU_O
 static const mm_param p_4v5 = {GPU_OP_nn_matmul_cpu4v5, MM_PLAIN}, p_4v5_h = {GPU_OP_nn_matmul_cpu4v5, MM_HALF},
                       p_4v5_s = {GPU_OP_nn_matmul_cpu4v5, MM_SLAB},
                       p_4v5_sh = {GPU_OP_nn_matmul_cpu4v5, MM_SLAB | MM_HALF};
+static const mm_param p_4vi = {GPU_OP_nn_matmul_cpu4vi, MM_PLAIN}, p_4vi_h = {GPU_OP_nn_matmul_cpu4vi, MM_HALF},
+                      p_4vi_s = {GPU_OP_nn_matmul_cpu4vi, MM_SLAB},
+                      p_4vi_sh = {GPU_OP_nn_matmul_cpu4vi, MM_SLAB | MM_HALF};
 static const mm_param p_gpu = {GPU_OP_nn_matmul_gpu, MM_PLAIN}, p_gpu_h = {GPU_OP_nn_matmul_gpu, MM_HALF},
                       p_gpu_s = {GPU_OP_nn_matmul_gpu, MM_SLAB}, p_gpu_sh = {GPU_OP_nn_matmul_gpu, MM_SLAB | MM_HALF};
 static const mm_param p_auto = {-1, MM_PLAIN}, p_auto_h = {-1, MM_HALF}, p_auto_s = {-1, MM_SLAB},
@@ -261,6 +264,7 @@ const oh_desc oh_ops_matmul[] = {
     MM_VARIANT("cpu4t", p_4t),
     MM_VARIANT("cpu4v", p_4v),
     MM_VARIANT("cpu4v5", p_4v5),
+    MM_VARIANT("cpu4vi", p_4vi),
     MM_VARIANT("gpu", p_gpu),
     MM_DESC("matmul auto", mm_auto_cases, 1, p_auto),
     MM_DESC("matmul auto fp16 B", mm_auto_bias_cases, 0, p_auto_h),

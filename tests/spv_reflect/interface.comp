@@ -7,9 +7,10 @@ layout(std430, set = 0, binding = 2) buffer Count { uint count[]; };     // writ
 layout(std430, set = 0, binding = 3) buffer Plain { float plain[]; };    // not readonly, never written
 layout(set = 0, binding = 4) uniform samplerBuffer tex;
 layout(std430, set = 0, binding = 5) buffer Whole { float whole[]; };  // written by modf's out argument
+layout(set = 0, binding = 6, rgba32f) uniform readonly imageBuffer img;  // a storage texel buffer, read
 layout(push_constant) uniform Push { uint n; float scale; } pc;
 
-void produce(uint i, out float v) { v = x[i] * pc.scale + plain[i] + texelFetch(tex, int(i)).x; }
+void produce(uint i, out float v) { v = x[i] * pc.scale + plain[i] + texelFetch(tex, int(i)).x + imageLoad(img, int(i)).y; }
 
 void main()
 {

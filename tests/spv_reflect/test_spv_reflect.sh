@@ -13,7 +13,7 @@ compile() { "$glslang" -V --target-env vulkan1.2 -o "$tmp/$1.spv" "$here/$1.comp
 compile interface
 "$tool" "$tmp/interface.spv" t "$tmp/interface.h" "$tmp/interface.facts.h"
 grep -q 'const uint32_t t2s_spv_t\[\] = {' "$tmp/interface.h"
-want='t2s_spv_t_bindings = 6, t2s_spv_t_write_mask = 0x26, t2s_spv_t_texel_mask = 0x10, t2s_spv_t_push_bytes = 8'
+want='t2s_spv_t_bindings = 7, t2s_spv_t_write_mask = 0x26, t2s_spv_t_texel_mask = 0x50, t2s_spv_t_image_mask = 0x40, t2s_spv_t_push_bytes = 8'
 got=$(grep -o 't2s_spv_t_[a-z_]* = [0-9a-fx]*' "$tmp/interface.facts.h" | paste -sd, | sed 's/,/, /g')
 if [ "$got" != "$want" ]; then
   echo "interface.comp: facts '$got', want '$want'"
@@ -36,6 +36,8 @@ expect_refusal() { # shader, words the message must contain
   fi
 }
 expect_refusal bad_uniform "a uniform buffer"
+expect_refusal bad_image_writable "without \`readonly\`"
+expect_refusal bad_image_2d "not a texel buffer"
 expect_refusal bad_gap "without gaps"
 expect_refusal bad_set "outside descriptor set 0"
 expect_refusal bad_push_vector "not a 32-bit scalar"

@@ -4,16 +4,20 @@
  *   spv_reflect MODULE.spv MODULE OUT_ARRAY.h OUT_FACTS.h
  *
  * OUT_ARRAY.h: the module embedded as `const uint32_t t2s_spv_MODULE[]`.
- * OUT_FACTS.h: enum constants t2s_spv_MODULE_{bindings, write_mask, texel_mask, push_bytes}:
+ * OUT_FACTS.h: enum constants t2s_spv_MODULE_{bindings, write_mask, texel_mask, image_mask, push_bytes}:
  *   bindings    descriptors at set 0, bindings 0..n-1 (the highest declared binding + 1)
  *   write_mask  bit i: some OpStore / OpAtomic* / OpCopyMemory (or a pointer operand of an
  *               extended instruction: modf, frexp) reaches binding i through access chains. This decides where gpu_seq puts barriers, so it is decided from the
  *               instructions, not from declarations: a binding without `readonly` that the code
  *               never writes is read-only here.
- *   texel_mask  bit i: binding i is a uniform texel buffer (samplerBuffer / textureBuffer)
+ *   texel_mask  bit i: binding i is read through a texel buffer view: a uniform texel buffer
+ *               (samplerBuffer / textureBuffer) or a read-only storage texel buffer (imageBuffer)
+ *   image_mask  bit i: binding i is a storage texel buffer (`readonly imageBuffer`; a subset of
+ *               texel_mask). llvmpipe emits imageLoad inline, texelFetch as an out-of-line call.
  *   push_bytes  size of the push-constant block
  * The tool fails (and with it the build) when the shader leaves the contract the runtime assumes:
- * a resource other than storage buffers and uniform texel buffers, a set other than 0, two
+ * a resource other than storage buffers, uniform texel buffers and read-only storage texel buffers
+ * (an imageBuffer without `readonly`: its writes are not traced), a set other than 0, two
  * resources at one binding, a push-constant member that is not a 32-bit scalar (C structs and
  * std430 agree only on those), a store whose target it cannot trace to a variable, or a store
  * into a binding decorated NonWritable. Reflection: SPIRV-Cross's C API; the store walk uses
@@ -181,7 +185,7 @@ static int find_written_variables(const uint32_t *w, size_t n, uint8_t **written
 }
 
 typedef struct facts {
-    uint32_t bindings, write_mask, texel_mask, push_bytes;
+    uint32_t bindings, write_mask, texel_mask, image_mask, push_bytes;
 } facts;
 
 static int check_push_members(spvc_compiler c, spvc_type t)
@@ -227,7 +231,6 @@ static int reflect(const uint32_t *words, size_t n, facts *out)
         spvc_resource_type type;
         const char *what;
     } forbidden[] = {{SPVC_RESOURCE_TYPE_UNIFORM_BUFFER, "a uniform buffer"},
-                     {SPVC_RESOURCE_TYPE_STORAGE_IMAGE, "a storage image"},
                      {SPVC_RESOURCE_TYPE_SUBPASS_INPUT, "a subpass input"},
                      {SPVC_RESOURCE_TYPE_ATOMIC_COUNTER, "an atomic counter"},
                      {SPVC_RESOURCE_TYPE_SEPARATE_SAMPLERS, "a sampler"},
@@ -237,13 +240,13 @@ static int reflect(const uint32_t *words, size_t n, facts *out)
         const spvc_reflected_resource *list;
         size_t count;
         spvc_resources_get_resource_list_for_type(res, forbidden[k].type, &list, &count);
-        if (count) rc = fail("the runtime binds only storage buffers and uniform texel buffers; it declares",
+        if (count) rc = fail("the runtime binds only storage buffers and texel buffers; it declares",
                              forbidden[k].what);
     }
     static const spvc_resource_type bound_types[] = {SPVC_RESOURCE_TYPE_STORAGE_BUFFER, SPVC_RESOURCE_TYPE_SAMPLED_IMAGE,
-                                                     SPVC_RESOURCE_TYPE_SEPARATE_IMAGE};
+                                                     SPVC_RESOURCE_TYPE_SEPARATE_IMAGE, SPVC_RESOURCE_TYPE_STORAGE_IMAGE};
     uint32_t seen = 0;
-    for (size_t k = 0; k < 3 && !rc; k++) {
+    for (size_t k = 0; k < 4 && !rc; k++) {
         const spvc_reflected_resource *list;
         size_t count;
         spvc_resources_get_resource_list_for_type(res, bound_types[k], &list, &count);
@@ -270,7 +273,13 @@ static int reflect(const uint32_t *words, size_t n, facts *out)
             } else {
                 spvc_type t = spvc_compiler_get_type_handle(c, v->type_id);
                 if (spvc_type_get_image_dimension(t) != SpvDimBuffer)
-                    rc = fail("a sampled image that is not a texel buffer", v->name);
+                    rc = fail("an image that is not a texel buffer", v->name);
+                if (bound_types[k] == SPVC_RESOURCE_TYPE_STORAGE_IMAGE) {
+                    /* imageStore is not traced by the store walk: only read-only storage texel buffers */
+                    if (!spvc_compiler_has_decoration(c, v->id, SpvDecorationNonWritable))
+                        rc = fail("a storage texel buffer without `readonly` (imageStore is not supported)", v->name);
+                    out->image_mask |= 1u << b;
+                }
                 out->texel_mask |= 1u << b;
             }
         }
@@ -315,8 +324,9 @@ static int write_facts(const char *path, const char *module, const facts *x)
     fprintf(f, "/* Generated by tools/spv_reflect from the SPIR-V of module %s. */\n", module);
     fprintf(f, "enum {\n    t2s_spv_%s_bindings = %u,\n    t2s_spv_%s_write_mask = 0x%x,\n", module, x->bindings, module,
             x->write_mask);
-    fprintf(f, "    t2s_spv_%s_texel_mask = 0x%x,\n    t2s_spv_%s_push_bytes = %u\n};\n", module, x->texel_mask, module,
-            x->push_bytes);
+    fprintf(f, "    t2s_spv_%s_texel_mask = 0x%x,\n    t2s_spv_%s_image_mask = 0x%x,\n", module, x->texel_mask, module,
+            x->image_mask);
+    fprintf(f, "    t2s_spv_%s_push_bytes = %u\n};\n", module, x->push_bytes);
     return fclose(f) ? fail("cannot write", path) : 0;
 }
 
