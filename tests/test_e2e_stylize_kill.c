@@ -451,8 +451,10 @@ static void test_resume_on_another_device(void **state)
     size_t nb, na;
     snprintf(out, sizeof out, "%s/other_device", tmp);
     snprintf(ck, sizeof ck, "%s/checkpoint.t2s", out);
-    run_opts kill_in_base = {.fault = "base:3"};
-    assert_int_equal(run(out, &kill_in_base), 128 + SIGKILL);
+    /* killed after the first unit of work: the refusal comes before any work, and the other cases
+     * show that a resume at the same width gives the same bytes */
+    run_opts kill_early = {.fault = "structure:1"};
+    assert_int_equal(run(out, &kill_early), 128 + SIGKILL);
     assert_int_equal(t2s_read_file(ck, &before, &nb), T2S_OK);
     run_opts wide = {.vector_width = "512", .resume = 1};
     int rc = run(out, &wide);
@@ -465,7 +467,6 @@ static void test_resume_on_another_device(void **state)
     free(before), free(after);
     assert_not_finished(out, "resume at 512 bits");
     printf("resume at 512 bits: %s", strstr(err, "text2scene stylize:") ? strstr(err, "text2scene stylize:") : err);
-    resume_and_compare(out, "resumed at the width it was made at");
 }
 
 int main(void)
