@@ -453,7 +453,7 @@ static void test_resume_on_another_device(void **state)
     snprintf(ck, sizeof ck, "%s/checkpoint.t2s", out);
     /* killed after the first unit of work: the refusal comes before any work, and the other cases
      * show that a resume at the same width gives the same bytes */
-    run_opts kill_early = {.fault = "structure:1"};
+    run_opts kill_early = {.fault = "structure:1", .ckpt_seconds = "0"};
     assert_int_equal(run(out, &kill_early), 128 + SIGKILL);
     assert_int_equal(t2s_read_file(ck, &before, &nb), T2S_OK);
     run_opts wide = {.vector_width = "512", .resume = 1};
