@@ -9,6 +9,9 @@
  * over whole parts. OVERVIEW_MAD = 0.02 (5/255 on average) allows that, and stays below what a
  * wrong kernel does (a lost carry or a visibility pass giving samples to the wrong triangle
  * repaints or moves whole surfaces).
+ * In CI only the small scene runs (tools/test-swiftshader.sh runs this alone, after the whole
+ * suite, and SwiftShader took 90 s for the demo's pair): it goes through every stage and kernel
+ * the demo does, on fewer objects. T2S_TEST_SECOND_DEVICE_DEMO=1 adds the demo case.
  * Skips (77) where T2S_SECOND_ICD is unset or names no file. */
 #include <math.h>
 #include <stdio.h>
@@ -101,9 +104,10 @@ static void test_tiny_random_clip(void **state)
 
 int main(void)
 {
+    const char *demo = getenv("T2S_TEST_SECOND_DEVICE_DEMO");
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_demo_colour_only),
         cmocka_unit_test(test_tiny_random_clip),
+        cmocka_unit_test(test_demo_colour_only),
     };
-    return tu_exit(tu_run_tests(tests, setup, teardown));
+    return tu_exit(tu_run_group(NULL, tests, demo && !strcmp(demo, "1") ? 2 : 1, setup, teardown));
 }

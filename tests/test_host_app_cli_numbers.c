@@ -60,13 +60,17 @@ typedef struct numeric_option {
 } numeric_option;
 
 /* Every option parses through app_parse_u32_range / app_parse_u64, so the full list of bad
- * values goes to the first option and three of them to the others (each case starts the tool:
- * seconds under AddressSanitizer on a busy machine). */
+ * values goes to the first option and one of them, in turn, to each of the others, besides their
+ * own out-of-range values (each case starts the tool: 0.35 s of shared-library start-up, 0.65 s
+ * under AddressSanitizer). */
 static void check_options(const numeric_option *opts, int n)
 {
     for (int i = 0; i < n; i++) {
         const numeric_option *o = &opts[i];
-        for (int k = 0; k < (i == 0 ? N_BAD_WHOLE : 3); k++) expect_usage_error(o->command, o->option, bad_whole[k]);
+        if (i == 0)
+            for (int k = 0; k < N_BAD_WHOLE; k++) expect_usage_error(o->command, o->option, bad_whole[k]);
+        else
+            expect_usage_error(o->command, o->option, bad_whole[i % N_BAD_WHOLE]);
         for (int k = 0; k < 3 && o->out_of_range[k]; k++) expect_usage_error(o->command, o->option, o->out_of_range[k]);
         if (o->good) expect_parsed(o->command, o->option, o->good);
     }

@@ -6,9 +6,10 @@
 # chromium's folder):
 #   - the op tests against their C references, the rasterizer and its backward pass, the
 #     augmentation and the histogram loss, CLIP parity on a small random model (ctest, SUBSET);
-#   - test_e2e_stylize_second_device: a tiny-preset stylize of the demo, colour-only and with a tiny
-#     random CLIP, on lavapipe and on SwiftShader: final L_hist within 2 %, the overview within
-#     the mean absolute difference that test states.
+#   - test_e2e_stylize_second_device: a tiny-preset stylize of the small scene with a tiny random
+#     CLIP and displacement (every stage; T2S_TEST_SECOND_DEVICE_DEMO=1 adds the demo colour-only),
+#     on lavapipe and on SwiftShader at once: final L_hist within 2 %, the overview within the mean
+#     absolute difference that test states.
 # Left out (time: SwiftShader runs these kernels several times slower than lavapipe): the full-size
 # CLIP parity (test_nn_clip_gpu_full), the other stylize tests (kills, resume, textures, viewer,
 # batches), the LNSF tests and every *_lanes16 / *_noi64 entry (they exercise lavapipe's settings).
