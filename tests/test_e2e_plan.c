@@ -2,13 +2,17 @@
  * every stage's figures; the predicted peak of a tiny demo run is within the memory goal (20 %)
  * of what the run measures (summary.json); a heap limit below the prediction refuses the run
  * with one line and exit 1 before its output folder exists; a two-job batch is planned; the detail
- * stage and the CLIP terms have fitted rows. */
+ * stage and the CLIP terms have fitted rows; the times follow the load (other work on the CPUs). */
 #define _XOPEN_SOURCE 700
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
 
 #include <cjson/cJSON.h>
 
@@ -228,6 +232,56 @@ static void test_plan_detail_and_clip_rows(void **state)
     cJSON_Delete(colour);
 }
 
+/* Busy child processes, three per CPU, at the tool's priority; stopped by stop_spinners. */
+static int start_spinners(pid_t *pids, int max)
+{
+    long n = 3 * sysconf(_SC_NPROCESSORS_ONLN);
+    if (n > max) n = max;
+    for (long i = 0; i < n; i++) {
+        pids[i] = fork();
+        if (pids[i] == 0)
+            for (volatile unsigned long x = 0;; x++) {}
+        if (pids[i] < 0) fail_msg("fork failed");
+    }
+    const struct timespec settle = {0, 200 * 1000 * 1000};
+    nanosleep(&settle, NULL);
+    return (int)n;
+}
+
+static void stop_spinners(pid_t *pids, int n)
+{
+    for (int i = 0; i < n; i++) kill(pids[i], SIGKILL);
+    for (int i = 0; i < n; i++) waitpid(pids[i], NULL, 0);
+}
+
+/* Each plan measures the share of the CPUs a run gets now and divides the times by it (on lavapipe
+ * the device is the CPUs): with three busy processes per CPU the share falls, and the same
+ * cached calibration then predicts longer, by exactly the ratio of the shares. */
+static void test_plan_follows_the_load(void **state)
+{
+    (void)state;
+    cJSON *quiet = plan_json("");
+    const cJSON *cq = cJSON_GetObjectItemCaseSensitive(quiet, "calibration");
+    pid_t pids[128];
+    int n = start_spinners(pids, 128);
+    cJSON *busy = plan_json("");
+    stop_spinners(pids, n);
+    const cJSON *cb = cJSON_GetObjectItemCaseSensitive(busy, "calibration");
+    const double share_q = number(cq, "cpu_share"), share_b = number(cb, "cpu_share");
+    assert_true(share_q > 0 && share_q <= 1 && share_b > 0 && share_b <= 1);
+    if (!(share_b < 0.8 * share_q))
+        fail_msg("%d busy processes left the plan's share of the CPUs at %.2f (%.2f without them)", n, share_b, share_q);
+    assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(cb, "cached")));
+    assert_float_equal(number(cb, "device_seconds"), number(cq, "device_seconds"), 1e-9);
+    /* lavapipe is a CPU device: its device work slows with the load as well as the host's */
+    assert_float_equal(number(cb, "device_load"), 1 / share_b, 1e-6 / share_b);
+    assert_float_equal(number(cb, "host_load"), 1 / share_b, 1e-6 / share_b);
+    const double want = number(quiet, "seconds") * share_q / share_b, got = number(busy, "seconds");
+    assert_float_equal(got, want, 1e-6 * want);
+    cJSON_Delete(busy);
+    cJSON_Delete(quiet);
+}
+
 int main(void)
 {
     if (!tu_tool()) return tu_exit(0);
@@ -238,6 +292,7 @@ int main(void)
         cmocka_unit_test(test_heap_limit_refuses_before_any_output),
         cmocka_unit_test(test_batch_plan_two_jobs),
         cmocka_unit_test(test_plan_detail_and_clip_rows),
+        cmocka_unit_test(test_plan_follows_the_load),
     };
     int failed = tu_run_tests(tests, NULL, NULL);
     tu_rmtree(tmp);

@@ -12,13 +12,15 @@ what was measured (peak_device_bytes_by_stage, seconds per stage).
            over all runs (every subset of the terms is tried; the best non-negative one wins), for
            memory and for time; printed as the rows of plan_model.def, the calibration of this
            machine as T2S_PLAN_CALIB_REF, then each run's predicted against measured figures
-  --check: no fit: the built model's predictions (as `--plan` prints them) against the runs
+  --check: no fit: the built model's predictions (as `--plan` prints them for an idle machine:
+           times the share of the CPUs it measured) against the runs
   --hold-out RUN_DIR: the run is checked but not fitted on (its row is a prediction; marked "held out")
   --stages: also each run's seconds per stage, predicted / measured (where the model is off)
-  --clip DIR: the CLIP model the runs with CLIP used (log.jsonl records that a run had CLIP, not
-           which folder); a run with CLIP is refused without it
-The times of runs on a loaded machine carry its load: fit on runs made one after another on a
-quiet machine, or say how loaded it was (docs/plan.md)."""
+  --clip DIR: the CLIP model the runs with CLIP used, where their log.jsonl does not name it
+           (runs before the start event recorded clip_dir); a run with CLIP is refused without one
+The fit is of an idle machine: make the runs one after another on a quiet one (nothing else busy),
+and calibrate there first (`stylize ... --plan --recalibrate`): T2S_PLAN_CALIB_REF is that
+calibration (docs/plan.md)."""
 import itertools
 import json
 import os
@@ -47,7 +49,12 @@ def run_job(run_dir):
 
 def plan_of(tool, run_dir, start, clip):
     if start.get("clip") and not clip:
-        sys.exit(f"plan_fit: {run_dir}: the run had CLIP weights: name the model with --clip DIR")
+        clip = start.get("clip_dir")  # recorded by runs since log.jsonl names the folder
+        if clip and not os.path.isabs(clip):
+            clip = os.path.join(start.get("cwd") or os.getcwd(), clip)
+    if start.get("clip") and not (clip and os.path.isdir(clip)):
+        sys.exit(f"plan_fit: {run_dir}: the run had CLIP weights ({clip or 'its log does not name the folder'}): "
+                 "name the model with --clip DIR")
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as cfg:
         json.dump(start["settings"], cfg)
     try:
@@ -167,8 +174,11 @@ def main(argv):
     for rd, summary, plan in data:
         runs_here = [(i, st) for i, st in enumerate(STAGES) if plan["stages"][i]["runs"]]
         if check:
-            peak_p, sec_p = plan["peak_bytes"], plan["seconds"]
-            secs = {st: plan["stages"][i]["seconds"] for i, st in runs_here}
+            # the plan divides its times by the share of the CPUs it measured now; the runs were made
+            # on a quiet machine, so compare them with the plan's times for an idle one
+            share = plan.get("calibration", {}).get("cpu_share", 1.0)
+            peak_p, sec_p = plan["peak_bytes"], plan["seconds"] * share
+            secs = {st: plan["stages"][i]["seconds"] * share for i, st in runs_here}
         else:
             peak_p = resident(plan) + max(
                 [sum(c * m for c, m in zip(mem_rows[st], plan["stages"][i]["mem_terms"])) for i, st in runs_here] + [0])

@@ -324,17 +324,21 @@ void t2s_render_record_backward(gpu_seq *s, const t2s_viewset *vs, const t2s_ren
 
 _Static_assert(sizeof(t2s_render_material) == 48, "t2s_render_material must match Material in texture_samples.comp");
 
-t2s_status t2s_viewset_enable_textures(t2s_viewset *vs)
+/* One buffer per view group of bytes_per_sample per supersample: the optional per-sample planes
+ * (texture colour, highlight), made once. */
+static t2s_status alloc_sample_planes(t2s_viewset *vs, uint64_t bytes_per_sample, gpu_buf **planes)
 {
-    if (vs->albedo) return T2S_OK;
-    vs->albedo = calloc(vs->n_groups, sizeof(gpu_buf));
-    if (!vs->albedo) return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
+    if (*planes) return T2S_OK;
+    *planes = calloc(vs->n_groups, sizeof(gpu_buf));
+    if (!*planes) return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
     for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
         uint64_t samples = (uint64_t)group_size(vs, gi * vs->group_views) * vs->w * vs->h * vs->ss * vs->ss;
-        T2S_TRY(gpu_alloc(vs->gpu, samples * 16, &vs->albedo[gi]));
+        T2S_TRY(gpu_alloc(vs->gpu, samples * bytes_per_sample, &(*planes)[gi]));
     }
     return T2S_OK;
 }
+
+t2s_status t2s_viewset_enable_textures(t2s_viewset *vs) { return alloc_sample_planes(vs, 16, &vs->albedo); }
 
 typedef struct tex_push { uint32_t n_samples, pad0, pad1, pad2; } tex_push;
 
@@ -352,17 +356,7 @@ void t2s_render_record_textures(gpu_seq *s, t2s_viewset *vs, const t2s_render_ge
     vs->use_albedo = 1;
 }
 
-t2s_status t2s_viewset_enable_pbr(t2s_viewset *vs)
-{
-    if (vs->spec) return T2S_OK;
-    vs->spec = calloc(vs->n_groups, sizeof(gpu_buf));
-    if (!vs->spec) return t2s_fail(T2S_E_RUNTIME, "render: out of memory");
-    for (uint32_t gi = 0; gi < vs->n_groups; gi++) {
-        uint64_t samples = (uint64_t)group_size(vs, gi * vs->group_views) * vs->w * vs->h * vs->ss * vs->ss;
-        T2S_TRY(gpu_alloc(vs->gpu, samples * 4, &vs->spec[gi]));
-    }
-    return T2S_OK;
-}
+t2s_status t2s_viewset_enable_pbr(t2s_viewset *vs) { return alloc_sample_planes(vs, 4, &vs->spec); }
 
 typedef struct pbr_push {
     uint32_t sw, sh, n_view, view_base;

@@ -190,6 +190,8 @@ t2s_status t2s_stylize(const t2s_shared *shared, const t2s_job *job, t2s_job_res
         cJSON_AddStringToObject(e, "device", gpu_get_profile(c.gpu)->device_name);
         cJSON_AddBoolToObject(e, "clip", c.clip != NULL);
         cJSON_AddBoolToObject(e, "clip_fp16", c.clip && clip_gpu_fp16(c.clip->model));
+        /* which weights: what a refit of the plan (tools/plan_fit.py) or a rerun needs to name */
+        if (c.clip && shared->clip_dir) cJSON_AddStringToObject(e, "clip_dir", shared->clip_dir);
         cJSON_AddBoolToObject(e, "resume", result->resumed);
         if (result->note[0]) cJSON_AddStringToObject(e, "note", result->note);
         /* what `edit` needs to rebuild the job: relative paths are relative to cwd */

@@ -9,6 +9,7 @@
 #include "style/materials/materials.h"
 #include "style/plan/plan.h"
 #include "style/services/room.h"
+#include "style/stages/stage_base.h"
 
 typedef struct mem_row { double c[T2S_PLAN_MEM_TERMS]; } mem_row;
 typedef struct time_row { double d[T2S_PLAN_DEV_TERMS], h; } time_row;
@@ -46,12 +47,6 @@ static uint32_t structure_groups(const t2s_scene *sc, const t2s_settings *S)
  * t2s_matlib_create enumerates it: every family × variant × tint; a class scores the families that
  * suit it, about half of them: the plan does not tell the classes apart) */
 #define PLAN_LIBRARY_CANDIDATES (0.5 * T2S_MAT_FAMILIES * T2S_MAT_VARIANTS * T2S_MAT_TINTS)
-
-/* stage_base.c's object evaluations: the held-out views of object_hists (at most 8) and
- * palette_start's PALETTE_DRAWS deals scored on PALETTE_SEARCH_VIEWS views each */
-#define PLAN_BASE_HELDOUT_VIEWS 8.0
-#define PLAN_BASE_PALETTE_DRAWS 4.0
-#define PLAN_BASE_PALETTE_VIEWS 4.0
 
 void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint32_t clip_image_size, t2s_plan *p)
 {
@@ -111,10 +106,9 @@ void t2s_plan_make(gpu_ctx *g, const t2s_scene *sc, const t2s_settings *S, uint3
         const int object_terms = (clip && S->base_object_clip_weight > 0) || S->base_object_hist_weight > 0;
         const double s2 = SIZE2(S->base.size), per = S->base.views;
         const double sets = ceil((double)S->scene_poses / per), oviews = object_terms ? S->base_object_views : 0;
-        const double heldout = S->heldout_views > 0 && S->heldout_views < PLAN_BASE_HELDOUT_VIEWS ? S->heldout_views
-                                                                                                 : PLAN_BASE_HELDOUT_VIEWS;
+        const double heldout = stz_base_heldout_views(S->heldout_views);
         const double evals = !object_terms ? 0 : 2 * ceil(heldout / oviews) +
-                             (clip ? 0 : PLAN_BASE_PALETTE_DRAWS * ceil(PLAN_BASE_PALETTE_VIEWS / oviews));
+                             (clip ? 0 : STZ_BASE_PALETTE_DRAWS * ceil((double)STZ_BASE_PALETTE_SEARCH_VIEWS / oviews));
         st->m[1] = F + (object_terms ? f_obj : 0), st->m[2] = N * oviews * s2, st->m[3] = sets * per * s2;
         st->m[4] = object_terms ? N : 0; /* each object's fit: its histogram plan and loss buffers, whatever the size */
         st->t[1] = (S->base.iterations * (per + N * oviews) + N * evals * oviews) * s2;
@@ -193,7 +187,7 @@ void t2s_plan_add_times(t2s_plan *p, const t2s_plan_calib *cal)
         if (!st->runs) { st->seconds = 0; continue; }
         double d = 0;
         for (int k = 0; k < T2S_PLAN_DEV_TERMS; k++) d += time_model[i].d[k] * st->t[k];
-        st->seconds = cal->device_ratio * d + cal->host_ratio * time_model[i].h * st->h;
+        st->seconds = cal->device_load * cal->device_ratio * d + cal->host_load * cal->host_ratio * time_model[i].h * st->h;
         if (st->seconds < 0) st->seconds = 0;
         p->seconds += st->seconds;
     }
@@ -244,8 +238,13 @@ char *t2s_plan_table(const t2s_plan *p, const char *title)
         p->heap_from_setting ? "(plan.heap_mib)" : "device-local", p->max_binding_bytes / 1048576.0,
         p->heap_bytes > 0 && p->peak_bytes > p->heap_bytes ? "the run does NOT fit" : "the run fits");
     if (p->calibrated)
-        PUT("calibration: device %.3f s, host %.3f s (%.2fx, %.2fx the fitted machine)%s\n", p->calib.device_s,
+    {
+        PUT("calibration: device %.3f s, host %.3f s (%.2fx, %.2fx the fitted machine, idle)%s\n", p->calib.device_s,
             p->calib.host_s, p->calib.device_ratio, p->calib.host_ratio, p->calib.from_cache ? ", cached" : ", measured now");
+        if (p->calib.cpu_share < 0.9)
+            PUT("load: a run gets about %.0f %% of the CPUs now, and the times assume it stays so (x%.1f)\n",
+                100 * p->calib.cpu_share, p->calib.host_load);
+    }
 #undef PUT
     if (n >= cap) { /* the table is a few lines: a larger buffer always holds it */
         free(out);
@@ -292,6 +291,10 @@ char *t2s_plan_json(const t2s_plan *p)
         cJSON_AddNumberToObject(c, "host_seconds", p->calib.host_s);
         cJSON_AddNumberToObject(c, "device_ratio", p->calib.device_ratio);
         cJSON_AddNumberToObject(c, "host_ratio", p->calib.host_ratio);
+        cJSON_AddNumberToObject(c, "cpu_share", p->calib.cpu_share);
+        cJSON_AddNumberToObject(c, "calibration_cpu_share", p->calib.calib_cpu_share);
+        cJSON_AddNumberToObject(c, "device_load", p->calib.device_load);
+        cJSON_AddNumberToObject(c, "host_load", p->calib.host_load);
         cJSON_AddBoolToObject(c, "cached", p->calib.from_cache);
         cJSON_AddStringToObject(c, "file", p->calib.path);
     }

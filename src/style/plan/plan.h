@@ -9,7 +9,8 @@
  * plan.c says which); the coefficients were fitted by tools/plan_fit.py on measured runs
  * (docs/plan.md). device_s and host_s are this
  * device's calibration against the machine the model was fitted on (plan_calib.c): the seconds of
- * one fixed render set and one fixed host segmentation, divided by what they took there. */
+ * one fixed render set and one fixed host segmentation, divided by what they took there, each as on
+ * an idle machine; the times are then divided by the share of the CPUs a run gets now. */
 #ifndef T2S_STYLE_PLAN_PLAN_H
 #define T2S_STYLE_PLAN_PLAN_H
 
@@ -22,8 +23,12 @@
 #define T2S_PLAN_DEV_TERMS 5  /* t_0 = 1, t_1 .. t_4 */
 
 typedef struct t2s_plan_calib {
-    double device_s, host_s;   /* this device's calibration workloads, seconds */
+    double device_s, host_s;   /* this device's calibration workloads, seconds, as on an idle machine */
     double device_ratio, host_ratio; /* against the fitted machine's (plan_model.def) */
+    double cpu_share;          /* the share of the CPUs a run gets now, (0, 1] (measured by every plan) */
+    double calib_cpu_share;    /* the same when the calibration was measured */
+    double device_load, host_load; /* what the load now multiplies the times by: 1 / cpu_share (the
+                                      device's only on a CPU device) */
     int from_cache;
     char path[1024];           /* the cache file ("" when there is no cache folder) */
 } t2s_plan_calib;

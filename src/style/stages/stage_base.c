@@ -18,6 +18,7 @@
 #include "style/services/target_palette.h"
 #include "style/services/util.h"
 #include "style/services/views.h"
+#include "style/stages/stage_base.h"
 #include "style/stages.h"
 #include "style/stylize_internal.h"
 
@@ -50,8 +51,7 @@ static void record_term_eval(void *user, gpu_seq *s)
 /* Masked L_hist of every object alone vs the target, on its held-out views. */
 static t2s_status object_hists(stz_ctx *c, stz_palette *pal, object_term *terms, uint32_t n_terms, float *out)
 {
-    /* a few views suffice for a colour distribution, and ten objects are evaluated twice */
-    const uint32_t n = c->S->heldout_views > 0 && c->S->heldout_views < 8 ? (uint32_t)c->S->heldout_views : 8;
+    const uint32_t n = stz_base_heldout_views(c->S->heldout_views);
     for (uint32_t t = 0; t < n_terms; t++) {
         term_eval_ctx e = {pal, &terms[t]};
         float h, cl;
@@ -61,11 +61,9 @@ static t2s_status object_hists(stz_ctx *c, stz_palette *pal, object_term *terms,
     return T2S_OK;
 }
 
-enum { PALETTE_DRAWS = 4, PALETTE_SEARCH_VIEWS = 4 };
-
 /* Without CLIP, stage 2 leaves the parts grey: start them at the target's own colours. Each
- * object tries PALETTE_DRAWS seeded deals of the target palette to its parts and keeps the one
- * whose masked L_hist is lowest on the views of its first training steps (never the held-out
+ * object tries STZ_BASE_PALETTE_DRAWS seeded deals of the target palette to its parts and keeps the
+ * one whose masked L_hist is lowest on the views of its first training steps (never the held-out
  * views that summary.json reports), so an object whose first deal lands far from the target's
  * distribution (a histogram gradient does not reach far) starts from a better one. */
 static t2s_status palette_start(stz_ctx *c, stz_palette *pal, object_term *terms, uint32_t n_terms, float *init)
@@ -77,7 +75,7 @@ static t2s_status palette_start(stz_ctx *c, stz_palette *pal, object_term *terms
     for (uint32_t oi = 0; oi < n_obj; oi++) total += c->objects[oi].n_parts;
     float *cand = malloc(sizeof(float) * 3 * (total ? total : 1)), *best = malloc(sizeof(float) * n_obj);
     t2s_status s = cand && best ? T2S_OK : T2S_NOMEM("allocation");
-    const int draws = n_terms ? PALETTE_DRAWS : 1;
+    const int draws = n_terms ? STZ_BASE_PALETTE_DRAWS : 1;
     for (int d = 0; s == T2S_OK && d < draws; d++) {
         for (uint32_t oi = 0, b = 0; s == T2S_OK && oi < n_obj; b += c->objects[oi].n_parts, oi++) {
             const stz_object *so = &c->objects[oi];
@@ -93,7 +91,8 @@ static t2s_status palette_start(stz_ctx *c, stz_palette *pal, object_term *terms
         for (uint32_t t = 0, b = 0; s == T2S_OK && t < n_terms; b += c->objects[t].n_parts, t++) {
             term_eval_ctx e = {pal, &terms[t]};
             float h, cl;
-            s = stz_fit_eval_stream(&terms[t].fit, record_term_eval, &e, &terms[t].stream, 0, PALETTE_SEARCH_VIEWS, 0, &h, &cl);
+            s = stz_fit_eval_stream(&terms[t].fit, record_term_eval, &e, &terms[t].stream, 0, STZ_BASE_PALETTE_SEARCH_VIEWS, 0,
+                                    &h, &cl);
             if (s == T2S_OK && (d == 0 || h < best[t])) {
                 best[t] = h;
                 memcpy(init + 3 * b, cand + 3 * b, sizeof(float) * 3 * c->objects[t].n_parts);
