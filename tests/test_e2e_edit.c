@@ -44,6 +44,18 @@ static void write_scene(const char *path)
     tu_write_text(path, json);
 }
 
+/* 1 when dir/name contains text. */
+static int file_has(const char *dir, const char *name, const char *text)
+{
+    char path[1400], *data;
+    size_t n;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    if (t2s_read_file(path, &data, &n) != T2S_OK) fail_msg("cannot read %s", path);
+    int has = strstr(data, text) != NULL;
+    free(data);
+    return has;
+}
+
 static void edit_ok(const char *env, const char *args)
 {
     char a[4096], err[4096];
@@ -256,6 +268,20 @@ static void test_remove_duplicate_and_edit_again(void **state)
     assert_int_equal(t2s_read_file(b, &y, &ny), T2S_OK);
     assert_false(nx == ny && !memcmp(x, y, nx));
     free(x), free(y);
+
+    /* the report says nothing of devices when the edit runs where the run was made; an edit on
+     * another device (llvmpipe at 512 bits: another name and subgroup size) says so */
+    assert_false(file_has(out, "report.html", "was made on"));
+    char wide[800];
+    snprintf(wide, sizeof wide, "%s/wide", tmp);
+    snprintf(args, sizeof args, "%s --remove rug --out %s", run, wide);
+    edit_ok("LP_NATIVE_VECTOR_WIDTH=512", args);
+    if (file_has(wide, "log.jsonl", "512 bits")) {
+        if (!file_has(wide, "report.html", "was made on")) fail_msg("an edit on another device does not say so in its report");
+        assert_true(file_has(wide, "log.jsonl", "\"the run was made on "));
+    } else {
+        tu_skip_note(0, "llvmpipe ignored LP_NATIVE_VECTOR_WIDTH=512 (no AVX-512): the other-device note is not checked");
+    }
 
     /* the edited run is a finished run: edit it again */
     snprintf(again, sizeof again, "%s/again", tmp);

@@ -248,6 +248,7 @@ typedef struct edit_state {
     char tmp[1000];
     int tmp_made;
     char note[2048];         /* what the report says of this edit */
+    char run_device[320];    /* the device the run was made on, when not this one ("" otherwise) */
 } edit_state;
 
 static void edit_free(edit_state *E)
@@ -620,6 +621,16 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
                         ej->run_dir, info.clip_fp16 ? "" : "out");
     *run_clip_hash = mh;
     *had_base = t2s_ckpt_get(&c->ckpt, "base.done") != NULL;
+    /* an edit may run anywhere, but what it trains or bakes again then comes from another device,
+     * whose bytes differ for the same seed: the report says so (checkpoints without the entry are
+     * taken as this device's) */
+    const t2s_ckpt_entry *made_on = t2s_ckpt_get(&c->ckpt, "inputs.device");
+    char device[320];
+    stz_device_identity(c, device, sizeof device);
+    E->run_device[0] = 0;
+    if (made_on && (made_on->size != strlen(device) || memcmp(made_on->data, device, made_on->size)))
+        snprintf(E->run_device, sizeof E->run_device, "%.*s", (int)(made_on->size < 300 ? made_on->size : 300),
+                 (const char *)made_on->data);
 
     /* every stage restores itself and runs nothing */
     T2S_TRY(stz_stage_structure(c));
@@ -673,6 +684,11 @@ static void describe(edit_state *E, const t2s_edit_job *ej, const char *run_abs,
     }
     add(E->note, n, " Trained again: %s%s%s.", retrains ? "the restyled objects' detail stage" : "",
         retrains && ej->refit_base ? " and " : "", ej->refit_base ? "the base colours (stage 3)" : retrains ? "" : "nothing");
+    if (E->run_device[0]) {
+        char here[320];
+        stz_device_identity(&E->c, here, sizeof here);
+        add(E->note, n, " The run was made on %s; what this edit trains and bakes comes from %s.", E->run_device, here);
+    }
 }
 
 static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_clip_hash, int had_base, const char *out)
@@ -717,6 +733,12 @@ static t2s_status write_run(edit_state *E, const t2s_edit_job *ej, uint64_t run_
         t2s_runlog_event(&c->log, "start", e);
     }
     for (uint32_t i = 0; i < ej->n_edits; i++) t2s_runlog_event(&c->log, "edit", t2s_edit_to_json(&ej->edits[i]));
+    if (E->run_device[0]) {
+        char text[800];
+        snprintf(text, sizeof text, "the run was made on %s: what this edit trains and bakes comes from this device",
+                 E->run_device);
+        t2s_runlog_event(&c->log, "note", cJSON_CreateString(text));
+    }
 
     T2S_TRY(rebuild_checkpoint(E, had_base));
     snprintf(c->ckpt_path, sizeof c->ckpt_path, "%s/checkpoint.t2s", E->tmp);
