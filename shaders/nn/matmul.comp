@@ -32,6 +32,14 @@
 //!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
 //!variant cpu4vi -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
 //!variant cpu4vi16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
+//!variant cpul -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=2
+//!variant cpul_t3 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=3
+//!variant cpul_c2 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=1 -DCV=2
+//!variant cpul16 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=4
+//!variant cpul16_t6 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=6
+//!variant cpul16_c2 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=3 -DCV=2
+//!variant cpul_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DTM=2
+//!variant cpul16_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DSG_LANES=16 -DTM=4
 //!variant gpu -DGPU_TILE=1
 //!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
@@ -261,6 +269,134 @@ void main()
             [[unroll]] for (uint j = 0; j < 4; j++)
                 if (col + j < p.n) gemm_store(c_base, r, col + j, acc[i][j]);
     }
+}
+#endif
+
+#ifdef CPU_LANE
+// cpul / cpul16: a tile within llvmpipe's register budget. llvmpipe runs the invocations of a
+// subgroup as the lanes of one SIMD vector, so every float an invocation keeps is a whole vector
+// register (16 ymm at 256 bits, 32 zmm at 512): each lane owns TM rows x 4*CV columns of C, i.e.
+// 4*TM*CV accumulators (8-12 at 8 lanes, 16-24 at 16 lanes), next to the 4*CV floats of B in
+// flight. B rows come from imageLoad of rgba32f (fp16 B: rgba16f) storage texel views, which
+// llvmpipe emits inline (texelFetch is an out-of-line call that spills what is live). The rows of
+// a subgroup are the same for all its lanes, so each A element is loaded by one lane (lane l: row
+// l % TM, k = kk + l / TM) and handed to the others by subgroupShuffle with a constant index (a
+// register shuffle; subgroupBroadcast is a loop over the execution mask). k runs 4 (KSTEP) per
+// iteration, every address derived from kk (no loop-carried pointers: llvmpipe blends each one with
+// the loop mask per iteration); no shared memory, no barrier (each is a coroutine suspend).
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_shuffle : require
+#ifndef SG_LANES
+#define SG_LANES 8
+#endif
+#ifndef TM
+#define TM 2
+#endif
+#ifndef CV
+#define CV 1   // vec4 column groups per lane, 4 * SG_LANES columns apart
+#endif
+#define LSGS 4   // subgroups per workgroup, stacked along M
+#define L_ROWS (LSGS * TM)
+#define L_COLS (4 * CV * SG_LANES)
+// one A load per lane covers KQ consecutive k of the subgroup's TM rows
+#if SG_LANES >= 8 * TM
+#define KQ 8
+#elif SG_LANES >= 4 * TM
+#define KQ 4
+#elif SG_LANES >= 2 * TM
+#define KQ 2
+#else
+#define KQ 1
+#endif
+#define KSTEP (KQ > 4 ? KQ : 4)
+#define NA (KSTEP / KQ)
+// B of at most this many floats stays in a core's L2 cache whatever the workgroup order
+#define L2_FLOATS (128u * 1024u)
+layout(local_size_x = SG_LANES * LSGS) in;
+
+void main()
+{
+    uint z = gl_WorkGroupID.z;
+    uint a_base = gemm_base(p.a_off, p.a_so, p.a_si, z);
+    uint b_base = gemm_base(p.b_off, p.b_so, p.b_si, z);
+    uint c_base = gemm_base(p.c_off, p.c_so, p.c_si, z);
+    // llvmpipe's threads take workgroups in x-major order; where B outgrows L2, consecutive
+    // workgroups walk down M over one column strip (its B stays cached, A rows are few)
+    uint wx = gl_WorkGroupID.x, wy = gl_WorkGroupID.y;
+    if (p.k * p.n > L2_FLOATS) {
+        uint lin = wy * gl_NumWorkGroups.x + wx;
+        wy = lin % gl_NumWorkGroups.y;
+        wx = lin / gl_NumWorkGroups.y;
+    }
+    uint lane = gl_SubgroupInvocationID;
+    uint row0 = wy * L_ROWS + gl_SubgroupID * TM;
+    uint col0 = wx * L_COLS + lane * 4;   // column group c: col0 + 4 * SG_LANES * c
+    // this lane's A element: row slot lane % TM, k offset lane / TM (spare lanes repeat the last)
+    uint a_row = min(row0 + lane % TM, p.m - 1), a_q = min(lane / TM, KQ - 1u);
+    uint a_lane = a_base + (TRANS_A != 0 ? a_q * p.a_ld + a_row : a_row * p.a_ld + a_q);
+    uint a_kstep = TRANS_A != 0 ? p.a_ld : 1;
+    // B: non-trans: row 0 of the group's 4 columns (rows b_rs apart; n is a multiple of 4, so a
+    // group that starts inside N ends inside it); trans: the 4 rows of Bᵀ
+    uint b_rs = B_SLAB != 0 ? 32 : p.b_ld;
+    uint b_vi[CV];
+    uint bt_rows[CV * 4];
+    [[unroll]] for (uint c = 0; c < CV; c++) {
+        uint cg = min(col0 + 4 * SG_LANES * c, p.n - 1);
+        b_vi[c] = b_base + (B_SLAB != 0 ? slab_index(0, cg) : cg);
+        [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[4 * c + j] = b_base + min(cg + j, p.n - 1) * b_rs;
+    }
+    // trans B: offset of k = kk (a multiple of 4) in a row of Bᵀ
+#define LBT_K(kk) (B_SLAB != 0 ? ((kk) >> 5) * p.b_ld + ((kk) & 31) : (kk))
+    vec4 acc[TM * CV];   // acc[c * TM + i]: row row0 + i, column group c
+    [[unroll]] for (uint i = 0; i < TM * CV; i++) acc[i] = vec4(0.0);
+    uint kmain = p.k / KSTEP * KSTEP;
+    for (uint kk = 0; kk < kmain; kk += KSTEP) {
+        float av[NA];   // av[t] on lane s * TM + i: A(row0 + i, kk + t * KQ + s)
+        [[unroll]] for (uint t = 0; t < NA; t++) av[t] = A_AT(a_lane + (kk + t * KQ) * a_kstep);
+        [[unroll]] for (uint kb = 0; kb < KSTEP; kb += 4) {
+            if (TRANS_B != 0) {
+                [[unroll]] for (uint c = 0; c < CV; c++) {
+                    uint bk = LBT_K(kk + kb);
+                    vec4 t0 = B4(bt_rows[4 * c] + bk), t1 = B4(bt_rows[4 * c + 1] + bk);
+                    vec4 t2 = B4(bt_rows[4 * c + 2] + bk), t3 = B4(bt_rows[4 * c + 3] + bk);
+                    vec4 b[4] = {vec4(t0.x, t1.x, t2.x, t3.x), vec4(t0.y, t1.y, t2.y, t3.y),
+                                 vec4(t0.z, t1.z, t2.z, t3.z), vec4(t0.w, t1.w, t2.w, t3.w)};
+                    [[unroll]] for (uint q = 0; q < 4; q++)
+                        [[unroll]] for (uint i = 0; i < TM; i++) {
+                            uint j = kb + q;
+                            float a = subgroupShuffle(av[j / KQ], (j % KQ) * TM + i);
+                            acc[c * TM + i] = fma(vec4(a), b[q], acc[c * TM + i]);
+                        }
+                }
+            } else {
+                [[unroll]] for (uint q = 0; q < 4; q++) {
+                    uint j = kb + q;
+                    vec4 b[CV];
+                    [[unroll]] for (uint c = 0; c < CV; c++) b[c] = B4(b_vi[c] + (kk + j) * b_rs);
+                    [[unroll]] for (uint i = 0; i < TM; i++) {
+                        float a = subgroupShuffle(av[j / KQ], (j % KQ) * TM + i);
+                        [[unroll]] for (uint c = 0; c < CV; c++) acc[c * TM + i] = fma(vec4(a), b[c], acc[c * TM + i]);
+                    }
+                }
+            }
+        }
+    }
+    for (uint kk = kmain; kk < p.k; kk++) {   // K tail: element loads
+        [[unroll]] for (uint c = 0; c < CV; c++) {
+            uint cg = col0 + 4 * SG_LANES * c;
+            vec4 bk;
+            [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = B_AT(b_base + b_index(kk, min(cg + j, p.n - 1)));
+            [[unroll]] for (uint i = 0; i < TM; i++)
+                acc[c * TM + i] = fma(vec4(A_AT(a_base + a_index(min(row0 + i, p.m - 1), kk))), bk, acc[c * TM + i]);
+        }
+    }
+    [[unroll]] for (uint c = 0; c < CV; c++)
+        [[unroll]] for (uint i = 0; i < TM; i++) {
+            uint r = row0 + i, cg = col0 + 4 * SG_LANES * c;
+            if (r < p.m)
+                [[unroll]] for (uint j = 0; j < 4; j++)
+                    if (cg + j < p.n) gemm_store(c_base, r, cg + j, acc[c * TM + i][j]);
+        }
 }
 #endif
 

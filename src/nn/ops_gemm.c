@@ -2,6 +2,8 @@
  * the device profile; transposes, activation, bias and accumulation are specialisation constants so
  * each combination is its own branch-free pipeline. */
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "nn/ops.h"
 #include "nn/ops_internal.h"
@@ -86,7 +88,7 @@ static int vec4_ok(const nn_gemm_desc *d, int ta, int tb)
 
 /* The texel-buffer kernels bind A and B as texel views: offsets aligned to the texel alignment,
  * ranges whole texels (4 or 16 bytes of floats, 2 or 8 of halves). */
-static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_floats)
+static int texel_ranges_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_floats)
 {
     const nn_tensor *t[2] = {d->a.t, d->b.t};
     for (int i = 0; i < 2; i++) {
@@ -95,7 +97,45 @@ static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t tex
             t[i]->buf.size / texel_bytes > prof->max_texel_elements)
             return 0;
     }
-    return t[1]->dtype == NN_F32 || prof->texel_f16;
+    return 1;
+}
+
+static int texel_ok(const gpu_profile *prof, const nn_gemm_desc *d, uint32_t texel_floats)
+{
+    return texel_ranges_ok(prof, d, texel_floats) && (d->b.t->dtype == NN_F32 || prof->texel_f16);
+}
+
+/* The lane tile (cpul) reads A and B through rgba32f storage texel views (fp16 B: rgba16f). It
+ * loads B as vec4s along N (along K where B is transposed), so B's row starts must be multiples
+ * of 4 elements, and N too where B is not transposed; A is read element by element (any layout). */
+static int lane_ok(const gpu_profile *prof, const nn_gemm_desc *d, int tb)
+{
+    const nn_gemm_operand *b = &d->b;
+    if (!prof->image_texels || (b->t->dtype == NN_F16 && !prof->image_texel_f16)) return 0;
+    if ((b->t->off | b->ld | b->stride_outer | b->stride_inner) & 3) return 0;
+    if (!tb && (d->n & 3)) return 0;
+    return texel_ranges_ok(prof, d, 4);
+}
+
+/* T2S_MATMUL_KERNEL=<variant> (cpu, cpu4t, cpu4v, cpu4v5, cpu4vi, cpul, gpu; "auto" or unset: the
+ * profile's pick) forces a kernel for the whole process, as nn_gemm_force_op does (which wins
+ * where set); a shape the kernel cannot take falls back as a forced one does. Read once. */
+static int env_force_op(void)
+{
+    static int cached = -2;
+    if (cached != -2) return cached;
+    static const struct { const char *name; gpu_op op; } kernels[] = {
+        {"cpu", GPU_OP_nn_matmul_cpu},       {"cpu4t", GPU_OP_nn_matmul_cpu4t},   {"cpu4v", GPU_OP_nn_matmul_cpu4v},
+        {"cpu4v5", GPU_OP_nn_matmul_cpu4v5}, {"cpu4vi", GPU_OP_nn_matmul_cpu4vi}, {"cpul", GPU_OP_nn_matmul_cpul},
+        {"gpu", GPU_OP_nn_matmul_gpu},
+    };
+    const char *e = getenv("T2S_MATMUL_KERNEL");
+    cached = -1;
+    if (!e || !*e || !strcmp(e, "auto")) return cached;
+    for (size_t i = 0; i < sizeof kernels / sizeof kernels[0]; i++)
+        if (!strcmp(e, kernels[i].name)) cached = (int)kernels[i].op;
+    GPU_ASSERT(cached >= 0, "T2S_MATMUL_KERNEL=%s: not one of cpu, cpu4t, cpu4v, cpu4v5, cpu4vi, cpul, gpu, auto", e);
+    return cached;
 }
 
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
@@ -121,10 +161,12 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     uint32_t spec[6] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL,
                         (uint32_t)(d->b.t->slab32 != 0)};
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
-    /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
-     * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. */
+    /* CPU devices: the lane tile where B's rows are vec4-aligned, else the vec4 texel kernel where
+     * rows are vec4-aligned, else the scalar-texel one (any ld/offset, e.g. the [T][T] attention
+     * scores with T = 50), else the plain one. */
     uint32_t lanes = cpu_tile_lanes(prof);
     int sub8 = lanes == 8;
+    int lane = lanes && lane_ok(prof, d, tb);
     int v4 = lanes && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = lanes && texel_ok(prof, d, 1);
     /* cpu4v5's 80-row workgroups where cpu4v's 64-row ones leave more than 3% of the rows idle and
      * 80 leave fewer: M = 400 (CLIP at batch 8) is 5 x 80 but 7 x 64 (12% idle; measured 10-22%
@@ -136,11 +178,18 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
+    if (env_force_op() >= 0) op = (gpu_op)env_force_op();
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
     /* the 16-lane builds are picked below by the device's subgroup size */
     if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
     if (op == GPU_OP_nn_matmul_cpu4vi16) op = GPU_OP_nn_matmul_cpu4vi;
+    if (op == GPU_OP_nn_matmul_cpul16) op = GPU_OP_nn_matmul_cpul;
+    /* tile-shape trials (forced only): built for one subgroup size each */
+    int trial8 = op == GPU_OP_nn_matmul_cpul_t3 || op == GPU_OP_nn_matmul_cpul_c2;
+    int trial16 = op == GPU_OP_nn_matmul_cpul16_t6 || op == GPU_OP_nn_matmul_cpul16_c2;
+    if ((trial8 && !(lane && lanes == 8)) || (trial16 && !(lane && lanes == 16))) op = GPU_OP_nn_matmul_cpul;
+    if (op == GPU_OP_nn_matmul_cpul && !lane) op = GPU_OP_nn_matmul_cpu4v;
     /* the imageLoad tile (forced only): rgba32f storage texel views of fp32 A and B */
     if (op == GPU_OP_nn_matmul_cpu4vi && !(v4 && prof->image_texels && d->b.t->dtype == NN_F32)) op = GPU_OP_nn_matmul_cpu4v;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
@@ -150,6 +199,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v    ? GPU_OP_nn_matmul_cpu4v16
                           : op == GPU_OP_nn_matmul_cpu4t  ? GPU_OP_nn_matmul_cpu4t16
                           : op == GPU_OP_nn_matmul_cpu4vi ? GPU_OP_nn_matmul_cpu4vi16
+                          : op == GPU_OP_nn_matmul_cpul   ? GPU_OP_nn_matmul_cpul16
                                                           : op;
     if (d->b.t->dtype == NN_F16) {
         /* fp16 weights: the texel kernels read them as they are (the range is tagged
@@ -158,6 +208,8 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
         GPU_ASSERT(nn_gemm_f16_supported(prof), "gemm: fp16 B, but the device has neither fp16 texel buffers "
                                                 "nor 16-bit storage");
         GPU_ASSERT(d->b.t->buf.elem == GPU_ELEM_F16, "gemm: fp16 B whose range is not tagged GPU_ELEM_F16");
+        if (op == GPU_OP_nn_matmul_cpul) op = GPU_OP_nn_matmul_cpul_h; /* rgba16f views */
+        if (op == GPU_OP_nn_matmul_cpul16) op = GPU_OP_nn_matmul_cpul16_h;
         if (!gpu_op_get(op)->texel_mask) op = GPU_OP_nn_matmul_gpu_h;
         GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
     }
