@@ -10,6 +10,9 @@ layout(constant_id = 4) const uint HAS_BIAS = 0;
 // B stored in 32-column slabs (nn_tensor_from_host_slab): element (r, c) of the stored matrix
 // (N x K when TRANS_B, else K x N) at (c / 32) * b_ld + r * 32 + c % 32; b_ld is the slab stride
 layout(constant_id = 5) const uint B_SLAB = 0;
+// A not transposed, its base, row stride and batch strides multiples of 4 (the lane tile's vec4
+// loads of A along k; the other variants ignore it)
+layout(constant_id = 6) const uint A_VEC4 = 0;
 
 #if defined(IMAGE_TEXELS)
 // A and B as read-only storage texel buffers of vec4 (R32G32B32A32_SFLOAT views; fp16 B: the

@@ -20,6 +20,7 @@
 // cpu4vi / cpu4vi16: cpu4v / cpu4v16 reading through imageLoad of rgba32f storage texel views,
 //   which llvmpipe 22.3 emits inline (lp_build_img_op_soa) where texelFetch is an out-of-line call
 //   that spills every live register.
+// cpul / cpul16: the lane tile, 24 accumulators per lane (CPU_LANE below); forced only.
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
 //   they replace there; CLIP fwd+bwd 0-12% faster than the 8-lane tiles at 256 bits side by side,
@@ -32,14 +33,10 @@
 //!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
 //!variant cpu4vi -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
 //!variant cpu4vi16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
-//!variant cpul -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=2
-//!variant cpul_t3 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=3
-//!variant cpul_c2 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=1 -DCV=2
-//!variant cpul16 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=4
-//!variant cpul16_t6 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=6
-//!variant cpul16_c2 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=3 -DCV=2
-//!variant cpul_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DTM=2
-//!variant cpul16_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DSG_LANES=16 -DTM=4
+//!variant cpul -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=6 -DKU=2
+//!variant cpul16 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=6 -DKU=2
+//!variant cpul_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DTM=6 -DKU=2
+//!variant cpul16_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DSG_LANES=16 -DTM=6 -DKU=2
 //!variant gpu -DGPU_TILE=1
 //!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
@@ -273,17 +270,18 @@ void main()
 #endif
 
 #ifdef CPU_LANE
-// cpul / cpul16: a tile within llvmpipe's register budget. llvmpipe runs the invocations of a
-// subgroup as the lanes of one SIMD vector, so every float an invocation keeps is a whole vector
-// register (16 ymm at 256 bits, 32 zmm at 512): each lane owns TM rows x 4*CV columns of C, i.e.
-// 4*TM*CV accumulators (8-12 at 8 lanes, 16-24 at 16 lanes), next to the 4*CV floats of B in
-// flight. B rows come from imageLoad of rgba32f (fp16 B: rgba16f) storage texel views, which
-// llvmpipe emits inline (texelFetch is an out-of-line call that spills what is live). The rows of
-// a subgroup are the same for all its lanes, so each A element is loaded by one lane (lane l: row
-// l % TM, k = kk + l / TM) and handed to the others by subgroupShuffle with a constant index (a
-// register shuffle; subgroupBroadcast is a loop over the execution mask). k runs 4 (KSTEP) per
-// iteration, every address derived from kk (no loop-carried pointers: llvmpipe blends each one with
-// the loop mask per iteration); no shared memory, no barrier (each is a coroutine suspend).
+// cpul / cpul16 (fp16 B: cpul_h / cpul16_h): a tile within llvmpipe's register budget. llvmpipe
+// runs the invocations of a subgroup as the lanes of one SIMD vector, so every float an invocation
+// keeps is a whole vector register: each lane owns TM rows x 4*CV columns of C, 4*TM*CV
+// accumulators next to the 4*CV floats of B in flight. TM = 6: 24 accumulators, the budget of 32
+// vector registers (AVX-512 at 16 lanes; at 8 lanes LLVM also uses ymm16-31 where the CPU has
+// AVX-512VL; on an AVX2-only CPU, 16 ymm, this spills). B rows come from imageLoad of rgba32f
+// (fp16 B: rgba16f) storage texel views, which llvmpipe emits inline (texelFetch is an out-of-line
+// call that spills what is live). The rows of a subgroup are the same for all its lanes, so each A
+// element is loaded by one lane and handed to the others by subgroupShuffle with a constant index
+// (a register shuffle; subgroupBroadcast is a loop over the execution mask). Every address derives
+// from kk (no loop-carried pointers: llvmpipe blends each one with the loop mask per iteration);
+// no shared memory, no barrier (each is a coroutine suspend). What bounds it: docs/performance.md.
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
 #ifndef SG_LANES
@@ -298,17 +296,24 @@ void main()
 #define LSGS 4   // subgroups per workgroup, stacked along M
 #define L_ROWS (LSGS * TM)
 #define L_COLS (4 * CV * SG_LANES)
-// one A load per lane covers KQ consecutive k of the subgroup's TM rows
-#if SG_LANES >= 8 * TM
+// A: lane l loads row slot l % TM of the subgroup's TM rows, FQ = SG_LANES / TM lanes per slot
+// (spare lanes repeat the last). Where A's rows are vec4-aligned and not transposed (A_VEC4), lane
+// l loads A(row, kk + 4 (l / TM) .. + 3): one load covers KSTEP = 4 FQ k; else one element
+// A(row, kk + l / TM) per load, KQ (FQ rounded down to a power of 2) k per load.
+#define FQ (SG_LANES / TM)
+#ifndef KU
+#define KU 1   // A loads per loop iteration
+#endif
+#define KSTEP (4 * FQ * KU)
+#if FQ >= 8
 #define KQ 8
-#elif SG_LANES >= 4 * TM
+#elif FQ >= 4
 #define KQ 4
-#elif SG_LANES >= 2 * TM
+#elif FQ >= 2
 #define KQ 2
 #else
 #define KQ 1
 #endif
-#define KSTEP (KQ > 4 ? KQ : 4)
 #define NA (KSTEP / KQ)
 // B of at most this many floats stays in a core's L2 cache whatever the workgroup order
 #define L2_FLOATS (128u * 1024u)
@@ -331,9 +336,11 @@ void main()
     uint lane = gl_SubgroupInvocationID;
     uint row0 = wy * L_ROWS + gl_SubgroupID * TM;
     uint col0 = wx * L_COLS + lane * 4;   // column group c: col0 + 4 * SG_LANES * c
-    // this lane's A element: row slot lane % TM, k offset lane / TM (spare lanes repeat the last)
-    uint a_row = min(row0 + lane % TM, p.m - 1), a_q = min(lane / TM, KQ - 1u);
-    uint a_lane = a_base + (TRANS_A != 0 ? a_q * p.a_ld + a_row : a_row * p.a_ld + a_q);
+    // this lane's A load: row slot lane % TM; k offset 4 (lane / TM) (A_VEC4) or lane / TM
+    uint a_row = min(row0 + lane % TM, p.m - 1);
+    uint a_lane = A_VEC4 != 0 ? a_base + a_row * p.a_ld + 4 * min(lane / TM, FQ - 1u)
+                              : a_base + (TRANS_A != 0 ? min(lane / TM, KQ - 1u) * p.a_ld + a_row
+                                                       : a_row * p.a_ld + min(lane / TM, KQ - 1u));
     uint a_kstep = TRANS_A != 0 ? p.a_ld : 1;
     // B: non-trans: row 0 of the group's 4 columns (rows b_rs apart; n is a multiple of 4, so a
     // group that starts inside N ends inside it); trans: the 4 rows of Bᵀ
@@ -351,8 +358,13 @@ void main()
     [[unroll]] for (uint i = 0; i < TM * CV; i++) acc[i] = vec4(0.0);
     uint kmain = p.k / KSTEP * KSTEP;
     for (uint kk = 0; kk < kmain; kk += KSTEP) {
+        // A(row0 + i, kk + j) for every lane: from the lane that loaded it, by a constant-index shuffle
+        vec4 av4[KU];   // av4[t] on lane s * TM + i: A(row0 + i, kk + 4 (t FQ + s) .. + 3)
         float av[NA];   // av[t] on lane s * TM + i: A(row0 + i, kk + t * KQ + s)
-        [[unroll]] for (uint t = 0; t < NA; t++) av[t] = A_AT(a_lane + (kk + t * KQ) * a_kstep);
+        if (A_VEC4 != 0) [[unroll]] for (uint t = 0; t < KU; t++) av4[t] = A4(a_lane + kk + 4 * FQ * t);
+        else [[unroll]] for (uint t = 0; t < NA; t++) av[t] = A_AT(a_lane + (kk + t * KQ) * a_kstep);
+#define A_OF(i, j) (A_VEC4 != 0 ? subgroupShuffle(av4[(j) / (4 * FQ)][(j) & 3], (((j) % (4 * FQ)) >> 2) * TM + (i)) \
+                                : subgroupShuffle(av[(j) / KQ], ((j) % KQ) * TM + (i)))
         [[unroll]] for (uint kb = 0; kb < KSTEP; kb += 4) {
             if (TRANS_B != 0) {
                 [[unroll]] for (uint c = 0; c < CV; c++) {
@@ -363,8 +375,7 @@ void main()
                                  vec4(t0.z, t1.z, t2.z, t3.z), vec4(t0.w, t1.w, t2.w, t3.w)};
                     [[unroll]] for (uint q = 0; q < 4; q++)
                         [[unroll]] for (uint i = 0; i < TM; i++) {
-                            uint j = kb + q;
-                            float a = subgroupShuffle(av[j / KQ], (j % KQ) * TM + i);
+                            float a = A_OF(i, kb + q);
                             acc[c * TM + i] = fma(vec4(a), b[q], acc[c * TM + i]);
                         }
                 }
@@ -374,7 +385,7 @@ void main()
                     vec4 b[CV];
                     [[unroll]] for (uint c = 0; c < CV; c++) b[c] = B4(b_vi[c] + (kk + j) * b_rs);
                     [[unroll]] for (uint i = 0; i < TM; i++) {
-                        float a = subgroupShuffle(av[j / KQ], (j % KQ) * TM + i);
+                        float a = A_OF(i, j);
                         [[unroll]] for (uint c = 0; c < CV; c++) acc[c * TM + i] = fma(vec4(a), b[c], acc[c * TM + i]);
                     }
                 }

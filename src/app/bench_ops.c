@@ -160,14 +160,11 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     if (time_interleaved(b, s, ha, hb, hc, sh, m, n, k, &gpu_sp, &blas_sp, &ratio_sp, &gpu_cpu, &blas_cpu)) return 1;
     double gpu_ms = gpu_sp.median;
     if (getenv("T2S_BENCH_VARIANTS")) { /* developer: the listed matmul kernels side by side, interleaved */
-        const char *names[] = {"cpu", "cpu4t", "cpu4v", "gpu", "cpu4v5", "cpu4vi", "cpul", "cpul_t3", "cpul_c2",
-                               "cpul16_t6", "cpul16_c2"};
-        gpu_op ops[] = {GPU_OP_nn_matmul_cpu,    GPU_OP_nn_matmul_cpu4t,   GPU_OP_nn_matmul_cpu4v,
-                        GPU_OP_nn_matmul_gpu,    GPU_OP_nn_matmul_cpu4v5,  GPU_OP_nn_matmul_cpu4vi,
-                        GPU_OP_nn_matmul_cpul,   GPU_OP_nn_matmul_cpul_t3, GPU_OP_nn_matmul_cpul_c2,
-                        GPU_OP_nn_matmul_cpul16_t6, GPU_OP_nn_matmul_cpul16_c2};
+        const char *names[] = {"cpu", "cpu4t", "cpu4v", "gpu", "cpu4v5", "cpu4vi", "cpul"};
+        gpu_op ops[] = {GPU_OP_nn_matmul_cpu,   GPU_OP_nn_matmul_cpu4t,  GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu,
+                        GPU_OP_nn_matmul_cpu4v5, GPU_OP_nn_matmul_cpu4vi, GPU_OP_nn_matmul_cpul};
         enum { NV = sizeof ops / sizeof ops[0], ROUNDS = 3 };
-        char list[256]; /* a comma-separated list of whole names */
+        char list[128]; /* a comma-separated list of whole names */
         snprintf(list, sizeof list, ",%s,", getenv("T2S_BENCH_VARIANTS"));
         /* T2S_BENCH_SLAB=1: B in 32-column slabs, as the CLIP weights */
         nn_tensor tbv = tb;

@@ -158,8 +158,11 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                     d->b.t->off, d->b.ld, d->b.stride_outer, d->b.stride_inner,
                     d->c.t->off, d->c.ld, d->c.stride_outer, d->c.stride_inner,
                     d->bias ? d->bias->off : 0, d->alpha};
-    uint32_t spec[6] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL,
-                        (uint32_t)(d->b.t->slab32 != 0)};
+    /* A_VEC4 (the lane tile): A not transposed, vec4-aligned rows */
+    const nn_gemm_operand *oa = &d->a;
+    uint32_t a_vec4 = !ta && !((oa->t->off | oa->ld | oa->stride_outer | oa->stride_inner) & 3);
+    uint32_t spec[7] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL,
+                        (uint32_t)(d->b.t->slab32 != 0), a_vec4};
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
     /* CPU devices: the lane tile where B's rows are vec4-aligned, else the vec4 texel kernel where
      * rows are vec4-aligned, else the scalar-texel one (any ld/offset, e.g. the [T][T] attention
@@ -185,10 +188,6 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
     if (op == GPU_OP_nn_matmul_cpu4vi16) op = GPU_OP_nn_matmul_cpu4vi;
     if (op == GPU_OP_nn_matmul_cpul16) op = GPU_OP_nn_matmul_cpul;
-    /* tile-shape trials (forced only): built for one subgroup size each */
-    int trial8 = op == GPU_OP_nn_matmul_cpul_t3 || op == GPU_OP_nn_matmul_cpul_c2;
-    int trial16 = op == GPU_OP_nn_matmul_cpul16_t6 || op == GPU_OP_nn_matmul_cpul16_c2;
-    if ((trial8 && !(lane && lanes == 8)) || (trial16 && !(lane && lanes == 16))) op = GPU_OP_nn_matmul_cpul;
     if (op == GPU_OP_nn_matmul_cpul && !lane) op = GPU_OP_nn_matmul_cpu4v;
     /* the imageLoad tile (forced only): rgba32f storage texel views of fp32 A and B */
     if (op == GPU_OP_nn_matmul_cpu4vi && !(v4 && prof->image_texels && d->b.t->dtype == NN_F32)) op = GPU_OP_nn_matmul_cpu4v;
@@ -213,7 +212,11 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
         if (!gpu_op_get(op)->texel_mask) op = GPU_OP_nn_matmul_gpu_h;
         GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
     }
-    gpu_cmd_dispatch_spec(s, op, spec, 6, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
+    /* the others have no A_VEC4: one pipeline each, not two */
+    if (op != GPU_OP_nn_matmul_cpul && op != GPU_OP_nn_matmul_cpul16 && op != GPU_OP_nn_matmul_cpul_h &&
+        op != GPU_OP_nn_matmul_cpul16_h)
+        spec[6] = 0;
+    gpu_cmd_dispatch_spec(s, op, spec, 7, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
 }
 
 void nn_matmul(gpu_seq *s, const nn_tensor *a, const nn_tensor *b, const nn_tensor *bias_or_null, nn_tensor *c,
