@@ -164,9 +164,10 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     uint32_t spec[7] = {(uint32_t)ta, (uint32_t)tb, (uint32_t)d->act, (uint32_t)acc, d->bias != NULL,
                         (uint32_t)(d->b.t->slab32 != 0), a_vec4};
     gpu_buf bind[4] = {d->a.t->buf, d->b.t->buf, d->bias ? d->bias->buf : d->a.t->buf, d->c.t->buf};
-    /* CPU devices: the lane tile where B's rows are vec4-aligned, else the vec4 texel kernel where
-     * rows are vec4-aligned, else the scalar-texel one (any ld/offset, e.g. the [T][T] attention
-     * scores with T = 50), else the plain one. */
+    /* CPU devices: the vec4 texel kernel where rows are vec4-aligned, else the scalar-texel one
+     * (any ld/offset, e.g. the [T][T] attention scores with T = 50), else the plain one. The lane
+     * tile (cpul: B's rows vec4-aligned) is forced only: behind cpu4v5 / cpu4v16 at every CLIP and
+     * LNSF shape (docs/performance.md, "The lane tile"). */
     uint32_t lanes = cpu_tile_lanes(prof);
     int sub8 = lanes == 8;
     int lane = lanes && lane_ok(prof, d, tb);
