@@ -20,6 +20,7 @@
 // cpu4vi / cpu4vi16: cpu4v / cpu4v16 reading through imageLoad of rgba32f storage texel views,
 //   which llvmpipe 22.3 emits inline (lp_build_img_op_soa) where texelFetch is an out-of-line call
 //   that spills every live register.
+// cpul / cpul16: the lane tile, 24 accumulators per lane (CPU_LANE below); forced only.
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
 //   they replace there; CLIP fwd+bwd 0-12% faster than the 8-lane tiles at 256 bits side by side,
@@ -32,6 +33,10 @@
 //!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
 //!variant cpu4vi -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
 //!variant cpu4vi16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
+//!variant cpul -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=6 -DKU=2
+//!variant cpul16 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=6 -DKU=2
+//!variant cpul_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DTM=6 -DKU=2
+//!variant cpul16_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DSG_LANES=16 -DTM=6 -DKU=2
 //!variant gpu -DGPU_TILE=1
 //!variant gpu_h -DGPU_TILE=1 -DB_F16=1
 #extension GL_GOOGLE_include_directive : require
@@ -261,6 +266,148 @@ void main()
             [[unroll]] for (uint j = 0; j < 4; j++)
                 if (col + j < p.n) gemm_store(c_base, r, col + j, acc[i][j]);
     }
+}
+#endif
+
+#ifdef CPU_LANE
+// cpul / cpul16 (fp16 B: cpul_h / cpul16_h): a tile within llvmpipe's register budget. llvmpipe
+// runs the invocations of a subgroup as the lanes of one SIMD vector, so every float an invocation
+// keeps is a whole vector register: each lane owns TM rows x 4*CV columns of C, 4*TM*CV
+// accumulators next to the 4*CV floats of B in flight. TM = 6: 24 accumulators, the budget of 32
+// vector registers (AVX-512 at 16 lanes; at 8 lanes LLVM also uses ymm16-31 where the CPU has
+// AVX-512VL; on an AVX2-only CPU, 16 ymm, this spills). B rows come from imageLoad of rgba32f
+// (fp16 B: rgba16f) storage texel views, which llvmpipe emits inline (texelFetch is an out-of-line
+// call that spills what is live). The rows of a subgroup are the same for all its lanes, so each A
+// element is loaded by one lane and handed to the others by subgroupShuffle with a constant index
+// (a register shuffle; subgroupBroadcast is a loop over the execution mask). Every address derives
+// from kk (no loop-carried pointers: llvmpipe blends each one with the loop mask per iteration);
+// no shared memory, no barrier (each is a coroutine suspend). What bounds it: docs/performance.md.
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_shuffle : require
+#ifndef SG_LANES
+#define SG_LANES 8
+#endif
+#ifndef TM
+#define TM 2
+#endif
+#ifndef CV
+#define CV 1   // vec4 column groups per lane, 4 * SG_LANES columns apart
+#endif
+#define LSGS 4   // subgroups per workgroup, stacked along M
+#define L_ROWS (LSGS * TM)
+#define L_COLS (4 * CV * SG_LANES)
+// A: lane l loads row slot l % TM of the subgroup's TM rows, FQ = SG_LANES / TM lanes per slot
+// (spare lanes repeat the last). Where A's rows are vec4-aligned and not transposed (A_VEC4), lane
+// l loads A(row, kk + 4 (l / TM) .. + 3): one load covers KSTEP = 4 FQ k; else one element
+// A(row, kk + l / TM) per load, KQ (FQ rounded down to a power of 2) k per load.
+#define FQ (SG_LANES / TM)
+#ifndef KU
+#define KU 1   // A loads per loop iteration
+#endif
+#define KSTEP (4 * FQ * KU)
+#if FQ >= 8
+#define KQ 8
+#elif FQ >= 4
+#define KQ 4
+#elif FQ >= 2
+#define KQ 2
+#else
+#define KQ 1
+#endif
+#define NA (KSTEP / KQ)
+// B of at most this many floats stays in a core's L2 cache whatever the workgroup order
+#define L2_FLOATS (128u * 1024u)
+layout(local_size_x = SG_LANES * LSGS) in;
+
+void main()
+{
+    uint z = gl_WorkGroupID.z;
+    uint a_base = gemm_base(p.a_off, p.a_so, p.a_si, z);
+    uint b_base = gemm_base(p.b_off, p.b_so, p.b_si, z);
+    uint c_base = gemm_base(p.c_off, p.c_so, p.c_si, z);
+    // llvmpipe's threads take workgroups in x-major order; where B outgrows L2, consecutive
+    // workgroups walk down M over one column strip (its B stays cached, A rows are few)
+    uint wx = gl_WorkGroupID.x, wy = gl_WorkGroupID.y;
+    if (p.k * p.n > L2_FLOATS) {
+        uint lin = wy * gl_NumWorkGroups.x + wx;
+        wy = lin % gl_NumWorkGroups.y;
+        wx = lin / gl_NumWorkGroups.y;
+    }
+    uint lane = gl_SubgroupInvocationID;
+    uint row0 = wy * L_ROWS + gl_SubgroupID * TM;
+    uint col0 = wx * L_COLS + lane * 4;   // column group c: col0 + 4 * SG_LANES * c
+    // this lane's A load: row slot lane % TM; k offset 4 (lane / TM) (A_VEC4) or lane / TM
+    uint a_row = min(row0 + lane % TM, p.m - 1);
+    uint a_lane = A_VEC4 != 0 ? a_base + a_row * p.a_ld + 4 * min(lane / TM, FQ - 1u)
+                              : a_base + (TRANS_A != 0 ? min(lane / TM, KQ - 1u) * p.a_ld + a_row
+                                                       : a_row * p.a_ld + min(lane / TM, KQ - 1u));
+    uint a_kstep = TRANS_A != 0 ? p.a_ld : 1;
+    // B: non-trans: row 0 of the group's 4 columns (rows b_rs apart; n is a multiple of 4, so a
+    // group that starts inside N ends inside it); trans: the 4 rows of Bᵀ
+    uint b_rs = B_SLAB != 0 ? 32 : p.b_ld;
+    uint b_vi[CV];
+    uint bt_rows[CV * 4];
+    [[unroll]] for (uint c = 0; c < CV; c++) {
+        uint cg = min(col0 + 4 * SG_LANES * c, p.n - 1);
+        b_vi[c] = b_base + (B_SLAB != 0 ? slab_index(0, cg) : cg);
+        [[unroll]] for (uint j = 0; j < 4; j++) bt_rows[4 * c + j] = b_base + min(cg + j, p.n - 1) * b_rs;
+    }
+    // trans B: offset of k = kk (a multiple of 4) in a row of Bᵀ
+#define LBT_K(kk) (B_SLAB != 0 ? ((kk) >> 5) * p.b_ld + ((kk) & 31) : (kk))
+    vec4 acc[TM * CV];   // acc[c * TM + i]: row row0 + i, column group c
+    [[unroll]] for (uint i = 0; i < TM * CV; i++) acc[i] = vec4(0.0);
+    uint kmain = p.k / KSTEP * KSTEP;
+    for (uint kk = 0; kk < kmain; kk += KSTEP) {
+        // A(row0 + i, kk + j) for every lane: from the lane that loaded it, by a constant-index shuffle
+        vec4 av4[KU];   // av4[t] on lane s * TM + i: A(row0 + i, kk + 4 (t FQ + s) .. + 3)
+        float av[NA];   // av[t] on lane s * TM + i: A(row0 + i, kk + t * KQ + s)
+        if (A_VEC4 != 0) [[unroll]] for (uint t = 0; t < KU; t++) av4[t] = A4(a_lane + kk + 4 * FQ * t);
+        else [[unroll]] for (uint t = 0; t < NA; t++) av[t] = A_AT(a_lane + (kk + t * KQ) * a_kstep);
+#define A_OF(i, j) (A_VEC4 != 0 ? subgroupShuffle(av4[(j) / (4 * FQ)][(j) & 3], (((j) % (4 * FQ)) >> 2) * TM + (i)) \
+                                : subgroupShuffle(av[(j) / KQ], ((j) % KQ) * TM + (i)))
+        [[unroll]] for (uint kb = 0; kb < KSTEP; kb += 4) {
+            if (TRANS_B != 0) {
+                [[unroll]] for (uint c = 0; c < CV; c++) {
+                    uint bk = LBT_K(kk + kb);
+                    vec4 t0 = B4(bt_rows[4 * c] + bk), t1 = B4(bt_rows[4 * c + 1] + bk);
+                    vec4 t2 = B4(bt_rows[4 * c + 2] + bk), t3 = B4(bt_rows[4 * c + 3] + bk);
+                    vec4 b[4] = {vec4(t0.x, t1.x, t2.x, t3.x), vec4(t0.y, t1.y, t2.y, t3.y),
+                                 vec4(t0.z, t1.z, t2.z, t3.z), vec4(t0.w, t1.w, t2.w, t3.w)};
+                    [[unroll]] for (uint q = 0; q < 4; q++)
+                        [[unroll]] for (uint i = 0; i < TM; i++) {
+                            float a = A_OF(i, kb + q);
+                            acc[c * TM + i] = fma(vec4(a), b[q], acc[c * TM + i]);
+                        }
+                }
+            } else {
+                [[unroll]] for (uint q = 0; q < 4; q++) {
+                    uint j = kb + q;
+                    vec4 b[CV];
+                    [[unroll]] for (uint c = 0; c < CV; c++) b[c] = B4(b_vi[c] + (kk + j) * b_rs);
+                    [[unroll]] for (uint i = 0; i < TM; i++) {
+                        float a = A_OF(i, j);
+                        [[unroll]] for (uint c = 0; c < CV; c++) acc[c * TM + i] = fma(vec4(a), b[c], acc[c * TM + i]);
+                    }
+                }
+            }
+        }
+    }
+    for (uint kk = kmain; kk < p.k; kk++) {   // K tail: element loads
+        [[unroll]] for (uint c = 0; c < CV; c++) {
+            uint cg = col0 + 4 * SG_LANES * c;
+            vec4 bk;
+            [[unroll]] for (uint j = 0; j < 4; j++) bk[j] = B_AT(b_base + b_index(kk, min(cg + j, p.n - 1)));
+            [[unroll]] for (uint i = 0; i < TM; i++)
+                acc[c * TM + i] = fma(vec4(A_AT(a_base + a_index(min(row0 + i, p.m - 1), kk))), bk, acc[c * TM + i]);
+        }
+    }
+    [[unroll]] for (uint c = 0; c < CV; c++)
+        [[unroll]] for (uint i = 0; i < TM; i++) {
+            uint r = row0 + i, cg = col0 + 4 * SG_LANES * c;
+            if (r < p.m)
+                [[unroll]] for (uint j = 0; j < 4; j++)
+                    if (cg + j < p.n) gemm_store(c_base, r, cg + j, acc[c * TM + i][j]);
+        }
 }
 #endif
 
