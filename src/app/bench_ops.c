@@ -160,9 +160,16 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     if (time_interleaved(b, s, ha, hb, hc, sh, m, n, k, &gpu_sp, &blas_sp, &ratio_sp, &gpu_cpu, &blas_cpu)) return 1;
     double gpu_ms = gpu_sp.median;
     if (getenv("T2S_BENCH_VARIANTS")) { /* developer: the listed matmul kernels side by side, interleaved */
-        const char *names[] = {"cpu", "cpu4t", "cpu4v", "gpu", "cpu4v5", "cpu4vi", "cpul"};
-        gpu_op ops[] = {GPU_OP_nn_matmul_cpu,   GPU_OP_nn_matmul_cpu4t,  GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_gpu,
-                        GPU_OP_nn_matmul_cpu4v5, GPU_OP_nn_matmul_cpu4vi, GPU_OP_nn_matmul_cpul};
+#define NN_GEMM_KERNEL(name, op) #name,
+        const char *names[] = {
+#include "nn/gemm_kernels.def"
+        };
+#undef NN_GEMM_KERNEL
+#define NN_GEMM_KERNEL(name, op) op,
+        gpu_op ops[] = {
+#include "nn/gemm_kernels.def"
+        };
+#undef NN_GEMM_KERNEL
         enum { NV = sizeof ops / sizeof ops[0], ROUNDS = 3 };
         char list[128]; /* a comma-separated list of whole names */
         snprintf(list, sizeof list, ",%s,", getenv("T2S_BENCH_VARIANTS"));

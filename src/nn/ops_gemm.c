@@ -117,25 +117,32 @@ static int lane_ok(const gpu_profile *prof, const nn_gemm_desc *d, int tb)
     return texel_ranges_ok(prof, d, 4);
 }
 
-/* T2S_MATMUL_KERNEL=<variant> (cpu, cpu4t, cpu4v, cpu4v5, cpu4vi, cpul, gpu; "auto" or unset: the
- * profile's pick) forces a kernel for the whole process, as nn_gemm_force_op does (which wins
- * where set); a shape the kernel cannot take falls back as a forced one does. Read once. */
+/* T2S_MATMUL_KERNEL=<name of gemm_kernels.def> ("auto" or unset: the profile's pick) forces a
+ * kernel for the whole process, as nn_gemm_force_op does (which wins where set); a shape the
+ * kernel cannot take falls back as a forced one does. Read once. */
 static int env_force_op(void)
 {
     static int cached = -2;
     if (cached != -2) return cached;
-    static const struct { const char *name; gpu_op op; } kernels[] = {
-        {"cpu", GPU_OP_nn_matmul_cpu},       {"cpu4t", GPU_OP_nn_matmul_cpu4t},   {"cpu4v", GPU_OP_nn_matmul_cpu4v},
-        {"cpu4v5", GPU_OP_nn_matmul_cpu4v5}, {"cpu4vi", GPU_OP_nn_matmul_cpu4vi}, {"cpul", GPU_OP_nn_matmul_cpul},
-        {"gpu", GPU_OP_nn_matmul_gpu},
-    };
     const char *e = getenv("T2S_MATMUL_KERNEL");
     cached = -1;
     if (!e || !*e || !strcmp(e, "auto")) return cached;
-    for (size_t i = 0; i < sizeof kernels / sizeof kernels[0]; i++)
-        if (!strcmp(e, kernels[i].name)) cached = (int)kernels[i].op;
-    GPU_ASSERT(cached >= 0, "T2S_MATMUL_KERNEL=%s: not one of cpu, cpu4t, cpu4v, cpu4v5, cpu4vi, cpul, gpu, auto", e);
+#define NN_GEMM_KERNEL(name, op) if (!strcmp(e, #name)) cached = (int)(op);
+#include "nn/gemm_kernels.def"
+#undef NN_GEMM_KERNEL
+#define NN_GEMM_KERNEL(name, op) " " #name
+    static const char known[] =
+#include "nn/gemm_kernels.def"
+        ;
+#undef NN_GEMM_KERNEL
+    GPU_ASSERT(cached >= 0, "T2S_MATMUL_KERNEL=%s: not auto nor one of%s", e, known);
     return cached;
+}
+
+static int is_lane_tile(gpu_op op)
+{
+    return op == GPU_OP_nn_matmul_cpul || op == GPU_OP_nn_matmul_cpul16 || op == GPU_OP_nn_matmul_cpul_h ||
+           op == GPU_OP_nn_matmul_cpul16_h;
 }
 
 void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
@@ -182,7 +189,8 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
-    if (env_force_op() >= 0) op = (gpu_op)env_force_op();
+    const int env_op = env_force_op();
+    if (env_op >= 0) op = (gpu_op)env_op;
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
     /* the 16-lane builds are picked below by the device's subgroup size */
     if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
@@ -213,10 +221,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
         if (!gpu_op_get(op)->texel_mask) op = GPU_OP_nn_matmul_gpu_h;
         GPU_ASSERT(op != GPU_OP_nn_matmul_gpu_h || prof->storage16, "gemm: fp16 B of this shape needs 16-bit storage");
     }
-    /* the others have no A_VEC4: one pipeline each, not two */
-    if (op != GPU_OP_nn_matmul_cpul && op != GPU_OP_nn_matmul_cpul16 && op != GPU_OP_nn_matmul_cpul_h &&
-        op != GPU_OP_nn_matmul_cpul16_h)
-        spec[6] = 0;
+    if (!is_lane_tile(op)) spec[6] = 0; /* the others have no A_VEC4: one pipeline each, not two */
     gpu_cmd_dispatch_spec(s, op, spec, 7, bind, 4, &pc, sizeof pc, d->n, d->m, d->batch);
 }
 

@@ -624,13 +624,8 @@ static t2s_status prepare(edit_state *E, const t2s_shared *shared, const t2s_edi
     /* an edit may run anywhere, but what it trains or bakes again then comes from another device,
      * whose bytes differ for the same seed: the report says so (checkpoints without the entry are
      * taken as this device's) */
-    const t2s_ckpt_entry *made_on = t2s_ckpt_get(&c->ckpt, "inputs.device");
-    char device[320];
-    stz_device_identity(c, device, sizeof device);
-    E->run_device[0] = 0;
-    if (made_on && (made_on->size != strlen(device) || memcmp(made_on->data, device, made_on->size)))
-        snprintf(E->run_device, sizeof E->run_device, "%.*s", (int)(made_on->size < 300 ? made_on->size : 300),
-                 (const char *)made_on->data);
+    char here[320];
+    stz_ckpt_other_device(c, E->run_device, sizeof E->run_device, here, sizeof here);
 
     /* every stage restores itself and runs nothing */
     T2S_TRY(stz_stage_structure(c));

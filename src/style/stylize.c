@@ -105,15 +105,11 @@ static t2s_status load_checkpoint(stz_ctx *c)
     T2S_TRY(t2s_ckpt_get_u64(&c->ckpt, "inputs_hash", &h, c->ckpt_path));
     if (h != c->inputs_hash)
         return t2s_fail(T2S_E_INPUT, "%s: made for other inputs or settings; run without --resume to start over", c->ckpt_path);
-    /* checkpoints older than the entry carry no device: taken as they were before */
-    const t2s_ckpt_entry *made_on = t2s_ckpt_get(&c->ckpt, "inputs.device");
-    char device[320];
-    stz_device_identity(c, device, sizeof device);
-    if (made_on && (made_on->size != strlen(device) || memcmp(made_on->data, device, made_on->size)))
-        return t2s_fail(T2S_E_INPUT, "%s: made on another device (%.*s; this one: %s), where the same seed gives other "
+    char made_on[320], device[320];
+    if (stz_ckpt_other_device(c, made_on, sizeof made_on, device, sizeof device))
+        return t2s_fail(T2S_E_INPUT, "%s: made on another device (%s; this one: %s), where the same seed gives other "
                                      "bytes; resume there (llvmpipe's vector width: LP_NATIVE_VECTOR_WIDTH) or run "
-                                     "without --resume to start over", c->ckpt_path, (int)(made_on->size > 300 ? 300 : made_on->size),
-                        (const char *)made_on->data, device);
+                                     "without --resume to start over", c->ckpt_path, made_on, device);
     return T2S_OK;
 }
 

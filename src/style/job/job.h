@@ -100,6 +100,9 @@ uint64_t stz_inputs_hash(const struct stz_ctx *c, uint64_t clip_model_hash, cons
  * includes its vector width) and subgroup size. A checkpoint from another device is refused by
  * --resume (and restarted by an automatic resume): the same seed gives other bytes there. */
 void stz_device_identity(const struct stz_ctx *c, char *buf, size_t size);
+/* 1 when c->ckpt was made on another device than this one, its identity then in made_on (a
+ * checkpoint without the entry is taken as this device's: 0); here: this device's identity. */
+int stz_ckpt_other_device(const struct stz_ctx *c, char *made_on, size_t made_on_size, char *here, size_t here_size);
 uint64_t stz_clip_model_hash(struct t2s_clip_guide *clip); /* 0 for NULL */
 /* h mixed with the bytes of the file at path (with the path itself when it cannot be read). */
 uint64_t stz_hash_file(uint64_t h, const char *path);

@@ -51,6 +51,17 @@ void stz_device_identity(const stz_ctx *c, char *buf, size_t size)
     snprintf(buf, size, "%s, %u-lane subgroups", p->device_name, p->subgroup_size);
 }
 
+int stz_ckpt_other_device(const stz_ctx *c, char *made_on, size_t made_on_size, char *here, size_t here_size)
+{
+    stz_device_identity(c, here, here_size);
+    const t2s_ckpt_entry *e = t2s_ckpt_get(&c->ckpt, "inputs.device");
+    made_on[0] = 0;
+    if (!e || (e->size == strlen(here) && !memcmp(e->data, here, e->size))) return 0;
+    snprintf(made_on, made_on_size, "%.*s", (int)(e->size < made_on_size ? e->size : made_on_size - 1),
+             (const char *)e->data);
+    return 1;
+}
+
 t2s_status stz_validate_scene(const stz_ctx *c)
 {
     const t2s_scene *s = &c->scene;

@@ -238,9 +238,9 @@ t2s_status t2s_plan_calibrate(gpu_ctx *g, int force, t2s_plan_calib *out)
     if (!force && read_cached(out->path, &out->device_s, &out->host_s, &out->calib_cpu_share)) {
         out->from_cache = 1;
     } else {
-        double before = cpu_share();
+        /* the share just before it is the one measured above */
         T2S_TRY(measure(g, &out->device_s, &out->host_s));
-        out->calib_cpu_share = 0.5 * (before + cpu_share());
+        out->calib_cpu_share = 0.5 * (share_now + cpu_share());
         /* kept as on an idle machine; a GPU's own work does not wait for the CPUs */
         if (cpu_device) out->device_s *= out->calib_cpu_share;
         out->host_s *= out->calib_cpu_share;
