@@ -6,10 +6,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "app/bench.h"
 #include "core/clock.h"
+#include "core/cpu.h"
 #include "core/rng.h"
 #include "nn/ops.h"
 #include "nn/ops_internal.h"
@@ -85,6 +87,13 @@ static double ceiling_per_core;
 /* The device's product (s) and OpenBLAS's in alternate samples, so both see the same load: the
  * spread of each and of their ratio (tool / OpenBLAS) per round. Without OpenBLAS, the device
  * alone (blas->n = 0). */
+#ifdef T2S_HAVE_OPENBLAS
+/* OpenBLAS's workers spin for 2^28 cycles after a call (its THREAD_TIMEOUT, about 75 ms at 3.6 GHz)
+ * before they sleep: a tool sample right after one shares the cores with them (and counts their
+ * CPU time), which made the shortest shape look 2x slower. So each OpenBLAS sample ends idle. */
+static void blas_idle(void) { nanosleep(&(struct timespec){.tv_sec = 0, .tv_nsec = 150 * 1000000L}, NULL); }
+#endif
+
 static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const float *hb, float *hc, const mm_shape *sh,
                             int m, int n, int k, bench_spread *gpu, bench_spread *blas, bench_spread *ratio,
                             double *gpu_cpu_ms, double *blas_cpu_ms)
@@ -103,6 +112,7 @@ static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const flo
     const int with_blas = 1;
     cblas_sgemm(CblasRowMajor, CblasNoTrans, sh->trans_b ? CblasTrans : CblasNoTrans, m, n, k, 1.0f, ha, k, hb,
                 sh->trans_b ? k : n, 0.0f, hc, n);
+    blas_idle();
 #else
     const int with_blas = 0;
     (void)ha, (void)hb, (void)hc, (void)sh, (void)m, (void)n, (void)k;
@@ -124,6 +134,7 @@ static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const flo
         bs[r] = (t2s_now_ms() - t0) / per;
         bc[r] = (bench_cpu_ms() - c0) / per;
         rs[r] = gs[r] / bs[r];
+        blas_idle();
 #endif
     }
     *gpu = bench_spread_of(gs, rounds);
@@ -357,48 +368,88 @@ static int bench_rowops(bench_ctx *b)
     return 0;
 }
 
+/* The core's clock while it runs this thread, in GHz (0 where it cannot be measured): a chain of
+ * dependent register adds retires one per cycle on every x86-64 core (register operands, not
+ * immediates, which some renamers fold), so adds per second of this thread's CPU time is the
+ * clock, boost included, whatever else the machine runs. A virtual machine's /proc/cpuinfo gives
+ * the nominal clock instead (2.10 GHz on a Zen 5 that runs at 3.64). Best of 5 runs of 20 ms. */
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    return clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0 ? (double)ts.tv_sec + ts.tv_nsec * 1e-9 : -1;
+}
+
+static double measured_ghz(void)
+{
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    double best = 0;
+    if (thread_cpu_s() < 0) return 0;
+    for (int run = 0; run < 5; run++) {
+        unsigned long x = 0, one = 1, n = 0;
+        const double t0 = thread_cpu_s();
+        double t = 0;
+        do { /* 8 dependent adds per iteration; the loop's own counter runs beside them */
+            for (int i = 0; i < 100000; i++)
+                __asm__ volatile("add %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\t"
+                                 "add %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\tadd %1, %0"
+                                 : "+r"(x)
+                                 : "r"(one));
+            n += 800000;
+            t = thread_cpu_s() - t0;
+        } while (t < 0.02);
+        if (x != n) return 0; /* the chain did not run as written */
+        if (n / t / 1e9 > best) best = n / t / 1e9;
+    }
+    return best;
+#else
+    return 0;
+#endif
+}
+
 /* The machine's ceiling for lavapipe's arithmetic, per core: lavapipe lowers fma() to a multiply
  * and an add (lp_screen.c: lower_ffma32), each over vectors of the device's subgroup size (one
  * float per lane), so the ceiling is (vector floats, at most the core's FP datapath) x (multiply +
  * add pairs issued per cycle) x 2 flops x clock. Pairs: 2 on AMD Zen (two FP multiply and two FP
  * add pipes of their own), 1 elsewhere (mul and add share the two FMA ports). Datapath: Zen 2-4
- * 256 bits (Zen 4 splits 512-bit ops), Zen 5 and AVX-512 Intel 512. Clock: cpufreq's maximum,
- * else /proc/cpuinfo's "cpu MHz" (what a virtual machine reports: a boost clock can be higher).
- * Returns GFLOP/s per core (0 when /proc/cpuinfo is unreadable); how: the figures, and the FMA
- * peak that OpenBLAS can reach on the same core. */
+ * 256 bits (Zen 4 splits 512-bit ops), Zen 5 and AVX-512 Intel 512 (core/cpu.h). Clock: measured
+ * (measured_ghz), else cpufreq's maximum, else /proc/cpuinfo's "cpu MHz". Returns GFLOP/s per core
+ * (0 when no clock is known); how: the figures, and the FMA peak that OpenBLAS can reach on the same
+ * core. */
 static double muladd_ceiling(const gpu_profile *prof, char *how, size_t size)
 {
-    FILE *f = fopen("/proc/cpuinfo", "r");
-    if (!f) return 0;
-    char line[8192], vendor[64] = "";
-    int family = -1, avx512 = 0;
+    const t2s_cpu *cpu = t2s_cpu_get();
     double mhz = 0;
-    while (fgets(line, sizeof line, f)) {
-        char *colon = strchr(line, ':');
-        if (!colon) continue;
-        if (!strncmp(line, "vendor_id", 9) && !vendor[0]) sscanf(colon + 1, " %63s", vendor);
-        else if (!strncmp(line, "cpu family", 10) && family < 0) family = atoi(colon + 1);
-        else if (!strncmp(line, "cpu MHz", 7) && mhz == 0) mhz = atof(colon + 1);
-        else if (!strncmp(line, "flags", 5) && !avx512) avx512 = strstr(colon, " avx512f") != NULL;
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (f) {
+        char line[8192];
+        while (mhz == 0 && fgets(line, sizeof line, f)) {
+            char *colon = strchr(line, ':');
+            if (colon && !strncmp(line, "cpu MHz", 7)) mhz = atof(colon + 1);
+        }
+        fclose(f);
     }
-    fclose(f);
+    const double reported_mhz = mhz;
+    char clock_src[96] = "/proc/cpuinfo cpu MHz";
     FILE *fq = fopen("/sys/devices/system/cpu/cpu0/cpufreq/cpuinfo_max_freq", "r");
-    const char *clock_src = "/proc/cpuinfo cpu MHz";
     if (fq) {
         double khz = 0;
-        if (fscanf(fq, "%lf", &khz) == 1 && khz / 1000 > mhz) mhz = khz / 1000, clock_src = "cpufreq max";
+        if (fscanf(fq, "%lf", &khz) == 1 && khz / 1000 > mhz) mhz = khz / 1000, snprintf(clock_src, sizeof clock_src, "cpufreq max");
         fclose(fq);
     }
+    const double ghz_run = measured_ghz();
+    if (ghz_run > 0) {
+        snprintf(clock_src, sizeof clock_src, "measured: dependent adds; /proc/cpuinfo says %.2f", reported_mhz / 1000);
+        mhz = ghz_run * 1000;
+    }
     if (mhz <= 0) return 0;
-    const int amd = !strcmp(vendor, "AuthenticAMD"), zen = amd && family >= 0x17;
-    const int datapath = zen ? (family >= 0x1a ? 512 : 256) : (avx512 ? 512 : 256);
+    const int datapath = cpu->fp_datapath;
     const int width = (int)prof->subgroup_size * 32, eff = width < datapath ? width : datapath;
-    const int pairs = zen ? 2 : 1;
+    const int pairs = cpu->zen ? 2 : 1;
     const double ghz = mhz / 1000, ceiling = eff / 32.0 * pairs * 2 * ghz;
-    const double fma_peak = (avx512 ? datapath : 256) / 32.0 * 2 * 2 * ghz; /* 2 FMA pipes */
+    const double fma_peak = (cpu->avx512f ? datapath : 256) / 32.0 * 2 * 2 * ghz; /* 2 FMA pipes */
     snprintf(how, size, "per core: %d-bit vectors (%u lanes; FP datapath %d) x %d mul+add/cycle x 2 x %.2f GHz (%s; %s "
              "family 0x%x); OpenBLAS's FMA peak %.0f", width, prof->subgroup_size, datapath, pairs, ghz, clock_src,
-             vendor[0] ? vendor : "?", family, fma_peak);
+             cpu->vendor[0] ? cpu->vendor : "?", cpu->family, fma_peak);
     return ceiling;
 }
 
