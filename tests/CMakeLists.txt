@@ -13,10 +13,13 @@ set(T2S_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
 # Every GPU test runs with the layer's synchronization validation on (read/write hazards between
 # dispatches and transfers are validation errors); the *_gpuav entries use GPU-assisted
 # validation alone (shader instrumentation is costly enough without the hazard tracking).
-set(T2S_TEST_ENV_BASE "T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
+# LP_NATIVE_VECTOR_WIDTH=256: the tests' llvmpipe runs the 8-lane kernels (its own default, and the
+# tool's everywhere but on Zen 5, where the tool picks 512: gpu/vector_width.c) whatever the CPU, so
+# a test means the same on every machine; the 16-lane ones are the _lanes16 entries below.
+set(T2S_TEST_ENV_BASE "LP_NATIVE_VECTOR_WIDTH=256;T2S_VALIDATE=1;T2S_SHARED_DATA=${T2S_SHARED_DATA};T2S_BUILD_DIR=${CMAKE_BINARY_DIR};T2S_TOOL=$<TARGET_FILE:text2scene>;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;XDG_DATA_HOME=${CMAKE_BINARY_DIR}/test-data")
 set(T2S_TEST_ENV "${T2S_TEST_ENV_BASE};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
 # The CPU matmul tiles are built per subgroup size: llvmpipe runs 8 lanes at 256 bits (its
-# default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512), so the tests of the kernels that
+# default on AVX2) and 16 at 512 (LP_NATIVE_VECTOR_WIDTH=512, the tool's pick on Zen 5), so the tests of the kernels that
 # depend on it run once more at 16 lanes as NAME_lanes16 (the fixture checks that they really do).
 set(T2S_LANES16_ENV "LP_NATIVE_VECTOR_WIDTH=512;T2S_TEST_SUBGROUP=16")
 # ... and at 4 lanes (llvmpipe at 128 bits, the size SwiftShader has: the kernels built for

@@ -11,6 +11,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "core/cpu.h"
 #include "core/fs.h"
 #include "gpu/gpu.h"
 #include "testutil.h"
@@ -134,6 +135,33 @@ static void test_swiftshader_named(void **state)
     assert_non_null(strstr(out, name));
 }
 
+/* llvmpipe's vector width: where the user sets none, 512 bits on Zen 5 (AVX-512 on a 512-bit FP
+ * datapath), llvmpipe's default elsewhere; LP_NATIVE_VECTOR_WIDTH always wins. `info` says which. */
+static void test_vector_width_choice(void **state)
+{
+    (void)state;
+    static char out[32768];
+    char err[2048];
+    int rc = tu_run_tool_out("env -u LP_NATIVE_VECTOR_WIDTH T2S_VALIDATE=0", "info", out, sizeof out, err, sizeof err);
+    if (rc != 0) fail_msg("info exited %d: %s", rc, err);
+    if (!strstr(out, "* device") || !strstr(out, "llvmpipe")) {
+        tu_skip_note(0, "the chosen device is not llvmpipe: no vector width to choose");
+        return;
+    }
+    const t2s_cpu *c = t2s_cpu_get();
+    const int zen5 = c->zen && c->avx512f && c->fp_datapath >= 512;
+    const char *line = strstr(out, "vector width: ");
+    if (!line) fail_msg("info prints no vector width line on llvmpipe:\n%s", out);
+    if (zen5 && (!strstr(line, "512 bits (chosen") || !strstr(out, "512 bits)")))
+        fail_msg("Zen 5 with AVX-512, no LP_NATIVE_VECTOR_WIDTH: expected 512 bits chosen:\n%s", out);
+    if (!zen5 && (!strstr(line, "llvmpipe's default") || strstr(out, "512 bits)")))
+        fail_msg("no Zen 5: expected llvmpipe's default width:\n%s", out);
+    rc = tu_run_tool_out("LP_NATIVE_VECTOR_WIDTH=256 T2S_VALIDATE=0", "info", out, sizeof out, err, sizeof err);
+    if (rc != 0) fail_msg("info at LP_NATIVE_VECTOR_WIDTH=256 exited %d: %s", rc, err);
+    if (!strstr(out, "vector width: 256 bits (LP_NATIVE_VECTOR_WIDTH)") || !strstr(out, "256 bits)"))
+        fail_msg("LP_NATIVE_VECTOR_WIDTH=256 is not what info reports or llvmpipe runs:\n%s", out);
+}
+
 int main(void)
 {
     if (!getenv("T2S_TOOL")) { tu_skip_note(0, "T2S_TOOL not set"); return 77; }
@@ -142,6 +170,7 @@ int main(void)
         cmocka_unit_test(test_docs_carry_the_table),
         cmocka_unit_test(test_json_names_every_device),
         cmocka_unit_test(test_swiftshader_named),
+        cmocka_unit_test(test_vector_width_choice),
     };
     return tu_exit(tu_run_tests(tests, NULL, NULL));
 }

@@ -36,6 +36,7 @@
 #include <linux/capability.h>
 
 #include "core/clock.h"
+#include "core/cpu.h"
 #include "core/fs.h"
 #include "testutil.h"
 
@@ -422,29 +423,13 @@ static void test_full_disk_and_read_only(void **state)
     resume_and_compare(out, "after the full disk and the read-only folder");
 }
 
-/* 1 when /proc/cpuinfo lists AVX-512 (llvmpipe honours LP_NATIVE_VECTOR_WIDTH=512 there). */
-static int cpu_has_avx512(void)
-{
-    FILE *f = fopen("/proc/cpuinfo", "r"); /* a proc file: its size reads as 0, so line by line */
-    if (!f) return 0;
-    char line[8192];
-    int has = 0;
-    while (!has && fgets(line, sizeof line, f)) has = !strncmp(line, "flags", 5) && strstr(line, " avx512f");
-    fclose(f);
-    return has;
-}
-
-/* A checkpoint made at llvmpipe's default vector width, resumed at 512 bits: refused, unchanged. */
+/* A checkpoint made at 256 bits, resumed at 512: refused, unchanged. */
 static void test_resume_on_another_device(void **state)
 {
     (void)state;
     NEED_CLIP();
-    if (!cpu_has_avx512()) {
+    if (!t2s_cpu_get()->avx512f) {
         tu_skip_note(0, "the CPU has no AVX-512: llvmpipe has one vector width here");
-        return;
-    }
-    if (getenv("LP_NATIVE_VECTOR_WIDTH")) {
-        tu_skip_note(0, "LP_NATIVE_VECTOR_WIDTH is set for the whole test: no second width to resume at");
         return;
     }
     char out[700], err[8192], ck[800], *before, *after;
@@ -453,7 +438,7 @@ static void test_resume_on_another_device(void **state)
     snprintf(ck, sizeof ck, "%s/checkpoint.t2s", out);
     /* killed after the first unit of work: the refusal comes before any work, and the other cases
      * show that a resume at the same width gives the same bytes */
-    run_opts kill_early = {.fault = "structure:1", .ckpt_seconds = "0"};
+    run_opts kill_early = {.fault = "structure:1", .ckpt_seconds = "0", .vector_width = "256"};
     assert_int_equal(run(out, &kill_early), 128 + SIGKILL);
     assert_int_equal(t2s_read_file(ck, &before, &nb), T2S_OK);
     run_opts wide = {.vector_width = "512", .resume = 1};

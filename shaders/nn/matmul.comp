@@ -16,10 +16,12 @@
 //   Measured on lavapipe: cpu4v ~4x cpu4 at the CLIP shapes (shuffles, two row blocks, no
 //   loop-carried pointers: see below), cpu4t ~3x cpu at attention P.V.
 // cpu4v5: cpu4v with five subgroups (80 x 32 workgroups), for M where 80-row tiles leave fewer
-//   rows idle than 64-row ones (M = 400, CLIP at batch 8: 5 x 80 vs 7 x 64; 10-22% faster).
-// cpu4vi / cpu4vi16: cpu4v / cpu4v16 reading through imageLoad of rgba32f storage texel views,
-//   which llvmpipe 22.3 emits inline (lp_build_img_op_soa) where texelFetch is an out-of-line call
-//   that spills every live register.
+//   rows idle than 64-row ones (M = 400, CLIP at batch 8: 5 x 80 vs 7 x 64; 10-22% faster);
+//   cpu4v5_16: the same for 16-lane subgroups (five 16-row blocks, 80 x 64 workgroups).
+// cpu4vi / cpu4vi16 (80-row: cpu4vi5 / cpu4vi5_16): cpu4v / cpu4v16 reading through imageLoad of
+//   rgba32f storage texel views, which llvmpipe 22.3 emits inline (lp_build_img_op_soa) where
+//   texelFetch is an out-of-line call that spills every live register: the 16-lane default for
+//   fp32 B (1.1-1.3x cpu4v16 per CPU-second), level with cpu4v at 8 lanes (forced only there).
 // cpul / cpul16: the lane tile, 24 accumulators per lane (CPU_LANE below); forced only.
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
@@ -29,10 +31,13 @@
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
 //!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4 -DRB=2
 //!variant cpu4v5 -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DSGS_ROWS5=1
+//!variant cpu4v5_16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DSGS_ROWS5=1
 //!variant cpu4t16 -DCPU_VEC4=1 -DTEXEL=1 -DSG_LANES=16
 //!variant cpu4v16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16
 //!variant cpu4vi -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
 //!variant cpu4vi16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
+//!variant cpu4vi5 -DCPU_VEC4=1 -DTEXEL=4 -DRB=2 -DSGS_ROWS5=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
+//!variant cpu4vi5_16 -DCPU_VEC4=1 -DTEXEL=4 -DSG_LANES=16 -DSGS_ROWS5=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f
 //!variant cpul -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DTM=6 -DKU=2
 //!variant cpul16 -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba32f -DSG_LANES=16 -DTM=6 -DKU=2
 //!variant cpul_h -DCPU_LANE=1 -DIMAGE_TEXELS=1 -DB_FMT=rgba16f -DTM=6 -DKU=2

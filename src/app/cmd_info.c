@@ -208,6 +208,8 @@ int cmd_info(int argc, char **argv)
                p->push_descriptors ? "push (VK_KHR_push_descriptor)" : "descriptor sets (pools per sequence)",
                p->fixed_words ? "32-bit word pairs" : "int64 atomics");
         if (p->fp16_forced_off) printf("fp16: off (T2S_NO_FP16)\n");
+        /* a CPU device compiles its kernels for this CPU at this width (gpu/vector_width.c) */
+        if (!strcmp(p->device_type_name, "cpu")) printf("vector width: %s\n", gpu_choose_vector_width());
     }
     if (loc.source == APP_CLIP_NONE)
         printf("CLIP weights: none (no --clip, %s, %s absent): text guidance off; tools/get-clip.sh downloads them "

@@ -67,6 +67,7 @@ static int has_layer(const char *name)
 
 static t2s_status create_instance(gpu_ctx *ctx)
 {
+    gpu_choose_vector_width();
     VkApplicationInfo app = {.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO,
                              .pApplicationName = "text2scene",
                              .applicationVersion = 1,
@@ -398,6 +399,7 @@ uint32_t gpu_validation_messages(const gpu_ctx *ctx) { return atomic_load(&((gpu
 t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count)
 {
     *count = 0;
+    gpu_choose_vector_width();
     VkApplicationInfo app = {.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO, .apiVersion = VK_API_VERSION_1_2};
     VkInstanceCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO, .pApplicationInfo = &app};
     VkInstance inst;

@@ -109,6 +109,9 @@ typedef struct gpu_device_desc {
 } gpu_device_desc;
 t2s_status gpu_list_devices(gpu_device_desc *out, uint32_t max, uint32_t *count);
 
+/* Sets llvmpipe's vector width for this CPU where the user has not (gpu/vector_width.c); called by
+ * gpu_create and gpu_list_devices before their first instance. Returns what was chosen and why. */
+const char *gpu_choose_vector_width(void);
 t2s_status gpu_create(const gpu_options *opt, gpu_ctx **out);
 void gpu_destroy(gpu_ctx *ctx); /* prints the T2S_PROFILE table, saves the pipeline cache */
 const gpu_profile *gpu_get_profile(const gpu_ctx *ctx);

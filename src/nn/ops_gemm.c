@@ -176,19 +176,25 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
      * tile (cpul: B's rows vec4-aligned) is forced only: behind cpu4v5 / cpu4v16 at every CLIP and
      * LNSF shape (docs/performance.md, "The lane tile"). */
     uint32_t lanes = cpu_tile_lanes(prof);
-    int sub8 = lanes == 8;
     int lane = lanes && lane_ok(prof, d, tb);
     int v4 = lanes && vec4_ok(d, ta, tb) && texel_ok(prof, d, 4), t1 = lanes && texel_ok(prof, d, 1);
-    /* cpu4v5's 80-row workgroups where cpu4v's 64-row ones leave more than 3% of the rows idle and
-     * 80 leave fewer: M = 400 (CLIP at batch 8) is 5 x 80 but 7 x 64 (12% idle; measured 10-22%
-     * faster). Large M (LNSF's 60000 points) stays on cpu4v: under 0.1% idle, nothing to gain. */
+    /* cpu4v5's 80-row workgroups (8 or 16 lanes) where cpu4v's 64-row ones leave more than 3% of
+     * the rows idle and 80 leave fewer: M = 400 (CLIP at batch 8) is 5 x 80 but 7 x 64 (12% idle;
+     * measured 10-22% faster at 8 lanes). Large M (LNSF's 60000 points) stays on cpu4v: under 0.1%
+     * idle, nothing to gain. */
     uint32_t pad64 = (d->m + 63) / 64 * 64, pad80 = (d->m + 79) / 80 * 80;
-    int rows80 = sub8 && pad80 < pad64 && (uint64_t)(pad64 - d->m) * 32 > d->m;
+    int rows80 = lanes && pad80 < pad64 && (uint64_t)(pad64 - d->m) * 32 > d->m;
     gpu_op op = prof->prefer_shared_tiles ? GPU_OP_nn_matmul_gpu
                 : v4 && rows80           ? GPU_OP_nn_matmul_cpu4v5
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
+    /* 16 lanes, fp32 B: the same tiles through imageLoad (cpu4vi, cpu4vi5), 1.1-1.3x per
+     * CPU-second at every CLIP and LNSF shape, where the texelFetch calls are half the time; at 8
+     * lanes they are level, so the texelFetch tiles stay (docs/performance.md, "The vector width") */
+    const int image4 = v4 && prof->image_texels && d->b.t->dtype == NN_F32;
+    if (lanes == 16 && image4)
+        op = op == GPU_OP_nn_matmul_cpu4v5 ? GPU_OP_nn_matmul_cpu4vi5 : op == GPU_OP_nn_matmul_cpu4v ? GPU_OP_nn_matmul_cpu4vi : op;
     const int env_op = env_force_op();
     if (env_op >= 0) op = (gpu_op)env_op;
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
@@ -196,17 +202,22 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
     if (op == GPU_OP_nn_matmul_cpu4vi16) op = GPU_OP_nn_matmul_cpu4vi;
+    if (op == GPU_OP_nn_matmul_cpu4vi5_16) op = GPU_OP_nn_matmul_cpu4vi5;
+    if (op == GPU_OP_nn_matmul_cpu4v5_16) op = GPU_OP_nn_matmul_cpu4v5;
     if (op == GPU_OP_nn_matmul_cpul16) op = GPU_OP_nn_matmul_cpul;
     if (op == GPU_OP_nn_matmul_cpul && !lane) op = GPU_OP_nn_matmul_cpu4v;
-    /* the imageLoad tile (forced only): rgba32f storage texel views of fp32 A and B */
-    if (op == GPU_OP_nn_matmul_cpu4vi && !(v4 && prof->image_texels && d->b.t->dtype == NN_F32)) op = GPU_OP_nn_matmul_cpu4v;
+    /* the imageLoad tiles: rgba32f storage texel views of fp32 A and B */
+    if (op == GPU_OP_nn_matmul_cpu4vi && !image4) op = GPU_OP_nn_matmul_cpu4v;
+    if (op == GPU_OP_nn_matmul_cpu4vi5 && !image4) op = GPU_OP_nn_matmul_cpu4v5;
     /* a forced kernel the shape cannot use falls back (the tests force every variant everywhere) */
-    if (op == GPU_OP_nn_matmul_cpu4v5 && !(v4 && sub8)) op = GPU_OP_nn_matmul_cpu4v;
+    if (op == GPU_OP_nn_matmul_cpu4v5 && !v4) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
     if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v    ? GPU_OP_nn_matmul_cpu4v16
+                          : op == GPU_OP_nn_matmul_cpu4v5 ? GPU_OP_nn_matmul_cpu4v5_16
                           : op == GPU_OP_nn_matmul_cpu4t  ? GPU_OP_nn_matmul_cpu4t16
                           : op == GPU_OP_nn_matmul_cpu4vi ? GPU_OP_nn_matmul_cpu4vi16
+                          : op == GPU_OP_nn_matmul_cpu4vi5 ? GPU_OP_nn_matmul_cpu4vi5_16
                           : op == GPU_OP_nn_matmul_cpul   ? GPU_OP_nn_matmul_cpul16
                                                           : op;
     if (d->b.t->dtype == NN_F16) {

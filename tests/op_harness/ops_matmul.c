@@ -3,7 +3,7 @@
  * nn_gemm_force_op so lavapipe also checks the GPU kernel; a forced variant a shape cannot use
  * falls back as in nn_gemm), every transpose mode, odd shapes (1, 7, 33, 50, 257), bias +
  * activations, accumulation, B as fp16 and in 32-column slabs, strided batches and column views.
- * cpu4t / cpu4v / cpu4vi / cpul stand for their 16-lane builds on a 16-lane device (nn_gemm picks by subgroup
+ * cpu4t / cpu4v / cpu4v5 / cpu4vi / cpu4vi5 / cpul stand for their 16-lane builds on a 16-lane device (nn_gemm picks by subgroup
  * size; the test_nn_ops_matmul_lanes16 ctest entry runs these descriptors at 16 lanes).
  * Backward: matmul has no backward op of its own (a gradient is a matmul with other transposes);
  * the plain descriptors check dA and dB made that way, with the same variant forced, against
@@ -240,6 +240,9 @@ static const mm_param p_4v5 = {GPU_OP_nn_matmul_cpu4v5, MM_PLAIN}, p_4v5_h = {GP
 static const mm_param p_4vi = {GPU_OP_nn_matmul_cpu4vi, MM_PLAIN}, p_4vi_h = {GPU_OP_nn_matmul_cpu4vi, MM_HALF},
                       p_4vi_s = {GPU_OP_nn_matmul_cpu4vi, MM_SLAB},
                       p_4vi_sh = {GPU_OP_nn_matmul_cpu4vi, MM_SLAB | MM_HALF};
+static const mm_param p_4vi5 = {GPU_OP_nn_matmul_cpu4vi5, MM_PLAIN}, p_4vi5_h = {GPU_OP_nn_matmul_cpu4vi5, MM_HALF},
+                      p_4vi5_s = {GPU_OP_nn_matmul_cpu4vi5, MM_SLAB},
+                      p_4vi5_sh = {GPU_OP_nn_matmul_cpu4vi5, MM_SLAB | MM_HALF};
 static const mm_param p_l = {GPU_OP_nn_matmul_cpul, MM_PLAIN}, p_l_h = {GPU_OP_nn_matmul_cpul, MM_HALF},
                       p_l_s = {GPU_OP_nn_matmul_cpul, MM_SLAB}, p_l_sh = {GPU_OP_nn_matmul_cpul, MM_SLAB | MM_HALF};
 static const mm_param p_gpu = {GPU_OP_nn_matmul_gpu, MM_PLAIN}, p_gpu_h = {GPU_OP_nn_matmul_gpu, MM_HALF},
@@ -267,6 +270,7 @@ const oh_desc oh_ops_matmul[] = {
     MM_VARIANT("cpu4v", p_4v),
     MM_VARIANT("cpu4v5", p_4v5),
     MM_VARIANT("cpu4vi", p_4vi),
+    MM_VARIANT("cpu4vi5", p_4vi5),
     MM_VARIANT("cpul", p_l),
     MM_VARIANT("gpu", p_gpu),
     MM_DESC("matmul auto", mm_auto_cases, 1, p_auto),
