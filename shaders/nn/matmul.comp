@@ -21,12 +21,11 @@
 // cpu4vi / cpu4vi16 (80-row: cpu4vi5 / cpu4vi5_16): cpu4v / cpu4v16 reading through imageLoad of
 //   rgba32f storage texel views, which llvmpipe 22.3 emits inline (lp_build_img_op_soa) where
 //   texelFetch is an out-of-line call that spills every live register: the 16-lane default for
-//   fp32 B (1.1-1.3x cpu4v16 per CPU-second), level with cpu4v at 8 lanes (forced only there).
+//   fp32 B (1.14-1.36x cpu4v16 per CPU-second), level with cpu4v at 8 lanes (forced only there).
 // cpul / cpul16: the lane tile, 24 accumulators per lane (CPU_LANE below); forced only.
 // cpu4t16 / cpu4v16: the same tiles for 16-lane subgroups (llvmpipe with LP_NATIVE_VECTOR_WIDTH=512):
 //   16-row blocks, 64 x 64 per workgroup. Measured on a 2-core AVX-512 Xeon: ~45x the plain kernel
-//   they replace there; CLIP fwd+bwd 0-12% faster than the 8-lane tiles at 256 bits side by side,
-//   inside the machine's noise, so 256 stays the default.
+//   they replace there. On Zen 5 the tool runs llvmpipe at 512 bits (gpu/vector_width.c).
 //!variant cpu -DCPU_TILE=1
 //!variant cpu4t -DCPU_VEC4=1 -DTEXEL=1
 //!variant cpu4v -DCPU_VEC4=1 -DTEXEL=4 -DRB=2

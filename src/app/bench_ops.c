@@ -84,9 +84,6 @@ typedef struct mm_shape { const char *what; int m, n, k, trans_b, cold; } mm_sha
  * before the shapes. */
 static double ceiling_per_core;
 
-/* The device's product (s) and OpenBLAS's in alternate samples, so both see the same load: the
- * spread of each and of their ratio (tool / OpenBLAS) per round. Without OpenBLAS, the device
- * alone (blas->n = 0). */
 #ifdef T2S_HAVE_OPENBLAS
 /* OpenBLAS's workers spin for 2^28 cycles after a call (its THREAD_TIMEOUT, about 75 ms at 3.6 GHz)
  * before they sleep: a tool sample right after one shares the cores with them (and counts their
@@ -94,6 +91,9 @@ static double ceiling_per_core;
 static void blas_idle(void) { nanosleep(&(struct timespec){.tv_sec = 0, .tv_nsec = 150 * 1000000L}, NULL); }
 #endif
 
+/* The device's product (s) and OpenBLAS's in alternate samples, so both see the same load: the
+ * spread of each and of their ratio (tool / OpenBLAS) per round. Without OpenBLAS, the device
+ * alone (blas->n = 0). */
 static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const float *hb, float *hc, const mm_shape *sh,
                             int m, int n, int k, bench_spread *gpu, bench_spread *blas, bench_spread *ratio,
                             double *gpu_cpu_ms, double *blas_cpu_ms)
@@ -418,29 +418,26 @@ static double measured_ghz(void)
 static double muladd_ceiling(const gpu_profile *prof, char *how, size_t size)
 {
     const t2s_cpu *cpu = t2s_cpu_get();
-    double mhz = 0;
+    double reported_mhz = 0, max_khz = 0; /* what the system says: the fallbacks, and the note */
     FILE *f = fopen("/proc/cpuinfo", "r");
     if (f) {
         char line[8192];
-        while (mhz == 0 && fgets(line, sizeof line, f)) {
+        while (reported_mhz == 0 && fgets(line, sizeof line, f)) {
             char *colon = strchr(line, ':');
-            if (colon && !strncmp(line, "cpu MHz", 7)) mhz = atof(colon + 1);
+            if (colon && !strncmp(line, "cpu MHz", 7)) reported_mhz = atof(colon + 1);
         }
         fclose(f);
     }
-    const double reported_mhz = mhz;
-    char clock_src[96] = "/proc/cpuinfo cpu MHz";
     FILE *fq = fopen("/sys/devices/system/cpu/cpu0/cpufreq/cpuinfo_max_freq", "r");
     if (fq) {
-        double khz = 0;
-        if (fscanf(fq, "%lf", &khz) == 1 && khz / 1000 > mhz) mhz = khz / 1000, snprintf(clock_src, sizeof clock_src, "cpufreq max");
+        if (fscanf(fq, "%lf", &max_khz) != 1) max_khz = 0;
         fclose(fq);
     }
-    const double ghz_run = measured_ghz();
-    if (ghz_run > 0) {
-        snprintf(clock_src, sizeof clock_src, "measured: dependent adds; /proc/cpuinfo says %.2f", reported_mhz / 1000);
-        mhz = ghz_run * 1000;
-    }
+    char clock_src[96];
+    double mhz = measured_ghz() * 1000;
+    if (mhz > 0) snprintf(clock_src, sizeof clock_src, "measured: dependent adds; /proc/cpuinfo says %.2f", reported_mhz / 1000);
+    else if (max_khz / 1000 > reported_mhz) mhz = max_khz / 1000, snprintf(clock_src, sizeof clock_src, "cpufreq max");
+    else mhz = reported_mhz, snprintf(clock_src, sizeof clock_src, "/proc/cpuinfo cpu MHz");
     if (mhz <= 0) return 0;
     const int datapath = cpu->fp_datapath;
     const int width = (int)prof->subgroup_size * 32, eff = width < datapath ? width : datapath;

@@ -1,7 +1,7 @@
 /* llvmpipe's vector width, chosen for the host CPU before the process's first Vulkan instance
  * (llvmpipe reads LP_NATIVE_VECTOR_WIDTH once, when it first builds a screen). Its own default is
  * 256 bits on any AVX CPU. On Zen 5 (AVX-512 on a 512-bit FP datapath) 512 bits ran the detail
- * step at the paper preset 0.81-0.96 of the 256-bit time and the colour-only demo level
+ * step at the paper preset 0.82-0.92 of the 256-bit time and the colour-only demo level
  * (docs/performance.md, "The vector width"), so there the tool asks for 512. Where that was not
  * measured (Intel's AVX-512 cores, Zen 4's split 512-bit operations) llvmpipe keeps its default.
  * LP_NATIVE_VECTOR_WIDTH set by the user always wins. Other Vulkan drivers ignore the variable. */

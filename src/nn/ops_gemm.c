@@ -139,6 +139,22 @@ static int env_force_op(void)
     return cached;
 }
 
+/* Each CPU tile's 16-lane build: nn_gemm decides on the 8-lane name and takes the other build
+ * where the device runs 16-lane subgroups. */
+static const gpu_op lane_builds[][2] = {
+    {GPU_OP_nn_matmul_cpu4v, GPU_OP_nn_matmul_cpu4v16},     {GPU_OP_nn_matmul_cpu4v5, GPU_OP_nn_matmul_cpu4v5_16},
+    {GPU_OP_nn_matmul_cpu4t, GPU_OP_nn_matmul_cpu4t16},     {GPU_OP_nn_matmul_cpu4vi, GPU_OP_nn_matmul_cpu4vi16},
+    {GPU_OP_nn_matmul_cpu4vi5, GPU_OP_nn_matmul_cpu4vi5_16}, {GPU_OP_nn_matmul_cpul, GPU_OP_nn_matmul_cpul16},
+};
+
+/* op's 8-lane (lanes16 = 0) or 16-lane (1) build; op itself where it has none */
+static gpu_op lane_build(gpu_op op, int lanes16)
+{
+    for (size_t i = 0; i < sizeof lane_builds / sizeof lane_builds[0]; i++)
+        if (op == lane_builds[i][!lanes16]) return lane_builds[i][lanes16];
+    return op;
+}
+
 static int is_lane_tile(gpu_op op)
 {
     return op == GPU_OP_nn_matmul_cpul || op == GPU_OP_nn_matmul_cpul16 || op == GPU_OP_nn_matmul_cpul_h ||
@@ -189,7 +205,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
                 : v4                     ? GPU_OP_nn_matmul_cpu4v
                 : t1                     ? GPU_OP_nn_matmul_cpu4t
                                          : GPU_OP_nn_matmul_cpu;
-    /* 16 lanes, fp32 B: the same tiles through imageLoad (cpu4vi, cpu4vi5), 1.1-1.3x per
+    /* 16 lanes, fp32 B: the same tiles through imageLoad (cpu4vi, cpu4vi5), 1.14-1.36x per
      * CPU-second at every CLIP and LNSF shape, where the texelFetch calls are half the time; at 8
      * lanes they are level, so the texelFetch tiles stay (docs/performance.md, "The vector width") */
     const int image4 = v4 && prof->image_texels && d->b.t->dtype == NN_F32;
@@ -198,13 +214,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     const int env_op = env_force_op();
     if (env_op >= 0) op = (gpu_op)env_op;
     if (nn_gemm_force_op >= 0) op = (gpu_op)nn_gemm_force_op;
-    /* the 16-lane builds are picked below by the device's subgroup size */
-    if (op == GPU_OP_nn_matmul_cpu4v16) op = GPU_OP_nn_matmul_cpu4v;
-    if (op == GPU_OP_nn_matmul_cpu4t16) op = GPU_OP_nn_matmul_cpu4t;
-    if (op == GPU_OP_nn_matmul_cpu4vi16) op = GPU_OP_nn_matmul_cpu4vi;
-    if (op == GPU_OP_nn_matmul_cpu4vi5_16) op = GPU_OP_nn_matmul_cpu4vi5;
-    if (op == GPU_OP_nn_matmul_cpu4v5_16) op = GPU_OP_nn_matmul_cpu4v5;
-    if (op == GPU_OP_nn_matmul_cpul16) op = GPU_OP_nn_matmul_cpul;
+    op = lane_build(op, 0); /* the 16-lane builds are picked below by the device's subgroup size */
     if (op == GPU_OP_nn_matmul_cpul && !lane) op = GPU_OP_nn_matmul_cpu4v;
     /* the imageLoad tiles: rgba32f storage texel views of fp32 A and B */
     if (op == GPU_OP_nn_matmul_cpu4vi && !image4) op = GPU_OP_nn_matmul_cpu4v;
@@ -213,13 +223,7 @@ void nn_gemm(gpu_seq *s, const nn_gemm_desc *d)
     if (op == GPU_OP_nn_matmul_cpu4v5 && !v4) op = GPU_OP_nn_matmul_cpu4v;
     if (op == GPU_OP_nn_matmul_cpu4v && !v4) op = t1 ? GPU_OP_nn_matmul_cpu4t : GPU_OP_nn_matmul_cpu;
     if (op == GPU_OP_nn_matmul_cpu4t && !t1) op = GPU_OP_nn_matmul_cpu;
-    if (lanes == 16) op = op == GPU_OP_nn_matmul_cpu4v    ? GPU_OP_nn_matmul_cpu4v16
-                          : op == GPU_OP_nn_matmul_cpu4v5 ? GPU_OP_nn_matmul_cpu4v5_16
-                          : op == GPU_OP_nn_matmul_cpu4t  ? GPU_OP_nn_matmul_cpu4t16
-                          : op == GPU_OP_nn_matmul_cpu4vi ? GPU_OP_nn_matmul_cpu4vi16
-                          : op == GPU_OP_nn_matmul_cpu4vi5 ? GPU_OP_nn_matmul_cpu4vi5_16
-                          : op == GPU_OP_nn_matmul_cpul   ? GPU_OP_nn_matmul_cpul16
-                                                          : op;
+    if (lanes == 16) op = lane_build(op, 1);
     if (d->b.t->dtype == NN_F16) {
         /* fp16 weights: the texel kernels read them as they are (the range is tagged
          * GPU_ELEM_F16, so its view has R16 texels); every other kernel gives way to the
