@@ -291,6 +291,48 @@ static void test_split_workgroups_same_bits(void **st)
 }
 
 /* A binding range too small for one chunk's scratch is a runtime failure (exit 1), not bad usage. */
+/* The matmul path's forward with its kernel values formed in the tile (hist_fwd_mm) against
+ * stored ones (hist_kprep fwd + nn_gemm): the same histograms, losses and gradients to the last
+ * bit, per image and pooled, masked, a chunk tail (37 x 29), and on a 4 MiB binding (windows and
+ * sub-image passes). */
+static void test_fwd_in_tile_same_bits(void **st)
+{
+    (void)st;
+    const gpu_profile *prof = gpu_get_profile(tu_gpu);
+    if (!(prof->int64 && prof->subgroup_shuffle && prof->image_texels &&
+          (prof->subgroup_size == 8 || prof->subgroup_size == 16))) {
+        tu_skip_note(0, "hist_fwd_mm not run: needs 8- or 16-lane subgroups with shuffles and rgba32f storage texel views");
+        return;
+    }
+    gpu_ctx *small = capped_gpu("4M");
+    static const struct { uint32_t batch, w, h; int pooled, mask, small; } cases[] = {
+        {3, 37, 29, 0, 1, 0}, {3, 37, 29, 1, 0, 0}, {12, 100, 80, 0, 1, 1}, {1, 400, 300, 0, 0, 1},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        t2s_hist_desc d = {cases[c].batch, cases[c].w, cases[c].h, cases[c].pooled, cases[c].mask, 2};
+        size_t hw = (size_t)d.width * d.height, n = (size_t)d.batch * 3 * hw;
+        float *img = make_images(&d, 81 + (unsigned)c, -0.1f, 1.1f), *t = make_target(82), *mask = NULL;
+        if (d.has_mask) {
+            mask = malloc(d.batch * hw * sizeof *mask);
+            tu_fill_uniform(mask, d.batch * hw, 0, 1, 83);
+        }
+        gpu_ctx *g = cases[c].small ? small : tu_gpu;
+        t2s_hist_kv_in_tile = 1;
+        run_out a = run_gpu_on(g, &d, img, mask, t, 0.5f);
+        t2s_hist_kv_in_tile = 0;
+        run_out b = run_gpu_on(g, &d, img, mask, t, 0.5f);
+        t2s_hist_kv_in_tile = 1;
+        tu_assert_no_validation_messages();
+        uint32_t nh = d.pooled ? 1 : d.batch;
+        if (memcmp(a.hist, b.hist, (size_t)nh * T2S_HIST_SIZE * sizeof(float)) || memcmp(a.loss, b.loss, nh * sizeof(float)) ||
+            memcmp(a.dimg, b.dimg, n * sizeof(float)))
+            fail_msg("kernel values in the tile differ from stored ones (%ux%ux%u pooled %d mask %d): loss %.9g vs %.9g", d.batch,
+                     d.width, d.height, d.pooled, d.has_mask, a.loss[0], b.loss[0]);
+        free_out(&a); free_out(&b); free(img); free(t); free(mask);
+    }
+    gpu_destroy(small);
+}
+
 static void test_too_small_binding_is_runtime(void **st)
 {
     gpu_ctx *tiny = capped_gpu("64K");
@@ -376,6 +418,7 @@ int main(void)
         cmocka_unit_test(test_multi_pass_backward),
         cmocka_unit_test(test_split_windows_same_bits),
         cmocka_unit_test(test_split_workgroups_same_bits),
+        cmocka_unit_test(test_fwd_in_tile_same_bits),
         cmocka_unit_test(test_too_small_binding_is_runtime),
         cmocka_unit_test(test_cli),
     };

@@ -366,7 +366,7 @@ static void test_fused_rows_equal_generic(void **state)
     for (int generic = 0; generic < WAYS; generic++) {
         t2s_lnsf_force_generic = generic == 1;
         t2s_lnsf_texel_rows = generic != 2;
-        t2s_lnsf_fuse_emb_grad = generic == 3;
+        t2s_lnsf_fuse_emb_grad = generic != 3;
         t2s_lnsf l;
         assert_int_equal(t2s_lnsf_create(tu_gpu, &cfg, &l), T2S_OK);
         assert_int_equal(t2s_lnsf_set_inputs(&l, pos, eig, part, base), T2S_OK);
@@ -390,8 +390,8 @@ static void test_fused_rows_equal_generic(void **state)
         nn_tensor_free(tu_gpu, &col), nn_tensor_free(tu_gpu, &dc);
         t2s_lnsf_destroy(&l);
     }
-    t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1, t2s_lnsf_fuse_emb_grad = 0;
-    static const char *way[WAYS] = {"fused", "generic", "fused, storage rows", "fused, emb grad in layer 1's pass"};
+    t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1, t2s_lnsf_fuse_emb_grad = 1;
+    static const char *way[WAYS] = {"fused", "generic", "fused, storage rows", "fused, emb grad apart (its own scatter)"};
     double gnorm = 0;
     for (uint32_t i = 0; i < np; i++) gnorm += (double)out[0][1][i] * out[0][1][i];
     assert_true(gnorm > 0);

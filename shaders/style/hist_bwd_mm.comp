@@ -12,6 +12,11 @@
 // G fetch + 8 shuffles feed 8 x 4 x 4 x 2 FMAs per lane (16-bin tiles measured slower).
 // Needs subgroups of >= 8 lanes; all lanes stay active (no early return) so the shuffles
 // are defined.
+// tile: V and V' of the lane's own 4 pixels formed in the loop from v_c (as hist_kprep bwd forms
+// them, the same bits) instead of read from the 2 x 64 values per pixel hist_kprep bwd stores,
+// which llvmpipe writes lane by lane; texel: read from them.
+//!variant texel
+//!variant tile -DV_IN_TILE=1
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_basic : require
@@ -21,8 +26,12 @@ layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Mask { float mask[]; };
 layout(set = 0, binding = 2) uniform samplerBuffer g_tex;                    // n_hist x 12288, vec4 texels
+#ifdef V_IN_TILE
+layout(std430, set = 0, binding = 3) buffer DImg { float dimg[]; };           // B x 3 x HW
+#else
 layout(set = 0, binding = 3) uniform samplerBuffer v_tex;                    // vec4 texels (4 pixels)
 layout(std430, set = 0, binding = 4) buffer DImg { float dimg[]; };           // B x 3 x HW
+#endif
 layout(push_constant) uniform Push { uint hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pc;
 void main()
 {
@@ -31,7 +40,7 @@ void main()
     uint lane = gl_SubgroupInvocationID & 7u;
     uint b = pc.b0 + bl;
     vec3 raw[4], rgb[4];
-    vec4 iy, m, uq[3];
+    vec4 iy, m, uq[3], vq[3];
     [[unroll]] for (int k = 0; k < 4; k++) {
         uint p = pc.p0 + min(4u * t + uint(k), pc.np - 1u);
         uint base = b * 3u * pc.hw + p;
@@ -41,9 +50,10 @@ void main()
         m[k] = pc.has_mask != 0u ? mask[b * pc.hw + p] : 1.0;
         vec2 uv[3];
         hist_uv(rgb[k], uv);
-        [[unroll]] for (int c = 0; c < 3; c++) uq[c][k] = uv[c].x;
+        [[unroll]] for (int c = 0; c < 3; c++) { uq[c][k] = uv[c].x; vq[c][k] = uv[c].y; }
     }
     vec4 w = iy * m;
+    vec4 live = vec4(lessThan(uvec4(4u * t) + uvec4(0u, 1u, 2u, 3u), uvec4(pc.np)));
     int g4 = int(((pc.pooled != 0u ? 0u : b) * 12288u) / 4u);
     vec4 dw = vec4(0.0), du[3], dv[3];
     [[unroll]] for (int c = 0; c < 3; c++) {
@@ -55,11 +65,22 @@ void main()
             int grow = g4 + (c * 4096 + (i0 + int(lane)) * 64) / 4;   // this lane's G row, vec4 units
             for (int kk = 0; kk < HIST_BINS; kk += 4) {
                 vec4 gl = texelFetch(g_tex, grow + kk / 4);
+#ifdef V_IN_TILE
+                vec4 vk[4], ek[4];   // V, V' of bins kk .. kk+3 at the lane's 4 pixels
+                [[unroll]] for (int jj = 0; jj < 4; jj++) {
+                    vec4 dv = vq[c] - vec4(hist_centre(kk + jj));
+                    vec4 kv = 1.0 / (1.0 + dv * dv * float(HIST_INV_SIGMA2));
+                    vk[jj] = kv * live;
+                    ek[jj] = (-2.0 * float(HIST_INV_SIGMA2)) * dv * kv * kv * live;
+                }
+                vec4 v0 = vk[0], v1 = vk[1], v2 = vk[2], v3 = vk[3], e0 = ek[0], e1 = ek[1], e2 = ek[2], e3 = ek[3];
+#else
                 vec4 v0 = texelFetch(v_tex, vrow + kk * int(nq)), v1 = texelFetch(v_tex, vrow + (kk + 1) * int(nq));
                 vec4 v2 = texelFetch(v_tex, vrow + (kk + 2) * int(nq)), v3 = texelFetch(v_tex, vrow + (kk + 3) * int(nq));
                 int vd = vrow + 64 * int(nq);
                 vec4 e0 = texelFetch(v_tex, vd + kk * int(nq)), e1 = texelFetch(v_tex, vd + (kk + 1) * int(nq));
                 vec4 e2 = texelFetch(v_tex, vd + (kk + 2) * int(nq)), e3 = texelFetch(v_tex, vd + (kk + 3) * int(nq));
+#endif
                 [[unroll]] for (int r = 0; r < 8; r++) {
                     vec4 g = subgroupShuffle(gl, uint(r));   // G[i0 + r][kk .. kk+3]
                     s[r] = fma(vec4(g.x), v0, s[r]); s[r] = fma(vec4(g.y), v1, s[r]);

@@ -1,6 +1,7 @@
 // HistoGAN RGB-uv histogram constants and the per-pixel colour transform, shared by the
 // histogram-loss shaders (src/style/loss/hist.h documents the formula). Must match src/style/loss/hist_ref.c.
 #define HIST_BINS 64
+#define HIST_CHUNK_PX 1024u           // pixels per partial histogram (src/style/loss/hist.c HIST_CHUNK)
 #define HIST_EPS 1e-6
 #define HIST_LO (-3.0)
 #define HIST_STEP (6.0 / 63.0)          // bin centres c_i = -3 + i*6/63, i = 0..63 (ends included)

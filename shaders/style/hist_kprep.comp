@@ -3,6 +3,7 @@
 //!variant bwd -DBWD=1
 //!variant fwd_w32 -DFWD=1 -DWORDS32=1
 //!variant bwd_w32 -DBWD=1 -DWORDS32=1
+//!variant uvw -DUVW=1 -DWORDS32=1
 // Histogram loss as matmuls (the CPU path, src/style/loss/hist.c): per pixel the 64+64 kernel values
 // of each channel into a bin-major scratch K[img][c][half][bin][p] (rows of np4 floats, np4 =
 // pixels of the pass rounded up to 4), contracted by matmuls:
@@ -13,6 +14,8 @@
 // stores dominate this shader and two 64-bit components cost about half of four floats. The
 // *_w32 variants, for devices without shaderInt64, store the same bytes as four 32-bit words.
 // Padding pixels (p >= np) get zeros.
+// uvw: only each pixel's u_c, v_c and w (0 for padding pixels), layout [img][7][np4] (u_0, v_0, u_1,
+// v_1, u_2, v_2, w), for hist_fwd_mm, which forms the forward's kernel values itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #ifndef WORDS32
@@ -51,6 +54,15 @@ void main()
         hist_uv(rgb, uv);
         [[unroll]] for (int c = 0; c < 3; c++) { uq[c][k] = uv[c].x; vq[c][k] = uv[c].y; }
     }
+#ifdef UVW
+    uint o7 = bl * 7u * nq + t;
+    [[unroll]] for (int c = 0; c < 3; c++) {
+        kq[o7 + uint(2 * c) * nq] = pack4(uq[c]);
+        kq[o7 + uint(2 * c + 1) * nq] = pack4(vq[c]);
+    }
+    kq[o7 + 6u * nq] = pack4(wq);
+    return;
+#endif
     bvec4 valid = lessThan(uvec4(4u * t) + uvec4(0u, 1u, 2u, 3u), uvec4(pc.np));
     vec4 live = vec4(valid);
     [[unroll]] for (int c = 0; c < 3; c++) {

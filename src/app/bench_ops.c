@@ -78,7 +78,8 @@ static int time_seq(bench_ctx *b, gpu_seq *s, double *ms, bench_spread *spread)
     return 0;
 }
 
-typedef struct mm_shape { const char *what; int m, n, k, trans_b, cold; } mm_shape;
+/* weight: B is a network's weight (also timed in 32-column slabs); cold: also timed cold */
+typedef struct mm_shape { const char *what; int m, n, k, trans_b, weight, cold; } mm_shape;
 
 /* The machine's mul+add ceiling for lavapipe per core (GFLOP/s; 0: unknown), set by bench_ops
  * before the shapes. */
@@ -145,6 +146,31 @@ static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const flo
     if (with_blas)
         *blas = bench_spread_of(bs, rounds), *ratio = bench_spread_of(rs, rounds), *blas_cpu_ms = bench_spread_of(bc, rounds).median;
     return 0;
+}
+
+/* One interleaved comparison: the tool's spread, OpenBLAS's, their ratio per round, and the CPU
+ * time per call of each (medians). */
+typedef struct interleaved {
+    bench_spread gpu, blas, ratio;
+    double gpu_cpu, blas_cpu;
+} interleaved;
+
+/* A matmul row's note: GFLOP per CPU-second of the tool and OpenBLAS, their share of a core's
+ * mul+add ceiling, and the interleaved ratio (nothing without OpenBLAS). */
+static void set_blas_note(bench_result *row, double flops, const bench_spread *gpu, const bench_spread *blas,
+                          const bench_spread *ratio, double gpu_cpu, double blas_cpu)
+{
+    bench_set_spread(row, gpu, blas->n ? blas : NULL);
+    if (!blas->n) return;
+    char cmp[144];
+    bench_ratio_note(cmp, sizeof cmp, "OpenBLAS", gpu, blas, ratio);
+    /* per CPU-second against the per-core ceiling: what the tile reaches of the machine */
+    const double per_cpu = flops / (gpu_cpu * 1e6), blas_per_cpu = flops / (blas_cpu * 1e6);
+    if (ceiling_per_core > 0)
+        snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f (%.0f %% of a core's mul+add ceiling), OpenBLAS %.1f "
+                 "(%.0f %%); %s", per_cpu, 100 * per_cpu / ceiling_per_core, blas_per_cpu, 100 * blas_per_cpu / ceiling_per_core,
+                 cmp);
+    else snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f, OpenBLAS %.1f; %s", per_cpu, blas_per_cpu, cmp);
 }
 
 static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
@@ -225,10 +251,24 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
         }
         if (slab_b) nn_tensor_free(g, &tbv);
     }
-    /* weight-like B: cold (as in a network every product reads other weights, so B comes from
-     * memory, not cache), and stored in 32-column slabs (as the CLIP weights) */
-    double cold_ms[2] = {-1, -1}, slab_ms = -1;
+    /* B in 32-column slabs, as the CLIP weights (the CPU devices' layout for them): interleaved
+     * with OpenBLAS as the row-major B above, whose own packing OpenBLAS does inside the call */
+    interleaved slab_row = {0};
     uint32_t srows = sh->trans_b ? n : k, scols = sh->trans_b ? k : n;
+    if (sh->weight) {
+        nn_tensor tbs;
+        gpu_seq *ss;
+        if (nn_tensor_from_host_slab(g, srows, scols, hb, 0, &tbs) || gpu_seq_create(g, &ss) != T2S_OK) return 1;
+        nn_matmul(ss, &ta, &tbs, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+        if (time_interleaved(b, ss, ha, hb, hc, sh, m, n, k, &slab_row.gpu, &slab_row.blas, &slab_row.ratio,
+                             &slab_row.gpu_cpu, &slab_row.blas_cpu))
+            return 1;
+        gpu_seq_destroy(ss);
+        nn_tensor_free(g, &tbs);
+    }
+    /* weight-like B cold (as in a network every product reads other weights, so B comes from
+     * memory, not cache), row-major and in slabs */
+    double cold_ms[2] = {-1, -1};
     for (int slab = 0; sh->cold && slab < 2; slab++) {
         enum { NCOLD = 12 };
         nn_tensor tbs[NCOLD];
@@ -242,11 +282,6 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
         }
         if (time_seq(b, sc, &cold_ms[slab], NULL)) return 1;
         cold_ms[slab] /= NCOLD;
-        if (slab) {
-            gpu_seq_reset(sc);
-            nn_matmul(sc, &ta, &tbs[0], NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
-            if (time_seq(b, sc, &slab_ms, NULL)) return 1;
-        }
         gpu_seq_destroy(sc);
         for (int i = 0; i < NCOLD; i++) nn_tensor_free(g, &tbs[i]);
     }
@@ -262,21 +297,15 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     snprintf(name, sizeof name, "matmul%s %s", sh->trans_b ? "_nt" : "", sh->what);
     snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
     bench_result *row = bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, -1);
-    bench_set_spread(row, &gpu_sp, blas_sp.n ? &blas_sp : NULL);
-    if (blas_sp.n) {
-        char cmp[144];
-        bench_ratio_note(cmp, sizeof cmp, "OpenBLAS", &gpu_sp, &blas_sp, &ratio_sp);
-        /* per CPU-second against the per-core ceiling: what the tile reaches of the machine */
-        const double per_cpu = flops / (gpu_cpu * 1e6), blas_per_cpu = flops / (blas_cpu * 1e6);
-        if (ceiling_per_core > 0)
-            snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f (%.0f %% of a core's mul+add ceiling), OpenBLAS %.1f "
-                     "(%.0f %%); %s", per_cpu, 100 * per_cpu / ceiling_per_core, blas_per_cpu, 100 * blas_per_cpu / ceiling_per_core,
-                     cmp);
-        else snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f, OpenBLAS %.1f; %s", per_cpu, blas_per_cpu, cmp);
+    set_blas_note(row, flops, &gpu_sp, &blas_sp, &ratio_sp, gpu_cpu, blas_cpu);
+    if (slab_row.gpu.n) {
+        snprintf(name, sizeof name, "matmul%s %s, slab B", sh->trans_b ? "_nt" : "", sh->what);
+        row = bench_add(b, name, shape, slab_row.gpu.median, flops, "GFLOP/s", -1, -1);
+        set_blas_note(row, flops, &slab_row.gpu, &slab_row.blas, &slab_row.ratio, slab_row.gpu_cpu, slab_row.blas_cpu);
     }
-    const char *extra[3] = {"cold B", "slab B", "slab B, cold"};
-    double extra_ms[3] = {cold_ms[0], slab_ms, cold_ms[1]};
-    for (int e = 0; e < 3; e++) {
+    const char *extra[2] = {"cold B", "slab B, cold"};
+    double extra_ms[2] = {cold_ms[0], cold_ms[1]};
+    for (int e = 0; e < 2; e++) {
         if (extra_ms[e] <= 0) continue;
         snprintf(name, sizeof name, "matmul%s %s, %s", sh->trans_b ? "_nt" : "", sh->what, extra[e]);
         bench_add(b, name, shape, extra_ms[e], flops, "GFLOP/s", -1, -1);
@@ -467,10 +496,11 @@ int bench_ops(bench_ctx *b)
         snprintf(r->note, sizeof r->note, "%s", how);
     }
     static const mm_shape mm[] = {
-        {"clip qkv/out", 400, 768, 768, 0},   {"clip fused qkv", 400, 2304, 768, 0},
-        {"clip mlp up", 400, 3072, 768, 0, 1}, {"clip mlp down", 400, 768, 3072, 0, 1},
-        {"clip x.Wt", 400, 768, 768, 1, 1},    {"clip mlp up x.Wt", 400, 3072, 768, 1, 1},
-        {"clip mlp down x.Wt", 400, 768, 3072, 1, 1}, {"lnsf layer", 60000, 256, 256, 0},
+        {"clip qkv/out", 400, 768, 768, 0, 1},      {"clip fused qkv", 400, 2304, 768, 0, 1},
+        {"clip mlp up", 400, 3072, 768, 0, 1, 1},    {"clip mlp down", 400, 768, 3072, 0, 1, 1},
+        {"clip x.Wt", 400, 768, 768, 1, 1, 1},       {"clip mlp up x.Wt", 400, 3072, 768, 1, 1, 1},
+        {"clip mlp down x.Wt", 400, 768, 3072, 1, 1, 1}, {"lnsf layer", 60000, 256, 256, 0},
+        {"lnsf layer x.Wt", 60000, 256, 256, 1},
     };
     const char *only = getenv("T2S_BENCH_ONLY"); /* developer filter: substring of the op name */
     for (size_t i = 0; i < sizeof mm / sizeof mm[0]; i++) {

@@ -50,9 +50,9 @@ static int bench_hist(bench_ctx *b)
     }
     fill_uniform(img, n, 1);
     t2s_hist_desc td = {1, 224, 224, 0, 0};
-    t2s_hist_plan *p = NULL;
+    t2s_hist_plan *p = NULL, *ps = NULL;
     gpu_buf bi = {0}, bt = {0}, bh = {0}, bl = {0}, bd = {0};
-    gpu_seq *s = NULL;
+    gpu_seq *s = NULL, *ss = NULL;
     int rc = 1;
     if (t2s_hist_compute(g, &td, img + 3 * hw, NULL, target) != T2S_OK) goto done;
     if (t2s_hist_plan_create(g, &d, &p) != T2S_OK || gpu_alloc(g, n * 4, &bi) != T2S_OK ||
@@ -81,6 +81,35 @@ static int bench_hist(bench_ctx *b)
     for (int r = 0; r < reps; r++)
         if (gpu_seq_run(s) != T2S_OK) goto done;
     double both_ms = (t2s_now_ms() - t0) / reps;
+    /* beside it, interleaved: the matmul path with its kernel values stored (hist_kprep) for
+     * nn_gemm and hist_bwd_mm to read, where the default forms them in the tiles (the same bits) */
+    bench_spread stored_sp = {0}, tile_sp = {0}, ratio_sp = {0};
+    if (t2s_hist_kv_tiles(p)) {
+        t2s_hist_kv_in_tile = 0;
+        t2s_status cs = t2s_hist_plan_create(g, &d, &ps);
+        t2s_hist_kv_in_tile = 1;
+        if (cs != T2S_OK || gpu_seq_create(g, &ss) != T2S_OK) goto done;
+        t2s_hist_record_forward(ps, ss, bi, (gpu_buf){0}, bt, bh, bl, 1.0f / d.batch);
+        t2s_hist_record_backward(ps, ss, bi, (gpu_buf){0}, bd, 0);
+        if (gpu_seq_run(ss) != T2S_OK) goto done;
+        enum { MAX_ROUNDS = 16 };
+        int rounds = bench_interleaved_rounds(b);
+        if (rounds > MAX_ROUNDS) rounds = MAX_ROUNDS;
+        double ts[MAX_ROUNDS], ks[MAX_ROUNDS], rs[MAX_ROUNDS];
+        int per = reps / rounds > 0 ? reps / rounds : 1;
+        for (int r = 0; r < rounds; r++) {
+            gpu_seq *pair[2] = {s, ss};
+            double *out[2] = {&ts[r], &ks[r]};
+            for (int v = 0; v < 2; v++) {
+                t0 = t2s_now_ms();
+                for (int i = 0; i < per; i++)
+                    if (gpu_seq_run(pair[v]) != T2S_OK) goto done;
+                *out[v] = (t2s_now_ms() - t0) / per;
+            }
+            rs[r] = ks[r] / ts[r];
+        }
+        tile_sp = bench_spread_of(ts, rounds), stored_sp = bench_spread_of(ks, rounds), ratio_sp = bench_spread_of(rs, rounds);
+    }
     /* The C reference (double precision, single thread) takes seconds per image: time one image
      * (two with --quick off) and scale to the batch. */
     uint32_t ref_imgs = b->quick ? 1 : 2;
@@ -102,11 +131,19 @@ static int bench_hist(bench_ctx *b)
     snprintf(r->note, sizeof r->note, "C ref: double, 1 thread, timed on %u image(s)", ref_imgs);
     r = bench_add(b, "hist fwd+bwd", "8 x 3 x 224 x 224", both_ms, px * 3 * 4096 * 2 * 3, "GFLOP/s", ref_both, -1);
     snprintf(r->note, sizeof r->note, "C ref: double, 1 thread, timed on %u image(s)", ref_imgs);
+    if (stored_sp.n) {
+        r = bench_add(b, "hist, kernel values stored", "8 x 3 x 224 x 224", stored_sp.median, px * 3 * 4096 * 2 * 3,
+                      "GFLOP/s", -1, -1);
+        bench_set_spread(r, &stored_sp, NULL);
+        bench_ratio_note(r->note, sizeof r->note, "'hist fwd+bwd'", &stored_sp, &tile_sp, &ratio_sp);
+    }
     rc = 0;
 done:
     gpu_seq_destroy(s);
+    gpu_seq_destroy(ss);
     gpu_free(g, &bi); gpu_free(g, &bt); gpu_free(g, &bh); gpu_free(g, &bl); gpu_free(g, &bd);
     t2s_hist_plan_destroy(p);
+    t2s_hist_plan_destroy(ps);
     free(img);
     free(target);
     return rc;
@@ -140,21 +177,21 @@ static int bench_lnsf(bench_ctx *b)
         gpu_seq_create(g, &s) != T2S_OK)
         goto done;
     /* the recording the stage uses, and beside it (interleaved, best of each) the same pass with
-     * the part embedding's gradient folded into layer 1's row pass, with the generic element-wise ops (the GPU
+     * the part embedding's gradient apart from layer 1's row pass (its own scatter), with the generic element-wise ops (the GPU
      * path) instead of the CPU devices' fused row passes, and with the fused passes reading
      * storage buffers instead of texel views; every variant gives the same bits */
     enum { VARIANTS = 4 };
-    static const char *vname[VARIANTS] = {"lnsf fwd+bwd", "lnsf, emb grad fused", "lnsf, generic ops",
+    static const char *vname[VARIANTS] = {"lnsf fwd+bwd", "lnsf, emb grad apart", "lnsf, generic ops",
                                           "lnsf, storage rows"};
     gpu_seq *vs[VARIANTS] = {s, NULL, NULL};
     for (int v = 0; v < VARIANTS; v++) {
         if (v && gpu_seq_create(g, &vs[v]) != T2S_OK) goto done_v;
-        t2s_lnsf_fuse_emb_grad = v == 1;
+        t2s_lnsf_fuse_emb_grad = v != 1;
         t2s_lnsf_force_generic = v == 2;
         t2s_lnsf_texel_rows = v != 3;
         t2s_lnsf_record_forward(&l, vs[v], &col, NULL);
         t2s_lnsf_record_backward(&l, vs[v], &dc, NULL);
-        t2s_lnsf_fuse_emb_grad = 0, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
+        t2s_lnsf_fuse_emb_grad = 1, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
     }
     enum { MAX_ROUNDS = 32 };
     double vms[VARIANTS][MAX_ROUNDS], ratio[VARIANTS][MAX_ROUNDS];
@@ -211,10 +248,10 @@ static int bench_lnsf(bench_ctx *b)
     double rms[2] = {1e300, 1e300};
     for (int v = 0; v < 2; v++) {
         if (gpu_seq_reset(vs[v + 1]) != T2S_OK) goto done_v;
-        t2s_lnsf_fuse_emb_grad = v == 1;
+        t2s_lnsf_fuse_emb_grad = v == 0;
         t2s_lnsf_record_forward(&l, vs[v + 1], &col, NULL);
         t2s_lnsf_record_backward(&l, vs[v + 1], &dc, NULL);
-        t2s_lnsf_fuse_emb_grad = 0;
+        t2s_lnsf_fuse_emb_grad = 1;
     }
     for (int r2 = 0; r2 < reps + 1; r2++)
         for (int v = 0; v < 2; v++) {
@@ -224,7 +261,7 @@ static int bench_lnsf(bench_ctx *b)
             if (r2 > 0 && t < rms[v]) rms[v] = t;
         }
     r = bench_add(b, "lnsf, parts in runs", "60000 pts, 8 runs of parts", rms[0], flops, "GFLOP/s", -1, -1);
-    snprintf(r->note, sizeof r->note, "embedding gradient in layer 1's pass (interleaved): %.0f ms, %.2fx its time", rms[1],
+    snprintf(r->note, sizeof r->note, "embedding gradient apart from layer 1's pass (interleaved): %.0f ms, %.2fx its time", rms[1],
              rms[1] / rms[0]);
     bench_torch_rows(b, "lnsf", (int)n, "pytorch lnsf fwd+bwd", "60000 pts, 384 in, 5 x 256", "lnsf fwd+bwd", sample_seq, s);
     rc = 0;

@@ -192,11 +192,11 @@ static nn_tensor act_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_
 }
 
 /* Layer 1's relu_bwd_bias and the part embedding's gradient (nn_embedding_bwd's bits): on CPU
- * devices one row pass (lnsf_rows.comp relu_bwd_emb) instead of two when the knob is on. Off by
- * default: on lavapipe the fused pass measured 7-10% slower over the whole LNSF fwd+bwd than the
- * separate fixed-point scatter, with parts alternating row by row and with parts in runs alike
- * (`bench style`, interleaved rows): its 64 lanes convert every term to int64 serially. */
-int t2s_lnsf_fuse_emb_grad = 0;
+ * devices one row pass (lnsf_rows.comp relu_bwd_emb) instead of the row pass and a fixed-point
+ * scatter; the knob off keeps them apart. On lavapipe the fused pass is 4-6% faster over the
+ * whole LNSF fwd+bwd at 8 and at 16 lanes, with parts alternating row by row and in runs alike
+ * (`bench style`, rows `lnsf, emb grad apart`, `lnsf, parts in runs`). */
+int t2s_lnsf_fuse_emb_grad = 1;
 static void relu_bwd_bias_emb(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, const nn_tensor *h, nn_tensor *g)
 {
     const t2s_lnsf_layout *L = &l->lay;

@@ -149,8 +149,8 @@ t2s_status t2s_lnsf_dstep_backward(t2s_lnsf_vstep *st);
 /* Tests: 1 records the generic element-wise ops (the GPU path) instead of the CPU devices'
  * fused row passes, which give the same bits. */
 extern int t2s_lnsf_force_generic;
-/* Bench/tests: 1 folds the part embedding's gradient into layer 1's fused row pass instead of
- * its own pass (nn_embedding_bwd); the same bits, measured slower on lavapipe, so 0. */
+/* Bench/tests: 1 (the default) folds the part embedding's gradient into layer 1's fused row pass
+ * where the device has shaderInt64; 0 gives it its own pass (nn_embedding_bwd). The same bits. */
 extern int t2s_lnsf_fuse_emb_grad;
 /* Bench/tests: 0 has the fused row passes read through storage buffers, not texel views. */
 extern int t2s_lnsf_texel_rows;

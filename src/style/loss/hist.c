@@ -3,11 +3,15 @@
  * Two formulations of the same sums:
  *  - direct (GPUs): hist_prep writes the per-pixel row weights, hist_accum accumulates 64x64
  *    partials per chunk with workgroup-uniform (broadcast) loads; hist_bwd is one lane per pixel.
- *  - matmul (CPU devices, llvmpipe): hist_kprep writes bin-major kernel values U = w k(u - c_i),
- *    V = k(v - c_j) and the tuned nn_gemm contracts them over the pixels, A_c = U · Vᵀ per chunk
- *    of HIST_CHUNK pixels; backward S = G · V, S' = G · V' as register tiles in hist_bwd_mm,
- *    fused with the per-pixel chain rule. llvmpipe does not turn uniform loads inside loops into broadcasts,
- *    so the direct kernels spend their time in loads; the gemm's register tiles do not.
+ *  - matmul (CPU devices, llvmpipe): A_c = U · Vᵀ per chunk of HIST_CHUNK pixels, U = w k(u - c_i),
+ *    V = k(v - c_j), as register tiles (hist_fwd_mm: nn matmul's tile forming U and V itself from
+ *    each pixel's u, v, w, which hist_kprep uvw writes); backward S = G · V, S' = G · V' as register
+ *    tiles in hist_bwd_mm, which forms V, V' of its own pixels and applies the per-pixel chain
+ *    rule. llvmpipe does not turn uniform loads inside loops into broadcasts, so the direct kernels
+ *    spend their time in loads; the register tiles do not. With t2s_hist_kv_in_tile = 0 (and for
+ *    the forward on subgroups of other than 8 or 16 lanes) hist_kprep stores the 384 kernel values
+ *    per pixel and nn_gemm / hist_bwd_mm read them: the same bits, about 3x the time on lavapipe,
+ *    which stores lane by lane.
  * Both write per-chunk partials that hist_reduce sums in a fixed order: bit-identical runs.
  *
  * Device limits: the partials of a whole batch (48 KiB per image chunk) can exceed one binding
@@ -28,8 +32,10 @@
 #define ROW_BYTES (192u * 4u)     /* per pixel: 3 channels x 64 row weights */
 #define SCRATCH_CAP (64u << 20)   /* row-weight scratch per pass: bounded, well under 128 MiB */
 #define MM_PX_BYTES (384u * 4u)   /* matmul path, per pixel: 3 channels x (64 + 64) kernel values */
+#define UVW_PX_BYTES (7u * 4u)    /* ... with the kernel values formed in the tiles: u_c, v_c, w */
 #define SLOT_BYTES (T2S_HIST_SIZE * 4u) /* one partial histogram */
-#define MM_CAP (4u << 20)         /* matmul path: kernel-value scratch per pass (2048 pixels), small
+#define MM_CAP (4u << 20)         /* matmul path: kernel-value scratch per pass (2730 pixels; 149796 as
+                                     u, v, w), small
                                      enough to stay in cache between hist_kprep and its readers
                                      (measured: 48 MiB passes 1.4x slower, 8-16 MiB a little) */
 
@@ -38,6 +44,8 @@ struct t2s_hist_plan {
     t2s_hist_desc d;
     uint32_t hw, n_hist, nchunk;
     int mm;                      /* 1: matmul formulation (CPU devices), 0: direct kernels */
+    gpu_op fwd_mm;               /* matmul path: hist_fwd_mm(16) for the forward, or 0: hist_kprep fwd + nn_gemm */
+    int bwd_in_tile;             /* matmul path: hist_bwd_mm forms V, V' itself (no hist_kprep bwd) */
     uint32_t pass_imgs, pass_px; /* a pass covers pass_imgs whole images, or pass_px of one */
     uint32_t win_slots;          /* partial histograms the part buffer holds (one binding) */
     uint32_t win0, win1;         /* recording: slots [win0, win1) are in the part buffer now */
@@ -46,6 +54,9 @@ struct t2s_hist_plan {
     uint64_t bytes;
 };
 
+int t2s_hist_kv_in_tile = 1;
+
+int t2s_hist_kv_tiles(const t2s_hist_plan *p) { return (p->fwd_mm ? 1 : 0) | (p->bwd_in_tile ? 2 : 0); }
 uint32_t t2s_hist_count(const t2s_hist_plan *p) { return p->n_hist; }
 uint64_t t2s_hist_plan_bytes(const t2s_hist_plan *p) { return p->bytes; }
 
@@ -101,13 +112,23 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
         return t2s_fail(T2S_E_USAGE, "histogram loss: the matmul kernels need subgroups of a multiple of 8 lanes with "
                         "shuffles (device: %u lanes, shuffle %d)", prof->subgroup_size, prof->subgroup_shuffle);
     }
-    uint64_t px_bytes = p->mm ? MM_PX_BYTES : ROW_BYTES, cap = p->mm ? MM_CAP / MM_PX_BYTES : SCRATCH_CAP / (ROW_BYTES + 16);
+    /* the forward's kernel values in the tile: 8- or 16-lane subgroups (its 16-row tiles) and rgba32f
+     * storage texel views */
+    if (p->mm && t2s_hist_kv_in_tile && prof->image_texels && (prof->subgroup_size == 8 || prof->subgroup_size == 16))
+        p->fwd_mm = prof->subgroup_size == 16 ? GPU_OP_hist_fwd_mm16 : GPU_OP_hist_fwd_mm;
+    p->bwd_in_tile = p->mm && t2s_hist_kv_in_tile;
+    const int uvw = p->fwd_mm && p->bwd_in_tile; /* the scratch holds 7 floats per pixel, not 384 */
+    uint64_t px_bytes = !p->mm ? ROW_BYTES : uvw ? UVW_PX_BYTES : MM_PX_BYTES;
+    uint64_t cap = p->mm ? MM_CAP / px_bytes : SCRATCH_CAP / (ROW_BYTES + 16);
     if (cap > range / px_bytes) cap = range / px_bytes; /* each scratch buffer is one binding */
     /* and a pass's dispatches stay within the workgroup count: hist_prep covers 64 pixels of the
-     * pass per workgroup in x (hist_accum 1024, hist_kprep and hist_bwd_mm 256) */
+     * pass per workgroup in x (hist_accum 1024, hist_kprep and hist_bwd_mm 256), hist_fwd_mm one
+     * chunk x channel per workgroup in z */
     if (cap > prof->max_workgroup_count[0] * 64ull) cap = prof->max_workgroup_count[0] * 64ull;
-    if (p->mm && cap > prof->max_texel_elements / (MM_PX_BYTES / 16)) /* hist_bwd_mm reads them as vec4 texels */
-        cap = prof->max_texel_elements / (MM_PX_BYTES / 16);
+    if (p->fwd_mm && cap > prof->max_workgroup_count[2] / 3 * (uint64_t)HIST_CHUNK)
+        cap = prof->max_workgroup_count[2] / 3 * (uint64_t)HIST_CHUNK;
+    if (p->mm && cap > prof->max_texel_elements * 16ull / px_bytes) /* read as vec4 texels */
+        cap = prof->max_texel_elements * 16ull / px_bytes;
     uint32_t cap_px = (uint32_t)cap;
     uint32_t hw_pad = p->mm ? (uint32_t)((hw + 3) & ~3ull) : (uint32_t)hw; /* matmul rows: vec4-aligned */
     p->win_slots = (uint32_t)win;
@@ -116,6 +137,8 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
         if (p->pass_imgs > win / nchunk) p->pass_imgs = (uint32_t)(win / nchunk);
         if (p->pass_imgs > d->batch) p->pass_imgs = d->batch;
         if (p->pass_imgs > prof->max_workgroup_count[1]) p->pass_imgs = prof->max_workgroup_count[1]; /* images in y */
+        if (p->fwd_mm && p->pass_imgs > prof->max_workgroup_count[2] / (3 * nchunk)) /* hist_fwd_mm: chunks in z */
+            p->pass_imgs = prof->max_workgroup_count[2] / (3 * nchunk);
         p->pass_px = (uint32_t)hw;
     } else {
         uint32_t pass_chunks = cap_px / HIST_CHUNK; /* sub-image passes start on chunk bounds */
@@ -131,7 +154,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
     uint64_t px = (uint64_t)p->pass_imgs * ((p->pass_px + 3) & ~3u);
     t2s_status s;
     if (p->mm) {
-        if ((s = gpu_alloc(gpu, px * MM_PX_BYTES, &p->kv)) != T2S_OK) {
+        if ((s = gpu_alloc(gpu, px * px_bytes, &p->kv)) != T2S_OK) {
             t2s_hist_plan_destroy(p);
             return s;
         }
@@ -146,7 +169,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
         t2s_hist_plan_destroy(p);
         return s;
     }
-    p->bytes = px * (p->mm ? MM_PX_BYTES : ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
+    p->bytes = px * (p->mm ? px_bytes : ROW_BYTES + 16) + part_bytes + (uint64_t)p->n_hist * (2 * T2S_HIST_SIZE + 1) * 4;
     *out = p;
     return T2S_OK;
 }
@@ -165,14 +188,24 @@ static nn_tensor at(gpu_buf b, uint32_t off)
     return (nn_tensor){.buf = b, .off = off, .ld = 1, .ndim = 1, .shape = {1, 1, 1, 1}};
 }
 
-/* Matmul path, one pass (images b0.., pixels p0..p0+np of each): kernel values, then per image
- * A_c += U·Vᵀ over each chunk of HIST_CHUNK pixels into that chunk's partial (fixed order). */
+/* Matmul path, one pass (images b0.., pixels p0..p0+np of each): per image A_c = U·Vᵀ over each
+ * chunk of HIST_CHUNK pixels into that chunk's partial (pixels in order): hist_fwd_mm from u, v, w,
+ * or nn_gemm from the stored kernel values. */
 static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gpu_buf m, uint32_t b0, uint32_t nb,
                               uint32_t p0, uint32_t np)
 {
     uint32_t np4 = (np + 3) & ~3u;
     struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
     gpu_buf kb[3] = {images, m, p->kv};
+    if (p->fwd_mm) { /* (u, v, w) per pixel, then every chunk x channel of the pass in one dispatch */
+        gpu_cmd_dispatch(seq, GPU_OP_hist_kprep_uvw, kb, 3, &pc, sizeof pc, np4, nb, 1);
+        uint32_t nch = (np + HIST_CHUNK - 1) / HIST_CHUNK;
+        struct { uint32_t np, nq, nch, slot0, nchunk; } pf = {np, np4 / 4, nch, b0 * p->nchunk + p0 / HIST_CHUNK - p->win0,
+                                                              p->nchunk};
+        gpu_buf fb[2] = {p->kv, p->part};
+        gpu_cmd_dispatch(seq, p->fwd_mm, fb, 2, &pf, sizeof pf, 64, 64, nb * nch * 3);
+        return;
+    }
     gpu_cmd_dispatch(seq, gpu_get_profile(p->gpu)->int64 ? GPU_OP_hist_kprep_fwd : GPU_OP_hist_kprep_fwd_w32, kb, 3, &pc,
                      sizeof pc, np4, nb, 1);
     uint32_t g0 = p0 / HIST_CHUNK, nfull = np / HIST_CHUNK, rem = np % HIST_CHUNK;
@@ -191,7 +224,8 @@ static void record_mm_forward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, gp
     }
 }
 
-/* Matmul path backward, one pass: V, V' of each pixel; then hist_bwd_mm forms S = G·V,
+/* Matmul path backward, one pass: V, V' of each pixel (formed in hist_bwd_mm's loop, or stored by
+ * hist_kprep bwd); hist_bwd_mm forms S = G·V,
  * S' = G·V' per image and channel as register tiles and applies the per-pixel chain rule (a
  * separate nn_gemm for S plus an apply pass measured 2x slower: K is only 64, so storing and
  * re-reading S cost as much as the FMAs). */
@@ -200,11 +234,16 @@ static void record_mm_backward(t2s_hist_plan *p, gpu_seq *seq, gpu_buf images, g
 {
     uint32_t np4 = (np + 3) & ~3u;
     struct { uint32_t hw, b0, p0, np, np4, has_mask; } pc = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask};
+    struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pm = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask,
+        (uint32_t)(accumulate != 0), (uint32_t)p->d.pooled};
+    if (p->bwd_in_tile) {
+        gpu_buf mb[4] = {images, m, p->grad, dimages};
+        gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_mm_tile, mb, 4, &pm, sizeof pm, np4, nb, 1);
+        return;
+    }
     gpu_buf kb[3] = {images, m, p->kv};
     gpu_cmd_dispatch(seq, gpu_get_profile(p->gpu)->int64 ? GPU_OP_hist_kprep_bwd : GPU_OP_hist_kprep_bwd_w32, kb, 3, &pc,
                      sizeof pc, np4, nb, 1);
-    struct { uint32_t hw, b0, p0, np, np4, has_mask, accumulate, pooled; } pm = {p->hw, b0, p0, np, np4, (uint32_t)p->d.has_mask,
-        (uint32_t)(accumulate != 0), (uint32_t)p->d.pooled};
     gpu_buf mb[5] = {images, m, p->grad, p->kv, dimages};
     gpu_cmd_dispatch(seq, GPU_OP_hist_bwd_mm, mb, 5, &pm, sizeof pm, np4, nb, 1);
 }

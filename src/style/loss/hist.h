@@ -70,6 +70,13 @@ t2s_status t2s_hist_compute(gpu_ctx *gpu, const t2s_hist_desc *desc, const float
 t2s_status t2s_hist_loss(gpu_ctx *gpu, const t2s_hist_desc *desc, const float *images, const float *mask,
                          const float *target, float *hist, float *loss);
 
+/* Tests, bench: 1 (the default) has the matmul path's forward form its kernel values in the tile
+ * (hist_fwd_mm, on 8- and 16-lane devices with rgba32f storage texel views); 0 stores them
+ * (hist_kprep fwd) for nn_gemm. The same bits. Read when a plan is created. */
+extern int t2s_hist_kv_in_tile;
+/* Which of the plan's passes form their kernel values in the tiles: 1 the forward, 2 the backward. */
+int t2s_hist_kv_tiles(const t2s_hist_plan *plan);
+
 /* Plain C reference of the same formula in double precision (tests, bench). hist: count x
  * T2S_HIST_SIZE; loss: count (may be NULL without target); dimages (may be NULL): gradient of
  * grad_scale * sum of the losses. mask may be NULL. T2S_E_NOMEM when its scratch cannot be had. */
