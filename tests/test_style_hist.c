@@ -304,6 +304,17 @@ static void test_fwd_in_tile_same_bits(void **st)
         tu_skip_note(0, "hist_fwd_mm not run: needs 8- or 16-lane subgroups with shuffles and rgba32f storage texel views");
         return;
     }
+    /* the knob reaches the plan: both passes in the tiles, then neither */
+    t2s_hist_desc probe = {1, 37, 29, 0, 0, 2};
+    t2s_hist_plan *pl;
+    assert_int_equal(t2s_hist_plan_create(tu_gpu, &probe, &pl), T2S_OK);
+    assert_int_equal(t2s_hist_kv_tiles(pl), 3);
+    t2s_hist_plan_destroy(pl);
+    t2s_hist_kv_in_tile = 0;
+    assert_int_equal(t2s_hist_plan_create(tu_gpu, &probe, &pl), T2S_OK);
+    t2s_hist_kv_in_tile = 1;
+    assert_int_equal(t2s_hist_kv_tiles(pl), 0);
+    t2s_hist_plan_destroy(pl);
     gpu_ctx *small = capped_gpu("4M");
     static const struct { uint32_t batch, w, h; int pooled, mask, small; } cases[] = {
         {3, 37, 29, 0, 1, 0}, {3, 37, 29, 1, 0, 0}, {12, 100, 80, 0, 1, 1}, {1, 400, 300, 0, 0, 1},

@@ -61,8 +61,7 @@ void main()
         kq[o7 + uint(2 * c + 1) * nq] = pack4(vq[c]);
     }
     kq[o7 + 6u * nq] = pack4(wq);
-    return;
-#endif
+#else
     bvec4 valid = lessThan(uvec4(4u * t) + uvec4(0u, 1u, 2u, 3u), uvec4(pc.np));
     vec4 live = vec4(valid);
     [[unroll]] for (int c = 0; c < 3; c++) {
@@ -80,4 +79,5 @@ void main()
 #endif
         }
     }
+#endif
 }

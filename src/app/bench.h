@@ -60,6 +60,11 @@ int bench_spread_wide(const bench_spread *s);
 void bench_set_spread(bench_result *r, const bench_spread *tool, const bench_spread *peer);
 /* Rounds of a tool-against-peer comparison (each round one sample of each, back to back). */
 int bench_interleaved_rounds(const bench_ctx *b);
+/* n recorded sequences (at most 8) timed in rounds (at most BENCH_MAX_ROUNDS), each round one
+ * sample of each (per runs, averaged) back to back, so all see the same load: spread[v] of each
+ * and ratio[v] of its time over seqs[0]'s per round. 1 when a run fails (t2s_fail set). */
+#define BENCH_MAX_ROUNDS 32
+int bench_interleave_seqs(gpu_seq *const *seqs, int n, int rounds, int per, bench_spread *spread, bench_spread *ratio);
 /* "N rounds interleaved with PEER: R x its time (per round lo-hi)", and "spread too wide to
  * conclude" when it is; ratio: of tool / peer per round. */
 void bench_ratio_note(char *note, size_t size, const char *peer_name, const bench_spread *tool,

@@ -92,12 +92,18 @@ static double ceiling_per_core;
 static void blas_idle(void) { nanosleep(&(struct timespec){.tv_sec = 0, .tv_nsec = 150 * 1000000L}, NULL); }
 #endif
 
+/* One interleaved comparison: the tool's spread, OpenBLAS's, their ratio per round, and the CPU
+ * time per call of each (medians). */
+typedef struct interleaved {
+    bench_spread gpu, blas, ratio;
+    double gpu_cpu, blas_cpu;
+} interleaved;
+
 /* The device's product (s) and OpenBLAS's in alternate samples, so both see the same load: the
  * spread of each and of their ratio (tool / OpenBLAS) per round. Without OpenBLAS, the device
  * alone (blas->n = 0). */
 static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const float *hb, float *hc, const mm_shape *sh,
-                            int m, int n, int k, bench_spread *gpu, bench_spread *blas, bench_spread *ratio,
-                            double *gpu_cpu_ms, double *blas_cpu_ms)
+                            int m, int n, int k, interleaved *out)
 {
     double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) return 1; /* warm-up: pipelines, first touch */
@@ -138,34 +144,26 @@ static int time_interleaved(bench_ctx *b, gpu_seq *s, const float *ha, const flo
         blas_idle();
 #endif
     }
-    *gpu = bench_spread_of(gs, rounds);
-    *gpu_cpu_ms = bench_spread_of(gc, rounds).median;
-    memset(blas, 0, sizeof *blas);
-    memset(ratio, 0, sizeof *ratio);
-    *blas_cpu_ms = -1;
+    memset(out, 0, sizeof *out);
+    out->gpu = bench_spread_of(gs, rounds);
+    out->gpu_cpu = bench_spread_of(gc, rounds).median;
+    out->blas_cpu = -1;
     if (with_blas)
-        *blas = bench_spread_of(bs, rounds), *ratio = bench_spread_of(rs, rounds), *blas_cpu_ms = bench_spread_of(bc, rounds).median;
+        out->blas = bench_spread_of(bs, rounds), out->ratio = bench_spread_of(rs, rounds),
+        out->blas_cpu = bench_spread_of(bc, rounds).median;
     return 0;
 }
 
-/* One interleaved comparison: the tool's spread, OpenBLAS's, their ratio per round, and the CPU
- * time per call of each (medians). */
-typedef struct interleaved {
-    bench_spread gpu, blas, ratio;
-    double gpu_cpu, blas_cpu;
-} interleaved;
-
 /* A matmul row's note: GFLOP per CPU-second of the tool and OpenBLAS, their share of a core's
  * mul+add ceiling, and the interleaved ratio (nothing without OpenBLAS). */
-static void set_blas_note(bench_result *row, double flops, const bench_spread *gpu, const bench_spread *blas,
-                          const bench_spread *ratio, double gpu_cpu, double blas_cpu)
+static void set_blas_note(bench_result *row, double flops, const interleaved *t)
 {
-    bench_set_spread(row, gpu, blas->n ? blas : NULL);
-    if (!blas->n) return;
+    bench_set_spread(row, &t->gpu, t->blas.n ? &t->blas : NULL);
+    if (!t->blas.n) return;
     char cmp[144];
-    bench_ratio_note(cmp, sizeof cmp, "OpenBLAS", gpu, blas, ratio);
+    bench_ratio_note(cmp, sizeof cmp, "OpenBLAS", &t->gpu, &t->blas, &t->ratio);
     /* per CPU-second against the per-core ceiling: what the tile reaches of the machine */
-    const double per_cpu = flops / (gpu_cpu * 1e6), blas_per_cpu = flops / (blas_cpu * 1e6);
+    const double per_cpu = flops / (t->gpu_cpu * 1e6), blas_per_cpu = flops / (t->blas_cpu * 1e6);
     if (ceiling_per_core > 0)
         snprintf(row->note, sizeof row->note, "GFLOP per CPU-s %.1f (%.0f %% of a core's mul+add ceiling), OpenBLAS %.1f "
                  "(%.0f %%); %s", per_cpu, 100 * per_cpu / ceiling_per_core, blas_per_cpu, 100 * blas_per_cpu / ceiling_per_core,
@@ -192,10 +190,8 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     gpu_seq *s;
     if (gpu_seq_create(g, &s) != T2S_OK) return 1;
     nn_matmul(s, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
-    bench_spread gpu_sp = {0}, blas_sp = {0}, ratio_sp = {0};
-    double gpu_cpu = -1, blas_cpu = -1;
-    if (time_interleaved(b, s, ha, hb, hc, sh, m, n, k, &gpu_sp, &blas_sp, &ratio_sp, &gpu_cpu, &blas_cpu)) return 1;
-    double gpu_ms = gpu_sp.median;
+    interleaved main_row;
+    if (time_interleaved(b, s, ha, hb, hc, sh, m, n, k, &main_row)) return 1;
     if (getenv("T2S_BENCH_VARIANTS")) { /* developer: the listed matmul kernels side by side, interleaved */
 #define NN_GEMM_KERNEL(name, op) #name,
         const char *names[] = {
@@ -260,9 +256,7 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
         gpu_seq *ss;
         if (nn_tensor_from_host_slab(g, srows, scols, hb, 0, &tbs) || gpu_seq_create(g, &ss) != T2S_OK) return 1;
         nn_matmul(ss, &ta, &tbs, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
-        if (time_interleaved(b, ss, ha, hb, hc, sh, m, n, k, &slab_row.gpu, &slab_row.blas, &slab_row.ratio,
-                             &slab_row.gpu_cpu, &slab_row.blas_cpu))
-            return 1;
+        if (time_interleaved(b, ss, ha, hb, hc, sh, m, n, k, &slab_row)) return 1;
         gpu_seq_destroy(ss);
         nn_tensor_free(g, &tbs);
     }
@@ -296,12 +290,12 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     char name[64], shape[96];
     snprintf(name, sizeof name, "matmul%s %s", sh->trans_b ? "_nt" : "", sh->what);
     snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
-    bench_result *row = bench_add(b, name, shape, gpu_ms, flops, "GFLOP/s", ref_ms, -1);
-    set_blas_note(row, flops, &gpu_sp, &blas_sp, &ratio_sp, gpu_cpu, blas_cpu);
+    bench_result *row = bench_add(b, name, shape, main_row.gpu.median, flops, "GFLOP/s", ref_ms, -1);
+    set_blas_note(row, flops, &main_row);
     if (slab_row.gpu.n) {
         snprintf(name, sizeof name, "matmul%s %s, slab B", sh->trans_b ? "_nt" : "", sh->what);
         row = bench_add(b, name, shape, slab_row.gpu.median, flops, "GFLOP/s", -1, -1);
-        set_blas_note(row, flops, &slab_row.gpu, &slab_row.blas, &slab_row.ratio, slab_row.gpu_cpu, slab_row.blas_cpu);
+        set_blas_note(row, flops, &slab_row);
     }
     const char *extra[2] = {"cold B", "slab B, cold"};
     double extra_ms[2] = {cold_ms[0], cold_ms[1]};

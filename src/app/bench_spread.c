@@ -4,6 +4,7 @@
 #include <stdlib.h>
 
 #include "app/bench.h"
+#include "core/clock.h"
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -41,4 +42,26 @@ void bench_ratio_note(char *note, size_t size, const char *peer_name, const benc
     const int wide = bench_spread_wide(tool) || bench_spread_wide(peer) || bench_spread_wide(ratio);
     snprintf(note, size, "%d rounds interleaved with %s: %.2fx its time (per round %.2f-%.2f)%s", ratio->n, peer_name,
              ratio->median, ratio->min, ratio->max, wide ? "; spread too wide to conclude (max/min > 1.25)" : "");
+}
+
+int bench_interleave_seqs(gpu_seq *const *seqs, int n, int rounds, int per, bench_spread *spread, bench_spread *ratio)
+{
+    enum { MAX_SEQS = 8 };
+    double ms[MAX_SEQS][BENCH_MAX_ROUNDS], rs[MAX_SEQS][BENCH_MAX_ROUNDS];
+    if (n > MAX_SEQS) n = MAX_SEQS;
+    if (rounds > BENCH_MAX_ROUNDS) rounds = BENCH_MAX_ROUNDS;
+    if (per < 1) per = 1;
+    for (int r = 0; r < rounds; r++)
+        for (int v = 0; v < n; v++) {
+            double t0 = t2s_now_ms();
+            for (int i = 0; i < per; i++)
+                if (gpu_seq_run(seqs[v]) != T2S_OK) return 1;
+            ms[v][r] = (t2s_now_ms() - t0) / per;
+        }
+    for (int v = 0; v < n; v++) {
+        for (int r = 0; r < rounds; r++) rs[v][r] = ms[v][r] / ms[0][r];
+        spread[v] = bench_spread_of(ms[v], rounds);
+        ratio[v] = bench_spread_of(rs[v], rounds);
+    }
+    return 0;
 }

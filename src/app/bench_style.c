@@ -92,23 +92,11 @@ static int bench_hist(bench_ctx *b)
         t2s_hist_record_forward(ps, ss, bi, (gpu_buf){0}, bt, bh, bl, 1.0f / d.batch);
         t2s_hist_record_backward(ps, ss, bi, (gpu_buf){0}, bd, 0);
         if (gpu_seq_run(ss) != T2S_OK) goto done;
-        enum { MAX_ROUNDS = 16 };
-        int rounds = bench_interleaved_rounds(b);
-        if (rounds > MAX_ROUNDS) rounds = MAX_ROUNDS;
-        double ts[MAX_ROUNDS], ks[MAX_ROUNDS], rs[MAX_ROUNDS];
-        int per = reps / rounds > 0 ? reps / rounds : 1;
-        for (int r = 0; r < rounds; r++) {
-            gpu_seq *pair[2] = {s, ss};
-            double *out[2] = {&ts[r], &ks[r]};
-            for (int v = 0; v < 2; v++) {
-                t0 = t2s_now_ms();
-                for (int i = 0; i < per; i++)
-                    if (gpu_seq_run(pair[v]) != T2S_OK) goto done;
-                *out[v] = (t2s_now_ms() - t0) / per;
-            }
-            rs[r] = ks[r] / ts[r];
-        }
-        tile_sp = bench_spread_of(ts, rounds), stored_sp = bench_spread_of(ks, rounds), ratio_sp = bench_spread_of(rs, rounds);
+        const int rounds = bench_interleaved_rounds(b);
+        gpu_seq *pair[2] = {s, ss};
+        bench_spread sp[2], rp[2];
+        if (bench_interleave_seqs(pair, 2, rounds, reps / rounds, sp, rp)) goto done;
+        tile_sp = sp[0], stored_sp = sp[1], ratio_sp = rp[1];
     }
     /* The C reference (double precision, single thread) takes seconds per image: time one image
      * (two with --quick off) and scale to the batch. */
@@ -193,25 +181,13 @@ static int bench_lnsf(bench_ctx *b)
         t2s_lnsf_record_backward(&l, vs[v], &dc, NULL);
         t2s_lnsf_fuse_emb_grad = 1, t2s_lnsf_force_generic = 0, t2s_lnsf_texel_rows = 1;
     }
-    enum { MAX_ROUNDS = 32 };
-    double vms[VARIANTS][MAX_ROUNDS], ratio[VARIANTS][MAX_ROUNDS];
     bench_spread vsp[VARIANTS], vratio[VARIANTS];
     double t0 = t2s_now_ms();
     if (gpu_seq_run(s) != T2S_OK) goto done_v;
     int reps = bench_reps(b, t2s_now_ms() - t0);
     if (reps < bench_interleaved_rounds(b)) reps = bench_interleaved_rounds(b);
-    if (reps > MAX_ROUNDS) reps = MAX_ROUNDS;
-    for (int r = 0; r < reps; r++)
-        for (int v = 0; v < VARIANTS; v++) {
-            t0 = t2s_now_ms();
-            if (gpu_seq_run(vs[v]) != T2S_OK) goto done_v;
-            vms[v][r] = t2s_now_ms() - t0;
-        }
-    for (int v = 0; v < VARIANTS; v++) {
-        for (int r = 0; r < reps; r++) ratio[v][r] = vms[v][r] / vms[0][r];
-        vsp[v] = bench_spread_of(vms[v], reps);
-        vratio[v] = bench_spread_of(ratio[v], reps);
-    }
+    if (reps > BENCH_MAX_ROUNDS) reps = BENCH_MAX_ROUNDS;
+    if (bench_interleave_seqs(vs, VARIANTS, reps, 1, vsp, vratio)) goto done_v;
     double gpu_ms = vsp[0].median;
     /* C reference (double accumulation, one thread): timed on a slice of the points, scaled */
     uint32_t ref_n = b->quick ? 300 : 1200;
