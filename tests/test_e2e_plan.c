@@ -59,7 +59,7 @@ static void test_plan_table_and_json(void **state)
     cJSON *plan = parse_or_fail(out_buf, "stylize --plan --json");
     const cJSON *stages = cJSON_GetObjectItemCaseSensitive(plan, "stages"), *st;
     assert_int_equal(cJSON_GetArraySize(stages), 5);
-    double peak = 0, seconds = 0;
+    double peak = 0, seconds = 0, idle_seconds = 0;
     int i = 0;
     cJSON_ArrayForEach(st, stages) {
         assert_string_equal(cJSON_GetObjectItemCaseSensitive(st, "stage")->valuestring, stage_names[i]);
@@ -72,6 +72,7 @@ static void test_plan_table_and_json(void **state)
         }
         if (number(st, "peak_bytes") > peak) peak = number(st, "peak_bytes");
         seconds += number(st, "seconds");
+        idle_seconds += number(st, "idle_seconds");
         i++;
     }
     assert_float_equal(number(plan, "peak_bytes"), peak, 1);
@@ -80,6 +81,10 @@ static void test_plan_table_and_json(void **state)
     assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(plan, "fits")));
     const cJSON *cal = cJSON_GetObjectItemCaseSensitive(plan, "calibration");
     assert_true(number(cal, "device_seconds") > 0 && number(cal, "host_seconds") > 0);
+    /* on a CPU device the load multiplies both terms alike */
+    assert_float_equal(number(plan, "idle_seconds"), idle_seconds, 1e-6 * idle_seconds + 1e-9);
+    if (number(cal, "device_load") == number(cal, "host_load"))
+        assert_float_equal(number(plan, "seconds"), number(cal, "host_load") * idle_seconds, 1e-6 * seconds + 1e-9);
     /* the first plan measured the device: this one read the cache */
     assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(cal, "cached")));
     cJSON_Delete(plan);
@@ -222,10 +227,12 @@ static void test_plan_detail_and_clip_rows(void **state)
     const cJSON *clip_detail = plan_stage(with_clip, 3);
     assert_true(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(clip_detail, "fitted")));
     assert_true(number(with_clip, "resident_bytes") > 0); /* the weights */
-    const double parts_colour = number(plan_stage(colour, 1), "seconds"), parts_clip = number(plan_stage(with_clip, 1), "seconds");
+    /* as on an idle machine: each plan measures its own share of the CPUs, at whatever load the
+     * other tests make; the calibration is the same (cached by the first plan) */
+    const double parts_colour = number(plan_stage(colour, 1), "idle_seconds"), parts_clip = number(plan_stage(with_clip, 1), "idle_seconds");
     if (!(parts_clip > parts_colour))
         fail_msg("the parts stage with CLIP is planned at %.2f s, colour-only at %.2f s", parts_clip, parts_colour);
-    const double detail_colour = number(detail, "seconds"), detail_clip = number(clip_detail, "seconds");
+    const double detail_colour = number(detail, "idle_seconds"), detail_clip = number(clip_detail, "idle_seconds");
     if (!(detail_clip > detail_colour))
         fail_msg("the detail stage with CLIP is planned at %.2f s, colour-only at %.2f s", detail_clip, detail_colour);
     cJSON_Delete(with_clip);

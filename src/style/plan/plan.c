@@ -181,15 +181,19 @@ void t2s_plan_add_times(t2s_plan *p, const t2s_plan_calib *cal)
 {
     p->calib = *cal;
     p->calibrated = 1;
-    p->seconds = 0;
+    p->seconds = p->idle_seconds = 0;
     for (int i = 0; i < T2S_N_STAGES; i++) {
         t2s_plan_stage *st = &p->stage[i];
-        if (!st->runs) { st->seconds = 0; continue; }
+        if (!st->runs) { st->seconds = st->idle_seconds = 0; continue; }
         double d = 0;
         for (int k = 0; k < T2S_PLAN_DEV_TERMS; k++) d += time_model[i].d[k] * st->t[k];
-        st->seconds = cal->device_load * cal->device_ratio * d + cal->host_load * cal->host_ratio * time_model[i].h * st->h;
+        const double device = cal->device_ratio * d, host = cal->host_ratio * time_model[i].h * st->h;
+        st->seconds = cal->device_load * device + cal->host_load * host;
+        st->idle_seconds = device + host;
         if (st->seconds < 0) st->seconds = 0;
+        if (st->idle_seconds < 0) st->idle_seconds = 0;
         p->seconds += st->seconds;
+        p->idle_seconds += st->idle_seconds;
     }
 }
 
@@ -270,8 +274,13 @@ char *t2s_plan_json(const t2s_plan *p)
         cJSON_AddBoolToObject(o, "runs", st->runs);
         cJSON_AddBoolToObject(o, "fitted", st->fitted);
         cJSON_AddNumberToObject(o, "peak_bytes", st->runs ? st->bytes : 0);
-        if (p->calibrated) cJSON_AddNumberToObject(o, "seconds", st->seconds);
-        else cJSON_AddNullToObject(o, "seconds");
+        if (p->calibrated) {
+            cJSON_AddNumberToObject(o, "seconds", st->seconds);
+            cJSON_AddNumberToObject(o, "idle_seconds", st->idle_seconds);
+        } else {
+            cJSON_AddNullToObject(o, "seconds");
+            cJSON_AddNullToObject(o, "idle_seconds");
+        }
         /* the work counts, for tools/plan_fit.py */
         cJSON_AddItemToObject(o, "mem_terms", cJSON_CreateDoubleArray(st->m, T2S_PLAN_MEM_TERMS));
         cJSON_AddItemToObject(o, "device_terms", cJSON_CreateDoubleArray(st->t, T2S_PLAN_DEV_TERMS));
@@ -279,8 +288,13 @@ char *t2s_plan_json(const t2s_plan *p)
         cJSON_AddItemToArray(stages, o);
     }
     cJSON_AddNumberToObject(root, "peak_bytes", p->peak_bytes);
-    if (p->calibrated) cJSON_AddNumberToObject(root, "seconds", p->seconds);
-    else cJSON_AddNullToObject(root, "seconds");
+    if (p->calibrated) {
+        cJSON_AddNumberToObject(root, "seconds", p->seconds);
+        cJSON_AddNumberToObject(root, "idle_seconds", p->idle_seconds);
+    } else {
+        cJSON_AddNullToObject(root, "seconds");
+        cJSON_AddNullToObject(root, "idle_seconds");
+    }
     cJSON_AddNumberToObject(root, "heap_bytes", p->heap_bytes);
     cJSON_AddBoolToObject(root, "heap_from_setting", p->heap_from_setting);
     cJSON_AddNumberToObject(root, "max_binding_bytes", p->max_binding_bytes);

@@ -40,12 +40,15 @@ typedef struct t2s_plan_stage {
     double m[T2S_PLAN_MEM_TERMS], t[T2S_PLAN_DEV_TERMS], h; /* the work counts */
     double bytes;              /* predicted peak device bytes while the stage runs (resident included) */
     double seconds;            /* predicted; negative when not calibrated */
+    double idle_seconds;       /* the same on an idle machine: what two plans compare when their
+                                  loads differ */
 } t2s_plan_stage;
 
 typedef struct t2s_plan {
     t2s_plan_stage stage[T2S_N_STAGES];
     double resident_bytes;     /* in use before the job (CLIP weights, a batch's earlier jobs' caches) */
     double peak_bytes, seconds; /* max over the stages; sum (negative when not calibrated) */
+    double idle_seconds;       /* the sum on an idle machine */
     double heap_bytes;         /* what the run may use: plan.heap_mib, else the device-local heaps */
     double max_binding_bytes;  /* maxStorageBufferRange: the largest buffer one dispatch binds */
     int heap_from_setting;
