@@ -316,9 +316,12 @@ static void test_checkpoint_v1(void **st)
         t2s_lnsf a, b;
         assert_int_equal(t2s_lnsf_create(tu_gpu, &c, &a), T2S_OK);
         assert_int_equal(t2s_lnsf_create(tu_gpu, &c, &b), T2S_OK);
-        const t2s_lnsf_layout *L = &a.lay;
-        uint32_t n = L->total, n1 = n - 1 - (disp ? 3 : 0), head = L->b[6] + 3;
-        float *p = malloc(4 * n), *p1 = malloc(4 * n1), *got = malloc(4 * n);
+        /* the checkpoint's layout: the device's without its row padding */
+        t2s_lnsf_layout packed;
+        t2s_lnsf_layout_packed(NPARTS, disp, &packed);
+        const t2s_lnsf_layout *L = &packed;
+        uint32_t n = L->total, n1 = n - 1 - (disp ? 3 : 0), head = L->b[6] + 3, nd = a.lay.total;
+        float *p = malloc(4 * n), *p1 = malloc(4 * n1), *got = malloc(4 * nd), *want = malloc(4 * nd);
         tu_fill_uniform(p, n, -1, 1, 31 + disp);
         for (uint32_t i = L->b[6] + 3; i < L->b[6] + 4; i++) p[i] = 0; /* the padding */
         if (disp) p[L->db6 + 1] = p[L->db6 + 2] = p[L->db6 + 3] = 0;
@@ -332,16 +335,20 @@ static void test_checkpoint_v1(void **st)
         const char *names[3] = {"lnsf.params", "lnsf.adam_m", "lnsf.adam_v"};
         for (int i = 0; i < 3; i++) assert_int_equal(t2s_ckpt_put(&ck, names[i], p1, 4 * (size_t)n1), T2S_OK);
         assert_int_equal(t2s_lnsf_from_ckpt(&b, &ck, "", "v1"), T2S_OK);
+        t2s_lnsf_relayout(L, p, &a.lay, want);
         const nn_tensor *t[3] = {&b.opt.param, &b.opt.m, &b.opt.v};
         for (int i = 0; i < 3; i++) {
             assert_int_equal(nn_tensor_download(tu_gpu, t[i], got), T2S_OK);
-            assert_memory_equal(got, p, 4 * (size_t)n);
+            assert_memory_equal(got, want, 4 * (size_t)nd);
         }
+        /* W2's first row in place, its padding zero */
+        for (uint32_t j = 0; j < T2S_LNSF_WIDTH; j++) assert_true(want[a.lay.w[2] + j] == p[L->w[2] + j]);
+        for (uint32_t j = T2S_LNSF_WIDTH; j < a.lay.w_ld[2]; j++) assert_true(want[a.lay.w[2] + j] == 0);
         shape[6] = n1 + 1; /* a wrong parameter count is still refused */
         assert_int_equal(t2s_ckpt_put(&ck, "lnsf.shape", shape, sizeof shape), T2S_OK);
         assert_int_equal(t2s_lnsf_from_ckpt(&b, &ck, "", "v1"), T2S_E_INPUT);
         t2s_ckpt_free(&ck);
-        free(p), free(p1), free(got);
+        free(p), free(p1), free(got), free(want);
         t2s_lnsf_destroy(&a), t2s_lnsf_destroy(&b);
     }
 }

@@ -15,6 +15,7 @@
 #include "core/rng.h"
 #include "nn/ops.h"
 #include "nn/ops_internal.h"
+#include "style/field/lnsf.h"
 #ifdef T2S_HAVE_OPENBLAS
 #include <cblas.h>
 #endif
@@ -79,7 +80,9 @@ static int time_seq(bench_ctx *b, gpu_seq *s, double *ms, bench_spread *spread)
 }
 
 /* weight: B is a network's weight (also timed in 32-column slabs); cold: also timed cold */
-typedef struct mm_shape { const char *what; int m, n, k, trans_b, weight, cold; } mm_shape;
+/* weight: also B in the CLIP weights' slabs; cold: also B evicted from the caches; row_pad: B's
+ * rows that many floats longer than its columns (the LNSF's weights, T2S_LNSF_ROW_PAD) */
+typedef struct mm_shape { const char *what; int m, n, k, trans_b, weight, cold, row_pad; } mm_shape;
 
 /* The machine's mul+add ceiling for lavapipe per core (GFLOP/s; 0: unknown), set by bench_ops
  * before the shapes. */
@@ -182,11 +185,18 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
         free(ha), free(hb), free(hc);
         return T2S_NOMEM("malloc(bench matrices)"), 1;
     }
-    nn_tensor ta, tb, tc;
-    if (nn_tensor_from_host(g, 2, (uint32_t[]){m, k}, ha, &ta) ||
-        nn_tensor_from_host(g, 2, sh->trans_b ? (uint32_t[]){n, k} : (uint32_t[]){k, n}, hb, &tb) ||
-        nn_tensor_alloc_2d(g, m, n, &tc))
-        return 1;
+    nn_tensor ta, tb, tc, tb_rows;
+    const uint32_t brows = sh->trans_b ? n : k, bcols = sh->trans_b ? k : n, bld = bcols + sh->row_pad;
+    float *hbp = hb;
+    if (sh->row_pad) {
+        if (!(hbp = calloc((size_t)brows * bld, sizeof(float)))) return T2S_NOMEM("malloc(bench matrices)"), 1;
+        for (uint32_t i = 0; i < brows; i++) memcpy(hbp + (size_t)i * bld, hb + (size_t)i * bcols, sizeof(float) * bcols);
+    }
+    int up = nn_tensor_from_host(g, 2, (uint32_t[]){m, k}, ha, &ta) ||
+             nn_tensor_from_host(g, 2, (uint32_t[]){brows, bld}, hbp, &tb_rows) || nn_tensor_alloc_2d(g, m, n, &tc);
+    if (hbp != hb) free(hbp);
+    if (up) return 1;
+    tb = sh->row_pad ? nn_view_cols(&tb_rows, 0, bcols) : tb_rows;
     gpu_seq *s;
     if (gpu_seq_create(g, &s) != T2S_OK) return 1;
     nn_matmul(s, &ta, &tb, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
@@ -260,6 +270,18 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
         gpu_seq_destroy(ss);
         nn_tensor_free(g, &tbs);
     }
+    /* the same B with its rows not padded: what the padding is for (rows 1 KiB apart share the L1
+     * cache's sets) */
+    interleaved unpadded_row = {0};
+    if (sh->row_pad) {
+        nn_tensor tbu;
+        gpu_seq *su;
+        if (nn_tensor_from_host(g, 2, (uint32_t[]){brows, bcols}, hb, &tbu) || gpu_seq_create(g, &su) != T2S_OK) return 1;
+        nn_matmul(su, &ta, &tbu, NULL, &tc, sh->trans_b ? NN_TRANS_B : 0, NN_ACT_NONE);
+        if (time_interleaved(b, su, ha, hb, hc, sh, m, n, k, &unpadded_row)) return 1;
+        gpu_seq_destroy(su);
+        nn_tensor_free(g, &tbu);
+    }
     /* weight-like B cold (as in a network every product reads other weights, so B comes from
      * memory, not cache), row-major and in slabs */
     double cold_ms[2] = {-1, -1};
@@ -292,6 +314,16 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     snprintf(shape, sizeof shape, "M=%d N=%d K=%d", m, n, k);
     bench_result *row = bench_add(b, name, shape, main_row.gpu.median, flops, "GFLOP/s", ref_ms, -1);
     set_blas_note(row, flops, &main_row);
+    if (sh->row_pad) {
+        size_t used = strlen(row->note);
+        snprintf(row->note + used, sizeof row->note - used, "; B's rows %d floats longer than its %u columns, as the LNSF's",
+                 sh->row_pad, bcols);
+    }
+    if (unpadded_row.gpu.n) {
+        snprintf(name, sizeof name, "matmul%s %s, rows unpadded", sh->trans_b ? "_nt" : "", sh->what);
+        row = bench_add(b, name, shape, unpadded_row.gpu.median, flops, "GFLOP/s", -1, -1);
+        set_blas_note(row, flops, &unpadded_row);
+    }
     if (slab_row.gpu.n) {
         snprintf(name, sizeof name, "matmul%s %s, slab B", sh->trans_b ? "_nt" : "", sh->what);
         row = bench_add(b, name, shape, slab_row.gpu.median, flops, "GFLOP/s", -1, -1);
@@ -306,7 +338,7 @@ static int bench_matmul_shape(bench_ctx *b, const mm_shape *sh)
     }
     gpu_seq_destroy(s);
     nn_tensor_free(g, &ta);
-    nn_tensor_free(g, &tb);
+    nn_tensor_free(g, &tb_rows);
     nn_tensor_free(g, &tc);
     free(ha);
     free(hb);
@@ -493,8 +525,8 @@ int bench_ops(bench_ctx *b)
         {"clip qkv/out", 400, 768, 768, 0, 1},      {"clip fused qkv", 400, 2304, 768, 0, 1},
         {"clip mlp up", 400, 3072, 768, 0, 1, 1},    {"clip mlp down", 400, 768, 3072, 0, 1, 1},
         {"clip x.Wt", 400, 768, 768, 1, 1, 1},       {"clip mlp up x.Wt", 400, 3072, 768, 1, 1, 1},
-        {"clip mlp down x.Wt", 400, 768, 3072, 1, 1, 1}, {"lnsf layer", 60000, 256, 256, 0},
-        {"lnsf layer x.Wt", 60000, 256, 256, 1},
+        {"clip mlp down x.Wt", 400, 768, 3072, 1, 1, 1}, {"lnsf layer", 60000, 256, 256, 0, .row_pad = T2S_LNSF_ROW_PAD},
+        {"lnsf layer x.Wt", 60000, 256, 256, 1, .row_pad = T2S_LNSF_ROW_PAD},
     };
     const char *only = getenv("T2S_BENCH_ONLY"); /* developer filter: substring of the op name */
     for (size_t i = 0; i < sizeof mm / sizeof mm[0]; i++) {

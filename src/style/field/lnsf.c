@@ -8,26 +8,80 @@
 
 #define W T2S_LNSF_WIDTH
 
-void t2s_lnsf_layout_of(uint32_t n_parts, int displacement, t2s_lnsf_layout *L)
+static void layout_with(uint32_t n_parts, int displacement, uint32_t pad, t2s_lnsf_layout *L)
 {
     memset(L, 0, sizeof *L);
     uint32_t o = 0;
-    L->w[1] = o, o += W * T2S_LNSF_IN, L->b[1] = o, o += W;
+    L->w_ld[1] = T2S_LNSF_IN + pad;
+    L->w[1] = o, o += W * L->w_ld[1], L->b[1] = o, o += W;
     L->emb = o, o += n_parts * W;
-    for (int k = 2; k <= 5; k++) L->w[k] = o, o += W * W, L->b[k] = o, o += W;
+    for (int k = 2; k <= 5; k++) L->w_ld[k] = W + pad, L->w[k] = o, o += W * L->w_ld[k], L->b[k] = o, o += W;
     /* every block starts at a multiple of 4 floats and the total is one too: the matmul's vec4
      * texel kernels need vec4-aligned operands and whole vec4 texels in the buffer (else the
      * products that read the weights fall back to the scalar kernel, measured ~10x slower) */
-    L->w[6] = o, o += 3 * W, L->b[6] = o, o += 4;
+    L->w_ld[6] = W, L->w[6] = o, o += 3 * W, L->b[6] = o, o += 4;
     if (displacement) {
-        L->dw5 = o, o += W * W, L->db5 = o, o += W;
-        L->dw6 = o, o += W, L->db6 = o, o += 4;
+        L->dw5_ld = W + pad, L->dw5 = o, o += W * L->dw5_ld, L->db5 = o, o += W;
+        L->dw6_ld = W, L->dw6 = o, o += W, L->db6 = o, o += 4;
     }
     L->total = o;
 }
 
+void t2s_lnsf_layout_of(uint32_t n_parts, int displacement, t2s_lnsf_layout *L)
+{
+    layout_with(n_parts, displacement, T2S_LNSF_ROW_PAD, L);
+}
+
+void t2s_lnsf_layout_packed(uint32_t n_parts, int displacement, t2s_lnsf_layout *L)
+{
+    layout_with(n_parts, displacement, 0, L);
+}
+
+/* A layout's blocks as rows x cols at a stride: the same list, in the same order, for every
+ * layout of a model */
+typedef struct lnsf_block { uint32_t off, rows, cols, ld; } lnsf_block;
+#define LNSF_MAX_BLOCKS 17
+
+static int layout_blocks(const t2s_lnsf_layout *L, lnsf_block *b)
+{
+    int n = 0;
+    b[n++] = (lnsf_block){L->w[1], W, T2S_LNSF_IN, L->w_ld[1]};
+    b[n++] = (lnsf_block){L->b[1], 1, W, W};
+    b[n++] = (lnsf_block){L->emb, (L->w[2] - L->emb) / W, W, W};
+    for (int k = 2; k <= 5; k++) {
+        b[n++] = (lnsf_block){L->w[k], W, W, L->w_ld[k]};
+        b[n++] = (lnsf_block){L->b[k], 1, W, W};
+    }
+    b[n++] = (lnsf_block){L->w[6], 3, W, W};
+    b[n++] = (lnsf_block){L->b[6], 1, 4, 4};
+    if (L->dw5) {
+        b[n++] = (lnsf_block){L->dw5, W, W, L->dw5_ld};
+        b[n++] = (lnsf_block){L->db5, 1, W, W};
+        b[n++] = (lnsf_block){L->dw6, 1, W, W};
+        b[n++] = (lnsf_block){L->db6, 1, 4, 4};
+    }
+    return n;
+}
+
+void t2s_lnsf_relayout(const t2s_lnsf_layout *from, const float *src, const t2s_lnsf_layout *to, float *dst)
+{
+    lnsf_block a[LNSF_MAX_BLOCKS], b[LNSF_MAX_BLOCKS];
+    const int n = layout_blocks(from, a);
+    GPU_ASSERT(layout_blocks(to, b) == n, "lnsf: relayout between models of different shapes");
+    memset(dst, 0, sizeof(float) * to->total);
+    for (int i = 0; i < n; i++)
+        for (uint32_t r = 0; r < a[i].rows; r++)
+            memcpy(dst + b[i].off + (size_t)r * b[i].ld, src + a[i].off + (size_t)r * a[i].ld, sizeof(float) * a[i].cols);
+}
+
 static nn_tensor pv(t2s_lnsf *l, uint32_t off, uint32_t rows, uint32_t cols) { return t2s_optim_view(&l->opt.param, off, rows, cols); }
 static nn_tensor gv(t2s_lnsf *l, uint32_t off, uint32_t rows, uint32_t cols) { return t2s_optim_view(&l->opt.grad, off, rows, cols); }
+/* A weight matrix of param (or grad): rows x cols, rows ld floats apart */
+static nn_tensor wv(const nn_tensor *flat, uint32_t off, uint32_t rows, uint32_t cols, uint32_t ld)
+{
+    nn_tensor t = t2s_optim_view(flat, off, rows, ld);
+    return ld == cols ? t : nn_view_cols(&t, 0, cols);
+}
 
 static void dispatch_1d(gpu_seq *s, gpu_op op, const gpu_buf *b, uint32_t nb, const void *pc, uint32_t pcs, uint64_t n)
 {
@@ -225,7 +279,7 @@ static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_
     const uint32_t n = R->n;
     nn_tensor h[5], h5c = rows_of(&l->h5c, n), f = rows_of(&l->f, n), h5d = {0}, d = {0};
     for (int k = 1; k <= 4; k++) h[k] = rows_of(&l->h[k], n);
-    nn_tensor e = pv(l, L->emb, l->cfg.n_parts, W), w1 = pv(l, L->w[1], W, T2S_LNSF_IN), b1 = pv(l, L->b[1], 1, W);
+    nn_tensor e = pv(l, L->emb, l->cfg.n_parts, W), w1 = wv(&l->opt.param, L->w[1], W, T2S_LNSF_IN, L->w_ld[1]), b1 = pv(l, L->b[1], 1, W);
     b1 = nn_reshape(&b1, 1, (uint32_t[]){W});
     if (fused_rows(l)) { /* h1 = relu((W1 x0 + b1) + E[part]): one row pass after the product */
         nn_matmul(s, R->x0, &w1, &b1, &h[1], NN_TRANS_B, NN_ACT_NONE);
@@ -240,17 +294,17 @@ static void record_forward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, nn_
         nn_act_fwd(s, NN_ACT_RELU, &h[1], &h[1]);
     }
     for (int k = 2; k <= 4; k++) {
-        nn_tensor wk = pv(l, L->w[k], W, W), bk = pv(l, L->b[k], 1, W);
+        nn_tensor wk = wv(&l->opt.param, L->w[k], W, W, L->w_ld[k]), bk = pv(l, L->b[k], 1, W);
         bk = nn_reshape(&bk, 1, (uint32_t[]){W});
         nn_matmul(s, &h[k - 1], &wk, &bk, &h[k], NN_TRANS_B, NN_ACT_RELU);
     }
-    nn_tensor w5 = pv(l, L->w[5], W, W), b5 = pv(l, L->b[5], 1, W), w6 = pv(l, L->w[6], 3, W), b6 = pv(l, L->b[6], 1, 3);
+    nn_tensor w5 = wv(&l->opt.param, L->w[5], W, W, L->w_ld[5]), b5 = pv(l, L->b[5], 1, W), w6 = pv(l, L->w[6], 3, W), b6 = pv(l, L->b[6], 1, 3);
     b5 = nn_reshape(&b5, 1, (uint32_t[]){W});
     b6 = nn_reshape(&b6, 1, (uint32_t[]){3});
     nn_matmul(s, &h[4], &w5, &b5, &h5c, NN_TRANS_B, NN_ACT_RELU);
     nn_matmul(s, &h5c, &w6, &b6, &f, NN_TRANS_B, NN_ACT_TANH);
     if (l->cfg.displacement) {
-        nn_tensor dw5 = pv(l, L->dw5, W, W), db5 = pv(l, L->db5, 1, W), dw6 = pv(l, L->dw6, 1, W), db6 = pv(l, L->db6, 1, 1);
+        nn_tensor dw5 = wv(&l->opt.param, L->dw5, W, W, L->dw5_ld), db5 = pv(l, L->db5, 1, W), dw6 = pv(l, L->dw6, 1, W), db6 = pv(l, L->db6, 1, 1);
         db5 = nn_reshape(&db5, 1, (uint32_t[]){W});
         db6 = nn_reshape(&db6, 1, (uint32_t[]){1});
         h5d = rows_of(&l->h5d, n), d = rows_of(&l->d, n);
@@ -276,9 +330,9 @@ void t2s_lnsf_record_forward(t2s_lnsf *l, gpu_seq *s, nn_tensor *colour, nn_tens
  * the weight gradient dW = dz^T x, and dx = dz W ([rows x in]) when dx is given. The bias
  * gradient comes from relu_bwd_bias (or the head's own sum). */
 static void dense_bwd(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dz, const nn_tensor *x, uint32_t w_off, uint32_t out,
-                      uint32_t in, nn_tensor *dx, int dx_flags)
+                      uint32_t in, uint32_t ld, nn_tensor *dx, int dx_flags)
 {
-    nn_tensor dw = gv(l, w_off, out, in), w = pv(l, w_off, out, in);
+    nn_tensor dw = wv(&l->opt.grad, w_off, out, in, ld), w = wv(&l->opt.param, w_off, out, in, ld);
     nn_matmul(s, dz, x, NULL, &dw, NN_TRANS_A, NN_ACT_NONE);
     if (dx) nn_matmul(s, dz, &w, NULL, dx, dx_flags, NN_ACT_NONE);
 }
@@ -320,13 +374,13 @@ static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, co
     nn_matmul(s, &dzc3, &w6, NULL, &da, 0, NN_ACT_NONE);
     relu_bwd_bias(l, s, &h5c, &da, L->b[5]);
     nn_tensor hk = act_rows(l, s, R, &l->h[4], gb);
-    dense_bwd(l, s, &da, &hk, L->w[5], W, W, &dbuf, 0);
+    dense_bwd(l, s, &da, &hk, L->w[5], W, W, L->w_ld[5], &dbuf, 0);
     if (disp) {
         nn_tensor h5d = act_rows(l, s, R, &l->h5d, ga), dzd = rows_of(&l->dzd, n);
-        dense_bwd(l, s, &dzd, &h5d, L->dw6, 1, W, &da, 0);
+        dense_bwd(l, s, &dzd, &h5d, L->dw6, 1, W, L->dw6_ld, &da, 0);
         sum_rows_into(l, s, &dzd, L->db6, 1);
         relu_bwd_bias(l, s, &h5d, &da, L->db5);
-        dense_bwd(l, s, &da, &hk, L->dw5, W, W, &dbuf, NN_ACCUMULATE);
+        dense_bwd(l, s, &da, &hk, L->dw5, W, W, L->dw5_ld, &dbuf, NN_ACCUMULATE);
     }
     /* trunk: g holds dL/dh_k; h_k sits in gb, h_(k-1) goes to the other slot */
     nn_tensor *g = &dbuf, *o = &da;
@@ -334,13 +388,13 @@ static void record_backward_rows(t2s_lnsf *l, gpu_seq *s, const lnsf_rows *R, co
     for (int k = 4; k >= 2; k--) {
         relu_bwd_bias(l, s, &hk, g, L->b[k]);
         nn_tensor hp = act_rows(l, s, R, &l->h[k - 1], next);
-        dense_bwd(l, s, g, &hp, L->w[k], W, W, o, 0);
+        dense_bwd(l, s, g, &hp, L->w[k], W, W, L->w_ld[k], o, 0);
         nn_tensor *t = g; g = o; o = t;
         hk = hp;
         next = next == ga ? gb : ga;
     }
     relu_bwd_bias_emb(l, s, R, &hk, g);
-    dense_bwd(l, s, g, R->x0, L->w[1], W, T2S_LNSF_IN, NULL, 0);
+    dense_bwd(l, s, g, R->x0, L->w[1], W, T2S_LNSF_IN, L->w_ld[1], NULL, 0);
 }
 
 void t2s_lnsf_record_backward(t2s_lnsf *l, gpu_seq *s, const nn_tensor *dcolour, const nn_tensor *doffset)

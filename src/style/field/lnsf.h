@@ -46,14 +46,25 @@ typedef struct t2s_lnsf_cfg {
     t2s_optim_cfg optim; /* T2S_OPTIM_DEFAULT(5e-4f) */
 } t2s_lnsf_cfg;
 
-/* Element offsets of every weight in the flat parameter vector (row-major [out, in]). */
+/* Element offsets of every weight in the flat parameter vector (row-major [out, in], rows
+ * w_ld / dw_ld floats apart). */
 typedef struct t2s_lnsf_layout {
     uint32_t w[7], b[7];   /* layers 1..4 (index 1-4), colour head 5, 6; index 0 unused */
     uint32_t emb;          /* [n_parts x 256] */
     uint32_t dw5, db5, dw6, db6; /* displacement head (when enabled) */
+    uint32_t w_ld[7], dw5_ld, dw6_ld; /* row strides */
     uint32_t total;
 } t2s_lnsf_layout;
+/* The 256-row weights' rows are T2S_LNSF_ROW_PAD floats longer than their inputs (zeros, which
+ * get zero gradients and stay zero): the forward's x.W^T reads 64 rows of W at once, and rows
+ * 256 or 384 floats apart (1 or 1.5 KiB) fall into a few of the L1 cache's sets and evict each
+ * other; 4 floats more spread them (docs/performance.md, "Rows that share cache sets"). */
+#define T2S_LNSF_ROW_PAD 4u
 void t2s_lnsf_layout_of(uint32_t n_parts, int displacement, t2s_lnsf_layout *out);
+/* The same blocks without the row padding: the checkpoint's layout (format version 2). */
+void t2s_lnsf_layout_packed(uint32_t n_parts, int displacement, t2s_lnsf_layout *out);
+/* Copy a parameter vector from one layout of a model to another (dst's padding zeroed). */
+void t2s_lnsf_relayout(const t2s_lnsf_layout *from, const float *src, const t2s_lnsf_layout *to, float *dst);
 
 typedef struct t2s_lnsf {
     gpu_ctx *gpu;

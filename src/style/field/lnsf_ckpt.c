@@ -4,7 +4,8 @@
  *                        eigenfunctions (128), width (256), parameter count, 0
  *   <prefix>lnsf.seed    u64
  *   <prefix>lnsf.B       f32[128*3]   the Fourier matrix (row-major, B_ij ~ N(0, 5^2))
- *   <prefix>lnsf.params  f32[n]       flat weights, layout of t2s_lnsf_layout_of
+ *   <prefix>lnsf.params  f32[n]       flat weights, layout of t2s_lnsf_layout_packed (the device's
+ *                                     rows without their padding)
  *   <prefix>lnsf.adam_m  f32[n], <prefix>lnsf.adam_v f32[n]   Adam moments
  *   <prefix>lnsf.hyper   f32[4]       {base lr, next step t, decay, period}
  * (docs/checkpoint-format.md describes the container.) */
@@ -25,13 +26,18 @@ static const char *key(char *buf, const char *prefix, const char *name)
 
 t2s_status t2s_lnsf_to_ckpt(t2s_lnsf *l, t2s_ckpt *c, const char *prefix)
 {
-    uint32_t n = l->lay.total;
+    t2s_lnsf_layout P;
+    t2s_lnsf_layout_packed(l->cfg.n_parts, l->cfg.displacement, &P);
+    const uint32_t n = P.total;
     uint32_t shape[8] = {LNSF_CKPT_VERSION, l->cfg.n_parts, (uint32_t)l->cfg.displacement, T2S_LNSF_FOURIER,
                          T2S_LNSF_EIG, T2S_LNSF_WIDTH, n, 0};
     float hyper[4];
     char k[64];
-    float *buf = malloc(sizeof(float) * n);
-    if (!buf) return T2S_NOMEM("allocation");
+    float *dev = malloc(sizeof(float) * l->lay.total), *buf = malloc(sizeof(float) * n);
+    if (!dev || !buf) {
+        free(dev), free(buf);
+        return T2S_NOMEM("allocation");
+    }
     t2s_status s = t2s_ckpt_put(c, key(k, prefix, "shape"), shape, sizeof shape);
     if (s == T2S_OK) s = t2s_ckpt_put_u64(c, key(k, prefix, "seed"), l->cfg.seed);
     if (s == T2S_OK) s = t2s_ckpt_put(c, key(k, prefix, "B"), l->bmat, sizeof l->bmat);
@@ -40,16 +46,19 @@ t2s_status t2s_lnsf_to_ckpt(t2s_lnsf *l, t2s_ckpt *c, const char *prefix)
     const nn_tensor *t[3] = {&l->opt.param, &l->opt.m, &l->opt.v};
     const char *names[3] = {"params", "adam_m", "adam_v"};
     for (int i = 0; i < 3 && s == T2S_OK; i++) {
-        s = nn_tensor_download(l->gpu, t[i], buf);
+        s = nn_tensor_download(l->gpu, t[i], dev);
+        if (s == T2S_OK) t2s_lnsf_relayout(&l->lay, dev, &P, buf);
         if (s == T2S_OK) s = t2s_ckpt_put(c, key(k, prefix, names[i]), buf, sizeof(float) * n);
     }
-    free(buf);
+    free(dev), free(buf);
     return s;
 }
 
 t2s_status t2s_lnsf_from_ckpt(t2s_lnsf *l, const t2s_ckpt *c, const char *prefix, const char *what)
 {
-    const t2s_lnsf_layout *L = &l->lay;
+    t2s_lnsf_layout packed;
+    t2s_lnsf_layout_packed(l->cfg.n_parts, l->cfg.displacement, &packed);
+    const t2s_lnsf_layout *L = &packed;
     uint32_t n = L->total, shape[8];
     char k[64];
     T2S_TRY(t2s_ckpt_read_exact(c, key(k, prefix, "shape"), shape, sizeof shape, what));
@@ -69,8 +78,9 @@ t2s_status t2s_lnsf_from_ckpt(t2s_lnsf *l, const t2s_ckpt *c, const char *prefix
     T2S_TRY(t2s_ckpt_read_exact(c, key(k, prefix, "B"), bmat, sizeof bmat, what));
     T2S_TRY(t2s_ckpt_read_exact(c, key(k, prefix, "hyper"), hyper, sizeof hyper, what));
     float *buf = calloc(n, sizeof(float)), *old = v1 ? malloc(sizeof(float) * stored) : NULL;
-    if (!buf || (v1 && !old)) {
-        free(buf), free(old);
+    float *dev = malloc(sizeof(float) * l->lay.total);
+    if (!buf || (v1 && !old) || !dev) {
+        free(buf), free(old), free(dev);
         return T2S_NOMEM("allocation");
     }
     const nn_tensor *t[3] = {&l->opt.param, &l->opt.m, &l->opt.v};
@@ -84,9 +94,10 @@ t2s_status t2s_lnsf_from_ckpt(t2s_lnsf *l, const t2s_ckpt *c, const char *prefix
             if (l->cfg.displacement) /* dw5, db5, dw6, db6: one block, moved past b6's padding */
                 memcpy(buf + L->dw5, old + head, sizeof(float) * (stored - head));
         }
-        if (s == T2S_OK) s = nn_tensor_upload(l->gpu, t[i], buf);
+        if (s == T2S_OK) t2s_lnsf_relayout(L, buf, &l->lay, dev);
+        if (s == T2S_OK) s = nn_tensor_upload(l->gpu, t[i], dev);
     }
-    free(buf), free(old);
+    free(buf), free(old), free(dev);
     T2S_TRY(s);
     T2S_TRY(t2s_optim_set_hyper(&l->opt, hyper));
     l->cfg.seed = seed;

@@ -16,18 +16,21 @@ void t2s_lnsf_init_host(const t2s_lnsf_cfg *cfg, const t2s_lnsf_layout *L, float
     for (int i = 0; i < T2S_LNSF_FOURIER * 3; i++) bmat[i] = T2S_LNSF_SIGMA * t2s_rng_normal(&r);
     t2s_rng_init(&r, t2s_rng_key(cfg->seed, LNSF_STREAM, 1));
     memset(p, 0, sizeof(float) * L->total);
-#define UNIFORM(off, count, fan_in) \
-    for (uint32_t i = 0; i < (count); i++) p[(off) + i] = (2.0f * t2s_rng_uniform(&r) - 1.0f) / sqrtf((float)(fan_in))
-    UNIFORM(L->w[1], W * T2S_LNSF_IN, T2S_LNSF_IN);
-    UNIFORM(L->b[1], W, T2S_LNSF_IN);
-    UNIFORM(L->emb, cfg->n_parts * W, T2S_LNSF_IN); /* as the one-hot columns of layer 1 would be */
+    /* rows x cols at stride ld, drawn in row-major order whatever the stride (the padding stays 0) */
+#define UNIFORM(off, rows, cols, ld, fan_in)                                                         \
+    for (uint32_t i = 0; i < (rows); i++)                                                            \
+        for (uint32_t j = 0; j < (cols); j++)                                                        \
+            p[(off) + (size_t)i * (ld) + j] = (2.0f * t2s_rng_uniform(&r) - 1.0f) / sqrtf((float)(fan_in))
+    UNIFORM(L->w[1], W, T2S_LNSF_IN, L->w_ld[1], T2S_LNSF_IN);
+    UNIFORM(L->b[1], 1, W, W, T2S_LNSF_IN);
+    UNIFORM(L->emb, cfg->n_parts, W, W, T2S_LNSF_IN); /* as the one-hot columns of layer 1 would be */
     for (int k = 2; k <= 5; k++) {
-        UNIFORM(L->w[k], W * W, W);
-        UNIFORM(L->b[k], W, W);
+        UNIFORM(L->w[k], W, W, L->w_ld[k], W);
+        UNIFORM(L->b[k], 1, W, W, W);
     }
     if (cfg->displacement) {
-        UNIFORM(L->dw5, W * W, W);
-        UNIFORM(L->db5, W, W);
+        UNIFORM(L->dw5, W, W, L->dw5_ld, W);
+        UNIFORM(L->db5, 1, W, W, W);
     }
 #undef UNIFORM
     /* output layers stay zero: training starts at the base colours / zero offset */

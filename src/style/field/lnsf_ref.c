@@ -25,14 +25,14 @@ static void features(const float *bmat, uint32_t n, const float *pos, const floa
     }
 }
 
-/* y[n x out] = x[n x in] W^T + b (+ y when acc), then relu/tanh (act 1/2) */
-static void dense(const float *x, uint32_t n, uint32_t in, const float *w, const float *b, uint32_t out, float *y,
-                  int acc, int act)
+/* y[n x out] = x[n x in] W^T + b (+ y when acc), then relu/tanh (act 1/2); W's rows ld apart */
+static void dense(const float *x, uint32_t n, uint32_t in, const float *w, uint32_t ld, const float *b, uint32_t out,
+                  float *y, int acc, int act)
 {
     for (uint32_t i = 0; i < n; i++)
         for (uint32_t o = 0; o < out; o++) {
             double s = b[o] + (acc ? y[(size_t)i * out + o] : 0);
-            const float *xr = x + (size_t)i * in, *wr = w + (size_t)o * in;
+            const float *xr = x + (size_t)i * in, *wr = w + (size_t)o * ld;
             for (uint32_t k = 0; k < in; k++) s += (double)xr[k] * wr[k];
             y[(size_t)i * out + o] = act == 1 ? (s > 0 ? (float)s : 0.0f) : act == 2 ? (float)tanh(s) : (float)s;
         }
@@ -49,13 +49,13 @@ static void forward_all(const t2s_lnsf_cfg *cfg, const t2s_lnsf_layout *L, const
     a->d = malloc(sizeof(float) * n);
     features(bmat, n, pos, eig, a->x0);
     for (uint32_t i = 0; i < n; i++) memcpy(a->h[1] + (size_t)i * W, p + L->emb + (size_t)part[i] * W, sizeof(float) * W);
-    dense(a->x0, n, T2S_LNSF_IN, p + L->w[1], p + L->b[1], W, a->h[1], 1, 1);
-    for (int k = 2; k <= 4; k++) dense(a->h[k - 1], n, W, p + L->w[k], p + L->b[k], W, a->h[k], 0, 1);
-    dense(a->h[4], n, W, p + L->w[5], p + L->b[5], W, a->h5c, 0, 1);
-    dense(a->h5c, n, W, p + L->w[6], p + L->b[6], 3, a->f, 0, 2);
+    dense(a->x0, n, T2S_LNSF_IN, p + L->w[1], L->w_ld[1], p + L->b[1], W, a->h[1], 1, 1);
+    for (int k = 2; k <= 4; k++) dense(a->h[k - 1], n, W, p + L->w[k], L->w_ld[k], p + L->b[k], W, a->h[k], 0, 1);
+    dense(a->h[4], n, W, p + L->w[5], L->w_ld[5], p + L->b[5], W, a->h5c, 0, 1);
+    dense(a->h5c, n, W, p + L->w[6], L->w_ld[6], p + L->b[6], 3, a->f, 0, 2);
     if (cfg->displacement) {
-        dense(a->h[4], n, W, p + L->dw5, p + L->db5, W, a->h5d, 0, 1);
-        dense(a->h5d, n, W, p + L->dw6, p + L->db6, 1, a->d, 0, 2);
+        dense(a->h[4], n, W, p + L->dw5, L->dw5_ld, p + L->db5, W, a->h5d, 0, 1);
+        dense(a->h5d, n, W, p + L->dw6, L->dw6_ld, p + L->db6, 1, a->d, 0, 2);
     }
 }
 
@@ -82,9 +82,9 @@ void t2s_lnsf_ref_forward(const t2s_lnsf_cfg *cfg, const t2s_lnsf_layout *L, con
     free_act(&a);
 }
 
-/* dz [n x out] -> dW += dz^T x, db += sum dz, dx = dz W (when dx) */
-static void dense_bwd(const float *dz, const float *x, uint32_t n, uint32_t in, uint32_t out, const float *w, float *dw,
-                      float *db, float *dx)
+/* dz [n x out] -> dW = dz^T x, db = sum dz, dx = dz W (when dx); W's and dW's rows ld apart */
+static void dense_bwd(const float *dz, const float *x, uint32_t n, uint32_t in, uint32_t out, const float *w, uint32_t ld,
+                      float *dw, float *db, float *dx)
 {
     for (uint32_t o = 0; o < out; o++) {
         double sb = 0;
@@ -93,14 +93,14 @@ static void dense_bwd(const float *dz, const float *x, uint32_t n, uint32_t in, 
         for (uint32_t k = 0; k < in; k++) {
             double s = 0;
             for (uint32_t i = 0; i < n; i++) s += (double)dz[(size_t)i * out + o] * x[(size_t)i * in + k];
-            dw[(size_t)o * in + k] = (float)s;
+            dw[(size_t)o * ld + k] = (float)s;
         }
     }
     if (dx)
         for (uint32_t i = 0; i < n; i++)
             for (uint32_t k = 0; k < in; k++) {
                 double s = 0;
-                for (uint32_t o = 0; o < out; o++) s += (double)dz[(size_t)i * out + o] * w[(size_t)o * in + k];
+                for (uint32_t o = 0; o < out; o++) s += (double)dz[(size_t)i * out + o] * w[(size_t)o * ld + k];
                 dx[(size_t)i * in + k] = (float)s;
             }
 }
@@ -126,22 +126,22 @@ void t2s_lnsf_ref_backward(const t2s_lnsf_cfg *cfg, const t2s_lnsf_layout *L, co
         }
         if (doffset) dzd[i] = T2S_LNSF_DISP_SCALE * doffset[i] * (1 - a.d[i] * a.d[i]);
     }
-    dense_bwd(dzc, a.h5c, n, W, 3, p + L->w[6], dp + L->w[6], dp + L->b[6], t);
+    dense_bwd(dzc, a.h5c, n, W, 3, p + L->w[6], L->w_ld[6], dp + L->w[6], dp + L->b[6], t);
     relu_bwd(a.h5c, t, (size_t)n * W);
-    dense_bwd(t, a.h[4], n, W, W, p + L->w[5], dp + L->w[5], dp + L->b[5], g);
+    dense_bwd(t, a.h[4], n, W, W, p + L->w[5], L->w_ld[5], dp + L->w[5], dp + L->b[5], g);
     if (cfg->displacement && doffset) {
-        dense_bwd(dzd, a.h5d, n, W, 1, p + L->dw6, dp + L->dw6, dp + L->db6, t);
+        dense_bwd(dzd, a.h5d, n, W, 1, p + L->dw6, L->dw6_ld, dp + L->dw6, dp + L->db6, t);
         relu_bwd(a.h5d, t, (size_t)n * W);
-        dense_bwd(t, a.h[4], n, W, W, p + L->dw5, dp + L->dw5, dp + L->db5, g2);
+        dense_bwd(t, a.h[4], n, W, W, p + L->dw5, L->dw5_ld, dp + L->dw5, dp + L->db5, g2);
         for (size_t i = 0; i < (size_t)n * W; i++) g[i] += g2[i];
     }
     for (int k = 4; k >= 2; k--) {
         relu_bwd(a.h[k], g, (size_t)n * W);
-        dense_bwd(g, a.h[k - 1], n, W, W, p + L->w[k], dp + L->w[k], dp + L->b[k], g2);
+        dense_bwd(g, a.h[k - 1], n, W, W, p + L->w[k], L->w_ld[k], dp + L->w[k], dp + L->b[k], g2);
         float *s = g; g = g2; g2 = s;
     }
     relu_bwd(a.h[1], g, (size_t)n * W);
-    dense_bwd(g, a.x0, n, T2S_LNSF_IN, W, p + L->w[1], dp + L->w[1], dp + L->b[1], NULL);
+    dense_bwd(g, a.x0, n, T2S_LNSF_IN, W, p + L->w[1], L->w_ld[1], dp + L->w[1], dp + L->b[1], NULL);
     for (uint32_t i = 0; i < n; i++)
         for (int k = 0; k < W; k++) dp[L->emb + (size_t)part[i] * W + k] += g[(size_t)i * W + k];
     free(dzc); free(dzd); free(g); free(g2); free(t);
