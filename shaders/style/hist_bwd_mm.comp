@@ -14,9 +14,12 @@
 // are defined.
 // tile: V and V' of the lane's own 4 pixels formed in the loop from v_c (as hist_kprep bwd forms
 // them, the same bits) instead of read from the 2 x 64 values per pixel hist_kprep bwd stores,
-// which llvmpipe writes lane by lane; texel: read from them.
+// which llvmpipe writes lane by lane; texel: read from them. The tile reads G through imageLoad
+// of an rgba32f storage texel view, which llvmpipe emits inline, where a texelFetch is a call
+// that spills the live accumulators (the backward 6 % faster at 512 bits); forming all 64 bins'
+// V, V' once per channel instead of once per 8-bin block was slower (spilled arrays).
 //!variant texel
-//!variant tile -DV_IN_TILE=1
+//!variant tile -DV_IN_TILE=1 -DG_IMAGE=1
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_basic : require
@@ -25,7 +28,13 @@
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Img { float img[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Mask { float mask[]; };
+#ifdef G_IMAGE
+layout(set = 0, binding = 2, rgba32f) uniform readonly imageBuffer g_img;    // n_hist x 12288, vec4 texels
+#define G4(i) imageLoad(g_img, (i))
+#else
 layout(set = 0, binding = 2) uniform samplerBuffer g_tex;                    // n_hist x 12288, vec4 texels
+#define G4(i) texelFetch(g_tex, (i))
+#endif
 #ifdef V_IN_TILE
 layout(std430, set = 0, binding = 3) buffer DImg { float dimg[]; };           // B x 3 x HW
 #else
@@ -64,7 +73,7 @@ void main()
             [[unroll]] for (int r = 0; r < 8; r++) { s[r] = vec4(0.0); sd[r] = vec4(0.0); }
             int grow = g4 + (c * 4096 + (i0 + int(lane)) * 64) / 4;   // this lane's G row, vec4 units
             for (int kk = 0; kk < HIST_BINS; kk += 4) {
-                vec4 gl = texelFetch(g_tex, grow + kk / 4);
+                vec4 gl = G4(grow + kk / 4);
 #ifdef V_IN_TILE
                 vec4 vk[4], ek[4];   // V, V' of bins kk .. kk+3 at the lane's 4 pixels
                 [[unroll]] for (int jj = 0; jj < 4; jj++) {

@@ -116,7 +116,7 @@ t2s_status t2s_hist_plan_create(gpu_ctx *gpu, const t2s_hist_desc *d, t2s_hist_p
      * storage texel views */
     if (p->mm && t2s_hist_kv_in_tile && prof->image_texels && (prof->subgroup_size == 8 || prof->subgroup_size == 16))
         p->fwd_mm = prof->subgroup_size == 16 ? GPU_OP_hist_fwd_mm16 : GPU_OP_hist_fwd_mm;
-    p->bwd_in_tile = p->mm && t2s_hist_kv_in_tile;
+    p->bwd_in_tile = p->mm && t2s_hist_kv_in_tile && prof->image_texels; /* G through imageLoad */
     const int uvw = p->fwd_mm && p->bwd_in_tile; /* the scratch holds 7 floats per pixel, not 384 */
     uint64_t px_bytes = !p->mm ? ROW_BYTES : uvw ? UVW_PX_BYTES : MM_PX_BYTES;
     uint64_t cap = p->mm ? MM_CAP / px_bytes : SCRATCH_CAP / (ROW_BYTES + 16);
