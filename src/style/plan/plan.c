@@ -257,6 +257,18 @@ char *t2s_plan_table(const t2s_plan *p, const char *title)
     return out;
 }
 
+/* seconds and idle_seconds, null where the plan has no calibration */
+static void add_seconds(cJSON *o, int calibrated, double seconds, double idle_seconds)
+{
+    if (calibrated) {
+        cJSON_AddNumberToObject(o, "seconds", seconds);
+        cJSON_AddNumberToObject(o, "idle_seconds", idle_seconds);
+    } else {
+        cJSON_AddNullToObject(o, "seconds");
+        cJSON_AddNullToObject(o, "idle_seconds");
+    }
+}
+
 char *t2s_plan_json(const t2s_plan *p)
 {
     cJSON *root = cJSON_CreateObject();
@@ -274,13 +286,7 @@ char *t2s_plan_json(const t2s_plan *p)
         cJSON_AddBoolToObject(o, "runs", st->runs);
         cJSON_AddBoolToObject(o, "fitted", st->fitted);
         cJSON_AddNumberToObject(o, "peak_bytes", st->runs ? st->bytes : 0);
-        if (p->calibrated) {
-            cJSON_AddNumberToObject(o, "seconds", st->seconds);
-            cJSON_AddNumberToObject(o, "idle_seconds", st->idle_seconds);
-        } else {
-            cJSON_AddNullToObject(o, "seconds");
-            cJSON_AddNullToObject(o, "idle_seconds");
-        }
+        add_seconds(o, p->calibrated, st->seconds, st->idle_seconds);
         /* the work counts, for tools/plan_fit.py */
         cJSON_AddItemToObject(o, "mem_terms", cJSON_CreateDoubleArray(st->m, T2S_PLAN_MEM_TERMS));
         cJSON_AddItemToObject(o, "device_terms", cJSON_CreateDoubleArray(st->t, T2S_PLAN_DEV_TERMS));
@@ -288,13 +294,7 @@ char *t2s_plan_json(const t2s_plan *p)
         cJSON_AddItemToArray(stages, o);
     }
     cJSON_AddNumberToObject(root, "peak_bytes", p->peak_bytes);
-    if (p->calibrated) {
-        cJSON_AddNumberToObject(root, "seconds", p->seconds);
-        cJSON_AddNumberToObject(root, "idle_seconds", p->idle_seconds);
-    } else {
-        cJSON_AddNullToObject(root, "seconds");
-        cJSON_AddNullToObject(root, "idle_seconds");
-    }
+    add_seconds(root, p->calibrated, p->seconds, p->idle_seconds);
     cJSON_AddNumberToObject(root, "heap_bytes", p->heap_bytes);
     cJSON_AddBoolToObject(root, "heap_from_setting", p->heap_from_setting);
     cJSON_AddNumberToObject(root, "max_binding_bytes", p->max_binding_bytes);
