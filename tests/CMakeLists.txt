@@ -222,6 +222,10 @@ foreach(t ${T2S_SLOW_TESTS})
     message(FATAL_ERROR "T2S_SLOW_TESTS names ${t}, which is not a test")
   endif()
 endforeach()
+# ctest -j starts the tests of highest COST first: the slow ones, so the quick ones fill the end of
+# the run instead of one slow test running alone on a core (a clean clone has no timings of an
+# earlier run to order by; the last CI run ended with test_nn_ops_matmul_lanes16 alone for 85 s)
+set_tests_properties(${T2S_SLOW_TESTS} PROPERTIES COST 100)
 # Set after the labels: the bundle's fixture, and the label bundle on the GPU tests that check
 # kernels against their C references and need nothing but a device (no tool, no source tree):
 # tools/bundle.sh builds their programs (t2s_bundle_tests), asks ctest for that label and carries
