@@ -16,7 +16,7 @@
 // them, the same bits) instead of read from the 2 x 64 values per pixel hist_kprep bwd stores,
 // which llvmpipe writes lane by lane; texel: read from them. The tile reads G through imageLoad
 // of an rgba32f storage texel view, which llvmpipe emits inline, where a texelFetch is a call
-// that spills the live accumulators (the backward 6 % faster at 512 bits); forming all 64 bins'
+// that spills the live accumulators (the backward 4-7 % faster at 512 bits); forming all 64 bins'
 // V, V' once per channel instead of once per 8-bin block was slower (spilled arrays).
 //!variant texel
 //!variant tile -DV_IN_TILE=1 -DG_IMAGE=1
