@@ -79,7 +79,6 @@ static int time_seq(bench_ctx *b, gpu_seq *s, double *ms, bench_spread *spread)
     return 0;
 }
 
-/* weight: B is a network's weight (also timed in 32-column slabs); cold: also timed cold */
 /* weight: also B in the CLIP weights' slabs; cold: also B evicted from the caches; row_pad: B's
  * rows that many floats longer than its columns (the LNSF's weights, T2S_LNSF_ROW_PAD) */
 typedef struct mm_shape { const char *what; int m, n, k, trans_b, weight, cold, row_pad; } mm_shape;
